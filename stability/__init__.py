@@ -1,0 +1,19 @@
+"""crawlstance.stability: feasible center-of-mass regions of frictional contacts.
+
+Static-equilibrium geometry after Or & Rimon. Knows no robot and no terrain; imports in about the
+time numpy takes (solvers load on first use). Frame: world, z up; units: SI; forces inside this
+package are scaled by the robot's weight unless a function says newtons.
+"""
+
+from .contact import Contact, as_contacts
+from .feasible_region import feasible_region
+from .region import FeasibleRegion
+from .stance import load_stance
+
+__all__ = [
+    "Contact",
+    "FeasibleRegion",
+    "as_contacts",
+    "feasible_region",
+    "load_stance",
+]

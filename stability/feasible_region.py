@@ -1,0 +1,67 @@
+"""``feasible_region``: one entry point for every method (DESIGN.md, "The stability contract").
+
+Methods:
+    ``"exact"``: true Coulomb cones. For three upward, non-collinear contacts the paper's
+        critical-curve method (``critical.py``, Section IV); otherwise the conic support-function
+        method (``socp.py``). The region's ``method`` field says which one ran.
+    ``"polyhedral"``: inscribed ``edges``-sided pyramids; the exact projection of that polytope,
+        a conservative region (``polyhedral.py``).
+    ``"outer"``: circumscribed pyramids; an outer bound (``polyhedral.py``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from .contact import Contact, as_contacts
+from .region import METHODS, FeasibleRegion
+
+DEFAULT_TOLERANCE = 1e-4  #: metres
+MIN_TOLERANCE = 1e-6  #: metres
+
+
+def feasible_region(
+    contacts: Iterable[Contact | dict[str, Any] | Sequence[Any]],
+    method: str = "exact",
+    edges: int = 8,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> FeasibleRegion:
+    """Horizontal CoM positions at which the contacts can hold the robot still against gravity.
+
+    Args:
+        contacts: k >= 1 contacts (``Contact``, dicts or ``(position, normal, mu)`` tuples).
+        method: ``"exact"``, ``"polyhedral"`` or ``"outer"``.
+        edges: pyramid sides for ``"polyhedral"`` and ``"outer"`` (>= 3).
+        tolerance: for ``"exact"``, the certified bound (metres) on the distance from any point
+            of the true region to the returned polygon, in ``[1e-6, inf)``.
+
+    Returns:
+        A ``FeasibleRegion`` (possibly empty: an empty region is an answer, not an error).
+    """
+    cs = as_contacts(contacts)
+    if not cs:
+        raise ValueError("contacts: need at least one contact, got none")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "exact":
+        tol = float(tolerance)
+        if not (tol >= MIN_TOLERANCE):  # also rejects NaN
+            raise ValueError(f"tolerance must be >= {MIN_TOLERANCE} m, got {tolerance!r}")
+        return _exact(cs, tol)
+    if isinstance(edges, bool) or not isinstance(edges, int) or edges < 3:
+        raise ValueError(f"edges must be an integer >= 3, got {edges!r}")
+    from .polyhedral import polyhedral_region
+
+    return polyhedral_region(cs, edges, outer=(method == "outer"))
+
+
+def _exact(contacts: list[Contact], tolerance: float) -> FeasibleRegion:
+    if len(contacts) == 3:
+        from .critical import critical_region, supports
+
+        if supports(contacts):
+            return critical_region(contacts, tolerance)
+    from .socp import socp_region
+
+    return socp_region(contacts, tolerance)
