@@ -65,7 +65,7 @@ def wrench_matrix(positions: FloatArray) -> FloatArray:
 
 
 def gravity_wrench(com_xy: FloatArray) -> FloatArray:
-    """Right-hand side of (1) for a CoM at ``com_xy``: ``(e, x x e)`` with ``x x e = (y, -x, 0)``."""
+    """Right-hand side of (1) for a CoM at ``com_xy``: ``(e, x x e)``, ``x x e = (y, -x, 0)``."""
     x, y = float(com_xy[0]), float(com_xy[1])
     return np.array([0.0, 0.0, 1.0, y, -x, 0.0])
 

@@ -9,7 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from numpy.typing import NDArray
+
 from .contact import FloatArray
+
+BoolArray = NDArray[np.bool_]
 
 
 def convex_hull(points: FloatArray, rel_tol: float = 1e-12) -> FloatArray:
@@ -93,7 +97,7 @@ def signed_distance(vertices: FloatArray, points: FloatArray) -> FloatArray:
     return out
 
 
-def contains(vertices: FloatArray, points: FloatArray, tol: float = 0.0) -> FloatArray:
+def contains(vertices: FloatArray, points: FloatArray, tol: float = 0.0) -> BoolArray:
     """Boolean mask: points within ``tol`` metres of the polygon (inside or on it)."""
     v = np.asarray(vertices, dtype=float).reshape(-1, 2)
     p = np.asarray(points, dtype=float).reshape(-1, 2)

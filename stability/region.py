@@ -63,7 +63,7 @@ class FeasibleRegion:
         """Area in square metres (0 for empty, point and segment regions)."""
         return polygon.polygon_area(self.vertices)
 
-    def contains(self, points: ArrayLike, tol: float = 0.0) -> FloatArray:
+    def contains(self, points: ArrayLike, tol: float = 0.0) -> polygon.BoolArray:
         """Vectorised membership of (N, 2) or (2,) points (within ``tol`` metres)."""
         p = np.asarray(points, dtype=float)
         out = polygon.contains(self.vertices, p.reshape(-1, 2), tol)
@@ -134,9 +134,7 @@ class FeasibleRegion:
         tol = float(d.get("tolerance", 0.0))
         if not np.isfinite(tol) or tol < 0:
             raise ValueError(f"region: field 'tolerance' must be >= 0, got {d.get('tolerance')}")
-        return cls(
-            v, str(d["method"]), tol, float(d.get("seconds", 0.0)), edges=d.get("edges")
-        )
+        return cls(v, str(d["method"]), tol, float(d.get("seconds", 0.0)), edges=d.get("edges"))
 
     @classmethod
     def from_json(cls, text: str | Path) -> FeasibleRegion:
