@@ -8,7 +8,6 @@ Thresholds are relative to the polygon's size, never absolute.
 from __future__ import annotations
 
 import numpy as np
-
 from numpy.typing import NDArray
 
 from .contact import FloatArray
