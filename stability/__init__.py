@@ -6,6 +6,7 @@ package are scaled by the robot's weight unless a function says newtons.
 """
 
 from .contact import Contact, as_contacts
+from .feasibility import ForceWitness, force_witness, is_feasible
 from .feasible_region import feasible_region
 from .region import FeasibleRegion
 from .stance import load_stance
@@ -13,7 +14,10 @@ from .stance import load_stance
 __all__ = [
     "Contact",
     "FeasibleRegion",
+    "ForceWitness",
     "as_contacts",
     "feasible_region",
+    "force_witness",
+    "is_feasible",
     "load_stance",
 ]

@@ -58,10 +58,14 @@ def feasible_region(
 
 def _exact(contacts: list[Contact], tolerance: float) -> FeasibleRegion:
     if len(contacts) == 3:
-        from .critical import critical_region, supports
-
-        if supports(contacts):
-            return critical_region(contacts, tolerance)
+        try:
+            from .critical import critical_region, supports
+        except ModuleNotFoundError as exc:  # critical.py not on this checkout: conic method
+            if exc.name != f"{__package__}.critical":
+                raise
+        else:
+            if supports(contacts):
+                return critical_region(contacts, tolerance)
     from .socp import socp_region
 
     return socp_region(contacts, tolerance)

@@ -1,0 +1,332 @@
+"""The exact feasible CoM region of k >= 1 contacts with true second-order Coulomb cones
+(MATH.md sections 9 and 11, method E-SOCP), as a certified inner/outer pair of polygons.
+
+Support function. For a unit direction ``d`` (2,),
+
+    h(d) = max d . L f   s.t.   H f = b,   f_i in C_i,
+
+where ``H f = b`` are the four CoM-free equilibrium equations and ``x~ = L f`` is the CoM map
+(equilibrium.py). Its conic dual has only four variables ``lambda`` (R^4):
+
+    h(d) = min lambda_3   s.t.   g_i = H_i^T lambda - L_i^T d  in  C_i^*  (the dual cone),
+
+and weak duality makes ``lambda_3`` of *any* dual-feasible ``lambda`` an upper bound on h(d).
+
+Oracle. A small log-barrier path-following method on that dual, vectorised in numpy over all
+directions of a refinement round at once (no solver call per direction). Its iterates are strictly
+dual feasible, so each returned bound ``lambda_3`` is certified. At a centred iterate the barrier
+gradient gives primal forces ``f_i = -M_i^T grad(phi_i) / t`` that lie strictly inside the cones
+and satisfy ``H f = b`` up to the (tiny) centring residual; that residual is removed by a
+minimum-norm correction and, when the correction leaves a cone, by mixing with the max-margin
+equilibrium. Every inner point is thus an actual equilibrium (cone membership checked, residual at
+rounding level). The inner and outer polygons come from projection.py, and
+``region.tolerance = Hausdorff(inner, outer)`` bounds the distance of any feasible CoM from the
+returned polygon.
+
+Emptiness and the strictly interior equilibrium used for mixing come from one clarabel SOCP (the
+max-margin force problem of feasibility.py). Geometry is normalised (centroid, size) internally.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .contact import Contact, FloatArray, check_not_collinear, contact_arrays
+from .equilibrium import EQUILIBRIUM_RHS, com_matrix, equilibrium_matrix
+from .projection import project
+from .region import FeasibleRegion, empty_region
+
+METHOD = "exact-socp"
+#: Equilibria whose best cone margin (weight-scaled force units) is below this are "empty":
+#: such a region has no interior in force space and is physically unusable.
+EMPTY_MARGIN = 1e-9
+
+_J = np.array([1.0, -1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class _Stance:
+    """Normalised geometry: positions ``(p - centre) / scale``; forces are unchanged."""
+
+    contacts: tuple[Contact, ...]
+    centre: FloatArray  # (3,) metres
+    scale: float  # metres
+    H: FloatArray  # (4, 3k)
+    L: FloatArray  # (2, 3k)
+    M: FloatArray  # (k, 3, 3) rows n, mu s, mu t; C_i^* = {g : M_i g in SOC}, C_i = M_i^T SOC
+    K: FloatArray  # (k, 3, 4)  M_i H_i^T
+    KJK: FloatArray  # (k, 4, 4)  K_i^T J K_i
+    R: FloatArray  # (k, 3, 2)  M_i L_i^T
+    H_pinv: FloatArray  # (3k, 4)
+    mu: FloatArray  # (k,)
+
+
+def _stance(contacts: Sequence[Contact]) -> _Stance:
+    p, _, mu = contact_arrays(contacts)
+    k = len(p)
+    centre = p.mean(axis=0)
+    scale = float(np.max(np.linalg.norm(p - centre, axis=1))) if k > 1 else 1.0
+    if not scale > 0:
+        scale = 1.0
+    pn = (p - centre) / scale
+    H = equilibrium_matrix(pn)
+    L = com_matrix(pn)
+    M = np.zeros((k, 3, 3))
+    for i, c in enumerate(contacts):
+        s, t = c.tangents()
+        M[i] = np.vstack((c.normal, c.mu * s, c.mu * t))
+    Hb = H.reshape(4, k, 3).transpose(1, 2, 0)  # (k, 3, 4) = H_i^T
+    Lb = L.reshape(2, k, 3).transpose(1, 2, 0)  # (k, 3, 2) = L_i^T
+    K = np.einsum("kab,kbj->kaj", M, Hb)
+    R = np.einsum("kab,kbj->kaj", M, Lb)
+    KJK = np.einsum("kai,a,kaj->kij", K, _J, K)
+    H_pinv = np.asarray(np.linalg.pinv(H), dtype=float)
+    return _Stance(tuple(contacts), centre, scale, H, L, M, K, KJK, R, H_pinv, mu)
+
+
+def _soc_entry(a: FloatArray, r: FloatArray) -> FloatArray:
+    """Smallest-ish ``alpha`` with ``alpha a - r`` in the closed SOC, for ``a`` strictly inside.
+
+    ``a``, ``r`` (..., 3). Returns an ``alpha`` (...) such that every larger value is feasible.
+    """
+    a0, av = a[..., 0], a[..., 1:]
+    r0, rv = r[..., 0], r[..., 1:]
+    A = a0 * a0 - np.einsum("...i,...i->...", av, av)
+    B = a0 * r0 - np.einsum("...i,...i->...", av, rv)
+    C = r0 * r0 - np.einsum("...i,...i->...", rv, rv)
+    disc = B * B - A * C
+    root = np.where(disc >= 0, (B + np.sqrt(np.maximum(disc, 0.0))) / A, -np.inf)
+    return np.maximum(root, r0 / a0)
+
+
+class BarrierOracle:
+    """Batched certified support oracle of the exact region, in normalised coordinates."""
+
+    def __init__(self, st: _Stance, direction: FloatArray, f_interior: FloatArray | None) -> None:
+        self.st = st
+        self.direction = direction  # (4,) strictly feasible dual recession direction
+        self.f_interior = f_interior  # (3k,) strictly interior equilibrium, or None
+        self.t_start = 1.0
+        self.t_final = 1.0
+        self.t_factor = 100.0
+        self.centre_tol = 1.0
+        self.solves = 0
+        self.newton_steps = 0
+
+    def __call__(self, D: FloatArray) -> tuple[FloatArray, FloatArray]:
+        st = self.st
+        m = len(D)
+        k = len(st.mu)
+        r = np.einsum("kab,mb->mka", st.R, D)  # (m, k, 3)
+        a = st.K @ self.direction  # (k, 3)
+        alpha = np.max(_soc_entry(a[None, :, :], r), axis=1)  # (m,)
+        alpha = alpha + 1.0 + 0.1 * np.abs(alpha)
+        lam = alpha[:, None] * self.direction[None, :]
+        t = self.t_start
+        while True:
+            last = t >= self.t_final
+            lam, w, den = self._centre(lam, r, t, 1e-4 if last else self.centre_tol)
+            if last:
+                break
+            t = min(t * self.t_factor, self.t_final)
+        self.solves += m
+        # Primal forces from the barrier gradient: strictly inside the cones.
+        y = (2.0 / t) * (w * _J) / den[..., None]  # (m, k, 3) in SOC
+        f = np.einsum("kab,mka->mkb", st.M, y).reshape(m, 3 * k)
+        res = EQUILIBRIUM_RHS[None, :] - f @ st.H.T
+        f = f + res @ st.H_pinv.T
+        f = self._into_cones(f)
+        pts = f @ st.L.T
+        bounds = lam[:, 2].copy()
+        return pts, bounds
+
+    def _centre(
+        self, lam: FloatArray, r: FloatArray, t: float, tol: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Damped Newton on ``t lambda_3 + sum_i -log(w_i^T J w_i)``, all directions at once,
+        until every Newton decrement is below ``tol``."""
+        st = self.st
+        k = len(st.mu)
+        m = len(lam)
+        Kf = st.K.reshape(3 * k, 4)
+        rf = r.reshape(m, 3 * k)
+        e3t = np.array([0.0, 0.0, t, 0.0])
+        for _ in range(60):
+            w = (lam @ Kf.T - rf).reshape(m, k, 3)
+            den = w[..., 0] ** 2 - w[..., 1] ** 2 - w[..., 2] ** 2
+            Jw = w * _J
+            inv = 1.0 / den
+            grad = e3t - 2.0 * (Jw * inv[..., None]).reshape(m, 3 * k) @ Kf
+            # Hessian of -log(w^T J w): 2/den (-J + 2 Jw Jw^T / den), pulled back through K.
+            KJw = np.einsum("mka,kaj->mkj", Jw, st.K) * (2.0 * inv)[..., None]  # (m, k, 4)
+            hess = (-2.0 * inv) @ st.KJK.reshape(k, 16)
+            hess = hess.reshape(m, 4, 4) + np.matmul(KJw.transpose(0, 2, 1), KJw)
+            step = -np.linalg.solve(hess, grad[..., None])[..., 0]
+            dec = np.sqrt(np.maximum(-np.einsum("mi,mi->m", grad, step), 0.0))
+            self.newton_steps += 1
+            if np.all(dec < tol):
+                break
+            damp = np.where(dec > 0.25, 1.0 / (1.0 + dec), 1.0)
+            lam = lam + damp[:, None] * step
+        w = (lam @ Kf.T - rf).reshape(m, k, 3)
+        den = w[..., 0] ** 2 - w[..., 1] ** 2 - w[..., 2] ** 2
+        # Damped Newton on a self-concordant barrier never leaves the domain; check anyway so a
+        # bound is never reported from an infeasible dual point.
+        bad = ~np.all((den > 0) & (w[..., 0] > 0), axis=1)
+        if np.any(bad):
+            lam = lam.copy()
+            lam[bad, 2] = np.inf
+        return lam, w, den
+
+    def _into_cones(self, f: FloatArray) -> FloatArray:
+        """Mix each force vector with the interior equilibrium where it leaves a cone; rows that
+        cannot be repaired become NaN (the projection skips them)."""
+        st = self.st
+        marg = cone_margins(st.M, st.mu, f)  # (m, k)
+        bad = np.any(marg < 0.0, axis=1)
+        if not np.any(bad):
+            return f
+        f = f.copy()
+        if self.f_interior is None:
+            f[bad] = np.nan
+            return f
+        fc = self.f_interior
+        mc = cone_margins(st.M, st.mu, fc[None, :])[0]
+        mb = marg[bad]
+        theta = np.max(np.where(mb < 0, -mb / (mc[None, :] - mb), 0.0), axis=1)
+        theta = np.minimum(1.0, theta * (1.0 + 1e-6) + 1e-15)
+        f[bad] = (1.0 - theta[:, None]) * f[bad] + theta[:, None] * fc[None, :]
+        still = np.any(cone_margins(st.M, st.mu, f[bad]) < 0.0, axis=1)
+        if np.any(still):
+            idx = np.flatnonzero(bad)[still]
+            f[idx] = np.nan
+        return f
+
+
+def cone_margins(M: FloatArray, mu: FloatArray, f: FloatArray) -> FloatArray:
+    """Euclidean distance of each force to its cone boundary, ``(mu n.f - |f_t|) / sqrt(1+mu^2)``,
+    shape (m, k); >= 0 iff the force lies in its cone. ``f`` (m, 3k), ``M`` as in ``_Stance``."""
+    k = len(M)
+    y = np.einsum("kab,mkb->mka", M, f.reshape(len(f), k, 3))
+    ft = np.sqrt(y[..., 1] ** 2 + y[..., 2] ** 2) / mu
+    return (mu * y[..., 0] - ft) / np.sqrt(1.0 + mu**2)
+
+
+def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> FeasibleRegion:
+    """Certified exact region (true Coulomb cones) of ``k >= 1`` contacts.
+
+    Args:
+        contacts: validated contacts; for ``k >= 3`` their horizontal projections must not be
+            collinear (``ValueError`` otherwise).
+        tolerance: metres, > 0: the returned polygon lies inside the true region and no point of
+            the true region is farther than ``region.tolerance <= tolerance`` from it.
+
+    Returns:
+        ``FeasibleRegion`` with ``method="exact-socp"``, ``outer_vertices`` the certified outer
+        polygon. ``k = 1``: a point or empty; ``k = 2``: a segment, a point or empty.
+
+    Raises:
+        ValueError: collinear contacts (k >= 3), or a region that is unbounded (possible only when
+            a contact's cone reaches below the horizontal; the message names those contacts).
+    """
+    t0 = time.perf_counter()
+    cs = list(contacts)
+    if not cs:
+        raise ValueError("contacts: need at least one contact, got none")
+    tol = float(tolerance)
+    if not tol > 0:
+        raise ValueError(f"tolerance must be > 0, got {tolerance!r}")
+    k = len(cs)
+    if k == 1:
+        c = cs[0]
+        if c.holds_vertical:
+            v = c.position[:2].reshape(1, 2)
+            return FeasibleRegion(v, METHOD, 0.0, time.perf_counter() - t0, outer_vertices=v)
+        return empty_region(METHOD, 0.0, time.perf_counter() - t0)
+    if k >= 3:
+        check_not_collinear(cs, "exact method")
+    from .feasibility import max_margin_equilibrium  # clarabel, loaded lazily
+
+    st = _stance(cs)
+    witness = max_margin_equilibrium(cs)
+    if witness is None or witness[1] <= EMPTY_MARGIN:
+        return empty_region(METHOD, 0.0, time.perf_counter() - t0)
+    f_int = witness[0].reshape(-1)
+    direction = _dual_direction(st)
+    oracle = BarrierOracle(st, direction, f_int)
+    tol_n = tol / st.scale
+    # Barrier gap 2k/t well below the tolerance, so the polygons meet it with few directions.
+    oracle.t_final = 16.0 * 2.0 * k / tol_n
+    xy_c, ell = st.centre[:2], st.scale
+    p = _line_direction(cs) if k == 2 else None
+    if p is not None:
+        inner, outer, gap = _segment(oracle, p)
+    else:
+        proj = project(oracle, tol_n, initial=16)
+        inner, outer, gap = proj.inner, proj.outer, proj.gap
+    return FeasibleRegion(
+        xy_c + ell * inner,
+        METHOD,
+        float(gap * ell),
+        time.perf_counter() - t0,
+        outer_vertices=xy_c + ell * outer,
+    )
+
+
+def _line_direction(contacts: Sequence[Contact]) -> FloatArray | None:
+    """Unit direction of the line through two contacts' horizontal projections (None when they
+    coincide: then the region need not lie on a line and the general projection runs)."""
+    a, b = contacts[0].position[:2], contacts[1].position[:2]
+    d = b - a
+    n = float(np.linalg.norm(d))
+    scale = max(1.0, float(np.max(np.abs(np.concatenate((a, b))))))
+    if n <= 1e-12 * scale:
+        return None
+    return d / n
+
+
+def _segment(oracle: BarrierOracle, h: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+    """Two contacts: the region lies on the line through them (MATH.md section 4); query both
+    line directions. The inner segment joins the support points, the outer one the bounds."""
+    D = np.vstack((h, -h))
+    pts, bounds = oracle(D)
+    ok = np.all(np.isfinite(pts), axis=1)
+    if not np.all(ok):
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.inf
+    s_hi, s_lo = float(h @ pts[0]), float(h @ pts[1])
+    base = pts[0] - s_hi * h  # a point of the line
+    inner = np.vstack((base + s_lo * h, base + s_hi * h))
+    outer = np.vstack((base - bounds[1] * h, base + bounds[0] * h))
+    gap = max(bounds[0] - s_hi, bounds[1] + s_lo, 0.0)
+    if s_hi - s_lo <= 1e-12:
+        inner = inner[:1]
+    return inner, outer, float(gap)
+
+
+def _dual_direction(st: _Stance) -> FloatArray:
+    """A ``lambda`` with ``K_i lambda`` strictly inside the SOC for every contact.
+
+    For upward contacts ``e_3`` (a vertical force direction) works. Otherwise a small SOCP looks
+    for one; none exists exactly when the region is unbounded (then ``ValueError`` naming the
+    contacts whose cones reach below the horizontal)."""
+    e3 = np.array([0.0, 0.0, 1.0, 0.0])
+    if all(c.is_upward for c in st.contacts):
+        return e3
+    from .feasibility import strict_dual_direction
+
+    lam = strict_dual_direction(st.K)
+    if lam is None:
+        names = [
+            f"{i} ({c.name})" if c.name else str(i)
+            for i, c in enumerate(st.contacts)
+            if not c.is_upward
+        ]
+        raise ValueError(
+            "exact method: the feasible region is unbounded: the friction cone of contact(s) "
+            f"{', '.join(names)} reaches below the horizontal (normal tilt >= 90 deg - atan(mu))"
+        )
+    return lam
