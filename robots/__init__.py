@@ -1,0 +1,21 @@
+"""crawlstance.robots: quadruped models from example-robot-data through Pinocchio.
+
+Kinematics and inertia only (no meshes): ``robots.load(name)`` builds the model from the URDF
+and SRDF in a few milliseconds and caches it. Knows no stability and no planner.
+"""
+
+from .catalog import KNOWN, LEGS, SPECS, RobotSpec
+from .ik import IKResult, LegChain
+from .model import Robot, load, model_files
+
+__all__ = [
+    "KNOWN",
+    "LEGS",
+    "SPECS",
+    "IKResult",
+    "LegChain",
+    "Robot",
+    "RobotSpec",
+    "load",
+    "model_files",
+]
