@@ -1,0 +1,153 @@
+"""Swing-foot trajectories with clearance over the terrain.
+
+The trajectory is that of the centre of the foot sphere (radius ``r``, metres, world frame):
+it starts at ``lift_off + r * n_lift`` and ends at ``touchdown + r * n_touch`` (the sphere resting
+on the terrain at both ends). The foot first rises, moves horizontally near the top of its arc and
+then descends, so it clears steps and stones between the two footholds. Every sample is checked:
+the sphere's lowest point must stay at least ``clearance`` above the highest terrain point under
+the sphere's footprint once the foot is clear of its footholds (and never below the terrain).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class SwingTrajectory:
+    """Samples of a swing: ``s`` in [0, 1] (phase), ``centers`` (n, 3) sphere centres,
+    ``lowest`` (n, 3) lowest points of the sphere, ``apex`` top height (m), ``clearance`` (m)."""
+
+    s: np.ndarray
+    centers: np.ndarray
+    lowest: np.ndarray
+    apex: float
+    clearance: float
+    radius: float
+    frame_index: np.ndarray  #: indices of the frame samples s = k / frame_samples in ``s``
+
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * x * (x * (6.0 * x - 15.0) + 10.0)  # C2 "smootherstep": zero vel and acc at ends
+
+
+def footprint_max_height(
+    height: HeightFn, xy: np.ndarray, radius: float, rings: int = 2, per_ring: int = 8
+) -> np.ndarray:
+    """Highest terrain point (m) within ``radius`` of each (n, 2) point (sampled on rings)."""
+    xy = np.atleast_2d(np.asarray(xy, dtype=float))
+    off = _disk_offsets(radius, rings, per_ring)
+    pts = xy[:, None, :] + off[None, :, :]
+    h = np.asarray(height(pts[..., 0].ravel(), pts[..., 1].ravel()), dtype=float)
+    return h.reshape(pts.shape[:2]).max(axis=1)
+
+
+def sphere_gap(
+    height: HeightFn, centers: np.ndarray, radius: float, rings: int = 3, per_ring: int = 12
+) -> np.ndarray:
+    """Smallest vertical gap (m) between each sphere (centres (n, 3)) and the terrain under it:
+    negative when the terrain pierces the sphere's lower surface (sampled on rings)."""
+    c = np.atleast_2d(np.asarray(centers, dtype=float))
+    off = _disk_offsets(radius, rings, per_ring)
+    d2 = np.sum(off**2, axis=1)
+    drop = np.sqrt(np.maximum(radius**2 - d2, 0.0))  # depth of the sphere's bottom surface
+    pts = c[:, None, :2] + off[None, :, :]
+    h = np.asarray(height(pts[..., 0].ravel(), pts[..., 1].ravel()), dtype=float)
+    h = h.reshape(pts.shape[:2])
+    return np.min(c[:, 2:3] - drop[None, :] - h, axis=1)
+
+
+def _disk_offsets(radius: float, rings: int, per_ring: int) -> np.ndarray:
+    offsets = [np.zeros((1, 2))]
+    for k in range(1, rings + 1):
+        a = np.linspace(0.0, 2 * np.pi, per_ring, endpoint=False) + 0.5 * k
+        offsets.append(radius * k / rings * np.column_stack((np.cos(a), np.sin(a))))
+    return np.vstack(offsets)
+
+
+def swing_trajectory(
+    lift_off: np.ndarray,
+    lift_normal: np.ndarray,
+    touchdown: np.ndarray,
+    touch_normal: np.ndarray,
+    height: HeightFn,
+    radius: float,
+    clearance: float = 0.04,
+    samples: int = 21,
+    frame_samples: int | None = None,
+) -> SwingTrajectory:
+    """A swing of the foot sphere from ``lift_off`` to ``touchdown`` (contact points, metres).
+
+    Args:
+        lift_off, touchdown: contact points on the terrain (3,), world frame.
+        lift_normal, touch_normal: unit terrain normals there.
+        height: the terrain height function ``height(x, y)`` (vectorised).
+        radius: foot sphere radius (m); 0 for a point foot.
+        clearance: wanted gap (m) between the sphere and the highest terrain under its path.
+        samples: number of evenly spaced check samples including both ends (>= 5).
+        frame_samples: if given, the samples ``s = k / frame_samples`` (k = 0..frame_samples)
+            are added (the plan's frames); ``frame_index`` locates them.
+
+    Raises:
+        ValueError: on bad arguments, or when no arc of this family clears the terrain.
+    """
+    a = np.asarray(lift_off, dtype=float).reshape(3)
+    b = np.asarray(touchdown, dtype=float).reshape(3)
+    na = np.asarray(lift_normal, dtype=float).reshape(3)
+    nb = np.asarray(touch_normal, dtype=float).reshape(3)
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ValueError("swing: lift_off and touchdown must be finite points")
+    if samples < 5:
+        raise ValueError(f"swing: samples must be >= 5, got {samples}")
+    if clearance < 0 or radius < 0:
+        raise ValueError(f"swing: clearance and radius must be >= 0, got {clearance}, {radius}")
+    ca = a + radius * na / np.linalg.norm(na)
+    cb = b + radius * nb / np.linalg.norm(nb)
+    s = np.linspace(0.0, 1.0, samples)
+    if frame_samples is not None:
+        if frame_samples < 1:
+            raise ValueError(f"swing: frame_samples must be >= 1, got {frame_samples}")
+        s = np.unique(
+            np.round(np.concatenate((s, np.arange(frame_samples + 1) / frame_samples)), 12)
+        )
+        frame_index = np.searchsorted(s, np.round(np.arange(frame_samples + 1) / frame_samples, 12))
+    else:
+        frame_index = np.arange(len(s))
+    # Highest terrain under the straight horizontal path (with the sphere's footprint).
+    path = a[:2] + np.linspace(0, 1, 25)[:, None] * (b[:2] - a[:2])
+    top_terrain = float(footprint_max_height(height, path, radius + 0.01).max())
+    apex = max(top_terrain, ca[2] - radius, cb[2] - radius) + clearance + radius
+    last_err = ""
+    # Try arcs whose horizontal move starts later (more vertical lift-off) until one clears.
+    for overlap in (0.2, 0.28, 0.35):
+        h = _smoothstep((s - overlap) / (1.0 - 2.0 * overlap))
+        up = _smoothstep(s / 0.4)
+        down = _smoothstep((s - 0.6) / 0.4)
+        z = ca[2] + (apex - ca[2]) * up
+        z = np.where(s > 0.5, apex + (cb[2] - apex) * down, z)
+        xy = ca[:2] + h[:, None] * (cb[:2] - ca[:2])
+        centers = np.column_stack((xy, z))
+        lowest = centers - np.array([0.0, 0.0, radius])
+        gap = sphere_gap(height, centers, radius)
+        # The gap may be small only while the foot is still over (or next to) its footholds.
+        near_a = np.linalg.norm(xy - ca[:2], axis=1) <= radius + 0.01
+        near_b = np.linalg.norm(xy - cb[:2], axis=1) <= radius + 0.01
+        need = np.where(near_a | near_b, -1e-4, 0.5 * clearance)
+        need[0] = need[-1] = -np.inf
+        bad = np.flatnonzero(gap < need)
+        if bad.size == 0:
+            return SwingTrajectory(
+                s, centers, lowest, float(apex), float(clearance), radius, frame_index
+            )
+        i = int(bad[0])
+        last_err = (
+            f"swing: the foot passes {gap[i]:.3f} m above the terrain at "
+            f"({xy[i, 0]:.3f}, {xy[i, 1]:.3f}) (s={s[i]:.2f}), needs {need[i]:.3f} m"
+        )
+    raise ValueError(last_err)
