@@ -16,7 +16,6 @@ with keys only where they change.
 
 from __future__ import annotations
 
-import json
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -173,7 +172,7 @@ def draw_replay(
     scene.setup_view(
         vis,
         target=np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2] + 0.35 * size]),
-        distance=0.95 * size + 0.6 * float(np.linalg.norm(hi[:2] - lo[:2])),
+        distance=0.8 * size + 0.5 * float(np.linalg.norm(hi[:2] - lo[:2])),
     )
     scene.draw_terrain(vis, terrain, window, color_by)
     scene.draw_robot(vis, rv)
@@ -520,23 +519,16 @@ def frames_from_plan(plan: dict[str, Any]) -> list[ReplayFrame]:
     return frames
 
 
-def replay_plan_html(plan: dict[str, Any] | str | Path, path: str | Path, **kwargs: Any) -> Path:
-    """Write the HTML replay of a plan (a dict or a path to its JSON); see ``write_html``."""
-    if not isinstance(plan, dict):
-        p = Path(plan)
-        try:
-            plan = json.loads(p.read_text())
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{p}: not valid JSON ({exc})") from None
-    assert isinstance(plan, dict)
-    for key in ("robot", "terrain"):
-        if not isinstance(plan.get(key), str):
-            raise ValueError(f"plan.{key}: expected a string, got {plan.get(key)!r}")
-    frames = frames_from_plan(plan)
-    status = plan.get("status", "?")
+def replay_plan_html(plan: Any, path: str | Path, **kwargs: Any) -> Path:
+    """Write the HTML replay of a plan (a dict, a ``planner.plan.Plan`` or a path to its JSON,
+    validated by ``planner.plan.load_plan``); keyword arguments go to ``write_html``."""
+    from .plan import load_plan
+
+    d = load_plan(plan).to_dict()
+    frames = frames_from_plan(d)
+    status = d.get("status", "?")
+    reason = f" ({d['reason']})" if d.get("reason") else ""
     caption = kwargs.pop(
-        "caption",
-        f"{plan['robot']} | {plan['terrain']} | {len(frames)} frames | status: {status}"
-        + (f" ({plan['reason']})" if plan.get("reason") else ""),
+        "caption", f"{d['robot']} | {d['terrain']} | {len(frames)} frames | {status}{reason}"
     )
-    return write_html(plan["robot"], plan["terrain"], frames, path, caption=caption, **kwargs)
+    return write_html(d["robot"], d["terrain"], frames, path, caption=caption, **kwargs)

@@ -1,0 +1,72 @@
+"""Helpers for the replay tests: a stand-in terrain, stances and decoding of replay HTML."""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import umsgpack
+
+from stability import Contact, FeasibleRegion
+
+
+class WavyTerrain:
+    """A smooth stand-in terrain (the Terrain contract: height, normal, friction, contact)."""
+
+    def __init__(self, amplitude: float = 0.03, mu: float = 0.6, bounds=(-3.0, 3.0, -3.0, 3.0)):
+        self.amplitude = amplitude
+        self.mu = mu
+        self.bounds = bounds
+        self.spec = f"wavy:amplitude={amplitude}"
+
+    def height(self, x, y):
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        return self.amplitude * np.sin(6 * x) * np.cos(5 * y)
+
+    def normal(self, x, y):
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        a = self.amplitude
+        gx = 6 * a * np.cos(6 * x) * np.cos(5 * y)
+        gy = -5 * a * np.sin(6 * x) * np.sin(5 * y)
+        n = np.stack([-gx, -gy, np.ones_like(gx)], axis=-1)
+        return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+    def friction(self, x, y):
+        x = np.asarray(x, dtype=float)
+        return np.where(x > 0, self.mu, 0.8 * self.mu) + 0 * np.asarray(y, dtype=float)
+
+    def contact(self, x, y, name=""):
+        return Contact(
+            [x, y, float(self.height(x, y))], self.normal(x, y), float(self.friction(x, y)), name
+        )
+
+
+def flat_stance(robot, q, legs=None, mu=0.6):
+    """Contacts under the feet of ``robot`` at ``q`` (upward normals)."""
+    pts = robot.contact_points(q)
+    legs = legs or list(pts)
+    return [Contact(pts[leg], [0, 0, 1], mu, name=leg) for leg in legs]
+
+
+def support_polygon(contacts) -> FeasibleRegion:
+    """The convex hull of the contacts' xy: the exact region of coplanar horizontal contacts
+    with enough friction (a closed form, independent of the stability solvers)."""
+    from scipy.spatial import ConvexHull
+
+    xy = np.array([c.position[:2] for c in contacts])
+    hull = ConvexHull(xy)
+    return FeasibleRegion(xy[hull.vertices], method="support-polygon")
+
+
+def decode_commands(html_path: str | Path) -> list[dict]:
+    """The meshcat commands embedded in a replay page, decoded independently of the recorder."""
+    text = Path(html_path).read_text(encoding="utf-8")
+    m = re.search(
+        r'<script id="crawlstance-commands" type="application/json">(.*?)</script>', text, re.S
+    )
+    assert m, "no embedded command block"
+    items = json.loads(m.group(1).replace("<\\/", "</"))
+    return [umsgpack.unpackb(base64.b64decode(b64)) for _label, b64 in items]
