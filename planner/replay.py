@@ -209,7 +209,7 @@ def draw_replay(
             )  # fmt: skip
     legs = sorted({leg for f in prep.forces for leg in f})
     fmax = max((float(np.linalg.norm(v)) for f in prep.forces for v in f.values()), default=0.0)
-    force_scale = (0.6 * size / fmax) if fmax > 0 else 0.0
+    force_scale = (0.45 * size / fmax) if fmax > 0 else 0.0
     for leg in legs:
         scene.draw_force_arrow(vis, f"{root}/forces/{leg}", 0.18 * r_marker)
     scene.draw_com(vis, r_marker)

@@ -97,6 +97,9 @@ def draw_terrain(vis, terrain: Any, window, color_by: str = "height") -> None:
     else:
         vals = verts[:, 2]
     colors = terrain_colors(vals, color_by)
+    # A faint 10 cm checker gives flat ground a sense of scale and distance.
+    checker = (np.floor(verts[:, 0] / 0.1) + np.floor(verts[:, 1] / 0.1)) % 2
+    colors = colors * (1.0 - 0.08 * checker)[:, None]
     geom = mg.TriangularMeshGeometry(verts, faces, color=colors)
     vis[f"{ROOT}/terrain"].set_object(geom, mg.MeshLambertMaterial(vertexColors=True))
 

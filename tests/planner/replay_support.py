@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import umsgpack
 
+from planner.replay import ReplayFrame
 from stability import Contact, FeasibleRegion
 
 
@@ -70,3 +71,30 @@ def decode_commands(html_path: str | Path) -> list[dict]:
     assert m, "no embedded command block"
     items = json.loads(m.group(1).replace("<\\/", "</"))
     return [umsgpack.unpackb(base64.b64decode(b64)) for _label, b64 in items]
+
+
+def walk_frames(robot, n=12):
+    """Base slides forward 6 cm with the feet fixed; in the second half RH is lifted 4 cm: two
+    stances, changing forces (made up, newtons), a swing marker while RH is up."""
+    q0 = np.array(robot.q_standing)
+    feet = robot.contact_points(q0)
+    frames = []
+    for i in range(n):
+        s = i / (n - 1)
+        base, rpy = robot.base_pose(q0)
+        base = base + np.array([0.06 * s, 0, 0])
+        lifted = i >= n // 2
+        targets = dict(feet)
+        if lifted:  # RH swings: up 4 cm
+            targets["RH"] = feet["RH"] + np.array([0.0, 0.0, 0.04])
+        q = robot.leg_ik(base, rpy, targets).q
+        legs = ["LF", "RF", "LH"] if lifted else ["LF", "RF", "LH", "RH"]
+        contacts = [c for c in flat_stance(robot, q0) if c.name in legs]
+        w = robot.mass * 9.81
+        forces = {c.name: np.array([0.02 * i, 0.0, w * (0.5 + s) / len(legs)]) for c in contacts}
+        swing = feet["RH"] + np.array([0.0, 0.0, 0.04]) if lifted else None
+        frames.append(
+            ReplayFrame(0.1 * i, q, contacts, robot.com(q), region=support_polygon(contacts),
+                        forces=forces, swing_foot=swing)
+        )  # fmt: skip
+    return frames

@@ -12,7 +12,13 @@ import pytest
 import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from replay_support import WavyTerrain, decode_commands, flat_stance, support_polygon
+from replay_support import (
+    WavyTerrain,
+    decode_commands,
+    flat_stance,
+    support_polygon,
+    walk_frames,
+)
 
 import robots
 from planner import viz_mesh
@@ -265,34 +271,10 @@ def test_bad_input_names_the_field(tmp_path):
 # ----------------------------------------------------------------------------- animation
 
 
-def _walk_frames(robot, n=12):
-    """Base slides forward 6 cm with all feet fixed, then RH lifts: two stances, changing
-    forces (made up, newtons), a swing marker in the three-leg half."""
-    q0 = np.array(robot.q_standing)
-    feet = robot.contact_points(q0)
-    frames = []
-    for i in range(n):
-        s = i / (n - 1)
-        base, rpy = robot.base_pose(q0)
-        base = base + np.array([0.06 * s, 0, 0])
-        ik = robot.leg_ik(base, rpy, feet)
-        q = ik.q
-        legs = ["LF", "RF", "LH", "RH"] if i < n // 2 else ["LF", "RF", "LH"]
-        contacts = [c for c in flat_stance(robot, q0) if c.name in legs]
-        w = robot.mass * 9.81
-        forces = {c.name: np.array([0.02 * i, 0.0, w * (0.5 + s) / len(legs)]) for c in contacts}
-        swing = None if i < n // 2 else feet["RH"] + [0, 0, 0.03]
-        frames.append(
-            ReplayFrame(0.1 * i, q, contacts, robot.com(q), region=support_polygon(contacts),
-                        forces=forces, swing_foot=swing)
-        )  # fmt: skip
-    return frames
-
-
 @pytest.fixture(scope="module")
 def solo_anim(tmp_path_factory):
     robot = robots.load("solo12")
-    frames = _walk_frames(robot)
+    frames = walk_frames(robot)
     path = write_html("solo12", WavyTerrain(), frames, tmp_path_factory.mktemp("a") / "a.html")
     return robot, frames, path
 
@@ -335,7 +317,7 @@ def test_animation_tracks_stances_forces_and_robot(solo_anim):
 
 def test_plan_replay_from_plan_json(tmp_path):
     robot = robots.load("solo12")
-    frames = _walk_frames(robot, n=6)
+    frames = walk_frames(robot, n=6)
     plan = {
         "robot": "solo12",
         "terrain": "flat",

@@ -1,0 +1,167 @@
+"""Replay pages in a real headless Chromium (Debian's package driven by Playwright).
+
+The pages open from file:// with no server; the tests wait until the page says every command
+is applied, then compare screenshots: not blank, the robot where the camera looks (against the
+same view with the robot hidden), different pictures at two animation times, no request
+leaving file:// and data:, and one broken mesh (ANYmal B's base .dae, which three.js's
+ColladaLoader throws on) not stopping the rest of the scene.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+
+import numpy as np
+import pytest
+from PIL import Image
+from replay_support import walk_frames
+
+import robots
+from planner.replay import ReplayFrame, write_html
+from planner.viz_screenshot import browser, find_chromium, open_replay, shoot
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM = find_chromium()
+if CHROMIUM is None:
+    pytest.skip(
+        "no chromium found: install Debian's chromium package (apt-get install chromium; "
+        "`make test` does it as root) to run the browser tests",
+        allow_module_level=True,
+    )
+
+ROBOT_PATH = "/meshcat/crawlstance/robot"
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    with browser(CHROMIUM) as context:
+        yield context
+
+
+@pytest.fixture(scope="module")
+def pages(tmp_path_factory):
+    from planner.replay_stance import stance_frame, standing_q
+    from planner.terrain import terrain_from_spec
+
+    out = tmp_path_factory.mktemp("pages")
+    robot = robots.load("solo12")
+    terrain = terrain_from_spec("rough:seed=3,amplitude=0.05")
+    frame = stance_frame(robot, terrain, standing_q(robot, terrain))
+    scene = write_html("solo12", terrain, [frame], out / "scene.html")
+    frames = walk_frames(robot)
+    anim = write_html("solo12", "flat", frames, out / "anim.html")
+    return {"scene": scene, "anim": anim, "frames": frames, "out": out}
+
+
+def _img(path) -> np.ndarray:
+    return np.asarray(Image.open(path).convert("RGB"), dtype=np.int16)
+
+
+def _changed(a: np.ndarray, b: np.ndarray, threshold: int = 24) -> np.ndarray:
+    return np.abs(a - b).max(axis=2) > threshold
+
+
+def test_scene_shows_the_robot_where_the_camera_looks(ctx, pages):
+    page = open_replay(ctx, pages["scene"])
+    try:
+        assert page.evaluate("window.crawlstanceErrors") == []
+        full = _img(shoot(page, pages["out"] / "full.png"))
+        hidden = _img(shoot(page, pages["out"] / "hidden.png", hide=[ROBOT_PATH]))
+    finally:
+        page.close()
+    # Not blank: many colours and real contrast.
+    assert len(np.unique(full.reshape(-1, 3), axis=0)) > 500
+    assert full.std() > 20
+    # The robot's pixels: what changes when only the robot is hidden.
+    mask = _changed(full, hidden)
+    h, w = mask.shape
+    assert mask.mean() > 0.02, f"robot covers only {mask.mean():.2%} of the picture"
+    ys, xs = np.nonzero(mask)
+    # The camera looks at the robot: its pixels are centred in the picture.
+    assert abs(xs.mean() - w / 2) < 0.15 * w and abs(ys.mean() - h / 2) < 0.2 * h
+    centre = mask[h // 3 : 2 * h // 3, w // 3 : 2 * w // 3]
+    assert centre.mean() > 0.1
+
+
+def test_animation_shows_different_pictures_at_two_times(ctx, pages):
+    frames = pages["frames"]
+    page = open_replay(ctx, pages["anim"])
+    try:
+        assert page.evaluate("window.crawlstanceErrors") == []
+        duration = page.evaluate("window.crawlstanceDuration")
+        assert duration == pytest.approx(frames[-1].t, abs=1e-6)
+        start = _img(shoot(page, pages["out"] / "t0.png", t=0.0))
+        end = _img(shoot(page, pages["out"] / "t1.png", t=frames[-1].t))
+        again = _img(shoot(page, pages["out"] / "t0b.png", t=0.0))
+        # The same time gives the same picture (seeking is deterministic) ...
+        assert _changed(start, again).mean() < 0.001
+        # ... and the robot moved, RH lifted, the stance changed: a different picture.
+        start_no_robot = _img(shoot(page, pages["out"] / "t0h.png", t=0.0, hide=[ROBOT_PATH]))
+    finally:
+        page.close()
+    moved = _changed(start, end)
+    assert moved.mean() > 0.005, f"only {moved.mean():.3%} of the pixels changed"
+    # Part of the change is the robot itself (its pixels at t = 0).
+    robot_px = _changed(start, start_no_robot)
+    assert (moved & robot_px).sum() > 0.05 * robot_px.sum()
+
+
+def test_pages_make_no_network_requests(ctx, pages):
+    seen: list[str] = []
+    page = ctx.new_page()
+    page.on("request", lambda r: seen.append(r.url))
+    try:
+        page.goto(pages["anim"].resolve().as_uri())
+        page.wait_for_function("window.crawlstanceReady === true", timeout=60_000)
+        page.wait_for_timeout(300)
+    finally:
+        page.close()
+    assert seen, "the page load itself should be seen"
+    assert all(u.startswith(("file:", "data:", "blob:")) for u in seen), seen
+
+
+def test_one_broken_mesh_does_not_stop_the_scene(ctx, tmp_path):
+    """ANYmal B's base .dae (as meshcat would embed it) throws in the viewer's JavaScript; the
+    scene drawn after it must still appear."""
+    import meshcat
+    import meshcat.geometry as mg
+
+    from planner.html_recorder import HtmlRecorder
+
+    robot = robots.load("anymal")
+    dae = glob.glob(os.path.join(robot.package_dirs[0], "**", "anymal_base.dae"), recursive=True)
+    if not dae:
+        pytest.skip("ANYmal B's anymal_base.dae not found in example-robot-data")
+    rec = HtmlRecorder()
+    vis = meshcat.Visualizer(window=rec)
+    vis["bad"].set_object(mg.DaeMeshGeometry.from_file(dae[0]), mg.MeshLambertMaterial())
+    vis["good"].set_object(mg.Box([0.6, 0.6, 0.6]), mg.MeshLambertMaterial(color=0xFF0000))
+    path = rec.write(tmp_path / "bad.html")
+    page = open_replay(ctx, path)
+    try:
+        errors = page.evaluate("window.crawlstanceErrors")
+        img = _img(shoot(page, tmp_path / "bad.png"))
+    finally:
+        page.close()
+    assert len(errors) == 1 and "/meshcat/bad" in errors[0]
+    red = (img[..., 0] > 150) & (img[..., 1] < 60) & (img[..., 2] < 60)
+    assert red.mean() > 0.01, "the box after the broken mesh was not drawn"
+
+
+def test_anymal_scene_renders_without_errors(ctx, tmp_path):
+    robot = robots.load("anymal")
+    q = np.array(robot.q_standing)
+    from replay_support import flat_stance
+
+    frame = ReplayFrame(0.0, q, flat_stance(robot, q), robot.com(q))
+    path = write_html("anymal", "flat", [frame], tmp_path / "anymal.html")
+    page = open_replay(ctx, path)
+    try:
+        assert page.evaluate("window.crawlstanceErrors") == []
+        full = _img(shoot(page, tmp_path / "a.png"))
+        hidden = _img(shoot(page, tmp_path / "b.png", hide=[ROBOT_PATH]))
+    finally:
+        page.close()
+    assert _changed(full, hidden).mean() > 0.02
