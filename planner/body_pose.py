@@ -223,9 +223,7 @@ def _solve_qp(
     l_soft = np.concatenate((np.full(len(uvec), -np.inf), -trust, np.zeros(n_groups)))
     u_soft = np.concatenate((uvec, trust, np.full(n_groups, np.inf)))
     solver = osqp.OSQP(algebra="builtin")
-    solver.setup(
-        sp.csc_matrix(np.triu(pmat)), g, sp.csc_matrix(a_soft), l_soft, u_soft, **settings
-    )
+    solver.setup(sp.csc_matrix(np.triu(pmat)), g, sp.csc_matrix(a_soft), l_soft, u_soft, **settings)
     res = solver.solve()
     if DEBUG:
         print("soft", res.info.status, res.info.iter, res.x[6:])

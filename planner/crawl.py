@@ -42,7 +42,11 @@ from .swing import swing_trajectory
 
 LEGS = ("LF", "RF", "LH", "RH")
 CRAWL_ORDER = ("LH", "LF", "RH", "RF")  #: classic forward crawl: the tie-break preference
-REGION_METHODS = ("exact", "polyhedral", "triangle")
+REGION_METHODS = ("auto", "exact", "polyhedral", "support-triangle")
+
+
+class _Settled(Exception):
+    """The best foothold for this leg is where the foot already stands."""
 
 
 class PlanningFailure(Exception):
@@ -64,14 +68,20 @@ class CrawlOptions:
         clearance: swing-foot clearance over the terrain (m); default 0.15 L.
         body_height: base height over the feet plane (m); default the standing height.
         dt: frame time step (s); shift_time, swing_time, stand_time: phase durations (s).
-        region_method: "exact" (true Coulomb cones; the guarantee), "polyhedral" (inscribed
-            pyramids, conservative) or "triangle" (the support triangle: NOT safe on slopes or
-            low friction; only for comparisons).
-        polyhedral_edges: pyramid sides for "polyhedral".
+        region_method: the region the CoM is kept in. "auto" (default): when every stance
+            contact's friction cone holds the vertical force, the support triangle, which then
+            lies inside the exact region (vertical forces f_i = b_i e with the barycentric
+            weights b_i hold every CoM above the triangle); otherwise the inscribed-pyramid
+            region. "exact": the stability module's exact region (true Coulomb cones, slower).
+            "polyhedral": inscribed pyramids (conservative). All three keep the guarantee.
+            "support-triangle": the support triangle regardless of the cones: NOT safe on
+            steep or slippery ground; only for comparisons.
+        polyhedral_edges: pyramid sides for "polyhedral" and "auto".
         region_tolerance: certified tolerance (m) of the exact region.
         swing_samples: CoM checks per swing (every frame sample is checked too).
         max_steps: give up after that many steps.
-        goal_tolerance: the walk has reached the goal when the base is this close (m).
+        goal_tolerance: the walk has reached the goal when the feet's centre is this close (m)
+            to where it is when the robot stands at the goal (default: half a stride).
         crawl_order: the default lift-off order used to break ties.
     """
 
@@ -83,8 +93,8 @@ class CrawlOptions:
     shift_time: float = 0.4
     swing_time: float = 0.4
     stand_time: float = 0.2
-    region_method: str = "exact"
-    polyhedral_edges: int = 8
+    region_method: str = "auto"
+    polyhedral_edges: int = 16
     region_tolerance: float = 1e-4
     swing_samples: int = 21
     max_steps: int = 200
@@ -138,7 +148,8 @@ class CrawlState:
     start: np.ndarray
     goal: np.ndarray
     heading: np.ndarray
-    done_legs: set[str] = field(default_factory=set)
+    settled: dict[str, tuple[float, float]] = field(default_factory=dict)
+    #: leg -> the nominal target at which no better foothold than the current one was found
 
 
 @dataclass
@@ -206,7 +217,7 @@ class CrawlPlanner:
         self.stride = float(o.stride) if o.stride is not None else 0.4 * L
         self.clearance = float(o.clearance) if o.clearance is not None else 0.15 * L
         self.goal_tolerance = (
-            float(o.goal_tolerance) if o.goal_tolerance is not None else 0.25 * self.stride
+            float(o.goal_tolerance) if o.goal_tolerance is not None else 0.5 * self.stride
         )
         q0 = self.kin.q_standing
         feet0 = self.robot.contact_points(q0)
@@ -231,10 +242,13 @@ class CrawlPlanner:
             return hit
         t0 = time.perf_counter()
         method = self.options.region_method
-        if method == "triangle":
+        if method == "auto" and all(c.holds_vertical for c in contacts):
             v = convex_hull(np.array([c.position[:2] for c in contacts]))
-            reg = FeasibleRegion(v, "triangle")
-        elif method == "polyhedral":
+            reg = FeasibleRegion(v, "support-triangle (inside the exact region)")
+        elif method == "support-triangle":
+            v = convex_hull(np.array([c.position[:2] for c in contacts]))
+            reg = FeasibleRegion(v, "support-triangle (unsafe comparison)")
+        elif method in ("polyhedral", "auto"):
             reg = feasible_region(contacts, "polyhedral", edges=self.options.polyhedral_edges)
         else:
             reg = feasible_region(contacts, "exact", tolerance=self.options.region_tolerance)
@@ -343,9 +357,13 @@ class CrawlPlanner:
         t = self._targets(state)
         out = {}
         for leg in LEGS:
-            lag = float((t[leg] - state.contacts[leg].position[:2]) @ state.heading)
-            side = float(np.linalg.norm(t[leg] - state.contacts[leg].position[:2]))
-            if lag > 0.01 or side > 0.02:
+            delta = t[leg] - state.contacts[leg].position[:2]
+            lag = float(delta @ state.heading)
+            side = abs(float(delta @ np.array([-state.heading[1], state.heading[0]])))
+            settled = state.settled.get(leg)
+            if settled is not None and np.allclose(settled, t[leg], atol=1e-9):
+                continue  # no foothold nearer this target than where the foot already is
+            if lag > 0.01 or side > 0.03:
                 out[leg] = lag
         return out
 
@@ -369,7 +387,8 @@ class CrawlPlanner:
                     + (
                         "is empty"
                         if not math.isfinite(reg.radius)
-                        else f"has inscribed radius {reg.radius:.3f} m <= margin {self.margin:.3f} m"
+                        else f"has no point deeper than {reg.radius:.3f} m "
+                        f"<= margin {self.margin:.3f} m"
                     )
                 )
                 continue
@@ -383,14 +402,25 @@ class CrawlPlanner:
             )
         )
         targets = self._targets(state)
+        settled_now: list[str] = []
         for leg, reg in candidates:
             try:
                 step = self._plan_leg(state, leg, reg, targets[leg])
+            except _Settled:
+                state.settled[leg] = (float(targets[leg][0]), float(targets[leg][1]))
+                settled_now.append(leg)
+                continue
             except PlanningFailure as exc:
                 reasons.append(f"{leg}: {exc.reason}")
                 continue
             step.seconds = time.perf_counter() - t0
             return step
+        if len(settled_now) == len(candidates) and not reasons:
+            raise StopIteration
+        if settled_now and not self.remaining_legs(state):
+            raise StopIteration
+        if settled_now:
+            return self.next_step(state)
         where = state.contacts
         raise PlanningFailure(
             f"step {state.step_index + 1} (feet at "
@@ -427,6 +457,9 @@ class CrawlPlanner:
                 f"{search.considered} spots, {search.describe_rejections()}"
             )
         ranked = self._rerank(state, leg, search.candidates)
+        here = state.contacts[leg].position
+        if np.linalg.norm(ranked[0].position[:2] - here[:2]) < 0.015:
+            raise _Settled(leg)
         safe_now = state.safe_set
         shrunk_planes = halfplanes(reg.region.vertices, self.margin)
         region_hull_pts = None
@@ -636,6 +669,16 @@ class CrawlPlanner:
             )
         return qs, coms_arr, margins
 
+    def distance_to_goal(self, state: CrawlState) -> float:
+        """Horizontal distance (m) from the centre of the feet to where it is when the robot
+        stands at the goal facing along the heading."""
+        h = state.heading
+        yaw = math.atan2(h[1], h[0])
+        r2 = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+        mean_offset = np.mean([self.nominal_offsets[leg] for leg in LEGS], axis=0)
+        centre = np.mean([state.contacts[leg].position[:2] for leg in LEGS], axis=0)
+        return float(np.linalg.norm(centre - (state.goal + r2 @ mean_offset)))
+
     def region_of(self, step: Step) -> _Region:
         """The cached planning region a step relied on."""
         for r in self._regions.values():
@@ -651,7 +694,14 @@ class CrawlPlanner:
         q = step.swing_q[-1] if step.swing_q else state.q
         safe = self.region_of(step).shrunk(self.margin)
         return CrawlState(
-            q, contacts, safe, state.step_index + 1, state.start, state.goal, state.heading
+            q,
+            contacts,
+            safe,
+            state.step_index + 1,
+            state.start,
+            state.goal,
+            state.heading,
+            dict(state.settled),
         )
 
     # --- whole walk ----------------------------------------------------------------------------
@@ -698,12 +748,15 @@ class CrawlPlanner:
                 state = self._final_stand(plan, state)
             except PlanningFailure as exc:
                 plan.reason = f"final stand: {exc.reason}"
-        base_err = float(np.linalg.norm(state.q[:2] - g))
+        base_err = self.distance_to_goal(state)
         if plan.reason is None:
             if base_err <= self.goal_tolerance:
                 plan.status = "reached"
             else:
-                plan.reason = f"stopped {base_err:.3f} m from the goal (tolerance {self.goal_tolerance:.3f} m)"
+                plan.reason = (
+                    f"stopped with the feet centred {base_err:.3f} m from their place at the "
+                    f"goal (tolerance {self.goal_tolerance:.3f} m)"
+                )
         plan.extra["stats"] = {
             "seconds": time.perf_counter() - t_start,
             "step_seconds_median": float(np.median(step_times)) if step_times else None,

@@ -215,7 +215,9 @@ class CrawlKinematics:
             jp = j6[:3] - _skew(o_w) @ j6[3:]  # velocity of the sphere centre (world)
             vi = self.v_index[leg]
             # Foot fixed in the world: J_base dv + J_leg dq = 0.
-            m = -np.linalg.solve(jp[:, vi], jp[:, :6])
+            jl = jp[:, vi]
+            # Damped least squares: well defined at a straight (singular) knee too.
+            m = -np.linalg.solve(jl.T @ jl + 1e-8 * np.eye(len(vi)), jl.T @ jp[:, :6])
             maps[leg] = m
             a += jc[:, vi] @ m
         return com, a, maps

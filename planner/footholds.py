@@ -27,11 +27,11 @@ class FootholdOptions:
     search_radius: float | None = None  #: default: 0.2 * leg length
     grid_step: float | None = None  #: default: search_radius / 4
     max_tilt: float = 35.0  #: degrees
-    min_friction: float = 0.25
+    min_friction: float = 0.15
     edge_height: float = 0.006  #: m, departure from the tangent plane that makes an edge
     edge_radius: float | None = None  #: default: foot radius + 0.012 m
     w_distance: float = 1.0
-    w_progress: float = 0.5
+    w_progress: float = 0.5  #: weight of the progress lost by stepping short of the nominal
     w_roughness: float = 0.5
     w_margin: float = 2.0  #: weight of the future-region margin (re-ranking stage)
     rerank: int = 4  #: how many of the best cheap candidates get the region-based score
@@ -117,14 +117,22 @@ def search_footholds(
         )
         rings.append(np.abs(hr - plane).max(axis=1))
     rough = np.max(np.column_stack(rings), axis=1)
-    edge = (~steep) & (~slippery) & (rough > opt.edge_height)
+    near_edge = np.zeros(len(xy), dtype=bool)
+    edge_fn = getattr(terrain, "edge_distance", None)
+    if edge_fn is not None:  # the terrain knows its height jumps: keep the foot off them
+        near_edge = np.asarray(edge_fn(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1) < edge_r
+    edge = (~steep) & (~slippery) & ((rough > opt.edge_height) | near_edge)
     rejected["steep"] = int(steep.sum())
     rejected["slippery"] = int(slippery.sum())
     rejected["edge"] = int(edge.sum())
     ok = ~(steep | slippery | edge)
     d = np.linalg.norm(off, axis=1) / max(radius, 1e-9)
     prog = (off @ heading) / max(radius, 1e-9)
-    cost = opt.w_distance * d**2 - opt.w_progress * prog + opt.w_roughness * rough / opt.edge_height
+    cost = (
+        opt.w_distance * d**2
+        + opt.w_progress * np.maximum(-prog, 0.0)
+        + opt.w_roughness * rough / opt.edge_height
+    )
     order = np.argsort(np.where(ok, cost, np.inf), kind="stable")
     out: list[Foothold] = []
     for i in order:

@@ -1,0 +1,154 @@
+"""Independent per-frame checks of a crawl plan (no planner code is used here).
+
+For every frame of a plan, from the frame's ``q`` alone (Pinocchio forward kinematics on the
+robot model), the terrain and the stability module:
+    * the stance contacts lie on the terrain, with the terrain's normal and friction, and the
+      robot's stance feet (sphere centre minus radius times the normal) are on them;
+    * stance feet do not move between consecutive frames in which they are down;
+    * the whole-body CoM recomputed with Pinocchio from ``q`` equals the frame's ``com``, and
+      lies inside the exact feasible region of the stance contacts, computed afresh from the
+      terrain, with at least the plan's margin; a force witness (an SOCP of its own) exists;
+    * the joints are within the robot's limits;
+    * the swing foot's sphere does not dip into the terrain.
+The regions are computed with the exact method; the polygon it returns lies inside the true
+region, so a margin measured on it is a lower bound of the true margin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from stability import Contact, feasible_region
+from stability.feasibility import force_witness
+
+FOOT_TOL = 5e-5  #: m, foot on its contact (the planner's IK is exact to ~1e-5)
+STILL_TOL = 5e-5  #: m, stance foot motion between frames
+COM_TOL = 1e-6  #: m, recomputed CoM vs the frame's
+TERRAIN_TOL = 1e-7  #: m, contact height on the terrain
+JOINT_TOL = 1e-6  #: rad
+PENETRATION_TOL = 2e-4  #: m, swing sphere below the terrain surface
+
+
+@dataclass
+class FrameReport:
+    """What the checks found over a plan: violations (text) and the smallest margins (m)."""
+
+    violations: list[str] = field(default_factory=list)
+    min_margin: float = np.inf
+    min_margin_frame: int = -1
+    frames: int = 0
+    margins: list[float] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.violations
+
+
+def _foot_centres(robot, q: np.ndarray, data) -> dict[str, np.ndarray]:
+    model = robot.model
+    pin.framesForwardKinematics(model, data, q)
+    out = {}
+    for leg, fid in robot.foot_frame_ids.items():
+        oMf = data.oMf[fid]
+        out[leg] = oMf.rotation @ np.asarray(robot.foot_offset[leg]) + oMf.translation
+    return out
+
+
+def _sphere_gap(terrain, centre: np.ndarray, radius: float) -> float:
+    rings = [np.zeros((1, 2))]
+    for k in range(1, 5):
+        a = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+        rings.append(radius * k / 4 * np.column_stack((np.cos(a), np.sin(a))))
+    off = np.vstack(rings)
+    depth = np.sqrt(np.maximum(radius**2 - np.sum(off**2, axis=1), 0.0))
+    pts = centre[:2] + off
+    h = np.asarray(terrain.height(pts[:, 0], pts[:, 1]), dtype=float)
+    return float(np.min(centre[2] - depth - h))
+
+
+def check_frames(
+    plan, robot, terrain, margin: float | None = None, every: int = 1, region_tol: float = 2e-5
+) -> FrameReport:
+    """Check the frames of ``plan`` (a ``planner.plan.Plan``) for ``robot`` on ``terrain``.
+
+    ``margin`` defaults to the plan's promised margin; ``every`` checks every n-th frame's CoM
+    region (all frames get the kinematic checks). Returns a ``FrameReport``.
+    """
+    m_req = plan.margin if margin is None else margin
+    data = robot.model.createData()
+    lower, upper = robot.joint_limits
+    report = FrameReport()
+    regions: dict[tuple, object] = {}
+    prev_feet: dict[str, np.ndarray] | None = None
+    prev_stance: set[str] = set()
+    for i, fr in enumerate(plan.frames):
+        report.frames += 1
+        q = np.asarray(fr.q, dtype=float)
+        where = f"frame {i} (t={fr.t:.2f}, {fr.phase})"
+        if q.shape != (robot.nq,):
+            report.violations.append(f"{where}: q has {q.size} entries, robot has {robot.nq}")
+            continue
+        qj = q[7:]
+        if np.any(qj < lower - JOINT_TOL) or np.any(qj > upper + JOINT_TOL):
+            worst = float(max(np.max(lower - qj), np.max(qj - upper)))
+            report.violations.append(f"{where}: joint limits exceeded by {worst:.2e} rad")
+        centres = _foot_centres(robot, q, data)
+        contacts = []
+        feet_now = {}
+        for c in fr.contacts:
+            x, y, z = c.position
+            h = float(terrain.height(x, y))
+            n_t = np.asarray(terrain.normal(x, y), dtype=float).reshape(3)
+            mu_t = float(terrain.friction(x, y))
+            if abs(z - h) > TERRAIN_TOL:
+                report.violations.append(f"{where}: {c.leg} contact {z - h:+.2e} m off the terrain")
+            if np.linalg.norm(n_t - c.normal) > 1e-6 or abs(mu_t - c.mu) > 1e-9:
+                report.violations.append(f"{where}: {c.leg} normal/mu differ from the terrain's")
+            foot = centres[c.leg] - robot.foot_radius[c.leg] * n_t
+            err = float(np.linalg.norm(foot - np.asarray(c.position)))
+            if err > FOOT_TOL:
+                report.violations.append(f"{where}: {c.leg} foot {err * 1000:.3f} mm from contact")
+            feet_now[c.leg] = foot
+            contacts.append(Contact((x, y, h), n_t, mu_t, name=c.leg))
+        if prev_feet is not None:
+            for leg in prev_stance & set(feet_now):
+                d = float(np.linalg.norm(feet_now[leg] - prev_feet[leg]))
+                if d > STILL_TOL:
+                    report.violations.append(f"{where}: stance foot {leg} moved {d * 1000:.3f} mm")
+        prev_feet, prev_stance = feet_now, set(feet_now)
+        for leg in set(centres) - set(feet_now):
+            gap = _sphere_gap(terrain, centres[leg], robot.foot_radius[leg])
+            if gap < -PENETRATION_TOL:
+                report.violations.append(
+                    f"{where}: swing foot {leg} {-gap * 1000:.2f} mm into terrain"
+                )
+        com = np.array(pin.centerOfMass(robot.model, data, q, False))
+        if np.linalg.norm(com - np.asarray(fr.com)) > COM_TOL:
+            report.violations.append(
+                f"{where}: frame com differs from Pinocchio's by "
+                f"{np.linalg.norm(com - fr.com):.2e} m"
+            )
+        if i % every and i != len(plan.frames) - 1:
+            continue
+        key = tuple(
+            (tuple(np.round(c.position, 9)), tuple(np.round(c.normal, 9)), c.mu) for c in contacts
+        )
+        reg = regions.get(key)
+        if reg is None:
+            tol = region_tol if len(contacts) == 3 else 1e-3
+            reg = feasible_region(contacts, "exact", tolerance=tol)
+            regions[key] = reg
+        m = float(reg.margin(com[:2]))  # type: ignore[attr-defined]
+        report.margins.append(m)
+        if m < report.min_margin:
+            report.min_margin, report.min_margin_frame = m, i
+        if m < m_req - 1e-9:
+            report.violations.append(
+                f"{where}: CoM margin {m:.5f} m in the exact region < promised {m_req:.5f} m"
+            )
+        if len(contacts) == 3 and force_witness(contacts, com[:2]) is None:
+            report.violations.append(f"{where}: no force witness holds the CoM")
+    return report
