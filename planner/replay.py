@@ -17,7 +17,7 @@ with keys only where they change.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -110,23 +110,36 @@ def show_live(
     color_by: str = "height",
     seconds: float | None = None,
     open_browser: bool = False,
-    announce=print,
+    announce: Callable[[str], Any] = print,
 ) -> None:
     """Draw the frames into a meshcat server bound to 127.0.0.1, print its URL and block for
-    ``seconds`` (None: until Ctrl-C); the server process is stopped on the way out."""
+    ``seconds`` (None: until Ctrl-C); the server process is stopped on the way out (normal
+    end, Ctrl-C, SIGTERM or an error)."""
+    import contextlib
+    import io
+    import signal
+
     import meshcat
 
     from .viz_server import local_server, wait
 
-    with local_server() as server:
-        vis = meshcat.Visualizer(zmq_url=server.zmq_url)
-        draw_replay(vis, robot_name, terrain, frames, polyhedral_edges, color_by)
-        announce(f"meshcat: {server.web_url}  (Ctrl-C to stop)")
-        if open_browser:
-            import webbrowser
+    def _terminate(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
 
-            webbrowser.open(server.web_url, new=2)
-        wait(seconds)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        with local_server() as server:
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL too
+                vis = meshcat.Visualizer(zmq_url=server.zmq_url)
+            draw_replay(vis, robot_name, terrain, frames, polyhedral_edges, color_by)
+            announce(f"meshcat: {server.web_url}  (zmq {server.zmq_url}; Ctrl-C to stop)")
+            if open_browser:
+                import webbrowser
+
+                webbrowser.open(server.web_url, new=2)
+            wait(seconds)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def draw_replay(
