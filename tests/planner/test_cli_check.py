@@ -1,0 +1,95 @@
+"""`crawlstance check`: wiring, exit codes, file formats and one-line errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import robots
+from planner.cli import main
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    rc = main(["check", *argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_standing_on_flat_is_feasible(capsys) -> None:
+    rc, out, _ = run(capsys, "--robot", "solo12", "--terrain", "flat", "--standing")
+    assert rc == 0
+    assert out.startswith("solo12 on flat: FEASIBLE")
+    assert "stance LF RF LH RH (4 contacts)" in out
+
+
+def test_json_and_stance(capsys) -> None:
+    rc, out, _ = run(
+        capsys, "--robot", "anymal", "--terrain", "slope:angle=10", "--standing",
+        "--base", "0.1,0.0", "--stance", "LF,RF,RH", "--json",
+    )  # fmt: skip
+    d = json.loads(out)
+    assert d["stance"] == ["LF", "RF", "RH"] and d["terrain"] == "slope:angle=10"
+    assert rc == (0 if d["feasible"] else 1)
+    # The JSON's forces hold the weight (newtons).
+    total = np.sum([d["forces"][leg] for leg in d["stance"]], axis=0) if d["forces"] else None
+    if d["feasible"]:
+        assert total[2] == pytest.approx(robots.load("anymal").mass * 9.81, rel=1e-6)
+
+
+def test_q_files(tmp_path, capsys) -> None:
+    robot = robots.load("go1")
+    q = robot.q_standing.copy()
+    q[0] += 0.3
+    (tmp_path / "q.json").write_text(json.dumps({"q": q.tolist()}))
+    (tmp_path / "list.json").write_text(json.dumps(q.tolist()))
+    np.save(tmp_path / "q.npy", q)
+    outs = []
+    for name in ("q.json", "list.json", "q.npy"):
+        rc, out, _ = run(capsys, "--robot", "go1", "--q", str(tmp_path / name), "--json")
+        assert rc == 0
+        outs.append(json.loads(out))
+    assert outs[0]["q"] == outs[1]["q"] == outs[2]["q"]
+    assert outs[0]["com"][0] == pytest.approx(robot.com(q)[0])
+
+
+def test_infeasible_exit_status(tmp_path, capsys) -> None:
+    robot = robots.load("a1")
+    q = robot.q_standing.copy()
+    q[2] += 0.05  # flying
+    (tmp_path / "q.json").write_text(json.dumps(q.tolist()))
+    rc, out, _ = run(capsys, "--robot", "a1", "--q", str(tmp_path / "q.json"))
+    assert rc == 1
+    assert "INFEASIBLE" in out and "no foot is on the ground" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--robot", "robodog", "--standing"], "unknown robot 'robodog'"),
+        (["--robot", "solo12", "--terrain", "hill", "--standing"], "unknown kind 'hill'"),
+        (["--robot", "solo12", "--standing", "--base", "1,2,3,4"], "--base: expected 2, 3 or 6"),
+        (["--robot", "solo12", "--standing", "--base", "a,b"], "--base: expected comma"),
+        (["--robot", "solo12", "--standing", "--stance", "LF,XX"], "unknown legs"),
+        (["--robot", "solo12", "--q", "/nonexistent.json"], "no such file"),
+        (["--robot", "solo12", "--standing", "--base", "0,0,3"], "cannot stand"),
+    ],
+)
+def test_user_errors_exit_2(capsys, argv, needle) -> None:
+    rc, _, err = run(capsys, *argv)
+    assert rc == 2
+    assert needle in err and err.count("\n") == 1
+
+
+def test_bad_q_file(tmp_path, capsys) -> None:
+    (tmp_path / "short.json").write_text("[1, 2, 3]")
+    (tmp_path / "bad.json").write_text("{nope")
+    (tmp_path / "obj.json").write_text('{"x": 1}')
+    for name, needle in (
+        ("short.json", "expected 19 numbers"),
+        ("bad.json", "not valid JSON"),
+        ("obj.json", "no field 'q'"),
+    ):
+        rc, _, err = run(capsys, "--robot", "solo12", "--q", str(tmp_path / name))
+        assert rc == 2 and needle in err
