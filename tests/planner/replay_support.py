@@ -98,3 +98,35 @@ def walk_frames(robot, n=12):
                         forces=forces, swing_foot=swing)
         )  # fmt: skip
     return frames
+
+
+def plan_dict(frames, robot="solo12", terrain="flat", status="reached", reason=None) -> dict:
+    """A plan JSON object (docs/CONTRACTS.md) made of replay frames."""
+
+    def contact(c):
+        return {"leg": c.name, "position": c.position.tolist(), "normal": c.normal.tolist(),
+                "mu": c.mu}  # fmt: skip
+
+    return {
+        "robot": robot,
+        "terrain": terrain,
+        "margin": 0.02,
+        "dt": 0.1,
+        "start": [0.0, 0.0],
+        "goal": [0.06, 0.0],
+        "status": status,
+        "reason": reason,
+        "frames": [
+            {
+                "t": fr.t,
+                "q": np.asarray(fr.q).tolist(),
+                "phase": "shift" if len(fr.contacts) == 4 else "swing",
+                "stance": [c.name for c in fr.contacts],
+                "contacts": [contact(c) for c in fr.contacts],
+                "com": np.asarray(fr.com).tolist(),
+                "margin": 0.03,
+            }
+            for fr in frames
+        ],
+        "steps": [],
+    }

@@ -16,6 +16,7 @@ from replay_support import (
     WavyTerrain,
     decode_commands,
     flat_stance,
+    plan_dict,
     support_polygon,
     walk_frames,
 )
@@ -318,43 +319,9 @@ def test_animation_tracks_stances_forces_and_robot(solo_anim):
 def test_plan_replay_from_plan_json(tmp_path):
     robot = robots.load("solo12")
     frames = walk_frames(robot, n=6)
-    plan = {
-        "robot": "solo12",
-        "terrain": "flat",
-        "margin": 0.02,
-        "dt": 0.1,
-        "start": [0.0, 0.0],
-        "goal": [0.06, 0.0],
-        "status": "reached",
-        "reason": None,
-        "frames": [
-            {
-                "t": fr.t,
-                "q": np.asarray(fr.q).tolist(),
-                "phase": "shift" if len(fr.contacts) == 4 else "swing",
-                "stance": [c.name for c in fr.contacts],
-                "contacts": [
-                    {
-                        "leg": c.name,
-                        "position": c.position.tolist(),
-                        "normal": c.normal.tolist(),
-                        "mu": c.mu,
-                    }
-                    for c in fr.contacts
-                ],
-                "com": np.asarray(fr.com).tolist(),
-                "margin": 0.03,
-            }
-            for fr in frames
-        ],
-        "steps": [{"leg": "RH", "foothold": [-0.19, -0.17, 0.0]}],
-    }
+    plan = plan_dict(frames)
     src = tmp_path / "plan.json"
     src.write_text(json.dumps(plan))
-    try:
-        import planner.terrain  # noqa: F401
-    except ImportError:
-        pytest.skip("planner.terrain has not landed yet: the plan names its terrain by spec")
     out = replay_plan_html(src, tmp_path / "plan.html")
     cmds = decode_commands(out)
     anim = next(c for c in cmds if c["type"] == "set_animation")
