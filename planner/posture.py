@@ -323,13 +323,14 @@ def standing_on(
     base: ArrayLike | None = None,
     height: float | None = None,
 ) -> FloatArray:
-    """A standing configuration on the terrain: the standing feet's horizontal layout moved
-    with the base, each foot on the surface (touching along its normal), found by leg IK.
+    """A standing configuration on the terrain: the standing pose's horizontal layout of foot
+    sphere centres moved with the base (x, y, yaw), each sphere lowered onto the surface
+    (tangent to it), the joints found by leg IK.
 
     Args:
-        base: (x, y), (x, y, z) or (x, y, z, roll, pitch, yaw); z defaults to the mean surface
-            height under the feet plus the robot's standing height, angles to 0.
-        height: base height above the mean foot height (default: the standing one).
+        base: (x, y), (x, y, z) or (x, y, z, roll, pitch, yaw); z defaults to the mean
+            contact height plus ``height``, angles to 0.
+        height: base height above the mean contact height (default: the standing one).
 
     Raises ``ValueError`` with the IK's report when a foot cannot reach.
     """
@@ -344,15 +345,26 @@ def standing_on(
                 f"base must be x,y or x,y,z or x,y,z,roll,pitch,yaw (finite), got {base!r}"
             )
         b[: vals.size] = vals
-    stand = rob.contact_points(rob.q_standing)
+    centres = rob.sphere_centres(rob.q_standing)
     yaw = b[5]
     rz = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
-    xy = {leg: b[:2] + rz @ (p[:2] - rob.q_standing[:2]) for leg, p in stand.items()}
     targets: dict[str, FloatArray] = {}
     normals: dict[str, FloatArray] = {}
-    for leg, (x, y) in xy.items():
-        c = terr.contact(float(x), float(y), name=leg)
-        targets[leg], normals[leg] = np.array(c.position), np.array(c.normal)
+    for leg, c in centres.items():
+        cxy = b[:2] + rz @ (c[:2] - rob.q_standing[:2])
+        # The surface point whose normal passes through the centre's vertical line at the
+        # sphere's radius: p_xy = c_xy - r n_xy(p_xy) (fixed point).
+        r = rob.foot_radius[leg]
+        pxy = cxy.copy()
+        for _ in range(PROJECTION_ITERATIONS):
+            n = terr.normal(pxy[0], pxy[1]).reshape(3)
+            new = cxy - r * n[:2]
+            if float(np.max(np.abs(new - pxy))) < 1e-13:
+                pxy = new
+                break
+            pxy = new
+        contact = terr.contact(float(pxy[0]), float(pxy[1]), name=leg)
+        targets[leg], normals[leg] = np.array(contact.position), np.array(contact.normal)
     if math.isnan(b[2]):
         h = rob.q_standing[2] if height is None else float(height)
         b[2] = float(np.mean([t[2] for t in targets.values()])) + h
