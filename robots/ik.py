@@ -54,6 +54,9 @@ class LegChain:
     _cf: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
+        self._origins_t = [tuple(float(v) for v in o) for o in self.origins]
+        self._axes_t = [tuple(float(v) for v in a) for a in self.axes]
+        self._tip_t = tuple(float(v) for v in self.tip)
         self._lo_list = [float(v) for v in self.lower]
         self._hi_list = [float(v) for v in self.upper]
         self.closed_form = self._prepare_closed_form()
@@ -76,25 +79,56 @@ class LegChain:
         return p, jac
 
     def _fk_jac(self, q: FloatArray, jacobian: bool) -> tuple[FloatArray, FloatArray | None]:
-        # Accumulate the rigid motions from the base: T = exp(xi_1 q_1) ... exp(xi_k q_k).
-        rot = np.eye(3)
-        trans = np.zeros(3)
-        axes_w = np.empty((self.n, 3))
-        origins_w = np.empty((self.n, 3))
+        # Accumulate the rigid motions from the base: T = exp(xi_1 q_1) ... exp(xi_k q_k),
+        # in plain floats (these chains have 2 or 3 joints: numpy's per-call cost dominates).
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+        t0 = t1 = t2 = 0.0
+        lines = []
         for i in range(self.n):
-            o = rot @ self.origins[i] + trans
-            a = rot @ self.axes[i]
-            axes_w[i] = a
-            origins_w[i] = o
-            r_i = _rodrigues(a, float(q[i]))
-            # Rotation about the line through o: x -> r_i (x - o) + o, composed after T.
-            trans = r_i @ (trans - o) + o
-            rot = r_i @ rot
-        p = rot @ self.tip + trans
+            ox, oy, oz = self._origins_t[i]
+            ax, ay, az = self._axes_t[i]
+            # Current joint axis line: o = R o_i + t, a = R a_i.
+            o0 = r00 * ox + r01 * oy + r02 * oz + t0
+            o1 = r10 * ox + r11 * oy + r12 * oz + t1
+            o2 = r20 * ox + r21 * oy + r22 * oz + t2
+            a0 = r00 * ax + r01 * ay + r02 * az
+            a1 = r10 * ax + r11 * ay + r12 * az
+            a2 = r20 * ax + r21 * ay + r22 * az
+            lines.append((o0, o1, o2, a0, a1, a2))
+            c = math.cos(float(q[i]))
+            s = math.sin(float(q[i]))
+            v = 1.0 - c
+            m00, m01, m02 = c + a0 * a0 * v, a0 * a1 * v - a2 * s, a0 * a2 * v + a1 * s
+            m10, m11, m12 = a1 * a0 * v + a2 * s, c + a1 * a1 * v, a1 * a2 * v - a0 * s
+            m20, m21, m22 = a2 * a0 * v - a1 * s, a2 * a1 * v + a0 * s, c + a2 * a2 * v
+            # Rotation about the line through o: x -> M (x - o) + o, composed after T.
+            d0, d1, d2 = t0 - o0, t1 - o1, t2 - o2
+            t0 = m00 * d0 + m01 * d1 + m02 * d2 + o0
+            t1 = m10 * d0 + m11 * d1 + m12 * d2 + o1
+            t2 = m20 * d0 + m21 * d1 + m22 * d2 + o2
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
+                m00 * r00 + m01 * r10 + m02 * r20,
+                m00 * r01 + m01 * r11 + m02 * r21,
+                m00 * r02 + m01 * r12 + m02 * r22,
+                m10 * r00 + m11 * r10 + m12 * r20,
+                m10 * r01 + m11 * r11 + m12 * r21,
+                m10 * r02 + m11 * r12 + m12 * r22,
+                m20 * r00 + m21 * r10 + m22 * r20,
+                m20 * r01 + m21 * r11 + m22 * r21,
+                m20 * r02 + m21 * r12 + m22 * r22,
+            )
+        px, py, pz = self._tip_t
+        p0 = r00 * px + r01 * py + r02 * pz + t0
+        p1 = r10 * px + r11 * py + r12 * pz + t1
+        p2 = r20 * px + r21 * py + r22 * pz + t2
+        p = np.array((p0, p1, p2))
         if not jacobian:
             return p, None
-        jac = np.cross(axes_w, p - origins_w).T
-        return p, jac
+        cols = []
+        for o0, o1, o2, a0, a1, a2 in lines:
+            e0, e1, e2 = p0 - o0, p1 - o1, p2 - o2
+            cols.append((a1 * e2 - a2 * e1, a2 * e0 - a0 * e2, a0 * e1 - a1 * e0))
+        return p, np.array(cols).T
 
     # ----------------------------------------------------------------------------------------
     # Closed form
