@@ -24,7 +24,7 @@ from typing import Any
 
 import meshcat
 import umsgpack
-from meshcat.servers.tree import SceneTree, find_node, walk
+from meshcat.servers.tree import SceneTree, find_node
 
 VIEWER_JS = Path(str(meshcat.__file__)).parent / "viewer" / "dist" / "main.min.js"
 
@@ -39,11 +39,21 @@ body {{ margin: 0; overflow: hidden; font-family: sans-serif; }}
 #crawlstance-caption {{ position: absolute; left: 8px; bottom: 8px; color: #fff;
   background: rgba(0, 0, 0, 0.45); padding: 4px 8px; border-radius: 4px; font-size: 13px;
   pointer-events: none; white-space: pre; }}
+#crawlstance-player {{ position: absolute; right: 8px; bottom: 8px; display: none;
+  align-items: center; gap: 8px; color: #fff; background: rgba(0, 0, 0, 0.45);
+  padding: 4px 8px; border-radius: 4px; font-size: 13px; }}
+#crawlstance-player button {{ width: 56px; }}
+#crawlstance-time {{ width: 260px; }}
 </style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
 <div id="crawlstance-caption">{caption}</div>
+<div id="crawlstance-player">
+<button id="crawlstance-play" type="button" title="play / pause">pause</button>
+<input id="crawlstance-time" type="range" min="0" max="1" step="0.001" value="0">
+<span id="crawlstance-clock">0.00 s</span>
+</div>
 <script>
 {viewer_js}
 </script>
@@ -73,6 +83,29 @@ body {{ margin: 0; overflow: hidden; font-family: sans-serif; }}
     viewer.animator.display_progress(t);
     viewer.render();
   }};
+  var duration = viewer.animator.duration;
+  if (duration > 0) {{
+    // A play control in plain sight (meshcat's own is under Open Controls > Animations).
+    var bar = document.getElementById("crawlstance-player");
+    var button = document.getElementById("crawlstance-play");
+    var slider = document.getElementById("crawlstance-time");
+    var clock = document.getElementById("crawlstance-clock");
+    bar.style.display = "flex";
+    slider.max = duration;
+    slider.step = duration / 1000;
+    button.onclick = function () {{
+      if (viewer.animator.playing) viewer.animator.pause(); else viewer.animator.play();
+    }};
+    slider.oninput = function () {{ window.crawlstanceSeek(parseFloat(slider.value)); }};
+    var tick = function () {{
+      var t = Math.min(viewer.animator.time, duration);
+      if (viewer.animator.playing) slider.value = t;
+      button.textContent = viewer.animator.playing ? "pause" : "play";
+      clock.textContent = t.toFixed(2) + " / " + duration.toFixed(2) + " s";
+      requestAnimationFrame(tick);
+    }};
+    tick();
+  }}
   requestAnimationFrame(function () {{
     requestAnimationFrame(function () {{ window.crawlstanceReady = true; }});
   }});
@@ -117,27 +150,26 @@ class HtmlRecorder:
             raise ValueError(f"HtmlRecorder: unsupported meshcat command {kind!r}")
 
     def commands(self) -> list[tuple[str, bytes]]:
-        """The scene as (label, msgpack bytes) in replay order; animations last, so that every
-        object they target exists when they load."""
+        """The scene as (label, msgpack bytes) in replay order (meshcat's ``walk`` order, the
+        order a browser connecting to meshcat's server receives); animations last, so that
+        every object they target exists when they load."""
         out: list[tuple[str, bytes]] = []
         animations: list[tuple[str, bytes]] = []
-        for node in walk(self.tree):
+
+        def visit(node: Any, path: str) -> None:
             if node.object is not None:
-                out.append(("set_object", node.object))
+                out.append((f"set_object {path}", node.object))
             for prop in node.properties:
-                out.append(("set_property", prop))
+                out.append((f"set_property {path}", prop))
             if node.transform is not None:
-                out.append(("set_transform", node.transform))
+                out.append((f"set_transform {path}", node.transform))
             if node.animation is not None:
                 animations.append(("set_animation", node.animation))
-        labelled = []
-        for kind, packed in out + animations:
-            try:
-                path = umsgpack.unpackb(packed).get("path", "")
-            except Exception:  # a label only; never fail the export on it
-                path = ""
-            labelled.append((f"{kind} {path}", packed))
-        return labelled
+            for name, child in node.items():
+                visit(child, f"{path}/{name}")
+
+        visit(self.tree, "")
+        return out + animations
 
     def html(self, title: str = "crawlstance", caption: str = "") -> str:
         """The self-contained page (viewer JavaScript and all commands inline)."""
