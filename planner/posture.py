@@ -30,6 +30,7 @@ FloatArray = NDArray[np.float64]
 
 CONTACT_TOL = 0.005  #: m: a foot this close to the surface (above or in it) is on the ground
 PROJECTION_ITERATIONS = 30
+PROJECTION_TOL = 1e-11  #: m, horizontal step at which the foot projection stops
 
 
 @dataclass(frozen=True)
@@ -64,18 +65,16 @@ def foot_contact(terrain: Terrain, leg: str, centre: ArrayLike, radius: float) -
     """
     c = np.asarray(centre, dtype=float)
     xy = c[:2].copy()
-    s = 0.0
     for _ in range(PROJECTION_ITERATIONS):
-        n = terrain.normal(xy[0], xy[1]).reshape(3)
-        h = float(terrain.height(xy[0], xy[1]))
-        s = (c[2] - h) / n[2]
+        h, n = terrain.surface(xy[0], xy[1])
+        s = (c[2] - float(h)) / n[2]
         new = c[:2] - s * n[:2]
-        if float(np.max(np.abs(new - xy))) < 1e-12:
+        if float(np.max(np.abs(new - xy))) < PROJECTION_TOL:
             xy = new
             break
         xy = new
-    z = float(terrain.height(xy[0], xy[1]))
-    n = terrain.normal(xy[0], xy[1]).reshape(3)
+    h, n = terrain.surface(xy[0], xy[1])
+    z = float(h)
     point = np.array([xy[0], xy[1], z])
     gap = float((c - point) @ n) - radius
     mu = float(terrain.friction(xy[0], xy[1]))
@@ -359,7 +358,7 @@ def standing_on(
         for _ in range(PROJECTION_ITERATIONS):
             n = terr.normal(pxy[0], pxy[1]).reshape(3)
             new = cxy - r * n[:2]
-            if float(np.max(np.abs(new - pxy))) < 1e-13:
+            if float(np.max(np.abs(new - pxy))) < PROJECTION_TOL:
                 pxy = new
                 break
             pxy = new

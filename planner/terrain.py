@@ -139,6 +139,18 @@ class Terrain(ABC):
         n = np.stack((-gx, -gy, np.ones_like(gx)), axis=-1)
         return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
+    def surface(self, x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """``(height(x, y), normal(x, y))`` in one call (cheaper where they share work)."""
+        xa, ya = _xy(x, y)
+        h, (gx, gy) = self._height_gradient(xa, ya)
+        n = np.stack((-gx, -gy, np.ones_like(gx)), axis=-1)
+        return h, n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+    def _height_gradient(
+        self, x: FloatArray, y: FloatArray
+    ) -> tuple[FloatArray, tuple[FloatArray, FloatArray]]:
+        return self._height(x, y), self._gradient(x, y)
+
     def friction(self, x: ArrayLike, y: ArrayLike) -> FloatArray:
         """Coulomb friction coefficient at (x, y)."""
         xa, ya = _xy(x, y)

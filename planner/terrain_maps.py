@@ -79,9 +79,14 @@ class Rough(Terrain):
         return b * h
 
     def _gradient(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return self._height_gradient(x, y)[1]
+
+    def _height_gradient(
+        self, x: FloatArray, y: FloatArray
+    ) -> tuple[FloatArray, tuple[FloatArray, FloatArray]]:
         h, hx, hy = self._raw(x, y)
         b, bx, by = self._blend(x, y)
-        return b * hx + h * bx, b * hy + h * by
+        return b * h, (b * hx + h * bx, b * hy + h * by)
 
 
 class Heightmap(Terrain):

@@ -166,6 +166,15 @@ def test_vectorised_shapes() -> None:
     )
 
 
+@pytest.mark.parametrize("spec", SMOOTH + PIECEWISE)
+def test_surface_is_height_and_normal(spec: str) -> None:
+    t = terrain_from_spec(spec)
+    x = np.linspace(-1, 2, 7)
+    h, n = t.surface(x, 0.3)
+    np.testing.assert_array_equal(h, t.height(x, 0.3))
+    np.testing.assert_allclose(n, t.normal(x, 0.3), atol=1e-15)
+
+
 def test_friction_patches() -> None:
     t = terrain_from_spec("flat:mu=0.8,patch=0,0,1,1,0.3,patch=0.5,0.5,2,2,0.1")
     np.testing.assert_allclose(
