@@ -63,23 +63,33 @@ def foot_contact(terrain: Terrain, leg: str, centre: ArrayLike, radius: float) -
     iteration on (x, y) (exact in one step on flat pieces; converges while the sphere is small
     against the surface's radius of curvature); ``gap = s - radius``.
     """
-    c = np.asarray(centre, dtype=float)
-    xy = c[:2].copy()
+    return foot_contacts(terrain, {leg: centre}, {leg: radius})[leg]
+
+
+def foot_contacts(
+    terrain: Terrain, centres: Mapping[str, ArrayLike], radii: Mapping[str, float]
+) -> dict[str, FootContact]:
+    """``foot_contact`` for several feet at once (one terrain evaluation per iteration)."""
+    legs = list(centres)
+    c = np.array([np.asarray(centres[leg], dtype=float).reshape(3) for leg in legs])
+    xy = c[:, :2].copy()
     for _ in range(PROJECTION_ITERATIONS):
-        h, n = terrain.surface(xy[0], xy[1])
-        s = (c[2] - float(h)) / n[2]
-        new = c[:2] - s * n[:2]
-        if float(np.max(np.abs(new - xy))) < PROJECTION_TOL:
-            xy = new
-            break
+        h, n = terrain.surface(xy[:, 0], xy[:, 1])
+        s = (c[:, 2] - h) / n[:, 2]
+        new = c[:, :2] - s[:, None] * n[:, :2]
+        done = float(np.max(np.abs(new - xy))) < PROJECTION_TOL
         xy = new
-    h, n = terrain.surface(xy[0], xy[1])
-    z = float(h)
-    point = np.array([xy[0], xy[1], z])
-    gap = float((c - point) @ n) - radius
-    mu = float(terrain.friction(xy[0], xy[1]))
-    edge = float(terrain.edge_distance(xy[0], xy[1]))
-    return FootContact(leg, c, point, n, mu, gap, edge)
+        if done:
+            break
+    h, n = terrain.surface(xy[:, 0], xy[:, 1])
+    points = np.column_stack((xy, h))
+    mu = terrain.friction(xy[:, 0], xy[:, 1])
+    edge = terrain.edge_distance(xy[:, 0], xy[:, 1])
+    out = {}
+    for i, leg in enumerate(legs):
+        gap = float((c[i] - points[i]) @ n[i]) - float(radii[leg])
+        out[leg] = FootContact(leg, c[i], points[i], n[i], float(mu[i]), gap, float(edge[i]))
+    return out
 
 
 @dataclass
