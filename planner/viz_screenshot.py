@@ -85,3 +85,28 @@ def shoot(page: Any, path: str | Path, t: float | None = None, hide: Sequence[st
             "p => { viewer.set_property(p.split('/').filter(s => s), 'visible', true); }", p
         )
     return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m planner.viz_screenshot page.html out.png [--t SECONDS] [--size WxH]``."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="python -m planner.viz_screenshot", description=main.__doc__)
+    p.add_argument("html")
+    p.add_argument("png")
+    p.add_argument("--t", type=float, default=None, help="animation time (s); default: as loaded")
+    p.add_argument("--size", default="960x640", help="viewport WxH in pixels")
+    args = p.parse_args(argv)
+    w, h = (int(v) for v in args.size.lower().split("x"))
+    with browser() as ctx:
+        page = open_replay(ctx, args.html)
+        page.set_viewport_size({"width": w, "height": h})
+        page.evaluate("() => { window.dispatchEvent(new Event('resize')); }")
+        errors = page.evaluate("window.crawlstanceErrors")
+        shoot(page, args.png, args.t)
+    print(f"wrote {args.png}" + (f" ({len(errors)} commands failed: {errors})" if errors else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -165,3 +165,19 @@ def test_anymal_scene_renders_without_errors(ctx, tmp_path):
     finally:
         page.close()
     assert _changed(full, hidden).mean() > 0.02
+
+
+def test_play_button_runs_the_animation(ctx, pages):
+    page = open_replay(ctx, pages["anim"])
+    try:
+        page.evaluate("t => window.crawlstanceSeek(t)", 0.0)
+        assert page.evaluate("viewer.animator.playing") is False
+        page.click("#crawlstance-play")
+        page.wait_for_timeout(600)
+        playing, t = page.evaluate("[viewer.animator.playing, viewer.animator.time]")
+        page.click("#crawlstance-play")
+        assert playing is True and t > 0.1
+        assert page.evaluate("viewer.animator.playing") is False
+        assert "/ 1.10 s" in page.inner_text("#crawlstance-clock")
+    finally:
+        page.close()
