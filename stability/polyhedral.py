@@ -38,10 +38,15 @@ from .region import FeasibleRegion, empty_region
 _B = np.array([0.0, 0.0, 1.0, 0.0])
 _FEAS = 1e-9  #: primal feasibility (b has unit scale)
 _DUAL = 1e-9  #: reduced-cost tie tolerance (normalised CoM units)
-_CERT = 1e-8  #: certificate tolerance (normalised units)
+_CERT = 1e-9  #: certificate tolerance on reduced costs (normalised units)
 _PIV = 1e-9  #: smallest pivot, relative to the column's largest entry
 _GMIN = 1e-12  #: a column whose CoM displacement is below this does not move the CoM
+_HIGHS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
+_ANG = 1e-10  #: breakpoints closer than this (radians) are ties
 _TWO_PI = 2.0 * math.pi
+_FIVE = np.linspace(0.0, 1.0, 5)
+#: How often each path ran (for tests and benchmarks): contour tracking or the HiGHS fallback.
+STATS = {"fast": 0, "fallback": 0}
 
 
 class _Fail(Exception):
@@ -99,21 +104,21 @@ def polyhedral_region(
     A, C = stacked_from_generators((p - centre) / scale, gens)
 
     verts: FloatArray | None = None
-    if fast:
-        try:
-            verts = _contour(A, C)
-        except _Fail:
-            verts = None
-        except UnboundedRegion:
-            raise _unbounded(cs, gens, method) from None
-    if verts is None:
-        try:
+    try:
+        if fast:
+            try:
+                verts = _clean(_contour(A, C))
+                STATS["fast"] += 1
+            except _Fail:
+                verts = None
+        if verts is None:
             verts = _incremental(A, C)
-        except UnboundedRegion:
-            raise _unbounded(cs, gens, method) from None
-    if verts is None:
+            STATS["fallback"] += 1
+    except UnboundedRegion:
+        raise _unbounded(cs, gens, method) from None
+    if len(verts) == 0:
         return empty_region(method, 0.0, time.perf_counter() - t0)
-    world = polygon.convex_hull(verts * scale + centre[:2])
+    world = verts * scale + centre[:2]
     return FeasibleRegion(world, method, 0.0, time.perf_counter() - t0, edges=n)
 
 
@@ -137,199 +142,159 @@ def _unbounded(cs: list[Contact], gens: FloatArray, method: str) -> ValueError:
 # --------------------------------------------------------------------------- contour tracking
 
 
-class _Tableau:
-    """Dense simplex tableau: constraint rows ``[B^-1 A | B^-1 b]`` and two CoM rows
-    ``[C - C_B B^-1 A | -C_B B^-1 b]`` (reduced costs of the x and y objectives)."""
-
-    def __init__(self, A: FloatArray, C: FloatArray, basis: list[int]) -> None:
-        self.A, self.C = A, C
-        self.m = A.shape[1]
-        self.basis = list(basis)
-        self.pivots = 0
-        self.refactor()
-
-    def refactor(self) -> None:
-        nr = len(self.basis)
-        AB = self.A[:, self.basis]
-        try:
-            rhs = np.linalg.solve(AB, np.column_stack((self.A, _B)))
-        except np.linalg.LinAlgError:
-            raise _Fail("singular basis") from None
-        M = np.empty((nr + 2, self.m + 1))
-        M[:nr] = rhs
-        CB = self.C[:, self.basis]
-        M[nr:, : self.m] = self.C - CB @ rhs[:, : self.m]
-        M[nr:, self.m] = -(CB @ rhs[:, self.m])
-        M[nr:, self.basis] = 0.0
-        self.M = M
-
-    def ratio(self, q: int, bland: bool) -> int:
-        """Leaving row for entering column ``q`` (-1 when the column is unbounded)."""
-        nr = len(self.basis)
-        col = self.M[:nr, q].tolist()
-        rhs = self.M[:nr, self.m].tolist()
-        tol = _PIV * max(1.0, max(abs(v) for v in col))
-        best, best_ratio, best_key = -1, math.inf, 0.0
-        for r in range(nr):
-            a = col[r]
-            if a <= tol:
-                continue
-            t = max(rhs[r], 0.0) / a
-            if t < best_ratio - 1e-12:
-                best, best_ratio = r, t
-                best_key = -self.basis[r] if bland else a
-            elif t <= best_ratio + 1e-12:
-                key = -self.basis[r] if bland else a
-                if key > best_key:
-                    best, best_ratio, best_key = r, min(t, best_ratio), key
-        return best
-
-    def pivot(self, r: int, q: int) -> None:
-        M = self.M
-        M[r] /= M[r, q]
-        col = M[:, q].copy()
-        col[r] = 0.0
-        M -= col[:, None] * M[r]
-        M[:, q] = 0.0
-        M[r, q] = 1.0
-        self.basis[r] = q
-        self.pivots += 1
-        if self.pivots % 32 == 0:
-            self.refactor()
-
-    def reduced(self, d: tuple[float, float]) -> FloatArray:
-        nr = len(self.basis)
-        return d[0] * self.M[nr, : self.m] + d[1] * self.M[nr + 1, : self.m]
-
-    def simplex(self, d: tuple[float, float], cap: int) -> None:
-        """Maximise ``d . C lam`` from the current feasible basis (Dantzig, then Bland)."""
-        for it in range(cap):
-            red = self.reduced(d)
-            if it < cap // 2:
-                q = int(np.argmax(red))
-                if red[q] <= _DUAL:
-                    return
-                bland = False
-            else:
-                cand = np.flatnonzero(red > _DUAL)
-                if len(cand) == 0:
-                    return
-                q, bland = int(cand[0]), True
-            r = self.ratio(q, bland)
-            if r < 0:
-                raise UnboundedRegion
-            self.pivot(r, q)
-        raise _Fail("simplex did not converge")
+def _pivot(M: FloatArray, r: int, q: int) -> None:
+    row = M[r]
+    row /= row[q]  # exact 1.0 at q, so column q becomes an exact unit vector below
+    col = M[:, q].copy()
+    col[r] = 0.0
+    M -= col[:, None] * row
 
 
-def _phase1(A: FloatArray, C: FloatArray) -> list[int] | None:
-    """A feasible basis of ``A lam = b, lam >= 0`` (None if infeasible) via artificials."""
-    nr, m = A.shape
-    M = np.zeros((nr + 1, m + nr + 1))
-    M[:nr, :m] = A
-    M[:nr, m : m + nr] = np.eye(nr)
-    M[:nr, -1] = _B
-    M[nr, :m] = A.sum(axis=0)
-    M[nr, -1] = _B.sum()
-    basis = list(range(m, m + nr))
-    cap = 50 + 4 * m
+def _ratio(M: FloatArray, nr: int, q: int, basis: list[int], bland: bool) -> int:
+    """Leaving row for entering column ``q``; -1 when the column is an unbounded ray.
+
+    Harris's two-pass rule: among the rows whose ratio is within a tiny relaxation of the
+    minimum, the largest pivot wins (ill-conditioned bases ruin the certificate); exact ties of
+    equal pivots go to the smallest basic index (Bland). ``bland`` is kept for the callers.
+    """
+    col = M[:nr, q].tolist()
+    rhs = M[:nr, -1].tolist()
+    big = max(1.0, max(col), -min(col))
+    tol = _PIV * big
+    tmax = math.inf
+    small = False
+    for r in range(nr):
+        a = col[r]
+        if a > tol:
+            t = (max(rhs[r], 0.0) + 1e-11) / a
+            if t < tmax:
+                tmax = t
+        elif a > 1e-14 * big:
+            small = True
+    if tmax == math.inf:
+        if small:
+            raise _Fail("only tiny pivots: unbounded or ill-conditioned")
+        return -1
+    best, best_a = -1, 0.0
+    for r in range(nr):
+        a = col[r]
+        if a > tol and max(rhs[r], 0.0) / a <= tmax:
+            if a > best_a or (a == best_a and basis[r] < basis[best]):
+                best, best_a = r, a
+    return best
+
+
+def _simplex(
+    M: FloatArray, nr: int, obj: FloatArray, ncols: int, basis: list[int], cap: int
+) -> None:
+    """Maximise the objective whose reduced costs are the row view ``obj`` (Dantzig's rule,
+    Bland's after ``cap // 2`` pivots)."""
     for it in range(cap):
-        red = M[nr, :m]
+        red = obj[:ncols]
         if it < cap // 2:
-            q = int(np.argmax(red))
-            if red[q] <= 1e-12:
-                break
+            q = int(red.argmax())
+            if red[q] <= _DUAL:
+                return
+            bland = False
         else:
-            cand = np.flatnonzero(red > 1e-12)
+            cand = np.flatnonzero(red > _DUAL)
             if len(cand) == 0:
-                break
-            q = int(cand[0])
-        col = M[:nr, q]
-        tol = _PIV * max(1.0, float(np.max(np.abs(col))))
-        ok = col > tol
-        if not np.any(ok):
-            raise _Fail("phase 1 unbounded")  # impossible: sum of artificials >= 0
-        ratios = np.where(ok, np.maximum(M[:nr, -1], 0.0) / np.where(ok, col, 1.0), np.inf)
-        tmin = float(ratios.min())
-        ties = np.flatnonzero(ratios <= tmin + 1e-12)
-        r = int(ties[np.argmin([basis[i] for i in ties])]) if len(ties) > 1 else int(ties[0])
-        M[r] /= M[r, q]
-        cq = M[:, q].copy()
-        cq[r] = 0.0
-        M -= cq[:, None] * M[r]
+                return
+            q, bland = int(cand[0]), True
+        r = _ratio(M, nr, q, basis, bland)
+        if r < 0:
+            raise UnboundedRegion
+        _pivot(M, r, q)
         basis[r] = q
-    else:
-        raise _Fail("phase 1 did not converge")
-    infeas = float(M[nr, -1])
+    raise _Fail("simplex did not converge")
+
+
+def _refactor(A: FloatArray, C: FloatArray, basis: list[int]) -> FloatArray:
+    """Fresh tableau ``[B^-1 A | B^-1 b ; C - C_B B^-1 A | -C_B B^-1 b]``."""
+    nr, m = A.shape
+    try:
+        top = np.linalg.solve(A[:, basis], np.column_stack((A, _B)))
+    except np.linalg.LinAlgError:
+        raise _Fail("singular basis") from None
+    M = np.empty((nr + 2, m + 1))
+    M[:nr] = top
+    M[nr:] = -(C[:, basis] @ top)
+    M[nr:, :m] += C
+    M[nr:, basis] = 0.0
+    return M
+
+
+def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
+    """Polygon vertices (normalised units, CCW, possibly repeated) by contour tracking;
+    an empty (0, 2) array when the polytope is empty."""
+    nr, m = A.shape
+    w = m + nr
+    # Phase 1 tableau: constraints, the two CoM rows, the phase-1 row; artificial columns m..w-1.
+    M = np.zeros((nr + 3, w + 1))
+    M[:nr, :m] = A
+    M[:nr, m:w] = np.eye(nr)
+    M[:nr, w] = _B
+    M[nr : nr + 2, :m] = C
+    M[nr + 2, :m] = A.sum(axis=0)
+    M[nr + 2, w] = _B.sum()
+    basis = list(range(m, w))
+    cap = 60 + 20 * m
+    _simplex(M, nr, M[nr + 2], m, basis, cap)  # maximise -(sum of artificials)
+    infeas = float(M[nr + 2, w])
     if infeas > 1e-7:
-        return None
+        return np.zeros((0, 2))
     if infeas > 1e-11:
         raise _Fail("phase 1 ambiguous")  # let HiGHS decide near-empty cases
-    # Drive zero-level artificials out of the basis (A has full row rank for k >= 2).
-    for r in range(nr):
+    for r in range(nr):  # drive zero-level artificials out (A has full row rank for k >= 2)
         if basis[r] < m:
             continue
         row = np.abs(M[r, :m])
         row[[b for b in basis if b < m]] = 0.0
-        q = int(np.argmax(row))
-        if row[q] <= _PIV * max(1.0, float(np.max(np.abs(M[r, :m])))):
+        q = int(row.argmax())
+        if row[q] <= _PIV * max(1.0, float(np.abs(M[r, :m]).max())):
             raise _Fail("rank-deficient equilibrium matrix")
-        M[r] /= M[r, q]
-        cq = M[:, q].copy()
-        cq[r] = 0.0
-        M -= cq[:, None] * M[r]
+        _pivot(M, r, q)
         basis[r] = q
-    return basis
-
-
-def _contour(A: FloatArray, C: FloatArray) -> FloatArray | None:
-    """Polygon vertices (normalised units) by contour tracking; None if empty."""
-    basis = _phase1(A, C)
-    if basis is None:
-        return None
-    tab = _Tableau(A, C, basis)
-    m = tab.m
-    cap = 60 + 20 * m
-    tab.simplex((1.0, 0.0), cap)
-    nr = len(tab.basis)
-    M = tab.M
+    M = M[: nr + 2, [*range(m), w]]  # drop the artificials and the phase-1 row
+    _simplex(M, nr, M[nr], m, basis, cap)  # a vertex maximising x
 
     theta = 0.0
     bases: list[list[int]] = []
     starts: list[float] = [0.0]
     ends: list[float] = []
+    pivots = 0
+    half_pi = 0.5 * math.pi
     for _ in range(cap):
-        M = tab.M
         c, s = math.cos(theta), math.sin(theta)
-        gx, gy = M[nr, :m], M[nr + 1, :m]
-        red = c * gx + s * gy  # d . g_j
-        rot = c * gy - s * gx  # d' . g_j, d' = d turned by +90 deg
-        # Ties on the optimal face: improve the rotated objective first (Bland's rule).
-        elig = np.flatnonzero((np.abs(red) <= _DUAL) & (rot > _DUAL))
-        if len(elig):
-            q = int(elig[0])
-            r = tab.ratio(q, bland=True)
-            if r < 0:
-                raise UnboundedRegion
-            tab.pivot(r, q)
-            continue
-        moves = (np.abs(red) + np.abs(rot)) > _GMIN
-        alpha = np.mod(np.arctan2(rot, red) - 0.5 * math.pi, _TWO_PI)
-        alpha[alpha > _TWO_PI - 1e-9] = 0.0
-        alpha[~moves] = np.inf
-        q = int(np.argmin(alpha))
+        gx, gy = M[nr], M[nr + 1]
+        red = c * gx[:m] + s * gy[:m]  # d . g_j: reduced costs of d = (cos, sin)
+        rot = c * gy[:m] - s * gx[:m]  # d' . g_j, d' = d turned by +90 degrees
+        ang = np.arctan2(rot, red)
+        # CCW angle from the current direction to where d . g_j turns positive.
+        alpha = ang - half_pi
+        alpha[ang < 0.0] += _TWO_PI
+        np.putmask(alpha, np.abs(red) + np.abs(rot) <= _GMIN, np.inf)  # basic or inert columns
+        q = int(alpha.argmin())
         step = float(alpha[q])
-        bases.append(list(tab.basis))
-        if theta + step >= _TWO_PI:
-            ends.append(_TWO_PI)
-            break
-        theta += step
-        ends.append(theta)
-        starts.append(theta)
-        r = tab.ratio(q, bland=True)
+        if step <= _ANG:
+            # Tie on the optimal face at this direction: improve d' there, Bland's rule.
+            q = int(np.flatnonzero(alpha <= _ANG)[0])
+        else:
+            bases.append(basis.copy())
+            if theta + step >= _TWO_PI:
+                ends.append(_TWO_PI)
+                break
+            theta += step
+            ends.append(theta)
+            starts.append(theta)
+        r = _ratio(M, nr, q, basis, bland=True)
         if r < 0:
             raise UnboundedRegion
-        tab.pivot(r, q)
+        _pivot(M, r, q)
+        basis[r] = q
+        pivots += 1
+        if pivots % 32 == 0:
+            M = _refactor(A, C, basis)
     else:
         raise _Fail("contour tracking did not close")
     return _certify(A, C, np.array(bases), np.array(starts), np.array(ends))
@@ -341,45 +306,62 @@ def _certify(
     """Re-solve every basis from scratch; each must be primal feasible and optimal over its
     arc ``[start, end]`` of directions (checked at 5 directions, sub-arcs <= pi/2: optimality
     is a convex cone of directions). Returns the basic solutions' CoM points."""
-    K = len(bases)
-    AB = np.moveaxis(A[:, bases], 0, 1)  # (K, nr, nr)
-    nr = AB.shape[1]
-    if np.any(np.abs(np.linalg.det(AB)) < 1e-14):
-        raise _Fail("near-singular basis")
-    sol = np.linalg.solve(AB, np.broadcast_to(np.column_stack((A, _B)), (K, nr, A.shape[1] + 1)))
-    lam = sol[:, :, -1]
-    if np.any(lam < -_FEAS * (1.0 + np.abs(lam).max())):
+    if not (ends[-1] == _TWO_PI and np.all(starts[1:] == ends[:-1]) and np.all(ends >= starts)):
+        raise _Fail("certificate: arcs do not cover the circle")
+    AB = A[:, bases].transpose(1, 0, 2)  # (K, nr, nr)
+    try:
+        inv = np.linalg.inv(AB)
+    except np.linalg.LinAlgError:
+        raise _Fail("certificate: singular basis") from None
+    lam = inv[:, :, 2]  # B^-1 b with b = e_3
+    if lam.min() < -_FEAS * (1.0 + np.abs(lam).max()):
         raise _Fail("certificate: infeasible basis")
-    if np.max(np.abs(np.einsum("kij,kj->ki", AB, lam) - _B)) > 1e-9:
+    if np.abs(np.einsum("kij,kj->ki", AB, lam) - _B).max() > 1e-9:
         raise _Fail("certificate: equilibrium residual")
-    CB = np.moveaxis(C[:, bases], 0, 1)  # (K, 2, nr)
+    CB = C[:, bases].transpose(1, 0, 2)  # (K, 2, nr)
     pts = np.einsum("kij,kj->ki", CB, lam)
-    G = C[None] - CB @ sol[:, :, :-1]  # (K, 2, m) CoM displacement per unit of each column
-    th = starts[:, None] + (ends - starts)[:, None] * np.linspace(0.0, 1.0, 5)[None]
-    D = np.stack((np.cos(th), np.sin(th)), axis=2)  # (K, 5, 2)
-    red = D @ G  # (K, 5, m)
-    gnorm = np.linalg.norm(G, axis=1)[:, None, :]
-    if np.any(red > _CERT * (1.0 + gnorm)):
+    G = C - (CB @ inv) @ A  # (K, 2, m): CoM displacement per unit of each column
+    th = starts[:, None] + (ends - starts)[:, None] * _FIVE
+    red = np.cos(th)[:, :, None] * G[:, None, 0, :] + np.sin(th)[:, :, None] * G[:, None, 1, :]
+    # Absolute (normalised units): for any feasible lam, d.C lam <= d.x_B + max(red) * sum(lam).
+    if red.max() > _CERT:
         raise _Fail("certificate: basis not optimal on its arc")
-    if not (abs(ends[-1] - _TWO_PI) < 1e-12 and starts[0] == 0.0):
-        raise _Fail("certificate: arcs do not close")
-    if np.any(starts[1:] != ends[:-1]) or np.any(ends < starts):
-        raise _Fail("certificate: arcs not contiguous")
     return pts
+
+
+def _clean(pts: FloatArray, eps: float = 1e-12) -> FloatArray:
+    """Drop repeated and collinear points of a closed CCW vertex sequence. Normalised units:
+    the stance has size 1, so ``eps`` is relative to the stance size."""
+    if len(pts) == 0 or float(np.ptp(pts, axis=0).max()) <= eps:
+        return pts[:1]
+    step = pts - np.roll(pts, 1, axis=0)
+    pts = pts[np.abs(step).max(axis=1) > eps]
+    if len(pts) <= 2:
+        return pts
+    a = pts - np.roll(pts, 1, axis=0)
+    b = np.roll(pts, -1, axis=0) - pts
+    keep = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] > eps * np.hypot(a[:, 0], a[:, 1])
+    out = pts[keep]
+    if len(out) < 3:  # a segment: its two extreme points
+        d = pts - pts[0]
+        far = int(np.argmax((d * d).sum(axis=1)))
+        d2 = pts - pts[far]
+        return pts[[far, int(np.argmax((d2 * d2).sum(axis=1)))]]
+    return out
 
 
 # ------------------------------------------------------------------- fallback: HiGHS LPs
 
 
-def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-8) -> FloatArray | None:
-    """Incremental projection (MATH.md 11) with scipy HiGHS LPs, normalised units; None if
+def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-9) -> FloatArray:
+    """Incremental projection (MATH.md 11) with scipy HiGHS LPs, normalised units; (0, 2) if
     empty. Slower (about 2 ms per LP) but independent of the pivoting code above."""
     from scipy.optimize import linprog  # loaded on first use
 
     m = A.shape[1]
 
     def support(d: FloatArray) -> FloatArray | None:
-        res = linprog(-(d @ C), A_eq=A, b_eq=_B, bounds=(0, None), method="highs")
+        res = linprog(-(d @ C), A_eq=A, b_eq=_B, bounds=(0, None), method="highs", options=_HIGHS)
         if res.status == 2:
             return None
         if res.status == 3:
@@ -400,7 +382,7 @@ def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-8) -> FloatArray 
     for a in (0.0, 2 * np.pi / 3, 4 * np.pi / 3):
         x = support(np.array([np.cos(a), np.sin(a)]))
         if x is None:
-            return None
+            return np.zeros((0, 2))
         pts.append(x)
     done: set[tuple[float, float]] = set()
     for _ in range(10 * m + 50):
@@ -422,7 +404,7 @@ def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-8) -> FloatArray 
                 continue
             x = support(nrm)
             if x is None:
-                return None
+                return np.zeros((0, 2))
             if float(nrm @ (x - on)) > tol:
                 pts.append(x)
                 grew = True
