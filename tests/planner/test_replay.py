@@ -354,6 +354,7 @@ def test_part_placements_match_pinocchio_geometry_placements(name):
         assert np.allclose(P, gdata.oMg[part.index].homogeneous, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_every_known_robot_fits_in_10_mb(tmp_path):
     for name in robots.KNOWN:
         robot = robots.load(name)
