@@ -17,8 +17,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def add_scene_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", required=True, help="robot name (see robots.KNOWN)")
+def add_scene_arguments(p: argparse.ArgumentParser, robot_required: bool = True) -> None:
+    p.add_argument("--robot", required=robot_required, help="robot name (see robots.KNOWN)")
     p.add_argument(
         "--terrain", default="flat", help="terrain spec, e.g. rough:seed=3,amplitude=0.05"
     )

@@ -14,7 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Start a meshcat server that listens on 127.0.0.1 only, draw the scene, "
         "print the URL and wait; the server stops when the command ends (Ctrl-C included).",
     )
-    add_scene_arguments(p)
+    add_scene_arguments(p, robot_required=False)
     p.add_argument("--plan", default=None, help="show this plan JSON instead of a stance")
     p.add_argument("--seconds", type=float, default=None, help="stop after this many seconds")
     p.add_argument("--open", action="store_true", help="open the URL in a web browser")
@@ -35,6 +35,8 @@ def run(args: argparse.Namespace) -> int:
         d = load_plan(args.plan).to_dict()
         robot_name, terrain, frames = d["robot"], d["terrain"], frames_from_plan(d)
     else:
+        if not args.robot:
+            raise ValueError("--robot: required unless --plan is given")
         robot, terrain, frame = build_frame(args)
         robot_name, frames = robot.name, [frame]
     show_live(
