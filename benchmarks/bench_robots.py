@@ -95,10 +95,13 @@ def posture_row(name: str, spec: str, quick: bool) -> str:
     t_reg = median_time(lambda: feasible_region(contacts), rep)
     com_xy = report.com[:2]
     t_wit = median_time(lambda: force_witness(contacts, com_xy, mass=robot.mass), rep)
+    t_poly = median_time(
+        lambda: check_posture(robot, q, terrain, stance=stance, method="polyhedral"), rep
+    )
     method = report.region.method if report.region is not None else "-"
     return (
         f"| {name} | {spec} | {t_all * 1e3:.1f} | {t_reg * 1e3:.1f} | "
-        f"{t_wit * 1e3:.1f} | {method} | {report.feasible} |"
+        f"{t_wit * 1e3:.1f} | {method} | {report.feasible} | {t_poly * 1e3:.1f} |"
     )
 
 
@@ -127,9 +130,9 @@ def main() -> None:
     print("\n## check_posture with an exact 3-contact region, stance LF RF LH (medians, ms)\n")
     print(
         "| robot | terrain | check_posture | of which: feasible_region | force_witness | "
-        "region method | feasible |"
+        "region method | feasible | check_posture, polyhedral region (8 edges) |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for name in robots.KNOWN:
         for spec in ("flat", "rough:seed=3,amplitude=0.03"):
             print(posture_row(name, spec, args.quick))
