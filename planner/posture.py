@@ -242,7 +242,7 @@ def check_posture(
     if not (tol >= 0 and math.isfinite(tol)):
         raise ValueError(f"contact_tol must be >= 0 m, got {contact_tol!r}")
     centres = rob.sphere_centres(qq)
-    feet = {leg: foot_contact(terr, leg, centres[leg], rob.foot_radius[leg]) for leg in robots.LEGS}
+    feet = foot_contacts(terr, centres, rob.foot_radius)
     if stance is None:
         legs = tuple(leg for leg in robots.LEGS if feet[leg].gap <= tol)
     else:
