@@ -1,0 +1,692 @@
+"""The paper's exact three-contact region (Or & Rimon, Section IV; MATH.md sections 6 to 9).
+
+``critical_region`` computes the support function of the feasible CoM region ``R~`` with a
+certified primal/dual pair per direction, vectorised over all directions at once:
+
+* **Primal (inner).** By MATH.md section 8, ``R~ = conv(Phi(B3) u E1 u V)``. ``E1`` (the type-1
+  segment endpoints, closed form in ``two_contact.py``) and ``V`` (single contacts whose cone holds
+  the vertical) are candidate points. Support points on ``Phi(B3)`` (all three forces on their cone
+  boundaries: the 3A/3B critical curves) are found by Newton on the critical-curve (KKT)
+  conditions, seeded from the angle chart ``f_i = t_i g_i(phi_i)`` and warm-started from
+  neighbouring directions. Every kept point carries its forces and is a verified equilibrium.
+* **Dual (outer).** For a direction ``d``, any ``y = (Y, y4)`` in R^3 gives a true upper bound
+
+      h(d) <= max_i [ d . x~_i + g_i(Y + y4 J x~_i + x_i^z d) ],
+      g_i(a) = max_{v in D_i} (-a . v),  D_i = {v : (v, 1) in C_i}  (an ellipse),
+
+  by weak conic duality (the dual cone of the Coulomb cone contains ``e`` in its interior exactly
+  under the upward-contact assumption). The Newton iterate, the ``V`` and the ``E1`` points each
+  provide such a ``y``; at the optimum the bound equals ``h(d)`` (strong duality).
+* ``region.tolerance`` is the Hausdorff distance between the inner polygon and the outer polygon of
+  the support half-planes, bounded from above segment by segment: a proven bound on how far the
+  true region reaches outside the returned polygon. Directions are refined adaptively until it is
+  below the requested tolerance.
+
+``critical_curves`` returns the paper's critical curves themselves (types 1, 2, 3A, 3B) in the
+``r`` plane and their ``Phi`` images, for study and plots.
+
+Units: metres, weight-scaled forces, world frame z up. Requires three upward, non-collinear
+contacts (``supports``); the dispatcher uses the conic method otherwise.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .contact import Contact, FloatArray, as_contacts, check_not_collinear
+from .parametrization import J2, Stance3, angle_chart, cone_residual, equilibrium_residual4
+from .region import FeasibleRegion
+
+METHOD = "exact-critical"
+#: Largest accepted equilibrium residual of a returned vertex (weight-scaled forces).
+RESIDUAL_TOL = 1e-9
+
+
+def supports(contacts: Sequence[Contact]) -> bool:
+    """True when this method applies: exactly three upward (``n_z > mu / sqrt(1 + mu^2)``)
+    contacts whose horizontal projections are not collinear."""
+    try:
+        cs = as_contacts(contacts)
+    except ValueError:
+        return False
+    if len(cs) != 3 or not all(c.is_upward for c in cs):
+        return False
+    try:
+        check_not_collinear(cs)
+    except ValueError:
+        return False
+    m = np.array([1.0 + c.mu**2 for c in cs])
+    nz = np.array([c.normal[2] for c in cs])
+    # Keep a margin from the upward limit: the dual ellipses degenerate at it.
+    return bool(np.all(m * nz**2 - (m - 1.0) > 1e-9))
+
+
+# --------------------------------------------------------------------------------------------
+# Per-stance data of the dual problem
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Dual:
+    st: Stance3
+    c: FloatArray  # (3, 2) ellipse centres of D_i
+    M: FloatArray  # (3, 2, 2) ellipse shape: D_i = {c + M^(1/2) w : |w| <= 1}
+    Jp: FloatArray  # (3, 2) J x~_i
+    scale: float  # size of the stance (metres), for relative thresholds
+
+
+def _dual_data(st: Stance3) -> _Dual:
+    m = 1.0 + st.mu**2
+    nt, nz = st.n[:, :2], st.n[:, 2]
+    Q = np.eye(2)[None] - m[:, None, None] * nt[:, :, None] * nt[:, None, :]
+    Qi = np.linalg.inv(Q)
+    c = np.einsum("ijk,ik->ij", Qi, (m * nz)[:, None] * nt)
+    rho2 = np.einsum("ij,ijk,ik->i", c, Q, c) - 1.0 + m * nz**2
+    M = rho2[:, None, None] * Qi
+    Jp = st.xt @ J2.T
+    scale = float(np.max(np.abs(st.p))) + float(np.max(np.ptp(st.xt, axis=0)))
+    return _Dual(st, c, M, Jp, scale)
+
+
+def _a_of_y(D: _Dual, d: FloatArray, y: FloatArray) -> FloatArray:
+    """``a_i = Y + y4 J x~_i + z_i d`` for d (..., 2), y (..., 3) -> (..., 3, 2)."""
+    return y[..., None, :2] + y[..., None, 2:3] * D.Jp + D.st.z[:, None] * d[..., None, :]
+
+
+def _dual_values(D: _Dual, d: FloatArray, y: FloatArray) -> FloatArray:
+    """``phi_i(y) = d . x~_i + g_i(a_i)`` (..., 3); ``max_i`` is an upper bound on ``h(d)``."""
+    a = _a_of_y(D, d, y)
+    q = np.einsum("...ik,ikl,...il->...i", a, D.M, a)
+    g = -np.einsum("...ik,ik->...i", a, D.c) + np.sqrt(np.maximum(q, 0.0))
+    return np.einsum("...k,ik->...i", d, D.st.xt) + g
+
+
+def dual_bound(D: _Dual, d: FloatArray, y: FloatArray) -> FloatArray:
+    """Certified upper bound on the support value ``h(d)`` from a dual point ``y`` (..., 3).
+
+    A small relative margin covers floating-point rounding of the evaluation itself.
+    """
+    vals = np.max(_dual_values(D, d, y), axis=-1)
+    return vals + 1e-13 * (D.scale + np.abs(vals))
+
+
+# --------------------------------------------------------------------------------------------
+# Candidate points E1 u V and their dual certificates
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Candidates:
+    points: FloatArray  # (K, 2)
+    forces: FloatArray  # (K, 3, 3)
+    kind: list[str]  # "V" or "E1"
+    vertical: list[int]  # contact index for V points (-1 otherwise)
+    pairs: list[tuple[int, int]]  # (i, j) of the loaded contacts for both-on-edge E1 points
+
+
+def _candidates(contacts: Sequence[Contact], st: Stance3) -> _Candidates:
+    from .two_contact import two_contact_segment
+
+    pts: list[FloatArray] = []
+    frc: list[FloatArray] = []
+    kind: list[str] = []
+    vert: list[int] = []
+    pairs: list[tuple[int, int]] = []
+    for i, c in enumerate(contacts):
+        if c.holds_vertical:
+            f = np.zeros((3, 3))
+            f[i, 2] = 1.0
+            pts.append(st.xt[i].copy())
+            frc.append(f)
+            kind.append("V")
+            vert.append(i)
+            pairs.append((-1, -1))
+    for i in range(3):
+        j = (i + 1) % 3
+        seg = two_contact_segment(contacts[i], contacts[j])
+        if seg is None:
+            continue
+        for end in range(2):
+            fi, fj = seg.forces[end]
+            small = 1e-12
+            if np.linalg.norm(fi) <= small or np.linalg.norm(fj) <= small:
+                continue  # a single loaded contact: already a V point
+            f = np.zeros((3, 3))
+            f[i], f[j] = fi, fj
+            pts.append(seg.endpoints[end].copy())
+            frc.append(f)
+            kind.append("E1")
+            vert.append(-1)
+            pairs.append((i, j))
+    if not pts:
+        return _Candidates(np.zeros((0, 2)), np.zeros((0, 3, 3)), [], [], [])
+    return _Candidates(np.array(pts), np.array(frc), kind, vert, pairs)
+
+
+def _vertex_duals(D: _Dual, d: FloatArray, i: int) -> FloatArray:
+    """Dual points for the V point of contact ``i``: ``a_i = 0`` and ``y4`` chosen to minimise the
+    other two pieces (their 1-D minimisers and their crossing). Returns (N, m, 3)."""
+    st = D.st
+    others = [j for j in range(3) if j != i]
+    N = len(d)
+
+    def y_of(y4: FloatArray) -> FloatArray:
+        Y = -y4[:, None] * D.Jp[i] - st.z[i] * d
+        return np.column_stack((Y, y4))
+
+    def piece(j: int, y4: FloatArray) -> tuple[FloatArray, FloatArray]:
+        w = D.Jp[j] - D.Jp[i]
+        a = y4[:, None] * w + (st.z[j] - st.z[i]) * d
+        Ma = a @ D.M[j]
+        q = np.maximum(np.einsum("nk,nk->n", a, Ma), 1e-300)
+        val = d @ st.xt[j] - a @ D.c[j] + np.sqrt(q)
+        der = -(w @ D.c[j]) + (Ma @ w) / np.sqrt(q)
+        return val, der
+
+    ys = []
+    for j in others:
+        w = D.Jp[j] - D.Jp[i]
+        qv = (st.z[j] - st.z[i]) * d
+        alpha = float(w @ D.M[j] @ w)
+        beta = qv @ (D.M[j] @ w)
+        gamma = np.einsum("nk,kl,nl->n", qv, D.M[j], qv)
+        kap = float(w @ D.c[j])
+        if alpha - kap * kap > 1e-14 * alpha and alpha > 0:
+            delta = np.maximum(alpha * gamma - beta**2, 0.0)
+            u = kap * np.sqrt(delta) / (alpha * np.sqrt(alpha - kap * kap))
+            ys.append(u - beta / alpha)
+        else:
+            ys.append(np.zeros(N))
+    # Crossing of the two pieces by a few Newton steps from the midpoint of the two minimisers.
+    yc = 0.5 * (ys[0] + ys[1])
+    lo, hi = np.minimum(ys[0], ys[1]), np.maximum(ys[0], ys[1])
+    for _ in range(6):
+        v0, g0 = piece(others[0], yc)
+        v1, g1 = piece(others[1], yc)
+        den = g0 - g1
+        step = np.where(np.abs(den) > 1e-300, (v0 - v1) / np.where(den == 0, 1.0, den), 0.0)
+        yc = np.clip(yc - step, lo, hi)
+    return np.stack([y_of(ys[0]), y_of(ys[1]), y_of(yc)], axis=1)
+
+
+def _edge_duals(D: _Dual, d: FloatArray, f: FloatArray, i: int, j: int) -> FloatArray:
+    """Dual point for a both-on-edge type-1 point with forces ``f`` (3, 3) on contacts i, j:
+    complementary slackness ``a_i = kappa_i nu~_i``, ``a_j = kappa_j nu~_j`` and equal pieces.
+    Returns (N, 3) (zeros where the 5x5 system is singular: still a valid, if loose, bound)."""
+    st = D.st
+    nu = [-(st.B[k] @ f[k]) for k in (i, j)]
+    nu = [v / np.linalg.norm(v) for v in nu]
+    A = np.zeros((5, 5))
+    for row, (k, v) in enumerate(zip((i, j), nu, strict=True)):
+        A[2 * row : 2 * row + 2, :2] = np.eye(2)
+        A[2 * row : 2 * row + 2, 2] = D.Jp[k]
+        A[2 * row : 2 * row + 2, 3 + row] = -v[:2]
+    A[4, 3], A[4, 4] = nu[0][2], -nu[1][2]
+    if abs(np.linalg.det(A)) < 1e-14:
+        return np.zeros((len(d), 3))
+    rhs = np.column_stack(
+        (
+            -st.z[i] * d,
+            -st.z[j] * d,
+            d @ (st.xt[j] - st.xt[i]),
+        )
+    )
+    sol = np.linalg.solve(A, rhs.T).T
+    return sol[:, :3]
+
+
+# --------------------------------------------------------------------------------------------
+# Newton on the critical-curve (KKT) conditions, vectorised over directions
+# --------------------------------------------------------------------------------------------
+
+
+def _dual_from_primal(D: _Dual, d: FloatArray, f: FloatArray) -> FloatArray:
+    """Dual ``y`` (N, 3) matched to all-on-boundary forces f (N, 3, 3) by complementary slackness
+    (``a_i = kappa_i nu~_i``, a 6x6 linear system per direction)."""
+    st = D.st
+    nu = -np.einsum("ikl,nil->nik", st.B, f)
+    N = len(d)
+    A = np.zeros((N, 6, 6))
+    rhs = np.zeros((N, 6))
+    for i in range(3):
+        A[:, 2 * i : 2 * i + 2, 0:2] = np.eye(2)
+        A[:, 2 * i : 2 * i + 2, 2] = D.Jp[i]
+        A[:, 2 * i : 2 * i + 2, 3 + i] = -nu[:, i, :2]
+        rhs[:, 2 * i : 2 * i + 2] = -st.z[i] * d
+    det = np.linalg.det(A)
+    bad = ~np.isfinite(det) | (np.abs(det) < 1e-200)
+    A[bad] = np.eye(6)
+    sol = np.linalg.solve(A, rhs[..., None])[..., 0]
+    sol[bad] = 0.0
+    return sol[:, :3]
+
+
+_ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
+
+
+@dataclass
+class _NewtonResult:
+    y: FloatArray
+    beta: FloatArray
+    ok: FloatArray
+    forces: FloatArray
+    points: FloatArray
+
+
+def _newton(
+    D: _Dual, d: FloatArray, y: FloatArray, beta: FloatArray, iters: int = 40
+) -> _NewtonResult:
+    """Newton on the three-active minimax conditions of the dual:
+
+        phi_i(y) = s (i = 1..3),  sum beta_i grad phi_i(y) = 0,  sum beta_i = 1.
+
+    The second group is the equilibrium of the primal forces ``f_i = beta_i (v_i, 1)`` with
+    ``v_i = argmax_{D_i} -a_i . v`` on their cone boundaries; the first makes ``y`` the dual
+    optimum, i.e. ``d`` normal to the critical curve (a 3A/3B support point).
+    """
+    st = D.st
+    N = len(d)
+    y = y.copy()
+    beta = beta.copy()
+    s = np.max(_dual_values(D, d, y), axis=-1)
+    Jac = np.zeros((N, 7, 7))
+    Jac[:, 0:3, 6] = -1.0
+    Jac[:, 6, 3:6] = 1.0
+    active = np.ones(N, dtype=bool)
+    xt = st.xt
+    for _ in range(iters):
+        a = _a_of_y(D, d, y)
+        Ma = np.einsum("ikl,nil->nik", D.M, a)
+        q = np.maximum(np.einsum("nik,nik->ni", a, Ma), 1e-300)
+        rq = np.sqrt(q)
+        v = D.c - Ma / rq[..., None]
+        phi = d @ xt.T - np.einsum("nik,ik->ni", a, D.c) + rq
+        grad = -np.concatenate((v, np.einsum("nik,ik->ni", v, D.Jp)[..., None]), axis=-1)
+        Ha = (D.M - Ma[..., :, None] * Ma[..., None, :] / q[..., None, None]) / rq[..., None, None]
+        # A_i^T Ha A_i with A_i = [I | J x~_i]
+        HaJ = np.einsum("nikl,il->nik", Ha, D.Jp)
+        Hy = np.zeros((N, 3, 3, 3))
+        Hy[:, :, :2, :2] = Ha
+        Hy[:, :, :2, 2] = HaJ
+        Hy[:, :, 2, :2] = HaJ
+        Hy[:, :, 2, 2] = np.einsum("nik,ik->ni", HaJ, D.Jp)
+        R = np.concatenate(
+            (
+                phi - s[:, None],
+                np.einsum("ni,nik->nk", beta, grad),
+                beta.sum(-1, keepdims=True) - 1,
+            ),
+            axis=-1,
+        )
+        err = np.max(np.abs(R), axis=-1)
+        active = err > 1e-14 * (1.0 + D.scale)
+        if not np.any(active):
+            break
+        # The 7x7 KKT Jacobian (G is singular at the solution, so no elimination through it).
+        Jac[:, 0:3, 0:3] = grad
+        Jac[:, 3:6, 0:3] = np.einsum("ni,nikl->nkl", beta, Hy)
+        Jac[:, 3:6, 3:6] = np.swapaxes(grad, 1, 2)
+        with np.errstate(all="ignore"):
+            try:
+                step = np.linalg.solve(Jac, -R[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                step = np.zeros((N, 7))
+                for k in range(N):
+                    try:
+                        step[k] = np.linalg.solve(Jac[k], -R[k])
+                    except np.linalg.LinAlgError:
+                        step[k] = 0.0
+        step[~np.all(np.isfinite(step), axis=-1)] = 0.0
+        step[~active] = 0.0
+        # Backtracking on the convex dual objective U(y) = max_i phi_i(y): take the longest of
+        # the trial steps that does not increase U (the full step near the solution).
+        u0 = np.max(phi, axis=-1)
+        trial = y[:, None, :] + _ALPHAS[None, :, None] * step[:, None, :3]
+        ut = np.max(_dual_values(D, d[:, None, :], trial), axis=-1)
+        good = ut <= u0[:, None] + 1e-14 * (D.scale + np.abs(u0[:, None]))
+        pick = np.where(np.any(good, axis=1), np.argmax(good, axis=1), len(_ALPHAS) - 1)
+        pick[err < 1e-5 * (1.0 + D.scale)] = 0  # local phase: full Newton steps
+        alpha = _ALPHAS[pick][:, None]
+        y = y + alpha * step[:, :3]
+        beta = beta + alpha * step[:, 3:6]
+        s = s + alpha[:, 0] * step[:, 6]
+    a = _a_of_y(D, d, y)
+    Ma = np.einsum("ikl,nil->nik", D.M, a)
+    q = np.einsum("nik,nik->ni", a, Ma)
+    rq = np.sqrt(np.maximum(q, 1e-300))
+    v = D.c - Ma / rq[..., None]
+    bclip = np.maximum(beta, 0.0)
+    f = bclip[..., None] * np.concatenate((v, np.ones((N, 3, 1))), axis=-1)
+    res = np.max(np.abs(equilibrium_residual4(st, f)), axis=-1)
+    ok = (
+        np.all(np.isfinite(f), axis=(1, 2))
+        & (np.min(beta, axis=-1) >= -1e-12)
+        & (res <= RESIDUAL_TOL * 1e-2)
+        & np.all(q > 1e-24 * D.scale**2, axis=-1)
+    )
+    pts = np.sum(f[..., 2:3] * xt - st.z[:, None] * f[..., :2], axis=-2)
+    return _NewtonResult(y=y, beta=beta, ok=ok, forces=f, points=pts)
+
+
+# --------------------------------------------------------------------------------------------
+# Adaptive certified support-function refinement
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _State:
+    theta: FloatArray
+    upper: FloatArray  # (N,) certified upper bound on h(d)
+    y: FloatArray  # (N, 3) Newton dual iterate (warm start)
+    beta: FloatArray  # (N, 3)
+    newton_ok: FloatArray  # (N,) bool
+    point: FloatArray  # (N, 2) best verified point per direction (from the pool)
+
+
+@dataclass
+class _Pool:
+    """Every verified feasible equilibrium found so far (its CoM and its forces)."""
+
+    points: FloatArray
+    forces: FloatArray
+
+    def add(self, p: FloatArray, f: FloatArray) -> None:
+        """Add points and keep only the hull vertices (interior points never support)."""
+        pts = np.concatenate((self.points, p))
+        frc = np.concatenate((self.forces, f))
+        if len(pts) >= 3:
+            _, idx = _hull(pts)
+            pts, frc = pts[idx], frc[idx]
+        self.points, self.forces = pts, frc
+
+
+def _solve_directions(
+    D: _Dual,
+    cand: _Candidates,
+    pool: _Pool,
+    theta: FloatArray,
+    starts: list[tuple[FloatArray, FloatArray]],
+) -> _State:
+    """Newton from each warm start, keep the best converged one per direction, add its point to
+    the pool, and certify every direction with the smallest of its dual bounds."""
+    d = np.column_stack((np.cos(theta), np.sin(theta)))
+    N = len(d)
+    best_val = np.full(N, -np.inf)
+    y_best = np.zeros((N, 3))
+    b_best = np.full((N, 3), 1.0 / 3.0)
+    ok_any = np.zeros(N, dtype=bool)
+    ys = []
+    for y0, b0 in starts:
+        nr = _newton(D, d, y0, b0)
+        ys.append(nr.y[:, None, :])
+        val = np.where(nr.ok, np.einsum("nk,nk->n", d, nr.points), -np.inf)
+        better = val > best_val
+        best_val = np.where(better, val, best_val)
+        y_best[better], b_best[better] = nr.y[better], nr.beta[better]
+        ok_any |= nr.ok
+        if np.any(nr.ok):
+            pool.add(nr.points[nr.ok], nr.forces[nr.ok])
+    # a_i = 0 for each contact: the dual optimum at V corners and on type-2 flat edges.
+    ys += [_vertex_duals(D, d, i) for i in range(3)]
+    for k, kind in enumerate(cand.kind):
+        if kind == "E1":
+            i, j = cand.pairs[k]
+            ys.append(_edge_duals(D, d, cand.forces[k], i, j)[:, None, :])
+    upper = np.min(dual_bound(D, d[:, None, :], np.concatenate(ys, axis=1)), axis=1)
+    point = pool.points[np.argmax(d @ pool.points.T, axis=1)]
+    return _State(theta, upper, y_best, b_best, ok_any, point)
+
+
+def _merge(a: _State, b: _State, pool: _Pool) -> _State:
+    theta = np.concatenate((a.theta, b.theta))
+    order = np.argsort(theta, kind="stable")
+    d = np.column_stack((np.cos(theta[order]), np.sin(theta[order])))
+    return _State(
+        theta[order],
+        np.concatenate((a.upper, b.upper))[order],
+        np.concatenate((a.y, b.y))[order],
+        np.concatenate((a.beta, b.beta))[order],
+        np.concatenate((a.newton_ok, b.newton_ok))[order],
+        pool.points[np.argmax(d @ pool.points.T, axis=1)],
+    )
+
+
+def _interval_errors(S: _State) -> tuple[FloatArray, FloatArray]:
+    """Per interval ``(k, k+1)``: the vertex ``o_k`` of consecutive support lines and the bound
+    ``dist(o_k, segment(p_k, p_{k+1}))`` (the segment lies in the inner polygon)."""
+    d = np.column_stack((np.cos(S.theta), np.sin(S.theta)))
+    d2 = np.roll(d, -1, axis=0)
+    u2 = np.roll(S.upper, -1)
+    det = d[:, 0] * d2[:, 1] - d[:, 1] * d2[:, 0]
+    with np.errstate(all="ignore"):
+        ox = (S.upper * d2[:, 1] - u2 * d[:, 1]) / det
+        oy = (d[:, 0] * u2 - d2[:, 0] * S.upper) / det
+    o = np.column_stack((ox, oy))
+    err = _seg_dist(o, S.point, np.roll(S.point, -1, axis=0))
+    err[~np.isfinite(err)] = np.inf
+    return o, err
+
+
+def _seg_dist(o: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    ab = b - a
+    den = np.einsum("nk,nk->n", ab, ab)
+    t = np.clip(np.einsum("nk,nk->n", o - a, ab) / np.where(den > 0, den, 1.0), 0.0, 1.0)
+    return np.linalg.norm(o - a - t[:, None] * ab, axis=1)
+
+
+def _outer_bound(S: _State) -> tuple[FloatArray, float]:
+    """Outer polygon of the support half-planes and a proven bound on its Hausdorff distance to
+    the inner polygon. Redundant half-planes (their edge has negative length) are removed one at
+    a time, so every outer vertex is the meeting point of two kept consecutive lines."""
+    keep = np.arange(len(S.theta))
+    d_all = np.column_stack((np.cos(S.theta), np.sin(S.theta)))
+    for _ in range(len(keep)):
+        d = d_all[keep]
+        u = S.upper[keep]
+        d2, u2 = np.roll(d, -1, axis=0), np.roll(u, -1)
+        det = d[:, 0] * d2[:, 1] - d[:, 1] * d2[:, 0]
+        o = np.column_stack(
+            ((u * d2[:, 1] - u2 * d[:, 1]) / det, (d[:, 0] * u2 - d2[:, 0] * u) / det)
+        )
+        # Edge of line k runs from o_{k-1} to o_k along the tangent J d_k.
+        tang = d @ J2.T
+        length = np.einsum("nk,nk->n", o - np.roll(o, 1, axis=0), tang)
+        neg = length < -1e-15 * (1.0 + np.abs(u))
+        if not np.any(neg) or len(keep) <= 3:
+            break
+        keep = np.delete(keep, int(np.argmin(length)))
+    p = S.point[keep]
+    err = _seg_dist(o, p, np.roll(p, -1, axis=0))
+    return o, float(np.max(err)) if len(err) else np.inf
+
+
+def critical_region(
+    contacts: Sequence[Contact],
+    tolerance: float = 1e-4,
+    initial_directions: int = 24,
+    max_directions: int = 6000,
+    max_rounds: int = 40,
+) -> FeasibleRegion:
+    """Exact feasible CoM region of three upward, non-collinear contacts (paper Section IV).
+
+    Args:
+        contacts: three contacts satisfying ``supports``.
+        tolerance: requested bound (metres) on the distance from any point of the true region to
+            the returned polygon, >= 1e-9.
+        initial_directions: directions of the first vectorised batch.
+        max_directions: safety cap on refinement.
+
+    Returns:
+        ``FeasibleRegion`` with ``method="exact-critical"``, vertices that are all verified
+        equilibria (forces on or in their cones, residual <= 1e-9), ``outer_vertices`` the certified
+        outer polygon and ``tolerance`` the proven bound actually reached (<= the request). If the
+        bound cannot be reached (or the stance is outside the assumptions), the conic method runs
+        instead and ``method`` says so.
+    """
+    t0 = time.perf_counter()
+    cs = as_contacts(contacts)
+    tol = float(tolerance)
+    if not (tol >= 1e-9):
+        raise ValueError(f"tolerance must be >= 1e-9 m, got {tolerance!r}")
+    if not supports(cs):
+        raise ValueError(
+            "critical_region needs three upward, non-collinear contacts "
+            "(use feasible_region(method='exact'), which falls back to the conic method)"
+        )
+    st = Stance3.from_contacts(cs)
+    D = _dual_data(st)
+    cand = _candidates(cs, st)
+    seeds = _seed_points(st)
+    pool = _Pool(
+        np.concatenate((seeds.com, cand.points)), np.concatenate((seeds.forces, cand.forces))
+    )
+    if len(pool.points) == 0:
+        return _fallback(cs, tol, t0, "no all-on-boundary equilibrium found on the chart")
+    theta = np.linspace(0.0, 2.0 * np.pi, initial_directions, endpoint=False)
+    S = _solve_directions(D, cand, pool, theta, [_cold_start(D, seeds, cand, theta)])
+    target = 0.9 * tol
+    reached = False
+    for _ in range(max_rounds):
+        if len(S.theta) >= max_directions:
+            break
+        _, err = _interval_errors(S)
+        bad = np.nonzero(err > target)[0]
+        if len(bad) == 0:
+            reached = True
+            break
+        nt, ia, ib, w = _new_directions(S, bad, err[bad] / target)
+        oka, okb = S.newton_ok[ia], S.newton_ok[ib]
+        cold_y, cold_b = _cold_start(D, seeds, cand, nt)
+        starts = []
+        for ok_s, j in ((oka, ia), (okb, ib)):
+            starts.append(
+                (
+                    np.where(ok_s[:, None], S.y[j], cold_y),
+                    np.where(ok_s[:, None], S.beta[j], cold_b),
+                )
+            )
+        S = _merge(S, _solve_directions(D, cand, pool, nt, starts), pool)
+    outer, bound = _outer_bound(S)
+    if not reached or not np.isfinite(bound) or bound > tol:
+        return _fallback(cs, tol, t0, f"critical bound {bound:.3g} m not reached")
+    # Inner polygon: hull of every verified point.
+    pts, frc = pool.points, pool.forces
+    verts, idx = _hull(pts)
+    res = np.max(np.abs(equilibrium_residual4(st, frc[idx])), axis=-1)
+    cone = np.max(cone_residual(st, frc[idx]), axis=-1)
+    if np.any(res > RESIDUAL_TOL) or np.any(cone > 1e-9):
+        return _fallback(cs, tol, t0, "a vertex failed equilibrium verification")
+    return FeasibleRegion(
+        verts,
+        METHOD,
+        tolerance=float(bound),
+        seconds=time.perf_counter() - t0,
+        outer_vertices=outer,
+    )
+
+
+def _new_directions(
+    S: _State, bad: FloatArray, ratio: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """New directions inside the intervals ``bad``: the outer normal of the chord between the two
+    support points (MATH.md section 11: exact on flat edges, a bisection on arcs), plus uniform
+    splits where the error is large (on smooth arcs it scales with the square of the gap)."""
+    n = len(S.theta)
+    th0 = S.theta[bad]
+    th1 = np.where(bad + 1 < n, S.theta[(bad + 1) % n], S.theta[0] + 2 * np.pi)
+    gap = th1 - th0
+    ch = S.point[(bad + 1) % n] - S.point[bad]
+    tc = np.mod(np.arctan2(-ch[:, 0], ch[:, 1]) - th0, 2 * np.pi)
+    has = (np.hypot(ch[:, 0], ch[:, 1]) > 0) & (tc > 0.02 * gap) & (tc < 0.98 * gap)
+    fc = np.where(has, tc / np.where(gap > 0, gap, 1.0), 0.5)
+    ratio = np.where(np.isfinite(ratio), ratio, 64.0)
+    m = np.clip(np.ceil(np.sqrt(ratio)), 1, 12).astype(int)
+    fr, src = [], []
+    for k, mk in enumerate(m):
+        frac = np.arange(1, mk) / mk
+        frac = np.concatenate(([fc[k]], frac[np.abs(frac - fc[k]) > 0.5 / mk]))
+        fr.append(frac)
+        src.append(np.full(len(frac), bad[k]))
+    w = np.concatenate(fr)
+    ia = np.concatenate(src).astype(int)
+    nt = np.mod(S.theta[ia] + w * gap[np.searchsorted(bad, ia)], 2 * np.pi)
+    return nt, ia, (ia + 1) % n, w
+
+
+def _cold_start(
+    D: _Dual, seeds: _Seeds, cand: _Candidates, theta: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Start from the best angle-chart seed of each direction; the dual start is the best (lowest
+    bound) of the seed's complementary-slackness dual and the candidates' duals."""
+    d = np.column_stack((np.cos(theta), np.sin(theta)))
+    if len(seeds.com) == 0:
+        return np.zeros((len(d), 3)), np.full((len(d), 3), 1.0 / 3.0)
+    f = seeds.forces[np.argmax(d @ seeds.com.T, axis=1)]
+    ys = [_dual_from_primal(D, d, f)[:, None, :]] + [_vertex_duals(D, d, i) for i in range(3)]
+    for k, kind in enumerate(cand.kind):
+        if kind == "E1":
+            i, j = cand.pairs[k]
+            ys.append(_edge_duals(D, d, cand.forces[k], i, j)[:, None, :])
+    Y = np.concatenate(ys, axis=1)
+    u = np.max(_dual_values(D, d[:, None, :], Y), axis=-1)
+    # Newton needs a smooth start: skip dual points with some a_i = 0 (the V/type-2 family).
+    a = _a_of_y(D, d[:, None, :], Y)
+    qa = np.einsum("nmik,ikl,nmil->nmi", a, D.M, a)
+    u[np.min(qa, axis=-1) < (1e-6 * D.scale) ** 2] = np.inf
+    y = Y[np.arange(len(d)), np.argmin(u, axis=1)]
+    return y, f[:, :, 2].copy()
+
+
+def _fallback(cs: list[Contact], tol: float, t0: float, why: str) -> FeasibleRegion:
+    from .socp import socp_region
+
+    r = socp_region(cs, max(tol, 1e-6))
+    return FeasibleRegion(
+        r.vertices,
+        r.method,
+        r.tolerance,
+        time.perf_counter() - t0,
+        outer_vertices=r.outer_vertices,
+        edges=r.edges,
+    )
+
+
+def _hull(pts: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """CCW hull vertices and their indices into ``pts`` (scipy's qhull; merged near-duplicates)."""
+    from scipy.spatial import ConvexHull
+
+    try:
+        h = ConvexHull(pts)
+    except Exception:  # degenerate (segment or point): keep the extreme points
+        c = pts - pts.mean(axis=0)
+        _, _, vt = np.linalg.svd(c, full_matrices=False)
+        proj = c @ vt[0]
+        idx = np.array(sorted({int(np.argmin(proj)), int(np.argmax(proj))}))
+        return pts[idx], idx
+    idx = h.vertices
+    return pts[idx], idx
+
+
+@dataclass(frozen=True)
+class _Seeds:
+    com: FloatArray
+    forces: FloatArray
+    phi: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+
+
+def _seed_points(st: Stance3, n: int = 10) -> _Seeds:
+    """All-on-boundary equilibria on an ``n x n`` angle-chart grid, for the three choices of the
+    solved contact and both sheets (MATH.md section 9, E-CRIT step 2)."""
+    g = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False) + 0.1
+    A, B = np.meshgrid(g, g, indexing="ij")
+    coms, fs, phis = [], [], []
+    for k in range(3):
+        cp = angle_chart(st, A, B, solved=k)
+        coms.append(cp.com)
+        fs.append(cp.forces)
+        phis.append(cp.phi)
+    return _Seeds(np.concatenate(coms), np.concatenate(fs), np.concatenate(phis))
