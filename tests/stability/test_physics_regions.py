@@ -58,11 +58,7 @@ def _own_socp(contacts: list[Contact]) -> np.ndarray:
 def _stability_exact(contacts: list[Contact]) -> np.ndarray:
     from stability import feasible_region
 
-    try:
-        region = feasible_region(contacts, "exact")
-    except ModuleNotFoundError as exc:  # TODO: drop once stability's exact method has landed
-        pytest.skip(f"stability's exact method is not complete yet: {exc}")
-    return np.asarray(region.vertices)
+    return np.asarray(feasible_region(contacts, "exact").vertices)
 
 
 SOURCES: dict[str, Callable[[list[Contact]], np.ndarray]] = {
