@@ -90,7 +90,9 @@ def _cone_rows(contacts: Sequence[Contact]) -> list[FloatArray]:
 
 
 def max_margin_equilibrium(
-    contacts: Sequence[Contact], com_xy: ArrayLike | None = None
+    contacts: Sequence[Contact],
+    com_xy: ArrayLike | None = None,
+    only: Sequence[int] | None = None,
 ) -> tuple[FloatArray, float] | None:
     """Weight-scaled equilibrium forces (k, 3) maximising the smallest cone margin, and that
     margin (possibly negative: then no equilibrium exists), by one clarabel SOCP.
@@ -122,7 +124,8 @@ def max_margin_equilibrium(
     for i, (rows, m) in enumerate(zip(_cone_rows(contacts), mu, strict=True)):
         r0 = ne + 1 + 3 * i
         A[r0, 3 * i : 3 * i + 3] = -m * rows[0]
-        A[r0, -1] = np.sqrt(1.0 + m * m)
+        if only is None or i in only:
+            A[r0, -1] = np.sqrt(1.0 + m * m)
         A[r0 + 1 : r0 + 3, 3 * i : 3 * i + 3] = -rows[1:]
     q = np.zeros(nv)
     q[-1] = -1.0

@@ -249,22 +249,23 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
         return empty_region(METHOD, 0.0, time.perf_counter() - t0)
     if k >= 3:
         check_not_collinear(cs, "exact method")
-    from .feasibility import max_margin_equilibrium  # clarabel, loaded lazily
-
-    st = _stance(cs)
-    witness = max_margin_equilibrium(cs)
-    if witness is None or witness[1] <= EMPTY_MARGIN:
+    live = _live_contacts(cs)
+    if live is None:
         return empty_region(METHOD, 0.0, time.perf_counter() - t0)
-    f_int = witness[0].reshape(-1)
+    cs, f_int = live
+    if len(cs) == 1:
+        v = cs[0].position[:2].reshape(1, 2)
+        return FeasibleRegion(v, METHOD, 0.0, time.perf_counter() - t0, outer_vertices=v)
+    st = _stance(cs)
     direction = _dual_direction(st)
     oracle = BarrierOracle(st, direction, f_int)
     tol_n = tol / st.scale
     # Barrier gap 2k/t well below the tolerance, so the polygons meet it with few directions.
-    oracle.t_final = 16.0 * 2.0 * k / tol_n
+    oracle.t_final = 16.0 * 2.0 * len(cs) / tol_n
     xy_c, ell = st.centre[:2], st.scale
-    p = _line_direction(cs) if k == 2 else None
-    if p is not None:
-        inner, outer, gap = _segment(oracle, p)
+    line = _line_direction(cs)
+    if line is not None:
+        inner, outer, gap = _segment(oracle, line)
     else:
         proj = project(oracle, tol_n, initial=16)
         inner, outer, gap = proj.inner, proj.outer, proj.gap
@@ -277,21 +278,49 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
     )
 
 
-def _line_direction(contacts: Sequence[Contact]) -> FloatArray | None:
-    """Unit direction of the line through two contacts' horizontal projections (None when they
-    coincide: then the region need not lie on a line and the general projection runs)."""
-    a, b = contacts[0].position[:2], contacts[1].position[:2]
-    d = b - a
-    n = float(np.linalg.norm(d))
-    scale = max(1.0, float(np.max(np.abs(np.concatenate((a, b))))))
-    if n <= 1e-12 * scale:
+def _live_contacts(cs: list[Contact]) -> tuple[list[Contact], FloatArray | None] | None:
+    """None when no equilibrium exists (empty region). Otherwise the contacts that can carry a
+    force strictly inside their cone, and an equilibrium of theirs strictly inside every cone
+    (None if even they admit none). Contacts whose force is zero in every equilibrium do not
+    change the region and are dropped (their margin can never be positive)."""
+    from .feasibility import max_margin_equilibrium  # clarabel, loaded lazily
+
+    got = max_margin_equilibrium(cs)
+    if got is None or got[1] < -EMPTY_MARGIN:
         return None
-    return d / n
+    if got[1] > EMPTY_MARGIN:
+        return cs, got[0].reshape(-1)
+    live = []
+    for i in range(len(cs)):
+        own = max_margin_equilibrium(cs, only=[i])
+        if own is not None and own[1] > EMPTY_MARGIN:
+            live.append(cs[i])
+    if not live:
+        return None
+    got = max_margin_equilibrium(live)
+    f_int = got[0].reshape(-1) if got is not None and got[1] > EMPTY_MARGIN else None
+    return live, f_int
+
+
+def _line_direction(contacts: Sequence[Contact]) -> FloatArray | None:
+    """Unit direction of the line through the contacts' horizontal projections when they are
+    collinear (then every feasible CoM lies on it: the contact forces have no moment about the
+    line, so the weight must have none either), else None. Coincident projections give None:
+    then the region need not lie on a line and the general projection runs."""
+    xy = np.array([c.position[:2] for c in contacts])
+    centred = xy - xy.mean(axis=0)
+    _, sv, vt = np.linalg.svd(centred)
+    scale = max(1.0, float(np.max(np.abs(xy))))
+    if sv[0] <= 1e-12 * scale:
+        return None
+    if len(sv) > 1 and sv[1] > 1e-9 * sv[0]:
+        return None
+    return np.asarray(vt[0], dtype=float)
 
 
 def _segment(oracle: BarrierOracle, h: FloatArray) -> tuple[FloatArray, FloatArray, float]:
-    """Two contacts: the region lies on the line through them (MATH.md section 4); query both
-    line directions. The inner segment joins the support points, the outer one the bounds."""
+    """Collinear contacts (k = 2): the region lies on their line (MATH.md section 4); query
+    both line directions. The inner segment joins the support points, the outer one the bounds."""
     D = np.vstack((h, -h))
     pts, bounds = oracle(D)
     ok = np.all(np.isfinite(pts), axis=1)

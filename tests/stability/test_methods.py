@@ -1,0 +1,199 @@
+"""Cross-method properties on random uneven stances: pyramids against the conic exact method,
+everything against an independent conic feasibility solve (conic_reference.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conic_reference import conic_feasible
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from stances_strategies import (
+    in_triangle,
+    support_triangle_hausdorff,
+    tilted_normal,
+    triangles,
+    uneven_stances,
+)
+
+from stability import Contact, feasible_region, force_witness, is_feasible
+from stability.socp import socp_region
+
+try:
+    from stability.polyhedral import polyhedral_region  # noqa: F401
+
+    HAVE_POLY = True
+except ImportError:  # pragma: no cover - only while polyhedral.py is not on main
+    HAVE_POLY = False
+needs_poly = pytest.mark.skipif(not HAVE_POLY, reason="stability/polyhedral.py not available")
+
+EDGES = st.sampled_from([4, 8, 16])
+
+
+def inside(a_vertices, b, tol):
+    """Every vertex of polygon a lies within tol of region b (convex: vertices suffice)."""
+    v = np.asarray(a_vertices).reshape(-1, 2)
+    return bool(np.all(b.contains(v, tol=tol))) if len(v) else True
+
+
+def scaled_mu(contacts, factor):
+    return [Contact(c.position, c.normal, c.mu * factor, c.name) for c in contacts]
+
+
+@needs_poly
+@settings(max_examples=15, deadline=None)
+@given(
+    tri=triangles(),
+    mu=st.floats(0.05, 2.0),
+    edges=EDGES,
+    method=st.sampled_from(["polyhedral", "outer"]),
+)
+def test_flat_ground_triangle_for_pyramids(tri, mu, edges, method):
+    cs = [Contact([x, y, 0.0], [0, 0, 1], mu) for x, y in tri]
+    r = feasible_region(cs, method=method, edges=edges)
+    assert np.all(in_triangle(r.vertices, tri, 1e-9))
+    assert support_triangle_hausdorff(r.vertices, tri) <= 1e-9
+
+
+@needs_poly
+@settings(max_examples=25, deadline=None)
+@given(cs=uneven_stances(mu_scale=1 / np.cos(np.pi / 4)), edges=EDGES)
+def test_pyramids_sandwich_the_exact_region(cs, edges):
+    tol = 1e-4
+    exact = socp_region(cs, tol)
+    poly = feasible_region(cs, method="polyhedral", edges=edges)
+    outer = feasible_region(cs, method="outer", edges=edges)
+    shrunk = socp_region(scaled_mu(cs, np.cos(np.pi / edges)), tol)
+    size = 1e-9
+    # polyhedral(edges) inside exact (the exact polygon misses at most its tolerance).
+    assert inside(poly.vertices, exact, exact.tolerance + size)
+    # exact inside outer(edges).
+    assert inside(exact.vertices, outer, size)
+    # the cone of half-angle atan(mu cos(pi/edges)) fits inside every inscribed pyramid.
+    assert inside(shrunk.vertices, poly, size)
+    assert poly.area <= exact.area + 2 * tol + 1e-9
+    assert exact.area <= outer.area + 1e-9
+    if exact.is_empty:
+        assert poly.is_empty
+
+
+@needs_poly
+@settings(max_examples=10, deadline=None)
+@given(cs=uneven_stances(mu_scale=1 / np.cos(np.pi / 4)))
+def test_pyramid_areas_converge_monotonically(cs):
+    # Generators of n edges are among those of 2n, so inscribed areas grow with n; the
+    # circumscribed pyramids are not nested (their faces sit at odd multiples of pi/n), but
+    # they too close in on the exact area.
+    exact = socp_region(cs, 1e-5)
+    inner = [feasible_region(cs, method="polyhedral", edges=e).area for e in (4, 8, 16, 32)]
+    outer = [feasible_region(cs, method="outer", edges=e).area for e in (4, 8, 16, 32)]
+    assert all(a <= b + 1e-12 for a, b in zip(inner, inner[1:], strict=False))
+    assert all(o >= exact.area - 1e-12 for o in outer)
+    assert inner[-1] <= exact.area + 1e-4 and exact.area <= outer[-1] + 1e-12
+    if exact.area > 1e-4:
+        assert outer[-1] - inner[-1] <= 0.25 * (outer[0] - inner[0]) + 1e-12
+
+
+@settings(max_examples=20, deadline=None)
+@given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1))
+def test_contains_and_is_feasible_agree_with_independent_solver(cs, seed):
+    tol = 1e-4
+    r = socp_region(cs, tol)
+    if r.is_empty:
+        for xy in ([0.0, 0.0], [0.2, -0.1]):
+            assert conic_feasible(cs, xy) is False
+            assert not is_feasible(cs, xy)
+        return
+    rng = np.random.default_rng(seed)
+    box = np.asarray(r.outer_vertices)
+    lo, hi = box.min(axis=0) - 0.05, box.max(axis=0) + 0.05
+    pts = rng.uniform(lo, hi, size=(40, 2))
+    if len(r.vertices) >= 3:
+        c, rad = r.inscribed_circle()
+        pts = np.vstack((pts, c + rad * rng.uniform(-0.7, 0.7, size=(10, 2))))
+    margin = r.margin(pts)
+    away = np.abs(margin) > 2 * r.tolerance + 1e-9
+    assert np.any(away)
+    for p, m in zip(pts[away], margin[away], strict=True):
+        truth = conic_feasible(cs, p)
+        assert truth is not None
+        assert bool(r.contains(p)) == truth == (m > 0), (p, m)
+        assert is_feasible(cs, p) == truth, (p, m)
+
+
+@needs_poly
+@settings(max_examples=15, deadline=None)
+@given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1), edges=st.sampled_from([4, 8]))
+def test_polyhedral_is_feasible_agrees_with_polyhedral_region(cs, seed, edges):
+    r = feasible_region(cs, method="polyhedral", edges=edges)
+    if r.is_empty or len(r.vertices) < 3:
+        return
+    rng = np.random.default_rng(seed)
+    lo, hi = r.vertices.min(axis=0) - 0.05, r.vertices.max(axis=0) + 0.05
+    pts = rng.uniform(lo, hi, size=(30, 2))
+    m = r.margin(pts)
+    for p in pts[np.abs(m) > 1e-7]:
+        assert is_feasible(cs, p, method="polyhedral", edges=edges) == bool(r.contains(p))
+
+
+def steep_low_friction(k, tilt_deg, mu, az=0.3):
+    n = tilted_normal(np.radians(tilt_deg), az)
+    pts = [[0, 0, 0], [0.5, 0.05, 0.1], [0.1, 0.4, 0.2], [0.45, 0.5, -0.1]][:k]
+    return [Contact(p, n, mu) for p in pts]
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+@pytest.mark.parametrize("tilt_deg,mu", [(30, 0.3), (45, 0.5), (20, 0.1)])
+def test_low_friction_on_steep_terrain_is_empty_for_every_method(k, tilt_deg, mu):
+    # Every cone lies strictly on one side of a vertical plane: no force sum can be vertical.
+    cs = steep_low_friction(k, tilt_deg, mu)
+    assert conic_feasible(cs, [0.2, 0.2]) is False
+    assert socp_region(cs).is_empty
+    assert feasible_region(cs, method="exact").is_empty
+    assert not is_feasible(cs, [0.2, 0.2])
+    assert force_witness(cs, [0.2, 0.2]) is None
+    if HAVE_POLY and k >= 3:
+        for method in ("polyhedral", "outer"):
+            assert feasible_region(cs, method=method, edges=8).is_empty
+
+
+def independent_residual(cs, forces, xy):
+    """The six equilibrium equations written out here: sum f = e, sum p x f = (y, -x, 0)."""
+    f = np.asarray(forces)
+    net = f.sum(axis=0) - [0, 0, 1]
+    torque = sum(np.cross(c.position, fi) for c, fi in zip(cs, f, strict=True))
+    torque = torque - np.array([xy[1], -xy[0], 0.0])
+    return float(np.max(np.abs(np.concatenate((net, torque)))))
+
+
+def angle_from_normal(c, f):
+    fn = np.dot(f, c.normal)
+    ft = np.linalg.norm(f - fn * c.normal)
+    return np.arctan2(ft, fn)
+
+
+@settings(max_examples=20, deadline=None)
+@given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1), mass=st.floats(1.0, 80.0))
+def test_force_witness_holds_the_com(cs, seed, mass):
+    r = socp_region(cs, 1e-4)
+    if len(r.vertices) < 3:
+        return
+    rng = np.random.default_rng(seed)
+    c, rad = r.inscribed_circle()
+    xy = c + rad * rng.uniform(-0.6, 0.6, size=2)
+    w = force_witness(cs, xy)
+    assert w is not None and not w.newtons
+    assert independent_residual(cs, w.forces, xy) < 1e-8
+    assert w.residual < 1e-8
+    for ci, fi, mi in zip(cs, w.forces, w.cone_margins, strict=True):
+        # inside the cone, and the reported margin is the distance to the cone surface
+        ang = angle_from_normal(ci, fi)
+        assert ang <= np.arctan(ci.mu) + 1e-9
+        dist = np.linalg.norm(fi) * np.sin(np.arctan(ci.mu) - ang)
+        assert mi == pytest.approx(dist, abs=1e-9)
+    # the max-min margin is at least that of any other equilibrium: e.g. a vertex witness
+    assert w.min_margin >= -1e-12
+    wn = force_witness(cs, xy, mass=mass)
+    np.testing.assert_allclose(wn.forces, w.forces * mass * 9.81, rtol=1e-6, atol=1e-6)
+    assert wn.newtons
+    np.testing.assert_allclose(wn.forces.sum(axis=0), [0, 0, mass * 9.81], atol=1e-6)
