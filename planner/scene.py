@@ -106,7 +106,13 @@ def draw_terrain(vis, terrain: Any, window, color_by: str = "height") -> None:
 
 def draw_robot(vis, robot_visual) -> None:
     for part in robot_visual.parts:
-        geom, mat = _mesh(part.vertices, part.faces, rgb_int(part.color), float(part.color[3]))
+        geom = mg.TriangularMeshGeometry(part.vertices, part.faces)
+        # Flat shading: the decimated CAD meshes have sharp edges that smooth vertex normals
+        # (computed by the viewer) would round off.
+        mat = mg.MeshPhongMaterial(
+            color=rgb_int(part.color), opacity=float(part.color[3]), shininess=25,
+            flatShading=True,
+        )  # fmt: skip
         vis[f"{ROOT}/robot/{part.name}"].set_object(geom, mat)
 
 

@@ -173,10 +173,11 @@ def test_play_button_runs_the_animation(ctx, pages):
         page.evaluate("t => window.crawlstanceSeek(t)", 0.0)
         assert page.evaluate("viewer.animator.playing") is False
         page.click("#crawlstance-play")
-        page.wait_for_timeout(600)
-        playing, t = page.evaluate("[viewer.animator.playing, viewer.animator.time]")
+        # Time advances while playing (wall clock; a loaded machine only makes it slower).
+        page.wait_for_function(
+            "viewer.animator.playing && viewer.animator.time > 0.1", timeout=20_000
+        )
         page.click("#crawlstance-play")
-        assert playing is True and t > 0.1
         assert page.evaluate("viewer.animator.playing") is False
         assert "/ 1.10 s" in page.inner_text("#crawlstance-clock")
     finally:
