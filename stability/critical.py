@@ -288,6 +288,13 @@ def _newton(
     ``v_i = argmax_{D_i} -a_i . v`` on their cone boundaries; the first makes ``y`` the dual
     optimum, i.e. ``d`` normal to the critical curve (a 3A/3B support point).
     """
+    with np.errstate(all="ignore"):
+        return _newton_impl(D, d, y, beta, iters)
+
+
+def _newton_impl(
+    D: _Dual, d: FloatArray, y: FloatArray, beta: FloatArray, iters: int
+) -> _NewtonResult:
     st = D.st
     N = len(d)
     y = y.copy()
@@ -478,30 +485,34 @@ def _seg_dist(o: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     return np.linalg.norm(o - a - t[:, None] * ab, axis=1)
 
 
-def _outer_bound(S: _State) -> tuple[FloatArray, float]:
+def _outer_bound(S: _State, centre: FloatArray) -> tuple[FloatArray, float]:
     """Outer polygon of the support half-planes and a proven bound on its Hausdorff distance to
-    the inner polygon. Redundant half-planes (their edge has negative length) are removed one at
-    a time, so every outer vertex is the meeting point of two kept consecutive lines."""
-    keep = np.arange(len(S.theta))
-    d_all = np.column_stack((np.cos(S.theta), np.sin(S.theta)))
-    for _ in range(len(keep)):
-        d = d_all[keep]
-        u = S.upper[keep]
-        d2, u2 = np.roll(d, -1, axis=0), np.roll(u, -1)
-        det = d[:, 0] * d2[:, 1] - d[:, 1] * d2[:, 0]
-        o = np.column_stack(
-            ((u * d2[:, 1] - u2 * d[:, 1]) / det, (d[:, 0] * u2 - d2[:, 0] * u) / det)
-        )
-        # Edge of line k runs from o_{k-1} to o_k along the tangent J d_k.
-        tang = d @ J2.T
-        length = np.einsum("nk,nk->n", o - np.roll(o, 1, axis=0), tang)
-        neg = length < -1e-15 * (1.0 + np.abs(u))
-        if not np.any(neg) or len(keep) <= 3:
-            break
-        keep = np.delete(keep, int(np.argmin(length)))
+    the inner polygon.
+
+    With ``centre`` strictly inside the inner polygon, the half-planes ``d_k . (x - c) <= b_k``
+    (``b_k > 0``) that are not redundant are exactly the vertices of the hull of the dual points
+    ``d_k / b_k``, in angular order. Every outer vertex is then the meeting point of two
+    consecutive kept lines ``a, b``, and its distance to the inner polygon is at most its distance
+    to the segment between their (verified, inner) support points.
+    """
+    d = np.column_stack((np.cos(S.theta), np.sin(S.theta)))
+    b = S.upper - d @ centre
+    if np.any(b <= 0) or len(b) < 3:
+        return np.zeros((0, 2)), np.inf
+    _, keep = _hull(d / b[:, None])
+    keep = np.sort(keep)  # angular order (theta is sorted)
+    dk, bk = d[keep], b[keep]
+    d2, b2 = np.roll(dk, -1, axis=0), np.roll(bk, -1)
+    gap = np.mod(np.roll(S.theta[keep], -1) - S.theta[keep], 2 * np.pi)
+    if len(keep) < 3 or np.any(gap >= np.pi):
+        return np.zeros((0, 2)), np.inf
+    det = dk[:, 0] * d2[:, 1] - dk[:, 1] * d2[:, 0]
+    o = np.column_stack(
+        ((bk * d2[:, 1] - b2 * dk[:, 1]) / det, (dk[:, 0] * b2 - d2[:, 0] * bk) / det)
+    ) + centre
     p = S.point[keep]
     err = _seg_dist(o, p, np.roll(p, -1, axis=0))
-    return o, float(np.max(err)) if len(err) else np.inf
+    return o, float(np.max(err))
 
 
 def critical_region(
@@ -510,6 +521,7 @@ def critical_region(
     initial_directions: int = 24,
     max_directions: int = 6000,
     max_rounds: int = 40,
+    include_candidates: bool = True,
 ) -> FeasibleRegion:
     """Exact feasible CoM region of three upward, non-collinear contacts (paper Section IV).
 
@@ -519,6 +531,11 @@ def critical_region(
             the returned polygon, >= 1e-9.
         initial_directions: directions of the first vectorised batch.
         max_directions: safety cap on refinement.
+        max_rounds: safety cap on refinement rounds.
+        include_candidates: False drops the type-1 endpoints ``E1`` and the single-contact
+            points ``V`` (MATH.md section 8 shows they are indispensable: on flat ground the rest
+            only reaches the medial triangle). For that demonstration only: the result keeps its
+            honest, then large, ``tolerance`` and never falls back.
 
     Returns:
         ``FeasibleRegion`` with ``method="exact-critical"``, vertices that are all verified
@@ -540,6 +557,8 @@ def critical_region(
     st = Stance3.from_contacts(cs)
     D = _dual_data(st)
     cand = _candidates(cs, st)
+    if not include_candidates:
+        cand = _Candidates(np.zeros((0, 2)), np.zeros((0, 3, 3)), [], [], [])
     seeds = _seed_points(st)
     pool = _Pool(
         np.concatenate((seeds.com, cand.points)), np.concatenate((seeds.forces, cand.forces))
@@ -558,7 +577,7 @@ def critical_region(
         if len(bad) == 0:
             reached = True
             break
-        nt, ia, ib, w = _new_directions(S, bad, err[bad] / target)
+        nt, ia, ib, _ = _new_directions(S, bad, err[bad] / target)
         oka, okb = S.newton_ok[ia], S.newton_ok[ib]
         cold_y, cold_b = _cold_start(D, seeds, cand, nt)
         starts = []
@@ -570,12 +589,13 @@ def critical_region(
                 )
             )
         S = _merge(S, _solve_directions(D, cand, pool, nt, starts), pool)
-    outer, bound = _outer_bound(S)
-    if not reached or not np.isfinite(bound) or bound > tol:
-        return _fallback(cs, tol, t0, f"critical bound {bound:.3g} m not reached")
     # Inner polygon: hull of every verified point.
     pts, frc = pool.points, pool.forces
     verts, idx = _hull(pts)
+    centre = verts.mean(axis=0)
+    outer, bound = _outer_bound(S, centre)
+    if include_candidates and (not reached or not np.isfinite(bound) or bound > tol):
+        return _fallback(cs, tol, t0, f"critical bound {bound:.3g} m not reached")
     res = np.max(np.abs(equilibrium_residual4(st, frc[idx])), axis=-1)
     cone = np.max(cone_residual(st, frc[idx]), axis=-1)
     if np.any(res > RESIDUAL_TOL) or np.any(cone > 1e-9):

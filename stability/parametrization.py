@@ -1,4 +1,4 @@
-"""The paper's force parametrizations for three contacts (Or & Rimon, Section III; MATH.md section 5).
+"""The paper's force parametrizations for three contacts (Or & Rimon Section III, MATH.md sec. 5).
 
 Everything is vectorised over leading axes of ``r`` (points of the horizontal plane, metres) and
 uses weight-scaled forces (``|f_g| = 1``), world frame, z up. Contact ``i`` has horizontal position
@@ -12,7 +12,7 @@ uses weight-scaled forces (``|f_g| = 1``), world frame, z up. Contact ``i`` has 
 * ``angle_chart(st, phi_a, phi_b, solved)``: all-on-boundary equilibria ``f_i = t_i g_i(phi_i)``
   (MATH.md section 9, E-CRIT step 2) with the closed-form roots for the solved contact's angle.
 
-``Stance3.from_contacts`` validates the three contacts once and precomputes every per-contact matrix.
+``Stance3.from_contacts`` validates the three contacts once and precomputes per-contact matrices.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from .contact import Contact, FloatArray, check_not_collinear, contact_arrays
 
 #: Rotation by +90 degrees in the horizontal plane (MATH.md section 1).
 J2: FloatArray = np.array([[0.0, -1.0], [1.0, 0.0]])
-#: Right-hand side of the four CoM-free equilibrium equations: sum f~ = 0, sum f^z = 1, yaw torque 0.
+#: Right-hand side of the four CoM-free equilibrium equations: sum f~ = 0, sum f^z = 1, yaw 0.
 B4: FloatArray = np.array([0.0, 0.0, 1.0, 0.0])
 
 
@@ -165,7 +165,13 @@ def discriminants(st: Stance3, r: ArrayLike) -> FloatArray:
 def zeta_star(st: Stance3, r: ArrayLike) -> FloatArray:
     """Cone-boundary values ``zeta*_i+-(r) = b~_i . u_i +- sqrt(u_i^T B~_i u_i)`` (9, corrected),
     shape (..., 3, 2) with the ``+`` root first; NaN where the discriminant is negative."""
-    u = offsets(st, r)
+    return zeta_star_u(st, offsets(st, r))
+
+
+def zeta_star_u(st: Stance3, u: ArrayLike) -> FloatArray:
+    """``zeta*_i+-`` of (9) for arbitrary offsets ``u`` of shape (..., 3, 2) (homogeneous of
+    degree 1 in ``u``: the rescaling rule of MATH.md section 5)."""
+    u = np.asarray(u, dtype=float)
     D = np.einsum("...ij,ijk,...ik->...i", u, st.Bt, u)
     base = np.einsum("...ij,ij->...i", u, st.bt)
     with np.errstate(invalid="ignore"):
