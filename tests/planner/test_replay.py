@@ -24,7 +24,7 @@ from replay_support import (
 import robots
 from planner import viz_mesh
 from planner.html_recorder import HtmlRecorder
-from planner.replay import ReplayFrame, replay_plan_html, write_html
+from planner.replay import ReplayFrame, draw_replay, replay_plan_html, write_html
 from planner.viz_robot import load_robot_visual
 
 # ----------------------------------------------------------------------------- meshes
@@ -362,3 +362,48 @@ def test_every_known_robot_fits_in_10_mb(tmp_path):
         frame = ReplayFrame(0.0, q, flat_stance(robot, q), robot.com(q))
         path = write_html(name, WavyTerrain(), [frame], tmp_path / f"{name}.html")
         assert path.stat().st_size <= 10e6, f"{name}: {path.stat().st_size / 1e6:.1f} MB"
+
+
+def test_recorder_tree_equals_meshcat_servers_tree():
+    """Peer: meshcat's own server bookkeeping (ZMQWebSocketBridge.handle_zmq), fed the same
+    commands through a stand-in socket, must build the same scene tree."""
+    import umsgpack
+    from meshcat.servers.tree import SceneTree, walk
+    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+    class Socket:
+        def send(self, _msg):
+            pass
+
+    bridge = object.__new__(ZMQWebSocketBridge)  # no ports: only its tree logic runs
+    bridge.tree = SceneTree()
+    bridge.zmq_socket = Socket()
+    bridge.websocket_pool = set()
+
+    class Both:
+        def __init__(self):
+            self.rec = HtmlRecorder()
+
+        def send(self, command):
+            self.rec.send(command)
+            data = command.lower()
+            bridge.handle_zmq([data["type"].encode(), data["path"].encode(), umsgpack.packb(data)])
+
+    both = Both()
+    vis = meshcat.Visualizer(window=both)
+    frames = walk_frames(robots.load("solo12"), n=4)
+
+    draw_replay(vis, "solo12", WavyTerrain(), frames)
+    vis["extra/a"].set_object(mg.Box([1, 1, 1]))
+    vis["extra/a"].set_property("visible", False)
+    vis["extra/a"].set_object(mg.Sphere(0.2))
+    vis["extra/b"].set_object(mg.Box([1, 1, 1]))
+    vis["extra/b"].delete()
+
+    def flatten(tree):
+        out = []
+        for node in walk(tree):
+            out.append((node.object, tuple(node.properties), node.transform, node.animation))
+        return out
+
+    assert flatten(both.rec.tree) == flatten(bridge.tree)
