@@ -28,6 +28,7 @@ FloatArray = NDArray[np.float64]
 
 IK_TOLERANCE = 1e-6  #: metres: a foot within this distance of its target has reached it
 
+_F64 = np.dtype(np.float64)
 _UP = np.array([0.0, 0.0, 1.0])
 _UP.setflags(write=False)
 _CACHE: dict[str, Robot] = {}
@@ -92,6 +93,7 @@ class Robot:
     def __init__(self, spec: RobotSpec) -> None:
         import pinocchio as pin
 
+        self._pin = pin
         self.spec = spec
         self.name = spec.name
         files = model_files(spec.name)
@@ -214,15 +216,20 @@ class Robot:
     # Configuration helpers
     def check_q(self, q: ArrayLike, what: str = "q") -> FloatArray:
         """``q`` as a float array of shape (nq,), or ``ValueError``."""
-        try:
-            arr = np.asarray(q, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise ValueError(f"{what} must be {self.nq} numbers, got {q!r}") from None
-        if arr.shape != (self.nq,):
+        if type(q) is np.ndarray and q.dtype is _F64 and q.ndim == 1:
+            arr = q
+        else:
+            try:
+                arr = np.asarray(q, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                raise ValueError(f"{what} must be {self.nq} numbers, got {q!r}") from None
+        if arr.shape[0] != self.nq:
             raise ValueError(f"{what} must have {self.nq} entries for {self.name}, got {arr.size}")
-        if not np.all(np.isfinite(arr)):
+        vals = arr.tolist()
+        if not math.isfinite(sum(vals)):
             raise ValueError(f"{what} must be finite")
-        quat_norm = float(np.linalg.norm(arr[3:7]))
+        x, y, z, w = vals[3:7]
+        quat_norm = math.sqrt(x * x + y * y + z * z + w * w)
         if abs(quat_norm - 1.0) > 1e-6:
             if quat_norm < 1e-9:
                 raise ValueError(f"{what}: base quaternion (x y z w) is zero")
@@ -268,19 +275,16 @@ class Robot:
     # Kinematics and inertia
     def com(self, q: ArrayLike) -> FloatArray:
         """Whole-body centre of mass (3,), world frame, metres."""
-        import pinocchio as pin
-
-        return np.array(pin.centerOfMass(self.model, self.data, self.check_q(q), False))
+        return self._pin.centerOfMass(self.model, self.data, self.check_q(q), False).copy()
 
     def com_jacobian(self, q: ArrayLike) -> FloatArray:
         """d com / d v (3, nv), world frame (base velocity in the base frame, as Pinocchio)."""
-        import pinocchio as pin
-
-        return np.array(pin.jacobianCenterOfMass(self.model, self.data, self.check_q(q), False))
+        return np.array(
+            self._pin.jacobianCenterOfMass(self.model, self.data, self.check_q(q), False)
+        )
 
     def _fk(self, q: FloatArray) -> None:
-        import pinocchio as pin
-
+        pin = self._pin
         pin.forwardKinematics(self.model, self.data, q)
         for fid in self.foot_frame_ids.values():
             pin.updateFramePlacement(self.model, self.data, fid)
