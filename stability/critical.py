@@ -278,7 +278,7 @@ class _NewtonResult:
 
 
 def _newton(
-    D: _Dual, d: FloatArray, y: FloatArray, beta: FloatArray, iters: int = 40
+    D: _Dual, d: FloatArray, y: FloatArray, beta: FloatArray, iters: int = 30
 ) -> _NewtonResult:
     """Newton on the three-active minimax conditions of the dual:
 
@@ -292,6 +292,26 @@ def _newton(
         return _newton_impl(D, d, y, beta, iters)
 
 
+def _pieces(D: _Dual, d: FloatArray, y: FloatArray):
+    """Dual pieces and their derivatives, written out for 2x2 blocks (no einsum in the hot loop).
+
+    Returns phi (n, 3), v (n, 3, 2) (the primal boundary points ``v_i``), and the Hessian blocks
+    of ``g_i`` in ``a``: (hxx, hxy, hyy) each (n, 3)."""
+    M, c, Jp, xt, z = D.M, D.c, D.Jp, D.st.xt, D.st.z
+    ax = y[:, None, 0] + y[:, None, 2] * Jp[:, 0] + z * d[:, None, 0]
+    ay = y[:, None, 1] + y[:, None, 2] * Jp[:, 1] + z * d[:, None, 1]
+    mx = M[:, 0, 0] * ax + M[:, 0, 1] * ay
+    my = M[:, 1, 0] * ax + M[:, 1, 1] * ay
+    q = np.maximum(ax * mx + ay * my, 1e-300)
+    rq = np.sqrt(q)
+    vx, vy = c[:, 0] - mx / rq, c[:, 1] - my / rq
+    phi = d[:, None, 0] * xt[:, 0] + d[:, None, 1] * xt[:, 1] - (ax * c[:, 0] + ay * c[:, 1]) + rq
+    hxx = (M[:, 0, 0] - mx * mx / q) / rq
+    hxy = (M[:, 0, 1] - mx * my / q) / rq
+    hyy = (M[:, 1, 1] - my * my / q) / rq
+    return phi, vx, vy, hxx, hxy, hyy, q
+
+
 def _newton_impl(
     D: _Dual, d: FloatArray, y: FloatArray, beta: FloatArray, iters: int
 ) -> _NewtonResult:
@@ -300,74 +320,69 @@ def _newton_impl(
     y = y.copy()
     beta = beta.copy()
     s = np.max(_dual_values(D, d, y), axis=-1)
-    Jac = np.zeros((N, 7, 7))
-    Jac[:, 0:3, 6] = -1.0
-    Jac[:, 6, 3:6] = 1.0
-    active = np.ones(N, dtype=bool)
-    xt = st.xt
-    for _ in range(iters):
-        a = _a_of_y(D, d, y)
-        Ma = np.einsum("ikl,nil->nik", D.M, a)
-        q = np.maximum(np.einsum("nik,nik->ni", a, Ma), 1e-300)
-        rq = np.sqrt(q)
-        v = D.c - Ma / rq[..., None]
-        phi = d @ xt.T - np.einsum("nik,ik->ni", a, D.c) + rq
-        grad = -np.concatenate((v, np.einsum("nik,ik->ni", v, D.Jp)[..., None]), axis=-1)
-        Ha = (D.M - Ma[..., :, None] * Ma[..., None, :] / q[..., None, None]) / rq[..., None, None]
-        # A_i^T Ha A_i with A_i = [I | J x~_i]
-        HaJ = np.einsum("nikl,il->nik", Ha, D.Jp)
-        Hy = np.zeros((N, 3, 3, 3))
-        Hy[:, :, :2, :2] = Ha
-        Hy[:, :, :2, 2] = HaJ
-        Hy[:, :, 2, :2] = HaJ
-        Hy[:, :, 2, 2] = np.einsum("nik,ik->ni", HaJ, D.Jp)
-        R = np.concatenate(
-            (
-                phi - s[:, None],
-                np.einsum("ni,nik->nk", beta, grad),
-                beta.sum(-1, keepdims=True) - 1,
-            ),
-            axis=-1,
-        )
-        err = np.max(np.abs(R), axis=-1)
-        active = err > 1e-14 * (1.0 + D.scale)
-        if not np.any(active):
+    Jp = D.Jp
+    eps = 1e-13 * (1.0 + D.scale)
+    tol = 1e-14 * (1.0 + D.scale)
+    idx = np.arange(N)  # directions still iterating
+    for it in range(iters):
+        if len(idx) == 0:
             break
-        # The 7x7 KKT Jacobian (G is singular at the solution, so no elimination through it).
-        Jac[:, 0:3, 0:3] = grad
-        Jac[:, 3:6, 0:3] = np.einsum("ni,nikl->nkl", beta, Hy)
-        Jac[:, 3:6, 3:6] = np.swapaxes(grad, 1, 2)
-        with np.errstate(all="ignore"):
-            try:
-                step = np.linalg.solve(Jac, -R[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                step = np.zeros((N, 7))
-                for k in range(N):
-                    try:
-                        step[k] = np.linalg.solve(Jac[k], -R[k])
-                    except np.linalg.LinAlgError:
-                        step[k] = 0.0
+        yy, bb, ss, dd = y[idx], beta[idx], s[idx], d[idx]
+        phi, vx, vy, hxx, hxy, hyy, _q = _pieces(D, dd, yy)
+        vt = vx * Jp[:, 0] + vy * Jp[:, 1]  # (J x~_i) . v_i
+        grad = -np.stack((vx, vy, vt), axis=-1)  # (n, 3 pieces, 3)
+        R1 = phi - ss[:, None]
+        R2 = np.sum(bb[..., None] * grad, axis=1)
+        R3 = bb.sum(-1) - 1.0
+        err = np.maximum(np.max(np.abs(R1), -1), np.maximum(np.max(np.abs(R2), -1), np.abs(R3)))
+        live = err > tol
+        if not np.any(live):
+            break
+        # H = sum_i beta_i A_i^T Ha_i A_i, A_i = [I | J x~_i]
+        hjx = hxx * Jp[:, 0] + hxy * Jp[:, 1]
+        hjy = hxy * Jp[:, 0] + hyy * Jp[:, 1]
+        hjj = hjx * Jp[:, 0] + hjy * Jp[:, 1]
+        n = len(idx)
+        K = np.zeros((n, 7, 7))
+        K[:, 0, 0] = np.sum(bb * hxx, 1) + eps
+        K[:, 0, 1] = K[:, 1, 0] = np.sum(bb * hxy, 1)
+        K[:, 1, 1] = np.sum(bb * hyy, 1) + eps
+        K[:, 0, 2] = K[:, 2, 0] = np.sum(bb * hjx, 1)
+        K[:, 1, 2] = K[:, 2, 1] = np.sum(bb * hjy, 1)
+        K[:, 2, 2] = np.sum(bb * hjj, 1) + eps
+        # Symmetric quasi-definite form (never singular): rows R2, R1, -R3; unknowns dy, db, ds.
+        K[:, 0:3, 3:6] = np.swapaxes(grad, 1, 2)
+        K[:, 3:6, 0:3] = grad
+        K[:, 3:6, 6] = -1.0
+        K[:, 6, 3:6] = -1.0
+        K[:, 3:7, 3:7] -= eps * np.eye(4)
+        rhs = -np.concatenate((R2, R1, -R3[:, None]), axis=-1)
+        step = np.linalg.solve(K, rhs[..., None])[..., 0]
         step[~np.all(np.isfinite(step), axis=-1)] = 0.0
-        step[~active] = 0.0
-        # Backtracking on the convex dual objective U(y) = max_i phi_i(y): take the longest of
-        # the trial steps that does not increase U (the full step near the solution).
+        step[~live] = 0.0
+        # Backtracking on the convex dual objective U(y) = max_i phi_i(y) while far from the
+        # solution; full steps in the local phase.
         u0 = np.max(phi, axis=-1)
-        trial = y[:, None, :] + _ALPHAS[None, :, None] * step[:, None, :3]
-        ut = np.max(_dual_values(D, d[:, None, :], trial), axis=-1)
-        good = ut <= u0[:, None] + 1e-14 * (D.scale + np.abs(u0[:, None]))
-        pick = np.where(np.any(good, axis=1), np.argmax(good, axis=1), len(_ALPHAS) - 1)
-        pick[err < 1e-5 * (1.0 + D.scale)] = 0  # local phase: full Newton steps
-        alpha = _ALPHAS[pick][:, None]
-        y = y + alpha * step[:, :3]
-        beta = beta + alpha * step[:, 3:6]
-        s = s + alpha[:, 0] * step[:, 6]
-    a = _a_of_y(D, d, y)
-    Ma = np.einsum("ikl,nil->nik", D.M, a)
-    q = np.einsum("nik,nik->ni", a, Ma)
-    rq = np.sqrt(np.maximum(q, 1e-300))
-    v = D.c - Ma / rq[..., None]
+        far = live & (err > 1e-5 * (1.0 + D.scale))
+        alpha = np.ones(n)
+        if np.any(far):
+            f_idx = np.nonzero(far)[0]
+            trial = yy[f_idx, None, :] + _ALPHAS[None, :, None] * step[f_idx, None, :3]
+            ut = np.max(_dual_values(D, dd[f_idx, None, :], trial), axis=-1)
+            u0f = u0[f_idx, None]
+            good = ut <= u0f + 1e-14 * (D.scale + np.abs(u0f))
+            pick = np.where(np.any(good, axis=1), np.argmax(good, axis=1), len(_ALPHAS) - 1)
+            alpha[f_idx] = _ALPHAS[pick]
+        y[idx] = yy + alpha[:, None] * step[:, :3]
+        beta[idx] = bb + alpha[:, None] * step[:, 3:6]
+        s[idx] = ss + alpha * step[:, 6]
+        # Directions whose multipliers stay clearly negative have no three-active optimum (their
+        # support point is an E1/V candidate): stop iterating them (speed only).
+        hopeless = (it >= 6) & (np.min(beta[idx], axis=-1) < -0.2)
+        idx = idx[live & ~hopeless]
+    phi, vx, vy, _, _, _, q = _pieces(D, d, y)
     bclip = np.maximum(beta, 0.0)
-    f = bclip[..., None] * np.concatenate((v, np.ones((N, 3, 1))), axis=-1)
+    f = np.stack((bclip * vx, bclip * vy, bclip), axis=-1)
     res = np.max(np.abs(equilibrium_residual4(st, f)), axis=-1)
     ok = (
         np.all(np.isfinite(f), axis=(1, 2))
@@ -375,7 +390,7 @@ def _newton_impl(
         & (res <= RESIDUAL_TOL * 1e-2)
         & np.all(q > 1e-24 * D.scale**2, axis=-1)
     )
-    pts = np.sum(f[..., 2:3] * xt - st.z[:, None] * f[..., :2], axis=-2)
+    pts = np.sum(f[..., 2:3] * st.xt - st.z[:, None] * f[..., :2], axis=-2)
     return _NewtonResult(y=y, beta=beta, ok=ok, forces=f, points=pts)
 
 

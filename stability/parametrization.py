@@ -324,10 +324,8 @@ def angle_chart(
         CtC = np.einsum("nij,nik->njk", C, C)
         Ctb = np.einsum("nij,i->nj", C, B4)
         with np.errstate(invalid="ignore", divide="ignore"):
-            try:
-                tt = np.linalg.solve(CtC, Ctb[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                tt = np.array([np.linalg.lstsq(Ci, B4, rcond=None)[0] for Ci in C])
+            # Tiny ridge: never singular; the residual test below rejects poor solutions.
+            tt = np.linalg.solve(CtC + 1e-14 * np.eye(3), Ctb[..., None])[..., 0]
         res = np.max(np.abs(np.einsum("nij,nj->ni", C, tt) - B4), axis=-1)
         keep = ok & np.all(tt >= 0.0, axis=-1) & (res <= residual_tol)
         phi = np.empty((len(pa), 3))
