@@ -66,6 +66,7 @@ class _Prepared:
     polyhedral: list[dict[int, FloatArray]]  # per stance
     inside: list[bool]
     forces: list[dict[str, FloatArray]]
+    polyhedral_only: list[int]  # stances with polyhedral outlines but no exact region drawn
 
 
 def write_html(
@@ -211,15 +212,12 @@ def draw_replay(
             tube_radius=0.12 * r_marker,
         )
     # Polyhedral outlines of stances whose exact region failed still appear.
-    for s, poly_d in enumerate(prep.polyhedral):
-        if poly_d and all(
-            prep.stance_of[i] != s or prep.region_of[i] < 0 for i in range(len(frames))
-        ):
-            used = [i for i in range(len(frames)) if prep.stance_of[i] == s]
-            scene.draw_region(
-                vis, f"{root}/region/p{s}", None, poly_d, 0, 0, float(np.median(com_z[used])),
-                0.12 * r_marker,
-            )  # fmt: skip
+    for s in prep.polyhedral_only:
+        used = [i for i in range(len(frames)) if prep.stance_of[i] == s]
+        scene.draw_region(
+            vis, f"{root}/region/p{s}", None, prep.polyhedral[s], 0, 0,
+            float(np.median(com_z[used])), 0.12 * r_marker,
+        )  # fmt: skip
     legs = sorted({leg for f in prep.forces for leg in f})
     fmax = max((float(np.linalg.norm(v)) for f in prep.forces for v in f.values()), default=0.0)
     force_scale = (0.45 * size / fmax) if fmax > 0 else 0.0
@@ -265,11 +263,8 @@ def _frame_state(i, frames, prep, rv, placements, legs, force_scale, ground_z, h
         st[f"{ROOT}/stance/s{k}"] = ("visible", prep.stance_of[i] == k)
     for k in range(len(prep.regions)):
         st[f"{ROOT}/region/r{k}"] = ("visible", prep.region_of[i] == k)
-    for s, poly_d in enumerate(prep.polyhedral):
-        if poly_d and all(
-            prep.stance_of[j] != s or prep.region_of[j] < 0 for j in range(len(frames))
-        ):
-            st[f"{ROOT}/region/p{s}"] = ("visible", prep.stance_of[i] == s)
+    for s in prep.polyhedral_only:
+        st[f"{ROOT}/region/p{s}"] = ("visible", prep.stance_of[i] == s)
     com = np.asarray(fr.com, dtype=float)
     T = np.eye(4)
     T[:3, 3] = com
@@ -280,7 +275,6 @@ def _frame_state(i, frames, prep, rv, placements, legs, force_scale, ground_z, h
     st[f"{ROOT}/com/outside"] = ("visible", not inside)
     st[f"{ROOT}/com/line_outside"] = ("visible", not inside)
     length = max(float(com[2] - ground_z), 1e-4)
-    st[f"{ROOT}/com/line_inside"] = ("visible", inside)
     st[f"{ROOT}/com/line_inside:scale"] = ("scale", [1.0, 1.0, length])
     st[f"{ROOT}/com/line_outside:scale"] = ("scale", [1.0, 1.0, length])
     contacts = {c.name: c for c in prep.stances[prep.stance_of[i]]}
@@ -392,7 +386,11 @@ def _prepare(frames: list[ReplayFrame], edges: tuple[int, ...], mass: float) -> 
         polyhedral.append(d)
 
     forces = [_frame_forces(fr, stances[stance_of[i]], mass) for i, fr in enumerate(frames)]
-    return _Prepared(frames, stance_of, stances, region_of, regions, polyhedral, inside, forces)
+    with_region = {stance_of[i] for i in range(len(frames)) if region_of[i] >= 0}
+    polyhedral_only = [s for s, d in enumerate(polyhedral) if d and s not in with_region]
+    return _Prepared(
+        frames, stance_of, stances, region_of, regions, polyhedral, inside, forces, polyhedral_only
+    )
 
 
 def _frame_forces(fr: ReplayFrame, contacts: list[Contact], mass: float) -> dict[str, FloatArray]:

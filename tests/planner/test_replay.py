@@ -407,3 +407,24 @@ def test_recorder_tree_equals_meshcat_servers_tree():
         return out
 
     assert flatten(both.rec.tree) == flatten(bridge.tree)
+
+
+def test_failed_exact_region_warns_and_still_draws_polyhedral_outline(tmp_path, monkeypatch):
+    import stability
+
+    real = stability.feasible_region
+
+    def exact_fails(contacts, method="exact", **kw):
+        if method == "exact":
+            raise RuntimeError("solver down")
+        return real(contacts, method=method, **kw)
+
+    monkeypatch.setattr(stability, "feasible_region", exact_fails)
+    robot = robots.load("solo12")
+    q = np.array(robot.q_standing)
+    frame = ReplayFrame(0.0, q, flat_stance(robot, q), robot.com(q))
+    with pytest.warns(UserWarning, match="no exact region"):
+        out = write_html("solo12", WavyTerrain(), [frame], tmp_path / "p.html")
+    paths = {c["path"] for c in decode_commands(out) if c["type"] == "set_object"}
+    assert "/meshcat/crawlstance/region/p0/polyhedral8" in paths
+    assert not any(p.endswith("/prism") for p in paths)
