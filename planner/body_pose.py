@@ -209,7 +209,7 @@ def _solve_qp(
         sp.csc_matrix(np.triu(pmat[:6, :6])), g[:6], sp.csc_matrix(a_hard), l_hard, u_hard,
         **settings,
     )  # fmt: skip
-    res = solver.solve()
+    res = solver.solve(raise_error=False)
     if DEBUG:
         print("hard", res.info.status, res.info.iter)
     if res.info.status in ("solved", "solved inaccurate") and res.x is not None:
@@ -224,7 +224,7 @@ def _solve_qp(
     u_soft = np.concatenate((uvec, trust, np.full(n_groups, np.inf)))
     solver = osqp.OSQP(algebra="builtin")
     solver.setup(sp.csc_matrix(np.triu(pmat)), g, sp.csc_matrix(a_soft), l_soft, u_soft, **settings)
-    res = solver.solve()
+    res = solver.solve(raise_error=False)
     if DEBUG:
         print("soft", res.info.status, res.info.iter, res.x[6:])
     if res.x is None or not np.all(np.isfinite(res.x)):

@@ -1,0 +1,98 @@
+"""Body-pose QP (OSQP, linearised CoM): checked with the robots module's own CoM and contact
+points, and against an independent nonlinear solve (scipy SLSQP on the exact kinematics)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+import robots
+from planner.body_pose import ComSample, PoseOptions, halfplanes, solve_body_pose
+from planner.crawl_kinematics import CrawlKinematics, rotation_from_quat
+from stability.polygon import convex_hull, signed_distance
+
+
+@pytest.fixture(scope="module")
+def solo():
+    r = robots.load("solo12")
+    return r, CrawlKinematics(r)
+
+
+def _triangle(kin, q, legs):
+    feet = kin.centres(q)
+    tri = convex_hull(np.array([feet[leg][:2] for leg in legs]))
+    return feet, tri
+
+
+def test_com_moves_into_the_shrunk_triangle_and_feet_stay(solo):
+    robot, kin = solo
+    q0 = robot.q_standing.copy()
+    feet, tri = _triangle(kin, q0, ("LF", "RF", "RH"))
+    margin = 0.03
+    n, c = halfplanes(tri, margin)
+    res = solve_body_pose(kin, q0, [ComSample(feet, n, c)], q0[:3], np.eye(3))
+    assert res.success, res.message
+    com = robot.com(res.q)  # the robots module's CoM, not the planner's
+    assert signed_distance(tri, com[None, :2])[0] >= margin - 1e-6
+    pts = robot.sphere_centres(res.q)
+    for leg in feet:
+        assert np.linalg.norm(pts[leg] - feet[leg]) < 1e-5
+    assert not robot.joint_limit_violations(res.q)
+
+
+def test_matches_an_independent_nonlinear_solve(solo):
+    robot, kin = solo
+    q0 = robot.q_standing.copy()
+    feet, tri = _triangle(kin, q0, ("LF", "RF", "LH"))
+    margin = 0.025
+    n, c = halfplanes(tri, margin)
+    opt = PoseOptions(w_com=0.0)
+    res = solve_body_pose(kin, q0, [ComSample(feet, n, c)], q0[:3], np.eye(3), opt)
+    assert res.success, res.message
+    wp = np.array(opt.w_position)
+    wr = opt.w_rotation * kin.leg_length / 0.3
+
+    def pose(x):
+        p = q0[:3] + x[:3]
+        return p, x[3:]
+
+    def config(x):
+        p, rpy = pose(x)
+        return robot.leg_ik(p, rpy, {leg: feet[leg] - [0, 0, 0.016] for leg in feet}, q_init=q0).q
+
+    def cost(x):
+        return float(np.sum((wp * x[:3]) ** 2) + wr**2 * np.sum(x[3:] ** 2))
+
+    def inside(x):
+        com = robot.com(config(x))
+        return c - n @ com[:2]
+
+    sol = minimize(
+        cost,
+        np.zeros(6),
+        method="SLSQP",
+        constraints=[{"type": "ineq", "fun": inside}],
+        options={"ftol": 1e-12, "maxiter": 200},
+    )
+    assert sol.success
+    p_qp = res.q[:3] - q0[:3]
+    from pinocchio import rpy as pinrpy
+
+    rpy_qp = pinrpy.matrixToRpy(rotation_from_quat(res.q[3:7]))
+    x_qp = np.concatenate((p_qp, rpy_qp))
+    # Same optimum (the QP's damping term is 1e-3: allow a little).
+    assert cost(x_qp) <= sol.fun * 1.02 + 1e-7
+    assert np.linalg.norm(x_qp[:3] - sol.x[:3]) < 2e-3
+
+
+def test_infeasible_region_is_reported(solo):
+    robot, kin = solo
+    q0 = robot.q_standing.copy()
+    feet, tri = _triangle(kin, q0, ("LF", "RF", "RH"))
+    # A far-away region: no reachable pose puts the CoM there.
+    far = tri + np.array([1.0, 0.0])
+    n, c = halfplanes(far, 0.01)
+    res = solve_body_pose(kin, q0, [ComSample(feet, n, c, "test stance")], q0[:3], np.eye(3))
+    assert not res.success
+    assert "CoM outside the shrunk region at test stance" in res.message

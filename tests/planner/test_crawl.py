@@ -1,0 +1,127 @@
+"""Crawl plans over the terrain suite, every frame checked independently (frame_checks.py)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import robots
+from planner.crawl import CrawlOptions, CrawlPlanner, PlanningFailure
+from planner.plan import Plan, Step
+from planner.terrain import terrain_from_spec
+from frame_checks import check_frames
+
+ROBOTS = ("solo12", "anymal", "a1")
+RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}  #: stair rise (m) per robot size
+STONE = {"solo12": (0.15, 0.05), "anymal": (0.25, 0.07), "a1": (0.18, 0.05)}  #: size, gap
+
+
+def suite(robot: str) -> dict[str, str]:
+    size, gap = STONE[robot]
+    return {
+        "flat": "flat",
+        "up10": "slope:angle=10",
+        "down10": "slope:angle=10,direction=180",
+        "up20": "slope:angle=20",
+        "down20": "slope:angle=20,direction=180",
+        "stairs": f"stairs:rise={RISE[robot]},run=0.3,start=0.2",
+        "stones": f"stones:size={size},gap={gap},start=0.3",
+        "rough3": "rough:seed=1,amplitude=0.03,flat=0.3",
+        "rough6": "rough:seed=2,amplitude=0.06,flat=0.3",
+        # a slippery band on a slope: there the cones do not hold the vertical force
+        "lowmu": "slope:angle=12,mu=0.8,patch=0.15,-1,0.4,1,0.18",
+    }
+
+
+CASES = [(r, name) for r in ROBOTS for name in suite(r)]
+
+
+@pytest.mark.parametrize(("robot_name", "terrain_name"), CASES, ids=[f"{r}-{t}" for r, t in CASES])
+def test_suite_plans_reach_the_goal_and_every_frame_holds(robot_name, terrain_name):
+    robot = robots.load(robot_name)
+    terrain = terrain_from_spec(suite(robot_name)[terrain_name])
+    planner = CrawlPlanner(robot, terrain)
+    plan = planner.plan([0.0, 0.0], [0.4, 0.0])
+    assert plan.status == "reached", plan.reason
+    assert len(plan.steps) >= 8
+    legs = {s.leg for s in plan.steps}
+    assert legs == {"LF", "RF", "LH", "RH"}
+    report = check_frames(plan, robot, terrain, every=2)
+    assert report.ok, report.violations[:5]
+    assert report.min_margin >= plan.margin - 1e-9
+    # The plan survives its JSON round trip with the robot's nq.
+    back = Plan.from_dict(json.loads(plan.to_json()), nq=robot.nq)
+    assert len(back.frames) == len(plan.frames)
+
+
+def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
+    robot = robots.load("solo12")
+    terrain = terrain_from_spec("gaps:width=0.45,start=0.2,count=1,depth=0.5")
+    plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [1.0, 0.0])
+    assert plan.status == "failed"
+    assert plan.reason and "no foothold" in plan.reason
+    assert "unreachable" in plan.reason or "edge" in plan.reason
+    assert plan.frames and plan.steps  # it walked up to the trench
+    report = check_frames(plan, robot, terrain, every=3)
+    assert report.ok, report.violations[:5]
+
+
+def test_slope_steeper_than_friction_fails_at_the_start():
+    robot = robots.load("a1")
+    terrain = terrain_from_spec("slope:angle=20,mu=0.3")  # tan 20 deg = 0.36 > 0.3: it slides
+    plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [0.5, 0.0])
+    assert plan.status == "failed" and plan.reason.startswith("start:")
+    assert not plan.steps
+
+
+def test_next_step_interface_and_the_classic_order_on_flat_ground():
+    robot = robots.load("solo12")
+    terrain = terrain_from_spec("flat")
+    planner = CrawlPlanner(robot, terrain, CrawlOptions(margin=0.02))
+    state = planner.initial_state([0.0, 0.0], [1.0, 0.0])
+    order = []
+    for _ in range(4):
+        step = planner.next_step(state)
+        assert isinstance(step, Step)
+        assert step.region is not None and step.lift_off_margin >= 0.02 - 1e-9
+        assert step.min_swing_margin >= 0.02 - 1e-9
+        assert step.swing_feet is not None and len(step.swing_q) == len(step.swing_feet)
+        # the swing is checked at every sample, frames included
+        assert np.all(step.swing_margins >= 0.02 - 1e-9)
+        order.append(step.leg)
+        state = planner.apply(state, step)
+    # Symmetric flat ground: the margins tie, so the default crawl order decides.
+    assert order == ["LH", "LF", "RH", "RF"]
+
+
+def test_margin_option_and_defaults_scale_with_the_robot():
+    small = CrawlPlanner(robots.load("solo12"), terrain_from_spec("flat"))
+    big = CrawlPlanner(robots.load("anymal"), terrain_from_spec("flat"))
+    assert 0.01 < small.margin < big.margin < 0.06
+    custom = CrawlPlanner(
+        robots.load("solo12"), terrain_from_spec("flat"), CrawlOptions(margin=0.03)
+    )
+    assert custom.margin == 0.03
+    with pytest.raises(ValueError, match="options.margin"):
+        CrawlPlanner(robots.load("solo12"), terrain_from_spec("flat"), CrawlOptions(margin=-1))
+    with pytest.raises(ValueError, match="options.region_method"):
+        CrawlPlanner(
+            robots.load("solo12"), terrain_from_spec("flat"), CrawlOptions(region_method="x")
+        )
+
+
+def test_a_margin_too_large_for_the_robot_is_an_answer():
+    robot = robots.load("solo12")
+    planner = CrawlPlanner(robot, terrain_from_spec("flat"), CrawlOptions(margin=0.2))
+    plan = planner.plan([0, 0], [0.3, 0])
+    assert plan.status == "failed" and "margin" in plan.reason
+    with pytest.raises(PlanningFailure):
+        planner.initial_state([0, 0], [0.3, 0])
+
+
+def test_bad_goal_is_a_value_error():
+    planner = CrawlPlanner(robots.load("solo12"), terrain_from_spec("flat"))
+    with pytest.raises(ValueError, match="goal"):
+        planner.plan([0, 0], [np.nan, 0])
