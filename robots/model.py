@@ -128,6 +128,11 @@ class Robot:
         self.joint_limits_source = spec.limits_source
         self.q_reference = np.array(model.referenceConfigurations[files.ref_posture], dtype=float)
         self.chains = self._build_chains()
+        # Contiguous q ranges of the legs (every catalog robot), for the fast IK path.
+        self._leg_slices: dict[str, slice | None] = {}
+        for leg, idx in self.leg_joint_indices.items():
+            contiguous = idx == list(range(idx[0], idx[-1] + 1))
+            self._leg_slices[leg] = slice(idx[0], idx[-1] + 1) if contiguous else None
         self.q_standing = self._standing(self.q_reference)
         self.q_standing.setflags(write=False)
 
@@ -369,10 +374,14 @@ class Robot:
         q[3:7] = _rpy_to_quat_xyzw(rpy)
         q[7:] = q_ref[7:]
         rot_t = _rpy_to_matrix(rpy).T
+        rt = rot_t.tolist()
+        px, py, pz = p_base.tolist()
+        ref_all = q_ref.tolist()
         up = _UP
         errors: dict[str, float] = {}
         violations: dict[str, dict[str, float]] = {}
         methods = set()
+        fast = method != "dls"
         for leg, target in contact_targets.items():
             chain = self.chains.get(leg)
             if chain is None:
@@ -383,6 +392,20 @@ class Robot:
                 else _unit(normals[leg], f"normal of {leg}")
             )
             centre = _vec(target, 3, f"contact target of {leg}") + self.foot_radius[leg] * n
+            sl = self._leg_slices[leg]
+            if fast and chain.closed_form and sl is not None:
+                # The common case in plain floats: the closed form reaches the target exactly.
+                cx, cy, cz = centre.tolist()
+                dx, dy, dz = cx - px, cy - py, cz - pz
+                lx = rt[0][0] * dx + rt[0][1] * dy + rt[0][2] * dz
+                ly = rt[1][0] * dx + rt[1][1] * dy + rt[1][2] * dz
+                lz = rt[2][0] * dx + rt[2][1] * dy + rt[2][2] * dz
+                raw, excess, exact = chain.closed_form_raw(lx, ly, lz, ref_all[sl])
+                if exact and excess == 0.0:
+                    q[sl] = raw
+                    errors[leg] = 0.0
+                    methods.add("closed-form")
+                    continue
             local = rot_t @ (centre - p_base)
             q_leg, err, viol, used = self._solve_leg(leg, local, q_ref, method, tolerance)
             q[chain.q_index] = q_leg
