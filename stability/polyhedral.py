@@ -53,6 +53,14 @@ class _Fail(Exception):
     """The fast path could not produce a certified polygon: use the fallback."""
 
 
+class _Ray(Exception):
+    """The simplex found an improving column without a blocking row."""
+
+    def __init__(self, column: int) -> None:
+        super().__init__(column)
+        self.column = column
+
+
 class UnboundedRegion(ValueError):
     """The projection is unbounded (some pyramid contains a horizontal or downward ray)."""
 
@@ -147,7 +155,7 @@ def _pivot(M: FloatArray, r: int, q: int) -> None:
     row /= row[q]  # exact 1.0 at q, so column q becomes an exact unit vector below
     col = M[:, q].copy()
     col[r] = 0.0
-    M -= col[:, None] * row
+    M -= np.multiply.outer(col, row)
 
 
 def _ratio(M: FloatArray, nr: int, q: int, basis: list[int], bland: bool) -> int:
@@ -157,8 +165,9 @@ def _ratio(M: FloatArray, nr: int, q: int, basis: list[int], bland: bool) -> int
     minimum, the largest pivot wins (ill-conditioned bases ruin the certificate); exact ties of
     equal pivots go to the smallest basic index (Bland). ``bland`` is kept for the callers.
     """
-    col = M[:nr, q].tolist()
-    rhs = M[:nr, -1].tolist()
+    pairs = M[:nr, [q, -1]].tolist()
+    col = [a for a, _ in pairs]
+    rhs = [b for _, b in pairs]
     big = max(1.0, max(col), -min(col))
     tol = _PIV * big
     tmax = math.inf
@@ -184,6 +193,22 @@ def _ratio(M: FloatArray, nr: int, q: int, basis: list[int], bland: bool) -> int
     return best
 
 
+def _confirm_ray(A: FloatArray, C: FloatArray, basis: list[int], q: int) -> None:
+    """The tableau says column ``q`` is an unbounded ray: confirm it from the original matrices
+    (raise ``UnboundedRegion``) or blame round-off in an ill-conditioned basis (``_Fail``)."""
+    if q in basis:
+        raise _Fail("ray check: entering column is basic")
+    try:
+        d = -np.linalg.solve(A[:, basis], A[:, q])
+    except np.linalg.LinAlgError:
+        raise _Fail("ray check: singular basis") from None
+    resid = float(np.abs(A[:, basis] @ d + A[:, q]).max())
+    move = C[:, q] + C[:, basis] @ d
+    if d.min() >= -1e-12 and resid <= 1e-12 and float(np.abs(move).max()) > 1e-9:
+        raise UnboundedRegion
+    raise _Fail("ray check failed: ill-conditioned basis")
+
+
 def _simplex(
     M: FloatArray, nr: int, obj: FloatArray, ncols: int, basis: list[int], cap: int
 ) -> None:
@@ -203,7 +228,7 @@ def _simplex(
             q, bland = int(cand[0]), True
         r = _ratio(M, nr, q, basis, bland)
         if r < 0:
-            raise UnboundedRegion
+            raise _Ray(q)
         _pivot(M, r, q)
         basis[r] = q
     raise _Fail("simplex did not converge")
@@ -239,7 +264,10 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
     M[nr + 2, w] = _B.sum()
     basis = list(range(m, w))
     cap = 60 + 20 * m
-    _simplex(M, nr, M[nr + 2], m, basis, cap)  # maximise -(sum of artificials)
+    try:
+        _simplex(M, nr, M[nr + 2], m, basis, cap)  # maximise -(sum of artificials)
+    except _Ray:
+        raise _Fail("phase 1 unbounded") from None  # impossible in exact arithmetic
     infeas = float(M[nr + 2, w])
     if infeas > 1e-7:
         return np.zeros((0, 2))
@@ -256,7 +284,10 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
         _pivot(M, r, q)
         basis[r] = q
     M = M[: nr + 2, [*range(m), w]]  # drop the artificials and the phase-1 row
-    _simplex(M, nr, M[nr], m, basis, cap)  # a vertex maximising x
+    try:
+        _simplex(M, nr, M[nr], m, basis, cap)  # a vertex maximising x
+    except _Ray as ray:
+        _confirm_ray(A, C, basis, ray.column)
 
     theta = 0.0
     bases: list[list[int]] = []
@@ -264,21 +295,26 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
     ends: list[float] = []
     pivots = 0
     half_pi = 0.5 * math.pi
+    inf = math.inf
+    G = M[nr:, :m]  # CoM displacement g_j per unit of column j (a view into the tableau)
+    R2 = np.empty((2, 2))
     for _ in range(cap):
         c, s = math.cos(theta), math.sin(theta)
-        gx, gy = M[nr], M[nr + 1]
-        red = c * gx[:m] + s * gy[:m]  # d . g_j: reduced costs of d = (cos, sin)
-        rot = c * gy[:m] - s * gx[:m]  # d' . g_j, d' = d turned by +90 degrees
-        ang = np.arctan2(rot, red)
-        # CCW angle from the current direction to where d . g_j turns positive.
-        alpha = ang - half_pi
-        alpha[ang < 0.0] += _TWO_PI
-        np.putmask(alpha, np.abs(red) + np.abs(rot) <= _GMIN, np.inf)  # basic or inert columns
-        q = int(alpha.argmin())
-        step = float(alpha[q])
+        R2[0, 0], R2[0, 1], R2[1, 0], R2[1, 1] = c, s, -s, c
+        RG = R2 @ G  # rows: d . g_j (reduced costs of d = (cos, sin)), d' . g_j (d turned +90)
+        # key_j - pi/2 is the CCW angle from d to where d . g_j turns positive.
+        key = np.arctan2(RG[1], RG[0])
+        np.mod(key, _TWO_PI, out=key)
+        key[basis] = inf
+        q = int(key.argmin())
+        if abs(RG[0, q]) + abs(RG[1, q]) <= _GMIN:  # columns that do not move the CoM
+            np.putmask(key, np.abs(RG).sum(axis=0) <= _GMIN, inf)
+            q = int(key.argmin())
+        step = float(key[q]) - half_pi
         if step <= _ANG:
             # Tie on the optimal face at this direction: improve d' there, Bland's rule.
-            q = int(np.flatnonzero(alpha <= _ANG)[0])
+            moving = np.abs(RG).sum(axis=0) > _GMIN
+            q = int(np.flatnonzero((key <= half_pi + _ANG) & moving)[0])
         else:
             bases.append(basis.copy())
             if theta + step >= _TWO_PI:
@@ -289,12 +325,13 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
             starts.append(theta)
         r = _ratio(M, nr, q, basis, bland=True)
         if r < 0:
-            raise UnboundedRegion
+            _confirm_ray(A, C, basis, q)
         _pivot(M, r, q)
         basis[r] = q
         pivots += 1
         if pivots % 32 == 0:
             M = _refactor(A, C, basis)
+            G = M[nr:, :m]
     else:
         raise _Fail("contour tracking did not close")
     return _certify(A, C, np.array(bases), np.array(starts), np.array(ends))
@@ -334,12 +371,12 @@ def _clean(pts: FloatArray, eps: float = 1e-12) -> FloatArray:
     the stance has size 1, so ``eps`` is relative to the stance size."""
     if len(pts) == 0 or float(np.ptp(pts, axis=0).max()) <= eps:
         return pts[:1]
-    step = pts - np.roll(pts, 1, axis=0)
+    step = np.diff(pts, axis=0, prepend=pts[-1:])
     pts = pts[np.abs(step).max(axis=1) > eps]
     if len(pts) <= 2:
         return pts
-    a = pts - np.roll(pts, 1, axis=0)
-    b = np.roll(pts, -1, axis=0) - pts
+    a = np.diff(pts, axis=0, prepend=pts[-1:])
+    b = np.diff(pts, axis=0, append=pts[:1])
     keep = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] > eps * np.hypot(a[:, 0], a[:, 1])
     out = pts[keep]
     if len(out) < 3:  # a segment: its two extreme points

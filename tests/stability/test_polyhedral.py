@@ -154,7 +154,7 @@ def in_cone(contact, force, edges, outer=False):
     pts=st.lists(
         st.tuples(st.floats(-2, 2), st.floats(-2, 2)), min_size=3, max_size=3, unique=True
     ),
-    mu=st.floats(0.02, 3.0),
+    mu=st.floats(1e-3, 3.0),
     edges=st.integers(3, 40),
     outer=st.booleans(),
 )
