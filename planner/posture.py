@@ -45,6 +45,8 @@ class FootContact:
         mu: friction there.
         gap: signed distance (m) from the sphere to the surface: > 0 above, < 0 inside.
         edge_distance: horizontal distance (m) from the point to the nearest height jump.
+        converged: False when the projection's iteration did not settle (a surface curved
+            more tightly than the foot, or a foot far from the surface).
     """
 
     leg: str
@@ -54,6 +56,7 @@ class FootContact:
     mu: float
     gap: float
     edge_distance: float
+    converged: bool = True
 
 
 def foot_contact(terrain: Terrain, leg: str, centre: ArrayLike, radius: float) -> FootContact:
@@ -73,13 +76,14 @@ def foot_contacts(
     legs = list(centres)
     c = np.array([np.asarray(centres[leg], dtype=float).reshape(3) for leg in legs])
     xy = c[:, :2].copy()
+    step = np.full(len(legs), np.inf)
     for _ in range(PROJECTION_ITERATIONS):
         h, n = terrain.surface(xy[:, 0], xy[:, 1])
         s = (c[:, 2] - h) / n[:, 2]
         new = c[:, :2] - s[:, None] * n[:, :2]
-        done = float(np.max(np.abs(new - xy))) < PROJECTION_TOL
+        step = np.max(np.abs(new - xy), axis=1)
         xy = new
-        if done:
+        if float(np.max(step)) < PROJECTION_TOL:
             break
     h, n = terrain.surface(xy[:, 0], xy[:, 1])
     points = np.column_stack((xy, h))
@@ -88,7 +92,10 @@ def foot_contacts(
     out = {}
     for i, leg in enumerate(legs):
         gap = float((c[i] - points[i]) @ n[i]) - float(radii[leg])
-        out[leg] = FootContact(leg, c[i], points[i], n[i], float(mu[i]), gap, float(edge[i]))
+        ok = bool(step[i] < 1e-6)
+        out[leg] = FootContact(
+            leg, c[i], points[i], n[i], float(mu[i]), gap, float(edge[i]), converged=ok
+        )
     return out
 
 
@@ -268,6 +275,10 @@ def check_posture(
                 "edge (less than its radius)"
             )
     for leg in robots.LEGS:
+        if not feet[leg].converged:
+            warnings.append(
+                f"foot {leg}: the projection onto the terrain did not converge (gap uncertain)"
+            )
         if leg not in legs and feet[leg].gap < -tol:
             violations.append(
                 f"swing foot {leg} is {-feet[leg].gap * 1000:.1f} mm under the ground"
