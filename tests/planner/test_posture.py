@@ -265,3 +265,14 @@ def test_contact_type() -> None:
     rep = check_posture("solo8", robots.load("solo8").q_standing, "flat")
     assert all(isinstance(c, Contact) for c in rep.contacts)
     assert [c.name for c in rep.contacts] == list(robots.LEGS)
+
+
+def test_edge_warning_on_stairs() -> None:
+    robot = robots.load("solo12")
+    q = robot.q_standing
+    x_lf = robot.contact_points(q)["LF"][0]
+    rep = check_posture(robot, q, f"stairs:rise=0.05,run=0.3,start={x_lf + 0.005!r}")
+    assert rep.stance == robots.LEGS and rep.feasible
+    assert rep.feet["LF"].edge_distance == pytest.approx(0.005, abs=1e-9)
+    assert any("LF is 5.0 mm from a terrain edge" in w for w in rep.warnings)
+    assert not any("RH" in w for w in rep.warnings)
