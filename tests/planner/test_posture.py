@@ -270,7 +270,7 @@ def test_contact_type() -> None:
 def test_edge_warning_on_stairs() -> None:
     robot = robots.load("solo12")
     q = robot.q_standing
-    x_lf = robot.contact_points(q)["LF"][0]
+    x_lf = float(robot.contact_points(q)["LF"][0])
     rep = check_posture(robot, q, f"stairs:rise=0.05,run=0.3,start={x_lf + 0.005!r}")
     assert rep.stance == robots.LEGS and rep.feasible
     assert rep.feet["LF"].edge_distance == pytest.approx(0.005, abs=1e-9)
