@@ -97,7 +97,7 @@ def plot_regions(
         away = away / np.linalg.norm(away) if np.linalg.norm(away) > 1e-12 else np.array([1, 0])
         ax.annotate(
             f"{label}: z={c.position[2]:+.2f} m\nμ={c.mu:g}, tilt {tilt:.0f}°",
-            c.position[:2],
+            (float(c.position[0]), float(c.position[1])),
             textcoords="offset points",
             xytext=(10 * np.sign(away[0]), 8 * np.sign(away[1])),
             fontsize=8,
@@ -107,7 +107,7 @@ def plot_regions(
         horiz = c.normal[:2]
         if np.linalg.norm(horiz) > 1e-9:
             tip = c.position[:2] + 0.15 * span * horiz
-            ax.annotate("", tip, c.position[:2],
+            ax.annotate("", (float(tip[0]), float(tip[1])), (float(c.position[0]), float(c.position[1])),
                         arrowprops={"arrowstyle": "->", "color": "0.3", "lw": 1.0})  # fmt: skip
     ax.plot([], [], color="0.3", lw=1.0, label="normal, horizontal part")
     for overlay in overlays:

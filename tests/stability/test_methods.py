@@ -3,6 +3,8 @@ everything against an independent conic feasibility solve (conic_reference.py)."
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from conic_reference import conic_feasible
@@ -87,7 +89,7 @@ def test_pyramid_areas_converge_monotonically(cs):
     exact = socp_region(cs, 1e-5)
     inner = [feasible_region(cs, method="polyhedral", edges=e).area for e in (4, 8, 16, 32)]
     outer = [feasible_region(cs, method="outer", edges=e).area for e in (4, 8, 16, 32)]
-    assert all(a <= b + 1e-12 for a, b in zip(inner, inner[1:], strict=False))
+    assert all(a <= b + 1e-12 for a, b in itertools.pairwise(inner))
     assert all(o >= exact.area - 1e-12 for o in outer)
     assert inner[-1] <= exact.area + 1e-4 and exact.area <= outer[-1] + 1e-12
     if exact.area > 1e-4:
