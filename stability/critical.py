@@ -167,50 +167,39 @@ def _candidates(contacts: Sequence[Contact], st: Stance3) -> _Candidates:
     return _Candidates(np.array(pts), np.array(frc), kind, vert, pairs)
 
 
-def _vertex_duals(D: _Dual, d: FloatArray, i: int) -> FloatArray:
-    """Dual points for the V point of contact ``i``: ``a_i = 0`` and ``y4`` chosen to minimise the
-    other two pieces (their 1-D minimisers and their crossing). Returns (N, m, 3)."""
+def _vertex_duals(D: _Dual, d: FloatArray, i: int, iters: int = 40) -> FloatArray:
+    """Dual point with ``a_i = 0`` (the dual optimum at a V corner and on a type-2 flat edge,
+    where ``f_i`` is strictly inside its cone): ``Y = -y4 J x~_i - z_i d`` and ``y4`` minimising
+    the convex 1-D function ``max(phi_j, phi_k)`` by bisection on the sign of its slope.
+    Returns (N, 1, 3)."""
     st = D.st
-    others = [j for j in range(3) if j != i]
+    j, k = [m for m in range(3) if m != i]
     N = len(d)
+    w = np.array([D.Jp[j] - D.Jp[i], D.Jp[k] - D.Jp[i]])  # (2, 2)
+    qv = np.stack(((st.z[j] - st.z[i]) * d, (st.z[k] - st.z[i]) * d), axis=1)  # (N, 2, 2)
+    Mjk, cjk = D.M[[j, k]], D.c[[j, k]]
+    base = d @ st.xt[[j, k]].T  # (N, 2)
 
-    def y_of(y4: FloatArray) -> FloatArray:
-        Y = -y4[:, None] * D.Jp[i] - st.z[i] * d
-        return np.column_stack((Y, y4))
-
-    def piece(j: int, y4: FloatArray) -> tuple[FloatArray, FloatArray]:
-        w = D.Jp[j] - D.Jp[i]
-        a = y4[:, None] * w + (st.z[j] - st.z[i]) * d
-        Ma = a @ D.M[j]
-        q = np.maximum(np.einsum("nk,nk->n", a, Ma), 1e-300)
-        val = d @ st.xt[j] - a @ D.c[j] + np.sqrt(q)
-        der = -(w @ D.c[j]) + (Ma @ w) / np.sqrt(q)
+    def pieces(y4: FloatArray) -> tuple[FloatArray, FloatArray]:
+        a = y4[:, None, None] * w + qv
+        Ma = np.einsum("mkl,nml->nmk", Mjk, a)
+        rq = np.sqrt(np.maximum(np.einsum("nmk,nmk->nm", a, Ma), 1e-300))
+        val = base - np.einsum("nmk,mk->nm", a, cjk) + rq
+        der = -(w * cjk).sum(-1) + np.einsum("nmk,mk->nm", Ma, w) / rq
         return val, der
 
-    ys = []
-    for j in others:
-        w = D.Jp[j] - D.Jp[i]
-        qv = (st.z[j] - st.z[i]) * d
-        alpha = float(w @ D.M[j] @ w)
-        beta = qv @ (D.M[j] @ w)
-        gamma = np.einsum("nk,kl,nl->n", qv, D.M[j], qv)
-        kap = float(w @ D.c[j])
-        if alpha - kap * kap > 1e-14 * alpha and alpha > 0:
-            delta = np.maximum(alpha * gamma - beta**2, 0.0)
-            u = kap * np.sqrt(delta) / (alpha * np.sqrt(alpha - kap * kap))
-            ys.append(u - beta / alpha)
-        else:
-            ys.append(np.zeros(N))
-    # Crossing of the two pieces by a few Newton steps from the midpoint of the two minimisers.
-    yc = 0.5 * (ys[0] + ys[1])
-    lo, hi = np.minimum(ys[0], ys[1]), np.maximum(ys[0], ys[1])
-    for _ in range(6):
-        v0, g0 = piece(others[0], yc)
-        v1, g1 = piece(others[1], yc)
-        den = g0 - g1
-        step = np.where(np.abs(den) > 1e-300, (v0 - v1) / np.where(den == 0, 1.0, den), 0.0)
-        yc = np.clip(yc - step, lo, hi)
-    return np.stack([y_of(ys[0]), y_of(ys[1]), y_of(yc)], axis=1)
+    span = 4.0 * (1.0 + D.scale) / max(float(np.min(np.linalg.norm(w, axis=1))), 1e-12)
+    lo, hi = np.full(N, -span), np.full(N, span)
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        val, der = pieces(mid)
+        slope = np.where(val[:, 0] >= val[:, 1], der[:, 0], der[:, 1])
+        up = slope > 0
+        hi = np.where(up, mid, hi)
+        lo = np.where(up, lo, mid)
+    y4 = 0.5 * (lo + hi)
+    Y = -y4[:, None] * D.Jp[i] - st.z[i] * d
+    return np.column_stack((Y, y4))[:, None, :]
 
 
 def _edge_duals(D: _Dual, d: FloatArray, f: FloatArray, i: int, j: int) -> FloatArray:
@@ -522,9 +511,12 @@ def _outer_bound(S: _State, centre: FloatArray) -> tuple[FloatArray, float]:
     if len(keep) < 3 or np.any(gap >= np.pi):
         return np.zeros((0, 2)), np.inf
     det = dk[:, 0] * d2[:, 1] - dk[:, 1] * d2[:, 0]
-    o = np.column_stack(
-        ((bk * d2[:, 1] - b2 * dk[:, 1]) / det, (dk[:, 0] * b2 - d2[:, 0] * bk) / det)
-    ) + centre
+    o = (
+        np.column_stack(
+            ((bk * d2[:, 1] - b2 * dk[:, 1]) / det, (dk[:, 0] * b2 - d2[:, 0] * bk) / det)
+        )
+        + centre
+    )
     p = S.point[keep]
     err = _seg_dist(o, p, np.roll(p, -1, axis=0))
     return o, float(np.max(err))
