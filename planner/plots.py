@@ -107,8 +107,9 @@ def plot_regions(
         horiz = c.normal[:2]
         if np.linalg.norm(horiz) > 1e-9:
             tip = c.position[:2] + 0.15 * span * horiz
-            ax.annotate("", (float(tip[0]), float(tip[1])), (float(c.position[0]), float(c.position[1])),
-                        arrowprops={"arrowstyle": "->", "color": "0.3", "lw": 1.0})  # fmt: skip
+            base = (float(c.position[0]), float(c.position[1]))
+            style = {"arrowstyle": "->", "color": "0.3", "lw": 1.0}
+            ax.annotate("", (float(tip[0]), float(tip[1])), base, arrowprops=style)
     ax.plot([], [], color="0.3", lw=1.0, label="normal, horizontal part")
     for overlay in overlays:
         overlay(ax)

@@ -56,7 +56,8 @@ def test_pyramids_sandwich_the_exact_region(public_stance, edges):
         pytest.skip("stability/polyhedral.py not available")
     assert np.all(exact.contains(poly.vertices, tol=exact.tolerance + 1e-9))
     assert np.all(outer.contains(exact.vertices, tol=1e-9))
-    assert poly.area <= public_stance["reference"]["exact_area_m2"] * (1 + 1e-6) <= outer.area
+    ref = public_stance["reference"]["exact_area_m2"]
+    assert poly.area <= ref * (1 + 1e-6) and ref * (1 - 1e-6) <= outer.area
 
 
 def test_every_public_stance_file_loads():

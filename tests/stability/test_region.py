@@ -49,8 +49,8 @@ def test_inscribed_circle_of_a_triangle_is_the_incircle():
 
 def test_shrunk_rectangle():
     s = FeasibleRegion(SQUARE, "test").shrunk(0.25)
-    np.testing.assert_allclose(sorted(map(tuple, s.vertices)),
-                               [(0.25, 0.25), (0.25, 0.75), (1.75, 0.25), (1.75, 0.75)])  # fmt: skip
+    want = [(0.25, 0.25), (0.25, 0.75), (1.75, 0.25), (1.75, 0.75)]
+    np.testing.assert_allclose(sorted(map(tuple, s.vertices)), want)
     assert FeasibleRegion(SQUARE, "test").shrunk(0.6).is_empty
     with pytest.raises(ValueError, match="margin"):
         FeasibleRegion(SQUARE, "test").shrunk(-1)
