@@ -41,7 +41,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import robots
 
-    from .crawl import CrawlOptions, CrawlPlanner
     from .terrain import terrain_from_spec
 
     robot = robots.load(args.robot)

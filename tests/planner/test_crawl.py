@@ -6,12 +6,12 @@ import json
 
 import numpy as np
 import pytest
+from frame_checks import check_frames
 
 import robots
 from planner.crawl import CrawlOptions, CrawlPlanner, PlanningFailure
 from planner.plan import Plan, Step
 from planner.terrain import terrain_from_spec
-from frame_checks import check_frames
 
 ROBOTS = ("solo12", "anymal", "a1")
 RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}  #: stair rise (m) per robot size
@@ -58,7 +58,7 @@ def test_suite_plans_reach_the_goal_and_every_frame_holds(robot_name, terrain_na
 
 def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
     robot = robots.load("solo12")
-    terrain = terrain_from_spec("gaps:width=0.45,start=0.2,count=1,depth=0.5")
+    terrain = terrain_from_spec("gaps:width=0.45,spacing=1.0,start=0.2,count=1,depth=0.5")
     plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [1.0, 0.0])
     assert plan.status == "failed"
     assert plan.reason and "no foothold" in plan.reason
@@ -104,9 +104,9 @@ def test_margin_option_and_defaults_scale_with_the_robot():
         robots.load("solo12"), terrain_from_spec("flat"), CrawlOptions(margin=0.03)
     )
     assert custom.margin == 0.03
-    with pytest.raises(ValueError, match="options.margin"):
+    with pytest.raises(ValueError, match=r"options\.margin"):
         CrawlPlanner(robots.load("solo12"), terrain_from_spec("flat"), CrawlOptions(margin=-1))
-    with pytest.raises(ValueError, match="options.region_method"):
+    with pytest.raises(ValueError, match=r"options\.region_method"):
         CrawlPlanner(
             robots.load("solo12"), terrain_from_spec("flat"), CrawlOptions(region_method="x")
         )
