@@ -314,8 +314,14 @@ def check_posture(
         if margin >= 0:
             wmethod = "polyhedral" if method == "polyhedral" else "exact"
             witness = force_witness(contacts, com[:2], mass=rob.mass, method=wmethod, edges=edges)
-            if witness is None:
-                warnings.append("the CoM is on the region's boundary: no strict force witness")
+            if witness is None and method == "outer":
+                # The outer region over-approximates: the true cones may not hold this CoM.
+                violations.append(
+                    "no contact forces within the friction cones hold the CoM (it is inside "
+                    "the outer bound only)"
+                )
+            elif witness is None:
+                warnings.append("the CoM is on the region's boundary: no force witness found")
             else:
                 forces = {leg: np.array(f) for leg, f in zip(legs, witness.forces, strict=True)}
     return PostureReport(

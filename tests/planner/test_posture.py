@@ -276,3 +276,16 @@ def test_edge_warning_on_stairs() -> None:
     assert rep.feet["LF"].edge_distance == pytest.approx(0.005, abs=1e-9)
     assert any("LF is 5.0 mm from a terrain edge" in w for w in rep.warnings)
     assert not any("RH" in w for w in rep.warnings)
+
+
+def test_outer_region_without_witness_is_a_violation(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With method="outer" a CoM inside the (over-approximating) region that no forces in the
+    true cones hold is infeasible; with the exact region it is a boundary warning."""
+    import planner.posture as posture
+
+    monkeypatch.setattr(posture, "force_witness", lambda *a, **k: None)
+    robot = robots.load("a1")
+    rep = check_posture(robot, robot.q_standing, "flat", method="outer")
+    assert not rep.feasible and any("outer bound only" in v for v in rep.violations)
+    rep = check_posture(robot, robot.q_standing, "flat")
+    assert rep.feasible and any("no force witness" in w for w in rep.warnings)
