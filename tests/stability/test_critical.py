@@ -102,7 +102,7 @@ def equilibrium_gap(contacts: list[Contact], com: np.ndarray) -> float:
     k = len(contacts)
     q = np.zeros(3 * k + 3)
     q[-1] = 1.0
-    sol, x = _socp(contacts, q, fix_com=com)
+    _sol, x = _socp(contacts, q, fix_com=com)
     return float(x[-1])
 
 
@@ -310,7 +310,7 @@ def test_two_contact_closed_form_against_conic(mu, dz, t1, t2, a1, a2):
     assert "Solved" in str(sol.status)
     hi = float(h @ x[6:])
     q[6:] = h
-    sol2, x2 = _socp([c1, c2], q)
+    _sol2, x2 = _socp([c1, c2], q)
     lo = float(h @ x2[6:])
     assert abs(seg.s[1] - hi) <= 1e-7
     assert abs(seg.s[0] - lo) <= 1e-7
