@@ -19,7 +19,6 @@ from numpy.typing import ArrayLike
 from .contact import Contact, FloatArray, as_contacts, contact_arrays
 from .equilibrium import (
     EQUILIBRIUM_RHS,
-    com_matrix,
     equilibrium_matrix,
     equilibrium_residual,
     wrench_matrix,
@@ -68,6 +67,16 @@ class ForceWitness:
         }
 
 
+_SETTINGS: list[Any] = []
+
+
+def _settings() -> Any:
+    """Shared clarabel settings (created once)."""
+    if not _SETTINGS:
+        _SETTINGS.append(_clarabel_settings())
+    return _SETTINGS[0]
+
+
 def _clarabel_settings() -> Any:
     import clarabel
 
@@ -80,40 +89,78 @@ def _clarabel_settings() -> Any:
     return st
 
 
-def _cone_rows(contacts: Sequence[Contact]) -> list[FloatArray]:
-    """Per contact the 3x3 ``[n; s; t]`` rows (world -> contact frame, normal first)."""
-    rows = []
-    for c in contacts:
-        s, t = c.tangents()
-        rows.append(np.vstack((c.normal, s, t)))
-    return rows
+def _cone_rows(contacts: Sequence[Contact]) -> FloatArray:
+    """Per contact the 3x3 ``[n; s; t]`` rows (world -> contact frame, normal first), (k, 3, 3).
+    Any orthonormal tangents do: the Coulomb cone is symmetric about its normal."""
+    n = np.array([c.normal for c in contacts], dtype=float).reshape(-1, 3)
+    axis = np.zeros_like(n)
+    axis[np.arange(len(n)), np.argmin(np.abs(n), axis=1)] = 1.0
+    s = _cross(axis, n)
+    s /= np.sqrt(np.einsum("ij,ij->i", s, s))[:, None]
+    t = _cross(n, s)
+    return np.stack((n, s, t), axis=1)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    return np.column_stack(
+        (
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        )
+    )
+
+
+_EMPTY_P: dict[int, Any] = {}
+
+
+def _zero_csc(n: int) -> Any:
+    """An n x n all-zero CSC matrix (the quadratic term of an LP/SOCP), cached."""
+    if n not in _EMPTY_P:
+        import scipy.sparse as sp
+
+        _EMPTY_P[n] = sp.csc_matrix((n, n))
+    return _EMPTY_P[n]
+
+
+def _csc(A: FloatArray) -> Any:
+    """Dense -> CSC without scipy's generic conversion overhead."""
+    import scipy.sparse as sp
+
+    cols, rows = np.nonzero(A.T)
+    indptr = np.zeros(A.shape[1] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(cols, minlength=A.shape[1]), out=indptr[1:])
+    return sp.csc_matrix((A.T[cols, rows], rows, indptr), shape=A.shape)
 
 
 def max_margin_equilibrium(
     contacts: Sequence[Contact],
     com_xy: ArrayLike | None = None,
     only: Sequence[int] | None = None,
+    correct: bool = True,
 ) -> tuple[FloatArray, float] | None:
     """Weight-scaled equilibrium forces (k, 3) maximising the smallest cone margin, and that
     margin (possibly negative: then no equilibrium exists), by one clarabel SOCP.
 
     Without ``com_xy`` any CoM is allowed (the four CoM-free equations ``H f = b``); with it the
     six equations (1). The margin is capped at 1 (the weight) so the problem stays bounded when
-    cones reach below the horizontal. Returns None when clarabel proves the equations infeasible
-    (never for these problems) or fails.
+    cones reach below the horizontal. With ``only`` just those contacts' margins are maximised
+    (the others need only lie in their cones). ``correct=False`` skips the minimum-norm removal
+    of the solver's equation residual (when only the margin is wanted). None when clarabel
+    fails.
     """
     import clarabel
-    import scipy.sparse as sp
 
     p, _, mu = contact_arrays(contacts)
     k = len(p)
     nv = 3 * k + 1
-    eq = equilibrium_matrix(p)
-    rhs = EQUILIBRIUM_RHS
     if com_xy is not None:
         xy = np.asarray(com_xy, dtype=float).reshape(2)
-        eq = np.vstack((eq, com_matrix(p)))
-        rhs = np.concatenate((rhs, xy))
+        eq = wrench_matrix(p)
+        rhs = np.array([0.0, 0.0, 1.0, xy[1], -xy[0], 0.0])
+    else:
+        eq = equilibrium_matrix(p)
+        rhs = EQUILIBRIUM_RHS
     ne = len(eq)
     A = np.zeros((ne + 1 + 3 * k, nv))
     b = np.zeros(ne + 1 + 3 * k)
@@ -131,17 +178,16 @@ def max_margin_equilibrium(
     q[-1] = -1.0
     cones = [clarabel.ZeroConeT(ne), clarabel.NonnegativeConeT(1)]
     cones += [clarabel.SecondOrderConeT(3)] * k
-    solver = clarabel.DefaultSolver(
-        sp.csc_matrix((nv, nv)), q, sp.csc_matrix(A), b, cones, _clarabel_settings()
-    )
+    solver = clarabel.DefaultSolver(_zero_csc(nv), q, _csc(A), b, cones, _settings())
     sol = solver.solve()
     status = str(sol.status)
     if status not in ("Solved", "AlmostSolved"):
         return None
     x = np.asarray(sol.x)
     f = x[: 3 * k]
-    # Remove the solver's equation residual (minimum-norm correction).
-    f = f + np.linalg.pinv(eq) @ (rhs - eq @ f)
+    if correct:
+        # Remove the solver's equation residual (minimum-norm correction).
+        f = f + np.linalg.lstsq(eq, rhs - eq @ f, rcond=None)[0]
     return f.reshape(k, 3), float(x[-1])
 
 

@@ -41,9 +41,8 @@ def pyramid_witness(
     """Forces (k, 3) maximising the smallest distance from the pyramid faces (capped at 1) and
     that distance (negative: infeasible), by one clarabel LP. None if the solver fails."""
     import clarabel
-    import scipy.sparse as sp
 
-    from .feasibility import _clarabel_settings
+    from .feasibility import _csc, _settings, _zero_csc
 
     p, _, _ = contact_arrays(contacts)
     k = len(p)
@@ -65,9 +64,7 @@ def pyramid_witness(
     q = np.zeros(nv)
     q[-1] = -1.0
     cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(1 + m)]
-    sol = clarabel.DefaultSolver(
-        sp.csc_matrix((nv, nv)), q, sp.csc_matrix(A), b, cones, _clarabel_settings()
-    ).solve()
+    sol = clarabel.DefaultSolver(_zero_csc(nv), q, _csc(A), b, cones, _settings()).solve()
     if str(sol.status) not in ("Solved", "AlmostSolved"):
         return None
     x = np.asarray(sol.x)
