@@ -294,6 +294,7 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
     starts: list[float] = [0.0]
     ends: list[float] = []
     pivots = 0
+    stalls = 0  # consecutive tie pivots without progress
     half_pi = 0.5 * math.pi
     inf = math.inf
     G = M[nr:, :m]  # CoM displacement g_j per unit of column j (a view into the tableau)
@@ -312,10 +313,30 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
             q = int(key.argmin())
         step = float(key[q]) - half_pi
         if step <= _ANG:
-            # Tie on the optimal face at this direction: improve d' there, Bland's rule.
+            # Tie: several bases are optimal at this direction (a face of the polytope, often
+            # many vertices mapping onto one polygon edge). Walk the face improving d' with the
+            # greatest-improvement rule; Bland's rule after many degenerate steps (no cycling).
             moving = np.abs(RG).sum(axis=0) > _GMIN
-            q = int(np.flatnonzero((key <= half_pi + _ANG) & moving)[0])
+            elig = np.flatnonzero((key <= half_pi + _ANG) & moving)
+            q = int(elig[0])
+            if len(elig) > 1 and stalls < 2 * m:
+                T = M[:nr, elig]
+                pos = T > _PIV * np.maximum(1.0, np.abs(T).max(axis=0))
+                rhs = np.maximum(M[:nr, -1:], 0.0)
+                t = np.where(pos, rhs / np.where(pos, T, 1.0), inf).min(axis=0)
+                gain = np.where(np.isfinite(t), t, 0.0) * RG[1, elig]
+                best = int(gain.argmax())
+                if gain[best] > 0.0:
+                    q = int(elig[best])
+                elif not np.all(np.isfinite(t)):
+                    q = int(elig[int(np.argmin(np.isfinite(t)))])  # a ray: confirm it below
+                else:
+                    q = int(elig[int(RG[1, elig].argmax())])
+                    stalls += 1
+            else:
+                stalls += 1
         else:
+            stalls = 0
             bases.append(basis.copy())
             if theta + step >= _TWO_PI:
                 ends.append(_TWO_PI)

@@ -12,6 +12,7 @@ The tangents are those of ``Contact.tangents()`` so every module orients the pyr
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -56,16 +57,35 @@ def generators(contacts: Sequence[Contact], edges: int, outer: bool = False) -> 
 
     Each generator has unit component along its contact normal (weight-scaled units).
     """
-    _, normals, mus = contact_arrays(contacts)
-    c, s = local_generators(edges)
-    m = np.asarray(pyramid_mu(mus, edges, outer), dtype=float)
-    R = frames(normals)  # (k, 3, 3)
-    # g = m cos th * s_axis + m sin th * t_axis + n
-    return (
-        (m[:, None, None] * R[:, :, 0:1]) * c[None, None, :]
-        + (m[:, None, None] * R[:, :, 1:2]) * s[None, None, :]
-        + R[:, :, 2:3]
-    )
+    n = check_edges(edges)
+    c, s = _unit_circle(n)
+    scale = 1.0 / math.cos(math.pi / n) if outer else 1.0
+    rows = []
+    for ct in contacts:  # frames in plain Python: k is small and numpy calls cost microseconds
+        nx, ny, nz = (float(v) for v in ct.normal)
+        ax, ay, az = abs(nx), abs(ny), abs(nz)
+        if ax <= ay and ax <= az:  # same axis rule as Contact.tangents(): argmin |n_i|
+            sx, sy, sz = 0.0, -nz, ny
+        elif ay <= az:
+            sx, sy, sz = nz, 0.0, -nx
+        else:
+            sx, sy, sz = -ny, nx, 0.0
+        norm = math.sqrt(sx * sx + sy * sy + sz * sz)
+        sx, sy, sz = sx / norm, sy / norm, sz / norm
+        tx, ty, tz = ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
+        m = ct.mu * scale
+        rows.append(((m * sx, m * tx, nx), (m * sy, m * ty, ny), (m * sz, m * tz, nz)))
+    R = np.array(rows)  # (k, 3, 3): columns m s, m t, n
+    return R @ np.vstack((c, s, np.ones(n)))
+
+
+_CIRCLES: dict[int, tuple[FloatArray, FloatArray]] = {}
+
+
+def _unit_circle(n: int) -> tuple[FloatArray, FloatArray]:
+    if n not in _CIRCLES:
+        _CIRCLES[n] = local_generators(n)
+    return _CIRCLES[n]
 
 
 def generator_matrix(contact: Contact, edges: int, outer: bool = False) -> FloatArray:
@@ -113,8 +133,13 @@ def stacked_from_generators(
 ) -> tuple[FloatArray, FloatArray]:
     """``A`` and ``C`` of :func:`stacked` from positions (k, 3) and generators (k, 3, n)."""
     p = np.asarray(positions, dtype=float).reshape(-1, 3)
-    gx, gy, gz = gens[:, 0, :], gens[:, 1, :], gens[:, 2, :]
-    x, y, z = p[:, 0:1], p[:, 1:2], p[:, 2:3]
-    A = np.stack((gx, gy, gz, x * gy - y * gx)).reshape(4, -1)
-    C = np.stack((x * gz - z * gx, y * gz - z * gy)).reshape(2, -1)
+    k, _, n = gens.shape
+    g = gens.transpose(1, 0, 2).reshape(3, k * n)  # rows gx, gy, gz; column i * n + j
+    x, y, z = (np.repeat(p[:, i], n) for i in range(3))
+    A = np.empty((4, k * n))
+    A[:3] = g
+    A[3] = x * g[1] - y * g[0]
+    C = np.empty((2, k * n))
+    C[0] = x * g[2] - z * g[0]
+    C[1] = y * g[2] - z * g[1]
     return A, C

@@ -1,0 +1,120 @@
+"""Crawl-planner benchmark: planning time per step, 1 m walk time, success rate and smallest
+CoM margin over the terrain suite, per robot; and the region methods side by side.
+
+Run:  .venv/bin/python benchmarks/bench_planner.py [--quick] [--check]
+Prints markdown tables (the numbers quoted in docs/planner.md). ``--check`` also recomputes
+the smallest margin of every frame in the exact region (tests/planner/frame_checks.py).
+Timings are wall-clock medians on this machine; the machine may be shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "planner"))
+
+import robots  # noqa: E402
+from planner.crawl import CrawlOptions, CrawlPlanner  # noqa: E402
+from planner.terrain import terrain_from_spec  # noqa: E402
+
+RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}
+STONE = {"solo12": (0.15, 0.05), "anymal": (0.25, 0.07), "a1": (0.18, 0.05)}
+
+
+def suite(robot: str) -> dict[str, str]:
+    size, gap = STONE[robot]
+    return {
+        "flat": "flat",
+        "slope +10": "slope:angle=10",
+        "slope -10": "slope:angle=10,direction=180",
+        "slope +20": "slope:angle=20",
+        "slope -20": "slope:angle=20,direction=180",
+        "stairs": f"stairs:rise={RISE[robot]},run=0.3,start=0.2",
+        "stones": f"stones:size={size},gap={gap},start=0.3",
+        "rough 3 cm": "rough:seed=1,amplitude=0.03,flat=0.3",
+        "rough 6 cm": "rough:seed=2,amplitude=0.06,flat=0.3",
+        "low-mu patch": "slope:angle=12,mu=0.8,patch=0.15,-1,0.4,1,0.18",
+    }
+
+
+def run_plan(robot, spec, goal, method="auto", check=False):
+    terrain = terrain_from_spec(spec)
+    planner = CrawlPlanner(robot, terrain, CrawlOptions(region_method=method))
+    t0 = time.perf_counter()
+    plan = planner.plan((0.0, 0.0), goal)
+    seconds = time.perf_counter() - t0
+    steps = [s.seconds for s in plan.steps]
+    checked = None
+    if check:
+        from frame_checks import check_frames
+
+        rep = check_frames(plan, robot, terrain, every=2)
+        checked = rep.min_margin if rep.ok else float("nan")
+    return plan, seconds, steps, checked
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one robot, fewer terrains")
+    ap.add_argument("--check", action="store_true", help="recompute margins in exact regions")
+    args = ap.parse_args()
+    names = ("solo12",) if args.quick else ("solo12", "anymal", "a1")
+
+    # Warm up imports and caches (solvers load lazily).
+    run_plan(robots.load("solo12"), "flat", (0.2, 0.0))
+
+    print("## Speed: solo12, rough terrain (rough:seed=3,amplitude=0.04), 1 m walk\n")
+    print("| region method | median ms / step | p90 ms / step | 1 m walk (s) | steps | status |")
+    print("|---|---|---|---|---|---|")
+    solo = robots.load("solo12")
+    for method in ("auto", "polyhedral", "exact"):
+        plan, sec, steps, _ = run_plan(solo, "rough:seed=3,amplitude=0.04,flat=0.3", (1.0, 0.0), method)
+        med = 1000 * statistics.median(steps) if steps else float("nan")
+        p90 = 1000 * float(np.percentile(steps, 90)) if steps else float("nan")
+        print(f"| {method} | {med:.1f} | {p90:.1f} | {sec:.2f} | {len(steps)} | {plan.status} |")
+
+    print("\n## Terrain suite (0.6 m walks, region method auto)\n")
+    header = "| robot | terrain | status | steps | median ms / step | min margin (m) |"
+    if args.check:
+        header += " min margin, exact recheck (m) |"
+    print(header)
+    print("|---" * (header.count("|") - 1) + "|")
+    summary = []
+    for name in names:
+        robot = robots.load(name)
+        ok = 0
+        margins = []
+        all_steps = []
+        terrains = suite(name)
+        if args.quick:
+            terrains = dict(list(terrains.items())[::3])
+        for tname, spec in terrains.items():
+            plan, sec, steps, checked = run_plan(robot, spec, (0.6, 0.0), check=args.check)
+            ok += plan.status == "reached"
+            mm = min((f.margin for f in plan.frames), default=float("nan"))
+            margins.append(mm)
+            all_steps += steps
+            med = 1000 * statistics.median(steps) if steps else float("nan")
+            row = f"| {name} | {tname} | {plan.status} | {len(steps)} | {med:.1f} | {mm:.4f} |"
+            if args.check:
+                row += f" {checked:.4f} |"
+            print(row)
+        summary.append((name, ok, len(terrains), min(margins), robot, all_steps))
+    print("\n## Per robot\n")
+    print("| robot | margin option (m) | success | min CoM margin (m) | median ms / step |")
+    print("|---|---|---|---|---|")
+    for name, ok, n, mm, robot, steps in summary:
+        margin = CrawlPlanner(robot, terrain_from_spec("flat")).margin
+        med = 1000 * statistics.median(steps) if steps else float("nan")
+        print(f"| {name} | {margin:.4f} | {ok}/{n} | {mm:.4f} | {med:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
