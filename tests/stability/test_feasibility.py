@@ -132,4 +132,4 @@ def test_one_and_two_contacts():
     two = FLAT[:2]
     mid = 0.5 * (two[0].position[:2] + two[1].position[:2])
     assert is_feasible(two, mid)
-    assert not is_feasible(two, [*mid, 0.0, 0.05])
+    assert not is_feasible(two, mid + np.array([0.0, 0.05]))
