@@ -41,7 +41,9 @@ def _random_stances() -> list[tuple[str, list[Contact]]]:
     rng = np.random.default_rng(20261213)
     out: list[tuple[str, list[Contact]]] = []
     while len(out) < N_RANDOM:
-        cs = random_stance(rng)
+        cs = random_stance(rng, max_tilt_deg=35.0)
+        if all(c.holds_vertical for c in cs):
+            continue  # the support triangle: flat-like stances are covered by the public ones
         v = exact_region_vertices(cs, 1e-3)
         if len(v) >= 3 and largest_inscribed_circle(v)[1] >= MIN_INRADIUS:
             out.append((f"random{len(out)}", cs))
