@@ -10,8 +10,11 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import hypothesis.extra.numpy as hnp
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 pytest.importorskip("mujoco")
 
@@ -154,3 +157,29 @@ def test_bad_bracket_raises() -> None:
         find_fall_threshold(lambda s: False, 0.0, 1.0, 0.1)
     with pytest.raises(ValueError, match="direction"):
         com_fall_distance(flat(), [0.2, 0.15, 0.3], [0, 0, 1], MASS, 0.1)
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(
+    pts=hnp.arrays(np.float64, (3, 2), elements=st.floats(-0.3, 0.3)),
+    com=hnp.arrays(np.float64, (2,), elements=st.floats(-0.35, 0.35)),
+    height=st.floats(0.05, 0.8),
+    mu=st.floats(0.2, 1.2),
+    z=st.floats(-0.5, 0.5),
+)
+def test_flat_ground_stands_iff_inside_the_support_triangle(
+    pts: np.ndarray, com: np.ndarray, height: float, mu: float, z: float
+) -> None:
+    """Property (closed form): on level ground, whatever mu and CoM height, the body stands iff
+    the CoM is inside the support triangle; points within 3 mm of an edge are not asserted."""
+    from stability.polygon import convex_hull, signed_distance
+
+    hull = convex_hull(pts)
+    assume(len(hull) == 3)
+    area = 0.5 * abs(np.cross(np.r_[hull[1] - hull[0], 0.0], np.r_[hull[2] - hull[0], 0.0])[2])
+    assume(area > 0.01)
+    margin = float(signed_distance(hull, com[None])[0])
+    assume(abs(margin) > 3e-3)
+    cs = [Contact([x, y, z], [0, 0, 1], mu) for x, y in hull]
+    r = stance_stands(cs, [*com, z + height], MASS)
+    assert r.stood == (margin > 0), f"margin {margin:.4f} m: {r}"
