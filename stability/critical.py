@@ -717,3 +717,17 @@ def _seed_points(st: Stance3, n: int = 10) -> _Seeds:
         fs.append(cp.forces)
         phis.append(cp.phi)
     return _Seeds(np.concatenate(coms), np.concatenate(fs), np.concatenate(phis))
+
+
+# The critical curves themselves (study tool): re-exported from curves.py.
+from .curves import CriticalCurves, CurvePiece, critical_curves  # noqa: E402
+
+__all__ = [
+    "METHOD",
+    "CriticalCurves",
+    "CurvePiece",
+    "critical_curves",
+    "critical_region",
+    "dual_bound",
+    "supports",
+]
