@@ -81,18 +81,23 @@ def signed_distance(vertices: FloatArray, points: FloatArray) -> FloatArray:
         return np.full(len(p), -np.inf)
     if len(v) < 3:
         return -_segment_distance(v[0], v[-1], p)
-    n, c = edge_normals(v)
-    s = p @ n.T - c  # (P, N): positive outside an edge line
-    smax = s.max(axis=1)
+    smax = _max_edge_excess(v, p)
     out = -smax
     outside = smax > 0
     if np.any(outside):
         q = p[outside]
-        d = np.full(len(q), np.inf)
+        qx, qy = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])
+        d2 = np.full(len(q), np.inf)
         w = np.roll(v, -1, axis=0)
-        for a, b in zip(v, w, strict=True):
-            d = np.minimum(d, _segment_distance(a, b, q))
-        out[outside] = -d
+        for (ax, ay), (bx, by) in zip(v.tolist(), w.tolist(), strict=True):
+            ex, ey = bx - ax, by - ay
+            dx, dy = qx - ax, qy - ay
+            t = (dx * ex + dy * ey) * (1.0 / (ex * ex + ey * ey))
+            np.clip(t, 0.0, 1.0, out=t)
+            dx -= t * ex
+            dy -= t * ey
+            np.minimum(d2, dx * dx + dy * dy, out=d2)
+        out[outside] = -np.sqrt(d2)
     return out
 
 
@@ -105,8 +110,23 @@ def contains(vertices: FloatArray, points: FloatArray, tol: float = 0.0) -> Bool
     if len(v) < 3:
         scale = max(1.0, float(np.max(np.abs(v))))
         return _segment_distance(v[0], v[-1], p) <= max(tol, 1e-12 * scale)
+    return np.asarray(_max_edge_excess(v, p) <= tol)
+
+
+def _max_edge_excess(v: FloatArray, p: FloatArray) -> FloatArray:
+    """``max_j (n_j . p - c_j)`` per point, one edge at a time: no (P, N) temporaries and no
+    BLAS call (a (100000, 2) @ (2, N) product is slow and thread-hungry on small machines)."""
     n, c = edge_normals(v)
-    return np.asarray(np.all(p @ n.T - c <= tol, axis=1))
+    x = np.ascontiguousarray(p[:, 0])
+    y = np.ascontiguousarray(p[:, 1])
+    out = n[0, 0] * x + n[0, 1] * y - c[0]
+    tmp = np.empty_like(out)
+    for (a, b), cj in zip(n[1:].tolist(), c[1:].tolist(), strict=True):
+        np.multiply(x, a, out=tmp)
+        tmp += b * y
+        tmp -= cj
+        np.maximum(out, tmp, out=out)
+    return out
 
 
 def hausdorff_nested(inner: FloatArray, outer: FloatArray) -> float:
