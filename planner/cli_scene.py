@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -52,7 +54,11 @@ def build_frame(args: argparse.Namespace):
     if args.q:
         q = read_q(args.q, robot.nq)
     else:
-        q = standing_q(robot, terrain, _floats(args.at, "--at", 2))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            q = standing_q(robot, terrain, _floats(args.at, "--at", 2))
+        for w in caught:
+            print(f"crawlstance {args.command}: warning: {w.message}", file=sys.stderr)
     stance = [s.strip() for s in args.stance.split(",") if s.strip()] if args.stance else None
     return robot, terrain, stance_frame(robot, terrain, q, stance)
 

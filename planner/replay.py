@@ -177,16 +177,29 @@ def draw_replay(
     allparts = np.vstack([P[:3, 3] for pl in placements0 for P in pl])
     lo = np.minimum(pts_a.min(axis=0), allparts.min(axis=0))
     hi = np.maximum(pts_a.max(axis=0), allparts.max(axis=0))
-    body = float(np.linalg.norm(np.ptp(np.vstack([P[:3, 3] for P in placements0[0]]), axis=0)))
-    size = max(body, 0.2)
+    # The robot's mesh extent in the first frame sets the scale of markers and camera.
+    verts0 = np.vstack(
+        [
+            (P[:3, :3] @ p.vertices.T).T + P[:3, 3]
+            for p, P in zip(rv.parts, placements0[0], strict=True)
+        ]
+    )
+    body_lo, body_hi = verts0.min(axis=0), verts0.max(axis=0)
+    size = max(float(np.linalg.norm(body_hi - body_lo)), 0.2)
     margin = 0.6 * size
     window = (lo[0] - margin, hi[0] + margin, lo[1] - margin, hi[1] + margin)
     window = _clip_window(window, terrain)
 
     scene.setup_view(
         vis,
-        target=np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2] + 0.35 * size]),
-        distance=0.8 * size + 0.5 * float(np.linalg.norm(hi[:2] - lo[:2])),
+        target=np.array(
+            [
+                0.5 * (lo[0] + hi[0]),
+                0.5 * (lo[1] + hi[1]),
+                0.5 * (body_lo[2] + body_hi[2]),
+            ]
+        ),
+        distance=0.62 * size + 0.5 * float(np.linalg.norm(hi[:2] - lo[:2])),
     )
     scene.draw_terrain(vis, terrain, window, color_by)
     scene.draw_robot(vis, rv)

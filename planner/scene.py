@@ -210,10 +210,16 @@ def draw_swing(vis, radius: float) -> None:
 
 def setup_view(vis, target: FloatArray, distance: float) -> None:
     """Hide meshcat's grid and axes (they cut through the terrain) and aim the camera at
-    ``target`` from the front-left, above, at ``distance`` metres."""
+    ``target`` (world, m) from the front, to one side and above, at ``distance`` metres.
+
+    meshcat 0.3's orbit controls always look at the viewer's origin (moving
+    ``/Cameras/default`` moves the camera, not the point it looks at), so the whole
+    ``/meshcat/crawlstance`` tree is shifted by ``-target`` instead; every transform below it
+    stays in world coordinates.
+    """
     vis["/Grid"].set_property("visible", False)
     vis["/Axes"].set_property("visible", False)
-    vis["/Cameras/default"].set_transform(_translation(target))
+    vis[ROOT].set_transform(_translation(-np.asarray(target, dtype=float)))
     d = distance * np.array([0.72, 0.62, 0.42])  # world offset (x, y, z) from the target
     # The camera lives in meshcat's y-up "rotated" frame: (x, y, z)_world -> (x, z, -y).
     vis["/Cameras/default/rotated/<object>"].set_property("position", [d[0], d[2], -d[1]])
