@@ -126,3 +126,9 @@ def summary(stance: str, contacts: list[Any], region: Any) -> str:
         pts = ", ".join(f"({x:.4f}, {y:.4f})" for x, y in region.vertices)
         lines.append(f"vertices: {pts} m")
     return "\n".join(lines)
+
+
+# --curves (critical-curve plots, planner/cli_region_curves.py) registers on the hooks above.
+from . import cli_region_curves as _curves  # noqa: E402
+
+_curves.install()

@@ -38,13 +38,13 @@ def _closed(v: np.ndarray) -> np.ndarray:
     return np.vstack((v, v[:1])) if len(v) else v
 
 
-def _cone_slice(c: Contact, n: int = 120) -> np.ndarray:
-    """Horizontal slice at height 1 above the contact of its cone: {x~ + v : (v, 1) in C}."""
+def _cone_slice(c: Contact, height: float, n: int = 120) -> np.ndarray:
+    """Horizontal slice of the cone at ``height`` above the contact: {x~ + h v : (v, 1) in C}."""
     s, t = c.tangents()
     phi = np.linspace(0, 2 * np.pi, n)
     g = c.normal[None] + c.mu * (np.cos(phi)[:, None] * s + np.sin(phi)[:, None] * t)
     g = g / g[:, 2:3]
-    return c.position[:2] + g[:, :2]
+    return c.position[:2] + height * g[:, :2]
 
 
 def plot_stance_P(contacts: Sequence[Contact], path: str | Path, curves=None) -> Path:

@@ -6,6 +6,7 @@ package are scaled by the robot's weight unless a function says newtons.
 """
 
 from .contact import Contact, as_contacts
+from .critical import CriticalCurves, critical_curves
 from .feasibility import ForceWitness, force_witness, is_feasible
 from .feasible_region import feasible_region
 from .region import FeasibleRegion
@@ -13,9 +14,11 @@ from .stance import load_stance
 
 __all__ = [
     "Contact",
+    "CriticalCurves",
     "FeasibleRegion",
     "ForceWitness",
     "as_contacts",
+    "critical_curves",
     "feasible_region",
     "force_witness",
     "is_feasible",
