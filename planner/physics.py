@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -177,8 +178,7 @@ def stance_stands(
     Returns:
         A ``PhysicsResult``.
     """
-    import mujoco  # test dependency, loaded on first use
-
+    mujoco = _mujoco()
     if not (duration > 0 and np.isfinite(duration)):
         raise ValueError(f"duration must be > 0 seconds, got {duration!r}")
     if not (displacement_tol > 0):
@@ -304,6 +304,17 @@ def com_fall_distance(
         float(max_distance),
         tol,
     )
+
+
+def _mujoco() -> ModuleType:
+    try:
+        import mujoco  # test dependency, loaded on first use
+    except ImportError as exc:
+        raise ModuleNotFoundError(
+            "planner.physics needs MuJoCo, a test dependency: pip install 'crawlstance[test]' "
+            f"(or pip install mujoco): {exc}"
+        ) from exc
+    return mujoco
 
 
 def _validate(

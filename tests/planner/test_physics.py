@@ -45,7 +45,12 @@ def slope(angle_deg: float, mu: float) -> tuple[list[Contact], np.ndarray]:
 
 
 def test_module_imports_without_mujoco() -> None:
-    code = "import sys; sys.modules['mujoco'] = None; import planner.physics"
+    code = (
+        "import sys; sys.modules['mujoco'] = None; import planner.physics as p\n"
+        "try:\n    p.stance_stands([([0, 0, 0], [0, 0, 1], 0.5)], [0, 0, 0.1], 1.0)\n"
+        "except ModuleNotFoundError as e:\n    assert 'crawlstance[test]' in str(e), e\n"
+        "else:\n    raise SystemExit('no error without mujoco')"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
