@@ -162,20 +162,18 @@ def _ratio(M: FloatArray, nr: int, q: int, basis: list[int], bland: bool) -> int
     """Leaving row for entering column ``q``; -1 when the column is an unbounded ray.
 
     Harris's two-pass rule: among the rows whose ratio is within a tiny relaxation of the
-    minimum, the largest pivot wins (ill-conditioned bases ruin the certificate); exact ties of
-    equal pivots go to the smallest basic index (Bland). ``bland`` is kept for the callers.
+    minimum, the largest pivot wins (ill-conditioned bases ruin the certificate); equal pivots
+    go to the smallest basic index (Bland). ``bland`` is kept for the callers.
     """
-    pairs = M[:nr, [q, -1]].tolist()
-    col = [a for a, _ in pairs]
-    rhs = [b for _, b in pairs]
+    col = M[:nr, q].tolist()
+    rhs = M[:nr, -1].tolist()
     big = max(1.0, max(col), -min(col))
     tol = _PIV * big
     tmax = math.inf
     small = False
-    for r in range(nr):
-        a = col[r]
+    for a, b in zip(col, rhs, strict=True):
         if a > tol:
-            t = (max(rhs[r], 0.0) + 1e-11) / a
+            t = ((b if b > 0.0 else 0.0) + 1e-11) / a
             if t < tmax:
                 tmax = t
         elif a > 1e-14 * big:
@@ -187,7 +185,7 @@ def _ratio(M: FloatArray, nr: int, q: int, basis: list[int], bland: bool) -> int
     best, best_a = -1, 0.0
     for r in range(nr):
         a = col[r]
-        if a > tol and max(rhs[r], 0.0) / a <= tmax:
+        if a > tol and (rhs[r] if rhs[r] > 0.0 else 0.0) <= tmax * a:
             if a > best_a or (a == best_a and basis[r] < basis[best]):
                 best, best_a = r, a
     return best
