@@ -441,14 +441,20 @@ def _solve_directions(
         ok_any |= nr.ok
         if np.any(nr.ok):
             pool.add(nr.points[nr.ok], nr.forces[nr.ok])
-    # a_i = 0 for each contact: the dual optimum at V corners and on type-2 flat edges.
-    ys += [_vertex_duals(D, d, i) for i in range(3)]
-    for k, kind in enumerate(cand.kind):
-        if kind == "E1":
-            i, j = cand.pairs[k]
-            ys.append(_edge_duals(D, d, cand.forces[k], i, j)[:, None, :])
     upper = np.min(dual_bound(D, d[:, None, :], np.concatenate(ys, axis=1)), axis=1)
     point = pool.points[np.argmax(d @ pool.points.T, axis=1)]
+    # Where the Newton dual is not already tight, try the other dual families: a_i = 0 for each
+    # contact (V corners, type-2 flat edges) and the E1 complementary-slackness duals.
+    loose = upper - np.einsum("nk,nk->n", d, point) > 1e-11 * (1.0 + D.scale)
+    if np.any(loose):
+        dl = d[loose]
+        more = [_vertex_duals(D, dl, i) for i in range(3)]
+        for k, kind in enumerate(cand.kind):
+            if kind == "E1":
+                i, j = cand.pairs[k]
+                more.append(_edge_duals(D, dl, cand.forces[k], i, j)[:, None, :])
+        u2 = np.min(dual_bound(D, dl[:, None, :], np.concatenate(more, axis=1)), axis=1)
+        upper[loose] = np.minimum(upper[loose], u2)
     return _State(theta, upper, y_best, b_best, ok_any, point)
 
 
