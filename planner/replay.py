@@ -17,7 +17,7 @@ with keys only where they change.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -51,7 +51,7 @@ class ReplayFrame:
     contacts: list[Contact]
     com: ArrayLike
     region: FeasibleRegion | None = None
-    forces: dict[str, ArrayLike] | None = None
+    forces: Mapping[str, ArrayLike] | None = None
     swing_foot: ArrayLike | None = None
     label: str = field(default="", compare=False)
 
