@@ -4,7 +4,7 @@ Kinematics and inertia only (no meshes): ``robots.load(name)`` builds the model 
 and SRDF in a few milliseconds and caches it. Knows no stability and no planner.
 """
 
-from .catalog import KNOWN, LEGS, SPECS, RobotSpec
+from .catalog import KNOWN, LEGS, SPECS, WITH_ARMS, RobotSpec
 from .ik import IKResult, LegChain
 from .model import Robot, load, model_files
 
@@ -12,6 +12,7 @@ __all__ = [
     "KNOWN",
     "LEGS",
     "SPECS",
+    "WITH_ARMS",
     "IKResult",
     "LegChain",
     "Robot",

@@ -153,4 +153,24 @@ SPECS: dict[str, RobotSpec] = {
     "b1": RobotSpec("b1", "B1Loader", _UNITREE_FEET, 0.04),
 }
 
-KNOWN: tuple[str, ...] = tuple(SPECS)
+SPECS["b1_z1"] = RobotSpec(
+    "b1_z1",
+    "B1Z1Loader",
+    _UNITREE_FEET,
+    0.04,
+    limits_source=_URDF + " (legs and the Z1 arm)",
+)
+SPECS["anymal_kinova"] = RobotSpec(
+    "anymal_kinova",
+    "ANYmalKinovaLoader",
+    _ANYMAL_FEET,
+    0.031,
+    (0.0, 0.0, 0.02325),
+    limits={**_ANYMAL_HAA, **_ONE_TURN},
+    limits_source=_ANYMAL_B + "; the Kinova JACO2 arm's joints: its URDF",
+)
+
+#: Quadrupeds that load and stand (legs only).
+KNOWN: tuple[str, ...] = ("solo12", "solo8", "anymal", "anymal_c", "hyq", "a1", "go1", "go2", "b1")
+#: The same quadrupeds carrying an arm (the arm stays in its SRDF posture; legs as above).
+WITH_ARMS: tuple[str, ...] = ("b1_z1", "anymal_kinova")

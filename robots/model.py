@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .catalog import KNOWN, LEGS, SPECS, RobotSpec
+from .catalog import KNOWN, LEGS, SPECS, WITH_ARMS, RobotSpec
 from .ik import IKResult, LegChain
 
 FloatArray = NDArray[np.float64]
@@ -62,12 +62,16 @@ def model_files(name: str) -> ModelFiles:
 
 def _spec(name: str) -> RobotSpec:
     if not isinstance(name, str) or name not in SPECS:
-        raise ValueError(f"unknown robot {name!r}; known robots: {', '.join(KNOWN)}")
+        raise ValueError(
+            f"unknown robot {name!r}; known robots: {', '.join(KNOWN)} "
+            f"(with an arm: {', '.join(WITH_ARMS)})"
+        )
     return SPECS[name]
 
 
 def load(name: str) -> Robot:
-    """The robot ``name`` (one of ``robots.KNOWN``), built once and cached.
+    """The robot ``name`` (one of ``robots.KNOWN`` or ``robots.WITH_ARMS``), built once and
+    cached.
 
     The returned object is shared between callers: treat it as read-only (its ``data``
     buffer is scratch space for its own methods).

@@ -64,7 +64,7 @@ def check_newton_euler(report, robot: robots.Robot) -> None:
         assert fn >= -1e-9 * weight and ft <= c.mu * fn + 1e-7 * weight
 
 
-@pytest.mark.parametrize("name", robots.KNOWN)
+@pytest.mark.parametrize("name", robots.KNOWN + robots.WITH_ARMS)
 def test_standing_on_flat_ground(name: str) -> None:
     robot = robots.load(name)
     q = robot.q_standing

@@ -21,7 +21,10 @@ def erd_robot(name: str):
     return erd.load(name)
 
 
-@pytest.fixture(params=robots.KNOWN)
+ALL = robots.KNOWN + robots.WITH_ARMS
+
+
+@pytest.fixture(params=ALL)
 def robot_name(request: pytest.FixtureRequest) -> str:
     return request.param
 

@@ -23,7 +23,9 @@ def foot_link(root: ET.Element, frame: str) -> ET.Element:
     raise AssertionError(f"no link {frame}")
 
 
-@pytest.mark.parametrize("name", [n for n in robots.KNOWN if n not in ("solo12", "solo8", "go2")])
+@pytest.mark.parametrize(
+    "name", [n for n in robots.KNOWN + robots.WITH_ARMS if n not in ("solo12", "solo8", "go2")]
+)
 def test_foot_sphere_matches_urdf(name: str) -> None:
     spec = SPECS[name]
     root = urdf_root(name)
@@ -60,10 +62,11 @@ def test_mesh_feet_are_meshes(name: str) -> None:
         assert kinds == {"mesh"}, kinds
 
 
-@pytest.mark.parametrize("name", robots.KNOWN)
+@pytest.mark.parametrize("name", robots.KNOWN + robots.WITH_ARMS)
 def test_catalog_limits_replace_urdf_placeholders(name: str) -> None:
-    """Each replaced limit is narrower than the URDF's, and every URDF limit left alone is
-    already narrower than a full turn either way (no placeholder survives)."""
+    """Each replaced limit is narrower than the URDF's, and every leg joint's URDF limit left
+    alone is already narrower than a full turn either way (no placeholder survives); arm
+    joints keep their URDF limits."""
     root = urdf_root(name)
     urdf = {}
     for joint in root.findall("joint"):
@@ -75,10 +78,14 @@ def test_catalog_limits_replace_urdf_placeholders(name: str) -> None:
         ulo, uhi = urdf[joint]
         assert ulo <= lo < hi <= uhi, (joint, (lo, hi), (ulo, uhi))
     robot = robots.load(name)
-    for joint in robot.joint_names:
+    legs = {j for names in robot.leg_joint_names.values() for j in names}
+    lo, hi = robot.joint_limits
+    for i, joint in enumerate(robot.joint_names):
         if joint not in spec.limits:
             ulo, uhi = urdf[joint]
-            assert -2 * np.pi < ulo < uhi < 2 * np.pi, (joint, ulo, uhi)
+            assert (lo[i], hi[i]) == (ulo, uhi)
+            if joint in legs:
+                assert -2 * np.pi < ulo < uhi < 2 * np.pi, (joint, ulo, uhi)
     assert spec.limits_source
 
 

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 import robots
 
 LEGS = robots.LEGS
+ALL = robots.KNOWN + robots.WITH_ARMS
 
 
 def random_pose(
@@ -43,7 +44,7 @@ def pinocchio_contact(robot: robots.Robot, q: np.ndarray, leg: str, n: np.ndarra
 
 
 @pytest.mark.parametrize("method", ["closed-form", "dls"])
-@pytest.mark.parametrize("name", robots.KNOWN)
+@pytest.mark.parametrize("name", ALL)
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_ik_round_trip(name: str, method: str, seed: int) -> None:
@@ -70,7 +71,7 @@ def test_ik_round_trip(name: str, method: str, seed: int) -> None:
         assert robot.reachable(leg, p, rpy, targets[leg], normal=normals[leg])
 
 
-@pytest.mark.parametrize("name", robots.KNOWN)
+@pytest.mark.parametrize("name", ALL)
 def test_unreachable_target_reported(name: str) -> None:
     """A foot target far below the hip: not reached, the miss measured, q within limits."""
     robot = robots.load(name)
@@ -129,7 +130,7 @@ def test_target_beyond_joint_limits_is_not_returned(name: str) -> None:
     assert not robot.reachable("LF", robot.q_standing[:3], [0, 0, 0], targets["LF"])
 
 
-@pytest.mark.parametrize("name", robots.KNOWN)
+@pytest.mark.parametrize("name", ALL)
 def test_reachable_agrees_with_ik(name: str) -> None:
     robot = robots.load(name)
     rng = np.random.default_rng(7)

@@ -10,7 +10,7 @@ import pytest
 import robots
 from robots import model as robot_model
 
-from .conftest import erd_robot
+from .conftest import ALL, erd_robot
 
 # Base heights that put the lowest foot point on z = 0 (shared/NOTES.md, measured
 # independently from the collision geometry).
@@ -41,7 +41,7 @@ def test_known_has_the_required_robots() -> None:
 
 
 def test_unknown_name_lists_known() -> None:
-    with pytest.raises(ValueError, match=r"unknown robot 'laikago'.*solo12.*b1"):
+    with pytest.raises(ValueError, match=r"unknown robot 'laikago'.*solo12.*b1.*b1_z1"):
         robots.load("laikago")
 
 
@@ -63,13 +63,19 @@ def test_loading_builds_no_geometry(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(RobotWrapper, "BuildFromURDF", forbidden)
     monkeypatch.setattr(erd, "load", forbidden)
     monkeypatch.setattr(robot_model, "_CACHE", {})
-    for name in robots.KNOWN:
+    for name in ALL:
         r = robots.load(name)
         assert not hasattr(r, "visual_model") and not hasattr(r, "collision_model")
         assert isinstance(r.model, pin.Model)
 
 
-def test_model_matches_example_robot_data(robot_name: str) -> None:
+def test_against_example_robot_data(robot_name: str) -> None:
+    """One test per robot so that erd's slow full load happens once per robot and worker."""
+    check_model_matches(robot_name)
+    check_standing_feet_touch_the_ground(robot_name)
+
+
+def check_model_matches(robot_name: str) -> None:
     """Mass, reference posture and whole-body CoM against erd's own full load."""
     ours = robots.load(robot_name)
     ref = erd_robot(robot_name)
@@ -88,7 +94,7 @@ def test_model_matches_example_robot_data(robot_name: str) -> None:
         np.testing.assert_allclose(ours.com(q), expected, atol=1e-12)
 
 
-def test_standing_feet_touch_the_ground(robot_name: str) -> None:
+def check_standing_feet_touch_the_ground(robot_name: str) -> None:
     """The lowest point of each foot's collision geometry (erd's collision model, spheres or
     meshes) is at z = 0 in q_standing, and our contact point is that lowest point."""
     ours = robots.load(robot_name)
@@ -125,6 +131,7 @@ def test_standing_feet_touch_the_ground(robot_name: str) -> None:
         assert contacts[leg][2] == pytest.approx(lowest[2], abs=tol)
 
 
+@pytest.mark.parametrize("robot_name", list(NOTES_HEIGHTS))
 def test_standing_height_matches_notes(robot_name: str) -> None:
     assert robots.load(robot_name).q_standing[2] == pytest.approx(
         NOTES_HEIGHTS[robot_name], abs=5e-4
@@ -136,10 +143,18 @@ def test_standing_within_limits(robot: robots.Robot) -> None:
 
 
 def test_leg_chains_found_by_walking(robot: robots.Robot) -> None:
-    """Each leg's joints move its own foot and no other; together they cover every joint."""
+    """Each leg's joints move its own foot and no other; together they cover every joint but
+    an arm's, which moves no foot."""
     all_idx = sorted(i for idx in robot.leg_joint_indices.values() for i in idx)
-    assert all_idx == list(range(7, robot.nq))
+    assert len(set(all_idx)) == len(all_idx)
+    others = sorted(set(range(7, robot.nq)) - set(all_idx))
+    assert bool(others) == (robot.name in robots.WITH_ARMS)
     base = robot.foot_frames_positions(robot.q_standing)
+    q = robot.q_standing.copy()
+    q[others] += 0.3
+    moved = robot.foot_frames_positions(q)
+    for leg in robots.LEGS:
+        np.testing.assert_allclose(moved[leg], base[leg], atol=1e-12)
     for leg, idx in robot.leg_joint_indices.items():
         q = robot.q_standing.copy()
         q[idx] += 0.2
@@ -155,7 +170,8 @@ def test_leg_chains_found_by_walking(robot: robots.Robot) -> None:
 def test_joint_limits_replace_placeholders(robot: robots.Robot) -> None:
     lo, hi = robot.joint_limits
     assert lo.shape == hi.shape == (robot.nq - 7,)
-    assert np.all(hi - lo <= 2 * np.pi + 1e-12), "no placeholder (+-9.42, +-10) limits left"
+    legs = np.array([i for idx in robot.leg_joint_indices.values() for i in idx]) - 7
+    assert np.all(hi[legs] - lo[legs] <= 2 * np.pi + 1e-12), "no placeholder leg limits left"
     assert robot.joint_limits_source
     for joint, (jlo, jhi) in robot.spec.limits.items():
         i = robot.joint_names.index(joint)
