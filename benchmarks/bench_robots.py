@@ -112,7 +112,7 @@ def main() -> None:
 
     import robots
 
-    rows = [robot_row(name, args.quick) for name in robots.KNOWN]
+    rows = [robot_row(name, args.quick) for name in robots.KNOWN + robots.WITH_ARMS]
     print("## Robots: load, leg IK, CoM (medians)\n")
     print(
         "| robot | mass (kg) | load, ours (ms) | erd.load with meshes (ms) | IK 4 legs closed "
