@@ -100,8 +100,8 @@ def polyhedral_region(
     if len(cs) == 1:
         # One contact must carry f = e alone (zero horizontal force, unit vertical force).
         holds = _in_pyramid(cs[0], n, outer)
-        verts = p[:1, :2].copy() if holds else np.zeros((0, 2))
-        return FeasibleRegion(verts, method, 0.0, time.perf_counter() - t0, edges=n)
+        point = p[:1, :2].copy() if holds else np.zeros((0, 2))
+        return FeasibleRegion(point, method, 0.0, time.perf_counter() - t0, edges=n)
     check_not_collinear(cs, f"{method} region")
 
     # Normalise: centre the positions and divide by the stance size. For any equilibrium,
