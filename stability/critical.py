@@ -167,39 +167,44 @@ def _candidates(contacts: Sequence[Contact], st: Stance3) -> _Candidates:
     return _Candidates(np.array(pts), np.array(frc), kind, vert, pairs)
 
 
-def _vertex_duals(D: _Dual, d: FloatArray, i: int, iters: int = 40) -> FloatArray:
-    """Dual point with ``a_i = 0`` (the dual optimum at a V corner and on a type-2 flat edge,
-    where ``f_i`` is strictly inside its cone): ``Y = -y4 J x~_i - z_i d`` and ``y4`` minimising
-    the convex 1-D function ``max(phi_j, phi_k)`` by bisection on the sign of its slope.
-    Returns (N, 1, 3)."""
+_OTHERS = np.array([[1, 2], [0, 2], [0, 1]])
+
+
+def _vertex_duals_all(D: _Dual, d: FloatArray, iters: int = 36) -> FloatArray:
+    """Dual points with ``a_i = 0``, for each contact i at once (the dual optimum at a V corner
+    and on a type-2 flat edge, where ``f_i`` is strictly inside its cone):
+    ``Y = -y4 J x~_i - z_i d`` and ``y4`` minimising the convex 1-D function
+    ``max(phi_j, phi_k)`` by bisection on the sign of its slope. Returns (N, 3, 3)."""
     st = D.st
-    j, k = [m for m in range(3) if m != i]
     N = len(d)
-    w = np.array([D.Jp[j] - D.Jp[i], D.Jp[k] - D.Jp[i]])  # (2, 2)
-    qv = np.stack(((st.z[j] - st.z[i]) * d, (st.z[k] - st.z[i]) * d), axis=1)  # (N, 2, 2)
-    Mjk, cjk = D.M[[j, k]], D.c[[j, k]]
-    base = d @ st.xt[[j, k]].T  # (N, 2)
-
-    def pieces(y4: FloatArray) -> tuple[FloatArray, FloatArray]:
-        a = y4[:, None, None] * w + qv
-        Ma = np.einsum("mkl,nml->nmk", Mjk, a)
-        rq = np.sqrt(np.maximum(np.einsum("nmk,nmk->nm", a, Ma), 1e-300))
-        val = base - np.einsum("nmk,mk->nm", a, cjk) + rq
-        der = -(w * cjk).sum(-1) + np.einsum("nmk,mk->nm", Ma, w) / rq
-        return val, der
-
-    span = 4.0 * (1.0 + D.scale) / max(float(np.min(np.linalg.norm(w, axis=1))), 1e-12)
-    lo, hi = np.full(N, -span), np.full(N, span)
+    o = _OTHERS  # (3, 2) the other two contacts of each i
+    w = D.Jp[o] - D.Jp[:, None, :]  # (3, 2, 2)
+    dz = st.z[o] - st.z[:, None]  # (3, 2)
+    M, c = D.M[o], D.c[o]  # (3, 2, 2, 2), (3, 2, 2)
+    base = (d @ st.xt.T)[:, o]  # (N, 3, 2)
+    cw = np.sum(w * c, axis=-1)  # (3, 2)
+    qx = dz[None] * d[:, None, None, 0]  # (N, 3, 2)
+    qy = dz[None] * d[:, None, None, 1]
+    wx, wy = w[..., 0], w[..., 1]
+    m00, m01, m11 = M[..., 0, 0], M[..., 0, 1], M[..., 1, 1]
+    cx, cy = c[..., 0], c[..., 1]
+    span = 4.0 * (1.0 + D.scale) / max(float(np.min(np.linalg.norm(w, axis=-1))), 1e-12)
+    lo, hi = np.full((N, 3), -span), np.full((N, 3), span)
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
-        val, der = pieces(mid)
-        slope = np.where(val[:, 0] >= val[:, 1], der[:, 0], der[:, 1])
+        ax = mid[..., None] * wx + qx
+        ay = mid[..., None] * wy + qy
+        mx, my = m00 * ax + m01 * ay, m01 * ax + m11 * ay
+        rq = np.sqrt(np.maximum(ax * mx + ay * my, 1e-300))
+        val = base - (ax * cx + ay * cy) + rq
+        der = -cw + (mx * wx + my * wy) / rq
+        slope = np.where(val[..., 0] >= val[..., 1], der[..., 0], der[..., 1])
         up = slope > 0
         hi = np.where(up, mid, hi)
         lo = np.where(up, lo, mid)
-    y4 = 0.5 * (lo + hi)
-    Y = -y4[:, None] * D.Jp[i] - st.z[i] * d
-    return np.column_stack((Y, y4))[:, None, :]
+    y4 = 0.5 * (lo + hi)  # (N, 3)
+    Y = -y4[..., None] * D.Jp[None] - st.z[None, :, None] * d[:, None, :]
+    return np.concatenate((Y, y4[..., None]), axis=-1)
 
 
 def _edge_duals(D: _Dual, d: FloatArray, f: FloatArray, i: int, j: int) -> FloatArray:
@@ -430,32 +435,60 @@ def _solve_directions(
     y_best = np.zeros((N, 3))
     b_best = np.full((N, 3), 1.0 / 3.0)
     ok_any = np.zeros(N, dtype=bool)
-    ys = []
-    for y0, b0 in starts:
-        nr = _newton(D, d, y0, b0)
-        ys.append(nr.y[:, None, :])
-        val = np.where(nr.ok, np.einsum("nk,nk->n", d, nr.points), -np.inf)
-        better = val > best_val
-        best_val = np.where(better, val, best_val)
-        y_best[better], b_best[better] = nr.y[better], nr.beta[better]
-        ok_any |= nr.ok
+    upper = np.full(N, np.inf)
+    tight = np.zeros(N, dtype=bool)
+    done_extra = np.zeros(N, dtype=bool)
+    gap_tol = 1e-11 * (1.0 + D.scale)
+    # Directions whose best known point is an E1/V candidate: try its closed-form duals first;
+    # when they certify the candidate, no Newton is needed (V corners, type-1 edges).
+    if len(cand.points):
+        point = pool.points[np.argmax(d @ pool.points.T, axis=1)]
+        dist = np.min(np.linalg.norm(point[:, None, :] - cand.points[None], axis=-1), axis=1)
+        at_cand = np.nonzero(dist <= 1e-12 * (1.0 + D.scale))[0]
+        if len(at_cand):
+            upper[at_cand] = _candidate_bounds(D, cand, d[at_cand])
+            tight[at_cand] = (
+                upper[at_cand] - np.einsum("nk,nk->n", d[at_cand], point[at_cand]) <= gap_tol
+            )
+            done_extra[at_cand] = True
+    ok_any |= tight  # certified: no Newton needed
+    for si, (y0, b0) in enumerate(starts):
+        # Later starts only for the directions where the earlier ones did not converge.
+        run = np.nonzero(~ok_any)[0]
+        if len(run) == 0:
+            break
+        nr = _newton(D, d[run], y0[run], b0[run])
+        upper[run] = np.minimum(upper[run], dual_bound(D, d[run], nr.y))
+        val = np.where(nr.ok, np.einsum("nk,nk->n", d[run], nr.points), -np.inf)
+        better = val > best_val[run]
+        sel = run[better]
+        best_val[sel] = val[better]
+        y_best[sel], b_best[sel] = nr.y[better], nr.beta[better]
+        if si == 0:
+            y_best[run[~better]] = nr.y[~better]
+            b_best[run[~better]] = nr.beta[~better]
+        ok_any[run] |= nr.ok
         if np.any(nr.ok):
             pool.add(nr.points[nr.ok], nr.forces[nr.ok])
-    upper = np.min(dual_bound(D, d[:, None, :], np.concatenate(ys, axis=1)), axis=1)
+    newton_ok = ok_any & ~tight
     point = pool.points[np.argmax(d @ pool.points.T, axis=1)]
-    # Where the Newton dual is not already tight, try the other dual families: a_i = 0 for each
-    # contact (V corners, type-2 flat edges) and the E1 complementary-slackness duals.
-    loose = upper - np.einsum("nk,nk->n", d, point) > 1e-11 * (1.0 + D.scale)
+    # Where the Newton dual is not tight, try the other dual families: a_i = 0 for each contact
+    # (V corners, type-2 flat edges) and the E1 complementary-slackness duals.
+    loose = (upper - np.einsum("nk,nk->n", d, point) > gap_tol) & ~done_extra
     if np.any(loose):
-        dl = d[loose]
-        more = [_vertex_duals(D, dl, i) for i in range(3)]
-        for k, kind in enumerate(cand.kind):
-            if kind == "E1":
-                i, j = cand.pairs[k]
-                more.append(_edge_duals(D, dl, cand.forces[k], i, j)[:, None, :])
-        u2 = np.min(dual_bound(D, dl[:, None, :], np.concatenate(more, axis=1)), axis=1)
-        upper[loose] = np.minimum(upper[loose], u2)
+        upper[loose] = np.minimum(upper[loose], _candidate_bounds(D, cand, d[loose]))
+    ok_any = newton_ok
     return _State(theta, upper, y_best, b_best, ok_any, point)
+
+
+def _candidate_bounds(D: _Dual, cand: _Candidates, d: FloatArray) -> FloatArray:
+    """Smallest bound from the a_i = 0 duals (all three contacts) and the E1 duals."""
+    more = [_vertex_duals_all(D, d)]
+    for k, kind in enumerate(cand.kind):
+        if kind == "E1":
+            i, j = cand.pairs[k]
+            more.append(_edge_duals(D, d, cand.forces[k], i, j)[:, None, :])
+    return np.min(dual_bound(D, d[:, None, :], np.concatenate(more, axis=1)), axis=1)
 
 
 def _merge(a: _State, b: _State, pool: _Pool) -> _State:
@@ -590,17 +623,25 @@ def critical_region(
         if len(bad) == 0:
             reached = True
             break
-        nt, ia, ib, _ = _new_directions(S, bad, err[bad] / target)
-        oka, okb = S.newton_ok[ia], S.newton_ok[ib]
+        nt, ia, ib, w = _new_directions(S, bad, err[bad] / target)
         cold_y, cold_b = _cold_start(D, seeds, cand, nt)
-        starts = []
-        for ok_s, j in ((oka, ia), (okb, ib)):
-            starts.append(
-                (
-                    np.where(ok_s[:, None], S.y[j], cold_y),
-                    np.where(ok_s[:, None], S.beta[j], cold_b),
-                )
-            )
+        # First start: the nearer converged neighbour; second: the other one (or the seed).
+        near_a = w <= 0.5
+        j1 = np.where(near_a, ia, ib)
+        j2 = np.where(near_a, ib, ia)
+        ok1, ok2 = S.newton_ok[j1], S.newton_ok[j2]
+        first = np.where(ok1, j1, j2)
+        ok_first = ok1 | ok2
+        starts = [
+            (
+                np.where(ok_first[:, None], S.y[first], cold_y),
+                np.where(ok_first[:, None], S.beta[first], cold_b),
+            ),
+            (
+                np.where((ok1 & ok2)[:, None], S.y[j2], cold_y),
+                np.where((ok1 & ok2)[:, None], S.beta[j2], cold_b),
+            ),
+        ]
         S = _merge(S, _solve_directions(D, cand, pool, nt, starts), pool)
     # Inner polygon: hull of every verified point.
     pts, frc = pool.points, pool.forces
@@ -659,7 +700,7 @@ def _cold_start(
     if len(seeds.com) == 0:
         return np.zeros((len(d), 3)), np.full((len(d), 3), 1.0 / 3.0)
     f = seeds.forces[np.argmax(d @ seeds.com.T, axis=1)]
-    ys = [_dual_from_primal(D, d, f)[:, None, :]] + [_vertex_duals(D, d, i) for i in range(3)]
+    ys = [_dual_from_primal(D, d, f)[:, None, :], _vertex_duals_all(D, d)]
     for k, kind in enumerate(cand.kind):
         if kind == "E1":
             i, j = cand.pairs[k]
@@ -711,7 +752,7 @@ class _Seeds:
     phi: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
-def _seed_points(st: Stance3, n: int = 10) -> _Seeds:
+def _seed_points(st: Stance3, n: int = 8) -> _Seeds:
     """All-on-boundary equilibria on an ``n x n`` angle-chart grid, for the three choices of the
     solved contact and both sheets (MATH.md section 9, E-CRIT step 2)."""
     g = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False) + 0.1

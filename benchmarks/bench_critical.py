@@ -1,0 +1,98 @@
+"""The paper's exact method (stability.critical, "exact-critical") against crawlstance's conic exact
+method (stability.socp, "exact-socp"), same tolerance, same run: medians per stance.
+
+    .venv/bin/python benchmarks/bench_critical.py [--tolerance 1e-5] [--random 10]
+
+Stances: the public 3-contact stances of examples/stances/ plus seeded random uneven stances
+(mu ~ U[0.2, 1], heights in +-0.3 m, normal tilts up to 90 deg - atan(mu) - 8 deg, as in
+MATH.md section 12). For each: median wall time of a full region at the tolerance, the certified
+tolerance reached, the vertex count and the Hausdorff distance between the two regions. Prints a
+markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _timing import median_seconds  # noqa: E402
+
+from stability import Contact, load_stance  # noqa: E402
+from stability.critical import critical_region, supports  # noqa: E402
+from stability.polygon import hausdorff  # noqa: E402
+from stability.socp import socp_region  # noqa: E402
+
+
+def random_stances(n: int, seed: int = 1) -> list[tuple[str, list[Contact]]]:
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        mu = rng.uniform(0.2, 1.0)
+        limit = np.pi / 2 - np.arctan(mu) - np.radians(8)
+        cs = []
+        a0 = rng.uniform(0, 2 * np.pi)
+        for i in range(3):
+            r = rng.uniform(0.25, 0.5)
+            a = a0 + 2 * np.pi * i / 3 + rng.uniform(-0.4, 0.4)
+            tilt, az = rng.uniform(0, limit), rng.uniform(0, 2 * np.pi)
+            n_ = [np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)]
+            cs.append(Contact([r * np.cos(a), r * np.sin(a), rng.uniform(-0.3, 0.3)], n_, mu))
+        if supports(cs):
+            out.append((f"R{len(out)} (mu {mu:.2f})", cs))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--tolerance", type=float, default=1e-5)
+    ap.add_argument("--random", type=int, default=10)
+    args = ap.parse_args()
+    tol = args.tolerance
+    stances = []
+    for f in sorted((ROOT / "examples" / "stances").glob("*.json")):
+        cs = load_stance(f)
+        if len(cs) == 3 and supports(cs):
+            stances.append((f.stem, cs))
+    stances += random_stances(args.random)
+
+    print(f"### Exact 3-contact regions at tolerance {tol:g} m (medians, one process)\n")
+    print(
+        "| stance | exact-critical ms | vertices | certified tol (m) | exact-socp ms "
+        "| socp tol (m) | speed-up | Hausdorff(crit, socp) (m) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    tc_all, ts_all, sp_all = [], [], []
+    for name, cs in stances:
+        rc = critical_region(cs, tol)
+        rs = socp_region(cs, tol)
+        tc = median_seconds(lambda cs=cs: critical_region(cs, tol), budget=0.6, min_reps=3)
+        ts = median_seconds(lambda cs=cs: socp_region(cs, tol), budget=0.6, min_reps=3)
+        tc_all.append(tc)
+        ts_all.append(ts)
+        sp_all.append(ts / tc)
+        h = hausdorff(rc.vertices, rs.vertices)
+        print(
+            f"| {name} | {tc * 1e3:.1f} ({rc.method}) | {len(rc.vertices)} | {rc.tolerance:.1e} "
+            f"| {ts * 1e3:.1f} | {rs.tolerance:.1e} | {ts / tc:.1f}x | {h:.1e} |"
+        )
+    print(
+        f"| **median** | **{np.median(tc_all) * 1e3:.1f}** | | | **{np.median(ts_all) * 1e3:.1f}** "
+        f"| | **{np.median(sp_all):.1f}x** | |"
+    )
+    print(
+        "\nTarget (issue 3): <= 2 ms per region and >= 10x faster than exact-socp. "
+        f"Machine: {json.dumps({'cpus': __import__('os').cpu_count()})}, load "
+        f"{__import__('os').getloadavg()[0]:.1f}."
+    )
+
+
+if __name__ == "__main__":
+    main()
