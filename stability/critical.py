@@ -700,7 +700,8 @@ def _cold_start(
     if len(seeds.com) == 0:
         return np.zeros((len(d), 3)), np.full((len(d), 3), 1.0 / 3.0)
     f = seeds.forces[np.argmax(d @ seeds.com.T, axis=1)]
-    ys = [_dual_from_primal(D, d, f)[:, None, :], _vertex_duals_all(D, d)]
+    # (The a_i = 0 duals are not smooth starting points, so only these two families.)
+    ys = [_dual_from_primal(D, d, f)[:, None, :]]
     for k, kind in enumerate(cand.kind):
         if kind == "E1":
             i, j = cand.pairs[k]
