@@ -100,7 +100,9 @@ def project(
         all_pts.append(pts[ok])
         good = np.concatenate(all_pts)
         inner = hull(good) if len(good) else np.zeros((0, 2))
-        outer = halfplane_polygon(np.concatenate(all_dirs), np.concatenate(all_bounds), inner)
+        hd, hb = np.concatenate(all_dirs), np.concatenate(all_bounds)
+        fin = np.isfinite(hb)  # an infinite bound is no constraint
+        outer = halfplane_polygon(hd[fin], hb[fin], inner)
         if len(good) == 0:
             return Projection(inner, outer, np.inf, queries, rounds)
         if len(outer) == 0:

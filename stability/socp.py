@@ -12,16 +12,24 @@ where ``H f = b`` are the four CoM-free equilibrium equations and ``x~ = L f`` i
 
 and weak duality makes ``lambda_3`` of *any* dual-feasible ``lambda`` an upper bound on h(d).
 
-Oracle. A small log-barrier path-following method on that dual, vectorised in numpy over all
-directions of a refinement round at once (no solver call per direction). Its iterates are strictly
-dual feasible, so each returned bound ``lambda_3`` is certified. At a centred iterate the barrier
-gradient gives primal forces ``f_i = -M_i^T grad(phi_i) / t`` that lie strictly inside the cones
-and satisfy ``H f = b`` up to the (tiny) centring residual; that residual is removed by a
-minimum-norm correction and, when the correction leaves a cone, by mixing with the max-margin
-equilibrium. Every inner point is thus an actual equilibrium (cone membership checked, residual at
-rounding level). The inner and outer polygons come from projection.py, and
-``region.tolerance = Hausdorff(inner, outer)`` bounds the distance of any feasible CoM from the
-returned polygon.
+Oracles (both certified, selected by the module constant ``ORACLE``):
+
+* ``"clarabel"`` (default): one clarabel SOCP per direction, the problem built once per stance
+  and only the objective updated. Clarabel's equality multipliers are a dual point; pushing it
+  into every dual cone along a strictly feasible dual direction (``e_3`` for upward contacts)
+  makes its ``lambda_3`` a certified bound whatever the solver's accuracy.
+* ``"barrier"``: a small log-barrier path-following method on that dual, vectorised in numpy
+  over all directions of a refinement round at once (no solver call per direction). Its
+  iterates are strictly dual feasible, so each bound ``lambda_3`` is certified, and at a centred
+  iterate the barrier gradient gives primal forces ``f_i = -M_i^T grad(phi_i) / t`` strictly
+  inside the cones with ``H f = b`` up to the centring residual. In the same benchmark run it is
+  1.1-1.8x slower than the clarabel oracle (benchmarks/bench_exact.py).
+
+Every primal point has its equation residual removed by a minimum-norm correction and, when
+that correction leaves a cone, is mixed with the max-margin equilibrium, so every inner point is
+an actual equilibrium (cone membership checked, residual at rounding level). The inner and outer
+polygons come from projection.py, and ``region.tolerance = Hausdorff(inner, outer)`` bounds the
+distance of any feasible CoM from the returned polygon.
 
 Emptiness and the strictly interior equilibrium used for mixing come from one clarabel SOCP (the
 max-margin force problem of feasibility.py). Geometry is normalised (centroid, size) internally.
@@ -46,6 +54,8 @@ METHOD = "exact-socp"
 EMPTY_MARGIN = 1e-9
 
 _J = np.array([1.0, -1.0, -1.0])
+#: Support oracle: "barrier" (batched numpy log-barrier) or "clarabel" (one SOCP per direction).
+ORACLE = "clarabel"
 
 
 @dataclass(frozen=True)
@@ -207,6 +217,66 @@ class BarrierOracle:
         return f
 
 
+class ClarabelOracle(BarrierOracle):
+    """The same certified oracle with one clarabel SOCP per direction (problem built once per
+    stance, only the objective updated). Clarabel's equality multipliers are a dual point; it
+    is pushed into the dual cones along the recession direction, which makes its third entry a
+    certified upper bound. Primal forces are corrected and mixed as in the barrier oracle."""
+
+    def __init__(self, st: _Stance, direction: FloatArray, f_interior: FloatArray | None) -> None:
+        super().__init__(st, direction, f_interior)
+        import clarabel
+        import scipy.sparse as sp
+
+        k = len(st.mu)
+        rows = [st.H]
+        for i, c in enumerate(st.contacts):
+            s_, t_ = c.tangents()
+            blk = np.zeros((3, 3 * k))
+            blk[:, 3 * i : 3 * i + 3] = -np.vstack((c.mu * c.normal, s_, t_))
+            rows.append(blk)
+        A = sp.csc_matrix(np.vstack(rows))
+        b = np.concatenate((EQUILIBRIUM_RHS, np.zeros(3 * k)))
+        cones = [clarabel.ZeroConeT(4)] + [clarabel.SecondOrderConeT(3)] * k
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.presolve_enable = False
+        P = sp.csc_matrix((3 * k, 3 * k))
+        self._solver = clarabel.DefaultSolver(P, np.zeros(3 * k), A, b, cones, settings)
+
+    def __call__(self, D: FloatArray) -> tuple[FloatArray, FloatArray]:
+        st = self.st
+        m = len(D)
+        k = len(st.mu)
+        f = np.full((m, 3 * k), np.nan)
+        lam = np.zeros((m, 4))
+        good = np.zeros(m, dtype=bool)
+        for j, d in enumerate(D):
+            self._solver.update(q=-(st.L.T @ d))
+            sol = self._solver.solve()
+            if str(sol.status) in ("Solved", "AlmostSolved"):
+                f[j] = sol.x
+                lam[j] = np.asarray(sol.z)[:4]
+                good[j] = True
+        self.solves += m
+        # Certified bounds: push each dual point into every dual cone along `direction`.
+        r = np.einsum("kab,mb->mka", st.R, D)
+        a = st.K @ self.direction
+        rr = r - np.einsum("kaj,mj->mka", st.K, lam)
+        alpha = np.maximum(np.max(_soc_entry(a[None, :, :], rr), axis=1), 0.0)
+        lam = lam + (alpha * (1.0 + 1e-12) + 1e-13)[:, None] * self.direction[None, :]
+        w = np.einsum("kaj,mj->mka", st.K, lam) - r
+        feasible = np.all((w[..., 0] ** 2 >= w[..., 1] ** 2 + w[..., 2] ** 2) & (w[..., 0] >= 0), 1)
+        bounds = np.where(good & feasible, lam[:, 2], np.inf)
+        res = EQUILIBRIUM_RHS[None, :] - np.nan_to_num(f) @ st.H.T
+        f = f + res @ st.H_pinv.T
+        f[~good] = np.nan
+        f = self._into_cones(np.nan_to_num(f))
+        f[~good] = np.nan
+        pts = f @ st.L.T
+        return pts, bounds
+
+
 def cone_margins(M: FloatArray, mu: FloatArray, f: FloatArray) -> FloatArray:
     """Euclidean distance of each force to its cone boundary, ``(mu n.f - |f_t|) / sqrt(1+mu^2)``,
     shape (m, k); >= 0 iff the force lies in its cone. ``f`` (m, 3k), ``M`` as in ``_Stance``."""
@@ -258,7 +328,7 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
         return FeasibleRegion(v, METHOD, 0.0, time.perf_counter() - t0, outer_vertices=v)
     st = _stance(cs)
     direction = _dual_direction(st)
-    oracle = BarrierOracle(st, direction, f_int)
+    oracle = (ClarabelOracle if ORACLE == "clarabel" else BarrierOracle)(st, direction, f_int)
     tol_n = tol / st.scale
     # Barrier gap 2k/t well below the tolerance, so the polygons meet it with few directions.
     oracle.t_final = 16.0 * 2.0 * len(cs) / tol_n
