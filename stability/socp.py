@@ -303,6 +303,10 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
         ValueError: collinear contacts (k >= 3), or a region that is unbounded (possible only when
             a contact's cone reaches below the horizontal; the message names those contacts).
     """
+    import clarabel  # noqa: F401  (loaded before the clock starts: `seconds` is compute time)
+    import scipy.sparse  # noqa: F401
+    import scipy.spatial  # noqa: F401
+
     t0 = time.perf_counter()
     cs = list(contacts)
     if not cs:
