@@ -102,7 +102,8 @@ def polyhedral_region(
         holds = _in_pyramid(cs[0], n, outer)
         point = p[:1, :2].copy() if holds else np.zeros((0, 2))
         return FeasibleRegion(point, method, 0.0, time.perf_counter() - t0, edges=n)
-    check_not_collinear(cs, f"{method} region")
+    if not _clearly_not_collinear(p):
+        check_not_collinear(cs, f"{method} region")  # raises, with the shared message
 
     # Normalise: centre the positions and divide by the stance size. For any equilibrium,
     # x~ = S x~' + centre_xy (sum f~ = 0 and sum f^z = 1), so the polygon maps back exactly.
@@ -128,6 +129,26 @@ def polyhedral_region(
         return empty_region(method, 0.0, time.perf_counter() - t0)
     world = verts * scale + centre[:2]
     return FeasibleRegion(world, method, 0.0, time.perf_counter() - t0, edges=n)
+
+
+def _clearly_not_collinear(p: FloatArray) -> bool:
+    """Cheap pre-test (plain Python) for 3+ contacts far from collinear: the small eigenvalue of
+    the horizontal scatter matrix is above 1e-10 of the large one. Anything closer goes to
+    ``contact.check_not_collinear`` (threshold 1e-18 on the same ratio), which decides."""
+    k = len(p)
+    if k < 3:
+        return False
+    xs, ys = p[:, 0].tolist(), p[:, 1].tolist()
+    mx, my = sum(xs) / k, sum(ys) / k
+    sxx = sum((x - mx) ** 2 for x in xs)
+    syy = sum((y - my) ** 2 for y in ys)
+    sxy = sum((x - mx) * (y - my) for x, y in zip(xs, ys, strict=True))
+    tr = sxx + syy
+    det = sxx * syy - sxy * sxy
+    if tr <= 0.0 or det <= 0.0:
+        return False
+    big = 0.5 * (tr + math.sqrt(max(tr * tr - 4.0 * det, 0.0)))
+    return det / big > 1e-10 * big
 
 
 def _in_pyramid(contact: Contact, edges: int, outer: bool) -> bool:
@@ -372,10 +393,10 @@ def _certify(
     lam = inv[:, :, 2]  # B^-1 b with b = e_3
     if lam.min() < -_FEAS * (1.0 + np.abs(lam).max()):
         raise _Fail("certificate: infeasible basis")
-    if np.abs(np.einsum("kij,kj->ki", AB, lam) - _B).max() > 1e-9:
+    if np.abs((AB @ lam[:, :, None])[:, :, 0] - _B).max() > 1e-9:
         raise _Fail("certificate: equilibrium residual")
     CB = C[:, bases].transpose(1, 0, 2)  # (K, 2, nr)
-    pts = np.einsum("kij,kj->ki", CB, lam)
+    pts = (CB @ lam[:, :, None])[:, :, 0]
     G = C - (CB @ inv) @ A  # (K, 2, m): CoM displacement per unit of each column
     th = starts[:, None] + (ends - starts)[:, None] * _FIVE
     red = np.cos(th)[:, :, None] * G[:, None, 0, :] + np.sin(th)[:, :, None] * G[:, None, 1, :]
