@@ -403,3 +403,18 @@ def test_generators_lie_on_the_cone_and_rows_hold_them():
         ang = 2 * math.pi * (j + 0.5) / 7
         f = R @ np.array([0.7 * math.cos(ang), 0.7 * math.sin(ang), 1.0])
         assert abs(rows[j] @ f) <= 1e-12
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    pts=st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=3, max_size=5),
+    squash=st.sampled_from([1.0, 1e-4, 1e-8, 1e-10, 0.0]),
+)
+def test_collinearity_pretest_never_skips_a_rejection(pts, squash):
+    from stability.contact import check_not_collinear
+
+    xy = np.array(pts) * np.array([1.0, squash])
+    p = np.column_stack((xy, np.zeros(len(xy))))
+    cs = [Contact(q, [0, 0, 1], 0.5) for q in p]
+    if P._clearly_not_collinear(p):
+        check_not_collinear(cs)  # must not raise
