@@ -26,7 +26,12 @@ pytest.importorskip("mujoco")
 
 from planner.physics import stance_stands
 from stability import Contact, load_stance
-from stability.polygon import edge_normals, largest_inscribed_circle, polygon_area
+from stability.polygon import (
+    edge_normals,
+    largest_inscribed_circle,
+    polygon_area,
+    signed_distance,
+)
 from tests.stability.coulomb_support import exact_region_vertices, random_stance
 
 MASS = 10.0  # kg; statics does not depend on it
@@ -157,3 +162,23 @@ def test_own_socp_matches_reference_areas() -> None:
         area = polygon_area(v)
         perimeter = float(np.sum(np.linalg.norm(v - np.roll(v, -1, axis=0), axis=1)))
         assert ref - 1e-5 * perimeter <= area <= ref * (1 + 1e-6), path.stem
+
+
+def test_physics_holds_a_com_the_4_sided_pyramid_region_rejects() -> None:
+    """On stance ii (mu = 0.2) the inscribed 4-sided-pyramid region is 30 % smaller than the exact
+    one; a CoM outside it but half an inradius inside the exact region stands in MuJoCo: what the
+    conservative region gives away is really holdable, as the exact region says."""
+    from stability import feasible_region
+
+    cs = load_stance(STANCE_DIR / "ii_uneven_mu0.2.json")
+    exact = _own_socp(cs)
+    _, radius = largest_inscribed_circle(exact)
+    pyramid = feasible_region(cs, "polyhedral", edges=4)
+    lo, hi = exact.min(axis=0), exact.max(axis=0)
+    grid = np.stack(np.meshgrid(*np.linspace(lo, hi, 120).T), axis=-1).reshape(-1, 2)
+    grid = grid[signed_distance(exact, grid) >= 0.5 * radius]
+    outside = -pyramid.margin(grid)
+    best = grid[int(np.argmax(outside))]
+    assert outside.max() > 5e-3  # a clear gap between the two regions there
+    r = stance_stands(cs, [*best, _top(cs) + 0.3], MASS)
+    assert r.stood, f"{best}: {outside.max() * 1e3:.1f} mm outside the pyramid region: {r}"
