@@ -199,3 +199,47 @@ def test_force_witness_holds_the_com(cs, seed, mass):
     np.testing.assert_allclose(wn.forces, w.forces * mass * 9.81, rtol=1e-6, atol=1e-6)
     assert wn.newtons
     np.testing.assert_allclose(wn.forces.sum(axis=0), [0, 0, mass * 9.81], atol=1e-6)
+
+
+# Stances on which hypothesis found polyhedral/outer failures (kept explicit so that CI, which
+# starts without a hypothesis database, checks them every run).
+REGRESSION_STANCES = [
+    (
+        "outer",
+        16,
+        [
+            Contact([0, 0, 0], [np.sin(0.5), 0, np.cos(0.5)], 0.5),
+            Contact([0.5, 1e-7, 0], [0, 0, 1], 1.0),
+            Contact([0, -0.375, 0], [0, 0, 1], 1.0),
+        ],
+    ),
+    (
+        "outer",
+        16,
+        [
+            Contact([0, 1e-10, 0], [3.99528163e-01, 4.76274685e-08, 9.16720921e-01], 0.2),
+            Contact([0.5, 1e-7, 0], [0, 0, 1], 0.8222908864166587),
+            Contact([0, -0.3677845, 0], [0, 0, 1], 0.6812020739673703),
+        ],
+    ),
+    (
+        "polyhedral",
+        16,
+        [
+            Contact([0, 0, 0], [0.47942554, 0, 0.87758256], 0.5),
+            Contact([0.5, 1e-7, 0], [0, 0, 1], 1.0),
+            Contact([0, -0.5, 0], [0, 0, 1], 0.5),
+        ],
+    ),
+]
+
+
+@needs_poly
+@pytest.mark.parametrize("method,edges,cs", REGRESSION_STANCES)
+def test_pyramid_regressions_against_exact(method, edges, cs):
+    exact = socp_region(cs, 1e-5)
+    r = feasible_region(cs, method=method, edges=edges)
+    if method == "outer":
+        assert inside(exact.vertices, r, 1e-9)
+    else:
+        assert inside(r.vertices, exact, exact.tolerance + 1e-9)
