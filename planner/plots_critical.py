@@ -59,15 +59,11 @@ def plot_stance_P(contacts: Sequence[Contact], path: str | Path, curves=None) ->
     ax.contourf(X, Y, mask.astype(float), levels=[0.5, 1.5], colors=["0.85"])
     tri = np.array([c.position[:2] for c in cs])
     ax.plot(*_closed(tri).T, "k-", lw=1.5, label="support triangle")
+    height = 0.25 * float(np.max(np.ptp(tri, axis=0)))
     for i, c in enumerate(cs):
-        sl = _cone_slice(c)
-        ax.plot(
-            *sl.T,
-            "-",
-            color="tab:orange",
-            lw=1,
-            label="cone slice at unit height" if i == 0 else None,
-        )
+        sl = _cone_slice(c, height)
+        lab = f"cone slice {height:.2f} m above the contact" if i == 0 else None
+        ax.plot(*sl.T, "-", color="tab:orange", lw=1, label=lab)
         ax.plot(*c.position[:2], "ko", ms=6)
         ax.annotate(
             f"{c.name or i}  z={c.position[2]:.2f}  mu={c.mu:.2f}",

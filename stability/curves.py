@@ -80,7 +80,10 @@ def _valid(st: Stance3, r: FloatArray, zeta: FloatArray) -> FloatArray:
         ok = np.all(np.isfinite(f), axis=(-1, -2)) & np.all(fn >= -1e-12, axis=-1)
         ft = np.linalg.norm(f - fn[..., None] * st.n, axis=-1)
         ok &= np.all(ft <= st.mu * fn + 1e-9 * (1 + np.linalg.norm(f, axis=-1)), axis=-1)
-    return ok
+    # r = x~_k is the chart's blow-up point (MATH.md section 5, singularity b): 0/0 there.
+    scale = 1.0 + float(np.max(np.abs(st.xt)))
+    near = np.min(np.linalg.norm(r[..., None, :] - st.xt, axis=-1), axis=-1) <= 1e-9 * scale
+    return ok & ~near
 
 
 def _zeta_branch(zs: FloatArray, b: tuple[int, int, int]) -> FloatArray:
@@ -146,8 +149,9 @@ def critical_curves(contacts: Sequence[Contact], resolution: int = 121) -> Criti
         pieces.append(CurvePiece("1", rline, seg.endpoints.copy(), f"S{i}{j} (f{k}=0)"))
 
     # --- type 3A: r on wedge-edge lines through x~_k (D_k = 0, double root)
-    alpha = np.linspace(-np.pi / 2 + 1e-3, np.pi / 2 - 1e-3, 801)
+    alpha = np.linspace(-np.pi / 2 + 1e-3, np.pi / 2 - 1e-3, 800)
     s = span * np.tan(alpha)
+    s = s[np.abs(s) > 1e-6 * span]  # r = x~_k is the chart's blow-up point (MATH.md 5b)
     for k in range(3):
         for w in _wedge_edges(st, k):
             r = xt[k] + s[:, None] * w
@@ -214,7 +218,7 @@ def _p_of(st: Stance3, r: FloatArray, i: int, bj: int, bk: int) -> tuple[FloatAr
     """``p(r) = Phi(r, zeta_i = 0, zeta*_j, zeta*_k)`` and the zeta used."""
     zs = zeta_star(st, r)
     j, k = (i + 1) % 3, (i + 2) % 3
-    zeta = np.zeros(r.shape[:-1] + (3,))
+    zeta = np.zeros((*r.shape[:-1], 3))
     zeta[..., j] = zs[..., j, bj]
     zeta[..., k] = zs[..., k, bk]
     return phi_map(st, r, zeta), zeta
@@ -228,12 +232,14 @@ def _type2(st: Stance3, i: int, R: FloatArray, Pmask: FloatArray, h: float) -> l
     def F(r: FloatArray, bj: int, bk: int) -> FloatArray:
         with np.errstate(all="ignore"):
             p, _ = _p_of(st, r, i, bj, bk)
-            dpx = (_p_of(st, r + [h, 0], i, bj, bk)[0] - _p_of(st, r - [h, 0], i, bj, bk)[0]) / (
-                2 * h
-            )
-            dpy = (_p_of(st, r + [0, h], i, bj, bk)[0] - _p_of(st, r - [0, h], i, bj, bk)[0]) / (
-                2 * h
-            )
+            dpx = (
+                _p_of(st, r + np.array([h, 0.0]), i, bj, bk)[0]
+                - _p_of(st, r - [h, 0], i, bj, bk)[0]
+            ) / (2 * h)
+            dpy = (
+                _p_of(st, r + np.array([0.0, h]), i, bj, bk)[0]
+                - _p_of(st, r - [0, h], i, bj, bk)[0]
+            ) / (2 * h)
             t = (p - xi) @ J.T
             return np.stack((np.sum(dpx * t, -1), np.sum(dpy * t, -1)), axis=-1)
 

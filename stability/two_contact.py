@@ -87,7 +87,7 @@ def two_contact_segment(ci: Contact, cj: Contact) -> TwoContactSegment | None:
         # -a+ (1 - beta) <= g <= -a- (1 - beta)
         rows += [(sj[1], -1.0, sj[1]), (-sj[0], 1.0, -sj[0])]
     A = np.array([r[:2] for r in rows])
-    c = np.array([r[2] for r in rows])
+    rhs = np.array([r[2] for r in rows])
     pts = []
     for a in range(len(rows)):
         for b in range(a + 1, len(rows)):
@@ -95,8 +95,8 @@ def two_contact_segment(ci: Contact, cj: Contact) -> TwoContactSegment | None:
             det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
             if abs(det) < 1e-14:
                 continue
-            v = np.linalg.solve(M, c[[a, b]])
-            if np.all(A @ v <= c + 1e-12 * (1.0 + np.abs(c))):
+            v = np.linalg.solve(M, rhs[[a, b]])
+            if np.all(A @ v <= rhs + 1e-12 * (1.0 + np.abs(rhs))):
                 pts.append(v)
     if not pts:
         return None

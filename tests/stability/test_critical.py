@@ -32,6 +32,13 @@ def _frame(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _socp(contacts: list[Contact], q: np.ndarray, fix_com: np.ndarray | None = None):
+    sol, x = _socp_once(contacts, q, fix_com, 1e-11)
+    if "NumericalError" in str(sol.status) or "Insufficient" in str(sol.status):
+        sol, x = _socp_once(contacts, q, fix_com, 1e-9)  # looser retry
+    return sol, x
+
+
+def _socp_once(contacts, q, fix_com, tol):
     """Solve min q.(f, x) over equilibria with Coulomb cones; variables f (3k) and x (2).
     With ``fix_com`` the CoM is fixed and a residual slack r >= |G f - w|_inf is minimised."""
     import clarabel
@@ -76,12 +83,14 @@ def _socp(contacts: list[Contact], q: np.ndarray, fix_com: np.ndarray | None = N
         rows.append(A)
         rhs.append(np.zeros(3))
         cones.append(clarabel.SecondOrderConeT(3))
-    A = sparse.csc_matrix(np.vstack(rows))
+    A = np.vstack(rows)
+    A[np.abs(A) < 1e-14] = 0.0  # hypothesis likes 1e-199: denormals upset the equilibration
+    A = sparse.csc_matrix(A)
     b = np.concatenate(rhs)
     settings_ = clarabel.DefaultSettings()
     settings_.verbose = False
-    settings_.tol_gap_abs = settings_.tol_gap_rel = 1e-11
-    settings_.tol_feas = 1e-11
+    settings_.tol_gap_abs = settings_.tol_gap_rel = tol
+    settings_.tol_feas = tol
     solver = clarabel.DefaultSolver(sparse.csc_matrix((nv, nv)), q, A, b, cones, settings_)
     sol = solver.solve()
     return sol, np.array(sol.x)
@@ -93,7 +102,8 @@ def support_reference(contacts: list[Contact], d: np.ndarray) -> float:
     q = np.zeros(3 * k + 2)
     q[3 * k :] = -d
     sol, x = _socp(contacts, q)
-    assert "Solved" in str(sol.status), sol.status
+    if "Solved" not in str(sol.status):
+        return float("nan")  # the reference itself failed (nearly degenerate region)
     return float(d @ x[3 * k :])
 
 
@@ -119,11 +129,16 @@ def check_against_reference(contacts, region, n_dirs: int = 24, slack: float = 2
     pick = np.argsort(-np.linalg.norm(e, axis=1))[:8]
     dirs += list(nrm[pick])
     worst = 0.0
+    failed = 0
     for d in dirs:
         h_true = support_reference(contacts, d)
+        if not np.isfinite(h_true):
+            failed += 1
+            continue
         h_poly = float(np.max(v @ d))
         assert h_poly <= h_true + slack, (h_poly, h_true)  # inner
         worst = max(worst, h_true - h_poly)
+    assert failed <= len(dirs) // 4, f"reference failed on {failed} of {len(dirs)} directions"
     assert worst <= region.tolerance + slack, (worst, region.tolerance)
     for p in v[:: max(1, len(v) // 6)]:
         assert equilibrium_gap(contacts, p) <= 1e-7
@@ -153,7 +168,7 @@ def uneven_stances(draw):
     return contacts
 
 
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(uneven_stances())
 def test_random_uneven_against_conic_reference(contacts):
     assert supports(contacts)
@@ -325,3 +340,23 @@ def test_two_contact_flat_is_full_edge():
     seg = two_contact_segment(*_flat(0.3)[:2])
     assert seg is not None
     np.testing.assert_allclose(seg.endpoints, [[0, 0], [0.5, 0.05]], atol=1e-12)
+
+
+# ---------------------------------------------------------------- critical curves (section 6)
+
+
+def test_critical_curve_images_are_equilibria_and_inside_the_region():
+    from stability import critical_curves
+    from stability.polygon import signed_distance
+
+    d = json.loads((STANCES / "iii_uneven_mu0.6.json").read_text())
+    cs = [Contact(c["position"], c["normal"], c["mu"]) for c in d["contacts"]]
+    cc = critical_curves(cs, resolution=61)
+    kinds = {p.kind for p in cc.pieces}
+    assert {"3A", "1"} <= kinds
+    region = critical_region(cs, 1e-5)
+    for p in cc.pieces:
+        # inside the true region: at most `tolerance` outside the inner polygon
+        assert np.min(signed_distance(region.vertices, p.x)) >= -region.tolerance - 1e-9
+        for x in p.x[:: max(1, len(p.x) // 2)][:2]:
+            assert equilibrium_gap(cs, x) <= 1e-7

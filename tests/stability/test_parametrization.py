@@ -152,6 +152,8 @@ def test_rescaled_chart_consistency(cs, alpha, beta, seed):
     zs = zeta_star_u(s3, beta * u)[..., 0]
     np.testing.assert_allclose(zs, beta * z, rtol=1e-10, atol=1e-12)
     ok = np.all(np.isfinite(z), axis=1) & (np.abs(np.sum(lam * z, 1)) > 1e-3)
+    if not np.any(ok):
+        return
     f = forces(s3, r[ok], z[ok])
     la, ua, za = alpha * lam[ok], beta * u[ok], zs[ok]
     sg = 1.0 / np.sum(la * za, axis=1)
