@@ -257,16 +257,17 @@ def is_feasible(
     """Can the contacts hold the robot still with its CoM above ``com_xy`` (metres, world)?
 
     ``method="exact"``: true Coulomb cones; ``"polyhedral"``: inscribed ``edges``-sided pyramids
-    (conservative). One small solve (see ``docs/stability.md`` for its cost); no region.
-    Points on the boundary may go either way to solver precision (about 1e-9 of the weight).
+    (conservative). One small clarabel solve; the problem is cached per stance and only its
+    CoM-dependent right-hand side is updated (feasibility_conic.py). No region is computed.
+    Points within about 1e-7 (of the weight, in cone margin) of the boundary may go either way.
     """
     cs, xy = _validate(contacts, com_xy, method)
     if method == "polyhedral":
         _check_edges(edges)
-        from .feasibility_lp import pyramid_feasible
+        from .feasibility_conic import pyramid_feasible
 
         return pyramid_feasible(cs, xy, int(edges))
-    from .feasibility_newton import exact_feasible
+    from .feasibility_conic import exact_feasible
 
     return exact_feasible(cs, xy)
 

@@ -69,9 +69,3 @@ def pyramid_witness(
         return None
     x = np.asarray(sol.x)
     return x[: 3 * k].reshape(k, 3), float(x[-1])
-
-
-def pyramid_feasible(contacts: Sequence[Contact], com_xy: FloatArray, edges: int) -> bool:
-    """Whether forces in the inscribed pyramids hold the CoM above ``com_xy``."""
-    got = pyramid_witness(contacts, com_xy, edges)
-    return got is not None and got[1] >= -1e-9

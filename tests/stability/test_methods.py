@@ -203,6 +203,37 @@ def test_force_witness_holds_the_com(cs, seed, mass):
 
 # Stances on which hypothesis found polyhedral/outer failures (kept explicit so that CI, which
 # starts without a hypothesis database, checks them every run).
+def _n(tilt, az=0.0):
+    return tilted_normal(tilt, az)
+
+
+# Found by test_pyramid_areas_converge_monotonically: circumscribed regions that miss parts of
+# the true region (up to 0.14 m in support value, checked against conic_reference), and an
+# inscribed 32-pyramid region smaller than the 16-pyramid one.
+AREA_STANCE_A = [
+    Contact([-0.5, 0, 0], _n(1e-12, 1.0), 1.0),
+    Contact([0, 0.5, 0], _n(0.5), 0.5),
+    Contact([0, 0, 0.25], _n(1.0), 0.25),
+]
+AREA_STANCE_B = [
+    Contact([-0.5, 0, 0], _n(1e-12, 1.0), 1.0),
+    Contact([0, 0.5, 0], [0, 0, 1], 0.5),
+    Contact([0, 0, 0.25], _n(1.0), 0.203125),
+]
+
+
+@needs_poly
+@pytest.mark.parametrize("cs", [AREA_STANCE_A, AREA_STANCE_B], ids=["A", "B"])
+def test_pyramid_area_regressions(cs):
+    exact = socp_region(cs, 1e-5)
+    inner = [feasible_region(cs, method="polyhedral", edges=e) for e in (4, 8, 16, 32)]
+    outer = [feasible_region(cs, method="outer", edges=e) for e in (4, 8, 16, 32)]
+    for a, b in itertools.pairwise(inner):
+        assert a.area <= b.area + 1e-12
+    for o in outer:
+        assert inside(exact.vertices, o, 1e-9), o.edges
+
+
 REGRESSION_STANCES = [
     (
         "outer",

@@ -1,0 +1,109 @@
+"""Fast repeated CoM feasibility tests for ``is_feasible``: one clarabel problem per stance,
+kept in a small cache, with only the CoM-dependent right-hand side updated per query.
+
+The problem maximises the smallest cone margin ``s`` (capped at 1) subject to the six wrench
+equations ``G f = (e, x x e)``: true Coulomb cones (SOC) or inscribed pyramids (LP). The CoM enters
+only the torque rows of the right-hand side, so a query is ``update(b) + solve``. Feasible iff
+``s >= -FEASIBILITY_SLACK``; points nearer the boundary than the solver tolerance (1e-7 of the
+weight) may go either way.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .contact import Contact, FloatArray
+
+FEASIBILITY_SLACK = 1e-7  #: weight-scaled margin below which a CoM is called infeasible
+_CACHE_SIZE = 32
+_cache: OrderedDict[tuple[Any, ...], tuple[Any, FloatArray]] = OrderedDict()
+
+
+def _key(contacts: Sequence[Contact], kind: str, edges: int) -> tuple[Any, ...]:
+    return (kind, edges, *((c.position.tobytes(), c.normal.tobytes(), c.mu) for c in contacts))
+
+
+def _build(contacts: Sequence[Contact], kind: str, edges: int) -> tuple[Any, FloatArray]:
+    import clarabel
+
+    from .equilibrium import wrench_matrix
+    from .feasibility import _cone_rows, _csc, _zero_csc
+
+    p = np.array([c.position for c in contacts], dtype=float)
+    k = len(p)
+    nv = 3 * k + 1
+    if kind == "exact":
+        frames = _cone_rows(contacts)
+        blocks = []
+        for i, (rows, c) in enumerate(zip(frames, contacts, strict=True)):
+            blk = np.zeros((3, nv))
+            blk[0, 3 * i : 3 * i + 3] = -c.mu * rows[0]
+            blk[0, -1] = np.sqrt(1.0 + c.mu * c.mu)
+            blk[1:, 3 * i : 3 * i + 3] = -rows[1:]
+            blocks.append(blk)
+        cone_rows = np.vstack(blocks)
+        cones_tail = [clarabel.SecondOrderConeT(3)] * k
+    else:
+        from .feasibility_lp import pyramid_rows
+
+        blocks = []
+        for i, c in enumerate(contacts):
+            blk = np.zeros((edges, nv))
+            blk[:, 3 * i : 3 * i + 3] = pyramid_rows(c, edges)
+            blk[:, -1] = 1.0
+            blocks.append(blk)
+        cone_rows = np.vstack(blocks)
+        cones_tail = [clarabel.NonnegativeConeT(len(cone_rows))]
+    A = np.zeros((7 + len(cone_rows), nv))
+    A[:6, : 3 * k] = wrench_matrix(p)
+    A[6, -1] = 1.0  # s <= 1
+    A[7:] = cone_rows
+    b = np.zeros(len(A))
+    b[2] = 1.0
+    b[6] = 1.0
+    q = np.zeros(nv)
+    q[-1] = -1.0
+    st = clarabel.DefaultSettings()
+    st.verbose = False
+    st.presolve_enable = False
+    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = FEASIBILITY_SLACK
+    cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(1), *cones_tail]
+    solver = clarabel.DefaultSolver(_zero_csc(nv), q, _csc(A), b, cones, st)
+    return solver, b
+
+
+def margin_at(contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges: int = 0) -> float:
+    """Best smallest cone margin (weight-scaled) of an equilibrium holding the CoM at ``com_xy``;
+    ``-inf`` when the solver proves or reports infeasibility."""
+    key = _key(contacts, kind, edges)
+    got = _cache.get(key)
+    if got is None:
+        got = _build(contacts, kind, edges)
+        _cache[key] = got
+        if len(_cache) > _CACHE_SIZE:
+            _cache.popitem(last=False)
+    else:
+        _cache.move_to_end(key)
+    solver, b = got
+    b[3] = com_xy[1]
+    b[4] = -com_xy[0]
+    solver.update(b=b)
+    sol = solver.solve()
+    status = str(sol.status)
+    if status in ("Solved", "AlmostSolved"):
+        return float(sol.x[-1])
+    return -np.inf
+
+
+def exact_feasible(contacts: Sequence[Contact], com_xy: FloatArray) -> bool:
+    """Whether forces in the true Coulomb cones hold the CoM above ``com_xy``."""
+    return margin_at(contacts, com_xy, "exact") >= -FEASIBILITY_SLACK
+
+
+def pyramid_feasible(contacts: Sequence[Contact], com_xy: FloatArray, edges: int) -> bool:
+    """Whether forces in the inscribed ``edges``-pyramids hold the CoM above ``com_xy``."""
+    return margin_at(contacts, com_xy, "pyramid", edges) >= -FEASIBILITY_SLACK
