@@ -605,6 +605,9 @@ def critical_region(
     cand = _candidates(cs, st)
     if not include_candidates:
         cand = _Candidates(np.zeros((0, 2)), np.zeros((0, 3, 3)), [], [], [])
+    quick = _candidate_hull_region(D, cand, cs, tol, t0)
+    if quick is not None:
+        return quick
     seeds = _seed_points(st)
     pool = _Pool(
         np.concatenate((seeds.com, cand.points)), np.concatenate((seeds.forces, cand.forces))
@@ -714,6 +717,53 @@ def _cold_start(
     u[np.min(qa, axis=-1) < (1e-6 * D.scale) ** 2] = np.inf
     y = Y[np.arange(len(d)), np.argmin(u, axis=1)]
     return y, f[:, :, 2].copy()
+
+
+def _candidate_hull_region(
+    D: _Dual, cand: _Candidates, cs: list[Contact], tol: float, t0: float
+) -> FeasibleRegion | None:
+    """Fast path: when the hull of the closed-form points E1 u V is already the region (e.g. the
+    support triangle when every cone holds the vertical), its edge normals are certified by the
+    a_i = 0 / E1 duals alone. Returns ``None`` unless the certified bound is below ``tol``."""
+    if len(cand.points) < 3:
+        return None
+    verts, idx = _hull(cand.points)
+    if len(verts) < 3:
+        return None
+    e = np.roll(verts, -1, axis=0) - verts
+    nrm = np.column_stack((e[:, 1], -e[:, 0]))
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    theta = np.mod(np.arctan2(nrm[:, 1], nrm[:, 0]), 2 * np.pi)
+    order = np.argsort(theta)
+    d = nrm[order]
+    upper = _candidate_bounds(D, cand, d)
+    point = verts[order]  # each edge's first vertex supports its normal
+    if np.any(upper - np.einsum("nk,nk->n", d, point) > 0.5 * tol):
+        return None
+    S = _State(
+        theta[order],
+        upper,
+        np.zeros((len(d), 3)),
+        np.zeros((len(d), 3)),
+        np.zeros(len(d), dtype=bool),
+        point,
+    )
+    outer, bound = _outer_bound(S, verts.mean(axis=0))
+    if not (np.isfinite(bound) and bound <= tol):
+        return None
+    st = D.st
+    frc = cand.forces[idx]
+    res = np.max(np.abs(equilibrium_residual4(st, frc)), axis=-1)
+    cone = np.max(cone_residual(st, frc), axis=-1)
+    if np.any(res > RESIDUAL_TOL) or np.any(cone > 1e-9):
+        return None
+    return FeasibleRegion(
+        verts,
+        METHOD,
+        tolerance=float(bound),
+        seconds=time.perf_counter() - t0,
+        outer_vertices=outer,
+    )
 
 
 def _fallback(cs: list[Contact], tol: float, t0: float, why: str) -> FeasibleRegion:
