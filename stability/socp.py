@@ -304,7 +304,7 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
             a contact's cone reaches below the horizontal; the message names those contacts).
     """
     import clarabel  # noqa: F401  (loaded before the clock starts: `seconds` is compute time)
-    import scipy.sparse  # noqa: F401
+    import scipy.sparse
     import scipy.spatial  # noqa: F401
 
     t0 = time.perf_counter()
