@@ -259,7 +259,7 @@ def is_feasible(
     ``method="exact"``: true Coulomb cones; ``"polyhedral"``: inscribed ``edges``-sided pyramids
     (conservative). One small clarabel solve; the problem is cached per stance and only its
     CoM-dependent right-hand side is updated (feasibility_conic.py). No region is computed.
-    Points within about 1e-7 (of the weight, in cone margin) of the boundary may go either way.
+    Points within about 1e-6 (of the weight, in cone margin) of the boundary may go either way.
     """
     cs, xy = _validate(contacts, com_xy, method)
     if method == "polyhedral":

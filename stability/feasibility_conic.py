@@ -4,8 +4,8 @@ kept in a small cache, with only the CoM-dependent right-hand side updated per q
 The problem maximises the smallest cone margin ``s`` (capped at 1) subject to the six wrench
 equations ``G f = (e, x x e)``: true Coulomb cones (SOC) or inscribed pyramids (LP). The CoM enters
 only the torque rows of the right-hand side, so a query is ``update(b) + solve``. Feasible iff
-``s >= -FEASIBILITY_SLACK``; points nearer the boundary than the solver tolerance (1e-7 of the
-weight) may go either way.
+``s >= -FEASIBILITY_SLACK``; points nearer the boundary than the solver tolerance (1e-6 of the
+weight, a few 1e-7 m in CoM position) may go either way.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 
 from .contact import Contact, FloatArray
 
-FEASIBILITY_SLACK = 1e-7  #: weight-scaled margin below which a CoM is called infeasible
+FEASIBILITY_SLACK = 1e-6  #: weight-scaled margin below which a CoM is called infeasible
 _CACHE_SIZE = 32
 _cache: OrderedDict[tuple[Any, ...], tuple[Any, FloatArray]] = OrderedDict()
 
