@@ -406,25 +406,38 @@ def _certify(
     return pts
 
 
-def _clean(pts: FloatArray, eps: float = 1e-12) -> FloatArray:
-    """Drop repeated and collinear points of a closed CCW vertex sequence. Normalised units:
-    the stance has size 1, so ``eps`` is relative to the stance size."""
-    if len(pts) == 0 or float(np.ptp(pts, axis=0).max()) <= eps:
-        return pts[:1]
-    step = np.diff(pts, axis=0, prepend=pts[-1:])
-    pts = pts[np.abs(step).max(axis=1) > eps]
-    if len(pts) <= 2:
-        return pts
-    a = np.diff(pts, axis=0, prepend=pts[-1:])
-    b = np.diff(pts, axis=0, append=pts[:1])
-    keep = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] > eps * np.hypot(a[:, 0], a[:, 1])
-    out = pts[keep]
-    if len(out) < 3:  # a segment: its two extreme points
-        d = pts - pts[0]
-        far = int(np.argmax((d * d).sum(axis=1)))
-        d2 = pts - pts[far]
-        return pts[[far, int(np.argmax((d2 * d2).sum(axis=1)))]]
-    return out
+def _clean(pts: FloatArray, eps: float = 1e-9) -> FloatArray:
+    """Drop repeated and collinear points of a closed CCW sequence of support points (plain
+    Python: a few dozen points). Normalised units, so ``eps`` is relative to the stance size;
+    it is the accuracy of the certified points, far above their round-off."""
+    merged: list[list[float]] = []
+    for q in pts.tolist():
+        if not merged or max(abs(q[0] - merged[-1][0]), abs(q[1] - merged[-1][1])) > eps:
+            merged.append(q)
+    while len(merged) > 1 and max(abs(merged[0][i] - merged[-1][i]) for i in (0, 1)) <= eps:
+        merged.pop()
+    if len(merged) <= 2:
+        return np.array(merged).reshape(-1, 2)
+    # Start at the lowest-leftmost point (always a vertex), then one stack sweep around.
+    i0 = min(range(len(merged)), key=lambda i: (merged[i][0], merged[i][1]))
+    seq = merged[i0:] + merged[:i0]
+    hull: list[list[float]] = []
+    for q in [*seq, seq[0]]:
+        while len(hull) >= 2:
+            a, b = hull[-2], hull[-1]
+            ux, uy = q[0] - a[0], q[1] - a[1]
+            # b stays only if it sticks out of the chord a-q (to the right, CCW) by > eps.
+            if ux * (b[1] - a[1]) - uy * (b[0] - a[0]) < -eps * math.hypot(ux, uy):
+                break
+            hull.pop()
+        hull.append(q)
+    hull.pop()  # the closing copy of the start
+    if len(hull) >= 3:
+        return np.array(hull)
+    # A segment (k = 2 or a degenerate region): its two extreme points.
+    far = max(merged, key=lambda q: (q[0] - merged[0][0]) ** 2 + (q[1] - merged[0][1]) ** 2)
+    other = max(merged, key=lambda q: (q[0] - far[0]) ** 2 + (q[1] - far[1]) ** 2)
+    return np.array([far, other])
 
 
 # ------------------------------------------------------------------- fallback: HiGHS LPs
@@ -476,17 +489,19 @@ def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-9) -> FloatArray:
             queries = list(zip(nrms, hull, strict=True))
         grew = False
         for nrm, on in queries:
-            key = (round(float(nrm[0]), 12), round(float(nrm[1]), 12))
+            # Each direction is asked once: its answer stays in the point set, so an edge with
+            # that normal is a support line from then on (also when HiGHS's round-off moves the
+            # answer by more than ``tol`` between nearly equal queries).
+            key = (round(float(nrm[0]), 9), round(float(nrm[1]), 9))
             if key in done:
                 continue
+            done.add(key)
             x = support(nrm)
             if x is None:
                 return np.zeros((0, 2))
             if float(nrm @ (x - on)) > tol:
                 pts.append(x)
                 grew = True
-            else:
-                done.add(key)
         if not grew:
             return hull
     raise RuntimeError("polyhedral fallback: incremental projection did not converge")

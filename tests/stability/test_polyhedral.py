@@ -418,3 +418,35 @@ def test_collinearity_pretest_never_skips_a_rejection(pts, squash):
     cs = [Contact(q, [0, 0, 1], 0.5) for q in p]
     if P._clearly_not_collinear(p):
         check_not_collinear(cs)  # must not raise
+
+
+@pytest.mark.parametrize("edges", [4, 8])
+@pytest.mark.parametrize("outer", [False, True])
+def test_regression_near_duplicate_support_points(edges, outer):
+    # Found by test_methods: support points 1e-12 apart at a corner once made the vertex
+    # clean-up drop a true vertex (outer area 0.029 instead of 0.085).
+    cs = [
+        Contact([-0.5, 0, 0], _normal(1e-12, 1.0), 1.0),
+        Contact([0, 0.5, 0], _normal(0.5, 0.0), 0.5),
+        Contact([0, 0, 0.25], _normal(1.0, 0.0), 0.25),
+    ]
+    ref = enumerate_region(cs, edges, outer)
+    r = P.polyhedral_region(cs, edges, outer)
+    assert close(r.vertices, ref, 0.5)
+    assert abs(r.area - polygon_area(ref)) <= 1e-9
+
+
+def test_regression_fallback_converges_on_tiny_offsets():
+    # 1e-7 m offsets make the fast path's certificate fail; HiGHS round-off once kept the
+    # incremental projection adding points forever.
+    cs = [
+        Contact([0, 0, 0], _normal(0.5, 0.0), 0.5),
+        Contact([0.5, 1e-7, 0], [0, 0, 1], 1.0),
+        Contact([0, -0.375, 0], [0, 0, 1], 1.0),
+    ]
+    for outer in (False, True):
+        ref = enumerate_region(cs, 4, outer)
+        r = P.polyhedral_region(cs, 4, outer, fast=False)
+        assert close(r.vertices, ref, 0.5, tol=1e-7)
+    r16 = P.polyhedral_region(cs, 16, outer=True)
+    assert len(r16.vertices) >= 3
