@@ -116,7 +116,9 @@ def polyhedral_region(
     try:
         if fast:
             try:
-                verts = _clean(_contour(A, C))
+                support = _contour(A, C)
+                verts = _clean(support)
+                _check_hull(verts, support)
                 STATS["fast"] += 1
             except _Fail:
                 verts = None
@@ -404,6 +406,17 @@ def _certify(
     if red.max() > _CERT:
         raise _Fail("certificate: basis not optimal on its arc")
     return pts
+
+
+def _check_hull(verts: FloatArray, support: FloatArray) -> None:
+    """The cleaned polygon must still contain every certified support point (to 1e-9)."""
+    if len(verts) < 3 or len(support) == 0:
+        return
+    e = np.roll(verts, -1, axis=0) - verts
+    n = np.column_stack((e[:, 1], -e[:, 0])) / np.hypot(e[:, 0], e[:, 1])[:, None]
+    excess = support @ n.T - (n * verts).sum(axis=1)
+    if excess.max() > 1e-9:
+        raise _Fail("vertex clean-up lost a support point")
 
 
 def _clean(pts: FloatArray, eps: float = 1e-9) -> FloatArray:
