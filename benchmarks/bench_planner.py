@@ -26,6 +26,7 @@ from planner.terrain import terrain_from_spec  # noqa: E402
 
 RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}
 STONE = {"solo12": (0.15, 0.05), "anymal": (0.25, 0.07), "a1": (0.18, 0.05)}
+START = {"solo12": 0.3, "anymal": 0.5, "a1": 0.35}
 
 
 def suite(robot: str) -> dict[str, str]:
@@ -36,8 +37,8 @@ def suite(robot: str) -> dict[str, str]:
         "slope -10": "slope:angle=10,direction=180",
         "slope +20": "slope:angle=20",
         "slope -20": "slope:angle=20,direction=180",
-        "stairs": f"stairs:rise={RISE[robot]},run=0.3,start=0.2",
-        "stones": f"stones:size={size},gap={gap},start=0.3",
+        "stairs": f"stairs:rise={RISE[robot]},run=0.3,start={START[robot]}",
+        "stones": f"stones:size={size},gap={gap},start={START[robot]}",
         "rough 3 cm": "rough:seed=1,amplitude=0.03,flat=0.3",
         "rough 6 cm": "rough:seed=2,amplitude=0.06,flat=0.3",
         "low-mu patch": "slope:angle=12,mu=0.8,patch=0.15,-1,0.4,1,0.18",

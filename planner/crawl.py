@@ -300,6 +300,12 @@ class CrawlPlanner:
                     f"too steep for its friction (normal {np.round(c.normal, 3).tolist()}, "
                     f"mu {c.mu:.2f})"
                 )
+            edge = getattr(self.terrain, "edge_distance", None)
+            if edge is not None and float(edge(xy[0], xy[1])) < 1.5 * self.kin.radius[leg]:
+                raise PlanningFailure(
+                    f"start: the {leg} foot at ({xy[0]:.3f}, {xy[1]:.3f}) stands on an edge of "
+                    "the terrain (a step or a stone rim); start elsewhere"
+                )
             contacts[leg] = c
         rot = self._heading_rotation(heading, contacts)
         p_nom = self._nominal_base(contacts, rot)
@@ -494,7 +500,7 @@ class CrawlPlanner:
             step.rejected = dict(search.rejected)
             return step
         del safe_now, region_hull_pts
-        raise PlanningFailure("; ".join(failures[:3]))
+        raise PlanningFailure(_clip("; ".join(failures[:2]), 400))
 
     def _rerank(self, state: CrawlState, leg: str, cands: list[Foothold]) -> list[Foothold]:
         """Re-rank the best few footholds by the margin of the next 3-foot region they join."""
@@ -841,6 +847,10 @@ class CrawlPlanner:
             if i == 0:
                 continue  # s = 0 is the lift-off pose, already the last shift frame
             self._add_frame(plan, q, "swing", rest, com, m, step.swing_feet[i])
+
+
+def _clip(text: str, n: int) -> str:
+    return text if len(text) <= n else text[: n - 3] + "..."
 
 
 def _xy(v: Sequence[float], what: str) -> np.ndarray:

@@ -24,7 +24,7 @@ import numpy as np
 class FootholdOptions:
     """Foothold search parameters (metres, degrees)."""
 
-    search_radius: float | None = None  #: default: 0.2 * leg length
+    search_radius: float | None = None  #: default: 0.3 * leg length
     grid_step: float | None = None  #: default: search_radius / 4
     max_tilt: float = 35.0  #: degrees
     min_friction: float = 0.15
@@ -82,7 +82,7 @@ def search_footholds(
         reachable: ``reachable(contact_point, normal) -> bool`` for the stepping leg.
     """
     opt = options or FootholdOptions()
-    radius = opt.search_radius if opt.search_radius is not None else 0.2 * leg_length
+    radius = opt.search_radius if opt.search_radius is not None else 0.3 * leg_length
     step = opt.grid_step if opt.grid_step is not None else radius / 4.0
     edge_r = opt.edge_radius if opt.edge_radius is not None else foot_radius + 0.012
     nominal_xy = np.asarray(nominal_xy, dtype=float).reshape(2)

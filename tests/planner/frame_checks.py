@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from stability import Contact, feasible_region
 from stability.feasibility import force_witness
+from stability.polygon import convex_hull, signed_distance
 
 FOOT_TOL = 5e-5  #: m, foot on its contact (the planner's IK is exact to ~1e-5)
 STILL_TOL = 5e-5  #: m, stance foot motion between frames
@@ -69,6 +70,48 @@ def _sphere_gap(terrain, centre: np.ndarray, radius: float) -> float:
     return float(np.min(centre[2] - depth - h))
 
 
+def _key(contacts) -> tuple:
+    return tuple(
+        (tuple(np.round(c.position, 9)), tuple(np.round(c.normal, 9)), c.mu) for c in contacts
+    )
+
+
+def _region(contacts, regions, tol):
+    key = _key(contacts)
+    reg = regions.get(key)
+    if reg is None:
+        reg = feasible_region(contacts, "exact", tolerance=tol)
+        regions[key] = reg
+    return reg
+
+
+def _margin(contacts, xy, regions, tol, m_req) -> float:
+    """Margin of ``xy`` in the exact region of the contacts (a lower bound for four feet).
+
+    Four feet: the hull of the four exact 3-foot regions lies inside the 4-foot region (mixing
+    two equilibria mixes their CoMs), so the margin in that hull is a lower bound; when it is
+    below ``m_req`` the 4-foot region itself is computed (conic method, slower).
+    """
+    if len(contacts) == 3:
+        return float(_region(contacts, regions, tol).margin(xy))
+    subsets = [[c for i, c in enumerate(contacts) if i != k] for k in range(len(contacts))]
+    pts = []
+    for cached_only in (True, False):  # the subsets already computed first (cheap)
+        for sub in subsets:
+            key = _key(sub)
+            if cached_only != (key in regions):
+                continue
+            reg = _region(sub, regions, tol)
+            if len(reg.vertices):
+                pts.append(reg.vertices)
+        if len(pts):
+            hull = convex_hull(np.vstack(pts))
+            m = float(signed_distance(hull, xy[None, :])[0])
+            if m >= m_req:
+                return m
+    return float(_region(contacts, regions, 1e-3).margin(xy))
+
+
 def check_frames(
     plan, robot, terrain, margin: float | None = None, every: int = 1, region_tol: float = 2e-5
 ) -> FrameReport:
@@ -84,6 +127,7 @@ def check_frames(
     regions: dict[tuple, object] = {}
     prev_feet: dict[str, np.ndarray] | None = None
     prev_stance: set[str] = set()
+    deferred: list = []
     for i, fr in enumerate(plan.frames):
         report.frames += 1
         q = np.asarray(fr.q, dtype=float)
@@ -133,22 +177,24 @@ def check_frames(
             )
         if i % every and i != len(plan.frames) - 1:
             continue
-        key = tuple(
-            (tuple(np.round(c.position, 9)), tuple(np.round(c.normal, 9)), c.mu) for c in contacts
-        )
-        reg = regions.get(key)
-        if reg is None:
-            tol = region_tol if len(contacts) == 3 else 1e-3
-            reg = feasible_region(contacts, "exact", tolerance=tol)
-            regions[key] = reg
-        m = float(reg.margin(com[:2]))  # type: ignore[attr-defined]
-        report.margins.append(m)
-        if m < report.min_margin:
-            report.min_margin, report.min_margin_frame = m, i
-        if m < m_req - 1e-9:
-            report.violations.append(
-                f"{where}: CoM margin {m:.5f} m in the exact region < promised {m_req:.5f} m"
-            )
-        if len(contacts) == 3 and force_witness(contacts, com[:2]) is None:
-            report.violations.append(f"{where}: no force witness holds the CoM")
+        if len(contacts) != 3:
+            deferred.append((i, where, contacts, com))
+            continue
+        _check_margin(report, i, where, contacts, com, regions, region_tol, m_req)
+    # Four-foot frames last: their lower bound uses the 3-foot regions computed above.
+    for i, where, contacts, com in deferred:
+        _check_margin(report, i, where, contacts, com, regions, region_tol, m_req)
     return report
+
+
+def _check_margin(report, i, where, contacts, com, regions, region_tol, m_req) -> None:
+    m = _margin(contacts, com[:2], regions, region_tol, m_req)
+    report.margins.append(m)
+    if m < report.min_margin:
+        report.min_margin, report.min_margin_frame = m, i
+    if m < m_req - 1e-9:
+        report.violations.append(
+            f"{where}: CoM margin {m:.5f} m in the exact region < promised {m_req:.5f} m"
+        )
+    if len(contacts) == 3 and force_witness(contacts, com[:2]) is None:
+        report.violations.append(f"{where}: no force witness holds the CoM")

@@ -16,6 +16,8 @@ from planner.terrain import terrain_from_spec
 ROBOTS = ("solo12", "anymal", "a1")
 RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}  #: stair rise (m) per robot size
 STONE = {"solo12": (0.15, 0.05), "anymal": (0.25, 0.07), "a1": (0.18, 0.05)}  #: size, gap
+#: where stairs and stones begin (m): beyond the standing robot's front feet
+START = {"solo12": 0.3, "anymal": 0.5, "a1": 0.35}
 
 
 def suite(robot: str) -> dict[str, str]:
@@ -26,8 +28,8 @@ def suite(robot: str) -> dict[str, str]:
         "down10": "slope:angle=10,direction=180",
         "up20": "slope:angle=20",
         "down20": "slope:angle=20,direction=180",
-        "stairs": f"stairs:rise={RISE[robot]},run=0.3,start=0.2",
-        "stones": f"stones:size={size},gap={gap},start=0.3",
+        "stairs": f"stairs:rise={RISE[robot]},run=0.3,start={START[robot]}",
+        "stones": f"stones:size={size},gap={gap},start={START[robot]}",
         "rough3": "rough:seed=1,amplitude=0.03,flat=0.3",
         "rough6": "rough:seed=2,amplitude=0.06,flat=0.3",
         # a slippery band on a slope: there the cones do not hold the vertical force
@@ -58,7 +60,7 @@ def test_suite_plans_reach_the_goal_and_every_frame_holds(robot_name, terrain_na
 
 def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
     robot = robots.load("solo12")
-    terrain = terrain_from_spec("gaps:width=0.45,spacing=1.0,start=0.2,count=1,depth=0.5")
+    terrain = terrain_from_spec("gaps:width=0.45,spacing=1.0,start=0.35,count=1,depth=0.5")
     plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [1.0, 0.0])
     assert plan.status == "failed"
     assert plan.reason and "no foothold" in plan.reason
@@ -66,6 +68,13 @@ def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
     assert plan.frames and plan.steps  # it walked up to the trench
     report = check_frames(plan, robot, terrain, every=3)
     assert report.ok, report.violations[:5]
+
+
+def test_starting_on_a_stair_edge_is_refused_with_the_reason():
+    plan = CrawlPlanner(robots.load("solo12"), terrain_from_spec("stairs:start=0.2")).plan(
+        [0, 0], [0.5, 0]
+    )
+    assert plan.status == "failed" and "stands on an edge" in plan.reason
 
 
 def test_slope_steeper_than_friction_fails_at_the_start():
