@@ -316,7 +316,7 @@ def _newton_impl(
     s = np.max(_dual_values(D, d, y), axis=-1)
     Jp = D.Jp
     eps = 1e-13 * (1.0 + D.scale)
-    tol = 1e-14 * (1.0 + D.scale)
+    tol = 5e-12 * (1.0 + D.scale)  # near the rounding floor of R; ok needs res <= 1e-11
     idx = np.arange(N)  # directions still iterating
     for it in range(iters):
         if len(idx) == 0:
@@ -357,7 +357,7 @@ def _newton_impl(
         # Backtracking on the convex dual objective U(y) = max_i phi_i(y) while far from the
         # solution; full steps in the local phase.
         u0 = np.max(phi, axis=-1)
-        far = live & (err > 1e-5 * (1.0 + D.scale))
+        far = live & (err > 1e-3 * (1.0 + D.scale))
         alpha = np.ones(n)
         if np.any(far):
             f_idx = np.nonzero(far)[0]
@@ -635,7 +635,16 @@ def critical_region(
         ok1, ok2 = S.newton_ok[j1], S.newton_ok[j2]
         first = np.where(ok1, j1, j2)
         ok_first = ok1 | ok2
+        # Both converged: interpolate in angle (second-order accurate on smooth arcs).
+        both = (ok1 & ok2)[:, None]
+        wa = w[:, None]
+        y_i = (1 - wa) * S.y[ia] + wa * S.y[ib]
+        b_i = (1 - wa) * S.beta[ia] + wa * S.beta[ib]
         starts = [
+            (
+                np.where(both, y_i, np.where(ok_first[:, None], S.y[first], cold_y)),
+                np.where(both, b_i, np.where(ok_first[:, None], S.beta[first], cold_b)),
+            ),
             (
                 np.where(ok_first[:, None], S.y[first], cold_y),
                 np.where(ok_first[:, None], S.beta[first], cold_b),
