@@ -57,7 +57,14 @@ def plot_regions(
         v = _closed(exact.vertices)
         if len(exact.vertices) >= 3:
             ax.fill(v[:, 0], v[:, 1], color="tab:blue", alpha=0.25, lw=0)
-        label = f"exact (area {exact.area * 1e4:.1f} cm², tol {exact.tolerance:.0e} m)"
+        nv = len(exact.vertices)
+        if nv >= 3:
+            label = f"exact (area {exact.area * 1e4:.1f} cm², tol {exact.tolerance:.0e} m)"
+        elif nv == 2:
+            length = float(np.linalg.norm(exact.vertices[1] - exact.vertices[0]))
+            label = f"exact (a segment, {length:.3f} m, tol {exact.tolerance:.0e} m)"
+        else:
+            label = "exact (a single point)"
         marker = "o" if len(exact.vertices) < 3 else None
         ax.plot(v[:, 0], v[:, 1], "-", color="tab:blue", lw=2.0, marker=marker, label=label)
     for n in edges:
