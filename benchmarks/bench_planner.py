@@ -76,7 +76,9 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     solo = robots.load("solo12")
     for method in ("auto", "polyhedral", "exact"):
-        plan, sec, steps, _ = run_plan(solo, "rough:seed=3,amplitude=0.04,flat=0.3", (1.0, 0.0), method)
+        plan, sec, steps, _ = run_plan(
+            solo, "rough:seed=3,amplitude=0.04,flat=0.3", (1.0, 0.0), method
+        )
         med = 1000 * statistics.median(steps) if steps else float("nan")
         p90 = 1000 * float(np.percentile(steps, 90)) if steps else float("nan")
         print(f"| {method} | {med:.1f} | {p90:.1f} | {sec:.2f} | {len(steps)} | {plan.status} |")
