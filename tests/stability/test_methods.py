@@ -58,6 +58,28 @@ def test_flat_ground_triangle_for_pyramids(tri, mu, edges, method):
 
 
 @needs_poly
+@settings(max_examples=15, deadline=None)
+@given(
+    tri=triangles(),
+    slope=st.floats(0.0, 0.8),
+    azimuth=st.floats(0.0, 2 * np.pi),
+    extra=st.floats(1.05, 3.0),
+    edges=EDGES,
+    method=st.sampled_from(["polyhedral", "outer"]),
+)
+def test_one_inclined_plane_is_the_triangle_for_pyramids(tri, slope, azimuth, extra, edges, method):
+    # Normal components are >= 0 for either pyramid, so the region lies in the triangle; each
+    # vertex is reached when the vertical force lies in the pyramid, which mu cos(pi/n) >=
+    # tan(slope) guarantees for the inscribed one whatever the azimuth.
+    n = tilted_normal(slope, azimuth)
+    mu = extra * np.tan(slope) / np.cos(np.pi / edges) + 1e-3
+    cs = [Contact([x, y, -(n[0] * x + n[1] * y) / n[2]], n, mu) for x, y in tri]
+    r = feasible_region(cs, method=method, edges=edges)
+    assert np.all(in_triangle(r.vertices, tri, 1e-9))
+    assert support_triangle_hausdorff(r.vertices, tri) <= 1e-9
+
+
+@needs_poly
 @settings(max_examples=25, deadline=None)
 @given(cs=uneven_stances(mu_scale=1 / np.cos(np.pi / 4)), edges=EDGES)
 def test_pyramids_sandwich_the_exact_region(cs, edges):
