@@ -261,8 +261,12 @@ def main() -> None:
         t2 = time.perf_counter()
         r["jetleg"] = bench_jetleg(cs)
         t3 = time.perf_counter()
-        print(f"{s['name']}: crawlstance {t1 - t0:.1f} s, pypoman {t2 - t1:.1f} s, "
-              f"jet-leg {t3 - t2:.1f} s", file=sys.stderr, flush=True)
+        print(
+            f"{s['name']}: crawlstance {t1 - t0:.1f} s, pypoman {t2 - t1:.1f} s, "
+            f"jet-leg {t3 - t2:.1f} s",
+            file=sys.stderr,
+            flush=True,
+        )
         r["hpp"] = next(hpp_rows) if hpp_rows is not None and len(cs) >= 3 else None
         rows.append(r)
 
