@@ -46,11 +46,25 @@ def suite(robot: str) -> dict[str, str]:
 
 
 def run_plan(robot, spec, goal, method="auto", check=False):
+    """Plan a walk; per-step wall and CPU times (CPU: this process only, robust to a shared
+    machine), total wall time, and optionally the independent margin recheck."""
     terrain = terrain_from_spec(spec)
     planner = CrawlPlanner(robot, terrain, CrawlOptions(region_method=method))
+    cpu: list[float] = []
+    last = [time.process_time()]
+
+    def tick(_steps: int, _fraction: float) -> None:
+        now = time.process_time()
+        cpu.append(now - last[0])
+        last[0] = now
+
+    planner.options.progress = tick
     t0 = time.perf_counter()
+    c0 = time.process_time()
+    last[0] = c0
     plan = planner.plan((0.0, 0.0), goal)
     seconds = time.perf_counter() - t0
+    cpu_total = time.process_time() - c0
     steps = [s.seconds for s in plan.steps]
     checked = None
     if check:
@@ -58,7 +72,7 @@ def run_plan(robot, spec, goal, method="auto", check=False):
 
         rep = check_frames(plan, robot, terrain, every=2)
         checked = rep.min_margin if rep.ok else float("nan")
-    return plan, seconds, steps, checked
+    return plan, seconds, steps, checked, cpu, cpu_total
 
 
 def main() -> None:
@@ -72,16 +86,23 @@ def main() -> None:
     run_plan(robots.load("solo12"), "flat", (0.2, 0.0))
 
     print("## Speed: solo12, rough terrain (rough:seed=3,amplitude=0.04), 1 m walk\n")
-    print("| region method | median ms / step | p90 ms / step | 1 m walk (s) | steps | status |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| region method | median ms / step (wall) | median ms / step (CPU) | p90 ms / step "
+        "(wall) | 1 m walk (s, wall) | 1 m walk (s, CPU) | steps | status |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     solo = robots.load("solo12")
     for method in ("auto", "polyhedral", "exact"):
-        plan, sec, steps, _ = run_plan(
+        plan, sec, steps, _, cpu, cpu_total = run_plan(
             solo, "rough:seed=3,amplitude=0.04,flat=0.3", (1.0, 0.0), method
         )
         med = 1000 * statistics.median(steps) if steps else float("nan")
         p90 = 1000 * float(np.percentile(steps, 90)) if steps else float("nan")
-        print(f"| {method} | {med:.1f} | {p90:.1f} | {sec:.2f} | {len(steps)} | {plan.status} |")
+        cmed = 1000 * statistics.median(cpu) if cpu else float("nan")
+        print(
+            f"| {method} | {med:.1f} | {cmed:.1f} | {p90:.1f} | {sec:.2f} | {cpu_total:.2f} "
+            f"| {len(steps)} | {plan.status} |"
+        )
 
     print("\n## Terrain suite (0.6 m walks, region method auto)\n")
     header = "| robot | terrain | status | steps | median ms / step | min margin (m) |"
@@ -99,7 +120,7 @@ def main() -> None:
         if args.quick:
             terrains = dict(list(terrains.items())[::3])
         for tname, spec in terrains.items():
-            plan, sec, steps, checked = run_plan(robot, spec, (0.6, 0.0), check=args.check)
+            plan, sec, steps, checked, _, _ = run_plan(robot, spec, (0.6, 0.0), check=args.check)
             ok += plan.status == "reached"
             mm = min((f.margin for f in plan.frames), default=float("nan"))
             margins.append(mm)

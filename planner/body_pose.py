@@ -148,8 +148,8 @@ def solve_body_pose(
         rows: list[np.ndarray] = []
         hi: list[np.ndarray] = []
         groups: list[np.ndarray] = []
-        for j, (s, e) in enumerate(zip(samples, evals, strict=True)):
-            nrm, off = s.normals, s.offsets
+        for j, (smp, e) in enumerate(zip(samples, evals, strict=True)):
+            nrm, off = smp.normals, smp.offsets
             rows.append(nrm @ e["A"][:2])
             hi.append(off - nrm @ e["com"][:2])
             groups.append(np.full(len(off), j))
@@ -162,7 +162,7 @@ def solve_body_pose(
                 # reach: hip-to-foot distance; foot fixed, so d|d| = -n . dhip,
                 # dhip = R (v_lin + w x hip_local)
                 hip = p + rot @ kin.hip[leg]
-                d = s.feet[leg] - hip
+                d = smp.feet[leg] - hip
                 dist = float(np.linalg.norm(d))
                 n_w = d / max(dist, 1e-9)
                 row = -(n_w @ (rot @ np.hstack((np.eye(3), -_skew(kin.hip[leg])))))

@@ -235,8 +235,9 @@ class CrawlPlanner:
     # --- regions --------------------------------------------------------------------------------
     def region(self, contacts: Sequence[Contact]) -> _Region:
         """The region used for planning (cached per stance), its inradius and centre."""
-        key = tuple((round(float(x), 9) for x in (*c.position, *c.normal, c.mu)) for c in contacts)
-        key = tuple(tuple(k) for k in key)
+        key = tuple(
+            tuple(round(float(x), 9) for x in (*c.position, *c.normal, c.mu)) for c in contacts
+        )
         hit = self._regions.get(key)
         if hit is not None:
             return hit
@@ -281,7 +282,9 @@ class CrawlPlanner:
     def _contact(self, xy: np.ndarray, leg: str) -> Contact:
         return self.terrain.contact(float(xy[0]), float(xy[1]), name=leg)
 
-    def initial_state(self, start: Sequence[float], goal: Sequence[float]) -> CrawlState:
+    def initial_state(
+        self, start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray
+    ) -> CrawlState:
         """The robot standing at ``start`` (xy, m) facing ``goal``, feet on the terrain."""
         s = _xy(start, "start")
         g = _xy(goal, "goal")
@@ -317,8 +320,10 @@ class CrawlPlanner:
                 f"{self.margin:.3f} m (every 3-foot region is too small)"
             )
         sample = ComSample(self._centres(contacts), *_planes(safe), name="start stance")
-        c, _ = largest_inscribed_circle(safe)
-        res = solve_body_pose(self.kin, q, [sample], p_nom, rot, self.options.pose, com_target=c)
+        centre, _ = largest_inscribed_circle(safe)
+        res = solve_body_pose(
+            self.kin, q, [sample], p_nom, rot, self.options.pose, com_target=centre
+        )
         if not res.success:
             raise PlanningFailure(f"start: no standing body pose: {res.message}")
         return CrawlState(res.q, contacts, safe, 0, s, g, heading)
@@ -466,9 +471,7 @@ class CrawlPlanner:
         here = state.contacts[leg].position
         if np.linalg.norm(ranked[0].position[:2] - here[:2]) < 0.015:
             raise _Settled(leg)
-        safe_now = state.safe_set
         shrunk_planes = halfplanes(reg.region.vertices, self.margin)
-        region_hull_pts = None
         failures = []
         for fh in ranked[: max(3, opt.foothold.rerank)]:
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
@@ -499,7 +502,6 @@ class CrawlPlanner:
             step.candidates = search.considered
             step.rejected = dict(search.rejected)
             return step
-        del safe_now, region_hull_pts
         raise PlanningFailure(_clip("; ".join(failures[:2]), 400))
 
     def _rerank(self, state: CrawlState, leg: str, cands: list[Foothold]) -> list[Foothold]:
@@ -612,7 +614,8 @@ class CrawlPlanner:
     ) -> tuple[list[np.ndarray], np.ndarray, bool, str]:
         kin = self.kin
         q = res.q.copy()
-        qs, coms = [], []
+        qs: list[np.ndarray] = []
+        coms: list[np.ndarray] = []
         for i in range(len(swing.s)):
             sol = kin.solve_feet(q, {leg: swing.centers[i]})
             if sol.worst > 1e-5:
@@ -649,7 +652,8 @@ class CrawlPlanner:
         p0, r0 = kin.base(state.q)
         p1, r1 = kin.base(q_end)
         w = log_so3(r0.T @ r1)
-        qs, coms = [], []
+        qs: list[np.ndarray] = []
+        coms: list[np.ndarray] = []
         q = state.q.copy()
         for k in range(1, n + 1):
             a = 0.5 - 0.5 * math.cos(math.pi * k / n)  # smooth start and stop
@@ -711,7 +715,7 @@ class CrawlPlanner:
         )
 
     # --- whole walk ----------------------------------------------------------------------------
-    def plan(self, start: Sequence[float], goal: Sequence[float]) -> Plan:
+    def plan(self, start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray) -> Plan:
         """A whole crawl from ``start`` to ``goal`` (xy, m). Never raises for a terrain that
         cannot be crossed: returns the partial plan with ``status="failed"`` and the reason."""
         opt = self.options
@@ -853,7 +857,7 @@ def _clip(text: str, n: int) -> str:
     return text if len(text) <= n else text[: n - 3] + "..."
 
 
-def _xy(v: Sequence[float], what: str) -> np.ndarray:
+def _xy(v: Sequence[float] | np.ndarray, what: str) -> np.ndarray:
     try:
         a = np.asarray(v, dtype=float).reshape(-1)
     except (TypeError, ValueError):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -63,7 +64,7 @@ class FootholdSearch:
 
 
 def search_footholds(
-    terrain: object,
+    terrain: Any,
     nominal_xy: np.ndarray,
     heading: np.ndarray,
     foot_radius: float,

@@ -340,7 +340,7 @@ def _parse_plan(d: Any, nq: int | None) -> Plan:
     frames_raw = _require(d, "frames", where)
     if not isinstance(frames_raw, list):
         raise ValueError(f"plan.frames: expected a list, got {_short(frames_raw)}")
-    frames = []
+    frames: list[Frame] = []
     for i, f in enumerate(frames_raw):
         fr = _parse_frame(f, f"plan.frames[{i}]", nq)
         if frames and fr.q.size != frames[0].q.size:
