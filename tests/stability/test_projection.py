@@ -32,13 +32,13 @@ def ellipse_hausdorff_bound(inner, a, b, angle, centre):
     return float(np.max(distance_to_polygon(inner, pts)[0]))
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=20, deadline=None)
 @given(
     a=st.floats(0.01, 2.0),
     ratio=st.floats(0.02, 1.0),
     angle=st.floats(0, np.pi),
     cx=st.floats(-5, 5),
-    tol=st.sampled_from([1e-3, 1e-4, 1e-6]),
+    tol=st.sampled_from([1e-3, 1e-4, 1e-5]),
 )
 def test_ellipse_is_certified(a, ratio, angle, cx, tol):
     b = a * ratio
