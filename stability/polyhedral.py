@@ -320,39 +320,42 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
     inf = math.inf
     G = M[nr:, :m]  # CoM displacement g_j per unit of column j (a view into the tableau)
     R2 = np.empty((2, 2))
+    # inf on basic columns (their g_j is exactly 0), kept up to date by the pivots below.
+    basic = np.zeros(m)
+    basic[basis] = inf
     for _ in range(cap):
         c, s = math.cos(theta), math.sin(theta)
-        R2[0, 0], R2[0, 1], R2[1, 0], R2[1, 1] = c, s, -s, c
-        RG = R2 @ G  # rows: d . g_j (reduced costs of d = (cos, sin)), d' . g_j (d turned +90)
-        # key_j - pi/2 is the CCW angle from d to where d . g_j turns positive.
+        R2[0, 0], R2[0, 1], R2[1, 0], R2[1, 1] = -c, -s, s, -c
+        RG = R2 @ G  # rows: -d . g_j (d = (cos, sin): reduced costs), -d' . g_j (d' = d + 90 deg)
+        # key_j - pi/2 = angle(-g_j) - theta + pi/2 is the CCW angle from d to where d . g_j
+        # turns positive; it is continuous over the candidates (its branch cut is at g_j = +d).
         key = np.arctan2(RG[1], RG[0])
-        np.mod(key, _TWO_PI, out=key)
-        key[basis] = inf
+        key += basic
         q = int(key.argmin())
         if abs(RG[0, q]) + abs(RG[1, q]) <= _GMIN:  # columns that do not move the CoM
             np.putmask(key, np.abs(RG).sum(axis=0) <= _GMIN, inf)
             q = int(key.argmin())
-        step = float(key[q]) - half_pi
+        step = float(key[q]) + half_pi
         if step <= _ANG:
             # Tie: several bases are optimal at this direction (a face of the polytope, often
             # many vertices mapping onto one polygon edge). Walk the face improving d' with the
             # greatest-improvement rule; Bland's rule after many degenerate steps (no cycling).
             moving = np.abs(RG).sum(axis=0) > _GMIN
-            elig = np.flatnonzero((key <= half_pi + _ANG) & moving)
+            elig = np.flatnonzero((key <= _ANG - half_pi) & moving)
             q = int(elig[0])
             if len(elig) > 1 and stalls < 2 * m:
                 T = M[:nr, elig]
                 pos = T > _PIV * np.maximum(1.0, np.abs(T).max(axis=0))
                 rhs = np.maximum(M[:nr, -1:], 0.0)
                 t = np.where(pos, rhs / np.where(pos, T, 1.0), inf).min(axis=0)
-                gain = np.where(np.isfinite(t), t, 0.0) * RG[1, elig]
+                gain = np.where(np.isfinite(t), t, 0.0) * -RG[1, elig]
                 best = int(gain.argmax())
                 if gain[best] > 0.0:
                     q = int(elig[best])
                 elif not np.all(np.isfinite(t)):
                     q = int(elig[int(np.argmin(np.isfinite(t)))])  # a ray: confirm it below
                 else:
-                    q = int(elig[int(RG[1, elig].argmax())])
+                    q = int(elig[int(RG[1, elig].argmin())])
                     stalls += 1
             else:
                 stalls += 1
@@ -369,6 +372,8 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
         if r < 0:
             _confirm_ray(A, C, basis, q)
         _pivot(M, r, q)
+        basic[basis[r]] = 0.0
+        basic[q] = inf
         basis[r] = q
         pivots += 1
         if pivots % 32 == 0:
