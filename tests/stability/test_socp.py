@@ -220,3 +220,28 @@ def test_bad_tolerance():
     for bad in (0.0, -1.0, float("nan")):
         with pytest.raises(ValueError, match="tolerance"):
             socp_region(cs, bad)
+
+
+@pytest.mark.parametrize("name", ["ii_uneven_mu0.2", "vi_quadruped", "i_flat"])
+def test_barrier_oracle_is_certified_too(name, monkeypatch):
+    import stability.socp as socp
+
+    monkeypatch.setattr(socp, "ORACLE", "barrier")
+    path = Path(__file__).resolve().parents[2] / "examples" / "stances" / f"{name}.json"
+    cs = load_stance(path)
+    r = socp.socp_region(cs, 1e-4)
+    assert r.tolerance <= 1e-4
+    check_against_reference(cs, r, DIRS[::2])
+
+
+def test_barrier_oracle_on_a_bounded_region_with_a_cone_below_horizontal(monkeypatch):
+    import stability.socp as socp
+
+    monkeypatch.setattr(socp, "ORACLE", "barrier")
+    cs = [
+        Contact([0, 0, 0], [1, 0, 0.5], 0.6),
+        Contact([1, 0, 0], [0, 0, 1], 0.5),
+        Contact([0.5, 1, 0], [0, 0, 1], 0.5),
+    ]
+    r = socp.socp_region(cs, 1e-4)
+    check_against_reference(cs, r, DIRS[::3])
