@@ -26,6 +26,7 @@ from .equilibrium import (
 
 G = 9.81  #: m/s^2, gravity used to turn weight-scaled forces into newtons
 FEASIBILITY_METHODS = ("exact", "polyhedral")
+WITNESS_TOLERANCE = 1e-10  #: clarabel tolerance of the force-witness problem
 
 
 @dataclass(frozen=True)
@@ -291,18 +292,16 @@ def force_witness(
         m = float(mass)
         if not np.isfinite(m) or m <= 0:
             raise ValueError(f"mass must be finite and > 0 kg, got {mass!r}")
+    from .feasibility_conic import solve_at
+
     if method == "polyhedral":
         _check_edges(edges)
-        from .feasibility_lp import pyramid_witness
-
-        got = pyramid_witness(cs, xy, int(edges))
+        x = solve_at(cs, xy, "pyramid", int(edges), WITNESS_TOLERANCE)
     else:
-        got = max_margin_equilibrium(cs, xy)
-    if got is None:
+        x = solve_at(cs, xy, "exact", 0, WITNESS_TOLERANCE)
+    if x is None or x[-1] < -1e-9:
         return None
-    f, best = got
-    if best < -1e-9:
-        return None
+    f = x[:-1].reshape(-1, 3)
     p, _, _ = contact_arrays(cs)
     # Remove the solver's residual on all six equations (minimum-norm correction).
     Gm = wrench_matrix(p)

@@ -23,11 +23,13 @@ _CACHE_SIZE = 32
 _cache: OrderedDict[tuple[Any, ...], tuple[Any, FloatArray]] = OrderedDict()
 
 
-def _key(contacts: Sequence[Contact], kind: str, edges: int) -> tuple[Any, ...]:
-    return (kind, edges, *((c.position.tobytes(), c.normal.tobytes(), c.mu) for c in contacts))
+def _key(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> tuple[Any, ...]:
+    return (kind, edges, tol, *((c.position.tobytes(), c.normal.tobytes(), c.mu) for c in contacts))
 
 
-def _build(contacts: Sequence[Contact], kind: str, edges: int) -> tuple[Any, FloatArray]:
+def _build(
+    contacts: Sequence[Contact], kind: str, edges: int, tol: float
+) -> tuple[Any, FloatArray]:
     import clarabel
 
     from .equilibrium import wrench_matrix
@@ -70,19 +72,22 @@ def _build(contacts: Sequence[Contact], kind: str, edges: int) -> tuple[Any, Flo
     st = clarabel.DefaultSettings()
     st.verbose = False
     st.presolve_enable = False
-    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = FEASIBILITY_SLACK
+    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
     cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(1), *cones_tail]
     solver = clarabel.DefaultSolver(_zero_csc(nv), q, _csc(A), b, cones, st)
     return solver, b
 
 
-def margin_at(contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges: int = 0) -> float:
-    """Best smallest cone margin (weight-scaled) of an equilibrium holding the CoM at ``com_xy``;
-    ``-inf`` when the solver proves or reports infeasibility."""
-    key = _key(contacts, kind, edges)
+def solve_at(
+    contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges: int, tol: float
+) -> FloatArray | None:
+    """Solution ``(f_1..f_k, s)`` of the max-margin problem at ``com_xy`` (weight-scaled forces,
+    world frame), or None when clarabel reports infeasibility or fails. ``kind`` is ``"exact"``
+    or ``"pyramid"``; ``tol`` the solver tolerance."""
+    key = _key(contacts, kind, edges, tol)
     got = _cache.get(key)
     if got is None:
-        got = _build(contacts, kind, edges)
+        got = _build(contacts, kind, edges, tol)
         _cache[key] = got
         if len(_cache) > _CACHE_SIZE:
             _cache.popitem(last=False)
@@ -93,10 +98,16 @@ def margin_at(contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges:
     b[4] = -com_xy[0]
     solver.update(b=b)
     sol = solver.solve()
-    status = str(sol.status)
-    if status in ("Solved", "AlmostSolved"):
-        return float(sol.x[-1])
-    return -np.inf
+    if str(sol.status) in ("Solved", "AlmostSolved"):
+        return np.asarray(sol.x, dtype=float)
+    return None
+
+
+def margin_at(contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges: int = 0) -> float:
+    """Best smallest cone margin (weight-scaled) of an equilibrium holding the CoM at ``com_xy``;
+    ``-inf`` when the solver reports infeasibility."""
+    x = solve_at(contacts, com_xy, kind, edges, FEASIBILITY_SLACK)
+    return -np.inf if x is None else float(x[-1])
 
 
 def exact_feasible(contacts: Sequence[Contact], com_xy: FloatArray) -> bool:

@@ -1,5 +1,5 @@
-"""Pyramid (polyhedral) feasibility of a CoM: inscribed ``edges``-sided friction pyramids
-(MATH.md section 10), as small linear programs. Weight-scaled forces, world frame."""
+"""Inscribed ``edges``-sided friction pyramids (MATH.md section 10) for the polyhedral
+feasibility test and witness: face rows and margins. Weight-scaled forces, world frame."""
 
 from __future__ import annotations
 
@@ -7,8 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .contact import Contact, FloatArray, contact_arrays
-from .equilibrium import wrench_matrix
+from .contact import Contact, FloatArray
 
 
 def pyramid_rows(contact: Contact, edges: int) -> FloatArray:
@@ -33,39 +32,3 @@ def pyramid_margins(contacts: Sequence[Contact], forces: FloatArray, edges: int)
     return np.array(
         [float(np.min(-pyramid_rows(c, edges) @ fi)) for c, fi in zip(contacts, f, strict=True)]
     )
-
-
-def pyramid_witness(
-    contacts: Sequence[Contact], com_xy: FloatArray, edges: int
-) -> tuple[FloatArray, float] | None:
-    """Forces (k, 3) maximising the smallest distance from the pyramid faces (capped at 1) and
-    that distance (negative: infeasible), by one clarabel LP. None if the solver fails."""
-    import clarabel
-
-    from .feasibility import _csc, _settings, _zero_csc
-
-    p, _, _ = contact_arrays(contacts)
-    k = len(p)
-    nv = 3 * k + 1
-    Gm = wrench_matrix(p)
-    w = np.array([0.0, 0.0, 1.0, com_xy[1], -com_xy[0], 0.0])
-    rows = [pyramid_rows(c, edges) for c in contacts]
-    m = edges * k
-    A = np.zeros((6 + 1 + m, nv))
-    b = np.zeros(6 + 1 + m)
-    A[:6, : 3 * k] = Gm
-    b[:6] = w
-    A[6, -1] = 1.0
-    b[6] = 1.0
-    for i, r in enumerate(rows):
-        sl = slice(7 + edges * i, 7 + edges * (i + 1))
-        A[sl, 3 * i : 3 * i + 3] = r
-        A[sl, -1] = 1.0
-    q = np.zeros(nv)
-    q[-1] = -1.0
-    cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(1 + m)]
-    sol = clarabel.DefaultSolver(_zero_csc(nv), q, _csc(A), b, cones, _settings()).solve()
-    if str(sol.status) not in ("Solved", "AlmostSolved"):
-        return None
-    x = np.asarray(sol.x)
-    return x[: 3 * k].reshape(k, 3), float(x[-1])
