@@ -316,7 +316,7 @@ def _newton_impl(
     s = np.max(_dual_values(D, d, y), axis=-1)
     Jp = D.Jp
     eps = 1e-13 * (1.0 + D.scale)
-    tol = 5e-12 * (1.0 + D.scale)  # near the rounding floor of R; ok needs res <= 1e-11
+    tol = 1e-13 * (1.0 + D.scale)
     idx = np.arange(N)  # directions still iterating
     for it in range(iters):
         if len(idx) == 0:
@@ -373,6 +373,8 @@ def _newton_impl(
         # Directions whose multipliers stay clearly negative have no three-active optimum (their
         # support point is an E1/V candidate): stop iterating them (speed only).
         hopeless = (it >= 6) & (np.min(beta[idx], axis=-1) < -0.2)
+        # ... and those stuck at the rounding floor of R (already accurate to ~1e-11).
+        hopeless |= (it >= 10) & (err <= 1e-11 * (1.0 + D.scale))
         idx = idx[live & ~hopeless]
     phi, vx, vy, _, _, _, q = _pieces(D, d, y)
     bclip = np.maximum(beta, 0.0)

@@ -210,10 +210,11 @@ def test_public_stances_reference_area(stance):
     assert region.area <= ref * (1 + 2e-6) + 1e-9
     assert ref - region.area <= perim * region.tolerance + 2e-6 * ref
     assert region.tolerance <= 1e-5
-    # The outer polygon contains the inner one.
+    # The outer polygon contains the inner one, up to the vertices' own equilibrium residual
+    # (Newton points are equilibria to <= 1e-11 in weight-scaled forces, i.e. ~1e-11 m here).
     from stability.polygon import contains
 
-    assert np.all(contains(region.outer_vertices, region.vertices, 1e-12))
+    assert np.all(contains(region.outer_vertices, region.vertices, 1e-10))
 
 
 def test_public_stance_against_reference_support():
