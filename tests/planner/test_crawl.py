@@ -7,6 +7,8 @@ import json
 import numpy as np
 import pytest
 from frame_checks import check_frames
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import robots
 from planner.crawl import CrawlOptions, CrawlPlanner, PlanningFailure
@@ -134,3 +136,18 @@ def test_bad_goal_is_a_value_error():
     planner = CrawlPlanner(robots.load("solo12"), terrain_from_spec("flat"))
     with pytest.raises(ValueError, match="goal"):
         planner.plan([0, 0], [np.nan, 0])
+
+
+@settings(max_examples=4, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    amplitude=st.floats(0.0, 0.06),
+    goal_y=st.floats(-0.15, 0.15),
+)
+def test_random_rough_walks_are_valid_whatever_the_outcome(seed, amplitude, goal_y):
+    robot = robots.load("solo12")
+    terrain = terrain_from_spec(f"rough:seed={seed},amplitude={amplitude:.4f},flat=0.3")
+    plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [0.3, goal_y])
+    assert plan.status == "reached" or plan.reason  # a failure says why
+    report = check_frames(plan, robot, terrain, every=3)
+    assert report.ok, report.violations[:5]
