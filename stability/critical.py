@@ -375,6 +375,9 @@ def _newton_impl(
         hopeless = (it >= 6) & (np.min(beta[idx], axis=-1) < -0.2)
         # ... and those stuck at the rounding floor of R (already accurate to ~1e-11).
         hopeless |= (it >= 10) & (err <= 1e-11 * (1.0 + D.scale))
+        # ... and those not converging (a good start converges in a handful of steps; the
+        # direction is retried from another start, and its certificate never depends on this).
+        hopeless |= (it >= 14) & (err > 1e-6 * (1.0 + D.scale))
         idx = idx[live & ~hopeless]
     phi, vx, vy, _, _, _, q = _pieces(D, d, y)
     bclip = np.maximum(beta, 0.0)
@@ -692,7 +695,9 @@ def _new_directions(
     has = (np.hypot(ch[:, 0], ch[:, 1]) > 0) & (tc > 0.02 * gap) & (tc < 0.98 * gap)
     fc = np.where(has, tc / np.where(gap > 0, gap, 1.0), 0.5)
     ratio = np.where(np.isfinite(ratio), ratio, 64.0)
-    m = np.clip(np.ceil(np.sqrt(ratio)), 1, 12).astype(int)
+    # (Near corners with a slowly tightening bound the error is only linear in the gap: small
+    # ratios get a linear split so that the last rounds do not halve one interval at a time.)
+    m = np.clip(np.ceil(np.where(ratio <= 4.0, ratio, 1.3 * np.sqrt(ratio))), 1, 12).astype(int)
     fr, src = [], []
     for k, mk in enumerate(m):
         frac = np.arange(1, mk) / mk
