@@ -36,9 +36,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .contact import Contact, FloatArray, as_contacts, check_not_collinear
-from .parametrization import J2, Stance3, angle_chart, cone_residual, equilibrium_residual4
+from .parametrization import J2, Mask, Stance3, angle_chart, cone_residual, equilibrium_residual4
 from .region import FeasibleRegion
 
 METHOD = "exact-critical"
@@ -256,7 +257,7 @@ def _dual_from_primal(D: _Dual, d: FloatArray, f: FloatArray) -> FloatArray:
     A[bad] = np.eye(6)
     sol = np.linalg.solve(A, rhs[..., None])[..., 0]
     sol[bad] = 0.0
-    return sol[:, :3]
+    return np.asarray(sol[:, :3], dtype=np.float64)
 
 
 _ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
@@ -266,7 +267,7 @@ _ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
 class _NewtonResult:
     y: FloatArray
     beta: FloatArray
-    ok: FloatArray
+    ok: Mask
     forces: FloatArray
     points: FloatArray
 
@@ -404,7 +405,7 @@ class _State:
     upper: FloatArray  # (N,) certified upper bound on h(d)
     y: FloatArray  # (N, 3) Newton dual iterate (warm start)
     beta: FloatArray  # (N, 3)
-    newton_ok: FloatArray  # (N,) bool
+    newton_ok: Mask  # (N,)
     point: FloatArray  # (N, 2) best verified point per direction (from the pool)
 
 
@@ -681,8 +682,8 @@ def critical_region(
 
 
 def _new_directions(
-    S: _State, bad: FloatArray, ratio: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    S: _State, bad: NDArray[np.intp], ratio: FloatArray
+) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp], FloatArray]:
     """New directions inside the intervals ``bad``: the outer normal of the chord between the two
     support points (MATH.md section 11: exact on flat edges, a bisection on arcs), plus uniform
     splits where the error is large (on smooth arcs it scales with the square of the gap)."""

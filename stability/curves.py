@@ -28,6 +28,7 @@ import numpy as np
 
 from .contact import Contact, FloatArray, as_contacts
 from .parametrization import (
+    Mask,
     Stance3,
     discriminants,
     forces,
@@ -57,7 +58,7 @@ class CriticalCurves:
 
     pieces: list[CurvePiece]
     window: tuple[float, float, float, float]
-    P_grid: tuple[FloatArray, FloatArray, FloatArray] = field(repr=False)
+    P_grid: tuple[FloatArray, FloatArray, Mask] = field(repr=False)
 
     def of_kind(self, kind: str) -> list[CurvePiece]:
         """Pieces of one type."""
@@ -72,7 +73,7 @@ class CriticalCurves:
 _BRANCHES = list(itertools.product((0, 1), repeat=3))
 
 
-def _valid(st: Stance3, r: FloatArray, zeta: FloatArray) -> FloatArray:
+def _valid(st: Stance3, r: FloatArray, zeta: FloatArray) -> Mask:
     """Mask of (r, zeta) whose forces are all in their cones with ``f . n >= 0``."""
     with np.errstate(all="ignore"):
         f = forces(st, r, zeta)
@@ -86,7 +87,7 @@ def _valid(st: Stance3, r: FloatArray, zeta: FloatArray) -> FloatArray:
     return ok & ~near
 
 
-def _zeta_branch(zs: FloatArray, b: tuple[int, int, int]) -> FloatArray:
+def _zeta_branch(zs: FloatArray, b: tuple[int, ...]) -> FloatArray:
     return np.stack([zs[..., i, b[i]] for i in range(3)], axis=-1)
 
 
@@ -211,7 +212,7 @@ def _zero_contours(gx: FloatArray, gy: FloatArray, Z: FloatArray) -> list[FloatA
         return []
     Zm = np.ma.masked_invalid(Z)
     gen = contourpy.contour_generator(gx, gy, Zm)
-    return [ln for ln in gen.lines(0.0) if len(ln) >= 2]
+    return [np.asarray(ln, dtype=float) for ln in gen.lines(0.0) if len(ln) >= 2]  # type: ignore[union-attr,arg-type]
 
 
 def _p_of(st: Stance3, r: FloatArray, i: int, bj: int, bk: int) -> tuple[FloatArray, FloatArray]:
@@ -224,7 +225,7 @@ def _p_of(st: Stance3, r: FloatArray, i: int, bj: int, bk: int) -> tuple[FloatAr
     return phi_map(st, r, zeta), zeta
 
 
-def _type2(st: Stance3, i: int, R: FloatArray, Pmask: FloatArray, h: float) -> list[CurvePiece]:
+def _type2(st: Stance3, i: int, R: FloatArray, Pmask: Mask, h: float) -> list[CurvePiece]:
     out: list[CurvePiece] = []
     xi = st.xt[i]
     J = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -249,12 +250,11 @@ def _type2(st: Stance3, i: int, R: FloatArray, Pmask: FloatArray, h: float) -> l
         Fg[~Pmask] = np.nan
         # cells where both components change sign
         s0, s1 = np.sign(Fg[..., 0]), np.sign(Fg[..., 1])
-        cand = []
-        for a, b in ((slice(None, -1), slice(1, None)),):
-            ch0 = (s0[a, a] != s0[b, b]) | (s0[a, a] != s0[a, b]) | (s0[a, a] != s0[b, a])
-            ch1 = (s1[a, a] != s1[b, b]) | (s1[a, a] != s1[a, b]) | (s1[a, a] != s1[b, a])
-            fin = np.isfinite(Fg[a, a, 0]) & np.isfinite(Fg[b, b, 0])
-            cand = np.argwhere(ch0 & ch1 & fin)
+        a, b = slice(None, -1), slice(1, None)
+        ch0 = (s0[a, a] != s0[b, b]) | (s0[a, a] != s0[a, b]) | (s0[a, a] != s0[b, a])
+        ch1 = (s1[a, a] != s1[b, b]) | (s1[a, a] != s1[a, b]) | (s1[a, a] != s1[b, a])
+        fin = np.isfinite(Fg[a, a, 0]) & np.isfinite(Fg[b, b, 0])
+        cand = np.argwhere(ch0 & ch1 & fin)
         if len(cand) == 0:
             continue
         # Newton on F(r) = 0 from every candidate cell at once (finite-difference Jacobian).

@@ -21,10 +21,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from .contact import Contact, FloatArray, check_not_collinear, contact_arrays
 
+#: Boolean masks.
+Mask = NDArray[np.bool_]
 #: Rotation by +90 degrees in the horizontal plane (MATH.md section 1).
 J2: FloatArray = np.array([[0.0, -1.0], [1.0, 0.0]])
 #: Right-hand side of the four CoM-free equilibrium equations: sum f~ = 0, sum f^z = 1, yaw 0.
@@ -130,7 +132,7 @@ def offsets(st: Stance3, r: ArrayLike) -> FloatArray:
     return r[..., None, :] - st.xt
 
 
-def horizontal_cone_test(st: Stance3, w: ArrayLike) -> FloatArray:
+def horizontal_cone_test(st: Stance3, w: ArrayLike) -> Mask:
     """Boolean ``w_i in C~_i`` (the horizontal projection of cone i) for ``w`` of shape (..., 3, 2).
 
     ``C~_i`` is the plane when the vertical is inside the cone; otherwise the wedge of horizontal
@@ -145,7 +147,7 @@ def horizontal_cone_test(st: Stance3, w: ArrayLike) -> FloatArray:
     return np.where(inside_plane, True, wedge)
 
 
-def in_P(st: Stance3, r: ArrayLike) -> tuple[FloatArray, FloatArray]:
+def in_P(st: Stance3, r: ArrayLike) -> tuple[Mask, Mask]:
     """Membership masks ``(in P+, in P-)`` of (6) for points ``r`` (..., 2)."""
     lam = lambdas(st, r)
     u = offsets(st, r)
