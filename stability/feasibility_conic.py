@@ -1,5 +1,7 @@
 """Fast repeated CoM feasibility tests for ``is_feasible``: one clarabel problem per stance,
-kept in a small cache, with only the CoM-dependent right-hand side updated per query.
+kept in a small cache, with only the CoM-dependent right-hand side updated per query, and
+certificates learnt from every solve (feasibility_certificates.py) that answer later queries
+without a solve.
 
 The problem maximises the smallest cone margin ``s`` (capped at 1) subject to the six wrench
 equations ``G f = (e, x x e)``: true Coulomb cones (SOC) or inscribed pyramids (LP). The CoM enters
@@ -20,16 +22,34 @@ from .contact import Contact, FloatArray
 
 FEASIBILITY_SLACK = 1e-6  #: weight-scaled margin below which a CoM is called infeasible
 _CACHE_SIZE = 32
-_cache: OrderedDict[tuple[Any, ...], tuple[Any, FloatArray]] = OrderedDict()
+_cache: OrderedDict[tuple[Any, ...], _Entry] = OrderedDict()
+#: id-tuple of the Contact objects -> (the objects, value key): skips hashing arrays per query
+_by_id: dict[tuple[Any, ...], tuple[tuple[Contact, ...], tuple[Any, ...]]] = {}
+
+
+class _Entry:
+    """A cached stance problem: clarabel solver, right-hand side, wrench matrix, certificates."""
+
+    __slots__ = ("G", "b", "certs", "solver")
+
+    def __init__(self, solver: Any, b: FloatArray, G: FloatArray) -> None:
+        self.solver = solver
+        self.b = b
+        self.G = G
+        self.certs: Any = None
+
+
+def clear_cache() -> None:
+    """Forget every cached stance problem and certificate (for tests and benchmarks)."""
+    _cache.clear()
+    _by_id.clear()
 
 
 def _key(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> tuple[Any, ...]:
     return (kind, edges, tol, *((c.position.tobytes(), c.normal.tobytes(), c.mu) for c in contacts))
 
 
-def _build(
-    contacts: Sequence[Contact], kind: str, edges: int, tol: float
-) -> tuple[Any, FloatArray]:
+def _build(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _Entry:
     import clarabel
 
     from .equilibrium import wrench_matrix
@@ -61,7 +81,8 @@ def _build(
         cone_rows = np.vstack(blocks)
         cones_tail = [clarabel.NonnegativeConeT(len(cone_rows))]
     A = np.zeros((7 + len(cone_rows), nv))
-    A[:6, : 3 * k] = wrench_matrix(p)
+    G = wrench_matrix(p)
+    A[:6, : 3 * k] = G
     A[6, -1] = 1.0  # s <= 1
     A[7:] = cone_rows
     b = np.zeros(len(A))
@@ -75,15 +96,17 @@ def _build(
     st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
     cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(1), *cones_tail]
     solver = clarabel.DefaultSolver(_zero_csc(nv), q, _csc(A), b, cones, st)
-    return solver, b
+    return _Entry(solver, b, G)
 
 
-def solve_at(
-    contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges: int, tol: float
-) -> FloatArray | None:
-    """Solution ``(f_1..f_k, s)`` of the max-margin problem at ``com_xy`` (weight-scaled forces,
-    world frame), or None when clarabel reports infeasibility or fails. ``kind`` is ``"exact"``
-    or ``"pyramid"``; ``tol`` the solver tolerance."""
+def _entry(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _Entry:
+    ids = (kind, edges, tol, *map(id, contacts))
+    hit = _by_id.get(ids)
+    if hit is not None and len(hit[0]) == len(contacts):
+        key = hit[1]
+        got = _cache.get(key)
+        if got is not None:
+            return got
     key = _key(contacts, kind, edges, tol)
     got = _cache.get(key)
     if got is None:
@@ -93,11 +116,28 @@ def solve_at(
             _cache.popitem(last=False)
     else:
         _cache.move_to_end(key)
-    solver, b = got
+    if len(_by_id) > 4 * _CACHE_SIZE:
+        _by_id.clear()
+    # Keep the Contact objects alive so that their ids stay theirs.
+    _by_id[ids] = (tuple(contacts), key)
+    return got
+
+
+def _solve(entry: _Entry, com_xy: FloatArray) -> Any:
+    b = entry.b
     b[3] = com_xy[1]
     b[4] = -com_xy[0]
-    solver.update(b=b)
-    sol = solver.solve()
+    entry.solver.update(b=b)
+    return entry.solver.solve()
+
+
+def solve_at(
+    contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges: int, tol: float
+) -> FloatArray | None:
+    """Solution ``(f_1..f_k, s)`` of the max-margin problem at ``com_xy`` (weight-scaled forces,
+    world frame), or None when clarabel reports infeasibility or fails. ``kind`` is ``"exact"``
+    or ``"pyramid"``; ``tol`` the solver tolerance."""
+    sol = _solve(_entry(contacts, kind, edges, tol), com_xy)
     if str(sol.status) in ("Solved", "AlmostSolved"):
         return np.asarray(sol.x, dtype=float)
     return None
@@ -105,16 +145,48 @@ def solve_at(
 
 def margin_at(contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges: int = 0) -> float:
     """Best smallest cone margin (weight-scaled) of an equilibrium holding the CoM at ``com_xy``;
-    ``-inf`` when the solver reports infeasibility."""
+    ``-inf`` when the solver reports infeasibility. Always solves (no certificates)."""
     x = solve_at(contacts, com_xy, kind, edges, FEASIBILITY_SLACK)
     return -np.inf if x is None else float(x[-1])
 
 
+def feasible(
+    contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges: int = 0, learn: bool = True
+) -> bool:
+    """Whether forces in the cones (``kind`` ``"exact"``) or inscribed ``edges``-pyramids
+    (``"pyramid"``) hold the CoM above ``com_xy``: a cached certificate when one decides,
+    else one clarabel solve (max-margin ``>= -FEASIBILITY_SLACK``) whose primal or dual
+    solution is verified and kept as a new certificate (``learn``)."""
+    entry = _entry(contacts, kind, edges, FEASIBILITY_SLACK)
+    certs = entry.certs
+    if certs is not None:
+        got = certs.answer(com_xy)
+        if got is not None:
+            return got
+    sol = _solve(entry, com_xy)
+    status = str(sol.status)
+    ok = status in ("Solved", "AlmostSolved")
+    x = np.asarray(sol.x, dtype=float) if ok else None
+    answer = x is not None and float(x[-1]) >= -FEASIBILITY_SLACK
+    if learn and status in ("Solved", "AlmostSolved", "PrimalInfeasible"):
+        if certs is None:
+            from .feasibility_certificates import StanceCertificates
+
+            certs = entry.certs = StanceCertificates(
+                contacts, kind, edges, entry.G, FEASIBILITY_SLACK
+            )
+        if answer:
+            certs.learn_feasible(com_xy, x[:-1])
+        else:
+            certs.learn_infeasible(com_xy, np.asarray(sol.z, dtype=float)[:6])
+    return answer
+
+
 def exact_feasible(contacts: Sequence[Contact], com_xy: FloatArray) -> bool:
     """Whether forces in the true Coulomb cones hold the CoM above ``com_xy``."""
-    return margin_at(contacts, com_xy, "exact") >= -FEASIBILITY_SLACK
+    return feasible(contacts, com_xy, "exact")
 
 
 def pyramid_feasible(contacts: Sequence[Contact], com_xy: FloatArray, edges: int) -> bool:
     """Whether forces in the inscribed ``edges``-pyramids hold the CoM above ``com_xy``."""
-    return margin_at(contacts, com_xy, "pyramid", edges) >= -FEASIBILITY_SLACK
+    return feasible(contacts, com_xy, "pyramid", edges)
