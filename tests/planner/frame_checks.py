@@ -11,18 +11,24 @@ robot model), the terrain and the stability module:
     * the joints are within the robot's limits;
     * the swing foot's sphere does not dip into the terrain.
 The regions are computed with the exact method; the polygon it returns lies inside the true
-region, so a margin measured on it is a lower bound of the true margin.
+region, so a margin measured on it is a lower bound of the true margin. Four-foot frames are
+first bounded by the hull of exact 3-foot regions (inside the 4-foot region). When an exact
+region takes longer than ``REGION_BUDGET`` (the conic fallback on some curved regions), the
+margin is proved point-wise instead: the vertices of a polygon circumscribing the disc of the
+promised margin around the CoM are each held by the exact cones (SOCP), so by convexity the
+disc is inside the region.
 """
 
 from __future__ import annotations
 
+import signal
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
 from stability import Contact, feasible_region
-from stability.feasibility import force_witness
+from stability.feasibility import force_witness, is_feasible
 from stability.polygon import convex_hull, signed_distance
 
 FOOT_TOL = 5e-5  #: m, foot on its contact (the planner's IK is exact to ~1e-5)
@@ -31,6 +37,7 @@ COM_TOL = 1e-6  #: m, recomputed CoM vs the frame's
 TERRAIN_TOL = 1e-7  #: m, contact height on the terrain
 JOINT_TOL = 1e-6  #: rad
 PENETRATION_TOL = 2e-4  #: m, swing sphere below the terrain surface
+REGION_BUDGET = 2.0  #: s; an exact region slower than this is replaced by the disc proof
 
 
 @dataclass
@@ -76,13 +83,45 @@ def _key(contacts) -> tuple:
     )
 
 
-def _region(contacts, regions, tol):
+class _SlowRegion(Exception):
+    pass
+
+
+def _region(contacts, regions, tol, budget: float | None = None):
+    """The exact region (cached); ``None`` when it takes longer than ``budget`` seconds (the
+    caller then proves the margin point-wise instead)."""
     key = _key(contacts)
-    reg = regions.get(key)
-    if reg is None:
+    if key in regions:
+        return regions[key]
+    reg = None
+    if budget is None or not hasattr(signal, "setitimer"):
         reg = feasible_region(contacts, "exact", tolerance=tol)
-        regions[key] = reg
+    else:
+
+        def _stop(signum, frame):
+            raise _SlowRegion
+
+        old = signal.signal(signal.SIGALRM, _stop)
+        signal.setitimer(signal.ITIMER_REAL, budget)
+        try:
+            reg = feasible_region(contacts, "exact", tolerance=tol)
+        except _SlowRegion:
+            reg = None
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, old)
+    regions[key] = reg
     return reg
+
+
+def disc_inside(contacts, xy, radius, k: int = 24) -> bool:
+    """True when the disc of ``radius`` around ``xy`` lies in the exact region: the vertices of
+    the regular k-gon circumscribing the disc are all feasible (exact cones, one SOCP each),
+    and the region is convex, so it contains the k-gon and hence the disc."""
+    a = np.linspace(0.0, 2 * np.pi, k, endpoint=False)
+    r = radius / np.cos(np.pi / k)
+    pts = xy + r * np.column_stack((np.cos(a), np.sin(a)))
+    return all(is_feasible(contacts, p) for p in pts)
 
 
 def _margin(contacts, xy, regions, tol, m_req) -> float:
@@ -93,7 +132,10 @@ def _margin(contacts, xy, regions, tol, m_req) -> float:
     below ``m_req`` the 4-foot region itself is computed (conic method, slower).
     """
     if len(contacts) == 3:
-        return float(_region(contacts, regions, tol).margin(xy))
+        reg = _region(contacts, regions, tol, budget=REGION_BUDGET)
+        if reg is not None:
+            return float(reg.margin(xy))
+        return m_req if disc_inside(contacts, xy, m_req) else -np.inf
     subsets = [[c for i, c in enumerate(contacts) if i != k] for k in range(len(contacts))]
     pts = []
     for cached_only in (True, False):  # the subsets already computed first (cheap)
@@ -101,19 +143,19 @@ def _margin(contacts, xy, regions, tol, m_req) -> float:
             key = _key(sub)
             if cached_only != (key in regions):
                 continue
-            reg = _region(sub, regions, tol)
-            if len(reg.vertices):
+            reg = _region(sub, regions, tol, budget=REGION_BUDGET)
+            if reg is not None and len(reg.vertices):
                 pts.append(reg.vertices)
         if len(pts):
             hull = convex_hull(np.vstack(pts))
             m = float(signed_distance(hull, xy[None, :])[0])
             if m >= m_req:
                 return m
-    return float(_region(contacts, regions, 1e-3).margin(xy))
+    return m_req if disc_inside(contacts, xy, m_req) else -np.inf
 
 
 def check_frames(
-    plan, robot, terrain, margin: float | None = None, every: int = 1, region_tol: float = 2e-5
+    plan, robot, terrain, margin: float | None = None, every: int = 1, region_tol: float = 1e-4
 ) -> FrameReport:
     """Check the frames of ``plan`` (a ``planner.plan.Plan``) for ``robot`` on ``terrain``.
 

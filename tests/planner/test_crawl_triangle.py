@@ -29,21 +29,25 @@ def test_support_triangle_plan_leaves_the_true_region(setting):
     naive = CrawlPlanner(robot, terrain, CrawlOptions(region_method="support-triangle"))
     plan = naive.plan([0.0, 0.0], [0.3, 0.0])
     worst, worst_frame = np.inf, None
-    regions = {}
+    seen = set()
     for fr in plan.frames:
         if fr.phase != "swing":
             continue
-        key = tuple(tuple(c.position) for c in fr.contacts)
-        if key not in regions:
-            cs = [Contact(c.position, c.normal, c.mu) for c in fr.contacts]
-            regions[key] = (cs, feasible_region(cs, "exact"))
-        cs, reg = regions[key]
         # the naive planner believed this frame had its margin in the triangle
         assert fr.margin >= plan.margin - 1e-9
+        key = tuple(tuple(c.position) for c in fr.contacts)
+        if key in seen:
+            continue
+        seen.add(key)
+        cs = [Contact(c.position, c.normal, c.mu) for c in fr.contacts]
+        # The true region lies within the tolerance (1 mm) of this polygon.
+        reg = feasible_region(cs, "exact", tolerance=1e-3)
         m = float(reg.margin(np.asarray(fr.com[:2])))
         if m < worst:
             worst, worst_frame = m, (cs, fr)
-    assert worst < -0.01, worst  # more than 1 cm outside the exact region
+        if worst < -0.011:
+            break
+    assert worst < -0.011, worst  # more than 1 cm outside the true region
     cs, fr = worst_frame
     assert not stance_stands(cs, fr.com, robot.mass).stood  # and physics agrees: it slides
 
