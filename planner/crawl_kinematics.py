@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -92,22 +93,22 @@ def _skew(v: np.ndarray) -> np.ndarray:
 class CrawlKinematics:
     """The robot seen by the planner: foot sphere centres, leg IK, CoM and its linearisation."""
 
-    def __init__(self, robot: object) -> None:
+    def __init__(self, robot: Any) -> None:
         import pinocchio as pin
 
         self.robot = robot
-        self.model = robot.model  # type: ignore[attr-defined]
+        self.model = robot.model
         self.data = pin.Data(self.model)  # our own scratch buffer
-        self.chains = robot.chains  # type: ignore[attr-defined]
-        self.radius = {leg: float(robot.foot_radius[leg]) for leg in LEGS}  # type: ignore[attr-defined]
+        self.chains = robot.chains
+        self.radius = {leg: float(robot.foot_radius[leg]) for leg in LEGS}
         self.nq = int(self.model.nq)
         self.nv = int(self.model.nv)
-        self.lower, self.upper = robot.joint_limits  # type: ignore[attr-defined]
-        self.q_standing = np.array(robot.q_standing, dtype=float)  # type: ignore[attr-defined]
-        self.mass = float(robot.mass)  # type: ignore[attr-defined]
+        self.lower, self.upper = robot.joint_limits
+        self.q_standing = np.array(robot.q_standing, dtype=float)
+        self.mass = float(robot.mass)
         self.q_index = {leg: np.array(self.chains[leg].q_index) for leg in LEGS}
-        self.frame_ids = {leg: int(robot.foot_frame_ids[leg]) for leg in LEGS}  # type: ignore[attr-defined]
-        self.offset = {leg: np.array(robot.foot_offset[leg], dtype=float) for leg in LEGS}  # type: ignore[attr-defined]
+        self.frame_ids = {leg: int(robot.foot_frame_ids[leg]) for leg in LEGS}
+        self.offset = {leg: np.array(robot.foot_offset[leg], dtype=float) for leg in LEGS}
         self.v_index = {leg: np.array(self.chains[leg].v_index) for leg in LEGS}
         # Hip (second joint of the chain: HFE, or the first for 2-joint legs) and leg reach.
         self.hip = {}
