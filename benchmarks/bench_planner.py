@@ -105,7 +105,10 @@ def main() -> None:
         )
 
     print("\n## Terrain suite (0.6 m walks, region method auto)\n")
-    header = "| robot | terrain | status | steps | median ms / step | min margin (m) |"
+    header = (
+        "| robot | terrain | status | steps | median ms / step (wall) | median ms / step (CPU) "
+        "| min margin (m) |"
+    )
     if args.check:
         header += " min margin, exact recheck (m) |"
     print(header)
@@ -116,28 +119,38 @@ def main() -> None:
         ok = 0
         margins = []
         all_steps = []
+        all_cpu: list[float] = []
         terrains = suite(name)
         if args.quick:
             terrains = dict(list(terrains.items())[::3])
         for tname, spec in terrains.items():
-            plan, sec, steps, checked, _, _ = run_plan(robot, spec, (0.6, 0.0), check=args.check)
+            plan, sec, steps, checked, cpu, _ = run_plan(robot, spec, (0.6, 0.0), check=args.check)
+            all_cpu += cpu
+            cmed = 1000 * statistics.median(cpu) if cpu else float("nan")
             ok += plan.status == "reached"
             mm = min((f.margin for f in plan.frames), default=float("nan"))
             margins.append(mm)
             all_steps += steps
             med = 1000 * statistics.median(steps) if steps else float("nan")
-            row = f"| {name} | {tname} | {plan.status} | {len(steps)} | {med:.1f} | {mm:.4f} |"
+            row = (
+                f"| {name} | {tname} | {plan.status} | {len(steps)} | {med:.1f} | {cmed:.1f} "
+                f"| {mm:.4f} |"
+            )
             if args.check:
                 row += f" {checked:.4f} |"
             print(row)
-        summary.append((name, ok, len(terrains), min(margins), robot, all_steps))
+        summary.append((name, ok, len(terrains), min(margins), robot, all_steps, all_cpu))
     print("\n## Per robot\n")
-    print("| robot | margin option (m) | success | min CoM margin (m) | median ms / step |")
-    print("|---|---|---|---|---|")
-    for name, ok, n, mm, robot, steps in summary:
+    print(
+        "| robot | margin option (m) | success | min CoM margin (m) | median ms / step (wall) "
+        "| median ms / step (CPU) |"
+    )
+    print("|---|---|---|---|---|---|")
+    for name, ok, n, mm, robot, steps, cpu in summary:
         margin = CrawlPlanner(robot, terrain_from_spec("flat")).margin
         med = 1000 * statistics.median(steps) if steps else float("nan")
-        print(f"| {name} | {margin:.4f} | {ok}/{n} | {mm:.4f} | {med:.1f} |")
+        cmed = 1000 * statistics.median(cpu) if cpu else float("nan")
+        print(f"| {name} | {margin:.4f} | {ok}/{n} | {mm:.4f} | {med:.1f} | {cmed:.1f} |")
 
 
 if __name__ == "__main__":
