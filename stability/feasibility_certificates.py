@@ -41,9 +41,15 @@ class StanceCertificates:
     model (``kind`` ``"exact"``: Coulomb cones; ``"pyramid"``: inscribed ``edges``-pyramids)."""
 
     def __init__(
-        self, contacts: Sequence[Contact], kind: str, edges: int, G: FloatArray, eps: float
+        self,
+        contacts: Sequence[Contact],
+        kind: str,
+        edges: int,
+        G: FloatArray,
+        eps: float,
+        rows: FloatArray | None = None,
     ) -> None:
-        from .feasibility_lp import pyramid_rows
+        from .feasibility_lp import pyramid_generators_all, pyramid_rows_all
 
         self.kind = kind
         self.eps = eps
@@ -52,25 +58,29 @@ class StanceCertificates:
         self.k = k
         self.n = np.array([c.normal for c in contacts], dtype=float).reshape(k, 3)
         self.mu = np.array([c.mu for c in contacts], dtype=float)
-        self.P = np.linalg.pinv(G)
-        sv = np.linalg.svd(G, compute_uv=False)
-        self.full_rank = bool(len(sv) == 6 and sv[-1] > 1e-9 * sv[0])
+        U, sv, Vt = np.linalg.svd(G, full_matrices=False)
+        keep = sv > 1e-9 * sv[0]
+        self.full_rank = bool(len(sv) == 6 and np.all(keep))
+        self.P = (Vt[keep].T / sv[keep]) @ U[:, keep].T  # pseudo-inverse of G
         if kind == "exact":
             self.scale = 1.0 / np.sqrt(1.0 + self.mu**2)
             self.kappa = np.sqrt(1.0 + self.mu**2) / self.mu
-            self.rows = None
-            self.gens = None
+            self.rows = np.zeros((k, 0, 3))  # unused for true cones
+            self.gens = np.zeros((k, 3, 0))
         else:
-            self.rows = np.stack([pyramid_rows(c, edges) for c in contacts])  # (k, e, 3)
-            from .pyramid import generators
-
-            self.gens = generators(contacts, edges)  # (k, 3, e)
+            self.rows = pyramid_rows_all(contacts, edges) if rows is None else rows  # (k, e, 3)
+            self.gens = pyramid_generators_all(contacts, edges)  # (k, 3, e)
             # distance of the unit normal from every face: c = n / a has margin 1
             self.kappa = 1.0 / np.min(-np.einsum("kej,kj->ke", self.rows, self.n), axis=1)
         # Disc radius per unit margin: largest force change per metre of CoM motion.
         if self.full_rank:
+            # force change of contact i per CoM step (dx, dy): the 3 x 2 block B_i; its spectral
+            # norm from the 2 x 2 Gram matrix in closed form
             B = np.stack((-self.P[:, 4], self.P[:, 3]), axis=1).reshape(k, 3, 2)
-            sigma = max(float(np.linalg.norm(b, 2)) for b in B)
+            a, b, d = (
+                np.einsum("kj,kj->k", B[:, :, i], B[:, :, j]) for i, j in ((0, 0), (0, 1), (1, 1))
+            )
+            sigma = float(np.sqrt(np.max(0.5 * (a + d + np.sqrt((a - d) ** 2 + 4.0 * b * b)))))
             self.radius_per_margin = 0.99 / sigma if sigma > 0 else 0.0
         else:
             self.radius_per_margin = 0.0

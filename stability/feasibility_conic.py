@@ -30,13 +30,14 @@ _by_id: dict[tuple[Any, ...], tuple[tuple[Contact, ...], tuple[Any, ...]]] = {}
 class _Entry:
     """A cached stance problem: clarabel solver, right-hand side, wrench matrix, certificates."""
 
-    __slots__ = ("G", "b", "certs", "solver")
+    __slots__ = ("G", "b", "certs", "rows", "solver")
 
     def __init__(self, solver: Any, b: FloatArray, G: FloatArray) -> None:
         self.solver = solver
         self.b = b
         self.G = G
         self.certs: Any = None
+        self.rows: FloatArray | None = None  # pyramids' face rows (k, edges, 3)
 
 
 def clear_cache() -> None:
@@ -70,15 +71,13 @@ def _build(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _E
         cone_rows = np.vstack(blocks)
         cones_tail = [clarabel.SecondOrderConeT(3)] * k
     else:
-        from .feasibility_lp import pyramid_rows
+        from .feasibility_lp import pyramid_rows_all
 
-        blocks = []
-        for i, c in enumerate(contacts):
-            blk = np.zeros((edges, nv))
-            blk[:, 3 * i : 3 * i + 3] = pyramid_rows(c, edges)
-            blk[:, -1] = 1.0
-            blocks.append(blk)
-        cone_rows = np.vstack(blocks)
+        rows = pyramid_rows_all(contacts, edges)
+        cone_rows = np.zeros((k * edges, nv))
+        for i in range(k):
+            cone_rows[i * edges : (i + 1) * edges, 3 * i : 3 * i + 3] = rows[i]
+        cone_rows[:, -1] = 1.0
         cones_tail = [clarabel.NonnegativeConeT(len(cone_rows))]
     A = np.zeros((7 + len(cone_rows), nv))
     G = wrench_matrix(p)
@@ -96,7 +95,10 @@ def _build(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _E
     st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
     cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(1), *cones_tail]
     solver = clarabel.DefaultSolver(_zero_csc(nv), q, _csc(A), b, cones, st)
-    return _Entry(solver, b, G)
+    entry = _Entry(solver, b, G)
+    if kind != "exact":
+        entry.rows = rows
+    return entry
 
 
 def _entry(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _Entry:
@@ -173,9 +175,9 @@ def feasible(
             from .feasibility_certificates import StanceCertificates
 
             certs = entry.certs = StanceCertificates(
-                contacts, kind, edges, entry.G, FEASIBILITY_SLACK
+                contacts, kind, edges, entry.G, FEASIBILITY_SLACK, entry.rows
             )
-        if answer:
+        if answer and x is not None:
             certs.learn_feasible(com_xy, x[:-1])
         else:
             certs.learn_infeasible(com_xy, np.asarray(sol.z, dtype=float)[:6])

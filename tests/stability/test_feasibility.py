@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
 from conic_reference import conic_feasible
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from stances_strategies import triangles
+from stances_strategies import triangles, uneven_stances
 
 from stability import Contact, ForceWitness, force_witness, is_feasible
+
+STANCES = Path(__file__).resolve().parents[2] / "examples" / "stances"
 
 FLAT = [
     Contact([0.0, 0.0, 0.0], [0, 0, 1], 0.5, name="LF"),
@@ -133,3 +136,171 @@ def test_one_and_two_contacts():
     mid = 0.5 * (two[0].position[:2] + two[1].position[:2])
     assert is_feasible(two, mid)
     assert not is_feasible(two, mid + np.array([0.0, 0.05]))
+
+
+# --------------------------------------------------------------------------------------------
+# Certified warm-start caches (stability/feasibility_certificates.py) against independent solves
+
+
+def _pyramid_lp_feasible(contacts, com, edges):
+    """Independent LP (scipy HiGHS): forces as nonnegative combinations of the inscribed
+    pyramid's generators n + mu (cos th s + sin th t), six wrench equations written out here."""
+    from scipy.optimize import linprog
+
+    cols = []
+    for c in contacts:
+        s, t = c.tangents()
+        p = np.asarray(c.position)
+        for th in 2 * np.pi * np.arange(edges) / edges:
+            g = c.normal + c.mu * (np.cos(th) * s + np.sin(th) * t)
+            cols.append(np.concatenate((g, np.cross(p, g))))
+    A = np.array(cols).T
+    b = np.array([0.0, 0.0, 1.0, com[1], -com[0], 0.0])
+    res = linprog(np.zeros(A.shape[1]), A_eq=A, b_eq=b, bounds=(0, None), method="highs")
+    return res.status == 0
+
+
+def _classified_points(region, rng, n, scale):
+    """Random CoMs around the region with the truth from the region itself, kept only when
+    farther than 1e-6 * scale (plus the region's own certified gap) from its boundary."""
+    v = region.vertices
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    pad = 0.3 * (hi - lo) + 0.01 * scale
+    pts = rng.uniform(lo - pad, hi + pad, size=(n, 2))
+    m = region.margin(pts)
+    inside = m > 1e-6 * scale
+    outside = m < -(region.tolerance + 1e-6 * scale)
+    keep = inside | outside
+    return pts[keep], inside[keep]
+
+
+@settings(max_examples=25, deadline=None)
+@given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1))
+def test_warm_exact_agrees_with_independent_conic_solver_and_pyramid_sandwich(cs, seed):
+    """Truth: inside the inscribed 32-pyramid region (inside the true one) or outside the
+    circumscribed one (which contains it), by more than 1e-6 of the stance size; and the
+    independent conic solver on every point."""
+    from stability import feasible_region
+    from stability.feasibility_conic import clear_cache
+
+    inner = feasible_region(cs, method="polyhedral", edges=32)
+    outer = feasible_region(cs, method="outer", edges=32)
+    if inner.is_empty or len(inner.vertices) < 3:
+        return
+    scale = float(np.max(np.ptp([c.position[:2] for c in cs], axis=0)))
+    rng = np.random.default_rng(seed)
+    v = outer.vertices
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    pts = rng.uniform(lo - 0.2 * (hi - lo), hi + 0.2 * (hi - lo), size=(150, 2))
+    surely_in = inner.margin(pts) > 1e-6 * scale
+    surely_out = outer.margin(pts) < -1e-6 * scale
+    clear_cache()
+    warm = np.array([is_feasible(cs, p) for p in pts])  # one cache, learning along the way
+    assert np.all(warm[surely_in]) and not np.any(warm[surely_out])
+    checked = 0
+    for i in rng.permutation(len(pts))[:25]:
+        ref = conic_feasible(cs, pts[i])
+        if ref is not None:
+            assert ref == warm[i], pts[i]
+            checked += 1
+        clear_cache()
+        assert is_feasible(cs, pts[i]) == warm[i], pts[i]  # cold call, same answer
+    assert checked >= 20
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in STANCES.glob("*.json")))
+def test_warm_answers_match_the_exact_region_on_public_stances(name):
+    from stability import feasible_region, load_stance
+    from stability.feasibility_conic import clear_cache
+
+    cs = load_stance(STANCES / f"{name}.json")
+    region = feasible_region(cs, method="exact", tolerance=1e-4)
+    scale = float(np.max(np.ptp([c.position[:2] for c in cs], axis=0)))
+    pts, truth = _classified_points(region, np.random.default_rng(1), 400, scale)
+    clear_cache()
+    warm = [is_feasible(cs, p) for p in pts]
+    np.testing.assert_array_equal(warm, truth)
+
+
+@settings(max_examples=20, deadline=None)
+@given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1), edges=st.sampled_from([4, 6, 8]))
+def test_warm_polyhedral_agrees_with_independent_lp_and_region(cs, seed, edges):
+    from stability import feasible_region
+    from stability.feasibility_conic import clear_cache
+
+    region = feasible_region(cs, method="polyhedral", edges=edges)
+    if region.is_empty or len(region.vertices) < 3:
+        return
+    scale = float(np.max(np.ptp([c.position[:2] for c in cs], axis=0)))
+    rng = np.random.default_rng(seed)
+    pts, truth = _classified_points(region, rng, 120, scale)
+    clear_cache()
+    warm = [is_feasible(cs, p, method="polyhedral", edges=edges) for p in pts]
+    np.testing.assert_array_equal(warm, truth)
+    for p, w in zip(pts[:20], warm[:20], strict=True):
+        assert _pyramid_lp_feasible(cs, p, edges) == w, p
+        clear_cache()
+        assert is_feasible(cs, p, method="polyhedral", edges=edges) == w, p
+
+
+@settings(max_examples=15, deadline=None)
+@given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1))
+def test_cache_answers_do_not_depend_on_query_order(cs, seed):
+    from stability.feasibility_conic import clear_cache
+
+    p = np.array([c.position[:2] for c in cs])
+    rng = np.random.default_rng(seed)
+    w = rng.dirichlet(np.ones(len(cs)) * 0.7, size=60)
+    pts = w @ p + rng.normal(0.0, 0.05, size=(60, 2))  # inside, near and outside the region
+    for method in ("exact", "polyhedral"):
+        clear_cache()
+        cold = []
+        for q in pts:
+            clear_cache()
+            cold.append(is_feasible(cs, q, method=method))
+        # the same queries twice in two shuffled orders through one warm cache
+        for order in (rng.permutation(60), rng.permutation(60)):
+            got = {int(i): is_feasible(cs, pts[i], method=method) for i in order}
+            mism = [i for i in range(60) if got[i] != cold[i]]
+            for i in mism:  # only allowed within the solver tolerance of the boundary
+                ref = conic_feasible(cs, pts[i]) if method == "exact" else None
+                assert ref is None or method == "polyhedral"
+                assert _near_boundary(cs, pts[i], method), (i, pts[i])
+
+
+def _near_boundary(cs, q, method):
+    from stability.feasibility_conic import margin_at
+
+    kind = "exact" if method == "exact" else "pyramid"
+    return abs(margin_at(cs, q, kind, 8)) < 1e-5
+
+
+def test_certificates_reject_what_they_cannot_verify():
+    from stability.equilibrium import wrench_matrix
+    from stability.feasibility_certificates import StanceCertificates
+
+    cs = FLAT
+    G = wrench_matrix(np.array([c.position for c in cs]))
+    for kind in ("exact", "pyramid"):
+        cert = StanceCertificates(cs, kind, 8, G, 1e-6)
+        # forces that hold the CoM but leave a cone (one contact pulls): no certificate
+        bad = np.array([[0.0, 0.0, -0.5], [0.0, 0.0, 1.0], [0.0, 0.0, 0.5]])
+        xy = bad[:, 2] @ np.array([c.position[:2] for c in cs])  # an exact equilibrium there
+        cert.learn_feasible(xy, bad.reshape(-1))
+        assert cert.hull_N is None and cert.answer(xy) is None
+        # a "dual" that is not in the dual cones (a pulling functional) proves nothing
+        z = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
+        cert.learn_infeasible(np.array([5.0, 5.0]), z)
+        assert len(cert.H) == 0
+        # a genuine Farkas functional: the half-plane beyond the edge LF-RF of the triangle
+        a, b = cs[0].position[:2], cs[1].position[:2]
+        nrm = np.array([-(b - a)[1], (b - a)[0]])  # points into the triangle (CCW)
+        # z . w(x) = z2 + z3 y - z4 x  with  v_i = z_f + z_t x p_i  vertical and >= 0 on the
+        # contacts: z_f = (0,0,c), z_t chosen so v_i.z = c + nrm.(p_i - a) (0 on LF and RF)
+        zt = np.array([nrm[1], -nrm[0], 0.0])  # (z_t x p)_z = zt_x p_y - zt_y p_x = nrm . p
+        z = np.concatenate(([0.0, 0.0, -nrm @ a], zt))
+        far = a + (b - a) / 2 - 0.1 * nrm / np.linalg.norm(nrm)
+        cert.learn_infeasible(far, z)
+        assert len(cert.H) == 1
+        assert cert.answer(far) is False
+        assert cert.answer(np.array([0.2, 0.15])) is None  # inside: not decided by it
