@@ -734,6 +734,7 @@ class CrawlPlanner:
             return plan
         self._emit_stand(plan, state)
         dist = float(np.linalg.norm(g - s))
+        done = 0.0
         step_times = []
         while True:
             if len(plan.steps) >= opt.max_steps:
@@ -751,7 +752,8 @@ class CrawlPlanner:
             state = self.apply(state, step)
             plan.steps.append(step)
             if opt.progress is not None:
-                done = float((state.q[:2] - s) @ state.heading) / dist if dist > 0 else 1.0
+                left = self.distance_to_goal(state)
+                done = max(done, 1.0 - left / dist if dist > 0 else 1.0)  # never backwards
                 opt.progress(len(plan.steps), max(0.0, min(1.0, done)))
         if plan.reason is None:
             try:
