@@ -360,14 +360,21 @@ def _newton_impl(
         u0 = np.max(phi, axis=-1)
         far = live & (err > 1e-3 * (1.0 + D.scale))
         alpha = np.ones(n)
+        # Fraction-to-the-apex rule: the pieces g_i are not smooth at a_i = 0 (their curvature
+        # grows like 1/|a_i|), so a step may shrink |a_i|_M by at most a factor 4.
+        a_tr = _a_of_y(
+            D, dd[:, None, :], yy[:, None, :] + _ALPHAS[None, :, None] * step[:, None, :3]
+        )
+        q_tr = np.einsum("nmik,ikl,nmil->nmi", a_tr, D.M, a_tr)
+        good = np.all(q_tr >= (1.0 / 16.0) * _q[:, None, :], axis=-1)
         if np.any(far):
             f_idx = np.nonzero(far)[0]
             trial = yy[f_idx, None, :] + _ALPHAS[None, :, None] * step[f_idx, None, :3]
             ut = np.max(_dual_values(D, dd[f_idx, None, :], trial), axis=-1)
             u0f = u0[f_idx, None]
-            good = ut <= u0f + 1e-14 * (D.scale + np.abs(u0f))
-            pick = np.where(np.any(good, axis=1), np.argmax(good, axis=1), len(_ALPHAS) - 1)
-            alpha[f_idx] = _ALPHAS[pick]
+            good[f_idx] &= ut <= u0f + 1e-14 * (D.scale + np.abs(u0f))
+        pick = np.where(np.any(good, axis=1), np.argmax(good, axis=1), len(_ALPHAS) - 1)
+        alpha = _ALPHAS[pick]
         y[idx] = yy + alpha[:, None] * step[:, :3]
         beta[idx] = bb + alpha[:, None] * step[:, 3:6]
         s[idx] = ss + alpha * step[:, 6]
@@ -376,9 +383,6 @@ def _newton_impl(
         hopeless = (it >= 6) & (np.min(beta[idx], axis=-1) < -0.2)
         # ... and those stuck at the rounding floor of R (already accurate to ~1e-11).
         hopeless |= (it >= 10) & (err <= 1e-11 * (1.0 + D.scale))
-        # ... and those not converging (a good start converges in a handful of steps; the
-        # direction is retried from another start, and its certificate never depends on this).
-        hopeless |= (it >= 14) & (err > 1e-6 * (1.0 + D.scale))
         idx = idx[live & ~hopeless]
     phi, vx, vy, _, _, _, q = _pieces(D, d, y)
     bclip = np.maximum(beta, 0.0)
@@ -527,6 +531,39 @@ def _interval_errors(S: _State) -> tuple[FloatArray, FloatArray]:
     return o, err
 
 
+def _interval_errors_robust(S: _State, centre: FloatArray) -> FloatArray:
+    """Per interval ``(k, k+1)``: the bound of the outer vertex it belongs to, with redundant
+    (loose) half-planes removed as in ``_outer_bound``. Naive consecutive intersections would
+    blow up next to a loose line (its meeting point with a close neighbour flies away) and make
+    the refinement insert ever closer directions there."""
+    n = len(S.theta)
+    d = np.column_stack((np.cos(S.theta), np.sin(S.theta)))
+    b = S.upper - d @ centre
+    if n < 3 or np.any(b <= 0) or not np.all(np.isfinite(b)):
+        return _interval_errors(S)[1]
+    _, keep = _hull(d / b[:, None])
+    keep = np.sort(keep)
+    if len(keep) < 3:
+        return _interval_errors(S)[1]
+    dk, bk = d[keep], b[keep]
+    d2, b2 = np.roll(dk, -1, axis=0), np.roll(bk, -1)
+    det = dk[:, 0] * d2[:, 1] - dk[:, 1] * d2[:, 0]
+    with np.errstate(all="ignore"):
+        o = (
+            np.column_stack(
+                ((bk * d2[:, 1] - b2 * dk[:, 1]) / det, (dk[:, 0] * b2 - d2[:, 0] * bk) / det)
+            )
+            + centre
+        )
+    p = S.point[keep]
+    e = _seg_dist(o, p, np.roll(p, -1, axis=0))
+    gap = np.mod(np.roll(S.theta[keep], -1) - S.theta[keep], 2 * np.pi)
+    e[~np.isfinite(e) | (gap >= np.pi)] = np.inf
+    # interval k belongs to the kept pair whose first line is the last kept index <= k
+    owner = np.searchsorted(keep, np.arange(n), side="right") - 1  # -1: wraps to the last pair
+    return e[owner]
+
+
 def _seg_dist(o: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     ab = b - a
     den = np.einsum("nk,nk->n", ab, ab)
@@ -571,8 +608,8 @@ def critical_region(
     contacts: Sequence[Contact],
     tolerance: float = 1e-4,
     initial_directions: int = 24,
-    max_directions: int = 6000,
-    max_rounds: int = 40,
+    max_directions: int = 3000,
+    max_rounds: int = 25,
     include_candidates: bool = True,
 ) -> FeasibleRegion:
     """Exact feasible CoM region of three upward, non-collinear contacts (paper Section IV).
@@ -624,13 +661,21 @@ def critical_region(
     S = _solve_directions(D, cand, pool, theta, [_cold_start(D, seeds, cand, theta)])
     target = 0.9 * tol
     reached = False
+    stall, best_worst = 0, np.inf
     for _ in range(max_rounds):
         if len(S.theta) >= max_directions:
             break
-        _, err = _interval_errors(S)
+        err = _interval_errors_robust(S, pool.points.mean(axis=0))
         bad = np.nonzero(err > target)[0]
         if len(bad) == 0:
             reached = True
+            break
+        # Stagnation (loose certificates that refinement does not tighten): give up early and
+        # let the conic method answer, rather than refining forever.
+        worst = float(np.max(err))
+        stall = stall + 1 if worst > 0.7 * best_worst else 0
+        best_worst = min(best_worst, worst)
+        if stall >= 3:
             break
         nt, ia, ib, w = _new_directions(S, bad, err[bad] / target)
         cold_y, cold_b = _cold_start(D, seeds, cand, nt)
