@@ -78,9 +78,18 @@ def conic_feasible(contacts, com_xy) -> bool | None:
         sp.csc_matrix((nv, nv)), np.zeros(nv), sp.csc_matrix(A), b, cones, _settings()
     ).solve()
     s = str(sol.status)
-    if s == "Solved":
+    if s in ("Solved", "AlmostSolved"):
+        # Reduced accuracy is accepted only if the returned forces verify: equations and cones.
+        v = np.asarray(sol.x)
+        slack = b - A @ v
+        n_eq = 8  # six wrench equations and the two CoM coordinates
+        if np.max(np.abs(slack[:n_eq])) > 1e-7:
+            return None
+        blocks = slack[n_eq:].reshape(-1, 3)
+        if np.any(np.linalg.norm(blocks[:, 1:], axis=1) > blocks[:, 0] + 1e-7):
+            return None
         return True
-    if s == "PrimalInfeasible":
+    if s in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
         return False
     return None
 
