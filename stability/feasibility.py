@@ -9,6 +9,7 @@ is 1) unless a mass in kilograms is given, then newtons with g = 9.81 m/s^2.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -92,14 +93,25 @@ def _clarabel_settings() -> Any:
 
 def _cone_rows(contacts: Sequence[Contact]) -> FloatArray:
     """Per contact the 3x3 ``[n; s; t]`` rows (world -> contact frame, normal first), (k, 3, 3).
-    Any orthonormal tangents do: the Coulomb cone is symmetric about its normal."""
-    n = np.array([c.normal for c in contacts], dtype=float).reshape(-1, 3)
-    axis = np.zeros_like(n)
-    axis[np.arange(len(n)), np.argmin(np.abs(n), axis=1)] = 1.0
-    s = _cross(axis, n)
-    s /= np.sqrt(np.einsum("ij,ij->i", s, s))[:, None]
-    t = _cross(n, s)
-    return np.stack((n, s, t), axis=1)
+    Any orthonormal tangents do: the Coulomb cone is symmetric about its normal. The tangents
+    are those of ``Contact.tangents()`` (axis least aligned with n, crossed with n); plain
+    Python, since k is small and each numpy call costs about a microsecond."""
+    out = []
+    for c in contacts:
+        nx, ny, nz = (float(v) for v in c.normal)
+        ax, ay, az = abs(nx), abs(ny), abs(nz)
+        if ax <= ay and ax <= az:  # axis x: x cross n
+            sx, sy, sz = 0.0, -nz, ny
+        elif ay <= az:  # axis y
+            sx, sy, sz = nz, 0.0, -nx
+        else:  # axis z
+            sx, sy, sz = -ny, nx, 0.0
+        r = 1.0 / math.sqrt(sx * sx + sy * sy + sz * sz)
+        sx, sy, sz = sx * r, sy * r, sz * r
+        out.append(
+            ((nx, ny, nz), (sx, sy, sz), (ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx))
+        )
+    return np.array(out, dtype=float).reshape(-1, 3, 3)
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:

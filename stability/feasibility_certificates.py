@@ -58,10 +58,14 @@ class StanceCertificates:
         self.k = k
         self.n = np.array([c.normal for c in contacts], dtype=float).reshape(k, 3)
         self.mu = np.array([c.mu for c in contacts], dtype=float)
+        # Pseudo-inverse of G by SVD; G has full row rank for k >= 3 contacts not on one line.
         U, sv, Vt = np.linalg.svd(G, full_matrices=False)
         keep = sv > 1e-9 * sv[0]
-        self.full_rank = bool(len(sv) == 6 and np.all(keep))
-        self.P = (Vt[keep].T / sv[keep]) @ U[:, keep].T  # pseudo-inverse of G
+        self.P = (Vt[keep].T / sv[keep]) @ U[:, keep].T
+        # the disc certificate needs G P = I (to rounding): checked, not assumed
+        self.full_rank = bool(
+            len(sv) == 6 and np.all(keep) and np.max(np.abs(G @ self.P - np.eye(6))) < 1e-12
+        )
         if kind == "exact":
             self.scale = 1.0 / np.sqrt(1.0 + self.mu**2)
             self.kappa = np.sqrt(1.0 + self.mu**2) / self.mu

@@ -30,13 +30,14 @@ _by_id: dict[tuple[Any, ...], tuple[tuple[Contact, ...], tuple[Any, ...]]] = {}
 class _Entry:
     """A cached stance problem: clarabel solver, right-hand side, wrench matrix, certificates."""
 
-    __slots__ = ("G", "b", "certs", "rows", "solver")
+    __slots__ = ("G", "b", "certs", "pending", "rows", "solver")
 
     def __init__(self, solver: Any, b: FloatArray, G: FloatArray) -> None:
         self.solver = solver
         self.b = b
         self.G = G
         self.certs: Any = None
+        self.pending: tuple[FloatArray, bool, FloatArray] | None = None  # first solve's lesson
         self.rows: FloatArray | None = None  # pyramids' face rows (k, edges, 3)
 
 
@@ -153,15 +154,23 @@ def margin_at(contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges:
 
 
 def feasible(
-    contacts: Sequence[Contact], com_xy: FloatArray, kind: str, edges: int = 0, learn: bool = True
+    contacts: Sequence[Contact],
+    com_xy: FloatArray,
+    kind: str,
+    edges: int = 0,
+    learn: bool = True,
+    certificates: bool = True,
 ) -> bool:
     """Whether forces in the cones (``kind`` ``"exact"``) or inscribed ``edges``-pyramids
     (``"pyramid"``) hold the CoM above ``com_xy``: a cached certificate when one decides,
     else one clarabel solve (max-margin ``>= -FEASIBILITY_SLACK``) whose primal or dual
-    solution is verified and kept as a new certificate (``learn``)."""
+    solution is verified and kept as a new certificate (``learn``). ``certificates=False``
+    (benchmarks) always solves and learns nothing: the plain clarabel path."""
     entry = _entry(contacts, kind, edges, FEASIBILITY_SLACK)
     certs = entry.certs
-    if certs is not None:
+    if not certificates:
+        learn = False
+    elif certs is not None:
         got = certs.answer(com_xy)
         if got is not None:
             return got
@@ -170,18 +179,37 @@ def feasible(
     ok = status in ("Solved", "AlmostSolved")
     x = np.asarray(sol.x, dtype=float) if ok else None
     answer = x is not None and float(x[-1]) >= -FEASIBILITY_SLACK
-    if learn and status in ("Solved", "AlmostSolved", "PrimalInfeasible"):
-        if certs is None:
-            from .feasibility_certificates import StanceCertificates
-
-            certs = entry.certs = StanceCertificates(
-                contacts, kind, edges, entry.G, FEASIBILITY_SLACK, entry.rows
-            )
-        if answer and x is not None:
-            certs.learn_feasible(com_xy, x[:-1])
+    if learn and (ok or status == "PrimalInfeasible"):
+        # What a solve certifies: the forces when feasible, the equality multipliers if not.
+        lesson = (
+            com_xy.copy(),
+            answer,
+            x[:-1] if answer and x is not None else np.asarray(sol.z)[:6],
+        )
+        if certs is None and entry.pending is None:
+            # First solve at this stance: keep the lesson for later, so that a one-off query
+            # does not pay for setting up the certificates.
+            entry.pending = lesson
         else:
-            certs.learn_infeasible(com_xy, np.asarray(sol.z, dtype=float)[:6])
+            if certs is None:
+                from .feasibility_certificates import StanceCertificates
+
+                certs = entry.certs = StanceCertificates(
+                    contacts, kind, edges, entry.G, FEASIBILITY_SLACK, entry.rows
+                )
+            if entry.pending is not None:
+                _learn(certs, entry.pending)
+                entry.pending = None
+            _learn(certs, lesson)
     return answer
+
+
+def _learn(certs: Any, lesson: tuple[FloatArray, bool, FloatArray]) -> None:
+    xy, answer, vec = lesson
+    if answer:
+        certs.learn_feasible(xy, vec)
+    else:
+        certs.learn_infeasible(xy, vec)
 
 
 def exact_feasible(contacts: Sequence[Contact], com_xy: FloatArray) -> bool:
