@@ -10,9 +10,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _jit
 from .contact import FloatArray
 
 BoolArray = NDArray[np.bool_]
+#: Point tests in the compiled kernels (``_kernels.py``) when numba is available; False forces
+#: the numpy path (tests compare the two).
+USE_KERNEL = True
 
 
 def convex_hull(points: FloatArray, rel_tol: float = 1e-12) -> FloatArray:
@@ -81,6 +85,13 @@ def signed_distance(vertices: FloatArray, points: FloatArray) -> FloatArray:
         return np.full(len(p), -np.inf)
     if len(v) < 3:
         return -_segment_distance(v[0], v[-1], p)
+    k = _jit.kernels() if USE_KERNEL else None
+    if k is not None:  # one compiled pass: one segment distance per outside point
+        n, c = edge_normals(v)
+        out = np.empty(len(p))
+        px, py = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
+        k.signed_distance(np.ascontiguousarray(v), n, c, px, py, out)
+        return out
     smax = _max_edge_excess(v, p)
     out = -smax
     outside = smax > 0
@@ -110,6 +121,13 @@ def contains(vertices: FloatArray, points: FloatArray, tol: float = 0.0) -> Bool
     if len(v) < 3:
         scale = max(1.0, float(np.max(np.abs(v))))
         return _segment_distance(v[0], v[-1], p) <= max(tol, 1e-12 * scale)
+    k = _jit.kernels() if USE_KERNEL else None
+    if k is not None:
+        n, c = edge_normals(v)
+        out = np.empty(len(p), dtype=bool)
+        px, py = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
+        k.max_excess_below(n, c, px, py, float(tol), out)
+        return out
     return np.asarray(_max_edge_excess(v, p) <= tol)
 
 

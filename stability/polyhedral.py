@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from . import polygon
+from . import _jit, polygon
 from .contact import Contact, FloatArray, as_contacts, check_not_collinear, contact_arrays
 from .pyramid import check_edges, generators, halfspace_rows, stacked_from_generators
 from .region import FeasibleRegion, empty_region
@@ -47,6 +47,9 @@ _TWO_PI = 2.0 * math.pi
 _FIVE = np.linspace(0.0, 1.0, 5)
 #: How often each path ran (for tests and benchmarks): contour tracking or the HiGHS fallback.
 STATS = {"fast": 0, "fallback": 0}
+#: Contour tracking in the compiled kernel (``_kernels.contour``) when numba is available;
+#: False forces the numpy path (tests compare the two).
+USE_KERNEL = True
 
 
 class _Fail(Exception):
@@ -272,7 +275,31 @@ def _refactor(A: FloatArray, C: FloatArray, basis: list[int]) -> FloatArray:
 
 def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
     """Polygon vertices (normalised units, CCW, possibly repeated) by contour tracking;
-    an empty (0, 2) array when the polytope is empty."""
+    an empty (0, 2) array when the polytope is empty. The compiled kernel if available,
+    else the numpy path; either way every basis is certified by ``_certify``."""
+    k = _jit.kernels() if USE_KERNEL else None
+    if k is None:
+        return _contour_numpy(A, C)
+    A = np.ascontiguousarray(A, dtype=float)
+    C = np.ascontiguousarray(C, dtype=float)
+    nr, m = A.shape
+    cap = 60 + 20 * m
+    bases = np.empty((cap, nr), dtype=np.int64)
+    starts = np.empty(cap + 1)
+    ends = np.empty(cap)
+    info = np.empty(nr + 1, dtype=np.int64)
+    status, K = k.contour(A, C, bases, starts, ends, info)
+    if status == k.EMPTY:
+        return np.zeros((0, 2))
+    if status == k.RAY:
+        _confirm_ray(A, C, info[1:].tolist(), int(info[0]))
+    if status != k.OK:
+        raise _Fail("contour kernel failed")
+    return _certify(A, C, bases[:K], starts[:K], ends[:K])
+
+
+def _contour_numpy(A: FloatArray, C: FloatArray) -> FloatArray:
+    """``_contour`` with numpy calls (the reference path of ``_kernels.contour``)."""
     nr, m = A.shape
     w = m + nr
     # Phase 1 tableau: constraints, the two CoM rows, the phase-1 row; artificial columns m..w-1.
