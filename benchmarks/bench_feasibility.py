@@ -40,7 +40,7 @@ def stream_times(cs, pts, method, certificates=True):  # type: ignore[no-untyped
     is_feasible(cs, pts[0], method=method)  # build the stance problem
     fc.clear_cache()
     out = np.empty(len(pts))
-    solves = 0
+    s0 = fc.SOLVES[0]
     for i, p in enumerate(pts):
         t0 = time.perf_counter()
         if certificates:
@@ -49,12 +49,7 @@ def stream_times(cs, pts, method, certificates=True):  # type: ignore[no-untyped
             c, xy = _validate(cs, p, method)
             fc.feasible(c, xy, kind, 8, certificates=False)
         out[i] = time.perf_counter() - t0
-    if certificates:
-        entry = fc._entry(cs, kind, 8 if kind == "pyramid" else 0, fc.FEASIBILITY_SLACK)
-        certs = entry.certs
-        solves = int(np.sum(out > 30e-6))  # hits take ~10 us, solves > 40 us
-        del certs
-    return out, solves
+    return out, fc.SOLVES[0] - s0
 
 
 def first_query(cs, p, method, reps=30):  # type: ignore[no-untyped-def]

@@ -126,7 +126,11 @@ def _entry(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _E
     return got
 
 
+SOLVES = [0]  #: clarabel solves so far (benchmarks read it)
+
+
 def _solve(entry: _Entry, com_xy: FloatArray) -> Any:
+    SOLVES[0] += 1
     b = entry.b
     b[3] = com_xy[1]
     b[4] = -com_xy[0]
