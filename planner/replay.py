@@ -127,6 +127,12 @@ def show_live(
     def _terminate(signum: int, frame: Any) -> None:
         raise KeyboardInterrupt
 
+    import zmq
+    from meshcat.visualizer import ViewerWindow
+
+    # Sockets made after this never block the interpreter's exit on unsent messages once the
+    # server is gone (meshcat's class-wide context uses zmq's default infinite linger).
+    ViewerWindow.context.setsockopt(zmq.LINGER, 0)
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         with local_server() as server:
