@@ -608,7 +608,7 @@ def critical_region(
     contacts: Sequence[Contact],
     tolerance: float = 1e-4,
     initial_directions: int = 24,
-    max_directions: int = 3000,
+    max_directions: int = 2000,
     max_rounds: int = 25,
     include_candidates: bool = True,
 ) -> FeasibleRegion:
@@ -678,6 +678,8 @@ def critical_region(
         if stall >= 3:
             break
         nt, ia, ib, w = _new_directions(S, bad, err[bad] / target)
+        if len(S.theta) + len(nt) > max_directions:
+            break  # refinement is not converging: the conic method answers instead
         cold_y, cold_b = _cold_start(D, seeds, cand, nt)
         # First start: the nearer converged neighbour; second: the other one (or the seed).
         near_a = w <= 0.5
