@@ -19,6 +19,7 @@ from .region import METHODS, FeasibleRegion
 
 DEFAULT_TOLERANCE = 1e-4  #: metres
 MIN_TOLERANCE = 1e-6  #: metres
+EXACT_ALGORITHMS = ("auto", "critical", "socp")
 
 
 def feasible_region(
@@ -26,6 +27,7 @@ def feasible_region(
     method: str = "exact",
     edges: int = 8,
     tolerance: float = DEFAULT_TOLERANCE,
+    exact_algorithm: str = "auto",
 ) -> FeasibleRegion:
     """Horizontal CoM positions at which the contacts can hold the robot still against gravity.
 
@@ -35,6 +37,12 @@ def feasible_region(
         edges: pyramid sides for ``"polyhedral"`` and ``"outer"`` (>= 3).
         tolerance: for ``"exact"``, the certified bound (metres) on the distance from any point
             of the true region to the returned polygon, in ``[1e-6, inf)``.
+        exact_algorithm: for ``"exact"``: ``"auto"`` (the paper's critical-curve method for three
+            upward, non-collinear contacts, else the conic method), ``"critical"`` (the paper's
+            method only; ``ValueError`` when the stance is outside its assumptions) or
+            ``"socp"`` (the conic method for every stance). Every choice is certified; the
+            region's ``method`` field says which ran (the paper's method hands stances it cannot
+            certify to the conic method).
 
     Returns:
         A ``FeasibleRegion`` (possibly empty: an empty region is an answer, not an error).
@@ -48,7 +56,12 @@ def feasible_region(
         tol = float(tolerance)
         if not (tol >= MIN_TOLERANCE):  # also rejects NaN
             raise ValueError(f"tolerance must be >= {MIN_TOLERANCE} m, got {tolerance!r}")
-        return _exact(cs, tol)
+        if exact_algorithm not in EXACT_ALGORITHMS:
+            raise ValueError(
+                f"exact_algorithm must be one of {', '.join(EXACT_ALGORITHMS)}, "
+                f"got {exact_algorithm!r}"
+            )
+        return _exact(cs, tol, exact_algorithm)
     if isinstance(edges, bool) or not isinstance(edges, int) or edges < 3:
         raise ValueError(f"edges must be an integer >= 3, got {edges!r}")
     from .polyhedral import polyhedral_region
@@ -56,16 +69,18 @@ def feasible_region(
     return polyhedral_region(cs, edges, outer=(method == "outer"))
 
 
-def _exact(contacts: list[Contact], tolerance: float) -> FeasibleRegion:
-    if len(contacts) == 3:
-        try:
-            from .critical import critical_region, supports
-        except ModuleNotFoundError as exc:  # critical.py not on this checkout: conic method
-            if exc.name != f"{__package__}.critical":
-                raise
-        else:
-            if supports(contacts):
-                return critical_region(contacts, tolerance)
+def _exact(contacts: list[Contact], tolerance: float, algorithm: str) -> FeasibleRegion:
+    if algorithm != "socp":
+        from .critical import critical_region, supports
+
+        if supports(contacts):
+            return critical_region(contacts, tolerance)
+        if algorithm == "critical":
+            raise ValueError(
+                "exact_algorithm 'critical' needs three upward, non-collinear contacts "
+                "(every cone above the horizontal: n_z > mu / sqrt(1 + mu^2)); "
+                "use 'auto' or 'socp' for this stance"
+            )
     from .socp import socp_region
 
     return socp_region(contacts, tolerance)
