@@ -25,6 +25,7 @@ _DUAL = 1e-9
 _PIV = 1e-9
 _GMIN = 1e-12
 _ANG = 1e-10
+_CERT = 1e-9
 _TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
 
@@ -117,44 +118,12 @@ def _simplex(M, nr, orow, ncols, basis, cap):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _refactor(A, C, basis, M):  # type: ignore[no-untyped-def]
-    """Fresh tableau from ``A`` (Gaussian elimination with partial pivoting) into ``M``;
-    False for a singular basis."""
+    """Fresh tableau ``[B^-1 A | B^-1 b ; C - C_B B^-1 A | -C_B B^-1 b]`` into ``M``; False
+    for a singular basis."""
     nr, m = A.shape
-    Bm = np.empty((nr, nr))
-    T = np.zeros((nr, m + 1))
-    for i in range(nr):
-        for j in range(nr):
-            Bm[i, j] = A[i, basis[j]]
-        for j in range(m):
-            T[i, j] = A[i, j]
-    T[2, m] = 1.0  # b = e_3
-    for k in range(nr):
-        p = k
-        big = abs(Bm[k, k])
-        for i in range(k + 1, nr):
-            if abs(Bm[i, k]) > big:
-                big = abs(Bm[i, k])
-                p = i
-        if big == 0.0:
-            return False
-        if p != k:
-            for j in range(nr):
-                Bm[k, j], Bm[p, j] = Bm[p, j], Bm[k, j]
-            for j in range(m + 1):
-                T[k, j], T[p, j] = T[p, j], T[k, j]
-        for i in range(k + 1, nr):
-            f = Bm[i, k] / Bm[k, k]
-            if f != 0.0:
-                for j in range(k, nr):
-                    Bm[i, j] -= f * Bm[k, j]
-                for j in range(m + 1):
-                    T[i, j] -= f * T[k, j]
-    for k in range(nr - 1, -1, -1):
-        for j in range(m + 1):
-            s = T[k, j]
-            for i in range(k + 1, nr):
-                s -= Bm[k, i] * T[i, j]
-            T[k, j] = s / Bm[k, k]
+    T = np.empty((nr, m + 1))
+    if not _basis_solve(A, basis, T):
+        return False
     for i in range(nr):
         for j in range(m + 1):
             M[i, j] = T[i, j]
@@ -357,6 +326,202 @@ def contour(A, C, bases, starts, ends, info):  # type: ignore[no-untyped-def]
     if not closed:
         return FAIL, K
     return OK, K
+
+
+@njit(cache=True)
+def _basis_solve(A, basis, T):  # type: ignore[no-untyped-def]
+    """``T <- B^-1 [A | b]`` with ``B = A[:, basis]``, ``b = e_3`` (Gaussian elimination with
+    partial pivoting); False for a singular basis."""
+    nr, m = A.shape
+    Bm = np.empty((nr, nr))
+    for i in range(nr):
+        for j in range(nr):
+            Bm[i, j] = A[i, basis[j]]
+        for j in range(m):
+            T[i, j] = A[i, j]
+        T[i, m] = 1.0 if i == 2 else 0.0
+    for k in range(nr):
+        p = k
+        big = abs(Bm[k, k])
+        for i in range(k + 1, nr):
+            if abs(Bm[i, k]) > big:
+                big = abs(Bm[i, k])
+                p = i
+        if big == 0.0:
+            return False
+        if p != k:
+            for j in range(nr):
+                Bm[k, j], Bm[p, j] = Bm[p, j], Bm[k, j]
+            for j in range(m + 1):
+                T[k, j], T[p, j] = T[p, j], T[k, j]
+        for i in range(k + 1, nr):
+            f = Bm[i, k] / Bm[k, k]
+            if f != 0.0:
+                for j in range(k, nr):
+                    Bm[i, j] -= f * Bm[k, j]
+                for j in range(m + 1):
+                    T[i, j] -= f * T[k, j]
+    for k in range(nr - 1, -1, -1):
+        for j in range(m + 1):
+            s = T[k, j]
+            for i in range(k + 1, nr):
+                s -= Bm[k, i] * T[i, j]
+            T[k, j] = s / Bm[k, k]
+    return True
+
+
+@njit(cache=True)
+def certify(A, C, bases, K, starts, ends, pts):  # type: ignore[no-untyped-def]
+    """``polyhedral._certify`` compiled: re-solve every basis from ``A``; each must be primal
+    feasible and optimal over its arc of directions ``[starts[i], ends[i]]`` (checked at 5
+    directions; the arcs must tile ``[0, 2 pi]``). Writes the basic solutions' CoM points into
+    ``pts[:K]``; returns False if any check fails."""
+    nr, m = A.shape
+    if K < 1 or ends[K - 1] != _TWO_PI or starts[0] != 0.0:
+        return False
+    for i in range(K):
+        if ends[i] < starts[i] or (i > 0 and starts[i] != ends[i - 1]):
+            return False
+    T = np.empty((nr, m + 1))
+    lam = np.empty(nr)
+    for b in range(K):
+        basis = bases[b]
+        if not _basis_solve(A, basis, T):
+            return False
+        lmax = 0.0
+        lmin = np.inf
+        for r in range(nr):
+            lam[r] = T[r, m]
+            lmax = max(lmax, abs(lam[r]))
+            lmin = min(lmin, lam[r])
+        if lmin < -_FEAS * (1.0 + lmax):
+            return False
+        for i in range(nr):
+            s = -1.0 if i == 2 else 0.0
+            for r in range(nr):
+                s += A[i, basis[r]] * lam[r]
+            if abs(s) > 1e-9:
+                return False
+        for i in range(2):
+            s = 0.0
+            for r in range(nr):
+                s += C[i, basis[r]] * lam[r]
+            pts[b, i] = s
+        t0 = starts[b]
+        dt = ends[b] - t0
+        for f in range(5):
+            th = t0 + dt * (0.25 * f)
+            c = math.cos(th)
+            sn = math.sin(th)
+            for j in range(m):
+                g0 = C[0, j]
+                g1 = C[1, j]
+                for r in range(nr):
+                    g0 -= C[0, basis[r]] * T[r, j]
+                    g1 -= C[1, basis[r]] * T[r, j]
+                if c * g0 + sn * g1 > _CERT:
+                    return False
+    return True
+
+
+@njit(cache=True)
+def clean(pts, eps, out):  # type: ignore[no-untyped-def]
+    """``polyhedral._clean`` compiled: drop repeated and collinear points of a closed CCW
+    sequence; writes the polygon into ``out`` and returns its vertex count."""
+    n = len(pts)
+    mg = np.empty((n, 2))
+    nm = 0
+    for i in range(n):
+        x = pts[i, 0]
+        y = pts[i, 1]
+        if nm == 0 or max(abs(x - mg[nm - 1, 0]), abs(y - mg[nm - 1, 1])) > eps:
+            mg[nm, 0] = x
+            mg[nm, 1] = y
+            nm += 1
+    while nm > 1 and max(abs(mg[0, 0] - mg[nm - 1, 0]), abs(mg[0, 1] - mg[nm - 1, 1])) <= eps:
+        nm -= 1
+    if nm <= 2:
+        out[:nm] = mg[:nm]
+        return nm
+    i0 = 0
+    for i in range(1, nm):
+        if mg[i, 0] < mg[i0, 0] or (mg[i, 0] == mg[i0, 0] and mg[i, 1] < mg[i0, 1]):
+            i0 = i
+    hull = np.empty((nm + 1, 2))
+    nh = 0
+    for ii in range(nm + 1):
+        qi = (i0 + ii) % nm
+        qx = mg[qi, 0]
+        qy = mg[qi, 1]
+        while nh >= 2:
+            ax = hull[nh - 2, 0]
+            ay = hull[nh - 2, 1]
+            ux = qx - ax
+            uy = qy - ay
+            cr = ux * (hull[nh - 1, 1] - ay) - uy * (hull[nh - 1, 0] - ax)
+            if cr < -eps * math.hypot(ux, uy):
+                break
+            nh -= 1
+        hull[nh, 0] = qx
+        hull[nh, 1] = qy
+        nh += 1
+    nh -= 1  # the closing copy of the start
+    if nh >= 3:
+        out[:nh] = hull[:nh]
+        return nh
+    far = 0
+    dbest = -1.0
+    for i in range(nm):
+        d = (mg[i, 0] - mg[0, 0]) ** 2 + (mg[i, 1] - mg[0, 1]) ** 2
+        if d > dbest:
+            dbest = d
+            far = i
+    other = 0
+    dbest = -1.0
+    for i in range(nm):
+        d = (mg[i, 0] - mg[far, 0]) ** 2 + (mg[i, 1] - mg[far, 1]) ** 2
+        if d > dbest:
+            dbest = d
+            other = i
+    out[0] = mg[far]
+    out[1] = mg[other]
+    return 2
+
+
+@njit(cache=True)
+def hull_keeps(verts, nv, support, ns):  # type: ignore[no-untyped-def]
+    """``polyhedral._check_hull`` compiled: True if the polygon contains every support point
+    to 1e-9 (always True for fewer than 3 vertices)."""
+    if nv < 3 or ns == 0:
+        return True
+    for j in range(nv):
+        k = j + 1 if j + 1 < nv else 0
+        ex = verts[k, 0] - verts[j, 0]
+        ey = verts[k, 1] - verts[j, 1]
+        h = math.hypot(ex, ey)
+        nx = ey / h
+        ny = -ex / h
+        cj = nx * verts[j, 0] + ny * verts[j, 1]
+        for i in range(ns):
+            if support[i, 0] * nx + support[i, 1] * ny - cj > 1e-9:
+                return False
+    return True
+
+
+@njit(cache=True)
+def tracked_polygon(A, C, bases, starts, ends, info, out):  # type: ignore[no-untyped-def]
+    """``contour``, ``certify``, ``clean`` and ``hull_keeps`` in one call. Returns (status,
+    vertex count) with the polygon in ``out``; a failed certificate or clean-up is FAIL."""
+    st, K = contour(A, C, bases, starts, ends, info)
+    if st != OK:
+        return st, 0
+    pts = np.empty((K, 2))
+    if not certify(A, C, bases, K, starts, ends, pts):
+        return FAIL, 0
+    nv = clean(pts, 1e-9, out)
+    if not hull_keeps(out, nv, pts, K):
+        return FAIL, 0
+    return OK, nv
 
 
 # ------------------------------------------------------------------------------ point tests

@@ -47,8 +47,8 @@ _TWO_PI = 2.0 * math.pi
 _FIVE = np.linspace(0.0, 1.0, 5)
 #: How often each path ran (for tests and benchmarks): contour tracking or the HiGHS fallback.
 STATS = {"fast": 0, "fallback": 0}
-#: Contour tracking in the compiled kernel (``_kernels.contour``) when numba is available;
-#: False forces the numpy path (tests compare the two).
+#: Contour tracking, certificate and clean-up in the compiled kernel (``_kernels``) when numba
+#: is available; False forces the numpy path (tests compare the two).
 USE_KERNEL = True
 
 
@@ -119,9 +119,7 @@ def polyhedral_region(
     try:
         if fast:
             try:
-                support = _contour(A, C)
-                verts = _clean(support)
-                _check_hull(verts, support)
+                verts = _tracked_polygon(A, C)
                 STATS["fast"] += 1
             except _Fail:
                 verts = None
@@ -273,13 +271,17 @@ def _refactor(A: FloatArray, C: FloatArray, basis: list[int]) -> FloatArray:
     return M
 
 
-def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
-    """Polygon vertices (normalised units, CCW, possibly repeated) by contour tracking;
-    an empty (0, 2) array when the polytope is empty. The compiled kernel if available,
-    else the numpy path; either way every basis is certified by ``_certify``."""
+def _tracked_polygon(A: FloatArray, C: FloatArray) -> FloatArray:
+    """The certified, cleaned polygon (normalised units, CCW) by contour tracking; (0, 2) when
+    the polytope is empty. In one compiled call (``_kernels.tracked_polygon``: the same
+    pivoting rules, certificate and clean-up as below) when numba is available, else with
+    numpy. Raises ``_Fail`` (use the fallback) or ``UnboundedRegion``."""
     k = _jit.kernels() if USE_KERNEL else None
     if k is None:
-        return _contour_numpy(A, C)
+        support = _contour(A, C)
+        verts = _clean(support)
+        _check_hull(verts, support)
+        return verts
     A = np.ascontiguousarray(A, dtype=float)
     C = np.ascontiguousarray(C, dtype=float)
     nr, m = A.shape
@@ -288,18 +290,21 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
     starts = np.empty(cap + 1)
     ends = np.empty(cap)
     info = np.empty(nr + 1, dtype=np.int64)
-    status, K = k.contour(A, C, bases, starts, ends, info)
+    out = np.empty((cap, 2))
+    status, nv = k.tracked_polygon(A, C, bases, starts, ends, info, out)
     if status == k.EMPTY:
         return np.zeros((0, 2))
     if status == k.RAY:
         _confirm_ray(A, C, info[1:].tolist(), int(info[0]))
     if status != k.OK:
-        raise _Fail("contour kernel failed")
-    return _certify(A, C, bases[:K], starts[:K], ends[:K])
+        raise _Fail("contour kernel: no certified polygon")
+    return out[:nv].copy()
 
 
-def _contour_numpy(A: FloatArray, C: FloatArray) -> FloatArray:
-    """``_contour`` with numpy calls (the reference path of ``_kernels.contour``)."""
+def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
+    """Polygon vertices (normalised units, CCW, possibly repeated) by contour tracking;
+    an empty (0, 2) array when the polytope is empty (numpy path, the reference of
+    ``_kernels.contour``)."""
     nr, m = A.shape
     w = m + nr
     # Phase 1 tableau: constraints, the two CoM rows, the phase-1 row; artificial columns m..w-1.
