@@ -32,8 +32,12 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 
+# The peers (hpp-centroidal-dynamics, pypoman, jet-leg); pypoman's pycddlib builds against
+# Debian's libcdd-dev. A peer that does not install is reported and skipped by the benchmarks.
 bench: $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[bench]'
+	@if [ "$$(id -u)" = 0 ] && ! dpkg -s libcdd-dev >/dev/null 2>&1; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libcdd-dev libgmp-dev) >/dev/null || true; fi
+	$(BIN)/python -m pip install --quiet -e '.[bench]' || echo "some peers did not install: their rows are skipped"
 	$(BIN)/python benchmarks/run_all.py
 
 clean:
