@@ -270,9 +270,12 @@ def is_feasible(
     """Can the contacts hold the robot still with its CoM above ``com_xy`` (metres, world)?
 
     ``method="exact"``: true Coulomb cones; ``"polyhedral"``: inscribed ``edges``-sided pyramids
-    (conservative). One small clarabel solve; the problem is cached per stance and only its
-    CoM-dependent right-hand side is updated (feasibility_conic.py). No region is computed.
-    Points within about 1e-6 (of the weight, in cone margin) of the boundary may go either way.
+    (conservative). Repeated queries at a stance are usually answered in microseconds by
+    verified certificates learnt from earlier solves (feasibility_certificates.py: a hull of
+    CoMs held by checked equilibria, Farkas half-planes from checked dual multipliers); else one
+    small clarabel solve, the problem cached per stance with only its CoM-dependent right-hand
+    side updated (feasibility_conic.py). No region is computed. Points within about 1e-6 (of
+    the weight, in cone margin) of the boundary may go either way.
     """
     cs, xy = _validate(contacts, com_xy, method)
     if method == "polyhedral":

@@ -8,11 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conic_reference import conic_feasible
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from stances_strategies import triangles, uneven_stances
 
 from stability import Contact, ForceWitness, force_witness, is_feasible
+from stability.feasibility_conic import SOLVES
 
 STANCES = Path(__file__).resolve().parents[2] / "examples" / "stances"
 
@@ -175,7 +176,10 @@ def _classified_points(region, rng, n, scale):
 
 
 @settings(max_examples=25, deadline=None)
-@given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1))
+@given(
+    cs=st.sampled_from([3, 3, 4]).flatmap(lambda k: uneven_stances(k=k)),
+    seed=st.integers(0, 2**31 - 1),
+)
 def test_warm_exact_agrees_with_independent_conic_solver_and_pyramid_sandwich(cs, seed):
     """Truth: inside the inscribed 32-pyramid region (inside the true one) or outside the
     circumscribed one (which contains it), by more than 1e-6 of the stance size; and the
@@ -185,8 +189,7 @@ def test_warm_exact_agrees_with_independent_conic_solver_and_pyramid_sandwich(cs
 
     inner = feasible_region(cs, method="polyhedral", edges=32)
     outer = feasible_region(cs, method="outer", edges=32)
-    if inner.is_empty or len(inner.vertices) < 3:
-        return
+    assume(not inner.is_empty and len(inner.vertices) >= 3)
     scale = float(np.max(np.ptp([c.position[:2] for c in cs], axis=0)))
     rng = np.random.default_rng(seed)
     v = outer.vertices
@@ -195,7 +198,9 @@ def test_warm_exact_agrees_with_independent_conic_solver_and_pyramid_sandwich(cs
     surely_in = inner.margin(pts) > 1e-6 * scale
     surely_out = outer.margin(pts) < -1e-6 * scale
     clear_cache()
+    s0 = SOLVES[0]
     warm = np.array([is_feasible(cs, p) for p in pts])  # one cache, learning along the way
+    assert SOLVES[0] - s0 < 0.8 * len(pts)  # the certificates did answer
     assert np.all(warm[surely_in]) and not np.any(warm[surely_out])
     checked = 0
     for i in rng.permutation(len(pts))[:25]:
@@ -223,19 +228,24 @@ def test_warm_answers_match_the_exact_region_on_public_stances(name):
 
 
 @settings(max_examples=20, deadline=None)
-@given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1), edges=st.sampled_from([4, 6, 8]))
+@given(
+    cs=st.sampled_from([3, 3, 4]).flatmap(lambda k: uneven_stances(k=k)),
+    seed=st.integers(0, 2**31 - 1),
+    edges=st.sampled_from([4, 6, 8]),
+)
 def test_warm_polyhedral_agrees_with_independent_lp_and_region(cs, seed, edges):
     from stability import feasible_region
     from stability.feasibility_conic import clear_cache
 
     region = feasible_region(cs, method="polyhedral", edges=edges)
-    if region.is_empty or len(region.vertices) < 3:
-        return
+    assume(not region.is_empty and len(region.vertices) >= 3)
     scale = float(np.max(np.ptp([c.position[:2] for c in cs], axis=0)))
     rng = np.random.default_rng(seed)
     pts, truth = _classified_points(region, rng, 120, scale)
     clear_cache()
+    s0 = SOLVES[0]
     warm = [is_feasible(cs, p, method="polyhedral", edges=edges) for p in pts]
+    assert SOLVES[0] - s0 < 0.8 * len(pts)  # the certificates did answer
     np.testing.assert_array_equal(warm, truth)
     for p, w in zip(pts[:20], warm[:20], strict=True):
         assert _pyramid_lp_feasible(cs, p, edges) == w, p
