@@ -33,6 +33,7 @@ from .contact import Contact, FloatArray
 
 _ROUND = 1e-12  #: relative rounding guard of every certificate check
 _MAX_HALF_PLANES = 256
+_MAX_HULL_VERTICES = 512
 _DISC_POINTS = 8
 
 
@@ -133,6 +134,8 @@ class StanceCertificates:
         m = float(np.min(self.margins(f.reshape(self.k, 3))))
         if not m >= -self.eps:
             return
+        if len(self.hull_pts) > _MAX_HULL_VERTICES:
+            return  # enough: keep the hit test cheap
         d = xy - self.c0
         pts = [(float(d[0]), float(d[1]))]
         r = m * self.radius_per_margin

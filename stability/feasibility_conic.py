@@ -109,6 +109,7 @@ def _entry(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _E
         key = hit[1]
         got = _cache.get(key)
         if got is not None:
+            _cache.move_to_end(key)
             return got
     key = _key(contacts, kind, edges, tol)
     got = _cache.get(key)
