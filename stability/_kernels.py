@@ -117,12 +117,55 @@ def _simplex(M, nr, orow, ncols, basis, cap):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
+def _small_solve(Bm, X):  # type: ignore[no-untyped-def]
+    """``X <- Bm^-1 X`` in place (Gaussian elimination with partial pivoting; ``Bm`` is
+    overwritten); False if ``Bm`` is singular."""
+    n = Bm.shape[0]
+    k2 = X.shape[1]
+    for k in range(n):
+        p = k
+        big = abs(Bm[k, k])
+        for i in range(k + 1, n):
+            if abs(Bm[i, k]) > big:
+                big = abs(Bm[i, k])
+                p = i
+        if big == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                Bm[k, j], Bm[p, j] = Bm[p, j], Bm[k, j]
+            for j in range(k2):
+                X[k, j], X[p, j] = X[p, j], X[k, j]
+        for i in range(k + 1, n):
+            f = Bm[i, k] / Bm[k, k]
+            if f != 0.0:
+                for j in range(k, n):
+                    Bm[i, j] -= f * Bm[k, j]
+                for j in range(k2):
+                    X[i, j] -= f * X[k, j]
+    for k in range(n - 1, -1, -1):
+        for j in range(k2):
+            s = X[k, j]
+            for i in range(k + 1, n):
+                s -= Bm[k, i] * X[i, j]
+            X[k, j] = s / Bm[k, k]
+    return True
+
+
+@njit(cache=True)
 def _refactor(A, C, basis, M):  # type: ignore[no-untyped-def]
     """Fresh tableau ``[B^-1 A | B^-1 b ; C - C_B B^-1 A | -C_B B^-1 b]`` into ``M``; False
     for a singular basis."""
     nr, m = A.shape
+    Bm = np.empty((nr, nr))
     T = np.empty((nr, m + 1))
-    if not _basis_solve(A, basis, T):
+    for i in range(nr):
+        for j in range(nr):
+            Bm[i, j] = A[i, basis[j]]
+        for j in range(m):
+            T[i, j] = A[i, j]
+        T[i, m] = 1.0 if i == 2 else 0.0  # b = e_3
+    if not _small_solve(Bm, T):
         return False
     for i in range(nr):
         for j in range(m + 1):
@@ -329,97 +372,71 @@ def contour(A, C, bases, starts, ends, info):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _basis_solve(A, basis, T):  # type: ignore[no-untyped-def]
-    """``T <- B^-1 [A | b]`` with ``B = A[:, basis]``, ``b = e_3`` (Gaussian elimination with
-    partial pivoting); False for a singular basis."""
-    nr, m = A.shape
-    Bm = np.empty((nr, nr))
-    for i in range(nr):
-        for j in range(nr):
-            Bm[i, j] = A[i, basis[j]]
-        for j in range(m):
-            T[i, j] = A[i, j]
-        T[i, m] = 1.0 if i == 2 else 0.0
-    for k in range(nr):
-        p = k
-        big = abs(Bm[k, k])
-        for i in range(k + 1, nr):
-            if abs(Bm[i, k]) > big:
-                big = abs(Bm[i, k])
-                p = i
-        if big == 0.0:
-            return False
-        if p != k:
-            for j in range(nr):
-                Bm[k, j], Bm[p, j] = Bm[p, j], Bm[k, j]
-            for j in range(m + 1):
-                T[k, j], T[p, j] = T[p, j], T[k, j]
-        for i in range(k + 1, nr):
-            f = Bm[i, k] / Bm[k, k]
-            if f != 0.0:
-                for j in range(k, nr):
-                    Bm[i, j] -= f * Bm[k, j]
-                for j in range(m + 1):
-                    T[i, j] -= f * T[k, j]
-    for k in range(nr - 1, -1, -1):
-        for j in range(m + 1):
-            s = T[k, j]
-            for i in range(k + 1, nr):
-                s -= Bm[k, i] * T[i, j]
-            T[k, j] = s / Bm[k, k]
-    return True
-
-
-@njit(cache=True)
 def certify(A, C, bases, K, starts, ends, pts):  # type: ignore[no-untyped-def]
     """``polyhedral._certify`` compiled: re-solve every basis from ``A``; each must be primal
     feasible and optimal over its arc of directions ``[starts[i], ends[i]]`` (checked at 5
-    directions; the arcs must tile ``[0, 2 pi]``). Writes the basic solutions' CoM points into
-    ``pts[:K]``; returns False if any check fails."""
+    directions; the arcs must tile ``[0, 2 pi]``). Per basis ``B``: ``lam = B^-1 b`` and the
+    duals ``Y = B^-T C_B^T``, so the CoM displacement per unit of column ``j`` is
+    ``g_j = C_j - Y^T A_j``. Writes the basic solutions' CoM points into ``pts[:K]``; returns
+    False if any check fails."""
     nr, m = A.shape
     if K < 1 or ends[K - 1] != _TWO_PI or starts[0] != 0.0:
         return False
     for i in range(K):
         if ends[i] < starts[i] or (i > 0 and starts[i] != ends[i - 1]):
             return False
-    T = np.empty((nr, m + 1))
-    lam = np.empty(nr)
+    Bm = np.empty((nr, nr))
+    lam = np.empty((nr, 1))
+    Y = np.empty((nr, 2))
+    cs = np.empty(5)
+    sn = np.empty(5)
     for b in range(K):
         basis = bases[b]
-        if not _basis_solve(A, basis, T):
+        for i in range(nr):
+            for r in range(nr):
+                Bm[i, r] = A[i, basis[r]]
+            lam[i, 0] = 1.0 if i == 2 else 0.0
+        if not _small_solve(Bm, lam):
+            return False
+        for r in range(nr):  # B^T (rows: basic columns)
+            for i in range(nr):
+                Bm[r, i] = A[i, basis[r]]
+            Y[r, 0] = C[0, basis[r]]
+            Y[r, 1] = C[1, basis[r]]
+        if not _small_solve(Bm, Y):
             return False
         lmax = 0.0
         lmin = np.inf
         for r in range(nr):
-            lam[r] = T[r, m]
-            lmax = max(lmax, abs(lam[r]))
-            lmin = min(lmin, lam[r])
+            lmax = max(lmax, abs(lam[r, 0]))
+            lmin = min(lmin, lam[r, 0])
         if lmin < -_FEAS * (1.0 + lmax):
             return False
         for i in range(nr):
             s = -1.0 if i == 2 else 0.0
             for r in range(nr):
-                s += A[i, basis[r]] * lam[r]
+                s += A[i, basis[r]] * lam[r, 0]
             if abs(s) > 1e-9:
                 return False
         for i in range(2):
             s = 0.0
             for r in range(nr):
-                s += C[i, basis[r]] * lam[r]
+                s += C[i, basis[r]] * lam[r, 0]
             pts[b, i] = s
         t0 = starts[b]
         dt = ends[b] - t0
         for f in range(5):
             th = t0 + dt * (0.25 * f)
-            c = math.cos(th)
-            sn = math.sin(th)
-            for j in range(m):
-                g0 = C[0, j]
-                g1 = C[1, j]
-                for r in range(nr):
-                    g0 -= C[0, basis[r]] * T[r, j]
-                    g1 -= C[1, basis[r]] * T[r, j]
-                if c * g0 + sn * g1 > _CERT:
+            cs[f] = math.cos(th)
+            sn[f] = math.sin(th)
+        for j in range(m):
+            g0 = C[0, j]
+            g1 = C[1, j]
+            for i in range(nr):
+                g0 -= Y[i, 0] * A[i, j]
+                g1 -= Y[i, 1] * A[i, j]
+            for f in range(5):
+                if cs[f] * g0 + sn[f] * g1 > _CERT:
                     return False
     return True
 
