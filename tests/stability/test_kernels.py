@@ -4,6 +4,7 @@ against brute-force geometry written out here."""
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 
@@ -23,6 +24,21 @@ needs_numba = pytest.mark.skipif(kernels is None, reason="numba not available")
 def test_import_stability_does_not_import_numba():
     code = "import sys, stability; assert 'numba' not in sys.modules, 'numba imported eagerly'"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_without_numba_the_numpy_paths_run():
+    code = (
+        "import sys, numpy as np\n"
+        "from stability import _jit, feasible_region\n"
+        "assert _jit.kernels() is None\n"
+        "r = feasible_region([([0, 0, 0], [0, 0, 1], 0.5), ([1, 0, 0], [0, 0, 1], 0.5),"
+        " ([0, 1, 0], [0, 0, 1], 0.5)], 'polyhedral')\n"
+        "assert len(r.vertices) == 3 and abs(r.area - 0.5) < 1e-12, r.vertices\n"
+        "assert abs(r.margin(np.array([2.0, 0.0])) + 1.0) < 1e-12\n"
+        "assert 'numba' not in sys.modules\n"
+    )
+    env = {**os.environ, "CRAWLSTANCE_NO_NUMBA": "1"}
+    subprocess.run([sys.executable, "-c", code], check=True, env=env)
 
 
 @needs_numba
