@@ -19,6 +19,10 @@ proves that the polygon's support function equals the polytope's. If that check 
 else fails, an incremental projection with scipy's HiGHS LPs is used instead, so a wrong region
 is never returned. All tolerances are relative: positions are centred and divided by the stance
 size before solving.
+
+The pivoting, the certificate and the clean-up run in one compiled call (``_kernels.py``, numba,
+imported on first use) when numba is available; the numpy functions below are the same
+algorithm and are used otherwise (``CRAWLSTANCE_NO_NUMBA=1`` or ``USE_KERNEL = False``).
 """
 
 from __future__ import annotations
