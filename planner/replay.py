@@ -134,6 +134,9 @@ def show_live(
     # server is gone (meshcat's class-wide context uses zmq's default infinite linger).
     ViewerWindow.context.setsockopt(zmq.LINGER, 0)
     previous = signal.signal(signal.SIGTERM, _terminate)
+    # A shell starts background jobs with SIGINT ignored, and Python then keeps it ignored: ask
+    # for Ctrl-C explicitly so the promise "Ctrl-C stops the server" holds everywhere.
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with local_server() as server:
             with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL too
@@ -147,6 +150,7 @@ def show_live(
             wait(seconds)
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
 
 
 def draw_replay(
