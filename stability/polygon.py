@@ -113,7 +113,8 @@ def signed_distance(vertices: FloatArray, points: FloatArray) -> FloatArray:
 
 
 def contains(vertices: FloatArray, points: FloatArray, tol: float = 0.0) -> BoolArray:
-    """Boolean mask: points within ``tol`` metres of the polygon (inside or on it)."""
+    """Boolean mask: points no more than ``tol`` metres beyond any edge line (inside, on it, or in
+    the polygon grown by ``tol``; slightly farther than ``tol`` at sharp corners)."""
     v = np.asarray(vertices, dtype=float).reshape(-1, 2)
     p = np.asarray(points, dtype=float).reshape(-1, 2)
     if len(v) == 0:

@@ -64,7 +64,8 @@ class FeasibleRegion:
         return polygon.polygon_area(self.vertices)
 
     def contains(self, points: ArrayLike, tol: float = 0.0) -> polygon.BoolArray:
-        """Vectorised membership of (N, 2) or (2,) points (within ``tol`` metres)."""
+        """Vectorised membership of (N, 2) or (2,) points, or of the polygon grown by ``tol`` metres
+        along every edge normal (so slightly more than ``tol`` at sharp corners)."""
         p = np.asarray(points, dtype=float)
         out = polygon.contains(self.vertices, p.reshape(-1, 2), tol)
         return out[0] if p.ndim == 1 else out
