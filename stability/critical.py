@@ -783,6 +783,29 @@ def _cold_start(
     return y, f[:, :, 2].copy()
 
 
+def closed_form_region(
+    contacts: Sequence[Contact], tolerance: float = 1e-4
+) -> FeasibleRegion | None:
+    """The region when it is the convex hull of the closed-form pieces alone, else ``None``.
+
+    The type-1 segment endpoints ``E1`` and the single-contact points ``V`` (MATH.md sections 7
+    and 8) are computed in closed form; when their hull's edges are certified by the dual bounds
+    of the same pieces (to ``tolerance`` metres), that hull is the exact region (for example the
+    support triangle whenever every cone holds the vertical, on any terrain). This is the cheap
+    first step of ``critical_region``; ``None`` means the region has curved boundary pieces
+    (images of the 3A/3B critical curves) and needs the full method or the conic one.
+    """
+    t0 = time.perf_counter()
+    cs = as_contacts(contacts)
+    tol = float(tolerance)
+    if not (tol >= 1e-9):
+        raise ValueError(f"tolerance must be >= 1e-9 m, got {tolerance!r}")
+    if not supports(cs):
+        raise ValueError("closed_form_region needs three upward, non-collinear contacts")
+    st = Stance3.from_contacts(cs)
+    return _candidate_hull_region(_dual_data(st), _candidates(cs, st), cs, tol, t0)
+
+
 def _candidate_hull_region(
     D: _Dual, cand: _Candidates, cs: list[Contact], tol: float, t0: float
 ) -> FeasibleRegion | None:

@@ -201,7 +201,7 @@ def _public_three():
 @pytest.mark.parametrize("stance", _public_three())
 def test_public_stances_reference_area(stance):
     cs = [Contact(c["position"], c["normal"], c["mu"]) for c in stance["contacts"]]
-    region = feasible_region(cs, method="exact", tolerance=1e-5)
+    region = feasible_region(cs, method="exact", tolerance=1e-5, exact_algorithm="critical")
     assert region.method == "exact-critical"
     ref = stance["reference"]["exact_area_m2"]
     # Inner polygon within `tolerance` of the true region: area deficit <= perimeter * tol.

@@ -44,3 +44,24 @@ def test_unknown_algorithm_is_named():
     three = load_stance(THREE[0])
     with pytest.raises(ValueError, match="'newton'"):
         feasible_region(three, exact_algorithm="newton")
+
+
+@pytest.mark.parametrize("mu", [0.2, 0.7, 1.5])
+def test_auto_uses_the_closed_form_pieces_on_flat_ground(mu):
+    from stability import Contact
+    from stability.polygon import hausdorff
+
+    pts = np.array([[0.0, 0.0], [0.42, -0.07], [0.11, 0.38]])
+    cs = [Contact([x, y, 0.0], [0, 0, 1], mu) for x, y in pts]
+    r = feasible_region(cs, "exact", tolerance=1e-6)
+    assert r.method == "exact-critical"  # E1 u V, certified by their duals
+    assert hausdorff(r.vertices, pts) <= 1e-9  # the support triangle (closed form)
+    assert r.tolerance <= 1e-6
+
+
+def test_closed_form_pieces_decline_curved_regions():
+    from stability.critical import closed_form_region
+
+    curved = load_stance(next(p for p in THREE if "mu0.2" in p.name))
+    assert closed_form_region(curved, 1e-4) is None
+    assert feasible_region(curved, "exact").method == "exact-socp"
