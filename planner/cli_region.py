@@ -33,6 +33,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--tolerance", default="1e-4", help="exact method: certified distance bound in m (>= 1e-6)"
     )
+    p.add_argument(
+        "--exact-algorithm",
+        default="auto",
+        choices=("auto", "critical", "socp"),
+        help="exact method: auto (fastest certified), critical (the paper's critical curves) "
+        "or socp (conic)",
+    )
     p.add_argument("--json", action="store_true", help="print the region JSON on stdout")
     p.add_argument("--plot", metavar="OUT.png", default=None, help="write a PNG plot")
     # Later flags that draw more on the plot (e.g. --curves) add themselves to PLOT_OVERLAYS.
@@ -75,14 +82,19 @@ def run(args: argparse.Namespace) -> int:
     edges = _parse_edges(args.edges)
     tolerance = _parse_tolerance(args.tolerance)
     contacts = load_stance(args.stance)
-    region = feasible_region(contacts, method=args.method, edges=edges, tolerance=tolerance)
+    algorithm = args.exact_algorithm
+    region = feasible_region(
+        contacts, args.method, edges=edges, tolerance=tolerance, exact_algorithm=algorithm
+    )
     if args.plot:
         from .plots import plot_regions
 
         exact = (
             region
             if args.method == "exact"
-            else feasible_region(contacts, method="exact", tolerance=tolerance)
+            else feasible_region(
+                contacts, method="exact", tolerance=tolerance, exact_algorithm=algorithm
+            )
         )
         overlays = [o for make in PLOT_OVERLAYS for o in make(args, contacts)]
         try:
