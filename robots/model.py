@@ -375,10 +375,9 @@ class Robot:
         q_ref = self.q_standing if q_init is None else self.check_q(q_init, "q_init")
         q = np.empty(self.nq)
         q[:3] = p_base
-        q[3:7] = _rpy_to_quat_xyzw(rpy)
+        rt, q[3:7] = _rpy_rotation_t_and_quat(rpy)
         q[7:] = q_ref[7:]
-        rot_t = _rpy_to_matrix(rpy).T
-        rt = rot_t.tolist()
+        rot_t = np.array(rt)
         px, py, pz = p_base.tolist()
         ref_all = q_ref.tolist()
         up = _UP
@@ -395,11 +394,13 @@ class Robot:
                 if normals is None or leg not in normals
                 else _unit(normals[leg], f"normal of {leg}")
             )
-            centre = _vec(target, 3, f"contact target of {leg}") + self.foot_radius[leg] * n
+            tx, ty, tz = _vec(target, 3, f"contact target of {leg}").tolist()
+            rad = self.foot_radius[leg]
+            nx, ny, nz = n.tolist()
+            cx, cy, cz = tx + rad * nx, ty + rad * ny, tz + rad * nz
             sl = self._leg_slices[leg]
             if fast and chain.closed_form and sl is not None:
                 # The common case in plain floats: the closed form reaches the target exactly.
-                cx, cy, cz = centre.tolist()
                 dx, dy, dz = cx - px, cy - py, cz - pz
                 lx = rt[0][0] * dx + rt[0][1] * dy + rt[0][2] * dz
                 ly = rt[1][0] * dx + rt[1][1] * dy + rt[1][2] * dz
@@ -410,7 +411,7 @@ class Robot:
                     errors[leg] = 0.0
                     methods.add("closed-form")
                     continue
-            local = rot_t @ (centre - p_base)
+            local = rot_t @ (np.array((cx, cy, cz)) - p_base)
             q_leg, err, viol, used = self._solve_leg(leg, local, q_ref, method, tolerance)
             q[chain.q_index] = q_leg
             errors[leg] = err
@@ -543,7 +544,7 @@ def _vec(value: ArrayLike, n: int, what: str) -> FloatArray:
         raise ValueError(f"{what} must be {n} numbers, got {value!r}") from None
     if v.shape != (n,):
         raise ValueError(f"{what} must have {n} components, got {v.size}")
-    if not math.isfinite(float(v.sum())):
+    if not all(map(math.isfinite, v.tolist())):  # cheaper than a numpy reduction for n <= 7
         raise ValueError(f"{what} must be finite, got {v.tolist()}")
     return v
 
@@ -568,6 +569,31 @@ def _rpy_to_matrix(rpy: FloatArray) -> FloatArray:
             [-sp, cp * sr, cp * cr],
         ]
     )
+
+
+def _rpy_rotation_t_and_quat(rpy: FloatArray) -> tuple[list[list[float]], list[float]]:
+    """Transposed rotation matrix (rows, plain floats) and quaternion x y z w of roll-pitch-yaw,
+    sharing one set of sines and cosines (the hot path of ``leg_ik``)."""
+    r, p, y = rpy.tolist()
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y),
+    )  # fmt: skip
+    rt = [
+        [cy * cp, sy * cp, -sp],
+        [cy * sp * sr - sy * cr, sy * sp * sr + cy * cr, cp * sr],
+        [cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr],
+    ]
+    hr, hp, hy = 0.5 * r, 0.5 * p, 0.5 * y
+    c1, s1, c2, s2, c3, s3 = (
+        math.cos(hr), math.sin(hr), math.cos(hp), math.sin(hp), math.cos(hy), math.sin(hy),
+    )  # fmt: skip
+    quat = [
+        s1 * c2 * c3 - c1 * s2 * s3,
+        c1 * s2 * c3 + s1 * c2 * s3,
+        c1 * c2 * s3 - s1 * s2 * c3,
+        c1 * c2 * c3 + s1 * s2 * s3,
+    ]
+    return rt, quat
 
 
 def _rpy_to_quat_xyzw(rpy: FloatArray) -> FloatArray:
