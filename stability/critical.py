@@ -547,14 +547,8 @@ def _interval_errors_robust(S: _State, centre: FloatArray) -> FloatArray:
         return _interval_errors(S)[1]
     dk, bk = d[keep], b[keep]
     d2, b2 = np.roll(dk, -1, axis=0), np.roll(bk, -1)
-    det = dk[:, 0] * d2[:, 1] - dk[:, 1] * d2[:, 0]
     with np.errstate(all="ignore"):
-        o = (
-            np.column_stack(
-                ((bk * d2[:, 1] - b2 * dk[:, 1]) / det, (dk[:, 0] * b2 - d2[:, 0] * bk) / det)
-            )
-            + centre
-        )
+        o = _consecutive_intersections(dk, bk, d2, b2, centre)
     p = S.point[keep]
     e = _seg_dist(o, p, np.roll(p, -1, axis=0))
     gap = np.mod(np.roll(S.theta[keep], -1) - S.theta[keep], 2 * np.pi)
@@ -562,6 +556,20 @@ def _interval_errors_robust(S: _State, centre: FloatArray) -> FloatArray:
     # interval k belongs to the kept pair whose first line is the last kept index <= k
     owner = np.searchsorted(keep, np.arange(n), side="right") - 1  # -1: wraps to the last pair
     return e[owner]
+
+
+def _consecutive_intersections(
+    dk: FloatArray, bk: FloatArray, d2: FloatArray, b2: FloatArray, centre: FloatArray
+) -> FloatArray:
+    """Intersections of the support lines ``dk . (x - centre) = bk`` with the next ones
+    ``d2 . (x - centre) = b2`` (Cramer's rule; parallel lines give inf/nan)."""
+    det = dk[:, 0] * d2[:, 1] - dk[:, 1] * d2[:, 0]
+    return (
+        np.column_stack(
+            ((bk * d2[:, 1] - b2 * dk[:, 1]) / det, (dk[:, 0] * b2 - d2[:, 0] * bk) / det)
+        )
+        + centre
+    )
 
 
 def _seg_dist(o: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -592,13 +600,7 @@ def _outer_bound(S: _State, centre: FloatArray) -> tuple[FloatArray, float]:
     gap = np.mod(np.roll(S.theta[keep], -1) - S.theta[keep], 2 * np.pi)
     if len(keep) < 3 or np.any(gap >= np.pi):
         return np.zeros((0, 2)), np.inf
-    det = dk[:, 0] * d2[:, 1] - dk[:, 1] * d2[:, 0]
-    o = (
-        np.column_stack(
-            ((bk * d2[:, 1] - b2 * dk[:, 1]) / det, (dk[:, 0] * b2 - d2[:, 0] * bk) / det)
-        )
-        + centre
-    )
+    o = _consecutive_intersections(dk, bk, d2, b2, centre)
     p = S.point[keep]
     err = _seg_dist(o, p, np.roll(p, -1, axis=0))
     return o, float(np.max(err))
