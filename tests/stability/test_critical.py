@@ -124,9 +124,10 @@ def check_against_reference(contacts, region, n_dirs: int = 24, slack: float = 2
     dirs = list(np.column_stack((np.cos(th), np.sin(th))))
     # Edge normals of the returned polygon: where the gap to the true region is largest.
     e = np.roll(v, -1, axis=0) - v
-    nrm = np.column_stack((e[:, 1], -e[:, 0]))
-    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-    pick = np.argsort(-np.linalg.norm(e, axis=1))[:8]
+    length = np.linalg.norm(e, axis=1)
+    e, length = e[length > 0], length[length > 0]  # point and segment regions repeat vertices
+    nrm = np.column_stack((e[:, 1], -e[:, 0])) / length[:, None]
+    pick = np.argsort(-length)[:8]
     dirs += list(nrm[pick])
     worst = 0.0
     failed = 0
