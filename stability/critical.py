@@ -190,6 +190,13 @@ def _vertex_duals_all(D: _Dual, d: FloatArray, iters: int = 36) -> FloatArray:
     m00, m01, m11 = M[..., 0, 0], M[..., 0, 1], M[..., 1, 1]
     cx, cy = c[..., 0], c[..., 1]
     span = 4.0 * (1.0 + D.scale) / max(float(np.min(np.linalg.norm(w, axis=-1))), 1e-12)
+    ck = _ckernels()
+    if ck is not None:
+        y4 = ck.vertex_duals(
+            D.M, D.c, D.Jp, st.xt, st.z, _OTHERS, float(span), np.ascontiguousarray(d), iters
+        )
+        Y = -y4[..., None] * D.Jp[None] - st.z[None, :, None] * d[:, None, :]
+        return np.concatenate((Y, y4[..., None]), axis=-1)
     lo, hi = np.full((N, 3), -span), np.full((N, 3), span)
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
@@ -284,7 +291,45 @@ def _newton(
     optimum, i.e. ``d`` normal to the critical curve (a 3A/3B support point).
     """
     with np.errstate(all="ignore"):
-        return _newton_impl(D, d, y, beta, iters)
+        ck = _ckernels()
+        if ck is None:
+            return _newton_impl(D, d, y, beta, iters)
+        st = D.st
+        yk, bk = ck.newton(
+            D.M,
+            D.c,
+            D.Jp,
+            st.xt,
+            st.z,
+            float(D.scale),
+            np.ascontiguousarray(d),
+            np.ascontiguousarray(y, dtype=np.float64),
+            np.ascontiguousarray(beta, dtype=np.float64),
+            iters,
+        )
+        return _newton_finish(D, d, yk, bk)
+
+
+def _ckernels():  # type: ignore[no-untyped-def]
+    """The compiled ``_critical_kernels`` module, or None (numba missing or disabled: the numpy
+    paths below give the same results)."""
+    try:
+        return _CK_STATE["mod"]
+    except KeyError:
+        pass
+    from ._jit import kernels
+
+    mod = None
+    if kernels() is not None:
+        try:
+            from . import _critical_kernels as mod
+        except Exception:  # numba broken: the numpy paths stay correct
+            mod = None
+    _CK_STATE["mod"] = mod
+    return mod
+
+
+_CK_STATE: dict[str, object] = {}
 
 
 def _pieces(D: _Dual, d: FloatArray, y: FloatArray):
@@ -310,7 +355,6 @@ def _pieces(D: _Dual, d: FloatArray, y: FloatArray):
 def _newton_impl(
     D: _Dual, d: FloatArray, y: FloatArray, beta: FloatArray, iters: int
 ) -> _NewtonResult:
-    st = D.st
     N = len(d)
     y = y.copy()
     beta = beta.copy()
@@ -384,7 +428,13 @@ def _newton_impl(
         # ... and those stuck at the rounding floor of R (already accurate to ~1e-11).
         hopeless |= (it >= 10) & (err <= 1e-11 * (1.0 + D.scale))
         idx = idx[live & ~hopeless]
-    phi, vx, vy, _, _, _, q = _pieces(D, d, y)
+    return _newton_finish(D, d, y, beta)
+
+
+def _newton_finish(D: _Dual, d: FloatArray, y: FloatArray, beta: FloatArray) -> _NewtonResult:
+    """Forces of the final iterates and their verification (same for both paths)."""
+    st = D.st
+    _phi, vx, vy, _, _, _, q = _pieces(D, d, y)
     bclip = np.maximum(beta, 0.0)
     f = np.stack((bclip * vx, bclip * vy, bclip), axis=-1)
     res = np.max(np.abs(equilibrium_residual4(st, f)), axis=-1)

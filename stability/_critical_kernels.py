@@ -1,0 +1,248 @@
+"""Compiled (numba) kernels for the hot loops of ``critical.py``.
+
+Imported only through ``critical._ckernels()`` (numba is slow to import). Each kernel mirrors a
+numpy reference path of ``critical.py`` that stays in place (used when numba is missing or
+``CRAWLSTANCE_NO_NUMBA=1``), one direction at a time instead of batched:
+
+- ``newton``: the Newton iteration of ``critical._newton_impl`` on the three-active minimax
+  conditions of the dual (7x7 quasi-definite solve by Gaussian elimination with partial pivoting,
+  the same fraction-to-the-apex and backtracking rules, the same stopping rules). It returns the
+  final dual iterates ``y`` and multipliers ``beta`` only; the caller builds the forces and
+  verifies them exactly as on the numpy path.
+- ``vertex_duals``: the bisection of ``critical._vertex_duals_all`` (the ``a_i = 0`` duals).
+
+Nothing here certifies anything: every bound is re-evaluated by ``critical.dual_bound`` and every
+vertex re-verified as an equilibrium by the caller.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
+
+
+@njit(cache=True, error_model="numpy")
+def _solve7(K, r):  # type: ignore[no-untyped-def]
+    """Solve K x = r in place (Gaussian elimination, partial pivoting); returns x."""
+    n = 7
+    for k in range(n):
+        p = k
+        big = abs(K[k, k])
+        for i in range(k + 1, n):
+            if abs(K[i, k]) > big:
+                big = abs(K[i, k])
+                p = i
+        if p != k:
+            for j in range(n):
+                t = K[k, j]
+                K[k, j] = K[p, j]
+                K[p, j] = t
+            t = r[k]
+            r[k] = r[p]
+            r[p] = t
+        piv = K[k, k]
+        for i in range(k + 1, n):
+            f = K[i, k] / piv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    K[i, j] -= f * K[k, j]
+                r[i] -= f * r[k]
+    x = np.empty(n)
+    for k in range(n - 1, -1, -1):
+        acc = r[k]
+        for j in range(k + 1, n):
+            acc -= K[k, j] * x[j]
+        x[k] = acc / K[k, k]
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
+    """``max_i phi_i(y)`` as ``critical._dual_values`` (sqrt of max(q, 0))."""
+    u = -np.inf
+    for i in range(3):
+        ax = y0 + y2 * Jp[i, 0] + z[i] * d0
+        ay = y1 + y2 * Jp[i, 1] + z[i] * d1
+        q = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (M[i, 1, 0] * ax + M[i, 1, 1] * ay)
+        g = -(ax * c[i, 0] + ay * c[i, 1]) + math.sqrt(max(q, 0.0))
+        v = d0 * xt[i, 0] + d1 * xt[i, 1] + g
+        if v > u:
+            u = v
+    return u
+
+
+@njit(cache=True, error_model="numpy")
+def newton(M, c, Jp, xt, z, scale, d, y_in, b_in, iters):  # type: ignore[no-untyped-def]
+    """Per-direction copy of ``critical._newton_impl``'s loop: returns (y, beta) (N, 3) each."""
+    N = d.shape[0]
+    y_out = y_in.copy()
+    b_out = b_in.copy()
+    eps = 1e-13 * (1.0 + scale)
+    tol = 1e-13 * (1.0 + scale)
+    far_tol = 1e-3 * (1.0 + scale)
+    floor = 1e-11 * (1.0 + scale)
+    nal = _ALPHAS.shape[0]
+    K = np.zeros((7, 7))
+    rhs = np.zeros(7)
+    phi = np.zeros(3)
+    vx = np.zeros(3)
+    vy = np.zeros(3)
+    hxx = np.zeros(3)
+    hxy = np.zeros(3)
+    hyy = np.zeros(3)
+    qq = np.zeros(3)
+    gr = np.zeros((3, 3))
+    for n in range(N):
+        d0, d1 = d[n, 0], d[n, 1]
+        y0, y1, y2 = y_out[n, 0], y_out[n, 1], y_out[n, 2]
+        b0, b1, b2 = b_out[n, 0], b_out[n, 1], b_out[n, 2]
+        s = _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
+        for it in range(iters):
+            for i in range(3):
+                ax = y0 + y2 * Jp[i, 0] + z[i] * d0
+                ay = y1 + y2 * Jp[i, 1] + z[i] * d1
+                mx = M[i, 0, 0] * ax + M[i, 0, 1] * ay
+                my = M[i, 1, 0] * ax + M[i, 1, 1] * ay
+                q = max(ax * mx + ay * my, 1e-300)
+                rq = math.sqrt(q)
+                vx[i] = c[i, 0] - mx / rq
+                vy[i] = c[i, 1] - my / rq
+                phi[i] = d0 * xt[i, 0] + d1 * xt[i, 1] - (ax * c[i, 0] + ay * c[i, 1]) + rq
+                hxx[i] = (M[i, 0, 0] - mx * mx / q) / rq
+                hxy[i] = (M[i, 0, 1] - mx * my / q) / rq
+                hyy[i] = (M[i, 1, 1] - my * my / q) / rq
+                qq[i] = q
+                gr[i, 0] = -vx[i]
+                gr[i, 1] = -vy[i]
+                gr[i, 2] = -(vx[i] * Jp[i, 0] + vy[i] * Jp[i, 1])
+            bb = (b0, b1, b2)
+            err = abs(b0 + b1 + b2 - 1.0)
+            for i in range(3):
+                e = abs(phi[i] - s)
+                if e > err:
+                    err = e
+            R2 = np.zeros(3)
+            for k in range(3):
+                R2[k] = bb[0] * gr[0, k] + bb[1] * gr[1, k] + bb[2] * gr[2, k]
+                if abs(R2[k]) > err:
+                    err = abs(R2[k])
+            if not (err > tol):
+                break
+            K[:, :] = 0.0
+            sxx = sxy = syy = sjx = sjy = sjj = 0.0
+            for i in range(3):
+                hjx = hxx[i] * Jp[i, 0] + hxy[i] * Jp[i, 1]
+                hjy = hxy[i] * Jp[i, 0] + hyy[i] * Jp[i, 1]
+                hjj = hjx * Jp[i, 0] + hjy * Jp[i, 1]
+                sxx += bb[i] * hxx[i]
+                sxy += bb[i] * hxy[i]
+                syy += bb[i] * hyy[i]
+                sjx += bb[i] * hjx
+                sjy += bb[i] * hjy
+                sjj += bb[i] * hjj
+            K[0, 0] = sxx + eps
+            K[0, 1] = K[1, 0] = sxy
+            K[1, 1] = syy + eps
+            K[0, 2] = K[2, 0] = sjx
+            K[1, 2] = K[2, 1] = sjy
+            K[2, 2] = sjj + eps
+            for i in range(3):
+                for k in range(3):
+                    K[k, 3 + i] = gr[i, k]
+                    K[3 + i, k] = gr[i, k]
+                K[3 + i, 6] = -1.0
+                K[6, 3 + i] = -1.0
+            for k in range(3, 7):
+                K[k, k] -= eps
+            for k in range(3):
+                rhs[k] = -R2[k]
+                rhs[3 + k] = -(phi[k] - s)
+            rhs[6] = b0 + b1 + b2 - 1.0
+            step = _solve7(K, rhs)
+            fin = True
+            for k in range(7):
+                if not math.isfinite(step[k]):
+                    fin = False
+            if not fin:
+                step[:] = 0.0
+            u0 = max(phi[0], max(phi[1], phi[2]))
+            far = err > far_tol
+            pick = nal - 1
+            for m in range(nal):
+                al = _ALPHAS[m]
+                t0 = y0 + al * step[0]
+                t1 = y1 + al * step[1]
+                t2 = y2 + al * step[2]
+                good = True
+                for i in range(3):
+                    ax = t0 + t2 * Jp[i, 0] + z[i] * d0
+                    ay = t1 + t2 * Jp[i, 1] + z[i] * d1
+                    qt = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (
+                        M[i, 1, 0] * ax + M[i, 1, 1] * ay
+                    )
+                    if not (qt >= (1.0 / 16.0) * qq[i]):
+                        good = False
+                if good and far:
+                    ut = _umax(M, c, Jp, xt, z, d0, d1, t0, t1, t2)
+                    good = ut <= u0 + 1e-14 * (scale + abs(u0))
+                if good:
+                    pick = m
+                    break
+            al = _ALPHAS[pick]
+            y0 += al * step[0]
+            y1 += al * step[1]
+            y2 += al * step[2]
+            b0 += al * step[3]
+            b1 += al * step[4]
+            b2 += al * step[5]
+            s += al * step[6]
+            if it >= 6 and min(b0, min(b1, b2)) < -0.2:
+                break
+            if it >= 10 and err <= floor:
+                break
+        y_out[n, 0], y_out[n, 1], y_out[n, 2] = y0, y1, y2
+        b_out[n, 0], b_out[n, 1], b_out[n, 2] = b0, b1, b2
+    return y_out, b_out
+
+
+@njit(cache=True, error_model="numpy")
+def vertex_duals(M, c, Jp, xt, z, others, span, d, iters):  # type: ignore[no-untyped-def]
+    """Per-direction copy of ``critical._vertex_duals_all``: returns y4 (N, 3), the bisection
+    midpoints; the caller assembles ``Y = -y4 J x~_i - z_i d``."""
+    N = d.shape[0]
+    out = np.empty((N, 3))
+    for n in range(N):
+        d0, d1 = d[n, 0], d[n, 1]
+        for i in range(3):
+            lo, hi = -span, span
+            for _ in range(iters):
+                mid = 0.5 * (lo + hi)
+                best_v = -np.inf
+                best_s = 0.0
+                for kk in range(2):
+                    j = others[i, kk]
+                    wx = Jp[j, 0] - Jp[i, 0]
+                    wy = Jp[j, 1] - Jp[i, 1]
+                    dz = z[j] - z[i]
+                    ax = mid * wx + dz * d0
+                    ay = mid * wy + dz * d1
+                    mx = M[j, 0, 0] * ax + M[j, 0, 1] * ay
+                    my = M[j, 0, 1] * ax + M[j, 1, 1] * ay
+                    rq = math.sqrt(max(ax * mx + ay * my, 1e-300))
+                    base = d0 * xt[j, 0] + d1 * xt[j, 1]
+                    val = base - (ax * c[j, 0] + ay * c[j, 1]) + rq
+                    der = -(wx * c[j, 0] + wy * c[j, 1]) + (mx * wx + my * wy) / rq
+                    if kk == 0 or val > best_v:
+                        # numpy keeps piece 0 on ties (val0 >= val1)
+                        best_v = val
+                        best_s = der
+                if best_s > 0:
+                    hi = mid
+                else:
+                    lo = mid
+            out[n, i] = 0.5 * (lo + hi)
+    return out
