@@ -246,3 +246,50 @@ def vertex_duals(M, c, Jp, xt, z, others, span, d, iters):  # type: ignore[no-un
                     lo = mid
             out[n, i] = 0.5 * (lo + hi)
     return out
+
+
+@njit(cache=True, error_model="numpy")
+def hull(pts):  # type: ignore[no-untyped-def]
+    """Indices of the CCW convex-hull vertices of ``pts`` (n, 2) (Andrew's monotone chain).
+
+    A point is kept only if it turns left by more than ``1e-14 R^2`` (``R`` the extent of the
+    set), which merges near-duplicates as qhull does. Dropping such a point only removes a
+    constraint (outer polygon) or a verified point (inner polygon): both stay valid. Fewer than
+    three indices means a degenerate (collinear) set; the caller handles it."""
+    n = pts.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    o1 = np.argsort(pts[:, 1], kind="mergesort")
+    o = o1[np.argsort(pts[o1, 0], kind="mergesort")]
+    xmin, xmax = pts[o[0], 0], pts[o[n - 1], 0]
+    ymin, ymax = np.min(pts[:, 1]), np.max(pts[:, 1])
+    ext = max(xmax - xmin, ymax - ymin)
+    eps = 1e-14 * ext * ext
+    h = np.empty(2 * n + 1, dtype=np.int64)
+    k = 0
+    for t in range(n):  # lower chain
+        i = o[t]
+        while k >= 2:
+            a, b = h[k - 2], h[k - 1]
+            cr = (pts[b, 0] - pts[a, 0]) * (pts[i, 1] - pts[a, 1]) - (pts[b, 1] - pts[a, 1]) * (
+                pts[i, 0] - pts[a, 0]
+            )
+            if cr > eps:
+                break
+            k -= 1
+        h[k] = i
+        k += 1
+    lower = k + 1
+    for t in range(n - 2, -1, -1):  # upper chain
+        i = o[t]
+        while k >= lower:
+            a, b = h[k - 2], h[k - 1]
+            cr = (pts[b, 0] - pts[a, 0]) * (pts[i, 1] - pts[a, 1]) - (pts[b, 1] - pts[a, 1]) * (
+                pts[i, 0] - pts[a, 0]
+            )
+            if cr > eps:
+                break
+            k -= 1
+        h[k] = i
+        k += 1
+    return h[: max(k - 1, 1)].copy()

@@ -921,17 +921,28 @@ def _fallback(cs: list[Contact], tol: float, t0: float, why: str) -> FeasibleReg
 
 def _hull(pts: FloatArray) -> tuple[FloatArray, FloatArray]:
     """CCW hull vertices and their indices into ``pts`` (scipy's qhull; merged near-duplicates)."""
+    ck = _ckernels()
+    if ck is not None:
+        idx = ck.hull(np.ascontiguousarray(pts, dtype=np.float64))
+        if len(idx) >= 3:
+            return pts[idx], idx
+        return _hull_degenerate(pts)
     from scipy.spatial import ConvexHull
 
     try:
         h = ConvexHull(pts)
     except Exception:  # degenerate (segment or point): keep the extreme points
-        c = pts - pts.mean(axis=0)
-        _, _, vt = np.linalg.svd(c, full_matrices=False)
-        proj = c @ vt[0]
-        idx = np.array(sorted({int(np.argmin(proj)), int(np.argmax(proj))}))
-        return pts[idx], idx
+        return _hull_degenerate(pts)
     idx = h.vertices
+    return pts[idx], idx
+
+
+def _hull_degenerate(pts: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The extreme points of a degenerate (collinear or single-point) set."""
+    c = pts - pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(c, full_matrices=False)
+    proj = c @ vt[0]
+    idx = np.array(sorted({int(np.argmin(proj)), int(np.argmax(proj))}))
     return pts[idx], idx
 
 
