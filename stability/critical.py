@@ -78,6 +78,8 @@ class _Dual:
     M: FloatArray  # (3, 2, 2) ellipse shape: D_i = {c + M^(1/2) w : |w| <= 1}
     Jp: FloatArray  # (3, 2) J x~_i
     scale: float  # size of the stance (metres), for relative thresholds
+    # E1 dual maps per candidate set (they do not depend on the direction): see _edge_dual_maps
+    cache: dict[int, tuple[object, FloatArray]] = field(default_factory=dict, compare=False)
 
 
 def _dual_data(st: Stance3) -> _Dual:
@@ -213,6 +215,31 @@ def _vertex_duals_all(D: _Dual, d: FloatArray, iters: int = 36) -> FloatArray:
     y4 = 0.5 * (lo + hi)  # (N, 3)
     Y = -y4[..., None] * D.Jp[None] - st.z[None, :, None] * d[:, None, :]
     return np.concatenate((Y, y4[..., None]), axis=-1)
+
+
+def _edge_dual_maps(D: _Dual, cand: _Candidates) -> FloatArray:
+    """Every E1 dual of ``cand`` as a linear map of the direction: (K_E1, 3, 2) ``G`` with
+    ``y = G d`` (the 5x5 system of ``_edge_duals`` has a matrix independent of d and a
+    right-hand side linear in d). Cached on ``D`` per candidate set."""
+    hit = D.cache.get(id(cand))
+    if hit is not None and hit[0] is cand:
+        return hit[1]
+    eye = np.eye(2)
+    maps = []
+    for k, kind in enumerate(cand.kind):
+        if kind == "E1":
+            i, j = cand.pairs[k]
+            # columns of the right-hand side for d = (1, 0) and (0, 1)
+            maps.append(_edge_duals(D, eye, cand.forces[k], i, j).T)
+    G = np.array(maps).reshape(-1, 3, 2)
+    D.cache[id(cand)] = (cand, G)
+    return G
+
+
+def _edge_duals_all(D: _Dual, cand: _Candidates, d: FloatArray) -> FloatArray:
+    """All E1 duals of ``cand`` for directions d (N, 2): (N, K_E1, 3)."""
+    G = _edge_dual_maps(D, cand)
+    return np.einsum("kab,nb->nka", G, d)
 
 
 def _edge_duals(D: _Dual, d: FloatArray, f: FloatArray, i: int, j: int) -> FloatArray:
@@ -543,11 +570,7 @@ def _solve_directions(
 
 def _candidate_bounds(D: _Dual, cand: _Candidates, d: FloatArray) -> FloatArray:
     """Smallest bound from the a_i = 0 duals (all three contacts) and the E1 duals."""
-    more = [_vertex_duals_all(D, d)]
-    for k, kind in enumerate(cand.kind):
-        if kind == "E1":
-            i, j = cand.pairs[k]
-            more.append(_edge_duals(D, d, cand.forces[k], i, j)[:, None, :])
+    more = [_vertex_duals_all(D, d), _edge_duals_all(D, cand, d)]
     return np.min(dual_bound(D, d[:, None, :], np.concatenate(more, axis=1)), axis=1)
 
 
@@ -820,11 +843,7 @@ def _cold_start(
         return np.zeros((len(d), 3)), np.full((len(d), 3), 1.0 / 3.0)
     f = seeds.forces[np.argmax(d @ seeds.com.T, axis=1)]
     # (The a_i = 0 duals are not smooth starting points, so only these two families.)
-    ys = [_dual_from_primal(D, d, f)[:, None, :]]
-    for k, kind in enumerate(cand.kind):
-        if kind == "E1":
-            i, j = cand.pairs[k]
-            ys.append(_edge_duals(D, d, cand.forces[k], i, j)[:, None, :])
+    ys = [_dual_from_primal(D, d, f)[:, None, :], _edge_duals_all(D, cand, d)]
     Y = np.concatenate(ys, axis=1)
     u = np.max(_dual_values(D, d[:, None, :], Y), axis=-1)
     # Newton needs a smooth start: skip dual points with some a_i = 0 (the V/type-2 family).
