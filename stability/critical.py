@@ -821,14 +821,19 @@ def _new_directions(
     # (Near corners with a slowly tightening bound the error is only linear in the gap: small
     # ratios get a linear split so that the last rounds do not halve one interval at a time.)
     m = np.clip(np.ceil(np.where(ratio <= 4.0, ratio, 1.3 * np.sqrt(ratio))), 1, 12).astype(int)
-    fr, src = [], []
-    for k, mk in enumerate(m):
-        frac = np.arange(1, mk) / mk
-        frac = np.concatenate(([fc[k]], frac[np.abs(frac - fc[k]) > 0.5 / mk]))
-        fr.append(frac)
-        src.append(np.full(len(frac), bad[k]))
-    w = np.concatenate(fr)
-    ia = np.concatenate(src).astype(int)
+    # Per interval k: the chord fraction fc_k, then the uniform splits j / m_k (j = 1..m_k-1)
+    # that are not within 0.5 / m_k of it (flattened, intervals in order).
+    k_of = np.repeat(np.arange(len(m)), m - 1)
+    start = np.cumsum(m - 1) - (m - 1)
+    j = np.arange(len(k_of)) - start[k_of] + 1
+    frac = j / m[k_of]
+    keep = np.abs(frac - fc[k_of]) > 0.5 / m[k_of]
+    ks = np.concatenate((np.arange(len(m)), k_of[keep]))
+    ws = np.concatenate((fc, frac[keep]))
+    pos = np.concatenate((np.full(len(m), -1.0), frac[keep]))
+    order = np.lexsort((pos, ks))  # each interval: chord fraction first, then the splits
+    w = ws[order]
+    ia = bad[ks[order]].astype(int)
     nt = np.mod(S.theta[ia] + w * gap[np.searchsorted(bad, ia)], 2 * np.pi)
     return nt, ia, (ia + 1) % n, w
 
