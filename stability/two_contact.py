@@ -95,7 +95,8 @@ def two_contact_segment(ci: Contact, cj: Contact) -> TwoContactSegment | None:
             det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
             if abs(det) < 1e-14:
                 continue
-            v = np.linalg.solve(M, rhs[[a, b]])
+            ra, rb = rhs[a], rhs[b]  # Cramer's rule (det checked above)
+            v = np.array([(ra * M[1, 1] - M[0, 1] * rb) / det, (M[0, 0] * rb - M[1, 0] * ra) / det])
             if np.all(A @ v <= rhs + 1e-12 * (1.0 + np.abs(rhs))):
                 pts.append(v)
     if not pts:
