@@ -293,3 +293,88 @@ def hull(pts):  # type: ignore[no-untyped-def]
         h[k] = i
         k += 1
     return h[: max(k - 1, 1)].copy()
+
+
+@njit(cache=True, error_model="numpy")
+def dual_values_max(M, c, Jp, xt, z, d, Y):  # type: ignore[no-untyped-def]
+    """``max_i phi_i(y)`` (as ``critical._dual_values``) and ``min_i a_i^T M_i a_i`` for
+    directions d (N, 2) and dual points Y (N, K, 3): two (N, K) arrays."""
+    N, K = Y.shape[0], Y.shape[1]
+    u = np.empty((N, K))
+    qmin = np.empty((N, K))
+    for n in range(N):
+        d0, d1 = d[n, 0], d[n, 1]
+        for k in range(K):
+            y0, y1, y2 = Y[n, k, 0], Y[n, k, 1], Y[n, k, 2]
+            best = -np.inf
+            qm = np.inf
+            for i in range(3):
+                ax = y0 + y2 * Jp[i, 0] + z[i] * d0
+                ay = y1 + y2 * Jp[i, 1] + z[i] * d1
+                q = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (
+                    M[i, 1, 0] * ax + M[i, 1, 1] * ay
+                )
+                v = d0 * xt[i, 0] + d1 * xt[i, 1] - (ax * c[i, 0] + ay * c[i, 1])
+                v += math.sqrt(max(q, 0.0))
+                if v > best or i == 0:
+                    best = v
+                if q < qm or i == 0:
+                    qm = q
+            u[n, k] = best
+            qmin[n, k] = qm
+    return u, qmin
+
+
+@njit(cache=True, error_model="numpy")
+def dual_from_primal(Jp, z, nu, d):  # type: ignore[no-untyped-def]
+    """``critical._dual_from_primal``'s 6x6 complementary-slackness systems, one per direction
+    (nu (N, 3, 3) the cone normals ``-B_i f_i``): returns y (N, 3), zeros where singular."""
+    N = d.shape[0]
+    out = np.zeros((N, 3))
+    A = np.zeros((6, 6))
+    r = np.zeros(6)
+    for n in range(N):
+        A[:, :] = 0.0
+        for i in range(3):
+            for a in range(2):
+                A[2 * i + a, a] = 1.0
+                A[2 * i + a, 2] = Jp[i, a]
+                A[2 * i + a, 3 + i] = -nu[n, i, a]
+                r[2 * i + a] = -z[i] * d[n, a]
+        det = 1.0
+        for k in range(6):
+            p = k
+            big = abs(A[k, k])
+            for i in range(k + 1, 6):
+                if abs(A[i, k]) > big:
+                    big = abs(A[i, k])
+                    p = i
+            if p != k:
+                det = -det
+                for j in range(6):
+                    t = A[k, j]
+                    A[k, j] = A[p, j]
+                    A[p, j] = t
+                t = r[k]
+                r[k] = r[p]
+                r[p] = t
+            piv = A[k, k]
+            det *= piv
+            if piv == 0.0:
+                break
+            for i in range(k + 1, 6):
+                f = A[i, k] / piv
+                if f != 0.0:
+                    for j in range(k + 1, 6):
+                        A[i, j] -= f * A[k, j]
+                    r[i] -= f * r[k]
+        if not math.isfinite(det) or abs(det) < 1e-200:
+            continue
+        x = np.zeros(6)
+        for k in range(5, -1, -1):
+            acc = r[k]
+            for j in range(k + 1, 6):
+                acc -= A[k, j] * x[j]
+            x[k] = acc / A[k, k]
+        out[n, 0], out[n, 1], out[n, 2] = x[0], x[1], x[2]
+    return out

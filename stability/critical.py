@@ -113,6 +113,19 @@ def dual_bound(D: _Dual, d: FloatArray, y: FloatArray) -> FloatArray:
 
     A small relative margin covers floating-point rounding of the evaluation itself.
     """
+    ck = _ckernels()
+    dd = yy = None
+    if ck is not None and d.shape[0] == y.shape[0]:
+        if d.ndim == 2 and y.ndim == 2:  # (N, 2) with (N, 3)
+            dd, yy = d, y[:, None, :]
+        elif d.ndim == 3 and y.ndim == 3 and d.shape[1] == 1:  # (N, 1, 2) with (N, K, 3)
+            dd, yy = d[:, 0, :], y
+    if dd is not None and yy is not None and ck is not None:
+        u, _ = ck.dual_values_max(
+            D.M, D.c, D.Jp, D.st.xt, D.st.z, np.ascontiguousarray(dd), np.ascontiguousarray(yy)
+        )
+        vals = u if y.ndim == 3 else u[:, 0]
+        return vals + 1e-13 * (D.scale + np.abs(vals))
     vals = np.max(_dual_values(D, d, y), axis=-1)
     return vals + 1e-13 * (D.scale + np.abs(vals))
 
@@ -278,6 +291,11 @@ def _dual_from_primal(D: _Dual, d: FloatArray, f: FloatArray) -> FloatArray:
     (``a_i = kappa_i nu~_i``, a 6x6 linear system per direction)."""
     st = D.st
     nu = -np.einsum("ikl,nil->nik", st.B, f)
+    ck = _ckernels()
+    if ck is not None:
+        return np.asarray(
+            ck.dual_from_primal(D.Jp, st.z, np.ascontiguousarray(nu), np.ascontiguousarray(d))
+        )
     N = len(d)
     A = np.zeros((N, 6, 6))
     rhs = np.zeros((N, 6))
@@ -850,11 +868,17 @@ def _cold_start(
     # (The a_i = 0 duals are not smooth starting points, so only these two families.)
     ys = [_dual_from_primal(D, d, f)[:, None, :], _edge_duals_all(D, cand, d)]
     Y = np.concatenate(ys, axis=1)
-    u = np.max(_dual_values(D, d[:, None, :], Y), axis=-1)
+    ck = _ckernels()
+    if ck is not None:
+        u, qmin = ck.dual_values_max(
+            D.M, D.c, D.Jp, D.st.xt, D.st.z, np.ascontiguousarray(d), np.ascontiguousarray(Y)
+        )
+    else:
+        u = np.max(_dual_values(D, d[:, None, :], Y), axis=-1)
+        a = _a_of_y(D, d[:, None, :], Y)
+        qmin = np.min(np.einsum("nmik,ikl,nmil->nmi", a, D.M, a), axis=-1)
     # Newton needs a smooth start: skip dual points with some a_i = 0 (the V/type-2 family).
-    a = _a_of_y(D, d[:, None, :], Y)
-    qa = np.einsum("nmik,ikl,nmil->nmi", a, D.M, a)
-    u[np.min(qa, axis=-1) < (1e-6 * D.scale) ** 2] = np.inf
+    u[qmin < (1e-6 * D.scale) ** 2] = np.inf
     y = Y[np.arange(len(d)), np.argmin(u, axis=1)]
     return y, f[:, :, 2].copy()
 
