@@ -88,20 +88,20 @@ def two_contact_segment(ci: Contact, cj: Contact) -> TwoContactSegment | None:
         rows += [(sj[1], -1.0, sj[1]), (-sj[0], 1.0, -sj[0])]
     A = np.array([r[:2] for r in rows])
     rhs = np.array([r[2] for r in rows])
-    pts = []
-    for a in range(len(rows)):
-        for b in range(a + 1, len(rows)):
-            M = A[[a, b]]
-            det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-            if abs(det) < 1e-14:
-                continue
-            ra, rb = rhs[a], rhs[b]  # Cramer's rule (det checked above)
-            v = np.array([(ra * M[1, 1] - M[0, 1] * rb) / det, (M[0, 0] * rb - M[1, 0] * ra) / det])
-            if np.all(A @ v <= rhs + 1e-12 * (1.0 + np.abs(rhs))):
-                pts.append(v)
-    if not pts:
+    # Every pairwise intersection of the lines (Cramer's rule), kept when feasible; pairs in
+    # lexicographic order.
+    ia, ib = np.triu_indices(len(rows), 1)
+    det = A[ia, 0] * A[ib, 1] - A[ia, 1] * A[ib, 0]
+    nz = np.abs(det) >= 1e-14
+    ia, ib, det = ia[nz], ib[nz], det[nz]
+    ra, rb = rhs[ia], rhs[ib]
+    cand = np.column_stack(
+        ((ra * A[ib, 1] - A[ia, 1] * rb) / det, (A[ia, 0] * rb - A[ib, 0] * ra) / det)
+    )
+    feas = np.all(cand @ A.T <= rhs + 1e-12 * (1.0 + np.abs(rhs)), axis=1)
+    if not np.any(feas):
         return None
-    V = np.array(pts)
+    V = cand[feas]
     dz = cj.position[2] - ci.position[2]
     s = (1.0 - V[:, 0]) * L + dz * V[:, 1]
     ends = [int(np.argmin(s)), int(np.argmax(s))]
