@@ -5,7 +5,7 @@ numpy reference path of ``critical.py`` that stays in place (used when numba is 
 ``CRAWLSTANCE_NO_NUMBA=1``), one direction at a time instead of batched:
 
 - ``newton``: the Newton iteration of ``critical._newton_impl`` on the three-active minimax
-  conditions of the dual (7x7 quasi-definite solve by Gaussian elimination with partial pivoting,
+  conditions of the dual (7x7 quasi-definite solve by LAPACK gesv as in numpy,
   the same fraction-to-the-apex and backtracking rules, the same stopping rules). It returns the
   final dual iterates ``y`` and multipliers ``beta`` only; the caller builds the forces and
   verifies them exactly as on the numpy path.
@@ -23,41 +23,6 @@ import numpy as np
 from numba import njit
 
 _ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
-
-
-@njit(cache=True, error_model="numpy")
-def _solve7(K, r):  # type: ignore[no-untyped-def]
-    """Solve K x = r in place (Gaussian elimination, partial pivoting); returns x."""
-    n = 7
-    for k in range(n):
-        p = k
-        big = abs(K[k, k])
-        for i in range(k + 1, n):
-            if abs(K[i, k]) > big:
-                big = abs(K[i, k])
-                p = i
-        if p != k:
-            for j in range(n):
-                t = K[k, j]
-                K[k, j] = K[p, j]
-                K[p, j] = t
-            t = r[k]
-            r[k] = r[p]
-            r[p] = t
-        piv = K[k, k]
-        for i in range(k + 1, n):
-            f = K[i, k] / piv
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    K[i, j] -= f * K[k, j]
-                r[i] -= f * r[k]
-    x = np.empty(n)
-    for k in range(n - 1, -1, -1):
-        acc = r[k]
-        for j in range(k + 1, n):
-            acc -= K[k, j] * x[j]
-        x[k] = acc / K[k, k]
-    return x
 
 
 @njit(cache=True, error_model="numpy")
@@ -162,7 +127,14 @@ def newton(M, c, Jp, xt, z, scale, d, y_in, b_in, iters):  # type: ignore[no-unt
                 rhs[k] = -R2[k]
                 rhs[3 + k] = -(phi[k] - s)
             rhs[6] = b0 + b1 + b2 - 1.0
-            step = _solve7(K, rhs)
+            # LAPACK gesv as on the numpy path (the steps near a cone apex are ill-conditioned,
+            # and a different elimination order changes which start converges).
+            step = np.zeros(7)
+            if np.all(np.isfinite(K)) and np.all(np.isfinite(rhs)):
+                try:
+                    step = np.linalg.solve(K, rhs)
+                except Exception:  # exactly singular: no step, as for a non-finite one
+                    step = np.zeros(7)
             fin = True
             for k in range(7):
                 if not math.isfinite(step[k]):
@@ -252,29 +224,25 @@ def vertex_duals(M, c, Jp, xt, z, others, span, d, iters):  # type: ignore[no-un
 def hull(pts):  # type: ignore[no-untyped-def]
     """Indices of the CCW convex-hull vertices of ``pts`` (n, 2) (Andrew's monotone chain).
 
-    A point is kept only if it turns left by more than ``1e-14 R^2`` (``R`` the extent of the
-    set), which merges near-duplicates as qhull does. Dropping such a point only removes a
-    constraint (outer polygon) or a verified point (inner polygon): both stay valid. Fewer than
-    three indices means a degenerate (collinear) set; the caller handles it."""
+    A point is kept only if it turns left by more than ``1e-13 |ab| |ac|`` (scale-free: the
+    sine of the turn exceeds 1e-13; exact duplicates and collinear points are dropped). Dropping
+    such a point only removes a constraint (outer polygon) or a verified point (inner polygon):
+    both stay valid. Fewer than three indices means a degenerate (collinear) set; the caller
+    handles it."""
     n = pts.shape[0]
     if n == 0:
         return np.zeros(0, dtype=np.int64)
     o1 = np.argsort(pts[:, 1], kind="mergesort")
     o = o1[np.argsort(pts[o1, 0], kind="mergesort")]
-    xmin, xmax = pts[o[0], 0], pts[o[n - 1], 0]
-    ymin, ymax = np.min(pts[:, 1]), np.max(pts[:, 1])
-    ext = max(xmax - xmin, ymax - ymin)
-    eps = 1e-14 * ext * ext
     h = np.empty(2 * n + 1, dtype=np.int64)
     k = 0
     for t in range(n):  # lower chain
         i = o[t]
         while k >= 2:
             a, b = h[k - 2], h[k - 1]
-            cr = (pts[b, 0] - pts[a, 0]) * (pts[i, 1] - pts[a, 1]) - (pts[b, 1] - pts[a, 1]) * (
-                pts[i, 0] - pts[a, 0]
-            )
-            if cr > eps:
+            ux, uy = pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1]
+            wx, wy = pts[i, 0] - pts[a, 0], pts[i, 1] - pts[a, 1]
+            if ux * wy - uy * wx > 1e-13 * math.hypot(ux, uy) * math.hypot(wx, wy):
                 break
             k -= 1
         h[k] = i
@@ -284,10 +252,9 @@ def hull(pts):  # type: ignore[no-untyped-def]
         i = o[t]
         while k >= lower:
             a, b = h[k - 2], h[k - 1]
-            cr = (pts[b, 0] - pts[a, 0]) * (pts[i, 1] - pts[a, 1]) - (pts[b, 1] - pts[a, 1]) * (
-                pts[i, 0] - pts[a, 0]
-            )
-            if cr > eps:
+            ux, uy = pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1]
+            wx, wy = pts[i, 0] - pts[a, 0], pts[i, 1] - pts[a, 1]
+            if ux * wy - uy * wx > 1e-13 * math.hypot(ux, uy) * math.hypot(wx, wy):
                 break
             k -= 1
         h[k] = i
@@ -341,40 +308,14 @@ def dual_from_primal(Jp, z, nu, d):  # type: ignore[no-untyped-def]
                 A[2 * i + a, 2] = Jp[i, a]
                 A[2 * i + a, 3 + i] = -nu[n, i, a]
                 r[2 * i + a] = -z[i] * d[n, a]
-        det = 1.0
-        for k in range(6):
-            p = k
-            big = abs(A[k, k])
-            for i in range(k + 1, 6):
-                if abs(A[i, k]) > big:
-                    big = abs(A[i, k])
-                    p = i
-            if p != k:
-                det = -det
-                for j in range(6):
-                    t = A[k, j]
-                    A[k, j] = A[p, j]
-                    A[p, j] = t
-                t = r[k]
-                r[k] = r[p]
-                r[p] = t
-            piv = A[k, k]
-            det *= piv
-            if piv == 0.0:
-                break
-            for i in range(k + 1, 6):
-                f = A[i, k] / piv
-                if f != 0.0:
-                    for j in range(k + 1, 6):
-                        A[i, j] -= f * A[k, j]
-                    r[i] -= f * r[k]
+        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(r))):
+            continue
+        det = np.linalg.det(A)  # LAPACK, as on the numpy path
         if not math.isfinite(det) or abs(det) < 1e-200:
             continue
-        x = np.zeros(6)
-        for k in range(5, -1, -1):
-            acc = r[k]
-            for j in range(k + 1, 6):
-                acc -= A[k, j] * x[j]
-            x[k] = acc / A[k, k]
+        try:
+            x = np.linalg.solve(A, r)
+        except Exception:  # exactly singular
+            continue
         out[n, 0], out[n, 1], out[n, 2] = x[0], x[1], x[2]
     return out
