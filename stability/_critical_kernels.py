@@ -132,7 +132,7 @@ def newton(M, c, Jp, xt, z, scale, d, y_in, b_in, iters):  # type: ignore[no-unt
             step = np.zeros(7)
             if np.all(np.isfinite(K)) and np.all(np.isfinite(rhs)):
                 try:
-                    step = np.linalg.solve(K, rhs)
+                    step = np.linalg.solve(K, rhs)  # type: ignore[assignment]
                 except Exception:  # exactly singular: no step, as for a non-finite one
                     step = np.zeros(7)
             fin = True

@@ -34,6 +34,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from types import ModuleType
 
 import numpy as np
 from numpy.typing import NDArray
@@ -355,7 +356,7 @@ def _newton(
         return _newton_finish(D, d, yk, bk)
 
 
-def _ckernels():  # type: ignore[no-untyped-def]
+def _ckernels() -> ModuleType | None:
     """The compiled ``_critical_kernels`` module, or None (numba missing or disabled: the numpy
     paths below give the same results)."""
     try:
@@ -364,17 +365,19 @@ def _ckernels():  # type: ignore[no-untyped-def]
         pass
     from ._jit import kernels
 
-    mod = None
+    mod: ModuleType | None = None
     if kernels() is not None:
         try:
-            from . import _critical_kernels as mod
+            from . import _critical_kernels
+
+            mod = _critical_kernels
         except Exception:  # numba broken: the numpy paths stay correct
             mod = None
     _CK_STATE["mod"] = mod
     return mod
 
 
-_CK_STATE: dict[str, object] = {}
+_CK_STATE: dict[str, ModuleType | None] = {}
 
 
 def _pieces(D: _Dual, d: FloatArray, y: FloatArray):
