@@ -4,8 +4,8 @@ Methods:
     ``"exact"``: true Coulomb cones, certified. ``exact_algorithm`` picks the paper's
         critical-curve method (``critical.py``, Section IV, three upward non-collinear contacts),
         the conic support-function method (``socp.py``, any stance), or ``"auto"``: the paper's
-        closed-form pieces where they are the region, else the conic method (the fastest
-        certified answer). The region's ``method`` field says which one ran.
+        method where its assumptions hold (measured about 3x faster than the conic one), else
+        the conic method. The region's ``method`` field says which one ran.
     ``"polyhedral"``: inscribed ``edges``-sided pyramids; the exact projection of that polytope,
         a conservative region (``polyhedral.py``).
     ``"outer"``: circumscribed pyramids; an outer bound (``polyhedral.py``).
@@ -39,11 +39,10 @@ def feasible_region(
         edges: pyramid sides for ``"polyhedral"`` and ``"outer"`` (>= 3).
         tolerance: for ``"exact"``, the certified bound (metres) on the distance from any point
             of the true region to the returned polygon, in ``[1e-6, inf)``.
-        exact_algorithm: for ``"exact"``: ``"auto"`` (for three upward, non-collinear contacts
-            whose cones all hold the vertical, the paper's closed-form pieces when their hull is
-            certified to be the region; otherwise the conic method), ``"critical"`` (the
-            paper's full critical-curve method; ``ValueError`` when the stance is outside its
-            assumptions) or ``"socp"`` (the conic method for every stance). Every choice is
+        exact_algorithm: for ``"exact"``: ``"auto"`` (the paper's critical-curve method for
+            three upward, non-collinear contacts, else the conic method), ``"critical"`` (the
+            paper's method only; ``ValueError`` when the stance is outside its assumptions) or
+            ``"socp"`` (the conic method for every stance). Every choice is
             certified; the region's ``method`` field says which ran (the paper's method hands
             stances it cannot certify to the conic method).
 
@@ -74,20 +73,13 @@ def feasible_region(
 
 def _exact(contacts: list[Contact], tolerance: float, algorithm: str) -> FeasibleRegion:
     if algorithm != "socp":
-        from .critical import closed_form_region, critical_region, supports
+        from .critical import critical_region, supports
 
         if supports(contacts):
-            if algorithm == "critical":
-                return critical_region(contacts, tolerance)
-            # "auto": when every cone holds the vertical the region is usually the hull of the
-            # paper's closed-form pieces (E1 u V), certified by their duals in a few ms; any
-            # other stance goes straight to the conic method, measured 1.4 to 4x faster than the
-            # critical-curve Newton on curved regions.
-            if all(c.holds_vertical for c in contacts):
-                region = closed_form_region(contacts, tolerance)
-                if region is not None:
-                    return region
-        elif algorithm == "critical":
+            # The paper's method (closed-form pieces first, then Newton on the critical-curve
+            # conditions); it hands stances it cannot certify (e.g. empty regions) to socp.
+            return critical_region(contacts, tolerance)
+        if algorithm == "critical":
             raise ValueError(
                 "exact_algorithm 'critical' needs three upward, non-collinear contacts "
                 "(every cone above the horizontal: n_z > mu / sqrt(1 + mu^2)); "

@@ -54,7 +54,7 @@ def test_auto_uses_the_closed_form_pieces_on_flat_ground(mu):
     pts = np.array([[0.0, 0.0], [0.42, -0.07], [0.11, 0.38]])
     cs = [Contact([x, y, 0.0], [0, 0, 1], mu) for x, y in pts]
     r = feasible_region(cs, "exact", tolerance=1e-6)
-    assert r.method == "exact-critical"  # E1 u V, certified by their duals
+    assert r.method == "exact-critical"  # E1 u V, certified by their duals (the fast path)
     assert hausdorff(r.vertices, pts) <= 1e-9  # the support triangle (closed form)
     assert r.tolerance <= 1e-6
 
@@ -64,4 +64,5 @@ def test_closed_form_pieces_decline_curved_regions():
 
     curved = load_stance(next(p for p in THREE if "mu0.2" in p.name))
     assert closed_form_region(curved, 1e-4) is None
-    assert feasible_region(curved, "exact").method == "exact-socp"
+    # The full method (Newton on the critical-curve conditions) certifies this curved region.
+    assert feasible_region(curved, "exact").method == "exact-critical"
