@@ -37,8 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--exact-algorithm",
         default="auto",
         choices=("auto", "critical", "socp"),
-        help="exact method: auto (fastest certified), critical (the paper's critical curves) "
-        "or socp (conic)",
+        help="exact method: auto (the paper's critical curves where they apply, else socp), "
+        "critical (the paper's method only) or socp (conic)",
     )
     p.add_argument("--json", action="store_true", help="print the region JSON on stdout")
     p.add_argument("--plot", metavar="OUT.png", default=None, help="write a PNG plot")
