@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -76,15 +77,7 @@ def plot_stance_P(contacts: Sequence[Contact], path: str | Path, curves=None) ->
         ax.arrow(*c.position[:2], 0.3 * n[0], 0.3 * n[1], width=0.002, color="tab:gray")
     ax.set_xlim(cc.window[0], cc.window[1])
     ax.set_ylim(cc.window[2], cc.window[3])
-    ax.set_aspect("equal")
-    ax.set_title("contacts, friction-cone slices, region P (grey) in the r plane")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.legend(loc="upper right", fontsize=8)
-    path = Path(path)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return _finish(fig, ax, path, "contacts, friction-cone slices, region P (grey) in the r plane")
 
 
 def plot_critical_curves(
@@ -177,13 +170,22 @@ def plot_region_vs_polyhedral(
                 lw=1.2,
                 label=f"{kind} n={n}, area {pr.area:.4g}",
             )
+    return _finish(fig, ax, path, "exact region vs polyhedral (pyramid) regions", "best", 7)
+
+
+def _finish(
+    fig: Any, ax: Any, path: str | Path, title: str, legend: str = "upper right", size: int = 8
+) -> Path:
+    """Equal axes in metres, title and legend; write the PNG and close the figure."""
     ax.set_aspect("equal")
-    ax.set_title("exact region vs polyhedral (pyramid) regions")
+    ax.set_title(title)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.legend(loc="best", fontsize=7)
+    ax.legend(loc=legend, fontsize=size)
     path = Path(path)
     fig.savefig(path, dpi=110, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
     plt.close(fig)
     return path
 

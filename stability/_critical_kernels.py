@@ -221,6 +221,20 @@ def vertex_duals(M, c, Jp, xt, z, others, span, d, iters):  # type: ignore[no-un
 
 
 @njit(cache=True, error_model="numpy")
+def _pop_non_left(pts, h, k, stop, i):  # type: ignore[no-untyped-def]
+    """Monotone-chain step: drop chain ends (down to ``stop`` entries) that do not turn strictly
+    left towards point ``i``; returns the new chain length."""
+    while k >= stop:
+        a, b = h[k - 2], h[k - 1]
+        ux, uy = pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1]
+        wx, wy = pts[i, 0] - pts[a, 0], pts[i, 1] - pts[a, 1]
+        if ux * wy - uy * wx > 1e-13 * math.hypot(ux, uy) * math.hypot(wx, wy):
+            break
+        k -= 1
+    return k
+
+
+@njit(cache=True, error_model="numpy")
 def hull(pts):  # type: ignore[no-untyped-def]
     """Indices of the CCW convex-hull vertices of ``pts`` (n, 2) (Andrew's monotone chain).
 
@@ -238,25 +252,13 @@ def hull(pts):  # type: ignore[no-untyped-def]
     k = 0
     for t in range(n):  # lower chain
         i = o[t]
-        while k >= 2:
-            a, b = h[k - 2], h[k - 1]
-            ux, uy = pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1]
-            wx, wy = pts[i, 0] - pts[a, 0], pts[i, 1] - pts[a, 1]
-            if ux * wy - uy * wx > 1e-13 * math.hypot(ux, uy) * math.hypot(wx, wy):
-                break
-            k -= 1
+        k = _pop_non_left(pts, h, k, 2, i)
         h[k] = i
         k += 1
     lower = k + 1
     for t in range(n - 2, -1, -1):  # upper chain
         i = o[t]
-        while k >= lower:
-            a, b = h[k - 2], h[k - 1]
-            ux, uy = pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1]
-            wx, wy = pts[i, 0] - pts[a, 0], pts[i, 1] - pts[a, 1]
-            if ux * wy - uy * wx > 1e-13 * math.hypot(ux, uy) * math.hypot(wx, wy):
-                break
-            k -= 1
+        k = _pop_non_left(pts, h, k, lower, i)
         h[k] = i
         k += 1
     return h[: max(k - 1, 1)].copy()

@@ -730,16 +730,12 @@ def critical_region(
         instead and ``method`` says so.
     """
     t0 = time.perf_counter()
-    cs = as_contacts(contacts)
-    tol = float(tolerance)
-    if not (tol >= 1e-9):
-        raise ValueError(f"tolerance must be >= 1e-9 m, got {tolerance!r}")
-    if not supports(cs):
-        raise ValueError(
-            "critical_region needs three upward, non-collinear contacts "
-            "(use feasible_region(method='exact'), which falls back to the conic method)"
-        )
-    st = Stance3.from_contacts(cs)
+    cs, tol, st = _prepare(
+        contacts,
+        tolerance,
+        "critical_region (use feasible_region(method='exact'), which falls back to the conic "
+        "method)",
+    )
     D = _dual_data(st)
     cand = _candidates(cs, st)
     if not include_candidates:
@@ -899,14 +895,21 @@ def closed_form_region(
     (images of the 3A/3B critical curves) and needs the full method or the conic one.
     """
     t0 = time.perf_counter()
+    cs, tol, st = _prepare(contacts, tolerance, "closed_form_region")
+    return _candidate_hull_region(_dual_data(st), _candidates(cs, st), cs, tol, t0)
+
+
+def _prepare(
+    contacts: Sequence[Contact], tolerance: float, who: str
+) -> tuple[list[Contact], float, Stance3]:
+    """Validated contacts, tolerance (m) and the stance data; ``ValueError`` naming ``who``."""
     cs = as_contacts(contacts)
     tol = float(tolerance)
     if not (tol >= 1e-9):
         raise ValueError(f"tolerance must be >= 1e-9 m, got {tolerance!r}")
     if not supports(cs):
-        raise ValueError("closed_form_region needs three upward, non-collinear contacts")
-    st = Stance3.from_contacts(cs)
-    return _candidate_hull_region(_dual_data(st), _candidates(cs, st), cs, tol, t0)
+        raise ValueError(f"{who}: needs three upward, non-collinear contacts")
+    return cs, tol, Stance3.from_contacts(cs)
 
 
 def _candidate_hull_region(
