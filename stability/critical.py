@@ -39,7 +39,7 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import NDArray
 
-from .contact import Contact, FloatArray, as_contacts, check_not_collinear
+from .contact import Contact, FloatArray, as_contacts, check_not_collinear, contact_arrays
 from .parametrization import J2, Mask, Stance3, angle_chart, cone_residual, equilibrium_residual4
 from .region import FeasibleRegion
 
@@ -378,6 +378,26 @@ def _ckernels() -> ModuleType | None:
 
 
 _CK_STATE: dict[str, ModuleType | None] = {}
+
+
+def _cpipeline() -> ModuleType | None:
+    """The compiled whole-region kernel module ``_critical_pipeline``, or None (then the numpy
+    control flow below runs, with the ``_critical_kernels`` hot loops when those are available)."""
+    if _ckernels() is None:
+        return None
+    try:
+        return _CK_STATE["pipe"]
+    except KeyError:
+        pass
+    mod: ModuleType | None
+    try:
+        from . import _critical_pipeline
+
+        mod = _critical_pipeline
+    except Exception:  # numba broken: the numpy paths stay correct
+        mod = None
+    _CK_STATE["pipe"] = mod
+    return mod
 
 
 def _pieces(D: _Dual, d: FloatArray, y: FloatArray):
@@ -730,12 +750,15 @@ def critical_region(
         instead and ``method`` says so.
     """
     t0 = time.perf_counter()
-    cs, tol, st = _prepare(
-        contacts,
-        tolerance,
+    who = (
         "critical_region (use feasible_region(method='exact'), which falls back to the conic "
-        "method)",
+        "method)"
     )
+    pipe = _cpipeline() if include_candidates else None
+    if pipe is not None:
+        cs, tol = _validated(contacts, tolerance, who)
+        return _compiled_region(pipe, cs, tol, t0, initial_directions, max_directions, max_rounds)
+    cs, tol, st = _prepare(contacts, tolerance, who)
     D = _dual_data(st)
     cand = _candidates(cs, st)
     if not include_candidates:
@@ -899,17 +922,59 @@ def closed_form_region(
     return _candidate_hull_region(_dual_data(st), _candidates(cs, st), cs, tol, t0)
 
 
-def _prepare(
+def _validated(
     contacts: Sequence[Contact], tolerance: float, who: str
-) -> tuple[list[Contact], float, Stance3]:
-    """Validated contacts, tolerance (m) and the stance data; ``ValueError`` naming ``who``."""
+) -> tuple[list[Contact], float]:
+    """Validated contacts and tolerance (m); ``ValueError`` naming ``who``."""
     cs = as_contacts(contacts)
     tol = float(tolerance)
     if not (tol >= 1e-9):
         raise ValueError(f"tolerance must be >= 1e-9 m, got {tolerance!r}")
     if not supports(cs):
         raise ValueError(f"{who}: needs three upward, non-collinear contacts")
+    return cs, tol
+
+
+def _prepare(
+    contacts: Sequence[Contact], tolerance: float, who: str
+) -> tuple[list[Contact], float, Stance3]:
+    """Validated contacts, tolerance (m) and the stance data; ``ValueError`` naming ``who``."""
+    cs, tol = _validated(contacts, tolerance, who)
     return cs, tol, Stance3.from_contacts(cs)
+
+
+_WHY = {
+    1: "no all-on-boundary equilibrium found on the chart",
+    2: "critical bound not reached",
+    3: "a vertex failed equilibrium verification",
+    4: "degenerate inner polygon",
+}
+
+
+def _compiled_region(
+    pipe: ModuleType,
+    cs: list[Contact],
+    tol: float,
+    t0: float,
+    initial_directions: int,
+    max_directions: int,
+    max_rounds: int,
+) -> FeasibleRegion:
+    """``critical_region`` by the compiled pipeline (``_critical_pipeline.region``), which
+    follows the numpy path below step by step and verifies its own vertices."""
+    p, n, mu = contact_arrays(cs)
+    status, verts, _forces, outer, bound, _ndir = pipe.region(
+        p, n, mu, tol, int(initial_directions), int(max_directions), int(max_rounds)
+    )
+    if status != 0:
+        return _fallback(cs, tol, t0, _WHY.get(int(status), "unknown"))
+    return FeasibleRegion(
+        verts,
+        METHOD,
+        tolerance=float(bound),
+        seconds=time.perf_counter() - t0,
+        outer_vertices=outer,
+    )
 
 
 def _candidate_hull_region(
