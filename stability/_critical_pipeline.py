@@ -27,285 +27,26 @@ import math
 import numpy as np
 from numba import njit
 
-from ._critical_kernels import _umax, hull
+from ._critical_kernels import (
+    RESIDUAL_TOL,
+    _argmax_dot,
+    _cone_residual,
+    _qmin,
+    _residual4,
+    _umax,
+    dual_from_primal1,
+    hull,
+    newton1,
+    newton_finish,
+    vertex_y4,
+)
+from ._critical_setup import candidates, seeds, setup
 
-_ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
 _OTHERS = np.array([[1, 2], [0, 2], [0, 1]])
 _TWO_PI = 2.0 * math.pi
-RESIDUAL_TOL = 1e-9
-
-
-# --------------------------------------------------------------------------------------------
-# Small dense linear algebra
-# --------------------------------------------------------------------------------------------
-
-
-@njit(cache=True, error_model="numpy")
-def solve_lu(A, b, n):  # type: ignore[no-untyped-def]
-    """Solve ``A x = b`` in place (x in ``b``) by LU with partial pivoting; returns the
-    determinant (0 when exactly singular or non-finite, ``b`` then undefined)."""
-    det = 1.0
-    for k in range(n):
-        p = k
-        amax = abs(A[k, k])
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > amax:
-                amax = abs(A[i, k])
-                p = i
-        if not (amax > 0.0) or not math.isfinite(amax):
-            return 0.0
-        if p != k:
-            det = -det
-            for j in range(n):
-                tmp = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = tmp
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
-        piv = A[k, k]
-        det *= piv
-        for i in range(k + 1, n):
-            f = A[i, k] / piv
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    A[i, j] -= f * A[k, j]
-                b[i] -= f * b[k]
-    for k in range(n - 1, -1, -1):
-        s = b[k]
-        for j in range(k + 1, n):
-            s -= A[k, j] * b[j]
-        b[k] = s / A[k, k]
-    return det
-
-
-# --------------------------------------------------------------------------------------------
-# Per-stance data (critical._dual_data, parametrization.Stance3, Contact.tangents)
-# --------------------------------------------------------------------------------------------
-
-
-@njit(cache=True, error_model="numpy")
-def setup(p, n, mu):  # type: ignore[no-untyped-def]
-    """Ellipses ``D_i = {c_i + M_i^(1/2) w}``, ``J x~_i``, cone matrices ``B_i``, tangents and
-    the stance scale (metres)."""
-    M = np.zeros((3, 2, 2))
-    c = np.zeros((3, 2))
-    Jp = np.zeros((3, 2))
-    B = np.zeros((3, 3, 3))
-    S = np.zeros((3, 3))
-    T = np.zeros((3, 3))
-    for i in range(3):
-        m = 1.0 + mu[i] * mu[i]
-        n0, n1, n2 = n[i, 0], n[i, 1], n[i, 2]
-        q00, q01, q11 = 1.0 - m * n0 * n0, -m * n0 * n1, 1.0 - m * n1 * n1
-        det = q00 * q11 - q01 * q01
-        i00, i01, i11 = q11 / det, -q01 / det, q00 / det
-        r0, r1 = m * n2 * n0, m * n2 * n1
-        c0, c1 = i00 * r0 + i01 * r1, i01 * r0 + i11 * r1
-        rho2 = c0 * (q00 * c0 + q01 * c1) + c1 * (q01 * c0 + q11 * c1) - 1.0 + m * n2 * n2
-        M[i, 0, 0], M[i, 0, 1], M[i, 1, 0], M[i, 1, 1] = (
-            rho2 * i00,
-            rho2 * i01,
-            rho2 * i01,
-            rho2 * i11,
-        )
-        c[i, 0], c[i, 1] = c0, c1
-        Jp[i, 0], Jp[i, 1] = -p[i, 1], p[i, 0]
-        for a in range(3):
-            for b_ in range(3):
-                B[i, a, b_] = (1.0 if a == b_ else 0.0) - m * n[i, a] * n[i, b_]
-        # Contact.tangents: the world axis least aligned with n, s = axis x n, t = n x s
-        k = 0
-        for a in range(1, 3):
-            if abs(n[i, a]) < abs(n[i, k]):
-                k = a
-        ax = np.zeros(3)
-        ax[k] = 1.0
-        s0 = ax[1] * n2 - ax[2] * n1
-        s1 = ax[2] * n0 - ax[0] * n2
-        s2 = ax[0] * n1 - ax[1] * n0
-        sn = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
-        s0, s1, s2 = s0 / sn, s1 / sn, s2 / sn
-        S[i, 0], S[i, 1], S[i, 2] = s0, s1, s2
-        T[i, 0] = n1 * s2 - n2 * s1
-        T[i, 1] = n2 * s0 - n0 * s2
-        T[i, 2] = n0 * s1 - n1 * s0
-    pmax = 0.0
-    for i in range(3):
-        for a in range(3):
-            pmax = max(pmax, abs(p[i, a]))
-    ptp = 0.0
-    for a in range(2):
-        lo = min(p[0, a], min(p[1, a], p[2, a]))
-        hi = max(p[0, a], max(p[1, a], p[2, a]))
-        ptp = max(ptp, hi - lo)
-    return M, c, Jp, B, S, T, pmax + ptp
-
-
-# --------------------------------------------------------------------------------------------
-# Closed-form candidates E1 u V (two_contact.two_contact_segment, critical._candidates)
-# --------------------------------------------------------------------------------------------
-
-
-@njit(cache=True, error_model="numpy")
-def _planar_slopes(n, mu, h0, h1):  # type: ignore[no-untyped-def]
-    """``two_contact.planar_slopes``: (ok, a-, a+)."""
-    m = 1.0 + mu * mu
-    nh = n[0] * h0 + n[1] * h1
-    q11 = h0 * h0 + h1 * h1 - m * nh * nh
-    q12 = -m * nh * n[2]
-    q22 = 1.0 - m * n[2] * n[2]
-    disc = q12 * q12 - q11 * q22
-    if disc < 0.0 or q11 <= 0.0:
-        return False, 0.0, 0.0
-    r = math.sqrt(disc)
-    return True, (-q12 - r) / q11, (-q12 + r) / q11
-
-
-@njit(cache=True, error_model="numpy")
-def _two_contact(p, n, mu, i, j, ends, forces):  # type: ignore[no-untyped-def]
-    """``two_contact.two_contact_segment`` for contacts i, j: fills ``ends`` (2, 2) and
-    ``forces`` (2, 2, 3); returns False when the pair has no equilibrium."""
-    dx, dy = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
-    L = math.hypot(dx, dy)
-    h0, h1 = dx / L, dy / L
-    oki, ai0, ai1 = _planar_slopes(n[i], mu[i], h0, h1)
-    okj, aj0, aj1 = _planar_slopes(n[j], mu[j], h0, h1)
-    A = np.zeros((7, 2))
-    r = np.zeros(7)
-    A[0, 0], A[0, 1], r[0] = -1.0, 0.0, 0.0
-    A[1, 0], A[1, 1], r[1] = 1.0, 0.0, 1.0
-    k = 2
-    if not oki:
-        A[k, 1] = 1.0
-        A[k + 1, 1] = -1.0
-        A[k + 2, 0] = 1.0
-        k += 3
-    else:
-        A[k, 0], A[k, 1] = ai0, -1.0
-        A[k + 1, 0], A[k + 1, 1] = -ai1, 1.0
-        k += 2
-    if not okj:
-        A[k, 1] = 1.0
-        A[k + 1, 1] = -1.0
-        A[k + 2, 0], r[k + 2] = -1.0, -1.0
-        k += 3
-    else:
-        A[k, 0], A[k, 1], r[k] = aj1, -1.0, aj1
-        A[k + 1, 0], A[k + 1, 1], r[k + 1] = -aj0, 1.0, -aj0
-        k += 2
-    dz = p[j, 2] - p[i, 2]
-    smin, smax = np.inf, -np.inf
-    bmin = gmin = bmax = gmax = 0.0
-    found = False
-    for a in range(k):
-        for b in range(a + 1, k):
-            det = A[a, 0] * A[b, 1] - A[a, 1] * A[b, 0]
-            if abs(det) < 1e-14:
-                continue
-            beta = (r[a] * A[b, 1] - A[a, 1] * r[b]) / det
-            g = (A[a, 0] * r[b] - A[b, 0] * r[a]) / det
-            feas = True
-            for t in range(k):
-                if A[t, 0] * beta + A[t, 1] * g > r[t] + 1e-12 * (1.0 + abs(r[t])):
-                    feas = False
-                    break
-            if not feas:
-                continue
-            found = True
-            s = (1.0 - beta) * L + dz * g
-            if s < smin:  # first minimum, as np.argmin
-                smin, bmin, gmin = s, beta, g
-            if s > smax:
-                smax, bmax, gmax = s, beta, g
-    if not found:
-        return False
-    for e in range(2):
-        s = smin if e == 0 else smax
-        beta = bmin if e == 0 else bmax
-        g = gmin if e == 0 else gmax
-        ends[e, 0], ends[e, 1] = p[i, 0] + s * h0, p[i, 1] + s * h1
-        forces[e, 0, 0], forces[e, 0, 1], forces[e, 0, 2] = g * h0, g * h1, beta
-        forces[e, 1, 0], forces[e, 1, 1], forces[e, 1, 2] = -g * h0, -g * h1, 1.0 - beta
-    return True
-
-
-@njit(cache=True, error_model="numpy")
-def candidates(p, n, mu, B, Jp):  # type: ignore[no-untyped-def]
-    """V points (cones holding the vertical) then E1 endpoints (pairs (0,1), (1,2), (2,0)), as
-    ``critical._candidates``; plus the E1 dual maps ``y = G_k d`` of ``critical._edge_dual_maps``.
-
-    Returns points (K, 2), forces (K, 3, 3), is_e1 (K,) and G (K, 3, 2) (zero for V points)."""
-    pts = np.zeros((9, 2))
-    frc = np.zeros((9, 3, 3))
-    is_e1 = np.zeros(9, dtype=np.bool_)
-    G = np.zeros((9, 3, 2))
-    K = 0
-    for i in range(3):
-        nz = n[i, 2]
-        if nz > 0 and math.hypot(n[i, 0], n[i, 1]) <= mu[i] * nz:
-            pts[K, 0], pts[K, 1] = p[i, 0], p[i, 1]
-            frc[K, i, 2] = 1.0
-            K += 1
-    ends = np.zeros((2, 2))
-    fe = np.zeros((2, 2, 3))
-    A = np.zeros((5, 5))
-    rhs = np.zeros(5)
-    for i in range(3):
-        j = (i + 1) % 3
-        if not _two_contact(p, n, mu, i, j, ends, fe):
-            continue
-        for e in range(2):
-            ni = math.sqrt(fe[e, 0, 0] ** 2 + fe[e, 0, 1] ** 2 + fe[e, 0, 2] ** 2)
-            nj = math.sqrt(fe[e, 1, 0] ** 2 + fe[e, 1, 1] ** 2 + fe[e, 1, 2] ** 2)
-            if ni <= 1e-12 or nj <= 1e-12:
-                continue  # a single loaded contact: already a V point
-            pts[K, 0], pts[K, 1] = ends[e, 0], ends[e, 1]
-            for a in range(3):
-                frc[K, i, a] = fe[e, 0, a]
-                frc[K, j, a] = fe[e, 1, a]
-            is_e1[K] = True
-            # critical._edge_duals: a_i = kappa_i nu~_i, a_j = kappa_j nu~_j, equal pieces
-            nu = np.zeros((2, 3))
-            for row in range(2):
-                kk = i if row == 0 else j
-                nrm = 0.0
-                for a in range(3):
-                    v = 0.0
-                    for b_ in range(3):
-                        v -= B[kk, a, b_] * fe[e, row, b_]
-                    nu[row, a] = v
-                    nrm += v * v
-                nrm = math.sqrt(nrm)
-                for a in range(3):
-                    nu[row, a] /= nrm
-            for col in range(2):
-                d0 = 1.0 if col == 0 else 0.0
-                d1 = 1.0 - d0
-                A[:, :] = 0.0
-                for row in range(2):
-                    kk = i if row == 0 else j
-                    for a in range(2):
-                        A[2 * row + a, a] = 1.0
-                        A[2 * row + a, 2] = Jp[kk, a]
-                        A[2 * row + a, 3 + row] = -nu[row, a]
-                A[4, 3], A[4, 4] = nu[0, 2], -nu[1, 2]
-                rhs[0], rhs[1] = -p[i, 2] * d0, -p[i, 2] * d1
-                rhs[2], rhs[3] = -p[j, 2] * d0, -p[j, 2] * d1
-                rhs[4] = d0 * (p[j, 0] - p[i, 0]) + d1 * (p[j, 1] - p[i, 1])
-                det = solve_lu(A, rhs, 5)
-                if abs(det) < 1e-14:
-                    G[K, :, :] = 0.0  # still a valid (if loose) bound
-                    break
-                for a in range(3):
-                    G[K, a, col] = rhs[a]
-            K += 1
-    return pts[:K].copy(), frc[:K].copy(), is_e1[:K].copy(), G[:K].copy()
-
-
-# --------------------------------------------------------------------------------------------
-# Dual bounds (critical.dual_bound, critical._vertex_duals_all, critical._candidate_bounds)
-# --------------------------------------------------------------------------------------------
+#: Continuation: at most this many Newton solves per direction, steps down to this (radians).
+CONTINUATION_STEPS = 24
+CONTINUATION_MIN_STEP = 1e-7
 
 
 @njit(cache=True, error_model="numpy")
@@ -313,38 +54,6 @@ def _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2):  # type: ignore[no-untyp
     """Certified upper bound on h(d) from the dual point y (``critical.dual_bound``)."""
     u = _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
     return u + 1e-13 * (scale + abs(u))
-
-
-@njit(cache=True, error_model="numpy")
-def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):  # type: ignore[no-untyped-def]
-    """The ``a_i = 0`` dual of contact i (``critical._vertex_duals_all``): ``y4`` by bisection on
-    the slope of ``max(phi_j, phi_k)``."""
-    lo, hi = -span, span
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        best_v = -np.inf
-        best_s = 0.0
-        for kk in range(2):
-            j = _OTHERS[i, kk]
-            wx = Jp[j, 0] - Jp[i, 0]
-            wy = Jp[j, 1] - Jp[i, 1]
-            dz = z[j] - z[i]
-            ax = mid * wx + dz * d0
-            ay = mid * wy + dz * d1
-            mx = M[j, 0, 0] * ax + M[j, 0, 1] * ay
-            my = M[j, 0, 1] * ax + M[j, 1, 1] * ay
-            rq = math.sqrt(max(ax * mx + ay * my, 1e-300))
-            base = d0 * xt[j, 0] + d1 * xt[j, 1]
-            val = base - (ax * c[j, 0] + ay * c[j, 1]) + rq
-            der = -(wx * c[j, 0] + wy * c[j, 1]) + (mx * wx + my * wy) / rq
-            if kk == 0 or val > best_v:  # numpy keeps piece 0 on ties
-                best_v = val
-                best_s = der
-        if best_s > 0:
-            hi = mid
-        else:
-            lo = mid
-    return 0.5 * (lo + hi)
 
 
 @njit(cache=True, error_model="numpy")
@@ -378,314 +87,6 @@ def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1):  # type: ig
 # --------------------------------------------------------------------------------------------
 # Newton on the three-active minimax conditions (critical._newton_impl, one direction)
 # --------------------------------------------------------------------------------------------
-
-
-@njit(cache=True, error_model="numpy")
-def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):  # type: ignore[no-untyped-def]
-    """Newton from ``y`` (3,), ``b`` (3,) (updated in place) for direction (d0, d1)."""
-    eps = 1e-13 * (1.0 + scale)
-    tol = 1e-13 * (1.0 + scale)
-    far_tol = 1e-3 * (1.0 + scale)
-    floor = 1e-11 * (1.0 + scale)
-    nal = _ALPHAS.shape[0]
-    K = np.empty((7, 7))
-    rhs = np.empty(7)
-    phi = np.empty(3)
-    hxx = np.empty(3)
-    hxy = np.empty(3)
-    hyy = np.empty(3)
-    qq = np.empty(3)
-    gr = np.empty((3, 3))
-    R2 = np.empty(3)
-    y0, y1, y2 = y[0], y[1], y[2]
-    b0, b1, b2 = b[0], b[1], b[2]
-    s = _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
-    for it in range(iters):
-        for i in range(3):
-            ax = y0 + y2 * Jp[i, 0] + z[i] * d0
-            ay = y1 + y2 * Jp[i, 1] + z[i] * d1
-            mx = M[i, 0, 0] * ax + M[i, 0, 1] * ay
-            my = M[i, 1, 0] * ax + M[i, 1, 1] * ay
-            q = max(ax * mx + ay * my, 1e-300)
-            rq = math.sqrt(q)
-            vx = c[i, 0] - mx / rq
-            vy = c[i, 1] - my / rq
-            phi[i] = d0 * xt[i, 0] + d1 * xt[i, 1] - (ax * c[i, 0] + ay * c[i, 1]) + rq
-            hxx[i] = (M[i, 0, 0] - mx * mx / q) / rq
-            hxy[i] = (M[i, 0, 1] - mx * my / q) / rq
-            hyy[i] = (M[i, 1, 1] - my * my / q) / rq
-            qq[i] = q
-            gr[i, 0] = -vx
-            gr[i, 1] = -vy
-            gr[i, 2] = -(vx * Jp[i, 0] + vy * Jp[i, 1])
-        err = abs(b0 + b1 + b2 - 1.0)
-        for i in range(3):
-            err = max(err, abs(phi[i] - s))
-        for k in range(3):
-            R2[k] = b0 * gr[0, k] + b1 * gr[1, k] + b2 * gr[2, k]
-            err = max(err, abs(R2[k]))
-        if not (err > tol):
-            break
-        sxx = sxy = syy = sjx = sjy = sjj = 0.0
-        for i in range(3):
-            bi = b0 if i == 0 else (b1 if i == 1 else b2)
-            hjx = hxx[i] * Jp[i, 0] + hxy[i] * Jp[i, 1]
-            hjy = hxy[i] * Jp[i, 0] + hyy[i] * Jp[i, 1]
-            hjj = hjx * Jp[i, 0] + hjy * Jp[i, 1]
-            sxx += bi * hxx[i]
-            sxy += bi * hxy[i]
-            syy += bi * hyy[i]
-            sjx += bi * hjx
-            sjy += bi * hjy
-            sjj += bi * hjj
-        K[:, :] = 0.0
-        K[0, 0] = sxx + eps
-        K[0, 1] = K[1, 0] = sxy
-        K[1, 1] = syy + eps
-        K[0, 2] = K[2, 0] = sjx
-        K[1, 2] = K[2, 1] = sjy
-        K[2, 2] = sjj + eps
-        for i in range(3):
-            for k in range(3):
-                K[k, 3 + i] = gr[i, k]
-                K[3 + i, k] = gr[i, k]
-            K[3 + i, 6] = -1.0
-            K[6, 3 + i] = -1.0
-        for k in range(3, 7):
-            K[k, k] -= eps
-        for k in range(3):
-            rhs[k] = -R2[k]
-            rhs[3 + k] = -(phi[k] - s)
-        rhs[6] = b0 + b1 + b2 - 1.0
-        det = solve_lu(K, rhs, 7)
-        fin = det != 0.0
-        for k in range(7):
-            if not math.isfinite(rhs[k]):
-                fin = False
-        if not fin:
-            rhs[:] = 0.0
-        u0 = max(phi[0], max(phi[1], phi[2]))
-        far = err > far_tol
-        pick = nal - 1
-        for m in range(nal):
-            al = _ALPHAS[m]
-            t0 = y0 + al * rhs[0]
-            t1 = y1 + al * rhs[1]
-            t2 = y2 + al * rhs[2]
-            good = True
-            for i in range(3):
-                ax = t0 + t2 * Jp[i, 0] + z[i] * d0
-                ay = t1 + t2 * Jp[i, 1] + z[i] * d1
-                qt = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (
-                    M[i, 1, 0] * ax + M[i, 1, 1] * ay
-                )
-                if not (qt >= (1.0 / 16.0) * qq[i]):
-                    good = False
-            if good and far:
-                ut = _umax(M, c, Jp, xt, z, d0, d1, t0, t1, t2)
-                good = ut <= u0 + 1e-14 * (scale + abs(u0))
-            if good:
-                pick = m
-                break
-        al = _ALPHAS[pick]
-        y0 += al * rhs[0]
-        y1 += al * rhs[1]
-        y2 += al * rhs[2]
-        b0 += al * rhs[3]
-        b1 += al * rhs[4]
-        b2 += al * rhs[5]
-        s += al * rhs[6]
-        if it >= 6 and min(b0, min(b1, b2)) < -0.2:
-            break
-        if it >= 10 and err <= floor:
-            break
-    y[0], y[1], y[2] = y0, y1, y2
-    b[0], b[1], b[2] = b0, b1, b2
-
-
-@njit(cache=True, error_model="numpy")
-def newton_finish(M, c, Jp, xt, z, scale, d0, d1, y, b, f, pt):  # type: ignore[no-untyped-def]
-    """``critical._newton_finish`` for one direction: forces ``f`` (3, 3) and CoM ``pt`` (2,)
-    of the iterate, and whether they are a verified all-on-boundary equilibrium."""
-    ok = min(b[0], min(b[1], b[2])) >= -1e-12
-    for i in range(3):
-        ax = y[0] + y[2] * Jp[i, 0] + z[i] * d0
-        ay = y[1] + y[2] * Jp[i, 1] + z[i] * d1
-        mx = M[i, 0, 0] * ax + M[i, 0, 1] * ay
-        my = M[i, 1, 0] * ax + M[i, 1, 1] * ay
-        q = max(ax * mx + ay * my, 1e-300)
-        rq = math.sqrt(q)
-        bi = max(b[i], 0.0)
-        f[i, 0] = bi * (c[i, 0] - mx / rq)
-        f[i, 1] = bi * (c[i, 1] - my / rq)
-        f[i, 2] = bi
-        if not (q > 1e-24 * scale * scale):
-            ok = False
-    res = _residual4(xt, f)
-    for i in range(3):
-        for a in range(3):
-            if not math.isfinite(f[i, a]):
-                ok = False
-    ok = ok and res <= RESIDUAL_TOL * 1e-2
-    _com(xt, z, f, pt)
-    return ok
-
-
-@njit(cache=True, error_model="numpy")
-def _residual4(xt, f):  # type: ignore[no-untyped-def]
-    """max |H f - (0, 0, 1, 0)| (``parametrization.equilibrium_residual4``)."""
-    t0 = f[0, 0] + f[1, 0] + f[2, 0]
-    t1 = f[0, 1] + f[1, 1] + f[2, 1]
-    t2 = f[0, 2] + f[1, 2] + f[2, 2] - 1.0
-    yaw = 0.0
-    for i in range(3):
-        yaw += xt[i, 0] * f[i, 1] - xt[i, 1] * f[i, 0]
-    return max(max(abs(t0), abs(t1)), max(abs(t2), abs(yaw)))
-
-
-@njit(cache=True, error_model="numpy")
-def _cone_residual(n, mu, f):  # type: ignore[no-untyped-def]
-    """max_i (|f_t| - mu f_n) / |f| (``parametrization.cone_residual``; 0 for a zero force)."""
-    worst = -np.inf
-    for i in range(3):
-        fn = f[i, 0] * n[i, 0] + f[i, 1] * n[i, 1] + f[i, 2] * n[i, 2]
-        tx, ty, tz = f[i, 0] - fn * n[i, 0], f[i, 1] - fn * n[i, 1], f[i, 2] - fn * n[i, 2]
-        ft = math.sqrt(tx * tx + ty * ty + tz * tz)
-        nrm = math.sqrt(f[i, 0] ** 2 + f[i, 1] ** 2 + f[i, 2] ** 2)
-        v = (ft - mu[i] * fn) / nrm if nrm > 0 else 0.0
-        worst = max(worst, v)
-    return worst
-
-
-@njit(cache=True, error_model="numpy")
-def _com(xt, z, f, pt):  # type: ignore[no-untyped-def]
-    """CoM ``sum_i f_i^z x~_i - z_i f~_i`` (4c')."""
-    pt[0] = 0.0
-    pt[1] = 0.0
-    for i in range(3):
-        pt[0] += f[i, 2] * xt[i, 0] - z[i] * f[i, 0]
-        pt[1] += f[i, 2] * xt[i, 1] - z[i] * f[i, 1]
-
-
-# --------------------------------------------------------------------------------------------
-# Angle-chart seeds (critical._seed_points, parametrization.angle_chart)
-# --------------------------------------------------------------------------------------------
-
-
-@njit(cache=True, error_model="numpy")
-def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):  # type: ignore[no-untyped-def]
-    return (
-        a00 * (a11 * a22 - a12 * a21)
-        - a01 * (a10 * a22 - a12 * a20)
-        + a02 * (a10 * a21 - a11 * a20)
-    )
-
-
-@njit(cache=True, error_model="numpy")
-def _ray4(p, n, mu, S, T, k, ang, out):  # type: ignore[no-untyped-def]
-    """Boundary ray ``g_k(ang)`` (3,) in out[:3] and its yaw moment in out[3]."""
-    ca, sa = math.cos(ang), math.sin(ang)
-    for a in range(3):
-        out[a] = n[k, a] + mu[k] * (ca * S[k, a] + sa * T[k, a])
-    out[3] = p[k, 0] * out[1] - p[k, 1] * out[0]
-
-
-@njit(cache=True, error_model="numpy")
-def seeds(p, n, mu, S, T, ngrid):  # type: ignore[no-untyped-def]
-    """All-on-boundary equilibria on an ``ngrid x ngrid`` angle-chart grid for the three solved
-    contacts and both roots: CoMs (N, 2) and forces (N, 3, 3)."""
-    cap = 3 * 2 * ngrid * ngrid
-    com = np.empty((cap, 2))
-    frc = np.empty((cap, 3, 3))
-    N = 0
-    ca = np.empty(4)
-    cb = np.empty(4)
-    cc = np.empty(4)
-    C = np.empty((4, 3))
-    A = np.empty((3, 3))
-    r = np.empty(3)
-    w0 = np.empty(4)
-    ws = np.empty(4)
-    wt = np.empty(4)
-    om = np.empty(4)
-    for k in range(3):
-        ia = 0 if k != 0 else 1
-        ib = 2 if k != 2 else 1
-        # wrenches of n_k, mu s_k, mu t_k
-        for a in range(3):
-            w0[a] = n[k, a]
-            ws[a] = mu[k] * S[k, a]
-            wt[a] = mu[k] * T[k, a]
-        w0[3] = p[k, 0] * w0[1] - p[k, 1] * w0[0]
-        ws[3] = p[k, 0] * ws[1] - p[k, 1] * ws[0]
-        wt[3] = p[k, 0] * wt[1] - p[k, 1] * wt[0]
-        for ga in range(ngrid):
-            _ray4(p, n, mu, S, T, ia, _TWO_PI * ga / ngrid + 0.1, ca)
-            for gb in range(ngrid):
-                _ray4(p, n, mu, S, T, ib, _TWO_PI * gb / ngrid + 0.1, cb)
-                # omega: signed 3x3 minors of [ca cb e_3] (4x3), row m deleted
-                for m in range(4):
-                    i0 = 0 if m > 0 else 1
-                    i1 = 1 if m > 1 else 2
-                    i2 = 2 if m > 2 else 3
-                    dm = _det3(
-                        ca[i0], cb[i0], 1.0 if i0 == 2 else 0.0,
-                        ca[i1], cb[i1], 1.0 if i1 == 2 else 0.0,
-                        ca[i2], cb[i2], 1.0 if i2 == 2 else 0.0,
-                    )  # fmt: skip
-                    om[m] = dm if m % 2 == 0 else -dm
-                a0 = om[0] * w0[0] + om[1] * w0[1] + om[2] * w0[2] + om[3] * w0[3]
-                ac = om[0] * ws[0] + om[1] * ws[1] + om[2] * ws[2] + om[3] * ws[3]
-                asn = om[0] * wt[0] + om[1] * wt[1] + om[2] * wt[2] + om[3] * wt[3]
-                arg = -a0 / math.hypot(ac, asn)
-                if not (abs(arg) <= 1.0):
-                    continue
-                base = math.atan2(asn, ac)
-                delta = math.acos(min(1.0, max(-1.0, arg)))
-                for sgn in range(2):
-                    _ray4(p, n, mu, S, T, k, base + delta if sgn == 0 else base - delta, cc)
-                    for a in range(4):
-                        C[a, 0], C[a, 1], C[a, 2] = ca[a], cb[a], cc[a]
-                    for u in range(3):
-                        for v in range(3):
-                            acc = 0.0
-                            for a in range(4):
-                                acc += C[a, u] * C[a, v]
-                            A[u, v] = acc + (1e-14 if u == v else 0.0)
-                        r[u] = C[2, u]
-                    if solve_lu(A, r, 3) == 0.0:
-                        continue
-                    if r[0] < 0.0 or r[1] < 0.0 or r[2] < 0.0:
-                        continue
-                    res = 0.0
-                    for a in range(4):
-                        v = C[a, 0] * r[0] + C[a, 1] * r[1] + C[a, 2] * r[2]
-                        res = max(res, abs(v - (1.0 if a == 2 else 0.0)))
-                    if not (res <= 1e-9):
-                        continue
-                    for a in range(3):
-                        frc[N, ia, a] = r[0] * ca[a]
-                        frc[N, ib, a] = r[1] * cb[a]
-                        frc[N, k, a] = r[2] * cc[a]
-                    _com(p[:, :2], p[:, 2], frc[N], com[N])
-                    N += 1
-    return com[:N].copy(), frc[:N].copy()
-
-
-# --------------------------------------------------------------------------------------------
-# Support points, certificates and new directions (critical._interval_errors_robust,
-# critical._outer_bound, critical._new_directions)
-# --------------------------------------------------------------------------------------------
-
-
-@njit(cache=True, error_model="numpy")
-def _argmax_dot(P, npts, d0, d1):  # type: ignore[no-untyped-def]
-    best, j = -np.inf, 0
-    for k in range(npts):
-        v = d0 * P[k, 0] + d1 * P[k, 1]
-        if v > best:
-            best, j = v, k
-    return j
 
 
 @njit(cache=True, error_model="numpy")
@@ -839,29 +240,6 @@ def new_directions(th, pt, nd, bad, nbad, ratio):  # type: ignore[no-untyped-def
 
 
 @njit(cache=True, error_model="numpy")
-def dual_from_primal1(B, Jp, z, f, d0, d1, y):  # type: ignore[no-untyped-def]
-    """``critical._dual_from_primal`` for one direction: y (3,) from the 6x6 complementary-
-    slackness system with ``nu_i = -B_i f_i`` (zeros when singular)."""
-    A = np.zeros((6, 6))
-    r = np.empty(6)
-    for i in range(3):
-        for a in range(2):
-            nu = 0.0
-            for b_ in range(3):
-                nu -= B[i, a, b_] * f[i, b_]
-            A[2 * i + a, a] = 1.0
-            A[2 * i + a, 2] = Jp[i, a]
-            A[2 * i + a, 3 + i] = -nu
-            r[2 * i + a] = -z[i] * (d0 if a == 0 else d1)
-    det = solve_lu(A, r, 6)
-    if not math.isfinite(det) or abs(det) < 1e-200:
-        y[:] = 0.0
-        return
-    for a in range(3):
-        y[a] = r[a] if math.isfinite(r[a]) else 0.0
-
-
-@njit(cache=True, error_model="numpy")
 def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):  # type: ignore[no-untyped-def]
     """Start from the best chart seed of the direction (``scom`` its hull); the dual start is
     the lowest-bound smooth one of the seed's complementary-slackness dual and the E1 duals."""
@@ -893,14 +271,38 @@ def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):  
 
 
 @njit(cache=True, error_model="numpy")
-def _qmin(M, Jp, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
-    qm = np.inf
-    for i in range(3):
-        ax = y0 + y2 * Jp[i, 0] + z[i] * d0
-        ay = y1 + y2 * Jp[i, 1] + z[i] * d1
-        q = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (M[i, 1, 0] * ax + M[i, 1, 1] * ay)
-        qm = min(qm, q)
-    return qm
+def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, yw, bw, fw, pw, pp, pf, npool):  # type: ignore[no-untyped-def]
+    """Newton warm-started along directions from the converged ``th0`` to ``th1`` (step doubled
+    on success, halved on failure); every converged intermediate point joins the pool. Returns
+    (converged at th1, pool size); ``yw``, ``bw``, ``fw``, ``pw`` hold the final iterate."""
+    delta = (th1 - th0 + math.pi) % _TWO_PI - math.pi
+    yc = y0.copy()
+    bc = b0.copy()
+    done = 0.0
+    h = 0.25
+    for _ in range(CONTINUATION_STEPS):
+        frac = min(1.0, done + h)
+        t = th0 + frac * delta
+        d0, d1 = math.cos(t), math.sin(t)
+        yw[:] = yc
+        bw[:] = bc
+        newton1(M, c, Jp, xt, z, scale, d0, d1, yw, bw, 30)
+        if newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw):
+            if npool < pp.shape[0]:
+                pp[npool] = pw
+                pf[npool] = fw
+                npool += 1
+            if frac >= 1.0:
+                return True, npool
+            done = frac
+            yc[:] = yw
+            bc[:] = bw
+            h *= 2.0
+        else:
+            h *= 0.5
+            if h * abs(delta) < CONTINUATION_MIN_STEP:
+                break
+    return False, npool
 
 
 @njit(cache=True, error_model="numpy")
@@ -1030,6 +432,7 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
     fw = np.empty((3, 3))
     pw = np.empty(2)
     done_extra = np.zeros(cap, dtype=np.bool_)
+    solved = np.zeros(cap, dtype=np.bool_)
     nd = 0
     # the first batch: uniform directions, cold starts
     n0 = initial_directions
@@ -1130,6 +533,48 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
                     pf[npool] = fw
                     npool += 1
             nok[q] = ok_any and not tight
+            solved[q] = ok_any
+        # --- continuation along the critical curve for the directions no start solved, from
+        # the nearest converged direction (chosen for all of them before any continues)
+        ntot = nd + nb
+        src = np.full(nb, -1, dtype=np.int64)
+        cont_ok = np.zeros(nb, dtype=np.bool_)
+        for t in range(nb):
+            q = nd + t
+            if solved[q]:
+                continue
+            d0, d1 = math.cos(th[q]), math.sin(th[q])
+            if not done_extra[q]:
+                # a corner certified by the closed-form duals needs no continuation
+                j = _argmax_dot(pp, npool, d0, d1)
+                cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
+                up[q] = min(up[q], cb)
+                done_extra[q] = True
+                if up[q] - (d0 * pp[j, 0] + d1 * pp[j, 1]) <= gap_tol:
+                    continue
+            best_gap = np.inf
+            for j in range(ntot):
+                if nok[j]:
+                    g_ = abs((th[q] - th[j] + math.pi) % _TWO_PI - math.pi)
+                    if g_ < best_gap:
+                        src[t], best_gap = j, g_
+        for t in range(nb):
+            j = src[t]
+            if j < 0:
+                continue
+            q = nd + t
+            okc, npool = _continuation(
+                M, c, Jp, xt, z, scale, th[j], Y[j], Bt[j], th[q], yw, bw, fw, pw, pp, pf, npool
+            )
+            if okc:
+                d0, d1 = math.cos(th[q]), math.sin(th[q])
+                Y[q, :] = yw
+                Bt[q, :] = bw
+                up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
+                cont_ok[t] = True
+        for t in range(nb):
+            if cont_ok[t]:
+                nok[nd + t] = True
         # --- merge: prune the pool, sort all directions, support points, loose certificates
         npool, convex = _prune(pp, pf, npool)
         ntot = nd + nb

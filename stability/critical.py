@@ -209,7 +209,7 @@ def _vertex_duals_all(D: _Dual, d: FloatArray, iters: int = 36) -> FloatArray:
     ck = _ckernels()
     if ck is not None:
         y4 = ck.vertex_duals(
-            D.M, D.c, D.Jp, st.xt, st.z, _OTHERS, float(span), np.ascontiguousarray(d), iters
+            D.M, D.c, D.Jp, st.xt, st.z, float(span), np.ascontiguousarray(d), iters
         )
         Y = -y4[..., None] * D.Jp[None] - st.z[None, :, None] * d[:, None, :]
         return np.concatenate((Y, y4[..., None]), axis=-1)
@@ -554,6 +554,7 @@ def _solve_directions(
     pool: _Pool,
     theta: FloatArray,
     starts: list[tuple[FloatArray, FloatArray]],
+    prev: _State | None = None,
 ) -> _State:
     """Newton from each warm start, keep the best converged one per direction, add its point to
     the pool, and certify every direction with the smallest of its dual bounds."""
@@ -599,6 +600,28 @@ def _solve_directions(
         if np.any(nr.ok):
             pool.add(nr.points[nr.ok], nr.forces[nr.ok])
     newton_ok = ok_any & ~tight
+    # Continuation along the critical curve for the directions no start solved (and no
+    # closed-form dual certifies), from the nearest converged direction of either set.
+    fail = np.nonzero(~ok_any)[0]
+    if len(fail):
+        cb = _candidate_bounds(D, cand, d[fail[~done_extra[fail]]])
+        upper[fail[~done_extra[fail]]] = np.minimum(upper[fail[~done_extra[fail]]], cb)
+        done_extra[fail] = True
+        best = pool.points[np.argmax(d[fail] @ pool.points.T, axis=1)]
+        fail = fail[upper[fail] - np.einsum("nk,nk->n", d[fail], best) > gap_tol]
+    src_th = np.concatenate((prev.theta, theta)) if prev is not None else theta
+    src_ok = np.concatenate((prev.newton_ok, newton_ok)) if prev is not None else newton_ok
+    if len(fail) and np.any(src_ok):
+        src_y = np.concatenate((prev.y, y_best)) if prev is not None else y_best
+        src_b = np.concatenate((prev.beta, b_best)) if prev is not None else b_best
+        conv = np.nonzero(src_ok)[0]
+        dist = np.abs(np.mod(theta[fail, None] - src_th[None, conv] + np.pi, 2 * np.pi) - np.pi)
+        j = conv[np.argmin(dist, axis=1)]  # first minimum, as the compiled loop
+        okc, yc, bc = _continuation(D, pool, src_th[j], src_y[j], src_b[j], theta[fail])
+        sel = fail[okc]
+        y_best[sel], b_best[sel] = yc[okc], bc[okc]
+        upper[sel] = np.minimum(upper[sel], dual_bound(D, d[sel], yc[okc]))
+        newton_ok[sel] = True
     point = pool.points[np.argmax(d @ pool.points.T, axis=1)]
     # Where the Newton dual is not tight, try the other dual families: a_i = 0 for each contact
     # (V corners, type-2 flat edges) and the E1 complementary-slackness duals.
@@ -607,6 +630,48 @@ def _solve_directions(
         upper[loose] = np.minimum(upper[loose], _candidate_bounds(D, cand, d[loose]))
     ok_any = newton_ok
     return _State(theta, upper, y_best, b_best, ok_any, point)
+
+
+#: Continuation: at most this many Newton solves per direction, steps down to this (radians).
+CONTINUATION_STEPS = 24
+CONTINUATION_MIN_STEP = 1e-7
+
+
+def _continuation(
+    D: _Dual, pool: _Pool, th0: FloatArray, y0: FloatArray, b0: FloatArray, th1: FloatArray
+) -> tuple[Mask, FloatArray, FloatArray]:
+    """Newton warm-started along directions from converged ones ``th0`` (with their iterates
+    ``y0``, ``b0``) to ``th1``: the step (a fraction of the way) doubles on success and halves on
+    failure. Every converged intermediate point joins the pool (it is a verified equilibrium).
+    Returns (converged at th1, y, beta), all (N,) / (N, 3)."""
+    N = len(th1)
+    delta = np.mod(th1 - th0 + np.pi, 2 * np.pi) - np.pi
+    yc, bc = y0.copy(), b0.copy()
+    y_out, b_out = np.zeros((N, 3)), np.zeros((N, 3))
+    done, h = np.zeros(N), np.full(N, 0.25)
+    ok = np.zeros(N, dtype=bool)
+    active = np.ones(N, dtype=bool)
+    for _ in range(CONTINUATION_STEPS):
+        idx = np.nonzero(active)[0]
+        if len(idx) == 0:
+            break
+        frac = np.minimum(1.0, done[idx] + h[idx])
+        t = th0[idx] + frac * delta[idx]
+        nr = _newton(D, np.column_stack((np.cos(t), np.sin(t))), yc[idx], bc[idx])
+        if np.any(nr.ok):
+            pool.add(nr.points[nr.ok], nr.forces[nr.ok])
+        fin = nr.ok & (frac >= 1.0)
+        ok[idx[fin]] = True
+        y_out[idx[fin]], b_out[idx[fin]] = nr.y[fin], nr.beta[fin]
+        active[idx[fin]] = False
+        adv = nr.ok & (frac < 1.0)
+        ia = idx[adv]
+        done[ia], yc[ia], bc[ia] = frac[adv], nr.y[adv], nr.beta[adv]
+        h[ia] *= 2.0
+        ib = idx[~nr.ok]
+        h[ib] *= 0.5
+        active[ib[h[ib] * np.abs(delta[ib]) < CONTINUATION_MIN_STEP]] = False
+    return ok, y_out, b_out
 
 
 def _candidate_bounds(D: _Dual, cand: _Candidates, d: FloatArray) -> FloatArray:
@@ -822,7 +887,7 @@ def critical_region(
                 np.where((ok1 & ok2)[:, None], S.beta[j2], cold_b),
             ),
         ]
-        S = _merge(S, _solve_directions(D, cand, pool, nt, starts), pool)
+        S = _merge(S, _solve_directions(D, cand, pool, nt, starts, S), pool)
     # Inner polygon: hull of every verified point.
     pts, frc = pool.points, pool.forces
     verts, idx = _hull(pts)
