@@ -26,10 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
-_ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
-_OTHERS = np.array([[1, 2], [0, 2], [0, 1]])
-#: Largest accepted equilibrium residual of a returned vertex (as ``critical.RESIDUAL_TOL``).
-RESIDUAL_TOL = 1e-9
+from .critical import _ALPHAS, _OTHERS, RESIDUAL_TOL
 
 
 @njit(cache=True, error_model="numpy")

@@ -1,23 +1,27 @@
 """``critical.critical_region`` as one compiled (numba) kernel, from contact arrays to the
 certified polygon.
 
-The numpy path of ``critical.py`` is the reference: this module follows it step by step (same
-candidates, seeds, dual families, Newton rules, refinement rules and certificate), one direction
-at a time instead of batched, so that a region costs no Python or numpy call overhead per
-refinement round. Differences that do not change what is certified:
+The numpy control flow of ``critical.py`` is the reference: ``region`` follows it step by step
+(the same candidates, seeds, dual families, Newton and continuation rules, refinement rules and
+certificate; per-stance data from ``_critical_setup``, per-direction kernels from
+``_critical_kernels``), one direction at a time instead of batched, so that a region costs no
+Python or numpy call overhead per refinement round. Differences that change which verified points
+are found, never what is certified:
 
-* small linear systems (7x7 Newton steps, 6x6 and 5x5 complementary-slackness duals, 3x3 chart
-  magnitudes) use an inline LU with partial pivoting instead of LAPACK;
-* the support point of a direction is found by a rotating sweep over the pool's convex hull
-  (the same vertex as the brute-force argmax, up to exact ties);
-* the pool is pruned to its hull once per batch of directions, not once per start.
+* small linear systems use an inline LU with partial pivoting instead of LAPACK;
+* in refinement rounds, whether a new direction's best point is a closed-form candidate (so that
+  its closed-form duals are tried before Newton) is judged from its two neighbours' support
+  points rather than from the whole pool;
+* support points come from a rotating sweep over the pool's convex hull (the brute-force argmax
+  up to exact ties), and the pool is pruned to its hull once per batch of directions.
 
 Every upper bound is ``_umax`` of an explicit dual point plus the same rounding margin as
 ``critical.dual_bound``; every returned vertex is re-verified here (equilibrium residual and cone
 residual <= 1e-9) and ``bound`` is the same proven Hausdorff bound as ``critical._outer_bound``.
 
-Status codes of ``region``: 0 certified; 1 no all-on-boundary equilibrium found on the chart;
-2 the bound was not reached (stall, caps); 3 a vertex failed verification; 4 degenerate hull.
+Status codes of ``region``: 0 certified; 1 no equilibrium found on the chart or among the
+closed-form candidates; 2 the bound was not reached (stall, caps); 3 a vertex failed
+verification; 4 degenerate inner polygon (a point or a segment).
 """
 
 from __future__ import annotations
@@ -41,12 +45,9 @@ from ._critical_kernels import (
     vertex_y4,
 )
 from ._critical_setup import candidates, seeds, setup
+from .critical import _OTHERS, CONTINUATION_MIN_STEP, CONTINUATION_STEPS
 
-_OTHERS = np.array([[1, 2], [0, 2], [0, 1]])
 _TWO_PI = 2.0 * math.pi
-#: Continuation: at most this many Newton solves per direction, steps down to this (radians).
-CONTINUATION_STEPS = 24
-CONTINUATION_MIN_STEP = 1e-7
 
 
 @njit(cache=True, error_model="numpy")

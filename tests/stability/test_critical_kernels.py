@@ -1,6 +1,7 @@
-"""The compiled path of ``critical_region`` (``stability/_critical_kernels.py``) against its numpy
-path and against the independent clarabel reference of ``test_critical.py``; the compiled hull
-against scipy's qhull."""
+"""The compiled paths of ``critical_region`` (the whole-region kernel ``_critical_pipeline``,
+and the numpy control flow with the per-direction kernels of ``_critical_kernels``) against the
+numpy path and the independent clarabel reference of ``test_critical.py``; the compiled stance
+data, candidates and seeds against their numpy counterparts; the compiled hull against qhull."""
 
 from __future__ import annotations
 
@@ -17,11 +18,17 @@ from stability.polygon import hausdorff
 pytest.importorskip("numba")
 
 
-def _region(contacts, tol: float, compiled: bool):
-    from stability import _critical_kernels
+PATHS = ("pipeline", "hybrid", "numpy")
+
+
+def _region(contacts, tol: float, path: str):
+    """critical_region by one path: the whole-region kernel (``_critical_pipeline``), the numpy
+    control flow with the compiled per-direction kernels, or numpy alone."""
+    from stability import _critical_kernels, _critical_pipeline
 
     saved = dict(critical._CK_STATE)
-    critical._CK_STATE["mod"] = _critical_kernels if compiled else None
+    critical._CK_STATE["mod"] = None if path == "numpy" else _critical_kernels
+    critical._CK_STATE["pipe"] = _critical_pipeline if path == "pipeline" else None
     try:
         return critical_region(contacts, tol)
     finally:
@@ -33,19 +40,126 @@ def _region(contacts, tol: float, compiled: bool):
 @given(uneven_stances(), st.sampled_from([1e-4, 1e-5]))
 def test_compiled_and_numpy_paths_agree_with_reference(contacts, tol):
     assert supports(contacts)
-    rk = _region(contacts, tol, compiled=True)
-    rn = _region(contacts, tol, compiled=False)
-    for r in (rk, rn):
+    rs = [_region(contacts, tol, path) for path in PATHS]
+    for r in rs:
         assert r.method in ("exact-critical", "exact-socp")
-    assert rk.is_empty == rn.is_empty
-    if rk.is_empty:
+    assert len({r.is_empty for r in rs}) == 1
+    if rs[0].is_empty:
         return
-    for r in (rk, rn):
+    for r in rs:
         assert r.tolerance <= tol
-    # Both are inside the true region and within their tolerance of it, hence of each other.
-    assert hausdorff(rk.vertices, rn.vertices) <= rk.tolerance + rn.tolerance + 2e-8
-    check_against_reference(contacts, rk)
-    check_against_reference(contacts, rn)
+    # Each is inside the true region and within its tolerance of it, hence of the others.
+    for a in range(3):
+        for b in range(a + 1, 3):
+            h = hausdorff(rs[a].vertices, rs[b].vertices)
+            assert h <= rs[a].tolerance + rs[b].tolerance + 2e-8, (PATHS[a], PATHS[b], h)
+    for r in rs:
+        check_against_reference(contacts, r)
+
+
+def _arrays(contacts):
+    from stability.contact import contact_arrays
+
+    return contact_arrays(contacts)
+
+
+@settings(max_examples=30, deadline=None)
+@given(uneven_stances())
+def test_compiled_stance_data_matches_numpy(contacts):
+    from stability import _critical_setup
+
+    p, n, mu = _arrays(contacts)
+    M, c, Jp, B, S, T, scale = _critical_setup.setup(p, n, mu)
+    st3 = critical.Stance3.from_contacts(contacts)
+    D = critical._dual_data(st3)
+    np.testing.assert_allclose(M, D.M, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(c, D.c, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(Jp, D.Jp, atol=1e-15)
+    np.testing.assert_allclose(B, st3.B, atol=1e-15)
+    np.testing.assert_allclose(S, st3.s, atol=1e-15)
+    np.testing.assert_allclose(T, st3.t, atol=1e-15)
+    assert scale == D.scale
+
+
+@settings(max_examples=30, deadline=None)
+@given(uneven_stances())
+def test_compiled_candidates_match_closed_form(contacts):
+    """E1 u V and the E1 dual maps against two_contact.py and critical._edge_dual_maps."""
+    from stability import _critical_setup
+
+    p, n, mu = _arrays(contacts)
+    _M, _c, Jp, B, _S, _T, _scale = _critical_setup.setup(p, n, mu)
+    pts, frc, is_e1, G = _critical_setup.candidates(p, n, mu, B, Jp)
+    st3 = critical.Stance3.from_contacts(contacts)
+    cand = critical._candidates(contacts, st3)
+    assert list(is_e1) == [k == "E1" for k in cand.kind]
+    np.testing.assert_allclose(pts, cand.points, atol=1e-12)
+    np.testing.assert_allclose(frc, cand.forces, atol=1e-12)
+    if any(is_e1):
+        G_ref = critical._edge_dual_maps(critical._dual_data(st3), cand)
+        np.testing.assert_allclose(G[is_e1], G_ref, rtol=1e-7, atol=1e-9)
+
+
+@settings(max_examples=20, deadline=None)
+@given(uneven_stances())
+def test_compiled_seeds_match_angle_chart(contacts):
+    """The angle-chart seeds (as a set: the compiled loop orders them differently)."""
+    from stability import _critical_setup
+
+    p, n, mu = _arrays(contacts)
+    _M, _c, _Jp, _B, S, T, _scale = _critical_setup.setup(p, n, mu)
+    com, frc = _critical_setup.seeds(p, n, mu, S, T, 8)
+    ref = critical._seed_points(critical.Stance3.from_contacts(contacts))
+    assert len(com) == len(ref.com)
+    if len(com) == 0:
+        return
+    X = np.concatenate((com, frc.reshape(-1, 9)), axis=1)
+    R = np.concatenate((ref.com, ref.forces.reshape(-1, 9)), axis=1)
+    dist = np.linalg.norm(X[:, None, :] - R[None, :, :], axis=-1)
+    assert np.max(np.min(dist, axis=1)) <= 1e-9  # every compiled seed is a reference seed
+    assert np.max(np.min(dist, axis=0)) <= 1e-9  # and the other way round
+
+
+def _seeded_stances(n: int, seed: int):
+    """Uneven stances as in MATH.md section 12 (a fixed list, not a hypothesis search)."""
+    from stability import Contact
+
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        m = rng.uniform(0.2, 1.0)
+        limit = np.pi / 2 - np.arctan(m) - np.radians(8)
+        a0 = rng.uniform(0, 2 * np.pi)
+        cs = []
+        for i in range(3):
+            r = rng.uniform(0.25, 0.5)
+            a = a0 + 2 * np.pi * i / 3 + rng.uniform(-0.4, 0.4)
+            tilt, az = rng.uniform(0, limit), rng.uniform(0, 2 * np.pi)
+            nrm = [np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)]
+            cs.append(Contact([r * np.cos(a), r * np.sin(a), rng.uniform(-0.3, 0.3)], nrm, m))
+        if supports(cs):
+            out.append(cs)
+    return out
+
+
+@pytest.mark.parametrize("seed", [2, 3, 4])
+def test_pipeline_answers_every_two_dimensional_region(seed):
+    """With continuation along the critical curves, the compiled method certifies every random
+    stance whose region (by the conic method at 1e-6 m) has an interior; only empty and
+    degenerate (point or segment) regions go to the conic method. Each answer is within the sum
+    of the two stated tolerances of the conic region."""
+    from stability.polygon import polygon_area
+    from stability.socp import socp_region
+
+    for cs in _seeded_stances(20, seed):
+        ref = socp_region(cs, 1e-6)
+        r = _region(cs, 1e-5, "pipeline")
+        if ref.is_empty:
+            assert r.is_empty
+            continue
+        if len(ref.vertices) >= 3 and polygon_area(ref.vertices) > 1e-6:
+            assert r.method == "exact-critical"
+        assert hausdorff(r.vertices, ref.vertices) <= r.tolerance + ref.tolerance + 1e-9
 
 
 @settings(max_examples=25, deadline=None)
