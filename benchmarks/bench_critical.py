@@ -1,13 +1,16 @@
 """The paper's exact method (stability.critical, "exact-critical") against crawlstance's conic exact
 method (stability.socp, "exact-socp"), same tolerance, same run: medians per stance.
 
-    .venv/bin/python benchmarks/bench_critical.py [--tolerance 1e-5] [--random 10]
+    .venv/bin/python benchmarks/bench_critical.py [--tolerance 1e-5] [--random 10] [--sweep]
 
 Stances: the public 3-contact stances of examples/stances/ plus seeded random uneven stances
 (mu ~ U[0.2, 1], heights in +-0.3 m, normal tilts up to 90 deg - atan(mu) - 8 deg, as in
 MATH.md section 12). For each: median wall time of a full region at the tolerance, the certified
 tolerance reached, the vertex count and the Hausdorff distance between the two regions. Prints a
-markdown table.
+markdown table. ``--sweep`` adds the fallback sweep: 60 more random stances (seeds 2, 3, 4), each
+region once against a 1e-6 m conic reference: how many the conic method had to answer, why
+(empty, degenerate, not certified), the median and worst wall time, and the worst Hausdorff
+distance beyond the two stated tolerances.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +58,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--tolerance", type=float, default=1e-5)
     ap.add_argument("--random", type=int, default=10)
+    ap.add_argument("--sweep", action="store_true", help="also run the 60-stance fallback sweep")
     args = ap.parse_args()
     tol = args.tolerance
     stances = []
@@ -91,6 +96,41 @@ def main() -> None:
         "\nTarget (issue 3): <= 2 ms per region and >= 10x faster than exact-socp. "
         f"Machine: {json.dumps({'cpus': __import__('os').cpu_count()})}, load "
         f"{__import__('os').getloadavg()[0]:.1f}."
+    )
+    if args.sweep:
+        sweep(tol)
+
+
+def sweep(tol: float) -> None:
+    """Fallbacks and wall times over 60 random stances (each region once, after a warm-up)."""
+    from stability.polygon import polygon_area
+
+    stances = [cs for seed in (2, 3, 4) for _, cs in random_stances(20, seed=seed)]
+    critical_region(stances[0], tol)
+    socp_region(stances[0], 1e-6)
+    times, why, excess = [], {"empty": 0, "degenerate": 0, "not certified": 0}, 0.0
+    for cs in stances:
+        t0 = time.perf_counter()
+        r = critical_region(cs, tol)
+        times.append(time.perf_counter() - t0)
+        ref = socp_region(cs, 1e-6)
+        if r.method != "exact-critical":
+            if ref.is_empty:
+                why["empty"] += 1
+            elif len(ref.vertices) < 3 or polygon_area(ref.vertices) <= 1e-6:
+                why["degenerate"] += 1
+            else:
+                why["not certified"] += 1
+        if not r.is_empty and not ref.is_empty:
+            h = hausdorff(r.vertices, ref.vertices)
+            excess = max(excess, h - r.tolerance - ref.tolerance)
+    n_fb = sum(why.values())
+    print(
+        f"\n### Fallback sweep: {len(stances)} random stances at {tol:g} m\n\n"
+        f"exact-critical median {np.median(times) * 1e3:.2f} ms, worst {max(times) * 1e3:.1f} ms; "
+        f"{n_fb} answered by the conic method ({why['empty']} empty, {why['degenerate']} "
+        f"degenerate, {why['not certified']} not certified); worst Hausdorff distance beyond "
+        f"the two stated tolerances: {max(excess, 0.0):.1e} m."
     )
 
 

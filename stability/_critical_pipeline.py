@@ -545,14 +545,14 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
             if solved[q]:
                 continue
             d0, d1 = math.cos(th[q]), math.sin(th[q])
+            # a corner certified by the closed-form duals needs no continuation
             if not done_extra[q]:
-                # a corner certified by the closed-form duals needs no continuation
-                j = _argmax_dot(pp, npool, d0, d1)
                 cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
                 up[q] = min(up[q], cb)
                 done_extra[q] = True
-                if up[q] - (d0 * pp[j, 0] + d1 * pp[j, 1]) <= gap_tol:
-                    continue
+            j = _argmax_dot(pp, npool, d0, d1)
+            if up[q] - (d0 * pp[j, 0] + d1 * pp[j, 1]) <= gap_tol:
+                continue
             best_gap = np.inf
             for j in range(ntot):
                 if nok[j]:
