@@ -31,6 +31,7 @@ contacts (``supports``); the dispatcher uses the conic method otherwise.
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -397,7 +398,24 @@ def _cpipeline() -> ModuleType | None:
     except Exception:  # numba broken: the numpy paths stay correct
         mod = None
     _CK_STATE["pipe"] = mod
+    if mod is not None and not _compiled_cache_present(mod):
+        print(COMPILE_NOTICE, file=sys.stderr, flush=True)
     return mod
+
+
+#: Printed (stderr) before the first exact three-contact region of an install compiles.
+COMPILE_NOTICE = (
+    "crawlstance: compiling the exact three-contact kernels (numba; once per install, about 40 s)"
+)
+
+
+def _compiled_cache_present(mod: ModuleType) -> bool:
+    """Whether numba's on-disk cache holds a compiled ``region`` for the current source (numba's
+    private cache API; True when that cannot be told, so that no false notice is printed)."""
+    try:
+        return len(mod.region._cache._cache_file._load_index()) > 0
+    except Exception:
+        return True
 
 
 def _pieces(D: _Dual, d: FloatArray, y: FloatArray):

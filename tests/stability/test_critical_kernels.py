@@ -186,3 +186,18 @@ def test_compiled_hull_matches_qhull(n, seed, duplicates, scale):
     q = p[idx]
     area2 = np.sum(q[:, 0] * np.roll(q[:, 1], -1) - np.roll(q[:, 0], -1) * q[:, 1])
     assert area2 > 0  # counter-clockwise
+
+
+def test_cold_cache_prints_a_compile_notice(tmp_path):
+    """A first use with an empty numba cache says that it compiles (without compiling here)."""
+    import os
+    import subprocess
+    import sys
+
+    code = "from stability import critical; assert critical._cpipeline() is not None"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "CRAWLSTANCE_NO_NUMBA": ""}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    assert critical.COMPILE_NOTICE in out.stderr
