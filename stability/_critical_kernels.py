@@ -390,6 +390,80 @@ def _pop_non_left(pts, h, k, stop, i):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
+def _lexsort_xy(pts):  # type: ignore[no-untyped-def]
+    """Indices sorting ``pts`` (n, 2) by x, then y, then index (a stable bottom-up merge sort:
+    the order of two stable argsorts, without their seconds of compilation)."""
+    n = pts.shape[0]
+    a = np.arange(n)
+    b = np.empty(n, dtype=np.int64)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i, j, k = lo, mid, lo
+            while i < mid and j < hi:
+                p, q = a[i], a[j]
+                if pts[q, 0] < pts[p, 0] or (pts[q, 0] == pts[p, 0] and pts[q, 1] < pts[p, 1]):
+                    b[k] = q
+                    j += 1
+                else:
+                    b[k] = p
+                    i += 1
+                k += 1
+            while i < mid:
+                b[k] = a[i]
+                i += 1
+                k += 1
+            while j < hi:
+                b[k] = a[j]
+                j += 1
+                k += 1
+        a, b = b, a
+        width *= 2
+    return a
+
+
+@njit(cache=True, error_model="numpy")
+def argsort1(x):  # type: ignore[no-untyped-def]
+    """Stable argsort of a 1-D array (``np.argsort(kind="mergesort")``)."""
+    pts = np.zeros((x.shape[0], 2))
+    for k in range(x.shape[0]):
+        pts[k, 0] = x[k]
+    return _lexsort_xy(pts)
+
+
+@njit(cache=True, error_model="numpy")
+def take1(x, idx):  # type: ignore[no-untyped-def]
+    """``x[idx]`` for a 1-D array, as a loop (fancy indexing is slow to compile)."""
+    out = np.empty(idx.shape[0], dtype=x.dtype)
+    for k in range(idx.shape[0]):
+        out[k] = x[idx[k]]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def take2(X, idx):  # type: ignore[no-untyped-def]
+    """``X[idx]`` for a 2-D float array, as a loop."""
+    out = np.empty((idx.shape[0], X.shape[1]))
+    for k in range(idx.shape[0]):
+        for a in range(X.shape[1]):
+            out[k, a] = X[idx[k], a]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def take3(X, idx):  # type: ignore[no-untyped-def]
+    """``X[idx]`` for a 3-D float array, as a loop."""
+    out = np.empty((idx.shape[0], X.shape[1], X.shape[2]))
+    for k in range(idx.shape[0]):
+        for a in range(X.shape[1]):
+            for b in range(X.shape[2]):
+                out[k, a, b] = X[idx[k], a, b]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def hull(pts):  # type: ignore[no-untyped-def]
     """Indices of the CCW convex-hull vertices of ``pts`` (n, 2) (Andrew's monotone chain).
 
@@ -401,8 +475,7 @@ def hull(pts):  # type: ignore[no-untyped-def]
     n = pts.shape[0]
     if n == 0:
         return np.zeros(0, dtype=np.int64)
-    o1 = np.argsort(pts[:, 1], kind="mergesort")
-    o = o1[np.argsort(pts[o1, 0], kind="mergesort")]
+    o = _lexsort_xy(pts)
     h = np.empty(2 * n + 1, dtype=np.int64)
     k = 0
     for t in range(n):  # lower chain

@@ -38,10 +38,14 @@ from ._critical_kernels import (
     _qmin,
     _residual4,
     _umax,
+    argsort1,
     dual_from_primal1,
     hull,
     newton1,
     newton_finish,
+    take1,
+    take2,
+    take3,
     vertex_y4,
 )
 from ._critical_setup import candidates, seeds, setup
@@ -132,7 +136,7 @@ def _kept_lines(th, up, nd, cx, cy):  # type: ignore[no-untyped-def]
     keep = hull(Q)
     if keep.shape[0] < 3:
         return np.zeros(0, dtype=np.int64)
-    return np.sort(keep)
+    return take1(keep, argsort1(keep))
 
 
 @njit(cache=True, error_model="numpy")
@@ -323,10 +327,19 @@ def _prune(pp, pf, npool):  # type: ignore[no-untyped-def]
     h = idx.shape[0]
     if h < 3:
         return npool, False
-    tp = pp[idx].copy()
-    tf = pf[idx].copy()
-    pp[:h] = tp
-    pf[:h] = tf
+    tp = np.empty((h, 2))
+    tf = np.empty((h, 3, 3))
+    for k in range(h):  # explicit loops: fancy indexing costs seconds of compilation
+        j = idx[k]
+        tp[k, 0], tp[k, 1] = pp[j, 0], pp[j, 1]
+        for a in range(3):
+            for b in range(3):
+                tf[k, a, b] = pf[j, a, b]
+    for k in range(h):
+        pp[k, 0], pp[k, 1] = tp[k, 0], tp[k, 1]
+        for a in range(3):
+            for b in range(3):
+                pf[k, a, b] = tf[k, a, b]
     return h, True
 
 
@@ -353,14 +366,14 @@ def _quick(M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol):  # type:
     nv = idx.shape[0]
     if nv < 3:
         return False, empty2, empty3, empty2, np.inf
-    verts = cp[idx].copy()
+    verts = take2(cp, idx)
     th = np.empty(nv)
     for k in range(nv):
         k2 = (k + 1) % nv
         ex, ey = verts[k2, 0] - verts[k, 0], verts[k2, 1] - verts[k, 1]
         th[k] = math.atan2(-ex, ey) % _TWO_PI
-    order = np.argsort(th, kind="mergesort")
-    ths = th[order]
+    order = argsort1(th)
+    ths = take1(th, order)
     up = np.empty(nv)
     pt = np.empty((nv, 2))
     for t in range(nv):
@@ -373,7 +386,7 @@ def _quick(M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol):  # type:
     outer, bound = outer_bound(ths, up, pt, nv, cx, cy)
     if not (bound <= tol):
         return False, empty2, empty3, empty2, np.inf
-    frc = cf[idx].copy()
+    frc = take3(cf, idx)
     if not _verified(xt, n, mu, frc):
         return False, empty2, empty3, empty2, np.inf
     return True, verts, frc, outer, bound
@@ -404,7 +417,7 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
     if ns >= 3:
         sh = hull(scom)
         if sh.shape[0] >= 3:
-            scom, sfrc = scom[sh].copy(), sfrc[sh].copy()
+            scom, sfrc = take2(scom, sh), take3(sfrc, sh)
             ns = scom.shape[0]
     # the pool of verified equilibria (CoM, forces); its hull is kept at the front
     pcap = ns + nc + 3 * max_directions + 64
@@ -579,14 +592,14 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
         # --- merge: prune the pool, sort all directions, support points, loose certificates
         npool, convex = _prune(pp, pf, npool)
         ntot = nd + nb
-        order = np.argsort(th[:ntot], kind="mergesort")
-        th[:ntot] = th[:ntot][order]
-        up[:ntot] = up[:ntot][order]
-        Y[:ntot] = Y[:ntot][order]
-        Bt[:ntot] = Bt[:ntot][order]
-        nok[:ntot] = nok[:ntot][order]
+        order = argsort1(th[:ntot])
+        th[:ntot] = take1(th, order)
+        up[:ntot] = take1(up, order)
+        Y[:ntot] = take2(Y, order)
+        Bt[:ntot] = take2(Bt, order)
+        nok[:ntot] = take1(nok, order)
         is_new = order >= nd
-        done_extra[:ntot] = done_extra[:ntot][order]
+        done_extra[:ntot] = take1(done_extra, order)
         nd = ntot
         _support_points(pp, npool, convex, th, nd, pt)
         for k in range(nd):
@@ -629,8 +642,8 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
     idx = hull(pp[:npool])
     if idx.shape[0] < 3:
         return 4, empty2, empty3, empty2, np.inf, nd
-    verts = pp[idx].copy()
-    vf = pf[idx].copy()
+    verts = take2(pp, idx)
+    vf = take3(pf, idx)
     if not reached:
         return 2, empty2, empty3, empty2, np.inf, nd
     outer, bound = outer_bound(th, up, pt, nd, np.mean(verts[:, 0]), np.mean(verts[:, 1]))

@@ -405,7 +405,7 @@ def _cpipeline() -> ModuleType | None:
 
 #: Printed (stderr) before the first exact three-contact region of an install compiles.
 COMPILE_NOTICE = (
-    "crawlstance: compiling the exact three-contact kernels (numba; once per install, about 40 s)"
+    "crawlstance: compiling the exact three-contact kernels (numba; once per install, about 30 s)"
 )
 
 
