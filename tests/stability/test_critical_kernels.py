@@ -201,3 +201,30 @@ def test_cold_cache_prints_a_compile_notice(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert critical.COMPILE_NOTICE in out.stderr
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(uneven_stances(), st.sampled_from([1e-4, 1e-5]))
+def test_pipeline_vertices_are_equilibria(contacts, tol):
+    """Every vertex the compiled kernel returns comes with forces that hold a unit weight at that
+    CoM: the six Newton-Euler equations (written out here) to 1e-9 and every force in its
+    Coulomb cone to 1e-9 (weight-scaled forces, metres)."""
+    from stability import _critical_pipeline
+
+    p, n, mu = _arrays(contacts)
+    status, verts, forces, _outer, bound, _nd = _critical_pipeline.region(
+        p, n, mu, tol, 24, 2000, 25
+    )
+    if status != 0:
+        return  # handed to the conic method (checked in test_critical.py)
+    assert bound <= tol
+    assert len(verts) >= 3
+    for v, f in zip(verts, forces, strict=True):
+        assert np.max(np.abs(f.sum(axis=0) - [0.0, 0.0, 1.0])) <= 1e-9
+        moment = np.sum(np.cross(p, f), axis=0)
+        # gravity -e at the CoM (v, h) for any height h: moment c x (-e) balanced by the contacts
+        expected = np.array([v[1], -v[0], 0.0])
+        assert np.max(np.abs(moment - expected)) <= 1e-9
+        fn = np.einsum("ij,ij->i", f, n)
+        ft = np.linalg.norm(f - fn[:, None] * n, axis=1)
+        assert np.all(ft <= mu * fn + 1e-9)
