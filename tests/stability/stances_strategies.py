@@ -31,10 +31,12 @@ def uneven_stances(draw, k: int = 3, tilt_factor: float = 0.9, mu_scale: float =
     ``tilt_factor`` of the upward limit ``90 deg - atan(mu * mu_scale)``."""
     xy = draw(triangles()) if k == 3 else None
     if xy is None:
-        ang = np.sort(np.array([draw(st.floats(0, 2 * np.pi)) for _ in range(k)]))
-        from hypothesis import assume
-
-        assume(np.min(np.diff(np.concatenate((ang, ang[:1] + 2 * np.pi)))) > 0.6)
+        # Evenly spread azimuths with a jitter that keeps neighbours > 0.6 rad apart (drawn
+        # directly: rejecting close angles filtered too many inputs for hypothesis at k = 4).
+        a0 = draw(st.floats(0, 2 * np.pi))
+        slack = max(0.0, (2 * np.pi / k - 0.61) / 2)
+        jit = np.array([draw(st.floats(-slack, slack)) for _ in range(k)])
+        ang = a0 + 2 * np.pi * np.arange(k) / k + jit
         rad = np.array([draw(st.floats(0.25, 0.5)) for _ in range(k)])
         xy = np.column_stack((rad * np.cos(ang), rad * np.sin(ang)))
     out = []
