@@ -543,9 +543,10 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
                     Bt[q, :] = bw
                 if okn:
                     ok_any = True
-                    pp[npool] = pw
-                    pf[npool] = fw
-                    npool += 1
+                    if npool < pcap:  # (a dropped point only loosens the bound)
+                        pp[npool] = pw
+                        pf[npool] = fw
+                        npool += 1
             nok[q] = ok_any and not tight
             solved[q] = ok_any
         # --- continuation along the critical curve for the directions no start solved, from

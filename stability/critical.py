@@ -622,8 +622,8 @@ def _solve_directions(
     # closed-form dual certifies), from the nearest converged direction of either set.
     fail = np.nonzero(~ok_any)[0]
     if len(fail):
-        cb = _candidate_bounds(D, cand, d[fail[~done_extra[fail]]])
-        upper[fail[~done_extra[fail]]] = np.minimum(upper[fail[~done_extra[fail]]], cb)
+        fresh = fail[~done_extra[fail]]
+        upper[fresh] = np.minimum(upper[fresh], _candidate_bounds(D, cand, d[fresh]))
         done_extra[fail] = True
         best = pool.points[np.argmax(d[fail] @ pool.points.T, axis=1)]
         fail = fail[upper[fail] - np.einsum("nk,nk->n", d[fail], best) > gap_tol]
