@@ -49,7 +49,7 @@ from ._critical_kernels import (
     vertex_y4,
 )
 from ._critical_setup import candidates, seeds, setup
-from .critical import _OTHERS, CONTINUATION_MIN_STEP, CONTINUATION_STEPS
+from .critical import _OTHERS, CHORD_MARGIN, CONTINUATION_MIN_STEP, CONTINUATION_STEPS
 
 _TWO_PI = 2.0 * math.pi
 
@@ -224,7 +224,9 @@ def new_directions(th, pt, nd, bad, nbad, ratio):  # type: ignore[no-untyped-def
         gap = th1 - th0
         chx, chy = pt[k2, 0] - pt[k, 0], pt[k2, 1] - pt[k, 1]
         tc = (math.atan2(-chx, chy) - th0) % _TWO_PI
-        has = math.hypot(chx, chy) > 0 and tc > 0.02 * gap and tc < 0.98 * gap
+        has = (
+            math.hypot(chx, chy) > 0 and tc > CHORD_MARGIN * gap and tc < (1.0 - CHORD_MARGIN) * gap
+        )
         fc = tc / (gap if gap > 0 else 1.0) if has else 0.5
         r = ratio[t] if math.isfinite(ratio[t]) else 64.0
         m = math.ceil(r if r <= 4.0 else 1.3 * math.sqrt(r))

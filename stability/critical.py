@@ -653,6 +653,8 @@ def _solve_directions(
 #: Continuation: at most this many Newton solves per direction, steps down to this (radians).
 CONTINUATION_STEPS = 24
 CONTINUATION_MIN_STEP = 1e-7
+#: A chord normal this close (fraction of the interval) to an end is not used as a new direction.
+CHORD_MARGIN = 0.001
 
 
 def _continuation(
@@ -938,7 +940,11 @@ def _new_directions(
     gap = th1 - th0
     ch = S.point[(bad + 1) % n] - S.point[bad]
     tc = np.mod(np.arctan2(-ch[:, 0], ch[:, 1]) - th0, 2 * np.pi)
-    has = (np.hypot(ch[:, 0], ch[:, 1]) > 0) & (tc > 0.02 * gap) & (tc < 0.98 * gap)
+    has = (
+        (np.hypot(ch[:, 0], ch[:, 1]) > 0)
+        & (tc > CHORD_MARGIN * gap)
+        & (tc < (1.0 - CHORD_MARGIN) * gap)
+    )
     fc = np.where(has, tc / np.where(gap > 0, gap, 1.0), 0.5)
     ratio = np.where(np.isfinite(ratio), ratio, 64.0)
     # (Near corners with a slowly tightening bound the error is only linear in the gap: small

@@ -142,8 +142,9 @@ def _seeded_stances(n: int, seed: int):
     return out
 
 
+@pytest.mark.parametrize("tol", [1e-5, 1e-6])
 @pytest.mark.parametrize("seed", [2, 3, 4])
-def test_pipeline_answers_every_two_dimensional_region(seed):
+def test_pipeline_answers_every_two_dimensional_region(seed, tol):
     """With continuation along the critical curves, the compiled method certifies every random
     stance whose region (by the conic method at 1e-6 m) has an interior; only empty and
     degenerate (point or segment) regions go to the conic method. Each answer is within the sum
@@ -153,7 +154,7 @@ def test_pipeline_answers_every_two_dimensional_region(seed):
 
     for cs in _seeded_stances(20, seed):
         ref = socp_region(cs, 1e-6)
-        r = _region(cs, 1e-5, "pipeline")
+        r = _region(cs, tol, "pipeline")
         if ref.is_empty:
             assert r.is_empty
             continue
