@@ -140,11 +140,14 @@ def _kept_lines(th, up, nd, cx, cy):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _pair_errors(th, up, pt, keep, cx, cy, outer):  # type: ignore[no-untyped-def]
-    """Per kept pair (a, next a): the meeting point of the two support lines (in ``outer``) and
-    its distance to the segment of their support points (inf when not finite or gap >= pi)."""
+def _pair_errors(th, up, pt, nd, keep, cx, cy, outer):  # type: ignore[no-untyped-def]
+    """Per kept pair (a, next a): the meeting point of the two support lines (in ``outer``) and a
+    bound on its distance to the inner polygon, ``critical._vertex_errors``: the smallest distance
+    to the support-point segments of every direction from a to the next a (inf when not finite or
+    the pair's gap is >= pi)."""
     nk = keep.shape[0]
-    e = np.empty(nk)
+    e = np.full(nk, np.inf)
+    wide = np.zeros(nk, dtype=np.bool_)
     for t in range(nk):
         a, b = keep[t], keep[(t + 1) % nk]
         da0, da1 = math.cos(th[a]), math.sin(th[a])
@@ -152,12 +155,20 @@ def _pair_errors(th, up, pt, keep, cx, cy, outer):  # type: ignore[no-untyped-de
         ba = up[a] - (da0 * cx + da1 * cy)
         bb = up[b] - (db0 * cx + db1 * cy)
         det = da0 * db1 - da1 * db0
-        ox = (ba * db1 - bb * da1) / det + cx
-        oy = (da0 * bb - db0 * ba) / det + cy
-        outer[t, 0], outer[t, 1] = ox, oy
-        gap = (th[b] - th[a]) % _TWO_PI
-        v = _seg_dist(ox, oy, pt[a], pt[b])
-        e[t] = v if (math.isfinite(v) and gap < math.pi) else np.inf
+        outer[t, 0] = (ba * db1 - bb * da1) / det + cx
+        outer[t, 1] = (da0 * bb - db0 * ba) / det + cy
+        wide[t] = not ((th[b] - th[a]) % _TWO_PI < math.pi)
+    t = -1  # the last kept line <= k; before the first one: the wrap-around pair
+    for k in range(nd):
+        while t + 1 < nk and keep[t + 1] <= k:
+            t += 1
+        tt = t if t >= 0 else nk - 1
+        v = _seg_dist(outer[tt, 0], outer[tt, 1], pt[k], pt[(k + 1) % nd])
+        if math.isfinite(v) and v < e[tt]:
+            e[tt] = v
+    for t in range(nk):
+        if wide[t]:
+            e[t] = np.inf
     return e
 
 
@@ -178,7 +189,7 @@ def interval_errors(th, up, pt, nd, cx, cy, err):  # type: ignore[no-untyped-def
             err[k] = v if math.isfinite(v) else np.inf
         return
     outer = np.empty((keep.shape[0], 2))
-    e = _pair_errors(th, up, pt, keep, cx, cy, outer)
+    e = _pair_errors(th, up, pt, nd, keep, cx, cy, outer)
     nk = keep.shape[0]
     t = -1  # index of the last kept line <= k; before the first one: the wrap-around pair
     for k in range(nd):
@@ -197,7 +208,7 @@ def outer_bound(th, up, pt, nd, cx, cy):  # type: ignore[no-untyped-def]
     if keep.shape[0] < 3:
         return np.zeros((0, 2)), np.inf
     outer = np.empty((keep.shape[0], 2))
-    e = _pair_errors(th, up, pt, keep, cx, cy, outer)
+    e = _pair_errors(th, up, pt, nd, keep, cx, cy, outer)
     worst = 0.0
     for t in range(keep.shape[0]):
         if not (e[t] < np.inf):

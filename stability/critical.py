@@ -748,13 +748,28 @@ def _interval_errors_robust(S: _State, centre: FloatArray) -> FloatArray:
     d2, b2 = np.roll(dk, -1, axis=0), np.roll(bk, -1)
     with np.errstate(all="ignore"):
         o = _consecutive_intersections(dk, bk, d2, b2, centre)
-    p = S.point[keep]
-    e = _seg_dist(o, p, np.roll(p, -1, axis=0))
+    e, owner = _vertex_errors(S, keep, o)
     gap = np.mod(np.roll(S.theta[keep], -1) - S.theta[keep], 2 * np.pi)
     e[~np.isfinite(e) | (gap >= np.pi)] = np.inf
-    # interval k belongs to the kept pair whose first line is the last kept index <= k
-    owner = np.searchsorted(keep, np.arange(n), side="right") - 1  # -1: wraps to the last pair
     return e[owner]
+
+
+def _vertex_errors(
+    S: _State, keep: NDArray[np.intp], o: FloatArray
+) -> tuple[FloatArray, NDArray[np.intp]]:
+    """Bound on the distance from each outer vertex ``o_t`` (kept pair ``keep[t], keep[t+1]``)
+    to the inner polygon: the smallest distance to the segments ``(p_k, p_{k+1})`` of the support
+    points of every direction from ``keep[t]`` to ``keep[t+1]`` (each segment joins two verified
+    inner points, so lies in the inner polygon). Also returns each interval's pair index."""
+    n = len(S.theta)
+    # interval k belongs to the kept pair whose first line is the last kept index <= k
+    owner = (np.searchsorted(keep, np.arange(n), side="right") - 1) % len(keep)
+    with np.errstate(all="ignore"):
+        seg = _seg_dist(o[owner], S.point, np.roll(S.point, -1, axis=0))
+    seg[~np.isfinite(seg)] = np.inf
+    e = np.full(len(keep), np.inf)
+    np.minimum.at(e, owner, seg)
+    return e, owner
 
 
 def _consecutive_intersections(
@@ -800,8 +815,7 @@ def _outer_bound(S: _State, centre: FloatArray) -> tuple[FloatArray, float]:
     if len(keep) < 3 or np.any(gap >= np.pi):
         return np.zeros((0, 2)), np.inf
     o = _consecutive_intersections(dk, bk, d2, b2, centre)
-    p = S.point[keep]
-    err = _seg_dist(o, p, np.roll(p, -1, axis=0))
+    err, _ = _vertex_errors(S, keep, o)
     return o, float(np.max(err))
 
 
