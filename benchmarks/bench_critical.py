@@ -33,25 +33,14 @@ from stability import Contact, load_stance  # noqa: E402
 from stability.critical import critical_region, supports  # noqa: E402
 from stability.polygon import hausdorff  # noqa: E402
 from stability.socp import socp_region  # noqa: E402
+from stability.stance import random_uneven_stances  # noqa: E402
 
 
 def random_stances(n: int, seed: int = 1) -> list[tuple[str, list[Contact]]]:
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < n:
-        mu = rng.uniform(0.2, 1.0)
-        limit = np.pi / 2 - np.arctan(mu) - np.radians(8)
-        cs = []
-        a0 = rng.uniform(0, 2 * np.pi)
-        for i in range(3):
-            r = rng.uniform(0.25, 0.5)
-            a = a0 + 2 * np.pi * i / 3 + rng.uniform(-0.4, 0.4)
-            tilt, az = rng.uniform(0, limit), rng.uniform(0, 2 * np.pi)
-            n_ = [np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)]
-            cs.append(Contact([r * np.cos(a), r * np.sin(a), rng.uniform(-0.3, 0.3)], n_, mu))
-        if supports(cs):
-            out.append((f"R{len(out)} (mu {mu:.2f})", cs))
-    return out
+    """``stability.stance.random_uneven_stances`` with names for the table."""
+    return [
+        (f"R{k} (mu {cs[0].mu:.2f})", cs) for k, cs in enumerate(random_uneven_stances(n, seed))
+    ]
 
 
 def main() -> None:

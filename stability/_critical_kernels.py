@@ -26,6 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ._kernels import _small_solve
 from .critical import _ALPHAS, _OTHERS, RESIDUAL_TOL
 
 
@@ -46,41 +47,10 @@ def _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
 
 @njit(cache=True, error_model="numpy")
 def solve_lu(A, b, n):  # type: ignore[no-untyped-def]
-    """Solve ``A x = b`` in place (x in ``b``) by LU with partial pivoting; returns the
-    determinant (0 when exactly singular or non-finite, ``b`` then undefined)."""
-    det = 1.0
-    for k in range(n):
-        p = k
-        amax = abs(A[k, k])
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > amax:
-                amax = abs(A[i, k])
-                p = i
-        if not (amax > 0.0) or not math.isfinite(amax):
-            return 0.0
-        if p != k:
-            det = -det
-            for j in range(n):
-                tmp = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = tmp
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
-        piv = A[k, k]
-        det *= piv
-        for i in range(k + 1, n):
-            f = A[i, k] / piv
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    A[i, j] -= f * A[k, j]
-                b[i] -= f * b[k]
-    for k in range(n - 1, -1, -1):
-        s = b[k]
-        for j in range(k + 1, n):
-            s -= A[k, j] * b[j]
-        b[k] = s / A[k, k]
-    return det
+    """Solve ``A x = b`` in place (x in ``b``, 1-D of length n; ``A`` overwritten) by the
+    polyhedral kernels' LU with partial pivoting; returns the determinant (0 when singular or not
+    finite, ``b`` then undefined)."""
+    return _small_solve(A, b.reshape((n, 1)))
 
 
 @njit(cache=True, error_model="numpy")

@@ -119,9 +119,11 @@ def _simplex(M, nr, orow, ncols, basis, cap):  # type: ignore[no-untyped-def]
 @njit(cache=True)
 def _small_solve(Bm, X):  # type: ignore[no-untyped-def]
     """``X <- Bm^-1 X`` in place (Gaussian elimination with partial pivoting; ``Bm`` is
-    overwritten); False if ``Bm`` is singular."""
+    overwritten). Returns the determinant of ``Bm``: 0.0 (falsy) when a pivot is zero or not
+    finite, ``X`` then undefined."""
     n = Bm.shape[0]
     k2 = X.shape[1]
+    det = 1.0
     for k in range(n):
         p = k
         big = abs(Bm[k, k])
@@ -129,13 +131,15 @@ def _small_solve(Bm, X):  # type: ignore[no-untyped-def]
             if abs(Bm[i, k]) > big:
                 big = abs(Bm[i, k])
                 p = i
-        if big == 0.0:
-            return False
+        if not (big > 0.0) or not math.isfinite(big):
+            return 0.0
         if p != k:
+            det = -det
             for j in range(n):
                 Bm[k, j], Bm[p, j] = Bm[p, j], Bm[k, j]
             for j in range(k2):
                 X[k, j], X[p, j] = X[p, j], X[k, j]
+        det *= Bm[k, k]
         for i in range(k + 1, n):
             f = Bm[i, k] / Bm[k, k]
             if f != 0.0:
@@ -149,7 +153,7 @@ def _small_solve(Bm, X):  # type: ignore[no-untyped-def]
             for i in range(k + 1, n):
                 s -= Bm[k, i] * X[i, j]
             X[k, j] = s / Bm[k, k]
-    return True
+    return det
 
 
 @njit(cache=True)

@@ -36,6 +36,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -755,7 +756,7 @@ def _interval_errors_robust(S: _State, centre: FloatArray) -> FloatArray:
 
 
 def _vertex_errors(
-    S: _State, keep: NDArray[np.intp], o: FloatArray
+    S: _State, keep: NDArray[Any], o: FloatArray
 ) -> tuple[FloatArray, NDArray[np.intp]]:
     """Bound on the distance from each outer vertex ``o_t`` (kept pair ``keep[t], keep[t+1]``)
     to the inner polygon: the smallest distance to the segments ``(p_k, p_{k+1})`` of the support

@@ -120,28 +120,6 @@ def test_compiled_seeds_match_angle_chart(contacts):
     assert np.max(np.min(dist, axis=0)) <= 1e-9  # and the other way round
 
 
-def _seeded_stances(n: int, seed: int):
-    """Uneven stances as in MATH.md section 12 (a fixed list, not a hypothesis search)."""
-    from stability import Contact
-
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < n:
-        m = rng.uniform(0.2, 1.0)
-        limit = np.pi / 2 - np.arctan(m) - np.radians(8)
-        a0 = rng.uniform(0, 2 * np.pi)
-        cs = []
-        for i in range(3):
-            r = rng.uniform(0.25, 0.5)
-            a = a0 + 2 * np.pi * i / 3 + rng.uniform(-0.4, 0.4)
-            tilt, az = rng.uniform(0, limit), rng.uniform(0, 2 * np.pi)
-            nrm = [np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)]
-            cs.append(Contact([r * np.cos(a), r * np.sin(a), rng.uniform(-0.3, 0.3)], nrm, m))
-        if supports(cs):
-            out.append(cs)
-    return out
-
-
 @pytest.mark.parametrize("tol", [1e-5, 1e-6])
 @pytest.mark.parametrize("seed", [2, 3, 4])
 def test_pipeline_answers_every_two_dimensional_region(seed, tol):
@@ -151,8 +129,9 @@ def test_pipeline_answers_every_two_dimensional_region(seed, tol):
     of the two stated tolerances of the conic region."""
     from stability.polygon import polygon_area
     from stability.socp import socp_region
+    from stability.stance import random_uneven_stances
 
-    for cs in _seeded_stances(20, seed):
+    for cs in random_uneven_stances(20, seed):
         ref = socp_region(cs, 1e-6)
         r = _region(cs, tol, "pipeline")
         if ref.is_empty:

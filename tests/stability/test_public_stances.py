@@ -65,3 +65,21 @@ def test_every_public_stance_file_loads():
     assert len(files) >= 6
     for f in files:
         assert len(load_stance(f)) >= 3
+
+
+def test_random_uneven_stances_are_upward_spread_and_deterministic():
+    """The fuzzing generator: three upward cones (n_z > mu / sqrt(1 + mu^2), written out here),
+    a support triangle of non-trivial area, and the same stances for the same seed."""
+    from stability.stance import random_uneven_stances
+
+    a = random_uneven_stances(12, seed=5)
+    b = random_uneven_stances(12, seed=5)
+    assert len(a) == 12
+    for cs, cs2 in zip(a, b, strict=True):
+        assert len(cs) == 3
+        for c, c2 in zip(cs, cs2, strict=True):
+            assert np.array_equal(c.position, c2.position) and c.mu == c2.mu
+            assert c.normal[2] > c.mu / np.sqrt(1 + c.mu**2)
+        p = np.array([c.position[:2] for c in cs])
+        e1, e2 = p[1] - p[0], p[2] - p[0]
+        assert abs(e1[0] * e2[1] - e1[1] * e2[0]) / 2 > 0.01  # m^2
