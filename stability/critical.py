@@ -934,13 +934,7 @@ def critical_region(
     cone = np.max(cone_residual(st, frc[idx]), axis=-1)
     if np.any(res > RESIDUAL_TOL) or np.any(cone > 1e-9):
         return _fallback(cs, tol, t0, "a vertex failed equilibrium verification")
-    return FeasibleRegion(
-        verts,
-        METHOD,
-        tolerance=float(bound),
-        seconds=time.perf_counter() - t0,
-        outer_vertices=outer,
-    )
+    return _certified(verts, bound, outer, t0)
 
 
 def _new_directions(
@@ -1072,13 +1066,7 @@ def _compiled_region(
     )
     if status != 0:
         return _fallback(cs, tol, t0, _WHY.get(int(status), "unknown"))
-    return FeasibleRegion(
-        verts,
-        METHOD,
-        tolerance=float(bound),
-        seconds=time.perf_counter() - t0,
-        outer_vertices=outer,
-    )
+    return _certified(verts, bound, outer, t0)
 
 
 def _candidate_hull_region(
@@ -1119,6 +1107,11 @@ def _candidate_hull_region(
     cone = np.max(cone_residual(st, frc), axis=-1)
     if np.any(res > RESIDUAL_TOL) or np.any(cone > 1e-9):
         return None
+    return _certified(verts, bound, outer, t0)
+
+
+def _certified(verts: FloatArray, bound: float, outer: FloatArray, t0: float) -> FeasibleRegion:
+    """The region of this method: inner polygon, its proven bound (m) and outer polygon."""
     return FeasibleRegion(
         verts,
         METHOD,
