@@ -102,8 +102,8 @@ def _two_contact(p, n, mu, i, j, ends, forces):  # type: ignore[no-untyped-def]
     h0, h1 = dx / L, dy / L
     oki, ai0, ai1 = _planar_slopes(n[i], mu[i], h0, h1)
     okj, aj0, aj1 = _planar_slopes(n[j], mu[j], h0, h1)
-    A = np.zeros((7, 2))
-    r = np.zeros(7)
+    A = np.zeros((8, 2))  # 2 + (2 or 3) + (2 or 3) half-planes
+    r = np.zeros(8)
     A[0, 0], A[0, 1], r[0] = -1.0, 0.0, 0.0
     A[1, 0], A[1, 1], r[1] = 1.0, 0.0, 1.0
     k = 2

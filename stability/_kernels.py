@@ -16,6 +16,7 @@ checks that they agree).
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 from numba import njit
@@ -630,3 +631,10 @@ def signed_distance(v, n, c, px, py, out):  # type: ignore[no-untyped-def]
                 if j != jmax and n[j, 0] * x + n[j, 1] * y - c[j] >= smax - margin:
                     d2 = min(d2, _segment_d2(v, j, x, y))
         out[i] = -math.sqrt(d2)
+
+
+# Before any kernel of this package runs: drop cached kernels built from other sources (numba
+# checks a cached function against its own file only; see _jit.sync_cache).
+from ._jit import sync_cache  # noqa: E402
+
+sync_cache(sys.modules[__name__])

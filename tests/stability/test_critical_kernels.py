@@ -208,3 +208,73 @@ def test_pipeline_vertices_are_equilibria(contacts, tol):
         fn = np.einsum("ij,ij->i", f, n)
         ft = np.linalg.norm(f - fn[:, None] * n, axis=1)
         assert np.all(ft <= mu * fn + 1e-9)
+
+
+def test_compiled_candidates_when_both_cones_miss_the_pair_plane():
+    """A pair whose vertical plane meets both cones only at their apexes (eight half-planes in
+    the closed form, found by fuzzing with numba's bounds checks): the compiled candidates equal
+    two_contact.py's, and the whole region is certified or handed to the conic method."""
+    from stability import Contact, _critical_pipeline, _critical_setup
+
+    p = np.array(
+        [
+            [159.67652619376972, -194.68128415923857, 166.12395268100113],
+            [159.7085290232804, -194.6401936261253, 166.0120207795157],
+            [159.64758090356548, -194.64061743515643, 166.12282584564895],
+        ]
+    )
+    n = np.array(
+        [
+            [0.2052022323208805, 0.9239695860478881, 0.3227572584916127],
+            [0.7516808698668697, -0.5852158352251647, 0.30413532527133236],
+            [0.7145278420015051, -0.6258017423109645, 0.31276531509301575],
+        ]
+    )
+    mu = 0.31786779032911344
+    contacts = [Contact(p[i], n[i], mu) for i in range(3)]
+    assert supports(contacts)
+    pa, na, mua = _arrays(contacts)
+    _M, _c, Jp, B, _S, _T, _scale = _critical_setup.setup(pa, na, mua)
+    pts, frc, is_e1, _G = _critical_setup.candidates(pa, na, mua, B, Jp)
+    cand = critical._candidates(contacts, critical.Stance3.from_contacts(contacts))
+    assert list(is_e1) == [k == "E1" for k in cand.kind]
+    np.testing.assert_allclose(pts, cand.points, atol=1e-9)
+    np.testing.assert_allclose(frc, cand.forces, atol=1e-12)
+    status, *_ = _critical_pipeline.region(pa, na, mua, 5.6e-6, 24, 2000, 25)
+    assert status in (0, 1, 2, 3, 4)
+
+
+def test_cached_kernels_are_dropped_when_any_kernel_source_changes(tmp_path):
+    """numba checks a cached function against its own file only; importing the kernels drops
+    every cached kernel of the package when the digest of all kernel sources differs from the
+    marker (no kernel is compiled here)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "CRAWLSTANCE_NO_NUMBA": ""}
+    where = (
+        "from stability import _kernels, _jit; "
+        "print(_kernels._pivot._cache._cache_path); print(_jit.sources_digest())"
+    )
+
+    def run() -> list[str]:
+        out = subprocess.run(
+            [sys.executable, "-c", where], env=env, capture_output=True, text=True, timeout=120
+        )
+        assert out.returncode == 0, out.stderr
+        return out.stdout.split()
+
+    folder, digest = run()
+    marker = os.path.join(folder, "crawlstance-kernels.sha1")
+    assert open(marker).read().strip() == digest
+    fake = [os.path.join(folder, f"_critical_pipeline.region-1.py{n}.nbi") for n in ("a", "b")]
+    open(fake[0], "w").close()
+    run()  # same sources: the cache stays
+    assert os.path.exists(fake[0])
+    with open(marker, "w") as f:
+        f.write("stale\n")
+    open(fake[1], "w").close()
+    run()  # other sources: every cached kernel goes, the marker is renewed
+    assert not any(os.path.exists(f) for f in fake)
+    assert open(marker).read().strip() == digest
