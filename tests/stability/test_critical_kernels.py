@@ -278,3 +278,57 @@ def test_cached_kernels_are_dropped_when_any_kernel_source_changes(tmp_path):
     run()  # other sources: every cached kernel goes, the marker is renewed
     assert not any(os.path.exists(f) for f in fake)
     assert open(marker).read().strip() == digest
+
+
+_FUZZ = """
+import numpy as np
+from stability import Contact
+from stability.contact import contact_arrays
+from stability.critical import supports
+from stability import _critical_pipeline as P
+rng = np.random.default_rng(11)
+done, certified = 0, 0
+while done < 400:
+    scale = 10 ** rng.uniform(-2, 2)
+    off = rng.normal(size=3) * 10 ** rng.uniform(-3, 3)
+    mu = 10 ** rng.uniform(-1.3, 0.4)
+    cs = []
+    for i in range(3):
+        lim = np.pi / 2 - np.arctan(mu)
+        tilt = lim * rng.choice([rng.uniform(0, 1), 0.999, 0.0, rng.uniform(0.9, 0.9999)])
+        az = rng.uniform(0, 2 * np.pi)
+        n = [np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)]
+        cs.append(Contact(rng.normal(size=3) * scale + off, n, mu))
+    if not supports(cs):
+        continue
+    done += 1
+    tol = max(1e-9, float(10 ** rng.uniform(-6, -3)) * scale)
+    st, v, f, o, b, nd = P.region(*contact_arrays(cs), tol, 24, 2000, 25)
+    assert st in (0, 1, 2, 3, 4), st
+    if st == 0:
+        assert b <= tol and len(v) >= 3 and len(f) == len(v), (b, tol)
+        certified += 1
+print(certified)
+"""
+
+
+def test_pipeline_stays_in_bounds_on_fuzzed_stances(tmp_path):
+    """The whole-region kernel compiled with numba's bounds checks (no out-of-bounds read or
+    write: numba does not check by default) on 400 extreme random stances: scales 1 cm to 100 m,
+    offsets up to 1 km, mu 0.05 to 2.5, tilts up to 99.99 % of the upward limit. Compiles the
+    kernels once more (about a minute)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {
+        **os.environ,
+        "NUMBA_BOUNDSCHECK": "1",
+        "NUMBA_CACHE_DIR": str(tmp_path),
+        "CRAWLSTANCE_NO_NUMBA": "",
+    }
+    out = subprocess.run(
+        [sys.executable, "-c", _FUZZ], env=env, capture_output=True, text=True, timeout=900
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert int(out.stdout.split()[-1]) >= 100  # most extreme stances are still certified
