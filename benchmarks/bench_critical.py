@@ -1,4 +1,5 @@
-"""The paper's exact method (stability.critical, "exact-critical") against crawlstance's conic exact
+"""The paper's exact method  (stability.critical.region, "exact-critical")
+against crawlstance's conic exact
 method (stability.socp, "exact-socp"), same tolerance, same run: medians per stance.
 
     .venv/bin/python benchmarks/bench_critical.py [--tolerance 1e-5] [--random 10] [--sweep]
@@ -30,8 +31,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from _timing import median_seconds  # noqa: E402
 
 from stability import Contact, load_stance  # noqa: E402
-from stability.critical import critical_region, supports  # noqa: E402
-from stability.polygon import hausdorff  # noqa: E402
+from stability.critical.region import critical_region, supports  # noqa: E402
+from stability.geometry import hausdorff  # noqa: E402
 from stability.socp import socp_region  # noqa: E402
 from stability.stance import random_uneven_stances  # noqa: E402
 
@@ -92,7 +93,7 @@ def main() -> None:
 
 def sweep(tol: float) -> None:
     """Fallbacks and wall times over 60 random stances (each region once, after a warm-up)."""
-    from stability.polygon import polygon_area
+    from stability.geometry import polygon_area
 
     stances = [cs for seed in (2, 3, 4) for _, cs in random_stances(20, seed=seed)]
     critical_region(stances[0], tol)

@@ -27,9 +27,9 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _timing import median_seconds  # noqa: E402
 
-from stability import feasibility_conic as fc  # noqa: E402
 from stability import feasible_region, is_feasible, load_stance  # noqa: E402
-from stability.feasibility import _validate  # noqa: E402
+from stability.feasibility import conic as fc  # noqa: E402
+from stability.feasibility.query import _validate  # noqa: E402
 
 N_STREAM = 2000
 

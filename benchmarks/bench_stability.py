@@ -32,9 +32,9 @@ sys.path.insert(0, str(ROOT))
 from _timing import median_seconds  # noqa: E402
 
 from stability import Contact, feasible_region  # noqa: E402
+from stability.cones import halfspace_rows  # noqa: E402
 from stability.equilibrium import com_matrix, equilibrium_matrix  # noqa: E402
-from stability.polygon import convex_hull, hausdorff, polygon_area  # noqa: E402
-from stability.pyramid import halfspace_rows  # noqa: E402
+from stability.geometry import convex_hull, hausdorff, polygon_area  # noqa: E402
 
 EDGES = (8, 16, 32)
 

@@ -21,13 +21,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from planner.physics import (  # noqa: E402
+from planner.sim.stance_check import (  # noqa: E402
     com_fall_distance,
     find_fall_threshold,
     stance_stands,
 )
 from stability import Contact, feasible_region  # noqa: E402
-from stability.polygon import largest_inscribed_circle, signed_distance  # noqa: E402
+from stability.geometry import largest_inscribed_circle, signed_distance  # noqa: E402
 from tests.stability.coulomb_support import exact_region_vertices  # noqa: E402
 from tests.stability.test_physics_regions import (  # noqa: E402
     MASS,

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import robots
 from planner.posture import check_posture, standing_on
-from planner.terrain import terrain_from_spec
+from planner.terrain.base import terrain_from_spec
 
 
 def main() -> None:
@@ -34,7 +34,7 @@ def main() -> None:
     )
 
     if not args.no_html:
-        from planner.replay import ReplayFrame, write_html
+        from planner.replay.html import ReplayFrame, write_html
 
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

@@ -10,8 +10,8 @@ import argparse
 from pathlib import Path
 
 import robots
-from planner.crawl import CrawlOptions, CrawlPlanner
-from planner.terrain import terrain_from_spec
+from planner.crawl.planner import CrawlOptions, CrawlPlanner
+from planner.terrain.base import terrain_from_spec
 
 
 def main() -> None:
@@ -45,7 +45,7 @@ def main() -> None:
     if plan.reason:
         print(f"reason: {plan.reason}")
     if not args.no_html:
-        from planner.replay import replay_plan_html
+        from planner.replay.html import replay_plan_html
 
         print(f"replay: {replay_plan_html(plan, out / 'replay.html')}")
 

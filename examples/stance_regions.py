@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from stability import Contact, feasible_region, force_witness, is_feasible
-from stability.polygon import polygon_area
+from stability.geometry import polygon_area
 
 
 def main() -> None:
@@ -55,7 +55,7 @@ def main() -> None:
     for c, f in zip(contacts, witness.forces, strict=True):
         print(f"  force on {c.name}: ({f[0]:+7.2f}, {f[1]:+7.2f}, {f[2]:+7.2f}) N")
 
-    from planner.plots import plot_regions
+    from planner.plots.regions import plot_regions
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

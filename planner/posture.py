@@ -22,9 +22,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import robots
+from planner.terrain.base import Terrain, terrain_from_spec
 from stability import Contact, FeasibleRegion, feasible_region, force_witness
-
-from .terrain import Terrain, terrain_from_spec
 
 FloatArray = NDArray[np.float64]
 

@@ -4,9 +4,9 @@ Kinematics and inertia only (no meshes): ``robots.load(name)`` builds the model 
 and SRDF in a few milliseconds and caches it. Knows no stability and no planner.
 """
 
-from .catalog import KNOWN, LEGS, SPECS, WITH_ARMS, RobotSpec
-from .ik import IKResult, LegChain
-from .model import Robot, load, model_files
+from robots.catalog import KNOWN, LEGS, SPECS, WITH_ARMS, RobotSpec
+from robots.ik import IKResult, LegChain
+from robots.model import Robot, load, model_files
 
 __all__ = [
     "KNOWN",

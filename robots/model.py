@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .catalog import KNOWN, LEGS, SPECS, WITH_ARMS, RobotSpec
-from .ik import IKResult, LegChain
+from robots.catalog import KNOWN, LEGS, SPECS, WITH_ARMS, RobotSpec
+from robots.ik import IKResult, LegChain
 
 FloatArray = NDArray[np.float64]
 

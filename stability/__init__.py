@@ -5,12 +5,12 @@ time numpy takes (solvers load on first use). Frame: world, z up; units: SI; for
 package are scaled by the robot's weight unless a function says newtons.
 """
 
-from .contact import Contact, as_contacts
-from .critical import CriticalCurves, critical_curves
-from .feasibility import ForceWitness, force_witness, is_feasible
-from .feasible_region import feasible_region
-from .region import FeasibleRegion
-from .stance import load_stance
+from stability.contact import Contact, as_contacts
+from stability.critical.region import CriticalCurves, critical_curves
+from stability.feasibility.query import ForceWitness, force_witness, is_feasible
+from stability.feasible_region import feasible_region
+from stability.region import FeasibleRegion
+from stability.stance import load_stance
 
 __all__ = [
     "Contact",

@@ -19,7 +19,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .contact import Contact, FloatArray, contact_arrays
+from stability.contact import Contact, FloatArray, contact_arrays
 
 #: Right-hand side of ``H f = b``: zero horizontal force, unit vertical force, zero yaw torque.
 EQUILIBRIUM_RHS: FloatArray = np.array([0.0, 0.0, 1.0, 0.0])

@@ -16,8 +16,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from .contact import Contact, as_contacts
-from .region import METHODS, FeasibleRegion
+from stability.contact import Contact, as_contacts
+from stability.region import METHODS, FeasibleRegion
 
 DEFAULT_TOLERANCE = 1e-4  #: metres
 MIN_TOLERANCE = 1e-6  #: metres
@@ -66,14 +66,14 @@ def feasible_region(
         return _exact(cs, tol, exact_algorithm)
     if isinstance(edges, bool) or not isinstance(edges, int) or edges < 3:
         raise ValueError(f"edges must be an integer >= 3, got {edges!r}")
-    from .polyhedral import polyhedral_region
+    from stability.polyhedral import polyhedral_region
 
     return polyhedral_region(cs, edges, outer=(method == "outer"))
 
 
 def _exact(contacts: list[Contact], tolerance: float, algorithm: str) -> FeasibleRegion:
     if algorithm != "socp":
-        from .critical import critical_region, supports
+        from stability.critical.region import critical_region, supports
 
         if supports(contacts):
             # The paper's method (closed-form pieces first, then Newton on the critical-curve
@@ -85,6 +85,6 @@ def _exact(contacts: list[Contact], tolerance: float, algorithm: str) -> Feasibl
                 "(every cone above the horizontal: n_z > mu / sqrt(1 + mu^2)); "
                 "use 'auto' or 'socp' for this stance"
             )
-    from .socp import socp_region
+    from stability.socp import socp_region
 
     return socp_region(contacts, tolerance)

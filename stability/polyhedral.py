@@ -34,10 +34,11 @@ from typing import Any
 
 import numpy as np
 
-from . import _jit, polygon
-from .contact import Contact, FloatArray, as_contacts, check_not_collinear, contact_arrays
-from .pyramid import check_edges, generators, halfspace_rows, stacked_from_generators
-from .region import FeasibleRegion, empty_region
+from stability import geometry as polygon
+from stability._numba import cache as _jit
+from stability.cones import check_edges, generators, halfspace_rows, stacked_from_generators
+from stability.contact import Contact, FloatArray, as_contacts, check_not_collinear, contact_arrays
+from stability.region import FeasibleRegion, empty_region
 
 _B = np.array([0.0, 0.0, 1.0, 0.0])
 _FEAS = 1e-9  #: primal feasibility (b has unit scale)

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contact import FloatArray
-from .polygon import convex_hull
+from stability.contact import FloatArray
+from stability.geometry import convex_hull
 
 #: ``oracle(directions (m, 2)) -> (points (m, 2), bounds (m,))``.
 SupportOracle = Callable[[FloatArray], tuple[FloatArray, FloatArray]]

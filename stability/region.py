@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import polygon
-from .contact import FloatArray
+from stability import geometry as polygon
+from stability.contact import FloatArray
 
 METHODS = ("exact", "polyhedral", "outer")
 

@@ -43,10 +43,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contact import Contact, FloatArray, check_not_collinear, contact_arrays
-from .equilibrium import EQUILIBRIUM_RHS, com_matrix, equilibrium_matrix
-from .projection import project
-from .region import FeasibleRegion, empty_region
+from stability.contact import Contact, FloatArray, check_not_collinear, contact_arrays
+from stability.equilibrium import EQUILIBRIUM_RHS, com_matrix, equilibrium_matrix
+from stability.projection import project
+from stability.region import FeasibleRegion, empty_region
 
 METHOD = "exact-socp"
 #: Equilibria whose best cone margin (weight-scaled force units) is below this are "empty":
@@ -357,7 +357,7 @@ def _live_contacts(cs: list[Contact]) -> tuple[list[Contact], FloatArray | None]
     force strictly inside their cone, and an equilibrium of theirs strictly inside every cone
     (None if even they admit none). Contacts whose force is zero in every equilibrium do not
     change the region and are dropped (their margin can never be positive)."""
-    from .feasibility import max_margin_equilibrium  # clarabel, loaded lazily
+    from stability.feasibility.query import max_margin_equilibrium  # clarabel, loaded lazily
 
     got = max_margin_equilibrium(cs)
     if got is None or got[1] < -EMPTY_MARGIN:
@@ -419,7 +419,7 @@ def _dual_direction(st: _Stance) -> FloatArray:
     e3 = np.array([0.0, 0.0, 1.0, 0.0])
     if all(c.is_upward for c in st.contacts):
         return e3
-    from .feasibility import strict_dual_direction
+    from stability.feasibility.query import strict_dual_direction
 
     lam = strict_dual_direction(st.K)
     if lam is None:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .contact import Contact, as_contacts, check_not_collinear
+from stability.contact import Contact, as_contacts, check_not_collinear
 
 
 def stance_from_dict(data: Any, source: str = "stance") -> list[Contact]:

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contact import Contact, FloatArray, as_contacts
-from .region import FeasibleRegion, empty_region
+from stability.contact import Contact, FloatArray, as_contacts
+from stability.region import FeasibleRegion, empty_region
 
 
 @dataclass(frozen=True)

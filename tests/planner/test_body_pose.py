@@ -8,9 +8,9 @@ import pytest
 from scipy.optimize import minimize
 
 import robots
-from planner.body_pose import ComSample, PoseOptions, halfplanes, solve_body_pose
-from planner.crawl_kinematics import CrawlKinematics, rotation_from_quat
-from stability.polygon import convex_hull, signed_distance
+from planner.crawl.body_pose import ComSample, PoseOptions, halfplanes, solve_body_pose
+from planner.crawl.kinematics import CrawlKinematics, rotation_from_quat
+from stability.geometry import convex_hull, signed_distance
 
 
 @pytest.fixture(scope="module")

@@ -18,8 +18,8 @@ from PIL import Image
 from replay_support import walk_frames
 
 import robots
-from planner.replay import ReplayFrame, write_html
-from planner.viz_screenshot import browser, find_chromium, open_replay, shoot
+from planner.replay.html import ReplayFrame, write_html
+from planner.replay.screenshot import browser, find_chromium, open_replay, shoot
 
 pytestmark = pytest.mark.browser
 
@@ -42,8 +42,8 @@ def ctx():
 
 @pytest.fixture(scope="module")
 def pages(tmp_path_factory):
-    from planner.replay_stance import stance_frame, standing_q
-    from planner.terrain import terrain_from_spec
+    from planner.replay.stance import stance_frame, standing_q
+    from planner.terrain.base import terrain_from_spec
 
     out = tmp_path_factory.mktemp("pages")
     robot = robots.load("solo12")
@@ -128,7 +128,7 @@ def test_one_broken_mesh_does_not_stop_the_scene(ctx, tmp_path):
     import meshcat
     import meshcat.geometry as mg
 
-    from planner.html_recorder import HtmlRecorder
+    from planner.replay.html_recorder import HtmlRecorder
 
     robot = robots.load("anymal")
     dae = glob.glob(os.path.join(robot.package_dirs[0], "**", "anymal_base.dae"), recursive=True)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import robots
-from planner.cli import main
+from planner.cli.main import main
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:

@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from planner.cli import main
+from planner.cli.main import main
 from planner.plan import Plan
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.cli import main
+from planner.cli.main import main
 from stability import FeasibleRegion
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 pytest.importorskip("mujoco")
 
-from planner.physics import (
+from planner.sim.stance_check import (
     PhysicsResult,
     com_fall_distance,
     find_fall_threshold,
@@ -46,7 +46,7 @@ def slope(angle_deg: float, mu: float) -> tuple[list[Contact], np.ndarray]:
 
 def test_module_imports_without_mujoco() -> None:
     code = (
-        "import sys; sys.modules['mujoco'] = None; import planner.physics as p\n"
+        "import sys; sys.modules['mujoco'] = None; import planner.sim.stance_check as p\n"
         "try:\n    p.stance_stands([([0, 0, 0], [0, 0, 1], 0.5)], [0, 0, 0.1], 1.0)\n"
         "except ModuleNotFoundError as e:\n    assert 'crawlstance[test]' in str(e), e\n"
         "else:\n    raise SystemExit('no error without mujoco')"
@@ -177,7 +177,7 @@ def test_flat_ground_stands_iff_inside_the_support_triangle(
 ) -> None:
     """Property (closed form): on level ground, whatever mu and CoM height, the body stands iff
     the CoM is inside the support triangle; points within 3 mm of an edge are not asserted."""
-    from stability.polygon import convex_hull, signed_distance
+    from stability.geometry import convex_hull, signed_distance
 
     hull = convex_hull(pts)
     assume(len(hull) == 3)

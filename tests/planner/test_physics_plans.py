@@ -1,5 +1,6 @@
 """Physics as an independent truth: the plan's tightest three-foot stances, replayed in MuJoCo
-(planner.physics: a rigid body with the robot's mass at the planned CoM on three small spheres
+(planner.sim.stance_check: a rigid body with the robot's mass at the planned CoM on three small
+spheres
 resting on terrain patches with the planned normals and friction), stand still; the same stances
 with the CoM moved 2 cm outside the exact feasible region fall.
 
@@ -16,9 +17,9 @@ import numpy as np
 import pytest
 
 import robots
-from planner.crawl import CrawlPlanner
-from planner.physics import stance_stands
-from planner.terrain import terrain_from_spec
+from planner.crawl.planner import CrawlPlanner
+from planner.sim.stance_check import stance_stands
+from planner.terrain.base import terrain_from_spec
 from stability import Contact, feasible_region
 
 CASES = {

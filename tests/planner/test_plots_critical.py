@@ -13,7 +13,7 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def test_write_curve_plots(tmp_path):
-    from planner.plots_critical import write_curve_plots
+    from planner.plots.critical import write_curve_plots
 
     paths = write_curve_plots(load_stance(STANCE), tmp_path / "s.png")
     assert [p.name for p in paths] == ["s-P.png", "s-curves.png", "s-polyhedral.png"]
@@ -26,7 +26,7 @@ def test_region_cli_curves_flag(tmp_path):
     cmd = [
         sys.executable,
         "-m",
-        "planner.cli",
+        "planner.cli.main",
         "region",
         str(STANCE),
         "--plot",

@@ -14,7 +14,7 @@ from scipy.optimize import minimize
 
 import robots
 from planner.posture import check_posture, foot_contact, standing_on
-from planner.terrain import terrain_from_spec
+from planner.terrain.base import terrain_from_spec
 from stability import Contact, feasible_region
 
 REGION_TOL = 1e-4  # the exact region's certified tolerance (check_posture's default)
@@ -23,7 +23,7 @@ G = 9.81
 
 def signed_distance_convex(poly: np.ndarray, p: np.ndarray) -> float:
     """Signed distance from p to the convex hull of ``poly`` (positive inside), by brute force
-    over its edges (independent of stability.polygon)."""
+    over its edges (independent of stability.geometry)."""
     from scipy.spatial import ConvexHull
 
     hull = poly[ConvexHull(poly).vertices]  # CCW

@@ -22,10 +22,10 @@ from replay_support import (
 )
 
 import robots
-from planner import viz_mesh
-from planner.html_recorder import HtmlRecorder
-from planner.replay import ReplayFrame, draw_replay, replay_plan_html, write_html
-from planner.viz_robot import load_robot_visual
+from planner.replay import meshes as viz_mesh
+from planner.replay.html import ReplayFrame, draw_replay, replay_plan_html, write_html
+from planner.replay.html_recorder import HtmlRecorder
+from planner.replay.robot import load_robot_visual
 
 # ----------------------------------------------------------------------------- meshes
 

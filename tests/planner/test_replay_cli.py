@@ -9,8 +9,8 @@ import pytest
 from replay_support import decode_commands, plan_dict, walk_frames
 
 import robots
-from planner.cli import main
-from planner.terrain import terrain_from_spec
+from planner.cli.main import main
+from planner.terrain.base import terrain_from_spec
 
 
 def test_scene_standing_on_rough_terrain(tmp_path, capsys):

@@ -62,7 +62,8 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_show_binds_localhost_only_and_stops_the_server(sig):
-    cmd = [sys.executable, "-m", "planner.cli", "show", "--robot", "solo12", "--terrain", "flat"]
+    cmd = [sys.executable, "-m", "planner.cli.main", "show", "--robot", "solo12"]
+    cmd += ["--terrain", "flat"]
     proc = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=os.getcwd()
     )

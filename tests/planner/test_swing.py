@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.swing import swing_trajectory
-from planner.terrain import terrain_from_spec
+from planner.crawl.swing import swing_trajectory
+from planner.terrain.base import terrain_from_spec
 
 
 def _dense_gap(terrain, centres, radius):

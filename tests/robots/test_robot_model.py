@@ -9,8 +9,7 @@ import pytest
 
 import robots
 from robots import model as robot_model
-
-from .conftest import ALL, erd_robot
+from tests.robots.conftest import ALL, erd_robot
 
 # Base heights that put the lowest foot point on z = 0 (shared/NOTES.md, measured
 # independently from the collision geometry).

@@ -70,7 +70,7 @@ def exact_region_vertices(
     of the two support points and the intersection of their support lines; the bisecting
     direction is added until every such triangle is thinner than ``tolerance``.
     """
-    from stability.polygon import convex_hull
+    from stability.geometry import convex_hull
 
     angles = list(np.linspace(0.0, 2.0 * np.pi, initial, endpoint=False))
     pts = support_points(contacts, _dirs(angles))

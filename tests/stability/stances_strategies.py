@@ -52,7 +52,7 @@ def uneven_stances(draw, k: int = 3, tilt_factor: float = 0.9, mu_scale: float =
 
 def _dist_to_convex(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
     """Distance from points to a convex CCW polygon (0 inside), written out independently of
-    stability.polygon: inside test by edge cross products, else the nearest edge segment."""
+    stability.geometry: inside test by edge cross products, else the nearest edge segment."""
     v = np.asarray(poly, float)
     w = np.roll(v, -1, axis=0)
     out = []
@@ -82,7 +82,7 @@ def support_triangle_hausdorff(vertices: np.ndarray, tri: np.ndarray) -> float:
 
 
 def in_triangle(points: np.ndarray, tri: np.ndarray, tol: float) -> np.ndarray:
-    """Barycentric test (independent of stability.polygon)."""
+    """Barycentric test (independent of stability.geometry)."""
     a, b, c = np.asarray(tri, float)
     m = np.column_stack((b - a, c - a))
     lam = np.linalg.solve(m, (np.asarray(points, float) - a).T).T

@@ -1,7 +1,7 @@
 """The exact-critical region against an independent conic solve written here (clarabel).
 
 The reference solves the support-function SOCP of MATH.md section 9 directly with clarabel; it
-shares no code with ``stability.critical`` or ``stability.socp``.
+shares no code with ``stability.critical.region`` or ``stability.socp``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from stability import Contact, feasible_region
-from stability.critical import critical_region, supports
+from stability.critical.region import critical_region, supports
 from stability.two_contact import two_contact_region, two_contact_segment
 
 STANCES = Path(__file__).resolve().parents[2] / "examples" / "stances"
@@ -213,7 +213,7 @@ def test_public_stances_reference_area(stance):
     assert region.tolerance <= 1e-5
     # The outer polygon contains the inner one, up to the vertices' own equilibrium residual
     # (Newton points are equilibria to <= 1e-11 in weight-scaled forces, i.e. ~1e-11 m here).
-    from stability.polygon import contains
+    from stability.geometry import contains
 
     assert np.all(contains(region.outer_vertices, region.vertices, 1e-10))
 
@@ -234,7 +234,7 @@ def _flat(mu: float, pts=((0.0, 0.0), (0.5, 0.05), (0.15, 0.45))) -> list[Contac
 
 @pytest.mark.parametrize("mu", [0.2, 0.5, 1.0])
 def test_flat_ground_is_support_triangle(mu):
-    from stability.polygon import hausdorff
+    from stability.geometry import hausdorff
 
     cs = _flat(mu)
     region = critical_region(cs, 1e-6)
@@ -246,8 +246,8 @@ def test_flat_ground_is_support_triangle(mu):
 def test_dropping_type1_and_vertical_pieces_breaks_flat_ground():
     """Without E1 and V only Phi(B3) is left, which lies in the medial triangle: the region
     shrinks by far more than the tolerance, and the certificate says so honestly."""
-    from stability.parametrization import Stance3, angle_chart
-    from stability.polygon import hausdorff
+    from stability.critical.parametrization import Stance3, angle_chart
+    from stability.geometry import hausdorff
 
     cs = _flat(0.5)
     tri = np.array([c.position[:2] for c in cs])
@@ -349,7 +349,7 @@ def test_two_contact_flat_is_full_edge():
 
 def test_critical_curve_images_are_equilibria_and_inside_the_region():
     from stability import critical_curves
-    from stability.polygon import signed_distance
+    from stability.geometry import signed_distance
 
     d = json.loads((STANCES / "iii_uneven_mu0.6.json").read_text())
     cs = [Contact(c["position"], c["normal"], c["mu"]) for c in d["contacts"]]

@@ -11,9 +11,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from test_critical import check_against_reference, uneven_stances
 
-from stability import critical
-from stability.critical import critical_region, supports
-from stability.polygon import hausdorff
+from stability.critical import region as critical
+from stability.critical.region import critical_region, supports
+from stability.geometry import hausdorff
 
 pytest.importorskip("numba")
 
@@ -24,7 +24,8 @@ PATHS = ("pipeline", "hybrid", "numpy")
 def _region(contacts, tol: float, path: str):
     """critical_region by one path: the whole-region kernel (``_critical_pipeline``), the numpy
     control flow with the compiled per-direction kernels, or numpy alone."""
-    from stability import _critical_kernels, _critical_pipeline
+    from stability._numba import critical_kernels as _critical_kernels
+    from stability._numba import critical_pipeline as _critical_pipeline
 
     saved = dict(critical._CK_STATE)
     critical._CK_STATE["mod"] = None if path == "numpy" else _critical_kernels
@@ -66,7 +67,7 @@ def _arrays(contacts):
 @settings(max_examples=30, deadline=None)
 @given(uneven_stances())
 def test_compiled_stance_data_matches_numpy(contacts):
-    from stability import _critical_setup
+    from stability._numba import critical_setup as _critical_setup
 
     p, n, mu = _arrays(contacts)
     M, c, Jp, B, S, T, scale = _critical_setup.setup(p, n, mu)
@@ -85,7 +86,7 @@ def test_compiled_stance_data_matches_numpy(contacts):
 @given(uneven_stances())
 def test_compiled_candidates_match_closed_form(contacts):
     """E1 u V and the E1 dual maps against two_contact.py and critical._edge_dual_maps."""
-    from stability import _critical_setup
+    from stability._numba import critical_setup as _critical_setup
 
     p, n, mu = _arrays(contacts)
     _M, _c, Jp, B, _S, _T, _scale = _critical_setup.setup(p, n, mu)
@@ -104,7 +105,7 @@ def test_compiled_candidates_match_closed_form(contacts):
 @given(uneven_stances())
 def test_compiled_seeds_match_angle_chart(contacts):
     """The angle-chart seeds (as a set: the compiled loop orders them differently)."""
-    from stability import _critical_setup
+    from stability._numba import critical_setup as _critical_setup
 
     p, n, mu = _arrays(contacts)
     _M, _c, _Jp, _B, S, T, _scale = _critical_setup.setup(p, n, mu)
@@ -127,7 +128,7 @@ def test_pipeline_answers_every_two_dimensional_region(seed, tol):
     stance whose region (by the conic method at 1e-6 m) has an interior; only empty and
     degenerate (point or segment) regions go to the conic method. Each answer is within the sum
     of the two stated tolerances of the conic region."""
-    from stability.polygon import polygon_area
+    from stability.geometry import polygon_area
     from stability.socp import socp_region
     from stability.stance import random_uneven_stances
 
@@ -152,7 +153,7 @@ def test_pipeline_answers_every_two_dimensional_region(seed, tol):
 def test_compiled_hull_matches_qhull(n, seed, duplicates, scale):
     from scipy.spatial import ConvexHull
 
-    from stability import _critical_kernels
+    from stability._numba import critical_kernels as _critical_kernels
 
     rng = np.random.default_rng(seed)
     p = rng.normal(size=(n, 2)) * scale
@@ -189,7 +190,7 @@ def test_pipeline_vertices_are_equilibria(contacts, tol):
     """Every vertex the compiled kernel returns comes with forces that hold a unit weight at that
     CoM: the six Newton-Euler equations (written out here) to 1e-9 and every force in its
     Coulomb cone to 1e-9 (weight-scaled forces, metres)."""
-    from stability import _critical_pipeline
+    from stability._numba import critical_pipeline as _critical_pipeline
 
     p, n, mu = _arrays(contacts)
     status, verts, forces, _outer, bound, _nd = _critical_pipeline.region(
@@ -214,7 +215,9 @@ def test_compiled_candidates_when_both_cones_miss_the_pair_plane():
     """A pair whose vertical plane meets both cones only at their apexes (eight half-planes in
     the closed form, found by fuzzing with numba's bounds checks): the compiled candidates equal
     two_contact.py's, and the whole region is certified or handed to the conic method."""
-    from stability import Contact, _critical_pipeline, _critical_setup
+    from stability import Contact
+    from stability._numba import critical_pipeline as _critical_pipeline
+    from stability._numba import critical_setup as _critical_setup
 
     p = np.array(
         [
@@ -284,8 +287,8 @@ _FUZZ = """
 import numpy as np
 from stability import Contact
 from stability.contact import contact_arrays
-from stability.critical import supports
-from stability import _critical_pipeline as P
+from stability.critical.region import supports
+from stability._numba import critical_pipeline as P
 rng = np.random.default_rng(11)
 done, certified = 0, 0
 while done < 400:

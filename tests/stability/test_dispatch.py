@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stability import feasible_region, load_stance
-from stability.polygon import polygon_area
+from stability.geometry import polygon_area
 from tests.conftest import stance_files
 
 THREE = [p for p in stance_files() if len(load_stance(p)) == 3]
@@ -49,7 +49,7 @@ def test_unknown_algorithm_is_named():
 @pytest.mark.parametrize("mu", [0.2, 0.7, 1.5])
 def test_auto_uses_the_closed_form_pieces_on_flat_ground(mu):
     from stability import Contact
-    from stability.polygon import hausdorff
+    from stability.geometry import hausdorff
 
     pts = np.array([[0.0, 0.0], [0.42, -0.07], [0.11, 0.38]])
     cs = [Contact([x, y, 0.0], [0, 0, 1], mu) for x, y in pts]
@@ -60,7 +60,7 @@ def test_auto_uses_the_closed_form_pieces_on_flat_ground(mu):
 
 
 def test_closed_form_pieces_decline_curved_regions():
-    from stability.critical import closed_form_region
+    from stability.critical.region import closed_form_region
 
     curved = load_stance(next(p for p in THREE if "mu0.2" in p.name))
     assert closed_form_region(curved, 1e-4) is None

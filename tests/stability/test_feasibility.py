@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from stances_strategies import triangles, uneven_stances
 
 from stability import Contact, ForceWitness, force_witness, is_feasible
-from stability.feasibility_conic import SOLVES
+from stability.feasibility.conic import SOLVES
 
 STANCES = Path(__file__).resolve().parents[2] / "examples" / "stances"
 
@@ -185,7 +185,7 @@ def test_warm_exact_agrees_with_independent_conic_solver_and_pyramid_sandwich(cs
     circumscribed one (which contains it), by more than 1e-6 of the stance size; and the
     independent conic solver on every point."""
     from stability import feasible_region
-    from stability.feasibility_conic import clear_cache
+    from stability.feasibility.conic import clear_cache
 
     inner = feasible_region(cs, method="polyhedral", edges=32)
     outer = feasible_region(cs, method="outer", edges=32)
@@ -216,7 +216,7 @@ def test_warm_exact_agrees_with_independent_conic_solver_and_pyramid_sandwich(cs
 @pytest.mark.parametrize("name", sorted(p.stem for p in STANCES.glob("*.json")))
 def test_warm_answers_match_the_exact_region_on_public_stances(name):
     from stability import feasible_region, load_stance
-    from stability.feasibility_conic import clear_cache
+    from stability.feasibility.conic import clear_cache
 
     cs = load_stance(STANCES / f"{name}.json")
     region = feasible_region(cs, method="exact", tolerance=1e-4)
@@ -235,7 +235,7 @@ def test_warm_answers_match_the_exact_region_on_public_stances(name):
 )
 def test_warm_polyhedral_agrees_with_independent_lp_and_region(cs, seed, edges):
     from stability import feasible_region
-    from stability.feasibility_conic import clear_cache
+    from stability.feasibility.conic import clear_cache
 
     region = feasible_region(cs, method="polyhedral", edges=edges)
     assume(not region.is_empty and len(region.vertices) >= 3)
@@ -256,7 +256,7 @@ def test_warm_polyhedral_agrees_with_independent_lp_and_region(cs, seed, edges):
 @settings(max_examples=15, deadline=None)
 @given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1))
 def test_cache_answers_do_not_depend_on_query_order(cs, seed):
-    from stability.feasibility_conic import clear_cache
+    from stability.feasibility.conic import clear_cache
 
     p = np.array([c.position[:2] for c in cs])
     rng = np.random.default_rng(seed)
@@ -279,7 +279,7 @@ def test_cache_answers_do_not_depend_on_query_order(cs, seed):
 
 
 def _near_boundary(cs, q, method):
-    from stability.feasibility_conic import margin_at
+    from stability.feasibility.conic import margin_at
 
     kind = "exact" if method == "exact" else "pyramid"
     return abs(margin_at(cs, q, kind, 8)) < 1e-5
@@ -287,7 +287,7 @@ def _near_boundary(cs, q, method):
 
 def test_certificates_reject_what_they_cannot_verify():
     from stability.equilibrium import wrench_matrix
-    from stability.feasibility_certificates import StanceCertificates
+    from stability.feasibility.certificates import StanceCertificates
 
     cs = FLAT
     G = wrench_matrix(np.array([c.position for c in cs]))

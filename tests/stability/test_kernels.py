@@ -14,8 +14,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from stances_strategies import tilted_normal, uneven_stances
 
-from stability import Contact, _jit, polygon, polyhedral
-from stability.polygon import hausdorff
+from stability import Contact, polyhedral
+from stability import geometry as polygon
+from stability._numba import cache as _jit
+from stability.geometry import hausdorff
 
 kernels = _jit.kernels()
 needs_numba = pytest.mark.skipif(kernels is None, reason="numba not available")

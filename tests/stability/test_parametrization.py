@@ -12,8 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from stability import Contact
-from stability.equilibrium import gravity_wrench, wrench_matrix
-from stability.parametrization import (
+from stability.critical.parametrization import (
     Stance3,
     angle_chart,
     com_of_forces,
@@ -25,6 +24,7 @@ from stability.parametrization import (
     zeta_star,
     zeta_star_u,
 )
+from stability.equilibrium import gravity_wrench, wrench_matrix
 
 
 def _normal(tilt: float, azim: float) -> np.ndarray:

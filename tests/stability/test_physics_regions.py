@@ -24,9 +24,9 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from planner.physics import stance_stands
+from planner.sim.stance_check import stance_stands
 from stability import Contact, load_stance
-from stability.polygon import (
+from stability.geometry import (
     edge_normals,
     largest_inscribed_circle,
     polygon_area,

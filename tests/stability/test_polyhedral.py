@@ -25,9 +25,9 @@ from scipy.spatial import ConvexHull
 
 from stability import Contact, feasible_region
 from stability import polyhedral as P
+from stability.cones import generators, halfspace_rows
 from stability.equilibrium import com_matrix, equilibrium_matrix
-from stability.polygon import hausdorff, polygon_area, signed_distance
-from stability.pyramid import generators, halfspace_rows
+from stability.geometry import hausdorff, polygon_area, signed_distance
 
 STANCES = sorted((Path(__file__).resolve().parents[2] / "examples" / "stances").glob("*.json"))
 B = np.array([0.0, 0.0, 1.0, 0.0])

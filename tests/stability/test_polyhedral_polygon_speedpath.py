@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from stability.polygon import contains, signed_distance
+from stability.geometry import contains, signed_distance
 
 
 def brute(vertices: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

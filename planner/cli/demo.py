@@ -1,0 +1,46 @@
+"""``crawlstance demo``: the README's first command. Plans a crawl for solo12 across a built-in
+rough terrain and writes the plan JSON and its HTML replay."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DEMO_ROBOT = "solo12"
+DEMO_TERRAIN = "rough:seed=3,amplitude=0.04,wavelength=0.5,flat=0.25"
+DEMO_GOAL = (0.8, 0.0)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="plan a solo12 crawl over rough terrain and write the plan and its replay",
+        description=f"Plan a crawl for {DEMO_ROBOT} across '{DEMO_TERRAIN}' to "
+        f"{DEMO_GOAL[0]:g},{DEMO_GOAL[1]:g} and write plan.json and replay.html in OUT.",
+    )
+    p.add_argument("--out", default="out/demo", help="output directory (default out/demo)")
+    p.add_argument("--robot", default=DEMO_ROBOT, help=f"robot (default {DEMO_ROBOT})")
+    p.add_argument("--terrain", default=DEMO_TERRAIN, help="terrain spec")
+    p.add_argument("--no-html", action="store_true", help="skip the HTML replay")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import robots
+    from planner.cli.plan import plan_with_progress, summary
+    from planner.terrain.base import terrain_from_spec
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    robot = robots.load(args.robot)
+    terrain = terrain_from_spec(args.terrain)
+    plan = plan_with_progress(robot, terrain, (0.0, 0.0), DEMO_GOAL, None, quiet=args.quiet)
+    path = plan.save(out / "plan.json")
+    print(summary(plan, path))
+    if not args.no_html:
+        from planner.replay.html import replay_plan_html
+
+        html = replay_plan_html(plan, out / "replay.html")
+        print(f"replay: {html} (open it in a browser: the crawl plays with its CoM and regions)")
+    return 0 if plan.status == "reached" else 1

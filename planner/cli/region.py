@@ -1,0 +1,146 @@
+"""``crawlstance region``: the feasible CoM region of a stance file.
+
+    crawlstance region STANCE.json [--method exact|polyhedral|outer] [--edges N]
+                       [--tolerance T] [--json] [--plot out.png]
+
+``--json`` prints exactly the region JSON of DESIGN.md on stdout; otherwise a short summary.
+``--plot`` writes a PNG (exact region, inscribed pyramids with 4, 8 and 16 edges, contacts,
+largest inscribed circle). Bad files or values: one line on stderr, exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+METHODS = ("exact", "polyhedral", "outer")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "region",
+        help="feasible CoM region of a stance file (JSON)",
+        description="Compute the set of horizontal CoM positions at which the stance's "
+        "frictional contacts hold the robot still against gravity.",
+    )
+    p.add_argument("stance", metavar="STANCE.json", help="stance file (see DESIGN.md)")
+    p.add_argument("--method", default="exact", help="exact (default), polyhedral or outer")
+    p.add_argument("--edges", default="8", help="pyramid sides for polyhedral/outer (>= 3)")
+    p.add_argument(
+        "--tolerance", default="1e-4", help="exact method: certified distance bound in m (>= 1e-6)"
+    )
+    p.add_argument(
+        "--exact-algorithm",
+        default="auto",
+        choices=("auto", "critical", "socp"),
+        help="exact method: auto (the paper's critical curves where they apply, else socp), "
+        "critical (the paper's method only) or socp (conic)",
+    )
+    p.add_argument("--json", action="store_true", help="print the region JSON on stdout")
+    p.add_argument("--plot", metavar="OUT.png", default=None, help="write a PNG plot")
+    # Later flags that draw more on the plot (e.g. --curves) add themselves to PLOT_OVERLAYS.
+    for add in PLOT_FLAGS:
+        add(p)
+    p.set_defaults(func=run)
+
+
+#: Hooks for extra plot layers: ``PLOT_FLAGS`` add argparse flags; each ``PLOT_OVERLAYS``
+#: entry maps (args, contacts) to a list of ``overlay(ax)`` callables (see planner/plots.py).
+PLOT_FLAGS: list[Callable[[argparse.ArgumentParser], None]] = []
+PLOT_OVERLAYS: list[Callable[[argparse.Namespace, list[Any]], list[Callable[[Any], None]]]] = []
+
+
+def _parse_edges(text: str) -> int:
+    try:
+        value = int(text)
+    except (TypeError, ValueError):
+        raise ValueError(f"--edges must be an integer >= 3, got {text!r}") from None
+    if value < 3:
+        raise ValueError(f"--edges must be an integer >= 3, got {text!r}")
+    return value
+
+
+def _parse_tolerance(text: str) -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise ValueError(f"--tolerance must be a number of metres >= 1e-6, got {text!r}") from None
+    if not math.isfinite(value) or value < 1e-6:
+        raise ValueError(f"--tolerance must be a number of metres >= 1e-6, got {text!r}")
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    from stability import feasible_region, load_stance
+
+    if args.method not in METHODS:
+        raise ValueError(f"--method must be one of {', '.join(METHODS)}, got {args.method!r}")
+    edges = _parse_edges(args.edges)
+    tolerance = _parse_tolerance(args.tolerance)
+    contacts = load_stance(args.stance)
+    algorithm = args.exact_algorithm
+    region = feasible_region(
+        contacts, args.method, edges=edges, tolerance=tolerance, exact_algorithm=algorithm
+    )
+    if args.plot:
+        from planner.plots.regions import plot_regions
+
+        exact = (
+            region
+            if args.method == "exact"
+            else feasible_region(
+                contacts, method="exact", tolerance=tolerance, exact_algorithm=algorithm
+            )
+        )
+        overlays = [o for make in PLOT_OVERLAYS for o in make(args, contacts)]
+        try:
+            plot_regions(
+                contacts,
+                exact,
+                args.plot,
+                extra=None if args.method == "exact" else region,
+                title=f"{Path(args.stance).stem}: {len(contacts)} contacts",
+                overlays=overlays,
+            )
+        except OSError as exc:
+            raise ValueError(f"--plot: cannot write {args.plot}: {exc.strerror}") from None
+    if args.json:
+        print(region.to_json())
+    else:
+        print(summary(args.stance, contacts, region))
+        if args.plot:
+            print(f"plot written to {args.plot}")
+    sys.stdout.flush()
+    return 0
+
+
+def summary(stance: str, contacts: list[Any], region: Any) -> str:
+    """A few human-readable lines about a region."""
+    lines = [f"stance {stance}: {len(contacts)} contacts"]
+    what = f"region ({region.method}" + (f", {region.edges} edges" if region.edges else "") + ")"
+    if region.is_empty:
+        lines.append(f"{what}: empty: no CoM position can be held ({region.seconds * 1e3:.1f} ms)")
+        return "\n".join(lines)
+    n = len(region.vertices)
+    kind = {1: "a point", 2: "a segment"}.get(n, f"{n} vertices")
+    tol = f", tolerance {region.tolerance:.1e} m" if region.tolerance else ""
+    lines.append(f"{what}: {kind}, area {region.area:.6f} m^2{tol}, {region.seconds * 1e3:.1f} ms")
+    if n >= 3:
+        c, r = region.inscribed_circle()
+        lines.append(
+            f"largest inscribed circle: centre ({c[0]:.4f}, {c[1]:.4f}) m, radius {r:.4f} m"
+        )
+    else:
+        pts = ", ".join(f"({x:.4f}, {y:.4f})" for x, y in region.vertices)
+        lines.append(f"vertices: {pts} m")
+    return "\n".join(lines)
+
+
+# --curves (critical-curve plots, planner/cli_region_curves.py) registers on the hooks above.
+from planner.cli import region_curves as _curves  # noqa: E402
+
+_curves.install()

@@ -1,0 +1,293 @@
+"""Body pose before lift-off: a sequential QP (OSQP) over the base position and orientation.
+
+Unknown: the base motion ``dv = (v_lin, w)`` (base frame, Pinocchio's free-flyer tangent). The
+feet are held on their world points, so the joint angles follow the base through the leg IK and
+the whole-body CoM moves by ``A dv`` with ``A = J_com,base + sum_legs J_com,leg dq_leg/ddv``
+(``robot.com_jacobian`` columns and the leg Jacobians). Each iteration linearises at the current
+pose and solves
+
+    min  |W_p (p + R v_lin - p_nom)|^2 + |W_r (log(R_nom^T R) + w)|^2 + w_c |CoM_0 - c|^2
+         + lambda |dv|^2 + rho * sum(slacks)
+    s.t. N_j (com_j + A_j dv)_xy <= c_j + s_j     CoM of every sample j in its region,
+                                                   shrunk by the margin (edge half-planes)
+         lower <= q_j + M_j dv <= upper + s_lim    joint limits of every held leg
+         r_min <= |foot - hip| - n^T dhip <= r_max + s_reach   leg reach (hip to foot)
+         |dv| <= trust region,  s >= 0
+
+with one sample per configuration that must hold (lift-off, swing samples, touchdown: the CoM
+moves with the swinging leg). The exact L1 penalty on the slacks keeps every QP feasible; a
+slack left at convergence names the constraint that cannot be met. Units: metres, radians.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from planner.crawl.kinematics import CrawlKinematics, log_so3
+
+DEBUG = False
+
+
+@dataclass
+class ComSample:
+    """A configuration the pose must hold: the world sphere centres of the legs on the ground
+    (and of the swinging foot, if any), and the CoM half-planes ``N xy <= c`` (already shrunk
+    by the margin). ``held`` are the legs whose feet are fixed; ``name`` is for messages."""
+
+    feet: dict[str, np.ndarray]
+    normals: np.ndarray
+    offsets: np.ndarray
+    name: str = "lift-off"
+
+
+@dataclass
+class PoseOptions:
+    """Weights and limits of the body-pose QP."""
+
+    w_position: tuple[float, float, float] = (1.0, 1.0, 4.0)  #: per metre
+    w_rotation: float = 0.3  #: per radian (times leg length ~ metres)
+    w_com: float = 0.5  #: pull of the lift-off CoM towards ``com_target``
+    damping: float = 1e-3
+    penalty: float = 1e3
+    trust_linear: float = 0.08  #: m per iteration
+    trust_angular: float = 0.3  #: rad per iteration
+    reach_scale: tuple[float, float] = (1.08, 0.93)  #: of (min, max) hip-to-foot distance
+    max_iterations: int = 25
+    tolerance: float = 5e-5  #: step size (m / rad) at convergence
+    ik_tolerance: float = 1e-5  #: m
+
+
+@dataclass
+class PoseResult:
+    """The pose found (``q``: lift-off configuration) and what holds at it.
+
+    ``margins[j]``: min over the half-planes of ``c_j - N_j com_j`` (m, >= 0 when sample ``j``'s
+    CoM is inside its shrunk region); ``samples_q[j]``: that sample's configuration.
+    """
+
+    q: np.ndarray
+    success: bool
+    message: str
+    margins: list[float]
+    coms: list[np.ndarray]
+    samples_q: list[np.ndarray]
+    iterations: int
+    violations: dict[str, float] = field(default_factory=dict)
+
+
+def halfplanes(vertices: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Half-planes ``N xy <= c`` of the polygon shrunk by ``margin`` (outward unit normals)."""
+    from stability.geometry import edge_normals
+
+    n, c = edge_normals(np.asarray(vertices, dtype=float))
+    return n, c - margin
+
+
+def solve_body_pose(
+    kin: CrawlKinematics,
+    q0: np.ndarray,
+    samples: Sequence[ComSample],
+    p_nom: np.ndarray,
+    rot_nom: np.ndarray,
+    options: PoseOptions | None = None,
+    com_target: np.ndarray | None = None,
+    joint_seeds: Mapping[int, np.ndarray] | None = None,
+) -> PoseResult:
+    """Solve for the base pose (joints follow by IK) that holds every sample.
+
+    Args:
+        kin: the planner's kinematics of the robot.
+        q0: start configuration (its joint angles pick the IK branches).
+        samples: the configurations to hold; sample 0 is the pose returned.
+        p_nom, rot_nom: nominal base position (3,) and rotation (3, 3), world frame.
+        com_target: optional xy the lift-off CoM is pulled towards (weight ``w_com``).
+        joint_seeds: optional per-sample start configurations (joint angles) for the IK.
+    """
+    import osqp
+
+    opt = options or PoseOptions()
+    q = np.array(q0, dtype=float)
+    seeds = [np.array(q0, dtype=float) for _ in samples]
+    if joint_seeds:
+        for j, s in joint_seeds.items():
+            seeds[j] = np.array(s, dtype=float)
+    wp = np.diag(opt.w_position)
+    wr = opt.w_rotation * kin.leg_length / 0.3 if kin.leg_length > 0 else opt.w_rotation
+    n_groups = len(samples) + 2  # CoM per sample, joint limits, reach
+    nx = 6 + n_groups
+    it = 0
+    evals: list = []
+    for it in range(1, opt.max_iterations + 1):
+        evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
+        for j, e in enumerate(evals):
+            seeds[j] = e["q"]
+        p, rot = kin.base(q)
+        # --- objective
+        pmat = np.zeros((nx, nx))
+        g = np.zeros(nx)
+        wpr = wp @ rot
+        pmat[:3, :3] += wpr.T @ wpr
+        g[:3] += wpr.T @ (wp @ (p - p_nom))
+        e0 = log_so3(rot_nom.T @ rot)
+        pmat[3:6, 3:6] += wr**2 * np.eye(3)
+        g[3:6] += wr**2 * e0
+        if com_target is not None:
+            a0 = evals[0]["A"][:2]
+            r0 = evals[0]["com"][:2] - np.asarray(com_target, dtype=float)
+            pmat[:6, :6] += opt.w_com**2 * a0.T @ a0
+            g[:6] += opt.w_com**2 * a0.T @ r0
+        pmat[:6, :6] += opt.damping * np.eye(6)
+        pmat[6:, 6:] += 1e-6 * np.eye(n_groups)
+        g[6:] = opt.penalty
+        # --- constraints: rows . dv <= upper, one slack group per sample, joints, reach
+        rows: list[np.ndarray] = []
+        hi: list[np.ndarray] = []
+        groups: list[np.ndarray] = []
+        for j, (smp, e) in enumerate(zip(samples, evals, strict=True)):
+            nrm, off = smp.normals, smp.offsets
+            rows.append(nrm @ e["A"][:2])
+            hi.append(off - nrm @ e["com"][:2])
+            groups.append(np.full(len(off), j))
+            for leg, m in e["maps"].items():
+                qi = kin.q_index[leg]
+                ql = e["q"][qi]
+                rows.append(np.vstack((m, -m)))
+                hi.append(np.concatenate((kin.upper[qi - 7] - ql, ql - kin.lower[qi - 7])))
+                groups.append(np.full(2 * len(qi), len(samples)))
+                # reach: hip-to-foot distance; foot fixed, so d|d| = -n . dhip,
+                # dhip = R (v_lin + w x hip_local)
+                hip = p + rot @ kin.hip[leg]
+                d = smp.feet[leg] - hip
+                dist = float(np.linalg.norm(d))
+                n_w = d / max(dist, 1e-9)
+                row = -(n_w @ (rot @ np.hstack((np.eye(3), -_skew(kin.hip[leg])))))
+                rmin, rmax = kin.reach[leg]
+                rmin, rmax = rmin * opt.reach_scale[0], rmax * opt.reach_scale[1]
+                rows.append(np.vstack((row, -row)))
+                hi.append(np.array([rmax - dist, dist - rmin]))
+                groups.append(np.full(2, len(samples) + 1))
+        x, status = _solve_qp(osqp, pmat, g, rows, hi, groups, opt, n_groups)
+        if x is None:
+            return _result(kin, q, samples, evals, it, False, f"QP solver: {status}")
+        dv = x[:6]
+        q = kin.integrate_base(q, dv)
+        if np.max(np.abs(dv)) < opt.tolerance:
+            break
+    evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
+    return _result(kin, q, samples, evals, it, True, "")
+
+
+def _solve_qp(
+    osqp: Any,
+    pmat: np.ndarray,
+    g: np.ndarray,
+    rows: list[np.ndarray],
+    hi: list[np.ndarray],
+    groups: list[np.ndarray],
+    opt: PoseOptions,
+    n_groups: int,
+) -> tuple[np.ndarray | None, str]:
+    """Solve the hard-constrained QP; if it is infeasible, the L1-penalised one (slacks)."""
+    amat = np.vstack(rows)
+    uvec = np.concatenate(hi)
+    grp = np.concatenate(groups)
+    trust = np.array([opt.trust_linear] * 3 + [opt.trust_angular] * 3)
+    settings = dict(
+        verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=False, max_iter=4000,
+        eps_prim_inf=1e-6, eps_dual_inf=1e-6, check_termination=5,
+    )  # fmt: skip
+    a_hard = np.vstack((amat, np.eye(6)))
+    l_hard = np.concatenate((np.full(len(uvec), -np.inf), -trust))
+    u_hard = np.concatenate((uvec, trust))
+    solver = osqp.OSQP(algebra="builtin")
+    solver.setup(
+        sp.csc_matrix(np.triu(pmat[:6, :6])), g[:6], sp.csc_matrix(a_hard), l_hard, u_hard,
+        **settings,
+    )  # fmt: skip
+    res = solver.solve(raise_error=False)
+    if DEBUG:
+        print("hard", res.info.status, res.info.iter)
+    if res.info.status in ("solved", "solved inaccurate") and res.x is not None:
+        return np.concatenate((res.x, np.zeros(n_groups))), "solved"
+    # Infeasible (out of reach within one trust step, or for good): minimise the violations
+    # instead (exact L1 penalty), so the iteration still moves towards feasibility.
+    nx = pmat.shape[0]
+    slack = np.zeros((len(uvec), n_groups))
+    slack[np.arange(len(uvec)), grp] = -1.0
+    a_soft = np.vstack((np.hstack((amat, slack)), np.eye(nx)))
+    l_soft = np.concatenate((np.full(len(uvec), -np.inf), -trust, np.zeros(n_groups)))
+    u_soft = np.concatenate((uvec, trust, np.full(n_groups, np.inf)))
+    solver = osqp.OSQP(algebra="builtin")
+    solver.setup(sp.csc_matrix(np.triu(pmat)), g, sp.csc_matrix(a_soft), l_soft, u_soft, **settings)
+    res = solver.solve(raise_error=False)
+    if DEBUG:
+        print("soft", res.info.status, res.info.iter, res.x[6:])
+    if res.x is None or not np.all(np.isfinite(res.x)):
+        return None, str(res.info.status)
+    return res.x, "penalised"
+
+
+def _result(
+    kin: CrawlKinematics,
+    q: np.ndarray,
+    samples: Sequence[ComSample],
+    evals: list,
+    iterations: int,
+    solved: bool,
+    message: str,
+) -> PoseResult:
+    margins = []
+    violations: dict[str, float] = {}
+    for s, e in zip(samples, evals, strict=True):
+        m = float(np.min(s.offsets - s.normals @ e["com"][:2])) if len(s.offsets) else -np.inf
+        margins.append(m)
+        if m < -1e-6:
+            violations[f"CoM outside the shrunk region at {s.name}"] = -m
+        if e["ik_error"] > 1e-5:
+            violations[f"foot {e['ik_leg']} unreachable at {s.name}"] = e["ik_error"]
+        exc = kin.joint_excess(e["q"])
+        if exc > 1e-6:
+            violations[f"joint limits at {s.name}"] = exc
+    ok = solved and not violations
+    if not message:
+        message = (
+            "ok"
+            if ok
+            else "; ".join(f"{k} (by {v * 1000:.1f} mm/mrad)" for k, v in violations.items())
+        )
+    return PoseResult(
+        evals[0]["q"] if evals else q,
+        ok,
+        message,
+        margins,
+        [e["com"] for e in evals],
+        [e["q"] for e in evals],
+        iterations,
+        violations,
+    )
+
+
+def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarray) -> dict:
+    qs = np.array(seed, dtype=float)
+    qs[:7] = q[:7]
+    sol = kin.solve_feet(qs, s.feet)
+    held = tuple(s.feet)
+    com, a, maps = kin.com_linearisation(sol.q, held)
+    worst_leg = max(sol.errors, key=lambda k: sol.errors[k]) if sol.errors else ""
+    return {
+        "q": sol.q,
+        "com": com,
+        "A": a,
+        "maps": maps,
+        "ik_error": sol.worst,
+        "ik_leg": worst_leg,
+    }
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])

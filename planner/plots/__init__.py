@@ -1,0 +1,1 @@
+"""PNG figures of regions and critical curves."""

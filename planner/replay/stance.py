@@ -1,0 +1,85 @@
+"""A single-stance ReplayFrame: the robot standing on a terrain (for ``crawlstance scene``).
+
+World frame, z up, metres. The standing pose keeps the robot's reference stance in x and y,
+lifts the base by the mean terrain height under the feet and puts each foot on the surface
+with the leg IK; the contacts are the terrain's contacts under the feet.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.replay.html import ReplayFrame
+
+FloatArray = NDArray[np.float64]
+
+
+def standing_q(robot: Any, terrain: Any, xy: Sequence[float] = (0.0, 0.0)) -> FloatArray:
+    """The standing configuration moved to base ``xy`` (m) with its feet on the terrain."""
+    q0 = np.array(robot.q_standing, dtype=float)
+    q0[0] += float(xy[0])
+    q0[1] += float(xy[1])
+    feet = robot.contact_points(q0)
+    legs = list(feet)
+    px = np.array([feet[leg][0] for leg in legs])
+    py = np.array([feet[leg][1] for leg in legs])
+    h = np.asarray(terrain.height(px, py), dtype=float).reshape(-1)
+    n = np.asarray(terrain.normal(px, py), dtype=float).reshape(-1, 3)
+    base, rpy = robot.base_pose(q0)
+    base = np.array(base, dtype=float)
+    base[2] += float(h.mean())
+    targets = {leg: np.array([px[i], py[i], h[i]]) for i, leg in enumerate(legs)}
+    normals = {leg: n[i] for i, leg in enumerate(legs)}
+    ik = robot.leg_ik(base, rpy, targets, normals=normals)
+    if not ik.success:
+        warnings.warn(f"standing pose: leg IK did not converge ({ik.message})", stacklevel=2)
+    return np.asarray(ik.q, dtype=float)
+
+
+def stance_frame(
+    robot: Any, terrain: Any, q: FloatArray, stance: Sequence[str] | None = None
+) -> ReplayFrame:
+    """A ReplayFrame at ``q``: the contacts are the terrain's contacts under the stance feet."""
+    legs = list(stance) if stance else list(robot.contact_points(q))
+    feet = robot.contact_points(q)
+    for leg in legs:
+        if leg not in feet:
+            raise ValueError(f"stance: unknown leg {leg!r} (legs: {', '.join(feet)})")
+    contacts = [terrain.contact(float(feet[leg][0]), float(feet[leg][1]), name=leg) for leg in legs]
+    return ReplayFrame(0.0, np.asarray(q, dtype=float), contacts, np.asarray(robot.com(q)))
+
+
+def read_q(path: str | Path, nq: int) -> FloatArray:
+    """A configuration from a JSON file (a list, or an object with ``q``) or a text file of
+    numbers; errors name the file and the bad size."""
+    p = Path(path)
+    text = p.read_text()
+    try:
+        data = json.loads(text)
+        if isinstance(data, dict):
+            if "q" not in data:
+                raise ValueError(f"{p}: expected a list of numbers or an object with 'q'")
+            data = data["q"]
+        q = np.asarray(data, dtype=float).reshape(-1)
+    except json.JSONDecodeError:
+        try:
+            q = np.asarray(text.split(), dtype=float)
+        except ValueError:
+            raise ValueError(f"{p}: not JSON and not a list of numbers") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{p}: bad configuration ({exc})") from None
+    if q.size != nq:
+        raise ValueError(f"{p}: q has {q.size} numbers, the robot needs nq = {nq}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"{p}: q has non-finite values")
+    quat = q[3:7]
+    if abs(np.linalg.norm(quat) - 1.0) > 1e-3:
+        raise ValueError(f"{p}: base quaternion q[3:7] (x y z w) must be unit, got {quat.tolist()}")
+    return q

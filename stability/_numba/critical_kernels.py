@@ -1,0 +1,502 @@
+"""Compiled (numba) per-direction kernels of the paper's exact method (``critical.py``).
+
+Imported only through ``critical._ckernels()`` (numba is slow to import). Each kernel mirrors a
+numpy reference path of ``critical.py`` that stays in place (used when numba is missing or
+``CRAWLSTANCE_NO_NUMBA=1``), one direction at a time instead of batched:
+
+- ``newton1``: the Newton iteration of ``critical._newton_impl`` on the three-active minimax
+  conditions of the dual (the 7x7 quasi-definite step by ``solve_lu``, LU with partial pivoting;
+  the same fraction-to-the-apex and backtracking rules, the same stopping rules), and
+  ``newton_finish``: the forces of the iterate and their verification (``critical._newton_finish``).
+- ``vertex_y4``: the bisection of ``critical._vertex_duals_all`` (the ``a_i = 0`` duals).
+- ``dual_from_nu`` / ``dual_from_primal1``: the complementary-slackness duals of
+  ``critical._dual_from_primal``.
+- ``hull``: a monotone-chain convex hull; ``_umax``: ``max_i phi_i(y)``.
+
+The batched ``newton``, ``vertex_duals``, ``dual_from_primal`` and ``dual_values_max`` serve the
+numpy control flow of ``critical.py`` when the whole-region kernel (``_critical_pipeline``) is not
+used. Nothing here certifies anything by itself: bounds are ``_umax`` of explicit dual points plus
+a rounding margin, and vertices are verified by the callers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from stability._numba.polyhedral import _small_solve
+from stability.critical.region import _ALPHAS, _OTHERS, RESIDUAL_TOL
+
+
+@njit(cache=True, error_model="numpy")
+def _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
+    """``max_i phi_i(y)`` as ``critical._dual_values`` (sqrt of max(q, 0))."""
+    u = -np.inf
+    for i in range(3):
+        ax = y0 + y2 * Jp[i, 0] + z[i] * d0
+        ay = y1 + y2 * Jp[i, 1] + z[i] * d1
+        q = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (M[i, 1, 0] * ax + M[i, 1, 1] * ay)
+        g = -(ax * c[i, 0] + ay * c[i, 1]) + math.sqrt(max(q, 0.0))
+        v = d0 * xt[i, 0] + d1 * xt[i, 1] + g
+        if v > u:
+            u = v
+    return u
+
+
+@njit(cache=True, error_model="numpy")
+def solve_lu(A, b, n):  # type: ignore[no-untyped-def]
+    """Solve ``A x = b`` in place (x in ``b``, 1-D of length n; ``A`` overwritten) by the
+    polyhedral kernels' LU with partial pivoting; returns the determinant (0 when singular or not
+    finite, ``b`` then undefined)."""
+    return _small_solve(A, b.reshape((n, 1)))
+
+
+@njit(cache=True, error_model="numpy")
+def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):  # type: ignore[no-untyped-def]
+    """Newton from ``y`` (3,), ``b`` (3,) (updated in place) for direction (d0, d1)."""
+    eps = 1e-13 * (1.0 + scale)
+    tol = 1e-13 * (1.0 + scale)
+    far_tol = 1e-3 * (1.0 + scale)
+    floor = 1e-11 * (1.0 + scale)
+    nal = _ALPHAS.shape[0]
+    K = np.empty((7, 7))
+    rhs = np.empty(7)
+    phi = np.empty(3)
+    hxx = np.empty(3)
+    hxy = np.empty(3)
+    hyy = np.empty(3)
+    qq = np.empty(3)
+    gr = np.empty((3, 3))
+    R2 = np.empty(3)
+    y0, y1, y2 = y[0], y[1], y[2]
+    b0, b1, b2 = b[0], b[1], b[2]
+    s = _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
+    for it in range(iters):
+        for i in range(3):
+            ax = y0 + y2 * Jp[i, 0] + z[i] * d0
+            ay = y1 + y2 * Jp[i, 1] + z[i] * d1
+            mx = M[i, 0, 0] * ax + M[i, 0, 1] * ay
+            my = M[i, 1, 0] * ax + M[i, 1, 1] * ay
+            q = max(ax * mx + ay * my, 1e-300)
+            rq = math.sqrt(q)
+            vx = c[i, 0] - mx / rq
+            vy = c[i, 1] - my / rq
+            phi[i] = d0 * xt[i, 0] + d1 * xt[i, 1] - (ax * c[i, 0] + ay * c[i, 1]) + rq
+            hxx[i] = (M[i, 0, 0] - mx * mx / q) / rq
+            hxy[i] = (M[i, 0, 1] - mx * my / q) / rq
+            hyy[i] = (M[i, 1, 1] - my * my / q) / rq
+            qq[i] = q
+            gr[i, 0] = -vx
+            gr[i, 1] = -vy
+            gr[i, 2] = -(vx * Jp[i, 0] + vy * Jp[i, 1])
+        err = abs(b0 + b1 + b2 - 1.0)
+        for i in range(3):
+            err = max(err, abs(phi[i] - s))
+        for k in range(3):
+            R2[k] = b0 * gr[0, k] + b1 * gr[1, k] + b2 * gr[2, k]
+            err = max(err, abs(R2[k]))
+        if not (err > tol):
+            break
+        sxx = sxy = syy = sjx = sjy = sjj = 0.0
+        for i in range(3):
+            bi = b0 if i == 0 else (b1 if i == 1 else b2)
+            hjx = hxx[i] * Jp[i, 0] + hxy[i] * Jp[i, 1]
+            hjy = hxy[i] * Jp[i, 0] + hyy[i] * Jp[i, 1]
+            hjj = hjx * Jp[i, 0] + hjy * Jp[i, 1]
+            sxx += bi * hxx[i]
+            sxy += bi * hxy[i]
+            syy += bi * hyy[i]
+            sjx += bi * hjx
+            sjy += bi * hjy
+            sjj += bi * hjj
+        K[:, :] = 0.0
+        K[0, 0] = sxx + eps
+        K[0, 1] = K[1, 0] = sxy
+        K[1, 1] = syy + eps
+        K[0, 2] = K[2, 0] = sjx
+        K[1, 2] = K[2, 1] = sjy
+        K[2, 2] = sjj + eps
+        for i in range(3):
+            for k in range(3):
+                K[k, 3 + i] = gr[i, k]
+                K[3 + i, k] = gr[i, k]
+            K[3 + i, 6] = -1.0
+            K[6, 3 + i] = -1.0
+        for k in range(3, 7):
+            K[k, k] -= eps
+        for k in range(3):
+            rhs[k] = -R2[k]
+            rhs[3 + k] = -(phi[k] - s)
+        rhs[6] = b0 + b1 + b2 - 1.0
+        det = solve_lu(K, rhs, 7)
+        fin = det != 0.0
+        for k in range(7):
+            if not math.isfinite(rhs[k]):
+                fin = False
+        if not fin:
+            rhs[:] = 0.0
+        u0 = max(phi[0], max(phi[1], phi[2]))
+        far = err > far_tol
+        pick = nal - 1
+        for m in range(nal):
+            al = _ALPHAS[m]
+            t0 = y0 + al * rhs[0]
+            t1 = y1 + al * rhs[1]
+            t2 = y2 + al * rhs[2]
+            good = True
+            for i in range(3):
+                ax = t0 + t2 * Jp[i, 0] + z[i] * d0
+                ay = t1 + t2 * Jp[i, 1] + z[i] * d1
+                qt = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (
+                    M[i, 1, 0] * ax + M[i, 1, 1] * ay
+                )
+                if not (qt >= (1.0 / 16.0) * qq[i]):
+                    good = False
+            if good and far:
+                ut = _umax(M, c, Jp, xt, z, d0, d1, t0, t1, t2)
+                good = ut <= u0 + 1e-14 * (scale + abs(u0))
+            if good:
+                pick = m
+                break
+        al = _ALPHAS[pick]
+        y0 += al * rhs[0]
+        y1 += al * rhs[1]
+        y2 += al * rhs[2]
+        b0 += al * rhs[3]
+        b1 += al * rhs[4]
+        b2 += al * rhs[5]
+        s += al * rhs[6]
+        if it >= 6 and min(b0, min(b1, b2)) < -0.2:
+            break
+        if it >= 10 and err <= floor:
+            break
+    y[0], y[1], y[2] = y0, y1, y2
+    b[0], b[1], b[2] = b0, b1, b2
+
+
+@njit(cache=True, error_model="numpy")
+def newton_finish(M, c, Jp, xt, z, scale, d0, d1, y, b, f, pt):  # type: ignore[no-untyped-def]
+    """``critical._newton_finish`` for one direction: forces ``f`` (3, 3) and CoM ``pt`` (2,)
+    of the iterate, and whether they are a verified all-on-boundary equilibrium."""
+    ok = min(b[0], min(b[1], b[2])) >= -1e-12
+    for i in range(3):
+        ax = y[0] + y[2] * Jp[i, 0] + z[i] * d0
+        ay = y[1] + y[2] * Jp[i, 1] + z[i] * d1
+        mx = M[i, 0, 0] * ax + M[i, 0, 1] * ay
+        my = M[i, 1, 0] * ax + M[i, 1, 1] * ay
+        q = max(ax * mx + ay * my, 1e-300)
+        rq = math.sqrt(q)
+        bi = max(b[i], 0.0)
+        f[i, 0] = bi * (c[i, 0] - mx / rq)
+        f[i, 1] = bi * (c[i, 1] - my / rq)
+        f[i, 2] = bi
+        if not (q > 1e-24 * scale * scale):
+            ok = False
+    res = _residual4(xt, f)
+    for i in range(3):
+        for a in range(3):
+            if not math.isfinite(f[i, a]):
+                ok = False
+    ok = ok and res <= RESIDUAL_TOL * 1e-2
+    _com(xt, z, f, pt)
+    return ok
+
+
+@njit(cache=True, error_model="numpy")
+def _residual4(xt, f):  # type: ignore[no-untyped-def]
+    """max |H f - (0, 0, 1, 0)| (``parametrization.equilibrium_residual4``)."""
+    t0 = f[0, 0] + f[1, 0] + f[2, 0]
+    t1 = f[0, 1] + f[1, 1] + f[2, 1]
+    t2 = f[0, 2] + f[1, 2] + f[2, 2] - 1.0
+    yaw = 0.0
+    for i in range(3):
+        yaw += xt[i, 0] * f[i, 1] - xt[i, 1] * f[i, 0]
+    return max(max(abs(t0), abs(t1)), max(abs(t2), abs(yaw)))
+
+
+@njit(cache=True, error_model="numpy")
+def _cone_residual(n, mu, f):  # type: ignore[no-untyped-def]
+    """max_i (|f_t| - mu f_n) / |f| (``parametrization.cone_residual``; 0 for a zero force)."""
+    worst = -np.inf
+    for i in range(3):
+        fn = f[i, 0] * n[i, 0] + f[i, 1] * n[i, 1] + f[i, 2] * n[i, 2]
+        tx, ty, tz = f[i, 0] - fn * n[i, 0], f[i, 1] - fn * n[i, 1], f[i, 2] - fn * n[i, 2]
+        ft = math.sqrt(tx * tx + ty * ty + tz * tz)
+        nrm = math.sqrt(f[i, 0] ** 2 + f[i, 1] ** 2 + f[i, 2] ** 2)
+        v = (ft - mu[i] * fn) / nrm if nrm > 0 else 0.0
+        worst = max(worst, v)
+    return worst
+
+
+@njit(cache=True, error_model="numpy")
+def _com(xt, z, f, pt):  # type: ignore[no-untyped-def]
+    """CoM ``sum_i f_i^z x~_i - z_i f~_i`` (4c')."""
+    pt[0] = 0.0
+    pt[1] = 0.0
+    for i in range(3):
+        pt[0] += f[i, 2] * xt[i, 0] - z[i] * f[i, 0]
+        pt[1] += f[i, 2] * xt[i, 1] - z[i] * f[i, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):  # type: ignore[no-untyped-def]
+    """The ``a_i = 0`` dual of contact i (``critical._vertex_duals_all``): ``y4`` by bisection on
+    the slope of ``max(phi_j, phi_k)``."""
+    lo, hi = -span, span
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        best_v = -np.inf
+        best_s = 0.0
+        for kk in range(2):
+            j = _OTHERS[i, kk]
+            wx = Jp[j, 0] - Jp[i, 0]
+            wy = Jp[j, 1] - Jp[i, 1]
+            dz = z[j] - z[i]
+            ax = mid * wx + dz * d0
+            ay = mid * wy + dz * d1
+            mx = M[j, 0, 0] * ax + M[j, 0, 1] * ay
+            my = M[j, 0, 1] * ax + M[j, 1, 1] * ay
+            rq = math.sqrt(max(ax * mx + ay * my, 1e-300))
+            base = d0 * xt[j, 0] + d1 * xt[j, 1]
+            val = base - (ax * c[j, 0] + ay * c[j, 1]) + rq
+            der = -(wx * c[j, 0] + wy * c[j, 1]) + (mx * wx + my * wy) / rq
+            if kk == 0 or val > best_v:  # numpy keeps piece 0 on ties
+                best_v = val
+                best_s = der
+        if best_s > 0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+@njit(cache=True, error_model="numpy")
+def _qmin(M, Jp, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
+    qm = np.inf
+    for i in range(3):
+        ax = y0 + y2 * Jp[i, 0] + z[i] * d0
+        ay = y1 + y2 * Jp[i, 1] + z[i] * d1
+        q = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (M[i, 1, 0] * ax + M[i, 1, 1] * ay)
+        qm = min(qm, q)
+    return qm
+
+
+@njit(cache=True, error_model="numpy")
+def _argmax_dot(P, npts, d0, d1):  # type: ignore[no-untyped-def]
+    best, j = -np.inf, 0
+    for k in range(npts):
+        v = d0 * P[k, 0] + d1 * P[k, 1]
+        if v > best:
+            best, j = v, k
+    return j
+
+
+@njit(cache=True, error_model="numpy")
+def dual_from_nu(Jp, z, nu, d0, d1, y):  # type: ignore[no-untyped-def]
+    """The 6x6 complementary-slackness system ``a_i = kappa_i nu_i`` for one direction (nu (3, 3)
+    the cone normals ``-B_i f_i``): y (3,) in place, zeros when singular."""
+    A = np.zeros((6, 6))
+    r = np.empty(6)
+    for i in range(3):
+        for a in range(2):
+            A[2 * i + a, a] = 1.0
+            A[2 * i + a, 2] = Jp[i, a]
+            A[2 * i + a, 3 + i] = -nu[i, a]
+            r[2 * i + a] = -z[i] * (d0 if a == 0 else d1)
+    det = solve_lu(A, r, 6)
+    if not math.isfinite(det) or abs(det) < 1e-200:
+        y[:] = 0.0
+        return
+    for a in range(3):
+        y[a] = r[a] if math.isfinite(r[a]) else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def dual_from_primal1(B, Jp, z, f, d0, d1, y):  # type: ignore[no-untyped-def]
+    """``critical._dual_from_primal`` for one direction and forces f (3, 3): y (3,) in place."""
+    nu = np.zeros((3, 3))
+    for i in range(3):
+        for a in range(3):
+            for b_ in range(3):
+                nu[i, a] -= B[i, a, b_] * f[i, b_]
+    dual_from_nu(Jp, z, nu, d0, d1, y)
+
+
+@njit(cache=True, error_model="numpy")
+def newton(M, c, Jp, xt, z, scale, d, y_in, b_in, iters):  # type: ignore[no-untyped-def]
+    """``newton1`` for each direction of d (N, 2): returns (y, beta) (N, 3) each."""
+    y_out = y_in.copy()
+    b_out = b_in.copy()
+    for n in range(d.shape[0]):
+        newton1(M, c, Jp, xt, z, scale, d[n, 0], d[n, 1], y_out[n], b_out[n], iters)
+    return y_out, b_out
+
+
+@njit(cache=True, error_model="numpy")
+def vertex_duals(M, c, Jp, xt, z, span, d, iters):  # type: ignore[no-untyped-def]
+    """``vertex_y4`` for each direction of d (N, 2) and contact: y4 (N, 3); the caller
+    assembles ``Y = -y4 J x~_i - z_i d``."""
+    out = np.empty((d.shape[0], 3))
+    for n in range(d.shape[0]):
+        for i in range(3):
+            out[n, i] = vertex_y4(M, c, Jp, xt, z, span, d[n, 0], d[n, 1], i, iters)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _pop_non_left(pts, h, k, stop, i):  # type: ignore[no-untyped-def]
+    """Monotone-chain step: drop chain ends (down to ``stop`` entries) that do not turn strictly
+    left towards point ``i``; returns the new chain length."""
+    while k >= stop:
+        a, b = h[k - 2], h[k - 1]
+        ux, uy = pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1]
+        wx, wy = pts[i, 0] - pts[a, 0], pts[i, 1] - pts[a, 1]
+        if ux * wy - uy * wx > 1e-13 * math.hypot(ux, uy) * math.hypot(wx, wy):
+            break
+        k -= 1
+    return k
+
+
+@njit(cache=True, error_model="numpy")
+def _lexsort_xy(pts):  # type: ignore[no-untyped-def]
+    """Indices sorting ``pts`` (n, 2) by x, then y, then index (a stable bottom-up merge sort:
+    the order of two stable argsorts, without their seconds of compilation)."""
+    n = pts.shape[0]
+    a = np.arange(n)
+    b = np.empty(n, dtype=np.int64)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i, j, k = lo, mid, lo
+            while i < mid and j < hi:
+                p, q = a[i], a[j]
+                if pts[q, 0] < pts[p, 0] or (pts[q, 0] == pts[p, 0] and pts[q, 1] < pts[p, 1]):
+                    b[k] = q
+                    j += 1
+                else:
+                    b[k] = p
+                    i += 1
+                k += 1
+            while i < mid:
+                b[k] = a[i]
+                i += 1
+                k += 1
+            while j < hi:
+                b[k] = a[j]
+                j += 1
+                k += 1
+        a, b = b, a
+        width *= 2
+    return a
+
+
+@njit(cache=True, error_model="numpy")
+def argsort1(x):  # type: ignore[no-untyped-def]
+    """Stable argsort of a 1-D array (``np.argsort(kind="mergesort")``)."""
+    pts = np.zeros((x.shape[0], 2))
+    for k in range(x.shape[0]):
+        pts[k, 0] = x[k]
+    return _lexsort_xy(pts)
+
+
+@njit(cache=True, error_model="numpy")
+def take1(x, idx):  # type: ignore[no-untyped-def]
+    """``x[idx]`` for a 1-D array, as a loop (fancy indexing is slow to compile)."""
+    out = np.empty(idx.shape[0], dtype=x.dtype)
+    for k in range(idx.shape[0]):
+        out[k] = x[idx[k]]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def take2(X, idx):  # type: ignore[no-untyped-def]
+    """``X[idx]`` for a 2-D float array, as a loop."""
+    out = np.empty((idx.shape[0], X.shape[1]))
+    for k in range(idx.shape[0]):
+        for a in range(X.shape[1]):
+            out[k, a] = X[idx[k], a]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def take3(X, idx):  # type: ignore[no-untyped-def]
+    """``X[idx]`` for a 3-D float array, as a loop."""
+    out = np.empty((idx.shape[0], X.shape[1], X.shape[2]))
+    for k in range(idx.shape[0]):
+        for a in range(X.shape[1]):
+            for b in range(X.shape[2]):
+                out[k, a, b] = X[idx[k], a, b]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def hull(pts):  # type: ignore[no-untyped-def]
+    """Indices of the CCW convex-hull vertices of ``pts`` (n, 2) (Andrew's monotone chain).
+
+    A point is kept only if it turns left by more than ``1e-13 |ab| |ac|`` (scale-free: the
+    sine of the turn exceeds 1e-13; exact duplicates and collinear points are dropped). Dropping
+    such a point only removes a constraint (outer polygon) or a verified point (inner polygon):
+    both stay valid. Fewer than three indices means a degenerate (collinear) set; the caller
+    handles it."""
+    n = pts.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    o = _lexsort_xy(pts)
+    h = np.empty(2 * n + 1, dtype=np.int64)
+    k = 0
+    for t in range(n):  # lower chain
+        i = o[t]
+        k = _pop_non_left(pts, h, k, 2, i)
+        h[k] = i
+        k += 1
+    lower = k + 1
+    for t in range(n - 2, -1, -1):  # upper chain
+        i = o[t]
+        k = _pop_non_left(pts, h, k, lower, i)
+        h[k] = i
+        k += 1
+    return h[: max(k - 1, 1)].copy()
+
+
+@njit(cache=True, error_model="numpy")
+def dual_values_max(M, c, Jp, xt, z, d, Y):  # type: ignore[no-untyped-def]
+    """``max_i phi_i(y)`` (as ``critical._dual_values``) and ``min_i a_i^T M_i a_i`` for
+    directions d (N, 2) and dual points Y (N, K, 3): two (N, K) arrays."""
+    N, K = Y.shape[0], Y.shape[1]
+    u = np.empty((N, K))
+    qmin = np.empty((N, K))
+    for n in range(N):
+        d0, d1 = d[n, 0], d[n, 1]
+        for k in range(K):
+            y0, y1, y2 = Y[n, k, 0], Y[n, k, 1], Y[n, k, 2]
+            best = -np.inf
+            qm = np.inf
+            for i in range(3):
+                ax = y0 + y2 * Jp[i, 0] + z[i] * d0
+                ay = y1 + y2 * Jp[i, 1] + z[i] * d1
+                q = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (
+                    M[i, 1, 0] * ax + M[i, 1, 1] * ay
+                )
+                v = d0 * xt[i, 0] + d1 * xt[i, 1] - (ax * c[i, 0] + ay * c[i, 1])
+                v += math.sqrt(max(q, 0.0))
+                if v > best or i == 0:
+                    best = v
+                if q < qm or i == 0:
+                    qm = q
+            u[n, k] = best
+            qmin[n, k] = qm
+    return u, qmin
+
+
+@njit(cache=True, error_model="numpy")
+def dual_from_primal(Jp, z, nu, d):  # type: ignore[no-untyped-def]
+    """``critical._dual_from_primal``'s 6x6 complementary-slackness systems, one per direction
+    (nu (N, 3, 3) the cone normals ``-B_i f_i``): returns y (N, 3), zeros where singular."""
+    out = np.zeros((d.shape[0], 3))
+    for n in range(d.shape[0]):
+        dual_from_nu(Jp, z, nu[n], d[n, 0], d[n, 1], out[n])
+    return out

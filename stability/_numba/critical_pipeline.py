@@ -1,0 +1,673 @@
+"""``critical.critical_region`` as one compiled (numba) kernel, from contact arrays to the
+certified polygon.
+
+The numpy control flow of ``critical.py`` is the reference: ``region`` follows it step by step
+(the same candidates, seeds, dual families, Newton and continuation rules, refinement rules and
+certificate; per-stance data from ``_critical_setup``, per-direction kernels from
+``_critical_kernels``), one direction at a time instead of batched, so that a region costs no
+Python or numpy call overhead per refinement round. Differences that change which verified points
+are found, never what is certified:
+
+* small linear systems use an inline LU with partial pivoting instead of LAPACK;
+* in refinement rounds, whether a new direction's best point is a closed-form candidate (so that
+  its closed-form duals are tried before Newton) is judged from its two neighbours' support
+  points rather than from the whole pool;
+* support points come from a rotating sweep over the pool's convex hull (the brute-force argmax
+  up to exact ties), and the pool is pruned to its hull once per batch of directions.
+
+Every upper bound is ``_umax`` of an explicit dual point plus the same rounding margin as
+``critical.dual_bound``; every returned vertex is re-verified here (equilibrium residual and cone
+residual <= 1e-9) and ``bound`` is the same proven Hausdorff bound as ``critical._outer_bound``.
+
+Status codes of ``region``: 0 certified; 1 no equilibrium found on the chart or among the
+closed-form candidates; 2 the bound was not reached (stall, caps); 3 a vertex failed
+verification; 4 degenerate inner polygon (a point or a segment).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from stability._numba.critical_kernels import (
+    RESIDUAL_TOL,
+    _argmax_dot,
+    _cone_residual,
+    _qmin,
+    _residual4,
+    _umax,
+    argsort1,
+    dual_from_primal1,
+    hull,
+    newton1,
+    newton_finish,
+    take1,
+    take2,
+    take3,
+    vertex_y4,
+)
+from stability._numba.critical_setup import candidates, seeds, setup
+from stability.critical.region import (
+    _OTHERS,
+    CHORD_MARGIN,
+    CONTINUATION_MIN_STEP,
+    CONTINUATION_STEPS,
+)
+
+_TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, error_model="numpy")
+def _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
+    """Certified upper bound on h(d) from the dual point y (``critical.dual_bound``)."""
+    u = _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
+    return u + 1e-13 * (scale + abs(u))
+
+
+@njit(cache=True, error_model="numpy")
+def _dual_span(Jp, scale):  # type: ignore[no-untyped-def]
+    wmin = np.inf
+    for i in range(3):
+        for kk in range(2):
+            j = _OTHERS[i, kk]
+            wmin = min(wmin, math.hypot(Jp[j, 0] - Jp[i, 0], Jp[j, 1] - Jp[i, 1]))
+    return 4.0 * (1.0 + scale) / max(wmin, 1e-12)
+
+
+@njit(cache=True, error_model="numpy")
+def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1):  # type: ignore[no-untyped-def]
+    """Smallest bound from the three ``a_i = 0`` duals and the E1 duals."""
+    best = np.inf
+    for i in range(3):
+        y4 = vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, 36)
+        y0 = -y4 * Jp[i, 0] - z[i] * d0
+        y1 = -y4 * Jp[i, 1] - z[i] * d1
+        best = min(best, _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y4))
+    for k in range(G.shape[0]):
+        if is_e1[k]:
+            y0 = G[k, 0, 0] * d0 + G[k, 0, 1] * d1
+            y1 = G[k, 1, 0] * d0 + G[k, 1, 1] * d1
+            y2 = G[k, 2, 0] * d0 + G[k, 2, 1] * d1
+            best = min(best, _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2))
+    return best
+
+
+# --------------------------------------------------------------------------------------------
+# Newton on the three-active minimax conditions (critical._newton_impl, one direction)
+# --------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def _support_points(P, npts, convex, th, nd, out):  # type: ignore[no-untyped-def]
+    """``out[k]`` = the point of ``P[:npts]`` farthest along direction ``th[k]`` (th sorted).
+    With ``convex`` (P a CCW strictly convex polygon) a rotating sweep, else brute force."""
+    j = 0
+    for k in range(nd):
+        d0, d1 = math.cos(th[k]), math.sin(th[k])
+        if not convex or k == 0 or th[k] - th[k - 1] > 1.0:
+            j = _argmax_dot(P, npts, d0, d1)
+        else:
+            for _ in range(npts):
+                jn = j + 1 if j + 1 < npts else 0
+                if d0 * P[jn, 0] + d1 * P[jn, 1] > d0 * P[j, 0] + d1 * P[j, 1]:
+                    j = jn
+                else:
+                    break
+        out[k, 0], out[k, 1] = P[j, 0], P[j, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def _seg_dist(ox, oy, a, b):  # type: ignore[no-untyped-def]
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    den = abx * abx + aby * aby
+    t = ((ox - a[0]) * abx + (oy - a[1]) * aby) / (den if den > 0 else 1.0)
+    t = min(1.0, max(0.0, t))
+    return math.hypot(ox - a[0] - t * abx, oy - a[1] - t * aby)
+
+
+@njit(cache=True, error_model="numpy")
+def _kept_lines(th, up, nd, cx, cy):  # type: ignore[no-untyped-def]
+    """Indices (sorted) of the non-redundant support half-planes: the hull of ``d_k / b_k``
+    with ``b_k = upper_k - d_k . centre``; empty when some ``b_k`` is not positive."""
+    Q = np.empty((nd, 2))
+    for k in range(nd):
+        d0, d1 = math.cos(th[k]), math.sin(th[k])
+        b = up[k] - (d0 * cx + d1 * cy)
+        if not (b > 0.0) or not math.isfinite(b):
+            return np.zeros(0, dtype=np.int64)
+        Q[k, 0], Q[k, 1] = d0 / b, d1 / b
+    keep = hull(Q)
+    if keep.shape[0] < 3:
+        return np.zeros(0, dtype=np.int64)
+    return take1(keep, argsort1(keep))
+
+
+@njit(cache=True, error_model="numpy")
+def _pair_errors(th, up, pt, nd, keep, cx, cy, outer):  # type: ignore[no-untyped-def]
+    """Per kept pair (a, next a): the meeting point of the two support lines (in ``outer``) and a
+    bound on its distance to the inner polygon, ``critical._vertex_errors``: the smallest distance
+    to the support-point segments of every direction from a to the next a (inf when not finite or
+    the pair's gap is >= pi)."""
+    nk = keep.shape[0]
+    e = np.full(nk, np.inf)
+    wide = np.zeros(nk, dtype=np.bool_)
+    for t in range(nk):
+        a, b = keep[t], keep[(t + 1) % nk]
+        da0, da1 = math.cos(th[a]), math.sin(th[a])
+        db0, db1 = math.cos(th[b]), math.sin(th[b])
+        ba = up[a] - (da0 * cx + da1 * cy)
+        bb = up[b] - (db0 * cx + db1 * cy)
+        det = da0 * db1 - da1 * db0
+        outer[t, 0] = (ba * db1 - bb * da1) / det + cx
+        outer[t, 1] = (da0 * bb - db0 * ba) / det + cy
+        wide[t] = not ((th[b] - th[a]) % _TWO_PI < math.pi)
+    t = -1  # the last kept line <= k; before the first one: the wrap-around pair
+    for k in range(nd):
+        while t + 1 < nk and keep[t + 1] <= k:
+            t += 1
+        tt = t if t >= 0 else nk - 1
+        v = _seg_dist(outer[tt, 0], outer[tt, 1], pt[k], pt[(k + 1) % nd])
+        if math.isfinite(v) and v < e[tt]:
+            e[tt] = v
+    for t in range(nk):
+        if wide[t]:
+            e[t] = np.inf
+    return e
+
+
+@njit(cache=True, error_model="numpy")
+def interval_errors(th, up, pt, nd, cx, cy, err):  # type: ignore[no-untyped-def]
+    """``critical._interval_errors_robust``: the bound of the outer vertex each interval
+    ``(k, k+1)`` belongs to, redundant half-planes removed (naive pairs when that fails)."""
+    keep = _kept_lines(th, up, nd, cx, cy) if nd >= 3 else np.zeros(0, dtype=np.int64)
+    if keep.shape[0] == 0:
+        for k in range(nd):
+            k2 = (k + 1) % nd
+            d0, d1 = math.cos(th[k]), math.sin(th[k])
+            e0, e1 = math.cos(th[k2]), math.sin(th[k2])
+            det = d0 * e1 - d1 * e0
+            ox = (up[k] * e1 - up[k2] * d1) / det
+            oy = (d0 * up[k2] - e0 * up[k]) / det
+            v = _seg_dist(ox, oy, pt[k], pt[k2])
+            err[k] = v if math.isfinite(v) else np.inf
+        return
+    outer = np.empty((keep.shape[0], 2))
+    e = _pair_errors(th, up, pt, nd, keep, cx, cy, outer)
+    nk = keep.shape[0]
+    t = -1  # index of the last kept line <= k; before the first one: the wrap-around pair
+    for k in range(nd):
+        while t + 1 < nk and keep[t + 1] <= k:
+            t += 1
+        err[k] = e[t] if t >= 0 else e[nk - 1]
+
+
+@njit(cache=True, error_model="numpy")
+def outer_bound(th, up, pt, nd, cx, cy):  # type: ignore[no-untyped-def]
+    """``critical._outer_bound``: outer polygon (K, 2) and its proven Hausdorff bound (inf when
+    not certified)."""
+    if nd < 3:
+        return np.zeros((0, 2)), np.inf
+    keep = _kept_lines(th, up, nd, cx, cy)
+    if keep.shape[0] < 3:
+        return np.zeros((0, 2)), np.inf
+    outer = np.empty((keep.shape[0], 2))
+    e = _pair_errors(th, up, pt, nd, keep, cx, cy, outer)
+    worst = 0.0
+    for t in range(keep.shape[0]):
+        if not (e[t] < np.inf):
+            return np.zeros((0, 2)), np.inf
+        worst = max(worst, e[t])
+    return outer, worst
+
+
+@njit(cache=True, error_model="numpy")
+def new_directions(th, pt, nd, bad, nbad, ratio):  # type: ignore[no-untyped-def]
+    """``critical._new_directions``: per bad interval the chord normal, then uniform splits not
+    within ``0.5 / m`` of it. Returns (theta, ia, ib, w)."""
+    cap = 12 * nbad
+    nt = np.empty(cap)
+    ia = np.empty(cap, dtype=np.int64)
+    ib = np.empty(cap, dtype=np.int64)
+    w = np.empty(cap)
+    cnt = 0
+    for t in range(nbad):
+        k = bad[t]
+        k2 = (k + 1) % nd
+        th0 = th[k]
+        th1 = th[k + 1] if k + 1 < nd else th[0] + _TWO_PI
+        gap = th1 - th0
+        chx, chy = pt[k2, 0] - pt[k, 0], pt[k2, 1] - pt[k, 1]
+        tc = (math.atan2(-chx, chy) - th0) % _TWO_PI
+        has = (
+            math.hypot(chx, chy) > 0 and tc > CHORD_MARGIN * gap and tc < (1.0 - CHORD_MARGIN) * gap
+        )
+        fc = tc / (gap if gap > 0 else 1.0) if has else 0.5
+        r = ratio[t] if math.isfinite(ratio[t]) else 64.0
+        m = math.ceil(r if r <= 4.0 else 1.3 * math.sqrt(r))
+        m = int(min(12, max(1, m)))
+        nt[cnt], ia[cnt], ib[cnt], w[cnt] = (th0 + fc * gap) % _TWO_PI, k, k2, fc
+        cnt += 1
+        for j in range(1, m):
+            frac = j / m
+            if abs(frac - fc) > 0.5 / m:
+                nt[cnt], ia[cnt], ib[cnt], w[cnt] = (th0 + frac * gap) % _TWO_PI, k, k2, frac
+                cnt += 1
+    return nt[:cnt], ia[:cnt], ib[:cnt], w[:cnt]
+
+
+# --------------------------------------------------------------------------------------------
+# Cold starts and the per-direction solve (critical._cold_start, critical._solve_directions)
+# --------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):  # type: ignore[no-untyped-def]
+    """Start from the best chart seed of the direction (``scom`` its hull); the dual start is
+    the lowest-bound smooth one of the seed's complementary-slackness dual and the E1 duals."""
+    if scom.shape[0] == 0:
+        y[:] = 0.0
+        b[:] = 1.0 / 3.0
+        return
+    j = _argmax_dot(scom, scom.shape[0], d0, d1)
+    f = sfrc[j]
+    dual_from_primal1(B, Jp, z, f, d0, d1, y)
+    qlim = (1e-6 * scale) ** 2
+    best = _umax(M, c, Jp, xt, z, d0, d1, y[0], y[1], y[2])
+    if _qmin(M, Jp, z, d0, d1, y[0], y[1], y[2]) < qlim:
+        best = np.inf
+    for k in range(G.shape[0]):
+        if not is_e1[k]:
+            continue
+        y0 = G[k, 0, 0] * d0 + G[k, 0, 1] * d1
+        y1 = G[k, 1, 0] * d0 + G[k, 1, 1] * d1
+        y2 = G[k, 2, 0] * d0 + G[k, 2, 1] * d1
+        u = _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
+        if _qmin(M, Jp, z, d0, d1, y0, y1, y2) < qlim:
+            u = np.inf
+        if u < best:
+            best = u
+            y[0], y[1], y[2] = y0, y1, y2
+    for i in range(3):
+        b[i] = f[i, 2]
+
+
+@njit(cache=True, error_model="numpy")
+def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, yw, bw, fw, pw, pp, pf, npool):  # type: ignore[no-untyped-def]
+    """Newton warm-started along directions from the converged ``th0`` to ``th1`` (step doubled
+    on success, halved on failure); every converged intermediate point joins the pool. Returns
+    (converged at th1, pool size); ``yw``, ``bw``, ``fw``, ``pw`` hold the final iterate."""
+    delta = (th1 - th0 + math.pi) % _TWO_PI - math.pi
+    yc = y0.copy()
+    bc = b0.copy()
+    done = 0.0
+    h = 0.25
+    for _ in range(CONTINUATION_STEPS):
+        frac = min(1.0, done + h)
+        t = th0 + frac * delta
+        d0, d1 = math.cos(t), math.sin(t)
+        yw[:] = yc
+        bw[:] = bc
+        newton1(M, c, Jp, xt, z, scale, d0, d1, yw, bw, 30)
+        if newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw):
+            if npool < pp.shape[0]:
+                pp[npool] = pw
+                pf[npool] = fw
+                npool += 1
+            if frac >= 1.0:
+                return True, npool
+            done = frac
+            yc[:] = yw
+            bc[:] = bw
+            h *= 2.0
+        else:
+            h *= 0.5
+            if h * abs(delta) < CONTINUATION_MIN_STEP:
+                break
+    return False, npool
+
+
+@njit(cache=True, error_model="numpy")
+def _near_candidate(cp, x, y, tol):  # type: ignore[no-untyped-def]
+    for k in range(cp.shape[0]):
+        if math.hypot(cp[k, 0] - x, cp[k, 1] - y) <= tol:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _prune(pp, pf, npool):  # type: ignore[no-untyped-def]
+    """Keep the pool's hull vertices (CCW) at its front; returns (size, is_convex)."""
+    if npool < 3:
+        return npool, False
+    idx = hull(pp[:npool])
+    h = idx.shape[0]
+    if h < 3:
+        return npool, False
+    tp = np.empty((h, 2))
+    tf = np.empty((h, 3, 3))
+    for k in range(h):  # explicit loops: fancy indexing costs seconds of compilation
+        j = idx[k]
+        tp[k, 0], tp[k, 1] = pp[j, 0], pp[j, 1]
+        for a in range(3):
+            for b in range(3):
+                tf[k, a, b] = pf[j, a, b]
+    for k in range(h):
+        pp[k, 0], pp[k, 1] = tp[k, 0], tp[k, 1]
+        for a in range(3):
+            for b in range(3):
+                pf[k, a, b] = tf[k, a, b]
+    return h, True
+
+
+# --------------------------------------------------------------------------------------------
+# The region
+# --------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def _verified(xt, n, mu, frc):  # type: ignore[no-untyped-def]
+    for k in range(frc.shape[0]):
+        if _residual4(xt, frc[k]) > RESIDUAL_TOL or _cone_residual(n, mu, frc[k]) > 1e-9:
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _quick(M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol):  # type: ignore[no-untyped-def]
+    """``critical._candidate_hull_region``: the hull of E1 u V when its edge normals are
+    certified by the closed-form duals alone. Returns (ok, verts, forces, outer, bound)."""
+    empty2 = np.zeros((0, 2))
+    empty3 = np.zeros((0, 3, 3))
+    idx = hull(cp)
+    nv = idx.shape[0]
+    if nv < 3:
+        return False, empty2, empty3, empty2, np.inf
+    verts = take2(cp, idx)
+    th = np.empty(nv)
+    for k in range(nv):
+        k2 = (k + 1) % nv
+        ex, ey = verts[k2, 0] - verts[k, 0], verts[k2, 1] - verts[k, 1]
+        th[k] = math.atan2(-ex, ey) % _TWO_PI
+    order = argsort1(th)
+    ths = take1(th, order)
+    up = np.empty(nv)
+    pt = np.empty((nv, 2))
+    for t in range(nv):
+        d0, d1 = math.cos(ths[t]), math.sin(ths[t])
+        up[t] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
+        pt[t, 0], pt[t, 1] = verts[order[t], 0], verts[order[t], 1]
+        if up[t] - (d0 * pt[t, 0] + d1 * pt[t, 1]) > 0.5 * tol:
+            return False, empty2, empty3, empty2, np.inf
+    cx, cy = np.mean(verts[:, 0]), np.mean(verts[:, 1])
+    outer, bound = outer_bound(ths, up, pt, nv, cx, cy)
+    if not (bound <= tol):
+        return False, empty2, empty3, empty2, np.inf
+    frc = take3(cf, idx)
+    if not _verified(xt, n, mu, frc):
+        return False, empty2, empty3, empty2, np.inf
+    return True, verts, frc, outer, bound
+
+
+@njit(cache=True, error_model="numpy")
+def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # type: ignore[no-untyped-def]
+    """``critical.critical_region`` (with the candidates): returns
+    (status, vertices (V, 2), their forces (V, 3, 3), outer polygon (K, 2), bound, directions)."""
+    empty2 = np.zeros((0, 2))
+    empty3 = np.zeros((0, 3, 3))
+    M, c, Jp, B, S, T, scale = setup(p, n, mu)
+    xt = p[:, :2].copy()
+    z = p[:, 2].copy()
+    span = _dual_span(Jp, scale)
+    cp, cf, is_e1, G = candidates(p, n, mu, B, Jp)
+    nc = cp.shape[0]
+    if nc >= 3:
+        ok, verts, vf, outer, bound = _quick(
+            M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol
+        )
+        if ok:
+            return 0, verts, vf, outer, bound, verts.shape[0]
+    scom, sfrc = seeds(p, n, mu, S, T, 8)
+    ns = scom.shape[0]
+    if ns + nc == 0:
+        return 1, empty2, empty3, empty2, np.inf, 0
+    if ns >= 3:
+        sh = hull(scom)
+        if sh.shape[0] >= 3:
+            scom, sfrc = take2(scom, sh), take3(sfrc, sh)
+            ns = scom.shape[0]
+    # the pool of verified equilibria (CoM, forces); its hull is kept at the front
+    pcap = ns + nc + 3 * max_directions + 64
+    pp = np.empty((pcap, 2))
+    pf = np.empty((pcap, 3, 3))
+    pp[:ns] = scom
+    pf[:ns] = sfrc
+    pp[ns : ns + nc] = cp
+    pf[ns : ns + nc] = cf
+    npool, convex = _prune(pp, pf, ns + nc)
+    # per-direction state, sorted by angle
+    cap = max_directions + 16
+    th = np.empty(cap)
+    up = np.empty(cap)
+    Y = np.empty((cap, 3))
+    Bt = np.empty((cap, 3))
+    nok = np.zeros(cap, dtype=np.bool_)
+    pt = np.empty((cap, 2))
+    err = np.empty(cap)
+    gap_tol = 1e-11 * (1.0 + scale)
+    cand_tol = 1e-12 * (1.0 + scale)
+    yw = np.empty(3)
+    bw = np.empty(3)
+    yc = np.empty(3)
+    bc = np.empty(3)
+    fw = np.empty((3, 3))
+    pw = np.empty(2)
+    done_extra = np.zeros(cap, dtype=np.bool_)
+    solved = np.zeros(cap, dtype=np.bool_)
+    nd = 0
+    # the first batch: uniform directions, cold starts
+    n0 = initial_directions
+    new_th = np.empty(n0)
+    for k in range(n0):
+        new_th[k] = _TWO_PI * k / n0
+    new_ia = np.full(n0, -1, dtype=np.int64)
+    new_ib = np.full(n0, -1, dtype=np.int64)
+    new_w = np.zeros(n0)
+    target = 0.9 * tol
+    reached = False
+    stall = 0
+    best_worst = np.inf
+    for rnd in range(max_rounds + 1):
+        # --- solve the new directions, appended after the nd sorted ones
+        nb = new_th.shape[0]
+        for t in range(nb):
+            q = nd + t
+            d0, d1 = math.cos(new_th[t]), math.sin(new_th[t])
+            th[q] = new_th[t]
+            up[q] = np.inf
+            best_val = -np.inf
+            Y[q, :] = 0.0
+            Bt[q, :] = 1.0 / 3.0
+            ok_any = False
+            tight = False
+            done_extra[q] = False
+            ia, ib, w = new_ia[t], new_ib[t], new_w[t]
+            if nc > 0:
+                if ia < 0:
+                    j = _argmax_dot(pp, npool, d0, d1)
+                    px, py = pp[j, 0], pp[j, 1]
+                else:
+                    va = d0 * pt[ia, 0] + d1 * pt[ia, 1]
+                    vb = d0 * pt[ib, 0] + d1 * pt[ib, 1]
+                    px, py = (pt[ia, 0], pt[ia, 1]) if va >= vb else (pt[ib, 0], pt[ib, 1])
+                if _near_candidate(cp, px, py, cand_tol):
+                    up[q] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
+                    tight = up[q] - (d0 * px + d1 * py) <= gap_tol
+                    done_extra[q] = True
+            ok_any = tight
+            have_cold = False
+            if ia >= 0:
+                near_a = w <= 0.5
+                j1 = ia if near_a else ib
+                j2 = ib if near_a else ia
+                ok1, ok2 = nok[j1], nok[j2]
+                first = j1 if ok1 else j2
+                ok_first = ok1 or ok2
+                both = ok1 and ok2
+                nstart = 3
+            else:
+                nstart = 1
+                both = ok_first = False
+                first = j1 = j2 = 0
+            prev_kind = -1
+            for si in range(nstart):
+                if ok_any:
+                    break
+                # start kinds: 0 interpolated, 1 a converged neighbour, 2 the other one, 3 cold
+                if si == 0:
+                    kind = 0 if both else (1 if ok_first else 3)
+                elif si == 1:
+                    kind = 1 if ok_first else 3
+                else:
+                    kind = 2 if both else 3
+                if kind == prev_kind:
+                    continue  # the same start again: the same answer
+                prev_kind = kind
+                if kind == 0:
+                    for a in range(3):
+                        yw[a] = (1.0 - w) * Y[ia, a] + w * Y[ib, a]
+                        bw[a] = (1.0 - w) * Bt[ia, a] + w * Bt[ib, a]
+                elif kind == 1:
+                    yw[:] = Y[first]
+                    bw[:] = Bt[first]
+                elif kind == 2:
+                    yw[:] = Y[j2]
+                    bw[:] = Bt[j2]
+                else:
+                    if not have_cold:
+                        cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, yc, bc)
+                        have_cold = True
+                    yw[:] = yc
+                    bw[:] = bc
+                newton1(M, c, Jp, xt, z, scale, d0, d1, yw, bw, 30)
+                up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
+                okn = newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw)
+                val = d0 * pw[0] + d1 * pw[1] if okn else -np.inf
+                if val > best_val or si == 0:
+                    if val > best_val:
+                        best_val = val
+                    Y[q, :] = yw
+                    Bt[q, :] = bw
+                if okn:
+                    ok_any = True
+                    if npool < pcap:  # (a dropped point only loosens the bound)
+                        pp[npool] = pw
+                        pf[npool] = fw
+                        npool += 1
+            nok[q] = ok_any and not tight
+            solved[q] = ok_any
+        # --- continuation along the critical curve for the directions no start solved, from
+        # the nearest converged direction (chosen for all of them before any continues)
+        ntot = nd + nb
+        src = np.full(nb, -1, dtype=np.int64)
+        cont_ok = np.zeros(nb, dtype=np.bool_)
+        for t in range(nb):
+            q = nd + t
+            if solved[q]:
+                continue
+            d0, d1 = math.cos(th[q]), math.sin(th[q])
+            # a corner certified by the closed-form duals needs no continuation
+            if not done_extra[q]:
+                cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
+                up[q] = min(up[q], cb)
+                done_extra[q] = True
+            j = _argmax_dot(pp, npool, d0, d1)
+            if up[q] - (d0 * pp[j, 0] + d1 * pp[j, 1]) <= gap_tol:
+                continue
+            best_gap = np.inf
+            for j in range(ntot):
+                if nok[j]:
+                    g_ = abs((th[q] - th[j] + math.pi) % _TWO_PI - math.pi)
+                    if g_ < best_gap:
+                        src[t], best_gap = j, g_
+        for t in range(nb):
+            j = src[t]
+            if j < 0:
+                continue
+            q = nd + t
+            okc, npool = _continuation(
+                M, c, Jp, xt, z, scale, th[j], Y[j], Bt[j], th[q], yw, bw, fw, pw, pp, pf, npool
+            )
+            if okc:
+                d0, d1 = math.cos(th[q]), math.sin(th[q])
+                Y[q, :] = yw
+                Bt[q, :] = bw
+                up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
+                cont_ok[t] = True
+        for t in range(nb):
+            if cont_ok[t]:
+                nok[nd + t] = True
+        # --- merge: prune the pool, sort all directions, support points, loose certificates
+        npool, convex = _prune(pp, pf, npool)
+        ntot = nd + nb
+        order = argsort1(th[:ntot])
+        th[:ntot] = take1(th, order)
+        up[:ntot] = take1(up, order)
+        Y[:ntot] = take2(Y, order)
+        Bt[:ntot] = take2(Bt, order)
+        nok[:ntot] = take1(nok, order)
+        is_new = order >= nd
+        done_extra[:ntot] = take1(done_extra, order)
+        nd = ntot
+        _support_points(pp, npool, convex, th, nd, pt)
+        for k in range(nd):
+            if is_new[k] and not done_extra[k]:
+                d0, d1 = math.cos(th[k]), math.sin(th[k])
+                if up[k] - (d0 * pt[k, 0] + d1 * pt[k, 1]) > gap_tol:
+                    cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
+                    up[k] = min(up[k], cb)
+        if rnd == max_rounds or nd >= max_directions:
+            break
+        # --- certificate per interval, refinement
+        cx = np.mean(pp[:npool, 0])
+        cy = np.mean(pp[:npool, 1])
+        interval_errors(th, up, pt, nd, cx, cy, err)
+        nbad = 0
+        worst = 0.0
+        for k in range(nd):
+            if err[k] > target:
+                nbad += 1
+            worst = max(worst, err[k])
+        if nbad == 0:
+            reached = True
+            break
+        stall = stall + 1 if worst > 0.7 * best_worst else 0
+        best_worst = min(best_worst, worst)
+        if stall >= 3:
+            break
+        bad = np.empty(nbad, dtype=np.int64)
+        ratio = np.empty(nbad)
+        t = 0
+        for k in range(nd):
+            if err[k] > target:
+                bad[t] = k
+                ratio[t] = err[k] / target
+                t += 1
+        new_th, new_ia, new_ib, new_w = new_directions(th, pt, nd, bad, nbad, ratio)
+        if nd + new_th.shape[0] > max_directions:
+            break
+    # --- the inner polygon, its certificate and the verification of every vertex
+    idx = hull(pp[:npool])
+    if idx.shape[0] < 3:
+        return 4, empty2, empty3, empty2, np.inf, nd
+    verts = take2(pp, idx)
+    vf = take3(pf, idx)
+    if not reached:
+        return 2, empty2, empty3, empty2, np.inf, nd
+    outer, bound = outer_bound(th, up, pt, nd, np.mean(verts[:, 0]), np.mean(verts[:, 1]))
+    if not (bound <= tol):
+        return 2, empty2, empty3, empty2, bound, nd
+    if not _verified(xt, n, mu, vf):
+        return 3, empty2, empty3, empty2, bound, nd
+    return 0, verts, vf, outer, bound, nd

@@ -1,0 +1,1 @@
+"""The paper's exact method for three contacts (critical curves, Sections III and IV)."""

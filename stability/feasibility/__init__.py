@@ -1,0 +1,1 @@
+"""Direct CoM feasibility tests and force witnesses (no region)."""
