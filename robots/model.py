@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robots import rotations
 from robots.catalog import KNOWN, LEGS, SPECS, WITH_ARMS, RobotSpec
 from robots.ik import IKResult, LegChain
 
@@ -273,7 +274,7 @@ class Robot:
         r = _vec(rpy, 3, "base rpy")
         q = np.empty(self.nq)
         q[:3] = p
-        q[3:7] = _rpy_to_quat_xyzw(r)
+        q[3:7] = rotations.rpy_to_quat_xyzw(r)
         if joint_q is None:
             q[7:] = self.q_standing[7:]
         else:
@@ -375,7 +376,7 @@ class Robot:
         q_ref = self.q_standing if q_init is None else self.check_q(q_init, "q_init")
         q = np.empty(self.nq)
         q[:3] = p_base
-        rt, q[3:7] = _rpy_rotation_t_and_quat(rpy)
+        rt, q[3:7] = rotations.rpy_rotation_t_and_quat(rpy)
         q[7:] = q_ref[7:]
         rot_t = np.array(rt)
         px, py, pz = p_base.tolist()
@@ -484,7 +485,7 @@ class Robot:
             raise ValueError(f"unknown leg {leg!r}; legs are {LEGS}")
         chain = self.chains[leg]
         n = np.array([0.0, 0.0, 1.0]) if normal is None else _unit(normal, "normal")
-        rot = _rpy_to_matrix(_vec(base_rpy, 3, "base rpy"))
+        rot = rotations.rpy_to_matrix(_vec(base_rpy, 3, "base rpy"))
         centre = _vec(contact_target, 3, "contact target") + self.foot_radius[leg] * n
         local = rot.T @ (centre - _vec(base_position, 3, "base position"))
         ref = (self.q_standing if q_init is None else self.check_q(q_init, "q_init"))[chain.q_index]
@@ -555,69 +556,3 @@ def _unit(value: ArrayLike, what: str) -> FloatArray:
     if norm < 1e-12:
         raise ValueError(f"{what} must be nonzero")
     return v / norm
-
-
-def _rpy_to_matrix(rpy: FloatArray) -> FloatArray:
-    r, p, y = (float(a) for a in rpy)
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y),
-    )  # fmt: skip
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
-def _rpy_rotation_t_and_quat(rpy: FloatArray) -> tuple[list[list[float]], list[float]]:
-    """Transposed rotation matrix (rows, plain floats) and quaternion x y z w of roll-pitch-yaw,
-    sharing one set of sines and cosines (the hot path of ``leg_ik``)."""
-    r, p, y = rpy.tolist()
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y),
-    )  # fmt: skip
-    rt = [
-        [cy * cp, sy * cp, -sp],
-        [cy * sp * sr - sy * cr, sy * sp * sr + cy * cr, cp * sr],
-        [cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr],
-    ]
-    hr, hp, hy = 0.5 * r, 0.5 * p, 0.5 * y
-    c1, s1, c2, s2, c3, s3 = (
-        math.cos(hr), math.sin(hr), math.cos(hp), math.sin(hp), math.cos(hy), math.sin(hy),
-    )  # fmt: skip
-    quat = [
-        s1 * c2 * c3 - c1 * s2 * s3,
-        c1 * s2 * c3 + s1 * c2 * s3,
-        c1 * c2 * s3 - s1 * s2 * c3,
-        c1 * c2 * c3 + s1 * s2 * s3,
-    ]
-    return rt, quat
-
-
-def _rpy_to_quat_xyzw(rpy: FloatArray) -> FloatArray:
-    r, p, y = (0.5 * float(a) for a in rpy)
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y),
-    )  # fmt: skip
-    return np.array(
-        [
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy,
-        ]
-    )
-
-
-def _quat_matrix(quat_xyzw: FloatArray) -> FloatArray:
-    """Rotation matrix of a unit quaternion (x y z w)."""
-    x, y, z, w = (float(a) for a in quat_xyzw)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )

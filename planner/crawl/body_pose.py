@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from planner.crawl.kinematics import CrawlKinematics, log_so3
+from planner.crawl.kinematics import CrawlKinematics
+from robots.rotations import log_so3, skew
 
 DEBUG = False
 
@@ -165,7 +166,7 @@ def solve_body_pose(
                 d = smp.feet[leg] - hip
                 dist = float(np.linalg.norm(d))
                 n_w = d / max(dist, 1e-9)
-                row = -(n_w @ (rot @ np.hstack((np.eye(3), -_skew(kin.hip[leg])))))
+                row = -(n_w @ (rot @ np.hstack((np.eye(3), -skew(kin.hip[leg])))))
                 rmin, rmax = kin.reach[leg]
                 rmin, rmax = rmin * opt.reach_scale[0], rmax * opt.reach_scale[1]
                 rows.append(np.vstack((row, -row)))
@@ -287,7 +288,3 @@ def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarra
         "ik_error": sol.worst,
         "ik_leg": worst_leg,
     }
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])

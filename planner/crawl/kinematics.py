@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from robots.catalog import LEGS
+from robots.rotations import exp_so3, skew
 
 
 @dataclass
@@ -52,42 +53,6 @@ def quat_from_rotation(rot: np.ndarray) -> np.ndarray:
     qt.normalize()
     v = np.array([qt.x, qt.y, qt.z, qt.w])
     return v if v[3] >= 0 else -v
-
-
-def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = (float(a) for a in rpy)
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
-def exp_so3(w: np.ndarray) -> np.ndarray:
-    """Rotation matrix exp([w]x) (Rodrigues)."""
-    th = float(np.linalg.norm(w))
-    k = _skew(w)
-    if th < 1e-9:
-        return np.eye(3) + k
-    return np.eye(3) + np.sin(th) / th * k + (1 - np.cos(th)) / th**2 * (k @ k)
-
-
-def log_so3(rot: np.ndarray) -> np.ndarray:
-    """Rotation vector w with exp([w]x) = rot."""
-    c = (np.trace(rot) - 1.0) / 2.0
-    th = float(np.arccos(np.clip(c, -1.0, 1.0)))
-    v = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
-    if th < 1e-9:
-        return 0.5 * v
-    return th / (2 * np.sin(th)) * v
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 class CrawlKinematics:
@@ -213,7 +178,7 @@ class CrawlKinematics:
             fid = self.frame_ids[leg]
             j6 = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
             o_w = data.oMf[fid].rotation @ self.offset[leg]
-            jp = j6[:3] - _skew(o_w) @ j6[3:]  # velocity of the sphere centre (world)
+            jp = j6[:3] - skew(o_w) @ j6[3:]  # velocity of the sphere centre (world)
             vi = self.v_index[leg]
             # Foot fixed in the world: J_base dv + J_leg dq = 0.
             jl = jp[:, vi]

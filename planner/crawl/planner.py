@@ -33,9 +33,10 @@ import numpy as np
 
 from planner.crawl.body_pose import ComSample, PoseOptions, PoseResult, halfplanes, solve_body_pose
 from planner.crawl.footholds import Foothold, FootholdOptions, search_footholds
-from planner.crawl.kinematics import CrawlKinematics, exp_so3, log_so3, rpy_matrix
+from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.swing import swing_trajectory
 from planner.plan import Frame, FrameContact, Plan, Step
+from robots.rotations import exp_so3, log_so3
 from stability import Contact, FeasibleRegion, feasible_region
 from stability.geometry import convex_hull, edge_normals, largest_inscribed_circle
 
@@ -886,5 +887,4 @@ __all__ = [
     "CrawlPlanner",
     "CrawlState",
     "PlanningFailure",
-    "rpy_matrix",
 ]
