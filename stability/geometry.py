@@ -206,3 +206,26 @@ def _segment_distance(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray
     t = np.clip((p - a) @ ab / denom, 0.0, 1.0)
     proj = a + t[:, None] * ab
     return np.asarray(np.linalg.norm(p - proj, axis=1))
+
+
+def shrink_polygon(
+    vertices: FloatArray, margin: float, interior: FloatArray | None = None
+) -> FloatArray:
+    """The convex polygon of the points at least ``margin`` (m, >= 0) inside the convex CCW
+    polygon ``vertices`` (N, 2): its edges moved inwards by ``margin``. Returns an empty (0, 2)
+    array when nothing is left (the largest inscribed circle's radius is at most ``margin``).
+    ``interior``, a point known to lie deeper than ``margin``, saves the inscribed-circle LP."""
+    v = np.asarray(vertices, dtype=float)
+    if len(v) < 3:
+        return np.zeros((0, 2))
+    if interior is None:
+        centre, r = largest_inscribed_circle(v)
+        if r <= margin:
+            return np.zeros((0, 2))
+    else:
+        centre = np.asarray(interior, dtype=float)
+    from scipy.spatial import HalfspaceIntersection  # loaded on first use
+
+    n, c = edge_normals(v)
+    hs = np.column_stack((n, -(c - margin)))
+    return convex_hull(HalfspaceIntersection(hs, centre).intersections)

@@ -85,17 +85,8 @@ class FeasibleRegion:
         """The set of points at least ``margin`` metres inside (possibly empty)."""
         if margin < 0:
             raise ValueError(f"margin must be >= 0, got {margin}")
-        if len(self.vertices) < 3:
-            return FeasibleRegion(np.zeros((0, 2)), self.method, self.tolerance, 0.0)
-        from scipy.spatial import HalfspaceIntersection  # loaded on first use
-
-        centre, r = self.inscribed_circle()
-        if r <= margin:
-            return FeasibleRegion(np.zeros((0, 2)), self.method, self.tolerance, 0.0)
-        n, c = polygon.edge_normals(self.vertices)
-        hs = np.column_stack((n, -(c - margin)))
-        pts = HalfspaceIntersection(hs, centre).intersections
-        return FeasibleRegion(polygon.convex_hull(pts), self.method, self.tolerance, 0.0)
+        shrunk = polygon.shrink_polygon(self.vertices, margin)
+        return FeasibleRegion(shrunk, self.method, self.tolerance, 0.0)
 
     def to_dict(self) -> dict[str, Any]:
         """The region JSON of DESIGN.md (plus ``edges`` for pyramid methods)."""

@@ -38,7 +38,7 @@ from planner.crawl.swing import swing_trajectory
 from planner.plan import Frame, FrameContact, Plan, Step
 from robots.rotations import exp_so3, log_so3
 from stability import Contact, FeasibleRegion, feasible_region
-from stability.geometry import convex_hull, edge_normals, largest_inscribed_circle
+from stability.geometry import convex_hull, edge_normals, largest_inscribed_circle, shrink_polygon
 
 LEGS = ("LF", "RF", "LH", "RH")
 CRAWL_ORDER = ("LH", "LF", "RH", "RF")  #: classic forward crawl: the tie-break preference
@@ -170,7 +170,7 @@ class _Region:
         """Vertices (N, 2) of the region shrunk by ``margin`` (needs ``radius > margin``)."""
         hit = self._shrunk.get(margin)
         if hit is None:
-            hit = _shrink(self.region.vertices, margin, self.centre)
+            hit = shrink_polygon(self.region.vertices, margin, self.centre)
             self._shrunk[margin] = hit
         return hit
 
@@ -189,16 +189,6 @@ def _summarise(reg: FeasibleRegion, margin: float) -> _Region:
         return _Region(reg, m, c)
     c2, r = largest_inscribed_circle(v)
     return _Region(reg, float(r), np.asarray(c2, dtype=float))
-
-
-def _shrink(vertices: np.ndarray, margin: float, interior: np.ndarray) -> np.ndarray:
-    """Convex polygon shrunk by ``margin``; ``interior`` must be deeper than ``margin``."""
-    from scipy.spatial import HalfspaceIntersection
-
-    n, c = edge_normals(vertices)
-    hs = np.column_stack((n, -(c - margin)))
-    pts = HalfspaceIntersection(hs, np.asarray(interior, dtype=float)).intersections
-    return convex_hull(pts)
 
 
 class CrawlPlanner:
