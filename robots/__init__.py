@@ -1,12 +1,20 @@
-"""crawlstance.robots: quadruped models from example-robot-data through Pinocchio.
+"""crawlstance.robots: quadruped models through Pinocchio, from example-robot-data by name or
+from any URDF with a short robot description file.
 
-Kinematics and inertia only (no meshes): ``robots.load(name)`` builds the model from the URDF
-and SRDF in a few milliseconds and caches it. Knows no stability and no planner.
+Kinematics and inertia only (no meshes): ``robots.load(name)`` builds the model in a few
+milliseconds and caches it; ``robots.load("path/to/robot.toml")`` (or
+``robots.from_description``) does the same for a described robot. Knows no stability and no
+planner.
 """
 
-from robots.catalog import KNOWN, LEGS, SPECS, WITH_ARMS, RobotSpec
+from robots.catalog import KNOWN, SPECS, WITH_ARMS, RobotSpec
+from robots.described import from_description
+from robots.description import RobotDescription, read_description
+from robots.errors import RobotError, RobotWarning
 from robots.ik import IKResult, LegChain
-from robots.model import Robot, load, model_files
+from robots.legs import LEGS
+from robots.loading import ModelFiles, clear_cache, load, model_files
+from robots.model import Robot, RobotParts
 
 __all__ = [
     "KNOWN",
@@ -15,8 +23,16 @@ __all__ = [
     "WITH_ARMS",
     "IKResult",
     "LegChain",
+    "ModelFiles",
     "Robot",
+    "RobotDescription",
+    "RobotError",
+    "RobotParts",
     "RobotSpec",
+    "RobotWarning",
+    "clear_cache",
+    "from_description",
     "load",
     "model_files",
+    "read_description",
 ]

@@ -16,7 +16,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
+from robots.legs import LEGS
+
+__all__ = ["KNOWN", "LEGS", "SPECS", "WITH_ARMS", "RobotSpec"]
 
 # Sources of joint limits quoted below.
 _ODRI_SOLO12 = (
@@ -51,9 +53,9 @@ class RobotSpec:
     """What ``robots.load`` needs beyond the URDF and SRDF.
 
     Attributes:
-        name: the example-robot-data name.
+        name: the example-robot-data name (or a described robot's ``name``).
         loader: the class name of its loader in ``example_robot_data.robots_loader`` (only its
-            path attributes are read; its ``load`` is never called).
+            path attributes are read; its ``load`` is never called); "" for a described robot.
         foot_frames: canonical leg -> the URDF's foot frame name.
         foot_radius: foot sphere radius (m).
         foot_offset: sphere centre in the foot frame (m).

@@ -8,7 +8,6 @@ import pinocchio as pin
 import pytest
 
 import robots
-from robots import model as robot_model
 from tests.robots.conftest import ALL, erd_robot
 
 # Base heights that put the lowest foot point on z = 0 (shared/NOTES.md, measured
@@ -61,7 +60,7 @@ def test_loading_builds_no_geometry(monkeypatch: pytest.MonkeyPatch) -> None:
             monkeypatch.setattr(pin, fn, forbidden)
     monkeypatch.setattr(RobotWrapper, "BuildFromURDF", forbidden)
     monkeypatch.setattr(erd, "load", forbidden)
-    monkeypatch.setattr(robot_model, "_CACHE", {})
+    robots.clear_cache()
     for name in ALL:
         r = robots.load(name)
         assert not hasattr(r, "visual_model") and not hasattr(r, "collision_model")
