@@ -109,6 +109,19 @@ def _solve(chain: LegChain, target: FloatArray, knee_behind: bool) -> FloatArray
     return found[0][1] if found else None
 
 
+def _in_plane(chain: LegChain, target: FloatArray) -> FloatArray:
+    """``target`` projected on the leg's plane when all its joint axes are parallel (a leg
+    without abduction moves its foot in one plane: through the hip, normal to the axes),
+    moved sideways (along y) when the plane allows, so that its height stays."""
+    axis = chain.axes[0] / np.linalg.norm(chain.axes[0])
+    if any(np.linalg.norm(np.cross(axis, a)) > 1e-9 for a in chain.axes[1:]):
+        return target
+    off = float((target - chain.origins[0]) @ axis)
+    if abs(axis[1]) > 0.5:  # move the foot sideways only: its height and x stay
+        return target - np.array([0.0, off / axis[1], 0.0])
+    return target - off * axis
+
+
 def derive_standing(
     chains: Mapping[str, LegChain],
     foot_radius: Mapping[str, float],
@@ -145,7 +158,7 @@ def derive_standing(
         ok = True
         for leg in LEGS:
             chain = chains[leg]
-            target = np.array([hips[leg][0], side[leg], c + foot_radius[leg]])
+            target = _in_plane(chain, np.array([hips[leg][0], side[leg], c + foot_radius[leg]]))
             sol = _solve(chain, target, _knee_behind(leg, knees))
             if sol is None:
                 ok = False
