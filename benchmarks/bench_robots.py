@@ -5,7 +5,8 @@
 Side by side: our mesh-free load against example_robot_data's own ``load`` (meshes parsed);
 closed-form IK against damped least squares; our CoM against the bare Pinocchio call; a full
 ``check_posture`` with an exact 3-contact region split into its parts. Targets (issue 4): load
-<= 20 ms, 4-leg closed-form IK <= 50 us, check_posture (exact, 3 contacts) <= 25 ms.
+<= 20 ms, 4-leg closed-form IK <= 50 us, check_posture (exact, 3 contacts) <= 25 ms. Described
+robots (examples/robots/*.toml, URDFs of the pybullet wheel) load beside a catalog robot.
 """
 
 from __future__ import annotations
@@ -53,12 +54,11 @@ def robot_row(name: str, quick: bool) -> tuple:
     import pinocchio as pin
 
     import robots
-    from robots.model import Robot
+    from robots.loading import build
 
     rep = 30 if quick else 200
-    spec = robots.SPECS[name]
     robot = robots.load(name)
-    t_load = median_time(lambda: Robot(spec), 7 if quick else 25)
+    t_load = median_time(lambda: build(name), 7 if quick else 25)
     t_erd = float("nan")
     if not quick:
         import example_robot_data as erd
@@ -105,6 +105,35 @@ def posture_row(name: str, spec: str, quick: bool) -> str:
     )
 
 
+def described_rows(quick: bool) -> list[str]:
+    """Load time of the example description files (URDFs of the pybullet wheel) beside
+    solo12's, each built anew (``robots.loading.build``: no cache)."""
+    import warnings
+
+    import robots
+    from robots.loading import build
+
+    examples = Path(__file__).resolve().parents[1] / "examples" / "robots"
+    rep = 7 if quick else 25
+    rows = []
+    warnings.simplefilter("ignore", robots.RobotWarning)
+    for source in ["solo12", *sorted(str(p) for p in examples.glob("*.toml"))]:
+        robot = build(source)
+        t_load = median_time(lambda s=source: build(s), rep)
+        derived = any("standing configuration" in d for d in robot.derivations)
+        targets = robot.contact_points(robot.q_standing)
+        base, rpy = robot.q_standing[:3] + 0.01, np.array([0.02, 0.03, 0.0])
+        t_ik = median_time(
+            lambda r=robot, b=base, e=rpy, t=targets: r.leg_ik(b, e, t), 30 if quick else 200
+        )
+        where = "catalog" if source == "solo12" else Path(source).name
+        rows.append(
+            f"| {robot.name} | {where} | {robot.mass:.2f} | {t_load * 1e3:.1f} | "
+            f"{'yes' if derived else 'no (SRDF)'} | {t_ik * 1e6:.0f} |"
+        )
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="fewer repeats, no erd.load")
@@ -126,6 +155,15 @@ def main() -> None:
             f"| {name} | {mass:.2f} | {tl * 1e3:.1f} | {erd_txt} | {tc * 1e6:.0f} | "
             f"{td * 1e6:.0f} | {tr * 1e6:.0f} | {tcom * 1e6:.1f} | {tpin * 1e6:.1f} |"
         )
+
+    print("\n## Described robots (examples/robots/*.toml, no meshes) beside a catalog robot\n")
+    print(
+        "| robot | source | mass (kg) | load, uncached (ms) | of which: standing "
+        "configuration derived | IK 4 legs closed form (us) |"
+    )
+    print("|---|---|---|---|---|---|")
+    for row in described_rows(args.quick):
+        print(row)
 
     print("\n## check_posture with an exact 3-contact region, stance LF RF LH (medians, ms)\n")
     print(

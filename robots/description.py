@@ -176,7 +176,8 @@ def read_description(path: str | os.PathLike[str]) -> RobotDescription:
     try:
         raw = file.read_bytes()
     except OSError as exc:
-        raise RobotError(f"robot description {str(path)!r}: cannot read it ({exc.strerror})")
+        why = exc.strerror
+        raise RobotError(f"robot description {str(path)!r}: cannot read it ({why})") from None
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError as exc:

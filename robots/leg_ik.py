@@ -81,11 +81,7 @@ def leg_ik(
         chain = robot.chains.get(leg)
         if chain is None:
             raise RobotError(f"contact_targets: unknown leg {leg!r}; legs are {LEGS}")
-        n = (
-            _UP
-            if normals is None or leg not in normals
-            else unit(normals[leg], f"normal of {leg}")
-        )
+        n = _UP if normals is None or leg not in normals else unit(normals[leg], f"normal of {leg}")
         tx, ty, tz = vec(target, 3, f"contact target of {leg}").tolist()
         rad = robot.foot_radius[leg]
         nx, ny, nz = n.tolist()

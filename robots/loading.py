@@ -121,7 +121,8 @@ def _key(name: str | os.PathLike[str]) -> object:
     try:
         st = path.stat()
     except OSError as exc:
-        raise RobotError(f"robot: no robot description file {str(name)!r} ({exc.strerror})")
+        why = exc.strerror
+        raise RobotError(f"robot: no robot description file {str(name)!r} ({why})") from None
     return (str(path), st.st_mtime_ns, st.st_size)
 
 

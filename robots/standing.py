@@ -54,7 +54,7 @@ def hip_index(chain: LegChain) -> int:
     return 1 if chain.n >= 3 else 0
 
 
-def leg_reach(chain: LegChain, samples: int = 181) -> tuple[float, float]:
+def leg_reach(chain: LegChain, samples: int = 37) -> tuple[float, float]:
     """(shortest, longest) distance (m) from the hip joint to the foot sphere centre over the
     last joint's range (within its limits and one turn), the other joints at 0."""
     hip = chain.origins[hip_index(chain)]

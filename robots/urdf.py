@@ -114,7 +114,9 @@ def _spheres(root: ET.Element, where: str) -> tuple[dict[str, Sphere], dict[str,
                 except ValueError:
                     radius = math.nan
                 if not radius > 0.0:
-                    raise RobotError(f"{where}: link {name}: bad sphere radius {shape.get('radius')!r}")
+                    raise RobotError(
+                        f"{where}: link {name}: bad sphere radius {shape.get('radius')!r}"
+                    )
                 spheres[name] = Sphere(radius, centre)
     return spheres, kinds
 
@@ -189,6 +191,12 @@ def prepare(
             limit.set("lower", repr(lo))
             limit.set("upper", repr(hi))
             limit.set("effort", repr(effort))
+        if limit is not None:
+            for key in ("effort", "velocity"):  # the URDF parser needs both
+                if limit.get(key) is None:
+                    limit.set(key, "0")
+                    if key == "effort":
+                        out.no_effort.append(name)
         if joint.type == "continuous":
             elem.set("type", "revolute")
             out.continuous.append(name)
@@ -199,9 +207,8 @@ def prepare(
                 limit.set("lower", repr(-math.pi))
                 limit.set("upper", repr(math.pi))
                 if name not in locked:
-                    effort = _limit_values(limit)[2]
                     text = "continuous joint: no angle limits (held to one turn, -pi..pi)"
-                    extra = _placeholder(-1.0, 1.0, effort)
+                    extra = _placeholder(-1.0, 1.0, _limit_values(limit)[2])
                     out.placeholders[name] = text + (f", {extra}" if extra else "")
                 continue
         if name not in limits and name not in locked:
@@ -210,7 +217,9 @@ def prepare(
                 out.placeholders[name] = text
     unknown = sorted(set(limits) - set(joints))
     if unknown:
-        raise RobotError(f"limits: no joint {unknown[0]!r} in {path}{close_names(unknown[0], joints)}")
+        raise RobotError(
+            f"limits: no joint {unknown[0]!r} in {path}{close_names(unknown[0], joints)}"
+        )
     roots = [link for link in links if link not in children]
     if len(roots) != 1:
         raise RobotError(f"{where}: {len(roots)} root links {roots[:5]}, a URDF has one")

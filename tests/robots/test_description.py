@@ -20,7 +20,7 @@ import pinocchio as pin
 import pytest
 
 import robots
-from robots import RobotError, RobotWarning
+from robots import RobotWarning
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples" / "robots"

@@ -152,7 +152,9 @@ def test_lock_holds_a_joint_and_the_mass_and_com_stay_pinocchios(tmp_path: Path)
 
 
 def test_limits_override_the_urdf_and_silence_the_placeholder(tmp_path: Path) -> None:
-    lines = "".join(f'"{leg}_upper_joint" = [-1.5, 3.5, 44.4]\n' for leg in ("FL", "FR", "RL", "RR"))
+    lines = "".join(
+        f'"{leg}_upper_joint" = [-1.5, 3.5, 44.4]\n' for leg in ("FL", "FR", "RL", "RR")
+    )
     path = aliengo(tmp_path, tables="[limits]\n" + lines)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RobotWarning)
@@ -160,11 +162,16 @@ def test_limits_override_the_urdf_and_silence_the_placeholder(tmp_path: Path) ->
     lower, upper = robot.joint_limits
     i = robot.joint_names.index("FL_upper_joint")
     assert (lower[i], upper[i]) == (-1.5, 3.5)
-    assert robot.model.effortLimit[robot.model.joints[robot.model.getJointId("FL_upper_joint")].idx_v] == 44.4
+    assert (
+        robot.model.effortLimit[robot.model.joints[robot.model.getJointId("FL_upper_joint")].idx_v]
+        == 44.4
+    )
     assert robot.warnings == [] and "[limits]" in robot.joint_limits_source
 
 
 def test_foot_radius_given_wins_over_the_sphere(tmp_path: Path) -> None:
     robot = build(aliengo(tmp_path, extra="foot_radius = 0.03"))
     assert set(robot.foot_radius.values()) == {0.03}
-    assert min(float(p[2]) for p in robot.contact_points(robot.q_standing).values()) == pytest.approx(0.0, abs=1e-12)
+    assert min(
+        float(p[2]) for p in robot.contact_points(robot.q_standing).values()
+    ) == pytest.approx(0.0, abs=1e-12)
