@@ -398,21 +398,6 @@ def _wrap_towards(value: float, lo: float, hi: float, ref: float) -> float:
     return best
 
 
-def _rodrigues(axis: FloatArray, angle: float) -> FloatArray:
-    """Rotation matrix by ``angle`` about the unit ``axis``."""
-    x, y, z = float(axis[0]), float(axis[1]), float(axis[2])
-    c = math.cos(angle)
-    s = math.sin(angle)
-    v = 1.0 - c
-    return np.array(
-        [
-            [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
-            [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
-            [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
-        ]
-    )
-
-
 @dataclass
 class IKResult:
     """Result of ``Robot.leg_ik``.

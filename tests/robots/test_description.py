@@ -29,7 +29,10 @@ URDFS = {
     "laikago": "laikago/laikago_toes_zup.urdf",
     "aliengo": "aliengo/aliengo.urdf",
     "mini_cheetah": "mini_cheetah/mini_cheetah.urdf",
+    "vision60": "quadruped/vision60.urdf",
 }
+#: examples whose URDF has continuous joints or no effort limits (placeholders to report)
+PLACEHOLDERS = {"laikago": True, "aliengo": True, "mini_cheetah": True, "vision60": False}
 NAMES = tuple(URDFS)
 
 
@@ -82,18 +85,25 @@ def _raw_q(robot: robots.Robot, raw, q: np.ndarray, locked: dict[str, float] | N
 def test_example_loads_from_its_file_and_says_what_it_derived(name: str) -> None:
     path = EXAMPLES / f"{name}.toml"
     robots.clear_cache()
-    with pytest.warns(RobotWarning, match=r"placeholder joint limits.*\[limits\]"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RobotWarning)
         robot = robots.load(str(path))
+    said = [str(w.message) for w in caught if issubclass(w.category, RobotWarning)]
+    if PLACEHOLDERS[name]:
+        assert len(said) == 1 and "placeholder joint limits" in said[0] and "[limits]" in said[0]
+        assert robot.warnings and robot.warnings[0] in said[0]
+    else:
+        assert said == [] and robot.warnings == []
     assert robot is robots.load(path)  # str and Path: one cached robot
     assert robot.source == str(path.resolve())
     assert robot.name == name
     assert robot.urdf_path == str(_urdf(name).resolve())
     again = robots.from_description(path)
     np.testing.assert_array_equal(again.q_standing, robot.q_standing)
-    said = "\n".join(robot.derivations)
-    assert "floating base" in said and "standing configuration" in said
+    derived = "\n".join(robot.derivations)
+    assert "floating base" in derived and "standing configuration" in derived
     for leg in robots.LEGS:
-        assert f"leg {leg}:" in said and "closed-form IK" in said
+        assert f"leg {leg}:" in derived and "closed-form IK" in derived
         assert robot.chains[leg].closed_form  # abduction, hip, knee: detected from the axes
     assert robot.describe().count("derived:") == len(robot.derivations)
 
@@ -168,13 +178,16 @@ def warm_kernels() -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
-def test_plans_a_1m_crawl_every_frame_verified(name: str, warm_kernels: None) -> None:
+@pytest.mark.parametrize("terrain_spec", ["flat", "rough:seed=3,amplitude=0.03"])
+def test_plans_a_1m_crawl_every_frame_verified(
+    name: str, terrain_spec: str, warm_kernels: None
+) -> None:
     from planner.crawl import CrawlPlanner
     from planner.terrain import terrain_from_spec
 
     check_frames = _frame_checks().check_frames
     robot = _load(name)
-    terrain = terrain_from_spec("flat")
+    terrain = terrain_from_spec(terrain_spec)
     plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [1.0, 0.0])
     assert plan.status == "reached", plan.reason
     assert {s.leg for s in plan.steps} == set(robots.LEGS)
