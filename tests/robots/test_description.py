@@ -1,5 +1,9 @@
 """Robots from description files (examples/robots/*.toml, URDFs of the pybullet wheel).
 
+aliengo, mini_cheetah, vision60 and spirit40 are not in example-robot-data; laikago is (without
+a standing posture in its SRDF, so not in the catalog) and comes here from pybullet_data's
+z-up variant with toe spheres.
+
 Each example is checked against what Pinocchio makes of the raw URDF (built here on its own,
 with the URDF's continuous joints as Pinocchio models them), against the URDF's own collision
 spheres and joint placements, against the posture check on flat and rough ground, and by a
@@ -30,9 +34,11 @@ URDFS = {
     "aliengo": "aliengo/aliengo.urdf",
     "mini_cheetah": "mini_cheetah/mini_cheetah.urdf",
     "vision60": "quadruped/vision60.urdf",
+    "spirit40": "quadruped/spirit40.urdf",
 }
 #: examples whose URDF has continuous joints or no effort limits (placeholders to report)
-PLACEHOLDERS = {"laikago": True, "aliengo": True, "mini_cheetah": True, "vision60": False}
+PLACEHOLDERS = {"laikago": True, "aliengo": True, "mini_cheetah": True, "vision60": False,
+                "spirit40": True}  # fmt: skip
 NAMES = tuple(URDFS)
 
 
