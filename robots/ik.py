@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = ["PARALLEL_TOL", "TWO_PI", "IKResult", "LegChain"]
+
 FloatArray = NDArray[np.float64]
 
 TWO_PI = 2.0 * math.pi
@@ -63,6 +65,7 @@ class LegChain:
 
     @property
     def n(self) -> int:
+        """Number of joints."""
         return len(self.joint_names)
 
     # ----------------------------------------------------------------------------------------

@@ -39,7 +39,7 @@ class ModelFiles:
     ref_posture: str
 
 
-def catalog_spec(name: str) -> RobotSpec:
+def catalog_spec(name: object) -> RobotSpec:
     """The catalog entry of ``name``, or ``RobotError`` listing the known robots."""
     if not isinstance(name, str) or name not in SPECS:
         raise RobotError(
@@ -137,7 +137,7 @@ def load(name: str | os.PathLike[str]) -> Robot:
     on the first load.
     """
     if not is_description_path(name):
-        catalog_spec(str(name) if isinstance(name, str) else name)  # type: ignore[arg-type]
+        catalog_spec(name)
     key = _key(name)
     with _LOCK:
         robot = _CACHE.get(key)

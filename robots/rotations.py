@@ -11,6 +11,16 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = [
+    "exp_so3",
+    "log_so3",
+    "quat_xyzw_to_matrix",
+    "rpy_rotation_t_and_quat",
+    "rpy_to_matrix",
+    "rpy_to_quat_xyzw",
+    "skew",
+]
+
 FloatArray = NDArray[np.float64]
 
 
@@ -20,6 +30,7 @@ def skew(v: FloatArray) -> FloatArray:
 
 
 def rpy_to_matrix(rpy: FloatArray) -> FloatArray:
+    """Rotation matrix (3x3) of roll-pitch-yaw (rad): R = Rz(yaw) Ry(pitch) Rx(roll)."""
     r, p, y = (float(a) for a in rpy)
     cr, sr, cp, sp, cy, sy = (
         math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y),
@@ -59,6 +70,7 @@ def rpy_rotation_t_and_quat(rpy: FloatArray) -> tuple[list[list[float]], list[fl
 
 
 def rpy_to_quat_xyzw(rpy: FloatArray) -> FloatArray:
+    """Unit quaternion (x y z w) of roll-pitch-yaw (rad)."""
     r, p, y = (0.5 * float(a) for a in rpy)
     cr, sr, cp, sp, cy, sy = (
         math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y),
