@@ -191,7 +191,7 @@ def _srdf_posture(desc: RobotDescription, model: Any) -> np.ndarray:
     except (RuntimeError, ValueError) as exc:
         raise RobotError(f"{desc.path}: srdf {str(desc.srdf)!r} does not load: {exc}") from None
     if desc.posture not in model.referenceConfigurations:
-        have = ", ".join(str(k) for k in model.referenceConfigurations.keys()) or "none"
+        have = ", ".join(str(e.key()) for e in model.referenceConfigurations) or "none"
         raise RobotError(
             f"{desc.path}: posture: the SRDF has no {desc.posture!r} posture (it has: {have})"
         )

@@ -175,3 +175,59 @@ def test_foot_radius_given_wins_over_the_sphere(tmp_path: Path) -> None:
     assert min(
         float(p[2]) for p in robot.contact_points(robot.q_standing).values()
     ) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_catalog_robot_described_is_the_catalog_robot(tmp_path: Path) -> None:
+    """solo12's own URDF and SRDF through a description file give the catalog's solo12."""
+    ref = robots.load("solo12")
+    files = robots.model_files("solo12")
+    spec = robots.SPECS["solo12"]
+    limits = "".join(f'"{j}" = [{lo}, {hi}, 2.7]\n' for j, (lo, hi) in spec.limits.items())
+    feet = "".join(f'{leg} = "{frame}"\n' for leg, frame in spec.foot_frames.items())
+    path = write(
+        tmp_path,
+        f'name = "my_solo"\nurdf = "{files.urdf}"\nsrdf = "{files.srdf}"\n'
+        f'posture = "{files.ref_posture}"\nfoot_radius = {spec.foot_radius}\n'
+        f"[feet]\n{feet}[limits]\n{limits}",
+    )
+    robot = build(path)
+    assert robot.nq == ref.nq and robot.mass == ref.mass
+    np.testing.assert_allclose(robot.q_standing, ref.q_standing, atol=1e-12)
+    for a, b in zip(robot.joint_limits, ref.joint_limits, strict=True):
+        np.testing.assert_array_equal(a, b)
+    q = ref.q_from_base([0.1, -0.2, 0.3], [0.1, 0.2, -0.3], ref.q_standing[7:] + 0.1)
+    np.testing.assert_allclose(robot.com(q), ref.com(q), atol=1e-12)
+    for leg, p in ref.contact_points(q).items():
+        np.testing.assert_allclose(robot.contact_points(q)[leg], p, atol=1e-12)
+    assert not any("standing configuration" in d for d in robot.derivations)
+    with pytest.raises(RobotError, match=r"posture: the SRDF has no 'sitting' posture"):
+        build(write(tmp_path, path.read_text().replace(files.ref_posture, "sitting"), "b.toml"))
+
+
+def test_a_leg_that_is_not_abduction_hip_knee_uses_damped_least_squares(tmp_path: Path) -> None:
+    """Aliengo with its left front toe on a fourth revolute joint: DLS for that leg, and the
+    derived standing pose and the IK still put every foot on its target."""
+    import pybullet_data
+
+    urdf = Path(pybullet_data.getDataPath()) / "aliengo" / "aliengo.urdf"
+    text = urdf.read_text()
+    old = '<joint name="FL_toe_fixed" type="fixed">'
+    assert old in text
+    text = text.replace(
+        old,
+        '<joint name="FL_toe_fixed" type="revolute"><axis xyz="0 0 1"/>'
+        '<limit effort="10" lower="-0.5" upper="0.5" velocity="1"/>',
+    )
+    (tmp_path / "aliengo4.urdf").write_text(text)
+    robot = build(write(tmp_path, ALIENGO.format(lf="FL_toe", extra="", tables="").replace(
+        "pkg://pybullet_data/aliengo/aliengo.urdf", "aliengo4.urdf")))  # fmt: skip
+    assert robot.chains["LF"].n == 4 and not robot.chains["LF"].closed_form
+    assert any("LF" in d and "damped least squares" in d for d in robot.derivations)
+    heights = [float(p[2]) for p in robot.contact_points(robot.q_standing).values()]
+    assert max(abs(h) for h in heights) < 1e-7
+    base = robot.q_standing[:3] + np.array([0.02, 0.01, -0.03])
+    targets = robot.contact_points(robot.q_standing)
+    res = robot.leg_ik(base, [0.02, -0.03, 0.05], targets)
+    assert res.success, res.message
+    for leg, p in robot.contact_points(res.q).items():  # FK of the solution: on target
+        np.testing.assert_allclose(p, targets[leg], atol=1e-6)
