@@ -74,7 +74,9 @@ class RobotSpec:
     foot_source: str = "URDF collision sphere of the foot link"
 
 
-def _per_leg(prefixes: dict[str, str], limits: dict[str, tuple[float, float]]) -> dict:
+def _per_leg(
+    prefixes: dict[str, str], limits: dict[str, tuple[float, float]]
+) -> dict[str, tuple[float, float]]:
     """Expand ``{"HAA": (lo, hi)}`` to every leg: ``{"FL_HAA": (lo, hi), ...}``."""
     out: dict[str, tuple[float, float]] = {}
     for prefix in prefixes.values():
