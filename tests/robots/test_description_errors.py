@@ -231,3 +231,27 @@ def test_a_leg_that_is_not_abduction_hip_knee_uses_damped_least_squares(tmp_path
     assert res.success, res.message
     for leg, p in robot.contact_points(res.q).items():  # FK of the solution: on target
         np.testing.assert_allclose(p, targets[leg], atol=1e-6)
+
+
+@pytest.mark.parametrize("kind", ["fixed", "floating"])
+def test_a_world_link_at_the_root(tmp_path: Path, kind: str) -> None:
+    """A URDF fixed to a 'world' link gets a free flyer there; one with its own floating joint
+    keeps it. Either way the robot is the plain URDF's (mass, standing pose, CoM)."""
+    import pybullet_data
+
+    urdf = Path(pybullet_data.getDataPath()) / "aliengo" / "aliengo.urdf"
+    text = urdf.read_text()
+    head = text.index('<link name="trunk">')
+    world = (
+        f'<link name="world"/><joint name="world_to_trunk" type="{kind}">'
+        '<parent link="world"/><child link="trunk"/></joint>'
+    )
+    (tmp_path / "world.urdf").write_text(text[:head] + world + text[head:])
+    plain = build(aliengo(tmp_path))
+    robot = build(write(tmp_path, ALIENGO.format(lf="FL_toe", extra="", tables="").replace(
+        "pkg://pybullet_data/aliengo/aliengo.urdf", "world.urdf"), "world.toml"))  # fmt: skip
+    said = robot.derivations[0]
+    assert ("own floating joint" in said) if kind == "floating" else ("'world'" in said)
+    assert robot.nq == plain.nq and robot.mass == pytest.approx(plain.mass, abs=1e-12)
+    np.testing.assert_allclose(robot.q_standing, plain.q_standing, atol=1e-12)
+    np.testing.assert_allclose(robot.com(plain.q_standing), plain.com(plain.q_standing), atol=1e-12)
