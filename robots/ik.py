@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = ["PARALLEL_TOL", "TWO_PI", "IKResult", "LegChain"]
+
 FloatArray = NDArray[np.float64]
 
 TWO_PI = 2.0 * math.pi
@@ -63,6 +65,7 @@ class LegChain:
 
     @property
     def n(self) -> int:
+        """Number of joints."""
         return len(self.joint_names)
 
     # ----------------------------------------------------------------------------------------
@@ -396,21 +399,6 @@ def _wrap_towards(value: float, lo: float, hi: float, ref: float) -> float:
             best_key = key
             best = cand
     return best
-
-
-def _rodrigues(axis: FloatArray, angle: float) -> FloatArray:
-    """Rotation matrix by ``angle`` about the unit ``axis``."""
-    x, y, z = float(axis[0]), float(axis[1]), float(axis[2])
-    c = math.cos(angle)
-    s = math.sin(angle)
-    v = 1.0 - c
-    return np.array(
-        [
-            [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
-            [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
-            [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
-        ]
-    )
 
 
 @dataclass
