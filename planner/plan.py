@@ -2,14 +2,14 @@
 
 The JSON layout is the one in docs/CONTRACTS.md ("Plan JSON"). Frame: world, z up; units: SI
 (metres, seconds). ``q`` is in pinocchio order with the base quaternion as ``x y z w``.
-Loading validates every field and raises ``ValueError`` naming the bad field
-(for example ``plan: frames[3].q: expected 19 numbers, got 18``).
+Loading reads the file strictly (``stability.io``), validates every field and raises
+``stability.errors.InputError`` naming the bad field (for example ``plan.frames[3].q: expected
+shape (19), got (18,)``).
 """
 
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +17,10 @@ from typing import Any
 
 import numpy as np
 
-LEGS = ("LF", "RF", "LH", "RH")
+from robots import LEGS
+from stability.errors import InputError
+from stability.io import read_json, real, real_array
+
 PHASES = ("shift", "swing", "stand")
 STATUSES = ("reached", "failed")
 
@@ -193,12 +196,7 @@ class Plan:
     @classmethod
     def load(cls, path: str | Path, nq: int | None = None) -> Plan:
         """Load and validate a plan JSON file."""
-        p = Path(path)
-        try:
-            data = json.loads(p.read_text())
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"plan: {p} is not valid JSON: {exc}") from None
-        return _parse_plan(data, nq)
+        return _parse_plan(read_json(path, "plan"), nq)
 
 
 # --- validation -----------------------------------------------------------------------------
@@ -210,34 +208,18 @@ def _floats(v: Any) -> list[float]:
 
 def _require(d: dict[str, Any], key: str, where: str) -> Any:
     if key not in d:
-        raise ValueError(f"{where}: missing field {key!r}")
+        raise InputError(f"{where}: missing field {key!r}")
     return d[key]
 
 
 def _number(v: Any, where: str, positive: bool = False, nonneg: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ValueError(f"{where}: expected a number, got {v!r}")
-    x = float(v)
-    if not math.isfinite(x):
-        raise ValueError(f"{where}: must be finite, got {v!r}")
-    if positive and x <= 0:
-        raise ValueError(f"{where}: must be > 0, got {v!r}")
-    if nonneg and x < 0:
-        raise ValueError(f"{where}: must be >= 0, got {v!r}")
-    return x
+    return real(v, where, positive=positive, nonnegative=nonneg)
 
 
 def _vector(v: Any, n: int | None, where: str) -> np.ndarray:
-    if not isinstance(v, (list, tuple)) or any(
-        isinstance(x, bool) or not isinstance(x, (int, float)) for x in v
-    ):
-        raise ValueError(f"{where}: expected a list of numbers, got {_short(v)}")
-    a = np.array(v, dtype=float)
-    if n is not None and a.shape != (n,):
-        raise ValueError(f"{where}: expected {n} numbers, got {len(v)}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{where}: must be finite, got {_short(v)}")
-    return a
+    if not isinstance(v, list):
+        raise InputError(f"{where}: expected a list of numbers, got {_short(v)}")
+    return real_array(v, where, (-1,) if n is None else (n,))
 
 
 def _short(v: Any) -> str:
@@ -247,52 +229,52 @@ def _short(v: Any) -> str:
 
 def _leg(v: Any, where: str) -> str:
     if v not in LEGS:
-        raise ValueError(f"{where}: expected one of {', '.join(LEGS)}, got {v!r}")
+        raise InputError(f"{where}: expected one of {', '.join(LEGS)}, got {v!r}")
     return str(v)
 
 
 def _parse_contact(c: Any, where: str) -> FrameContact:
     if not isinstance(c, dict):
-        raise ValueError(f"{where}: expected an object, got {_short(c)}")
+        raise InputError(f"{where}: expected an object, got {_short(c)}")
     leg = _leg(_require(c, "leg", where), f"{where}.leg")
     pos = _vector(_require(c, "position", where), 3, f"{where}.position")
     normal = _vector(_require(c, "normal", where), 3, f"{where}.normal")
     norm = float(np.linalg.norm(normal))
     if abs(norm - 1.0) > 1e-6:
-        raise ValueError(f"{where}.normal: must be a unit vector, has norm {norm:.6g}")
+        raise InputError(f"{where}.normal: must be a unit vector, has norm {norm:.6g}")
     mu = _number(_require(c, "mu", where), f"{where}.mu", positive=True)
     return FrameContact(leg, pos, normal, mu)
 
 
 def _parse_frame(f: Any, where: str, nq: int | None) -> Frame:
     if not isinstance(f, dict):
-        raise ValueError(f"{where}: expected an object, got {_short(f)}")
+        raise InputError(f"{where}: expected an object, got {_short(f)}")
     t = _number(_require(f, "t", where), f"{where}.t", nonneg=True)
     q = _vector(_require(f, "q", where), nq, f"{where}.q")
     if q.size < 7:
-        raise ValueError(f"{where}.q: expected at least 7 numbers (base pose), got {q.size}")
+        raise InputError(f"{where}.q: expected at least 7 numbers (base pose), got {q.size}")
     qn = float(np.linalg.norm(q[3:7]))
     if abs(qn - 1.0) > 1e-6:
-        raise ValueError(f"{where}.q: base quaternion q[3:7] (x y z w) must be unit, norm {qn:.6g}")
+        raise InputError(f"{where}.q: base quaternion q[3:7] (x y z w) must be unit, norm {qn:.6g}")
     phase = _require(f, "phase", where)
     if phase not in PHASES:
-        raise ValueError(f"{where}.phase: expected one of {', '.join(PHASES)}, got {phase!r}")
+        raise InputError(f"{where}.phase: expected one of {', '.join(PHASES)}, got {phase!r}")
     stance_raw = _require(f, "stance", where)
     if not isinstance(stance_raw, list):
-        raise ValueError(f"{where}.stance: expected a list of leg names, got {_short(stance_raw)}")
+        raise InputError(f"{where}.stance: expected a list of leg names, got {_short(stance_raw)}")
     stance = [_leg(s, f"{where}.stance[{i}]") for i, s in enumerate(stance_raw)]
     if len(set(stance)) != len(stance):
-        raise ValueError(f"{where}.stance: repeated leg in {stance}")
+        raise InputError(f"{where}.stance: repeated leg in {stance}")
     if phase == "swing" and len(stance) != 3:
-        raise ValueError(f"{where}.stance: a swing frame needs 3 stance legs, got {stance}")
+        raise InputError(f"{where}.stance: a swing frame needs 3 stance legs, got {stance}")
     if phase in ("shift", "stand") and len(stance) != 4:
-        raise ValueError(f"{where}.stance: a {phase} frame needs 4 stance legs, got {stance}")
+        raise InputError(f"{where}.stance: a {phase} frame needs 4 stance legs, got {stance}")
     contacts_raw = _require(f, "contacts", where)
     if not isinstance(contacts_raw, list):
-        raise ValueError(f"{where}.contacts: expected a list, got {_short(contacts_raw)}")
+        raise InputError(f"{where}.contacts: expected a list, got {_short(contacts_raw)}")
     contacts = [_parse_contact(c, f"{where}.contacts[{i}]") for i, c in enumerate(contacts_raw)]
     if [c.leg for c in contacts] != stance:
-        raise ValueError(
+        raise InputError(
             f"{where}.contacts: legs {[c.leg for c in contacts]} do not match stance {stance}"
         )
     com = _vector(_require(f, "com", where), 3, f"{where}.com")
@@ -305,7 +287,7 @@ def _parse_frame(f: Any, where: str, nq: int | None) -> Frame:
 
 def _parse_step(s: Any, where: str) -> Step:
     if not isinstance(s, dict):
-        raise ValueError(f"{where}: expected an object, got {_short(s)}")
+        raise InputError(f"{where}: expected an object, got {_short(s)}")
     leg = _leg(_require(s, "leg", where), f"{where}.leg")
     foothold = _vector(_require(s, "foothold", where), 3, f"{where}.foothold")
     step = Step(leg, foothold)
@@ -318,45 +300,45 @@ def _parse_step(s: Any, where: str) -> Step:
 def _parse_plan(d: Any, nq: int | None) -> Plan:
     where = "plan"
     if not isinstance(d, dict):
-        raise ValueError(f"plan: expected a JSON object, got {type(d).__name__}")
+        raise InputError(f"plan: expected a JSON object, got {type(d).__name__}")
     robot = _require(d, "robot", where)
     if not isinstance(robot, str) or not robot:
-        raise ValueError(f"plan.robot: expected a robot name, got {robot!r}")
+        raise InputError(f"plan.robot: expected a robot name, got {robot!r}")
     terrain = _require(d, "terrain", where)
     if not isinstance(terrain, str) or not terrain:
-        raise ValueError(f"plan.terrain: expected a terrain spec string, got {terrain!r}")
+        raise InputError(f"plan.terrain: expected a terrain spec string, got {terrain!r}")
     margin = _number(_require(d, "margin", where), "plan.margin", nonneg=True)
     dt = _number(_require(d, "dt", where), "plan.dt", positive=True)
     start = _vector(_require(d, "start", where), 2, "plan.start")
     goal = _vector(_require(d, "goal", where), 2, "plan.goal")
     status = _require(d, "status", where)
     if status not in STATUSES:
-        raise ValueError(f"plan.status: expected one of {', '.join(STATUSES)}, got {status!r}")
+        raise InputError(f"plan.status: expected one of {', '.join(STATUSES)}, got {status!r}")
     reason = d.get("reason")
     if reason is not None and not isinstance(reason, str):
-        raise ValueError(f"plan.reason: expected null or text, got {_short(reason)}")
+        raise InputError(f"plan.reason: expected null or text, got {_short(reason)}")
     if status == "failed" and not reason:
-        raise ValueError("plan.reason: a failed plan must say why")
+        raise InputError("plan.reason: a failed plan must say why")
     frames_raw = _require(d, "frames", where)
     if not isinstance(frames_raw, list):
-        raise ValueError(f"plan.frames: expected a list, got {_short(frames_raw)}")
+        raise InputError(f"plan.frames: expected a list, got {_short(frames_raw)}")
     frames: list[Frame] = []
     for i, f in enumerate(frames_raw):
         fr = _parse_frame(f, f"plan.frames[{i}]", nq)
         if frames and fr.q.size != frames[0].q.size:
-            raise ValueError(
+            raise InputError(
                 f"plan.frames[{i}].q: expected {frames[0].q.size} numbers like frame 0, "
                 f"got {fr.q.size}"
             )
         expected_t = i * dt
         if abs(fr.t - expected_t) > 1e-6 * max(1.0, expected_t):
-            raise ValueError(
+            raise InputError(
                 f"plan.frames[{i}].t: expected {expected_t:.6g} (fixed dt {dt:g}), got {fr.t:.6g}"
             )
         frames.append(fr)
     steps_raw = _require(d, "steps", where)
     if not isinstance(steps_raw, list):
-        raise ValueError(f"plan.steps: expected a list, got {_short(steps_raw)}")
+        raise InputError(f"plan.steps: expected a list, got {_short(steps_raw)}")
     steps = [_parse_step(s, f"plan.steps[{i}]") for i, s in enumerate(steps_raw)]
     known = {"robot", "terrain", "margin", "dt", "start", "goal", "status", "reason"}
     known |= {"frames", "steps"}

@@ -1,5 +1,5 @@
 """The ``crawlstance`` command line: ``main`` and one module a sub-command."""
 
-from planner.cli.main import UserError, main
+from planner.cli.main import main
 
-__all__ = ["UserError", "main"]
+__all__ = ["main"]

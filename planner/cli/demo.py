@@ -4,7 +4,12 @@ rough terrain and writes the plan JSON and its HTML replay."""
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
+
+from planner.cli.args import Outputs, load_robot, load_terrain, spec_files
+from planner.cli.plan import plan_with_progress, summary, write_replay
+from stability.errors import InputError
 
 DEMO_ROBOT = "solo12"
 DEMO_TERRAIN = "rough:seed=3,amplitude=0.04,wavelength=0.5,flat=0.25"
@@ -27,20 +32,23 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import robots
-    from planner.cli.plan import plan_with_progress, summary
-    from planner.terrain.base import terrain_from_spec
-
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    robot = robots.load(args.robot)
-    terrain = terrain_from_spec(args.terrain)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: is a file; give a directory")
+    outputs = Outputs(spec_files(args.terrain))
+    plan_path = outputs.add("--out", out / "plan.json")
+    html = None if args.no_html else outputs.add("--out", out / "replay.html")
+    robot = load_robot(args.robot)
+    terrain = load_terrain(args.terrain)
+    t0 = time.perf_counter()
     plan = plan_with_progress(robot, terrain, (0.0, 0.0), DEMO_GOAL, None, quiet=args.quiet)
-    path = plan.save(out / "plan.json")
-    print(summary(plan, path))
-    if not args.no_html:
+    seconds = time.perf_counter() - t0
+    print(summary(plan, plan.save(plan_path), seconds))
+    if html is not None and plan.frames:
         from planner.replay.html import replay_plan_html
 
-        html = replay_plan_html(plan, out / "replay.html")
-        print(f"replay: {html} (open it in a browser: the crawl plays with its CoM and regions)")
+        path = replay_plan_html(plan, html)
+        print(f"replay: {path} (open it in a browser: the crawl plays with its CoM and regions)")
+    elif html is not None:
+        write_replay(plan, html)
     return 0 if plan.status == "reached" else 1

@@ -1,17 +1,19 @@
-"""``crawlstance plan``: plan a quasistatic crawl and write the plan JSON (and its replay)."""
+"""``crawlstance plan``: plan a quasistatic crawl and write the plan JSON (and its replay).
+
+The output files are checked before planning (writable, not a directory, not one of the inputs,
+not each other). A plan that fails before its first frame is written with ``status: "failed"``
+and its reason, and gets no replay.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
+from typing import Any
 
-
-def _goal(text: str) -> tuple[float, float]:
-    try:
-        x, y = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
-    return x, y
+from planner.cli.args import Outputs, load_robot, load_terrain, point, spec_files
+from planner.crawl.planner import REGION_METHODS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,13 +25,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--robot", required=True, help="robot name (e.g. solo12, anymal, a1)")
     p.add_argument("--terrain", default="flat", help="terrain spec, e.g. 'rough:amplitude=0.03'")
-    p.add_argument("--goal", required=True, type=_goal, help="goal X,Y (m)")
-    p.add_argument("--start", default=(0.0, 0.0), type=_goal, help="start X,Y (m), default 0,0")
+    p.add_argument("--goal", required=True, type=point, help="goal X,Y (m), e.g. -0.4,0")
+    p.add_argument("--start", default=(0.0, 0.0), type=point, help="start X,Y (m), default 0,0")
     p.add_argument("--margin", type=float, default=None, help="CoM margin (m); default per robot")
     p.add_argument(
         "--region",
         default="auto",
-        choices=("auto", "exact", "polyhedral", "support-triangle"),
+        choices=REGION_METHODS,
         help="region the CoM is kept in (support-triangle is unsafe: comparisons only)",
     )
     p.add_argument("--out", required=True, help="plan JSON to write")
@@ -39,29 +41,38 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import robots
-    from planner.terrain.base import terrain_from_spec
-
-    robot = robots.load(args.robot)
-    terrain = terrain_from_spec(args.terrain)
+    outputs = Outputs(spec_files(args.terrain))
+    out = outputs.add("--out", args.out)
+    html = None if args.html is None else outputs.add("--html", args.html)
+    robot = load_robot(args.robot)
+    terrain = load_terrain(args.terrain)
+    t0 = time.perf_counter()
     plan = plan_with_progress(
         robot, terrain, args.start, args.goal, args.margin, args.region, quiet=args.quiet
     )
-    path = plan.save(args.out)
-    print(summary(plan, path))
-    if args.html:
-        from planner.replay.html import replay_plan_html
-
-        html = replay_plan_html(plan, args.html)
-        print(f"replay: {html}")
+    seconds = time.perf_counter() - t0
+    path = plan.save(out)
+    print(summary(plan, path, seconds))
+    if html is not None:
+        write_replay(plan, html)
     return 0 if plan.status == "reached" else 1
+
+
+def write_replay(plan: Any, html: Any) -> None:
+    """The plan's HTML replay, or a line saying why there is none (a plan without frames)."""
+    if not plan.frames:
+        print(f"replay: not written ({html}): the plan has no frames to show", file=sys.stderr)
+        return
+    from planner.replay.html import replay_plan_html
+
+    print(f"replay: {replay_plan_html(plan, html)}")
 
 
 def plan_with_progress(robot, terrain, start, goal, margin, region="auto", quiet=False, **options):  # type: ignore[no-untyped-def]
     """Run the planner with a tqdm bar over the distance to the goal."""
     from tqdm import tqdm
 
-    from planner.crawl.planner import CrawlOptions, CrawlPlanner
+    from planner.crawl import CrawlOptions, CrawlPlanner
 
     bar = tqdm(total=100, unit="%", desc="planning", disable=quiet, file=sys.stderr,
                bar_format="{desc}: {percentage:3.0f}%|{bar}|{postfix}")  # fmt: skip
@@ -79,18 +90,28 @@ def plan_with_progress(robot, terrain, start, goal, margin, region="auto", quiet
     return plan
 
 
-def summary(plan, path) -> str:  # type: ignore[no-untyped-def]
-    """A few lines about a plan."""
+def summary(plan: Any, path: Any, seconds: float | None = None) -> str:
+    """A few lines about a plan (``seconds``: wall time when the plan's stats do not say)."""
     stats = plan.extra.get("stats", {})
+    seconds = stats.get("seconds", seconds)
     med = stats.get("step_seconds_median")
     lines = [
         f"plan: {path}",
         f"  {plan.robot} on {plan.terrain}: {plan.status}"
         + (f" ({plan.reason})" if plan.reason else ""),
-        f"  {len(plan.steps)} steps, {len(plan.frames)} frames at dt={plan.dt:g} s "
-        f"({len(plan.frames) * plan.dt:.1f} s of motion), margin {plan.margin:.3f} m, "
-        f"smallest CoM margin {min((f.margin for f in plan.frames), default=float('nan')):.3f} m",
-        f"  planned in {stats.get('seconds', float('nan')):.2f} s"
-        + (f" (median {1000 * med:.1f} ms per step)" if med else ""),
     ]
+    if plan.frames:
+        smallest = min(f.margin for f in plan.frames)
+        lines.append(
+            f"  {len(plan.steps)} steps, {len(plan.frames)} frames at dt={plan.dt:g} s "
+            f"({len(plan.frames) * plan.dt:.1f} s of motion), margin {plan.margin:.3f} m, "
+            f"smallest CoM margin {smallest:.3f} m"
+        )
+    else:
+        lines.append(
+            f"  no frames: the plan failed before its first step, margin {plan.margin:.3f} m"
+        )
+    if seconds is not None:
+        per_step = f" (median {1000 * med:.1f} ms per step)" if med else ""
+        lines.append(f"  planned in {seconds:.2f} s{per_step}")
     return "\n".join(lines)

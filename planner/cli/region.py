@@ -1,11 +1,13 @@
 """``crawlstance region``: the feasible CoM region of a stance file.
 
     crawlstance region STANCE.json [--method exact|polyhedral|outer] [--edges N]
-                       [--tolerance T] [--json] [--plot out.png]
+                       [--tolerance T] [--json] [--plot out.png [--curves]]
 
-``--json`` prints exactly the region JSON of DESIGN.md on stdout; otherwise a short summary.
-``--plot`` writes a PNG (exact region, inscribed pyramids with 4, 8 and 16 edges, contacts,
-largest inscribed circle). Bad files or values: one line on stderr, exit status 2.
+``--json`` prints exactly the region JSON (docs/CONTRACTS.md) on stdout; otherwise a short
+summary. ``--plot`` writes a PNG at exactly the path given (exact region, inscribed pyramids with
+4, 8 and 16 edges, contacts, largest inscribed circle); ``--curves`` adds the paper's
+critical-curve plots next to it (``planner.cli.region_curves``). Bad files or values: one line on
+stderr, exit status 2.
 """
 
 from __future__ import annotations
@@ -13,11 +15,14 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-METHODS = ("exact", "polyhedral", "outer")
+from planner.cli import region_curves
+from planner.cli.args import Outputs, user_input
+from stability.errors import InputError
+from stability.feasible_region import EXACT_ALGORITHMS, METHODS
+from stability.io import read_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,8 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Compute the set of horizontal CoM positions at which the stance's "
         "frictional contacts hold the robot still against gravity.",
     )
-    p.add_argument("stance", metavar="STANCE.json", help="stance file (see DESIGN.md)")
-    p.add_argument("--method", default="exact", help="exact (default), polyhedral or outer")
+    p.add_argument("stance", metavar="STANCE.json", help="stance file (docs/CONTRACTS.md)")
+    p.add_argument("--method", default="exact", help=f"{', '.join(METHODS)} (default exact)")
     p.add_argument("--edges", default="8", help="pyramid sides for polyhedral/outer (>= 3)")
     p.add_argument(
         "--tolerance", default="1e-4", help="exact method: certified distance bound in m (>= 1e-6)"
@@ -36,41 +41,35 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--exact-algorithm",
         default="auto",
-        choices=("auto", "critical", "socp"),
+        choices=EXACT_ALGORITHMS,
         help="exact method: auto (the paper's critical curves where they apply, else socp), "
         "critical (the paper's method only) or socp (conic)",
     )
     p.add_argument("--json", action="store_true", help="print the region JSON on stdout")
-    p.add_argument("--plot", metavar="OUT.png", default=None, help="write a PNG plot")
-    # Later flags that draw more on the plot (e.g. --curves) add themselves to PLOT_OVERLAYS.
-    for add in PLOT_FLAGS:
-        add(p)
+    p.add_argument("--plot", metavar="OUT.png", default=None, help="write a PNG plot here")
+    region_curves.add_flag(p)
     p.set_defaults(func=run)
 
 
-#: Hooks for extra plot layers: ``PLOT_FLAGS`` add argparse flags; each ``PLOT_OVERLAYS``
-#: entry maps (args, contacts) to a list of ``overlay(ax)`` callables (see planner/plots.py).
-PLOT_FLAGS: list[Callable[[argparse.ArgumentParser], None]] = []
-PLOT_OVERLAYS: list[Callable[[argparse.Namespace, list[Any]], list[Callable[[Any], None]]]] = []
-
-
-def _parse_edges(text: str) -> int:
+def parse_edges(text: str) -> int:
+    """``--edges``: an integer >= 3."""
     try:
         value = int(text)
     except (TypeError, ValueError):
-        raise ValueError(f"--edges must be an integer >= 3, got {text!r}") from None
+        raise InputError(f"--edges must be an integer >= 3, got {text!r}") from None
     if value < 3:
-        raise ValueError(f"--edges must be an integer >= 3, got {text!r}")
+        raise InputError(f"--edges must be an integer >= 3, got {text!r}")
     return value
 
 
-def _parse_tolerance(text: str) -> float:
+def parse_tolerance(text: str) -> float:
+    """``--tolerance``: metres, finite and >= 1e-6."""
     try:
         value = float(text)
     except (TypeError, ValueError):
-        raise ValueError(f"--tolerance must be a number of metres >= 1e-6, got {text!r}") from None
+        raise InputError(f"--tolerance must be a number of metres >= 1e-6, got {text!r}") from None
     if not math.isfinite(value) or value < 1e-6:
-        raise ValueError(f"--tolerance must be a number of metres >= 1e-6, got {text!r}")
+        raise InputError(f"--tolerance must be a number of metres >= 1e-6, got {text!r}")
     return value
 
 
@@ -78,36 +77,26 @@ def run(args: argparse.Namespace) -> int:
     from stability import feasible_region, load_stance
 
     if args.method not in METHODS:
-        raise ValueError(f"--method must be one of {', '.join(METHODS)}, got {args.method!r}")
-    edges = _parse_edges(args.edges)
-    tolerance = _parse_tolerance(args.tolerance)
-    contacts = load_stance(args.stance)
+        raise InputError(f"--method must be one of {', '.join(METHODS)}, got {args.method!r}")
+    edges = parse_edges(args.edges)
+    tolerance = parse_tolerance(args.tolerance)
+    outputs = Outputs([args.stance])
+    if args.plot:
+        outputs.add("--plot", args.plot)
+    if args.curves:
+        if not args.plot:
+            raise InputError("--curves goes with --plot (the curve plots are written next to it)")
+        for path in region_curves.curve_paths(args.plot):
+            outputs.add("--curves", path)
+    read_json(args.stance, "stance")  # names the file for unreadable, binary or hostile JSON
+    with user_input("stance"):
+        contacts = load_stance(args.stance)
     algorithm = args.exact_algorithm
     region = feasible_region(
         contacts, args.method, edges=edges, tolerance=tolerance, exact_algorithm=algorithm
     )
     if args.plot:
-        from planner.plots.regions import plot_regions
-
-        exact = (
-            region
-            if args.method == "exact"
-            else feasible_region(
-                contacts, method="exact", tolerance=tolerance, exact_algorithm=algorithm
-            )
-        )
-        overlays = [o for make in PLOT_OVERLAYS for o in make(args, contacts)]
-        try:
-            plot_regions(
-                contacts,
-                exact,
-                args.plot,
-                extra=None if args.method == "exact" else region,
-                title=f"{Path(args.stance).stem}: {len(contacts)} contacts",
-                overlays=overlays,
-            )
-        except OSError as exc:
-            raise ValueError(f"--plot: cannot write {args.plot}: {exc.strerror}") from None
+        _plot(args, contacts, region, tolerance)
     if args.json:
         print(region.to_json())
     else:
@@ -116,6 +105,29 @@ def run(args: argparse.Namespace) -> int:
             print(f"plot written to {args.plot}")
     sys.stdout.flush()
     return 0
+
+
+def _plot(args: argparse.Namespace, contacts: list[Any], region: Any, tolerance: float) -> None:
+    from planner.plots.regions import plot_regions
+    from stability import feasible_region
+
+    exact = region
+    if args.method != "exact":
+        exact = feasible_region(
+            contacts, method="exact", tolerance=tolerance, exact_algorithm=args.exact_algorithm
+        )
+    try:
+        plot_regions(
+            contacts,
+            exact,
+            args.plot,
+            extra=None if args.method == "exact" else region,
+            title=f"{Path(args.stance).stem}: {len(contacts)} contacts",
+        )
+    except OSError as exc:
+        raise InputError(f"--plot: cannot write {args.plot}: {exc.strerror}") from None
+    if args.curves:
+        region_curves.write_curves(contacts, args.plot)
 
 
 def summary(stance: str, contacts: list[Any], region: Any) -> str:
@@ -138,9 +150,3 @@ def summary(stance: str, contacts: list[Any], region: Any) -> str:
         pts = ", ".join(f"({x:.4f}, {y:.4f})" for x, y in region.vertices)
         lines.append(f"vertices: {pts} m")
     return "\n".join(lines)
-
-
-# --curves (critical-curve plots, planner/cli_region_curves.py) registers on the hooks above.
-from planner.cli import region_curves as _curves  # noqa: E402
-
-_curves.install()

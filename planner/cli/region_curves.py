@@ -1,16 +1,18 @@
 """``crawlstance region ... --plot out.png --curves``: the paper's critical-curve plots.
 
-Registers itself on ``planner.cli.region``'s plot hooks: ``--curves`` (with ``--plot``) writes
-``out-P.png``, ``out-curves.png`` and ``out-polyhedral.png`` next to the plot
-(``planner.plots.critical``). Needs three upward, non-collinear contacts.
+``--curves`` (with ``--plot``) writes ``out-P.png``, ``out-curves.png`` and
+``out-polyhedral.png`` next to the plot (``planner.plots.critical``). Needs three upward,
+non-collinear contacts. Used by ``planner.cli.region`` only (it imports nothing from there).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
+from pathlib import Path
 from typing import Any
+
+from stability.errors import InputError
 
 
 def add_flag(p: argparse.ArgumentParser) -> None:
@@ -22,23 +24,20 @@ def add_flag(p: argparse.ArgumentParser) -> None:
     )
 
 
-def write_curves(args: argparse.Namespace, contacts: list[Any]) -> list[Callable[[Any], None]]:
-    """Plot hook: writes the curve PNGs as a side effect and adds no overlay to the main plot."""
-    if not getattr(args, "curves", False):
-        return []
+def curve_paths(plot: str | Path) -> list[Path]:
+    """The three files ``--curves`` writes next to ``plot``."""
+    from planner.plots.critical import curve_plot_paths
+
+    return curve_plot_paths(plot)
+
+
+def write_curves(contacts: list[Any], plot: str | Path) -> list[Path]:
+    """Write the curve PNGs next to ``plot``; returns their paths."""
     from planner.plots.critical import write_curve_plots
 
     try:
-        paths = write_curve_plots(contacts, args.plot)
+        paths = write_curve_plots(contacts, plot)
     except OSError as exc:
-        raise ValueError(f"--curves: cannot write next to {args.plot}: {exc.strerror}") from None
+        raise InputError(f"--curves: cannot write next to {plot}: {exc.strerror}") from None
     print("critical-curve plots written to " + ", ".join(map(str, paths)), file=sys.stderr)
-    return []
-
-
-def install() -> None:
-    from planner.cli import region as cli_region
-
-    if add_flag not in cli_region.PLOT_FLAGS:
-        cli_region.PLOT_FLAGS.append(add_flag)
-        cli_region.PLOT_OVERLAYS.append(write_curves)
+    return paths

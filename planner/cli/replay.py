@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from planner.cli.args import Outputs, edges_list
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -22,11 +24,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from planner.cli.scene import edges_of
     from planner.replay.html import replay_plan_html
 
-    path = replay_plan_html(
-        args.plan, args.html, polyhedral_edges=edges_of(args.edges), color_by=args.color_by
-    )
+    html = Outputs([args.plan]).add("--html", args.html)
+    edges = edges_list(args.edges)
+    path = replay_plan_html(args.plan, html, polyhedral_edges=edges, color_by=args.color_by)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
     return 0

@@ -5,6 +5,18 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from pathlib import Path
+from typing import Any
+
+from planner.cli.args import (
+    Outputs,
+    edges_list,
+    floats,
+    load_robot,
+    load_terrain,
+    read_q,
+    spec_files,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -39,55 +51,37 @@ def add_scene_arguments(p: argparse.ArgumentParser, robot_required: bool = True)
     p.add_argument("--color-by", choices=("height", "friction"), default="height")
 
 
-def build_frame(args: argparse.Namespace):
-    import robots
-    from planner.replay.stance import read_q, stance_frame, standing_q
-    from planner.terrain.base import terrain_from_spec
+def build_frame(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """(robot, terrain, the scene's ``ReplayFrame``) of the scene flags."""
+    from planner.replay.stance import stance_frame, standing_q
 
-    if args.robot not in robots.KNOWN:
-        raise ValueError(
-            f"--robot: unknown robot {args.robot!r} (known: {', '.join(robots.KNOWN)})"
-        )
-    robot = robots.load(args.robot)
-    terrain = terrain_from_spec(args.terrain)
+    robot = load_robot(args.robot)
+    terrain = load_terrain(args.terrain)
     if args.q:
         q = read_q(args.q, robot.nq)
     else:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            q = standing_q(robot, terrain, _floats(args.at, "--at", 2))
+            q = standing_q(robot, terrain, floats(args.at, "--at", (2,)))
         for w in caught:
             print(f"crawlstance {args.command}: warning: {w.message}", file=sys.stderr)
     stance = [s.strip() for s in args.stance.split(",") if s.strip()] if args.stance else None
     return robot, terrain, stance_frame(robot, terrain, q, stance)
 
 
-def edges_of(text: str) -> tuple[int, ...]:
-    try:
-        out = tuple(int(e) for e in text.split(",") if e.strip())
-    except ValueError:
-        raise ValueError(f"--edges: expected integers like 8 or 4,8,16, got {text!r}") from None
-    if any(e < 3 for e in out):
-        raise ValueError(f"--edges: pyramid sizes must be >= 3, got {text!r}")
-    return out
-
-
-def _floats(text: str, flag: str, n: int) -> list[float]:
-    try:
-        out = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise ValueError(f"{flag}: expected {n} comma-separated numbers, got {text!r}") from None
-    if len(out) != n:
-        raise ValueError(f"{flag}: expected {n} comma-separated numbers, got {text!r}")
-    return out
+def scene_inputs(args: argparse.Namespace) -> list[str | Path]:
+    """The files the scene flags read (a --q file, a heightmap)."""
+    return [*([args.q] if args.q else []), *spec_files(args.terrain)]
 
 
 def run(args: argparse.Namespace) -> int:
     from planner.replay.html import write_html
 
+    html = Outputs(scene_inputs(args)).add("--html", args.html)
+    edges = edges_list(args.edges)
     robot, terrain, frame = build_frame(args)
     path = write_html(
-        robot.name, terrain, [frame], args.html, polyhedral_edges=edges_of(args.edges),
+        robot.name, terrain, [frame], html, polyhedral_edges=edges,
         color_by=args.color_by,
     )  # fmt: skip
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")

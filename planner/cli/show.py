@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 
+from planner.cli.args import edges_list
+from planner.cli.scene import add_scene_arguments, build_frame
+from stability.errors import InputError
+
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from planner.cli.scene import add_scene_arguments
-
     p = sub.add_parser(
         "show",
         help="show a stance scene or a plan in a local meshcat server (127.0.0.1 only)",
@@ -22,21 +24,21 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from planner.cli.scene import build_frame, edges_of
-    from planner.replay.html import show_live
+    from planner.replay.live import show_live
 
-    edges = edges_of(args.edges)
+    edges = edges_list(args.edges)
     if args.seconds is not None and not args.seconds >= 0:
-        raise ValueError(f"--seconds: must be >= 0, got {args.seconds}")
+        raise InputError(f"--seconds: must be >= 0, got {args.seconds}")
     if args.plan:
         from planner.plan import load_plan
-        from planner.replay.html import frames_from_plan
+        from planner.replay.plan_frames import check_plan, frames_from_plan
 
-        d = load_plan(args.plan).to_dict()
-        robot_name, terrain, frames = d["robot"], d["terrain"], frames_from_plan(d)
+        plan = load_plan(args.plan)
+        check_plan(plan)
+        robot_name, terrain, frames = plan.robot, plan.terrain, frames_from_plan(plan)
     else:
         if not args.robot:
-            raise ValueError("--robot: required unless --plan is given")
+            raise InputError("--robot: required unless --plan is given")
         robot, terrain, frame = build_frame(args)
         robot_name, frames = robot.name, [frame]
     show_live(

@@ -21,7 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from stability import Contact, FeasibleRegion, feasible_region
+from stability import Contact, FeasibleRegion, critical_curves, feasible_region
+from stability.critical.region import supports
+from stability.errors import InputError
 
 _COLORS = {"3A": "tab:blue", "3B": "tab:green", "2": "tab:red", "1": "tab:purple", "V": "k"}
 
@@ -50,7 +52,6 @@ def _cone_slice(c: Contact, height: float, n: int = 120) -> np.ndarray:
 
 def plot_stance_P(contacts: Sequence[Contact], path: str | Path, curves=None) -> Path:
     """Contacts, cone slices and the region P of the ``r`` plane (grey)."""
-    from stability.critical.region import critical_curves
 
     plt = _plt()
     cs = list(contacts)
@@ -87,7 +88,6 @@ def plot_critical_curves(
     curves=None,
 ) -> Path:
     """r-plane critical curves (left) and their CoM-plane images with the exact region (right)."""
-    from stability.critical.region import critical_curves
 
     plt = _plt()
     cs = list(contacts)
@@ -133,7 +133,7 @@ def plot_critical_curves(
     a2.set_ylabel("y (m)")
     a2.legend(loc="upper right", fontsize=8)
     path = Path(path)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    fig.savefig(path, dpi=110, bbox_inches="tight", format="png")
     plt.close(fig)
     return path
 
@@ -183,32 +183,38 @@ def _finish(
     ax.set_ylabel("y (m)")
     ax.legend(loc=legend, fontsize=size)
     path = Path(path)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    fig.savefig(path, dpi=110, bbox_inches="tight", format="png")
     import matplotlib.pyplot as plt
 
     plt.close(fig)
     return path
 
 
+def curve_plot_paths(base: str | Path) -> list[Path]:
+    """The files ``write_curve_plots(contacts, base)`` writes: ``<base>-P.png``,
+    ``<base>-curves.png`` and ``<base>-polyhedral.png`` (a ``.png`` suffix of ``base`` dropped)."""
+    b = Path(base)
+    if b.suffix.lower() == ".png":
+        b = b.with_suffix("")
+    return [Path(f"{b}-{kind}.png") for kind in ("P", "curves", "polyhedral")]
+
+
 def write_curve_plots(
     contacts: Sequence[Contact], base: str | Path, region: FeasibleRegion | None = None
 ) -> list[Path]:
     """Write ``<base>-P.png``, ``<base>-curves.png`` and ``<base>-polyhedral.png`` (``base``
-    without suffix, e.g. the stem of ``--plot``). Needs three upward, non-collinear contacts."""
-    from stability.critical.region import critical_curves, supports
-
+    without suffix, e.g. the stem of ``--plot``). Needs three upward, non-collinear contacts
+    (else :class:`stability.errors.InputError`)."""
     cs = list(contacts)
     if not supports(cs):
-        raise ValueError(
+        raise InputError(
             "--curves needs three upward, non-collinear contacts (the paper's assumptions)"
         )
-    base = Path(base)
-    if base.suffix.lower() == ".png":
-        base = base.with_suffix("")
+    p_path, curves_path, poly_path = curve_plot_paths(base)
     cc = critical_curves(cs)
     reg = region if region is not None else feasible_region(cs, method="exact", tolerance=1e-5)
     return [
-        plot_stance_P(cs, f"{base}-P.png", curves=cc),
-        plot_critical_curves(cs, f"{base}-curves.png", region=reg, curves=cc),
-        plot_region_vs_polyhedral(cs, f"{base}-polyhedral.png", region=reg),
+        plot_stance_P(cs, p_path, curves=cc),
+        plot_critical_curves(cs, curves_path, region=reg, curves=cc),
+        plot_region_vs_polyhedral(cs, poly_path, region=reg),
     ]

@@ -135,6 +135,6 @@ def plot_regions(
     ax.legend(loc="best", fontsize=7, framealpha=0.85)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
+    fig.savefig(out, format="png")  # exactly the path given, whatever its suffix
     plt.close(fig)
     return out

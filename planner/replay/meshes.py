@@ -9,8 +9,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stability import Contact
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+_ORIGIN = np.zeros(3)
 
 
 def decimate(vertices: ArrayLike, faces: ArrayLike, cell: float) -> tuple[FloatArray, IntArray]:
@@ -153,8 +156,6 @@ def rotation_z_to(direction: ArrayLike) -> FloatArray:
 
 
 def _tangents(n: FloatArray) -> tuple[FloatArray, FloatArray]:
-    axis = np.zeros(3)
-    axis[int(np.argmin(np.abs(n)))] = 1.0
-    s = np.cross(axis, n)
-    s /= np.linalg.norm(s)
-    return s, np.cross(n, s)
+    """Unit tangents (s, t) of the unit direction ``n``: the contact tangent frame of
+    ``stability.Contact.tangents`` (the one implementation)."""
+    return Contact(_ORIGIN, n, 1.0).tangents()

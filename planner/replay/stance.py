@@ -7,16 +7,15 @@ with the leg IK; the contacts are the terrain's contacts under the feet.
 
 from __future__ import annotations
 
-import json
 import warnings
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.replay.html import ReplayFrame
+from planner.replay.frame import ReplayFrame
+from stability.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
@@ -51,35 +50,6 @@ def stance_frame(
     feet = robot.contact_points(q)
     for leg in legs:
         if leg not in feet:
-            raise ValueError(f"stance: unknown leg {leg!r} (legs: {', '.join(feet)})")
+            raise InputError(f"stance: unknown leg {leg!r} (legs: {', '.join(feet)})")
     contacts = [terrain.contact(float(feet[leg][0]), float(feet[leg][1]), name=leg) for leg in legs]
     return ReplayFrame(0.0, np.asarray(q, dtype=float), contacts, np.asarray(robot.com(q)))
-
-
-def read_q(path: str | Path, nq: int) -> FloatArray:
-    """A configuration from a JSON file (a list, or an object with ``q``) or a text file of
-    numbers; errors name the file and the bad size."""
-    p = Path(path)
-    text = p.read_text()
-    try:
-        data = json.loads(text)
-        if isinstance(data, dict):
-            if "q" not in data:
-                raise ValueError(f"{p}: expected a list of numbers or an object with 'q'")
-            data = data["q"]
-        q = np.asarray(data, dtype=float).reshape(-1)
-    except json.JSONDecodeError:
-        try:
-            q = np.asarray(text.split(), dtype=float)
-        except ValueError:
-            raise ValueError(f"{p}: not JSON and not a list of numbers") from None
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{p}: bad configuration ({exc})") from None
-    if q.size != nq:
-        raise ValueError(f"{p}: q has {q.size} numbers, the robot needs nq = {nq}")
-    if not np.all(np.isfinite(q)):
-        raise ValueError(f"{p}: q has non-finite values")
-    quat = q[3:7]
-    if abs(np.linalg.norm(quat) - 1.0) > 1e-3:
-        raise ValueError(f"{p}: base quaternion q[3:7] (x y z w) must be unit, got {quat.tolist()}")
-    return q

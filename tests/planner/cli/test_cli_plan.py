@@ -10,7 +10,7 @@ from pathlib import Path
 from planner.cli.main import main
 from planner.plan import Plan
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_plan_command_writes_a_valid_plan_and_replay(tmp_path, capsys):

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import umsgpack
 
-from planner.replay.html import ReplayFrame
+from planner.replay import ReplayFrame
 from stability import Contact, FeasibleRegion
 
 

@@ -13,7 +13,7 @@ import pytest
 from planner.cli.main import main
 from stability import FeasibleRegion
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 STANCES = sorted((ROOT / "examples" / "stances").glob("*.json"))
 
 

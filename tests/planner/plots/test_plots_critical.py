@@ -8,7 +8,7 @@ from pathlib import Path
 
 from stability import load_stance
 
-STANCE = Path(__file__).resolve().parents[2] / "examples" / "stances" / "ii_uneven_mu0.2.json"
+STANCE = Path(__file__).resolve().parents[3] / "examples" / "stances" / "ii_uneven_mu0.2.json"
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

@@ -18,7 +18,7 @@ from PIL import Image
 from replay_support import walk_frames
 
 import robots
-from planner.replay.html import ReplayFrame, write_html
+from planner.replay import ReplayFrame, write_html
 from planner.replay.screenshot import browser, find_chromium, open_replay, shoot
 
 pytestmark = pytest.mark.browser

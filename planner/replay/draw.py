@@ -1,0 +1,264 @@
+"""Drawing a whole replay into a meshcat Visualizer (an ``HtmlRecorder`` or a live server).
+
+The scene tree is ``planner.replay.scene``'s. Animated things and how: robot parts, CoM and
+force-arrow nodes get position/quaternion keyframes; force-arrow shafts a ``scale`` property
+track (keyframes carry no scale) and heads a ``position`` track; stances, regions, the CoM colour
+and the swing marker ``visible`` tracks with keys only where they change.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.replay import scene
+from planner.replay.frame import ReplayFrame, validate_edges, validate_frames
+from planner.replay.prepare import Prepared, prepare
+from planner.replay.robot import RobotVisual, load_robot_visual
+from stability.errors import InputError
+
+FloatArray = NDArray[np.float64]
+FPS = 30  # meshcat animation frames per second (keyframe times are frame numbers / FPS)
+
+
+def draw_replay(
+    vis,
+    robot_name: str,
+    terrain: Any,
+    frames: Sequence[ReplayFrame],
+    polyhedral_edges: Sequence[int] = (8,),
+    color_by: str = "height",
+) -> dict[str, Any]:
+    """Draw the whole replay into a meshcat Visualizer; returns a small summary dict."""
+    frames = validate_frames(frames)
+    edges = validate_edges(polyhedral_edges)
+    if color_by not in ("height", "friction"):
+        raise InputError(f"color_by must be 'height' or 'friction', got {color_by!r}")
+    terrain = _as_terrain(terrain)
+    rv = load_robot_visual(robot_name)
+    for i, fr in enumerate(frames):
+        if np.asarray(fr.q).size != rv.model.nq:
+            raise InputError(
+                f"frames[{i}].q: expected {rv.model.nq} values for {robot_name}, "
+                f"got {np.asarray(fr.q).size}"
+            )
+    prep = prepare(frames, edges, rv.mass)
+
+    placements0 = [rv.placements(np.asarray(fr.q, dtype=float)) for fr in frames]
+    pts = [np.asarray(fr.com, dtype=float) for fr in frames]
+    pts += [c.position for st in prep.stances for c in st]
+    pts += [P[:3, 3] for P in placements0[0]]
+    pts_a = np.array(pts)
+    allparts = np.vstack([P[:3, 3] for pl in placements0 for P in pl])
+    lo = np.minimum(pts_a.min(axis=0), allparts.min(axis=0))
+    hi = np.maximum(pts_a.max(axis=0), allparts.max(axis=0))
+    # The robot's mesh extent in the first frame sets the scale of markers and camera.
+    verts0 = np.vstack(
+        [
+            (P[:3, :3] @ p.vertices.T).T + P[:3, 3]
+            for p, P in zip(rv.parts, placements0[0], strict=True)
+        ]
+    )
+    body_lo, body_hi = verts0.min(axis=0), verts0.max(axis=0)
+    size = max(float(np.linalg.norm(body_hi - body_lo)), 0.2)
+    margin = 0.6 * size
+    window = (lo[0] - margin, hi[0] + margin, lo[1] - margin, hi[1] + margin)
+    window = _clip_window(window, terrain)
+
+    scene.setup_view(
+        vis,
+        target=np.array(
+            [
+                0.5 * (lo[0] + hi[0]),
+                0.5 * (lo[1] + hi[1]),
+                0.5 * (body_lo[2] + body_hi[2]),
+            ]
+        ),
+        distance=0.62 * size + 0.5 * float(np.linalg.norm(hi[:2] - lo[:2])),
+    )
+    scene.draw_terrain(vis, terrain, window, color_by)
+    scene.draw_robot(vis, rv)
+
+    root = scene.ROOT
+    com_z = np.array([float(np.asarray(fr.com)[2]) for fr in frames])
+    r_marker = 0.025 * size + 0.004
+    for k, st in enumerate(prep.stances):
+        scene.draw_stance(vis, f"{root}/stance/s{k}", st, 0.2 * size, 0.35 * r_marker)
+    for k, poly in enumerate(prep.regions):
+        used = [i for i, r in enumerate(prep.region_of) if r == k]
+        stance_idx = prep.stance_of[used[0]]
+        heights = np.asarray(terrain.height(poly[:, 0], poly[:, 1]), dtype=float).reshape(-1)
+        z_ground = min(float(heights.min()), min(c.position[2] for c in prep.stances[stance_idx]))
+        scene.draw_region(
+            vis,
+            f"{root}/region/r{k}",
+            poly,
+            prep.polyhedral[stance_idx],
+            z_bottom=z_ground - 0.02,
+            z_top=float(com_z[used].max()) + 0.15 * size,
+            z_outline=float(np.median(com_z[used])),
+            tube_radius=0.12 * r_marker,
+        )
+    # Polyhedral outlines of stances whose exact region failed still appear.
+    for s in prep.polyhedral_only:
+        used = [i for i in range(len(frames)) if prep.stance_of[i] == s]
+        scene.draw_region(
+            vis, f"{root}/region/p{s}", None, prep.polyhedral[s], 0, 0,
+            float(np.median(com_z[used])), 0.12 * r_marker,
+        )  # fmt: skip
+    legs = sorted({leg for f in prep.forces for leg in f})
+    fmax = max((float(np.linalg.norm(v)) for f in prep.forces for v in f.values()), default=0.0)
+    force_scale = (0.45 * size / fmax) if fmax > 0 else 0.0
+    for leg in legs:
+        scene.draw_force_arrow(vis, f"{root}/forces/{leg}", 0.18 * r_marker)
+    scene.draw_com(vis, r_marker)
+    has_swing = any(fr.swing_foot is not None for fr in frames)
+    if has_swing:
+        scene.draw_swing(vis, 0.6 * r_marker)
+
+    ground_z = _ground_under(terrain, np.array([np.asarray(fr.com, float) for fr in frames]))
+    states = [
+        _frame_state(i, frames, prep, rv, placements0[i], legs, force_scale, ground_z[i], has_swing)
+        for i in range(len(frames))
+    ]
+    _apply_state(vis, states[0])
+    if len(frames) > 1:
+        _animate(vis, frames, states)
+    return {
+        "frames": frames,
+        "terrain_spec": getattr(terrain, "spec", "terrain"),
+        "stances": len(prep.stances),
+        "regions": len(prep.regions),
+        "inside": prep.inside,
+        "window": window,
+        "size": size,
+    }
+
+
+# ---------------------------------------------------------------------------- frame states
+
+
+def _frame_state(
+    i: int,
+    frames: Sequence[ReplayFrame],
+    prep: Prepared,
+    rv: RobotVisual,
+    placements: list[FloatArray],
+    legs: list[str],
+    force_scale: float,
+    ground_z: float,
+    has_swing: bool,
+) -> dict[str, tuple[str, Any]]:
+    """Everything a frame shows: {path: (kind, value)} with kind 'T' (4x4), 'visible', 'scale',
+    'position'."""
+    ROOT = scene.ROOT
+    fr = frames[i]
+    st: dict[str, tuple[str, Any]] = {}
+    for part, P in zip(rv.parts, placements, strict=True):
+        st[f"{ROOT}/robot/{part.name}"] = ("T", P)
+    for k in range(len(prep.stances)):
+        st[f"{ROOT}/stance/s{k}"] = ("visible", prep.stance_of[i] == k)
+    for k in range(len(prep.regions)):
+        st[f"{ROOT}/region/r{k}"] = ("visible", prep.region_of[i] == k)
+    for s in prep.polyhedral_only:
+        st[f"{ROOT}/region/p{s}"] = ("visible", prep.stance_of[i] == s)
+    com = np.asarray(fr.com, dtype=float)
+    T = np.eye(4)
+    T[:3, 3] = com
+    st[f"{ROOT}/com"] = ("T", T)
+    inside = prep.inside[i]
+    st[f"{ROOT}/com/inside"] = ("visible", inside)
+    st[f"{ROOT}/com/line_inside"] = ("visible", inside)
+    st[f"{ROOT}/com/outside"] = ("visible", not inside)
+    st[f"{ROOT}/com/line_outside"] = ("visible", not inside)
+    length = max(float(com[2] - ground_z), 1e-4)
+    st[f"{ROOT}/com/line_inside:scale"] = ("scale", [1.0, 1.0, length])
+    st[f"{ROOT}/com/line_outside:scale"] = ("scale", [1.0, 1.0, length])
+    contacts = {c.name: c for c in prep.stances[prep.stance_of[i]]}
+    for leg in legs:
+        f = prep.forces[i].get(leg)
+        path = f"{ROOT}/forces/{leg}"
+        if f is None or leg not in contacts or force_scale == 0:
+            st[path] = ("visible", False)
+            continue
+        P, length = scene.arrow_pose(contacts[leg].position, f, force_scale)
+        st[path] = ("visible", True)
+        st[path + ":T"] = ("T", P)
+        st[f"{path}/shaft:scale"] = ("scale", [1.0, 1.0, length])
+        st[f"{path}/head:position"] = ("position", [0.0, 0.0, length])
+    if has_swing:
+        sw = fr.swing_foot
+        st[f"{ROOT}/swing"] = ("visible", sw is not None)
+        if sw is not None:
+            T = np.eye(4)
+            T[:3, 3] = np.asarray(sw, dtype=float)
+            st[f"{ROOT}/swing:T"] = ("T", T)
+    return st
+
+
+def _apply_state(vis: Any, state: dict[str, tuple[str, Any]]) -> None:
+    for key, (kind, value) in state.items():
+        path = key.split(":")[0]
+        if kind == "T":
+            vis[path].set_transform(value)
+        elif kind == "visible":
+            vis[path].set_property("visible", bool(value))
+        else:
+            vis[path].set_property(kind, [float(x) for x in value])
+
+
+def _animate(
+    vis: Any, frames: Sequence[ReplayFrame], states: list[dict[str, tuple[str, Any]]]
+) -> None:
+    """One meshcat animation: keyframes every frame for transforms and scales, visibility keys
+    only where it changes (discrete tracks)."""
+    from meshcat.animation import Animation
+
+    anim = Animation(default_framerate=FPS)
+    last: dict[str, Any] = {}
+    n = len(frames)
+    for i, (fr, st) in enumerate(zip(frames, states, strict=True)):
+        with anim.at_frame(vis, float(fr.t) * FPS) as af:
+            for key, (kind, value) in st.items():
+                path = key.split(":")[0]
+                node = af[path]
+                if kind == "T":
+                    node.set_transform(value)
+                elif kind == "visible":
+                    v = bool(value)
+                    if last.get(key) != v or i == n - 1:
+                        node.set_property("visible", "boolean", v)
+                        last[key] = v
+                else:
+                    node.set_property(kind, "vector3", [float(x) for x in value])
+    vis.set_animation(anim, play=True, repetitions=np.inf)
+
+
+def _as_terrain(terrain: Any) -> Any:
+    if isinstance(terrain, str):
+        from planner.terrain import terrain_from_spec
+
+        return terrain_from_spec(terrain)
+    for attr in ("height", "friction"):
+        if not callable(getattr(terrain, attr, None)):
+            raise InputError(f"terrain: expected a Terrain or a spec string, got {terrain!r}")
+    return terrain
+
+
+def _clip_window(window, terrain):
+    b = getattr(terrain, "bounds", None)
+    if b is None:
+        return window
+    xmin, xmax, ymin, ymax = window
+    bx0, bx1, by0, by1 = (float(v) for v in b)
+    clipped = (max(xmin, bx0), min(xmax, bx1), max(ymin, by0), min(ymax, by1))
+    if clipped[0] >= clipped[1] or clipped[2] >= clipped[3]:
+        return window
+    return clipped
+
+
+def _ground_under(terrain, com: FloatArray) -> FloatArray:
+    return np.asarray(terrain.height(com[:, 0], com[:, 1]), dtype=float).reshape(-1)

@@ -1,0 +1,121 @@
+"""What a replay draws, computed once: the distinct stances and regions, the polyhedral outlines,
+whether each frame's CoM is inside, and the force witness of each frame.
+
+Regions and witnesses are display aids: a stance whose region cannot be computed is drawn
+without it (with a warning), never fails the replay.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.replay.frame import ReplayFrame
+from stability import Contact, FeasibleRegion, feasible_region, force_witness
+from stability.errors import InputError
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class Prepared:
+    frames: list[ReplayFrame]
+    stance_of: list[int]  # frame -> stance index
+    stances: list[list[Contact]]
+    region_of: list[int]  # frame -> region index (-1: none)
+    regions: list[FloatArray]
+    polyhedral: list[dict[int, FloatArray]]  # per stance
+    inside: list[bool]
+    forces: list[dict[str, FloatArray]]
+    polyhedral_only: list[int]  # stances with polyhedral outlines but no exact region drawn
+
+
+def prepare(frames: list[ReplayFrame], edges: tuple[int, ...], mass: float) -> Prepared:
+    stances: list[list[Contact]] = []
+    keys: dict[tuple, int] = {}
+    stance_of = []
+    for fr in frames:
+        key = _stance_key(fr.contacts)
+        if key not in keys:
+            keys[key] = len(stances)
+            stances.append(list(fr.contacts))
+        stance_of.append(keys[key])
+
+    exact_cache: dict[int, FeasibleRegion | None] = {}
+    regions: list[FloatArray] = []
+    region_keys: dict[bytes, int] = {}
+    region_of = []
+    inside = []
+    for i, fr in enumerate(frames):
+        reg = fr.region
+        s = stance_of[i]
+        if reg is None:
+            if s not in exact_cache:
+                exact_cache[s] = _try_region(stances[s], "exact", 8)
+            reg = exact_cache[s]
+        com_xy = np.asarray(fr.com, dtype=float)[:2]
+        if reg is None or reg.is_empty or len(reg.vertices) < 3:
+            region_of.append(-1)
+            inside.append(False)
+            continue
+        v = np.round(np.asarray(reg.vertices, dtype=float), 9)
+        rk = v.tobytes()
+        if rk not in region_keys:
+            region_keys[rk] = len(regions)
+            regions.append(v)
+        region_of.append(region_keys[rk])
+        inside.append(bool(reg.contains(com_xy)))
+
+    polyhedral: list[dict[int, FloatArray]] = []
+    for st in stances:
+        d: dict[int, FloatArray] = {}
+        for e in edges:
+            r = _try_region(st, "polyhedral", e)
+            if r is not None and len(r.vertices) >= 3:
+                d[e] = np.asarray(r.vertices, dtype=float)
+        polyhedral.append(d)
+
+    forces = [_frame_forces(fr, stances[stance_of[i]], mass) for i, fr in enumerate(frames)]
+    with_region = {stance_of[i] for i in range(len(frames)) if region_of[i] >= 0}
+    polyhedral_only = [s for s, d in enumerate(polyhedral) if d and s not in with_region]
+    return Prepared(
+        frames, stance_of, stances, region_of, regions, polyhedral, inside, forces, polyhedral_only
+    )
+
+
+def _frame_forces(fr: ReplayFrame, contacts: list[Contact], mass: float) -> dict[str, FloatArray]:
+    if fr.forces is not None:
+        out = {}
+        for leg, f in fr.forces.items():
+            a = np.asarray(f, dtype=float).reshape(-1)
+            if a.shape != (3,) or not np.all(np.isfinite(a)):
+                raise InputError(f"forces[{leg!r}]: expected 3 finite newtons, got {f!r}")
+            out[str(leg)] = a
+        return out
+    try:
+        w = force_witness(contacts, np.asarray(fr.com, dtype=float)[:2], mass=mass)
+    except Exception as exc:  # a display aid: never fail the replay on it
+        warnings.warn(f"replay: no force witness ({exc})", stacklevel=3)
+        return {}
+    if w is None:
+        return {}
+    return {c.name or f"c{i}": np.asarray(w.forces[i], dtype=float) for i, c in enumerate(contacts)}
+
+
+def _try_region(contacts, method: str, edges: int) -> FeasibleRegion | None:
+    try:
+        return feasible_region(contacts, method=method, edges=edges)
+    except Exception as exc:  # a display aid: draw what we can, say what we could not
+        warnings.warn(f"replay: no {method} region for this stance ({exc})", stacklevel=3)
+        return None
+
+
+def _stance_key(contacts: Sequence[Contact]) -> tuple:
+    return tuple(
+        (c.name, *np.round(c.position, 6).tolist(), *np.round(c.normal, 6).tolist(), round(c.mu, 6))
+        for c in contacts
+    )
