@@ -34,8 +34,10 @@ def user_input(what: str) -> Iterator[None]:
     """Report a ``ValueError`` raised while another package parses a value the user typed (a robot
     name, a terrain spec, a stance file) as an :class:`InputError` naming ``what``.
 
-    Only for those parsing calls, whose documented contract is "``ValueError`` naming the
-    problem"; packages that raise :class:`InputError` themselves pass through unchanged.
+    Only around calls whose documented contract today is "``ValueError`` naming the problem"
+    (``robots.load``, ``terrain_from_spec``, ``load_stance``/``feasible_region`` on a stance
+    file, ``standing_on``/``check_posture``); once those raise :class:`InputError` themselves
+    (issue 11) this wrapper passes everything through and its uses can go.
     """
     try:
         yield
@@ -132,7 +134,7 @@ def read_q(path: str | Path, nq: int, flag: str = "--q") -> FloatArray:
                 raise InputError(f"{flag} {p}: not JSON and not a list of numbers") from None
     q = real_array(data, f"{flag} {p}", (-1,))
     if q.size != nq:
-        raise InputError(f"{flag} {p}: expected {nq} numbers for this robot, got {q.size}")
+        raise InputError(f"{flag} {p}: expected {nq} numbers for this robot (nq = {nq}), got {q.size}")
     if q.size >= 7:
         norm = float(np.linalg.norm(q[3:7]))
         if abs(norm - 1.0) > 1e-3:

@@ -22,7 +22,7 @@ from planner.cli import region_curves
 from planner.cli.args import Outputs, user_input
 from stability.errors import InputError
 from stability.feasible_region import EXACT_ALGORITHMS, METHODS
-from stability.io import read_json
+from stability.io import read_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -88,13 +88,16 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--curves goes with --plot (the curve plots are written next to it)")
         for path in region_curves.curve_paths(args.plot):
             outputs.add("--curves", path)
-    read_json(args.stance, "stance")  # names the file for unreadable, binary or hostile JSON
+    read_text(args.stance, "stance")  # names the file when it is unreadable or not UTF-8
     with user_input("stance"):
         contacts = load_stance(args.stance)
-    algorithm = args.exact_algorithm
-    region = feasible_region(
-        contacts, args.method, edges=edges, tolerance=tolerance, exact_algorithm=algorithm
-    )
+        region = feasible_region(
+            contacts,
+            args.method,
+            edges=edges,
+            tolerance=tolerance,
+            exact_algorithm=args.exact_algorithm,
+        )
     if args.plot:
         _plot(args, contacts, region, tolerance)
     if args.json:
