@@ -134,7 +134,9 @@ def read_q(path: str | Path, nq: int, flag: str = "--q") -> FloatArray:
                 raise InputError(f"{flag} {p}: not JSON and not a list of numbers") from None
     q = real_array(data, f"{flag} {p}", (-1,))
     if q.size != nq:
-        raise InputError(f"{flag} {p}: expected {nq} numbers for this robot (nq = {nq}), got {q.size}")
+        raise InputError(
+            f"{flag} {p}: expected {nq} numbers for this robot (nq = {nq}), got {q.size}"
+        )
     if q.size >= 7:
         norm = float(np.linalg.norm(q[3:7]))
         if abs(norm - 1.0) > 1e-3:

@@ -14,10 +14,21 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.replay import scene
 from planner.replay.frame import ReplayFrame, validate_edges, validate_frames
 from planner.replay.prepare import Prepared, prepare
 from planner.replay.robot import RobotVisual, load_robot_visual
+from planner.replay.scene import (
+    ROOT,
+    arrow_pose,
+    draw_com,
+    draw_force_arrow,
+    draw_region,
+    draw_robot,
+    draw_stance,
+    draw_swing,
+    draw_terrain,
+    setup_view,
+)
 from stability.errors import InputError
 
 FloatArray = NDArray[np.float64]
@@ -68,7 +79,7 @@ def draw_replay(
     window = (lo[0] - margin, hi[0] + margin, lo[1] - margin, hi[1] + margin)
     window = _clip_window(window, terrain)
 
-    scene.setup_view(
+    setup_view(
         vis,
         target=np.array(
             [
@@ -79,20 +90,20 @@ def draw_replay(
         ),
         distance=0.62 * size + 0.5 * float(np.linalg.norm(hi[:2] - lo[:2])),
     )
-    scene.draw_terrain(vis, terrain, window, color_by)
-    scene.draw_robot(vis, rv)
+    draw_terrain(vis, terrain, window, color_by)
+    draw_robot(vis, rv)
 
-    root = scene.ROOT
+    root = ROOT
     com_z = np.array([float(np.asarray(fr.com)[2]) for fr in frames])
     r_marker = 0.025 * size + 0.004
     for k, st in enumerate(prep.stances):
-        scene.draw_stance(vis, f"{root}/stance/s{k}", st, 0.2 * size, 0.35 * r_marker)
+        draw_stance(vis, f"{root}/stance/s{k}", st, 0.2 * size, 0.35 * r_marker)
     for k, poly in enumerate(prep.regions):
         used = [i for i, r in enumerate(prep.region_of) if r == k]
         stance_idx = prep.stance_of[used[0]]
         heights = np.asarray(terrain.height(poly[:, 0], poly[:, 1]), dtype=float).reshape(-1)
         z_ground = min(float(heights.min()), min(c.position[2] for c in prep.stances[stance_idx]))
-        scene.draw_region(
+        draw_region(
             vis,
             f"{root}/region/r{k}",
             poly,
@@ -105,7 +116,7 @@ def draw_replay(
     # Polyhedral outlines of stances whose exact region failed still appear.
     for s in prep.polyhedral_only:
         used = [i for i in range(len(frames)) if prep.stance_of[i] == s]
-        scene.draw_region(
+        draw_region(
             vis, f"{root}/region/p{s}", None, prep.polyhedral[s], 0, 0,
             float(np.median(com_z[used])), 0.12 * r_marker,
         )  # fmt: skip
@@ -113,11 +124,11 @@ def draw_replay(
     fmax = max((float(np.linalg.norm(v)) for f in prep.forces for v in f.values()), default=0.0)
     force_scale = (0.45 * size / fmax) if fmax > 0 else 0.0
     for leg in legs:
-        scene.draw_force_arrow(vis, f"{root}/forces/{leg}", 0.18 * r_marker)
-    scene.draw_com(vis, r_marker)
+        draw_force_arrow(vis, f"{root}/forces/{leg}", 0.18 * r_marker)
+    draw_com(vis, r_marker)
     has_swing = any(fr.swing_foot is not None for fr in frames)
     if has_swing:
-        scene.draw_swing(vis, 0.6 * r_marker)
+        draw_swing(vis, 0.6 * r_marker)
 
     ground_z = _ground_under(terrain, np.array([np.asarray(fr.com, float) for fr in frames]))
     states = [
@@ -154,7 +165,6 @@ def _frame_state(
 ) -> dict[str, tuple[str, Any]]:
     """Everything a frame shows: {path: (kind, value)} with kind 'T' (4x4), 'visible', 'scale',
     'position'."""
-    ROOT = scene.ROOT
     fr = frames[i]
     st: dict[str, tuple[str, Any]] = {}
     for part, P in zip(rv.parts, placements, strict=True):
@@ -184,7 +194,7 @@ def _frame_state(
         if f is None or leg not in contacts or force_scale == 0:
             st[path] = ("visible", False)
             continue
-        P, length = scene.arrow_pose(contacts[leg].position, f, force_scale)
+        P, length = arrow_pose(contacts[leg].position, f, force_scale)
         st[path] = ("visible", True)
         st[path + ":T"] = ("T", P)
         st[f"{path}/shaft:scale"] = ("scale", [1.0, 1.0, length])

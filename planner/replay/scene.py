@@ -23,7 +23,7 @@ import meshcat.geometry as mg
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planner.replay import meshes as viz_mesh
+from planner.replay.meshes import arrow_shaft, cone, prism, rotation_z_to, tube
 
 FloatArray = NDArray[np.float64]
 ROOT = "crawlstance"
@@ -130,7 +130,7 @@ def draw_stance(vis, path: str, contacts: Sequence[Any], cone_height: float, rad
         node = vis[f"{path}/{name}/point"]
         node.set_object(sphere, mg.MeshLambertMaterial(color=CONTACT))
         node.set_transform(_translation(p))
-        v, f = viz_mesh.cone(p, c.normal, float(np.arctan(c.mu)), cone_height)
+        v, f = cone(p, c.normal, float(np.arctan(c.mu)), cone_height)
         geom, mat = _mesh(v, f, CONE, 0.35)
         vis[f"{path}/{name}/cone"].set_object(geom, mat)
 
@@ -147,7 +147,7 @@ def draw_region(
 ) -> None:
     """The feasible prism from z_bottom to z_top and its outlines at height z_outline."""
     if region_xy is not None and len(region_xy) >= 3:
-        v, f = viz_mesh.prism(region_xy, z_bottom, z_top)
+        v, f = prism(region_xy, z_bottom, z_top)
         geom, mat = _mesh(v, f, PRISM, 0.22)
         vis[f"{path}/prism"].set_object(geom, mat)
         _outline(vis, f"{path}/exact", region_xy, z_outline, tube_radius, EXACT)
@@ -161,17 +161,17 @@ def draw_region(
 
 def _outline(vis, path: str, xy: FloatArray, z: float, radius: float, color: int) -> None:
     pts = np.column_stack([xy, np.full(len(xy), z)])
-    v, f = viz_mesh.tube(pts, radius, closed=True)
+    v, f = tube(pts, radius, closed=True)
     geom, mat = _mesh(v, f, color)
     vis[path].set_object(geom, mat)
 
 
 def draw_force_arrow(vis, path: str, radius: float) -> None:
     """An arrow along its node's +z: ``shaft`` (unit length, scaled along z) and ``head``."""
-    v, f = viz_mesh.arrow_shaft(radius)
+    v, f = arrow_shaft(radius)
     geom, mat = _mesh(v, f, FORCE)
     vis[f"{path}/shaft"].set_object(geom, mat)
-    v, f = viz_mesh.cone([0.0, 0.0, 3.5 * radius], [0, 0, -1], np.arctan(0.6), 3.5 * radius)
+    v, f = cone([0.0, 0.0, 3.5 * radius], [0, 0, -1], np.arctan(0.6), 3.5 * radius)
     geom, mat = _mesh(v, f, FORCE)
     vis[f"{path}/head"].set_object(geom, mat)
 
@@ -183,7 +183,7 @@ def arrow_pose(origin: FloatArray, force: FloatArray, scale: float) -> tuple[Flo
     T = np.eye(4)
     T[:3, 3] = origin
     if norm > 1e-12:
-        T[:3, :3] = viz_mesh.rotation_z_to(f)
+        T[:3, :3] = rotation_z_to(f)
     return T, max(norm * scale, 1e-4)
 
 
@@ -196,7 +196,7 @@ def draw_com(vis, radius: float) -> None:
     for name, color in (("inside", GREEN), ("outside", RED)):
         mat = mg.MeshLambertMaterial(color=color, opacity=0.95, **on_top)
         vis[f"{ROOT}/com/{name}"].set_object(mg.Sphere(radius), mat)
-    v, f = viz_mesh.arrow_shaft(0.25 * radius)
+    v, f = arrow_shaft(0.25 * radius)
     v = v * [1.0, 1.0, -1.0]
     geom_in, mat_in = _mesh(v, f, GREEN, 0.95, **on_top)
     geom_out, mat_out = _mesh(v, f, RED, 0.95, **on_top)

@@ -23,10 +23,12 @@ from dataclasses import dataclass
 from types import ModuleType
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
-from stability import Contact
-from stability.contact import FloatArray, as_contacts
+from stability import Contact, as_contacts
+from stability.errors import InputError
+
+FloatArray = NDArray[np.float64]
 
 GRAVITY = 9.81  #: m/s^2, the stability module's g
 
@@ -86,17 +88,17 @@ def stance_model_xml(
     """The MJCF text of the stance model (see the module docstring); for inspection and tests."""
     cs, c, m, inertia_v = _validate(contacts, com, mass, inertia)
     if not (sphere_radius > 0 and np.isfinite(sphere_radius)):
-        raise ValueError(f"sphere_radius must be > 0, got {sphere_radius!r}")
+        raise InputError(f"sphere_radius must be > 0, got {sphere_radius!r}")
     if not (timestep > 0 and np.isfinite(timestep)):
-        raise ValueError(f"timestep must be > 0, got {timestep!r}")
+        raise InputError(f"timestep must be > 0, got {timestep!r}")
     if not (time_constant >= 2 * timestep):
-        raise ValueError(
+        raise InputError(
             f"time_constant must be >= 2 timesteps ({2 * timestep} s), got {time_constant!r}"
         )
     if not (impratio >= 1):
-        raise ValueError(f"impratio must be >= 1, got {impratio!r}")
+        raise InputError(f"impratio must be >= 1, got {impratio!r}")
     if noslip_iterations < 0:
-        raise ValueError(f"noslip_iterations must be >= 0, got {noslip_iterations!r}")
+        raise InputError(f"noslip_iterations must be >= 0, got {noslip_iterations!r}")
 
     def vec(v: ArrayLike) -> str:
         return " ".join(f"{x:.17g}" for x in np.asarray(v, dtype=float))
@@ -180,11 +182,11 @@ def stance_stands(
     """
     mujoco = _mujoco()
     if not (duration > 0 and np.isfinite(duration)):
-        raise ValueError(f"duration must be > 0 seconds, got {duration!r}")
+        raise InputError(f"duration must be > 0 seconds, got {duration!r}")
     if not (displacement_tol > 0):
-        raise ValueError(f"displacement_tol must be > 0, got {displacement_tol!r}")
+        raise InputError(f"displacement_tol must be > 0, got {displacement_tol!r}")
     if not (rotation_tol > 0):
-        raise ValueError(f"rotation_tol must be > 0, got {rotation_tol!r}")
+        raise InputError(f"rotation_tol must be > 0, got {rotation_tol!r}")
     unknown = set(model_options) - {
         "sphere_radius",
         "timestep",
@@ -193,7 +195,7 @@ def stance_stands(
         "noslip_iterations",
     }
     if unknown:
-        raise ValueError(f"unknown model option(s): {', '.join(sorted(unknown))}")
+        raise InputError(f"unknown model option(s): {', '.join(sorted(unknown))}")
     cs = as_contacts(contacts)
     xml = stance_model_xml(cs, com, mass, inertia, **model_options)  # type: ignore[arg-type]
     model = mujoco.MjModel.from_xml_string(xml)
@@ -261,11 +263,11 @@ def find_fall_threshold(
     Raises ``ValueError`` when the bracket is not one.
     """
     if not (tol > 0):
-        raise ValueError(f"tol must be > 0, got {tol!r}")
+        raise InputError(f"tol must be > 0, got {tol!r}")
     if not stands(lo):
-        raise ValueError(f"lo={lo!r} does not stand: not a bracket")
+        raise InputError(f"lo={lo!r} does not stand: not a bracket")
     if stands(hi):
-        raise ValueError(f"hi={hi!r} stands: not a bracket")
+        raise InputError(f"hi={hi!r} stands: not a bracket")
     for _ in range(max_iter):
         if abs(hi - lo) <= tol:
             break
@@ -296,7 +298,7 @@ def com_fall_distance(
     if d.shape == (2,):
         d = np.array([d[0], d[1], 0.0])
     if d.shape != (3,) or abs(d[2]) > 0 or not np.linalg.norm(d) > 0:
-        raise ValueError(f"direction must be a nonzero horizontal vector, got {direction!r}")
+        raise InputError(f"direction must be a nonzero horizontal vector, got {direction!r}")
     d = d / np.linalg.norm(d)
     return find_fall_threshold(
         lambda s: stance_stands(contacts, c + s * d, mass, **options).stood,  # type: ignore[arg-type]
@@ -323,19 +325,19 @@ def _validate(
 ) -> tuple[list[Contact], FloatArray, float, FloatArray]:
     cs = as_contacts(contacts)
     if not cs:
-        raise ValueError("contacts: need at least one contact, got none")
+        raise InputError("contacts: need at least one contact, got none")
     try:
         c = np.array(com, dtype=float).reshape(-1)
     except (TypeError, ValueError):
-        raise ValueError(f"com must be 3 numbers, got {com!r}") from None
+        raise InputError(f"com must be 3 numbers, got {com!r}") from None
     if c.shape != (3,) or not np.all(np.isfinite(c)):
-        raise ValueError(f"com must be 3 finite numbers, got {com!r}")
+        raise InputError(f"com must be 3 finite numbers, got {com!r}")
     try:
         m = float(mass)
     except (TypeError, ValueError):
-        raise ValueError(f"mass must be a number of kilograms, got {mass!r}") from None
+        raise InputError(f"mass must be a number of kilograms, got {mass!r}") from None
     if not (np.isfinite(m) and m > 0):
-        raise ValueError(f"mass must be finite and > 0 kg, got {mass!r}")
+        raise InputError(f"mass must be finite and > 0 kg, got {mass!r}")
     if inertia is None:
         p = np.array([ct.position for ct in cs])
         ext = np.ptp(p[:, :2], axis=0) if len(cs) > 1 else np.zeros(2)
@@ -346,10 +348,10 @@ def _validate(
         try:
             inertia_v = np.array(inertia, dtype=float).reshape(-1)
         except (TypeError, ValueError):
-            raise ValueError(f"inertia must be 3 numbers (kg m^2), got {inertia!r}") from None
+            raise InputError(f"inertia must be 3 numbers (kg m^2), got {inertia!r}") from None
         if inertia_v.shape != (3,) or not np.all(np.isfinite(inertia_v)) or np.any(inertia_v <= 0):
-            raise ValueError(f"inertia must be 3 positive numbers (kg m^2), got {inertia!r}")
+            raise InputError(f"inertia must be 3 positive numbers (kg m^2), got {inertia!r}")
         a, b, cc = np.sort(inertia_v)
         if cc > a + b:
-            raise ValueError(f"inertia violates the triangle inequality: {inertia_v.tolist()}")
+            raise InputError(f"inertia violates the triangle inequality: {inertia_v.tolist()}")
     return cs, c, m, inertia_v

@@ -135,3 +135,44 @@ def test_any_missing_frame_field_is_named(i, key):
     del d["frames"][i][key]
     with pytest.raises(ValueError, match=rf"plan\.frames\[{i}\]: missing field '{key}'"):
         Plan.from_dict(d)
+
+
+# --- hostile files (issue 11): one strict reader ------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("[" * 100_000 + "]" * 100_000, "nested deeper"),  # RecursionError
+        (None, "digits"),  # a 400-digit margin: OverflowError
+        (None, "NaN"),  # NaN is not JSON
+    ],
+)
+def test_plan_files_are_read_strictly(tmp_path, text, needle):
+    d = _plan().to_dict()
+    if text is None and needle == "digits":
+        text = json.dumps(d).replace('"margin": 0.03', '"margin": ' + "1" * 400)
+        assert "1" * 400 in text
+    elif text is None:
+        text = json.dumps(d).replace('"margin": 0.03', '"margin": NaN')
+        assert "NaN" in text
+    p = tmp_path / "p.json"
+    p.write_text(text)
+    with pytest.raises(ValueError, match=needle) as info:
+        Plan.load(p)
+    assert str(p) in str(info.value)
+
+
+def test_binary_plan_file_names_the_file(tmp_path):
+    p = tmp_path / "p.json"
+    p.write_bytes(b"\xff\xfe\x00plan")
+    with pytest.raises(ValueError, match="UTF-8") as info:
+        Plan.load(p)
+    assert str(p) in str(info.value)
+
+
+def test_numbers_too_large_for_a_float_are_a_field_error():
+    d = _plan().to_dict()
+    d["frames"][0]["contacts"][0]["mu"] = 10**400
+    with pytest.raises(ValueError, match=r"frames\[0\]\.contacts\[0\]\.mu"):
+        Plan.from_dict(d)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import robots
-from planner.cli.main import main
+from planner.cli import main
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:
@@ -93,3 +93,59 @@ def test_bad_q_file(tmp_path, capsys) -> None:
     ):
         rc, _, err = run(capsys, "--robot", "solo12", "--q", str(tmp_path / name))
         assert rc == 2 and needle in err
+
+
+# --- hostile input (issue 11) ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("content", "needle"),
+    [
+        ("bools", "expected numbers"),  # booleans ran as 1.0 rad
+        ("strings", "expected numbers"),  # "0.1" was read as 0.1
+        ("nested", "expected shape"),  # [[...]] was flattened
+        ("deep", "nested deeper"),  # RecursionError
+        ("huge", "digits"),  # a 400-digit integer: OverflowError
+        ("binary", "not UTF-8"),  # "'utf-8' codec can't decode byte 0xff", no file named
+    ],
+)
+def test_q_files_are_read_strictly(tmp_path, capsys, content, needle) -> None:
+    q = robots.load("solo12").q_standing.tolist()
+    path = tmp_path / "q.json"
+    if content == "bools":
+        path.write_text(json.dumps([True] * 3 + q[3:]))
+    elif content == "strings":
+        path.write_text(json.dumps([str(v) for v in q]))
+    elif content == "nested":
+        path.write_text(json.dumps([[v] for v in q]))
+    elif content == "deep":
+        path.write_text("[" * 100_000 + "]" * 100_000)
+    elif content == "huge":
+        path.write_text(json.dumps(q[:-1])[:-1] + ", " + "9" * 400 + "]")
+    else:
+        path.write_bytes(b"\xff\xfe[1, 2]")
+    rc, out, err = run(capsys, "--robot", "solo12", "--q", str(path))
+    assert rc == 2 and out == ""
+    assert needle in err and str(path) in err and err.count("\n") == 1
+
+
+def test_complex_npy_q_is_refused(tmp_path, capsys) -> None:
+    q = robots.load("solo12").q_standing.astype(complex)
+    np.save(tmp_path / "q.npy", q)
+    rc, _, err = run(capsys, "--robot", "solo12", "--q", str(tmp_path / "q.npy"))
+    assert rc == 2 and "complex" in err and err.count("\n") == 1
+
+
+def test_negative_base_coordinates_work_as_written(capsys) -> None:
+    # argparse took "-0.05,0" for an option ("expected one argument").
+    rc, out, _ = run(capsys, "--robot", "solo12", "--standing", "--base", "-0.05,0", "--json")
+    d = json.loads(out)
+    assert rc == (0 if d["feasible"] else 1)
+    assert d["q"][0] == pytest.approx(-0.05, abs=1e-9)  # the base at x = -5 cm, as written
+
+
+def test_every_robot_robots_load_knows_is_accepted(capsys) -> None:
+    # `check --robot b1_z1` said "unknown robot" while `plan --robot b1_z1` worked.
+    assert "b1_z1" in robots.WITH_ARMS
+    rc, out, err = run(capsys, "--robot", "b1_z1", "--standing")
+    assert rc in (0, 1) and out.startswith("b1_z1 on flat:"), err

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.cli.main import main
+from planner.cli import main
 from stability import FeasibleRegion
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -135,3 +135,56 @@ def test_console_script_runs_as_a_subprocess(tmp_path):
     assert FeasibleRegion.from_json(ok.stdout).area == pytest.approx(0.10875, abs=1e-4)
     bad = subprocess.run([exe, "region", tmp_path / "x.json"], capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "Traceback" not in bad.stderr
+
+
+# --- hostile input (issue 11) ---------------------------------------------------------------
+
+FLAT = ROOT / "examples" / "stances" / "i_flat.json"
+
+
+def test_plot_to_a_directory_is_refused(tmp_path, capsys):
+    # `--plot DIR` wrote DIR.png and printed "plot written to DIR".
+    target = tmp_path / "plots"
+    target.mkdir()
+    code, out, err = run([FLAT, "--plot", target], capsys)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "is a directory" in err
+    assert not (tmp_path / "plots.png").exists() and list(target.iterdir()) == []
+
+
+def test_plot_writes_exactly_the_path_given(tmp_path, capsys):
+    target = tmp_path / "region-plot"
+    code, out, err = run([FLAT, "--plot", target], capsys)
+    assert code == 0, err
+    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not (tmp_path / "region-plot.png").exists()
+    assert f"plot written to {target}" in out
+
+
+def test_plot_over_the_stance_file_is_refused(tmp_path, capsys):
+    stance = write(tmp_path, FLAT.read_text())
+    before = stance.read_bytes()
+    code, _, err = run([stance, "--plot", stance], capsys)
+    assert code == 2 and "input" in err and err.count("\n") == 1
+    assert stance.read_bytes() == before
+
+
+def test_binary_stance_file_names_the_file(tmp_path, capsys):
+    # "'utf-8' codec can't decode byte 0xff", with no file named.
+    p = tmp_path / "s.json"
+    p.write_bytes(b"\xff\xd8\xff\xe0 not a stance")
+    code, _, err = run([p], capsys)
+    assert code == 2 and err.count("\n") == 1
+    assert str(p) in err and "UTF-8" in err
+
+
+def test_a_bug_prints_its_traceback_and_says_so(monkeypatch, capsys):
+    # Every ValueError, bugs included, became a one-line user error with exit status 2.
+    def broken(self):
+        raise ValueError("an internal inconsistency")
+
+    monkeypatch.setattr(FeasibleRegion, "to_json", broken)
+    code, _, err = run([FLAT, "--json"], capsys)
+    assert code == 1
+    assert "Traceback" in err and "an internal inconsistency" in err
+    assert "this is a bug in crawlstance, please report it" in err

@@ -22,8 +22,8 @@ from replay_support import (
 )
 
 import robots
-from planner.replay import meshes as viz_mesh
 from planner.replay import ReplayFrame, replay_plan_html, write_html
+from planner.replay import meshes as viz_mesh
 from planner.replay.draw import draw_replay
 from planner.replay.html_recorder import HtmlRecorder
 from planner.replay.robot import load_robot_visual

@@ -9,8 +9,8 @@ import pytest
 from replay_support import decode_commands, plan_dict, walk_frames
 
 import robots
-from planner.cli.main import main
-from planner.terrain.base import terrain_from_spec
+from planner.cli import main
+from planner.terrain import terrain_from_spec
 
 
 def test_scene_standing_on_rough_terrain(tmp_path, capsys):
@@ -108,3 +108,88 @@ def test_replay_command_on_a_plan_json(tmp_path, capsys):
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     assert main(["replay", str(bad), "--html", str(tmp_path / "b.html")]) == 2
+
+
+# --- hostile input (issue 11) ---------------------------------------------------------------
+
+
+def _edited_plan(edit: str) -> dict:
+    robot = robots.load("a1")
+    plan = plan_dict(walk_frames(robot, n=4), robot="a1")
+    if edit == "robot":
+        assert robots.load("go1").nq == robot.nq  # same nq: only the CoM check can tell
+        plan["robot"] = "go1"
+    elif edit == "com":
+        for f in plan["frames"]:
+            f["com"] = [100.0, 0.0, 0.0]
+    elif edit == "q0":
+        plan["frames"][0]["q"][0] = 1e300
+    return plan
+
+
+@pytest.mark.parametrize(
+    ("edit", "needle"),
+    [
+        ("robot", "go1's CoM at frames[0].q"),
+        ("com", "frames[0].com = (100, 0, 0)"),
+        ("q0", "frames[0].q[0:3] = (1e+300"),
+    ],
+)
+def test_replay_refuses_a_plan_that_contradicts_itself(tmp_path, capsys, edit, needle):
+    # Each was drawn without a word: a plan must agree with itself (Pinocchio's CoM of its q,
+    # values in a sane range).
+    src = tmp_path / "plan.json"
+    src.write_text(json.dumps(_edited_plan(edit)))
+    out = tmp_path / "plan.html"
+    assert main(["replay", str(src), "--html", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "contradicts itself" in err and needle in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_the_unedited_plan_replays(tmp_path, capsys):
+    src = tmp_path / "plan.json"
+    src.write_text(json.dumps(_edited_plan("none")))
+    assert main(["replay", str(src), "--html", str(tmp_path / "p.html")]) == 0
+
+
+def test_replay_never_writes_over_its_plan(tmp_path, capsys):
+    src = tmp_path / "x.json"
+    src.write_text(json.dumps(_edited_plan("none")))
+    before = src.read_bytes()
+    assert main(["replay", str(src), "--html", str(tmp_path / "." / "x.json")]) == 2
+    err = capsys.readouterr().err
+    assert "input" in err and err.count("\n") == 1
+    assert src.read_bytes() == before
+
+
+def test_replay_to_a_directory_is_a_one_line_error(tmp_path, capsys):
+    src = tmp_path / "x.json"
+    src.write_text(json.dumps(_edited_plan("none")))
+    assert main(["replay", str(src), "--html", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "is a directory" in err and err.count("\n") == 1
+
+
+def test_replay_of_a_binary_file_names_it(tmp_path, capsys):
+    src = tmp_path / "x.json"
+    src.write_bytes(b"\xff\x00\x01")
+    assert main(["replay", str(src), "--html", str(tmp_path / "x.html")]) == 2
+    err = capsys.readouterr().err
+    assert str(src) in err and "UTF-8" in err and err.count("\n") == 1
+
+
+def test_scene_reads_q_files_like_check_does(tmp_path, capsys):
+    # Two read_q: `check` took .npy, `scene` only JSON or text.
+    robot = robots.load("solo12")
+    np.save(tmp_path / "q.npy", robot.q_standing)
+    out = tmp_path / "s.html"
+    args = ["scene", "--robot", "solo12", "--q", str(tmp_path / "q.npy"), "--html", str(out)]
+    assert main(args) == 0, capsys.readouterr().err
+    assert out.stat().st_size > 10_000
+
+
+def test_scene_accepts_every_robot_robots_load_knows(tmp_path, capsys):
+    out = tmp_path / "s.html"
+    assert main(["scene", "--robot", "b1_z1", "--html", str(out)]) == 0, capsys.readouterr().err
+    assert out.stat().st_size > 10_000
