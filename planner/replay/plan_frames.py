@@ -51,10 +51,10 @@ def check_plan(plan: Plan, robot: Any = None) -> None:
 
 
 def _far_values(plan: Plan) -> list[str]:
-    anchors = np.array([[*plan.start, 0.0], [*plan.goal, 0.0]])
+    anchors = np.array([plan.start, plan.goal])
 
     def far(p: np.ndarray) -> bool:
-        d = np.linalg.norm(anchors[:, :2] - p[None, :2], axis=1).min()
+        d = np.abs(anchors[:, :2] - p[None, :2]).max(axis=1).min()  # no overflow at 1e300
         return bool(d > MAX_DISTANCE or abs(p[2]) > MAX_DISTANCE)
 
     out = []
