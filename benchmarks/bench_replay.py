@@ -1,7 +1,6 @@
 """Replay HTML: size and write time per robot, ours against pinocchio's MeshcatVisualizer.
 
-Ours: ``planner.replay.html.write_html`` (decimated visual meshes, terrain, cones, prism,
-forces) for
+Ours: ``planner.replay.write_html`` (decimated visual meshes, terrain, cones, prism, forces) for
 one standing frame. Peer: ``pinocchio.visualize.MeshcatVisualizer`` with the full visual
 meshes (and an empty collision model) drawing the robot alone into the same in-process
 recorder window. Times are medians of ``--repeat`` runs (warm mesh cache for ours; the cold
@@ -35,8 +34,8 @@ def main() -> int:
     from pinocchio.visualize import MeshcatVisualizer
 
     import robots
+    from planner.replay import ReplayFrame, write_html
     from planner.replay import robot as viz_robot
-    from planner.replay.html import ReplayFrame, write_html
     from planner.replay.html_recorder import HtmlRecorder
     from stability import Contact
 

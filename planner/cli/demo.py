@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from planner.cli.args import Outputs, load_robot, load_terrain, spec_files
-from planner.cli.plan import plan_with_progress, summary, write_replay
+from planner.cli.plan import crawl_options, plan_with_progress, summary, write_replay
 from stability.errors import InputError
 
 DEMO_ROBOT = "solo12"
@@ -41,7 +41,8 @@ def run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     terrain = load_terrain(args.terrain)
     t0 = time.perf_counter()
-    plan = plan_with_progress(robot, terrain, (0.0, 0.0), DEMO_GOAL, None, quiet=args.quiet)
+    options = crawl_options(None)
+    plan = plan_with_progress(robot, terrain, (0.0, 0.0), DEMO_GOAL, options, quiet=args.quiet)
     seconds = time.perf_counter() - t0
     print(summary(plan, plan.save(plan_path), seconds))
     if html is not None and plan.frames:

@@ -12,7 +12,15 @@ import sys
 import time
 from typing import Any
 
-from planner.cli.args import Outputs, load_robot, load_terrain, point, spec_files
+from planner.cli.args import (
+    Outputs,
+    floats,
+    load_robot,
+    load_terrain,
+    point,
+    spec_files,
+    user_input,
+)
 from planner.crawl.planner import REGION_METHODS
 
 
@@ -27,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--terrain", default="flat", help="terrain spec, e.g. 'rough:amplitude=0.03'")
     p.add_argument("--goal", required=True, type=point, help="goal X,Y (m), e.g. -0.4,0")
     p.add_argument("--start", default=(0.0, 0.0), type=point, help="start X,Y (m), default 0,0")
-    p.add_argument("--margin", type=float, default=None, help="CoM margin (m); default per robot")
+    p.add_argument("--margin", default=None, help="CoM margin (m); default per robot")
     p.add_argument(
         "--region",
         default="auto",
@@ -44,12 +52,13 @@ def run(args: argparse.Namespace) -> int:
     outputs = Outputs(spec_files(args.terrain))
     out = outputs.add("--out", args.out)
     html = None if args.html is None else outputs.add("--html", args.html)
+    margin = None if args.margin is None else floats(args.margin, "--margin", (1,))[0]
     robot = load_robot(args.robot)
     terrain = load_terrain(args.terrain)
     t0 = time.perf_counter()
-    plan = plan_with_progress(
-        robot, terrain, args.start, args.goal, args.margin, args.region, quiet=args.quiet
-    )
+    with user_input("--margin"):  # CrawlOptions checks its fields with ValueError today
+        options = crawl_options(margin, args.region)
+    plan = plan_with_progress(robot, terrain, args.start, args.goal, options, quiet=args.quiet)
     seconds = time.perf_counter() - t0
     path = plan.save(out)
     print(summary(plan, path, seconds))
@@ -68,11 +77,23 @@ def write_replay(plan: Any, html: Any) -> None:
     print(f"replay: {replay_plan_html(plan, html)}")
 
 
-def plan_with_progress(robot, terrain, start, goal, margin, region="auto", quiet=False, **options):  # type: ignore[no-untyped-def]
-    """Run the planner with a tqdm bar over the distance to the goal."""
+def crawl_options(margin: float | None, region: str = "auto") -> Any:
+    """The planner's options for the command's flags."""
+    from planner.crawl import CrawlOptions
+
+    return CrawlOptions(margin=margin, region_method=region)
+
+
+def plan_with_progress(
+    robot: Any, terrain: Any, start: Any, goal: Any, options: Any, quiet: bool = False
+) -> Any:
+    """Run the planner (``options``: a ``CrawlOptions``) with a tqdm bar over the distance to
+    the goal."""
+    import dataclasses
+
     from tqdm import tqdm
 
-    from planner.crawl import CrawlOptions, CrawlPlanner
+    from planner.crawl import CrawlPlanner
 
     bar = tqdm(total=100, unit="%", desc="planning", disable=quiet, file=sys.stderr,
                bar_format="{desc}: {percentage:3.0f}%|{bar}|{postfix}")  # fmt: skip
@@ -82,7 +103,7 @@ def plan_with_progress(robot, terrain, start, goal, margin, region="auto", quiet
         bar.set_postfix_str(f"{steps} steps")
         bar.refresh()
 
-    opts = CrawlOptions(margin=margin, region_method=region, progress=progress, **options)
+    opts = dataclasses.replace(options, progress=progress)
     try:
         plan = CrawlPlanner(robot, terrain, opts).plan(start, goal)
     finally:

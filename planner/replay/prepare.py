@@ -14,8 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+import stability
 from planner.replay.frame import ReplayFrame
-from stability import Contact, FeasibleRegion, feasible_region, force_witness
+from stability import Contact, FeasibleRegion
 from stability.errors import InputError
 
 FloatArray = NDArray[np.float64]
@@ -97,7 +98,7 @@ def _frame_forces(fr: ReplayFrame, contacts: list[Contact], mass: float) -> dict
             out[str(leg)] = a
         return out
     try:
-        w = force_witness(contacts, np.asarray(fr.com, dtype=float)[:2], mass=mass)
+        w = stability.force_witness(contacts, np.asarray(fr.com, dtype=float)[:2], mass=mass)
     except Exception as exc:  # a display aid: never fail the replay on it
         warnings.warn(f"replay: no force witness ({exc})", stacklevel=3)
         return {}
@@ -108,7 +109,7 @@ def _frame_forces(fr: ReplayFrame, contacts: list[Contact], mass: float) -> dict
 
 def _try_region(contacts, method: str, edges: int) -> FeasibleRegion | None:
     try:
-        return feasible_region(contacts, method=method, edges=edges)
+        return stability.feasible_region(contacts, method=method, edges=edges)
     except Exception as exc:  # a display aid: draw what we can, say what we could not
         warnings.warn(f"replay: no {method} region for this stance ({exc})", stacklevel=3)
         return None

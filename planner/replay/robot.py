@@ -69,34 +69,13 @@ class RobotVisual:
 
 
 def _robot_source(name: str) -> tuple[Any, str, list[str], FloatArray, float]:
-    """(pinocchio model, urdf path, package dirs, standing q, mass) from ``robots`` when it is
-    there, else straight from example-robot-data."""
-    try:
-        import robots  # type: ignore[attr-defined]
+    """(pinocchio model, urdf path, package dirs, standing q, mass) of ``robots.load(name)``."""
+    import robots
 
-        load = robots.load
-    except (ImportError, AttributeError):
-        load = None
-    if load is not None:
-        robot = load(name)
-        dirs = robot.package_dirs
-        dirs = [dirs] if isinstance(dirs, str) else list(dirs)
-        return robot.model, str(robot.urdf_path), dirs, np.asarray(robot.q_standing), robot.mass
-    from example_robot_data import robots_loader
-
-    if name not in robots_loader.ROBOTS:
-        raise ValueError(f"robot: unknown robot {name!r}")
-    loader = robots_loader.ROBOTS[name]()
-    import pinocchio as pin
-
-    model = loader.robot.model
-    return (
-        model,
-        loader.df_path,
-        [loader.model_path],
-        np.asarray(loader.robot.q0),
-        float(pin.computeTotalMass(model)),
-    )
+    robot = robots.load(name)
+    dirs = robot.package_dirs
+    dirs = [dirs] if isinstance(dirs, str) else list(dirs)
+    return robot.model, str(robot.urdf_path), dirs, np.asarray(robot.q_standing), robot.mass
 
 
 @functools.lru_cache(maxsize=8)
