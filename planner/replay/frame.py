@@ -41,6 +41,8 @@ class ReplayFrame:
 
 
 def validate_frames(frames: Sequence[ReplayFrame]) -> list[ReplayFrame]:
+    """The frames as a list, or an :class:`InputError` naming the first bad one (times finite
+    and non-decreasing, a finite 3-vector CoM, at least one contact, a 3-vector swing foot)."""
     out = list(frames)
     if not out:
         raise InputError("frames: need at least one ReplayFrame, got none")
@@ -65,6 +67,7 @@ def validate_frames(frames: Sequence[ReplayFrame]) -> list[ReplayFrame]:
 
 
 def validate_edges(edges: Sequence[int]) -> tuple[int, ...]:
+    """Pyramid sizes for the polyhedral outlines: integers >= 3 (never booleans)."""
     out = []
     for e in edges:
         if isinstance(e, bool) or not isinstance(e, (int, np.integer)) or e < 3:

@@ -24,6 +24,8 @@ FloatArray = NDArray[np.float64]
 
 @dataclass
 class Prepared:
+    """A replay's drawing plan: frames map to distinct stances and regions (xy polygons, m)."""
+
     frames: list[ReplayFrame]
     stance_of: list[int]  # frame -> stance index
     stances: list[list[Contact]]
@@ -36,6 +38,9 @@ class Prepared:
 
 
 def prepare(frames: list[ReplayFrame], edges: tuple[int, ...], mass: float) -> Prepared:
+    """Group validated ``frames`` by stance and region, compute the exact region of stances
+    whose frames carry none, the polyhedral outlines for ``edges`` and the force witness
+    (newtons, for a robot of ``mass`` kg) of frames that carry no forces."""
     stances: list[list[Contact]] = []
     keys: dict[tuple, int] = {}
     stance_of = []
