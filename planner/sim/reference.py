@@ -1,0 +1,160 @@
+"""A plan's frames as smooth reference trajectories for a controller.
+
+From the plan's configurations (world frame, Pinocchio's q with the base quaternion x y z w) this
+builds cubic splines of the base position, the base orientation (rotation vector relative to the
+first frame's attitude), the joint angles and each foot's sphere centre, so that a controller gets
+positions, velocities (m/s, rad/s) and accelerations (m/s^2, rad/s^2) at any time, plus the
+contact schedule: which legs are in stance at time t, and the normal-force bound that hands the
+load over smoothly at lift-off and touchdown.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+import robots
+from robots import Robot
+from robots.rotations import exp_so3, log_so3, quat_xyzw_to_matrix, skew
+
+FloatArray = NDArray[np.float64]
+
+#: Seconds over which a lifting foot's normal-force bound falls to zero before lift-off.
+UNLOAD_TIME = 0.2
+#: Seconds over which a landing foot's normal-force bound rises to full after touchdown.
+LOAD_TIME = 0.1
+
+
+@dataclass
+class Sample:
+    """The reference at one instant (world frame)."""
+
+    base_p: FloatArray  #: base position (3,), m
+    base_v: FloatArray  #: base velocity (3,), m/s
+    base_a: FloatArray  #: base acceleration (3,), m/s^2
+    base_R: FloatArray  #: base rotation matrix (3, 3)
+    base_w: FloatArray  #: base angular velocity (3,), rad/s, world frame
+    base_dw: FloatArray  #: base angular acceleration (3,), rad/s^2, world frame
+    joints: FloatArray  #: joint angles (nq - 7,), rad
+    joints_v: FloatArray  #: joint velocities (nq - 7,), rad/s
+    feet_p: dict[str, FloatArray]  #: sphere centres, m
+    feet_v: dict[str, FloatArray]
+    feet_a: dict[str, FloatArray]
+    stance: tuple[str, ...]  #: legs that carry load
+    fmax: dict[str, float]  #: normal-force bound as a fraction of the full bound (0..1)
+
+
+class Reference:
+    """Splines through a plan's frames; ``sample(t)`` for any t in [0, duration]."""
+
+    def __init__(self, robot: Robot, frames: list[dict[str, Any]]) -> None:
+        from scipy.interpolate import CubicSpline
+
+        if len(frames) < 2:
+            raise ValueError("a plan needs at least two frames to be executed")
+        self.robot = robot
+        t = np.array([float(f["t"]) for f in frames])
+        qs = np.array([np.asarray(f["q"], dtype=float) for f in frames])
+        self.t = t
+        self.duration = float(t[-1])
+        self.R0 = quat_xyzw_to_matrix(qs[0, 3:7])
+        rotvec = np.array([log_so3(self.R0.T @ quat_xyzw_to_matrix(q[3:7])) for q in qs])
+        self._pos = CubicSpline(t, qs[:, :3], bc_type="clamped")
+        self._rot = CubicSpline(t, rotvec, bc_type="clamped")
+        self._joints = CubicSpline(t, qs[:, 7:], bc_type="clamped")
+        centres = [robot.sphere_centres(q) for q in qs]
+        self._feet = {
+            leg: CubicSpline(t, np.array([c[leg] for c in centres]), bc_type="clamped")
+            for leg in robots.LEGS
+        }
+        self._stance = [tuple(f["stance"]) for f in frames]
+        self._events = _contact_events(t, self._stance)
+        self._table: list[Sample] = []
+        self._table_dt = 0.0
+
+    def tabulate(self, dt: float) -> None:
+        """Precompute :meth:`sample` on a grid of step ``dt`` (s); later calls look it up (the
+        controller's hot path: one lookup instead of a dozen spline evaluations)."""
+        n = int(math.floor(self.duration / dt)) + 1
+        self._table = [self._evaluate(i * dt) for i in range(n)]
+        self._table_dt = dt
+
+    def stance_at(self, t: float) -> tuple[str, ...]:
+        """Legs the plan has on the ground at time t (the frame at or before t)."""
+        i = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 1))
+        return self._stance[i]
+
+    def sample(self, t: float) -> Sample:
+        """The reference at time ``t`` (clamped to the plan's time span)."""
+        t = float(np.clip(t, 0.0, self.duration))
+        table = self._table
+        if table:
+            i = round(t / self._table_dt)
+            if abs(i * self._table_dt - t) < 1e-9 and i < len(table):
+                return table[i]
+        return self._evaluate(t)
+
+    def _evaluate(self, t: float) -> Sample:
+        rot = self.R0 @ exp_so3(self._rot(t))
+        w = self._omega(t)
+        h = 1e-4
+        dw = (self._omega(min(t + h, self.duration)) - self._omega(max(t - h, 0.0))) / (2 * h)
+        stance = self.stance_at(t)
+        fmax = {leg: self._load_fraction(leg, t) if leg in stance else 0.0 for leg in robots.LEGS}
+        return Sample(
+            base_p=self._pos(t),
+            base_v=self._pos(t, 1),
+            base_a=self._pos(t, 2),
+            base_R=rot,
+            base_w=w,
+            base_dw=dw,
+            joints=self._joints(t),
+            joints_v=self._joints(t, 1),
+            feet_p={leg: s(t) for leg, s in self._feet.items()},
+            feet_v={leg: s(t, 1) for leg, s in self._feet.items()},
+            feet_a={leg: s(t, 2) for leg, s in self._feet.items()},
+            stance=stance,
+            fmax=fmax,
+        )
+
+    def _omega(self, t: float) -> FloatArray:
+        """World angular velocity of R(t) = R0 Exp(phi(t)): R0 J_l(phi) dphi/dt."""
+        phi, dphi = self._rot(t), self._rot(t, 1)
+        return self.R0 @ (_left_jacobian(phi) @ dphi)
+
+    def _load_fraction(self, leg: str, t: float) -> float:
+        """1 in steady stance; ramps to 0 before a lift-off and from 0 after a touchdown."""
+        frac = 1.0
+        for kind, te in self._events[leg]:
+            if kind == "lift" and te - UNLOAD_TIME <= t < te:
+                frac = min(frac, (te - t) / UNLOAD_TIME)
+            elif kind == "land" and te <= t < te + LOAD_TIME:
+                frac = min(frac, (t - te) / LOAD_TIME)
+        return float(max(frac, 0.02))
+
+
+def _left_jacobian(phi: FloatArray) -> FloatArray:
+    """SO(3) left Jacobian: d/dt Exp(phi) = [J_l(phi) dphi]x Exp(phi)."""
+    th = float(np.linalg.norm(phi))
+    k = skew(phi)
+    if th < 1e-6:
+        return np.eye(3) + 0.5 * k
+    return np.eye(3) + (1 - np.cos(th)) / th**2 * k + (th - np.sin(th)) / th**3 * (k @ k)
+
+
+def _contact_events(
+    t: FloatArray, stances: list[tuple[str, ...]]
+) -> dict[str, list[tuple[str, float]]]:
+    events: dict[str, list[tuple[str, float]]] = {leg: [] for leg in robots.LEGS}
+    for i in range(1, len(t)):
+        for leg in robots.LEGS:
+            was, now = leg in stances[i - 1], leg in stances[i]
+            if was and not now:
+                events[leg].append(("lift", float(t[i])))
+            elif now and not was:
+                events[leg].append(("land", float(t[i])))
+    return events
