@@ -76,6 +76,7 @@ def simulate_plan(
     progress: bool = False,
     record_dt: float | None = None,
     gains: Gains | None = None,
+    solver: str = "osqp",
 ) -> SimReport:
     """Run ``plan`` (a plan dict or a plan JSON path) and return the :class:`SimReport`."""
     from stability.io import read_json
@@ -90,7 +91,9 @@ def simulate_plan(
     sim = build_mujoco(robot, timestep=timestep, floor_mu=mu)
     ref = Reference(robot, frames)
     ref.tabulate(timestep)
-    runner = _Runner(sim, ref, controller, settle, record_dt or float(plan.get("dt", 0.04)), gains)
+    runner = _Runner(
+        sim, ref, controller, settle, record_dt or float(plan.get("dt", 0.04)), gains, solver
+    )
     return runner.run(progress)
 
 
@@ -108,12 +111,15 @@ class _Runner:
         settle: float,
         record_dt: float,
         gains: Gains | None = None,
+        solver: str = "osqp",
     ) -> None:
         self.sim, self.ref, self.controller = sim, ref, controller
         self.settle, self.record_dt = settle, record_dt
         self.robot = sim.robot
         self.wbc = (
-            WholeBodyController(self.robot, sim.effort, gains) if controller == "wbc" else None
+            WholeBodyController(self.robot, sim.effort, gains, solver=solver)
+            if controller == "wbc"
+            else None
         )
         self.slip: dict[str, float] = {leg: 0.0 for leg in robots.LEGS}
         self.anchor: dict[str, FloatArray | None] = {leg: None for leg in robots.LEGS}
@@ -134,8 +140,8 @@ class _Runner:
         d.qvel[:] = 0.0
         mujoco.mj_forward(m, d)
         total = self.settle + ref.duration
-        steps = int(round(total / m.opt.timestep))
-        every = max(1, int(round(self.record_dt / m.opt.timestep)))
+        steps = round(total / m.opt.timestep)
+        every = max(1, round(self.record_dt / m.opt.timestep))
         bar = _progress(steps, progress, self.robot.name)
         height0 = float(d.qpos[2]) - min(
             float(p[2]) for p in self.robot.sphere_centres(sim.q_from_qpos(d.qpos)).values()

@@ -79,7 +79,7 @@ class Reference:
     def tabulate(self, dt: float) -> None:
         """Precompute :meth:`sample` on a grid of step ``dt`` (s); later calls look it up (the
         controller's hot path: one lookup instead of a dozen spline evaluations)."""
-        n = int(math.floor(self.duration / dt)) + 1
+        n = math.floor(self.duration / dt) + 1
         self._table = [self._evaluate(i * dt) for i in range(n)]
         self._table_dt = dt
 

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import robots
+from planner.sim.qp import DenseQP
 from planner.sim.reference import Sample
 from robots import Robot
 from robots.rotations import log_so3, quat_xyzw_to_matrix, skew
@@ -85,10 +86,9 @@ class WholeBodyController:
         gains: Gains | None = None,
         contact_normals: dict[str, FloatArray] | None = None,
         mu: dict[str, float] | None = None,
+        solver: str = "osqp",
     ) -> None:
-        import osqp
         import pinocchio as pin
-        from scipy import sparse
 
         self.pin = pin
         self.robot = robot
@@ -131,28 +131,8 @@ class WholeBodyController:
             self.mu.update({k: float(v) for k, v in mu.items()})
         ne = self.gains.pyramid_edges
         self.m_rows = 6 + (self.nv - 6) + len(robots.LEGS) * (ne + 1)
-        self._P_pattern = np.triu(np.ones((n, n)))
-        self._P_idx = sparse.csc_matrix(self._P_pattern)
-        self._P_mask_t = self._P_pattern.T.astype(bool)  # CSC (column-major) order of P's data
-        self._A_idx = sparse.csc_matrix(np.ones((self.m_rows, n)))
-        P = self._P_idx.copy()
-        A = self._A_idx.copy()
-        self.qp = osqp.OSQP()
-        self.qp.setup(
-            P,
-            np.zeros(n),
-            A,
-            -np.ones(self.m_rows),
-            np.ones(self.m_rows),
-            verbose=False,
-            warm_starting=True,
-            polishing=False,
-            eps_abs=1e-5,
-            eps_rel=1e-5,
-            max_iter=400,
-            adaptive_rho=True,
-        )
-        self._sparse = sparse
+        lower, upper = self._bounds_pattern()
+        self.qp = DenseQP(n, self.m_rows, lower, upper, solver)
         self._friction: FloatArray | None = None
         self._friction_lo = np.zeros(0)
         self._last_tau = np.zeros(self.nv - 6)
@@ -180,8 +160,10 @@ class WholeBodyController:
         ab = pin.getFrameClassicalAcceleration(model, data, self.base_frame, lwa)
         vb = pin.getFrameVelocity(model, data, self.base_frame, lwa)
         ob = data.oMf[self.base_frame]
-        a_lin = ref.base_a + g.base_kp * (ref.base_p - ob.translation) + g.base_kd * (
-            ref.base_v - vb.linear
+        a_lin = (
+            ref.base_a
+            + g.base_kp * (ref.base_p - ob.translation)
+            + g.base_kd * (ref.base_v - vb.linear)
         )
         e_rot = ob.rotation @ log_so3(ob.rotation.T @ ref.base_R)  # world frame
         a_ang = ref.base_dw + g.attitude_kp * e_rot + g.attitude_kd * (ref.base_w - vb.angular)
@@ -222,12 +204,8 @@ class WholeBodyController:
         tasks.append((Sj, a_post, math.sqrt(g.w_posture)))
         P, qv = self._cost(tasks)
         A, lo, up = self._constraints(M, h, Jc, ref)
-        self.qp.update(
-            q=qv, l=lo, u=up, Px=P.T[self._P_mask_t], Ax=A.flatten(order="F")
-        )
-        res = self.qp.solve()
-        status = str(res.info.status)
-        x = res.x
+        res = self.qp.solve(P, qv, A, lo, up)
+        status, x = res.status, res.x
         if x is None or not np.all(np.isfinite(x)):
             return WbcCommand(self._last_tau.copy(), {}, status)
         dv, f = x[:nv], x[nv:]
@@ -241,6 +219,17 @@ class WholeBodyController:
         self._last_tau = tau
         forces = {leg: f[3 * i : 3 * i + 3].copy() for i, leg in enumerate(robots.LEGS)}
         return WbcCommand(tau, forces, status, dv)
+
+    def _bounds_pattern(self) -> tuple[FloatArray, FloatArray]:
+        """Bounds with the pattern of every step's (which rows are equalities, which infinite)."""
+        ne, nl = self.gains.pyramid_edges, len(robots.LEGS)
+        lower = np.concatenate(
+            [np.zeros(6), -np.ones(self.nv - 6), np.tile([*np.full(ne, -1e30), 0.0], nl)]
+        )
+        upper = np.concatenate(
+            [np.zeros(6), np.ones(self.nv - 6), np.tile([*np.zeros(ne), 1.0], nl)]
+        )
+        return lower, upper
 
     def _cost(self, tasks: list[tuple[FloatArray, FloatArray, float]]) -> tuple[Any, FloatArray]:
         n, nv, g = self.n, self.nv, self.gains
@@ -257,7 +246,7 @@ class WholeBodyController:
     def _constraints(
         self, M: FloatArray, h: FloatArray, Jc: dict[str, FloatArray], ref: Sample
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        nv, g = self.nv, self.gains
+        g = self.gains
         rows, lo, up = [], [], []
         JT = np.hstack([Jc[leg].T for leg in robots.LEGS])  # (nv, 12)
         # Unactuated dynamics: M_u dv - J_u^T f = -h_u.
@@ -274,7 +263,9 @@ class WholeBodyController:
         ne = g.pyramid_edges
         fmax_full = g.fmax_weights * self.weight
         lo.append(self._friction_lo)
-        up.append(np.concatenate([[*np.zeros(ne), ref.fmax[leg] * fmax_full] for leg in robots.LEGS]))
+        up.append(
+            np.concatenate([[*np.zeros(ne), ref.fmax[leg] * fmax_full] for leg in robots.LEGS])
+        )
         return np.vstack(rows), np.concatenate(lo), np.concatenate(up)
 
     def _friction_rows(self) -> FloatArray:
