@@ -1,0 +1,61 @@
+"""Crawl plans executed by the whole robot in MuJoCo (legs, torque-limited motors, real contacts).
+
+The truth is the physics simulation itself: the robot must not fall, its stance feet must not
+slide, its base must follow the plan and each swing foot must land where the plan put it.
+Bounds (issue "plans that walk"): slip < 5 mm, base < 2 cm and 3 deg, landings within 2 cm.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import robots
+
+pytest.importorskip("mujoco")
+pytest.importorskip("osqp")
+
+from planner.crawl import CrawlOptions, CrawlPlanner  # noqa: E402
+from planner.sim.execute import simulate_plan  # noqa: E402
+from planner.terrain import terrain_from_spec  # noqa: E402
+
+SLIP_MM = 5.0
+BASE_M = 0.02
+ATTITUDE_DEG = 3.0
+LANDING_M = 0.02
+
+#: solo8's legs have no abduction joint: the planner cannot crawl with it yet (it fails at the
+#: first lift-off, "foot unreachable by 15 mm"); the navigation issue makes sagittal legs crawl.
+PLANNER_CANNOT_CRAWL = {"solo8"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(
+            n,
+            marks=pytest.mark.xfail(
+                reason="the planner cannot crawl with sagittal-only legs yet", strict=True
+            ),
+        )
+        if n in PLANNER_CANNOT_CRAWL
+        else n
+        for n in robots.KNOWN
+    ],
+)
+def test_a_one_metre_flat_plan_walks(name: str) -> None:
+    robot = robots.load(name)
+    planner = CrawlPlanner(robot, terrain_from_spec("flat"), CrawlOptions())
+    plan = planner.plan(start=(0.0, 0.0), goal=(1.0, 0.0))
+    assert plan.status == "reached", plan.reason
+    report = simulate_plan(plan.to_dict())
+    assert not report.fell, report.summary()
+    assert max(report.max_slip_mm.values()) < SLIP_MM, report.summary()
+    assert report.base_error_max_m < BASE_M, report.summary()
+    assert report.attitude_error_max_deg < ATTITUDE_DEG, report.summary()
+    assert len(report.landing_errors_m) >= len(plan.steps) - 1
+    assert report.landing_error_max_m < LANDING_M, report.summary()
+    assert report.qp_failures == 0
+    # The recorded trajectory is the simulated robot's, at the plan's frame rate.
+    assert len(report.trajectory) >= len(plan.frames) - 1
+    assert all(len(s["q"]) == robot.nq for s in report.trajectory)
