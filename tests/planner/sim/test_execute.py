@@ -14,9 +14,9 @@ import robots
 pytest.importorskip("mujoco")
 pytest.importorskip("osqp")
 
-from planner.crawl import CrawlOptions, CrawlPlanner  # noqa: E402
-from planner.sim.execute import simulate_plan  # noqa: E402
-from planner.terrain import terrain_from_spec  # noqa: E402
+from planner.crawl import CrawlOptions, CrawlPlanner
+from planner.sim.execute import simulate_plan
+from planner.terrain import terrain_from_spec
 
 SLIP_MM = 5.0
 BASE_M = 0.02
