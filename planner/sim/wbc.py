@@ -115,6 +115,7 @@ class WholeBodyController:
         self.data = model.createData()
         self.nv = int(model.nv)
         self._zero_v = np.zeros(self.nv)
+        self._select_joints = np.hstack([np.zeros((self.nv - 6, 6)), np.eye(self.nv - 6)])
         self.nf = 3 * len(robots.LEGS)
         n = self.nv + self.nf
         self.n = n
@@ -173,21 +174,19 @@ class WholeBodyController:
         Jc: dict[str, FloatArray] = {}
         for leg in robots.LEGS:
             fid = self.foot_frames[leg]
-            J = pin.getFrameJacobian(model, data, fid, lwa)[:3]
-            Jc[leg] = J
-            drift = pin.getFrameClassicalAcceleration(model, data, fid, lwa).linear
-            vel = pin.getFrameVelocity(model, data, fid, lwa).linear
+            Jf = pin.getFrameJacobian(model, data, fid, lwa)
+            acc = pin.getFrameClassicalAcceleration(model, data, fid, lwa)
+            twist = pin.getFrameVelocity(model, data, fid, lwa)
+            J, drift, vel = Jf[:3], acc.linear, twist.linear
             if leg in ref.stance:
                 # Hold the material point of the sphere that touches the ground (not the centre:
                 # a sphere whose shank turns rolls, and holding its centre would make it slide).
                 d = -self.radius[leg] * self.normals[leg]
-                Jf = pin.getFrameJacobian(model, data, fid, lwa)
-                w = pin.getFrameVelocity(model, data, fid, lwa).angular
-                dw = pin.getFrameClassicalAcceleration(model, data, fid, lwa).angular
+                w, dw = twist.angular, acc.angular
                 J = J - skew(d) @ Jf[3:]
-                Jc[leg] = J
-                drift = drift + np.cross(dw, d) + np.cross(w, np.cross(w, d))
-                vel = vel + np.cross(w, d)
+                wd = _cross(w, d)
+                drift = drift + _cross(dw, d) + _cross(w, wd)
+                vel = vel + wd
                 tasks.append((J, -g.stance_kd * vel - drift, math.sqrt(g.w_stance)))
             else:
                 p = data.oMf[fid].translation
@@ -197,9 +196,9 @@ class WholeBodyController:
                     + g.swing_kd * (ref.feet_v[leg] - vel)
                 )
                 tasks.append((J, a - drift, math.sqrt(g.w_swing)))
+            Jc[leg] = J
         # Joint posture.
-        Sj = np.zeros((nv - 6, nv))
-        Sj[:, 6:] = np.eye(nv - 6)
+        Sj = self._select_joints
         a_post = g.posture_kp * (ref.joints - q[7:]) + g.posture_kd * (ref.joints_v - v[6:])
         tasks.append((Sj, a_post, math.sqrt(g.w_posture)))
         P, qv = self._cost(tasks)
@@ -288,6 +287,13 @@ class WholeBodyController:
             blocks.append(block)
         self._friction_lo = np.tile(np.concatenate([np.full(ne, -1e30), [0.0]]), len(robots.LEGS))
         return np.vstack(blocks)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a x b for 3-vectors (np.cross costs about 10 us a call)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def base_rotation(q: FloatArray) -> FloatArray:

@@ -7,6 +7,9 @@ Bounds (issue "plans that walk"): slip < 5 mm, base < 2 cm and 3 deg, landings w
 
 from __future__ import annotations
 
+from typing import Any
+
+import numpy as np
 import pytest
 
 import robots
@@ -17,6 +20,16 @@ pytest.importorskip("osqp")
 from planner.crawl import CrawlOptions, CrawlPlanner
 from planner.sim.execute import simulate_plan
 from planner.terrain import terrain_from_spec
+
+_PLANS: dict[str, Any] = {}
+
+
+def _flat_plan(name: str) -> Any:
+    if name not in _PLANS:
+        planner = CrawlPlanner(robots.load(name), terrain_from_spec("flat"), CrawlOptions())
+        _PLANS[name] = planner.plan(start=(0.0, 0.0), goal=(1.0, 0.0))
+    return _PLANS[name]
+
 
 SLIP_MM = 5.0
 BASE_M = 0.02
@@ -45,8 +58,7 @@ PLANNER_CANNOT_CRAWL = {"solo8"}
 )
 def test_a_one_metre_flat_plan_walks(name: str) -> None:
     robot = robots.load(name)
-    planner = CrawlPlanner(robot, terrain_from_spec("flat"), CrawlOptions())
-    plan = planner.plan(start=(0.0, 0.0), goal=(1.0, 0.0))
+    plan = _flat_plan(name)
     assert plan.status == "reached", plan.reason
     report = simulate_plan(plan.to_dict())
     assert not report.fell, report.summary()
@@ -59,3 +71,20 @@ def test_a_one_metre_flat_plan_walks(name: str) -> None:
     # The recorded trajectory is the simulated robot's, at the plan's frame rate.
     assert len(report.trajectory) >= len(plan.frames) - 1
     assert all(len(s["q"]) == robot.nq for s in report.trajectory)
+
+
+@pytest.mark.parametrize("name", ["solo12", "anymal", "a1", "go2"])
+def test_flat_plan_frames_hold_with_their_own_accelerations(name: str) -> None:
+    """Forces inside the cones that produce m (a - g) at the CoM with no angular-momentum change
+    exist at every frame (a its finite-difference CoM acceleration; independent SOCP)."""
+    from tests.planner.sim.dynamic_checks import com_accelerations, dynamic_margin
+
+    plan = _flat_plan(name).to_dict()
+    frames = plan["frames"]
+    mass = robots.load(name).mass
+    t = np.array([f["t"] for f in frames])
+    com = np.array([f["com"] for f in frames])
+    acc = com_accelerations(t, com)
+    margins = [dynamic_margin(f["contacts"], com[i], acc[i], mass) for i, f in enumerate(frames)]
+    worst = int(np.argmin(margins))
+    assert margins[worst] > 0.0, f"frame {worst} (t={t[worst]:.2f} s) cannot hold its acceleration"
