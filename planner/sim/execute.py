@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 import robots
 from planner.sim.mujoco_model import MujocoRobot, build_mujoco
 from planner.sim.reference import Reference
+from planner.sim.terrain_model import FootGround, foot_planes_hook
 from planner.sim.wbc import Gains, WholeBodyController
 
 FloatArray = NDArray[np.float64]
@@ -49,6 +50,7 @@ class SimReport:
     sim_seconds: float
     wall_seconds: float
     qp_failures: int
+    contact_normal_error_max_deg: float  #: MuJoCo's contact normals against the terrain's
     trajectory: list[dict[str, Any]] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
@@ -85,21 +87,25 @@ def simulate_plan(
         plan = read_json(plan, "plan")
     if controller not in ("wbc", "pd"):
         raise ValueError(f"controller: expected 'wbc' or 'pd', got {controller!r}")
+    from planner.terrain import terrain_from_spec
+
     robot = robots.load(plan["robot"])
     frames = plan["frames"]
-    mu = _plan_friction(frames)
-    sim = build_mujoco(robot, timestep=timestep, floor_mu=mu)
+    terrain = terrain_from_spec(plan["terrain"])
+    sim = build_mujoco(robot, timestep=timestep, floor=False, spec_hook=foot_planes_hook(robot))
     ref = Reference(robot, frames)
     ref.tabulate(timestep)
     runner = _Runner(
-        sim, ref, controller, settle, record_dt or float(plan.get("dt", 0.04)), gains, solver
+        sim,
+        ref,
+        terrain,
+        controller,
+        settle,
+        record_dt or float(plan.get("dt", 0.04)),
+        gains,
+        solver,
     )
     return runner.run(progress)
-
-
-def _plan_friction(frames: list[dict[str, Any]]) -> float:
-    mus = [float(c["mu"]) for f in frames for c in f.get("contacts", [])]
-    return float(min(mus)) if mus else 1.0
 
 
 class _Runner:
@@ -107,6 +113,7 @@ class _Runner:
         self,
         sim: MujocoRobot,
         ref: Reference,
+        terrain: Any,
         controller: str,
         settle: float,
         record_dt: float,
@@ -114,6 +121,9 @@ class _Runner:
         solver: str = "osqp",
     ) -> None:
         self.sim, self.ref, self.controller = sim, ref, controller
+        self.terrain = terrain
+        self.ground = FootGround(sim.model, sim.foot_geoms, terrain)
+        self.normal_error_max = 0.0
         self.settle, self.record_dt = settle, record_dt
         self.robot = sim.robot
         self.wbc = (
@@ -139,6 +149,8 @@ class _Runner:
         d.qpos[:] = sim.qpos_from_q(np.concatenate([_base_q(ref, 0.0), q0]))
         d.qvel[:] = 0.0
         mujoco.mj_forward(m, d)
+        self.ground.update(d)
+        mujoco.mj_forward(m, d)
         total = self.settle + ref.duration
         steps = round(total / m.opt.timestep)
         every = max(1, round(self.record_dt / m.opt.timestep))
@@ -158,10 +170,13 @@ class _Runner:
             tau = self._torques(q, v, sample)
             d.ctrl[:] = sim.torques_to_ctrl(tau)
             self.torque_use = np.maximum(self.torque_use, np.abs(tau) / sim.effort)
+            self.ground.update(d)
             mujoco.mj_step(m, d)
             if k % every == 0:
                 self._record(t_plan, sim.q_from_qpos(d.qpos))
             stance = sample.stance if t_plan >= 0 else prev_stance
+            if stance != prev_stance or k == 0:
+                self._contacts_to_controller()
             self._feet(t_plan, stance, prev_stance)
             prev_stance = stance
             if self._fell(q, sample, height0):
@@ -193,8 +208,17 @@ class _Runner:
             sim_seconds=sim_t,
             wall_seconds=wall,
             qp_failures=self.qp_failures,
+            contact_normal_error_max_deg=self.normal_error_max,
             trajectory=self.trajectory,
         )
+
+    def _contacts_to_controller(self) -> None:
+        """Tell the controller the terrain's normal and friction under each foot (at every change
+        of the stance set: stance feet do not move)."""
+        if self.wbc is None:
+            return
+        for k, leg in enumerate(robots.LEGS):
+            self.wbc.set_contact(leg, self.ground.normals[k], float(self.ground.mu[k]))
 
     def _torques(self, q: FloatArray, v: FloatArray, sample: Any) -> FloatArray:
         if self.wbc is not None:
@@ -253,12 +277,23 @@ class _Runner:
                 self.anchor[leg] = np.zeros(2)
 
     def _contact_points(self) -> dict[int, FloatArray]:
+        """Foot geom -> contact position; also tracks how far MuJoCo's contact normals are from
+        the terrain's own normal there."""
         d = self.sim.data
         out: dict[int, FloatArray] = {}
+        feet = set(self.sim.foot_geoms.values())
         for i in range(d.ncon):
             c = d.contact[i]
-            out[int(c.geom1)] = np.array(c.pos)
-            out[int(c.geom2)] = np.array(c.pos)
+            g1, g2 = int(c.geom1), int(c.geom2)
+            foot = g1 if g1 in feet else g2 if g2 in feet else None
+            if foot is None:
+                continue
+            pos = np.array(c.pos)
+            out[foot] = pos
+            n_mj = np.array(c.frame[:3]) * (1.0 if foot == g2 else -1.0)  # from terrain to foot
+            n_t = np.asarray(self.terrain.normal(pos[0], pos[1]), dtype=float).reshape(3)
+            cosang = float(np.clip(n_mj @ n_t, -1.0, 1.0))
+            self.normal_error_max = max(self.normal_error_max, math.degrees(math.acos(cosang)))
         return out
 
     def _fell(self, q: FloatArray, sample: Any, height0: float) -> bool:
