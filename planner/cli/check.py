@@ -24,7 +24,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "its feasible CoM region and the whole-body CoM, and report the margin, the contact "
         "forces and every violation. Exit status 0: feasible, 1: infeasible, 2: bad input.",
     )
-    p.add_argument("--robot", required=True, help="robot name (e.g. solo12; see robots.KNOWN)")
+    p.add_argument(
+        "--robot",
+        required=True,
+        help="robot name (e.g. solo12; see robots.KNOWN) or a robot description .toml",
+    )
     p.add_argument(
         "--terrain", default="flat", help="terrain spec, e.g. 'rough:seed=3,amplitude=0.05'"
     )

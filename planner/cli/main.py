@@ -2,10 +2,10 @@
 
 Each sub-command lives in its own module of ``planner.cli`` exposing ``register(subparsers)``;
 they are imported explicitly below (a missing one is an error), and heavy libraries are imported
-only inside the command that runs. Errors a user can fix (:class:`stability.errors.
-CrawlstanceError`: bad files, bad specs, bad values) print one line on stderr and exit with
-status 2; anything else is a bug in crawlstance: its traceback is printed with a line asking for
-a report, exit status 1.
+only inside the command that runs. Errors a user can fix
+(:class:`stability.errors.CrawlstanceError` and :class:`robots.errors.RobotError`: bad files,
+bad specs, bad values) print one line on stderr and exit with status 2; anything else is a bug
+in crawlstance: its traceback is printed with a line asking for a report, exit status 1.
 """
 
 from __future__ import annotations
@@ -15,12 +15,13 @@ import sys
 import traceback
 from collections.abc import Sequence
 
-from planner.cli import check, demo, plan, region, replay, scene, show
+from planner.cli import check, demo, plan, region, replay, scene, show, simulate
 from planner.cli.args import numeric_argv
+from robots.errors import RobotError
 from stability.errors import CrawlstanceError
 
 #: The sub-commands in the order ``crawlstance --help`` lists them.
-COMMANDS = (demo, region, check, scene, show, plan, replay)
+COMMANDS = (demo, region, check, scene, show, plan, replay, simulate)
 
 BUG = "this is a bug in crawlstance, please report it (with the command and the traceback above)"
 
@@ -42,7 +43,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(numeric_argv(sys.argv[1:] if argv is None else argv))
     try:
         return int(args.func(args) or 0)
-    except CrawlstanceError as exc:
+    except (CrawlstanceError, RobotError) as exc:
         print(f"crawlstance {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -31,7 +31,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Plan a crawl (one leg at a time, the whole-body CoM kept inside the "
         "feasible region of the three stance feet with a margin) from START to GOAL.",
     )
-    p.add_argument("--robot", required=True, help="robot name (e.g. solo12, anymal, a1)")
+    p.add_argument(
+        "--robot",
+        required=True,
+        help="robot name (e.g. solo12, anymal, a1) or a robot description .toml",
+    )
     p.add_argument("--terrain", default="flat", help="terrain spec, e.g. 'rough:amplitude=0.03'")
     p.add_argument("--goal", required=True, type=point, help="goal X,Y (m), e.g. -0.4,0")
     p.add_argument("--start", default=(0.0, 0.0), type=point, help="start X,Y (m), default 0,0")

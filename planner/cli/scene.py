@@ -32,7 +32,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def add_scene_arguments(p: argparse.ArgumentParser, robot_required: bool = True) -> None:
-    p.add_argument("--robot", required=robot_required, help="robot name (see robots.KNOWN)")
+    p.add_argument(
+        "--robot",
+        required=robot_required,
+        help="robot name (see robots.KNOWN) or a robot description .toml",
+    )
     p.add_argument(
         "--terrain", default="flat", help="terrain spec, e.g. rough:seed=3,amplitude=0.05"
     )
@@ -81,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     edges = edges_list(args.edges)
     robot, terrain, frame = build_frame(args)
     path = write_html(
-        robot.name, terrain, [frame], html, polyhedral_edges=edges,
+        robot.source, terrain, [frame], html, polyhedral_edges=edges,
         color_by=args.color_by,
     )  # fmt: skip
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")

@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.robot:
             raise InputError("--robot: required unless --plan is given")
         robot, terrain, frame = build_frame(args)
-        robot_name, frames = robot.name, [frame]
+        robot_name, frames = robot.source, [frame]
     show_live(
         robot_name, terrain, frames, polyhedral_edges=edges, color_by=args.color_by,
         seconds=args.seconds, open_browser=args.open, announce=lambda s: print(s, flush=True),

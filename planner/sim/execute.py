@@ -83,15 +83,14 @@ def simulate_plan(
     """Run ``plan`` (a plan dict or a plan JSON path) and return the :class:`SimReport`."""
     from stability.io import read_json
 
-    if not isinstance(plan, dict):
-        plan = read_json(plan, "plan")
+    data: dict[str, Any] = plan if isinstance(plan, dict) else read_json(plan, "plan")
     if controller not in ("wbc", "pd"):
         raise ValueError(f"controller: expected 'wbc' or 'pd', got {controller!r}")
     from planner.terrain import terrain_from_spec
 
-    robot = robots.load(plan["robot"])
-    frames = plan["frames"]
-    terrain = terrain_from_spec(plan["terrain"])
+    robot = robots.load(data["robot"])
+    frames = data["frames"]
+    terrain = terrain_from_spec(data["terrain"])
     sim = build_mujoco(robot, timestep=timestep, floor=False, spec_hook=foot_planes_hook(robot))
     ref = Reference(robot, frames)
     ref.tabulate(timestep)
@@ -101,7 +100,7 @@ def simulate_plan(
         terrain,
         controller,
         settle,
-        record_dt or float(plan.get("dt", 0.04)),
+        record_dt or float(data.get("dt", 0.04)),
         gains,
         solver,
     )
@@ -237,7 +236,7 @@ class _Runner:
 
     def _in_contact(self) -> list[str]:
         d, feet = self.sim.data, self.sim.foot_geoms
-        touching = set()
+        touching: set[int] = set()
         for i in range(d.ncon):
             c = d.contact[i]
             touching.update((int(c.geom1), int(c.geom2)))
@@ -264,11 +263,11 @@ class _Runner:
                     )
                     self.anchor[leg] = np.zeros(2)
                 point = contacts.get(gid)
-                if point is None or self.anchor[leg] is None:
+                acc = self.anchor[leg]
+                if point is None or acc is None:
                     continue
                 mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, gid, vel, 0)
                 v_pt = vel[3:] + np.cross(vel[:3], point - d.geom_xpos[gid])
-                acc = self.anchor[leg]
                 acc += dt * v_pt[:2]
                 self.slip[leg] = max(self.slip[leg], float(np.hypot(acc[0], acc[1])))
             elif leg not in stance:
