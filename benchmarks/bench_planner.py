@@ -3,7 +3,7 @@ CoM margin over the terrain suite, per robot; and the region methods side by sid
 
 Run:  .venv/bin/python benchmarks/bench_planner.py [--quick] [--check]
 Prints markdown tables (the numbers quoted in docs/planner.md). ``--check`` also recomputes
-the smallest margin of every frame in the exact region (tests/planner/frame_checks.py).
+the smallest margin of every frame in the exact region (tests/planner/crawl/frame_checks.py).
 Timings are wall-clock medians on this machine; the machine may be shared.
 """
 
@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "planner"))
+sys.path.insert(0, str(ROOT / "tests" / "planner" / "crawl"))
 
 import robots  # noqa: E402
 from planner.crawl.planner import CrawlOptions, CrawlPlanner  # noqa: E402
-from planner.terrain.base import terrain_from_spec  # noqa: E402
+from planner.terrain import terrain_from_spec  # noqa: E402
 
 RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}
 STONE = {"solo12": (0.15, 0.05), "anymal": (0.25, 0.07), "a1": (0.18, 0.05)}

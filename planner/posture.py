@@ -22,14 +22,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import robots
-from planner.terrain.base import Terrain, terrain_from_spec
+from planner.terrain import MAX_COORDINATE, Terrain, terrain_from_spec
 from stability import Contact, FeasibleRegion, feasible_region, force_witness
+from stability.errors import InputError
+from stability.io import real, real_array
 
 FloatArray = NDArray[np.float64]
 
 CONTACT_TOL = 0.005  #: m: a foot this close to the surface (above or in it) is on the ground
 PROJECTION_ITERATIONS = 30
 PROJECTION_TOL = 1e-11  #: m, horizontal step at which the foot projection stops
+MAX_CONTACT_TOL = 1.0  #: m, the largest contact tolerance taken
+MAX_ANGLE = 100.0  #: rad, the largest |roll|, |pitch|, |yaw| taken for a standing base
 
 
 @dataclass(frozen=True)
@@ -244,9 +248,15 @@ def check_posture(
     rob = robots.load(robot) if isinstance(robot, str) else robot
     terr = terrain_from_spec(terrain) if isinstance(terrain, str) else terrain
     qq = rob.check_q(q)
-    tol = float(contact_tol)
-    if not (tol >= 0 and math.isfinite(tol)):
-        raise ValueError(f"contact_tol must be >= 0 m, got {contact_tol!r}")
+    far = float(np.max(np.abs(qq[:3])))
+    if far > MAX_COORDINATE:
+        raise InputError(
+            f"q: base position {qq[:3].tolist()} is outside the coordinate range "
+            f"+-{MAX_COORDINATE:g} m"
+        )
+    tol = real(contact_tol, "contact_tol", nonnegative=True)
+    if tol > MAX_CONTACT_TOL:
+        raise InputError(f"contact_tol: {tol:g} m is more than {MAX_CONTACT_TOL:g} m")
     centres = rob.sphere_centres(qq)
     feet = foot_contacts(terr, centres, rob.foot_radius)
     if stance is None:
@@ -255,9 +265,9 @@ def check_posture(
         given = [str(s).strip().upper() for s in stance]
         unknown = [s for s in given if s not in robots.LEGS]
         if unknown:
-            raise ValueError(f"stance: unknown legs {unknown}; legs are {', '.join(robots.LEGS)}")
+            raise InputError(f"stance: unknown legs {unknown}; legs are {', '.join(robots.LEGS)}")
         if len(set(given)) != len(given):
-            raise ValueError(f"stance: a leg is listed twice: {given}")
+            raise InputError(f"stance: a leg is listed twice: {given}")
         legs = tuple(leg for leg in robots.LEGS if leg in given)
 
     violations: list[str] = []
@@ -357,19 +367,16 @@ def standing_on(
             contact height plus ``height``, angles to 0.
         height: base height above the mean contact height (default: the standing one).
 
-    Raises ``ValueError`` with the IK's report when a foot cannot reach.
+    Raises ``InputError`` (a ``ValueError``) with the IK's report when a foot cannot reach, or
+    for a base outside the sane range (``standing_base``).
     """
     rob = robots.load(robot) if isinstance(robot, str) else robot
     terr = terrain_from_spec(terrain) if isinstance(terrain, str) else terrain
-    b = np.zeros(6)
-    b[2] = math.nan
-    if base is not None:
-        vals = np.asarray(base, dtype=float).reshape(-1)
-        if vals.size not in (2, 3, 6) or not np.all(np.isfinite(vals)):
-            raise ValueError(
-                f"base must be x,y or x,y,z or x,y,z,roll,pitch,yaw (finite), got {base!r}"
-            )
-        b[: vals.size] = vals
+    b = standing_base(base)
+    if height is not None:
+        height = real(height, "height")
+        if abs(height) > MAX_COORDINATE:
+            raise InputError(f"height: {height:g} m is outside +-{MAX_COORDINATE:g} m")
     centres = rob.sphere_centres(rob.q_standing)
     yaw = b[5]
     rz = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
@@ -395,8 +402,35 @@ def standing_on(
         b[2] = float(np.mean([t[2] for t in targets.values()])) + h
     res = rob.leg_ik(b[:3], b[3:], targets, normals=normals)
     if not res.success:
-        raise ValueError(f"{rob.name} cannot stand at base {b.round(4).tolist()}: {res.message}")
+        raise InputError(f"{rob.name} cannot stand at base {b.round(4).tolist()}: {res.message}")
     return res.q
+
+
+def standing_base(base: ArrayLike | None) -> FloatArray:
+    """``base`` ((x, y), (x, y, z) or (x, y, z, roll, pitch, yaw); m and rad) as 6 values, z NaN
+    when not given; an ``InputError`` for anything else or outside the sane range (positions
+    within ``MAX_COORDINATE``, angles within +-``MAX_ANGLE`` rad)."""
+    b = np.zeros(6)
+    b[2] = math.nan
+    if base is None:
+        return b
+    try:
+        vals = real_array(base, "base").reshape(-1)
+    except InputError as exc:
+        raise InputError(f"{exc}; expected x,y or x,y,z or x,y,z,roll,pitch,yaw") from None
+    if vals.size not in (2, 3, 6):
+        raise InputError(
+            f"base: expected x,y or x,y,z or x,y,z,roll,pitch,yaw, got {vals.size} numbers"
+        )
+    pos = vals[:3]
+    if np.any(np.abs(pos) > MAX_COORDINATE):
+        raise InputError(
+            f"base: position {pos.tolist()} is outside the coordinate range +-{MAX_COORDINATE:g} m"
+        )
+    if vals.size == 6 and np.any(np.abs(vals[3:]) > MAX_ANGLE):
+        raise InputError(f"base: angles {vals[3:].tolist()} rad are outside +-{MAX_ANGLE:g} rad")
+    b[: vals.size] = vals
+    return b
 
 
 def stance_contacts(report: PostureReport) -> Mapping[str, Contact]:

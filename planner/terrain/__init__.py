@@ -1,7 +1,28 @@
-"""Terrains: height, normal and friction at any (x, y), built from a spec string."""
+"""Terrains: height, normal and friction at any (x, y), built from a spec string.
 
-from planner.terrain.base import *  # noqa: F403
-from planner.terrain.base import FrictionMap, Terrain, terrain_from_spec
+``base`` (the ``Terrain`` interface, ``FrictionMap``), ``analytic`` (flat, slope, stairs, gaps,
+stones), ``maps`` (rough, heightmap), ``spec`` (the registry of kinds, the parser, ``GRAMMAR``).
+"""
+
+from planner.terrain.analytic import Flat, Gaps, Slope, Stairs, Stones
+from planner.terrain.base import MAX_COORDINATE, MAX_FRICTION, FrictionMap, Option, Terrain
 from planner.terrain.maps import Heightmap, Rough
+from planner.terrain.spec import GRAMMAR, KINDS, terrain_from_spec
 
-__all__ = ["FrictionMap", "Heightmap", "Rough", "Terrain", "terrain_from_spec"]
+__all__ = [
+    "GRAMMAR",
+    "KINDS",
+    "MAX_COORDINATE",
+    "MAX_FRICTION",
+    "Flat",
+    "FrictionMap",
+    "Gaps",
+    "Heightmap",
+    "Option",
+    "Rough",
+    "Slope",
+    "Stairs",
+    "Stones",
+    "Terrain",
+    "terrain_from_spec",
+]

@@ -1,18 +1,21 @@
 """Smooth terrains: seeded random rough ground (a sum of sinusoids) and height maps from files
 (bicubic spline). Both have analytic gradients, so their normals are well defined everywhere.
 
-Conventions as in ``planner/terrain.py`` (world frame, z up, metres).
+Conventions as in ``planner.terrain.base`` (world frame, z up, metres).
 """
 
 from __future__ import annotations
 
 import math
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from planner.terrain.base import Bounds, FloatArray, Terrain
+from planner.terrain.base import MAX_COORDINATE, Bounds, FloatArray, Option, Terrain
+from stability.errors import InputError
+from stability.io import real_array
 
 
 class Rough(Terrain):
@@ -24,23 +27,30 @@ class Rough(Terrain):
     C1 smoothstep."""
 
     kind = "rough"
+    summary = "seeded random rough ground"
+    options = (
+        Option("seed", 0.0, "", whole=True, printed=True),
+        Option("amplitude", 0.05, "m", printed=True),
+        Option("wavelength", 0.6, "m"),
+        Option("waves", 16.0, "", "1..1000", whole=True),
+        Option("flat", 0.0, "m", "radius of a flat start disc at x0,y0, blended smoothly"),
+        Option("x0", 0.0, "m"),
+        Option("y0", 0.0, "m"),
+    )
 
     def __init__(self, params: dict[str, Any], **kw: Any) -> None:
         super().__init__(params, **kw)
-        p = params
-        seed = float(p["seed"])
-        if seed < 0 or not seed.is_integer():
-            raise ValueError(f"rough: seed must be a whole number >= 0, got {p['seed']}")
+        p = self.params
         if p["amplitude"] < 0:
-            raise ValueError(f"rough: amplitude must be >= 0 m, got {p['amplitude']}")
+            raise InputError(f"rough: amplitude must be >= 0 m, got {p['amplitude']}")
         if p["wavelength"] <= 0:
-            raise ValueError(f"rough: wavelength must be > 0 m, got {p['wavelength']}")
+            raise InputError(f"rough: wavelength must be > 0 m, got {p['wavelength']}")
         waves = float(p["waves"])
-        if waves < 1 or not waves.is_integer() or waves > 1000:
-            raise ValueError(f"rough: waves must be a whole number in 1..1000, got {p['waves']}")
+        if not 1 <= waves <= 1000:
+            raise InputError(f"rough: waves must be a whole number in 1..1000, got {p['waves']}")
         if p["flat"] < 0:
-            raise ValueError(f"rough: flat must be >= 0 m, got {p['flat']}")
-        rng = np.random.default_rng(int(seed))
+            raise InputError(f"rough: flat must be >= 0 m, got {p['flat']}")
+        rng = np.random.default_rng(int(p["seed"]))
         n = int(waves)
         lam = float(p["wavelength"]) * rng.uniform(0.5, 1.5, n)
         theta = rng.uniform(0.0, 2.0 * math.pi, n)
@@ -97,18 +107,28 @@ class Heightmap(Terrain):
     alone, with ``resolution=`` (and optionally ``origin=x,y``, default 0,0) in the spec;
     spec values override the file's. Row i is y = origin_y + i * dy, column j is
     x = origin_x + j * dx. Outside the grid the edge heights continue (gradient zero).
+    Heights must be real numbers (no booleans or complex values), finite, and the grid must lie
+    within ``MAX_COORDINATE``.
     """
 
     kind = "heightmap"
+    summary = (
+        "a height grid from a file: .npz with arrays 'heights' (ny, nx), 'resolution' (m) and "
+        "'origin' (x, y of heights[0, 0]); a .npy needs resolution= and origin= in the spec"
+    )
+    options = (
+        Option("path", "", "", "map.npz", printed=True),
+        Option("resolution", math.nan, "m", "overrides the file's"),
+        Option("origin", (math.nan, math.nan), "m", "x,y; overrides the file's"),
+    )
 
     def __init__(self, params: dict[str, Any], **kw: Any) -> None:
         super().__init__(params, **kw)
         from scipy.interpolate import RectBivariateSpline
 
-        path = Path(str(params["path"]))
-        if not str(params["path"]):
-            raise ValueError("heightmap: needs path=FILE (.npz or .npy)")
-        heights, res, origin = _read_grid(path, params)
+        if not str(self.params["path"]):
+            raise InputError("heightmap: needs path=FILE (.npz or .npy)")
+        heights, res, origin = read_grid(Path(str(self.params["path"])), self.params)
         self.heights = heights
         ny, nx = heights.shape
         self._xs = origin[0] + res[0] * np.arange(nx)
@@ -142,57 +162,79 @@ class Heightmap(Terrain):
         )
 
 
-def _read_grid(
-    path: Path, params: dict[str, Any]
-) -> tuple[FloatArray, tuple[float, float], tuple[float, float]]:
+def _load(path: Path) -> tuple[Any, Any, Any]:
+    """The raw (heights, resolution, origin) arrays of a .npz or .npy file (None if absent)."""
+    where = f"heightmap {str(path)!r}"
     if not path.is_file():
-        raise ValueError(f"heightmap: no such file {str(path)!r}")
-    res_spec = params.get("resolution", math.nan)
-    origin_spec = params.get("origin", (math.nan, math.nan))
-    file_res: Any = None
-    file_origin: Any = None
+        raise InputError(f"heightmap: no such file {str(path)!r}")
     try:
         if path.suffix == ".npz":
             with np.load(path, allow_pickle=False) as data:
                 key = next((k for k in ("heights", "height", "z") if k in data.files), None)
                 if key is None:
-                    raise ValueError(
-                        f"heightmap {str(path)!r}: the .npz needs an array 'heights' "
+                    raise InputError(
+                        f"{where}: the .npz needs an array 'heights' "
                         f"(has {', '.join(data.files) or 'none'})"
                     )
-                heights = np.asarray(data[key], dtype=float)
-                file_res = data["resolution"] if "resolution" in data.files else None
-                file_origin = data["origin"] if "origin" in data.files else None
-        elif path.suffix == ".npy":
-            heights = np.asarray(np.load(path, allow_pickle=False), dtype=float)
-        else:
-            raise ValueError(f"heightmap: {str(path)!r} must be a .npz or .npy file")
-    except (OSError, EOFError) as exc:
-        raise ValueError(f"heightmap: cannot read {str(path)!r}: {exc}") from None
+                res = data["resolution"] if "resolution" in data.files else None
+                origin = data["origin"] if "origin" in data.files else None
+                return data[key], res, origin
+        if path.suffix == ".npy":
+            return np.load(path, allow_pickle=False), None, None
+    except (OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise InputError(f"{where}: not a readable numpy file ({exc})") from None
+    except ValueError as exc:  # object arrays (pickles), bad headers
+        raise InputError(f"{where}: not a plain numpy array file ({exc})") from None
+    raise InputError(f"heightmap: {str(path)!r} must be a .npz or .npy file")
+
+
+def read_grid(
+    path: Path, params: dict[str, Any]
+) -> tuple[FloatArray, tuple[float, float], tuple[float, float]]:
+    """Heights (ny, nx) (m), resolution (dx, dy) (m) and origin (x, y) (m) of a height-map file,
+    spec values (``params['resolution']``, ``params['origin']``; NaN: not given) overriding the
+    file's; an ``InputError`` naming the file and the field for anything else."""
+    where = f"heightmap {str(path)!r}"
+    raw, file_res, file_origin = _load(path)
+    heights = real_array(raw, f"{where}: heights", finite=False)
     if heights.ndim != 2 or min(heights.shape) < 4:
-        raise ValueError(
-            f"heightmap {str(path)!r}: heights must be a 2-D grid of at least 4 x 4, "
-            f"got shape {heights.shape}"
+        raise InputError(
+            f"{where}: heights must be a 2-D grid of at least 4 x 4, got shape {heights.shape}"
         )
     if not np.all(np.isfinite(heights)):
-        raise ValueError(f"heightmap {str(path)!r}: heights must be finite")
-    if not math.isnan(float(res_spec)):
-        res_v = np.array([float(res_spec)] * 2)
+        raise InputError(f"{where}: heights must be finite")
+    if float(np.max(np.abs(heights))) > MAX_COORDINATE:
+        raise InputError(f"{where}: heights must be within +-{MAX_COORDINATE:g} m")
+    res_spec = float(params.get("resolution", math.nan))
+    if not math.isnan(res_spec):
+        res_v = np.array([res_spec, res_spec])
     elif file_res is not None:
-        res_v = np.broadcast_to(np.asarray(file_res, dtype=float).reshape(-1), (2,)).copy()
+        res_v = real_array(file_res, f"{where}: resolution").reshape(-1)
+        if res_v.size == 1:
+            res_v = np.repeat(res_v, 2)
+        if res_v.shape != (2,):
+            raise InputError(
+                f"{where}: resolution must be one number or two (dx, dy), got {res_v.size}"
+            )
     else:
-        raise ValueError(
-            f"heightmap {str(path)!r}: no resolution: put 'resolution' in the .npz or "
-            "resolution= in the spec"
+        raise InputError(
+            f"{where}: no resolution: put 'resolution' in the .npz or resolution= in the spec"
         )
-    if not np.all(np.isfinite(res_v)) or np.any(res_v <= 0):
-        raise ValueError(f"heightmap {str(path)!r}: resolution must be > 0 m, got {res_v}")
-    if not any(math.isnan(float(v)) for v in origin_spec):
+    if np.any(res_v <= 0):
+        raise InputError(f"{where}: resolution must be > 0 m, got {res_v.tolist()}")
+    origin_spec = tuple(float(v) for v in params.get("origin", (math.nan, math.nan)))
+    if not any(math.isnan(v) for v in origin_spec):
         origin_v = np.array(origin_spec, dtype=float)
     elif file_origin is not None:
-        origin_v = np.asarray(file_origin, dtype=float).reshape(-1)
-        if origin_v.shape != (2,) or not np.all(np.isfinite(origin_v)):
-            raise ValueError(f"heightmap {str(path)!r}: origin must be 2 finite numbers")
+        origin_v = real_array(file_origin, f"{where}: origin").reshape(-1)
+        if origin_v.shape != (2,):
+            raise InputError(f"{where}: origin must be 2 finite numbers, got {origin_v.size}")
     else:
         origin_v = np.zeros(2)
+    far = np.abs(origin_v) + res_v * (np.array(heights.shape[::-1]) - 1)
+    if float(np.max(far)) > MAX_COORDINATE:
+        raise InputError(
+            f"{where}: the grid (origin {origin_v.tolist()}, resolution {res_v.tolist()}) reaches "
+            f"beyond +-{MAX_COORDINATE:g} m"
+        )
     return heights, (float(res_v[0]), float(res_v[1])), (float(origin_v[0]), float(origin_v[1]))

@@ -14,7 +14,7 @@ from scipy.optimize import minimize
 
 import robots
 from planner.posture import check_posture, foot_contact, standing_on
-from planner.terrain.base import terrain_from_spec
+from planner.terrain import terrain_from_spec
 from stability import Contact, feasible_region
 
 REGION_TOL = 1e-4  # the exact region's certified tolerance (check_posture's default)

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.crawl.swing import swing_trajectory
-from planner.terrain.base import terrain_from_spec
+from planner.terrain import terrain_from_spec
 
 
 def _dense_gap(terrain, centres, radius):

@@ -11,7 +11,7 @@ from frame_checks import check_frames
 import robots
 from planner.crawl.planner import CrawlOptions, CrawlPlanner
 from planner.sim.stance_check import stance_stands
-from planner.terrain.base import terrain_from_spec
+from planner.terrain import terrain_from_spec
 from stability import Contact, feasible_region
 
 # 22 deg cross slope rising to the left (+y); mu 0.2 on the downhill half (tan 22 deg = 0.40):

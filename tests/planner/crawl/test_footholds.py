@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.crawl.footholds import FootholdOptions, search_footholds
-from planner.terrain.base import terrain_from_spec
+from planner.terrain import terrain_from_spec
 
 HEADING = np.array([1.0, 0.0])
 

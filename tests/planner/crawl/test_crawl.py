@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 import robots
 from planner.crawl.planner import CrawlOptions, CrawlPlanner, PlanningFailure
 from planner.plan import Plan, Step
-from planner.terrain.base import terrain_from_spec
+from planner.terrain import terrain_from_spec
 
 ROBOTS = ("solo12", "anymal", "a1")
 RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}  #: stair rise (m) per robot size

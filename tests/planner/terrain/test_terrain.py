@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.terrain.base import Terrain, terrain_from_spec
+from planner.terrain import Terrain, terrain_from_spec
 from stability import Contact
 
 SMOOTH = [
