@@ -417,10 +417,10 @@ def standing_base(base: ArrayLike | None) -> FloatArray:
     try:
         vals = real_array(base, "base").reshape(-1)
     except InputError as exc:
-        raise InputError(f"{exc}; expected x,y or x,y,z or x,y,z,roll,pitch,yaw") from None
+        raise InputError(f"{exc}; base must be x,y or x,y,z or x,y,z,roll,pitch,yaw") from None
     if vals.size not in (2, 3, 6):
         raise InputError(
-            f"base: expected x,y or x,y,z or x,y,z,roll,pitch,yaw, got {vals.size} numbers"
+            f"base must be x,y or x,y,z or x,y,z,roll,pitch,yaw, got {vals.size} numbers"
         )
     pos = vals[:3]
     if np.any(np.abs(pos) > MAX_COORDINATE):
