@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "planner" / "crawl"))
 
 import robots  # noqa: E402
-from planner.crawl.planner import CrawlOptions, CrawlPlanner  # noqa: E402
+from planner.crawl import CrawlOptions, CrawlPlanner  # noqa: E402
 from planner.terrain import terrain_from_spec  # noqa: E402
 
 RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}

@@ -2,9 +2,12 @@
 
 Candidates lie on a square grid (world frame, metres) around the nominal touchdown point. A spot
 is rejected when it is
-    * steep: its normal tilts more than ``max_tilt`` (or so much that the friction cone is no
-      longer upward, the stability module's assumption);
     * slippery: friction below ``min_friction``;
+    * steep: its normal tilts more than ``max_tilt``, or so much (``90 deg - cone_margin``)
+      that no part of its friction cone points upward with ``cone_margin`` to spare. More
+      friction never makes a spot steeper: the planner narrows a cone wider than its upward
+      part to that part (a sub-cone, so the regions stay inside the true ones; see
+      ``planner.crawl.regions.upward_part``);
     * an edge: the terrain within ``edge_radius`` departs from the tangent plane by more than
       ``edge_height`` (a stair nosing, the rim of a stone, a sharp bump);
     * unreachable: the caller's reach test (the leg IK at the expected body pose) says no.
@@ -16,9 +19,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
+
+from planner.terrain import Terrain
 
 
 @dataclass
@@ -28,6 +32,7 @@ class FootholdOptions:
     search_radius: float | None = None  #: default: 0.3 * leg length
     grid_step: float | None = None  #: default: search_radius / 4
     max_tilt: float = 35.0  #: degrees
+    cone_margin: float = 5.0  #: degrees: a planning cone's edges stay this far above horizontal
     min_friction: float = 0.15
     edge_height: float = 0.006  #: m, departure from the tangent plane that makes an edge
     edge_radius: float | None = None  #: default: foot radius + 0.012 m
@@ -64,7 +69,7 @@ class FootholdSearch:
 
 
 def search_footholds(
-    terrain: Any,
+    terrain: Terrain,
     nominal_xy: np.ndarray,
     heading: np.ndarray,
     foot_radius: float,
@@ -75,7 +80,7 @@ def search_footholds(
     """Footholds around ``nominal_xy`` (2,), best first.
 
     Args:
-        terrain: a ``planner.terrain.base.Terrain`` (``height``, ``normal``, ``friction``).
+        terrain: the terrain (heights, normals, friction, edges).
         nominal_xy: the nominal touchdown point (world, m).
         heading: unit 2-vector of the walking direction (progress is measured along it).
         foot_radius: foot sphere radius (m).
@@ -94,34 +99,28 @@ def search_footholds(
     off = np.column_stack((gx.ravel(), gy.ravel()))
     off = off[np.linalg.norm(off, axis=1) <= radius + 1e-12]
     xy = nominal_xy + off
-    h = np.asarray(terrain.height(xy[:, 0], xy[:, 1]), dtype=float)  # type: ignore[attr-defined]
-    n = np.asarray(terrain.normal(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1, 3)  # type: ignore[attr-defined]
-    mu = np.asarray(terrain.friction(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)  # type: ignore[attr-defined]
+    h, n = terrain.surface(xy[:, 0], xy[:, 1])
+    n = n.reshape(-1, 3)
+    mu = np.asarray(terrain.friction(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)
     rejected = {"steep": 0, "slippery": 0, "edge": 0, "unreachable": 0}
     tilt = np.degrees(np.arccos(np.clip(n[:, 2], -1.0, 1.0)))
-    upward_limit = 90.0 - np.degrees(np.arctan(mu)) - 5.0
-    steep = (tilt > opt.max_tilt) | (tilt > upward_limit)
-    slippery = (~steep) & (mu < opt.min_friction)
+    slippery = mu < opt.min_friction
+    steep = (~slippery) & ((tilt > opt.max_tilt) | (tilt >= 90.0 - opt.cone_margin))
     # Roughness: departure of the terrain on a ring around each spot from its tangent plane.
     ang = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
     rings = []
     for rr in (0.5 * edge_r, edge_r):
         ring = rr * np.column_stack((np.cos(ang), np.sin(ang)))  # (12, 2)
         pts = xy[:, None, :] + ring[None, :, :]
-        hr = np.asarray(
-            terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel()),  # type: ignore[attr-defined]
-            dtype=float,
-        ).reshape(len(xy), -1)
+        hr = terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel()).reshape(len(xy), -1)
         plane = (
             h[:, None]
             - (n[:, None, 0] * ring[None, :, 0] + n[:, None, 1] * ring[None, :, 1]) / n[:, None, 2]
         )
         rings.append(np.abs(hr - plane).max(axis=1))
     rough = np.max(np.column_stack(rings), axis=1)
-    near_edge = np.zeros(len(xy), dtype=bool)
-    edge_fn = getattr(terrain, "edge_distance", None)
-    if edge_fn is not None:  # the terrain knows its height jumps: keep the foot off them
-        near_edge = np.asarray(edge_fn(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1) < edge_r
+    # The terrain knows its height jumps: keep the foot off them.
+    near_edge = terrain.edge_distance(xy[:, 0], xy[:, 1]).reshape(-1) < edge_r
     edge = (~steep) & (~slippery) & ((rough > opt.edge_height) | near_edge)
     rejected["steep"] = int(steep.sum())
     rejected["slippery"] = int(slippery.sum())

@@ -13,12 +13,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from robots.catalog import LEGS
-from robots.rotations import exp_so3, skew
+from robots import LEGS, Robot
+from robots.rotations import exp_so3, quat_xyzw_to_matrix, skew
 
 
 @dataclass
@@ -31,18 +30,6 @@ class FeetSolution:
     @property
     def worst(self) -> float:
         return max(self.errors.values()) if self.errors else 0.0
-
-
-def rotation_from_quat(xyzw: np.ndarray) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (x y z w)."""
-    x, y, z, w = (float(a) for a in xyzw)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def quat_from_rotation(rot: np.ndarray) -> np.ndarray:
@@ -58,7 +45,7 @@ def quat_from_rotation(rot: np.ndarray) -> np.ndarray:
 class CrawlKinematics:
     """The robot seen by the planner: foot sphere centres, leg IK, CoM and its linearisation."""
 
-    def __init__(self, robot: Any) -> None:
+    def __init__(self, robot: Robot) -> None:
         import pinocchio as pin
 
         self.robot = robot
@@ -95,7 +82,7 @@ class CrawlKinematics:
     @staticmethod
     def base(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Base position (3,) and rotation (3, 3) of q."""
-        return np.array(q[:3], dtype=float), rotation_from_quat(q[3:7])
+        return np.array(q[:3], dtype=float), quat_xyzw_to_matrix(q[3:7])
 
     @staticmethod
     def with_base(q: np.ndarray, p: np.ndarray, rot: np.ndarray) -> np.ndarray:

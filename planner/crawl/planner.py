@@ -17,7 +17,7 @@ Guarantees, for every frame the planner emits (world frame, metres):
 Interface (a plugin another locomotion stack can call step by step):
     planner = CrawlPlanner(robot, terrain, CrawlOptions(margin=0.02))
     state = planner.initial_state(start, goal)
-    step = planner.next_step(state)      # Step (planner.plan.Step) or raises PlanningFailure
+    step = planner.next_step(state)      # a Step, None at the goal; raises PlanningFailure
     plan = planner.plan(start, goal)     # Plan (planner.plan.Plan), partial with a reason
 """
 
@@ -25,177 +25,32 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 
-from planner.crawl.body_pose import ComSample, PoseOptions, PoseResult, halfplanes, solve_body_pose
-from planner.crawl.footholds import Foothold, FootholdOptions, search_footholds
+from planner.crawl.body_pose import ComSample, PoseResult, halfplanes, solve_body_pose
+from planner.crawl.footholds import Foothold, search_footholds
 from planner.crawl.kinematics import CrawlKinematics
-from planner.crawl.swing import swing_trajectory
+from planner.crawl.leg_choice import make_leg_choice
+from planner.crawl.motion import shift_configs, swing_configs
+from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
+from planner.crawl.regions import PlanningRegion, RegionCache, upward_part
+from planner.crawl.state import CrawlState, PlanningFailure
+from planner.crawl.swing import SwingTrajectory, swing_trajectory
 from planner.plan import Frame, FrameContact, Plan, Step
-from robots.rotations import exp_so3, log_so3
-from stability import Contact, FeasibleRegion, feasible_region
-from stability.geometry import convex_hull, edge_normals, largest_inscribed_circle, shrink_polygon
-
-LEGS = ("LF", "RF", "LH", "RH")
-CRAWL_ORDER = ("LH", "LF", "RH", "RF")  #: classic forward crawl: the tie-break preference
-REGION_METHODS = ("auto", "exact", "polyhedral", "support-triangle")
-
-
-class _Settled(Exception):
-    """The best foothold for this leg is where the foot already stands."""
-
-
-class PlanningFailure(Exception):
-    """No leg, foothold or body pose works: ``reason`` says which constraint failed where."""
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
-
-
-@dataclass
-class CrawlOptions:
-    """Crawl planner options. ``None`` means the per-robot default (scaled by leg length L).
-
-    Attributes:
-        margin: required CoM distance (m) to the region boundary; default 0.06 L
-            (solo12 0.019 m, a1 0.027 m, anymal 0.035 m).
-        stride: body advance per gait cycle (m); default 0.4 L.
-        clearance: swing-foot clearance over the terrain (m); default 0.15 L.
-        body_height: base height over the feet plane (m); default the standing height.
-        dt: frame time step (s); shift_time, swing_time, stand_time: phase durations (s).
-        region_method: the region the CoM is kept in. "auto" (default): when every stance
-            contact's friction cone holds the vertical force, the support triangle, which then
-            lies inside the exact region (vertical forces f_i = b_i e with the barycentric
-            weights b_i hold every CoM above the triangle); otherwise the inscribed-pyramid
-            region. "exact": the stability module's exact region (true Coulomb cones, slower).
-            "polyhedral": inscribed pyramids (conservative). All three keep the guarantee.
-            "support-triangle": the support triangle regardless of the cones: NOT safe on
-            steep or slippery ground; only for comparisons.
-        polyhedral_edges: pyramid sides for "polyhedral" and "auto".
-        region_tolerance: certified tolerance (m) of the exact region.
-        swing_samples: CoM checks per swing (every frame sample is checked too).
-        max_steps: give up after that many steps.
-        goal_tolerance: the walk has reached the goal when the feet's centre is this close (m)
-            to where it is when the robot stands at the goal (default: half a stride).
-        crawl_order: the default lift-off order used to break ties.
-    """
-
-    margin: float | None = None
-    stride: float | None = None
-    clearance: float | None = None
-    body_height: float | None = None
-    dt: float = 0.04
-    shift_time: float = 0.4
-    swing_time: float = 0.4
-    stand_time: float = 0.2
-    region_method: str = "auto"
-    polyhedral_edges: int = 16
-    region_tolerance: float = 1e-4
-    swing_samples: int = 21
-    max_steps: int = 200
-    goal_tolerance: float | None = None
-    crawl_order: tuple[str, ...] = CRAWL_ORDER
-    foothold: FootholdOptions = field(default_factory=FootholdOptions)
-    pose: PoseOptions = field(default_factory=PoseOptions)
-    progress: Callable[[int, float], None] | None = None  #: called (steps, fraction) per step
-
-    def validate(self) -> None:
-        for name in ("margin", "stride", "clearance", "body_height", "goal_tolerance"):
-            v = getattr(self, name)
-            if v is not None and (not math.isfinite(v) or v < 0 or (name == "stride" and v == 0)):
-                raise ValueError(f"options.{name}: must be a finite number >= 0, got {v!r}")
-        for name in ("dt", "shift_time", "swing_time", "stand_time"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"options.{name}: must be > 0 seconds, got {v!r}")
-        if self.shift_time < self.dt or self.swing_time < self.dt:
-            raise ValueError("options.shift_time and swing_time must be at least one dt")
-        if self.region_method not in REGION_METHODS:
-            raise ValueError(
-                f"options.region_method: expected one of {', '.join(REGION_METHODS)}, "
-                f"got {self.region_method!r}"
-            )
-        if sorted(self.crawl_order) != sorted(LEGS):
-            raise ValueError(
-                f"options.crawl_order: must order the legs {LEGS}, got {self.crawl_order}"
-            )
-        if self.swing_samples < 5:
-            raise ValueError(f"options.swing_samples: must be >= 5, got {self.swing_samples}")
-
-
-@dataclass
-class CrawlState:
-    """Where the robot is: all four feet down.
-
-    Attributes:
-        q: configuration (nq,), pinocchio order, quaternion x y z w.
-        contacts: leg -> terrain contact of each foot.
-        safe_set: (N, 2) polygon, already shrunk by the margin, that holds the current CoM and
-            lies inside the 4-contact region (the start of the next shift may use it).
-        step_index: steps taken so far.
-        start, goal: (2,) world xy of the walk; heading: unit (2,) walking direction.
-    """
-
-    q: np.ndarray
-    contacts: dict[str, Contact]
-    safe_set: np.ndarray
-    step_index: int
-    start: np.ndarray
-    goal: np.ndarray
-    heading: np.ndarray
-    settled: dict[str, tuple[float, float]] = field(default_factory=dict)
-    #: leg -> the nominal target at which no better foothold than the current one was found
-
-
-@dataclass
-class _Region:
-    """A planning region, a point deep inside it and that point's margin (m).
-
-    ``radius`` is the margin of ``centre``: the region's area centroid when that is deeper than
-    the required margin (no LP needed), else the largest inscribed circle's centre (so
-    ``radius <= margin`` means that no CoM position has the margin).
-    """
-
-    region: FeasibleRegion
-    radius: float
-    centre: np.ndarray
-    _shrunk: dict[float, np.ndarray] = field(default_factory=dict)
-
-    def shrunk(self, margin: float) -> np.ndarray:
-        """Vertices (N, 2) of the region shrunk by ``margin`` (needs ``radius > margin``)."""
-        hit = self._shrunk.get(margin)
-        if hit is None:
-            hit = shrink_polygon(self.region.vertices, margin, self.centre)
-            self._shrunk[margin] = hit
-        return hit
-
-
-def _summarise(reg: FeasibleRegion, margin: float) -> _Region:
-    v = reg.vertices
-    if reg.is_empty or len(v) < 3 or reg.area <= 0:
-        return _Region(reg, -math.inf, np.zeros(2))
-    x, y = v[:, 0], v[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    a = cross.sum() / 2.0
-    c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
-    m = float(reg.margin(c))
-    if m > margin:
-        return _Region(reg, m, c)
-    c2, r = largest_inscribed_circle(v)
-    return _Region(reg, float(r), np.asarray(c2, dtype=float))
+from planner.terrain import MAX_COORDINATE, Terrain
+from robots import LEGS, Robot
+from stability import Contact
+from stability.errors import InputError
+from stability.geometry import convex_hull, edge_normals, largest_inscribed_circle, signed_distance
+from stability.io import real_array
 
 
 class CrawlPlanner:
-    """Plans quasistatic crawls for ``robot`` (``robots.load``) on ``terrain``
-    (``planner.terrain.base.Terrain``) with ``options`` (``CrawlOptions``)."""
+    """Plans quasistatic crawls for ``robot`` on ``terrain`` with ``options``."""
 
-    def __init__(self, robot: Any, terrain: Any, options: CrawlOptions | None = None) -> None:
+    def __init__(self, robot: Robot, terrain: Terrain, options: CrawlOptions | None = None) -> None:
         self.robot = robot
         self.terrain = terrain
         self.options = options or CrawlOptions()
@@ -218,36 +73,33 @@ class CrawlPlanner:
             if o.body_height is not None
             else float(base0[2] - np.mean([feet0[leg][2] for leg in LEGS]))
         )
-        self._regions: dict[tuple, _Region] = {}
-        self.region_seconds = 0.0
-        self.region_count = 0
+        self.regions = RegionCache(
+            o.region_method,
+            self.margin,
+            o.polyhedral_edges,
+            o.region_tolerance,
+            o.foothold.cone_margin,
+        )
+        self.leg_choice = make_leg_choice(o.leg_choice, self.stride, tuple(o.crawl_order))
+
+    @property
+    def region_seconds(self) -> float:
+        """Seconds spent computing regions."""
+        return self.regions.seconds
+
+    @property
+    def region_count(self) -> int:
+        """Regions computed (cache misses)."""
+        return self.regions.count
 
     # --- regions --------------------------------------------------------------------------------
-    def region(self, contacts: Sequence[Contact]) -> _Region:
+    def region(self, contacts: Sequence[Contact]) -> PlanningRegion:
         """The region used for planning (cached per stance), its inradius and centre."""
-        key = tuple(
-            tuple(round(float(x), 9) for x in (*c.position, *c.normal, c.mu)) for c in contacts
-        )
-        hit = self._regions.get(key)
-        if hit is not None:
-            return hit
-        t0 = time.perf_counter()
-        method = self.options.region_method
-        if method == "auto" and all(c.holds_vertical for c in contacts):
-            v = convex_hull(np.array([c.position[:2] for c in contacts]))
-            reg = FeasibleRegion(v, "support-triangle (inside the exact region)")
-        elif method == "support-triangle":
-            v = convex_hull(np.array([c.position[:2] for c in contacts]))
-            reg = FeasibleRegion(v, "support-triangle (unsafe comparison)")
-        elif method in ("polyhedral", "auto"):
-            reg = feasible_region(contacts, "polyhedral", edges=self.options.polyhedral_edges)
-        else:
-            reg = feasible_region(contacts, "exact", tolerance=self.options.region_tolerance)
-        self.region_seconds += time.perf_counter() - t0
-        self.region_count += 1
-        out = _summarise(reg, self.margin)
-        self._regions[key] = out
-        return out
+        return self.regions.region(contacts)
+
+    def stance_region(self, contacts: dict[str, Contact], lifted: str) -> PlanningRegion:
+        """The planning region of every foot but ``lifted``."""
+        return self.region([contacts[x] for x in LEGS if x != lifted])
 
     # --- state ----------------------------------------------------------------------------------
     def _heading_rotation(self, heading: np.ndarray, contacts: dict[str, Contact]) -> np.ndarray:
@@ -275,7 +127,10 @@ class CrawlPlanner:
     def initial_state(
         self, start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray
     ) -> CrawlState:
-        """The robot standing at ``start`` (xy, m) facing ``goal``, feet on the terrain."""
+        """The robot standing at ``start`` (xy, m) facing ``goal``, feet on the terrain.
+
+        Raises ``PlanningFailure`` when the robot cannot stand there, ``InputError`` for a
+        start or goal that is not two finite numbers within ``MAX_COORDINATE``."""
         s = _xy(start, "start")
         g = _xy(goal, "goal")
         d = g - s
@@ -287,14 +142,12 @@ class CrawlPlanner:
         for leg in LEGS:
             xy = s + r2 @ self.nominal_offsets[leg]
             c = self._contact(xy, leg)
-            if not c.is_upward:
+            if upward_part(c, self.options.foothold.cone_margin) is None:
                 raise PlanningFailure(
                     f"start: the {leg} foot at ({xy[0]:.3f}, {xy[1]:.3f}) stands on a surface "
-                    f"too steep for its friction (normal {np.round(c.normal, 3).tolist()}, "
-                    f"mu {c.mu:.2f})"
+                    f"too steep for any friction (normal {np.round(c.normal, 3).tolist()})"
                 )
-            edge = getattr(self.terrain, "edge_distance", None)
-            if edge is not None and float(edge(xy[0], xy[1])) < 1.5 * self.kin.radius[leg]:
+            if float(self.terrain.edge_distance(xy[0], xy[1])) < 1.5 * self.kin.radius[leg]:
                 raise PlanningFailure(
                     f"start: the {leg} foot at ({xy[0]:.3f}, {xy[1]:.3f}) stands on an edge of "
                     "the terrain (a step or a stone rim); start elsewhere"
@@ -322,8 +175,7 @@ class CrawlPlanner:
         """Hull of the four 3-foot regions, each shrunk by the margin (inside the 4-foot region)."""
         pts = []
         for leg in LEGS:
-            rest = [contacts[x] for x in LEGS if x != leg]
-            r = self.region(rest)
+            r = self.stance_region(contacts, leg)
             if r.radius > self.margin:
                 pts.append(r.shrunk(self.margin))
         if not pts:
@@ -368,62 +220,55 @@ class CrawlPlanner:
                 out[leg] = lag
         return out
 
-    def next_step(self, state: CrawlState) -> Step:
-        """Plan the next step from ``state`` (all feet down). Raises ``PlanningFailure`` with the
-        reason when no leg, foothold or body pose works, ``StopIteration`` when every leg is at
-        its final foothold."""
-        t0 = time.perf_counter()
-        lags = self.remaining_legs(state)
-        if not lags:
-            raise StopIteration
-        reasons: list[str] = []
-        order = self.options.crawl_order
-        candidates = []
-        for leg in lags:
-            rest = [state.contacts[x] for x in LEGS if x != leg]
-            reg = self.region(rest)
-            if reg.radius <= self.margin:
-                reasons.append(
-                    f"{leg}: the region of {'/'.join(x for x in LEGS if x != leg)} "
-                    + (
-                        "is empty"
-                        if not math.isfinite(reg.radius)
-                        else f"has no point deeper than {reg.radius:.3f} m "
-                        f"<= margin {self.margin:.3f} m"
-                    )
-                )
-                continue
-            candidates.append((leg, reg))
-        quantum = 0.125 * self.stride
-        candidates.sort(
-            key=lambda lr: (
-                -math.floor(lags[lr[0]] / quantum + 1e-9),
-                -round(lr[1].radius, 3),
-                order.index(lr[0]),
-            )
+    def _region_reason(self, leg: str, reg: PlanningRegion) -> str:
+        depth = (
+            "is empty"
+            if not math.isfinite(reg.radius)
+            else f"has no point deeper than {reg.radius:.3f} m <= margin {self.margin:.3f} m"
         )
-        targets = self._targets(state)
-        settled_now: list[str] = []
-        for leg, reg in candidates:
-            try:
-                step = self._plan_leg(state, leg, reg, targets[leg])
-            except _Settled:
-                state.settled[leg] = (float(targets[leg][0]), float(targets[leg][1]))
-                settled_now.append(leg)
-                continue
-            except PlanningFailure as exc:
-                reasons.append(f"{leg}: {exc.reason}")
-                continue
-            step.seconds = time.perf_counter() - t0
-            return step
-        if len(settled_now) == len(candidates) and not reasons:
-            raise StopIteration
-        if settled_now and not self.remaining_legs(state):
-            raise StopIteration
-        if settled_now:
-            return self.next_step(state)
+        return f"{leg}: the region of {'/'.join(x for x in LEGS if x != leg)} {depth}"
+
+    def next_step(self, state: CrawlState) -> Step | None:
+        """Plan the next step from ``state`` (all feet down): the ``Step``, or ``None`` when
+        every leg is at its final foothold (the walk is done). Raises ``PlanningFailure`` with
+        the reason when no leg, foothold or body pose works. The lift-off leg is the first,
+        in the order of the leg-choice rule (``options.leg_choice``), for which a foothold and
+        a body pose work."""
+        t0 = time.perf_counter()
+        while True:
+            lags = self.remaining_legs(state)
+            if not lags:
+                return None
+            targets = self._targets(state)
+            reasons: list[str] = []
+            settled_now: list[str] = []
+            for leg in self.leg_choice.order(
+                lags, lambda x: self.stance_region(state.contacts, x).radius
+            ):
+                reg = self.stance_region(state.contacts, leg)
+                if reg.radius <= self.margin:
+                    reasons.append(self._region_reason(leg, reg))
+                    continue
+                try:
+                    step = self._plan_leg(state, leg, reg, targets[leg])
+                except PlanningFailure as exc:
+                    reasons.append(f"{leg}: {exc.reason}")
+                    continue
+                if step is None:  # the foot already stands on its best foothold
+                    state.settled[leg] = (float(targets[leg][0]), float(targets[leg][1]))
+                    settled_now.append(leg)
+                    continue
+                step.seconds = time.perf_counter() - t0
+                return step
+            if settled_now and (not reasons or not self.remaining_legs(state)):
+                return None
+            if not settled_now:
+                raise PlanningFailure(self._no_leg_reason(state, reasons))
+            # Some legs settled: the others may now be chosen; choose again.
+
+    def _no_leg_reason(self, state: CrawlState, reasons: list[str]) -> str:
         where = state.contacts
-        raise PlanningFailure(
+        return (
             f"step {state.step_index + 1} (feet at "
             + ", ".join(
                 f"{leg} ({where[leg].position[0]:.2f}, {where[leg].position[1]:.2f})"
@@ -433,7 +278,11 @@ class CrawlPlanner:
             + "; ".join(reasons)
         )
 
-    def _plan_leg(self, state: CrawlState, leg: str, reg: _Region, target_xy: np.ndarray) -> Step:
+    def _plan_leg(
+        self, state: CrawlState, leg: str, reg: PlanningRegion, target_xy: np.ndarray
+    ) -> Step | None:
+        """The step lifting ``leg`` towards ``target_xy``; ``None`` when the best foothold is
+        where the foot already stands; ``PlanningFailure`` when none works."""
         kin, opt = self.kin, self.options
         rest_legs = [x for x in LEGS if x != leg]
         rot_nom = self._heading_rotation(state.heading, state.contacts)
@@ -460,7 +309,7 @@ class CrawlPlanner:
         ranked = self._rerank(state, leg, search.candidates)
         here = state.contacts[leg].position
         if np.linalg.norm(ranked[0].position[:2] - here[:2]) < 0.015:
-            raise _Settled(leg)
+            return None
         shrunk_planes = halfplanes(reg.region.vertices, self.margin)
         failures = []
         for fh in ranked[: max(3, opt.foothold.rerank)]:
@@ -494,20 +343,43 @@ class CrawlPlanner:
             return step
         raise PlanningFailure(_clip("; ".join(failures[:2]), 400))
 
+    def future_radius(self, state: CrawlState, leg: str, foothold: Contact) -> float:
+        """The look-ahead of a foothold: the radius (m) of the region the next step will rely
+        on once ``leg`` lands on ``foothold``, the next leg being the one the leg-choice rule
+        picks then (the first whose region has the margin). ``inf`` when no leg is left to
+        lift (the walk is done), ``-inf`` when none could be lifted."""
+        contacts = dict(state.contacts)
+        contacts[leg] = foothold
+        after = CrawlState(
+            state.q,
+            contacts,
+            state.safe_set,
+            state.step_index + 1,
+            state.start,
+            state.goal,
+            state.heading,
+            state.settled,
+        )
+        lags = self.remaining_legs(after)
+        if not lags:
+            return math.inf
+        for nxt in self.leg_choice.order(lags, lambda x: self.stance_region(contacts, x).radius):
+            r = self.stance_region(contacts, nxt).radius
+            if r > self.margin:
+                return r
+        return -math.inf
+
     def _rerank(self, state: CrawlState, leg: str, cands: list[Foothold]) -> list[Foothold]:
-        """Re-rank the best few footholds by the margin of the next 3-foot region they join."""
+        """Re-rank the best few footholds by the margin of the 3-foot region of the step after
+        (the leg the leg-choice rule predicts lifts next)."""
         k = self.options.foothold.rerank
         head, tail = cands[:k], cands[k:]
-        order = self.options.crawl_order
-        nxt = order[(order.index(leg) + 1) % 4]
         scored = []
         for fh in head:
-            cs = dict(state.contacts)
-            cs[leg] = Contact(fh.position, fh.normal, fh.mu, name=leg)
-            rest = [cs[x] for x in LEGS if x != nxt]
-            r = self.region(rest)
-            future = min(r.radius, 3 * self.margin) if math.isfinite(r.radius) else -1.0
-            fh.terms["future_radius"] = float(r.radius)
+            touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
+            future_radius = self.future_radius(state, leg, touchdown)
+            future = min(future_radius, 3 * self.margin) if future_radius > -math.inf else -1.0
+            fh.terms["future_radius"] = float(future_radius)
             score = fh.cost - self.options.foothold.w_margin * future / max(self.margin, 1e-9)
             if future <= self.margin:
                 score += 100.0
@@ -520,10 +392,10 @@ class CrawlPlanner:
         state: CrawlState,
         leg: str,
         rest_legs: list[str],
-        reg: _Region,
+        reg: PlanningRegion,
         planes: tuple[np.ndarray, np.ndarray],
         touchdown: Contact,
-        swing: Any,
+        swing: SwingTrajectory,
         p_nom: np.ndarray,
         rot_nom: np.ndarray,
     ) -> Step:
@@ -550,13 +422,13 @@ class CrawlPlanner:
             if not res.success:
                 raise PlanningFailure(f"body pose QP: {res.message}")
             # Check the CoM at every swing sample (the CoM moves with the leg).
-            swing_q, swing_com, ok_all, worst = self._swing_configs(res, leg, held, swing, reg)
+            swing_q, swing_com, why = swing_configs(kin, res.q, leg, swing)
+            if why is not None:
+                raise PlanningFailure(f"swing: {why}")
             swing_margins = reg.region.margin(swing_com[:, :2])
             bad = np.flatnonzero(swing_margins < self.margin)
-            if ok_all and bad.size == 0:
+            if bad.size == 0:
                 break
-            if not ok_all:
-                raise PlanningFailure(f"swing: {worst}")
             # Adjust: hold the offending sample in the QP too, and ask for more margin.
             i = int(bad[np.argmin(swing_margins[bad])])
             if i in swing_idx:
@@ -579,7 +451,7 @@ class CrawlPlanner:
         # The body shift from the current pose to the lift-off pose (all feet down).
         safe_after = reg.shrunk(self.margin)
         hull = convex_hull(np.vstack((state.safe_set, safe_after)))
-        shift_q, shift_com, shift_margin = self._shift_configs(state, res.q, centres, hull)
+        shift_q, shift_com, shift_margin = self._shift(state, res.q, centres, hull)
         return Step(
             leg=leg,
             foothold=touchdown.position.copy(),
@@ -599,75 +471,11 @@ class CrawlPlanner:
             swing_margins=swing_margins[swing.frame_index],
         )
 
-    def _swing_configs(
-        self, res: PoseResult, leg: str, held: dict, swing: Any, reg: _Region
-    ) -> tuple[list[np.ndarray], np.ndarray, bool, str]:
-        kin = self.kin
-        q = res.q.copy()
-        qs: list[np.ndarray] = []
-        coms: list[np.ndarray] = []
-        for i in range(len(swing.s)):
-            sol = kin.solve_feet(q, {leg: swing.centers[i]})
-            if sol.worst > 1e-5:
-                return (
-                    qs,
-                    np.zeros((0, 3)),
-                    False,
-                    (
-                        f"the {leg} foot cannot follow its swing at s={swing.s[i]:.2f} "
-                        f"(misses by {sol.worst * 1000:.1f} mm)"
-                    ),
-                )
-            if kin.joint_excess(sol.q) > 1e-9:
-                return (
-                    qs,
-                    np.zeros((0, 3)),
-                    False,
-                    (
-                        f"the {leg} swing exceeds joint limits at s={swing.s[i]:.2f} "
-                        f"by {kin.joint_excess(sol.q):.3f} rad"
-                    ),
-                )
-            q = sol.q
-            qs.append(q.copy())
-            coms.append(kin.com(q))
-        com_arr = np.array(coms)
-        return [qs[i] for i in swing.frame_index], com_arr, True, ""
-
-    def _shift_configs(
-        self, state: CrawlState, q_end: np.ndarray, centres: dict, hull: np.ndarray
+    def _shift(
+        self, state: CrawlState, q_end: np.ndarray, centres: dict[str, np.ndarray], hull: np.ndarray
     ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
-        kin, opt = self.kin, self.options
-        n = max(1, round(opt.shift_time / opt.dt))
-        p0, r0 = kin.base(state.q)
-        p1, r1 = kin.base(q_end)
-        w = log_so3(r0.T @ r1)
-        qs: list[np.ndarray] = []
-        coms: list[np.ndarray] = []
-        q = state.q.copy()
-        for k in range(1, n + 1):
-            a = 0.5 - 0.5 * math.cos(math.pi * k / n)  # smooth start and stop
-            qb = kin.with_base(q, p0 + a * (p1 - p0), r0 @ exp_so3(a * w))
-            if k == n:
-                qb = q_end.copy()
-            sol = kin.solve_feet(qb, centres)
-            if sol.worst > 1e-5 or kin.joint_excess(sol.q) > 1e-9:
-                raise PlanningFailure(
-                    f"body shift: a foot leaves its contact or a joint its limits at {a:.0%} "
-                    f"of the shift (IK error {sol.worst * 1000:.1f} mm)"
-                )
-            q = sol.q
-            qs.append(q.copy())
-            coms.append(kin.com(q))
-        coms_arr = np.array(coms)
-        margins = _polygon_margin(hull, coms_arr[:, :2]) + self.margin
-        if np.any(margins < self.margin - 1e-9):
-            k = int(np.argmin(margins))
-            raise PlanningFailure(
-                f"body shift: the CoM leaves the 4-foot safe set at frame {k + 1}/{n} "
-                f"(margin {margins[k]:.4f} m)"
-            )
-        return qs, coms_arr, margins
+        frames = round(self.options.shift_time / self.options.dt)
+        return shift_configs(self.kin, state.q, q_end, centres, hull, self.margin, frames)
 
     def distance_to_goal(self, state: CrawlState) -> float:
         """Horizontal distance (m) from the centre of the feet to where it is when the robot
@@ -679,12 +487,10 @@ class CrawlPlanner:
         centre = np.mean([state.contacts[leg].position[:2] for leg in LEGS], axis=0)
         return float(np.linalg.norm(centre - (state.goal + r2 @ mean_offset)))
 
-    def region_of(self, step: Step) -> _Region:
+    def region_of(self, step: Step) -> PlanningRegion:
         """The cached planning region a step relied on."""
-        for r in self._regions.values():
-            if r.region is step.region:
-                return r
-        return _summarise(step.region, self.margin)
+        assert step.region is not None
+        return self.regions.find(step.region)
 
     def apply(self, state: CrawlState, step: Step) -> CrawlState:
         """The state after ``step``: its foot down at the foothold, the body where it stopped."""
@@ -732,10 +538,10 @@ class CrawlPlanner:
                 break
             try:
                 step = self.next_step(state)
-            except StopIteration:
-                break
             except PlanningFailure as exc:
                 plan.reason = exc.reason
+                break
+            if step is None:
                 break
             step_times.append(step.seconds)
             self._emit_step(plan, state, step)
@@ -784,7 +590,7 @@ class CrawlPlanner:
         if not res.success:
             raise PlanningFailure(f"no standing body pose: {res.message}")
         hull = convex_hull(np.vstack((state.safe_set, safe)))
-        qs, coms, margins = self._shift_configs(state, res.q, self._centres(state.contacts), hull)
+        qs, coms, margins = self._shift(state, res.q, self._centres(state.contacts), hull)
         for q, com, m in zip(qs, coms, margins, strict=True):
             self._add_frame(plan, q, "shift", state.contacts, com, m)
         new = CrawlState(
@@ -851,11 +657,15 @@ def _clip(text: str, n: int) -> str:
 
 def _xy(v: Sequence[float] | np.ndarray, what: str) -> np.ndarray:
     try:
-        a = np.asarray(v, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what}: expected x, y in metres, got {v!r}") from None
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{what}: expected two finite numbers x, y (m), got {v!r}")
+        a = real_array(v, what).reshape(-1)
+    except InputError as exc:
+        raise InputError(f"{exc}; expected two finite numbers x, y (m)") from None
+    if a.shape != (2,):
+        raise InputError(f"{what}: expected two finite numbers x, y (m), got {a.size}")
+    if np.any(np.abs(a) > MAX_COORDINATE):
+        raise InputError(
+            f"{what}: {a.tolist()} is outside the coordinate range +-{MAX_COORDINATE:g} m"
+        )
     return a
 
 
@@ -866,13 +676,12 @@ def _planes(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _polygon_margin(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """Signed distance of points to a convex polygon (positive inside)."""
-    from stability.geometry import signed_distance
-
     return signed_distance(poly, pts)
 
 
 __all__ = [
     "CRAWL_ORDER",
+    "REGION_METHODS",
     "CrawlOptions",
     "CrawlPlanner",
     "CrawlState",

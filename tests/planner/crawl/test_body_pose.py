@@ -9,7 +9,8 @@ from scipy.optimize import minimize
 
 import robots
 from planner.crawl.body_pose import ComSample, PoseOptions, halfplanes, solve_body_pose
-from planner.crawl.kinematics import CrawlKinematics, rotation_from_quat
+from planner.crawl.kinematics import CrawlKinematics
+from robots.rotations import quat_xyzw_to_matrix as rotation_from_quat
 from stability.geometry import convex_hull, signed_distance
 
 

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robots
-from planner.crawl.planner import CrawlOptions, CrawlPlanner, PlanningFailure
+from planner.crawl import CrawlOptions, CrawlPlanner, PlanningFailure
 from planner.plan import Plan, Step
 from planner.terrain import terrain_from_spec
 

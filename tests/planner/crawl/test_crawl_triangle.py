@@ -9,7 +9,7 @@ import pytest
 from frame_checks import check_frames
 
 import robots
-from planner.crawl.planner import CrawlOptions, CrawlPlanner
+from planner.crawl import CrawlOptions, CrawlPlanner
 from planner.sim.stance_check import stance_stands
 from planner.terrain import terrain_from_spec
 from stability import Contact, feasible_region

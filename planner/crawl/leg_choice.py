@@ -1,0 +1,58 @@
+"""The lift-off leg rule: which of the legs that still have progress to make lifts next.
+
+One rule serves both the planner's choice of the next leg (``CrawlPlanner.next_step``) and its
+look-ahead (the foothold re-ranking predicts the leg that will lift after this one with the
+same rule), so changing the rule changes both. A rule orders candidate legs lazily: it asks
+for a leg's region radius (the depth, m, of the deepest known point of the region of the
+other three feet, computed on demand and cached by the planner) only when it needs it.
+
+A new rule: a class with ``order(lags, radius)`` (see ``ProgressFirst``), registered in
+``LEG_CHOICES``; ``CrawlOptions(leg_choice=name)`` selects it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+from typing import Protocol
+
+
+class LegChoice(Protocol):
+    """Orders the legs that may lift, best first."""
+
+    def order(self, lags: Mapping[str, float], radius: Callable[[str], float]) -> Iterator[str]:
+        """Yield the legs of ``lags`` (leg -> metres it lags behind its nominal foothold, along
+        the heading) best first; ``radius(leg)`` is that leg's region radius (m)."""
+        ...
+
+
+@dataclass(frozen=True)
+class ProgressFirst:
+    """Rank by progress (how far the leg lags, in eighths of a stride), then by the region's
+    radius (to the millimetre), then by the crawl order. On symmetric flat ground the radii tie
+    and the crawl order decides."""
+
+    stride: float  #: m
+    crawl_order: tuple[str, ...]
+
+    def order(self, lags: Mapping[str, float], radius: Callable[[str], float]) -> Iterator[str]:
+        quantum = 0.125 * self.stride
+        buckets: dict[int, list[str]] = {}
+        for leg, lag in lags.items():
+            buckets.setdefault(math.floor(lag / quantum + 1e-9), []).append(leg)
+        for bucket in sorted(buckets, reverse=True):
+            legs = buckets[bucket]
+            depth = {leg: round(radius(leg), 3) for leg in legs}
+            yield from sorted(legs, key=lambda leg: (-depth[leg], self.crawl_order.index(leg)))
+
+
+#: rule name -> factory(stride (m), crawl order)
+LEG_CHOICES: dict[str, Callable[[float, tuple[str, ...]], LegChoice]] = {
+    "progress": ProgressFirst,
+}
+
+
+def make_leg_choice(name: str, stride: float, crawl_order: tuple[str, ...]) -> LegChoice:
+    """The rule registered as ``name``."""
+    return LEG_CHOICES[name](stride, crawl_order)

@@ -1,0 +1,89 @@
+"""The joint motion of a step, sample by sample: the swing (one foot follows its trajectory, the
+body holds still) and the body shift (all feet held, the base interpolated). World frame,
+metres, radians; configurations in Pinocchio's order (quaternion x y z w)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from planner.crawl.kinematics import CrawlKinematics
+from planner.crawl.state import PlanningFailure
+from planner.crawl.swing import SwingTrajectory
+from robots.rotations import exp_so3, log_so3
+from stability.geometry import signed_distance
+
+IK_TOL = 1e-5  #: m, how far a foot may miss its target
+JOINT_TOL = 1e-9  #: rad, joint-limit excess tolerated
+
+
+def swing_configs(
+    kin: CrawlKinematics, q_lift_off: np.ndarray, leg: str, swing: SwingTrajectory
+) -> tuple[list[np.ndarray], np.ndarray, str | None]:
+    """The configurations at the swing's frame samples and the CoM (n, 3) at every swing sample,
+    the body held at ``q_lift_off``'s base pose; or, third item, why the leg cannot follow."""
+    q = q_lift_off.copy()
+    qs: list[np.ndarray] = []
+    coms: list[np.ndarray] = []
+    for i in range(len(swing.s)):
+        sol = kin.solve_feet(q, {leg: swing.centers[i]})
+        if sol.worst > IK_TOL:
+            why = (
+                f"the {leg} foot cannot follow its swing at s={swing.s[i]:.2f} "
+                f"(misses by {sol.worst * 1000:.1f} mm)"
+            )
+            return qs, np.zeros((0, 3)), why
+        excess = kin.joint_excess(sol.q)
+        if excess > JOINT_TOL:
+            why = f"the {leg} swing exceeds joint limits at s={swing.s[i]:.2f} by {excess:.3f} rad"
+            return qs, np.zeros((0, 3)), why
+        q = sol.q
+        qs.append(q.copy())
+        coms.append(kin.com(q))
+    return [qs[i] for i in swing.frame_index], np.array(coms), None
+
+
+def shift_configs(
+    kin: CrawlKinematics,
+    q_start: np.ndarray,
+    q_end: np.ndarray,
+    centres: dict[str, np.ndarray],
+    hull: np.ndarray,
+    margin: float,
+    frames: int,
+) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """The body shift from ``q_start`` to ``q_end`` in ``frames`` samples (smooth start and stop),
+    the feet held on their sphere ``centres``: configurations, CoMs (n, 3) and CoM margins (m)
+    in the 4-foot safe set ``hull`` (already shrunk by ``margin``). ``PlanningFailure`` when a
+    foot or a joint cannot follow or the CoM leaves the safe set."""
+    n = max(1, frames)
+    p0, r0 = kin.base(q_start)
+    p1, r1 = kin.base(q_end)
+    w = log_so3(r0.T @ r1)
+    qs: list[np.ndarray] = []
+    coms: list[np.ndarray] = []
+    q = q_start.copy()
+    for k in range(1, n + 1):
+        a = 0.5 - 0.5 * math.cos(math.pi * k / n)  # smooth start and stop
+        qb = kin.with_base(q, p0 + a * (p1 - p0), r0 @ exp_so3(a * w))
+        if k == n:
+            qb = q_end.copy()
+        sol = kin.solve_feet(qb, centres)
+        if sol.worst > IK_TOL or kin.joint_excess(sol.q) > JOINT_TOL:
+            raise PlanningFailure(
+                f"body shift: a foot leaves its contact or a joint its limits at {a:.0%} "
+                f"of the shift (IK error {sol.worst * 1000:.1f} mm)"
+            )
+        q = sol.q
+        qs.append(q.copy())
+        coms.append(kin.com(q))
+    coms_arr = np.array(coms)
+    margins = signed_distance(hull, coms_arr[:, :2]) + margin
+    if np.any(margins < margin - 1e-9):
+        k = int(np.argmin(margins))
+        raise PlanningFailure(
+            f"body shift: the CoM leaves the 4-foot safe set at frame {k + 1}/{n} "
+            f"(margin {margins[k]:.4f} m)"
+        )
+    return qs, coms_arr, margins

@@ -1,0 +1,107 @@
+"""Crawl planner options: ``CrawlOptions``, the region method names and the crawl order.
+
+``REGION_METHODS`` is the one list of region-method names (the CLI's ``--region`` choices
+import it); ``LEG_CHOICES`` (from ``leg_choice``) the names of the lift-off leg rules.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from planner.crawl.body_pose import PoseOptions
+from planner.crawl.footholds import FootholdOptions
+from planner.crawl.leg_choice import LEG_CHOICES
+from robots import LEGS
+from stability.errors import InputError
+from stability.io import integer, is_real
+
+#: The regions the CoM can be kept in (see ``CrawlOptions.region_method``).
+REGION_METHODS = ("auto", "exact", "polyhedral", "support-triangle")
+#: The classic forward crawl: the tie-break preference of the lift-off leg.
+CRAWL_ORDER = ("LH", "LF", "RH", "RF")
+
+
+@dataclass
+class CrawlOptions:
+    """Crawl planner options. ``None`` means the per-robot default (scaled by leg length L).
+
+    Attributes:
+        margin: required CoM distance (m) to the region boundary; default 0.06 L
+            (solo12 0.019 m, a1 0.027 m, anymal 0.035 m).
+        stride: body advance per gait cycle (m); default 0.4 L.
+        clearance: swing-foot clearance over the terrain (m); default 0.15 L.
+        body_height: base height over the feet plane (m); default the standing height.
+        dt: frame time step (s); shift_time, swing_time, stand_time: phase durations (s).
+        region_method: the region the CoM is kept in. "auto" (default): when every stance
+            contact's friction cone holds the vertical force, the support triangle, which then
+            lies inside the exact region (vertical forces f_i = b_i e with the barycentric
+            weights b_i hold every CoM above the triangle); otherwise the inscribed-pyramid
+            region. "exact": the stability module's exact region (true Coulomb cones, slower).
+            "polyhedral": inscribed pyramids (conservative). All three keep the guarantee.
+            "support-triangle": the support triangle regardless of the cones: NOT safe on
+            steep or slippery ground; only for comparisons.
+        polyhedral_edges: pyramid sides for "polyhedral" and "auto".
+        region_tolerance: certified tolerance (m) of the exact region.
+        swing_samples: CoM checks per swing (every frame sample is checked too).
+        max_steps: give up after that many steps.
+        goal_tolerance: the walk has reached the goal when the feet's centre is this close (m)
+            to where it is when the robot stands at the goal (default: half a stride).
+        crawl_order: the default lift-off order used to break ties.
+        leg_choice: the lift-off leg rule (a name in ``planner.crawl.leg_choice.LEG_CHOICES``).
+    """
+
+    margin: float | None = None
+    stride: float | None = None
+    clearance: float | None = None
+    body_height: float | None = None
+    dt: float = 0.04
+    shift_time: float = 0.4
+    swing_time: float = 0.4
+    stand_time: float = 0.2
+    region_method: str = "auto"
+    polyhedral_edges: int = 16
+    region_tolerance: float = 1e-4
+    swing_samples: int = 21
+    max_steps: int = 200
+    goal_tolerance: float | None = None
+    crawl_order: tuple[str, ...] = CRAWL_ORDER
+    leg_choice: str = "progress"
+    foothold: FootholdOptions = field(default_factory=FootholdOptions)
+    pose: PoseOptions = field(default_factory=PoseOptions)
+    progress: Callable[[int, float], None] | None = None  #: called (steps, fraction) per step
+
+    def validate(self) -> None:
+        """Raise ``InputError`` naming the first bad option."""
+        for name in ("margin", "stride", "clearance", "body_height", "goal_tolerance"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            bad = not is_real(v) or not math.isfinite(v) or v < 0 or v > 100.0
+            if bad or (name == "stride" and v == 0):
+                raise InputError(f"options.{name}: must be a finite number >= 0 (m), got {v!r}")
+        for name in ("dt", "shift_time", "swing_time", "stand_time"):
+            v = getattr(self, name)
+            if not (is_real(v) and math.isfinite(v) and 0 < v <= 3600.0):
+                raise InputError(f"options.{name}: must be > 0 seconds, got {v!r}")
+        if self.shift_time < self.dt or self.swing_time < self.dt:
+            raise InputError("options.shift_time and swing_time must be at least one dt")
+        if self.region_method not in REGION_METHODS:
+            raise InputError(
+                f"options.region_method: expected one of {', '.join(REGION_METHODS)}, "
+                f"got {self.region_method!r}"
+            )
+        if self.leg_choice not in LEG_CHOICES:
+            raise InputError(
+                f"options.leg_choice: expected one of {', '.join(LEG_CHOICES)}, "
+                f"got {self.leg_choice!r}"
+            )
+        if sorted(self.crawl_order) != sorted(LEGS):
+            raise InputError(
+                f"options.crawl_order: must order the legs {LEGS}, got {self.crawl_order}"
+            )
+        if integer(self.swing_samples, "options.swing_samples") < 5:
+            raise InputError(f"options.swing_samples: must be >= 5, got {self.swing_samples}")
+        integer(self.max_steps, "options.max_steps", minimum=0)
+        integer(self.polyhedral_edges, "options.polyhedral_edges", minimum=3)

@@ -1,0 +1,137 @@
+"""The regions the crawl planner keeps the CoM in, summarised for planning.
+
+A stance's region (``RegionCache.region``) is computed once per stance with the chosen method
+(``CrawlOptions.region_method``) on the stance's cones narrowed to their upward part
+(``upward_part``), and summarised as a ``PlanningRegion``: the polygon, a point deep inside it
+and that point's margin. World frame, metres.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from stability import Contact, FeasibleRegion, feasible_region
+from stability.geometry import convex_hull, largest_inscribed_circle, shrink_polygon
+
+
+@dataclass
+class PlanningRegion:
+    """A planning region, a point deep inside it and that point's margin (m).
+
+    ``radius`` is the margin of ``centre``: the region's area centroid when that is deeper than
+    the required margin (no LP needed), else the largest inscribed circle's centre (so
+    ``radius <= margin`` means that no CoM position has the margin).
+    """
+
+    region: FeasibleRegion
+    radius: float
+    centre: np.ndarray
+    _shrunk: dict[float, np.ndarray] = field(default_factory=dict)
+
+    def shrunk(self, margin: float) -> np.ndarray:
+        """Vertices (N, 2) of the region shrunk by ``margin`` (needs ``radius > margin``)."""
+        hit = self._shrunk.get(margin)
+        if hit is None:
+            hit = shrink_polygon(self.region.vertices, margin, self.centre)
+            self._shrunk[margin] = hit
+        return hit
+
+
+def summarise(reg: FeasibleRegion, margin: float) -> PlanningRegion:
+    """``reg`` with a point deep inside it: the centroid if deeper than ``margin`` (m)."""
+    v = reg.vertices
+    if reg.is_empty or len(v) < 3 or reg.area <= 0:
+        return PlanningRegion(reg, -math.inf, np.zeros(2))
+    x, y = v[:, 0], v[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    a = cross.sum() / 2.0
+    c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
+    m = float(reg.margin(c))
+    if m > margin:
+        return PlanningRegion(reg, m, c)
+    c2, r = largest_inscribed_circle(v)
+    return PlanningRegion(reg, float(r), np.asarray(c2, dtype=float))
+
+
+def upward_part(contact: Contact, margin_deg: float) -> Contact | None:
+    """The contact with its friction cone narrowed, if needed, so that every force in it points
+    upward with ``margin_deg`` degrees to spare: half-angle <= 90 - margin - tilt.
+
+    The region methods assume upward cones; a cone wider than that (high friction, or a tilted
+    surface) is replaced by its upward part, a sub-cone, so the region computed with it lies
+    inside the true one. ``None`` when the surface tilts so much (>= 90 - margin degrees) that
+    no cone is left."""
+    nz = float(contact.normal[2])
+    tilt = math.degrees(math.acos(max(-1.0, min(1.0, nz))))
+    room = 90.0 - margin_deg - tilt
+    if room <= 0.0:
+        return None
+    mu_up = math.tan(math.radians(room))
+    if contact.mu <= mu_up:
+        return contact
+    return Contact(contact.position, contact.normal, mu_up, contact.name)
+
+
+class RegionCache:
+    """Regions per stance, computed once: ``region(contacts)`` with the planner's method.
+
+    Attributes:
+        seconds, count: time spent (s) and regions computed (cache misses).
+    """
+
+    def __init__(
+        self, method: str, margin: float, edges: int, tolerance: float, cone_margin: float
+    ) -> None:
+        self.method = method
+        self.margin = margin
+        self.edges = edges
+        self.tolerance = tolerance
+        self.cone_margin = cone_margin
+        self.seconds = 0.0
+        self.count = 0
+        self._regions: dict[tuple, PlanningRegion] = {}
+
+    def region(self, contacts: Sequence[Contact]) -> PlanningRegion:
+        """The planning region of a stance (cached), its inradius and centre."""
+        key = tuple(
+            tuple(round(float(x), 9) for x in (*c.position, *c.normal, c.mu)) for c in contacts
+        )
+        hit = self._regions.get(key)
+        if hit is not None:
+            return hit
+        t0 = time.perf_counter()
+        cones = [upward_part(c, self.cone_margin) for c in contacts]
+        if any(c is None for c in cones):
+            reg = FeasibleRegion(np.zeros((0, 2)), "none: a contact too steep for any cone")
+        else:
+            reg = self._compute([c for c in cones if c is not None])
+        self.seconds += time.perf_counter() - t0
+        self.count += 1
+        out = summarise(reg, self.margin)
+        self._regions[key] = out
+        return out
+
+    def _compute(self, contacts: list[Contact]) -> FeasibleRegion:
+        method = self.method
+        if method == "auto" and all(c.holds_vertical for c in contacts):
+            v = convex_hull(np.array([c.position[:2] for c in contacts]))
+            return FeasibleRegion(v, "support-triangle (inside the exact region)")
+        if method == "support-triangle":
+            v = convex_hull(np.array([c.position[:2] for c in contacts]))
+            return FeasibleRegion(v, "support-triangle (unsafe comparison)")
+        if method in ("polyhedral", "auto"):
+            return feasible_region(contacts, "polyhedral", edges=self.edges)
+        return feasible_region(contacts, "exact", tolerance=self.tolerance)
+
+    def find(self, region: FeasibleRegion) -> PlanningRegion:
+        """The cached summary of ``region`` (summarised afresh when not cached)."""
+        for r in self._regions.values():
+            if r.region is region:
+                return r
+        return summarise(region, self.margin)
