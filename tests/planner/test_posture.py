@@ -16,6 +16,7 @@ import robots
 from planner.posture import check_posture, foot_contact, standing_on
 from planner.terrain import terrain_from_spec
 from stability import Contact, feasible_region
+from stability.errors import InputError
 
 REGION_TOL = 1e-4  # the exact region's certified tolerance (check_posture's default)
 G = 9.81
@@ -289,3 +290,51 @@ def test_outer_region_without_witness_is_a_violation(monkeypatch: pytest.MonkeyP
     assert not rep.feasible and any("outer bound only" in v for v in rep.violations)
     rep = check_posture(robot, robot.q_standing, "flat")
     assert rep.feasible and any("no force witness" in w for w in rep.warnings)
+
+
+# --- hostile input (issue 11) ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "base",
+    [(1e300, 0.0), (0.0, -2e4), (0.0, 0.0, 1e300), (10**400, 0.0), (0.0, 0.0, 0.2, 0.0, 0.0, 1e9)],
+)
+def test_standing_base_outside_the_sane_range_is_refused(base) -> None:
+    """--base=1e300,0 used to report '16 mm under the ground' four times; 400-digit integers
+    an OverflowError."""
+    with pytest.raises(InputError, match="base"):
+        standing_on("solo12", "flat", base=base)
+
+
+def test_configuration_far_away_is_refused() -> None:
+    solo = robots.load("solo12")
+    q = standing_on(solo, "flat")
+    q[0] = 1e300
+    with pytest.raises(InputError, match="q: base position"):
+        check_posture(solo, q, "flat")
+
+
+@pytest.mark.parametrize("spec", ["flat:z=1e300", "flat:mu=1e300", "flat:z=" + "1" * 400])
+def test_check_with_absurd_terrain_values_is_a_clear_error(spec: str) -> None:
+    """flat:z=1e300 gave four '16 mm under the ground', mu=1e300 an empty region."""
+    solo = robots.load("solo12")
+    with pytest.raises(InputError, match="terrain spec") as err:
+        check_posture(solo, solo.q_standing, spec)
+    assert len(str(err.value)) < 300
+
+
+@pytest.mark.parametrize(("spec", "base"), [("flat:z=9000", None), ("flat", (9000.0, -9000.0))])
+def test_standing_far_from_the_origin_keeps_millimetres(spec, base) -> None:
+    """Inside the range: the feet put on the ground by leg IK are on it (gap 0 to a micron) and
+    the posture is feasible, as at the origin."""
+    solo = robots.load("solo12")
+    rep = check_posture(solo, standing_on(solo, spec, base=base), spec)
+    assert rep.feasible, str(rep)
+    assert all(abs(f.gap) < 1e-6 for f in rep.feet.values())
+
+
+@pytest.mark.parametrize("tol", [-1.0, math.nan, "0.01", True, 1e300])
+def test_bad_contact_tolerance_is_refused(tol) -> None:
+    solo = robots.load("solo12")
+    with pytest.raises(InputError, match="contact_tol"):
+        check_posture(solo, solo.q_standing, "flat", contact_tol=tol)

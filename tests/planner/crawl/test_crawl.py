@@ -14,6 +14,8 @@ import robots
 from planner.crawl import CrawlOptions, CrawlPlanner, PlanningFailure
 from planner.plan import Plan, Step
 from planner.terrain import terrain_from_spec
+from stability import Contact
+from stability.errors import InputError
 
 ROBOTS = ("solo12", "anymal", "a1")
 RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}  #: stair rise (m) per robot size
@@ -151,3 +153,113 @@ def test_random_rough_walks_are_valid_whatever_the_outcome(seed, amplitude, goal
     assert plan.status == "reached" or plan.reason  # a failure says why
     report = check_frames(plan, robot, terrain, every=3)
     assert report.ok, report.violations[:5]
+
+
+# --- hostile input (issue 11) and the step-by-step interface ---------------------------------
+
+
+def _support_margin(points: np.ndarray, xy: np.ndarray) -> float:
+    """Closed form: on level ground every contact's cone holds the vertical, so the feasible
+    region of coplanar contacts is their support polygon; the margin of ``xy`` is its distance
+    to the nearest edge (positive inside), from scipy's hull, not the planner's."""
+    from scipy.spatial import ConvexHull
+
+    hull = points[ConvexHull(points).vertices]  # counter-clockwise
+    d = []
+    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
+        e = b - a
+        n = np.array([-e[1], e[0]]) / np.linalg.norm(e)  # inward for a CCW polygon
+        d.append(float((xy - a) @ n))
+    return min(d)
+
+
+def test_high_friction_flat_ground_walks_and_every_frame_holds():
+    """mu=12 used to fail with '49 spots, 49 steep' (mu=11 walked)."""
+    robot = robots.load("solo12")
+    terrain = terrain_from_spec("flat:mu=12")
+    plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [0.3, 0.0])
+    assert plan.status == "reached", plan.reason
+    report = check_frames(plan, robot, terrain, every=3)
+    assert report.ok, report.violations[:5]
+
+
+@pytest.mark.parametrize("mu", [1e3, 1e6])
+def test_extreme_friction_walks_with_the_support_polygon_margin(mu):
+    """Friction up to the terrain's maximum (1e6): the plan reaches the goal and every frame's
+    CoM, recomputed by Pinocchio from q, keeps the margin in the support polygon of its stance
+    (the exact region on level ground, closed form)."""
+    robot = robots.load("solo12")
+    terrain = terrain_from_spec(f"flat:mu={mu:g}")
+    plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [0.3, 0.0])
+    assert plan.status == "reached", plan.reason
+    for fr in plan.frames:
+        com = robot.com(np.asarray(fr.q))
+        pts = np.array([c.position[:2] for c in fr.contacts])
+        assert _support_margin(pts, com[:2]) >= plan.margin - 1e-6
+
+
+@pytest.mark.parametrize(
+    ("start", "goal", "field"),
+    [
+        ((1e300, 0.0), (0.3, 0.0), "start"),
+        ((0.0, 0.0), (0.3, 2e4), "goal"),
+        ((0.0, 0.0), ("0.3", 0.0), "goal"),
+        ((True, 0.0), (0.3, 0.0), "start"),
+    ],
+)
+def test_start_and_goal_outside_the_sane_range_are_refused(start, goal, field):
+    planner = CrawlPlanner(robots.load("solo12"), terrain_from_spec("flat"))
+    with pytest.raises(InputError, match=field):
+        planner.plan(start, goal)
+
+
+def test_next_step_returns_none_when_the_walk_is_done():
+    """``next_step`` used to raise StopIteration at the goal; it returns None now, and the steps
+    taken to get there equal the whole-walk plan's."""
+    robot = robots.load("solo12")
+    planner = CrawlPlanner(robot, terrain_from_spec("flat"))
+    state = planner.initial_state([0.0, 0.0], [0.2, 0.0])
+    legs = []
+    for _ in range(60):
+        step = planner.next_step(state)
+        if step is None:
+            break
+        legs.append(step.leg)
+        state = planner.apply(state, step)
+    else:
+        pytest.fail("next_step never said the walk was done")
+    plan = CrawlPlanner(robot, terrain_from_spec("flat")).plan([0.0, 0.0], [0.2, 0.0])
+    assert plan.status == "reached"
+    assert legs == [s.leg for s in plan.steps]
+
+
+class _Fixed:
+    """A leg-choice rule for the test: a fixed preference, whatever the progress."""
+
+    def __init__(self, stride, crawl_order):
+        self.prefer = ("RF", "LH", "LF", "RH")
+
+    def order(self, lags, radius):
+        yield from sorted(lags, key=self.prefer.index)
+
+
+def test_one_leg_choice_rule_drives_the_step_and_the_look_ahead(monkeypatch):
+    """A rule registered in LEG_CHOICES decides the lift-off order of next_step and the leg the
+    foothold look-ahead expects to lift next; the look-ahead radius equals the closed-form
+    margin of that stance's support-triangle centroid (level ground)."""
+    import planner.crawl.leg_choice as leg_choice
+
+    monkeypatch.setitem(leg_choice.LEG_CHOICES, "fixed", _Fixed)
+    robot = robots.load("solo12")
+    planner = CrawlPlanner(robot, terrain_from_spec("flat"), CrawlOptions(leg_choice="fixed"))
+    state = planner.initial_state([0.0, 0.0], [1.0, 0.0])
+    step = planner.next_step(state)
+    assert step is not None and step.leg == "RF"
+    fh = Contact(step.foothold, step.normal, step.mu, name="RF")
+    after = dict(state.contacts)
+    after["RF"] = fh
+    lags = planner.remaining_legs(planner.apply(state, step))
+    nxt = next(leg for leg in _Fixed(0, ()).prefer if leg in lags)
+    tri = np.array([after[x].position[:2] for x in robots.LEGS if x != nxt])
+    expected = _support_margin(tri, tri.mean(axis=0))
+    assert planner.future_radius(state, "RF", fh) == pytest.approx(expected, abs=1e-9)

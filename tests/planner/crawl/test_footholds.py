@@ -4,6 +4,7 @@ checked against the terrain's own geometry (stone edges, friction patches, slope
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -70,3 +71,27 @@ def test_slope_candidates_lie_on_the_surface_with_its_normal():
     for c in res.candidates:
         assert abs(c.position[2] - np.tan(np.radians(15)) * c.position[0]) < 1e-12
         np.testing.assert_allclose(c.normal, n, atol=1e-12)
+
+
+@pytest.mark.parametrize("mu", [0.6, 11.0, 12.0, 100.0, 1e6])
+def test_high_friction_never_makes_flat_ground_steep(mu):
+    """The steep test used 90 - atan(mu) - 5 degrees, negative past mu 11.43: flat ground with
+    mu=12 had '49 spots, 49 steep'. Flat ground tilts 0 degrees: no spot is steep."""
+    t = terrain_from_spec(f"flat:mu={mu!r}")
+    res = search_footholds(t, np.array([0.3, 0.0]), HEADING, 0.02, 0.4, _always)
+    assert res.rejected["steep"] == 0
+    assert res.candidates and np.allclose(res.candidates[0].position, [0.3, 0.0, 0.0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(angle=st.floats(0.0, 34.0), mu=st.floats(0.2, 1e6), factor=st.floats(1.0, 1e4))
+def test_more_friction_never_rejects_more_spots(angle, mu, factor):
+    """Monotone in friction: a spot accepted with mu is accepted with any larger mu (the
+    closed form: the only friction-dependent rejection is 'slippery', mu < min_friction)."""
+    lo = terrain_from_spec(f"slope:angle={angle!r},mu={mu!r}")
+    hi = terrain_from_spec(f"slope:angle={angle!r},mu={min(mu * factor, 1e6)!r}")
+    a = search_footholds(lo, np.array([0.3, 0.0]), HEADING, 0.02, 0.4, _always)
+    b = search_footholds(hi, np.array([0.3, 0.0]), HEADING, 0.02, 0.4, _always)
+    assert b.rejected["steep"] <= a.rejected["steep"]
+    assert len(b.candidates) >= len(a.candidates)
+    assert a.rejected["steep"] == 0  # every spot tilts `angle` < max_tilt = 35 degrees

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from planner.terrain import Terrain, terrain_from_spec
 from stability import Contact
+from stability.errors import InputError
 
 SMOOTH = [
     "flat",
@@ -344,3 +345,134 @@ def test_canonical_specs() -> None:
 def test_bad_specs(spec: str, needle: str) -> None:
     with pytest.raises(ValueError, match=needle):
         terrain_from_spec(spec)
+
+
+# --- hostile input (issue 11) ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("spec", "field"),
+    [
+        ("flat:z=1e300", "z"),
+        ("flat:z=-2e4", "z"),
+        ("slope:angle=10,x0=1e300", "x0"),
+        ("stones:start=1e300", "start"),
+        ("flat:patch=0,0,1e300,1,0.5", "patch"),
+        ("flat:bounds=-1e300,1,0,1", "bounds"),
+        ("flat:mu=1e300", "mu"),
+        ("flat:mu=2e6", "mu"),
+    ],
+)
+def test_terrain_values_outside_the_sane_range_are_refused(spec: str, field: str) -> None:
+    """Heights and coordinates beyond 1e4 m, friction beyond 1e6: an InputError naming the
+    option (they used to give terrains whose millimetres were lost, '16 mm under the ground')."""
+    with pytest.raises(InputError, match=field):
+        terrain_from_spec(spec)
+
+
+def test_terrain_heights_at_the_edge_of_the_range_keep_millimetres() -> None:
+    t = terrain_from_spec("flat:z=10000")
+    c = t.contact(9999.0, -9999.0)
+    assert c.position.tolist() == [9999.0, -9999.0, 10000.0]
+    assert float(t.height(9999.0, -9999.0) + 0.001) - 10000.0 == pytest.approx(0.001, abs=1e-9)
+    with pytest.raises(InputError, match="contact x"):
+        t.contact(1e300, 0.0)
+
+
+@pytest.mark.parametrize("digits", [40, 400])
+@pytest.mark.parametrize("key", ["z", "seed", "steps", "count", "mu"])
+def test_huge_integer_literals_give_a_short_clear_error(key: str, digits: int) -> None:
+    kind = {"z": "flat", "seed": "rough", "steps": "stairs", "count": "gaps", "mu": "flat"}[key]
+    with pytest.raises(InputError, match=key) as err:
+        terrain_from_spec(f"{kind}:{key}=" + "1" * digits)
+    assert len(str(err.value)) < 300, str(err.value)
+
+
+def test_terrain_constructed_directly_checks_its_options() -> None:
+    from planner.terrain import Flat, Stairs
+
+    with pytest.raises(InputError, match="z"):
+        Flat({"z": 1e300})
+    with pytest.raises(InputError, match="z"):
+        Flat({"z": "0.1"})
+    with pytest.raises(InputError, match="z"):
+        Flat({"z": True})
+    with pytest.raises(InputError, match="steps"):
+        Stairs({"steps": 2.5})
+    with pytest.raises(InputError, match="no option"):
+        Flat({"height": 1.0})
+
+
+@pytest.mark.parametrize(
+    ("heights", "needle"),
+    [
+        (np.ones((5, 5), dtype=bool), "dtype bool"),
+        (np.ones((5, 5), dtype=complex), "dtype complex"),
+        (np.array([["a"] * 5] * 5), "dtype <U1"),
+        (np.full((5, 5), 1e300), "heights must be within"),
+    ],
+)
+def test_heightmap_heights_must_be_real_numbers(tmp_path, heights, needle) -> None:
+    """Boolean heights used to become 1 m and complex ones were accepted."""
+    path = tmp_path / "map.npz"
+    np.savez(path, heights=heights, resolution=0.1)
+    with pytest.raises(InputError, match=r"map\.npz") as err:
+        terrain_from_spec(f"heightmap:path={path}")
+    assert needle in str(err.value)
+
+
+@pytest.mark.parametrize(
+    ("resolution", "needle"),
+    [
+        (np.array([0.1, 0.1, 0.1]), "resolution must be one number or two"),
+        (np.zeros((2, 2)), "resolution must be one number or two"),
+        (np.array("a"), "resolution"),
+        (np.array(True), "resolution"),
+        (np.array([0.1, -0.1]), "resolution must be > 0"),
+        (np.array(1e300), "reaches beyond"),
+    ],
+)
+def test_heightmap_bad_resolution_names_the_file_and_field(tmp_path, resolution, needle) -> None:
+    """A bad resolution used to give a raw numpy broadcast error (or "could not convert string
+    to float: np.str_('a')")."""
+    path = tmp_path / "map.npz"
+    np.savez(path, heights=np.zeros((5, 5)), resolution=resolution)
+    with pytest.raises(InputError, match=r"map\.npz") as err:
+        terrain_from_spec(f"heightmap:path={path}")
+    assert needle in str(err.value)
+
+
+def test_heightmap_bad_origin_names_the_file_and_field(tmp_path) -> None:
+    path = tmp_path / "map.npz"
+    np.savez(path, heights=np.zeros((5, 5)), resolution=0.1, origin=np.array(["a", "b"]))
+    with pytest.raises(InputError, match=r"map\.npz.*origin"):
+        terrain_from_spec(f"heightmap:path={path}")
+
+
+def test_corrupt_heightmap_files_give_an_input_error(tmp_path) -> None:
+    """A corrupt .npz used to raise zipfile.BadZipFile."""
+    npz = tmp_path / "corrupt.npz"
+    npz.write_bytes(b"PK\x03\x04 this is not a zip archive")
+    with pytest.raises(InputError, match=r"corrupt\.npz"):
+        terrain_from_spec(f"heightmap:path={npz}")
+    npy = tmp_path / "corrupt.npy"
+    npy.write_bytes(b"\x93NUMPY garbage")
+    with pytest.raises(InputError, match=r"corrupt\.npy"):
+        terrain_from_spec(f"heightmap:path={npy},resolution=0.1")
+    pickled = tmp_path / "objects.npy"
+    np.save(pickled, np.array([{"a": 1}] * 16, dtype=object).reshape(4, 4), allow_pickle=True)
+    with pytest.raises(InputError, match=r"objects\.npy"):
+        terrain_from_spec(f"heightmap:path={pickled},resolution=0.1")
+
+
+def test_grammar_is_generated_from_every_registered_kind() -> None:
+    from planner.terrain import GRAMMAR, KINDS
+
+    for name, cls in KINDS.items():
+        line = next(x for x in GRAMMAR.splitlines() if x.strip().startswith(name + " "))
+        for o in cls.options:
+            assert f"{o.name}=" in line, (name, o.name)
+        # every option the grammar lists is accepted by the parser
+        terrain_spec = name + (":path=x.npz" if name == "heightmap" else "")
+        if name != "heightmap":
+            assert terrain_from_spec(terrain_spec).kind == name
