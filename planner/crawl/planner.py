@@ -326,8 +326,10 @@ class CrawlPlanner:
                     samples=opt.swing_samples,
                     frame_samples=max(2, round(opt.swing_time / opt.dt)),
                 )
-            except ValueError as exc:
-                failures.append(f"foothold ({fh.position[0]:.3f}, {fh.position[1]:.3f}): {exc}")
+            except PlanningFailure as exc:
+                failures.append(
+                    f"foothold ({fh.position[0]:.3f}, {fh.position[1]:.3f}): {exc.reason}"
+                )
                 continue
             try:
                 step = self._solve_step(

@@ -15,6 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.crawl.state import PlanningFailure
+from stability.errors import InputError
+
 HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
@@ -95,24 +98,25 @@ def swing_trajectory(
             are added (the plan's frames); ``frame_index`` locates them.
 
     Raises:
-        ValueError: on bad arguments, or when no arc of this family clears the terrain.
+        InputError: on bad arguments.
+        PlanningFailure: when no arc of this family clears the terrain (the reason says where).
     """
     a = np.asarray(lift_off, dtype=float).reshape(3)
     b = np.asarray(touchdown, dtype=float).reshape(3)
     na = np.asarray(lift_normal, dtype=float).reshape(3)
     nb = np.asarray(touch_normal, dtype=float).reshape(3)
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
-        raise ValueError("swing: lift_off and touchdown must be finite points")
+        raise InputError("swing: lift_off and touchdown must be finite points")
     if samples < 5:
-        raise ValueError(f"swing: samples must be >= 5, got {samples}")
+        raise InputError(f"swing: samples must be >= 5, got {samples}")
     if clearance < 0 or radius < 0:
-        raise ValueError(f"swing: clearance and radius must be >= 0, got {clearance}, {radius}")
+        raise InputError(f"swing: clearance and radius must be >= 0, got {clearance}, {radius}")
     ca = a + radius * na / np.linalg.norm(na)
     cb = b + radius * nb / np.linalg.norm(nb)
     s = np.linspace(0.0, 1.0, samples)
     if frame_samples is not None:
         if frame_samples < 1:
-            raise ValueError(f"swing: frame_samples must be >= 1, got {frame_samples}")
+            raise InputError(f"swing: frame_samples must be >= 1, got {frame_samples}")
         s = np.unique(
             np.round(np.concatenate((s, np.arange(frame_samples + 1) / frame_samples)), 12)
         )
@@ -150,4 +154,4 @@ def swing_trajectory(
             f"swing: the foot passes {gap[i]:.3f} m above the terrain at "
             f"({xy[i, 0]:.3f}, {xy[i, 1]:.3f}) (s={s[i]:.2f}), needs {need[i]:.3f} m"
         )
-    raise ValueError(last_err)
+    raise PlanningFailure(last_err)
