@@ -263,3 +263,24 @@ def test_one_leg_choice_rule_drives_the_step_and_the_look_ahead(monkeypatch):
     tri = np.array([after[x].position[:2] for x in robots.LEGS if x != nxt])
     expected = _support_margin(tri, tri.mean(axis=0))
     assert planner.future_radius(state, "RF", fh) == pytest.approx(expected, abs=1e-9)
+
+
+def test_a_terrain_with_friction_beyond_the_spec_range_still_walks():
+    """A Terrain of the caller's own with mu = 1e8 everywhere: the start used to 'stand on a
+    surface too steep' (mu / sqrt(1 + mu^2) rounds to 1). The cones are narrowed to their upward
+    part (a sub-cone: conservative); the walk keeps the margin in the support polygon, the
+    exact region on level ground."""
+    from planner.terrain import Flat
+
+    class Sticky(Flat):
+        def friction(self, x, y):
+            return np.full(np.broadcast(np.asarray(x), np.asarray(y)).shape, 1e8)
+
+    robot = robots.load("solo12")
+    plan = CrawlPlanner(robot, Sticky({"z": 0.0})).plan([0.0, 0.0], [0.3, 0.0])
+    assert plan.status == "reached", plan.reason
+    for fr in plan.frames:
+        com = robot.com(np.asarray(fr.q))
+        pts = np.array([c.position[:2] for c in fr.contacts])
+        assert _support_margin(pts, com[:2]) >= plan.margin - 1e-6
+    assert all(c.mu == 1e8 for fr in plan.frames for c in fr.contacts)  # the terrain's truth
