@@ -472,7 +472,8 @@ def test_grammar_is_generated_from_every_registered_kind() -> None:
         line = next(x for x in GRAMMAR.splitlines() if x.strip().startswith(name + " "))
         for o in cls.options:
             assert f"{o.name}=" in line, (name, o.name)
-        # every option the grammar lists is accepted by the parser
-        terrain_spec = name + (":path=x.npz" if name == "heightmap" else "")
-        if name != "heightmap":
-            assert terrain_from_spec(terrain_spec).kind == name
+        if name != "heightmap":  # (a heightmap needs a file)
+            spec = name + ":" + ",".join(
+                f"{o.name}={o.default}" for o in cls.options if o.name not in ("end",)
+            )
+            assert terrain_from_spec(spec).kind == name, spec
