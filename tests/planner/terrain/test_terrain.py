@@ -473,7 +473,9 @@ def test_grammar_is_generated_from_every_registered_kind() -> None:
         for o in cls.options:
             assert f"{o.name}=" in line, (name, o.name)
         if name != "heightmap":  # (a heightmap needs a file)
-            spec = name + ":" + ",".join(
-                f"{o.name}={o.default}" for o in cls.options if o.name not in ("end",)
+            spec = (
+                name
+                + ":"
+                + ",".join(f"{o.name}={o.default}" for o in cls.options if o.name not in ("end",))
             )
             assert terrain_from_spec(spec).kind == name, spec
