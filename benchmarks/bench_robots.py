@@ -81,7 +81,7 @@ def robot_row(name: str, quick: bool) -> tuple:
 def posture_row(name: str, spec: str, quick: bool) -> str:
     import robots
     from planner.posture import check_posture
-    from planner.terrain.base import terrain_from_spec
+    from planner.terrain import terrain_from_spec
     from stability import feasible_region, force_witness
 
     rep = 5 if quick else 15

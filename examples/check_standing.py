@@ -12,7 +12,7 @@ from pathlib import Path
 
 import robots
 from planner.posture import check_posture, standing_on
-from planner.terrain.base import terrain_from_spec
+from planner.terrain import terrain_from_spec
 
 
 def main() -> None:

@@ -10,8 +10,8 @@ import argparse
 from pathlib import Path
 
 import robots
-from planner.crawl.planner import CrawlOptions, CrawlPlanner
-from planner.terrain.base import terrain_from_spec
+from planner.crawl import CrawlOptions, CrawlPlanner
+from planner.terrain import terrain_from_spec
 
 
 def main() -> None:
@@ -29,6 +29,8 @@ def main() -> None:
     state = planner.initial_state(start=(0.0, 0.0), goal=(0.5, 0.0))
     for _ in range(4):
         step = planner.next_step(state)
+        if step is None:  # the walk is done
+            break
         x, y, z = step.foothold
         print(
             f"  lift {step.leg}: foothold ({x:.3f}, {y:.3f}, {z:.3f}) m, CoM margin "

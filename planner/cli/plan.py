@@ -21,7 +21,7 @@ from planner.cli.args import (
     spec_files,
     user_input,
 )
-from planner.crawl.planner import REGION_METHODS
+from planner.crawl.options import REGION_METHODS
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -518,7 +518,7 @@ class CrawlPlanner:
         cannot be crossed: returns the partial plan with ``status="failed"`` and the reason."""
         opt = self.options
         s, g = _xy(start, "start"), _xy(goal, "goal")
-        plan = Plan(self.robot.name, self.terrain.spec, self.margin, opt.dt, s, g, "failed", None)
+        plan = Plan(self.robot.source, self.terrain.spec, self.margin, opt.dt, s, g, "failed", None)
         plan.extra["planner"] = {
             "region_method": opt.region_method,
             "stride": self.stride,

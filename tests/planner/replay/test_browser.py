@@ -43,7 +43,7 @@ def ctx():
 @pytest.fixture(scope="module")
 def pages(tmp_path_factory):
     from planner.replay.stance import stance_frame, standing_q
-    from planner.terrain.base import terrain_from_spec
+    from planner.terrain import terrain_from_spec
 
     out = tmp_path_factory.mktemp("pages")
     robot = robots.load("solo12")

@@ -19,7 +19,7 @@ import pytest
 import robots
 from planner.crawl.planner import CrawlPlanner
 from planner.sim.stance_check import stance_stands
-from planner.terrain.base import terrain_from_spec
+from planner.terrain import terrain_from_spec
 from stability import Contact, feasible_region
 
 CASES = {
