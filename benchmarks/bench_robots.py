@@ -6,7 +6,7 @@ Side by side: our mesh-free load against example_robot_data's own ``load`` (mesh
 closed-form IK against damped least squares; our CoM against the bare Pinocchio call; a full
 ``check_posture`` with an exact 3-contact region split into its parts. Targets (issue 4): load
 <= 20 ms, 4-leg closed-form IK <= 50 us, check_posture (exact, 3 contacts) <= 25 ms. Described
-robots (examples/robots/*.toml, URDFs of the pybullet wheel) load beside a catalog robot.
+robots (examples/descriptions/*.toml, URDFs of the pybullet wheel) load beside a catalog robot.
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ def described_rows(quick: bool) -> list[str]:
     import robots
     from robots.loading import build
 
-    examples = Path(__file__).resolve().parents[1] / "examples" / "robots"
+    examples = Path(__file__).resolve().parents[1] / "examples" / "descriptions"
     rep = 7 if quick else 25
     rows = []
     warnings.simplefilter("ignore", robots.RobotWarning)
@@ -156,7 +156,7 @@ def main() -> None:
             f"{td * 1e6:.0f} | {tr * 1e6:.0f} | {tcom * 1e6:.1f} | {tpin * 1e6:.1f} |"
         )
 
-    print("\n## Described robots (examples/robots/*.toml, no meshes) beside a catalog robot\n")
+    print("\n## Described robots (examples/descriptions/*.toml, no meshes) beside a catalog robot\n")
     print(
         "| robot | source | mass (kg) | load, uncached (ms) | of which: standing "
         "configuration derived | IK 4 legs closed form (us) |"

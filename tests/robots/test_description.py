@@ -1,4 +1,4 @@
-"""Robots from description files (examples/robots/*.toml, URDFs of the pybullet wheel).
+"""Robots from description files (examples/descriptions/*.toml, URDFs of the pybullet wheel).
 
 aliengo, mini_cheetah, vision60 and spirit40 are not in example-robot-data; laikago is (without
 a standing posture in its SRDF, so not in the catalog) and comes here from pybullet_data's
@@ -27,7 +27,7 @@ import robots
 from robots import RobotWarning
 
 ROOT = Path(__file__).resolve().parents[2]
-EXAMPLES = ROOT / "examples" / "robots"
+EXAMPLES = ROOT / "examples" / "descriptions"
 #: example -> its URDF inside pybullet_data, as the file says (checked independently below)
 URDFS = {
     "laikago": "laikago/laikago_toes_zup.urdf",
