@@ -6,7 +6,7 @@ package are scaled by the robot's weight unless a function says newtons.
 """
 
 from stability.contact import Contact, as_contacts
-from stability.critical.region import CriticalCurves, critical_curves
+from stability.critical import CriticalCurves, critical_curves
 from stability.feasibility.query import ForceWitness, force_witness, is_feasible
 from stability.feasible_region import feasible_region
 from stability.region import FeasibleRegion

@@ -1,54 +1,39 @@
-"""Lazy access to the compiled kernels (``_kernels.py``, numba), and their on-disk cache.
+"""numba's on-disk cache of the compiled kernels: its folder, staleness and the warm marker.
 
-numba is imported on the first call only, so ``import stability`` stays about as fast as
-numpy. Without numba (or with ``CRAWLSTANCE_NO_NUMBA=1`` in the environment) ``kernels()``
-returns None and the callers use their numpy paths, which give the same results.
+This module serves the kernel modules (``polyhedral``, ``linalg``, ``critical_kernels``,
+``critical_setup``, ``critical_pipeline``) and imports none of them: they call ``sync_cache`` when
+imported, and ``stability._numba.loader`` (which imports them) asks ``is_warm`` before using them.
 
 numba checks a cached function against its own source file only: a kernel that calls kernels
-of another file, or compiles in a constant of ``critical.py``, would keep running stale code
-after only that other file changed. Importing ``_kernels`` (which every kernel module does)
-therefore drops every cached kernel of this package when any of ``KERNEL_SOURCES`` differs from
-the sources the cache was built from (``sync_cache``).
+of another file, or compiles in a constant of ``critical/constants.py``, would keep running stale
+code after only that other file changed. ``sync_cache`` (run when the first kernel module is
+imported) therefore drops every cached kernel of this package when the digest of
+``KERNEL_SOURCES`` differs from the one the cache was built from. ``is_warm`` tells whether
+``python -m stability._numba.warm`` compiled every kernel for the current sources (its marker).
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
-_state: dict[str, ModuleType | None] = {}
-
-#: The files whose contents the compiled kernels depend on (this package's folder).
+#: The files whose contents the compiled kernels depend on (relative to the ``stability`` folder).
 KERNEL_SOURCES = (
+    "_numba/linalg.py",
     "_numba/polyhedral.py",
     "_numba/critical_kernels.py",
     "_numba/critical_setup.py",
     "_numba/critical_pipeline.py",
-    "critical/region.py",
+    "critical/constants.py",
 )
 #: The kernel modules whose cache files are dropped together.
-KERNEL_MODULES = ("polyhedral", "critical_kernels", "critical_setup", "critical_pipeline")
-_MARKER = "crawlstance-kernels.sha1"
-
-
-def kernels() -> ModuleType | None:
-    """The ``_kernels`` module, or None when numba is unavailable or disabled."""
-    try:
-        return _state["mod"]
-    except KeyError:
-        pass
-    mod: ModuleType | None = None
-    if os.environ.get("CRAWLSTANCE_NO_NUMBA", "") in ("", "0"):
-        try:
-            from stability._numba import polyhedral as _kernels
-
-            mod = _kernels
-        except Exception:  # numba missing or broken: the numpy paths stay correct
-            mod = None
-    _state["mod"] = mod
-    return mod
+KERNEL_MODULES = ("linalg", "polyhedral", "critical_kernels", "critical_setup", "critical_pipeline")
+#: Marker of the sources the cache files were built from.
+SOURCES_MARKER = "crawlstance-kernels.sha1"
+#: Marker written by ``stability._numba.warm`` once every kernel is compiled for these sources.
+WARM_MARKER = "crawlstance-warm.sha1"
 
 
 def sources_digest() -> str:
@@ -64,16 +49,27 @@ def sources_digest() -> str:
     return h.hexdigest()
 
 
+def cache_folder(kmod: ModuleType) -> Path | None:
+    """The folder numba caches the kernels of ``kmod`` in (numba's private cache API), or None
+    when it cannot be told."""
+    for value in vars(kmod).values():
+        try:
+            return Path(value._cache._cache_path)
+        except Exception:
+            continue
+    return None
+
+
 def sync_cache(kmod: ModuleType) -> None:
-    """Drop numba's cache files of ``KERNEL_MODULES`` when the kernel sources changed since they
-    were written (a marker file next to them holds the digest). Called before any kernel runs;
-    does nothing when the cache folder cannot be found or written."""
-    try:
-        folder = Path(kmod._pivot._cache._cache_path)  # numba's private cache API
-    except Exception:
+    """Drop numba's cache files of ``KERNEL_MODULES`` (and the warm marker) when the kernel
+    sources changed since they were written (a marker file next to them holds the digest).
+    Called by the kernel modules when imported, before any kernel runs; does nothing when the
+    cache folder cannot be found or written."""
+    folder = cache_folder(kmod)
+    if folder is None:
         return
     digest = sources_digest()
-    marker = folder / _MARKER
+    marker = folder / SOURCES_MARKER
     try:
         if marker.read_text().strip() == digest:
             return
@@ -84,7 +80,71 @@ def sync_cache(kmod: ModuleType) -> None:
             for pattern in (f"{mod}.*.nbi", f"{mod}.*.nbc"):
                 for f in folder.glob(pattern):
                     f.unlink(missing_ok=True)
+        (folder / WARM_MARKER).unlink(missing_ok=True)
         folder.mkdir(parents=True, exist_ok=True)
         marker.write_text(digest + "\n")
     except OSError:
         return
+
+
+def is_warm(kmod: ModuleType) -> bool:
+    """Whether the warm marker says every kernel is compiled for the current sources and the
+    cache files of ``kmod`` are there."""
+    folder = cache_folder(kmod)
+    if folder is None:
+        return False
+    try:
+        if (folder / WARM_MARKER).read_text().strip() != sources_digest():
+            return False
+    except OSError:
+        return False
+    name = kmod.__name__.rsplit(".", 1)[-1]
+    return any(folder.glob(f"{name}.*.nbi"))
+
+
+def mark_warm(kmod: ModuleType) -> Path | None:
+    """Write the warm marker next to the cache files of ``kmod``; returns the folder (None when
+    it cannot be written)."""
+    folder = cache_folder(kmod)
+    if folder is None:
+        return None
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / WARM_MARKER).write_text(sources_digest() + "\n")
+    except OSError:
+        return None
+    return folder
+
+
+# Compatibility for callers of the former ``_jit.kernels()`` (stability/polyhedral.py,
+# stability/geometry.py): ``stability._numba.loader`` registers its loader here when the package
+# is imported, so that this module imports no kernel module. New code calls
+# ``stability._numba.loader.polyhedral_kernels()``.
+_LOADERS: dict[str, Callable[[], ModuleType | None]] = {}
+
+
+def register_loader(name: str, load: Callable[[], ModuleType | None]) -> None:
+    """Register the function that returns the kernel module ``name`` (or None)."""
+    _LOADERS[name] = load
+
+
+def kernels() -> ModuleType | None:
+    """The polyhedral kernels, or None (numba missing or disabled, or not compiled yet: see
+    ``stability._numba.loader``); the callers then use their numpy paths."""
+    load = _LOADERS.get("polyhedral")
+    return load() if load is not None else None
+
+
+__all__ = [
+    "KERNEL_MODULES",
+    "KERNEL_SOURCES",
+    "SOURCES_MARKER",
+    "WARM_MARKER",
+    "cache_folder",
+    "is_warm",
+    "kernels",
+    "mark_warm",
+    "register_loader",
+    "sources_digest",
+    "sync_cache",
+]

@@ -11,11 +11,11 @@ numpy reference path of ``critical.py`` that stays in place (used when numba is 
 - ``vertex_y4``: the bisection of ``critical._vertex_duals_all`` (the ``a_i = 0`` duals).
 - ``dual_from_nu`` / ``dual_from_primal1``: the complementary-slackness duals of
   ``critical._dual_from_primal``.
-- ``hull``: a monotone-chain convex hull; ``_umax``: ``max_i phi_i(y)``.
+- ``hull``: a monotone-chain convex hull; ``umax``: ``max_i phi_i(y)``.
 
 The batched ``newton``, ``vertex_duals``, ``dual_from_primal`` and ``dual_values_max`` serve the
 numpy control flow of ``critical.py`` when the whole-region kernel (``_critical_pipeline``) is not
-used. Nothing here certifies anything by itself: bounds are ``_umax`` of explicit dual points plus
+used. Nothing here certifies anything by itself: bounds are ``umax`` of explicit dual points plus
 a rounding margin, and vertices are verified by the callers.
 """
 
@@ -26,12 +26,12 @@ import math
 import numpy as np
 from numba import njit
 
-from stability._numba.polyhedral import _small_solve
-from stability.critical.region import _ALPHAS, _OTHERS, RESIDUAL_TOL
+from stability._numba.linalg import small_solve
+from stability.critical.constants import ALPHAS, OTHERS, RESIDUAL_TOL
 
 
 @njit(cache=True, error_model="numpy")
-def _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
+def umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
     """``max_i phi_i(y)`` as ``critical._dual_values`` (sqrt of max(q, 0))."""
     u = -np.inf
     for i in range(3):
@@ -50,7 +50,7 @@ def solve_lu(A, b, n):  # type: ignore[no-untyped-def]
     """Solve ``A x = b`` in place (x in ``b``, 1-D of length n; ``A`` overwritten) by the
     polyhedral kernels' LU with partial pivoting; returns the determinant (0 when singular or not
     finite, ``b`` then undefined)."""
-    return _small_solve(A, b.reshape((n, 1)))
+    return small_solve(A, b.reshape((n, 1)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -60,7 +60,7 @@ def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):  # type: ignore[no-unt
     tol = 1e-13 * (1.0 + scale)
     far_tol = 1e-3 * (1.0 + scale)
     floor = 1e-11 * (1.0 + scale)
-    nal = _ALPHAS.shape[0]
+    nal = ALPHAS.shape[0]
     K = np.empty((7, 7))
     rhs = np.empty(7)
     phi = np.empty(3)
@@ -72,7 +72,7 @@ def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):  # type: ignore[no-unt
     R2 = np.empty(3)
     y0, y1, y2 = y[0], y[1], y[2]
     b0, b1, b2 = b[0], b[1], b[2]
-    s = _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
+    s = umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
     for it in range(iters):
         for i in range(3):
             ax = y0 + y2 * Jp[i, 0] + z[i] * d0
@@ -141,7 +141,7 @@ def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):  # type: ignore[no-unt
         far = err > far_tol
         pick = nal - 1
         for m in range(nal):
-            al = _ALPHAS[m]
+            al = ALPHAS[m]
             t0 = y0 + al * rhs[0]
             t1 = y1 + al * rhs[1]
             t2 = y2 + al * rhs[2]
@@ -155,12 +155,12 @@ def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):  # type: ignore[no-unt
                 if not (qt >= (1.0 / 16.0) * qq[i]):
                     good = False
             if good and far:
-                ut = _umax(M, c, Jp, xt, z, d0, d1, t0, t1, t2)
+                ut = umax(M, c, Jp, xt, z, d0, d1, t0, t1, t2)
                 good = ut <= u0 + 1e-14 * (scale + abs(u0))
             if good:
                 pick = m
                 break
-        al = _ALPHAS[pick]
+        al = ALPHAS[pick]
         y0 += al * rhs[0]
         y1 += al * rhs[1]
         y2 += al * rhs[2]
@@ -194,18 +194,18 @@ def newton_finish(M, c, Jp, xt, z, scale, d0, d1, y, b, f, pt):  # type: ignore[
         f[i, 2] = bi
         if not (q > 1e-24 * scale * scale):
             ok = False
-    res = _residual4(xt, f)
+    res = residual4(xt, f)
     for i in range(3):
         for a in range(3):
             if not math.isfinite(f[i, a]):
                 ok = False
     ok = ok and res <= RESIDUAL_TOL * 1e-2
-    _com(xt, z, f, pt)
+    com_of_forces(xt, z, f, pt)
     return ok
 
 
 @njit(cache=True, error_model="numpy")
-def _residual4(xt, f):  # type: ignore[no-untyped-def]
+def residual4(xt, f):  # type: ignore[no-untyped-def]
     """max |H f - (0, 0, 1, 0)| (``parametrization.equilibrium_residual4``)."""
     t0 = f[0, 0] + f[1, 0] + f[2, 0]
     t1 = f[0, 1] + f[1, 1] + f[2, 1]
@@ -217,7 +217,7 @@ def _residual4(xt, f):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _cone_residual(n, mu, f):  # type: ignore[no-untyped-def]
+def cone_residual_max(n, mu, f):  # type: ignore[no-untyped-def]
     """max_i (|f_t| - mu f_n) / |f| (``parametrization.cone_residual``; 0 for a zero force)."""
     worst = -np.inf
     for i in range(3):
@@ -231,7 +231,7 @@ def _cone_residual(n, mu, f):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _com(xt, z, f, pt):  # type: ignore[no-untyped-def]
+def com_of_forces(xt, z, f, pt):  # type: ignore[no-untyped-def]
     """CoM ``sum_i f_i^z x~_i - z_i f~_i`` (4c')."""
     pt[0] = 0.0
     pt[1] = 0.0
@@ -250,7 +250,7 @@ def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):  # type: ignore[no-untyp
         best_v = -np.inf
         best_s = 0.0
         for kk in range(2):
-            j = _OTHERS[i, kk]
+            j = OTHERS[i, kk]
             wx = Jp[j, 0] - Jp[i, 0]
             wy = Jp[j, 1] - Jp[i, 1]
             dz = z[j] - z[i]
@@ -273,7 +273,7 @@ def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):  # type: ignore[no-untyp
 
 
 @njit(cache=True, error_model="numpy")
-def _qmin(M, Jp, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
+def qmin(M, Jp, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
     qm = np.inf
     for i in range(3):
         ax = y0 + y2 * Jp[i, 0] + z[i] * d0
@@ -284,7 +284,7 @@ def _qmin(M, Jp, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _argmax_dot(P, npts, d0, d1):  # type: ignore[no-untyped-def]
+def argmax_dot(P, npts, d0, d1):  # type: ignore[no-untyped-def]
     best, j = -np.inf, 0
     for k in range(npts):
         v = d0 * P[k, 0] + d1 * P[k, 1]
@@ -322,27 +322,6 @@ def dual_from_primal1(B, Jp, z, f, d0, d1, y):  # type: ignore[no-untyped-def]
             for b_ in range(3):
                 nu[i, a] -= B[i, a, b_] * f[i, b_]
     dual_from_nu(Jp, z, nu, d0, d1, y)
-
-
-@njit(cache=True, error_model="numpy")
-def newton(M, c, Jp, xt, z, scale, d, y_in, b_in, iters):  # type: ignore[no-untyped-def]
-    """``newton1`` for each direction of d (N, 2): returns (y, beta) (N, 3) each."""
-    y_out = y_in.copy()
-    b_out = b_in.copy()
-    for n in range(d.shape[0]):
-        newton1(M, c, Jp, xt, z, scale, d[n, 0], d[n, 1], y_out[n], b_out[n], iters)
-    return y_out, b_out
-
-
-@njit(cache=True, error_model="numpy")
-def vertex_duals(M, c, Jp, xt, z, span, d, iters):  # type: ignore[no-untyped-def]
-    """``vertex_y4`` for each direction of d (N, 2) and contact: y4 (N, 3); the caller
-    assembles ``Y = -y4 J x~_i - z_i d``."""
-    out = np.empty((d.shape[0], 3))
-    for n in range(d.shape[0]):
-        for i in range(3):
-            out[n, i] = vertex_y4(M, c, Jp, xt, z, span, d[n, 0], d[n, 1], i, iters)
-    return out
 
 
 @njit(cache=True, error_model="numpy")
@@ -460,43 +439,3 @@ def hull(pts):  # type: ignore[no-untyped-def]
         h[k] = i
         k += 1
     return h[: max(k - 1, 1)].copy()
-
-
-@njit(cache=True, error_model="numpy")
-def dual_values_max(M, c, Jp, xt, z, d, Y):  # type: ignore[no-untyped-def]
-    """``max_i phi_i(y)`` (as ``critical._dual_values``) and ``min_i a_i^T M_i a_i`` for
-    directions d (N, 2) and dual points Y (N, K, 3): two (N, K) arrays."""
-    N, K = Y.shape[0], Y.shape[1]
-    u = np.empty((N, K))
-    qmin = np.empty((N, K))
-    for n in range(N):
-        d0, d1 = d[n, 0], d[n, 1]
-        for k in range(K):
-            y0, y1, y2 = Y[n, k, 0], Y[n, k, 1], Y[n, k, 2]
-            best = -np.inf
-            qm = np.inf
-            for i in range(3):
-                ax = y0 + y2 * Jp[i, 0] + z[i] * d0
-                ay = y1 + y2 * Jp[i, 1] + z[i] * d1
-                q = ax * (M[i, 0, 0] * ax + M[i, 0, 1] * ay) + ay * (
-                    M[i, 1, 0] * ax + M[i, 1, 1] * ay
-                )
-                v = d0 * xt[i, 0] + d1 * xt[i, 1] - (ax * c[i, 0] + ay * c[i, 1])
-                v += math.sqrt(max(q, 0.0))
-                if v > best or i == 0:
-                    best = v
-                if q < qm or i == 0:
-                    qm = q
-            u[n, k] = best
-            qmin[n, k] = qm
-    return u, qmin
-
-
-@njit(cache=True, error_model="numpy")
-def dual_from_primal(Jp, z, nu, d):  # type: ignore[no-untyped-def]
-    """``critical._dual_from_primal``'s 6x6 complementary-slackness systems, one per direction
-    (nu (N, 3, 3) the cone normals ``-B_i f_i``): returns y (N, 3), zeros where singular."""
-    out = np.zeros((d.shape[0], 3))
-    for n in range(d.shape[0]):
-        dual_from_nu(Jp, z, nu[n], d[n, 0], d[n, 1], out[n])
-    return out

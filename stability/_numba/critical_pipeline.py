@@ -15,7 +15,7 @@ are found, never what is certified:
 * support points come from a rotating sweep over the pool's convex hull (the brute-force argmax
   up to exact ties), and the pool is pruned to its hull once per batch of directions.
 
-Every upper bound is ``_umax`` of an explicit dual point plus the same rounding margin as
+Every upper bound is ``umax`` of an explicit dual point plus the same rounding margin as
 ``critical.dual_bound``; every returned vertex is re-verified here (equilibrium residual and cone
 residual <= 1e-9) and ``bound`` is the same proven Hausdorff bound as ``critical._outer_bound``.
 
@@ -33,27 +33,27 @@ from numba import njit
 
 from stability._numba.critical_kernels import (
     RESIDUAL_TOL,
-    _argmax_dot,
-    _cone_residual,
-    _qmin,
-    _residual4,
-    _umax,
+    argmax_dot,
     argsort1,
+    cone_residual_max,
     dual_from_primal1,
     hull,
     newton1,
     newton_finish,
+    qmin,
+    residual4,
     take1,
     take2,
     take3,
+    umax,
     vertex_y4,
 )
 from stability._numba.critical_setup import candidates, seeds, setup
-from stability.critical.region import (
-    _OTHERS,
+from stability.critical.constants import (
     CHORD_MARGIN,
     CONTINUATION_MIN_STEP,
     CONTINUATION_STEPS,
+    OTHERS,
 )
 
 _TWO_PI = 2.0 * math.pi
@@ -62,7 +62,7 @@ _TWO_PI = 2.0 * math.pi
 @njit(cache=True, error_model="numpy")
 def _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
     """Certified upper bound on h(d) from the dual point y (``critical.dual_bound``)."""
-    u = _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
+    u = umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
     return u + 1e-13 * (scale + abs(u))
 
 
@@ -71,7 +71,7 @@ def _dual_span(Jp, scale):  # type: ignore[no-untyped-def]
     wmin = np.inf
     for i in range(3):
         for kk in range(2):
-            j = _OTHERS[i, kk]
+            j = OTHERS[i, kk]
             wmin = min(wmin, math.hypot(Jp[j, 0] - Jp[i, 0], Jp[j, 1] - Jp[i, 1]))
     return 4.0 * (1.0 + scale) / max(wmin, 1e-12)
 
@@ -107,7 +107,7 @@ def _support_points(P, npts, convex, th, nd, out):  # type: ignore[no-untyped-de
     for k in range(nd):
         d0, d1 = math.cos(th[k]), math.sin(th[k])
         if not convex or k == 0 or th[k] - th[k - 1] > 1.0:
-            j = _argmax_dot(P, npts, d0, d1)
+            j = argmax_dot(P, npts, d0, d1)
         else:
             for _ in range(npts):
                 jn = j + 1 if j + 1 < npts else 0
@@ -270,12 +270,12 @@ def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):  
         y[:] = 0.0
         b[:] = 1.0 / 3.0
         return
-    j = _argmax_dot(scom, scom.shape[0], d0, d1)
+    j = argmax_dot(scom, scom.shape[0], d0, d1)
     f = sfrc[j]
     dual_from_primal1(B, Jp, z, f, d0, d1, y)
     qlim = (1e-6 * scale) ** 2
-    best = _umax(M, c, Jp, xt, z, d0, d1, y[0], y[1], y[2])
-    if _qmin(M, Jp, z, d0, d1, y[0], y[1], y[2]) < qlim:
+    best = umax(M, c, Jp, xt, z, d0, d1, y[0], y[1], y[2])
+    if qmin(M, Jp, z, d0, d1, y[0], y[1], y[2]) < qlim:
         best = np.inf
     for k in range(G.shape[0]):
         if not is_e1[k]:
@@ -283,8 +283,8 @@ def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):  
         y0 = G[k, 0, 0] * d0 + G[k, 0, 1] * d1
         y1 = G[k, 1, 0] * d0 + G[k, 1, 1] * d1
         y2 = G[k, 2, 0] * d0 + G[k, 2, 1] * d1
-        u = _umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
-        if _qmin(M, Jp, z, d0, d1, y0, y1, y2) < qlim:
+        u = umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
+        if qmin(M, Jp, z, d0, d1, y0, y1, y2) < qlim:
             u = np.inf
         if u < best:
             best = u
@@ -369,7 +369,7 @@ def _prune(pp, pf, npool):  # type: ignore[no-untyped-def]
 @njit(cache=True, error_model="numpy")
 def _verified(xt, n, mu, frc):  # type: ignore[no-untyped-def]
     for k in range(frc.shape[0]):
-        if _residual4(xt, frc[k]) > RESIDUAL_TOL or _cone_residual(n, mu, frc[k]) > 1e-9:
+        if residual4(xt, frc[k]) > RESIDUAL_TOL or cone_residual_max(n, mu, frc[k]) > 1e-9:
             return False
     return True
 
@@ -495,7 +495,7 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
             ia, ib, w = new_ia[t], new_ib[t], new_w[t]
             if nc > 0:
                 if ia < 0:
-                    j = _argmax_dot(pp, npool, d0, d1)
+                    j = argmax_dot(pp, npool, d0, d1)
                     px, py = pp[j, 0], pp[j, 1]
                 else:
                     va = d0 * pt[ia, 0] + d1 * pt[ia, 1]
@@ -582,7 +582,7 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
                 cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
                 up[q] = min(up[q], cb)
                 done_extra[q] = True
-            j = _argmax_dot(pp, npool, d0, d1)
+            j = argmax_dot(pp, npool, d0, d1)
             if up[q] - (d0 * pp[j, 0] + d1 * pp[j, 1]) <= gap_tol:
                 continue
             best_gap = np.inf

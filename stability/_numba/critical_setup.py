@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from stability._numba.critical_kernels import _com, solve_lu
+from stability._numba.critical_kernels import com_of_forces, solve_lu
 
 _TWO_PI = 2.0 * math.pi
 
@@ -329,6 +329,6 @@ def seeds(p, n, mu, S, T, ngrid):  # type: ignore[no-untyped-def]
                         frc[N, ia, a] = r[0] * ca[a]
                         frc[N, ib, a] = r[1] * cb[a]
                         frc[N, k, a] = r[2] * cc[a]
-                    _com(p[:, :2], p[:, 2], frc[N], com[N])
+                    com_of_forces(p[:, :2], p[:, 2], frc[N], com[N])
                     N += 1
     return com[:N].copy(), frc[:N].copy()

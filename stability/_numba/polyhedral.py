@@ -21,6 +21,8 @@ import sys
 import numpy as np
 from numba import njit
 
+from stability._numba.linalg import small_solve as _small_solve
+
 _FEAS = 1e-9
 _DUAL = 1e-9
 _PIV = 1e-9
@@ -115,46 +117,6 @@ def _simplex(M, nr, orow, ncols, basis, cap):  # type: ignore[no-untyped-def]
         _pivot(M, r, q)
         basis[r] = q
     return FAIL, -1
-
-
-@njit(cache=True)
-def _small_solve(Bm, X):  # type: ignore[no-untyped-def]
-    """``X <- Bm^-1 X`` in place (Gaussian elimination with partial pivoting; ``Bm`` is
-    overwritten). Returns the determinant of ``Bm``: 0.0 (falsy) when a pivot is zero or not
-    finite, ``X`` then undefined."""
-    n = Bm.shape[0]
-    k2 = X.shape[1]
-    det = 1.0
-    for k in range(n):
-        p = k
-        big = abs(Bm[k, k])
-        for i in range(k + 1, n):
-            if abs(Bm[i, k]) > big:
-                big = abs(Bm[i, k])
-                p = i
-        if not (big > 0.0) or not math.isfinite(big):
-            return 0.0
-        if p != k:
-            det = -det
-            for j in range(n):
-                Bm[k, j], Bm[p, j] = Bm[p, j], Bm[k, j]
-            for j in range(k2):
-                X[k, j], X[p, j] = X[p, j], X[k, j]
-        det *= Bm[k, k]
-        for i in range(k + 1, n):
-            f = Bm[i, k] / Bm[k, k]
-            if f != 0.0:
-                for j in range(k, n):
-                    Bm[i, j] -= f * Bm[k, j]
-                for j in range(k2):
-                    X[i, j] -= f * X[k, j]
-    for k in range(n - 1, -1, -1):
-        for j in range(k2):
-            s = X[k, j]
-            for i in range(k + 1, n):
-                s -= Bm[k, i] * X[i, j]
-            X[k, j] = s / Bm[k, k]
-    return det
 
 
 @njit(cache=True)

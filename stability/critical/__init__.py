@@ -1,1 +1,23 @@
-"""The paper's exact method for three contacts (critical curves, Sections III and IV)."""
+"""The paper's exact method for three contacts (critical curves, Sections III and IV).
+
+Modules, one concept each: ``constants`` (every constant the compiled kernels compile in),
+``assumptions`` (``supports``: when the method applies), ``parametrization`` (the force charts of
+docs/math.md §5), ``dual`` (dual bounds and the closed-form candidates), ``newton`` (Newton on the
+critical-curve conditions), ``certify`` (the proven Hausdorff bound), ``refine`` (adaptive
+directions), ``region`` (the public region and the numpy reference) and ``curves`` (the critical
+curves themselves, a study tool). The compiled pipeline is in ``stability/_numba/critical_*.py``.
+"""
+
+from stability.critical.assumptions import supports
+from stability.critical.curves import CriticalCurves, CurvePiece, critical_curves
+from stability.critical.region import METHOD, closed_form_region, critical_region
+
+__all__ = [
+    "METHOD",
+    "CriticalCurves",
+    "CurvePiece",
+    "closed_form_region",
+    "critical_curves",
+    "critical_region",
+    "supports",
+]

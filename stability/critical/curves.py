@@ -1,4 +1,4 @@
-"""The paper's critical curves of a three-contact stance (Or & Rimon Prop. IV.1, MATH.md sec. 6).
+"""The paper's critical curves of a three-contact stance (Or & Rimon Prop. IV.1, docs/math.md §6).
 
 A study tool (``critical_curves``), not the region computation (``critical.critical_region`` is
 the fast certified method). Curves are sampled on a bounded window of the ``r`` plane around the
@@ -27,10 +27,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from stability.contact import Contact, FloatArray, as_contacts
+from stability.critical.assumptions import supports_validated
 from stability.critical.parametrization import (
+    J2,
     Mask,
     Stance3,
-    discriminants,
+    check_chart,
     forces,
     in_P,
     lambdas,
@@ -38,6 +40,8 @@ from stability.critical.parametrization import (
     phi_map,
     zeta_star,
 )
+from stability.errors import InputError
+from stability.two_contact import two_contact_segment
 
 
 @dataclass(frozen=True)
@@ -81,7 +85,7 @@ def _valid(st: Stance3, r: FloatArray, zeta: FloatArray) -> Mask:
         ok = np.all(np.isfinite(f), axis=(-1, -2)) & np.all(fn >= -1e-12, axis=-1)
         ft = np.linalg.norm(f - fn[..., None] * st.n, axis=-1)
         ok &= np.all(ft <= st.mu * fn + 1e-9 * (1 + np.linalg.norm(f, axis=-1)), axis=-1)
-    # r = x~_k is the chart's blow-up point (MATH.md section 5, singularity b): 0/0 there.
+    # r = x~_k is the chart's blow-up point (docs/math.md §5, singularity b): 0/0 there.
     scale = 1.0 + float(np.max(np.abs(st.xt)))
     near = np.min(np.linalg.norm(r[..., None, :] - st.xt, axis=-1), axis=-1) <= 1e-9 * scale
     return ok & ~near
@@ -116,20 +120,18 @@ def critical_curves(contacts: Sequence[Contact], resolution: int = 121) -> Criti
     """Sample the critical curves of three upward, non-collinear contacts.
 
     Args:
-        contacts: three contacts (``critical.supports`` must hold).
+        contacts: three contacts (``critical.supports`` must hold; validated here, once).
         resolution: grid points per axis of the ``r``-plane window for the fold (3B) and type-2
             searches.
 
     Returns:
         ``CriticalCurves`` with pieces of types 3A, 3B, 2, 1 and V.
     """
-    from stability.critical.region import supports
-    from stability.two_contact import two_contact_segment
-
     cs = as_contacts(contacts)
-    if not supports(cs):
-        raise ValueError("critical_curves needs three upward, non-collinear contacts")
-    st = Stance3.from_contacts(cs)
+    if not supports_validated(cs):
+        raise InputError("critical_curves needs three upward, non-collinear contacts")
+    st = Stance3.from_validated(cs)
+    check_chart(st, cs)
     xt = st.xt
     lo, hi = xt.min(0), xt.max(0)
     span = float(np.max(hi - lo))
@@ -152,7 +154,7 @@ def critical_curves(contacts: Sequence[Contact], resolution: int = 121) -> Criti
     # --- type 3A: r on wedge-edge lines through x~_k (D_k = 0, double root)
     alpha = np.linspace(-np.pi / 2 + 1e-3, np.pi / 2 - 1e-3, 800)
     s = span * np.tan(alpha)
-    s = s[np.abs(s) > 1e-6 * span]  # r = x~_k is the chart's blow-up point (MATH.md 5b)
+    s = s[np.abs(s) > 1e-6 * span]  # r = x~_k is the chart's blow-up point (docs/math.md §5b)
     for k in range(3):
         for w in _wedge_edges(st, k):
             r = xt[k] + s[:, None] * w
@@ -228,7 +230,7 @@ def _p_of(st: Stance3, r: FloatArray, i: int, bj: int, bk: int) -> tuple[FloatAr
 def _type2(st: Stance3, i: int, R: FloatArray, Pmask: Mask, h: float) -> list[CurvePiece]:
     out: list[CurvePiece] = []
     xi = st.xt[i]
-    J = np.array([[0.0, -1.0], [1.0, 0.0]])
+    J = J2
 
     def F(r: FloatArray, bj: int, bk: int) -> FloatArray:
         with np.errstate(all="ignore"):
@@ -317,4 +319,4 @@ def _type2_segment(st: Stance3, i: int, r: FloatArray, bj: int, bk: int) -> Floa
     return st.xt[i] + ends[:, None] * (p[0] - st.xt[i])
 
 
-__all__ = ["CriticalCurves", "CurvePiece", "critical_curves", "discriminants"]
+__all__ = ["CriticalCurves", "CurvePiece", "critical_curves"]

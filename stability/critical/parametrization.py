@@ -1,4 +1,4 @@
-"""The paper's force parametrizations for three contacts (Or & Rimon Section III, MATH.md sec. 5).
+"""The paper's force parametrizations for three contacts (Or & Rimon Section III, docs/math.md §5).
 
 Everything is vectorised over leading axes of ``r`` (points of the horizontal plane, metres) and
 uses weight-scaled forces (``|f_g| = 1``), world frame, z up. Contact ``i`` has horizontal position
@@ -10,9 +10,10 @@ uses weight-scaled forces (``|f_g| = 1``), world frame, z up. Contact ``i`` has 
 * ``zeta_star(st, r)``: cone-boundary values ``zeta*_i+-`` with the corrected ``B~_i`` of (9).
 * ``sigma(st, r, zeta)``, ``forces(st, r, zeta)`` (7) and ``phi_map(st, r, zeta)`` (10).
 * ``angle_chart(st, phi_a, phi_b, solved)``: all-on-boundary equilibria ``f_i = t_i g_i(phi_i)``
-  (MATH.md section 9, E-CRIT step 2) with the closed-form roots for the solved contact's angle.
+  (docs/math.md §9, E-CRIT step 2) with the closed-form roots for the solved contact's angle.
 
-``Stance3.from_contacts`` validates the three contacts once and precomputes per-contact matrices.
+``Stance3.from_contacts`` validates three contacts and precomputes per-contact matrices;
+``Stance3.from_validated`` precomputes them for contacts validated at a public entry.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from stability.contact import Contact, FloatArray, check_not_collinear, contact_
 
 #: Boolean masks.
 Mask = NDArray[np.bool_]
-#: Rotation by +90 degrees in the horizontal plane (MATH.md section 1).
+#: Rotation by +90 degrees in the horizontal plane (docs/math.md §1).
 J2: FloatArray = np.array([[0.0, -1.0], [1.0, 0.0]])
 #: Right-hand side of the four CoM-free equilibrium equations: sum f~ = 0, sum f^z = 1, yaw 0.
 B4: FloatArray = np.array([0.0, 0.0, 1.0, 0.0])
@@ -80,24 +81,38 @@ class Stance3:
                 f"contacts: the (r, zeta) parametrization needs exactly 3, got {len(cs)}"
             )
         check_not_collinear(cs, "the (r, zeta) parametrization")
+        st = cls.from_validated(cs)
+        check_chart(st, cs)
+        return st
+
+    @classmethod
+    def from_validated(cls, cs: Sequence[Contact]) -> Stance3:
+        """The matrices of three contacts already validated at a public entry (no checks; the
+        chart data ``bt``, ``Bt`` are not finite where ``e^T B_i e = 0``, see ``check_chart``)."""
         p, n, mu = contact_arrays(cs)
         st = np.array([np.column_stack(c.tangents()).T for c in cs])  # (3, 2, 3)
         m = 1.0 + mu**2
         B = np.eye(3)[None] - m[:, None, None] * n[:, :, None] * n[:, None, :]
         eBe = B[:, 2, 2]
-        for i, c in enumerate(cs):
-            if abs(eBe[i]) < 1e-12:
-                raise ValueError(
-                    f"{c.label}: e^T B e = 0 (a cone edge is vertical); the zeta chart is singular"
-                )
         EBe = B[:, :2, 2]
         EBE = B[:, :2, :2]
-        bt = -EBe / eBe[:, None]
-        Bt = bt[:, :, None] * bt[:, None, :] - EBE / eBe[:, None, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bt = -EBe / eBe[:, None]
+            Bt = bt[:, :, None] * bt[:, None, :] - EBE / eBe[:, None, None]
         xt = p[:, :2]
         e1, e2 = xt[1] - xt[0], xt[2] - xt[0]
         area2 = float(e1[0] * e2[1] - e1[1] * e2[0])
         return cls(p, n, st[:, 0], st[:, 1], mu, B, eBe, bt, Bt, area2)
+
+
+def check_chart(st: Stance3, cs: Sequence[Contact]) -> None:
+    """``ValueError`` naming the contact whose ``e^T B_i e`` is 0 (a cone edge is vertical: the
+    zeta chart of docs/math.md §5 is singular there)."""
+    for i, c in enumerate(cs):
+        if abs(st.eBe[i]) < 1e-12:
+            raise ValueError(
+                f"{c.label}: e^T B e = 0 (a cone edge is vertical); the zeta chart is singular"
+            )
 
 
 def _as_r(r: ArrayLike) -> FloatArray:
@@ -172,7 +187,7 @@ def zeta_star(st: Stance3, r: ArrayLike) -> FloatArray:
 
 def zeta_star_u(st: Stance3, u: ArrayLike) -> FloatArray:
     """``zeta*_i+-`` of (9) for arbitrary offsets ``u`` of shape (..., 3, 2) (homogeneous of
-    degree 1 in ``u``: the rescaling rule of MATH.md section 5)."""
+    degree 1 in ``u``: the rescaling rule of docs/math.md §5)."""
     u = np.asarray(u, dtype=float)
     D = np.einsum("...ij,ijk,...ik->...i", u, st.Bt, u)
     base = np.einsum("...ij,ij->...i", u, st.bt)
@@ -288,7 +303,7 @@ def angle_chart(
     solved: int = 2,
     residual_tol: float = 1e-9,
 ) -> ChartPoints:
-    """All-on-boundary equilibria ``f_i = t_i g_i(phi_i)`` (MATH.md section 9, angle chart).
+    """All-on-boundary equilibria ``f_i = t_i g_i(phi_i)`` (docs/math.md §9, angle chart).
 
     For each pair ``(phi_a, phi_b)`` (broadcast together) of the two free contacts, the angle of
     contact ``solved`` is one of the two closed-form roots of ``det[c_a c_b c_c b] = 0``; then the

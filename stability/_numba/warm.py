@@ -1,0 +1,92 @@
+"""``python -m stability._numba.warm``: compile every kernel into numba's cache now.
+
+Runs each compiled path once, synchronously, with the argument types of the library's own calls
+(the exact-method pipeline on a curved and a flat stance; the polyhedral region, the outer
+approximation and the polygon tests), then writes the warm marker (``cache.mark_warm``) that
+lets ``CRAWLSTANCE_NUMBA=background`` (the default) use the compiled kernels. Prints what it did
+(``--quiet``: nothing). Started detached by ``loader.start_warming`` on a cold cache; the set-up
+of a checkout can run it once to leave the cache warm. Exit status 0 when every kernel compiled.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+#: A curved three-contact stance (metres; normals tilted, mu 0.6) and a flat one.
+CURVED = [
+    ([0.0, 0.0, 0.0], [0.3, 0.1, 0.95], 0.6),
+    ([0.5, 0.05, 0.12], [-0.25, 0.2, 0.95], 0.6),
+    ([0.15, 0.45, -0.08], [0.05, -0.35, 0.94], 0.6),
+]
+FLAT = [([0.0, 0.0, 0.0], [0, 0, 1], 0.5), ([0.5, 0.05, 0.0], [0, 0, 1], 0.5),
+        ([0.15, 0.45, 0.0], [0, 0, 1], 0.5)]  # fmt: skip
+
+
+def warm_critical() -> str:
+    """Compile the exact-method pipeline (``critical_pipeline.region``)."""
+    from stability._numba import loader
+    from stability.critical import critical_region
+
+    if loader.critical_pipeline() is None:
+        raise RuntimeError("the compiled exact-method pipeline is not available (numba?)")
+    for cs in (CURVED, FLAT):
+        critical_region(cs, 1e-5)
+    return "exact-method pipeline (critical_pipeline.region)"
+
+
+def warm_polyhedral() -> str:
+    """Compile the polyhedral kernels through the public calls that use them."""
+    from stability import feasible_region
+    from stability._numba import loader
+
+    if loader.polyhedral_kernels() is None:
+        raise RuntimeError("the compiled polyhedral kernels are not available (numba?)")
+    for cs in (CURVED, FLAT):
+        for method in ("polyhedral", "outer"):
+            r = feasible_region(cs, method)
+            r.margin(np.array([0.2, 0.15]))
+            r.margin(np.array([[0.2, 0.15], [5.0, 5.0]]))
+            r.contains(np.array([[0.2, 0.15], [5.0, 5.0]]))
+    return "polyhedral kernels (contour tracking, polygon tests)"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Compile every kernel; returns the exit status."""
+    ap = argparse.ArgumentParser(prog="python -m stability._numba.warm", description=__doc__)
+    ap.add_argument("--quiet", action="store_true", help="print nothing")
+    ap.add_argument("--lock", type=Path, help="lock file to remove when done (internal)")
+    args = ap.parse_args(argv)
+    os.environ["CRAWLSTANCE_NUMBA"] = "sync"
+    os.environ.pop("CRAWLSTANCE_NO_NUMBA", None)
+    say = (lambda _msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
+    status = 0
+    try:
+        for step in (warm_critical, warm_polyhedral):
+            t0 = time.perf_counter()
+            try:
+                what = step()
+            except Exception as exc:  # report and go on: the numpy paths stay correct
+                say(f"failed: {step.__name__}: {type(exc).__name__}: {exc}")
+                status = 1
+                continue
+            say(f"compiled {what} in {time.perf_counter() - t0:.1f} s")
+        if status == 0:
+            from stability._numba import cache, critical_pipeline
+
+            folder = cache.mark_warm(critical_pipeline)
+            say(f"numba cache warm: {folder}" if folder else "numba cache folder not writable")
+            status = 0 if folder else 1
+    finally:
+        if args.lock is not None:
+            args.lock.unlink(missing_ok=True)
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,54 @@
+"""Every constant the paper's exact method uses, shared by the numpy reference and the compiled
+kernels (``stability/_numba/critical_*.py``).
+
+numba freezes module globals into the compiled code, so the kernels import their constants
+from here and from nowhere else in this package: editing the numpy reference (``dual.py``,
+``newton.py``, ``refine.py``, ``region.py`` ...) keeps numba's on-disk cache, while editing
+this file drops it (it is listed in ``stability._numba.cache.KERNEL_SOURCES``). numpy only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: ``FeasibleRegion.method`` of a region certified by this method.
+METHOD = "exact-critical"
+#: Largest accepted equilibrium residual of a returned vertex (weight-scaled forces).
+RESIDUAL_TOL = 1e-9
+#: Largest accepted cone residual (``parametrization.cone_residual``) of a returned vertex.
+CONE_TOL = 1e-9
+#: The other two contacts of each contact ``i`` (row ``i``).
+OTHERS = np.array([[1, 2], [0, 2], [0, 1]])
+#: Newton step lengths tried in order (backtracking and the fraction-to-the-apex rule).
+ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
+#: Newton iterations per solve.
+NEWTON_ITERS = 30
+#: Bisection steps of the ``a_i = 0`` duals.
+VERTEX_DUAL_ITERS = 36
+#: Angle-chart grid of the seeds: ``SEED_GRID x SEED_GRID`` per solved contact and root.
+SEED_GRID = 8
+#: Continuation: at most this many Newton solves per direction, steps down to this (radians).
+CONTINUATION_STEPS = 24
+CONTINUATION_MIN_STEP = 1e-7
+#: A chord normal this close (fraction of the interval) to an end is not used as a new direction.
+CHORD_MARGIN = 0.001
+#: Refinement stops when every interval's bound is below this fraction of the tolerance.
+TARGET_FRACTION = 0.9
+#: Relative rounding margin added to every dual bound (of the stance scale and of the value).
+BOUND_MARGIN = 1e-13
+
+__all__ = [
+    "ALPHAS",
+    "BOUND_MARGIN",
+    "CHORD_MARGIN",
+    "CONE_TOL",
+    "CONTINUATION_MIN_STEP",
+    "CONTINUATION_STEPS",
+    "METHOD",
+    "NEWTON_ITERS",
+    "OTHERS",
+    "RESIDUAL_TOL",
+    "SEED_GRID",
+    "TARGET_FRACTION",
+    "VERTEX_DUAL_ITERS",
+]
