@@ -50,10 +50,16 @@ from stability._numba.critical_kernels import (
 )
 from stability._numba.critical_setup import candidates, seeds, setup
 from stability.critical.constants import (
+    BOUND_MARGIN,
     CHORD_MARGIN,
+    CONE_TOL,
     CONTINUATION_MIN_STEP,
     CONTINUATION_STEPS,
+    NEWTON_ITERS,
     OTHERS,
+    SEED_GRID,
+    TARGET_FRACTION,
+    VERTEX_DUAL_ITERS,
 )
 
 _TWO_PI = 2.0 * math.pi
@@ -63,7 +69,7 @@ _TWO_PI = 2.0 * math.pi
 def _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
     """Certified upper bound on h(d) from the dual point y (``critical.dual_bound``)."""
     u = umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
-    return u + 1e-13 * (scale + abs(u))
+    return u + BOUND_MARGIN * (scale + abs(u))
 
 
 @njit(cache=True, error_model="numpy")
@@ -81,7 +87,7 @@ def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1):  # type: ig
     """Smallest bound from the three ``a_i = 0`` duals and the E1 duals."""
     best = np.inf
     for i in range(3):
-        y4 = vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, 36)
+        y4 = vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, VERTEX_DUAL_ITERS)
         y0 = -y4 * Jp[i, 0] - z[i] * d0
         y1 = -y4 * Jp[i, 1] - z[i] * d1
         best = min(best, _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y4))
@@ -309,7 +315,7 @@ def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, yw, bw, fw, pw, pp, 
         d0, d1 = math.cos(t), math.sin(t)
         yw[:] = yc
         bw[:] = bc
-        newton1(M, c, Jp, xt, z, scale, d0, d1, yw, bw, 30)
+        newton1(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_ITERS)
         if newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw):
             if npool < pp.shape[0]:
                 pp[npool] = pw
@@ -369,7 +375,7 @@ def _prune(pp, pf, npool):  # type: ignore[no-untyped-def]
 @njit(cache=True, error_model="numpy")
 def _verified(xt, n, mu, frc):  # type: ignore[no-untyped-def]
     for k in range(frc.shape[0]):
-        if residual4(xt, frc[k]) > RESIDUAL_TOL or cone_residual_max(n, mu, frc[k]) > 1e-9:
+        if residual4(xt, frc[k]) > RESIDUAL_TOL or cone_residual_max(n, mu, frc[k]) > CONE_TOL:
             return False
     return True
 
@@ -411,33 +417,295 @@ def _quick(M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol):  # type:
 
 
 @njit(cache=True, error_model="numpy")
-def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # type: ignore[no-untyped-def]
-    """``critical.critical_region`` (with the candidates): returns
-    (status, vertices (V, 2), their forces (V, 3, 3), outer polygon (K, 2), bound, directions)."""
-    empty2 = np.zeros((0, 2))
-    empty3 = np.zeros((0, 3, 3))
-    M, c, Jp, B, S, T, scale = setup(p, n, mu)
-    xt = p[:, :2].copy()
-    z = p[:, 2].copy()
-    span = _dual_span(Jp, scale)
-    cp, cf, is_e1, G = candidates(p, n, mu, B, Jp)
-    nc = cp.shape[0]
-    if nc >= 3:
-        ok, verts, vf, outer, bound = _quick(
-            M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol
+def _allocate(cap):  # type: ignore[no-untyped-def]
+    """Per-direction state, sorted by angle (``critical.certify.SupportState``): angles,
+    upper bounds, dual iterates, multipliers, Newton converged, support points, closed-form duals
+    tried, solved."""
+    return (
+        np.empty(cap),
+        np.empty(cap),
+        np.empty((cap, 3)),
+        np.empty((cap, 3)),
+        np.zeros(cap, dtype=np.bool_),
+        np.empty((cap, 2)),
+        np.zeros(cap, dtype=np.bool_),
+        np.zeros(cap, dtype=np.bool_),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _scratch():  # type: ignore[no-untyped-def]
+    """Work arrays of one Newton solve: y, beta, cold y, cold beta, forces, CoM."""
+    return np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)), np.empty(2)
+
+
+@njit(cache=True, error_model="numpy")
+def _start_kind(si, both, ok_first):  # type: ignore[no-untyped-def]
+    """Start ``si`` of a refined direction: 0 interpolated, 1 a converged neighbour, 2 the other
+    one, 3 cold (``critical.refine.warm_starts``)."""
+    if si == 0:
+        return 0 if both else (1 if ok_first else 3)
+    if si == 1:
+        return 1 if ok_first else 3
+    return 2 if both else 3
+
+
+@njit(cache=True, error_model="numpy")
+def _candidate_first(st, cands, pool, npool, dirs, q, ia, ib, tols):  # type: ignore[no-untyped-def]
+    """Direction q: when its best point is a closed-form candidate, its closed-form duals first
+    (``critical.refine``: candidate corners). Returns whether they certify it (no Newton)."""
+    M, c, Jp, xt, z, _B, scale, span = st
+    cp, _cf, is_e1, G = cands
+    pp, _pf = pool
+    th, up, _Y, _Bt, _nok, pt, done_extra, _solved = dirs
+    gap_tol, cand_tol = tols
+    if cp.shape[0] == 0:
+        return False
+    d0, d1 = math.cos(th[q]), math.sin(th[q])
+    if ia < 0:
+        j = argmax_dot(pp, npool, d0, d1)
+        px, py = pp[j, 0], pp[j, 1]
+    else:
+        va = d0 * pt[ia, 0] + d1 * pt[ia, 1]
+        vb = d0 * pt[ib, 0] + d1 * pt[ib, 1]
+        px, py = (pt[ia, 0], pt[ia, 1]) if va >= vb else (pt[ib, 0], pt[ib, 1])
+    if not _near_candidate(cp, px, py, cand_tol):
+        return False
+    up[q] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
+    done_extra[q] = True
+    return up[q] - (d0 * px + d1 * py) <= gap_tol
+
+
+@njit(cache=True, error_model="numpy")
+def _solve_direction(st, cands, seeds_, pool, npool, dirs, q, ia, ib, w, tols, work):  # type: ignore[no-untyped-def]
+    """Direction q (``th[q]`` set): Newton from its starts in turn until one converges, keeping
+    the best iterate, every bound and every verified point. Returns the pool size."""
+    M, c, Jp, xt, z, B, scale, _span = st
+    _cp, _cf, is_e1, G = cands
+    scom, sfrc = seeds_
+    pp, pf = pool
+    th, up, Y, Bt, nok, _pt, done_extra, solved = dirs
+    yw, bw, yc, bc, fw, pw = work
+    d0, d1 = math.cos(th[q]), math.sin(th[q])
+    up[q] = np.inf
+    Y[q, :] = 0.0
+    Bt[q, :] = 1.0 / 3.0
+    done_extra[q] = False
+    tight = _candidate_first(st, cands, pool, npool, dirs, q, ia, ib, tols)
+    ok_any = tight
+    both = ok_first = False
+    first = j2 = 0
+    nstart = 1
+    if ia >= 0:
+        j1 = ia if w <= 0.5 else ib
+        j2 = ib if w <= 0.5 else ia
+        first = j1 if nok[j1] else j2
+        ok_first = nok[j1] or nok[j2]
+        both = nok[j1] and nok[j2]
+        nstart = 3
+    best_val = -np.inf
+    have_cold = False
+    prev_kind = -1
+    for si in range(nstart):
+        if ok_any:
+            break
+        kind = _start_kind(si, both, ok_first)
+        if kind == prev_kind:
+            continue  # the same start again: the same answer
+        prev_kind = kind
+        if kind == 0:
+            for a in range(3):
+                yw[a] = (1.0 - w) * Y[ia, a] + w * Y[ib, a]
+                bw[a] = (1.0 - w) * Bt[ia, a] + w * Bt[ib, a]
+        elif kind == 1:
+            yw[:] = Y[first]
+            bw[:] = Bt[first]
+        elif kind == 2:
+            yw[:] = Y[j2]
+            bw[:] = Bt[j2]
+        else:
+            if not have_cold:
+                cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, yc, bc)
+                have_cold = True
+            yw[:] = yc
+            bw[:] = bc
+        newton1(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_ITERS)
+        up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
+        okn = newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw)
+        val = d0 * pw[0] + d1 * pw[1] if okn else -np.inf
+        if val > best_val or si == 0:
+            if val > best_val:
+                best_val = val
+            Y[q, :] = yw
+            Bt[q, :] = bw
+        if okn:
+            ok_any = True
+            if npool < pp.shape[0]:  # (a dropped point only loosens the bound)
+                pp[npool] = pw
+                pf[npool] = fw
+                npool += 1
+    nok[q] = ok_any and not tight
+    solved[q] = ok_any
+    return npool
+
+
+@njit(cache=True, error_model="numpy")
+def _solve_batch(st, cands, seeds_, pool, npool, dirs, nd, new, tols, work):  # type: ignore[no-untyped-def]
+    """The new directions ``new = (theta, ia, ib, w)``, appended after the nd sorted ones."""
+    new_th, new_ia, new_ib, new_w = new
+    th = dirs[0]
+    for t in range(new_th.shape[0]):
+        th[nd + t] = new_th[t]
+        npool = _solve_direction(
+            st, cands, seeds_, pool, npool, dirs, nd + t, new_ia[t], new_ib[t], new_w[t], tols, work
         )
-        if ok:
-            return 0, verts, vf, outer, bound, verts.shape[0]
-    scom, sfrc = seeds(p, n, mu, S, T, 8)
-    ns = scom.shape[0]
-    if ns + nc == 0:
-        return 1, empty2, empty3, empty2, np.inf, 0
-    if ns >= 3:
-        sh = hull(scom)
-        if sh.shape[0] >= 3:
-            scom, sfrc = take2(scom, sh), take3(sfrc, sh)
-            ns = scom.shape[0]
-    # the pool of verified equilibria (CoM, forces); its hull is kept at the front
+    return npool
+
+
+@njit(cache=True, error_model="numpy")
+def _continue_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol, work):  # type: ignore[no-untyped-def]
+    """Continuation along the critical curve for the new directions no start solved (and no
+    closed-form dual certifies), from the nearest converged direction (chosen for all of them
+    before any continues). Returns the pool size."""
+    M, c, Jp, xt, z, _B, scale, span = st
+    _cp, _cf, is_e1, G = cands
+    pp, pf = pool
+    th, up, Y, Bt, nok, _pt, done_extra, solved = dirs
+    yw, bw, _yc, _bc, fw, pw = work
+    ntot = nd + nb
+    src = np.full(nb, -1, dtype=np.int64)
+    for t in range(nb):
+        q = nd + t
+        if solved[q]:
+            continue
+        d0, d1 = math.cos(th[q]), math.sin(th[q])
+        if not done_extra[q]:
+            up[q] = min(up[q], candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1))
+            done_extra[q] = True
+        j = argmax_dot(pp, npool, d0, d1)
+        if up[q] - (d0 * pp[j, 0] + d1 * pp[j, 1]) <= gap_tol:
+            continue  # a corner certified by the closed-form duals needs no continuation
+        best_gap = np.inf
+        for j in range(ntot):
+            if nok[j]:
+                g_ = abs((th[q] - th[j] + math.pi) % _TWO_PI - math.pi)
+                if g_ < best_gap:
+                    src[t], best_gap = j, g_
+    cont_ok = np.zeros(nb, dtype=np.bool_)
+    for t in range(nb):
+        j = src[t]
+        if j < 0:
+            continue
+        q = nd + t
+        okc, npool = _continuation(
+            M, c, Jp, xt, z, scale, th[j], Y[j], Bt[j], th[q], yw, bw, fw, pw, pp, pf, npool
+        )
+        if okc:
+            d0, d1 = math.cos(th[q]), math.sin(th[q])
+            Y[q, :] = yw
+            Bt[q, :] = bw
+            up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
+            cont_ok[t] = True
+    for t in range(nb):
+        if cont_ok[t]:
+            nok[nd + t] = True
+    return npool
+
+
+@njit(cache=True, error_model="numpy")
+def _merge_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol):  # type: ignore[no-untyped-def]
+    """Prune the pool, sort all directions, find their support points and tighten the loose
+    certificates of the new ones with the closed-form duals (``critical.refine.merge``).
+    Returns the pool size."""
+    M, c, Jp, xt, z, _B, scale, span = st
+    _cp, _cf, is_e1, G = cands
+    pp, pf = pool
+    th, up, Y, Bt, nok, pt, done_extra, _solved = dirs
+    npool, convex = _prune(pp, pf, npool)
+    ntot = nd + nb
+    order = argsort1(th[:ntot])
+    th[:ntot] = take1(th, order)
+    up[:ntot] = take1(up, order)
+    Y[:ntot] = take2(Y, order)
+    Bt[:ntot] = take2(Bt, order)
+    nok[:ntot] = take1(nok, order)
+    done_extra[:ntot] = take1(done_extra, order)
+    _support_points(pp, npool, convex, th, ntot, pt)
+    for k in range(ntot):
+        if order[k] >= nd and not done_extra[k]:
+            d0, d1 = math.cos(th[k]), math.sin(th[k])
+            if up[k] - (d0 * pt[k, 0] + d1 * pt[k, 1]) > gap_tol:
+                cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
+                up[k] = min(up[k], cb)
+    return npool
+
+
+@njit(cache=True, error_model="numpy")
+def _bad_intervals(err, nd, target):  # type: ignore[no-untyped-def]
+    """The intervals whose bound exceeds ``target``, their ratio to it, and the worst bound."""
+    nbad = 0
+    worst = 0.0
+    for k in range(nd):
+        if err[k] > target:
+            nbad += 1
+        worst = max(worst, err[k])
+    bad = np.empty(nbad, dtype=np.int64)
+    ratio = np.empty(nbad)
+    t = 0
+    for k in range(nd):
+        if err[k] > target:
+            bad[t] = k
+            ratio[t] = err[k] / target
+            t += 1
+    return bad, ratio, worst
+
+
+@njit(cache=True, error_model="numpy")
+def _refine(st, cands, seeds_, pool, npool, dirs, target, limits, tols):  # type: ignore[no-untyped-def]
+    """``critical.refine.refine``: the first batch of uniform directions from cold starts, then
+    rounds of new directions in the intervals above ``target`` (m) until none is left (reached),
+    refinement stalls (3 rounds without a 30 % gain) or a cap is hit. Returns (directions, pool
+    size, reached)."""
+    initial_directions, max_directions, max_rounds = limits
+    pp = pool[0]
+    th, up, _Y, _Bt, _nok, pt, _done_extra, _solved = dirs
+    err = np.empty(th.shape[0])
+    work = _scratch()
+    n0 = initial_directions
+    new_th = np.empty(n0)
+    for k in range(n0):
+        new_th[k] = _TWO_PI * k / n0
+    new = (new_th, np.full(n0, -1, dtype=np.int64), np.full(n0, -1, dtype=np.int64), np.zeros(n0))
+    nd = 0
+    stall = 0
+    best_worst = np.inf
+    for rnd in range(max_rounds + 1):
+        nb = new[0].shape[0]
+        npool = _solve_batch(st, cands, seeds_, pool, npool, dirs, nd, new, tols, work)
+        npool = _continue_batch(st, cands, pool, npool, dirs, nd, nb, tols[0], work)
+        npool = _merge_batch(st, cands, pool, npool, dirs, nd, nb, tols[0])
+        nd += nb
+        if rnd == max_rounds or nd >= max_directions:
+            break
+        interval_errors(th, up, pt, nd, np.mean(pp[:npool, 0]), np.mean(pp[:npool, 1]), err)
+        bad, ratio, worst = _bad_intervals(err, nd, target)
+        if bad.shape[0] == 0:
+            return nd, npool, True
+        stall = stall + 1 if worst > 0.7 * best_worst else 0
+        best_worst = min(best_worst, worst)
+        if stall >= 3:
+            break
+        new = new_directions(th, pt, nd, bad, bad.shape[0], ratio)
+        if nd + new[0].shape[0] > max_directions:
+            break
+    return nd, npool, False
+
+
+@njit(cache=True, error_model="numpy")
+def _initial_pool(scom, sfrc, cp, cf, max_directions):  # type: ignore[no-untyped-def]
+    """The pool of verified equilibria (seeds and candidates), room for every later point, its
+    hull kept at the front. Returns (points, forces, size)."""
+    ns, nc = scom.shape[0], cp.shape[0]
     pcap = ns + nc + 3 * max_directions + 64
     pp = np.empty((pcap, 2))
     pf = np.empty((pcap, 3, 3))
@@ -445,219 +713,29 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
     pf[:ns] = sfrc
     pp[ns : ns + nc] = cp
     pf[ns : ns + nc] = cf
-    npool, convex = _prune(pp, pf, ns + nc)
-    # per-direction state, sorted by angle
-    cap = max_directions + 16
-    th = np.empty(cap)
-    up = np.empty(cap)
-    Y = np.empty((cap, 3))
-    Bt = np.empty((cap, 3))
-    nok = np.zeros(cap, dtype=np.bool_)
-    pt = np.empty((cap, 2))
-    err = np.empty(cap)
-    gap_tol = 1e-11 * (1.0 + scale)
-    cand_tol = 1e-12 * (1.0 + scale)
-    yw = np.empty(3)
-    bw = np.empty(3)
-    yc = np.empty(3)
-    bc = np.empty(3)
-    fw = np.empty((3, 3))
-    pw = np.empty(2)
-    done_extra = np.zeros(cap, dtype=np.bool_)
-    solved = np.zeros(cap, dtype=np.bool_)
-    nd = 0
-    # the first batch: uniform directions, cold starts
-    n0 = initial_directions
-    new_th = np.empty(n0)
-    for k in range(n0):
-        new_th[k] = _TWO_PI * k / n0
-    new_ia = np.full(n0, -1, dtype=np.int64)
-    new_ib = np.full(n0, -1, dtype=np.int64)
-    new_w = np.zeros(n0)
-    target = 0.9 * tol
-    reached = False
-    stall = 0
-    best_worst = np.inf
-    for rnd in range(max_rounds + 1):
-        # --- solve the new directions, appended after the nd sorted ones
-        nb = new_th.shape[0]
-        for t in range(nb):
-            q = nd + t
-            d0, d1 = math.cos(new_th[t]), math.sin(new_th[t])
-            th[q] = new_th[t]
-            up[q] = np.inf
-            best_val = -np.inf
-            Y[q, :] = 0.0
-            Bt[q, :] = 1.0 / 3.0
-            ok_any = False
-            tight = False
-            done_extra[q] = False
-            ia, ib, w = new_ia[t], new_ib[t], new_w[t]
-            if nc > 0:
-                if ia < 0:
-                    j = argmax_dot(pp, npool, d0, d1)
-                    px, py = pp[j, 0], pp[j, 1]
-                else:
-                    va = d0 * pt[ia, 0] + d1 * pt[ia, 1]
-                    vb = d0 * pt[ib, 0] + d1 * pt[ib, 1]
-                    px, py = (pt[ia, 0], pt[ia, 1]) if va >= vb else (pt[ib, 0], pt[ib, 1])
-                if _near_candidate(cp, px, py, cand_tol):
-                    up[q] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
-                    tight = up[q] - (d0 * px + d1 * py) <= gap_tol
-                    done_extra[q] = True
-            ok_any = tight
-            have_cold = False
-            if ia >= 0:
-                near_a = w <= 0.5
-                j1 = ia if near_a else ib
-                j2 = ib if near_a else ia
-                ok1, ok2 = nok[j1], nok[j2]
-                first = j1 if ok1 else j2
-                ok_first = ok1 or ok2
-                both = ok1 and ok2
-                nstart = 3
-            else:
-                nstart = 1
-                both = ok_first = False
-                first = j1 = j2 = 0
-            prev_kind = -1
-            for si in range(nstart):
-                if ok_any:
-                    break
-                # start kinds: 0 interpolated, 1 a converged neighbour, 2 the other one, 3 cold
-                if si == 0:
-                    kind = 0 if both else (1 if ok_first else 3)
-                elif si == 1:
-                    kind = 1 if ok_first else 3
-                else:
-                    kind = 2 if both else 3
-                if kind == prev_kind:
-                    continue  # the same start again: the same answer
-                prev_kind = kind
-                if kind == 0:
-                    for a in range(3):
-                        yw[a] = (1.0 - w) * Y[ia, a] + w * Y[ib, a]
-                        bw[a] = (1.0 - w) * Bt[ia, a] + w * Bt[ib, a]
-                elif kind == 1:
-                    yw[:] = Y[first]
-                    bw[:] = Bt[first]
-                elif kind == 2:
-                    yw[:] = Y[j2]
-                    bw[:] = Bt[j2]
-                else:
-                    if not have_cold:
-                        cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, yc, bc)
-                        have_cold = True
-                    yw[:] = yc
-                    bw[:] = bc
-                newton1(M, c, Jp, xt, z, scale, d0, d1, yw, bw, 30)
-                up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
-                okn = newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw)
-                val = d0 * pw[0] + d1 * pw[1] if okn else -np.inf
-                if val > best_val or si == 0:
-                    if val > best_val:
-                        best_val = val
-                    Y[q, :] = yw
-                    Bt[q, :] = bw
-                if okn:
-                    ok_any = True
-                    if npool < pcap:  # (a dropped point only loosens the bound)
-                        pp[npool] = pw
-                        pf[npool] = fw
-                        npool += 1
-            nok[q] = ok_any and not tight
-            solved[q] = ok_any
-        # --- continuation along the critical curve for the directions no start solved, from
-        # the nearest converged direction (chosen for all of them before any continues)
-        ntot = nd + nb
-        src = np.full(nb, -1, dtype=np.int64)
-        cont_ok = np.zeros(nb, dtype=np.bool_)
-        for t in range(nb):
-            q = nd + t
-            if solved[q]:
-                continue
-            d0, d1 = math.cos(th[q]), math.sin(th[q])
-            # a corner certified by the closed-form duals needs no continuation
-            if not done_extra[q]:
-                cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
-                up[q] = min(up[q], cb)
-                done_extra[q] = True
-            j = argmax_dot(pp, npool, d0, d1)
-            if up[q] - (d0 * pp[j, 0] + d1 * pp[j, 1]) <= gap_tol:
-                continue
-            best_gap = np.inf
-            for j in range(ntot):
-                if nok[j]:
-                    g_ = abs((th[q] - th[j] + math.pi) % _TWO_PI - math.pi)
-                    if g_ < best_gap:
-                        src[t], best_gap = j, g_
-        for t in range(nb):
-            j = src[t]
-            if j < 0:
-                continue
-            q = nd + t
-            okc, npool = _continuation(
-                M, c, Jp, xt, z, scale, th[j], Y[j], Bt[j], th[q], yw, bw, fw, pw, pp, pf, npool
-            )
-            if okc:
-                d0, d1 = math.cos(th[q]), math.sin(th[q])
-                Y[q, :] = yw
-                Bt[q, :] = bw
-                up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
-                cont_ok[t] = True
-        for t in range(nb):
-            if cont_ok[t]:
-                nok[nd + t] = True
-        # --- merge: prune the pool, sort all directions, support points, loose certificates
-        npool, convex = _prune(pp, pf, npool)
-        ntot = nd + nb
-        order = argsort1(th[:ntot])
-        th[:ntot] = take1(th, order)
-        up[:ntot] = take1(up, order)
-        Y[:ntot] = take2(Y, order)
-        Bt[:ntot] = take2(Bt, order)
-        nok[:ntot] = take1(nok, order)
-        is_new = order >= nd
-        done_extra[:ntot] = take1(done_extra, order)
-        nd = ntot
-        _support_points(pp, npool, convex, th, nd, pt)
-        for k in range(nd):
-            if is_new[k] and not done_extra[k]:
-                d0, d1 = math.cos(th[k]), math.sin(th[k])
-                if up[k] - (d0 * pt[k, 0] + d1 * pt[k, 1]) > gap_tol:
-                    cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
-                    up[k] = min(up[k], cb)
-        if rnd == max_rounds or nd >= max_directions:
-            break
-        # --- certificate per interval, refinement
-        cx = np.mean(pp[:npool, 0])
-        cy = np.mean(pp[:npool, 1])
-        interval_errors(th, up, pt, nd, cx, cy, err)
-        nbad = 0
-        worst = 0.0
-        for k in range(nd):
-            if err[k] > target:
-                nbad += 1
-            worst = max(worst, err[k])
-        if nbad == 0:
-            reached = True
-            break
-        stall = stall + 1 if worst > 0.7 * best_worst else 0
-        best_worst = min(best_worst, worst)
-        if stall >= 3:
-            break
-        bad = np.empty(nbad, dtype=np.int64)
-        ratio = np.empty(nbad)
-        t = 0
-        for k in range(nd):
-            if err[k] > target:
-                bad[t] = k
-                ratio[t] = err[k] / target
-                t += 1
-        new_th, new_ia, new_ib, new_w = new_directions(th, pt, nd, bad, nbad, ratio)
-        if nd + new_th.shape[0] > max_directions:
-            break
-    # --- the inner polygon, its certificate and the verification of every vertex
+    npool, _convex = _prune(pp, pf, ns + nc)
+    return pp, pf, npool
+
+
+@njit(cache=True, error_model="numpy")
+def _seed_hull(p, n, mu, S, T):  # type: ignore[no-untyped-def]
+    """The angle-chart seeds (``critical.refine.seed_points``), reduced to their hull."""
+    scom, sfrc = seeds(p, n, mu, S, T, SEED_GRID)
+    if scom.shape[0] >= 3:
+        sh = hull(scom)
+        if sh.shape[0] >= 3:
+            return take2(scom, sh), take3(sfrc, sh)
+    return scom, sfrc
+
+
+@njit(cache=True, error_model="numpy")
+def _finish(xt, n, mu, pool, npool, dirs, nd, reached, tol):  # type: ignore[no-untyped-def]
+    """The inner polygon, its certificate and the verification of every vertex: the return
+    value of ``region``."""
+    empty2 = np.zeros((0, 2))
+    empty3 = np.zeros((0, 3, 3))
+    pp, pf = pool
+    th, up, _Y, _Bt, _nok, pt, _done_extra, _solved = dirs
     idx = hull(pp[:npool])
     if idx.shape[0] < 3:
         return 4, empty2, empty3, empty2, np.inf, nd
@@ -671,3 +749,33 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # ty
     if not _verified(xt, n, mu, vf):
         return 3, empty2, empty3, empty2, bound, nd
     return 0, verts, vf, outer, bound, nd
+
+
+@njit(cache=True, error_model="numpy")
+def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # type: ignore[no-untyped-def]
+    """``critical.region.reference_region`` (with the candidates): returns
+    (status, vertices (V, 2), their forces (V, 3, 3), outer polygon (K, 2), bound, directions)."""
+    M, c, Jp, B, S, T, scale = setup(p, n, mu)
+    xt = p[:, :2].copy()
+    z = p[:, 2].copy()
+    span = _dual_span(Jp, scale)
+    cp, cf, is_e1, G = candidates(p, n, mu, B, Jp)
+    if cp.shape[0] >= 3:
+        ok, verts, vf, outer, bound = _quick(
+            M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol
+        )
+        if ok:
+            return 0, verts, vf, outer, bound, verts.shape[0]
+    scom, sfrc = _seed_hull(p, n, mu, S, T)
+    if scom.shape[0] + cp.shape[0] == 0:
+        return 1, np.zeros((0, 2)), np.zeros((0, 3, 3)), np.zeros((0, 2)), np.inf, 0
+    pp, pf, npool = _initial_pool(scom, sfrc, cp, cf, max_directions)
+    st = (M, c, Jp, xt, z, B, scale, span)
+    dirs = _allocate(max_directions + 16)
+    tols = (1e-11 * (1.0 + scale), 1e-12 * (1.0 + scale))  # support gap, candidate distance
+    limits = (initial_directions, max_directions, max_rounds)
+    nd, npool, reached = _refine(
+        st, (cp, cf, is_e1, G), (scom, sfrc), (pp, pf), npool, dirs, TARGET_FRACTION * tol, limits,
+        tols,
+    )  # fmt: skip
+    return _finish(xt, n, mu, (pp, pf), npool, dirs, nd, reached, tol)
