@@ -1,7 +1,6 @@
 """numba's on-disk cache of the compiled kernels: its folder, staleness and the warm marker.
 
-This module serves the kernel modules (``polyhedral``, ``linalg``, ``critical_kernels``,
-``critical_setup``, ``critical_pipeline``) and imports none of them: they call ``sync_cache`` when
+This module serves the kernel modules (``KERNEL_MODULES``) and imports none of them: they call ``sync_cache`` when
 imported, and ``stability._numba.loader`` (which imports them) asks ``is_warm`` before using them.
 
 numba checks a cached function against its own source file only: a kernel that calls kernels
@@ -25,11 +24,19 @@ KERNEL_SOURCES = (
     "_numba/polyhedral.py",
     "_numba/critical_kernels.py",
     "_numba/critical_setup.py",
+    "_numba/critical_certify.py",
     "_numba/critical_pipeline.py",
     "critical/constants.py",
 )
 #: The kernel modules whose cache files are dropped together.
-KERNEL_MODULES = ("linalg", "polyhedral", "critical_kernels", "critical_setup", "critical_pipeline")
+KERNEL_MODULES = (
+    "linalg",
+    "polyhedral",
+    "critical_kernels",
+    "critical_setup",
+    "critical_certify",
+    "critical_pipeline",
+)
 #: Marker of the sources the cache files were built from.
 SOURCES_MARKER = "crawlstance-kernels.sha1"
 #: Marker written by ``stability._numba.warm`` once every kernel is compiled for these sources.

@@ -1,22 +1,25 @@
-"""Compiled (numba) per-direction kernels of the paper's exact method (``critical.py``).
+"""Compiled (numba) per-direction kernels of the paper's exact method (docs/math.md §9).
 
-Imported only through ``critical._ckernels()`` (numba is slow to import). Each kernel mirrors a
-numpy reference path of ``critical.py`` that stays in place (used when numba is missing or
-``CRAWLSTANCE_NO_NUMBA=1``), one direction at a time instead of batched:
+Used by the compiled pipeline (``critical_pipeline``, ``critical_setup``, ``critical_certify``);
+imported through ``stability._numba.loader`` only (numba is slow to import). Each kernel mirrors
+a function of the numpy reference in ``stability.critical``, one direction at a time instead of
+batched:
 
-- ``newton1``: the Newton iteration of ``critical._newton_impl`` on the three-active minimax
+- ``newton1``: the Newton iteration of ``critical.newton.newton`` on the three-active minimax
   conditions of the dual (the 7x7 quasi-definite step by ``solve_lu``, LU with partial pivoting;
   the same fraction-to-the-apex and backtracking rules, the same stopping rules), and
-  ``newton_finish``: the forces of the iterate and their verification (``critical._newton_finish``).
-- ``vertex_y4``: the bisection of ``critical._vertex_duals_all`` (the ``a_i = 0`` duals).
+  ``newton_finish``: the forces of the iterate and their verification
+  (``critical.newton.newton_finish``).
+- ``vertex_y4``: the bisection of ``critical.dual.vertex_duals_all`` (the ``a_i = 0`` duals).
 - ``dual_from_nu`` / ``dual_from_primal1``: the complementary-slackness duals of
-  ``critical._dual_from_primal``.
-- ``hull``: a monotone-chain convex hull; ``umax``: ``max_i phi_i(y)``.
+  ``critical.dual.dual_from_primal``.
+- ``hull``: a monotone-chain convex hull; ``umax``: ``max_i phi_i(y)``
+  (``critical.dual.dual_values``); ``residual4``, ``cone_residual_max``, ``com_of_forces``:
+  the checks and CoM of ``critical.parametrization``.
 
-The batched ``newton``, ``vertex_duals``, ``dual_from_primal`` and ``dual_values_max`` serve the
-numpy control flow of ``critical.py`` when the whole-region kernel (``_critical_pipeline``) is not
-used. Nothing here certifies anything by itself: bounds are ``umax`` of explicit dual points plus
-a rounding margin, and vertices are verified by the callers.
+Nothing here certifies anything by itself: bounds are ``umax`` of explicit dual points plus a
+rounding margin, and vertices are verified by the callers. Constants come from
+``stability.critical.constants`` only.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from stability.critical.constants import ALPHAS, OTHERS, RESIDUAL_TOL
 
 @njit(cache=True, error_model="numpy")
 def umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
-    """``max_i phi_i(y)`` as ``critical._dual_values`` (sqrt of max(q, 0))."""
+    """``max_i phi_i(y)`` as ``critical.dual.dual_values`` (sqrt of max(q, 0))."""
     u = -np.inf
     for i in range(3):
         ax = y0 + y2 * Jp[i, 0] + z[i] * d0
@@ -178,7 +181,7 @@ def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):  # type: ignore[no-unt
 
 @njit(cache=True, error_model="numpy")
 def newton_finish(M, c, Jp, xt, z, scale, d0, d1, y, b, f, pt):  # type: ignore[no-untyped-def]
-    """``critical._newton_finish`` for one direction: forces ``f`` (3, 3) and CoM ``pt`` (2,)
+    """``critical.newton.newton_finish`` for one direction: forces ``f`` (3, 3) and CoM ``pt`` (2,)
     of the iterate, and whether they are a verified all-on-boundary equilibrium."""
     ok = min(b[0], min(b[1], b[2])) >= -1e-12
     for i in range(3):
@@ -242,8 +245,8 @@ def com_of_forces(xt, z, f, pt):  # type: ignore[no-untyped-def]
 
 @njit(cache=True, error_model="numpy")
 def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):  # type: ignore[no-untyped-def]
-    """The ``a_i = 0`` dual of contact i (``critical._vertex_duals_all``): ``y4`` by bisection on
-    the slope of ``max(phi_j, phi_k)``."""
+    """The ``a_i = 0`` dual of contact i (``critical.dual.vertex_duals_all``): ``y4`` by
+    bisection on the slope of ``max(phi_j, phi_k)``."""
     lo, hi = -span, span
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
@@ -315,7 +318,7 @@ def dual_from_nu(Jp, z, nu, d0, d1, y):  # type: ignore[no-untyped-def]
 
 @njit(cache=True, error_model="numpy")
 def dual_from_primal1(B, Jp, z, f, d0, d1, y):  # type: ignore[no-untyped-def]
-    """``critical._dual_from_primal`` for one direction and forces f (3, 3): y (3,) in place."""
+    """``critical.dual.dual_from_primal`` for one direction and forces f (3, 3): y (3,) in place."""
     nu = np.zeros((3, 3))
     for i in range(3):
         for a in range(3):

@@ -1,11 +1,12 @@
 """Compiled (numba) per-stance data of the paper's exact method: the dual ellipses and frames
-(``critical._dual_data``, ``parametrization.Stance3``, ``Contact.tangents``), the closed-form
-candidates E1 u V with their dual maps (``two_contact.two_contact_segment``,
-``critical._candidates``, ``critical._edge_dual_maps``) and the angle-chart seeds
-(``critical._seed_points``, ``parametrization.angle_chart``).
+(``critical.dual.dual_data``, ``critical.parametrization.Stance3``, ``Contact.tangents``), the
+closed-form candidates E1 u V with their dual maps (``two_contact.two_contact_segment``,
+``critical.dual.candidates``, ``critical.dual.edge_dual_maps``) and the angle-chart seeds
+(``critical.refine.seed_points``, ``critical.parametrization.angle_chart``); docs/math.md §5,
+§7, §9.
 
-Used by ``_critical_pipeline.region``; each function mirrors the numpy code it names, and
-``tests/stability/test_critical_kernels.py`` compares them.
+Used by ``critical_pipeline.region``; each function mirrors the numpy code it names, and
+``tests/stability/critical/test_critical_kernels.py`` compares them.
 """
 
 from __future__ import annotations
@@ -164,7 +165,8 @@ def _two_contact(p, n, mu, i, j, ends, forces):  # type: ignore[no-untyped-def]
 @njit(cache=True, error_model="numpy")
 def candidates(p, n, mu, B, Jp):  # type: ignore[no-untyped-def]
     """V points (cones holding the vertical) then E1 endpoints (pairs (0,1), (1,2), (2,0)), as
-    ``critical._candidates``; plus the E1 dual maps ``y = G_k d`` of ``critical._edge_dual_maps``.
+    ``critical.dual.candidates``; plus the E1 dual maps ``y = G_k d`` of
+    ``critical.dual.edge_dual_maps``.
 
     Returns points (K, 2), forces (K, 3, 3), is_e1 (K,) and G (K, 3, 2) (zero for V points)."""
     pts = np.zeros((9, 2))
@@ -196,7 +198,7 @@ def candidates(p, n, mu, B, Jp):  # type: ignore[no-untyped-def]
                 frc[K, i, a] = fe[e, 0, a]
                 frc[K, j, a] = fe[e, 1, a]
             is_e1[K] = True
-            # critical._edge_duals: a_i = kappa_i nu~_i, a_j = kappa_j nu~_j, equal pieces
+            # critical.dual.edge_duals: a_i = kappa_i nu~_i, a_j = kappa_j nu~_j, equal pieces
             nu = np.zeros((2, 3))
             for row in range(2):
                 kk = i if row == 0 else j

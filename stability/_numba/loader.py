@@ -102,8 +102,8 @@ def _load(name: str) -> ModuleType | None:
 
 def start_warming(kmod: ModuleType) -> bool:
     """Start ``python -m stability._numba.warm`` detached (its own session, no terminal), unless
-    one is already running for this cache (a lock file next to the cache files). Returns whether
-    it was started."""
+    one is already running for this cache (a lock file next to the cache files, holding its
+    process id; the warm process removes it). Returns whether it was started."""
     import subprocess
 
     folder = cache.cache_folder(kmod)
@@ -124,7 +124,7 @@ def start_warming(kmod: ModuleType) -> bool:
     env[ENV] = "sync"
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
     try:
-        subprocess.Popen(
+        proc = subprocess.Popen(
             [sys.executable, "-m", "stability._numba.warm", "--quiet", "--lock", str(lock)],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
@@ -137,6 +137,10 @@ def start_warming(kmod: ModuleType) -> bool:
     except OSError:
         lock.unlink(missing_ok=True)
         return False
+    try:
+        lock.write_text(f"{proc.pid}\n")  # (who is compiling: for tests and curious users)
+    except OSError:
+        pass
     return True
 
 

@@ -1,4 +1,5 @@
-"""The (r, zeta) parametrization against the equilibrium equations it must satisfy (MATH.md 12).
+"""The (r, zeta) parametrization against the equilibrium equations it must satisfy (docs/math.md
+§12).
 
 Each identity is checked against independent code: the 6x9 wrench matrix of
 ``stability.equilibrium`` (equation (14)), plain barycentric solves, and a direct cone test.

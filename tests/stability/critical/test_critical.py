@@ -1,7 +1,7 @@
 """The exact-critical region against an independent conic solve written here (clarabel).
 
-The reference solves the support-function SOCP of MATH.md section 9 directly with clarabel; it
-shares no code with ``stability.critical.region`` or ``stability.socp``.
+The reference solves the support-function SOCP of docs/math.md §9 directly with clarabel; it
+shares no code with ``stability.critical`` or ``stability.socp``.
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from stability import Contact, feasible_region
-from stability.critical.region import critical_region, supports
+from stability.critical import critical_region, supports
 from stability.two_contact import two_contact_region, two_contact_segment
 
-STANCES = Path(__file__).resolve().parents[2] / "examples" / "stances"
+STANCES = Path(__file__).resolve().parents[3] / "examples" / "stances"
 
 
 # ---------------------------------------------------------------- independent reference (clarabel)
@@ -225,7 +225,7 @@ def test_public_stance_against_reference_support():
     check_against_reference(cs, region, n_dirs=32)
 
 
-# ---------------------------------------------------------------- flat ground (MATH.md section 8)
+# ---------------------------------------------------------------- flat ground (docs/math.md §8)
 
 
 def _flat(mu: float, pts=((0.0, 0.0), (0.5, 0.05), (0.15, 0.45))) -> list[Contact]:
@@ -300,7 +300,7 @@ def test_bad_tolerance_is_rejected():
         critical_region(_flat(0.5), 0.0)
 
 
-# ---------------------------------------------------------------- two contacts (MATH.md section 7)
+# ---------------------------------------------------------------- two contacts (docs/math.md §7)
 
 
 @settings(max_examples=15, deadline=None)

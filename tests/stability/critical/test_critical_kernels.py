@@ -1,9 +1,12 @@
-"""The compiled paths of ``critical_region`` (the whole-region kernel ``_critical_pipeline``,
-and the numpy control flow with the per-direction kernels of ``_critical_kernels``) against the
-numpy path and the independent clarabel reference of ``test_critical.py``; the compiled stance
-data, candidates and seeds against their numpy counterparts; the compiled hull against qhull."""
+"""The compiled pipeline of the exact method (``stability/_numba/critical_pipeline.py``) against
+the numpy reference (``stability.critical.region.reference_region``) and the independent clarabel
+reference of ``test_critical.py``; the compiled stance data, candidates and seeds against their
+numpy counterparts; the compiled hull against qhull; the kernel cache and the loader that never
+makes a call wait on compilation."""
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 import pytest
@@ -11,30 +14,47 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from test_critical import check_against_reference, uneven_stances
 
-from stability.critical import region as critical
-from stability.critical.region import critical_region, supports
+from stability.critical import critical_region, supports
+from stability.critical.assumptions import validated
+from stability.critical.dual import candidates, dual_data, edge_dual_maps
+from stability.critical.parametrization import Stance3
+from stability.critical.refine import seed_points
+from stability.critical.region import Limits, compiled_region, reference_region
 from stability.geometry import hausdorff
 
 pytest.importorskip("numba")
 
 
-PATHS = ("pipeline", "hybrid", "numpy")
+PATHS = ("pipeline", "numpy")
+LIMITS = Limits(24, 2000, 25)
 
 
 def _region(contacts, tol: float, path: str):
-    """critical_region by one path: the whole-region kernel (``_critical_pipeline``), the numpy
-    control flow with the compiled per-direction kernels, or numpy alone."""
-    from stability._numba import critical_kernels as _critical_kernels
-    from stability._numba import critical_pipeline as _critical_pipeline
+    """critical_region by one path: the compiled pipeline or the numpy reference."""
+    from stability._numba import critical_pipeline
 
-    saved = dict(critical._CK_STATE)
-    critical._CK_STATE["mod"] = None if path == "numpy" else _critical_kernels
-    critical._CK_STATE["pipe"] = _critical_pipeline if path == "pipeline" else None
-    try:
-        return critical_region(contacts, tol)
-    finally:
-        critical._CK_STATE.clear()
-        critical._CK_STATE.update(saved)
+    cs, tol = validated(contacts, tol, "test")
+    if path == "pipeline":
+        return compiled_region(critical_pipeline, cs, tol, LIMITS, time.perf_counter())
+    return reference_region(cs, tol, LIMITS)
+
+
+def test_public_entry_runs_the_compiled_pipeline_when_forced(monkeypatch):
+    """With ``CRAWLSTANCE_NUMBA=sync`` (as in this test suite) ``critical_region`` is the
+    compiled pipeline: the same region as calling it directly."""
+    from stability._numba import loader
+
+    monkeypatch.setenv("CRAWLSTANCE_NUMBA", "sync")
+    monkeypatch.delenv("CRAWLSTANCE_NO_NUMBA", raising=False)
+    assert loader.critical_pipeline() is not None
+    cs = [
+        ([0.0, 0.0, 0.0], [0.3, 0.1, 0.95], 0.6),
+        ([0.5, 0.05, 0.12], [-0.25, 0.2, 0.95], 0.6),
+        ([0.15, 0.45, -0.08], [0.05, -0.35, 0.94], 0.6),
+    ]
+    a, b = critical_region(cs, 1e-5), _region(cs, 1e-5, "pipeline")
+    assert a.method == b.method == "exact-critical"
+    np.testing.assert_array_equal(a.vertices, b.vertices)
 
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -49,11 +69,9 @@ def test_compiled_and_numpy_paths_agree_with_reference(contacts, tol):
         return
     for r in rs:
         assert r.tolerance <= tol
-    # Each is inside the true region and within its tolerance of it, hence of the others.
-    for a in range(3):
-        for b in range(a + 1, 3):
-            h = hausdorff(rs[a].vertices, rs[b].vertices)
-            assert h <= rs[a].tolerance + rs[b].tolerance + 2e-8, (PATHS[a], PATHS[b], h)
+    # Each is inside the true region and within its tolerance of it, hence of the other.
+    h = hausdorff(rs[0].vertices, rs[1].vertices)
+    assert h <= rs[0].tolerance + rs[1].tolerance + 2e-8, h
     for r in rs:
         check_against_reference(contacts, r)
 
@@ -71,8 +89,8 @@ def test_compiled_stance_data_matches_numpy(contacts):
 
     p, n, mu = _arrays(contacts)
     M, c, Jp, B, S, T, scale = _critical_setup.setup(p, n, mu)
-    st3 = critical.Stance3.from_contacts(contacts)
-    D = critical._dual_data(st3)
+    st3 = Stance3.from_contacts(contacts)
+    D = dual_data(st3)
     np.testing.assert_allclose(M, D.M, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(c, D.c, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(Jp, D.Jp, atol=1e-15)
@@ -85,19 +103,19 @@ def test_compiled_stance_data_matches_numpy(contacts):
 @settings(max_examples=30, deadline=None)
 @given(uneven_stances())
 def test_compiled_candidates_match_closed_form(contacts):
-    """E1 u V and the E1 dual maps against two_contact.py and critical._edge_dual_maps."""
+    """E1 u V and the E1 dual maps against two_contact.py and critical.dual.edge_dual_maps."""
     from stability._numba import critical_setup as _critical_setup
 
     p, n, mu = _arrays(contacts)
     _M, _c, Jp, B, _S, _T, _scale = _critical_setup.setup(p, n, mu)
     pts, frc, is_e1, G = _critical_setup.candidates(p, n, mu, B, Jp)
-    st3 = critical.Stance3.from_contacts(contacts)
-    cand = critical._candidates(contacts, st3)
+    st3 = Stance3.from_contacts(contacts)
+    cand = candidates(contacts, st3)
     assert list(is_e1) == [k == "E1" for k in cand.kind]
     np.testing.assert_allclose(pts, cand.points, atol=1e-12)
     np.testing.assert_allclose(frc, cand.forces, atol=1e-12)
     if any(is_e1):
-        G_ref = critical._edge_dual_maps(critical._dual_data(st3), cand)
+        G_ref = edge_dual_maps(dual_data(st3), cand)
         np.testing.assert_allclose(G[is_e1], G_ref, rtol=1e-7, atol=1e-9)
 
 
@@ -110,7 +128,7 @@ def test_compiled_seeds_match_angle_chart(contacts):
     p, n, mu = _arrays(contacts)
     _M, _c, _Jp, _B, S, T, _scale = _critical_setup.setup(p, n, mu)
     com, frc = _critical_setup.seeds(p, n, mu, S, T, 8)
-    ref = critical._seed_points(critical.Stance3.from_contacts(contacts))
+    ref = seed_points(Stance3.from_contacts(contacts))
     assert len(com) == len(ref.com)
     if len(com) == 0:
         return
@@ -169,21 +187,6 @@ def test_compiled_hull_matches_qhull(n, seed, duplicates, scale):
     assert area2 > 0  # counter-clockwise
 
 
-def test_cold_cache_prints_a_compile_notice(tmp_path):
-    """A first use with an empty numba cache says that it compiles (without compiling here)."""
-    import os
-    import subprocess
-    import sys
-
-    code = "from stability import critical; assert critical._cpipeline() is not None"
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "CRAWLSTANCE_NO_NUMBA": ""}
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
-    )
-    assert out.returncode == 0, out.stderr
-    assert critical.COMPILE_NOTICE in out.stderr
-
-
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(uneven_stances(), st.sampled_from([1e-4, 1e-5]))
 def test_pipeline_vertices_are_equilibria(contacts, tol):
@@ -239,7 +242,7 @@ def test_compiled_candidates_when_both_cones_miss_the_pair_plane():
     pa, na, mua = _arrays(contacts)
     _M, _c, Jp, B, _S, _T, _scale = _critical_setup.setup(pa, na, mua)
     pts, frc, is_e1, _G = _critical_setup.candidates(pa, na, mua, B, Jp)
-    cand = critical._candidates(contacts, critical.Stance3.from_contacts(contacts))
+    cand = candidates(contacts, Stance3.from_contacts(contacts))
     assert list(is_e1) == [k == "E1" for k in cand.kind]
     np.testing.assert_allclose(pts, cand.points, atol=1e-9)
     np.testing.assert_allclose(frc, cand.forces, atol=1e-12)
@@ -257,8 +260,8 @@ def test_cached_kernels_are_dropped_when_any_kernel_source_changes(tmp_path):
 
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "CRAWLSTANCE_NO_NUMBA": ""}
     where = (
-        "from stability import _kernels, _jit; "
-        "print(_kernels._pivot._cache._cache_path); print(_jit.sources_digest())"
+        "from stability._numba import cache, polyhedral; "
+        "print(polyhedral._pivot._cache._cache_path); print(cache.sources_digest())"
     )
 
     def run() -> list[str]:
@@ -271,15 +274,19 @@ def test_cached_kernels_are_dropped_when_any_kernel_source_changes(tmp_path):
     folder, digest = run()
     marker = os.path.join(folder, "crawlstance-kernels.sha1")
     assert open(marker).read().strip() == digest
-    fake = [os.path.join(folder, f"_critical_pipeline.region-1.py{n}.nbi") for n in ("a", "b")]
+    fake = [os.path.join(folder, f"critical_pipeline.region-1.py{n}.nbi") for n in ("a", "b")]
+    warm = os.path.join(folder, "crawlstance-warm.sha1")
     open(fake[0], "w").close()
     run()  # same sources: the cache stays
     assert os.path.exists(fake[0])
     with open(marker, "w") as f:
         f.write("stale\n")
     open(fake[1], "w").close()
-    run()  # other sources: every cached kernel goes, the marker is renewed
+    with open(warm, "w") as f:
+        f.write(digest + "\n")
+    run()  # other sources: every cached kernel and the warm marker go, the marker is renewed
     assert not any(os.path.exists(f) for f in fake)
+    assert not os.path.exists(warm)
     assert open(marker).read().strip() == digest
 
 
@@ -287,7 +294,7 @@ _FUZZ = """
 import numpy as np
 from stability import Contact
 from stability.contact import contact_arrays
-from stability.critical.region import supports
+from stability.critical import supports
 from stability._numba import critical_pipeline as P
 rng = np.random.default_rng(11)
 done, certified = 0, 0
