@@ -1,12 +1,11 @@
-"""The paper's exact method  (stability.critical.region, "exact-critical")
-against crawlstance's conic exact
+"""The paper's exact method (stability.critical, "exact-critical") against crawlstance's conic exact
 method (stability.socp, "exact-socp"), same tolerance, same run: medians per stance.
 
     .venv/bin/python benchmarks/bench_critical.py [--tolerance 1e-5] [--random 10] [--sweep]
 
 Stances: the public 3-contact stances of examples/stances/ plus seeded random uneven stances
 (mu ~ U[0.2, 1], heights in +-0.3 m, normal tilts up to 90 deg - atan(mu) - 8 deg, as in
-MATH.md section 12). For each: median wall time of a full region at the tolerance, the certified
+docs/math.md §12). For each: median wall time of a full region at the tolerance, the certified
 tolerance reached, the vertex count and the Hausdorff distance between the two regions. Prints a
 markdown table. ``--sweep`` adds the fallback sweep: 60 more random stances (seeds 2, 3, 4), each
 region once against a 1e-6 m conic reference: how many the conic method had to answer, why
@@ -18,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -25,13 +25,15 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+# Time the compiled kernels (compiled here if the cache is cold), not the numpy fallback.
+os.environ.setdefault("CRAWLSTANCE_NUMBA", "sync")
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _timing import median_seconds  # noqa: E402
 
 from stability import Contact, load_stance  # noqa: E402
-from stability.critical.region import critical_region, supports  # noqa: E402
+from stability.critical import critical_region, supports  # noqa: E402
 from stability.geometry import hausdorff  # noqa: E402
 from stability.socp import socp_region  # noqa: E402
 from stability.stance import random_uneven_stances  # noqa: E402
@@ -84,8 +86,8 @@ def main() -> None:
     )
     print(
         "\nTarget (issue 3): <= 2 ms per region and >= 10x faster than exact-socp. "
-        f"Machine: {json.dumps({'cpus': __import__('os').cpu_count()})}, load "
-        f"{__import__('os').getloadavg()[0]:.1f}."
+        f"Machine: {json.dumps({'cpus': os.cpu_count()})}, load "
+        f"{os.getloadavg()[0]:.1f}."
     )
     if args.sweep:
         sweep(tol)

@@ -1,7 +1,8 @@
 """numba's on-disk cache of the compiled kernels: its folder, staleness and the warm marker.
 
-This module serves the kernel modules (``KERNEL_MODULES``) and imports none of them: they call ``sync_cache`` when
-imported, and ``stability._numba.loader`` (which imports them) asks ``is_warm`` before using them.
+This module serves the kernel modules (``KERNEL_MODULES``) and imports none of them: they call
+``sync_cache`` when imported, and ``stability._numba.loader`` (which imports them) asks
+``is_warm`` before using them.
 
 numba checks a cached function against its own source file only: a kernel that calls kernels
 of another file, or compiles in a constant of ``critical/constants.py``, would keep running stale

@@ -28,7 +28,7 @@ from stability.errors import InputError
 #: The environment variable and its values.
 ENV = "CRAWLSTANCE_NUMBA"
 MODES = ("off", "background", "sync")
-#: Printed (stderr, once per process) when a call starts the background compilation.
+#: Printed (stderr) when a call starts the background compilation (at most once per process).
 WARMING_NOTICE = (
     "crawlstance: compiling the fast kernels in the background (numba, about a minute, once per "
     "install); until then the numpy paths answer (same results, slower)"
@@ -41,7 +41,7 @@ RECHECK_SECONDS = 1.0
 _ready: dict[str, ModuleType] = {}
 _broken: set[str] = set()
 _next_check: dict[str, float] = {}
-_notified: list[bool] = []
+_spawned: list[bool] = []
 
 
 def mode() -> str:
@@ -94,9 +94,10 @@ def _load(name: str) -> ModuleType | None:
         _ready[name] = mod
         return mod
     _next_check[name] = time.monotonic() + RECHECK_SECONDS
-    if start_warming(mod) and not _notified:
-        _notified.append(True)
-        print(WARMING_NOTICE, file=sys.stderr, flush=True)
+    if not _spawned:  # at most one background compilation per process
+        _spawned.append(start_warming(mod))
+        if _spawned[0]:
+            print(WARMING_NOTICE, file=sys.stderr, flush=True)
     return None
 
 

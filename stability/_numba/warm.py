@@ -1,7 +1,7 @@
 """``python -m stability._numba.warm``: compile every kernel into numba's cache now.
 
 Runs each compiled path once, synchronously, with the argument types of the library's own calls
-(the exact-method pipeline on a curved and a flat stance; the polyhedral region, the outer
+(the exact-method pipeline on a tilted and a flat stance; the polyhedral region, the outer
 approximation and the polygon tests), then writes the warm marker (``cache.mark_warm``) that
 lets ``CRAWLSTANCE_NUMBA=background`` (the default) use the compiled kernels. Prints what it did
 (``--quiet``: nothing). Started detached by ``loader.start_warming`` on a cold cache; the set-up
@@ -18,25 +18,30 @@ from pathlib import Path
 
 import numpy as np
 
-#: A curved three-contact stance (metres; normals tilted, mu 0.6) and a flat one.
-CURVED = [
+#: A three-contact stance with tilted normals (position m, normal, mu) and a flat one (numba
+#: compiles every branch of a kernel on its first call, so one call per argument type suffices).
+TILTED: list[tuple[list[float], list[float], float]] = [
     ([0.0, 0.0, 0.0], [0.3, 0.1, 0.95], 0.6),
     ([0.5, 0.05, 0.12], [-0.25, 0.2, 0.95], 0.6),
     ([0.15, 0.45, -0.08], [0.05, -0.35, 0.94], 0.6),
 ]
-FLAT = [([0.0, 0.0, 0.0], [0, 0, 1], 0.5), ([0.5, 0.05, 0.0], [0, 0, 1], 0.5),
-        ([0.15, 0.45, 0.0], [0, 0, 1], 0.5)]  # fmt: skip
+FLAT: list[tuple[list[float], list[float], float]] = [
+    ([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.5),
+    ([0.5, 0.05, 0.0], [0.0, 0.0, 1.0], 0.5),
+    ([0.15, 0.45, 0.0], [0.0, 0.0, 1.0], 0.5),
+]
 
 
 def warm_critical() -> str:
     """Compile the exact-method pipeline (``critical_pipeline.region``)."""
     from stability._numba import loader
+    from stability.contact import as_contacts
     from stability.critical import critical_region
 
     if loader.critical_pipeline() is None:
         raise RuntimeError("the compiled exact-method pipeline is not available (numba?)")
-    for cs in (CURVED, FLAT):
-        critical_region(cs, 1e-5)
+    for cs in (TILTED, FLAT):
+        critical_region(as_contacts(cs), 1e-5)
     return "exact-method pipeline (critical_pipeline.region)"
 
 
@@ -47,7 +52,7 @@ def warm_polyhedral() -> str:
 
     if loader.polyhedral_kernels() is None:
         raise RuntimeError("the compiled polyhedral kernels are not available (numba?)")
-    for cs in (CURVED, FLAT):
+    for cs in (TILTED, FLAT):
         for method in ("polyhedral", "outer"):
             r = feasible_region(cs, method)
             r.margin(np.array([0.2, 0.15]))
@@ -83,7 +88,9 @@ def main(argv: list[str] | None = None) -> int:
             say(f"numba cache warm: {folder}" if folder else "numba cache folder not writable")
             status = 0 if folder else 1
     finally:
-        if args.lock is not None:
+        # A failed warm-up keeps its lock: the loader then retries only once the lock is stale
+        # (loader.LOCK_STALE_SECONDS), not at every call.
+        if args.lock is not None and status == 0:
             args.lock.unlink(missing_ok=True)
     return status
 

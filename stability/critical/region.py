@@ -38,6 +38,7 @@ from stability.contact import Contact, FloatArray, contact_arrays
 from stability.critical.assumptions import supports, validated
 from stability.critical.certify import SupportState, hull, outer_bound
 from stability.critical.constants import CONE_TOL, METHOD, RESIDUAL_TOL, TARGET_FRACTION
+from stability.critical.curves import CriticalCurves, critical_curves  # noqa: F401 (see below)
 from stability.critical.dual import (
     NO_CANDIDATES,
     Candidates,
@@ -245,6 +246,9 @@ def fallback(cs: list[Contact], tol: float, t0: float, why: str) -> FeasibleRegi
         edges=r.edges,
     )
 
+
+# ``critical_curves`` and ``CriticalCurves`` are re-exported for callers that still import them
+# from this module (planner/plots/critical.py); new code imports them from ``stability.critical``.
 
 __all__ = [
     "METHOD",
