@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
                 say(f"failed: {step.__name__}: {type(exc).__name__}: {exc}")
                 status = 1
                 continue
-            say(f"compiled {what} in {time.perf_counter() - t0:.1f} s")
+            say(f"ready: {what}, {time.perf_counter() - t0:.1f} s (compiled or loaded from cache)")
         if status == 0:
             from stability._numba import cache, critical_pipeline
 
