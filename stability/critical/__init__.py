@@ -8,9 +8,14 @@ directions), ``region`` (the public region and the numpy reference) and ``curves
 curves themselves, a study tool). The compiled pipeline is in ``stability/_numba/critical_*.py``.
 """
 
-from stability.critical.assumptions import supports
+from stability.critical.assumptions import supports, supports_validated
 from stability.critical.curves import CriticalCurves, CurvePiece, critical_curves
-from stability.critical.region import METHOD, closed_form_region, critical_region
+from stability.critical.region import (
+    METHOD,
+    closed_form_region,
+    critical_region,
+    critical_region_validated,
+)
 
 __all__ = [
     "METHOD",
@@ -19,5 +24,7 @@ __all__ = [
     "closed_form_region",
     "critical_curves",
     "critical_region",
+    "critical_region_validated",
     "supports",
+    "supports_validated",
 ]

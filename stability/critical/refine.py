@@ -357,6 +357,10 @@ class Limits:
     max_rounds: int
 
 
+#: The caps of ``critical_region``'s defaults.
+DEFAULT_LIMITS = Limits(24, 2000, 25)
+
+
 def refine(
     D: DualData, cand: Candidates, seeds: Seeds, pool: Pool, target: float, limits: Limits
 ) -> tuple[SupportState, bool]:
@@ -388,6 +392,7 @@ def refine(
 
 
 __all__ = [
+    "DEFAULT_LIMITS",
     "Limits",
     "Pool",
     "Seeds",

@@ -48,7 +48,7 @@ from stability.critical.dual import (
     dual_data,
 )
 from stability.critical.parametrization import Stance3, cone_residual, equilibrium_residual4
-from stability.critical.refine import Limits, Pool, refine, seed_points
+from stability.critical.refine import DEFAULT_LIMITS, Limits, Pool, refine, seed_points
 from stability.region import FeasibleRegion
 
 #: Who ``critical_region``'s errors name.
@@ -96,10 +96,12 @@ def critical_region(
 
 
 def critical_region_validated(
-    cs: list[Contact], tol: float, limits: Limits, t0: float | None = None
+    cs: list[Contact], tol: float, limits: Limits = DEFAULT_LIMITS, t0: float | None = None
 ) -> FeasibleRegion:
-    """``critical_region`` for contacts already validated (``assumptions.validated``): the
-    compiled pipeline when its kernels are ready, else the numpy reference."""
+    """``critical_region`` for contacts validated once by the caller (``as_contacts`` and
+    ``supports_validated`` true; ``tol`` >= 1e-9 m): the compiled pipeline when its kernels are
+    ready (``stability._numba.loader``), else the numpy reference. ``t0``: start time
+    (``time.perf_counter``) for the region's ``seconds``."""
     t0 = time.perf_counter() if t0 is None else t0
     from stability._numba.loader import critical_pipeline
 
@@ -251,6 +253,7 @@ def fallback(cs: list[Contact], tol: float, t0: float, why: str) -> FeasibleRegi
 # from this module (planner/plots/critical.py); new code imports them from ``stability.critical``.
 
 __all__ = [
+    "DEFAULT_LIMITS",
     "METHOD",
     "WHY",
     "Limits",

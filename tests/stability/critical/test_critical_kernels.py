@@ -85,10 +85,10 @@ def _arrays(contacts):
 @settings(max_examples=30, deadline=None)
 @given(uneven_stances())
 def test_compiled_stance_data_matches_numpy(contacts):
-    from stability._numba import critical_setup as _critical_setup
+    from stability._numba import critical_setup
 
     p, n, mu = _arrays(contacts)
-    M, c, Jp, B, S, T, scale = _critical_setup.setup(p, n, mu)
+    M, c, Jp, B, S, T, scale = critical_setup.setup(p, n, mu)
     st3 = Stance3.from_contacts(contacts)
     D = dual_data(st3)
     np.testing.assert_allclose(M, D.M, rtol=1e-9, atol=1e-12)
@@ -104,11 +104,11 @@ def test_compiled_stance_data_matches_numpy(contacts):
 @given(uneven_stances())
 def test_compiled_candidates_match_closed_form(contacts):
     """E1 u V and the E1 dual maps against two_contact.py and critical.dual.edge_dual_maps."""
-    from stability._numba import critical_setup as _critical_setup
+    from stability._numba import critical_setup
 
     p, n, mu = _arrays(contacts)
-    _M, _c, Jp, B, _S, _T, _scale = _critical_setup.setup(p, n, mu)
-    pts, frc, is_e1, G = _critical_setup.candidates(p, n, mu, B, Jp)
+    _M, _c, Jp, B, _S, _T, _scale = critical_setup.setup(p, n, mu)
+    pts, frc, is_e1, G = critical_setup.candidates(p, n, mu, B, Jp)
     st3 = Stance3.from_contacts(contacts)
     cand = candidates(contacts, st3)
     assert list(is_e1) == [k == "E1" for k in cand.kind]
@@ -123,11 +123,11 @@ def test_compiled_candidates_match_closed_form(contacts):
 @given(uneven_stances())
 def test_compiled_seeds_match_angle_chart(contacts):
     """The angle-chart seeds (as a set: the compiled loop orders them differently)."""
-    from stability._numba import critical_setup as _critical_setup
+    from stability._numba import critical_setup
 
     p, n, mu = _arrays(contacts)
-    _M, _c, _Jp, _B, S, T, _scale = _critical_setup.setup(p, n, mu)
-    com, frc = _critical_setup.seeds(p, n, mu, S, T, 8)
+    _M, _c, _Jp, _B, S, T, _scale = critical_setup.setup(p, n, mu)
+    com, frc = critical_setup.seeds(p, n, mu, S, T, 8)
     ref = seed_points(Stance3.from_contacts(contacts))
     assert len(com) == len(ref.com)
     if len(com) == 0:
@@ -171,13 +171,13 @@ def test_pipeline_answers_every_two_dimensional_region(seed, tol):
 def test_compiled_hull_matches_qhull(n, seed, duplicates, scale):
     from scipy.spatial import ConvexHull
 
-    from stability._numba import critical_kernels as _critical_kernels
+    from stability._numba import critical_kernels
 
     rng = np.random.default_rng(seed)
     p = rng.normal(size=(n, 2)) * scale
     if duplicates:
         p = np.concatenate((p, p[: n // 2]))
-    idx = _critical_kernels.hull(p)
+    idx = critical_kernels.hull(p)
     ref = ConvexHull(p).vertices
     got = {tuple(v) for v in p[idx]}
     assert got == {tuple(v) for v in p[ref]}
@@ -193,10 +193,10 @@ def test_pipeline_vertices_are_equilibria(contacts, tol):
     """Every vertex the compiled kernel returns comes with forces that hold a unit weight at that
     CoM: the six Newton-Euler equations (written out here) to 1e-9 and every force in its
     Coulomb cone to 1e-9 (weight-scaled forces, metres)."""
-    from stability._numba import critical_pipeline as _critical_pipeline
+    from stability._numba import critical_pipeline
 
     p, n, mu = _arrays(contacts)
-    status, verts, forces, _outer, bound, _nd = _critical_pipeline.region(
+    status, verts, forces, _outer, bound, _nd = critical_pipeline.region(
         p, n, mu, tol, 24, 2000, 25
     )
     if status != 0:
@@ -219,8 +219,7 @@ def test_compiled_candidates_when_both_cones_miss_the_pair_plane():
     the closed form, found by fuzzing with numba's bounds checks): the compiled candidates equal
     two_contact.py's, and the whole region is certified or handed to the conic method."""
     from stability import Contact
-    from stability._numba import critical_pipeline as _critical_pipeline
-    from stability._numba import critical_setup as _critical_setup
+    from stability._numba import critical_pipeline, critical_setup
 
     p = np.array(
         [
@@ -240,13 +239,13 @@ def test_compiled_candidates_when_both_cones_miss_the_pair_plane():
     contacts = [Contact(p[i], n[i], mu) for i in range(3)]
     assert supports(contacts)
     pa, na, mua = _arrays(contacts)
-    _M, _c, Jp, B, _S, _T, _scale = _critical_setup.setup(pa, na, mua)
-    pts, frc, is_e1, _G = _critical_setup.candidates(pa, na, mua, B, Jp)
+    _M, _c, Jp, B, _S, _T, _scale = critical_setup.setup(pa, na, mua)
+    pts, frc, is_e1, _G = critical_setup.candidates(pa, na, mua, B, Jp)
     cand = candidates(contacts, Stance3.from_contacts(contacts))
     assert list(is_e1) == [k == "E1" for k in cand.kind]
     np.testing.assert_allclose(pts, cand.points, atol=1e-9)
     np.testing.assert_allclose(frc, cand.forces, atol=1e-12)
-    status, *_ = _critical_pipeline.region(pa, na, mua, 5.6e-6, 24, 2000, 25)
+    status, *_ = critical_pipeline.region(pa, na, mua, 5.6e-6, 24, 2000, 25)
     assert status in (0, 1, 2, 3, 4)
 
 
@@ -261,7 +260,7 @@ def test_cached_kernels_are_dropped_when_any_kernel_source_changes(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "CRAWLSTANCE_NO_NUMBA": ""}
     where = (
         "from stability._numba import cache, polyhedral; "
-        "print(polyhedral._pivot._cache._cache_path); print(cache.sources_digest())"
+        "print(cache.cache_folder(polyhedral)); print(cache.sources_digest())"
     )
 
     def run() -> list[str]:
