@@ -156,7 +156,7 @@ def main() -> None:
             f"{td * 1e6:.0f} | {tr * 1e6:.0f} | {tcom * 1e6:.1f} | {tpin * 1e6:.1f} |"
         )
 
-    print("\n## Described robots (examples/descriptions/*.toml, no meshes) beside a catalog robot\n")
+    print("\n## Described robots (examples/descriptions/*.toml, no meshes) beside a catalog one\n")
     print(
         "| robot | source | mass (kg) | load, uncached (ms) | of which: standing "
         "configuration derived | IK 4 legs closed form (us) |"

@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
+
+# The tests exercise the compiled kernels: compile them in the test process when the cache is
+# cold instead of answering with the numpy reference while a background process compiles.
+os.environ.setdefault("CRAWLSTANCE_NUMBA", "sync")
 
 ROOT = Path(__file__).resolve().parents[1]
 STANCE_DIR = ROOT / "examples" / "stances"

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from stability import Contact, FeasibleRegion, critical_curves, feasible_region
-from stability.critical.region import supports
+from stability.critical import supports
 from stability.errors import InputError
 
 _COLORS = {"3A": "tab:blue", "3B": "tab:green", "2": "tab:red", "1": "tab:purple", "V": "k"}
