@@ -21,7 +21,7 @@ import robots
 from planner.sim.mujoco_model import MujocoRobot, build_mujoco
 from planner.sim.reference import Reference
 from planner.sim.terrain_model import FootGround, foot_planes_hook
-from planner.sim.wbc import Gains, WholeBodyController
+from planner.sim.wbc import Gains, WholeBodyController, cross3
 
 FloatArray = NDArray[np.float64]
 
@@ -122,6 +122,7 @@ class _Runner:
         self.sim, self.ref, self.controller = sim, ref, controller
         self.terrain = terrain
         self.ground = FootGround(sim.model, sim.foot_geoms, terrain)
+        self._leg_of = {g: k for k, g in enumerate(sim.foot_geoms[leg] for leg in robots.LEGS)}
         self.normal_error_max = 0.0
         self.settle, self.record_dt = settle, record_dt
         self.robot = sim.robot
@@ -267,7 +268,7 @@ class _Runner:
                 if point is None or acc is None:
                     continue
                 mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, gid, vel, 0)
-                v_pt = vel[3:] + np.cross(vel[:3], point - d.geom_xpos[gid])
+                v_pt = vel[3:] + cross3(vel[:3], point - d.geom_xpos[gid])
                 acc += dt * v_pt[:2]
                 self.slip[leg] = max(self.slip[leg], float(np.hypot(acc[0], acc[1])))
             elif leg not in stance:
@@ -290,7 +291,7 @@ class _Runner:
             pos = np.array(c.pos)
             out[foot] = pos
             n_mj = np.array(c.frame[:3]) * (1.0 if foot == g2 else -1.0)  # from terrain to foot
-            n_t = np.asarray(self.terrain.normal(pos[0], pos[1]), dtype=float).reshape(3)
+            n_t = self.ground.normals[self._leg_of[foot]]
             cosang = float(np.clip(n_mj @ n_t, -1.0, 1.0))
             self.normal_error_max = max(self.normal_error_max, math.degrees(math.acos(cosang)))
         return out

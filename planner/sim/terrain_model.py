@@ -27,6 +27,8 @@ FloatArray = NDArray[np.float64]
 
 #: The ground planes' own friction: below every real coefficient, so the feet's wins.
 GROUND_MU = 1e-4
+#: A foot's plane is moved when the foot has moved this far (m) in x or y since it was placed.
+MOVE_TOLERANCE = 2e-4
 
 
 def foot_planes_hook(robot: Any) -> Callable[[Any], None]:
@@ -60,24 +62,32 @@ class FootGround:
         self.model = model
         self.terrain = terrain
         self.feet = [foot_geoms[leg] for leg in robots.LEGS]
+        self._placed = np.full((len(self.feet), 2), np.inf)
         self.normals = np.tile([0.0, 0.0, 1.0], (len(self.feet), 1))
         self.mu = np.ones(len(self.feet))
         self.mocap = [
             int(model.body_mocapid[model.body(f"ground_{leg}").id]) for leg in robots.LEGS
         ]
 
-    def update(self, data: Any) -> None:
-        """Place the planes for the feet's current positions (call before each step)."""
+    def update(self, data: Any, tolerance: float = MOVE_TOLERANCE) -> None:
+        """Place the planes for the feet's current positions (call before each step); only the
+        feet that moved more than ``tolerance`` (m) since their plane was placed are updated."""
         xy = np.array([data.geom_xpos[g][:2] for g in self.feet])
-        x, y = xy[:, 0], xy[:, 1]
+        moved = np.abs(xy - self._placed).max(axis=1) > tolerance
+        if not moved.any():
+            return
+        idx = np.flatnonzero(moved)
+        x, y = xy[idx, 0], xy[idx, 1]
         h = np.asarray(self.terrain.height(x, y), dtype=float).reshape(-1)
         n = np.asarray(self.terrain.normal(x, y), dtype=float).reshape(-1, 3)
         mu = np.asarray(self.terrain.friction(x, y), dtype=float).reshape(-1)
-        for k, (g, m) in enumerate(zip(self.feet, self.mocap, strict=True)):
-            data.mocap_pos[m] = (x[k], y[k], h[k])
-            data.mocap_quat[m] = _quat_z_to(n[k])
-            self.model.geom_friction[g][0] = mu[k]
-        self.normals, self.mu = n, mu
+        for j, k in enumerate(idx):
+            m = self.mocap[k]
+            data.mocap_pos[m] = (x[j], y[j], h[j])
+            data.mocap_quat[m] = _quat_z_to(n[j])
+            self.model.geom_friction[self.feet[k]][0] = mu[j]
+            self.normals[k], self.mu[k] = n[j], mu[j]
+            self._placed[k] = xy[k]
 
     def normal(self, x: float, y: float) -> FloatArray:
         return np.asarray(self.terrain.normal(x, y), dtype=float).reshape(3)

@@ -184,8 +184,8 @@ class WholeBodyController:
                 d = -self.radius[leg] * self.normals[leg]
                 w, dw = twist.angular, acc.angular
                 J = J - skew(d) @ Jf[3:]
-                wd = _cross(w, d)
-                drift = drift + _cross(dw, d) + _cross(w, wd)
+                wd = cross3(w, d)
+                drift = drift + cross3(dw, d) + cross3(w, wd)
                 vel = vel + wd
                 tasks.append((J, -g.stance_kd * vel - drift, math.sqrt(g.w_stance)))
             else:
@@ -207,7 +207,7 @@ class WholeBodyController:
         status, x = res.status, res.x
         if x is None or not np.all(np.isfinite(x)):
             return WbcCommand(self._last_tau.copy(), {}, status)
-        dv, f = x[:nv], x[nv:]
+        dv, f = x[:nv], self.weight * x[nv:]  # forces are solved for in robot weights
         JT = np.hstack([Jc[leg].T for leg in robots.LEGS])  # (nv, 12)
         tau = M[6:] @ dv + h[6:] - JT[6:] @ f
         # The URDF's joint damping and dry friction (which MuJoCo applies) are compensated with
@@ -239,13 +239,13 @@ class WholeBodyController:
         H[:nv, :nv] = J.T @ J
         c[:nv] = -(J.T @ b)
         H[:nv, :nv] += g.w_dv * np.eye(nv)
-        H[nv:, nv:] += g.w_force / self.weight**2 * np.eye(self.nf)
+        H[nv:, nv:] += g.w_force * np.eye(self.nf)
         return np.triu(H), c
 
     def _constraints(
         self, M: FloatArray, h: FloatArray, Jc: dict[str, FloatArray], ref: Sample
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        g = self.gains
+        g, nv = self.gains, self.nv
         rows, lo, up = [], [], []
         JT = np.hstack([Jc[leg].T for leg in robots.LEGS])  # (nv, 12)
         # Unactuated dynamics: M_u dv - J_u^T f = -h_u.
@@ -260,12 +260,14 @@ class WholeBodyController:
             self._friction = self._friction_rows()
         rows.append(self._friction)
         ne = g.pyramid_edges
-        fmax_full = g.fmax_weights * self.weight
         lo.append(self._friction_lo)
         up.append(
-            np.concatenate([[*np.zeros(ne), ref.fmax[leg] * fmax_full] for leg in robots.LEGS])
+            np.concatenate([[*np.zeros(ne), ref.fmax[leg] * g.fmax_weights] for leg in robots.LEGS])
         )
-        return np.vstack(rows), np.concatenate(lo), np.concatenate(up)
+        A = np.vstack(rows)
+        A[:6, nv:] *= self.weight  # dynamics and torque rows: forces in robot weights
+        A[6:nv, nv:] *= self.weight
+        return A, np.concatenate(lo), np.concatenate(up)
 
     def _friction_rows(self) -> FloatArray:
         """Pyramid rows (8 per foot) and the normal-force row of every foot, world frame."""
@@ -289,7 +291,7 @@ class WholeBodyController:
         return np.vstack(blocks)
 
 
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+def cross3(a: FloatArray, b: FloatArray) -> FloatArray:
     """a x b for 3-vectors (np.cross costs about 10 us a call)."""
     return np.array(
         [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
