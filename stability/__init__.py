@@ -7,16 +7,24 @@ package are scaled by the robot's weight unless a function says newtons.
 
 from stability.contact import Contact, as_contacts
 from stability.critical.region import CriticalCurves, critical_curves
-from stability.feasibility.query import ForceWitness, force_witness, is_feasible
-from stability.feasible_region import feasible_region
+from stability.equilibrium import GRAVITY
+from stability.errors import CrawlstanceError, InputError, OutOfRangeError
+from stability.feasibility import ForceWitness, force_witness, is_feasible
+from stability.feasible_region import EXACT_ALGORITHMS, METHODS, feasible_region
 from stability.region import FeasibleRegion
 from stability.stance import load_stance
 
 __all__ = [
+    "EXACT_ALGORITHMS",
+    "GRAVITY",
+    "METHODS",
     "Contact",
+    "CrawlstanceError",
     "CriticalCurves",
     "FeasibleRegion",
     "ForceWitness",
+    "InputError",
+    "OutOfRangeError",
     "as_contacts",
     "critical_curves",
     "feasible_region",

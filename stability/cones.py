@@ -1,4 +1,8 @@
-"""Inscribed and circumscribed n-sided friction pyramids (MATH.md section 10, equations (16)).
+"""Friction cones: the one tangent frame, the one ``edges`` check, and the inscribed and
+circumscribed n-sided friction pyramids (docs/math.md §3 and §10, equations (16)).
+
+Every module of ``stability`` orients contact frames with :func:`tangent_frame` (``Contact``'s
+``tangents()`` and ``frame()`` too), so pyramids and cone rows agree everywhere.
 
 In a contact's frame ``(s, t, n)`` the pyramid with ``edges = n`` sides has the generators
 
@@ -7,24 +11,75 @@ In a contact's frame ``(s, t, n)`` the pyramid with ``edges = n`` sides has the 
 with ``m = mu`` for the inscribed pyramid (inside the Coulomb cone: conservative) and
 ``m = mu / cos(pi / n)`` for the circumscribed one (contains the cone: an outer bound). The
 generators are returned in the world frame (z up); forces are ``f = W lam`` with ``lam >= 0``.
-The tangents are those of ``Contact.tangents()`` so every module orients the pyramids alike.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
-from stability.contact import Contact, FloatArray, contact_arrays
+from stability.io import integer
+
+FloatArray = NDArray[np.float64]
 
 
-def check_edges(edges: object) -> int:
-    """``edges`` as an int >= 3, else ``ValueError`` naming the bad value."""
-    if isinstance(edges, bool) or not isinstance(edges, (int, np.integer)) or int(edges) < 3:
-        raise ValueError(f"edges must be an integer >= 3, got {edges!r}")
-    return int(edges)
+class FrictionCone(Protocol):
+    """What the pyramid functions read of a contact (``stability.Contact`` has it)."""
+
+    @property
+    def position(self) -> FloatArray: ...
+
+    @property
+    def normal(self) -> FloatArray: ...
+
+    @property
+    def mu(self) -> float: ...
+
+
+def tangent_frame(normal: Sequence[float] | FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Unit tangents ``(s, t)`` of a unit ``normal`` (3,) with ``(s, t, n)`` a right-handed
+    orthonormal frame: ``s = a x n / |a x n|`` for the world axis ``a`` least aligned with ``n``
+    (the first on ties), ``t = n x s``. Plain Python: k is small and numpy calls cost
+    microseconds."""
+    nx, ny, nz = (float(v) for v in normal)
+    ax, ay, az = abs(nx), abs(ny), abs(nz)
+    if ax <= ay and ax <= az:  # axis x: x cross n
+        sx, sy, sz = 0.0, -nz, ny
+    elif ay <= az:  # axis y
+        sx, sy, sz = nz, 0.0, -nx
+    else:  # axis z
+        sx, sy, sz = -ny, nx, 0.0
+    r = 1.0 / math.sqrt(sx * sx + sy * sy + sz * sz)
+    sx, sy, sz = sx * r, sy * r, sz * r
+    s = np.array([sx, sy, sz])
+    t = np.array([ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx])
+    return s, t
+
+
+def normal_frames(normals: FloatArray) -> FloatArray:
+    """Per unit normal the rows ``[n; s; t]`` (world -> contact frame, normal first), (k, 3, 3),
+    with the tangents of :func:`tangent_frame`."""
+    n = np.asarray(normals, dtype=float).reshape(-1, 3)
+    out = np.empty((len(n), 3, 3))
+    for i, ni in enumerate(n):
+        s, t = tangent_frame(ni)
+        out[i, 0], out[i, 1], out[i, 2] = ni, s, t
+    return out
+
+
+def frames(normals: FloatArray) -> FloatArray:
+    """Rotations ``R = [s t n]`` (k, 3, 3) (columns), identical to ``Contact.frame()``."""
+    nst = normal_frames(normals)
+    return np.ascontiguousarray(nst[:, [1, 2, 0], :].transpose(0, 2, 1))
+
+
+def check_edges(edges: object, field: str = "edges") -> int:
+    """``edges`` as an int >= 3 (Python's or numpy's integers), else ``InputError`` naming it."""
+    return integer(edges, field, minimum=3)
 
 
 def pyramid_mu(mu: float | FloatArray, edges: int, outer: bool = False) -> float | FloatArray:
@@ -34,49 +89,11 @@ def pyramid_mu(mu: float | FloatArray, edges: int, outer: bool = False) -> float
     return mu / np.cos(np.pi / n) if outer else mu
 
 
-def frames(normals: FloatArray) -> FloatArray:
-    """Rotations ``R = [s t n]`` (k, 3, 3), vectorised, identical to ``Contact.frame()``."""
-    n = np.asarray(normals, dtype=float).reshape(-1, 3)
-    axis = np.zeros_like(n)
-    axis[np.arange(len(n)), np.argmin(np.abs(n), axis=1)] = 1.0
-    s = np.cross(axis, n)
-    s /= np.linalg.norm(s, axis=1, keepdims=True)
-    t = np.cross(n, s)
-    return np.stack((s, t, n), axis=2)
-
-
 def local_generators(edges: int) -> tuple[FloatArray, FloatArray]:
     """``(cos th_j, sin th_j)`` for ``th_j = 2 pi j / edges``: two arrays of shape (edges,)."""
     n = check_edges(edges)
     th = 2.0 * np.pi * np.arange(n) / n
     return np.cos(th), np.sin(th)
-
-
-def generators(contacts: Sequence[Contact], edges: int, outer: bool = False) -> FloatArray:
-    """World-frame generators (k, 3, edges): ``[:, :, j]`` is ``g_j`` of each contact.
-
-    Each generator has unit component along its contact normal (weight-scaled units).
-    """
-    n = check_edges(edges)
-    c, s = _unit_circle(n)
-    scale = 1.0 / math.cos(math.pi / n) if outer else 1.0
-    rows = []
-    for ct in contacts:  # frames in plain Python: k is small and numpy calls cost microseconds
-        nx, ny, nz = (float(v) for v in ct.normal)
-        ax, ay, az = abs(nx), abs(ny), abs(nz)
-        if ax <= ay and ax <= az:  # same axis rule as Contact.tangents(): argmin |n_i|
-            sx, sy, sz = 0.0, -nz, ny
-        elif ay <= az:
-            sx, sy, sz = nz, 0.0, -nx
-        else:
-            sx, sy, sz = -ny, nx, 0.0
-        norm = math.sqrt(sx * sx + sy * sy + sz * sz)
-        sx, sy, sz = sx / norm, sy / norm, sz / norm
-        tx, ty, tz = ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
-        m = ct.mu * scale
-        rows.append(((m * sx, m * tx, nx), (m * sy, m * ty, ny), (m * sz, m * tz, nz)))
-    R = np.array(rows)  # (k, 3, 3): columns m s, m t, n
-    return R @ np.vstack((c, s, np.ones(n)))
 
 
 _CIRCLES: dict[int, tuple[FloatArray, FloatArray]] = {}
@@ -88,16 +105,34 @@ def _unit_circle(n: int) -> tuple[FloatArray, FloatArray]:
     return _CIRCLES[n]
 
 
-def generator_matrix(contact: Contact, edges: int, outer: bool = False) -> FloatArray:
+def generators(contacts: Sequence[FrictionCone], edges: int, outer: bool = False) -> FloatArray:
+    """World-frame generators (k, 3, edges): ``[:, :, j]`` is ``g_j`` of each contact.
+
+    Each generator has unit component along its contact normal (weight-scaled units).
+    """
+    n = check_edges(edges)
+    c, s = _unit_circle(n)
+    scale = 1.0 / math.cos(math.pi / n) if outer else 1.0
+    R = np.empty((len(contacts), 3, 3))  # columns m s, m t, n
+    for i, ct in enumerate(contacts):
+        sv, tv = tangent_frame(ct.normal)
+        m = ct.mu * scale
+        R[i, :, 0] = m * sv
+        R[i, :, 1] = m * tv
+        R[i, :, 2] = ct.normal
+    return R @ np.vstack((c, s, np.ones(n)))
+
+
+def generator_matrix(contact: FrictionCone, edges: int, outer: bool = False) -> FloatArray:
     """World-frame generator matrix (3, edges) of one contact's pyramid."""
     return generators([contact], edges, outer)[0]
 
 
-def halfspace_rows(contact: Contact, edges: int, outer: bool = False) -> FloatArray:
+def halfspace_rows(contact: FrictionCone, edges: int, outer: bool = False) -> FloatArray:
     """H-representation ``A f <= 0`` (edges, 3), world frame, of one contact's pyramid.
 
     Row j is ``(sin th_{j+1} - sin th_j, cos th_j - cos th_{j+1}, -beta)`` in ``(s, t, n)``
-    (MATH.md (16)) with ``beta = mu sin(2 pi / n)`` (inscribed) or ``2 mu sin(pi / n)``
+    (docs/math.md §10, (16)) with ``beta = mu sin(2 pi / n)`` (inscribed) or ``2 mu sin(pi / n)``
     (circumscribed); the rows imply ``f . n >= 0``.
     """
     n = check_edges(edges)
@@ -108,7 +143,39 @@ def halfspace_rows(contact: Contact, edges: int, outer: bool = False) -> FloatAr
     return local @ frames(contact.normal)[0].T
 
 
-def in_pyramid(contact: Contact, force: FloatArray, edges: int, outer: bool = False) -> bool:
+def unit_face_rows(normals: FloatArray, mus: FloatArray, edges: int) -> FloatArray:
+    """Unit outward face normals (k, edges, 3) of the inscribed pyramids, world frame: pyramid
+    ``i`` is ``{f : rows[i] @ f <= 0}`` and ``-rows[i, j] @ f`` is the Euclidean distance of
+    ``f`` from face ``j`` (the rows of :func:`halfspace_rows`, normalised)."""
+    e = check_edges(edges)
+    th = 2.0 * np.pi * np.arange(e + 1) / e
+    mu = np.asarray(mus, dtype=float).reshape(-1)
+    k = len(mu)
+    a = np.empty((k, e, 3))
+    a[:, :, 0] = np.sin(th[1:]) - np.sin(th[:-1])
+    a[:, :, 1] = np.cos(th[:-1]) - np.cos(th[1:])
+    a[:, :, 2] = -mu[:, None] * np.sin(2.0 * np.pi / e)
+    a /= np.sqrt(np.einsum("kej,kej->ke", a, a))[:, :, None]
+    nst = normal_frames(normals)  # (k, 3, 3): rows n, s, t
+    return np.einsum("kej,kjm->kem", a, nst[:, [1, 2, 0], :])
+
+
+def inscribed_generators(normals: FloatArray, mus: FloatArray, edges: int) -> FloatArray:
+    """Inscribed pyramids' generators ``n + mu (cos th_j s + sin th_j t)``, (k, 3, edges),
+    world frame (the frames of :func:`tangent_frame`)."""
+    e = check_edges(edges)
+    th = 2.0 * np.pi * np.arange(e) / e
+    mu = np.asarray(mus, dtype=float).reshape(-1)
+    nst = normal_frames(normals)
+    n, s, t = nst[:, 0], nst[:, 1], nst[:, 2]
+    return np.asarray(
+        n[:, :, None]
+        + mu[:, None, None] * np.cos(th)[None, None, :] * s[:, :, None]
+        + mu[:, None, None] * np.sin(th)[None, None, :] * t[:, :, None]
+    )
+
+
+def in_pyramid(contact: FrictionCone, force: FloatArray, edges: int, outer: bool = False) -> bool:
     """True when ``force`` (3,) lies in the pyramid, with a tolerance relative to ``|force|``."""
     f = np.asarray(force, dtype=float).reshape(3)
     rows = halfspace_rows(contact, edges, outer)
@@ -117,14 +184,14 @@ def in_pyramid(contact: Contact, force: FloatArray, edges: int, outer: bool = Fa
 
 
 def stacked(
-    contacts: Sequence[Contact], edges: int, outer: bool = False
+    contacts: Sequence[FrictionCone], edges: int, outer: bool = False
 ) -> tuple[FloatArray, FloatArray]:
     """``A = H W`` (4, k*edges) and ``C = L W`` (2, k*edges) for the pyramid variables ``lam``.
 
-    ``A lam = (0, 0, 1, 0)`` is equilibrium (MATH.md (4a), (4b)) and ``C lam`` the CoM (4c').
-    Column ``i * edges + j`` is generator ``j`` of contact ``i``.
+    ``A lam = (0, 0, 1, 0)`` is equilibrium (docs/math.md §2, (4a), (4b)) and ``C lam`` the CoM
+    (4c'). Column ``i * edges + j`` is generator ``j`` of contact ``i``.
     """
-    p, _, _ = contact_arrays(contacts)
+    p = np.array([c.position for c in contacts], dtype=float).reshape(-1, 3)
     return stacked_from_generators(p, generators(contacts, edges, outer))
 
 
@@ -143,3 +210,23 @@ def stacked_from_generators(
     C[0] = x * g[2] - z * g[0]
     C[1] = y * g[2] - z * g[1]
     return A, C
+
+
+__all__ = [
+    "FloatArray",
+    "FrictionCone",
+    "check_edges",
+    "frames",
+    "generator_matrix",
+    "generators",
+    "halfspace_rows",
+    "in_pyramid",
+    "inscribed_generators",
+    "local_generators",
+    "normal_frames",
+    "pyramid_mu",
+    "stacked",
+    "stacked_from_generators",
+    "tangent_frame",
+    "unit_face_rows",
+]

@@ -11,9 +11,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-FloatArray = NDArray[np.float64]
+from stability.cones import FloatArray, tangent_frame
+from stability.errors import InputError, OutOfRangeError
+from stability.io import real, real_array
 
 
 @dataclass(frozen=True)
@@ -38,14 +40,9 @@ class Contact:
         p = _vector3(position, f"{label}: position")
         n = _vector3(normal, f"{label}: normal")
         norm = float(np.linalg.norm(n))
-        if norm < 1e-12:
-            raise ValueError(f"{label}: normal must be nonzero, got {n.tolist()}")
-        try:
-            mu_f = float(mu)
-        except (TypeError, ValueError):
-            raise ValueError(f"{label}: mu must be a number, got {mu!r}") from None
-        if not np.isfinite(mu_f) or mu_f <= 0.0:
-            raise ValueError(f"{label}: mu must be finite and > 0, got {mu!r}")
+        if not norm >= 1e-12:  # also a norm that overflowed
+            raise InputError(f"{label}: normal must be nonzero and finite, got {n.tolist()}")
+        mu_f = real(mu, f"{label}: mu", positive=True)
         p.setflags(write=False)
         n = n / norm
         n.setflags(write=False)
@@ -61,14 +58,7 @@ class Contact:
 
     def tangents(self) -> tuple[FloatArray, FloatArray]:
         """Unit tangents ``(s, t)`` with ``(s, t, n)`` a right-handed orthonormal frame."""
-        n = self.normal
-        # Pick the world axis least aligned with n for a well-conditioned cross product.
-        axis = np.zeros(3)
-        axis[int(np.argmin(np.abs(n)))] = 1.0
-        s = np.cross(axis, n)
-        s /= np.linalg.norm(s)
-        t = np.cross(n, s)
-        return s, t
+        return tangent_frame(self.normal)
 
     def frame(self) -> FloatArray:
         """Rotation ``R = [s t n]`` (3x3) from the contact frame to the world frame."""
@@ -103,15 +93,8 @@ class Contact:
 
 
 def _vector3(value: ArrayLike, what: str) -> FloatArray:
-    try:
-        v = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} must be 3 numbers, got {value!r}") from None
-    if v.shape != (3,):
-        raise ValueError(f"{what} must have 3 components, got {v.size}")
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"{what} must be finite, got {v.tolist()}")
-    return v
+    """Three finite real numbers (no strings, bools or complex numbers) as a fresh array."""
+    return np.array(real_array(value, what, (3,)), dtype=float)
 
 
 def as_contacts(contacts: Iterable[Contact | dict[str, Any] | Sequence[Any]]) -> list[Contact]:
@@ -127,14 +110,40 @@ def as_contacts(contacts: Iterable[Contact | dict[str, Any] | Sequence[Any]]) ->
             elif isinstance(c, dict):
                 missing = [k for k in ("position", "normal", "mu") if k not in c]
                 if missing:
-                    raise ValueError(f"missing field(s) {', '.join(missing)}")
+                    raise InputError(f"missing field(s) {', '.join(missing)}")
                 out.append(Contact(c["position"], c["normal"], c["mu"], c.get("name", "")))
             else:
                 p, n, mu = c
                 out.append(Contact(p, n, mu))
         except (ValueError, TypeError) as exc:
-            raise ValueError(f"contact {i}: {exc}") from None
+            raise InputError(f"contact {i}: {exc}") from None
     return out
+
+
+#: Most contacts a stance may have (see docs/stability.md, "Numerical range"): a stance has a
+#: handful of contacts and a foot patch a few hundred; the region methods cost about k^2 (the
+#: pyramid contour's tableau, the conic solver's factorisations), so larger inputs are refused
+#: rather than left to run for minutes.
+MAX_CONTACTS = 1000
+
+
+def validated_contacts(
+    contacts: Iterable[Contact | dict[str, Any] | Sequence[Any]], field: str = "contacts"
+) -> list[Contact]:
+    """:func:`as_contacts` for a public entry point: at least one and at most
+    :data:`MAX_CONTACTS` contacts, else an ``InputError`` (``OutOfRangeError`` for too many)."""
+    if isinstance(contacts, (str, bytes)) or not isinstance(contacts, Iterable):
+        raise InputError(f"{field}: expected a list of contacts, got {type(contacts).__name__}")
+    cs: list[Contact] = []
+    for c in contacts:
+        cs.append(c)  # type: ignore[arg-type]
+        if len(cs) > MAX_CONTACTS:
+            raise OutOfRangeError(
+                f"{field}: more than {MAX_CONTACTS} contacts (the documented maximum k)"
+            )
+    if not cs:
+        raise InputError(f"{field}: need at least one contact, got none")
+    return as_contacts(cs)
 
 
 def contact_arrays(contacts: Sequence[Contact]) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -146,18 +155,18 @@ def contact_arrays(contacts: Sequence[Contact]) -> tuple[FloatArray, FloatArray,
 
 
 def check_not_collinear(contacts: Sequence[Contact], what: str = "this method") -> None:
-    """Raise ``ValueError`` if the horizontal projections of 3+ contacts are (nearly) collinear
+    """Raise ``InputError`` if the horizontal projections of 3+ contacts are (nearly) collinear
     or coincide. The threshold is relative to the stance size, never absolute."""
     p, _, _ = contact_arrays(contacts)
     xy = p[:, :2]
     span = float(np.max(np.ptp(xy, axis=0))) if len(xy) else 0.0
     if len(xy) >= 2 and span <= 1e-12 * max(1.0, float(np.max(np.abs(xy)))):
-        raise ValueError(f"{what}: the contacts' horizontal projections coincide")
+        raise InputError(f"{what}: the contacts' horizontal projections coincide")
     if len(xy) >= 3:
         centred = xy - xy.mean(axis=0)
         sv = np.linalg.svd(centred, compute_uv=False)
         if sv[1] <= 1e-9 * sv[0]:
-            raise ValueError(
+            raise InputError(
                 f"{what}: the contacts' horizontal projections are collinear "
                 f"(singular values {sv[0]:.3g}, {sv[1]:.3g})"
             )

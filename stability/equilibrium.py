@@ -1,4 +1,4 @@
-"""Static equilibrium of k contact forces against gravity (paper Section II, MATH.md section 2).
+"""Static equilibrium of k contact forces against gravity (paper Section II, docs/math.md §2).
 
 Forces are scaled by the robot's weight (``|f_g| = 1``). The stacked force vector is
 ``f = (f_1, ..., f_k)`` in R^{3k}, world frame.
@@ -19,7 +19,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from stability.contact import Contact, FloatArray, contact_arrays
+from stability.cones import FloatArray, FrictionCone
+
+#: Standard gravity (m/s^2): the one value crawlstance uses to turn weight-scaled forces into
+#: newtons and masses into weights.
+GRAVITY = 9.81
 
 #: Right-hand side of ``H f = b``: zero horizontal force, unit vertical force, zero yaw torque.
 EQUILIBRIUM_RHS: FloatArray = np.array([0.0, 0.0, 1.0, 0.0])
@@ -41,7 +45,7 @@ def equilibrium_matrix(positions: FloatArray) -> FloatArray:
 
 
 def com_matrix(positions: FloatArray) -> FloatArray:
-    """``L`` (2 x 3k) with ``x~ = L f``: equation (4c') of MATH.md."""
+    """``L`` (2 x 3k) with ``x~ = L f``: equation (4c') of docs/math.md §2."""
     p = np.asarray(positions, dtype=float).reshape(-1, 3)
     k = len(p)
     L = np.zeros((2, 3 * k))
@@ -71,10 +75,10 @@ def gravity_wrench(com_xy: FloatArray) -> FloatArray:
 
 
 def equilibrium_residual(
-    contacts: Sequence[Contact], forces: FloatArray, com_xy: FloatArray
+    contacts: Sequence[FrictionCone], forces: FloatArray, com_xy: FloatArray
 ) -> float:
     """Max-abs residual of the six equilibrium equations (1) for weight-scaled ``forces`` (k, 3)."""
-    p, _, _ = contact_arrays(contacts)
+    p = np.array([c.position for c in contacts], dtype=float).reshape(-1, 3)
     f = np.asarray(forces, dtype=float).reshape(-1)
     return float(np.max(np.abs(wrench_matrix(p) @ f - gravity_wrench(com_xy))))
 

@@ -1,27 +1,128 @@
-"""``feasible_region``: one entry point for every method (DESIGN.md, "The stability contract").
+"""``feasible_region``: the one dispatcher of the region methods. It validates the input once,
+brings the stance into the methods' numerical range (``ranges.py``: translation to the
+centroid, division by the stance size, flat ground's friction; all exact), runs the method,
+maps the region back, and owns every fallback between methods.
 
-Methods:
-    ``"exact"``: true Coulomb cones, certified. ``exact_algorithm`` picks the paper's
-        critical-curve method (``critical.py``, Section IV, three upward non-collinear contacts),
-        the conic support-function method (``socp.py``, any stance), or ``"auto"``: the paper's
-        method where its assumptions hold (measured about 3x faster than the conic one), else
-        the conic method. The region's ``method`` field says which one ran.
+Methods (``METHODS``), each a function of this module's registry:
+    ``"exact"``: true Coulomb cones, certified. ``exact_algorithm`` (``EXACT_ALGORITHMS``) picks
+        the paper's critical-curve method (``stability.critical``, Section IV, three upward
+        non-collinear contacts), the conic support-function method (``socp.py``, any stance),
+        or ``"auto"``: the paper's method where its assumptions hold (measured about 3x faster
+        than the conic one), else the conic method. The region's ``method`` field says which ran.
     ``"polyhedral"``: inscribed ``edges``-sided pyramids; the exact projection of that polytope,
         a conservative region (``polyhedral.py``).
     ``"outer"``: circumscribed pyramids; an outer bound (``polyhedral.py``).
+
+A new method is one function here plus its entry in ``_METHODS`` (or ``_EXACT``): every other
+place (the CLI's choices, the planner) imports ``METHODS`` and ``EXACT_ALGORITHMS`` from here.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
-from stability.contact import Contact, as_contacts
-from stability.region import METHODS, FeasibleRegion
+from stability.cones import check_edges
+from stability.contact import Contact, validated_contacts
+from stability.errors import InputError, OutOfRangeError
+from stability.io import real
+from stability.ranges import in_range
+from stability.region import FeasibleRegion
 
 DEFAULT_TOLERANCE = 1e-4  #: metres
-MIN_TOLERANCE = 1e-6  #: metres
-EXACT_ALGORITHMS = ("auto", "critical", "socp")
+#: Finest accepted ``tolerance``, relative to the stance size (the largest distance of a contact
+#: from the contacts' centroid): the conic solvers' accuracy is about 1e-8 of it.
+MIN_RELATIVE_TOLERANCE = 1e-7
+
+
+@dataclass(frozen=True)
+class RegionRequest:
+    """What a region method gets: validated contacts normalised into the numerical range
+    (centroid at the origin, size 1), the pyramid ``edges`` and the ``tolerance`` in the same
+    normalised units."""
+
+    contacts: list[Contact]
+    edges: int
+    tolerance: float
+    exact_algorithm: str
+
+
+RegionMethod = Callable[[RegionRequest], FeasibleRegion]
+
+
+def _paper_method() -> tuple[Callable[..., FeasibleRegion], Callable[..., bool]]:
+    """``critical_region`` and ``supports`` of the ``stability.critical`` package (its
+    ``region`` module on a checkout whose package does not re-export them)."""
+    import importlib
+
+    package = importlib.import_module("stability.critical")
+    if not hasattr(package, "critical_region"):
+        package = importlib.import_module("stability.critical.region")
+    names = ("critical_region", "supports")
+    region_fn, supports_fn = (getattr(package, name) for name in names)
+    return region_fn, supports_fn
+
+
+def _critical_or_socp(req: RegionRequest) -> FeasibleRegion:
+    """``"auto"``: the paper's method where its assumptions hold, else the conic method."""
+    critical_region, supports = _paper_method()
+    if supports(req.contacts):
+        # The paper's method (closed-form pieces first, then Newton on the critical-curve
+        # conditions); it hands stances it cannot certify (e.g. empty regions) to socp.
+        return critical_region(req.contacts, req.tolerance)
+    return _socp(req)
+
+
+def _critical_only(req: RegionRequest) -> FeasibleRegion:
+    critical_region, supports = _paper_method()
+    if not supports(req.contacts):
+        raise InputError(
+            "exact_algorithm: 'critical' needs three upward, non-collinear contacts "
+            "(every cone above the horizontal: n_z > mu / sqrt(1 + mu^2)); "
+            "use 'auto' or 'socp' for this stance"
+        )
+    return critical_region(req.contacts, req.tolerance)
+
+
+def _socp(req: RegionRequest) -> FeasibleRegion:
+    from stability.socp import socp_region
+
+    return socp_region(req.contacts, req.tolerance)
+
+
+#: ``exact_algorithm`` name -> method.
+_EXACT: dict[str, RegionMethod] = {
+    "auto": _critical_or_socp,
+    "critical": _critical_only,
+    "socp": _socp,
+}
+
+
+def _exact(req: RegionRequest) -> FeasibleRegion:
+    return _EXACT[req.exact_algorithm](req)
+
+
+def _polyhedral(req: RegionRequest) -> FeasibleRegion:
+    from stability.polyhedral import polyhedral_region
+
+    return polyhedral_region(req.contacts, req.edges, outer=False)
+
+
+def _outer(req: RegionRequest) -> FeasibleRegion:
+    from stability.polyhedral import polyhedral_region
+
+    return polyhedral_region(req.contacts, req.edges, outer=True)
+
+
+#: ``method`` name -> method. Pyramid methods (they take ``edges``) are listed in
+#: ``PYRAMID_METHODS``, certified-tolerance methods in ``TOLERANCE_METHODS``.
+_METHODS: dict[str, RegionMethod] = {"exact": _exact, "polyhedral": _polyhedral, "outer": _outer}
+METHODS = tuple(_METHODS)
+EXACT_ALGORITHMS = tuple(_EXACT)
+PYRAMID_METHODS = ("polyhedral", "outer")
+TOLERANCE_METHODS = ("exact",)
 
 
 def feasible_region(
@@ -34,57 +135,66 @@ def feasible_region(
     """Horizontal CoM positions at which the contacts can hold the robot still against gravity.
 
     Args:
-        contacts: k >= 1 contacts (``Contact``, dicts or ``(position, normal, mu)`` tuples).
-        method: ``"exact"``, ``"polyhedral"`` or ``"outer"``.
-        edges: pyramid sides for ``"polyhedral"`` and ``"outer"`` (>= 3).
+        contacts: 1 <= k <= ``stability.contact.MAX_CONTACTS`` contacts (``Contact``, dicts or
+            ``(position, normal, mu)`` tuples; world frame, metres).
+        method: one of ``METHODS``: ``"exact"``, ``"polyhedral"`` or ``"outer"``.
+        edges: pyramid sides for ``"polyhedral"`` and ``"outer"`` (an integer >= 3).
         tolerance: for ``"exact"``, the certified bound (metres) on the distance from any point
-            of the true region to the returned polygon, in ``[1e-6, inf)``.
-        exact_algorithm: for ``"exact"``: ``"auto"`` (the paper's critical-curve method for
-            three upward, non-collinear contacts, else the conic method), ``"critical"`` (the
-            paper's method only; ``ValueError`` when the stance is outside its assumptions) or
-            ``"socp"`` (the conic method for every stance). Every choice is
-            certified; the region's ``method`` field says which ran (the paper's method hands
-            stances it cannot certify to the conic method).
+            of the true region to the returned polygon; at least ``MIN_RELATIVE_TOLERANCE``
+            times the stance size.
+        exact_algorithm: one of ``EXACT_ALGORITHMS``, for ``"exact"``: ``"auto"`` (the paper's
+            critical-curve method for three upward, non-collinear contacts, else the conic
+            method), ``"critical"`` (the paper's method only; ``InputError`` when the stance is
+            outside its assumptions) or ``"socp"`` (the conic method for every stance). Every
+            choice is certified; the region's ``method`` field says which ran (the paper's
+            method hands stances it cannot certify to the conic method).
 
     Returns:
         A ``FeasibleRegion`` (possibly empty: an empty region is an answer, not an error).
+
+    Raises:
+        InputError: bad input (the message names the field and value), collinear contacts, an
+            unbounded region; ``OutOfRangeError`` (a subclass) for values outside the methods'
+            numerical range (docs/stability.md, "Numerical range").
     """
-    cs = as_contacts(contacts)
-    if not cs:
-        raise ValueError("contacts: need at least one contact, got none")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
-    if method == "exact":
-        tol = float(tolerance)
-        if not (tol >= MIN_TOLERANCE):  # also rejects NaN
-            raise ValueError(f"tolerance must be >= {MIN_TOLERANCE} m, got {tolerance!r}")
-        if exact_algorithm not in EXACT_ALGORITHMS:
-            raise ValueError(
-                f"exact_algorithm must be one of {', '.join(EXACT_ALGORITHMS)}, "
+    t0 = time.perf_counter()
+    cs = validated_contacts(contacts)
+    if method not in _METHODS:
+        raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+    n = check_edges(edges) if method in PYRAMID_METHODS else 8
+    tol = DEFAULT_TOLERANCE
+    if method in TOLERANCE_METHODS:
+        tol = real(tolerance, "tolerance", positive=True)
+        if exact_algorithm not in _EXACT:
+            raise InputError(
+                f"exact_algorithm: expected one of {', '.join(EXACT_ALGORITHMS)}, "
                 f"got {exact_algorithm!r}"
             )
-        return _exact(cs, tol, exact_algorithm)
-    if isinstance(edges, bool) or not isinstance(edges, int) or edges < 3:
-        raise ValueError(f"edges must be an integer >= 3, got {edges!r}")
-    from stability.polyhedral import polyhedral_region
+    normalised, norm = in_range(cs)
+    if method in TOLERANCE_METHODS and tol < MIN_RELATIVE_TOLERANCE * norm.scale:
+        raise OutOfRangeError(
+            f"tolerance: {tol:g} m is below {MIN_RELATIVE_TOLERANCE:g} of the stance size "
+            f"{norm.scale:g} m (the finest certified accuracy)"
+        )
+    region = _METHODS[method](RegionRequest(normalised, n, tol / norm.scale, exact_algorithm))
+    outer = None if region.outer_vertices is None else norm.to_world(region.outer_vertices)
+    return FeasibleRegion(
+        norm.to_world(region.vertices),
+        region.method,
+        region.tolerance * norm.scale,
+        time.perf_counter() - t0,
+        outer_vertices=outer,
+        edges=region.edges,
+    )
 
-    return polyhedral_region(cs, edges, outer=(method == "outer"))
 
-
-def _exact(contacts: list[Contact], tolerance: float, algorithm: str) -> FeasibleRegion:
-    if algorithm != "socp":
-        from stability.critical.region import critical_region, supports
-
-        if supports(contacts):
-            # The paper's method (closed-form pieces first, then Newton on the critical-curve
-            # conditions); it hands stances it cannot certify (e.g. empty regions) to socp.
-            return critical_region(contacts, tolerance)
-        if algorithm == "critical":
-            raise ValueError(
-                "exact_algorithm 'critical' needs three upward, non-collinear contacts "
-                "(every cone above the horizontal: n_z > mu / sqrt(1 + mu^2)); "
-                "use 'auto' or 'socp' for this stance"
-            )
-    from stability.socp import socp_region
-
-    return socp_region(contacts, tolerance)
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "EXACT_ALGORITHMS",
+    "METHODS",
+    "MIN_RELATIVE_TOLERANCE",
+    "PYRAMID_METHODS",
+    "TOLERANCE_METHODS",
+    "RegionRequest",
+    "feasible_region",
+]

@@ -11,50 +11,72 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stability._numba import cache as _jit
-from stability.contact import FloatArray
+from stability.cones import FloatArray
+from stability.errors import InputError
+from stability.io import real
 
 BoolArray = NDArray[np.bool_]
-#: Point tests in the compiled kernels (``_kernels.py``) when numba is available; False forces
-#: the numpy path (tests compare the two).
+#: Point tests in the compiled kernels (``_numba/polyhedral.py``) when numba is available;
+#: False forces the numpy path (tests compare the two).
 USE_KERNEL = True
 
 
 def convex_hull(points: FloatArray, rel_tol: float = 1e-12) -> FloatArray:
-    """Counter-clockwise convex hull (Andrew's monotone chain) without collinear vertices.
+    """Counter-clockwise convex hull (Andrew's monotone chain) without collinear vertices: the
+    one convex hull of crawlstance.
 
-    Points closer than ``rel_tol`` times the point set's size are merged. Degenerate inputs give
-    one point or the two extreme points of a segment.
+    Points closer than ``rel_tol`` times the point set's size are merged (``rel_tol = 0``: only
+    equal points). Degenerate inputs give one point or the two extreme points of a segment.
+    Large sets are first reduced to qhull's extreme points (fast), then the chain runs on those
+    (same answer: the hull of the extreme points is the hull).
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     if len(pts) == 0:
         return np.zeros((0, 2))
+    if len(pts) >= _QHULL_FROM:
+        pts = _extreme_points(pts)
     scale = max(float(np.max(np.ptp(pts, axis=0))), 1e-300)
     eps = rel_tol * scale
     order = np.lexsort((pts[:, 1], pts[:, 0]))
     pts = pts[order]
     if float(np.max(np.ptp(pts, axis=0))) <= eps:
         return pts[:1].copy()
-
-    def cross(o: FloatArray, a: FloatArray, b: FloatArray) -> float:
-        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
-
+    seq = pts.tolist()  # plain floats: the loop below is faster on them than on numpy rows
     area_eps = eps * scale
 
-    def half(seq: FloatArray) -> list[FloatArray]:
-        chain: list[FloatArray] = []
-        for p in seq:
-            while len(chain) >= 2 and cross(chain[-2], chain[-1], p) <= area_eps:
+    def half(points_: list[list[float]]) -> list[list[float]]:
+        chain: list[list[float]] = []
+        for p in points_:
+            while len(chain) >= 2:
+                o, a = chain[-2], chain[-1]
+                if (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0]) > area_eps:
+                    break
                 chain.pop()
             chain.append(p)
         return chain
 
-    lower = half(pts)
-    upper = half(pts[::-1])
-    hull = np.array(lower[:-1] + upper[:-1])
+    lower = half(seq)
+    upper = half(seq[::-1])
+    hull = lower[:-1] + upper[:-1]
     if len(hull) < 3:
         # Collinear input: keep the two extreme points.
-        return np.array([pts[0], pts[-1]])
-    return hull
+        return np.array([seq[0], seq[-1]])
+    return np.array(hull)
+
+
+#: Point sets at least this large go through qhull before the monotone chain.
+_QHULL_FROM = 16
+
+
+def _extreme_points(pts: FloatArray) -> FloatArray:
+    """qhull's hull vertices of ``pts`` (all points when qhull cannot: degenerate input)."""
+    from scipy.spatial import ConvexHull, QhullError  # loaded on first use
+
+    try:
+        h = ConvexHull(pts)
+    except (QhullError, ValueError):
+        return pts
+    return np.asarray(pts[h.vertices])
 
 
 def polygon_area(vertices: FloatArray) -> float:
@@ -178,7 +200,7 @@ def largest_inscribed_circle(vertices: FloatArray) -> tuple[FloatArray, float]:
     boundary. Radius 0 for points and segments (their midpoint is returned)."""
     v = np.asarray(vertices, dtype=float).reshape(-1, 2)
     if len(v) == 0:
-        raise ValueError("the empty region has no inscribed circle")
+        raise InputError("the empty region has no inscribed circle")
     if len(v) < 3:
         return v.mean(axis=0), 0.0
     from scipy.optimize import linprog  # loaded on first use
@@ -215,6 +237,7 @@ def shrink_polygon(
     polygon ``vertices`` (N, 2): its edges moved inwards by ``margin``. Returns an empty (0, 2)
     array when nothing is left (the largest inscribed circle's radius is at most ``margin``).
     ``interior``, a point known to lie deeper than ``margin``, saves the inscribed-circle LP."""
+    margin = real(margin, "margin", nonnegative=True)
     v = np.asarray(vertices, dtype=float)
     if len(v) < 3:
         return np.zeros((0, 2))

@@ -1,6 +1,6 @@
-"""Exact projection of the pyramid-equilibrium polytope onto the CoM plane (MATH.md 10, 11).
+"""Exact projection of the pyramid-equilibrium polytope onto the CoM plane (docs/math.md §10, §11).
 
-With every cone replaced by an ``edges``-sided pyramid (``pyramid.py``), forces are
+With every cone replaced by an ``edges``-sided pyramid (``cones.py``), forces are
 ``f = W lam`` with ``lam >= 0`` and the feasible CoM region is the polygon
 
     { C lam : A lam = b, lam >= 0 },   A = H W (4 x m),  C = L W (2 x m),  b = (0, 0, 1, 0).
@@ -20,16 +20,17 @@ else fails, an incremental projection with scipy's HiGHS LPs is used instead, so
 is never returned. All tolerances are relative: positions are centred and divided by the stance
 size before solving.
 
-The pivoting, the certificate and the clean-up run in one compiled call (``_kernels.py``, numba,
-imported on first use) when numba is available; the numpy functions below are the same
-algorithm and are used otherwise (``CRAWLSTANCE_NO_NUMBA=1`` or ``USE_KERNEL = False``).
+The pivoting, the certificate and the clean-up run in one compiled call
+(``_numba/polyhedral.py``, numba, imported on first use) when numba is available; the numpy
+functions below are the same algorithm and are used otherwise (``CRAWLSTANCE_NO_NUMBA=1`` or
+``USE_KERNEL = False``).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -37,7 +38,8 @@ import numpy as np
 from stability import geometry as polygon
 from stability._numba import cache as _jit
 from stability.cones import check_edges, generators, halfspace_rows, stacked_from_generators
-from stability.contact import Contact, FloatArray, as_contacts, check_not_collinear, contact_arrays
+from stability.contact import Contact, FloatArray, check_not_collinear, contact_arrays
+from stability.errors import InputError
 from stability.region import FeasibleRegion, empty_region
 
 _B = np.array([0.0, 0.0, 1.0, 0.0])
@@ -52,8 +54,8 @@ _TWO_PI = 2.0 * math.pi
 _FIVE = np.linspace(0.0, 1.0, 5)
 #: How often each path ran (for tests and benchmarks): contour tracking or the HiGHS fallback.
 STATS = {"fast": 0, "fallback": 0}
-#: Contour tracking, certificate and clean-up in the compiled kernel (``_kernels``) when numba
-#: is available; False forces the numpy path (tests compare the two).
+#: Contour tracking, certificate and clean-up in the compiled kernel (``_numba/polyhedral.py``)
+#: when numba is available; False forces the numpy path (tests compare the two).
 USE_KERNEL = True
 
 
@@ -69,12 +71,12 @@ class _Ray(Exception):
         self.column = column
 
 
-class UnboundedRegion(ValueError):
+class UnboundedRegion(Exception):
     """The projection is unbounded (some pyramid contains a horizontal or downward ray)."""
 
 
 def polyhedral_region(
-    contacts: Iterable[Contact | dict[str, Any] | Sequence[Any]],
+    contacts: Sequence[Contact],
     edges: int = 8,
     outer: bool = False,
     *,
@@ -83,7 +85,8 @@ def polyhedral_region(
     """Feasible CoM region with every friction cone replaced by an ``edges``-sided pyramid.
 
     Args:
-        contacts: k >= 1 contacts (world frame, metres).
+        contacts: k >= 1 validated contacts (world frame, metres; ``feasible_region``
+            validates user input).
         edges: pyramid sides, an integer >= 3.
         outer: False for the inscribed pyramids (the region lies inside the true region), True
             for the circumscribed ones (the true region lies inside).
@@ -94,15 +97,15 @@ def polyhedral_region(
         segment, a point or empty. ``method`` is ``"polyhedral"`` or ``"outer"``.
 
     Raises:
-        ValueError: edges < 3 or not an integer; 3+ contacts whose horizontal projections are
+        InputError: edges < 3 or not an integer; 3+ contacts whose horizontal projections are
             collinear or coincide; an unbounded projection (a pyramid contains a horizontal or
             downward ray, for example a steep or overhanging contact with large friction).
     """
     t0 = time.perf_counter()
     n = check_edges(edges)
-    cs = as_contacts(contacts)
+    cs = list(contacts)
     if not cs:
-        raise ValueError("contacts: need at least one contact, got none")
+        raise InputError("contacts: need at least one contact, got none")
     method = "outer" if outer else "polyhedral"
     p, _, _ = contact_arrays(cs)
     if len(cs) == 1:
@@ -165,12 +168,12 @@ def _in_pyramid(contact: Contact, edges: int, outer: bool) -> bool:
     return bool(np.all(rows @ e <= 1e-12 * np.linalg.norm(rows, axis=1)))
 
 
-def _unbounded(cs: list[Contact], gens: FloatArray, method: str) -> ValueError:
+def _unbounded(cs: list[Contact], gens: FloatArray, method: str) -> InputError:
     low = [c.name or str(i) for i, c in enumerate(cs) if np.min(gens[i, 2]) <= 0.0]
     which = ""
     if low:
         which = f" (contacts {', '.join(low)} have pyramid edges pointing sideways or down)"
-    return ValueError(
+    return InputError(
         f"{method} region: the projection is unbounded: a pyramid contains a horizontal or "
         f"downward ray{which}"
     )
@@ -278,7 +281,7 @@ def _refactor(A: FloatArray, C: FloatArray, basis: list[int]) -> FloatArray:
 
 def _tracked_polygon(A: FloatArray, C: FloatArray) -> FloatArray:
     """The certified, cleaned polygon (normalised units, CCW) by contour tracking; (0, 2) when
-    the polytope is empty. In one compiled call (``_kernels.tracked_polygon``: the same
+    the polytope is empty. In one compiled call (``_numba/polyhedral.tracked_polygon``: the same
     pivoting rules, certificate and clean-up as below) when numba is available, else with
     numpy. Raises ``_Fail`` (use the fallback) or ``UnboundedRegion``."""
     k = _jit.kernels() if USE_KERNEL else None
@@ -309,7 +312,7 @@ def _tracked_polygon(A: FloatArray, C: FloatArray) -> FloatArray:
 def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
     """Polygon vertices (normalised units, CCW, possibly repeated) by contour tracking;
     an empty (0, 2) array when the polytope is empty (numpy path, the reference of
-    ``_kernels.contour``)."""
+    ``_numba/polyhedral.contour``)."""
     nr, m = A.shape
     w = m + nr
     # Phase 1 tableau: constraints, the two CoM rows, the phase-1 row; artificial columns m..w-1.
@@ -499,7 +502,7 @@ def _clean(pts: FloatArray, eps: float = 1e-9) -> FloatArray:
 
 
 def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-9) -> FloatArray:
-    """Incremental projection (MATH.md 11) with scipy HiGHS LPs, normalised units; (0, 2) if
+    """Incremental projection (docs/math.md §11) with scipy HiGHS LPs, normalised units; (0, 2) if
     empty. Slower (about 2 ms per LP) but independent of the pivoting code above."""
     from scipy.optimize import linprog  # loaded on first use
 

@@ -1,5 +1,5 @@
 """Incremental projection of a convex set onto the CoM plane from its support function
-(MATH.md sections 9 and 11), generic over a batched support oracle.
+(docs/math.md §9 and §11), generic over a batched support oracle.
 
 An oracle answers a batch of unit directions ``D`` (m, 2) with
 
@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stability.contact import FloatArray
+from stability.cones import FloatArray
+from stability.errors import InputError
 from stability.geometry import convex_hull
 
 #: ``oracle(directions (m, 2)) -> (points (m, 2), bounds (m,))``.
@@ -76,9 +77,9 @@ def project(
         and ``gap`` is ``inf``.
     """
     if not (tolerance > 0):
-        raise ValueError(f"tolerance must be > 0, got {tolerance!r}")
+        raise InputError(f"tolerance must be > 0, got {tolerance!r}")
     if initial < 3:
-        raise ValueError(f"initial must be >= 3, got {initial}")
+        raise InputError(f"initial must be >= 3, got {initial}")
     dirs = unit_directions(initial)
     all_dirs: list[FloatArray] = []
     all_pts: list[FloatArray] = []
@@ -99,7 +100,7 @@ def project(
         ok = np.all(np.isfinite(pts), axis=1)
         all_pts.append(pts[ok])
         good = np.concatenate(all_pts)
-        inner = hull(good) if len(good) else np.zeros((0, 2))
+        inner = convex_hull(good) if len(good) else np.zeros((0, 2))
         hd, hb = np.concatenate(all_dirs), np.concatenate(all_bounds)
         fin = np.isfinite(hb)  # an infinite bound is no constraint
         outer = halfplane_polygon(hd[fin], hb[fin], inner)
@@ -140,21 +141,6 @@ def _fresh_directions(new: FloatArray, old: FloatArray) -> FloatArray:
     return new[keep & (near > 1e-12)]
 
 
-def hull(points: FloatArray) -> FloatArray:
-    """CCW convex hull; qhull for larger sets (fast), ``polygon.convex_hull`` for degenerate
-    or small ones."""
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    if len(pts) < 16:
-        return convex_hull(pts)
-    from scipy.spatial import ConvexHull, QhullError
-
-    try:
-        h = ConvexHull(pts)
-    except QhullError:
-        return convex_hull(pts)
-    return pts[h.vertices]
-
-
 def halfplane_polygon(dirs: FloatArray, bounds: FloatArray, inner: FloatArray) -> FloatArray:
     """CCW polygon ``{x : dirs_j . x <= bounds_j}``. With a strictly interior point (the
     centroid of ``inner`` when it has area) this is the polar of a point hull (fast); otherwise
@@ -165,7 +151,7 @@ def halfplane_polygon(dirs: FloatArray, bounds: FloatArray, inner: FloatArray) -
         u = bounds - dirs @ o
         if np.all(u > 1e-9 * max(1.0, float(np.max(np.abs(bounds))))):
             q = dirs / u[:, None]
-            hv = hull(q)
+            hv = convex_hull(q)
             if len(hv) >= 3:
                 a, b = hv, np.roll(hv, -1, axis=0)
                 det = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]

@@ -1,7 +1,7 @@
 """The feasible CoM region: the horizontal cross-section of the paper's vertical prism R.
 
 A ``FeasibleRegion`` is a convex polygon in the world's horizontal plane (metres). Its JSON form
-is the one in DESIGN.md.
+is the one in docs/stability.md ("Region JSON").
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from stability import geometry as polygon
-from stability.contact import FloatArray
-
-METHODS = ("exact", "polyhedral", "outer")
+from stability.cones import FloatArray
+from stability.errors import InputError
+from stability.io import integer, loads_json, read_json, real, real_array
 
 
 @dataclass(frozen=True)
@@ -64,32 +64,34 @@ class FeasibleRegion:
         return polygon.polygon_area(self.vertices)
 
     def contains(self, points: ArrayLike, tol: float = 0.0) -> polygon.BoolArray:
-        """Vectorised membership of (N, 2) or (2,) points, or of the polygon grown by ``tol`` metres
-        along every edge normal (so slightly more than ``tol`` at sharp corners)."""
-        p = np.asarray(points, dtype=float)
-        out = polygon.contains(self.vertices, p.reshape(-1, 2), tol)
-        return out[0] if p.ndim == 1 else out
+        """Vectorised membership of (N, 2) or (2,) points (metres), or of the polygon grown by
+        ``tol`` (finite, >= 0 metres) along every edge normal (so slightly more than ``tol`` at
+        sharp corners). Returns (N,) booleans, or one for a (2,) point."""
+        p, single = _points(points)
+        t = real(tol, "tol", nonnegative=True)
+        out = polygon.contains(self.vertices, p, t)
+        return out[0] if single else out
 
     def margin(self, points: ArrayLike) -> FloatArray:
-        """Signed distance (metres) to the boundary, positive inside, for (N, 2) or (2,) points."""
-        p = np.asarray(points, dtype=float)
-        out = polygon.signed_distance(self.vertices, p.reshape(-1, 2))
-        return out[0] if p.ndim == 1 else out
+        """Signed distance (metres) to the boundary, positive inside, for (N, 2) or (2,) points:
+        (N,) values, or one for a (2,) point."""
+        p, single = _points(points)
+        out = polygon.signed_distance(self.vertices, p)
+        return out[0] if single else out
 
     def inscribed_circle(self) -> tuple[FloatArray, float]:
         """Centre (2,) and radius (metres) of the largest inscribed circle: the CoM target
-        farthest from every boundary. Raises ``ValueError`` on an empty region."""
+        farthest from every boundary. Raises ``InputError`` on an empty region."""
         return polygon.largest_inscribed_circle(self.vertices)
 
     def shrunk(self, margin: float) -> FeasibleRegion:
-        """The set of points at least ``margin`` metres inside (possibly empty)."""
-        if margin < 0:
-            raise ValueError(f"margin must be >= 0, got {margin}")
-        shrunk = polygon.shrink_polygon(self.vertices, margin)
+        """The set of points at least ``margin`` (finite, >= 0) metres inside (possibly empty)."""
+        m = real(margin, "margin", nonnegative=True)
+        shrunk = polygon.shrink_polygon(self.vertices, m)
         return FeasibleRegion(shrunk, self.method, self.tolerance, 0.0)
 
     def to_dict(self) -> dict[str, Any]:
-        """The region JSON of DESIGN.md (plus ``edges`` for pyramid methods)."""
+        """The region JSON of docs/stability.md (plus ``edges`` for pyramid methods)."""
         d: dict[str, Any] = {
             "method": self.method,
             "empty": self.is_empty,
@@ -107,33 +109,56 @@ class FeasibleRegion:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> FeasibleRegion:
-        """Validate and load a region dict; errors name the bad field."""
+        """Validate and load a region dict; errors (``InputError``) name the bad field."""
         if not isinstance(d, dict):
-            raise ValueError(f"region: expected a JSON object, got {type(d).__name__}")
+            raise InputError(f"region: expected a JSON object, got {type(d).__name__}")
         for key in ("method", "vertices"):
             if key not in d:
-                raise ValueError(f"region: missing field {key!r}")
-        try:
-            v = np.array(d["vertices"], dtype=float).reshape(-1, 2)
-        except (TypeError, ValueError):
-            raise ValueError("region: field 'vertices' must be a list of [x, y] pairs") from None
-        if not np.all(np.isfinite(v)):
-            raise ValueError("region: field 'vertices' must be finite")
-        if bool(d.get("empty", False)) != (len(v) == 0):
-            raise ValueError("region: field 'empty' disagrees with 'vertices'")
+                raise InputError(f"region: missing field {key!r}")
+        if not isinstance(d["method"], str):
+            raise InputError(f"region.method: expected a string, got {d['method']!r}")
+        raw = d["vertices"]
+        v = real_array(raw, "region.vertices")
+        if v.size == 0:
+            v = v.reshape(0, 2)
+        if v.ndim != 2 or v.shape[1] != 2:
+            raise InputError(f"region.vertices: expected a list of [x, y] pairs, got {v.shape}")
+        empty = d.get("empty", False)
+        if not isinstance(empty, bool):
+            raise InputError(f"region.empty: expected true or false, got {empty!r}")
+        if empty != (len(v) == 0):
+            raise InputError("region.empty: disagrees with 'vertices'")
         if len(v) >= 3 and polygon.polygon_area(v) < 0:
-            raise ValueError("region: field 'vertices' must be counter-clockwise")
-        tol = float(d.get("tolerance", 0.0))
-        if not np.isfinite(tol) or tol < 0:
-            raise ValueError(f"region: field 'tolerance' must be >= 0, got {d.get('tolerance')}")
-        return cls(v, str(d["method"]), tol, float(d.get("seconds", 0.0)), edges=d.get("edges"))
+            raise InputError("region.vertices: must be counter-clockwise")
+        tol = real(d.get("tolerance", 0.0), "region.tolerance", nonnegative=True)
+        seconds = real(d.get("seconds", 0.0), "region.seconds", nonnegative=True)
+        edges = d.get("edges")
+        if edges is not None:
+            edges = integer(edges, "region.edges", minimum=3)
+        return cls(v, d["method"], tol, seconds, edges=edges)
 
     @classmethod
     def from_json(cls, text: str | Path) -> FeasibleRegion:
-        """Load from a JSON string or a file path."""
+        """Load from a JSON string or a file path (read strictly, ``stability.io``)."""
         if isinstance(text, Path) or (isinstance(text, str) and not text.lstrip().startswith("{")):
-            text = Path(text).read_text()
-        return cls.from_dict(json.loads(text))
+            return cls.from_dict(read_json(text, "region file"))
+        return cls.from_dict(loads_json(text, "region"))
+
+
+def _points(points: ArrayLike) -> tuple[FloatArray, bool]:
+    """(N, 2) float points of an (N, 2) or (2,) array of real numbers, and whether it was one
+    point; an ``InputError`` naming ``points`` otherwise."""
+    try:
+        p = np.asarray(points)
+    except (TypeError, ValueError):
+        raise InputError("points: expected an (N, 2) or (2,) array of numbers") from None
+    if p.dtype.kind not in "iuf":
+        raise InputError(f"points: expected real numbers, got an array of dtype {p.dtype}")
+    if p.shape == (2,):
+        return p.astype(float, copy=False).reshape(1, 2), True
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise InputError(f"points: expected shape (N, 2) or (2,), got {p.shape}")
+    return p.astype(float, copy=False), False
 
 
 def empty_region(method: str, tolerance: float = 0.0, seconds: float = 0.0) -> FeasibleRegion:

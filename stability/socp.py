@@ -1,5 +1,5 @@
 """The exact feasible CoM region of k >= 1 contacts with true second-order Coulomb cones
-(MATH.md sections 9 and 11, method E-SOCP), as a certified inner/outer pair of polygons.
+(docs/math.md §9 and §11, method E-SOCP), as a certified inner/outer pair of polygons.
 
 Support function. For a unit direction ``d`` (2,),
 
@@ -32,7 +32,8 @@ polygons come from projection.py, and ``region.tolerance = Hausdorff(inner, oute
 distance of any feasible CoM from the returned polygon.
 
 Emptiness and the strictly interior equilibrium used for mixing come from one clarabel SOCP (the
-max-margin force problem of feasibility.py). Geometry is normalised (centroid, size) internally.
+max-margin force problem of ``feasibility/max_margin.py``). Geometry is normalised (centroid,
+size) internally.
 """
 
 from __future__ import annotations
@@ -45,6 +46,11 @@ import numpy as np
 
 from stability.contact import Contact, FloatArray, check_not_collinear, contact_arrays
 from stability.equilibrium import EQUILIBRIUM_RHS, com_matrix, equilibrium_matrix
+from stability.errors import InputError
+from stability.feasibility.max_margin import max_margin_equilibrium
+from stability.feasibility.solver import settings as clarabel_settings
+from stability.feasibility.solver import solved
+from stability.io import real
 from stability.projection import project
 from stability.region import FeasibleRegion, empty_region
 
@@ -54,6 +60,8 @@ METHOD = "exact-socp"
 EMPTY_MARGIN = 1e-9
 
 _J = np.array([1.0, -1.0, -1.0])
+#: clarabel's default gap and feasibility tolerance (the oracle's bounds are certified anyway).
+_ORACLE_TOLERANCE = 1e-8
 #: Support oracle: "barrier" (batched numpy log-barrier) or "clarabel" (one SOCP per direction).
 ORACLE = "clarabel"
 
@@ -238,11 +246,10 @@ class ClarabelOracle(BarrierOracle):
         A = sp.csc_matrix(np.vstack(rows))
         b = np.concatenate((EQUILIBRIUM_RHS, np.zeros(3 * k)))
         cones = [clarabel.ZeroConeT(4)] + [clarabel.SecondOrderConeT(3)] * k
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.presolve_enable = False
         P = sp.csc_matrix((3 * k, 3 * k))
-        self._solver = clarabel.DefaultSolver(P, np.zeros(3 * k), A, b, cones, settings)
+        self._solver = clarabel.DefaultSolver(
+            P, np.zeros(3 * k), A, b, cones, clarabel_settings(_ORACLE_TOLERANCE)
+        )
 
     def __call__(self, D: FloatArray) -> tuple[FloatArray, FloatArray]:
         st = self.st
@@ -291,7 +298,7 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
 
     Args:
         contacts: validated contacts; for ``k >= 3`` their horizontal projections must not be
-            collinear (``ValueError`` otherwise).
+            collinear (``InputError`` otherwise).
         tolerance: metres, > 0: the returned polygon lies inside the true region and no point of
             the true region is farther than ``region.tolerance <= tolerance`` from it.
 
@@ -300,7 +307,7 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
         polygon. ``k = 1``: a point or empty; ``k = 2``: a segment, a point or empty.
 
     Raises:
-        ValueError: collinear contacts (k >= 3), or a region that is unbounded (possible only when
+        InputError: collinear contacts (k >= 3), or a region that is unbounded (possible only when
             a contact's cone reaches below the horizontal; the message names those contacts).
     """
     import clarabel  # noqa: F401  (loaded before the clock starts: `seconds` is compute time)
@@ -310,10 +317,8 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
     t0 = time.perf_counter()
     cs = list(contacts)
     if not cs:
-        raise ValueError("contacts: need at least one contact, got none")
-    tol = float(tolerance)
-    if not tol > 0:
-        raise ValueError(f"tolerance must be > 0, got {tolerance!r}")
+        raise InputError("contacts: need at least one contact, got none")
+    tol = real(tolerance, "tolerance", positive=True)
     k = len(cs)
     if k == 1:
         c = cs[0]
@@ -357,8 +362,6 @@ def _live_contacts(cs: list[Contact]) -> tuple[list[Contact], FloatArray | None]
     force strictly inside their cone, and an equilibrium of theirs strictly inside every cone
     (None if even they admit none). Contacts whose force is zero in every equilibrium do not
     change the region and are dropped (their margin can never be positive)."""
-    from stability.feasibility.query import max_margin_equilibrium  # clarabel, loaded lazily
-
     got = max_margin_equilibrium(cs)
     if got is None or got[1] < -EMPTY_MARGIN:
         return None
@@ -393,7 +396,7 @@ def _line_direction(contacts: Sequence[Contact]) -> FloatArray | None:
 
 
 def _segment(oracle: BarrierOracle, h: FloatArray) -> tuple[FloatArray, FloatArray, float]:
-    """Collinear contacts (k = 2): the region lies on their line (MATH.md section 4); query
+    """Collinear contacts (k = 2): the region lies on their line (docs/math.md §4); query
     both line directions. The inner segment joins the support points, the outer one the bounds."""
     D = np.vstack((h, -h))
     pts, bounds = oracle(D)
@@ -414,13 +417,11 @@ def _dual_direction(st: _Stance) -> FloatArray:
     """A ``lambda`` with ``K_i lambda`` strictly inside the SOC for every contact.
 
     For upward contacts ``e_3`` (a vertical force direction) works. Otherwise a small SOCP looks
-    for one; none exists exactly when the region is unbounded (then ``ValueError`` naming the
+    for one; none exists exactly when the region is unbounded (then ``InputError`` naming the
     contacts whose cones reach below the horizontal)."""
     e3 = np.array([0.0, 0.0, 1.0, 0.0])
     if all(c.is_upward for c in st.contacts):
         return e3
-    from stability.feasibility.query import strict_dual_direction
-
     lam = strict_dual_direction(st.K)
     if lam is None:
         names = [
@@ -428,8 +429,42 @@ def _dual_direction(st: _Stance) -> FloatArray:
             for i, c in enumerate(st.contacts)
             if not c.is_upward
         ]
-        raise ValueError(
+        raise InputError(
             "exact method: the feasible region is unbounded: the friction cone of contact(s) "
             f"{', '.join(names)} reaches below the horizontal (normal tilt >= 90 deg - atan(mu))"
         )
     return lam
+
+
+def strict_dual_direction(K: FloatArray) -> FloatArray | None:
+    """A ``lambda`` (4,) with every ``K_i lambda`` strictly inside the second-order cone, or
+    None when none exists (then the exact region is unbounded). ``K`` (k, 3, 4) as in
+    ``_Stance``: maximise ``t`` with ``K_i lambda - t e_1`` in the SOC, ``|lambda|_inf <= 1``."""
+    import clarabel
+    import scipy.sparse as sp
+
+    k = len(K)
+    nv = 5
+    A = np.zeros((8 + 3 * k, nv))
+    b = np.zeros(8 + 3 * k)
+    A[:4, :4] = np.eye(4)  # lambda <= 1
+    b[:4] = 1.0
+    A[4:8, :4] = -np.eye(4)  # -lambda <= 1
+    b[4:8] = 1.0
+    for i in range(k):
+        r0 = 8 + 3 * i
+        A[r0 : r0 + 3, :4] = -K[i]
+        A[r0, 4] = 1.0
+    q = np.zeros(nv)
+    q[4] = -1.0
+    cones = [clarabel.NonnegativeConeT(8)] + [clarabel.SecondOrderConeT(3)] * k
+    solver = clarabel.DefaultSolver(
+        sp.csc_matrix((nv, nv)), q, sp.csc_matrix(A), b, cones, clarabel_settings(1e-10)
+    )
+    sol = solver.solve()
+    if not solved(sol):
+        return None
+    x = np.asarray(sol.x)
+    if x[4] <= 1e-9:
+        return None
+    return np.asarray(x[:4])

@@ -1,50 +1,57 @@
 """Stance files: ``{"contacts": [{"position": [x, y, z], "normal": [nx, ny, nz], "mu": m}, ...]}``.
 
-Positions in metres, world frame (z up). Validated on load; errors name the bad field.
+Positions in metres, world frame (z up). Read strictly (``stability.io``) and validated on load;
+errors name the file and field.
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from stability.contact import Contact, as_contacts, check_not_collinear
+from stability.contact import Contact, check_not_collinear, validated_contacts
+from stability.errors import InputError
+from stability.io import read_json, real, real_array
 
 
 def stance_from_dict(data: Any, source: str = "stance") -> list[Contact]:
-    """Contacts of a stance dict; ``ValueError`` naming the file and field on bad input."""
+    """Contacts of a stance dict (as parsed from JSON); ``InputError`` naming the file and the
+    field on bad input. Numbers must be JSON numbers: strings (``"0.2"``), booleans and
+    ``null`` are refused, never converted."""
     if not isinstance(data, dict):
-        raise ValueError(f"{source}: expected a JSON object with a 'contacts' list")
+        raise InputError(f"{source}: expected a JSON object with a 'contacts' list")
     if "contacts" not in data:
-        raise ValueError(f"{source}: missing field 'contacts'")
+        raise InputError(f"{source}: missing field 'contacts'")
     raw = data["contacts"]
     if not isinstance(raw, list) or not raw:
-        raise ValueError(f"{source}: field 'contacts' must be a non-empty list")
+        raise InputError(f"{source}: field 'contacts' must be a non-empty list")
+    out: list[Contact] = []
     for i, c in enumerate(raw):
+        where = f"{source}: contacts[{i}]"
         if not isinstance(c, dict):
-            raise ValueError(f"{source}: contacts[{i}] must be an object")
-    try:
-        return as_contacts(raw)
-    except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from None
+            raise InputError(f"{where}: expected an object")
+        missing = [k for k in ("position", "normal", "mu") if k not in c]
+        if missing:
+            raise InputError(f"{where}: missing field(s) {', '.join(missing)}")
+        name = c.get("name", "")
+        if not isinstance(name, str):
+            raise InputError(f"{where}.name: expected a string, got {name!r}")
+        position = real_array(c["position"], f"{where}.position", (3,))
+        normal = real_array(c["normal"], f"{where}.normal", (3,))
+        mu = real(c["mu"], f"{where}.mu", positive=True)
+        try:
+            out.append(Contact(position, normal, mu, name))
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
+    return validated_contacts(out, f"{source}: contacts")
 
 
 def load_stance(path: str | Path) -> list[Contact]:
-    """Read and validate a stance JSON file."""
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise ValueError(f"{p}: cannot read: {exc.strerror}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{p}: not valid JSON: {exc.msg} (line {exc.lineno})") from None
-    return stance_from_dict(data, str(p))
+    """Read and validate a stance JSON file (strictly, through ``stability.io``)."""
+    return stance_from_dict(read_json(path, "stance file"), f"stance file {Path(path)}")
 
 
 def stance_to_dict(contacts: Sequence[Contact]) -> dict[str, Any]:
@@ -53,7 +60,7 @@ def stance_to_dict(contacts: Sequence[Contact]) -> dict[str, Any]:
 
 
 def random_uneven_stances(n: int, seed: int = 1) -> list[list[Contact]]:
-    """``n`` random uneven three-contact stances (MATH.md section 12), for fuzzing and benchmarks.
+    """``n`` random uneven three-contact stances (docs/math.md §12), for fuzzing and benchmarks.
 
     One mu ~ U[0.2, 1] per stance; contacts at radii U[0.25, 0.5] m around the origin, azimuths
     120 deg apart +- 0.4 rad, heights U[-0.3, 0.3] m, normals tilted by up to
@@ -75,7 +82,7 @@ def random_uneven_stances(n: int, seed: int = 1) -> list[list[Contact]]:
             cs.append(Contact([r * np.cos(a), r * np.sin(a), rng.uniform(-0.3, 0.3)], nrm, mu))
         try:
             check_not_collinear(cs)
-        except ValueError:
+        except InputError:
             continue
         if all(c.is_upward for c in cs):
             out.append(cs)

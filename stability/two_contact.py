@@ -1,4 +1,4 @@
-"""Two frictional contacts in closed form (MATH.md section 7; the paper's type-1 segments).
+"""Two frictional contacts in closed form (docs/math.md §7; the paper's type-1 segments).
 
 With two contacts, the two forces and gravity lie in the vertical plane through the contacts, so
 the feasible CoM set is a segment of the line through their horizontal projections. In the plane
@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stability.contact import Contact, FloatArray, as_contacts
+from stability.errors import InputError
 from stability.region import FeasibleRegion, empty_region
 
 
@@ -55,15 +56,15 @@ def planar_slopes(contact: Contact, h: FloatArray) -> tuple[float, float] | None
 
 
 def two_contact_segment(ci: Contact, cj: Contact) -> TwoContactSegment | None:
-    """Closed-form feasible CoM segment of the pair ``(ci, cj)`` (MATH.md section 7), or ``None``
+    """Closed-form feasible CoM segment of the pair ``(ci, cj)`` (docs/math.md §7), or ``None``
     when no equilibrium exists.
 
-    Raises ``ValueError`` if a cone is not upward (``n_z <= mu / sqrt(1 + mu^2)``) or the two
+    Raises ``InputError`` if a cone is not upward (``n_z <= mu / sqrt(1 + mu^2)``) or the two
     contacts have the same horizontal position.
     """
     for c in (ci, cj):
         if not c.is_upward:
-            raise ValueError(
+            raise InputError(
                 f"{c.label}: friction cone reaches below the horizontal "
                 f"(normal z {c.normal[2]:.4g} <= mu/sqrt(1+mu^2)); the planar closed form needs "
                 "upward cones"
@@ -72,7 +73,7 @@ def two_contact_segment(ci: Contact, cj: Contact) -> TwoContactSegment | None:
     L = float(np.hypot(d[0], d[1]))
     scale = max(1.0, float(np.max(np.abs(np.concatenate((ci.position, cj.position))))))
     if L <= 1e-12 * scale:
-        raise ValueError("two contacts with the same horizontal position: the pair is degenerate")
+        raise InputError("two contacts with the same horizontal position: the pair is degenerate")
     h = d / L
     si, sj = planar_slopes(ci, h), planar_slopes(cj, h)
     # Lines a*beta + b*g <= c in the unknowns (beta, g).
@@ -123,7 +124,7 @@ def two_contact_region(contacts: Sequence[Contact]) -> FeasibleRegion:
     t0 = time.perf_counter()
     cs = as_contacts(contacts)
     if len(cs) != 2:
-        raise ValueError(f"contacts: two_contact_region needs exactly 2, got {len(cs)}")
+        raise InputError(f"contacts: two_contact_region needs exactly 2, got {len(cs)}")
     seg = two_contact_segment(cs[0], cs[1])
     if seg is None:
         return empty_region("exact-planar", 0.0, time.perf_counter() - t0)

@@ -29,7 +29,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from stability.contact import Contact, FloatArray
+from stability.cones import FloatArray, FrictionCone, inscribed_generators, unit_face_rows
+from stability.geometry import convex_hull
 
 _ROUND = 1e-12  #: relative rounding guard of every certificate check
 _MAX_HALF_PLANES = 256
@@ -43,15 +44,13 @@ class StanceCertificates:
 
     def __init__(
         self,
-        contacts: Sequence[Contact],
+        contacts: Sequence[FrictionCone],
         kind: str,
         edges: int,
         G: FloatArray,
         eps: float,
         rows: FloatArray | None = None,
     ) -> None:
-        from stability.feasibility.lp import pyramid_generators_all, pyramid_rows_all
-
         self.kind = kind
         self.eps = eps
         self.G = G
@@ -73,8 +72,8 @@ class StanceCertificates:
             self.rows = np.zeros((k, 0, 3))  # unused for true cones
             self.gens = np.zeros((k, 3, 0))
         else:
-            self.rows = pyramid_rows_all(contacts, edges) if rows is None else rows  # (k, e, 3)
-            self.gens = pyramid_generators_all(contacts, edges)  # (k, 3, e)
+            self.rows = unit_face_rows(self.n, self.mu, edges) if rows is None else rows
+            self.gens = inscribed_generators(self.n, self.mu, edges)  # (k, 3, e)
             # distance of the unit normal from every face: c = n / a has margin 1
             self.kappa = 1.0 / np.min(-np.einsum("kej,kj->ke", self.rows, self.n), axis=1)
         # Disc radius per unit margin: largest force change per metre of CoM motion.
@@ -201,7 +200,9 @@ class StanceCertificates:
         return float(np.max(need[bad] / gain[bad])) * 1.01 + 1e-15
 
     def _extend_hull(self, pts: list[tuple[float, float]]) -> None:
-        hull = _convex_hull(self.hull_pts + pts)
+        hull = [
+            (float(a), float(b)) for a, b in convex_hull(np.array(self.hull_pts + pts), rel_tol=0.0)
+        ]
         self.hull_pts = hull
         if len(hull) < 3:
             self.hull_N = self.hull_dg = None
@@ -216,25 +217,3 @@ class StanceCertificates:
         guard = 4.0 * _ROUND * (np.abs(N).sum(axis=1) * ext + np.abs(d))
         self.hull_N = N
         self.hull_dg = d + guard
-
-
-def _convex_hull(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    """Counter-clockwise hull (Andrew's monotone chain), collinear points dropped."""
-    pts = sorted(set(points))
-    if len(pts) <= 2:
-        return pts
-
-    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, float]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, float]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return lower[:-1] + upper[:-1]

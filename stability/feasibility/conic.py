@@ -1,6 +1,6 @@
 """Fast repeated CoM feasibility tests for ``is_feasible``: one clarabel problem per stance,
 kept in a small cache, with only the CoM-dependent right-hand side updated per query, and
-certificates learnt from every solve (feasibility_certificates.py) that answer later queries
+certificates learnt from every solve (``certificates.py``) that answer later queries
 without a solve.
 
 The problem maximises the smallest cone margin ``s`` (capped at 1) subject to the six wrench
@@ -19,6 +19,9 @@ from typing import Any
 import numpy as np
 
 from stability.contact import Contact, FloatArray
+from stability.feasibility.certificates import StanceCertificates
+from stability.feasibility.max_margin import max_margin_problem
+from stability.feasibility.solver import solved
 
 FEASIBILITY_SLACK = 1e-6  #: weight-scaled margin below which a CoM is called infeasible
 _CACHE_SIZE = 32
@@ -36,7 +39,7 @@ class _Entry:
         self.solver = solver
         self.b = b
         self.G = G
-        self.certs: Any = None
+        self.certs: StanceCertificates | None = None
         self.pending: tuple[FloatArray, bool, FloatArray] | None = None  # first solve's lesson
         self.rows: FloatArray | None = None  # pyramids' face rows (k, edges, 3)
 
@@ -52,53 +55,9 @@ def _key(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> tupl
 
 
 def _build(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _Entry:
-    import clarabel
-
-    from stability.equilibrium import wrench_matrix
-    from stability.feasibility.query import _cone_rows, _csc, _zero_csc
-
-    p = np.array([c.position for c in contacts], dtype=float)
-    k = len(p)
-    nv = 3 * k + 1
-    if kind == "exact":
-        frames = _cone_rows(contacts)
-        blocks = []
-        for i, (rows, c) in enumerate(zip(frames, contacts, strict=True)):
-            blk = np.zeros((3, nv))
-            blk[0, 3 * i : 3 * i + 3] = -c.mu * rows[0]
-            blk[0, -1] = np.sqrt(1.0 + c.mu * c.mu)
-            blk[1:, 3 * i : 3 * i + 3] = -rows[1:]
-            blocks.append(blk)
-        cone_rows = np.vstack(blocks)
-        cones_tail = [clarabel.SecondOrderConeT(3)] * k
-    else:
-        from stability.feasibility.lp import pyramid_rows_all
-
-        rows = pyramid_rows_all(contacts, edges)
-        cone_rows = np.zeros((k * edges, nv))
-        for i in range(k):
-            cone_rows[i * edges : (i + 1) * edges, 3 * i : 3 * i + 3] = rows[i]
-        cone_rows[:, -1] = 1.0
-        cones_tail = [clarabel.NonnegativeConeT(len(cone_rows))]
-    A = np.zeros((7 + len(cone_rows), nv))
-    G = wrench_matrix(p)
-    A[:6, : 3 * k] = G
-    A[6, -1] = 1.0  # s <= 1
-    A[7:] = cone_rows
-    b = np.zeros(len(A))
-    b[2] = 1.0
-    b[6] = 1.0
-    q = np.zeros(nv)
-    q[-1] = -1.0
-    st = clarabel.DefaultSettings()
-    st.verbose = False
-    st.presolve_enable = False
-    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
-    cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(1), *cones_tail]
-    solver = clarabel.DefaultSolver(_zero_csc(nv), q, _csc(A), b, cones, st)
-    entry = _Entry(solver, b, G)
-    if kind != "exact":
-        entry.rows = rows
+    prob = max_margin_problem(contacts, kind, edges)
+    entry = _Entry(prob.solver(tol), prob.b, prob.eq)
+    entry.rows = prob.rows
     return entry
 
 
@@ -146,7 +105,7 @@ def solve_at(
     world frame), or None when clarabel reports infeasibility or fails. ``kind`` is ``"exact"``
     or ``"pyramid"``; ``tol`` the solver tolerance."""
     sol = _solve(_entry(contacts, kind, edges, tol), com_xy)
-    if str(sol.status) in ("Solved", "AlmostSolved"):
+    if solved(sol):
         return np.asarray(sol.x, dtype=float)
     return None
 
@@ -197,8 +156,6 @@ def feasible(
             entry.pending = lesson
         else:
             if certs is None:
-                from stability.feasibility.certificates import StanceCertificates
-
                 certs = entry.certs = StanceCertificates(
                     contacts, kind, edges, entry.G, FEASIBILITY_SLACK, entry.rows
                 )
@@ -209,7 +166,7 @@ def feasible(
     return answer
 
 
-def _learn(certs: Any, lesson: tuple[FloatArray, bool, FloatArray]) -> None:
+def _learn(certs: StanceCertificates, lesson: tuple[FloatArray, bool, FloatArray]) -> None:
     xy, answer, vec = lesson
     if answer:
         certs.learn_feasible(xy, vec)

@@ -31,7 +31,8 @@ def test_import_stability_does_not_import_numba():
 def test_without_numba_the_numpy_paths_run():
     code = (
         "import sys, numpy as np\n"
-        "from stability import _jit, feasible_region\n"
+        "from stability import feasible_region\n"
+        "from stability._numba import cache as _jit\n"
         "assert _jit.kernels() is None\n"
         "r = feasible_region([([0, 0, 0], [0, 0, 1], 0.5), ([1, 0, 0], [0, 0, 1], 0.5),"
         " ([0, 1, 0], [0, 0, 1], 0.5)], 'polyhedral')\n"

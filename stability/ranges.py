@@ -1,0 +1,142 @@
+"""The numerical range in which the stability methods are known to answer right, and the exact
+rescaling that brings every stance into it (docs/stability.md, "Numerical range").
+
+Two transformations change no answer and are applied before any method runs:
+
+* **Translation and uniform scaling of the positions.** With ``p_i' = (p_i - c) / S`` and the
+  same normals, friction and (weight-scaled) forces, every equilibrium of the original stance is
+  one of the new stance and back: the force rows of (1) do not involve positions, and the torque
+  rows about ``c`` divide by ``S``. The CoM formula (4c') of docs/math.md §2,
+  ``x~ = sum_i (f_i^z x~_i - x_i^z f~_i)``, becomes ``x~ = c~ + S x~'`` because
+  ``sum_i f_i^z = 1`` and ``sum_i f~_i = 0``. So the region of the original stance is
+  ``c~ + S R'``, its certified tolerance ``S`` times the new one, for every method.
+* **Friction on flat ground.** If every normal is exactly ``(0, 0, 1)`` and every contact has
+  the same height ``z``, the region is the convex hull of the contacts' horizontal positions
+  for every ``mu > 0`` and every cone model (Coulomb cones, inscribed or circumscribed
+  pyramids): a cone around the vertical normal only holds forces with ``f_z >= 0`` and contains
+  the vertical force, so ``x~ = sum_i f_i^z x~_i - z sum_i f~_i = sum_i f_i^z x~_i`` is a convex
+  combination of the ``x~_i`` (``sum_i f~_i = 0``), and purely vertical forces reach every such
+  combination. Replacing every ``mu`` by 1 there changes no answer.
+
+What remains is refused with :class:`~stability.errors.OutOfRangeError` naming the value: a
+friction outside ``[MIN_MU, MAX_MU]`` (not on flat ground), a coordinate beyond
+``MAX_COORDINATE``, or a stance smaller than ``MIN_RELATIVE_SIZE`` of its distance from the
+origin (the positions themselves would then carry too few digits of the stance's shape).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from stability.cones import FloatArray
+from stability.contact import Contact
+from stability.errors import OutOfRangeError
+
+#: Friction coefficients the methods are valid for (beyond ``MAX_MU`` the cone's vertical
+#: component is below 1e-6 of its horizontal reach and double precision loses the equilibrium).
+MIN_MU = 1e-4
+MAX_MU = 1e6
+#: Largest accepted absolute coordinate of a contact (metres).
+MAX_COORDINATE = 1e12
+#: Smallest accepted stance size (largest distance of a contact from the contacts' centroid)
+#: relative to the centroid's distance from the origin.
+MIN_RELATIVE_SIZE = 1e-8
+#: Friction used on flat ground when a given one is outside ``[MIN_MU, MAX_MU]`` (exact, see
+#: the module docstring).
+FLAT_MU = 1.0
+
+
+@dataclass(frozen=True)
+class Normalisation:
+    """``p' = (p - centre) / scale``: CoMs map back as ``xy = centre[:2] + scale * xy'``."""
+
+    centre: FloatArray  # (3,) metres
+    scale: float  # metres
+
+    def to_world(self, xy: FloatArray) -> FloatArray:
+        """Normalised (N, 2) points -> world metres."""
+        return np.asarray(self.centre[:2] + self.scale * np.asarray(xy, dtype=float).reshape(-1, 2))
+
+    def to_normalised(self, xy: FloatArray) -> FloatArray:
+        """World (2,) or (N, 2) points -> normalised."""
+        return np.asarray((np.asarray(xy, dtype=float) - self.centre[:2]) / self.scale)
+
+
+def is_flat(contacts: Sequence[Contact]) -> bool:
+    """Every normal exactly vertical and every contact at the same height."""
+    z0 = float(contacts[0].position[2])
+    return all(
+        c.normal[0] == 0.0 and c.normal[1] == 0.0 and float(c.position[2]) == z0 for c in contacts
+    )
+
+
+def check_friction(contacts: Sequence[Contact]) -> list[Contact]:
+    """The contacts with friction inside ``[MIN_MU, MAX_MU]``: flat ground's friction replaced
+    by ``FLAT_MU`` when some is outside (exact), else ``OutOfRangeError`` naming the contact."""
+    bad = [i for i, c in enumerate(contacts) if not MIN_MU <= c.mu <= MAX_MU]
+    if not bad:
+        return list(contacts)
+    if is_flat(contacts):
+        return [Contact(c.position, c.normal, FLAT_MU, c.name) for c in contacts]
+    c = contacts[bad[0]]
+    raise OutOfRangeError(
+        f"contacts[{bad[0]}].mu: {c.mu:g} is outside the valid range [{MIN_MU:g}, {MAX_MU:g}] "
+        "(any friction is accepted on flat ground: vertical normals at one height)"
+    )
+
+
+def normalisation(contacts: Sequence[Contact]) -> Normalisation:
+    """The translation to the contacts' centroid and the scale (the largest distance of a contact
+    from it; 1 for a single contact or coincident ones), after checking the coordinate range."""
+    p = np.array([c.position for c in contacts], dtype=float).reshape(-1, 3)
+    big = float(np.max(np.abs(p)))
+    if big > MAX_COORDINATE:
+        i, j = np.unravel_index(int(np.argmax(np.abs(p))), p.shape)
+        raise OutOfRangeError(
+            f"contacts[{i}].position[{j}]: {p[i, j]:g} m is beyond the valid range "
+            f"+-{MAX_COORDINATE:g} m"
+        )
+    centre = p.mean(axis=0)
+    size = float(np.max(np.sqrt(np.sum((p - centre) ** 2, axis=1))))
+    if len(p) == 1 or size == 0.0:
+        return Normalisation(centre, 1.0)
+    far = float(np.sqrt(np.sum(centre**2)))
+    if size < MIN_RELATIVE_SIZE * far:
+        raise OutOfRangeError(
+            f"contacts: the stance size {size:g} m is below {MIN_RELATIVE_SIZE:g} of its "
+            f"distance {far:g} m from the origin (translate the stance nearer the origin)"
+        )
+    return Normalisation(centre, size)
+
+
+def normalised_contacts(contacts: Sequence[Contact], norm: Normalisation) -> list[Contact]:
+    """The contacts with positions ``(p - centre) / scale`` (normals, friction, names kept)."""
+    return [
+        Contact((c.position - norm.centre) / norm.scale, c.normal, c.mu, c.name) for c in contacts
+    ]
+
+
+def in_range(contacts: Sequence[Contact]) -> tuple[list[Contact], Normalisation]:
+    """Validated contacts -> the equivalent normalised stance inside the valid range and the
+    map back (both steps exact, see the module docstring), or ``OutOfRangeError``."""
+    cs = check_friction(contacts)
+    norm = normalisation(cs)
+    return normalised_contacts(cs, norm), norm
+
+
+__all__ = [
+    "FLAT_MU",
+    "MAX_COORDINATE",
+    "MAX_MU",
+    "MIN_MU",
+    "MIN_RELATIVE_SIZE",
+    "Normalisation",
+    "check_friction",
+    "in_range",
+    "is_flat",
+    "normalisation",
+    "normalised_contacts",
+]
