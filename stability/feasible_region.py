@@ -177,6 +177,11 @@ def feasible_region(
             f"{norm.scale:g} m (the finest certified accuracy)"
         )
     region = _METHODS[method](RegionRequest(normalised, n, tol / norm.scale, exact_algorithm))
+    if method in TOLERANCE_METHODS and region.tolerance > tol / norm.scale * (1.0 + 1e-9):
+        raise OutOfRangeError(
+            f"tolerance: {tol:g} m could not be certified for this stance (reached "
+            f"{region.tolerance * norm.scale:.3g} m); ask for a larger tolerance"
+        )
     outer = None if region.outer_vertices is None else norm.to_world(region.outer_vertices)
     return FeasibleRegion(
         norm.to_world(region.vertices),

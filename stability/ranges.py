@@ -35,10 +35,12 @@ from stability.cones import FloatArray
 from stability.contact import Contact
 from stability.errors import OutOfRangeError
 
-#: Friction coefficients the methods are valid for (beyond ``MAX_MU`` the cone's vertical
-#: component is below 1e-6 of its horizontal reach and double precision loses the equilibrium).
+#: Friction coefficients the methods are valid for. Off flat ground the exact region grows like
+#: ``mu`` times the contacts' height differences (at mu = 1e4 it is 1e4 stance sizes across), so a
+#: certified tolerance relative to the stance size needs a relative accuracy the solvers do not
+#: reach (and minutes); below ``MIN_MU`` the cones are too thin for the solvers' 1e-8 accuracy.
 MIN_MU = 1e-4
-MAX_MU = 1e6
+MAX_MU = 100.0
 #: Largest accepted absolute coordinate of a contact (metres).
 MAX_COORDINATE = 1e12
 #: Smallest accepted stance size (largest distance of a contact from the contacts' centroid)

@@ -22,6 +22,7 @@ from stability.contact import Contact, FloatArray
 from stability.feasibility.certificates import StanceCertificates
 from stability.feasibility.max_margin import max_margin_problem
 from stability.feasibility.solver import solved
+from stability.ranges import Normalisation, in_range
 
 FEASIBILITY_SLACK = 1e-6  #: weight-scaled margin below which a CoM is called infeasible
 _CACHE_SIZE = 32
@@ -33,12 +34,22 @@ _by_id: dict[tuple[Any, ...], tuple[tuple[Contact, ...], tuple[Any, ...]]] = {}
 class _Entry:
     """A cached stance problem: clarabel solver, right-hand side, wrench matrix, certificates."""
 
-    __slots__ = ("G", "b", "certs", "pending", "rows", "solver")
+    __slots__ = ("G", "b", "centre", "certs", "contacts", "inv_scale", "pending", "rows", "solver")
 
-    def __init__(self, solver: Any, b: FloatArray, G: FloatArray) -> None:
+    def __init__(
+        self,
+        solver: Any,
+        b: FloatArray,
+        G: FloatArray,
+        contacts: list[Contact],
+        norm: Normalisation,
+    ) -> None:
         self.solver = solver
         self.b = b
         self.G = G
+        self.contacts = contacts  # normalised into the numerical range (ranges.py)
+        self.centre = np.ascontiguousarray(norm.centre[:2])
+        self.inv_scale = 1.0 / norm.scale
         self.certs: StanceCertificates | None = None
         self.pending: tuple[FloatArray, bool, FloatArray] | None = None  # first solve's lesson
         self.rows: FloatArray | None = None  # pyramids' face rows (k, edges, 3)
@@ -55,8 +66,12 @@ def _key(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> tupl
 
 
 def _build(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _Entry:
-    prob = max_margin_problem(contacts, kind, edges)
-    entry = _Entry(prob.solver(tol), prob.b, prob.eq)
+    # The problem is posed for the stance normalised into the numerical range (centroid at the
+    # origin, size 1, flat ground's friction; exact, see ranges.py); forces are unchanged by it
+    # and every CoM is mapped into the same frame by ``_local``.
+    cs, norm = in_range(contacts)
+    prob = max_margin_problem(cs, kind, edges)
+    entry = _Entry(prob.solver(tol), prob.b, prob.eq, cs, norm)
     entry.rows = prob.rows
     return entry
 
@@ -89,7 +104,13 @@ def _entry(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _E
 SOLVES = [0]  #: clarabel solves so far (benchmarks read it)
 
 
+def _local(entry: _Entry, com_xy: FloatArray) -> FloatArray:
+    """A world CoM (2,) in the entry's normalised frame."""
+    return (com_xy - entry.centre) * entry.inv_scale
+
+
 def _solve(entry: _Entry, com_xy: FloatArray) -> Any:
+    """One solve at a CoM given in the entry's normalised frame."""
     SOLVES[0] += 1
     b = entry.b
     b[3] = com_xy[1]
@@ -104,7 +125,8 @@ def solve_at(
     """Solution ``(f_1..f_k, s)`` of the max-margin problem at ``com_xy`` (weight-scaled forces,
     world frame), or None when clarabel reports infeasibility or fails. ``kind`` is ``"exact"``
     or ``"pyramid"``; ``tol`` the solver tolerance."""
-    sol = _solve(_entry(contacts, kind, edges, tol), com_xy)
+    entry = _entry(contacts, kind, edges, tol)
+    sol = _solve(entry, _local(entry, com_xy))
     if solved(sol):
         return np.asarray(sol.x, dtype=float)
     return None
@@ -131,6 +153,7 @@ def feasible(
     solution is verified and kept as a new certificate (``learn``). ``certificates=False``
     (benchmarks) always solves and learns nothing: the plain clarabel path."""
     entry = _entry(contacts, kind, edges, FEASIBILITY_SLACK)
+    com_xy = _local(entry, com_xy)
     certs = entry.certs
     if not certificates:
         learn = False
@@ -157,7 +180,7 @@ def feasible(
         else:
             if certs is None:
                 certs = entry.certs = StanceCertificates(
-                    contacts, kind, edges, entry.G, FEASIBILITY_SLACK, entry.rows
+                    entry.contacts, kind, edges, entry.G, FEASIBILITY_SLACK, entry.rows
                 )
             if entry.pending is not None:
                 _learn(certs, entry.pending)

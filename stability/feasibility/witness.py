@@ -22,6 +22,7 @@ from stability.feasibility.conic import solve_at
 from stability.feasibility.inputs import validated_query
 from stability.feasibility.margins import exact_cone_margins, pyramid_margins
 from stability.io import real
+from stability.ranges import in_range
 
 WITNESS_TOLERANCE = 1e-10  #: clarabel tolerance of the force-witness problem
 
@@ -85,10 +86,11 @@ def force_witness(
     x = solve_at(cs, xy, kind, n, WITNESS_TOLERANCE)
     if x is None or x[-1] < -1e-9:
         return None
-    p = np.array([c.position for c in cs], dtype=float)
-    # Remove the solver's residual on all six equations (minimum-norm correction).
-    Gm = wrench_matrix(p)
-    w = gravity_wrench(xy)
+    # Remove the solver's residual on all six equations (minimum-norm correction), posed in the
+    # normalised frame of the solve (ranges.py; the forces are the same in both frames).
+    ncs, norm = in_range(cs)
+    Gm = wrench_matrix(np.array([c.position for c in ncs], dtype=float))
+    w = gravity_wrench(norm.to_normalised(xy))
     fv = x[:-1]
     fv = fv + np.linalg.lstsq(Gm, w - Gm @ fv, rcond=None)[0]
     f = fv.reshape(-1, 3)

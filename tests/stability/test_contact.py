@@ -99,5 +99,46 @@ def test_stance_files(tmp_path):
         p.write_text(text)
         with pytest.raises(ValueError, match=field):
             load_stance(p)
-    with pytest.raises(ValueError, match="cannot read"):
+    with pytest.raises(ValueError, match=r"missing\.json: no such file"):
         load_stance(tmp_path / "missing.json")
+
+
+@pytest.mark.parametrize(
+    "contact, field",
+    [
+        ({"position": ["0", "0", "0"], "normal": [0, 0, 1], "mu": 0.5}, "position"),
+        ({"position": [0, 0, 0], "normal": [0, 0, 1], "mu": "0.2"}, "mu"),
+        ({"position": [0, 0, 0], "normal": [0, 0, 1], "mu": True}, "mu"),
+        ({"position": [0, 0, 0], "normal": [0, 0, True], "mu": 0.5}, "normal"),
+        ({"position": [0, 0, 0], "normal": [0, 0, 1], "mu": None}, "mu"),
+        ({"position": [0, 0], "normal": [0, 0, 1], "mu": 0.5}, "position"),
+        ({"position": [0, 0, 0], "normal": [0, 0, 1], "mu": 0.5, "name": 3}, "name"),
+    ],
+)
+def test_stance_json_values_are_never_coerced(tmp_path, contact, field):
+    """Before: positions as strings, "mu": "0.2" and "mu": true (run as 1.0) were accepted."""
+    from stability import InputError
+
+    good = {"position": [1, 0, 0], "normal": [0, 0, 1], "mu": 0.5}
+    p = tmp_path / "s.json"
+    p.write_text(json.dumps({"contacts": [good, contact]}))
+    with pytest.raises(InputError, match=rf"contacts\[1\].*{field}"):
+        load_stance(p)
+
+
+def test_one_tangent_frame_everywhere():
+    """Contact.frame, cones.frames and the pyramid generators use cones.tangent_frame."""
+    from stability.cones import frames, generators, tangent_frame
+
+    rng = np.random.default_rng(4)
+    for n in [*rng.normal(size=(20, 3)), [0, 0, 1], [1, 0, 0], [0, -1, 0], [1, 1, 1]]:
+        c = Contact([0, 0, 0], n, 0.7)
+        s, t = tangent_frame(c.normal)
+        R = np.column_stack((s, t, c.normal))
+        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+        assert np.linalg.det(R) == pytest.approx(1.0)
+        np.testing.assert_array_equal(c.frame(), R)
+        np.testing.assert_allclose(frames(c.normal)[0], R, atol=1e-15)
+        g = generators([c], 4)[0]  # generator j = n + mu (cos th_j s + sin th_j t)
+        np.testing.assert_allclose(g[:, 0], c.normal + 0.7 * s, atol=1e-12)
+        np.testing.assert_allclose(g[:, 1], c.normal + 0.7 * t, atol=1e-12)

@@ -66,3 +66,58 @@ def test_closed_form_pieces_decline_curved_regions():
     assert closed_form_region(curved, 1e-4) is None
     # The full method (Newton on the critical-curve conditions) certifies this curved region.
     assert feasible_region(curved, "exact").method == "exact-critical"
+
+
+def test_the_method_names_are_defined_once_by_the_dispatcher():
+    import stability
+    from stability import feasible_region as dispatcher
+
+    assert stability.METHODS == ("exact", "polyhedral", "outer")
+    assert stability.EXACT_ALGORITHMS == ("auto", "critical", "socp")
+    assert set(stability.METHODS) == set(dispatcher.__globals__["_METHODS"])
+
+
+def test_numpy_integers_are_edges_and_bad_values_are_input_errors():
+    """Before: edges=np.int64(8) was refused as not an integer; tolerance=None raised a raw
+    TypeError."""
+    from stability import Contact, InputError
+
+    cs = [Contact([x, y, 0.0], [0, 0, 1], 0.5) for x, y in ((0, 0), (1, 0), (0, 1))]
+    r = feasible_region(cs, "polyhedral", edges=np.int64(8))
+    assert abs(r.area - 0.5) < 1e-12 and r.edges == 8
+    for bad in (dict(tolerance=None), dict(tolerance=float("nan")), dict(tolerance="1e-4")):
+        with pytest.raises(InputError, match="tolerance"):
+            feasible_region(cs, "exact", **bad)
+    for bad_edges in (2, 8.0, True, "8", None):
+        with pytest.raises(InputError, match="edges"):
+            feasible_region(cs, "polyhedral", edges=bad_edges)
+    with pytest.raises(InputError, match="method"):
+        feasible_region(cs, "fast")
+    with pytest.raises(InputError, match="contacts"):
+        feasible_region([])
+
+
+def test_more_contacts_than_the_documented_maximum_are_refused_at_once():
+    """Before: 10,000 contacts took a minute and 8.6 GB, 500,000 tried to allocate 16 TiB."""
+    import time
+
+    from stability import Contact, OutOfRangeError
+    from stability.contact import MAX_CONTACTS
+
+    def patch(k):
+        rng = np.random.default_rng(0)
+        for _ in range(k):  # a generator: refused after MAX_CONTACTS + 1, not after k
+            x, y = rng.uniform(-0.1, 0.1, 2)
+            yield Contact([x, y, 0.0], [0, 0, 1], 0.5)
+
+    t0 = time.perf_counter()
+    with pytest.raises(OutOfRangeError, match=str(MAX_CONTACTS)):
+        feasible_region(patch(500_000), "polyhedral")
+    assert time.perf_counter() - t0 < 5.0
+    # a foot patch of a few hundred contacts is answered: the hull of the points (flat ground)
+    pts = list(patch(300))
+    r = feasible_region(pts, "polyhedral")
+    from scipy.spatial import ConvexHull
+
+    xy = np.array([c.position[:2] for c in pts])
+    assert abs(r.area - ConvexHull(xy).volume) <= 1e-12

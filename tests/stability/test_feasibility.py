@@ -314,3 +314,43 @@ def test_certificates_reject_what_they_cannot_verify():
         assert len(cert.H) == 1
         assert cert.answer(far) is False
         assert cert.answer(np.array([0.2, 0.15])) is None  # inside: not decided by it
+
+
+def test_numpy_integer_edges_and_strict_numbers():
+    """Before: edges=np.int64(8) was refused; a string or boolean CoM coordinate was read."""
+    from stability import InputError
+
+    inside = [0.2, 0.15]
+    assert is_feasible(FLAT, inside, method="polyhedral", edges=np.int64(8))
+    assert force_witness(FLAT, inside, method="polyhedral", edges=np.int32(6)) is not None
+    for bad in (["0.2", "0.1"], [True, 0.1], [0.2, 0.1j]):
+        with pytest.raises(InputError, match="com_xy"):
+            is_feasible(FLAT, bad)
+    with pytest.raises(InputError, match="mass"):
+        force_witness(FLAT, inside, mass=True)
+
+
+def test_far_and_huge_stances_are_answered_in_their_own_frame():
+    """Before: the stance scaled by 1e12 was called infeasible at its incentre."""
+    from tests.stability.conic_reference import conic_feasible
+
+    p = np.array([c.position[:2] for c in FLAT])
+    centroid = p.mean(axis=0)
+    assert conic_feasible(FLAT, centroid) is True  # the truth at unit scale
+    assert conic_feasible(FLAT, centroid + 2 * (p[0] - centroid)) is False
+    for scale in (1e-6, 1e6, 1e9, 1e12):
+        cs = [Contact(c.position * scale, c.normal, c.mu) for c in FLAT]
+        assert is_feasible(cs, centroid * scale)
+        assert not is_feasible(cs, (centroid + 2 * (p[0] - centroid)) * scale)
+        w = force_witness(cs, centroid * scale)
+        # torques in metres: the residual is rounding relative to the coordinates
+        assert w is not None and w.min_margin > 0 and w.residual < 1e-12 * max(1.0, scale)
+
+
+def test_newtons_use_the_one_gravity_constant():
+    from stability import GRAVITY
+
+    assert GRAVITY == 9.81
+    w1 = force_witness(FLAT, [0.2, 0.15])
+    w2 = force_witness(FLAT, [0.2, 0.15], mass=2.0)
+    np.testing.assert_allclose(w2.forces, w1.forces * 2.0 * GRAVITY, rtol=1e-9)

@@ -118,3 +118,43 @@ def test_json_round_trip(tmp_path):
 def test_bad_region_dicts_name_the_field(d, field):
     with pytest.raises(ValueError, match=field):
         FeasibleRegion.from_dict(d)
+
+
+def test_contains_and_margin_check_the_shape_and_tol():
+    """Before: an (N, 3) array gave 3N values, tol=nan gave False, [] an IndexError and
+    shrunk(nan) a scipy message."""
+    from stability import InputError
+
+    r = FeasibleRegion(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]), "exact")
+    assert r.contains(np.array([[0.5, 0.5], [2.0, 2.0]])).tolist() == [True, False]
+    assert r.contains([0.5, 0.5]) and r.margin([0.5, 0.5]) == pytest.approx(0.5)
+    assert r.contains(np.zeros((0, 2))).shape == (0,)
+    for bad in (np.zeros((4, 3)), [], [1.0, 2.0, 3.0], [[1.0]], [["a", "b"]], [True, False]):
+        with pytest.raises(InputError, match="points"):
+            r.contains(bad)
+        with pytest.raises(InputError, match="points"):
+            r.margin(bad)
+    for tol in (float("nan"), float("inf"), -1e-3, None, "0.1"):
+        with pytest.raises(InputError, match="tol"):
+            r.contains([0.5, 0.5], tol=tol)
+    for m in (float("nan"), -0.1, None):
+        with pytest.raises(InputError, match="margin"):
+            r.shrunk(m)
+
+
+def test_region_json_is_read_strictly():
+    from stability import InputError
+
+    ok = {"method": "exact", "vertices": [[0, 0], [1, 0], [0, 1]], "tolerance": 1e-4}
+    assert FeasibleRegion.from_dict(ok).area == pytest.approx(0.5)
+    for field, value in (
+        ("vertices", [["0", "0"], [1, 0], [0, 1]]),
+        ("tolerance", "1e-4"),
+        ("tolerance", True),
+        ("empty", "no"),
+        ("edges", 8.5),
+    ):
+        with pytest.raises(InputError, match=field):
+            FeasibleRegion.from_dict({**ok, field: value})
+    with pytest.raises(InputError, match="NaN"):
+        FeasibleRegion.from_json('{"method": "exact", "vertices": [[NaN, 0]]}')
