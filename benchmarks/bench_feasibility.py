@@ -29,7 +29,7 @@ from _timing import median_seconds  # noqa: E402
 
 from stability import feasible_region, is_feasible, load_stance  # noqa: E402
 from stability.feasibility import conic as fc  # noqa: E402
-from stability.feasibility.query import _validate  # noqa: E402
+from stability.feasibility.inputs import validated_query  # noqa: E402
 
 N_STREAM = 2000
 
@@ -46,7 +46,7 @@ def stream_times(cs, pts, method, certificates=True):  # type: ignore[no-untyped
         if certificates:
             is_feasible(cs, p, method=method)
         else:  # the public validation, then the plain clarabel path
-            c, xy = _validate(cs, p, method)
+            c, xy, _ = validated_query(cs, p, method, 8)
             fc.feasible(c, xy, kind, 8, certificates=False)
         out[i] = time.perf_counter() - t0
     return out, fc.SOLVES[0] - s0

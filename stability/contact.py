@@ -51,6 +51,20 @@ class Contact:
         object.__setattr__(self, "mu", mu_f)
         object.__setattr__(self, "name", str(name))
 
+    def with_position(self, position: FloatArray) -> Contact:
+        """This contact moved to ``position`` (3,) (finite metres, e.g. a normalised stance's);
+        the normal, friction and name are kept without validating them again."""
+        p = np.array(position, dtype=float).reshape(3)
+        if not np.all(np.isfinite(p)):
+            raise InputError(f"{self.label}: position must be finite, got {p.tolist()}")
+        p.setflags(write=False)
+        out = object.__new__(Contact)
+        object.__setattr__(out, "position", p)
+        object.__setattr__(out, "normal", self.normal)
+        object.__setattr__(out, "mu", self.mu)
+        object.__setattr__(out, "name", self.name)
+        return out
+
     @property
     def label(self) -> str:
         """``contact 'LF'`` or ``contact`` for messages."""

@@ -116,9 +116,8 @@ def normalisation(contacts: Sequence[Contact]) -> Normalisation:
 
 def normalised_contacts(contacts: Sequence[Contact], norm: Normalisation) -> list[Contact]:
     """The contacts with positions ``(p - centre) / scale`` (normals, friction, names kept)."""
-    return [
-        Contact((c.position - norm.centre) / norm.scale, c.normal, c.mu, c.name) for c in contacts
-    ]
+    inv = 1.0 / norm.scale
+    return [c.with_position((c.position - norm.centre) * inv) for c in contacts]
 
 
 def in_range(contacts: Sequence[Contact]) -> tuple[list[Contact], Normalisation]:

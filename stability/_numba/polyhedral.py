@@ -1,9 +1,10 @@
-"""Compiled (numba) kernels for the hot loops of ``polyhedral.py`` and ``polygon.py``.
+"""Compiled (numba) kernels for the hot loops of ``polyhedral.py`` and ``geometry.py``.
 
-Imported only through ``_jit.kernels()`` (it imports numba, which is slow to import). Every
-kernel mirrors a numpy reference path that stays in place and is used when numba is missing:
+Imported only through ``stability._numba.cache.kernels()`` (it imports numba, which is slow to
+import). Every kernel mirrors a numpy reference path that stays in place and is used when numba
+is missing:
 
-- ``contour``: the whole contour-tracking loop of ``polyhedral._contour_numpy`` (two-phase
+- ``contour``: the whole contour-tracking loop of ``polyhedral._contour`` (two-phase
   simplex, the theta sweep, tie walks, Harris/Bland ratio test, periodic refactorisation) on
   dense small arrays. The caller certifies its bases exactly as before.
 - ``max_excess_below`` / ``signed_distance``: point-in-convex-polygon and signed distance to the
@@ -187,17 +188,12 @@ def _refactor(A, C, basis, M):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def contour(A, C, bases, starts, ends, info):  # type: ignore[no-untyped-def]
-    """Contour tracking of ``{C lam : A lam = b, lam >= 0}`` (normalised units).
-
-    Writes the optimal bases in order (``bases[:K]``, rows of column indices) with their arcs
-    ``[starts[i], ends[i]]`` of directions. Returns (status, K): OK; EMPTY (the polytope is
-    empty); FAIL (use the fallback); RAY (``info[0]`` is an unbounded column of the basis
-    ``info[1:]``, to be confirmed by the caller). ``bases`` needs ``60 + 20 m`` rows.
-    """
+def _first_vertex(A, C, basis, cap):  # type: ignore[no-untyped-def]
+    """Two-phase simplex to a vertex maximising x: returns (status, M, q) with ``M`` the
+    phase-2 tableau ``[B^-1 A | B^-1 b ; CoM rows]`` (nr + 2, m + 1) and ``basis`` updated;
+    status OK, EMPTY, FAIL or RAY (``q`` the unbounded column)."""
     nr, m = A.shape
     w = m + nr
-    cap = 60 + 20 * m
     M1 = np.zeros((nr + 3, w + 1))
     for i in range(nr):
         for j in range(m):
@@ -209,17 +205,17 @@ def contour(A, C, bases, starts, ends, info):  # type: ignore[no-untyped-def]
     for i in range(2):
         for j in range(m):
             M1[nr + i, j] = C[i, j]
-    basis = np.empty(nr, np.int64)
     for i in range(nr):
         basis[i] = m + i
+    M = np.empty((nr + 2, m + 1))
     st, q = _simplex(M1, nr, nr + 2, m, basis, cap)
     if st != OK:
-        return FAIL, 0
+        return FAIL, M, q
     infeas = M1[nr + 2, w]
     if infeas > 1e-7:
-        return EMPTY, 0
+        return EMPTY, M, q
     if infeas > 1e-11:
-        return FAIL, 0
+        return FAIL, M, q
     for r in range(nr):  # drive zero-level artificials out
         if basis[r] < m:
             continue
@@ -237,114 +233,147 @@ def contour(A, C, bases, starts, ends, info):  # type: ignore[no-untyped-def]
                 best = v
                 q = j
         if best <= _PIV * big:
-            return FAIL, 0
+            return FAIL, M, q
         _pivot(M1, r, q)
         basis[r] = q
-    M = np.empty((nr + 2, m + 1))
     for i in range(nr + 2):
         for j in range(m):
             M[i, j] = M1[i, j]
         M[i, m] = M1[i, w]
     st, q = _simplex(M, nr, nr, m, basis, cap)
+    return st, M, q
+
+
+@njit(cache=True)
+def _next_breakpoint(M, nr, m, theta, basic, key, R0, R1):  # type: ignore[no-untyped-def]
+    """The entering column ``q`` and the angle ``step`` to the next breakpoint of the sweep
+    at direction ``theta``; fills the reduced costs ``R0`` (-d . g_j), ``R1`` (-d' . g_j)
+    and the sort ``key`` of every column (inf on basic ones)."""
+    inf = np.inf
+    c = math.cos(theta)
+    s = math.sin(theta)
+    q = 0
+    kmin = inf
+    for j in range(m):
+        g0 = M[nr, j]
+        g1 = M[nr + 1, j]
+        r0 = -c * g0 - s * g1  # -d . g_j (reduced cost, negated)
+        r1 = s * g0 - c * g1  # -d' . g_j
+        R0[j] = r0
+        R1[j] = r1
+        kj = math.atan2(r1, r0) + basic[j]
+        key[j] = kj
+        if kj < kmin:
+            kmin = kj
+            q = j
+    if abs(R0[q]) + abs(R1[q]) <= _GMIN:  # columns that do not move the CoM
+        q = 0
+        kmin = inf
+        for j in range(m):
+            if abs(R0[j]) + abs(R1[j]) <= _GMIN:
+                key[j] = inf
+            if key[j] < kmin:
+                kmin = key[j]
+                q = j
+    return q, key[q] + _HALF_PI
+
+
+@njit(cache=True)
+def _tie_column(M, nr, m, key, R1, R0, elig, stalls):  # type: ignore[no-untyped-def]
+    """At a tie (several optimal bases at this direction) the column that walks the face
+    improving ``d'`` most (greatest improvement; Bland-like after ``2 m`` stalls). Returns
+    ``(q, stalls)``; ``q = -1`` when no column is eligible (FAIL)."""
+    inf = np.inf
+    ne = 0
+    for j in range(m):
+        if key[j] <= _ANG - _HALF_PI and abs(R0[j]) + abs(R1[j]) > _GMIN:
+            elig[ne] = j
+            ne += 1
+    if ne == 0:
+        return -1, stalls
+    q = elig[0]
+    if not (ne > 1 and stalls < 2 * m):
+        return q, stalls + 1
+    best_gain = -inf
+    best_i = 0
+    first_ray = -1
+    r1min = inf
+    r1min_i = 0
+    for ii in range(ne):
+        e = elig[ii]
+        big = 1.0
+        for r in range(nr):
+            if abs(M[r, e]) > big:
+                big = abs(M[r, e])
+        thr = _PIV * big
+        t = inf
+        for r in range(nr):
+            a = M[r, e]
+            if a > thr:
+                rhs = M[r, m] if M[r, m] > 0.0 else 0.0
+                tt = rhs / a
+                if tt < t:
+                    t = tt
+        if t == inf:
+            if first_ray < 0:
+                first_ray = ii
+            gain = 0.0 * -R1[e]
+        else:
+            gain = t * -R1[e]
+        if gain > best_gain:
+            best_gain = gain
+            best_i = ii
+        if R1[e] < r1min:
+            r1min = R1[e]
+            r1min_i = ii
+    if best_gain > 0.0:
+        return elig[best_i], stalls
+    if first_ray >= 0:
+        return elig[first_ray], stalls  # a ray: confirmed by the caller's ratio test
+    return elig[r1min_i], stalls + 1
+
+
+@njit(cache=True)
+def contour(A, C, bases, starts, ends, info):  # type: ignore[no-untyped-def]
+    """Contour tracking of ``{C lam : A lam = b, lam >= 0}`` (normalised units).
+
+    Writes the optimal bases in order (``bases[:K]``, rows of column indices) with their arcs
+    ``[starts[i], ends[i]]`` of directions. Returns (status, K): OK; EMPTY (the polytope is
+    empty); FAIL (use the fallback); RAY (``info[0]`` is an unbounded column of the basis
+    ``info[1:]``, to be confirmed by the caller). ``bases`` needs ``60 + 20 m`` rows.
+    Steps: ``_first_vertex`` (two-phase simplex), then the sweep of ``theta`` once around the
+    circle, each step to ``_next_breakpoint`` or, on a tie, along ``_tie_column``.
+    """
+    nr, m = A.shape
+    cap = 60 + 20 * m
+    basis = np.empty(nr, np.int64)
+    st, M, q = _first_vertex(A, C, basis, cap)
     if st == RAY:
         info[0] = q
         info[1:] = basis
         return RAY, 0
     if st != OK:
-        return FAIL, 0
+        return st if st == EMPTY else FAIL, 0
 
     theta = 0.0
     K = 0
     starts[0] = 0.0
     pivots = 0
     stalls = 0
-    inf = np.inf
     basic = np.zeros(m)
     for r in range(nr):
-        basic[basis[r]] = inf
+        basic[basis[r]] = np.inf
     key = np.empty(m)
     R0 = np.empty(m)
     R1 = np.empty(m)
     elig = np.empty(m, np.int64)
     closed = False
     for _ in range(cap):
-        c = math.cos(theta)
-        s = math.sin(theta)
-        q = 0
-        kmin = inf
-        for j in range(m):
-            g0 = M[nr, j]
-            g1 = M[nr + 1, j]
-            r0 = -c * g0 - s * g1  # -d . g_j (reduced cost, negated)
-            r1 = s * g0 - c * g1  # -d' . g_j
-            R0[j] = r0
-            R1[j] = r1
-            kj = math.atan2(r1, r0) + basic[j]
-            key[j] = kj
-            if kj < kmin:
-                kmin = kj
-                q = j
-        if abs(R0[q]) + abs(R1[q]) <= _GMIN:  # columns that do not move the CoM
-            q = 0
-            kmin = inf
-            for j in range(m):
-                if abs(R0[j]) + abs(R1[j]) <= _GMIN:
-                    key[j] = inf
-                if key[j] < kmin:
-                    kmin = key[j]
-                    q = j
-        step = key[q] + _HALF_PI
+        q, step = _next_breakpoint(M, nr, m, theta, basic, key, R0, R1)
         if step <= _ANG:
-            ne = 0
-            for j in range(m):
-                if key[j] <= _ANG - _HALF_PI and abs(R0[j]) + abs(R1[j]) > _GMIN:
-                    elig[ne] = j
-                    ne += 1
-            if ne == 0:
+            q, stalls = _tie_column(M, nr, m, key, R1, R0, elig, stalls)
+            if q < 0:
                 return FAIL, 0
-            q = elig[0]
-            if ne > 1 and stalls < 2 * m:
-                best_gain = -inf
-                best_i = 0
-                first_ray = -1
-                r1min = inf
-                r1min_i = 0
-                for ii in range(ne):
-                    e = elig[ii]
-                    big = 1.0
-                    for r in range(nr):
-                        if abs(M[r, e]) > big:
-                            big = abs(M[r, e])
-                    thr = _PIV * big
-                    t = inf
-                    for r in range(nr):
-                        a = M[r, e]
-                        if a > thr:
-                            rhs = M[r, m] if M[r, m] > 0.0 else 0.0
-                            tt = rhs / a
-                            if tt < t:
-                                t = tt
-                    if t == inf:
-                        if first_ray < 0:
-                            first_ray = ii
-                        gain = 0.0 * -R1[e]
-                    else:
-                        gain = t * -R1[e]
-                    if gain > best_gain:
-                        best_gain = gain
-                        best_i = ii
-                    if R1[e] < r1min:
-                        r1min = R1[e]
-                        r1min_i = ii
-                if best_gain > 0.0:
-                    q = elig[best_i]
-                elif first_ray >= 0:
-                    q = elig[first_ray]  # a ray: confirmed below
-                else:
-                    q = elig[r1min_i]
-                    stalls += 1
-            else:
-                stalls += 1
         else:
             stalls = 0
             bases[K, :] = basis
@@ -365,7 +394,7 @@ def contour(A, C, bases, starts, ends, info):  # type: ignore[no-untyped-def]
             return FAIL, K
         _pivot(M, r, q)
         basic[basis[r]] = 0.0
-        basic[q] = inf
+        basic[q] = np.inf
         basis[r] = q
         pivots += 1
         if pivots % 32 == 0:

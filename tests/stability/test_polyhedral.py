@@ -1,7 +1,7 @@
 """Polyhedral (inscribed) and outer (circumscribed) regions against independent truths.
 
 Truths used here, none of them the code under test:
-- closed forms: the support triangle on flat ground and on one inclined plane (MATH.md 8);
+- closed forms: the support triangle on flat ground and on one inclined plane (docs/math.md §8);
 - an independent exact projection: enumerate every 4-column basis of the pyramid polytope,
   keep the feasible ones and take the hull of their CoM images (built from ``equilibrium.py``'s
   H and L and generators made here from ``Contact.frame()``, not from ``pyramid.py``);
@@ -229,7 +229,7 @@ def test_two_contacts_give_a_segment_point_or_empty(cs, edges):
     assert r.is_empty == (len(ref) == 0)
     if len(ref):
         assert close(r.vertices, ref, stance_size(cs))
-        # On the line through the two feet's horizontal projections (MATH.md 4).
+        # On the line through the two feet's horizontal projections (docs/math.md §4).
         a, b = cs[0].position[:2], cs[1].position[:2]
         h = (b - a) / np.linalg.norm(b - a)
         off = (r.vertices - a) @ np.array([-h[1], h[0]])

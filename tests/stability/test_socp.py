@@ -110,7 +110,7 @@ def test_one_contact_is_a_point_or_empty():
 
 
 def two_contact_segment(c1, c2):
-    """MATH.md section 7 by an LP of its own in (beta, g): f_1 = g h + beta e,
+    """docs/math.md §7 by an LP of its own in (beta, g): f_1 = g h + beta e,
     f_2 = -g h + (1 - beta) e, both in their (in-plane) cones; s = (1-beta) L + (z2-z1) g."""
     d = c2.position[:2] - c1.position[:2]
     L = np.linalg.norm(d)
