@@ -43,9 +43,15 @@ class FrictionCone(Protocol):
 def tangent_frame(normal: Sequence[float] | FloatArray) -> tuple[FloatArray, FloatArray]:
     """Unit tangents ``(s, t)`` of a unit ``normal`` (3,) with ``(s, t, n)`` a right-handed
     orthonormal frame: ``s = a x n / |a x n|`` for the world axis ``a`` least aligned with ``n``
-    (the first on ties), ``t = n x s``. Plain Python: k is small and numpy calls cost
-    microseconds."""
-    nx, ny, nz = (float(v) for v in normal)
+    (the first on ties), ``t = n x s``."""
+    s, t = _tangents(*(float(v) for v in normal))
+    return np.array(s), np.array(t)
+
+
+def _tangents(
+    nx: float, ny: float, nz: float
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """:func:`tangent_frame` on plain floats (k is small and numpy calls cost microseconds)."""
     ax, ay, az = abs(nx), abs(ny), abs(nz)
     if ax <= ay and ax <= az:  # axis x: x cross n
         sx, sy, sz = 0.0, -nz, ny
@@ -55,20 +61,18 @@ def tangent_frame(normal: Sequence[float] | FloatArray) -> tuple[FloatArray, Flo
         sx, sy, sz = -ny, nx, 0.0
     r = 1.0 / math.sqrt(sx * sx + sy * sy + sz * sz)
     sx, sy, sz = sx * r, sy * r, sz * r
-    s = np.array([sx, sy, sz])
-    t = np.array([ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx])
-    return s, t
+    return (sx, sy, sz), (ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx)
 
 
 def normal_frames(normals: FloatArray) -> FloatArray:
     """Per unit normal the rows ``[n; s; t]`` (world -> contact frame, normal first), (k, 3, 3),
     with the tangents of :func:`tangent_frame`."""
     n = np.asarray(normals, dtype=float).reshape(-1, 3)
-    out = np.empty((len(n), 3, 3))
-    for i, ni in enumerate(n):
-        s, t = tangent_frame(ni)
-        out[i, 0], out[i, 1], out[i, 2] = ni, s, t
-    return out
+    out = []
+    for nx, ny, nz in n.tolist():
+        s, t = _tangents(nx, ny, nz)
+        out.append(((nx, ny, nz), s, t))
+    return np.array(out, dtype=float).reshape(-1, 3, 3)
 
 
 def frames(normals: FloatArray) -> FloatArray:
@@ -113,13 +117,13 @@ def generators(contacts: Sequence[FrictionCone], edges: int, outer: bool = False
     n = check_edges(edges)
     c, s = _unit_circle(n)
     scale = 1.0 / math.cos(math.pi / n) if outer else 1.0
-    R = np.empty((len(contacts), 3, 3))  # columns m s, m t, n
-    for i, ct in enumerate(contacts):
-        sv, tv = tangent_frame(ct.normal)
+    rows = []
+    for ct in contacts:
+        nx, ny, nz = ct.normal.tolist()
+        (sx, sy, sz), (tx, ty, tz) = _tangents(nx, ny, nz)
         m = ct.mu * scale
-        R[i, :, 0] = m * sv
-        R[i, :, 1] = m * tv
-        R[i, :, 2] = ct.normal
+        rows.append(((m * sx, m * tx, nx), (m * sy, m * ty, ny), (m * sz, m * tz, nz)))
+    R = np.array(rows)  # (k, 3, 3): columns m s, m t, n
     return R @ np.vstack((c, s, np.ones(n)))
 
 

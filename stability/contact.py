@@ -6,6 +6,7 @@ the robot (the direction in which the ground pushes).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -51,12 +52,13 @@ class Contact:
         object.__setattr__(self, "mu", mu_f)
         object.__setattr__(self, "name", str(name))
 
-    def with_position(self, position: FloatArray) -> Contact:
-        """This contact moved to ``position`` (3,) (finite metres, e.g. a normalised stance's);
-        the normal, friction and name are kept without validating them again."""
-        p = np.array(position, dtype=float).reshape(3)
-        if not np.all(np.isfinite(p)):
-            raise InputError(f"{self.label}: position must be finite, got {p.tolist()}")
+    def with_position(self, position: tuple[float, float, float]) -> Contact:
+        """This contact moved to ``position`` (three finite floats, metres; e.g. a normalised
+        stance's); the normal, friction and name are kept without validating them again."""
+        x, y, z = position
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            raise InputError(f"{self.label}: position must be finite, got {list(position)}")
+        p = np.array(position, dtype=float)
         p.setflags(write=False)
         out = object.__new__(Contact)
         object.__setattr__(out, "position", p)

@@ -24,11 +24,13 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from stability.cones import check_edges
 from stability.contact import Contact, validated_contacts
 from stability.errors import InputError, OutOfRangeError
 from stability.io import real
-from stability.ranges import in_range
+from stability.ranges import Normalisation, check_friction, in_range, normalisation
 from stability.region import FeasibleRegion
 
 DEFAULT_TOLERANCE = 1e-4  #: metres
@@ -170,7 +172,13 @@ def feasible_region(
                 f"exact_algorithm: expected one of {', '.join(EXACT_ALGORITHMS)}, "
                 f"got {exact_algorithm!r}"
             )
-    normalised, norm = in_range(cs)
+    if method in PYRAMID_METHODS:
+        # polyhedral_region centres and scales the stance itself (the same exact map), so only
+        # the range is checked here
+        normalised, norm = check_friction(cs), Normalisation(np.zeros(3), 1.0)
+        normalisation(normalised)
+    else:
+        normalised, norm = in_range(cs)
     if method in TOLERANCE_METHODS and tol < MIN_RELATIVE_TOLERANCE * norm.scale:
         raise OutOfRangeError(
             f"tolerance: {tol:g} m is below {MIN_RELATIVE_TOLERANCE:g} of the stance size "
@@ -182,6 +190,8 @@ def feasible_region(
             f"tolerance: {tol:g} m could not be certified for this stance (reached "
             f"{region.tolerance * norm.scale:.3g} m); ask for a larger tolerance"
         )
+    if norm.scale == 1.0 and not norm.centre.any():
+        return region  # the method ran on the stance as given (its ``seconds`` are its own)
     outer = None if region.outer_vertices is None else norm.to_world(region.outer_vertices)
     return FeasibleRegion(
         norm.to_world(region.vertices),

@@ -26,6 +26,7 @@ origin (the positions themselves would then carry too few digits of the stance's
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -92,20 +93,26 @@ def check_friction(contacts: Sequence[Contact]) -> list[Contact]:
 
 def normalisation(contacts: Sequence[Contact]) -> Normalisation:
     """The translation to the contacts' centroid and the scale (the largest distance of a contact
-    from it; 1 for a single contact or coincident ones), after checking the coordinate range."""
-    p = np.array([c.position for c in contacts], dtype=float).reshape(-1, 3)
-    big = float(np.max(np.abs(p)))
-    if big > MAX_COORDINATE:
-        i, j = np.unravel_index(int(np.argmax(np.abs(p))), p.shape)
+    from it; 1 for a single contact or coincident ones), after checking the coordinate range.
+    Plain Python: k is small and numpy calls cost microseconds."""
+    rows = [c.position.tolist() for c in contacts]
+    if max(max(abs(r[0]), abs(r[1]), abs(r[2])) for r in rows) > MAX_COORDINATE:
+        i, j = next(
+            (i, j) for i, r in enumerate(rows) for j in range(3) if abs(r[j]) > MAX_COORDINATE
+        )
         raise OutOfRangeError(
-            f"contacts[{i}].position[{j}]: {p[i, j]:g} m is beyond the valid range "
+            f"contacts[{i}].position[{j}]: {rows[i][j]:g} m is beyond the valid range "
             f"+-{MAX_COORDINATE:g} m"
         )
-    centre = p.mean(axis=0)
-    size = float(np.max(np.sqrt(np.sum((p - centre) ** 2, axis=1))))
-    if len(p) == 1 or size == 0.0:
+    k = len(rows)
+    cx = sum(r[0] for r in rows) / k
+    cy = sum(r[1] for r in rows) / k
+    cz = sum(r[2] for r in rows) / k
+    centre = np.array([cx, cy, cz])
+    size = math.sqrt(max((r[0] - cx) ** 2 + (r[1] - cy) ** 2 + (r[2] - cz) ** 2 for r in rows))
+    if k == 1 or size == 0.0:
         return Normalisation(centre, 1.0)
-    far = float(np.sqrt(np.sum(centre**2)))
+    far = math.sqrt(cx * cx + cy * cy + cz * cz)
     if size < MIN_RELATIVE_SIZE * far:
         raise OutOfRangeError(
             f"contacts: the stance size {size:g} m is below {MIN_RELATIVE_SIZE:g} of its "
@@ -117,7 +124,12 @@ def normalisation(contacts: Sequence[Contact]) -> Normalisation:
 def normalised_contacts(contacts: Sequence[Contact], norm: Normalisation) -> list[Contact]:
     """The contacts with positions ``(p - centre) / scale`` (normals, friction, names kept)."""
     inv = 1.0 / norm.scale
-    return [c.with_position((c.position - norm.centre) * inv) for c in contacts]
+    cx, cy, cz = norm.centre.tolist()
+    out = []
+    for c in contacts:
+        x, y, z = c.position.tolist()
+        out.append(c.with_position(((x - cx) * inv, (y - cy) * inv, (z - cz) * inv)))
+    return out
 
 
 def in_range(contacts: Sequence[Contact]) -> tuple[list[Contact], Normalisation]:
