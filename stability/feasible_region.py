@@ -55,14 +55,17 @@ RegionMethod = Callable[[RegionRequest], FeasibleRegion]
 
 
 def _paper_method() -> tuple[Callable[..., FeasibleRegion], Callable[..., bool]]:
-    """``critical_region`` and ``supports`` of the ``stability.critical`` package (its
-    ``region`` module on a checkout whose package does not re-export them)."""
+    """``critical_region`` and ``supports`` of the ``stability.critical`` package, for contacts
+    validated here (its ``*_validated`` variants when it has them; its ``region`` module on a
+    checkout whose package does not re-export them)."""
     import importlib
 
     package = importlib.import_module("stability.critical")
     if not hasattr(package, "critical_region"):
         package = importlib.import_module("stability.critical.region")
     names = ("critical_region", "supports")
+    if hasattr(package, "critical_region_validated"):  # the variants that skip re-validation
+        names = ("critical_region_validated", "supports_validated")
     region_fn, supports_fn = (getattr(package, name) for name in names)
     return region_fn, supports_fn
 
