@@ -15,7 +15,7 @@ from stances_strategies import triangles, uneven_stances
 from stability import Contact, ForceWitness, force_witness, is_feasible
 from stability.feasibility.conic import SOLVES
 
-STANCES = Path(__file__).resolve().parents[2] / "examples" / "stances"
+STANCES = Path(__file__).resolve().parents[3] / "examples" / "stances"
 
 FLAT = [
     Contact([0.0, 0.0, 0.0], [0, 0, 1], 0.5, name="LF"),
