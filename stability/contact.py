@@ -148,6 +148,8 @@ def validated_contacts(
 ) -> list[Contact]:
     """:func:`as_contacts` for a public entry point: at least one and at most
     :data:`MAX_CONTACTS` contacts, else an ``InputError`` (``OutOfRangeError`` for too many)."""
+    if isinstance(contacts, list) and 0 < len(contacts) <= MAX_CONTACTS:
+        return as_contacts(contacts)
     if isinstance(contacts, (str, bytes)) or not isinstance(contacts, Iterable):
         raise InputError(f"{field}: expected a list of contacts, got {type(contacts).__name__}")
     cs: list[Contact] = []

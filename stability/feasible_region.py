@@ -30,7 +30,7 @@ from stability.cones import check_edges
 from stability.contact import Contact, validated_contacts
 from stability.errors import InputError, OutOfRangeError
 from stability.io import real
-from stability.ranges import Normalisation, check_friction, in_range, normalisation
+from stability.ranges import Normalisation, check_range, in_range
 from stability.region import FeasibleRegion
 
 DEFAULT_TOLERANCE = 1e-4  #: metres
@@ -52,6 +52,7 @@ class RegionRequest:
 
 
 RegionMethod = Callable[[RegionRequest], FeasibleRegion]
+_IDENTITY = Normalisation(np.zeros(3), 1.0)
 
 
 def _paper_method() -> tuple[Callable[..., FeasibleRegion], Callable[..., bool]]:
@@ -178,8 +179,7 @@ def feasible_region(
     if method in PYRAMID_METHODS:
         # polyhedral_region centres and scales the stance itself (the same exact map), so only
         # the range is checked here
-        normalised, norm = check_friction(cs), Normalisation(np.zeros(3), 1.0)
-        normalisation(normalised)
+        normalised, norm = check_range(cs), _IDENTITY
     else:
         normalised, norm = in_range(cs)
     if method in TOLERANCE_METHODS and tol < MIN_RELATIVE_TOLERANCE * norm.scale:
@@ -193,7 +193,7 @@ def feasible_region(
             f"tolerance: {tol:g} m could not be certified for this stance (reached "
             f"{region.tolerance * norm.scale:.3g} m); ask for a larger tolerance"
         )
-    if norm.scale == 1.0 and not norm.centre.any():
+    if norm is _IDENTITY:
         return region  # the method ran on the stance as given (its ``seconds`` are its own)
     outer = None if region.outer_vertices is None else norm.to_world(region.outer_vertices)
     return FeasibleRegion(

@@ -91,33 +91,59 @@ def check_friction(contacts: Sequence[Contact]) -> list[Contact]:
     )
 
 
-def normalisation(contacts: Sequence[Contact]) -> Normalisation:
-    """The translation to the contacts' centroid and the scale (the largest distance of a contact
-    from it; 1 for a single contact or coincident ones), after checking the coordinate range.
-    Plain Python: k is small and numpy calls cost microseconds."""
+def _centre_and_size(contacts: Sequence[Contact]) -> tuple[float, float, float, float]:
+    """Centroid ``(cx, cy, cz)`` and size (largest distance of a contact from it) of the
+    positions, after checking the coordinate and relative-size range. Plain Python: k is small
+    and numpy calls cost microseconds."""
     rows = [c.position.tolist() for c in contacts]
-    if max(max(abs(r[0]), abs(r[1]), abs(r[2])) for r in rows) > MAX_COORDINATE:
-        i, j = next(
-            (i, j) for i, r in enumerate(rows) for j in range(3) if abs(r[j]) > MAX_COORDINATE
-        )
+    big = sx = sy = sz = 0.0
+    for x, y, z in rows:
+        sx += x
+        sy += y
+        sz += z
+        m = max(abs(x), abs(y), abs(z))
+        if m > big:
+            big = m
+    if big > MAX_COORDINATE:
+        i, j = next((i, j) for i, r in enumerate(rows) for j in range(3) if abs(r[j]) == big)
         raise OutOfRangeError(
             f"contacts[{i}].position[{j}]: {rows[i][j]:g} m is beyond the valid range "
             f"+-{MAX_COORDINATE:g} m"
         )
     k = len(rows)
-    cx = sum(r[0] for r in rows) / k
-    cy = sum(r[1] for r in rows) / k
-    cz = sum(r[2] for r in rows) / k
+    cx, cy, cz = sx / k, sy / k, sz / k
+    size2 = 0.0
+    for x, y, z in rows:
+        d2 = (x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2
+        if d2 > size2:
+            size2 = d2
+    size = math.sqrt(size2)
+    if k > 1 and size > 0.0:
+        far = math.sqrt(cx * cx + cy * cy + cz * cz)
+        if size < MIN_RELATIVE_SIZE * far:
+            raise OutOfRangeError(
+                f"contacts: the stance size {size:g} m is below {MIN_RELATIVE_SIZE:g} of its "
+                f"distance {far:g} m from the origin (translate the stance nearer the origin)"
+            )
+    return cx, cy, cz, size
+
+
+def check_range(contacts: Sequence[Contact]) -> list[Contact]:
+    """The contacts after every range check (friction, coordinates, relative size), with flat
+    ground's friction replaced when needed (:func:`check_friction`); ``OutOfRangeError``
+    otherwise. For methods that normalise the stance themselves."""
+    cs = check_friction(contacts)
+    _centre_and_size(cs)
+    return cs
+
+
+def normalisation(contacts: Sequence[Contact]) -> Normalisation:
+    """The translation to the contacts' centroid and the scale (the largest distance of a contact
+    from it; 1 for a single contact or coincident ones), after checking the coordinate range."""
+    cx, cy, cz, size = _centre_and_size(contacts)
     centre = np.array([cx, cy, cz])
-    size = math.sqrt(max((r[0] - cx) ** 2 + (r[1] - cy) ** 2 + (r[2] - cz) ** 2 for r in rows))
-    if k == 1 or size == 0.0:
+    if len(contacts) == 1 or size == 0.0:
         return Normalisation(centre, 1.0)
-    far = math.sqrt(cx * cx + cy * cy + cz * cz)
-    if size < MIN_RELATIVE_SIZE * far:
-        raise OutOfRangeError(
-            f"contacts: the stance size {size:g} m is below {MIN_RELATIVE_SIZE:g} of its "
-            f"distance {far:g} m from the origin (translate the stance nearer the origin)"
-        )
     return Normalisation(centre, size)
 
 
@@ -148,6 +174,7 @@ __all__ = [
     "MIN_RELATIVE_SIZE",
     "Normalisation",
     "check_friction",
+    "check_range",
     "in_range",
     "is_flat",
     "normalisation",
