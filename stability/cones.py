@@ -83,6 +83,8 @@ def frames(normals: FloatArray) -> FloatArray:
 
 def check_edges(edges: object, field: str = "edges") -> int:
     """``edges`` as an int >= 3 (Python's or numpy's integers), else ``InputError`` naming it."""
+    if type(edges) is int and edges >= 3:  # the common case, without the general checks
+        return edges
     return integer(edges, field, minimum=3)
 
 

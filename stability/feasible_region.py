@@ -30,6 +30,7 @@ from stability.cones import check_edges
 from stability.contact import Contact, validated_contacts
 from stability.errors import InputError, OutOfRangeError
 from stability.io import real
+from stability.polyhedral import polyhedral_region
 from stability.ranges import Normalisation, check_range, in_range
 from stability.region import FeasibleRegion
 
@@ -39,7 +40,7 @@ DEFAULT_TOLERANCE = 1e-4  #: metres
 MIN_RELATIVE_TOLERANCE = 1e-7
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class RegionRequest:
     """What a region method gets: validated contacts normalised into the numerical range
     (centroid at the origin, size 1), the pyramid ``edges`` and the ``tolerance`` in the same
@@ -111,14 +112,10 @@ def _exact(req: RegionRequest) -> FeasibleRegion:
 
 
 def _polyhedral(req: RegionRequest) -> FeasibleRegion:
-    from stability.polyhedral import polyhedral_region
-
     return polyhedral_region(req.contacts, req.edges, outer=False)
 
 
 def _outer(req: RegionRequest) -> FeasibleRegion:
-    from stability.polyhedral import polyhedral_region
-
     return polyhedral_region(req.contacts, req.edges, outer=True)
 
 
