@@ -1,6 +1,6 @@
 """Fast repeated CoM feasibility tests for ``is_feasible``: one clarabel problem per stance,
 kept in a small cache, with only the CoM-dependent right-hand side updated per query, and
-certificates learnt from every solve (feasibility_certificates.py) that answer later queries
+certificates learnt from every solve (``certificates.py``) that answer later queries
 without a solve.
 
 The problem maximises the smallest cone margin ``s`` (capped at 1) subject to the six wrench
@@ -19,6 +19,10 @@ from typing import Any
 import numpy as np
 
 from stability.contact import Contact, FloatArray
+from stability.feasibility.certificates import StanceCertificates
+from stability.feasibility.max_margin import max_margin_problem
+from stability.feasibility.solver import solved
+from stability.ranges import Normalisation, in_range
 
 FEASIBILITY_SLACK = 1e-6  #: weight-scaled margin below which a CoM is called infeasible
 _CACHE_SIZE = 32
@@ -30,13 +34,23 @@ _by_id: dict[tuple[Any, ...], tuple[tuple[Contact, ...], tuple[Any, ...]]] = {}
 class _Entry:
     """A cached stance problem: clarabel solver, right-hand side, wrench matrix, certificates."""
 
-    __slots__ = ("G", "b", "certs", "pending", "rows", "solver")
+    __slots__ = ("G", "b", "centre", "certs", "contacts", "inv_scale", "pending", "rows", "solver")
 
-    def __init__(self, solver: Any, b: FloatArray, G: FloatArray) -> None:
+    def __init__(
+        self,
+        solver: Any,
+        b: FloatArray,
+        G: FloatArray,
+        contacts: list[Contact],
+        norm: Normalisation,
+    ) -> None:
         self.solver = solver
         self.b = b
         self.G = G
-        self.certs: Any = None
+        self.contacts = contacts  # normalised into the numerical range (ranges.py)
+        self.centre = np.ascontiguousarray(norm.centre[:2])
+        self.inv_scale = 1.0 / norm.scale
+        self.certs: StanceCertificates | None = None
         self.pending: tuple[FloatArray, bool, FloatArray] | None = None  # first solve's lesson
         self.rows: FloatArray | None = None  # pyramids' face rows (k, edges, 3)
 
@@ -52,53 +66,13 @@ def _key(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> tupl
 
 
 def _build(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _Entry:
-    import clarabel
-
-    from stability.equilibrium import wrench_matrix
-    from stability.feasibility.query import _cone_rows, _csc, _zero_csc
-
-    p = np.array([c.position for c in contacts], dtype=float)
-    k = len(p)
-    nv = 3 * k + 1
-    if kind == "exact":
-        frames = _cone_rows(contacts)
-        blocks = []
-        for i, (rows, c) in enumerate(zip(frames, contacts, strict=True)):
-            blk = np.zeros((3, nv))
-            blk[0, 3 * i : 3 * i + 3] = -c.mu * rows[0]
-            blk[0, -1] = np.sqrt(1.0 + c.mu * c.mu)
-            blk[1:, 3 * i : 3 * i + 3] = -rows[1:]
-            blocks.append(blk)
-        cone_rows = np.vstack(blocks)
-        cones_tail = [clarabel.SecondOrderConeT(3)] * k
-    else:
-        from stability.feasibility.lp import pyramid_rows_all
-
-        rows = pyramid_rows_all(contacts, edges)
-        cone_rows = np.zeros((k * edges, nv))
-        for i in range(k):
-            cone_rows[i * edges : (i + 1) * edges, 3 * i : 3 * i + 3] = rows[i]
-        cone_rows[:, -1] = 1.0
-        cones_tail = [clarabel.NonnegativeConeT(len(cone_rows))]
-    A = np.zeros((7 + len(cone_rows), nv))
-    G = wrench_matrix(p)
-    A[:6, : 3 * k] = G
-    A[6, -1] = 1.0  # s <= 1
-    A[7:] = cone_rows
-    b = np.zeros(len(A))
-    b[2] = 1.0
-    b[6] = 1.0
-    q = np.zeros(nv)
-    q[-1] = -1.0
-    st = clarabel.DefaultSettings()
-    st.verbose = False
-    st.presolve_enable = False
-    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = tol
-    cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(1), *cones_tail]
-    solver = clarabel.DefaultSolver(_zero_csc(nv), q, _csc(A), b, cones, st)
-    entry = _Entry(solver, b, G)
-    if kind != "exact":
-        entry.rows = rows
+    # The problem is posed for the stance normalised into the numerical range (centroid at the
+    # origin, size 1, flat ground's friction; exact, see ranges.py); forces are unchanged by it
+    # and every CoM is mapped into the same frame by ``_local``.
+    cs, norm = in_range(contacts)
+    prob = max_margin_problem(cs, kind, edges)
+    entry = _Entry(prob.solver(tol), prob.b, prob.eq, cs, norm)
+    entry.rows = prob.rows
     return entry
 
 
@@ -130,7 +104,13 @@ def _entry(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _E
 SOLVES = [0]  #: clarabel solves so far (benchmarks read it)
 
 
+def _local(entry: _Entry, com_xy: FloatArray) -> FloatArray:
+    """A world CoM (2,) in the entry's normalised frame."""
+    return (com_xy - entry.centre) * entry.inv_scale
+
+
 def _solve(entry: _Entry, com_xy: FloatArray) -> Any:
+    """One solve at a CoM given in the entry's normalised frame."""
     SOLVES[0] += 1
     b = entry.b
     b[3] = com_xy[1]
@@ -145,8 +125,9 @@ def solve_at(
     """Solution ``(f_1..f_k, s)`` of the max-margin problem at ``com_xy`` (weight-scaled forces,
     world frame), or None when clarabel reports infeasibility or fails. ``kind`` is ``"exact"``
     or ``"pyramid"``; ``tol`` the solver tolerance."""
-    sol = _solve(_entry(contacts, kind, edges, tol), com_xy)
-    if str(sol.status) in ("Solved", "AlmostSolved"):
+    entry = _entry(contacts, kind, edges, tol)
+    sol = _solve(entry, _local(entry, com_xy))
+    if solved(sol):
         return np.asarray(sol.x, dtype=float)
     return None
 
@@ -172,6 +153,7 @@ def feasible(
     solution is verified and kept as a new certificate (``learn``). ``certificates=False``
     (benchmarks) always solves and learns nothing: the plain clarabel path."""
     entry = _entry(contacts, kind, edges, FEASIBILITY_SLACK)
+    com_xy = _local(entry, com_xy)
     certs = entry.certs
     if not certificates:
         learn = False
@@ -197,10 +179,8 @@ def feasible(
             entry.pending = lesson
         else:
             if certs is None:
-                from stability.feasibility.certificates import StanceCertificates
-
                 certs = entry.certs = StanceCertificates(
-                    contacts, kind, edges, entry.G, FEASIBILITY_SLACK, entry.rows
+                    entry.contacts, kind, edges, entry.G, FEASIBILITY_SLACK, entry.rows
                 )
             if entry.pending is not None:
                 _learn(certs, entry.pending)
@@ -209,7 +189,7 @@ def feasible(
     return answer
 
 
-def _learn(certs: Any, lesson: tuple[FloatArray, bool, FloatArray]) -> None:
+def _learn(certs: StanceCertificates, lesson: tuple[FloatArray, bool, FloatArray]) -> None:
     xy, answer, vec = lesson
     if answer:
         certs.learn_feasible(xy, vec)
