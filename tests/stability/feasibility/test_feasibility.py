@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conic_reference import conic_feasible
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from stances_strategies import triangles, uneven_stances
 
 from stability import Contact, ForceWitness, force_witness, is_feasible
 from stability.feasibility.conic import SOLVES
+from tests.stability.conic_reference import conic_feasible
+from tests.stability.stances_strategies import triangles, uneven_stances
 
 STANCES = Path(__file__).resolve().parents[3] / "examples" / "stances"
 
