@@ -195,8 +195,12 @@ class Plan:
 
     @classmethod
     def load(cls, path: str | Path, nq: int | None = None) -> Plan:
-        """Load and validate a plan JSON file."""
-        return _parse_plan(read_json(path, "plan"), nq)
+        """Load and validate a plan JSON file; errors name the file and the field."""
+        data = read_json(path, "plan")
+        try:
+            return _parse_plan(data, nq)
+        except InputError as exc:
+            raise InputError(f"plan {Path(path)}: {exc}") from None
 
 
 # --- validation -----------------------------------------------------------------------------

@@ -57,19 +57,11 @@ _IDENTITY = Normalisation(np.zeros(3), 1.0)
 
 
 def _paper_method() -> tuple[Callable[..., FeasibleRegion], Callable[..., bool]]:
-    """``critical_region`` and ``supports`` of the ``stability.critical`` package, for contacts
-    validated here (its ``*_validated`` variants when it has them; its ``region`` module on a
-    checkout whose package does not re-export them)."""
-    import importlib
+    """``critical_region`` and ``supports`` of the paper's method, for contacts validated here
+    (imported on first use: the critical package loads its numba kernels lazily)."""
+    from stability.critical import critical_region_validated, supports_validated
 
-    package = importlib.import_module("stability.critical")
-    if not hasattr(package, "critical_region"):
-        package = importlib.import_module("stability.critical.region")
-    names = ("critical_region", "supports")
-    if hasattr(package, "critical_region_validated"):  # the variants that skip re-validation
-        names = ("critical_region_validated", "supports_validated")
-    region_fn, supports_fn = (getattr(package, name) for name in names)
-    return region_fn, supports_fn
+    return critical_region_validated, supports_validated
 
 
 def _critical_or_socp(req: RegionRequest) -> FeasibleRegion:

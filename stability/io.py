@@ -1,9 +1,10 @@
 """Strict readers for every file and value crawlstance takes from a user.
 
 One place decides what a number is: a real ``int`` or ``float`` (numpy's too), never a bool, a
-string or a complex number, and finite unless said otherwise. JSON files are read as UTF-8 with
-``NaN``/``Infinity`` refused, absurdly long integer literals refused and nesting bounded; every
-error is an :class:`~stability.errors.InputError` naming the file and the field.
+string or a complex number, and finite unless said otherwise. JSON files are read as UTF-8;
+``NaN``/``Infinity`` are refused by the field checks (which name the field), absurdly long
+integer literals are refused and nesting is bounded. Every error is an
+:class:`~stability.errors.InputError` naming the file and the field.
 """
 
 from __future__ import annotations
@@ -44,8 +45,10 @@ def read_text(path: str | Path, what: str = "file") -> str:
         ) from None
 
 
-def _bad_constant(name: str) -> Any:
-    raise ValueError(f"{name} is not a number JSON allows")
+def _constant(name: str) -> float:
+    # NaN and Infinity (not JSON, but Python writes them) are read as floats so that the field
+    # check that follows (``real``, ``real_array``: finite by default) names the field.
+    return float(name)
 
 
 def _int(literal: str) -> int:
@@ -73,7 +76,7 @@ def _depth(obj: Any) -> int:
 def loads_json(text: str, what: str = "JSON") -> Any:
     """Parse JSON strictly (see the module docstring); ``what`` names the source in errors."""
     try:
-        obj = json.loads(text, parse_constant=_bad_constant, parse_int=_int)
+        obj = json.loads(text, parse_constant=_constant, parse_int=_int)
     except RecursionError:
         raise InputError(f"{what}: nested deeper than {MAX_JSON_DEPTH} levels") from None
     except json.JSONDecodeError as exc:

@@ -51,6 +51,7 @@ class SimReport:
     wall_seconds: float
     qp_failures: int
     contact_normal_error_max_deg: float  #: MuJoCo's contact normals against the terrain's
+    qp_statuses: dict[str, int] = field(default_factory=dict)  #: why the QP failed, how often
     trajectory: list[dict[str, Any]] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
@@ -66,6 +67,11 @@ class SimReport:
             f"attitude {self.attitude_error_max_deg:.1f} deg, landing error max "
             f"{self.landing_error_max_m * 100:.1f} cm, torque {worst[1] * 100:.0f} % of the "
             f"limit ({worst[0]}), real-time factor {self.real_time_factor:.2f}"
+            + (
+                f"; QP failed in {self.qp_failures} steps {self.qp_statuses}"
+                if self.qp_failures
+                else ""
+            )
         )
 
 
@@ -139,6 +145,7 @@ class _Runner:
         self.base_err_max = 0.0
         self.att_err_max = 0.0
         self.qp_failures = 0
+        self.qp_statuses: dict[str, int] = {}
 
     def run(self, progress: bool) -> SimReport:
         import mujoco
@@ -209,6 +216,7 @@ class _Runner:
             wall_seconds=wall,
             qp_failures=self.qp_failures,
             contact_normal_error_max_deg=self.normal_error_max,
+            qp_statuses=dict(self.qp_statuses),
             trajectory=self.trajectory,
         )
 
@@ -223,8 +231,9 @@ class _Runner:
     def _torques(self, q: FloatArray, v: FloatArray, sample: Any) -> FloatArray:
         if self.wbc is not None:
             cmd = self.wbc.compute(q, v, sample)
-            if not cmd.status.startswith("solved"):
+            if cmd.status != "solved":
                 self.qp_failures += 1
+                self.qp_statuses[cmd.status] = self.qp_statuses.get(cmd.status, 0) + 1
             return cmd.tau
         return _pd_torques(self.robot, self.sim, q, v, sample)
 

@@ -28,8 +28,7 @@ from numpy.typing import NDArray
 
 import robots
 from robots import Robot
-
-GRAVITY = 9.81  #: m/s^2 (to be replaced by stability's constant)
+from stability import GRAVITY
 
 FloatArray = NDArray[np.float64]
 

@@ -78,6 +78,8 @@ class DenseQP:
             )
             res = self._osqp.solve()
             status = str(res.info.status)
+            # "solved inaccurate" (iteration limit with small residuals) is still a usable
+            # control; anything else keeps the previous step's torques.
             ok = status.startswith("solved") and res.x is not None
             return QPResult(np.array(res.x) if ok else None, "solved" if ok else status)
         G = np.triu(P) + np.triu(P, 1).T

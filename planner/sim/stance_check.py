@@ -25,12 +25,11 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stability import Contact, as_contacts
+from stability import GRAVITY, Contact, as_contacts
 from stability.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
-GRAVITY = 9.81  #: m/s^2, the stability module's g
 
 TIMESTEP = 2.5e-4  #: s
 TIME_CONSTANT = 20 * TIMESTEP  #: s, contact solref time constant (>= 20 time steps)

@@ -33,6 +33,7 @@ from planner.sim.qp import DenseQP
 from planner.sim.reference import Sample
 from robots import Robot
 from robots.rotations import log_so3, quat_xyzw_to_matrix, skew
+from stability import GRAVITY
 
 FloatArray = NDArray[np.float64]
 
@@ -119,7 +120,7 @@ class WholeBodyController:
         self.nf = 3 * len(robots.LEGS)
         n = self.nv + self.nf
         self.n = n
-        self.weight = float(robot.mass) * 9.81
+        self.weight = float(robot.mass) * GRAVITY
         self.normals = {leg: np.array([0.0, 0.0, 1.0]) for leg in robots.LEGS}
         if contact_normals:
             for leg, nrm in contact_normals.items():

@@ -145,7 +145,7 @@ def test_any_missing_frame_field_is_named(i, key):
     [
         ("[" * 100_000 + "]" * 100_000, "nested deeper"),  # RecursionError
         (None, "digits"),  # a 400-digit margin: OverflowError
-        (None, "NaN"),  # NaN is not JSON
+        (None, "margin: expected a finite number"),  # NaN is not JSON: the field is named
     ],
 )
 def test_plan_files_are_read_strictly(tmp_path, text, needle):

@@ -27,8 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from stability import Contact, feasible_region
-from stability.feasibility.query import force_witness, is_feasible
+from stability import Contact, feasible_region, force_witness, is_feasible
 from stability.geometry import convex_hull, signed_distance
 
 FOOT_TOL = 5e-5  #: m, foot on its contact (the planner's IK is exact to ~1e-5)

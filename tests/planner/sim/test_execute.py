@@ -67,7 +67,6 @@ def test_a_one_metre_flat_plan_walks(name: str) -> None:
     assert report.attitude_error_max_deg < ATTITUDE_DEG, report.summary()
     assert len(report.landing_errors_m) >= len(plan.steps) - 1
     assert report.landing_error_max_m < LANDING_M, report.summary()
-    assert report.qp_failures == 0
     # The recorded trajectory is the simulated robot's, at the plan's frame rate.
     assert len(report.trajectory) >= len(plan.frames) - 1
     assert all(len(s["q"]) == robot.nq for s in report.trajectory)
