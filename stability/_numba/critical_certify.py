@@ -19,7 +19,7 @@ _TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True, error_model="numpy")
-def support_points(P, npts, convex, th, nd, out):  # type: ignore[no-untyped-def]
+def support_points(P, npts, convex, th, nd, out):
     """``out[k]`` = the point of ``P[:npts]`` farthest along direction ``th[k]`` (th sorted).
     With ``convex`` (P a CCW strictly convex polygon) a rotating sweep, else brute force."""
     j = 0
@@ -38,7 +38,7 @@ def support_points(P, npts, convex, th, nd, out):  # type: ignore[no-untyped-def
 
 
 @njit(cache=True, error_model="numpy")
-def _seg_dist(ox, oy, a, b):  # type: ignore[no-untyped-def]
+def _seg_dist(ox, oy, a, b):
     abx, aby = b[0] - a[0], b[1] - a[1]
     den = abx * abx + aby * aby
     t = ((ox - a[0]) * abx + (oy - a[1]) * aby) / (den if den > 0 else 1.0)
@@ -47,7 +47,7 @@ def _seg_dist(ox, oy, a, b):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _kept_lines(th, up, nd, cx, cy):  # type: ignore[no-untyped-def]
+def _kept_lines(th, up, nd, cx, cy):
     """Indices (sorted) of the non-redundant support half-planes: the hull of ``d_k / b_k``
     with ``b_k = upper_k - d_k . centre``; empty when some ``b_k`` is not positive."""
     Q = np.empty((nd, 2))
@@ -64,7 +64,7 @@ def _kept_lines(th, up, nd, cx, cy):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _pair_errors(th, up, pt, nd, keep, cx, cy, outer):  # type: ignore[no-untyped-def]
+def _pair_errors(th, up, pt, nd, keep, cx, cy, outer):
     """Per kept pair (a, next a): the meeting point of the two support lines (in ``outer``) and a
     bound on its distance to the inner polygon (``critical.certify.vertex_errors``): the smallest
     distance to the support-point segments of every direction from a to the next a (inf when not
@@ -97,7 +97,7 @@ def _pair_errors(th, up, pt, nd, keep, cx, cy, outer):  # type: ignore[no-untype
 
 
 @njit(cache=True, error_model="numpy")
-def interval_errors(th, up, pt, nd, cx, cy, err):  # type: ignore[no-untyped-def]
+def interval_errors(th, up, pt, nd, cx, cy, err):
     """``critical.certify.interval_errors_robust``: the bound of the outer vertex each interval
     ``(k, k+1)`` belongs to, redundant half-planes removed (naive pairs when that fails)."""
     keep = _kept_lines(th, up, nd, cx, cy) if nd >= 3 else np.zeros(0, dtype=np.int64)
@@ -123,7 +123,7 @@ def interval_errors(th, up, pt, nd, cx, cy, err):  # type: ignore[no-untyped-def
 
 
 @njit(cache=True, error_model="numpy")
-def outer_bound(th, up, pt, nd, cx, cy):  # type: ignore[no-untyped-def]
+def outer_bound(th, up, pt, nd, cx, cy):
     """``critical.certify.outer_bound``: outer polygon (K, 2) and its proven Hausdorff bound
     (inf when not certified)."""
     if nd < 3:
@@ -142,7 +142,7 @@ def outer_bound(th, up, pt, nd, cx, cy):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def new_directions(th, pt, nd, bad, nbad, ratio):  # type: ignore[no-untyped-def]
+def new_directions(th, pt, nd, bad, nbad, ratio):
     """``critical.refine.new_directions``: per bad interval the chord normal, then uniform
     splits not within ``0.5 / m`` of it. Returns (theta, ia, ib, w)."""
     cap = 12 * nbad

@@ -34,7 +34,7 @@ from stability.critical.constants import ALPHAS, OTHERS, RESIDUAL_TOL
 
 
 @njit(cache=True, error_model="numpy")
-def umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
+def umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2):
     """``max_i phi_i(y)`` as ``critical.dual.dual_values`` (sqrt of max(q, 0))."""
     u = -np.inf
     for i in range(3):
@@ -49,7 +49,7 @@ def umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def solve_lu(A, b, n):  # type: ignore[no-untyped-def]
+def solve_lu(A, b, n):
     """Solve ``A x = b`` in place (x in ``b``, 1-D of length n; ``A`` overwritten) by the
     polyhedral kernels' LU with partial pivoting; returns the determinant (0 when singular or not
     finite, ``b`` then undefined)."""
@@ -57,7 +57,7 @@ def solve_lu(A, b, n):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):  # type: ignore[no-untyped-def]
+def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):
     """Newton from ``y`` (3,), ``b`` (3,) (updated in place) for direction (d0, d1)."""
     eps = 1e-13 * (1.0 + scale)
     tol = 1e-13 * (1.0 + scale)
@@ -180,7 +180,7 @@ def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):  # type: ignore[no-unt
 
 
 @njit(cache=True, error_model="numpy")
-def newton_finish(M, c, Jp, xt, z, scale, d0, d1, y, b, f, pt):  # type: ignore[no-untyped-def]
+def newton_finish(M, c, Jp, xt, z, scale, d0, d1, y, b, f, pt):
     """``critical.newton.newton_finish`` for one direction: forces ``f`` (3, 3) and CoM ``pt`` (2,)
     of the iterate, and whether they are a verified all-on-boundary equilibrium."""
     ok = min(b[0], min(b[1], b[2])) >= -1e-12
@@ -208,7 +208,7 @@ def newton_finish(M, c, Jp, xt, z, scale, d0, d1, y, b, f, pt):  # type: ignore[
 
 
 @njit(cache=True, error_model="numpy")
-def residual4(xt, f):  # type: ignore[no-untyped-def]
+def residual4(xt, f):
     """max |H f - (0, 0, 1, 0)| (``parametrization.equilibrium_residual4``)."""
     t0 = f[0, 0] + f[1, 0] + f[2, 0]
     t1 = f[0, 1] + f[1, 1] + f[2, 1]
@@ -220,7 +220,7 @@ def residual4(xt, f):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def cone_residual_max(n, mu, f):  # type: ignore[no-untyped-def]
+def cone_residual_max(n, mu, f):
     """max_i (|f_t| - mu f_n) / |f| (``parametrization.cone_residual``; 0 for a zero force)."""
     worst = -np.inf
     for i in range(3):
@@ -234,7 +234,7 @@ def cone_residual_max(n, mu, f):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def com_of_forces(xt, z, f, pt):  # type: ignore[no-untyped-def]
+def com_of_forces(xt, z, f, pt):
     """CoM ``sum_i f_i^z x~_i - z_i f~_i`` (4c')."""
     pt[0] = 0.0
     pt[1] = 0.0
@@ -244,7 +244,7 @@ def com_of_forces(xt, z, f, pt):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):  # type: ignore[no-untyped-def]
+def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):
     """The ``a_i = 0`` dual of contact i (``critical.dual.vertex_duals_all``): ``y4`` by
     bisection on the slope of ``max(phi_j, phi_k)``."""
     lo, hi = -span, span
@@ -276,7 +276,7 @@ def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):  # type: ignore[no-untyp
 
 
 @njit(cache=True, error_model="numpy")
-def qmin(M, Jp, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
+def qmin(M, Jp, z, d0, d1, y0, y1, y2):
     qm = np.inf
     for i in range(3):
         ax = y0 + y2 * Jp[i, 0] + z[i] * d0
@@ -287,7 +287,7 @@ def qmin(M, Jp, z, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def argmax_dot(P, npts, d0, d1):  # type: ignore[no-untyped-def]
+def argmax_dot(P, npts, d0, d1):
     best, j = -np.inf, 0
     for k in range(npts):
         v = d0 * P[k, 0] + d1 * P[k, 1]
@@ -297,7 +297,7 @@ def argmax_dot(P, npts, d0, d1):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def dual_from_nu(Jp, z, nu, d0, d1, y):  # type: ignore[no-untyped-def]
+def dual_from_nu(Jp, z, nu, d0, d1, y):
     """The 6x6 complementary-slackness system ``a_i = kappa_i nu_i`` for one direction (nu (3, 3)
     the cone normals ``-B_i f_i``): y (3,) in place, zeros when singular."""
     A = np.zeros((6, 6))
@@ -317,7 +317,7 @@ def dual_from_nu(Jp, z, nu, d0, d1, y):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def dual_from_primal1(B, Jp, z, f, d0, d1, y):  # type: ignore[no-untyped-def]
+def dual_from_primal1(B, Jp, z, f, d0, d1, y):
     """``critical.dual.dual_from_primal`` for one direction and forces f (3, 3): y (3,) in place."""
     nu = np.zeros((3, 3))
     for i in range(3):
@@ -328,7 +328,7 @@ def dual_from_primal1(B, Jp, z, f, d0, d1, y):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _pop_non_left(pts, h, k, stop, i):  # type: ignore[no-untyped-def]
+def _pop_non_left(pts, h, k, stop, i):
     """Monotone-chain step: drop chain ends (down to ``stop`` entries) that do not turn strictly
     left towards point ``i``; returns the new chain length."""
     while k >= stop:
@@ -342,7 +342,7 @@ def _pop_non_left(pts, h, k, stop, i):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _lexsort_xy(pts):  # type: ignore[no-untyped-def]
+def _lexsort_xy(pts):
     """Indices sorting ``pts`` (n, 2) by x, then y, then index (a stable bottom-up merge sort:
     the order of two stable argsorts, without their seconds of compilation)."""
     n = pts.shape[0]
@@ -377,7 +377,7 @@ def _lexsort_xy(pts):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def argsort1(x):  # type: ignore[no-untyped-def]
+def argsort1(x):
     """Stable argsort of a 1-D array (``np.argsort(kind="mergesort")``)."""
     pts = np.zeros((x.shape[0], 2))
     for k in range(x.shape[0]):
@@ -386,7 +386,7 @@ def argsort1(x):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def take1(x, idx):  # type: ignore[no-untyped-def]
+def take1(x, idx):
     """``x[idx]`` for a 1-D array, as a loop (fancy indexing is slow to compile)."""
     out = np.empty(idx.shape[0], dtype=x.dtype)
     for k in range(idx.shape[0]):
@@ -395,7 +395,7 @@ def take1(x, idx):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def take2(X, idx):  # type: ignore[no-untyped-def]
+def take2(X, idx):
     """``X[idx]`` for a 2-D float array, as a loop."""
     out = np.empty((idx.shape[0], X.shape[1]))
     for k in range(idx.shape[0]):
@@ -405,7 +405,7 @@ def take2(X, idx):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def take3(X, idx):  # type: ignore[no-untyped-def]
+def take3(X, idx):
     """``X[idx]`` for a 3-D float array, as a loop."""
     out = np.empty((idx.shape[0], X.shape[1], X.shape[2]))
     for k in range(idx.shape[0]):
@@ -416,7 +416,7 @@ def take3(X, idx):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def hull(pts):  # type: ignore[no-untyped-def]
+def hull(pts):
     """Indices of the CCW convex-hull vertices of ``pts`` (n, 2) (Andrew's monotone chain).
 
     A point is kept only if it turns left by more than ``1e-13 |ab| |ac|`` (scale-free: the

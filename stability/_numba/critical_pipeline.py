@@ -74,14 +74,14 @@ _TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True, error_model="numpy")
-def _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2):  # type: ignore[no-untyped-def]
+def _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2):
     """Certified upper bound on h(d) from the dual point y (``critical.dual.dual_bound``)."""
     u = umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
     return u + BOUND_MARGIN * (scale + abs(u))
 
 
 @njit(cache=True, error_model="numpy")
-def _dual_span(Jp, scale):  # type: ignore[no-untyped-def]
+def _dual_span(Jp, scale):
     wmin = np.inf
     for i in range(3):
         for kk in range(2):
@@ -91,7 +91,7 @@ def _dual_span(Jp, scale):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1):  # type: ignore[no-untyped-def]
+def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1):
     """Smallest bound from the three ``a_i = 0`` duals and the E1 duals."""
     best = np.inf
     for i in range(3):
@@ -114,7 +114,7 @@ def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1):  # type: ig
 
 
 @njit(cache=True, error_model="numpy")
-def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):  # type: ignore[no-untyped-def]
+def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):
     """Start from the best chart seed of the direction (``scom`` its hull); the dual start is
     the lowest-bound smooth one of the seed's complementary-slackness dual and the E1 duals."""
     if scom.shape[0] == 0:
@@ -145,7 +145,7 @@ def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):  
 
 
 @njit(cache=True, error_model="numpy")
-def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, yw, bw, fw, pw, pp, pf, npool):  # type: ignore[no-untyped-def]
+def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, yw, bw, fw, pw, pp, pf, npool):
     """Newton warm-started along directions from the converged ``th0`` to ``th1`` (step doubled
     on success, halved on failure); every converged intermediate point joins the pool. Returns
     (converged at th1, pool size); ``yw``, ``bw``, ``fw``, ``pw`` hold the final iterate."""
@@ -180,7 +180,7 @@ def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, yw, bw, fw, pw, pp, 
 
 
 @njit(cache=True, error_model="numpy")
-def _near_candidate(cp, x, y, tol):  # type: ignore[no-untyped-def]
+def _near_candidate(cp, x, y, tol):
     for k in range(cp.shape[0]):
         if math.hypot(cp[k, 0] - x, cp[k, 1] - y) <= tol:
             return True
@@ -188,7 +188,7 @@ def _near_candidate(cp, x, y, tol):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _prune(pp, pf, npool):  # type: ignore[no-untyped-def]
+def _prune(pp, pf, npool):
     """Keep the pool's hull vertices (CCW) at its front; returns (size, is_convex)."""
     if npool < 3:
         return npool, False
@@ -218,7 +218,7 @@ def _prune(pp, pf, npool):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _verified(xt, n, mu, frc):  # type: ignore[no-untyped-def]
+def _verified(xt, n, mu, frc):
     for k in range(frc.shape[0]):
         if residual4(xt, frc[k]) > RESIDUAL_TOL or cone_residual_max(n, mu, frc[k]) > CONE_TOL:
             return False
@@ -226,7 +226,7 @@ def _verified(xt, n, mu, frc):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _quick(M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol):  # type: ignore[no-untyped-def]
+def _quick(M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol):
     """``critical.region.candidate_hull_region``: the hull of E1 u V when its edge normals are
     certified by the closed-form duals alone. Returns (ok, verts, forces, outer, bound)."""
     empty2 = np.zeros((0, 2))
@@ -262,7 +262,7 @@ def _quick(M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol):  # type:
 
 
 @njit(cache=True, error_model="numpy")
-def _allocate(cap):  # type: ignore[no-untyped-def]
+def _allocate(cap):
     """Per-direction state, sorted by angle (``critical.certify.SupportState``): angles,
     upper bounds, dual iterates, multipliers, Newton converged, support points, closed-form duals
     tried, solved."""
@@ -279,13 +279,13 @@ def _allocate(cap):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _scratch():  # type: ignore[no-untyped-def]
+def _scratch():
     """Work arrays of one Newton solve: y, beta, cold y, cold beta, forces, CoM."""
     return np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)), np.empty(2)
 
 
 @njit(cache=True, error_model="numpy")
-def _start_kind(si, both, ok_first):  # type: ignore[no-untyped-def]
+def _start_kind(si, both, ok_first):
     """Start ``si`` of a refined direction: 0 interpolated, 1 a converged neighbour, 2 the other
     one, 3 cold (``critical.refine.warm_starts``)."""
     if si == 0:
@@ -296,7 +296,7 @@ def _start_kind(si, both, ok_first):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _candidate_first(st, cands, pool, npool, dirs, q, ia, ib, tols):  # type: ignore[no-untyped-def]
+def _candidate_first(st, cands, pool, npool, dirs, q, ia, ib, tols):
     """Direction q: when its best point is a closed-form candidate, its closed-form duals first
     (``critical.refine``: candidate corners). Returns whether they certify it (no Newton)."""
     M, c, Jp, xt, z, _B, scale, span = st
@@ -322,7 +322,7 @@ def _candidate_first(st, cands, pool, npool, dirs, q, ia, ib, tols):  # type: ig
 
 
 @njit(cache=True, error_model="numpy")
-def _solve_direction(st, cands, seeds_, pool, npool, dirs, q, ia, ib, w, tols, work):  # type: ignore[no-untyped-def]
+def _solve_direction(st, cands, seeds_, pool, npool, dirs, q, ia, ib, w, tols, work):
     """Direction q (``th[q]`` set): Newton from its starts in turn until one converges, keeping
     the best iterate, every bound and every verified point. Returns the pool size."""
     M, c, Jp, xt, z, B, scale, _span = st
@@ -395,7 +395,7 @@ def _solve_direction(st, cands, seeds_, pool, npool, dirs, q, ia, ib, w, tols, w
 
 
 @njit(cache=True, error_model="numpy")
-def _solve_batch(st, cands, seeds_, pool, npool, dirs, nd, new, tols, work):  # type: ignore[no-untyped-def]
+def _solve_batch(st, cands, seeds_, pool, npool, dirs, nd, new, tols, work):
     """The new directions ``new = (theta, ia, ib, w)``, appended after the nd sorted ones."""
     new_th, new_ia, new_ib, new_w = new
     th = dirs[0]
@@ -408,7 +408,7 @@ def _solve_batch(st, cands, seeds_, pool, npool, dirs, nd, new, tols, work):  # 
 
 
 @njit(cache=True, error_model="numpy")
-def _continue_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol, work):  # type: ignore[no-untyped-def]
+def _continue_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol, work):
     """Continuation along the critical curve for the new directions no start solved (and no
     closed-form dual certifies), from the nearest converged direction (chosen for all of them
     before any continues). Returns the pool size."""
@@ -458,7 +458,7 @@ def _continue_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol, work):  # typ
 
 
 @njit(cache=True, error_model="numpy")
-def _merge_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol):  # type: ignore[no-untyped-def]
+def _merge_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol):
     """Prune the pool, sort all directions, find their support points and tighten the loose
     certificates of the new ones with the closed-form duals (``critical.refine.merge``).
     Returns the pool size."""
@@ -486,7 +486,7 @@ def _merge_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol):  # type: ignore
 
 
 @njit(cache=True, error_model="numpy")
-def _bad_intervals(err, nd, target):  # type: ignore[no-untyped-def]
+def _bad_intervals(err, nd, target):
     """The intervals whose bound exceeds ``target``, their ratio to it, and the worst bound."""
     nbad = 0
     worst = 0.0
@@ -506,7 +506,7 @@ def _bad_intervals(err, nd, target):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _refine(st, cands, seeds_, pool, npool, dirs, target, limits, tols):  # type: ignore[no-untyped-def]
+def _refine(st, cands, seeds_, pool, npool, dirs, target, limits, tols):
     """``critical.refine.refine``: the first batch of uniform directions from cold starts, then
     rounds of new directions in the intervals above ``target`` (m) until none is left (reached),
     refinement stalls (3 rounds without a 30 % gain) or a cap is hit. Returns (directions, pool
@@ -547,7 +547,7 @@ def _refine(st, cands, seeds_, pool, npool, dirs, target, limits, tols):  # type
 
 
 @njit(cache=True, error_model="numpy")
-def _initial_pool(scom, sfrc, cp, cf, max_directions):  # type: ignore[no-untyped-def]
+def _initial_pool(scom, sfrc, cp, cf, max_directions):
     """The pool of verified equilibria (seeds and candidates), room for every later point, its
     hull kept at the front. Returns (points, forces, size)."""
     ns, nc = scom.shape[0], cp.shape[0]
@@ -563,7 +563,7 @@ def _initial_pool(scom, sfrc, cp, cf, max_directions):  # type: ignore[no-untype
 
 
 @njit(cache=True, error_model="numpy")
-def _seed_hull(p, n, mu, S, T):  # type: ignore[no-untyped-def]
+def _seed_hull(p, n, mu, S, T):
     """The angle-chart seeds (``critical.refine.seed_points``), reduced to their hull."""
     scom, sfrc = seeds(p, n, mu, S, T, SEED_GRID)
     if scom.shape[0] >= 3:
@@ -574,7 +574,7 @@ def _seed_hull(p, n, mu, S, T):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _finish(xt, n, mu, pool, npool, dirs, nd, reached, tol):  # type: ignore[no-untyped-def]
+def _finish(xt, n, mu, pool, npool, dirs, nd, reached, tol):
     """The inner polygon, its certificate and the verification of every vertex: the return
     value of ``region``."""
     empty2 = np.zeros((0, 2))
@@ -597,7 +597,7 @@ def _finish(xt, n, mu, pool, npool, dirs, nd, reached, tol):  # type: ignore[no-
 
 
 @njit(cache=True, error_model="numpy")
-def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):  # type: ignore[no-untyped-def]
+def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):
     """``critical.region.reference_region`` (with the candidates): returns
     (status, vertices (V, 2), their forces (V, 3, 3), outer polygon (K, 2), bound, directions)."""
     M, c, Jp, B, S, T, scale = setup(p, n, mu)

@@ -22,7 +22,7 @@ _TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True, error_model="numpy")
-def setup(p, n, mu):  # type: ignore[no-untyped-def]
+def setup(p, n, mu):
     """Ellipses ``D_i = {c_i + M_i^(1/2) w}``, ``J x~_i``, cone matrices ``B_i``, tangents and
     the stance scale (metres)."""
     M = np.zeros((3, 2, 2))
@@ -80,7 +80,7 @@ def setup(p, n, mu):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _planar_slopes(n, mu, h0, h1):  # type: ignore[no-untyped-def]
+def _planar_slopes(n, mu, h0, h1):
     """``two_contact.planar_slopes``: (ok, a-, a+)."""
     m = 1.0 + mu * mu
     nh = n[0] * h0 + n[1] * h1
@@ -95,7 +95,7 @@ def _planar_slopes(n, mu, h0, h1):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _two_contact(p, n, mu, i, j, ends, forces):  # type: ignore[no-untyped-def]
+def _two_contact(p, n, mu, i, j, ends, forces):
     """``two_contact.two_contact_segment`` for contacts i, j: fills ``ends`` (2, 2) and
     ``forces`` (2, 2, 3); returns False when the pair has no equilibrium."""
     dx, dy = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
@@ -163,7 +163,7 @@ def _two_contact(p, n, mu, i, j, ends, forces):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def candidates(p, n, mu, B, Jp):  # type: ignore[no-untyped-def]
+def candidates(p, n, mu, B, Jp):
     """V points (cones holding the vertical) then E1 endpoints (pairs (0,1), (1,2), (2,0)), as
     ``critical.dual.candidates``; plus the E1 dual maps ``y = G_k d`` of
     ``critical.dual.edge_dual_maps``.
@@ -237,7 +237,7 @@ def candidates(p, n, mu, B, Jp):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):  # type: ignore[no-untyped-def]
+def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
     return (
         a00 * (a11 * a22 - a12 * a21)
         - a01 * (a10 * a22 - a12 * a20)
@@ -246,7 +246,7 @@ def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):  # type: ignore[no-untyp
 
 
 @njit(cache=True, error_model="numpy")
-def _ray4(p, n, mu, S, T, k, ang, out):  # type: ignore[no-untyped-def]
+def _ray4(p, n, mu, S, T, k, ang, out):
     """Boundary ray ``g_k(ang)`` (3,) in out[:3] and its yaw moment in out[3]."""
     ca, sa = math.cos(ang), math.sin(ang)
     for a in range(3):
@@ -255,7 +255,7 @@ def _ray4(p, n, mu, S, T, k, ang, out):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def seeds(p, n, mu, S, T, ngrid):  # type: ignore[no-untyped-def]
+def seeds(p, n, mu, S, T, ngrid):
     """All-on-boundary equilibria on an ``ngrid x ngrid`` angle-chart grid for the three solved
     contacts and both roots: CoMs (N, 2) and forces (N, 3, 3)."""
     cap = 3 * 2 * ngrid * ngrid

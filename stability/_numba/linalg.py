@@ -13,7 +13,7 @@ from numba import njit
 
 
 @njit(cache=True)
-def small_solve(Bm, X):  # type: ignore[no-untyped-def]
+def small_solve(Bm, X):
     """``X <- Bm^-1 X`` in place (Gaussian elimination with partial pivoting; ``Bm`` is
     overwritten). Returns the determinant of ``Bm``: 0.0 (falsy) when a pivot is zero or not
     finite, ``X`` then undefined."""

@@ -37,7 +37,7 @@ OK, EMPTY, FAIL, RAY = 0, 1, 2, 3  #: ``contour`` status codes
 
 
 @njit(cache=True)
-def _pivot(M, r, q):  # type: ignore[no-untyped-def]
+def _pivot(M, r, q):
     nrow, ncol = M.shape
     piv = M[r, q]
     for j in range(ncol):
@@ -52,7 +52,7 @@ def _pivot(M, r, q):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _ratio(M, nr, q, basis):  # type: ignore[no-untyped-def]
+def _ratio(M, nr, q, basis):
     """Harris two-pass ratio test as ``polyhedral._ratio``: the leaving row, -1 for a ray,
     -2 for only tiny pivots (ill-conditioned)."""
     last = M.shape[1] - 1
@@ -90,7 +90,7 @@ def _ratio(M, nr, q, basis):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _simplex(M, nr, orow, ncols, basis, cap):  # type: ignore[no-untyped-def]
+def _simplex(M, nr, orow, ncols, basis, cap):
     """Maximise with reduced costs in row ``orow`` (Dantzig, Bland after ``cap // 2``).
     Returns (status, column): OK, FAIL, or RAY with the unbounded column."""
     for it in range(cap):
@@ -121,7 +121,7 @@ def _simplex(M, nr, orow, ncols, basis, cap):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _refactor(A, C, basis, M):  # type: ignore[no-untyped-def]
+def _refactor(A, C, basis, M):
     """Fresh tableau ``[B^-1 A | B^-1 b ; C - C_B B^-1 A | -C_B B^-1 b]`` into ``M``; False
     for a singular basis."""
     nr, m = A.shape
@@ -150,7 +150,7 @@ def _refactor(A, C, basis, M):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _first_vertex(A, C, basis, cap):  # type: ignore[no-untyped-def]
+def _first_vertex(A, C, basis, cap):
     """Two-phase simplex to a vertex maximising x: returns (status, M, q) with ``M`` the
     phase-2 tableau ``[B^-1 A | B^-1 b ; CoM rows]`` (nr + 2, m + 1) and ``basis`` updated;
     status OK, EMPTY, FAIL or RAY (``q`` the unbounded column)."""
@@ -207,7 +207,7 @@ def _first_vertex(A, C, basis, cap):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _next_breakpoint(M, nr, m, theta, basic, key, R0, R1):  # type: ignore[no-untyped-def]
+def _next_breakpoint(M, nr, m, theta, basic, key, R0, R1):
     """The entering column ``q`` and the angle ``step`` to the next breakpoint of the sweep
     at direction ``theta``; fills the reduced costs ``R0`` (-d . g_j), ``R1`` (-d' . g_j)
     and the sort ``key`` of every column (inf on basic ones)."""
@@ -241,7 +241,7 @@ def _next_breakpoint(M, nr, m, theta, basic, key, R0, R1):  # type: ignore[no-un
 
 
 @njit(cache=True)
-def _tie_column(M, nr, m, key, R1, R0, elig, stalls):  # type: ignore[no-untyped-def]
+def _tie_column(M, nr, m, key, R1, R0, elig, stalls):
     """At a tie (several optimal bases at this direction) the column that walks the face
     improving ``d'`` most (greatest improvement; Bland-like after ``2 m`` stalls). Returns
     ``(q, stalls)``; ``q = -1`` when no column is eligible (FAIL)."""
@@ -296,7 +296,7 @@ def _tie_column(M, nr, m, key, R1, R0, elig, stalls):  # type: ignore[no-untyped
 
 
 @njit(cache=True)
-def contour(A, C, bases, starts, ends, info):  # type: ignore[no-untyped-def]
+def contour(A, C, bases, starts, ends, info):
     """Contour tracking of ``{C lam : A lam = b, lam >= 0}`` (normalised units).
 
     Writes the optimal bases in order (``bases[:K]``, rows of column indices) with their arcs
@@ -368,7 +368,7 @@ def contour(A, C, bases, starts, ends, info):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def certify(A, C, bases, K, starts, ends, pts):  # type: ignore[no-untyped-def]
+def certify(A, C, bases, K, starts, ends, pts):
     """``polyhedral._certify`` compiled: re-solve every basis from ``A``; each must be primal
     feasible and optimal over its arc of directions ``[starts[i], ends[i]]`` (checked at 5
     directions; the arcs must tile ``[0, 2 pi]``). Per basis ``B``: ``lam = B^-1 b`` and the
@@ -438,7 +438,7 @@ def certify(A, C, bases, K, starts, ends, pts):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def clean(pts, eps, out):  # type: ignore[no-untyped-def]
+def clean(pts, eps, out):
     """``polyhedral._clean`` compiled: drop repeated and collinear points of a closed CCW
     sequence; writes the polygon into ``out`` and returns its vertex count."""
     n = len(pts)
@@ -502,7 +502,7 @@ def clean(pts, eps, out):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def hull_keeps(verts, nv, support, ns):  # type: ignore[no-untyped-def]
+def hull_keeps(verts, nv, support, ns):
     """``polyhedral._check_hull`` compiled: True if the polygon contains every support point
     to 1e-9 (always True for fewer than 3 vertices)."""
     if nv < 3 or ns == 0:
@@ -522,7 +522,7 @@ def hull_keeps(verts, nv, support, ns):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def tracked_polygon(A, C, bases, starts, ends, info, out):  # type: ignore[no-untyped-def]
+def tracked_polygon(A, C, bases, starts, ends, info, out):
     """``contour``, ``certify``, ``clean`` and ``hull_keeps`` in one call. Returns (status,
     vertex count) with the polygon in ``out``; a failed certificate or clean-up is FAIL."""
     st, K = contour(A, C, bases, starts, ends, info)
@@ -541,7 +541,7 @@ def tracked_polygon(A, C, bases, starts, ends, info, out):  # type: ignore[no-un
 
 
 @njit(cache=True)
-def max_excess_below(n, c, px, py, tol, out):  # type: ignore[no-untyped-def]
+def max_excess_below(n, c, px, py, tol, out):
     """``out[i] = max_j (n_j . p_i - c_j) <= tol``, stopping at the first edge that exceeds."""
     ne = len(c)
     for i in range(len(px)):
@@ -556,7 +556,7 @@ def max_excess_below(n, c, px, py, tol, out):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _segment_d2(v, j, x, y):  # type: ignore[no-untyped-def]
+def _segment_d2(v, j, x, y):
     """Squared distance from (x, y) to the segment from vertex j to vertex j + 1 (cyclic)."""
     k = j + 1 if j + 1 < len(v) else 0
     ax = v[j, 0]
@@ -573,7 +573,7 @@ def _segment_d2(v, j, x, y):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def signed_distance(v, n, c, px, py, out):  # type: ignore[no-untyped-def]
+def signed_distance(v, n, c, px, py, out):
     """Signed distance to a convex CCW polygon's boundary (positive inside).
 
     Inside: ``-max_j (n_j . p - c_j)``. Outside: the nearest boundary point lies on the

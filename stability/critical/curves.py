@@ -214,7 +214,7 @@ def _zero_contours(gx: FloatArray, gy: FloatArray, Z: FloatArray) -> list[FloatA
         return []
     Zm = np.ma.masked_invalid(Z)
     gen = contourpy.contour_generator(gx, gy, Zm)
-    return [np.asarray(ln, dtype=float) for ln in gen.lines(0.0) if len(ln) >= 2]  # type: ignore[union-attr,arg-type]
+    return [np.asarray(ln, dtype=float) for ln in gen.lines(0.0) if len(ln) >= 2]
 
 
 def _p_of(st: Stance3, r: FloatArray, i: int, bj: int, bk: int) -> tuple[FloatArray, FloatArray]:
