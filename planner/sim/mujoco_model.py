@@ -85,32 +85,11 @@ class MujocoRobot:
         q[7:] = qpos[self.qpos_index]
         return q
 
-    def v_from_qvel(self, qvel: FloatArray) -> FloatArray:
-        """Pinocchio's v (base linear and angular velocity in the base frame, then joints)."""
-        v = np.zeros(self.robot.nv)
-        v[:6] = qvel[:6]  # MuJoCo's free joint: world linear velocity, body angular velocity
-        quat = np.asarray(self.data.qpos[3:7] if qvel is self.data.qvel else [1, 0, 0, 0])
-        rot = _quat_wxyz_matrix(quat)
-        v[:3] = rot.T @ qvel[:3]
-        v[6:] = qvel[self.dof_index]
-        return v
-
     def torques_to_ctrl(self, tau: FloatArray) -> FloatArray:
         """MuJoCo ctrl of joint torques ``tau`` (N m, Pinocchio's joint order), clamped."""
         ctrl = np.zeros(self.model.nu)
         ctrl[self.actuator_index] = np.clip(tau, -self.effort, self.effort)
         return ctrl
-
-
-def _quat_wxyz_matrix(quat: FloatArray) -> FloatArray:
-    w, x, y, z = (float(a) for a in quat)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def effort_limits(robot: Robot) -> FloatArray:
