@@ -37,8 +37,7 @@ def convex_hull(points: FloatArray, rel_tol: float = 1e-12) -> FloatArray:
         pts = _extreme_points(pts)
     scale = max(float(np.max(np.ptp(pts, axis=0))), 1e-300)
     eps = rel_tol * scale
-    order = np.lexsort((pts[:, 1], pts[:, 0]))
-    pts = pts[order]
+    pts = _sorted_within(pts, eps)
     if float(np.max(np.ptp(pts, axis=0))) <= eps:
         return pts[:1].copy()
     seq = pts.tolist()  # plain floats: the loop below is faster on them than on numpy rows
@@ -62,6 +61,25 @@ def convex_hull(points: FloatArray, rel_tol: float = 1e-12) -> FloatArray:
         # Collinear input: keep the two extreme points.
         return np.array([seq[0], seq[-1]])
     return np.array(hull)
+
+
+def _sorted_within(pts: FloatArray, eps: float) -> FloatArray:
+    """Points in the monotone chain's order: by x, and by y among points whose x lie within
+    ``eps`` of the first of their run. A plain lexicographic sort puts points of one vertical
+    edge whose x differ in the last bit out of y order, and the tolerant chain then drops a true
+    corner (seen on the planner's safe sets)."""
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+    xs = pts[:, 0]
+    if len(pts) < 2 or not np.any(np.diff(xs) <= eps):
+        return pts
+    out = []
+    start = 0
+    for i in range(1, len(pts) + 1):
+        if i == len(pts) or xs[i] - xs[start] > eps:
+            run = pts[start:i]
+            out.append(run[np.argsort(run[:, 1], kind="stable")])
+            start = i
+    return np.vstack(out)
 
 
 #: Point sets at least this large go through qhull before the monotone chain.

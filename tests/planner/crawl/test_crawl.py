@@ -16,6 +16,7 @@ from planner.plan import Plan, Step
 from planner.terrain import terrain_from_spec
 from stability import Contact
 from stability.errors import InputError
+from stability.geometry import convex_hull, signed_distance
 
 ROBOTS = ("solo12", "anymal", "a1")
 RISE = {"solo12": 0.04, "anymal": 0.08, "a1": 0.05}  #: stair rise (m) per robot size
@@ -284,3 +285,30 @@ def test_a_terrain_with_friction_beyond_the_spec_range_still_walks():
         pts = np.array([c.position[:2] for c in fr.contacts])
         assert _support_margin(pts, com[:2]) >= plan.margin - 1e-6
     assert all(c.mu == 1e8 for fr in plan.frames for c in fr.contacts)  # the terrain's truth
+
+
+def test_the_hull_of_safe_sets_contains_each_of_them():
+    # solo12-lowmu's last step and final stand: corners on x = 0.5753 whose x differ in the
+    # last bit; the tolerant monotone chain dropped the corner (0.5753, 0.1496) and returned a
+    # non-convex chain that cut the last step's safe set (the stand started without margin).
+    # The planner takes the hull of its safe sets with stability.geometry.convex_hull.
+    last = np.array(
+        [
+            [0.24512591306705503, 0.1496104732081454],
+            [0.5752999999999999, -0.1275142167336476],
+            [0.5752999999999999, 0.1496104732081454],
+        ]
+    )
+    stand = np.array(
+        [
+            [0.23373368912135598, 0.1496104732081454],
+            [0.24477570522828895, -0.14961047320814544],
+            [0.5753, -0.14961047320814544],
+            [0.5752999999999999, 0.1496104732081454],
+        ]
+    )
+    hull = convex_hull(np.vstack((last, stand)))
+    for part in (last, stand):
+        assert signed_distance(hull, part).min() >= -1e-12
+    com = np.array([0.38388662, 0.03481201])  # the CoM at the last touchdown
+    assert signed_distance(hull, com[None])[0] >= signed_distance(last, com[None])[0] - 1e-12
