@@ -76,7 +76,7 @@ class DenseQP:
                 Px=P.T[self._mask_t],
                 Ax=A.flatten(order="F"),
             )
-            res = self._osqp.solve()
+            res = self._osqp.solve(raise_error=False)  # a failed step keeps the last torques
             status = str(res.info.status)
             # "solved inaccurate" (iteration limit with small residuals) is still a usable
             # control; anything else keeps the previous step's torques.
