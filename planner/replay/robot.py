@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import json
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -126,7 +127,10 @@ def _cache_file(name: str, urdf: str, budget: int) -> Path:
     root = os.environ.get("CRAWLSTANCE_CACHE") or os.path.join(
         os.path.expanduser("~"), ".cache", "crawlstance"
     )
-    return Path(root) / "meshes" / f"{name}-{digest}.npz"
+    # ``name`` may be a robot description's path: keep only a file-name-safe stem, so the cache
+    # stays in its folder (the digest already tells robots apart).
+    stem = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(name).name)
+    return Path(root) / "meshes" / f"{stem}-{digest}.npz"
 
 
 def _read_cache(path: Path) -> list[VisualPart] | None:

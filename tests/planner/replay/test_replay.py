@@ -429,3 +429,17 @@ def test_failed_exact_region_warns_and_still_draws_polyhedral_outline(tmp_path, 
     paths = {c["path"] for c in decode_commands(out) if c["type"] == "set_object"}
     assert "/meshcat/crawlstance/region/p0/polyhedral8" in paths
     assert not any(p.endswith("/prism") for p in paths)
+
+
+def test_mesh_cache_of_a_described_robot_stays_in_the_cache_folder(tmp_path, monkeypatch):
+    """A robot description's path as the robot name must not send the mesh cache next to the
+    description file (it did: an absolute name replaced the cache folder)."""
+    from pathlib import Path
+
+    from planner.replay.robot import _cache_file
+
+    desc = Path(__file__).resolve().parents[3] / "examples" / "descriptions" / "vision60.toml"
+    assert desc.is_file()
+    monkeypatch.setenv("CRAWLSTANCE_CACHE", str(tmp_path))
+    path = _cache_file(str(desc), str(desc), 1000)
+    assert tmp_path in path.parents
