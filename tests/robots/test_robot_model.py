@@ -10,7 +10,7 @@ import pytest
 import robots
 from tests.robots.conftest import ALL, erd_robot
 
-# Base heights that put the lowest foot point on z = 0 (shared/NOTES.md, measured
+# Base heights that put the lowest foot point on z = 0 (field notes of an earlier session, measured
 # independently from the collision geometry).
 NOTES_HEIGHTS = {
     "solo12": 0.232,
