@@ -149,7 +149,12 @@ def test_no_private_name_crosses_modules() -> None:
 def test_no_reference_to_files_outside_the_repository() -> None:
     pattern = re.compile(r"\b(MATH|DESIGN|NOTES|STYLE)\.md\b|\.\./shared")
     bad = []
-    for path in [*MODULES.values(), *ROOT.glob("docs/*.md"), ROOT / "README.md"]:
+    others = [
+        *ROOT.glob("tests/**/*.py"),
+        *ROOT.glob("benchmarks/*.py"),
+        *ROOT.glob("examples/*.py"),
+    ]
+    for path in [*MODULES.values(), *others, *ROOT.glob("docs/*.md"), ROOT / "README.md"]:
         for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
             if pattern.search(line):
                 bad.append(f"{path.relative_to(ROOT)}:{i}")
