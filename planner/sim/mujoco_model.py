@@ -64,7 +64,6 @@ class MujocoRobot:
     actuator_index: NDArray[np.int64]
     effort: FloatArray
     foot_geoms: dict[str, int] = field(default_factory=dict)
-    trunk_body: int = 1
 
     def qpos_from_q(self, q: FloatArray) -> FloatArray:
         """MuJoCo qpos of Pinocchio's configuration ``q`` (base quaternion x y z w -> w x y z)."""

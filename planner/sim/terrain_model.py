@@ -89,9 +89,6 @@ class FootGround:
             self.normals[k], self.mu[k] = n[j], mu[j]
             self._placed[k] = xy[k]
 
-    def normal(self, x: float, y: float) -> FloatArray:
-        return np.asarray(self.terrain.normal(x, y), dtype=float).reshape(3)
-
 
 def _quat_z_to(n: FloatArray) -> FloatArray:
     """Unit quaternion (w x y z, MuJoCo's order) of the shortest rotation taking +z to ``n``."""

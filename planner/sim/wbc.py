@@ -32,8 +32,9 @@ import robots
 from planner.sim.qp import DenseQP
 from planner.sim.reference import Sample
 from robots import Robot
-from robots.rotations import log_so3, quat_xyzw_to_matrix, skew
-from stability import GRAVITY
+from robots.rotations import log_so3, skew
+from stability import GRAVITY, Contact
+from stability.cones import halfspace_rows
 
 FloatArray = NDArray[np.float64]
 
@@ -277,15 +278,9 @@ class WholeBodyController:
         blocks = []
         for i, leg in enumerate(robots.LEGS):
             n_ = self.normals[leg]
-            t1 = np.cross(n_, [1.0, 0.0, 0.0] if abs(n_[0]) < 0.9 else [0.0, 1.0, 0.0])
-            t1 /= np.linalg.norm(t1)
-            t2 = np.cross(n_, t1)
-            mu = g.friction_fraction * self.mu[leg] * math.cos(math.pi / ne)
+            cone = Contact(np.zeros(3), n_, g.friction_fraction * self.mu[leg])
             block = np.zeros((ne + 1, self.n))
-            for k in range(ne):
-                th = 2.0 * math.pi * k / ne
-                d = math.cos(th) * t1 + math.sin(th) * t2
-                block[k, nv + 3 * i : nv + 3 * i + 3] = d - mu * n_
+            block[:ne, nv + 3 * i : nv + 3 * i + 3] = halfspace_rows(cone, ne)  # inscribed pyramid
             block[ne, nv + 3 * i : nv + 3 * i + 3] = n_
             blocks.append(block)
         self._friction_lo = np.tile(np.concatenate([np.full(ne, -1e30), [0.0]]), len(robots.LEGS))
@@ -297,8 +292,3 @@ def cross3(a: FloatArray, b: FloatArray) -> FloatArray:
     return np.array(
         [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
     )
-
-
-def base_rotation(q: FloatArray) -> FloatArray:
-    """Rotation matrix of the base quaternion (x y z w) in q."""
-    return quat_xyzw_to_matrix(q[3:7])
