@@ -9,42 +9,23 @@ work is done). Every error is a :class:`stability.errors.InputError` naming the 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import os
 import re
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from stability.errors import CrawlstanceError, InputError
+from stability.errors import InputError
 from stability.io import read_json, read_text, real_array
 
 FloatArray = NDArray[np.float64]
 
 #: Flags whose value is a list of numbers that may start with a minus sign (``--goal -0.4,0``).
 NUMERIC_FLAGS = ("--goal", "--start", "--base", "--at")
-
-
-@contextlib.contextmanager
-def user_input(what: str) -> Iterator[None]:
-    """Report a ``ValueError`` raised while another package parses a value the user typed (a robot
-    name, a terrain spec, a stance file) as an :class:`InputError` naming ``what``.
-
-    Only around calls whose documented contract today is "``ValueError`` naming the problem"
-    (``robots.load``, ``terrain_from_spec``, ``load_stance``/``feasible_region`` on a stance
-    file, ``standing_on``/``check_posture``); once those raise :class:`InputError` themselves
-    (issue 11) this wrapper passes everything through and its uses can go.
-    """
-    try:
-        yield
-    except CrawlstanceError:
-        raise
-    except ValueError as exc:
-        raise InputError(f"{what}: {exc}") from exc
 
 
 def numeric_argv(argv: Sequence[str]) -> list[str]:
@@ -163,16 +144,14 @@ def load_robot(name: str, flag: str = "--robot") -> Any:
     """``robots.load(name)``: the one robot-name rule for every command."""
     import robots
 
-    with user_input(flag):
-        return robots.load(name)
+    return robots.load(name)
 
 
 def load_terrain(spec: str, flag: str = "--terrain") -> Any:
     """``planner.terrain.terrain_from_spec(spec)``."""
     from planner.terrain import terrain_from_spec
 
-    with user_input(flag):
-        return terrain_from_spec(spec)
+    return terrain_from_spec(spec)
 
 
 def spec_files(spec: str) -> list[Path]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from planner.cli.args import floats, legs, load_robot, load_terrain, read_q, user_input
+from planner.cli.args import floats, legs, load_robot, load_terrain, read_q
 from stability.errors import InputError
 from stability.feasible_region import METHODS
 
@@ -70,9 +70,7 @@ def run(args: argparse.Namespace) -> int:
         q = read_q(args.q, robot.nq)
     else:
         base = None if args.base is None else floats(args.base, "--base", (2, 3, 6))
-        with user_input("--standing"):
-            q = standing_on(robot, terrain, base)
-    with user_input("--stance" if args.stance else "check"):
-        report = check_posture(robot, q, terrain, stance=legs(args.stance), method=args.method)
+        q = standing_on(robot, terrain, base)
+    report = check_posture(robot, q, terrain, stance=legs(args.stance), method=args.method)
     print(report.to_json() if args.json else report)
     return 0 if report.feasible else 1

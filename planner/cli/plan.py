@@ -19,7 +19,6 @@ from planner.cli.args import (
     load_terrain,
     point,
     spec_files,
-    user_input,
 )
 from planner.crawl.options import REGION_METHODS
 
@@ -60,8 +59,7 @@ def run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     terrain = load_terrain(args.terrain)
     t0 = time.perf_counter()
-    with user_input("--margin"):  # CrawlOptions checks its fields with ValueError today
-        options = crawl_options(margin, args.region)
+    options = crawl_options(margin, args.region)
     plan = plan_with_progress(robot, terrain, args.start, args.goal, options, quiet=args.quiet)
     seconds = time.perf_counter() - t0
     path = plan.save(out)

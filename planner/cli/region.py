@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.cli import region_curves
-from planner.cli.args import Outputs, user_input
+from planner.cli.args import Outputs
 from stability.errors import InputError
 from stability.feasible_region import EXACT_ALGORITHMS, METHODS
 from stability.io import read_text
@@ -89,15 +89,14 @@ def run(args: argparse.Namespace) -> int:
         for path in region_curves.curve_paths(args.plot):
             outputs.add("--curves", path)
     read_text(args.stance, "stance")  # names the file when it is unreadable or not UTF-8
-    with user_input("stance"):
-        contacts = load_stance(args.stance)
-        region = feasible_region(
-            contacts,
-            args.method,
-            edges=edges,
-            tolerance=tolerance,
-            exact_algorithm=args.exact_algorithm,
-        )
+    contacts = load_stance(args.stance)
+    region = feasible_region(
+        contacts,
+        args.method,
+        edges=edges,
+        tolerance=tolerance,
+        exact_algorithm=args.exact_algorithm,
+    )
     if args.plot:
         _plot(args, contacts, region, tolerance)
     if args.json:
