@@ -141,10 +141,15 @@ def _read_npy(p: Path, flag: str) -> FloatArray:
 
 
 def load_robot(name: str, flag: str = "--robot") -> Any:
-    """``robots.load(name)``: the one robot-name rule for every command."""
+    """``robots.load(name)``: the one robot-name rule for every command; its errors name the
+    flag."""
     import robots
+    from robots.errors import RobotError
 
-    return robots.load(name)
+    try:
+        return robots.load(name)
+    except RobotError as exc:
+        raise InputError(f"{flag}: {exc}") from exc
 
 
 def load_terrain(spec: str, flag: str = "--terrain") -> Any:
