@@ -11,7 +11,6 @@ import math
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from planner.terrain.base import FloatArray, Option, Terrain, broadcast_xy
 from stability.errors import InputError
@@ -103,7 +102,7 @@ class Stairs(_Directional):
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
         return self._index(self._along(x, y)) * float(self.params["rise"])
 
-    def edge_distance(self, x: ArrayLike, y: ArrayLike) -> FloatArray:
+    def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
         xa, ya = broadcast_xy(x, y)
         p = self.params
         s = self._along(xa, ya) - p["start"]
@@ -151,7 +150,7 @@ class Gaps(_Directional):
         in_gap = (r > 0) & (r < p["width"]) & (k >= 0) & (k < p["count"])
         return np.where(in_gap, -float(p["depth"]), 0.0)
 
-    def edge_distance(self, x: ArrayLike, y: ArrayLike) -> FloatArray:
+    def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
         xa, ya = broadcast_xy(x, y)
         p = self.params
         s = self._along(xa, ya) - p["start"]
@@ -224,7 +223,7 @@ class Stones(Terrain):
     def _gradient(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
         return np.zeros(x.shape), np.zeros(x.shape)
 
-    def edge_distance(self, x: ArrayLike, y: ArrayLike) -> FloatArray:
+    def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
         xa, ya = broadcast_xy(x, y)
         p = self.params
         _, _, ru, rv = self._cells(xa, ya)

@@ -7,6 +7,14 @@ the surface z = h(x, y): ``(-dh/dx, -dh/dy, 1) / norm``. On the vertical faces o
 stones (height jumps) the normal is that of the tread: a point on an edge belongs to the
 higher side.
 
+Obstacles, on every kind (``Terrain(..., blocks=, keepouts=)``, spec ``block=`` and
+``keepout=``): a :class:`Block` is a raised box whose top is at world height ``top`` over a
+closed rectangle (where the ground is higher the ground wins); its sides are vertical, so they
+are height jumps (edges) and no foot stands on them. A :class:`Keepout` is a rectangle where no
+foot and no part of the robot may be: its border counts as an edge and ``contact`` refuses it.
+Unknown ground (a height map's NaN cells, ``known``) is never stepped on either. See
+docs/terrain.md.
+
 A terrain kind is a :class:`Terrain` subclass that declares its spec name (``kind``), its
 options (``options``: name, default, unit, note) and a one-line ``summary``; the spec parser and
 its grammar text (``planner.terrain.spec``) are generated from those declarations.
@@ -20,6 +28,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -43,6 +52,10 @@ MAX_COORDINATE = 1.0e4
 MAX_FRICTION = 1.0e6
 #: the largest whole-number option (counts, seeds)
 MAX_WHOLE = 2**31 - 1
+#: per-cell layers a terrain may carry, with their values where it has none
+LAYERS: dict[str, float] = {"variance": 0.0, "traversability": 1.0}
+#: m: the height standard deviation that costs a foothold as much as an untraversable cell
+PENALTY_SIGMA = 0.02
 
 
 @dataclass(frozen=True)
@@ -124,6 +137,82 @@ def checked_length(value: Any, field: str, *, allow_inf: bool = False) -> float:
     return v
 
 
+class UnsteppableError(InputError):
+    """A contact asked for where no foot may stand: unknown ground or a keep-out area."""
+
+
+@dataclass(frozen=True)
+class Block:
+    """A raised box over the closed rectangle [x0, x1] x [y0, y1] (m), its top at world height
+    ``top`` (m); its sides are vertical."""
+
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+    top: float
+
+    @classmethod
+    def checked(cls, values: Any, field: str) -> Block:
+        """A block from 5 numbers ``x0, y0, x1, y1, top``; an ``InputError`` naming ``field``
+        and the bad value otherwise."""
+        x0, y0, x1, y1 = _rectangle(values, field, 5, "x0,y0,x1,y1,top")
+        top = checked_length(values[4], f"{field} top")
+        return cls(x0, y0, x1, y1, top)
+
+    @property
+    def values(self) -> tuple[float, ...]:
+        return (self.x0, self.y0, self.x1, self.y1, self.top)
+
+
+@dataclass(frozen=True)
+class Keepout:
+    """A closed rectangle [x0, x1] x [y0, y1] (m) where no foot and no part of the robot may
+    be."""
+
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+
+    @classmethod
+    def checked(cls, values: Any, field: str) -> Keepout:
+        """A keep-out area from 4 numbers ``x0, y0, x1, y1``; an ``InputError`` otherwise."""
+        return cls(*_rectangle(values, field, 4, "x0,y0,x1,y1"))
+
+    @property
+    def values(self) -> tuple[float, ...]:
+        return (self.x0, self.y0, self.x1, self.y1)
+
+
+def _rectangle(values: Any, field: str, count: int, names: str) -> tuple[float, ...]:
+    if isinstance(values, Block | Keepout):
+        values = values.values
+    if not isinstance(values, tuple | list) or len(values) != count:
+        raise InputError(f"{field}: expected {names} ({count} numbers), got {values!r}")
+    labels = names.split(",")
+    x0, y0, x1, y1 = (
+        checked_length(v, f"{field} {name}") for v, name in zip(values[:4], labels, strict=False)
+    )
+    if not x0 < x1:
+        raise InputError(f"{field}: need x0 < x1, got x0={x0:g}, x1={x1:g}")
+    if not y0 < y1:
+        raise InputError(f"{field}: need y0 < y1, got y0={y0:g}, y1={y1:g}")
+    return x0, y0, x1, y1
+
+
+def rectangle_distance(
+    x: FloatArray, y: FloatArray, x0: float, y0: float, x1: float, y1: float
+) -> tuple[FloatArray, FloatArray]:
+    """(distance outside the closed rectangle (0 inside), distance inside it to its border
+    (0 outside)), m."""
+    dx = np.maximum(np.maximum(x0 - x, x - x1), 0.0)
+    dy = np.maximum(np.maximum(y0 - y, y - y1), 0.0)
+    outside = np.hypot(dx, dy)
+    inside = np.minimum(np.minimum(x - x0, x1 - x), np.minimum(y - y0, y1 - y))
+    return outside, np.maximum(inside, 0.0)
+
+
 # --------------------------------------------------------------------------------------------
 # Friction
 
@@ -163,10 +252,12 @@ class FrictionMap:
 
 
 class Terrain(ABC):
-    """A height field z = h(x, y) with friction (see the module docstring for conventions).
+    """A height field z = h(x, y) with friction and obstacles (see the module docstring).
 
     A kind declares ``kind`` (its spec name), ``options`` and ``summary``; ``params`` holds the
-    option values (every option, defaults filled in)."""
+    option values (every option, defaults filled in). A kind implements ``_height`` and
+    ``_gradient`` (and ``_edge_distance`` if it has height jumps, ``_known`` and ``_layer`` if
+    it has unknown ground or per-cell layers); the public methods add the blocks on top."""
 
     kind: ClassVar[str] = ""
     summary: ClassVar[str] = ""
@@ -177,6 +268,8 @@ class Terrain(ABC):
         params: dict[str, Any],
         friction: FrictionMap | None = None,
         bounds: Bounds | None = None,
+        blocks: Sequence[Block | Sequence[float]] = (),
+        keepouts: Sequence[Keepout | Sequence[float]] = (),
     ) -> None:
         known = {o.name: o for o in self.options}
         unknown = sorted(set(params) - set(known))
@@ -187,6 +280,14 @@ class Terrain(ABC):
         }
         self.friction_map = friction if friction is not None else FrictionMap()
         self._bounds = bounds
+        self._blocks = tuple(
+            b if isinstance(b, Block) else Block.checked(tuple(b), f"block {i + 1}")
+            for i, b in enumerate(blocks)
+        )
+        self._keepouts = tuple(
+            k if isinstance(k, Keepout) else Keepout.checked(tuple(k), f"keepout {i + 1}")
+            for i, k in enumerate(keepouts)
+        )
 
     @classmethod
     def defaults(cls) -> dict[str, OptionValue]:
@@ -203,16 +304,50 @@ class Terrain(ABC):
     def _default_bounds(self) -> Bounds:
         return DEFAULT_BOUNDS
 
+    def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """The kind's own height jumps (blocks and keep-outs are added by ``edge_distance``)."""
+        return np.full(x.shape, np.inf)
+
+    def _known(self, x: FloatArray, y: FloatArray) -> NDArray[np.bool_]:
+        return np.ones(x.shape, dtype=bool)
+
+    def _layer(self, name: str, x: FloatArray, y: FloatArray) -> FloatArray | None:
+        return None
+
+    # Obstacles.
+    @property
+    def blocks(self) -> tuple[Block, ...]:
+        """The raised blocks (world frame, m), in spec order."""
+        return self._blocks
+
+    @property
+    def keepouts(self) -> tuple[Keepout, ...]:
+        """The keep-out rectangles (world frame, m), in spec order."""
+        return self._keepouts
+
+    def _block_top(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """The highest block top over each point, -inf where there is no block."""
+        top = np.full(x.shape, -np.inf)
+        for b in self._blocks:
+            inside = (x >= b.x0) & (x <= b.x1) & (y >= b.y0) & (y <= b.y1)
+            top = np.where(inside, np.maximum(top, b.top), top)
+        return top
+
     # Public, vectorised.
     def height(self, x: ArrayLike, y: ArrayLike) -> FloatArray:
-        """Surface height (m) at (x, y)."""
+        """Surface height (m) at (x, y), blocks included. On unknown ground (``known`` False)
+        a stand-in for display and simulation (the nearest known height of a map)."""
         xa, ya = broadcast_xy(x, y)
-        return self._height(xa, ya)
+        h = self._height(xa, ya)
+        if self._blocks:
+            h = np.maximum(h, self._block_top(xa, ya))
+        return h
 
     def gradient(self, x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """(dh/dx, dh/dy) at (x, y) (zero on the treads of piecewise-flat terrains)."""
+        """(dh/dx, dh/dy) at (x, y) (zero on the treads of piecewise-flat terrains and on
+        block tops)."""
         xa, ya = broadcast_xy(x, y)
-        return self._gradient(xa, ya)
+        return self._height_gradient_blocks(xa, ya)[1]
 
     def normal(self, x: ArrayLike, y: ArrayLike) -> FloatArray:
         """Unit upward surface normal, shape (..., 3)."""
@@ -223,9 +358,21 @@ class Terrain(ABC):
     def surface(self, x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """``(height(x, y), normal(x, y))`` in one call (cheaper where they share work)."""
         xa, ya = broadcast_xy(x, y)
-        h, (gx, gy) = self._height_gradient(xa, ya)
+        h, (gx, gy) = self._height_gradient_blocks(xa, ya)
         n = np.stack((-gx, -gy, np.ones_like(gx)), axis=-1)
         return h, n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+    def _height_gradient_blocks(
+        self, x: FloatArray, y: FloatArray
+    ) -> tuple[FloatArray, tuple[FloatArray, FloatArray]]:
+        h, (gx, gy) = self._height_gradient(x, y)
+        if self._blocks:
+            top = self._block_top(x, y)
+            on_block = top >= h
+            h = np.where(on_block, top, h)
+            gx = np.where(on_block, 0.0, gx)
+            gy = np.where(on_block, 0.0, gy)
+        return h, (gx, gy)
 
     def _height_gradient(
         self, x: FloatArray, y: FloatArray
@@ -241,9 +388,63 @@ class Terrain(ABC):
         """Horizontal distance (m) to the nearest height discontinuity (inf when smooth).
 
         Never more than the true distance (the height is constant within it); it may be less
-        where a terrain counts a border as an edge (the ends of a stone field)."""
-        xa, _ = broadcast_xy(x, y)
-        return np.full(xa.shape, np.inf)
+        where a terrain counts a border as an edge (the ends of a stone field). Block sides are
+        edges; keep-out areas and unknown ground count as edges too (0 inside them), so a foot
+        kept ``r`` from every edge stays ``r`` clear of them."""
+        xa, ya = broadcast_xy(x, y)
+        d = self._edge_distance(xa, ya)
+        for b in self._blocks:
+            outside, inside = rectangle_distance(xa, ya, b.x0, b.y0, b.x1, b.y1)
+            d = np.minimum(d, outside + inside)
+        for k in self._keepouts:
+            d = np.minimum(d, rectangle_distance(xa, ya, k.x0, k.y0, k.x1, k.y1)[0])
+        return np.where(self._known(xa, ya), d, 0.0)
+
+    def known(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.bool_]:
+        """Whether the ground at (x, y) is measured (False on a height map's NaN cells)."""
+        xa, ya = broadcast_xy(x, y)
+        return self._known(xa, ya)
+
+    def in_keepout(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.bool_]:
+        """Whether (x, y) lies in a keep-out area (closed rectangles)."""
+        xa, ya = broadcast_xy(x, y)
+        out = np.zeros(xa.shape, dtype=bool)
+        for k in self._keepouts:
+            out |= (xa >= k.x0) & (xa <= k.x1) & (ya >= k.y0) & (ya <= k.y1)
+        return out
+
+    def steppable(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.bool_]:
+        """Known ground outside every keep-out area (slope, friction and edges are the
+        foothold search's to judge)."""
+        return self.known(x, y) & ~self.in_keepout(x, y)
+
+    @property
+    def layer_names(self) -> tuple[str, ...]:
+        """The per-cell layers this terrain has (``LAYERS``; a map may have none)."""
+        xa = np.zeros(1)
+        return tuple(n for n in LAYERS if self._layer(n, xa, xa) is not None)
+
+    def layer(self, name: str, x: ArrayLike, y: ArrayLike) -> FloatArray:
+        """A per-cell layer at (x, y): ``variance`` (m^2, height variance of the map cell; 0
+        when the terrain has none) or ``traversability`` (in [0, 1], 1 fully traversable;
+        1 when the terrain has none). NaN on unknown ground."""
+        if name not in LAYERS:
+            raise InputError(f"layer: unknown layer {name!r}; accepted: {', '.join(LAYERS)}")
+        xa, ya = broadcast_xy(x, y)
+        v = self._layer(name, xa, ya)
+        if v is None:
+            v = np.full(xa.shape, LAYERS[name])
+        return np.where(self._known(xa, ya), v, np.nan)
+
+    def foothold_penalty(self, x: ArrayLike, y: ArrayLike) -> FloatArray:
+        """A unitless cost >= 0 of a foot at (x, y) from the map's layers:
+        ``(1 - traversability) + sqrt(variance) / PENALTY_SIGMA``; inf on unknown ground and
+        in keep-out areas. 0 on terrains without layers."""
+        xa, ya = broadcast_xy(x, y)
+        trav = self.layer("traversability", xa, ya)
+        sigma = np.sqrt(np.maximum(self.layer("variance", xa, ya), 0.0))
+        p = (1.0 - trav) + sigma / PENALTY_SIGMA
+        return np.where(self.steppable(xa, ya) & np.isfinite(p), p, np.inf)
 
     @property
     def bounds(self) -> Bounds:
@@ -252,9 +453,17 @@ class Terrain(ABC):
 
     def contact(self, x: float, y: float, name: str = "") -> Contact:
         """The frictional contact at the surface point above (x, y) (m, |x|, |y| and the height
-        within ``MAX_COORDINATE``)."""
+        within ``MAX_COORDINATE``). An :class:`UnsteppableError` (an ``InputError``) on unknown
+        ground or in a keep-out area."""
         xf = checked_length(x, "contact x")
         yf = checked_length(y, "contact y")
+        who = f" for {name}" if name else ""
+        if not bool(self.known(xf, yf)):
+            raise UnsteppableError(
+                f"contact{who} at ({xf:g}, {yf:g}): unknown ground (no height measured there)"
+            )
+        if bool(self.in_keepout(xf, yf)):
+            raise UnsteppableError(f"contact{who} at ({xf:g}, {yf:g}): inside a keep-out area")
         z = checked_length(float(self.height(xf, yf)), f"terrain height at ({xf:g}, {yf:g})")
         n = self.normal(xf, yf).reshape(3)
         mu = float(self.friction(xf, yf))
@@ -301,6 +510,10 @@ class Terrain(ABC):
             opts.append(f"mu={format_value(self.friction_map.mu)}")
         for patch in self.friction_map.patches:
             opts.append("patch=" + ",".join(format_value(v) for v in patch))
+        for b in self._blocks:
+            opts.append("block=" + ",".join(format_value(v) for v in b.values))
+        for k in self._keepouts:
+            opts.append("keepout=" + ",".join(format_value(v) for v in k.values))
         if self._bounds is not None:
             opts.append("bounds=" + ",".join(format_value(v) for v in self._bounds))
         return self.kind + (":" + ",".join(opts) if opts else "")

@@ -6,11 +6,14 @@ Spec grammar (``terrain_from_spec``; ``Terrain.spec`` prints the canonical form 
     option  := key "=" value ("," value)*      (extra values without '=' continue a list)
 
 Every kind takes ``mu=`` (friction), ``patch=x0,y0,x1,y1,mu`` (repeatable: a rectangle of other
-friction; the last patch containing a point wins) and ``bounds=xmin,xmax,ymin,ymax``; its own
+friction; the last patch containing a point wins), ``block=x0,y0,x1,y1,top`` (repeatable: a
+raised box, its top at world height ``top``), ``keepout=x0,y0,x1,y1`` (repeatable: no foot and no
+part of the robot over it) and ``bounds=xmin,xmax,ymin,ymax``; its own
 options, with their defaults, are listed in ``GRAMMAR`` (generated from the kinds'
 declarations, printed by the CLI's help). Examples: ``flat``, ``slope:angle=15``,
 ``stairs:rise=0.08,run=0.25``, ``rough:seed=3,amplitude=0.05``, ``heightmap:path=map.npz``,
-``flat:mu=0.8,patch=0.5,-1,1.0,1,0.2`` (a slippery band).
+``flat:mu=0.8,patch=0.5,-1,1.0,1,0.2`` (a slippery band),
+``flat:block=1,-0.3,1.4,0.3,0.3,keepout=2,-1,2.5,-0.5`` (a tall block and a keep-out area).
 
 A new kind: a :class:`~planner.terrain.base.Terrain` subclass declaring ``kind``, ``summary``
 and ``options``, listed once in ``KINDS`` below.
@@ -25,8 +28,10 @@ from typing import Any
 from planner.terrain.analytic import Flat, Gaps, Slope, Stairs, Stones
 from planner.terrain.base import (
     DEFAULT_MU,
+    Block,
     Bounds,
     FrictionMap,
+    Keepout,
     Option,
     Terrain,
     checked_length,
@@ -41,7 +46,9 @@ KINDS: dict[str, type[Terrain]] = {
     cls.kind: cls for cls in (Flat, Slope, Stairs, Stones, Gaps, Rough, Heightmap)
 }
 #: options every kind takes (handled here, not by the kinds).
-COMMON = ("mu", "patch", "bounds")
+COMMON = ("mu", "patch", "block", "keepout", "bounds")
+#: common options that may be given more than once
+REPEATABLE = ("patch", "block", "keepout")
 #: longest number accepted in a spec (characters): longer ones are refused, not rounded.
 MAX_NUMBER_CHARS = 40
 
@@ -75,6 +82,8 @@ def _grammar() -> str:
     lines.append(
         f"  {'every kind':<{width}}mu={format_value(DEFAULT_MU)} (friction), "
         "patch=x0,y0,x1,y1,mu (repeatable: a rectangle of other friction), "
+        "block=x0,y0,x1,y1,top (repeatable: a raised box, top at world height top), "
+        "keepout=x0,y0,x1,y1 (repeatable: no foot, no part of the robot), "
         "bounds=xmin,xmax,ymin,ymax"
     )
     lines.append(
@@ -88,7 +97,8 @@ GRAMMAR = _grammar()
 #: One line for error messages.
 SUMMARY = (
     f"a terrain spec is KIND or KIND:key=value,... with KIND one of {', '.join(KINDS)} "
-    "(every kind accepts mu=, patch=x0,y0,x1,y1,mu and bounds=xmin,xmax,ymin,ymax)"
+    "(every kind accepts mu=, patch=x0,y0,x1,y1,mu, block=x0,y0,x1,y1,top, keepout=x0,y0,x1,y1 "
+    "and bounds=xmin,xmax,ymin,ymax)"
 )
 
 
@@ -112,6 +122,8 @@ def terrain_from_spec(spec: str | Terrain) -> Terrain:
     params: dict[str, Any] = {}
     mu = DEFAULT_MU
     patches: list[tuple[float, ...]] = []
+    blocks: list[Block] = []
+    keepouts: list[Keepout] = []
     bounds: Bounds | None = None
     seen: set[str] = set()
     accepted = ", ".join([*declared, *COMMON])
@@ -122,11 +134,17 @@ def terrain_from_spec(spec: str | Terrain) -> Terrain:
                 f"terrain spec {shown!r}: {kind} has no option {_clip(key, 30)!r}; "
                 f"accepted: {accepted}"
             )
-        if key in seen and key != "patch":
+        if key in seen and key not in REPEATABLE:
             raise InputError(f"terrain spec {shown!r}: option {key!r} given twice")
         seen.add(key)
         if key == "patch":
             patches.append(tuple(_numbers(values, where, 5)))
+        elif key == "block":
+            where = f"terrain spec {shown!r}: block {len(blocks) + 1}"
+            blocks.append(Block.checked(_numbers(values, where, 5), where))
+        elif key == "keepout":
+            where = f"terrain spec {shown!r}: keepout {len(keepouts) + 1}"
+            keepouts.append(Keepout.checked(_numbers(values, where, 4), where))
         elif key == "bounds":
             b = [checked_length(v, where) for v in _numbers(values, where, 4)]
             if not (b[0] < b[1] and b[2] < b[3]):
@@ -146,7 +164,7 @@ def terrain_from_spec(spec: str | Terrain) -> Terrain:
                 params[key] = _numbers(values, where, 1)[0]
     try:
         friction = FrictionMap(mu, tuple(patches))
-        return cls(params, friction=friction, bounds=bounds)
+        return cls(params, friction=friction, bounds=bounds, blocks=blocks, keepouts=keepouts)
     except InputError as exc:
         raise InputError(f"terrain spec {shown!r}: {exc}") from None
 
