@@ -10,6 +10,8 @@ World frame, metres.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
@@ -64,7 +66,7 @@ def blockage(
             what = "lies outside the searched area" if not grid.inside(*goal) else "is not free"
             return RouteNotFound(f"{head}: the goal {what}", None, "goal", grid, seconds)
         label = _nearest(labels, region_ids, grid, goal)
-        region, cause, what = describe(grid, labels == label)
+        region, cause, what = describe(grid, labels == label, goal=goal)
         return RouteNotFound(
             f"{head}: the robot does not fit at the goal: the region {_text(region)} is {what}",
             region,
@@ -80,7 +82,9 @@ def blockage(
             f"{head}: the way is too narrow for the robot's footprint", None, "", grid, seconds
         )
     label = _nearest(labels, region_ids, grid, goal)
-    region, cause, what = describe(grid, labels == label, reached=_disc(grid, reached_xy, 0.0))
+    region, cause, what = describe(
+        grid, labels == label, reached=_disc(grid, reached_xy, 0.0), goal=goal
+    )
     return RouteNotFound(
         f"{head}: the region {_text(region)} is {what}", region, cause, grid, seconds
     )
@@ -117,10 +121,12 @@ def describe(
     grid: TraversabilityGrid,
     region: NDArray[np.bool_],
     reached: NDArray[np.bool_] | None = None,
+    goal: tuple[float, float] | None = None,
 ) -> tuple[Region, str, str]:
     """(bounding box (m), cause, words) of a region of blocked cells. ``reached`` marks the
     cells where the robot's body got: the median height of those near the region is the ground
-    a block's height or a drop's depth is measured from."""
+    a block's height or a drop's depth is measured from. Where terrain blocks make the region,
+    the one nearest ``goal`` is named."""
     box = _box(grid, region)
     causes = {name: int(np.count_nonzero(mask & region)) for name, mask in grid.causes().items()}
     ground = _ground(grid, region, reached)
@@ -131,9 +137,13 @@ def describe(
         top, bottom = float(np.max(grid.height[region])), float(np.min(grid.height[region]))
         step = grid.options.max_step
         if top - ground >= ground - bottom:
-            block = _overlapping(tuple(b[:4] for b in grid.blocks), box)
-            kind = "a block" if block else "a step"
-            box = block or _grown(grid, region, grid.height > ground + step)
+            block = _block_nearest(grid, region, goal, ground + step)
+            if block is not None:
+                top = block[4]
+                box = (block[0], block[2], block[1], block[3])
+            else:
+                box = _grown(grid, region, grid.height > ground + step)
+            kind = "a block" if block is not None else "a step"
             return box, "wall", f"{kind} {top - ground:.2f} m tall (higher than it can climb)"
         box = _grown(grid, region, grid.height < ground - step)
         return box, "wall", f"a drop {ground - bottom:.2f} m deep (a gap it cannot cross)"
@@ -187,6 +197,33 @@ def _grown(grid: TraversabilityGrid, region: NDArray[np.bool_], level: NDArray[n
     ids = np.unique(labels[ndimage.binary_dilation(region) & level])
     ids = ids[ids > 0]
     return _box(grid, region | np.isin(labels, ids))
+
+
+def _block_nearest(
+    grid: TraversabilityGrid,
+    region: NDArray[np.bool_],
+    goal: tuple[float, float] | None,
+    above: float,
+) -> tuple[float, ...] | None:
+    """The terrain block (x0, y0, x1, y1, top) with its top above ``above`` that the region
+    touches, nearest the region's cell nearest the goal (None if no block is in the region)."""
+    ii, jj = np.nonzero(region)
+    x, y = grid.xs[jj], grid.ys[ii]
+    box = _box(grid, region)
+    tall = [
+        b
+        for b in grid.blocks
+        if b[4] > above and b[0] <= box[1] and b[2] >= box[0] and b[1] <= box[3] and b[3] >= box[2]
+    ]
+    if not tall:
+        return None
+    k = int(np.argmin(np.hypot(x - goal[0], y - goal[1]))) if goal is not None else 0
+    px, py = float(x[k]), float(y[k])
+
+    def distance(b: tuple[float, ...]) -> float:
+        return math.hypot(max(b[0] - px, 0.0, px - b[2]), max(b[1] - py, 0.0, py - b[3]))
+
+    return min(tall, key=distance)
 
 
 def _overlapping(rects: tuple[tuple[float, ...], ...], box: Region) -> Region | None:
