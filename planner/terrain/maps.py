@@ -1,5 +1,5 @@
 """Smooth terrains: seeded random rough ground (a sum of sinusoids) and height maps from files
-(bicubic spline). Both have analytic gradients, so their normals are well defined everywhere.
+(bicubic interpolation over treads, ``planner.terrain.grid``). Both have analytic gradients.
 
 Conventions as in ``planner.terrain.base`` (world frame, z up, metres).
 """
@@ -12,8 +12,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from planner.terrain.base import MAX_COORDINATE, Bounds, FloatArray, Option, Terrain
+from planner.terrain.base import LAYERS, MAX_COORDINATE, Bounds, FloatArray, Option, Terrain
+from planner.terrain.grid import HeightGrid
 from stability.errors import InputError
 from stability.io import real_array
 
@@ -100,58 +102,71 @@ class Rough(Terrain):
 
 
 class Heightmap(Terrain):
-    """A height grid from a file, interpolated by a bicubic spline (C2: analytic normals).
+    """A height grid from a file, as a sensor gives it (``planner.terrain.grid``): NaN cells
+    are unknown ground, one-cell jumps of at least ``edge`` metres that stand out of the ground
+    around them are edges with flat treads on both sides, and the surface between the cells is
+    a C1 bicubic (Catmull-Rom) interpolation over each tread.
 
-    The file is ``.npz`` with arrays ``heights`` (ny, nx) (m), ``resolution`` (m, scalar or
-    (dx, dy)) and ``origin`` (x, y of ``heights[0, 0]``), or ``.npy`` holding the heights
-    alone, with ``resolution=`` (and optionally ``origin=x,y``, default 0,0) in the spec;
-    spec values override the file's. Row i is y = origin_y + i * dy, column j is
-    x = origin_x + j * dx. Outside the grid the edge heights continue (gradient zero).
-    Heights must be real numbers (no booleans or complex values), finite, and the grid must lie
-    within ``MAX_COORDINATE``.
+    The file is ``.npz`` with arrays ``heights`` (ny, nx) (m; NaN: unknown), ``resolution``
+    (m, scalar or (dx, dy)) and ``origin`` (x, y of ``heights[0, 0]``), and optionally the
+    per-cell layers ``variance`` (m^2, >= 0) and ``traversability`` (in [0, 1], 1 fully
+    traversable), each (ny, nx) (NaN: unknown); or ``.npy`` holding the heights alone, with
+    ``resolution=`` (and optionally ``origin=x,y``, default 0,0) in the spec; spec values
+    override the file's. Row i is y = origin_y + i * dy, column j is x = origin_x + j * dx.
+    Outside the grid the edge heights continue (gradient zero). Heights must be real numbers
+    (no booleans or complex values), finite or NaN (no inf), and the grid must lie within
+    ``MAX_COORDINATE``. docs/terrain.md describes the format.
     """
 
     kind = "heightmap"
     summary = (
-        "a height grid from a file: .npz with arrays 'heights' (ny, nx), 'resolution' (m) and "
-        "'origin' (x, y of heights[0, 0]); a .npy needs resolution= and origin= in the spec"
+        "a height grid from a file: .npz with arrays 'heights' (ny, nx; NaN: unknown), "
+        "'resolution' (m), 'origin' (x, y of heights[0, 0]) and optional 'variance' and "
+        "'traversability' layers; a .npy needs resolution= and origin= in the spec"
     )
     options = (
         Option("path", "", "", "map.npz", printed=True),
         Option("resolution", math.nan, "m", "overrides the file's"),
         Option("origin", (math.nan, math.nan), "m", "x,y; overrides the file's"),
+        Option("edge", 0.02, "m", "a one-cell jump at least this high is an edge"),
     )
 
     def __init__(self, params: dict[str, Any], **kw: Any) -> None:
         super().__init__(params, **kw)
-        from scipy.interpolate import RectBivariateSpline
-
         if not str(self.params["path"]):
             raise InputError("heightmap: needs path=FILE (.npz or .npy)")
-        heights, res, origin = read_grid(Path(str(self.params["path"])), self.params)
+        if not float(self.params["edge"]) > 0:
+            raise InputError(f"heightmap: edge must be > 0 m, got {self.params['edge']}")
+        heights, res, origin, layers = read_grid(Path(str(self.params["path"])), self.params)
+        for layer in layers.values():
+            heights = np.where(np.isfinite(layer), heights, np.nan)
         self.heights = heights
+        self.layers = layers
+        self.grid = HeightGrid(heights, res, origin, float(self.params["edge"]))
         ny, nx = heights.shape
         self._xs = origin[0] + res[0] * np.arange(nx)
         self._ys = origin[1] + res[1] * np.arange(ny)
-        self._spline = RectBivariateSpline(self._xs, self._ys, heights.T, kx=3, ky=3, s=0)
-
-    def _clamp(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return (
-            np.clip(x, self._xs[0], self._xs[-1]),
-            np.clip(y, self._ys[0], self._ys[-1]),
-        )
 
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        cx, cy = self._clamp(x, y)
-        return np.asarray(self._spline.ev(cx.ravel(), cy.ravel())).reshape(x.shape)
+        return self.grid.height_gradient(x, y)[0]
 
     def _gradient(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-        cx, cy = self._clamp(x, y)
-        gx = np.asarray(self._spline.ev(cx.ravel(), cy.ravel(), dx=1)).reshape(x.shape)
-        gy = np.asarray(self._spline.ev(cx.ravel(), cy.ravel(), dy=1)).reshape(x.shape)
-        gx = np.where((x < self._xs[0]) | (x > self._xs[-1]), 0.0, gx)
-        gy = np.where((y < self._ys[0]) | (y > self._ys[-1]), 0.0, gy)
-        return gx, gy
+        return self.grid.height_gradient(x, y)[1]
+
+    def _height_gradient(
+        self, x: FloatArray, y: FloatArray
+    ) -> tuple[FloatArray, tuple[FloatArray, FloatArray]]:
+        return self.grid.height_gradient(x, y)
+
+    def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        return self.grid.edge_distance(x, y)
+
+    def _known(self, x: FloatArray, y: FloatArray) -> NDArray[np.bool_]:
+        return self.grid.is_known(x, y)
+
+    def _layer(self, name: str, x: FloatArray, y: FloatArray) -> FloatArray | None:
+        layer = self.layers.get(name)
+        return None if layer is None else self.grid.cell_values(layer, x, y)
 
     def _default_bounds(self) -> Bounds:
         return (
@@ -162,8 +177,9 @@ class Heightmap(Terrain):
         )
 
 
-def _load(path: Path) -> tuple[Any, Any, Any]:
-    """The raw (heights, resolution, origin) arrays of a .npz or .npy file (None if absent)."""
+def _load(path: Path) -> tuple[Any, Any, Any, dict[str, Any]]:
+    """The raw (heights, resolution, origin, layers) arrays of a .npz or .npy file (None or
+    absent from ``layers`` if absent)."""
     where = f"heightmap {str(path)!r}"
     if not path.is_file():
         raise InputError(f"heightmap: no such file {str(path)!r}")
@@ -178,9 +194,10 @@ def _load(path: Path) -> tuple[Any, Any, Any]:
                     )
                 res = data["resolution"] if "resolution" in data.files else None
                 origin = data["origin"] if "origin" in data.files else None
-                return data[key], res, origin
+                layers = {n: data[n] for n in LAYERS if n in data.files}
+                return data[key], res, origin, layers
         if path.suffix == ".npy":
-            return np.load(path, allow_pickle=False), None, None
+            return np.load(path, allow_pickle=False), None, None, {}
     except (OSError, EOFError, zipfile.BadZipFile) as exc:
         raise InputError(f"{where}: not a readable numpy file ({exc})") from None
     except ValueError as exc:  # object arrays (pickles), bad headers
@@ -190,20 +207,23 @@ def _load(path: Path) -> tuple[Any, Any, Any]:
 
 def read_grid(
     path: Path, params: dict[str, Any]
-) -> tuple[FloatArray, tuple[float, float], tuple[float, float]]:
-    """Heights (ny, nx) (m), resolution (dx, dy) (m) and origin (x, y) (m) of a height-map file,
-    spec values (``params['resolution']``, ``params['origin']``; NaN: not given) overriding the
-    file's; an ``InputError`` naming the file and the field for anything else."""
+) -> tuple[FloatArray, tuple[float, float], tuple[float, float], dict[str, FloatArray]]:
+    """Heights (ny, nx) (m, NaN: unknown), resolution (dx, dy) (m), origin (x, y) (m) and
+    layers (name -> (ny, nx)) of a height-map file, spec values (``params['resolution']``,
+    ``params['origin']``; NaN: not given) overriding the file's; an ``InputError`` naming the
+    file and the field for anything else."""
     where = f"heightmap {str(path)!r}"
-    raw, file_res, file_origin = _load(path)
+    raw, file_res, file_origin, raw_layers = _load(path)
     heights = real_array(raw, f"{where}: heights", finite=False)
     if heights.ndim != 2 or min(heights.shape) < 4:
         raise InputError(
             f"{where}: heights must be a 2-D grid of at least 4 x 4, got shape {heights.shape}"
         )
-    if not np.all(np.isfinite(heights)):
-        raise InputError(f"{where}: heights must be finite")
-    if float(np.max(np.abs(heights))) > MAX_COORDINATE:
+    if np.any(np.isinf(heights)):
+        raise InputError(f"{where}: heights must be finite or NaN (unknown), not inf")
+    if not np.any(np.isfinite(heights)):
+        raise InputError(f"{where}: heights are all NaN (no cell is known)")
+    if float(np.nanmax(np.abs(heights))) > MAX_COORDINATE:
         raise InputError(f"{where}: heights must be within +-{MAX_COORDINATE:g} m")
     res_spec = float(params.get("resolution", math.nan))
     if not math.isnan(res_spec):
@@ -237,4 +257,21 @@ def read_grid(
             f"{where}: the grid (origin {origin_v.tolist()}, resolution {res_v.tolist()}) reaches "
             f"beyond +-{MAX_COORDINATE:g} m"
         )
-    return heights, (float(res_v[0]), float(res_v[1])), (float(origin_v[0]), float(origin_v[1]))
+    layers = {name: _layer(raw_layers[name], name, heights.shape, where) for name in raw_layers}
+    res_t = (float(res_v[0]), float(res_v[1]))
+    return heights, res_t, (float(origin_v[0]), float(origin_v[1])), layers
+
+
+def _layer(raw: Any, name: str, shape: tuple[int, ...], where: str) -> FloatArray:
+    """A per-cell layer checked: the heights' shape, values in range or NaN (unknown)."""
+    v = real_array(raw, f"{where}: {name}", finite=False)
+    if v.shape != shape:
+        raise InputError(f"{where}: {name} must have the heights' shape {shape}, got {v.shape}")
+    if np.any(np.isinf(v)):
+        raise InputError(f"{where}: {name} must be finite or NaN (unknown), not inf")
+    low, high = (0.0, math.inf) if name == "variance" else (0.0, 1.0)
+    bad = np.isfinite(v) & ((v < low) | (v > high))
+    if bad.any():
+        i, j = (int(k[0]) for k in np.nonzero(bad))
+        raise InputError(f"{where}: {name}[{i}, {j}] = {v[i, j]:g} is outside [{low:g}, {high:g}]")
+    return v

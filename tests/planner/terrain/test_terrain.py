@@ -247,10 +247,16 @@ def test_heightmap_bad_files(tmp_path) -> None:
     np.savez(small, heights=np.zeros((2, 5)), resolution=0.1)
     with pytest.raises(ValueError, match="4 x 4"):
         terrain_from_spec(f"heightmap:path={small}")
+    # NaN cells are unknown ground (tests/planner/terrain/test_maps.py); a map with no known
+    # cell, or with an infinite height, is refused.
     nan = tmp_path / "nan.npz"
     np.savez(nan, heights=np.full((5, 5), np.nan), resolution=0.1)
-    with pytest.raises(ValueError, match="finite"):
+    with pytest.raises(ValueError, match="all NaN"):
         terrain_from_spec(f"heightmap:path={nan}")
+    inf = tmp_path / "inf.npz"
+    np.savez(inf, heights=np.where(np.eye(5) > 0, np.inf, 0.0), resolution=0.1)
+    with pytest.raises(ValueError, match="not inf"):
+        terrain_from_spec(f"heightmap:path={inf}")
 
 
 @pytest.mark.parametrize("spec", SMOOTH + PIECEWISE)
