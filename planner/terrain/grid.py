@@ -15,7 +15,7 @@ come from that tread only, flat up to the rim, instead of a steep face smeared o
 Where no edge is near, this is the plain C1 interpolant, exact at the cell centres and for
 quadratic ground. Outside the grid the border heights continue, flat.
 
-``edge_distance`` is exact (the distance to the nearest rim segment) within two cells of a
+``edge_distance`` is exact (the distance to the nearest rim segment) within 2.75 cells of a
 rim and a lower bound beyond (a distance transform of the rims); unknown cells are at
 distance 0.
 """
@@ -32,8 +32,9 @@ from stability.errors import InputError
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-#: cells around a point in which rims are found exactly (beyond: a lower bound)
-WINDOW = 2
+#: cells around a point in which rims are searched: the distance is exact up to WINDOW - 0.25
+#: cells (the window less the half diagonal of a cell), a lower bound beyond
+WINDOW = 3
 
 
 def _keys(t: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -180,8 +181,8 @@ class HeightGrid:
         return h.reshape(shape), (gx.reshape(shape), gy.reshape(shape))
 
     def edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        """Horizontal distance (m) to the nearest rim (exact within ``WINDOW`` cells, a lower
-        bound beyond); 0 on unknown cells."""
+        """Horizontal distance (m) to the nearest rim (exact within ``WINDOW - 0.25`` cells, a
+        lower bound beyond); 0 on unknown cells."""
         shape = x.shape
         xf, yf = x.ravel(), y.ravel()
         _, _, ri, rj = self._cells(xf, yf)

@@ -12,6 +12,8 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -236,3 +238,67 @@ def test_bad_arguments_are_input_errors() -> None:
         RouteOptions(headings=2)
     with pytest.raises(InputError, match="max_step"):
         TraversabilityOptions(max_step=0.0)
+
+
+def test_a_nan_hole_in_a_map_is_walked_around(tmp_path) -> None:
+    res = 0.02
+    xs = np.arange(-0.5, 4.0 + 1e-9, res)
+    ys = np.arange(-1.5, 1.5 + 1e-9, res)
+    h = np.zeros((len(ys), len(xs)))
+    hole = (xs[None, :] > 1.4) & (xs[None, :] < 2.2) & (np.abs(ys[:, None]) < 0.5)
+    h[hole] = np.nan
+    np.savez(tmp_path / "hole.npz", heights=h, resolution=res, origin=[xs[0], ys[0]])
+    t = terrain_from_spec(f"heightmap:path={tmp_path / 'hole.npz'}")
+    start, goal = (0.0, 0.0, 0.0), (3.5, 0.0, 0.0)
+    r = find_route(t, start, goal, FOOT)
+    check_route(r, t, start, goal)
+    pts = footprint_points(densify(r.poses))
+    j = np.clip(np.rint((pts[:, 0] - xs[0]) / res).astype(int), 0, len(xs) - 1)
+    i = np.clip(np.rint((pts[:, 1] - ys[0]) / res).astype(int), 0, len(ys) - 1)
+    assert not np.isnan(h[i, j]).any(), "the footprint is over unknown ground"
+    rect = (1.4, -0.5, 2.2, 0.5)
+    ref = reference_length(t, (-0.5, 4.0, -1.5, 1.5), start, goal, FOOT[1] / 2, rects=[rect])
+    assert 0.92 <= r.length / ref <= 1.25, (r.length, ref)
+    # A hole across the whole map: named as unknown ground.
+    h2 = np.zeros_like(h)
+    h2[:, (xs > 1.4) & (xs < 2.2)] = np.nan
+    np.savez(tmp_path / "cut.npz", heights=h2, resolution=res, origin=[xs[0], ys[0]])
+    cut = terrain_from_spec(f"heightmap:path={tmp_path / 'cut.npz'}")
+    with pytest.raises(RouteNotFound, match="unknown ground") as err:
+        find_route(cut, start, goal, FOOT)
+    assert err.value.cause == "unknown"
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    blocks=st.lists(
+        st.tuples(
+            st.floats(0.5, 3.0).map(lambda v: round(v, 2)),
+            st.floats(-1.5, 1.5).map(lambda v: round(v, 2)),
+            st.floats(0.1, 0.8).map(lambda v: round(v, 2)),
+            st.floats(0.1, 1.5).map(lambda v: round(v, 2)),
+        ),
+        min_size=1,
+        max_size=4,
+    )
+)
+def test_fuzzed_blocks_a_route_is_clear_or_none_exists_for_a_wide_disc(blocks) -> None:
+    """Tall blocks anywhere: a route found never crosses one; and when a disc of radius 0.5 m
+    (wider than the footprint turned any way, with the lattice's rounding) has a path on the
+    independent grid, a route is found."""
+    rects = [(x, y, x + w, y + d) for x, y, w, d in blocks]
+    spec = "flat:bounds=-0.5,4,-2,2," + ",".join(
+        f"block={x0},{y0},{x1},{y1},0.4" for x0, y0, x1, y1 in rects
+    )
+    t = terrain_from_spec(spec)
+    start, goal = (0.0, 0.0, 0.0), (3.6, 0.0)
+    wide = reference_length(t, (-0.5, 4, -2, 2), start, goal, 0.5, rects=rects)
+    try:
+        r = find_route(t, start, goal, FOOT)
+    except RouteNotFound as e:
+        assert math.isinf(wide), (e.reason, wide)
+        assert "block 0.40 m tall" in e.reason or "does not fit" in e.reason, e.reason
+        return
+    check_route(r, t, start, goal)
+    narrow = reference_length(t, (-0.5, 4, -2, 2), start, goal, FOOT[1] / 2, rects=rects)
+    assert r.length >= 0.92 * narrow
