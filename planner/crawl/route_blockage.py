@@ -66,7 +66,8 @@ def blockage(
             what = "lies outside the searched area" if not grid.inside(*goal) else "is not free"
             return RouteNotFound(f"{head}: the goal {what}", None, "goal", grid, seconds)
         label = _nearest(labels, region_ids, grid, goal)
-        region, cause, what = describe(grid, labels == label, goal=goal)
+        at_start = _disc(grid, np.array([start[:2]]), 0.0)
+        region, cause, what = describe(grid, labels == label, reached=at_start, goal=goal)
         return RouteNotFound(
             f"{head}: the robot does not fit at the goal: the region {_text(region)} is {what}",
             region,
@@ -136,17 +137,20 @@ def describe(
     if causes["wall"]:
         top, bottom = float(np.max(grid.height[region])), float(np.min(grid.height[region]))
         step = grid.options.max_step
+        jump = float(np.max(np.where(region & grid.wall, grid.step, 0.0)))
         if top - ground >= ground - bottom:
             block = _block_nearest(grid, region, goal, ground + step)
             if block is not None:
-                top = block[4]
                 box = (block[0], block[2], block[1], block[3])
-            else:
-                box = _grown(grid, region, grid.height > ground + step)
-            kind = "a block" if block is not None else "a step"
-            return box, "wall", f"{kind} {top - ground:.2f} m tall (higher than it can climb)"
+                return (
+                    box,
+                    "wall",
+                    f"a block {block[4] - ground:.2f} m tall (higher than it can climb)",
+                )
+            box = _grown(grid, region, grid.height > ground + step)
+            return box, "wall", f"a step {jump:.2f} m high (higher than it can climb)"
         box = _grown(grid, region, grid.height < ground - step)
-        return box, "wall", f"a drop {ground - bottom:.2f} m deep (a gap it cannot cross)"
+        return box, "wall", f"a drop {jump:.2f} m deep (a gap it cannot cross)"
     if causes["unknown"]:
         return box, "unknown", "unknown ground (no height measured; a hole in the map)"
     if causes["gap"]:
@@ -180,9 +184,10 @@ def _box(grid: TraversabilityGrid, region: NDArray[np.bool_]) -> Region:
 def _ground(
     grid: TraversabilityGrid, region: NDArray[np.bool_], reached: NDArray[np.bool_] | None
 ) -> float:
-    """The median height of the reached cells nearest the region (else of the free cells
-    around it)."""
-    if reached is not None and reached.any():
+    """The median height of the steppable reached cells nearest the region (else of the free
+    cells around it)."""
+    if reached is not None and (reached & grid.steppable).any():
+        reached = reached & grid.steppable
         d = ndimage.distance_transform_edt(~region) * grid.cell
         near = reached & (d <= float(np.min(d[reached])) + 0.3)
         return float(np.median(grid.height[near]))

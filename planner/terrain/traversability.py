@@ -70,7 +70,7 @@ class TraversabilityOptions:
 
     cell: float = 0.02
     max_step: float = 0.12
-    max_gap: float = 0.12
+    max_gap: float = 0.15
     friction_margin: float = 5.0
     min_friction: float = 0.15
     max_roughness: float = 0.03
@@ -297,12 +297,14 @@ def _roughness(h: FloatArray, r: int) -> FloatArray:
 
 def _opening(mask: BoolArray, radius: float, cell: float) -> BoolArray:
     """The cells of ``mask`` covered by a disc of ``radius`` (m) that fits inside ``mask``
-    (a morphological opening by two distance transforms): strips at most 2 radius wide go."""
+    (a morphological opening by two distance transforms): strips at most 2 radius wide go.
+    A cell's distance to the cells outside the mask, less half a cell, is its distance to the
+    region outside (whose border lies half a cell beyond the last masked centre)."""
     if not mask.any():
         return mask
     if mask.all():
         return mask
-    core = ndimage.distance_transform_edt(mask) * cell > radius + 1e-9
+    core = ndimage.distance_transform_edt(mask) * cell - cell / 2 > radius + 1e-9
     if not core.any():
         return np.zeros(mask.shape, dtype=bool)
     near = ndimage.distance_transform_edt(~core) * cell <= radius + 1e-9
