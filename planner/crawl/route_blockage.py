@@ -53,23 +53,28 @@ def blockage(
     goal_free: bool,
     reach: float,
     seconds: float,
+    start_free: bool = True,
 ) -> RouteNotFound:
     """The failure of a route search that reached the body positions ``reached_xy`` (K, 2)
     (m) from ``start``, never ``goal``; ``reach`` (m) is how far the robot extends from a
-    reached position; ``goal_free``: whether some pose at the goal was free."""
+    reached position; ``goal_free`` / ``start_free``: whether some pose near the goal / the
+    start was free."""
     head = f"no route from ({start[0]:.2f}, {start[1]:.2f}) to ({goal[0]:.2f}, {goal[1]:.2f})"
     labels, count = ndimage.label(grid.blocked, structure=np.ones((3, 3), dtype=bool))
-    if not goal_free:
-        near = _disc(grid, np.array([goal]), reach)
+    for free, where, point in ((start_free, "start", start[:2]), (goal_free, "goal", goal)):
+        if free:
+            continue
+        near = _disc(grid, np.array([point]), reach)
         region_ids = np.unique(labels[near & grid.blocked])
+        region_ids = region_ids[region_ids > 0]
         if len(region_ids) == 0:
-            what = "lies outside the searched area" if not grid.inside(*goal) else "is not free"
-            return RouteNotFound(f"{head}: the goal {what}", None, "goal", grid, seconds)
-        label = _nearest(labels, region_ids, grid, goal)
+            what = "lies outside the searched area" if not grid.inside(*point) else "is not free"
+            return RouteNotFound(f"{head}: the {where} {what}", None, where, grid, seconds)
+        label = _nearest(labels, region_ids, grid, (float(point[0]), float(point[1])))
         at_start = _disc(grid, np.array([start[:2]]), 0.0)
         region, cause, what = describe(grid, labels == label, reached=at_start, goal=goal)
         return RouteNotFound(
-            f"{head}: the robot does not fit at the goal: the region {_text(region)} is {what}",
+            f"{head}: the robot does not fit at the {where}: the region {_text(region)} is {what}",
             region,
             cause,
             grid,
@@ -134,6 +139,8 @@ def describe(
     if causes["keep-out"]:
         box = _overlapping(grid.keepouts, box) or box
         return box, "keep-out", "a keep-out area (no part of the robot may be over it)"
+    if causes["avoided"]:
+        return box, "avoided", "an area to avoid (where steps got stuck)"
     if causes["wall"]:
         top, bottom = float(np.max(grid.height[region])), float(np.min(grid.height[region]))
         step = grid.options.max_step

@@ -38,6 +38,7 @@ from planner.terrain.base import Terrain
 from planner.terrain.traversability import (
     TraversabilityGrid,
     TraversabilityOptions,
+    avoiding,
     traversability_grid,
 )
 from stability.errors import InputError
@@ -171,14 +172,18 @@ def find_route(
     *,
     area: tuple[float, float, float, float] | None = None,
     grid: TraversabilityGrid | None = None,
+    avoid: Sequence[Sequence[float]] = (),
 ) -> RouteResult:
     """The body route from ``start_pose`` to ``goal_pose`` (x, y[, yaw]; m, rad; a goal without
     yaw takes any) for a robot of ``footprint`` (length, width) (m) over ``terrain``.
 
     ``area`` (xmin, xmax, ymin, ymax) bounds the search (default: see ``RouteOptions``);
-    ``grid`` reuses a traversability grid (re-routing on the same terrain). Raises
-    ``RouteNotFound`` (a ``PlanningFailure``) naming the blockage when there is no route,
-    ``InputError`` for bad arguments. See the module docstring."""
+    ``grid`` reuses a traversability grid (re-routing on the same terrain); ``avoid`` lists
+    discs (x, y, radius) (m) the whole robot keeps out of (re-routing around where steps got
+    stuck). The start pose need not be free (the robot stands there): the route joins the free
+    lattice pose nearest it within 1.5 lattice steps, else within 4. Raises ``RouteNotFound``
+    (a ``PlanningFailure``) naming the blockage when there is no route, ``InputError`` for bad
+    arguments. See the module docstring."""
     t0 = time.process_time()
     o = options or RouteOptions()
     fp = Footprint.of(footprint)
@@ -195,10 +200,12 @@ def find_route(
                 max(ymax, sy + m, gy + m),
             )
         grid = traversability_grid(terrain, area, o.traversability)
+    if len(avoid):
+        grid = avoiding(grid, avoid)
     lat = _Lattice(grid, fp, o)
     start = (sx, sy, float(syaw if syaw is not None else 0.0))
-    dist, pred, goal_nodes = lat.search(start, (gx, gy, gyaw))
-    if goal_nodes is None or not np.isfinite(dist[lat.goal]):
+    dist, pred, goal_nodes, start_free = lat.search(start, (gx, gy, gyaw))
+    if goal_nodes is None or not start_free or not np.isfinite(dist[lat.goal]):
         reach = lat.reachable(dist)
         iy, ix = np.nonzero(reach)
         rx, ry = lat.xy(iy, ix)
@@ -208,6 +215,7 @@ def find_route(
             start,
             (gx, gy),
             goal_free=goal_nodes is not None,
+            start_free=start_free,
             reach=fp.reach + fp.radius + o.margin + o.lattice,
             seconds=time.process_time() - t0,
         )
@@ -334,10 +342,13 @@ class _Lattice:
                 w.append(np.full(int(ok.sum()), turn))
         return np.concatenate(src), np.concatenate(dst), np.concatenate(w)
 
-    def _near(self, x: float, y: float, yaw: float | None) -> tuple[NDArray[np.int64], FloatArray]:
-        """Free lattice nodes within 1.5 lattice steps of (x, y) and the cost of joining them."""
+    def _near(
+        self, x: float, y: float, yaw: float | None, steps: float = 1.5
+    ) -> tuple[NDArray[np.int64], FloatArray]:
+        """Free lattice nodes within ``steps`` lattice steps of (x, y) and the cost of joining
+        them."""
         lat = self.o.lattice
-        r = 1.5 * lat
+        r = steps * lat
         iy0, iy1 = math.floor((y - r - self.ly0) / lat), math.ceil((y + r - self.ly0) / lat)
         ix0, ix1 = math.floor((x - r - self.lx0) / lat), math.ceil((x + r - self.lx0) / lat)
         iy, ix = np.meshgrid(
@@ -359,9 +370,11 @@ class _Lattice:
 
     def search(
         self, start: tuple[float, float, float], goal: tuple[float, float, float | None]
-    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64] | None]:
+    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64] | None, bool]:
         src, dst, w = self._edges()
         s_nodes, s_cost = self._near(*start)
+        if not len(s_nodes):
+            s_nodes, s_cost = self._near(*start, steps=4.0)
         g_nodes, g_cost = self._near(*goal)
         if goal[2] is not None:
             # The goal pose itself must be free: the route ends there.
@@ -375,7 +388,7 @@ class _Lattice:
         w = np.concatenate((w, s_cost, g_cost)) + 1e-9  # csgraph drops explicit zeros
         graph = csr_matrix((w, (src, dst)), shape=(self.n + 2, self.n + 2))
         dist, pred = dijkstra(graph, directed=True, indices=self.start, return_predecessors=True)
-        return dist, pred, (g_nodes if len(g_nodes) else None)
+        return dist, pred, (g_nodes if len(g_nodes) else None), bool(len(s_nodes))
 
     def path(self, pred: NDArray[np.int64]) -> FloatArray:
         nodes = []

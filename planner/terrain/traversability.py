@@ -24,12 +24,15 @@ column j is x, as in a height map). Everything is computed for all cells at once
 - ``clearance`` (m): distance from the cell centre to the nearest blocked cell centre (a
   Euclidean distance transform), the robot footprint's inflation;
 - ``cost`` (>= 1): the route cost per metre over the cell.
+
+``avoiding(grid, discs)`` blocks discs more (re-routing around where steps got stuck).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,14 +40,25 @@ from scipy import ndimage
 
 from planner.terrain.base import FloatArray, Terrain, checked_length
 from stability.errors import InputError
-from stability.io import real
+from stability.io import real, real_array
 
 BoolArray = NDArray[np.bool_]
 #: the largest grid taken (cells): 5 m x 5 m at 2 cm is 62,500
 MAX_CELLS = 16_000_000
 
 #: what makes a cell blocked, in the order a failure message names them
-CAUSES = ("keep-out", "wall", "unknown", "gap", "slippery", "steep", "rough", "edge", "layer")
+CAUSES = (
+    "keep-out",
+    "avoided",
+    "wall",
+    "unknown",
+    "gap",
+    "slippery",
+    "steep",
+    "rough",
+    "edge",
+    "layer",
+)
 
 
 @dataclass(frozen=True)
@@ -124,6 +138,8 @@ class TraversabilityGrid:
     #: the terrain's blocks (x0, y0, x1, y1, top) and keep-outs (x0, y0, x1, y1), m
     blocks: tuple[tuple[float, ...], ...] = field(default=())
     keepouts: tuple[tuple[float, ...], ...] = field(default=())
+    #: cells blocked by ``avoiding`` (areas to keep out of, e.g. where steps got stuck)
+    avoided: BoolArray | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -165,6 +181,7 @@ class TraversabilityGrid:
         known = ~self.unknown
         return {
             "keep-out": self.keepout,
+            "avoided": self.avoided if self.avoided is not None else np.zeros(self.shape, bool),
             "wall": self.wall & known,
             "unknown": self.unknown,
             "gap": self.hole & known,
@@ -260,6 +277,25 @@ def traversability_grid(
         blocks=tuple(b.values for b in terrain.blocks),
         keepouts=tuple(k.values for k in terrain.keepouts),
     )
+
+
+def avoiding(grid: TraversabilityGrid, discs: Sequence[Sequence[float]]) -> TraversabilityGrid:
+    """A copy of ``grid`` with the discs ``(x, y, radius)`` (m) blocked too (and the clearance
+    recomputed): areas to keep the whole robot out of, e.g. where steps got stuck."""
+    mask = np.zeros(grid.shape, dtype=bool) if grid.avoided is None else grid.avoided.copy()
+    gx, gy = np.meshgrid(grid.xs, grid.ys)
+    for k, disc in enumerate(discs):
+        d = real_array(disc, f"avoid disc {k + 1}", shape=(3,))
+        if d[2] < 0:
+            raise InputError(f"avoid disc {k + 1}: radius must be >= 0 m, got {d[2]:g}")
+        mask |= np.hypot(gx - d[0], gy - d[1]) <= d[2] + grid.cell / 2
+    blocked = grid.blocked | mask
+    clearance = (
+        ndimage.distance_transform_edt(~blocked) * grid.cell
+        if blocked.any()
+        else np.full(grid.shape, np.inf)
+    )
+    return replace(grid, blocked=blocked, clearance=np.asarray(clearance), avoided=mask)
 
 
 def _neighbour_step(h: FloatArray) -> FloatArray:

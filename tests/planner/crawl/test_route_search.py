@@ -302,3 +302,37 @@ def test_fuzzed_blocks_a_route_is_clear_or_none_exists_for_a_wide_disc(blocks) -
     check_route(r, t, start, goal)
     narrow = reference_length(t, (-0.5, 4, -2, 2), start, goal, FOOT[1] / 2, rects=rects)
     assert r.length >= 0.92 * narrow
+
+
+def test_re_routing_around_avoided_discs_and_from_a_tight_start() -> None:
+    t = terrain_from_spec("flat:bounds=-0.5,4,-1.5,1.5")
+    start, goal = (0.0, 0.0, 0.0), (3.5, 0.0, 0.0)
+    r = find_route(t, start, goal, FOOT, avoid=[(2.0, 0.0, 0.4)])
+    pts = footprint_points(densify(r.poses))
+    assert np.hypot(pts[:, 0] - 2.0, pts[:, 1]).min() > 0.4
+    ref = reference_length(
+        t, (-0.5, 4, -1.5, 1.5), start, goal, FOOT[1] / 2, rects=[(1.6, -0.4, 2.4, 0.4)]
+    )
+    assert r.length >= 0.92 * ref
+    # Re-routing reuses the grid; a wall of discs across the area is named as avoided.
+    wall = [(2.0, y, 0.3) for y in np.arange(-1.6, 1.7, 0.2)]
+    with pytest.raises(RouteNotFound, match="an area to avoid") as err:
+        find_route(t, start, goal, FOOT, grid=r.grid, avoid=wall)
+    assert err.value.cause == "avoided"
+    # A robot standing with its nose over a tall block's side still gets a route away.
+    b = terrain_from_spec("flat:bounds=-2,2,-1.5,1.5,block=1,-0.5,1.5,0.5,0.4")
+    r2 = find_route(b, (0.85, 0.0, 0.0), (-1.0, 0.0, 0.0), FOOT)
+    assert np.all(r2.poses[1:, 0] <= 0.85 + 1e-9)
+    # ... but not from the middle of a keep-out area.
+    k = terrain_from_spec("flat:bounds=-2,2,-1.5,1.5,keepout=-1,-1,1,1")
+    with pytest.raises(RouteNotFound, match=r"does not fit at the start.*keep-out"):
+        find_route(k, (0.0, 0.0, 0.0), (1.8, 1.2), FOOT)
+
+
+def test_a_stone_field_is_crossed_straight() -> None:
+    t = terrain_from_spec("stones:size=0.2,gap=0.08,bounds=-0.5,4,-1.5,1.5")
+    r = find_route(t, (0.0, 0.0, 0.0), (3.5, 0.0, 0.0), FOOT)
+    assert r.length == pytest.approx(3.5, abs=0.1)
+    wide = terrain_from_spec("stones:size=0.2,gap=0.3,bounds=-0.5,4,-1.5,1.5")
+    with pytest.raises(RouteNotFound, match=r"drop 0\.50 m deep"):
+        find_route(wide, (0.0, 0.0, 0.0), (3.5, 0.0, 0.0), FOOT)
