@@ -197,39 +197,33 @@ class HeightGrid:
         return d.reshape(shape)
 
     def _window(self, x: FloatArray, y: FloatArray, ri: IntArray, rj: IntArray) -> FloatArray:
-        """Exact distance to the rims bordering the cells within ``WINDOW`` of (ri, rj)."""
+        """Exact distance to the rims bordering the cells within ``WINDOW`` of (ri, rj) (only
+        the rims present are measured)."""
         w = WINDOW
         best = np.full(x.shape, np.inf)
         a = np.arange(-w, w + 1)
         b = np.arange(-w - 1, w + 1)
-        # Vertical rims: between columns j and j + 1 of row i.
-        i = ri[:, None, None] + a[None, :, None]
-        j = rj[:, None, None] + b[None, None, :]
-        ok = (i >= 0) & (i < self.ny) & (j >= 0) & (j < self.nx - 1)
-        ic, jc = np.clip(i, 0, self.ny - 1), np.clip(j, 0, max(self.nx - 2, 0))
-        if self.nx > 1:
-            rim = ok & self.edge_x[ic, jc]
-            xr = self.x0 + self.dx * (jc + 0.5)
-            yc = self.y0 + self.dy * ic
-            dist = np.hypot(
-                np.abs(x[:, None, None] - xr),
-                np.maximum(np.abs(y[:, None, None] - yc) - self.dy / 2, 0.0),
-            )
-            best = np.minimum(best, np.where(rim, dist, np.inf).min(axis=(1, 2)))
-        # Horizontal rims: between rows i and i + 1 of column j.
-        i = ri[:, None, None] + b[None, :, None]
-        j = rj[:, None, None] + a[None, None, :]
-        ok = (i >= 0) & (i < self.ny - 1) & (j >= 0) & (j < self.nx)
-        ic, jc = np.clip(i, 0, max(self.ny - 2, 0)), np.clip(j, 0, self.nx - 1)
-        if self.ny > 1:
-            rim = ok & self.edge_y[ic, jc]
-            yr = self.y0 + self.dy * (ic + 0.5)
-            xc = self.x0 + self.dx * jc
-            dist = np.hypot(
-                np.maximum(np.abs(x[:, None, None] - xc) - self.dx / 2, 0.0),
-                np.abs(y[:, None, None] - yr),
-            )
-            best = np.minimum(best, np.where(rim, dist, np.inf).min(axis=(1, 2)))
+        for vertical in (True, False):
+            flags = self.edge_x if vertical else self.edge_y
+            if flags.size == 0:
+                continue
+            da, db = (a, b) if vertical else (b, a)
+            i = ri[:, None, None] + da[None, :, None]
+            j = rj[:, None, None] + db[None, None, :]
+            ok = (i >= 0) & (i < flags.shape[0]) & (j >= 0) & (j < flags.shape[1])
+            ic = np.clip(i, 0, flags.shape[0] - 1)
+            jc = np.clip(j, 0, flags.shape[1] - 1)
+            q, ka, kb = np.nonzero(ok & flags[ic, jc])
+            if not len(q):
+                continue
+            ii, jj = i[q, ka, 0], j[q, 0, kb]
+            if vertical:  # x = the border between columns jj and jj + 1, y over row ii
+                along = np.abs(y[q] - (self.y0 + self.dy * ii)) - self.dy / 2
+                dist = np.hypot(x[q] - (self.x0 + self.dx * (jj + 0.5)), np.maximum(along, 0.0))
+            else:  # y = the border between rows ii and ii + 1, x over column jj
+                along = np.abs(x[q] - (self.x0 + self.dx * jj)) - self.dx / 2
+                dist = np.hypot(np.maximum(along, 0.0), y[q] - (self.y0 + self.dy * (ii + 0.5)))
+            np.minimum.at(best, q, dist)
         return best
 
     def cell_values(self, layer: FloatArray, x: FloatArray, y: FloatArray) -> FloatArray:

@@ -221,14 +221,14 @@ def traversability_grid(
     gap_cells = max(1, round(o.max_gap / c))
     pad = max(r_cells, gap_cells // 2) + 1
     gx, gy = np.meshgrid(xmin + c * np.arange(-pad, nx + pad), ymin + c * np.arange(-pad, ny + pad))
-    h_all = np.asarray(terrain.height(gx, gy), dtype=float)
+    h_all, n_all = terrain.surface(gx, gy)
+    h_all = np.asarray(h_all, dtype=float)
     closed = ndimage.grey_closing(h_all, size=(2 * (gap_cells // 2) + 1,) * 2, mode="nearest")
     step = _neighbour_step(closed)[pad:-pad, pad:-pad]
     hole = (closed - h_all)[pad:-pad, pad:-pad] > o.max_step
     roughness = _roughness(h_all, r_cells)[pad:-pad, pad:-pad]
     gx, gy = gx[pad:-pad, pad:-pad], gy[pad:-pad, pad:-pad]
-    h, n = terrain.surface(gx, gy)
-    h = np.asarray(h, dtype=float)
+    h, n = h_all[pad:-pad, pad:-pad], n_all[pad:-pad, pad:-pad]
     slope = np.arccos(np.clip(n[..., 2], -1.0, 1.0))
     mu = np.asarray(terrain.friction(gx, gy), dtype=float)
     friction_ok = (slope + np.radians(o.friction_margin) <= np.arctan(mu)) & (mu >= o.min_friction)
