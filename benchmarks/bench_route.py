@@ -40,6 +40,11 @@ def courses(tmp: Path) -> list[tuple[str, str, tuple[float, ...], tuple[float, .
     h = np.zeros((len(ys), len(xs)))
     h[(np.abs(ys[:, None]) < 0.8) & (xs[None, :] > 1.5) & (xs[None, :] < 2.5)] = np.nan
     np.savez(tmp / "hole.npz", heights=h, resolution=0.02, origin=[xs[0], ys[0]])
+    stones = terrain_from_spec("stones:size=0.2,gap=0.08,jitter=0.03,seed=2")
+    gx, gy = np.meshgrid(xs, ys)
+    np.savez(
+        tmp / "stones.npz", heights=stones.height(gx, gy), resolution=0.02, origin=[xs[0], ys[0]]
+    )
     s, g = (0.0, 0.0, 0.0), (4.0, 0.0, 0.0)
     return [
         ("open field", f"flat:{AREA}", s, g),
@@ -60,6 +65,7 @@ def courses(tmp: Path) -> list[tuple[str, str, tuple[float, ...], tuple[float, .
         ("slippery patch", f"flat:{AREA},patch=1,-1,3,2.6,0.05", s, (4.0, 0.5, math.pi / 2)),
         ("keep-out", f"flat:{AREA},keepout=1.5,-1.5,2.5,1.5", s, g),
         ("NaN hole (map)", f"heightmap:path={tmp / 'hole.npz'}", s, g),
+        ("stone field (map)", f"heightmap:path={tmp / 'stones.npz'}", s, g),
         ("stairs", f"stairs:rise=0.08,run=0.3,start=1,steps=6,{AREA}", s, g),
         ("rough", f"rough:seed=3,amplitude=0.04,{AREA}", s, g),
         ("gaps 10 cm", f"gaps:width=0.1,spacing=0.5,start=1,count=4,{AREA}", s, g),

@@ -152,3 +152,20 @@ def test_layers_and_the_foothold_penalty(tmp_path) -> None:
         terrain_from_spec(f"heightmap:path={bad}")
     with pytest.raises(InputError, match="edge"):
         terrain_from_spec(f"heightmap:path={tmp_path / 'layers.npz'},edge=0")
+
+
+def test_blocks_and_keepouts_on_a_map(tmp_path) -> None:
+    res = 0.04
+    _, xs, ys, h = sample("rough:seed=1,amplitude=0.02", res)
+    np.savez(tmp_path / "r.npz", heights=h, resolution=res, origin=[xs[0], ys[0]])
+    spec = f"heightmap:path={tmp_path / 'r.npz'},block=1,-0.2,1.4,0.2,0.3,keepout=2,-0.5,2.2,0"
+    t = terrain_from_spec(spec)
+    assert terrain_from_spec(t.spec).spec == t.spec
+    plain = terrain_from_spec(f"heightmap:path={tmp_path / 'r.npz'}")
+    p = np.array([[1.2, 0.0], [0.5, 0.1], [2.1, -0.2]])
+    np.testing.assert_allclose(
+        t.height(p[:, 0], p[:, 1]), [0.3, float(plain.height(0.5, 0.1)), plain.height(2.1, -0.2)]
+    )
+    assert float(t.edge_distance(1.2, 0.0)) == pytest.approx(0.2)
+    with pytest.raises(UnsteppableError, match="keep-out"):
+        t.contact(2.1, -0.2)
