@@ -336,3 +336,17 @@ def test_a_stone_field_is_crossed_straight() -> None:
     wide = terrain_from_spec("stones:size=0.2,gap=0.3,bounds=-0.5,4,-1.5,1.5")
     with pytest.raises(RouteNotFound, match=r"drop 0\.50 m deep"):
         find_route(wide, (0.0, 0.0, 0.0), (3.5, 0.0, 0.0), FOOT)
+
+
+def test_robot_footprint_holds_the_standing_feet() -> None:
+    import robots
+    from planner.crawl.route_search import robot_footprint
+
+    robot = robots.load("solo12")
+    length, width = robot_footprint(robot, margin=0.0)
+    feet = np.array([p[:2] for p in robot.contact_points(robot.q_standing).values()])
+    centre = (feet.max(axis=0) + feet.min(axis=0)) / 2
+    r = max(robot.foot_radius.values())
+    assert np.all(np.abs(feet[:, 0] - centre[0]) + r <= length / 2 + 1e-9)
+    assert np.all(np.abs(feet[:, 1] - centre[1]) + r <= width / 2 + 1e-9)
+    assert robot_footprint(robot, margin=0.05)[0] == pytest.approx(length + 0.1)
