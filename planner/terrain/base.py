@@ -347,6 +347,8 @@ class Terrain(ABC):
         """(dh/dx, dh/dy) at (x, y) (zero on the treads of piecewise-flat terrains and on
         block tops)."""
         xa, ya = broadcast_xy(x, y)
+        if not self._blocks:
+            return self._gradient(xa, ya)
         return self._height_gradient_blocks(xa, ya)[1]
 
     def normal(self, x: ArrayLike, y: ArrayLike) -> FloatArray:
