@@ -103,8 +103,10 @@ def shortest_grid_path(grid: TraversabilityGrid, start, goal, radius: float) -> 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="one run per course")
+    p.add_argument("--png", type=Path, help="also draw the slalom and the stone-field routes here")
     args = p.parse_args(argv)
     reps = 1 if args.quick else 3
+    drawn: list = []
     print("| course | cells | grid CPU s | route CPU s | length m | 8-conn m | ratio | result |")
     print("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
@@ -132,12 +134,42 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 continue
             ref = shortest_grid_path(grid, start, goal, FOOTPRINT[1] / 2)
+            if args.png is not None and name in ("slalom", "NaN hole (map)"):
+                drawn.append((name, result))
             print(
                 f"| {name} | {cells} | {grid_s:.3f} | {statistics.median(times):.3f} | "
                 f"{result.length:.2f} | {ref:.2f} | {result.length / ref:.3f} | "
                 f"{len(result.poses)} poses |"
             )
+    if args.png is not None:
+        draw(drawn, args.png)
     return 0
+
+
+def draw(routes: list, path: Path) -> None:
+    """The routes over their grids: blocked cells black, non-steppable grey, the footprint
+    every 0.5 m."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(routes), figsize=(5 * len(routes), 5))
+    for ax, (name, r) in zip(np.atleast_1d(axes), routes, strict=True):
+        g = r.grid
+        img = np.where(g.blocked, 0.0, np.where(g.steppable, 1.0, 0.6))
+        ax.imshow(img, origin="lower", extent=g.extent, cmap="gray", vmin=0, vmax=1)
+        ax.plot(r.poses[:, 0], r.poses[:, 1], "r-", lw=1.5)
+        for x, y, yaw in r.poses[:: max(1, int(0.5 / r.options.lattice))]:
+            c, s = math.cos(yaw), math.sin(yaw)
+            u = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]]) * np.array(FOOTPRINT) / 2
+            ax.plot(x + c * u[:, 0] - s * u[:, 1], y + s * u[:, 0] + c * u[:, 1], "b-", lw=0.7)
+        ax.set_title(f"{name}: {r.length:.2f} m, {r.seconds:.2f} s CPU")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":
