@@ -14,7 +14,21 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.replay.frame import ReplayFrame, validate_edges, validate_frames
+from planner.replay.animation import FPS, animate
+from planner.replay.frame import (
+    ReplayFrame,
+    RobotTrack,
+    validate_edges,
+    validate_frames,
+    validate_track,
+)
+from planner.replay.overlays import (
+    PlanMarks,
+    draw_blocks,
+    draw_footholds,
+    draw_keepouts,
+    draw_route,
+)
 from planner.replay.prepare import Prepared, prepare
 from planner.replay.robot import RobotVisual, load_robot_visual
 from planner.replay.scene import (
@@ -32,7 +46,7 @@ from planner.replay.scene import (
 from stability.errors import InputError
 
 FloatArray = NDArray[np.float64]
-FPS = 30  # meshcat animation frames per second (keyframe times are frame numbers / FPS)
+__all__ = ["FPS", "draw_replay"]
 
 
 def draw_replay(
@@ -42,8 +56,16 @@ def draw_replay(
     frames: Sequence[ReplayFrame],
     polyhedral_edges: Sequence[int] = (8,),
     color_by: str = "height",
+    *,
+    tracks: Sequence[RobotTrack] | None = None,
+    marks: PlanMarks | None = None,
 ) -> dict[str, Any]:
-    """Draw the whole replay into a meshcat Visualizer; returns a small summary dict."""
+    """Draw the whole replay into a meshcat Visualizer; returns a small summary dict.
+
+    ``tracks``: the robots drawn, each along its own timeline (default: one solid robot at
+    ``ROOT/robot`` following the frames' q). ``marks``: the plan's route and footholds. The
+    terrain's ``blocks`` and ``keepouts`` are drawn when it has them.
+    """
     frames = validate_frames(frames)
     edges = validate_edges(polyhedral_edges)
     if color_by not in ("height", "friction"):
@@ -56,12 +78,19 @@ def draw_replay(
                 f"frames[{i}].q: expected {rv.model.nq} values for {robot_name}, "
                 f"got {np.asarray(fr.q).size}"
             )
+    if tracks is None:
+        tracks = [RobotTrack("robot", [fr.t for fr in frames], [fr.q for fr in frames])]
+    checked = [(tr, *validate_track(tr, rv.model.nq)) for tr in tracks]
     prep = prepare(frames, edges, rv.mass)
 
     placements0 = [rv.placements(np.asarray(fr.q, dtype=float)) for fr in frames]
     pts = [np.asarray(fr.com, dtype=float) for fr in frames]
     pts += [c.position for st in prep.stances for c in st]
     pts += [P[:3, 3] for P in placements0[0]]
+    pts += [q[:3] for _, _, qs in checked for q in qs]
+    if marks is not None and marks.route is not None:
+        z = float(np.asarray(frames[0].com, dtype=float)[2])
+        pts += [np.array([x, y, z]) for x, y in marks.route]
     pts_a = np.array(pts)
     allparts = np.vstack([P[:3, 3] for pl in placements0 for P in pl])
     lo = np.minimum(pts_a.min(axis=0), allparts.min(axis=0))
@@ -91,11 +120,52 @@ def draw_replay(
         distance=0.62 * size + 0.5 * float(np.linalg.norm(hi[:2] - lo[:2])),
     )
     draw_terrain(vis, terrain, window, color_by)
-    draw_robot(vis, rv)
+    r_marker = 0.025 * size + 0.004
+    n_blocks = draw_blocks(vis, ROOT, terrain, window)
+    n_keepouts = draw_keepouts(vis, ROOT, terrain, window)
+    if marks is not None:
+        if marks.route is not None:
+            draw_route(vis, ROOT, terrain, marks.route, 0.25 * r_marker)
+        if marks.footholds:
+            draw_footholds(vis, ROOT, marks, 0.8 * r_marker)
+    visuals = []
+    for tr, _, _ in checked:
+        tv = rv if tr.face_budget is None else load_robot_visual(robot_name, tr.face_budget)
+        opacity = None if tr.opacity >= 1.0 else tr.opacity
+        draw_robot(vis, tv, tr.path, opacity, tr.tint)
+        visuals.append(tv)
 
+    legs, force_scale, has_swing = _draw_markers(vis, frames, prep, terrain, size, r_marker)
+    ground_z = _ground_under(terrain, np.array([np.asarray(fr.com, float) for fr in frames]))
+    states = [
+        _frame_state(i, frames, prep, legs, force_scale, ground_z[i], has_swing)
+        for i in range(len(frames))
+    ]
+    sources = [([fr.t for fr in frames], states)]
+    for (tr, times, qs), tv in zip(checked, visuals, strict=True):
+        sources.append((list(times), [_robot_state(tv, tr.path, q) for q in qs]))
+    for _, src_states in sources:
+        _apply_state(vis, src_states[0])
+    animated = len(frames) > 1 or any(len(times) > 1 for _, times, _ in checked)
+    reduced = animate(vis, sources) if animated else {}
+    return {
+        "frames": frames,
+        "terrain_spec": getattr(terrain, "spec", "terrain"),
+        "stances": len(prep.stances),
+        "regions": len(prep.regions),
+        "inside": prep.inside,
+        "window": window,
+        "size": size,
+        "blocks": n_blocks,
+        "keepouts": n_keepouts,
+        "tracks": reduced,
+    }
+
+
+def _draw_markers(vis, frames, prep: Prepared, terrain, size: float, r_marker: float):
+    """Stances, regions, force arrows, the CoM and the swing marker (all then animated)."""
     root = ROOT
     com_z = np.array([float(np.asarray(fr.com)[2]) for fr in frames])
-    r_marker = 0.025 * size + 0.004
     for k, st in enumerate(prep.stances):
         draw_stance(vis, f"{root}/stance/s{k}", st, 0.2 * size, 0.35 * r_marker)
     for k, poly in enumerate(prep.regions):
@@ -129,24 +199,7 @@ def draw_replay(
     has_swing = any(fr.swing_foot is not None for fr in frames)
     if has_swing:
         draw_swing(vis, 0.6 * r_marker)
-
-    ground_z = _ground_under(terrain, np.array([np.asarray(fr.com, float) for fr in frames]))
-    states = [
-        _frame_state(i, frames, prep, rv, placements0[i], legs, force_scale, ground_z[i], has_swing)
-        for i in range(len(frames))
-    ]
-    _apply_state(vis, states[0])
-    if len(frames) > 1:
-        _animate(vis, frames, states)
-    return {
-        "frames": frames,
-        "terrain_spec": getattr(terrain, "spec", "terrain"),
-        "stances": len(prep.stances),
-        "regions": len(prep.regions),
-        "inside": prep.inside,
-        "window": window,
-        "size": size,
-    }
+    return legs, force_scale, has_swing
 
 
 # ---------------------------------------------------------------------------- frame states
@@ -156,8 +209,6 @@ def _frame_state(
     i: int,
     frames: Sequence[ReplayFrame],
     prep: Prepared,
-    rv: RobotVisual,
-    placements: list[FloatArray],
     legs: list[str],
     force_scale: float,
     ground_z: float,
@@ -167,8 +218,6 @@ def _frame_state(
     'position'."""
     fr = frames[i]
     st: dict[str, tuple[str, Any]] = {}
-    for part, P in zip(rv.parts, placements, strict=True):
-        st[f"{ROOT}/robot/{part.name}"] = ("T", P)
     for k in range(len(prep.stances)):
         st[f"{ROOT}/stance/s{k}"] = ("visible", prep.stance_of[i] == k)
     for k in range(len(prep.regions)):
@@ -220,31 +269,11 @@ def _apply_state(vis: Any, state: dict[str, tuple[str, Any]]) -> None:
             vis[path].set_property(kind, [float(x) for x in value])
 
 
-def _animate(
-    vis: Any, frames: Sequence[ReplayFrame], states: list[dict[str, tuple[str, Any]]]
-) -> None:
-    """One meshcat animation: keyframes every frame for transforms and scales, visibility keys
-    only where it changes (discrete tracks)."""
-    from meshcat.animation import Animation
-
-    anim = Animation(default_framerate=FPS)
-    last: dict[str, Any] = {}
-    n = len(frames)
-    for i, (fr, st) in enumerate(zip(frames, states, strict=True)):
-        with anim.at_frame(vis, float(fr.t) * FPS) as af:
-            for key, (kind, value) in st.items():
-                path = key.split(":")[0]
-                node = af[path]
-                if kind == "T":
-                    node.set_transform(value)
-                elif kind == "visible":
-                    v = bool(value)
-                    if last.get(key) != v or i == n - 1:
-                        node.set_property("visible", "boolean", v)
-                        last[key] = v
-                else:
-                    node.set_property(kind, "vector3", [float(x) for x in value])
-    vis.set_animation(anim, play=True, repetitions=np.inf)
+def _robot_state(rv: RobotVisual, path: str, q: FloatArray) -> dict[str, tuple[str, Any]]:
+    return {
+        f"{ROOT}/{path}/{part.name}": ("T", P)
+        for part, P in zip(rv.parts, rv.placements(q), strict=True)
+    }
 
 
 def _as_terrain(terrain: Any) -> Any:

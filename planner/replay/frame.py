@@ -74,3 +74,44 @@ def validate_edges(edges: Sequence[int]) -> tuple[int, ...]:
             raise InputError(f"polyhedral_edges: each must be an integer >= 3, got {e!r}")
         out.append(int(e))
     return tuple(out)
+
+
+@dataclass
+class RobotTrack:
+    """A robot drawn along its own timeline (a simulated run beside the plan).
+
+    Attributes:
+        path: its scene path under ``/crawlstance`` (``"robot"`` is the plan's robot).
+        times: (n,) seconds, non-decreasing.
+        qs: (n, nq) configurations, base quaternion x y z w (Pinocchio's order).
+        opacity: 1 for a solid robot, below 1 for a translucent one.
+        tint: one colour (0xRRGGBB) for every part, or None for the URDF's colours.
+        face_budget: triangles of its meshes (a translucent ghost needs fewer).
+    """
+
+    path: str
+    times: ArrayLike
+    qs: ArrayLike
+    opacity: float = 1.0
+    tint: int | None = None
+    face_budget: int | None = None
+
+
+def validate_track(track: RobotTrack, nq: int) -> tuple[np.ndarray, np.ndarray]:
+    """(times (n,), qs (n, nq)) of ``track``, or an :class:`InputError` naming what is wrong."""
+    where = f"robot track {track.path!r}"
+    t = np.asarray(track.times, dtype=float).reshape(-1)
+    qs = np.asarray(track.qs, dtype=float)
+    if qs.ndim != 2 or qs.shape != (len(t), nq):
+        raise InputError(
+            f"{where}: expected {len(t)} configurations of {nq} values, got {qs.shape}"
+        )
+    if len(t) == 0:
+        raise InputError(f"{where}: has no configurations")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+        raise InputError(f"{where}: times must be finite and non-decreasing")
+    if not np.all(np.isfinite(qs)):
+        raise InputError(f"{where}: configurations must be finite")
+    if not (0.0 < float(track.opacity) <= 1.0):
+        raise InputError(f"{where}: opacity must be in (0, 1], got {track.opacity!r}")
+    return t, qs

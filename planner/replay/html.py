@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from planner.replay.draw import draw_replay
-from planner.replay.frame import ReplayFrame
+from planner.replay.frame import ReplayFrame, RobotTrack
+from planner.replay.overlays import PlanMarks, plan_marks
 from planner.replay.plan_frames import check_plan, frames_from_plan
 
 __all__ = ["ReplayFrame", "replay_plan_html", "write_html"]
@@ -30,6 +31,10 @@ def write_html(
     color_by: str = "height",
     title: str | None = None,
     caption: str = "",
+    *,
+    tracks: Sequence[RobotTrack] | None = None,
+    marks: PlanMarks | None = None,
+    chart: dict[str, Any] | None = None,
 ) -> Path:
     """Write a self-contained HTML page (no server, no network) of the frames.
 
@@ -40,6 +45,9 @@ def write_html(
         path: output file.
         polyhedral_edges: pyramid sizes whose polyhedral cross-sections are outlined.
         color_by: ``"height"`` or ``"friction"`` for the terrain colours.
+        tracks: the robots drawn, each along its own timeline (default: the frames' robot).
+        marks: a plan's route and footholds (``planner.replay.overlays.plan_marks``).
+        chart: a timeline drawn in the page (``planner.replay.chart``), or None.
     Returns:
         The path written.
     """
@@ -49,10 +57,12 @@ def write_html(
 
     rec = HtmlRecorder()
     vis = meshcat.Visualizer(window=rec)
-    info = draw_replay(vis, robot_name, terrain, frames, polyhedral_edges, color_by)
+    info = draw_replay(
+        vis, robot_name, terrain, frames, polyhedral_edges, color_by, tracks=tracks, marks=marks
+    )
     name = title or f"crawlstance: {robot_name} on {info['terrain_spec']}"
     text = caption or f"{robot_name} | {info['terrain_spec']} | {len(info['frames'])} frame(s)"
-    return rec.write(path, title=name, caption=text)
+    return rec.write(path, title=name, caption=text, chart=chart)
 
 
 def replay_plan_html(plan: Any, path: str | Path, **kwargs: Any) -> Path:
@@ -64,6 +74,7 @@ def replay_plan_html(plan: Any, path: str | Path, **kwargs: Any) -> Path:
     p = load_plan(plan)
     check_plan(p)
     frames = frames_from_plan(p)
+    kwargs.setdefault("marks", plan_marks(p))
     reason = f" ({p.reason})" if p.reason else ""
     caption = kwargs.pop(
         "caption", f"{p.robot} | {p.terrain} | {len(frames)} frames | {p.status}{reason}"

@@ -44,6 +44,7 @@ body {{ margin: 0; overflow: hidden; font-family: sans-serif; }}
   padding: 4px 8px; border-radius: 4px; font-size: 13px; }}
 #crawlstance-player button {{ width: 56px; }}
 #crawlstance-time {{ width: 260px; }}
+{css}
 </style>
 </head>
 <body>
@@ -111,9 +112,16 @@ body {{ margin: 0; overflow: hidden; font-family: sans-serif; }}
   }});
 }})();
 </script>
+{extra}
 </body>
 </html>
 """
+
+
+def single_precision(packed: bytes) -> bytes:
+    """A msgpack command with every float as float32 (7 significant digits: 0.1 um at 1 m,
+    1e-7 of a unit quaternion; the picture needs far less), half the bytes of float64."""
+    return umsgpack.packb(umsgpack.unpackb(packed), force_float_precision="single")
 
 
 class HtmlRecorder:
@@ -171,9 +179,17 @@ class HtmlRecorder:
         visit(self.tree, "")
         return out + animations
 
-    def html(self, title: str = "crawlstance", caption: str = "") -> str:
-        """The self-contained page (viewer JavaScript and all commands inline)."""
-        cmds = [[label, base64.b64encode(b).decode("ascii")] for label, b in self.commands()]
+    def html(
+        self, title: str = "crawlstance", caption: str = "", chart: dict[str, Any] | None = None
+    ) -> str:
+        """The self-contained page (viewer JavaScript and all commands inline), with the
+        timeline ``chart`` (``planner.replay.chart``) when given."""
+        from planner.replay.chart import CHART_CSS, chart_html
+
+        cmds = [
+            [label, base64.b64encode(single_precision(b)).decode("ascii")]
+            for label, b in self.commands()
+        ]
         # JSON inside a <script> tag: escape "</" so no string can close the tag.
         payload = json.dumps(cmds, separators=(",", ":")).replace("</", "<\\/")
         viewer_js = VIEWER_JS.read_text(encoding="utf-8").replace("</script", "<\\/script")
@@ -182,17 +198,25 @@ class HtmlRecorder:
             caption=html.escape(caption),
             viewer_js=viewer_js,
             commands=payload,
+            css=CHART_CSS if chart else "",
+            extra=chart_html(chart) if chart else "",
         )
 
     def get_scene(self) -> str:
         """What ``meshcat.Visualizer.static_html()`` asks a window for."""
         return self.html()
 
-    def write(self, path: str | Path, title: str = "crawlstance", caption: str = "") -> Path:
+    def write(
+        self,
+        path: str | Path,
+        title: str = "crawlstance",
+        caption: str = "",
+        chart: dict[str, Any] | None = None,
+    ) -> Path:
         """Write the page to ``path`` (parent folders created) and return the path."""
         p = Path(path)
         p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(self.html(title, caption), encoding="utf-8")
+        p.write_text(self.html(title, caption, chart), encoding="utf-8")
         return p
 
     def open(self) -> HtmlRecorder:

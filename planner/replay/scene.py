@@ -39,8 +39,48 @@ FORCE = 0xC03AE0
 SWING = 0x00D0FF
 
 
-def _mesh(verts: ArrayLike, faces: ArrayLike, color: int, opacity: float = 1.0, **kw: Any):
-    geom = mg.TriangularMeshGeometry(np.asarray(verts), np.asarray(faces))
+class CompactMesh(mg.Geometry):
+    """meshcat's ``TriangularMeshGeometry`` in fewer bytes, the same picture: 16-bit indices
+    when the mesh has under 65536 vertices, vertex colours as 8-bit normalised RGB (a colour
+    needs no more), positions float32 as meshcat sends them."""
+
+    def __init__(self, vertices: ArrayLike, faces: ArrayLike, color: ArrayLike | None = None):
+        super().__init__()
+        self.vertices = np.asarray(vertices, dtype=np.float32).reshape(-1, 3)
+        self.faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+        self.color = None if color is None else np.asarray(color, dtype=float).reshape(-1, 3)
+
+    def lower(self, object_data: Any) -> dict[str, Any]:
+        attrs: dict[str, Any] = {"position": mg.pack_numpy_array(self.vertices.T)}
+        if self.color is not None:
+            rgb = np.round(255 * np.clip(self.color, 0.0, 1.0)).astype(np.uint8)
+            attrs["color"] = _typed(rgb, "Uint8Array", 0x12, normalized=True)
+        if len(self.vertices) < 65536:
+            index = _typed(self.faces.astype(np.uint16), "Uint16Array", 0x14)
+        else:
+            index = _typed(self.faces.astype(np.uint32), "Uint32Array", 0x16)
+        return {
+            "uuid": self.uuid,
+            "type": "BufferGeometry",
+            "data": {"attributes": attrs, "index": index},
+        }
+
+
+def _typed(a: np.ndarray, name: str, code: int, normalized: bool = False) -> dict[str, Any]:
+    """A three.js buffer attribute as meshcat packs one (msgpack ext ``code`` = the typed
+    array the viewer's msgpack decoder makes)."""
+    import umsgpack
+
+    return {
+        "itemSize": int(a.shape[1]),
+        "type": name,
+        "array": umsgpack.Ext(code, np.ascontiguousarray(a).tobytes()),
+        "normalized": normalized,
+    }
+
+
+def mesh_object(verts: ArrayLike, faces: ArrayLike, color: int, opacity: float = 1.0, **kw: Any):
+    geom = CompactMesh(verts, faces)
     mat = mg.MeshLambertMaterial(color=color, opacity=opacity, **kw)
     if opacity < 1.0:
         mat.properties["depthWrite"] = False
@@ -100,25 +140,32 @@ def draw_terrain(vis, terrain: Any, window, color_by: str = "height") -> None:
     # A faint 10 cm checker gives flat ground a sense of scale and distance.
     checker = (np.floor(verts[:, 0] / 0.1) + np.floor(verts[:, 1] / 0.1)) % 2
     colors = colors * (1.0 - 0.08 * checker)[:, None]
-    geom = mg.TriangularMeshGeometry(verts, faces, color=colors)
+    geom = CompactMesh(verts, faces, color=colors)
     vis[f"{ROOT}/terrain"].set_object(geom, mg.MeshLambertMaterial(vertexColors=True))
 
 
-def draw_robot(vis, robot_visual) -> None:
+def draw_robot(
+    vis, robot_visual, path: str = "robot", opacity: float | None = None, tint: int | None = None
+) -> None:
+    """The robot's parts under ``ROOT/path``; ``opacity`` and ``tint`` (0xRRGGBB) override the
+    URDF's colours (a translucent ghost of the plan beside the simulated robot)."""
     for part in robot_visual.parts:
-        geom = mg.TriangularMeshGeometry(part.vertices, part.faces)
+        geom = CompactMesh(part.vertices, part.faces)
+        alpha = float(part.color[3]) if opacity is None else float(opacity)
         # Flat shading: the decimated CAD meshes have sharp edges that smooth vertex normals
         # (computed by the viewer) would round off.
         mat = mg.MeshPhongMaterial(
-            color=rgb_int(part.color), opacity=float(part.color[3]), shininess=25,
+            color=rgb_int(part.color) if tint is None else tint, opacity=alpha, shininess=25,
             flatShading=True,
         )  # fmt: skip
-        vis[f"{ROOT}/robot/{part.name}"].set_object(geom, mat)
+        if alpha < 1.0:
+            mat.properties["depthWrite"] = False
+        vis[f"{ROOT}/{path}/{part.name}"].set_object(geom, mat)
 
 
-def set_robot_pose(vis, robot_visual, q: FloatArray) -> None:
+def set_robot_pose(vis, robot_visual, q: FloatArray, path: str = "robot") -> None:
     for part, placement in zip(robot_visual.parts, robot_visual.placements(q), strict=True):
-        vis[f"{ROOT}/robot/{part.name}"].set_transform(placement)
+        vis[f"{ROOT}/{path}/{part.name}"].set_transform(placement)
 
 
 def draw_stance(vis, path: str, contacts: Sequence[Any], cone_height: float, radius: float) -> None:
@@ -131,7 +178,7 @@ def draw_stance(vis, path: str, contacts: Sequence[Any], cone_height: float, rad
         node.set_object(sphere, mg.MeshLambertMaterial(color=CONTACT))
         node.set_transform(_translation(p))
         v, f = cone(p, c.normal, float(np.arctan(c.mu)), cone_height)
-        geom, mat = _mesh(v, f, CONE, 0.35)
+        geom, mat = mesh_object(v, f, CONE, 0.35)
         vis[f"{path}/{name}/cone"].set_object(geom, mat)
 
 
@@ -148,7 +195,7 @@ def draw_region(
     """The feasible prism from z_bottom to z_top and its outlines at height z_outline."""
     if region_xy is not None and len(region_xy) >= 3:
         v, f = prism(region_xy, z_bottom, z_top)
-        geom, mat = _mesh(v, f, PRISM, 0.22)
+        geom, mat = mesh_object(v, f, PRISM, 0.22)
         vis[f"{path}/prism"].set_object(geom, mat)
         _outline(vis, f"{path}/exact", region_xy, z_outline, tube_radius, EXACT)
         _outline(vis, f"{path}/exact_top", region_xy, z_top, 0.6 * tube_radius, EXACT)
@@ -162,17 +209,17 @@ def draw_region(
 def _outline(vis, path: str, xy: FloatArray, z: float, radius: float, color: int) -> None:
     pts = np.column_stack([xy, np.full(len(xy), z)])
     v, f = tube(pts, radius, closed=True)
-    geom, mat = _mesh(v, f, color)
+    geom, mat = mesh_object(v, f, color)
     vis[path].set_object(geom, mat)
 
 
 def draw_force_arrow(vis, path: str, radius: float) -> None:
     """An arrow along its node's +z: ``shaft`` (unit length, scaled along z) and ``head``."""
     v, f = arrow_shaft(radius)
-    geom, mat = _mesh(v, f, FORCE)
+    geom, mat = mesh_object(v, f, FORCE)
     vis[f"{path}/shaft"].set_object(geom, mat)
     v, f = cone([0.0, 0.0, 3.5 * radius], [0, 0, -1], np.arctan(0.6), 3.5 * radius)
-    geom, mat = _mesh(v, f, FORCE)
+    geom, mat = mesh_object(v, f, FORCE)
     vis[f"{path}/head"].set_object(geom, mat)
 
 
@@ -198,8 +245,8 @@ def draw_com(vis, radius: float) -> None:
         vis[f"{ROOT}/com/{name}"].set_object(mg.Sphere(radius), mat)
     v, f = arrow_shaft(0.25 * radius)
     v = v * [1.0, 1.0, -1.0]
-    geom_in, mat_in = _mesh(v, f, GREEN, 0.95, **on_top)
-    geom_out, mat_out = _mesh(v, f, RED, 0.95, **on_top)
+    geom_in, mat_in = mesh_object(v, f, GREEN, 0.95, **on_top)
+    geom_out, mat_out = mesh_object(v, f, RED, 0.95, **on_top)
     vis[f"{ROOT}/com/line_inside"].set_object(geom_in, mat_in)
     vis[f"{ROOT}/com/line_outside"].set_object(geom_out, mat_out)
 

@@ -61,7 +61,7 @@ def browser(executable: str | None = None) -> Iterator[Any]:
 def open_replay(ctx: Any, html: str | Path, timeout_ms: float = 60_000) -> Any:
     """Open a replay page from file:// and wait until every command is applied."""
     page = ctx.new_page()
-    page.goto(Path(html).resolve().as_uri())
+    page.goto(Path(html).resolve().as_uri(), timeout=timeout_ms)
     page.wait_for_function("window.crawlstanceReady === true", timeout=timeout_ms)
     return page
 
