@@ -130,3 +130,79 @@ def plan_dict(frames, robot="solo12", terrain="flat", status="reached", reason=N
         ],
         "steps": [],
     }
+
+
+# ----------------------------------------------------------------------------- animation tracks
+
+
+def animation_clips(cmds) -> dict:
+    """{node path: clip} of the page's one animation (decoded commands)."""
+    anims = [c for c in cmds if c["type"] == "set_animation"]
+    assert len(anims) == 1
+    return {a["path"]: a["clip"] for a in anims[0]["animations"]}
+
+
+def track_keys(clip, name):
+    """(times in s, values (k, d)) of one track of a clip."""
+    t = next(t for t in clip["tracks"] if t["name"] == "." + name)
+    times = np.array([k["time"] for k in t["keys"]], dtype=float) / clip["fps"]
+    return times, np.array([k["value"] for k in t["keys"]], dtype=float)
+
+
+def linear_at(times, values, at):
+    """A linearly interpolated track at times ``at`` (held before the first / after the last
+    key, as three.js does)."""
+    return np.column_stack([np.interp(at, times, values[:, j]) for j in range(values.shape[1])])
+
+
+def slerp_at(times, quats_xyzw, at):
+    """A slerp-interpolated rotation track at times ``at`` (scipy's Slerp, an implementation
+    independent of the replay's); returns scipy Rotations."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    if len(times) == 1:
+        return Rotation.from_quat(np.repeat(quats_xyzw, len(at), axis=0))
+    at = np.clip(at, times[0], times[-1])
+    return Slerp(times, Rotation.from_quat(quats_xyzw))(at)
+
+
+def peer_placements(robot_name, qs):
+    """Per q, {geometry name: 4x4 world placement} from example-robot-data's own visual model
+    through pinocchio's updateGeometryPlacements (independent of planner.replay.robot)."""
+    import example_robot_data
+    import pinocchio as pin
+
+    peer = example_robot_data.load(robot_name)
+    data = peer.model.createData()
+    gdata = pin.GeometryData(peer.visual_model)
+    names = [g.name for g in peer.visual_model.geometryObjects]
+    assert len(set(names)) == len(names)
+    out = []
+    for q in qs:
+        pin.forwardKinematics(peer.model, data, np.asarray(q, dtype=float))
+        pin.updateGeometryPlacements(peer.model, data, peer.visual_model, gdata)
+        out.append({n: np.array(gdata.oMg[i].homogeneous) for i, n in enumerate(names)})
+    return out
+
+
+def pose_errors(clips, prefix, times, placements):
+    """Largest position (m) and rotation (deg) error, over every node under ``prefix`` and
+    every time, between the interpolated keys and the given placements ({name: 4x4} per time)."""
+    from scipy.spatial.transform import Rotation
+
+    worst_p, worst_a, n = 0.0, 0.0, 0
+    for path, clip in clips.items():
+        if not path.startswith(prefix + "/"):
+            continue
+        name = path[len(prefix) + 1 :]
+        want = np.array([pl[name] for pl in placements])
+        kt, kv = track_keys(clip, "position")
+        got_p = linear_at(kt, kv, times)
+        worst_p = max(worst_p, float(np.linalg.norm(got_p - want[:, :3, 3], axis=1).max()))
+        qt, qv = track_keys(clip, "quaternion")
+        got_r = slerp_at(qt, qv, times)
+        diff = (got_r.inv() * Rotation.from_matrix(want[:, :3, :3])).magnitude()
+        worst_a = max(worst_a, float(np.degrees(diff).max()))
+        n += 1
+    assert n > 0, f"no animated node under {prefix}"
+    return worst_p, worst_a

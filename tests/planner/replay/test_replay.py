@@ -16,8 +16,12 @@ from replay_support import (
     WavyTerrain,
     decode_commands,
     flat_stance,
+    linear_at,
+    peer_placements,
     plan_dict,
+    pose_errors,
     support_polygon,
+    track_keys,
     walk_frames,
 )
 
@@ -26,6 +30,7 @@ from planner.replay import ReplayFrame, replay_plan_html, write_html
 from planner.replay import meshes as viz_mesh
 from planner.replay.draw import draw_replay
 from planner.replay.html_recorder import HtmlRecorder
+from planner.replay.keyframes import ANGLE_TOLERANCE_DEG, POSITION_TOLERANCE
 from planner.replay.robot import load_robot_visual
 
 # ----------------------------------------------------------------------------- meshes
@@ -300,21 +305,22 @@ def test_animation_tracks_stances_forces_and_robot(solo_anim):
     assert s0[0] == (0.0, True) and s1[0] == (0.0, False)
     assert (pytest.approx(t_switch), False) in [(pytest.approx(t), v) for t, v in s0]
     assert any(v and abs(t - t_switch) < 1e-9 for t, v in s1)
-    # Force-arrow shafts: lengths proportional to the force norms (one scale for the scene).
-    lf = track("/meshcat/crawlstance/forces/LF/shaft", "scale")
-    lengths = np.array([v[2] for _, v in lf])
+    # Force-arrow shafts: lengths proportional to the force norms (one scale for the scene), at
+    # every frame time once the kept keys are interpolated (within the key-frame tolerance).
+    times = np.array([fr.t for fr in frames])
+    kt, kv = track_keys(clips["/meshcat/crawlstance/forces/LF/shaft"], "scale")
+    lengths = linear_at(kt, kv, times)[:, 2]
     norms = np.array([np.linalg.norm(fr.forces["LF"]) for fr in frames])
-    assert np.allclose(lengths / norms, lengths[0] / norms[0], rtol=1e-6)
+    scale = kv[0, 2] / norms[0]  # the first key is always kept
+    assert np.abs(lengths - scale * norms).max() <= POSITION_TOLERANCE + 1e-6
     # RH has no force after lift-off: its arrow is hidden.
     rh = track("/meshcat/crawlstance/forces/RH", "visible")
     assert rh[-1][1] is False
-    # The robot's base part follows q (pinocchio placements).
-    rv = load_robot_visual("solo12")
-    base_part = rv.parts[0]
-    pos = track(f"/meshcat/crawlstance/robot/{base_part.name}", "position")
-    assert len(pos) == len(frames)
-    expect = rv.placements(np.asarray(frames[-1].q))[0][:3, 3]
-    assert np.allclose(pos[-1][1], expect, atol=1e-6)
+    # Every robot part follows q at every frame time (example-robot-data's own placements),
+    # within the key-frame tolerance.
+    want = peer_placements("solo12", [fr.q for fr in frames])
+    err_p, err_deg = pose_errors(clips, "/meshcat/crawlstance/robot", times, want)
+    assert err_p <= POSITION_TOLERANCE + 1e-6 and err_deg <= ANGLE_TOLERANCE_DEG + 1e-4
 
 
 def test_plan_replay_from_plan_json(tmp_path):
@@ -327,8 +333,10 @@ def test_plan_replay_from_plan_json(tmp_path):
     cmds = decode_commands(out)
     anim = next(c for c in cmds if c["type"] == "set_animation")
     com = next(a for a in anim["animations"] if a["path"] == "/meshcat/crawlstance/com")
-    pos = next(t for t in com["clip"]["tracks"] if t["name"] == ".position")
-    assert np.allclose([k["value"] for k in pos["keys"]], [fr.com for fr in frames], atol=1e-6)
+    kt, kv = track_keys(com["clip"], "position")
+    got = linear_at(kt, kv, np.array([fr.t for fr in frames]))
+    want = np.array([robot.com(fr.q) for fr in frames])  # pinocchio, through robots
+    assert np.linalg.norm(got - want, axis=1).max() <= POSITION_TOLERANCE + 1e-6
     with pytest.raises(ValueError, match="frames"):
         replay_plan_html({**plan, "frames": []}, tmp_path / "bad.html")
 
