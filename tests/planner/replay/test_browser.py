@@ -182,3 +182,69 @@ def test_play_button_runs_the_animation(ctx, pages):
         assert "/ 1.10 s" in page.inner_text("#crawlstance-clock")
     finally:
         page.close()
+
+
+@pytest.fixture(scope="module")
+def sim_page(tmp_path_factory):
+    """A simulated-run replay: the simulated robot 4 cm to the side of the plan (so both show)."""
+    from replay_support import plan_dict
+
+    from planner.replay import replay_simulation_html
+
+    frames = walk_frames(robots.load("solo12"))
+    plan = plan_dict(frames)
+    traj = []
+    for k, fr in enumerate(frames):
+        q = np.array(fr.q, dtype=float)
+        q[1] += 0.04 + 0.002 * k
+        traj.append({"t": fr.t, "q": q.tolist(), "stance": [c.name for c in fr.contacts]})
+    out = tmp_path_factory.mktemp("sim")
+    path = replay_simulation_html(plan, {"trajectory": traj}, out / "sim.html")
+    return {"path": path, "out": out, "frames": frames}
+
+
+def _meshes(page, node):
+    return page.evaluate(
+        """p => { var n = viewer.scene_tree;
+                  for (var s of p.split('/').filter(x => x)) {
+                    n = n.children[s]; if (n === undefined) return -1; }
+                  var k = 0; n.object.traverse(o => { if (o.isMesh) k++; }); return k; }""",
+        node,
+    )
+
+
+def test_simulated_replay_shows_both_robots_and_plays_with_its_chart(ctx, sim_page):
+    page = open_replay(ctx, sim_page["path"])
+    out = sim_page["out"]
+    try:
+        assert page.evaluate("window.crawlstanceErrors") == []
+        n_robot = _meshes(page, ROBOT_PATH)
+        n_planned = _meshes(page, "/meshcat/crawlstance/planned")
+        assert n_robot > 5 and n_planned == n_robot
+        full = _img(shoot(page, out / "both.png", t=0.5))
+        no_sim = _img(shoot(page, out / "no_sim.png", t=0.5, hide=[ROBOT_PATH]))
+        no_plan = _img(shoot(page, out / "no_plan.png", t=0.5, hide=["/meshcat/crawlstance/planned"]))
+        # Both robots are in the picture, each where the other is not.
+        sim_px, plan_px = _changed(full, no_sim), _changed(full, no_plan)
+        assert sim_px.mean() > 0.01 and plan_px.mean() > 0.005
+        assert (plan_px & ~sim_px).mean() > 0.002
+        # The chart drew its series (the base error line is orange: #ffb000).
+        orange = page.evaluate(
+            """() => { var c = document.getElementById('crawlstance-chart');
+                       var d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+                       var k = 0; for (var i = 0; i < d.length; i += 4)
+                         if (d[i] > 200 && d[i+1] > 140 && d[i+1] < 210 && d[i+2] < 80) k++;
+                       return k; }"""
+        )
+        assert orange > 50
+        data = page.evaluate("window.crawlstanceChart")
+        assert len(data["t"]) == len(sim_page["frames"])
+        # Playing moves the animation and the chart's cursor with it.
+        page.evaluate("t => window.crawlstanceSeek(t)", 0.0)
+        page.click("#crawlstance-play")
+        page.wait_for_function(
+            "viewer.animator.playing && window.crawlstanceChartTime > 0.1", timeout=20_000
+        )
+        page.click("#crawlstance-play")
+    finally:
+        page.close()
