@@ -79,7 +79,8 @@ def draw_replay(
                 f"got {np.asarray(fr.q).size}"
             )
     if tracks is None:
-        tracks = [RobotTrack("robot", [fr.t for fr in frames], [fr.q for fr in frames])]
+        qs = np.array([np.asarray(fr.q, dtype=float) for fr in frames])
+        tracks = [RobotTrack("robot", [fr.t for fr in frames], qs)]
     checked = [(tr, *validate_track(tr, rv.model.nq)) for tr in tracks]
     prep = prepare(frames, edges, rv.mass)
 

@@ -195,7 +195,7 @@ def replay_simulation_html(plan: Any, report: Any, path: str | Path, **kwargs: A
         RobotTrack(
             "planned",
             [f.t for f in frames],
-            [f.q for f in frames],
+            np.array([np.asarray(f.q, dtype=float) for f in frames]),
             opacity=GHOST_OPACITY,
             tint=GHOST_TINT,
             face_budget=GHOST_FACE_BUDGET,

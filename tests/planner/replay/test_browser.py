@@ -223,7 +223,8 @@ def test_simulated_replay_shows_both_robots_and_plays_with_its_chart(ctx, sim_pa
         assert n_robot > 5 and n_planned == n_robot
         full = _img(shoot(page, out / "both.png", t=0.5))
         no_sim = _img(shoot(page, out / "no_sim.png", t=0.5, hide=[ROBOT_PATH]))
-        no_plan = _img(shoot(page, out / "no_plan.png", t=0.5, hide=["/meshcat/crawlstance/planned"]))
+        ghost = ["/meshcat/crawlstance/planned"]
+        no_plan = _img(shoot(page, out / "no_plan.png", t=0.5, hide=ghost))
         # Both robots are in the picture, each where the other is not.
         sim_px, plan_px = _changed(full, no_sim), _changed(full, no_plan)
         assert sim_px.mean() > 0.01 and plan_px.mean() > 0.005

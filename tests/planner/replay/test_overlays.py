@@ -4,6 +4,8 @@ height function)."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from replay_support import WavyTerrain, decode_commands, plan_dict, walk_frames
@@ -57,7 +59,7 @@ def test_plan_replay_draws_the_route_and_the_footholds(frames, tmp_path):
 
     def dist(p):
         best = np.inf
-        for a, b in zip(xy[:-1], xy[1:], strict=True):
+        for a, b in itertools.pairwise(xy):
             u = np.clip(np.dot(p - a, b - a) / np.dot(b - a, b - a), 0, 1)
             best = min(best, float(np.linalg.norm(p - (a + u * (b - a)))))
         return best
