@@ -75,10 +75,10 @@ _FRAGMENT = """<canvas id="crawlstance-chart" width="380" height="150"></canvas>
     ctx.beginPath(); ctx.moveTo(x, T); ctx.lineTo(x, H - B); ctx.stroke();
     var k = at(now);
     data.series.forEach(function (s, j) {{
-      var max = Math.max.apply(null, s.values);
+      var max = Math.max.apply(null, s.values), d = s.unit === "mm" ? 1 : 2;
       ctx.fillStyle = s.color;
-      ctx.fillText(s.label + " " + s.values[k].toFixed(1) + " " + s.unit + " (max " +
-        max.toFixed(1) + ")", 6 + 186 * (j % 2), H - B + 23 + 11 * Math.floor(j / 2));
+      ctx.fillText(s.label + " " + s.values[k].toFixed(d) + " " + s.unit + " (max " +
+        max.toFixed(d) + ")", 6 + 186 * (j % 2), H - B + 23 + 11 * Math.floor(j / 2));
     }});
     window.crawlstanceChartTime = now;
   }}

@@ -204,7 +204,8 @@ def replay_simulation_html(plan: Any, report: Any, path: str | Path, **kwargs: A
     chart = _chart(timeline(p, report, robot, terrain))
     caption = kwargs.pop(
         "caption",
-        f"{p.robot} | {p.terrain} | {_summary(report)} | translucent: the plan",
+        f"{p.robot} | {p.terrain} | {len(frames)} planned frames\n{_summary(report)} | "
+        "translucent: the plan",
     )
     kwargs.setdefault("marks", plan_marks(p))
     return write_html(
