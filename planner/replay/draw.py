@@ -136,10 +136,11 @@ def draw_replay(
         draw_robot(vis, tv, tr.path, opacity, tr.tint)
         visuals.append(tv)
 
-    legs, force_scale, has_swing = _draw_markers(vis, frames, prep, terrain, size, r_marker)
+    markers = _draw_markers(vis, frames, prep, terrain, size, r_marker)
+    legs, force_scale, has_swing, contact_sets = markers
     ground_z = _ground_under(terrain, np.array([np.asarray(fr.com, float) for fr in frames]))
     states = [
-        _frame_state(i, frames, prep, legs, force_scale, ground_z[i], has_swing)
+        _frame_state(i, frames, prep, contact_sets, legs, force_scale, ground_z[i], has_swing)
         for i in range(len(frames))
     ]
     sources = [([fr.t for fr in frames], states)]
@@ -167,8 +168,11 @@ def _draw_markers(vis, frames, prep: Prepared, terrain, size: float, r_marker: f
     """Stances, regions, force arrows, the CoM and the swing marker (all then animated)."""
     root = ROOT
     com_z = np.array([float(np.asarray(fr.com)[2]) for fr in frames])
-    for k, st in enumerate(prep.stances):
-        draw_stance(vis, f"{root}/stance/s{k}", st, 0.2 * size, 0.35 * r_marker)
+    # Each distinct contact once (a foot stays put over several stances), shown while the
+    # frame's stance has it.
+    contacts, contact_sets = _distinct_contacts(prep.stances)
+    for j, c in enumerate(contacts):
+        draw_stance(vis, f"{root}/stance/c{j}", [c], 0.2 * size, 0.35 * r_marker)
     for k, poly in enumerate(prep.regions):
         used = [i for i, r in enumerate(prep.region_of) if r == k]
         stance_idx = prep.stance_of[used[0]]
@@ -200,7 +204,24 @@ def _draw_markers(vis, frames, prep: Prepared, terrain, size: float, r_marker: f
     has_swing = any(fr.swing_foot is not None for fr in frames)
     if has_swing:
         draw_swing(vis, 0.6 * r_marker)
-    return legs, force_scale, has_swing
+    return legs, force_scale, has_swing, contact_sets
+
+
+def _distinct_contacts(stances: list[list[Any]]) -> tuple[list[Any], list[set[int]]]:
+    """The distinct contacts of all stances and, per stance, the indices of its contacts."""
+    index: dict[tuple, int] = {}
+    out: list[Any] = []
+    sets: list[set[int]] = []
+    for st in stances:
+        s = set()
+        for c in st:
+            key = (c.name, *np.round(c.position, 6), *np.round(c.normal, 6), round(c.mu, 6))
+            if key not in index:
+                index[key] = len(out)
+                out.append(c)
+            s.add(index[key])
+        sets.append(s)
+    return out, sets
 
 
 # ---------------------------------------------------------------------------- frame states
@@ -210,6 +231,7 @@ def _frame_state(
     i: int,
     frames: Sequence[ReplayFrame],
     prep: Prepared,
+    contact_sets: list[set[int]],
     legs: list[str],
     force_scale: float,
     ground_z: float,
@@ -219,8 +241,9 @@ def _frame_state(
     'position'."""
     fr = frames[i]
     st: dict[str, tuple[str, Any]] = {}
-    for k in range(len(prep.stances)):
-        st[f"{ROOT}/stance/s{k}"] = ("visible", prep.stance_of[i] == k)
+    here = contact_sets[prep.stance_of[i]]
+    for j in range(max((max(s) for s in contact_sets if s), default=-1) + 1):
+        st[f"{ROOT}/stance/c{j}"] = ("visible", j in here)
     for k in range(len(prep.regions)):
         st[f"{ROOT}/region/r{k}"] = ("visible", prep.region_of[i] == k)
     for s in prep.polyhedral_only:

@@ -118,9 +118,15 @@ body {{ margin: 0; overflow: hidden; font-family: sans-serif; }}
 """
 
 
+#: Commands written with float32 numbers (labels start with these).
+SINGLE = ("set_animation", "set_object")
+
+
 def single_precision(packed: bytes) -> bytes:
     """A msgpack command with every float as float32 (7 significant digits: 0.1 um at 1 m,
-    1e-7 of a unit quaternion; the picture needs far less), half the bytes of float64."""
+    1e-7 of a unit quaternion; the picture needs far less), half the bytes of float64. Used
+    for the animation (most of its bytes are floats) and the objects (their JSON's matrices and
+    material numbers; meshes are float32 already); transforms and properties keep float64."""
     return umsgpack.packb(umsgpack.unpackb(packed), force_float_precision="single")
 
 
@@ -186,10 +192,10 @@ class HtmlRecorder:
         timeline ``chart`` (``planner.replay.chart``) when given."""
         from planner.replay.chart import CHART_CSS, chart_html
 
-        cmds = [
-            [label, base64.b64encode(single_precision(b)).decode("ascii")]
-            for label, b in self.commands()
-        ]
+        cmds = []
+        for label, b in self.commands():
+            packed = single_precision(b) if label.startswith(SINGLE) else b
+            cmds.append([label, base64.b64encode(packed).decode("ascii")])
         # JSON inside a <script> tag: escape "</" so no string can close the tag.
         payload = json.dumps(cmds, separators=(",", ":")).replace("</", "<\\/")
         viewer_js = VIEWER_JS.read_text(encoding="utf-8").replace("</script", "<\\/script")

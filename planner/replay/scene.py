@@ -4,7 +4,8 @@ World frame, z up, metres. Scene tree under ``/crawlstance``:
 
 - ``terrain``: the terrain surface, vertex-coloured by height or by friction coefficient;
 - ``robot/<part>``: the robot's visual meshes (``viz_robot``);
-- ``stance/s<k>``: contact points and friction cones of stance k;
+- ``stance/c<j>/<leg>``: contact j's point and friction cone (each distinct contact once,
+  visible while the frame's stance has it);
 - ``region/r<k>``: region k's translucent vertical prism (the paper's R), its exact
   cross-section outline (white) and its polyhedral outlines (orange, one per pyramid size);
 - ``forces/<leg>``: force-witness arrows (a unit shaft scaled along z, a head moved to the tip);

@@ -246,6 +246,6 @@ def test_simulated_replay_shows_both_robots_and_plays_with_its_chart(ctx, sim_pa
         page.wait_for_function(
             "viewer.animator.playing && window.crawlstanceChartTime > 0.1", timeout=20_000
         )
-        page.click("#crawlstance-play")
+        page.evaluate("viewer.animator.pause()")
     finally:
         page.close()

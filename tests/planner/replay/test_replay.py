@@ -195,7 +195,8 @@ def test_scene_draws_stance_region_and_com_in_the_right_places(solo_scene):
     cmds = decode_commands(path)
     paths = {c["path"] for c in cmds if c["type"] == "set_object"}
     for leg in ("LF", "RF", "LH", "RH"):
-        assert f"/meshcat/crawlstance/stance/s0/{leg}/cone" in paths
+        assert any(p.startswith("/meshcat/crawlstance/stance/c") and p.endswith(f"/{leg}/cone")
+                   for p in paths)  # fmt: skip
     assert "/meshcat/crawlstance/region/r0/prism" in paths
     assert "/meshcat/crawlstance/com/inside" in paths
     # The CoM node sits at the robot's CoM (pinocchio, through robots).
@@ -298,13 +299,19 @@ def test_animation_tracks_stances_forces_and_robot(solo_anim):
         t = next(t for t in clips[path]["tracks"] if t["name"] == "." + name)
         return [(k["time"] / fps, k["value"]) for k in t["keys"]]
 
-    # Stance 0 (four legs) visible at the start only; stance 1 from the switch on.
-    s0 = track("/meshcat/crawlstance/stance/s0", "visible")
-    s1 = track("/meshcat/crawlstance/stance/s1", "visible")
+    # The RH contact (four-leg stance) is shown until RH lifts; LF's throughout (the same foot
+    # point in both stances, drawn once).
+    cmds_paths = {c["path"] for c in cmds if c["type"] == "set_object"}
+
+    def contact_node(leg):
+        (p,) = [p for p in cmds_paths if p.endswith(f"/{leg}/cone")]
+        return p[: -len(f"/{leg}/cone")]
+
+    rh = track(contact_node("RH"), "visible")
+    lf = track(contact_node("LF"), "visible")
     t_switch = frames[len(frames) // 2].t
-    assert s0[0] == (0.0, True) and s1[0] == (0.0, False)
-    assert (pytest.approx(t_switch), False) in [(pytest.approx(t), v) for t, v in s0]
-    assert any(v and abs(t - t_switch) < 1e-9 for t, v in s1)
+    assert rh[0] == (0.0, True) and all(v for _, v in lf)
+    assert any((not v) and abs(t - t_switch) < 1e-5 for t, v in rh)
     # Force-arrow shafts: lengths proportional to the force norms (one scale for the scene), at
     # every frame time once the kept keys are interpolated (within the key-frame tolerance).
     times = np.array([fr.t for fr in frames])

@@ -104,7 +104,10 @@ def test_replay_command_on_a_plan_json(tmp_path, capsys):
     anim = next(c for c in decode_commands(out) if c["type"] == "set_animation")
     base = next(a for a in anim["animations"] if "/robot/" in a["path"])
     times = [k["time"] / base["clip"]["fps"] for k in base["clip"]["tracks"][0]["keys"]]
-    assert np.allclose(times, [fr.t for fr in frames])
+    # Key frames are frames kept (never new times): the first, the last, some between.
+    frame_t = np.array([fr.t for fr in frames])
+    assert times[0] == pytest.approx(frame_t[0]) and times[-1] == pytest.approx(frame_t[-1])
+    assert all(np.abs(frame_t - t).min() < 1e-5 for t in times)
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     assert main(["replay", str(bad), "--html", str(tmp_path / "b.html")]) == 2
