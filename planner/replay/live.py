@@ -10,6 +10,7 @@ from typing import Any
 
 from planner.replay.draw import draw_replay
 from planner.replay.frame import ReplayFrame
+from planner.replay.overlays import PlanMarks
 
 
 def show_live(
@@ -21,10 +22,12 @@ def show_live(
     seconds: float | None = None,
     open_browser: bool = False,
     announce: Callable[[str], Any] = print,
+    marks: PlanMarks | None = None,
 ) -> None:
     """Draw the frames into a meshcat server bound to 127.0.0.1, print its URL and block for
     ``seconds`` (None: until Ctrl-C); the server process is stopped on the way out (normal
-    end, Ctrl-C, SIGTERM or an error)."""
+    end, Ctrl-C, SIGTERM or an error). ``marks``: a plan's route and footholds
+    (``planner.replay.overlays.plan_marks``)."""
     import meshcat
 
     from planner.replay.live_server import local_server, wait
@@ -46,7 +49,7 @@ def show_live(
         with local_server() as server:
             with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL too
                 vis = meshcat.Visualizer(zmq_url=server.zmq_url)
-            draw_replay(vis, robot_name, terrain, frames, polyhedral_edges, color_by)
+            draw_replay(vis, robot_name, terrain, frames, polyhedral_edges, color_by, marks=marks)
             announce(f"meshcat: {server.web_url}  (zmq {server.zmq_url}; Ctrl-C to stop)")
             if open_browser:
                 import webbrowser
