@@ -36,13 +36,18 @@ def run(args: argparse.Namespace) -> int:
         plan = load_plan(args.plan)
         check_plan(plan)
         robot_name, terrain, frames = plan.robot, plan.terrain, frames_from_plan(plan)
+        from planner.replay.overlays import plan_marks
+
+        marks = plan_marks(plan)
     else:
         if not args.robot:
             raise InputError("--robot: required unless --plan is given")
         robot, terrain, frame = build_frame(args)
         robot_name, frames = robot.source, [frame]
+        marks = None
     show_live(
         robot_name, terrain, frames, polyhedral_edges=edges, color_by=args.color_by,
         seconds=args.seconds, open_browser=args.open, announce=lambda s: print(s, flush=True),
+        marks=marks,
     )  # fmt: skip
     return 0
