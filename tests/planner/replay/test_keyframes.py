@@ -47,7 +47,7 @@ def test_slerp_keys_reproduce_every_rotation(seed, n, noise):
 
 def test_lines_and_constant_rate_rotations_keep_two_keys():
     t = np.linspace(0.0, 2.0, 51)
-    line = np.outer(t, [0.3, -0.1, 0.05]) + [1.0, 2.0, 0.3]
+    line = np.outer(t, [0.3, -0.1, 0.05]) + np.array([1.0, 2.0, 0.3])
     assert reduce_linear(t, line, 5e-4).tolist() == [0, 50]
     spin = Rotation.from_rotvec(np.outer(t, [0.0, 0.0, 1.2])).as_quat()
     assert reduce_slerp(t, spin, np.radians(0.2)).tolist() == [0, 50]
