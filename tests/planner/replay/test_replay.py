@@ -16,8 +16,12 @@ from replay_support import (
     WavyTerrain,
     decode_commands,
     flat_stance,
+    linear_at,
+    peer_placements,
     plan_dict,
+    pose_errors,
     support_polygon,
+    track_keys,
     walk_frames,
 )
 
@@ -26,6 +30,7 @@ from planner.replay import ReplayFrame, replay_plan_html, write_html
 from planner.replay import meshes as viz_mesh
 from planner.replay.draw import draw_replay
 from planner.replay.html_recorder import HtmlRecorder
+from planner.replay.keyframes import ANGLE_TOLERANCE_DEG, POSITION_TOLERANCE
 from planner.replay.robot import load_robot_visual
 
 # ----------------------------------------------------------------------------- meshes
@@ -190,7 +195,8 @@ def test_scene_draws_stance_region_and_com_in_the_right_places(solo_scene):
     cmds = decode_commands(path)
     paths = {c["path"] for c in cmds if c["type"] == "set_object"}
     for leg in ("LF", "RF", "LH", "RH"):
-        assert f"/meshcat/crawlstance/stance/s0/{leg}/cone" in paths
+        assert any(p.startswith("/meshcat/crawlstance/stance/c") and p.endswith(f"/{leg}/cone")
+                   for p in paths)  # fmt: skip
     assert "/meshcat/crawlstance/region/r0/prism" in paths
     assert "/meshcat/crawlstance/com/inside" in paths
     # The CoM node sits at the robot's CoM (pinocchio, through robots).
@@ -293,28 +299,35 @@ def test_animation_tracks_stances_forces_and_robot(solo_anim):
         t = next(t for t in clips[path]["tracks"] if t["name"] == "." + name)
         return [(k["time"] / fps, k["value"]) for k in t["keys"]]
 
-    # Stance 0 (four legs) visible at the start only; stance 1 from the switch on.
-    s0 = track("/meshcat/crawlstance/stance/s0", "visible")
-    s1 = track("/meshcat/crawlstance/stance/s1", "visible")
+    # The RH contact (four-leg stance) is shown until RH lifts; LF's throughout (the same foot
+    # point in both stances, drawn once).
+    cmds_paths = {c["path"] for c in cmds if c["type"] == "set_object"}
+
+    def contact_node(leg):
+        (p,) = [p for p in cmds_paths if p.endswith(f"/{leg}/cone")]
+        return p[: -len(f"/{leg}/cone")]
+
+    rh = track(contact_node("RH"), "visible")
+    lf = track(contact_node("LF"), "visible")
     t_switch = frames[len(frames) // 2].t
-    assert s0[0] == (0.0, True) and s1[0] == (0.0, False)
-    assert (pytest.approx(t_switch), False) in [(pytest.approx(t), v) for t, v in s0]
-    assert any(v and abs(t - t_switch) < 1e-9 for t, v in s1)
-    # Force-arrow shafts: lengths proportional to the force norms (one scale for the scene).
-    lf = track("/meshcat/crawlstance/forces/LF/shaft", "scale")
-    lengths = np.array([v[2] for _, v in lf])
+    assert rh[0] == (0.0, True) and all(v for _, v in lf)
+    assert any((not v) and abs(t - t_switch) < 1e-5 for t, v in rh)
+    # Force-arrow shafts: lengths proportional to the force norms (one scale for the scene), at
+    # every frame time once the kept keys are interpolated (within the key-frame tolerance).
+    times = np.array([fr.t for fr in frames])
+    kt, kv = track_keys(clips["/meshcat/crawlstance/forces/LF/shaft"], "scale")
+    lengths = linear_at(kt, kv, times)[:, 2]
     norms = np.array([np.linalg.norm(fr.forces["LF"]) for fr in frames])
-    assert np.allclose(lengths / norms, lengths[0] / norms[0], rtol=1e-6)
+    scale = kv[0, 2] / norms[0]  # the first key is always kept
+    assert np.abs(lengths - scale * norms).max() <= POSITION_TOLERANCE + 1e-6
     # RH has no force after lift-off: its arrow is hidden.
     rh = track("/meshcat/crawlstance/forces/RH", "visible")
     assert rh[-1][1] is False
-    # The robot's base part follows q (pinocchio placements).
-    rv = load_robot_visual("solo12")
-    base_part = rv.parts[0]
-    pos = track(f"/meshcat/crawlstance/robot/{base_part.name}", "position")
-    assert len(pos) == len(frames)
-    expect = rv.placements(np.asarray(frames[-1].q))[0][:3, 3]
-    assert np.allclose(pos[-1][1], expect, atol=1e-6)
+    # Every robot part follows q at every frame time (example-robot-data's own placements),
+    # within the key-frame tolerance.
+    want = peer_placements("solo12", [fr.q for fr in frames])
+    err_p, err_deg = pose_errors(clips, "/meshcat/crawlstance/robot", times, want)
+    assert err_p <= POSITION_TOLERANCE + 1e-6 and err_deg <= ANGLE_TOLERANCE_DEG + 1e-4
 
 
 def test_plan_replay_from_plan_json(tmp_path):
@@ -327,8 +340,10 @@ def test_plan_replay_from_plan_json(tmp_path):
     cmds = decode_commands(out)
     anim = next(c for c in cmds if c["type"] == "set_animation")
     com = next(a for a in anim["animations"] if a["path"] == "/meshcat/crawlstance/com")
-    pos = next(t for t in com["clip"]["tracks"] if t["name"] == ".position")
-    assert np.allclose([k["value"] for k in pos["keys"]], [fr.com for fr in frames], atol=1e-6)
+    kt, kv = track_keys(com["clip"], "position")
+    got = linear_at(kt, kv, np.array([fr.t for fr in frames]))
+    want = np.array([robot.com(fr.q) for fr in frames])  # pinocchio, through robots
+    assert np.linalg.norm(got - want, axis=1).max() <= POSITION_TOLERANCE + 1e-6
     with pytest.raises(ValueError, match="frames"):
         replay_plan_html({**plan, "frames": []}, tmp_path / "bad.html")
 
