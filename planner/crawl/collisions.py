@@ -1,0 +1,274 @@
+"""Leg (and trunk) collisions against the terrain and its keep-out areas, frame by frame.
+
+The robot's links are the capsules of ``robots.collision`` (from the URDF's collision
+geometry). Each capsule is sampled as spheres along its axis (spacing at most half its radius;
+the slivers the spheres leave of the capsule are subtracted from every clearance, so the
+answer is conservative) and each sphere is checked against
+
+    * the terrain's height ``terrain.height(x, y)`` (blocks included): the vertical gap between
+      the sphere's lower surface and the terrain under it, sampled on rings of the sphere's
+      footprint; negative when the terrain is inside the sphere;
+    * each block of ``terrain.blocks`` (x0, y0, x1, y1, top: a box from the ground to ``top``),
+      exactly: the signed distance of the sphere centre to the box, minus the radius (catches
+      the block's edges and corners between the height samples);
+    * each keep-out area of ``terrain.keepouts`` (x0, y0, x1, y1): the horizontal signed
+      distance of the sphere's shadow to the rectangle; negative when any part of the robot is
+      over it (feet included).
+
+A foot that stands on the terrain touches it: the foot capsules of the legs in contact are not
+checked against the terrain (only against keep-outs), and their lower shins (within two foot
+radii of the foot sphere centre) may dip ``STANCE_TOLERANCE`` foot radii into it. Clearances are
+in metres (world frame, z up); the worst one names the capsule, its leg and part, and the world
+point.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from robots import LEGS, Robot
+from robots.collision import RobotCapsules, robot_capsules
+
+__all__ = ["STANCE_TOLERANCE", "CollisionReport", "LegCollisions", "check_frame"]
+
+STANCE_TOLERANCE = 0.5  #: foot radii a stance leg's lower shin may dip into the terrain
+_LOWER_SHIN = 2.0  #: foot radii around a stance foot's sphere centre that count as lower shin
+
+
+@dataclass(frozen=True)
+class CollisionReport:
+    """The worst clearance of a configuration.
+
+    Attributes:
+        clearance: smallest signed clearance (m) over the checked capsules; negative when a link
+            is inside the terrain or a block, or over a keep-out area; ``inf`` when nothing was
+            checked.
+        capsule: the URDF collision element of the worst capsule ("" when none).
+        leg: its leg ("" for the trunk); part: foot, shin, thigh, hip or base.
+        point: world point (3,) of the worst sphere's centre.
+        against: "terrain", "block i" or "keep-out i".
+        clearances: capsule name -> its clearance (m), for every capsule checked.
+    """
+
+    clearance: float
+    capsule: str
+    leg: str
+    part: str
+    point: np.ndarray
+    against: str
+    clearances: dict[str, float]
+
+    @property
+    def ok(self) -> bool:
+        return bool(self.clearance >= 0.0)
+
+    def describe(self) -> str:
+        """One short sentence: which link hits what, by how much and where."""
+        if not self.capsule:
+            return "no link checked"
+        who = f"the {self.leg} {self.part}" if self.leg else "the trunk"
+        x, y, z = (float(v) for v in self.point)
+        where = f"({x:.3f}, {y:.3f}, {z:.3f})"
+        if self.clearance >= 0.0:
+            return f"{who} ({self.capsule}) clears the {self.against} by {self.clearance * 1000:.1f} mm at {where}"
+        depth = -self.clearance * 1000
+        if self.against.startswith("keep-out"):
+            return f"{who} ({self.capsule}) is {depth:.1f} mm over {self.against} at {where}"
+        return f"{who} ({self.capsule}) is {depth:.1f} mm inside the {self.against} at {where}"
+
+
+def _disc(rings: int, per_ring: int) -> np.ndarray:
+    """Offsets (m, 2) on the unit disc: the centre and ``rings`` rings, the last on the rim."""
+    out = [np.zeros((1, 2))]
+    for k in range(1, rings + 1):
+        a = np.linspace(0.0, 2 * np.pi, per_ring, endpoint=False) + 0.37 * k
+        out.append(k / rings * np.column_stack((np.cos(a), np.sin(a))))
+    return np.vstack(out)
+
+
+class LegCollisions:
+    """Clearances of a robot's capsules against one terrain.
+
+    Args:
+        robot: a ``robots.Robot``.
+        terrain: anything with a vectorised ``height(x, y)``; optional ``blocks`` and
+            ``keepouts`` lists (see the module docstring).
+        rings, per_ring: the footprint sampling of each sphere against the height.
+        base: check the trunk's capsules too.
+    """
+
+    def __init__(
+        self, robot: Robot, terrain: Any, rings: int = 3, per_ring: int = 16, base: bool = True
+    ) -> None:
+        import pinocchio as pin
+
+        self.robot = robot
+        self.terrain = terrain
+        self.capsules: RobotCapsules = robot_capsules(robot)
+        self.data = pin.Data(robot.model)
+        self.base = base
+        self.blocks = np.array(
+            [tuple(float(v) for v in b[:5]) for b in getattr(terrain, "blocks", ()) or ()],
+            dtype=float,
+        ).reshape(-1, 5)
+        self.keepouts = np.array(
+            [tuple(float(v) for v in k[:4]) for k in getattr(terrain, "keepouts", ()) or ()],
+            dtype=float,
+        ).reshape(-1, 4)
+        self._disc = _disc(rings, per_ring)
+        self._drop = np.sqrt(np.maximum(1.0 - np.sum(self._disc**2, axis=1), 0.0))
+        caps = self.capsules
+        length = np.linalg.norm(caps.b_local - caps.a_local, axis=1)
+        cap_id, t, sliver = [], [], []
+        for i, (ln, r) in enumerate(zip(length, caps.radius, strict=True)):
+            step = max(0.5 * float(r), 1e-3)
+            n = max(1, math.ceil(float(ln) / step))
+            cap_id.append(np.full(n + 1, i))
+            t.append(np.linspace(0.0, 1.0, n + 1))
+            h = 0.5 * float(ln) / n
+            sliver.append(np.full(n + 1, float(r) - math.sqrt(max(float(r) ** 2 - h * h, 0.0))))
+        self._cap = np.concatenate(cap_id) if cap_id else np.zeros(0, int)
+        self._t = np.concatenate(t) if t else np.zeros(0)
+        self._sliver = np.concatenate(sliver) if sliver else np.zeros(0)
+        self._r = caps.radius[self._cap]
+        foot_caps = {leg: set() for leg in LEGS}
+        for i, c in enumerate(caps.capsules):
+            if c.part == "foot":
+                foot_caps[c.leg].add(i)
+        self._is_foot = caps.part[self._cap] == "foot"
+        self._leg = caps.leg[self._cap].astype(str)
+        self._foot_radius = np.array(
+            [robot.foot_radius.get(leg, 0.0) if leg else 0.0 for leg in self._leg], dtype=float
+        )
+
+    # ----------------------------------------------------------------------------------------
+    def sample_spheres(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centres (m, 3) and radii (m,) of every capsule's spheres for ``q`` (world)."""
+        a, b = self.capsules.world(self.robot, q, self.data)
+        t = self._t[:, None]
+        return a[self._cap] * (1.0 - t) + b[self._cap] * t, self._r
+
+    def check(
+        self,
+        q: np.ndarray,
+        stance_legs: Iterable[str] = (),
+        legs: Iterable[str] | None = None,
+        base: bool | None = None,
+    ) -> CollisionReport:
+        """The clearances of ``legs`` (all when None; the trunk too when ``base``, default as
+        built) for ``q``, the feet of ``stance_legs`` standing on the terrain."""
+        stance = set(stance_legs)
+        use_base = self.base if base is None else base
+        wanted = set(LEGS if legs is None else legs)
+        keep = np.isin(self._leg, list(wanted))
+        if use_base:
+            keep |= self._leg == ""
+        idx = np.flatnonzero(keep)
+        if idx.size == 0:
+            return CollisionReport(math.inf, "", "", "", np.zeros(3), "terrain", {})
+        centres, radii = self.sample_spheres(q)
+        c, r = centres[idx], radii[idx]
+        sliver = self._sliver[idx]
+        leg = self._leg[idx]
+        in_stance = np.isin(leg, list(stance))
+        skip_terrain = in_stance & self._is_foot[idx]
+        # Lower shin of a stance foot: within _LOWER_SHIN foot radii of the foot sphere centre.
+        allow = np.zeros(len(idx))
+        if stance:
+            feet = self._foot_centres(q, stance)
+            rf = self._foot_radius[idx]
+            for lg, fc in feet.items():
+                near = (leg == lg) & ~self._is_foot[idx]
+                near &= np.linalg.norm(c - fc, axis=1) <= _LOWER_SHIN * rf + r
+                allow = np.where(near, STANCE_TOLERANCE * rf, allow)
+        # Terrain heights under each sphere's footprint.
+        off = self._disc
+        pts = c[:, None, :2] + r[:, None, None] * off[None, :, :]
+        h = np.asarray(
+            self.terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel()), dtype=float
+        ).reshape(pts.shape[:2])
+        gap = np.min(c[:, 2:3] - r[:, None] * self._drop[None, :] - h, axis=1)
+        terrain = np.where(skip_terrain, math.inf, gap - sliver + allow)
+        against = np.zeros(len(idx), dtype=int)  # 0 terrain, k > 0 block k-1, k < 0 keep-out
+        best = terrain
+        for k, (x0, y0, x1, y1, top) in enumerate(self.blocks):
+            d = _box_distance(c, x0, y0, x1, y1, top) - r - sliver + allow
+            d = np.where(skip_terrain, math.inf, d)
+            better = d < best
+            best = np.where(better, d, best)
+            against = np.where(better, k + 1, against)
+        for k, (x0, y0, x1, y1) in enumerate(self.keepouts):
+            d = _rect_distance(c[:, :2], x0, y0, x1, y1) - r - sliver
+            better = d < best
+            best = np.where(better, d, best)
+            against = np.where(better, -(k + 1), against)
+        caps = self._cap[idx]
+        per_cap: dict[str, float] = {}
+        names = self.capsules.names
+        order = np.argsort(best)
+        for j in order[::-1]:
+            per_cap[names[caps[j]]] = float(best[j])
+        i = int(order[0])
+        ci = int(caps[i])
+        cap = self.capsules.capsules[ci]
+        a = int(against[i])
+        what = "terrain" if a == 0 else f"block {a - 1}" if a > 0 else f"keep-out {-a - 1}"
+        return CollisionReport(
+            float(best[i]), cap.name, cap.leg, cap.part, c[i].copy(), what, per_cap
+        )
+
+    def check_frame(self, q: np.ndarray, stance_legs: Iterable[str]) -> CollisionReport:
+        """Every capsule of the robot (legs and trunk) for ``q``, the feet of ``stance_legs``
+        standing on the terrain."""
+        return self.check(q, stance_legs)
+
+    def check_leg(self, q: np.ndarray, leg: str, touching: bool = True) -> CollisionReport:
+        """The capsules of ``leg`` alone (a swing); ``touching``: its foot may touch the
+        terrain (checked by the swing trajectory itself), its lower shin gets the stance
+        tolerance."""
+        return self.check(q, (leg,) if touching else (), legs=(leg,), base=False)
+
+    def _foot_centres(self, q: np.ndarray, legs: Iterable[str]) -> dict[str, np.ndarray]:
+        import pinocchio as pin
+
+        robot, data = self.robot, self.data
+        out = {}
+        for leg in legs:
+            fid = robot.foot_frame_ids[leg]
+            pin.updateFramePlacement(robot.model, data, fid)
+            m = data.oMf[fid]
+            out[leg] = np.asarray(m.rotation @ robot.foot_offset[leg] + m.translation)
+        return out
+
+
+def _box_distance(
+    p: np.ndarray, x0: float, y0: float, x1: float, y1: float, top: float
+) -> np.ndarray:
+    """Signed distance (m) of points (n, 3) to the box [x0, x1] x [y0, y1] x (-inf, top]."""
+    lo = np.array([x0, y0, -math.inf])
+    hi = np.array([x1, y1, top])
+    q = np.maximum(lo - p, p - hi)  # per axis: > 0 outside that slab
+    outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+    inside = np.minimum(np.max(q, axis=1), 0.0)
+    return np.asarray(outside + inside, dtype=float)
+
+
+def _rect_distance(p: np.ndarray, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    """Signed horizontal distance (m) of points (n, 2) to the rectangle [x0, x1] x [y0, y1]."""
+    q = np.maximum(np.array([x0, y0]) - p, p - np.array([x1, y1]))
+    outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+    inside = np.minimum(np.max(q, axis=1), 0.0)
+    return np.asarray(outside + inside, dtype=float)
+
+
+def check_frame(
+    robot: Robot, terrain: Any, q: np.ndarray, stance_legs: Iterable[str]
+) -> CollisionReport:
+    """``LegCollisions(robot, terrain).check_frame(q, stance_legs)`` for a single call (build a
+    ``LegCollisions`` once to check many frames)."""
+    return LegCollisions(robot, terrain).check_frame(q, stance_legs)

@@ -1,0 +1,329 @@
+"""Collision volumes of a robot's links as capsules, from the URDF's collision geometry.
+
+Every collision element of the URDF (sphere, cylinder, box or mesh, read by Pinocchio's
+geometry model; meshes through coal) becomes one capsule: a segment ``a``-``b`` in the frame
+of the joint that carries it and a radius, enclosing the element (its mesh vertices; a box's
+corners; a cylinder's rims, circumscribed). A capsule belongs to a leg (the joints of
+``Robot.leg_joint_names``) or to the base, and has a part:
+
+    * ``foot``: carried by the foot's joint, centred within the foot sphere
+      (``Robot.foot_radius``), its radius at most 1.5 foot radii + 5 mm, shorter than the
+      sphere's diameter;
+    * ``shin``: carried by the leg's last joint (the knee);
+    * ``thigh``: carried by the joint before it (a knee drive on the thigh is a thigh part);
+    * ``hip``: carried by the joints before those;
+    * ``base``: carried by the trunk (the free flyer).
+
+A link without collision geometry, or whose meshes do not load, gets no capsule; a leg with
+no capsule above its foot gets one along its chain (joint origins to the foot sphere centre,
+radius the foot radius), said in ``RobotCapsules.notes``.
+
+Units: metres; world frame z up; q in Pinocchio's order (base quaternion x y z w).
+"""
+
+from __future__ import annotations
+
+import threading
+import weakref
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robots.legs import LEGS
+from robots.model import Robot
+
+__all__ = [
+    "PARTS",
+    "Capsule",
+    "RobotCapsules",
+    "fit_capsule",
+    "geometry_points",
+    "robot_capsules",
+]
+
+FloatArray = NDArray[np.float64]
+
+PARTS = ("foot", "shin", "thigh", "hip", "base")
+_RIM = 24  #: sides of the polygon circumscribing a cylinder's rims
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """One capsule: ``a``, ``b`` (3,) end points in the frame of joint ``joint`` (m),
+    ``radius`` (m), its ``leg`` ("" for the base), ``part`` (one of ``PARTS``) and ``name``
+    (the URDF collision element, as Pinocchio names it: link name and index)."""
+
+    name: str
+    leg: str
+    part: str
+    joint: int
+    a: FloatArray
+    b: FloatArray
+    radius: float
+
+
+def fit_capsule(points: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+    """A capsule enclosing ``points`` (n, 3): end points (3,), (3,) and radius (m).
+
+    The axis is the points' principal direction through the centre of their bounding box
+    across it; among a few radii the one of least volume is kept. Every point is inside
+    (up to rounding): the capsule is convex, so it encloses the points' convex hull too.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    if len(p) == 1:
+        return p[0].copy(), p[0].copy(), 0.0
+    c = p.mean(axis=0)
+    _, _, vt = np.linalg.svd(p - c, full_matrices=False)
+    frame = vt  # rows: principal axes
+    local = (p - c) @ frame.T
+    mid = 0.5 * (local.min(axis=0) + local.max(axis=0))
+    mid[0] = 0.0
+    local = local - mid
+    t = local[:, 0]
+    d = np.hypot(local[:, 1], local[:, 2])
+    d_max = float(d.max())
+    best: tuple[float, float, float, float] | None = None
+    for r in d_max * np.array([1.0, 1.05, 1.15, 1.3, 1.5, 2.0]) + 1e-12:
+        reach = np.sqrt(np.maximum(r * r - d * d, 0.0))
+        t1 = float(np.max(t - reach))
+        t0 = float(np.min(t + reach))
+        if t0 > t1:  # a sphere does: the segment is empty
+            t0 = t1 = 0.5 * (t0 + t1)
+        length = max(t1 - t0, 0.0)
+        volume = np.pi * r * r * length + 4.0 / 3.0 * np.pi * r**3
+        if best is None or volume < best[0]:
+            best = (volume, t0, t1, float(r))
+    assert best is not None
+    _, t0, t1, r = best
+    a = c + frame.T @ (mid + np.array([t0, 0.0, 0.0]))
+    b = c + frame.T @ (mid + np.array([t1, 0.0, 0.0]))
+    # Guard against rounding: grow the radius to the farthest point.
+    r = max(r, float(np.max(segment_distance(p, a, b))))
+    return a, b, r
+
+
+def segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distance (m) of each point (n, 3) from the segment a-b."""
+    ab = b - a
+    den = float(ab @ ab)
+    if den < 1e-24:
+        return np.asarray(np.linalg.norm(points - a, axis=1), dtype=float)
+    s = np.clip((points - a) @ ab / den, 0.0, 1.0)
+    return np.asarray(np.linalg.norm(points - (a + s[:, None] * ab), axis=1), dtype=float)
+
+
+def geometry_points(geometry: Any, circumscribed: bool = True, sides: int = _RIM) -> FloatArray:
+    """Points (n, 3), in the geometry's own frame, whose convex hull holds a coal shape:
+    a box's corners, a cylinder's rims (polygons circumscribing them, or on them when
+    ``circumscribed`` is False), a capsule's or sphere's centres (radius separately, see
+    ``_shape_radius``), a mesh's vertices. ``TypeError`` for another shape."""
+    kind = type(geometry).__name__
+    if kind == "Box":
+        h = np.asarray(geometry.halfSide, dtype=float)
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return np.asarray(corners * h, dtype=float)
+    if kind in ("Cylinder", "Cone"):
+        r = float(geometry.radius)
+        if circumscribed:
+            r /= np.cos(np.pi / sides)
+        ang = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
+        ring = np.column_stack((r * np.cos(ang), r * np.sin(ang)))
+        hl = float(geometry.halfLength)
+        return np.vstack(
+            (
+                np.column_stack((ring, np.full(sides, -hl))),
+                np.column_stack((ring, np.full(sides, hl))),
+            )
+        )
+    if kind == "Sphere":
+        return np.zeros((1, 3))
+    if kind == "Capsule":
+        hl = float(geometry.halfLength)
+        return np.array([[0.0, 0.0, -hl], [0.0, 0.0, hl]])
+    if hasattr(geometry, "vertices"):
+        v = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+        if len(v):
+            return v
+    raise TypeError(f"unsupported collision shape {kind}")
+
+
+def _shape_capsule(geometry: Any) -> tuple[FloatArray, FloatArray, float]:
+    """The enclosing capsule of a coal shape in its own frame."""
+    kind = type(geometry).__name__
+    if kind == "Sphere":
+        z = np.zeros(3)
+        return z, z.copy(), float(geometry.radius)
+    if kind == "Capsule":
+        hl = float(geometry.halfLength)
+        return np.array([0.0, 0.0, -hl]), np.array([0.0, 0.0, hl]), float(geometry.radius)
+    if kind == "Cylinder":
+        # The axial capsule (rims on the end spheres) or the fitted one, whichever is smaller.
+        r, hl = float(geometry.radius), float(geometry.halfLength)
+        fit = fit_capsule(geometry_points(geometry))
+        axial_volume = np.pi * r * r * 2 * hl + 4.0 / 3.0 * np.pi * r**3
+        fit_volume = np.pi * fit[2] ** 2 * float(np.linalg.norm(fit[1] - fit[0]))
+        fit_volume += 4.0 / 3.0 * np.pi * fit[2] ** 3
+        if axial_volume <= fit_volume:
+            return np.array([0.0, 0.0, -hl]), np.array([0.0, 0.0, hl]), r
+        return fit
+    return fit_capsule(geometry_points(geometry))
+
+
+@dataclass
+class RobotCapsules:
+    """A robot's capsules and their world positions for a q.
+
+    Attributes:
+        capsules: every ``Capsule``, legs first (in ``LEGS`` order), then the base.
+        a_local, b_local: (n, 3) end points in their joints' frames; ``radius`` (n,);
+        joint (n,) int; leg (n,) str array ("" for the base); part (n,) str array.
+        notes: what was derived or skipped, one sentence each.
+    """
+
+    robot_name: str
+    capsules: list[Capsule]
+    notes: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        caps = self.capsules
+        self.a_local = np.array([c.a for c in caps], dtype=float).reshape(-1, 3)
+        self.b_local = np.array([c.b for c in caps], dtype=float).reshape(-1, 3)
+        self.radius = np.array([c.radius for c in caps], dtype=float)
+        self.joint = np.array([c.joint for c in caps], dtype=int)
+        self.leg = np.array([c.leg for c in caps], dtype=object)
+        self.part = np.array([c.part for c in caps], dtype=object)
+        self.names = [c.name for c in caps]
+        self.joints = np.unique(self.joint)
+        self._slot = np.searchsorted(self.joints, self.joint)
+
+    def __len__(self) -> int:
+        return len(self.capsules)
+
+    def select(self, legs: tuple[str, ...] | None = None, base: bool = True) -> FloatArray:
+        """Indices of the capsules of ``legs`` (all legs when None) and of the base."""
+        wanted = LEGS if legs is None else tuple(legs)
+        keep = np.isin(self.leg.astype(str), list(wanted))
+        if base:
+            keep |= self.part == "base"
+        return np.flatnonzero(keep)
+
+    def world(self, robot: Robot, q: FloatArray, data: Any = None) -> tuple[FloatArray, FloatArray]:
+        """World end points (n, 3), (n, 3) of every capsule for ``q`` (Pinocchio forward
+        kinematics into ``data``, a ``pinocchio.Data`` of ``robot.model``; the robot's own
+        scratch data when None)."""
+        import pinocchio as pin
+
+        model = robot.model
+        data = robot.data if data is None else data
+        pin.forwardKinematics(model, data, np.asarray(q, dtype=float))
+        rot = np.array([data.oMi[int(j)].rotation for j in self.joints])
+        pos = np.array([data.oMi[int(j)].translation for j in self.joints])
+        r, p = rot[self._slot], pos[self._slot]
+        a = np.einsum("nij,nj->ni", r, self.a_local) + p
+        b = np.einsum("nij,nj->ni", r, self.b_local) + p
+        return a, b
+
+
+def _part(robot: Robot, leg: str, joint: int, a: FloatArray, b: FloatArray, r: float) -> str:
+    """The part of a leg capsule (module docstring)."""
+    model = robot.model
+    fid = robot.foot_frame_ids[leg]
+    frame = model.frames[fid]
+    chain = [int(model.getJointId(n)) for n in robot.leg_joint_names[leg]]
+    if joint == int(frame.parentJoint):
+        centre = np.asarray(frame.placement.act(robot.foot_offset[leg]), dtype=float)
+        rf = robot.foot_radius[leg]
+        mid = float(np.linalg.norm(0.5 * (a + b) - centre))
+        if mid <= rf and r <= 1.5 * rf + 0.005 and float(np.linalg.norm(b - a)) <= 2 * rf:
+            return "foot"
+    k = chain.index(joint)
+    if k == len(chain) - 1:
+        return "shin"
+    if k == len(chain) - 2:
+        return "thigh"
+    return "hip"
+
+
+def _chain_capsules(robot: Robot, leg: str) -> list[Capsule]:
+    """Capsules along the leg's chain (joint origins to the foot sphere centre)."""
+    model = robot.model
+    chain = [int(model.getJointId(n)) for n in robot.leg_joint_names[leg]]
+    frame = model.frames[robot.foot_frame_ids[leg]]
+    tip = np.asarray(frame.placement.act(robot.foot_offset[leg]), dtype=float)
+    out = []
+    rf = float(robot.foot_radius[leg])
+    for k, j in enumerate(chain):
+        if k + 1 < len(chain):
+            end = np.asarray(model.jointPlacements[chain[k + 1]].translation, dtype=float)
+        else:
+            end = tip
+        part = "shin" if k == len(chain) - 1 else "thigh" if k == len(chain) - 2 else "hip"
+        if float(np.linalg.norm(end)) < 1e-9:
+            continue
+        out.append(Capsule(f"{leg}_chain_{k}", leg, part, j, np.zeros(3), end, rf))
+    return out
+
+
+def _build(robot: Robot) -> RobotCapsules:
+    import pinocchio as pin
+
+    model = robot.model
+    notes: list[str] = []
+    try:
+        gm = pin.buildGeomFromUrdf(
+            model, robot.urdf_path, pin.GeometryType.COLLISION, package_dirs=robot.package_dirs
+        )
+        objects = list(gm.geometryObjects)
+    except (RuntimeError, ValueError, OSError) as exc:
+        notes.append(f"collision geometry not read ({exc}): capsules along the leg chains")
+        objects = []
+    leg_of: dict[int, str] = {}
+    for leg in LEGS:
+        for n in robot.leg_joint_names[leg]:
+            leg_of[int(model.getJointId(n))] = leg
+    per_leg: dict[str, list[Capsule]] = {leg: [] for leg in LEGS}
+    base: list[Capsule] = []
+    for go in objects:
+        try:
+            a, b, r = _shape_capsule(go.geometry)
+        except TypeError as exc:
+            notes.append(f"{go.name}: {exc}: skipped")
+            continue
+        m = go.placement
+        a_j = np.asarray(m.act(a), dtype=float)
+        b_j = np.asarray(m.act(b), dtype=float)
+        joint = int(go.parentJoint)
+        if joint in leg_of:
+            leg = leg_of[joint]
+            part = _part(robot, leg, joint, a_j, b_j, r)
+            per_leg[leg].append(Capsule(str(go.name), leg, part, joint, a_j, b_j, r))
+        elif joint == 1:
+            base.append(Capsule(str(go.name), "", "base", joint, a_j, b_j, r))
+        else:
+            notes.append(f"{go.name}: on joint {model.names[joint]}, neither a leg nor the base")
+    caps: list[Capsule] = []
+    for leg in LEGS:
+        mine = per_leg[leg]
+        if not any(c.part != "foot" for c in mine):
+            mine = mine + _chain_capsules(robot, leg)
+            notes.append(f"leg {leg}: no collision geometry above the foot: capsules on its chain")
+        caps += mine
+    return RobotCapsules(robot.name, caps + base, notes)
+
+
+_CACHE: weakref.WeakKeyDictionary[Robot, RobotCapsules] = weakref.WeakKeyDictionary()
+_LOCK = threading.Lock()
+
+
+def robot_capsules(robot: Robot) -> RobotCapsules:
+    """The capsules of ``robot`` (built once per robot object: reading meshes takes up to
+    a few tenths of a second)."""
+    with _LOCK:
+        found = _CACHE.get(robot)
+    if found is None:
+        found = _build(robot)
+        with _LOCK:
+            found = _CACHE.setdefault(robot, found)
+    return found
