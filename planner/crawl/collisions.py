@@ -75,7 +75,8 @@ class CollisionReport:
         x, y, z = (float(v) for v in self.point)
         where = f"({x:.3f}, {y:.3f}, {z:.3f})"
         if self.clearance >= 0.0:
-            return f"{who} ({self.capsule}) clears the {self.against} by {self.clearance * 1000:.1f} mm at {where}"
+            mm = self.clearance * 1000
+            return f"{who} ({self.capsule}) clears the {self.against} by {mm:.1f} mm at {where}"
         depth = -self.clearance * 1000
         if self.against.startswith("keep-out"):
             return f"{who} ({self.capsule}) is {depth:.1f} mm over {self.against} at {where}"

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from planner.crawl.collisions import LegCollisions
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.state import PlanningFailure
 from planner.crawl.swing import SwingTrajectory
@@ -18,11 +19,21 @@ IK_TOL = 1e-5  #: m, how far a foot may miss its target
 JOINT_TOL = 1e-9  #: rad, joint-limit excess tolerated
 
 
+RAISES = (0.02, 0.05, 0.1)  #: m of extra swing clearance tried when the leg would hit
+
+
 def swing_configs(
-    kin: CrawlKinematics, q_lift_off: np.ndarray, leg: str, swing: SwingTrajectory
+    kin: CrawlKinematics,
+    q_lift_off: np.ndarray,
+    leg: str,
+    swing: SwingTrajectory,
+    collisions: LegCollisions | None = None,
 ) -> tuple[list[np.ndarray], np.ndarray, str | None]:
     """The configurations at the swing's frame samples and the CoM (n, 3) at every swing sample,
-    the body held at ``q_lift_off``'s base pose; or, third item, why the leg cannot follow."""
+    the body held at ``q_lift_off``'s base pose; or, third item, why the leg cannot follow.
+    With ``collisions``, the whole swing leg (shin, knee, thigh) is checked against the
+    terrain at every sample (``LegCollisions.check_leg``) and a hit is a reason naming the
+    link and the depth."""
     q = q_lift_off.copy()
     qs: list[np.ndarray] = []
     coms: list[np.ndarray] = []
@@ -38,10 +49,46 @@ def swing_configs(
         if excess > JOINT_TOL:
             why = f"the {leg} swing exceeds joint limits at s={swing.s[i]:.2f} by {excess:.3f} rad"
             return qs, np.zeros((0, 3)), why
+        if collisions is not None:
+            hit = collisions.check_leg(sol.q, leg)
+            if not hit.ok:
+                why = f"the {leg} swing hits at s={swing.s[i]:.2f}: {hit.describe()}"
+                return qs, np.zeros((0, 3)), why
         q = sol.q
         qs.append(q.copy())
         coms.append(kin.com(q))
     return [qs[i] for i in swing.frame_index], np.array(coms), None
+
+
+def collision_free_swing(
+    kin: CrawlKinematics,
+    q_lift_off: np.ndarray,
+    leg: str,
+    swing: SwingTrajectory,
+    collisions: LegCollisions,
+    raises: tuple[float, ...] = RAISES,
+) -> tuple[SwingTrajectory, list[np.ndarray], np.ndarray, str | None]:
+    """``swing_configs`` with the whole leg checked; when the leg would hit the terrain the
+    swing apex is raised (``swing.raised(extra)`` for each of ``raises``, metres) before
+    giving up. Returns the swing used, its frame configurations, the CoMs at every sample
+    and, when every swing fails, why (the first hit and what the raised swings met)."""
+    qs, coms, why = swing_configs(kin, q_lift_off, leg, swing, collisions)
+    if why is None or " hits " not in why:
+        return swing, qs, coms, why
+    first, last = why, ""
+    for extra in raises:
+        try:
+            cand = swing.raised(extra)
+        except PlanningFailure as exc:
+            last = f"{extra * 100:.0f} cm higher: {exc.reason}"
+            continue
+        qs, coms, why = swing_configs(kin, q_lift_off, leg, cand, collisions)
+        if why is None:
+            return cand, qs, coms, None
+        last = f"{extra * 100:.0f} cm higher: {why}"
+        if " hits " not in why:  # unreachable or a joint limit: higher will not help
+            break
+    return swing, [], np.zeros((0, 3)), f"{first}; with the apex raised, {last}"
 
 
 def shift_configs(

@@ -5,13 +5,16 @@ it starts at ``lift_off + r * n_lift`` and ends at ``touchdown + r * n_touch`` (
 on the terrain at both ends). The foot first rises, moves horizontally near the top of its arc and
 then descends, so it clears steps and stones between the two footholds. Every sample is checked:
 the sphere's lowest point must stay at least ``clearance`` above the highest terrain point under
-the sphere's footprint once the foot is clear of its footholds (and never below the terrain).
+the sphere's footprint once the foot is clear of its footholds (and never below the terrain),
+and the sphere must stay ``clearance`` away from every edge of the terrain (the upper corner of
+a height jump: a stair nosing, a block's rim), the required distance ramping from zero at the
+footholds (where the foot touches the terrain) to ``clearance`` two ``radius + clearance`` away.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,6 +36,14 @@ class SwingTrajectory:
     clearance: float
     radius: float
     frame_index: np.ndarray  #: indices of the frame samples s = k / frame_samples in ``s``
+    #: the same swing with another clearance (m): ``swing.redo(0.08)``; None when not known
+    redo: Callable[[float], SwingTrajectory] | None = field(default=None, compare=False, repr=False)
+
+    def raised(self, extra: float) -> SwingTrajectory:
+        """The same swing with ``extra`` metres more clearance (a higher apex)."""
+        if self.redo is None:
+            raise InputError("swing: this trajectory does not know how it was made")
+        return self.redo(self.clearance + extra)
 
 
 def _smoothstep(x: np.ndarray) -> np.ndarray:
@@ -64,6 +75,60 @@ def sphere_gap(
     h = np.asarray(height(pts[..., 0].ravel(), pts[..., 1].ravel()), dtype=float)
     h = h.reshape(pts.shape[:2])
     return np.min(c[:, 2:3] - drop[None, :] - h, axis=1)
+
+
+EDGE_SPACING = 0.004  #: m, grid spacing of the edge search around a swing path
+EDGE_JUMP = 0.01  #: m, a height step between neighbouring grid points that makes an edge
+
+
+def terrain_edges(
+    height: HeightFn,
+    path: np.ndarray,
+    half_width: float,
+    spacing: float = EDGE_SPACING,
+    jump: float = EDGE_JUMP,
+) -> np.ndarray:
+    """Upper corners (m, 3) of the terrain's height jumps within ``half_width`` (m) of the
+    horizontal polyline ``path`` (n, 2): on a grid of ``spacing`` over the path's bounding box,
+    each pair of neighbours whose heights differ by more than ``jump`` gives the point halfway
+    between them at the higher height (the nosing of a stair, the rim of a block)."""
+    p = np.atleast_2d(np.asarray(path, dtype=float))
+    lo = p.min(axis=0) - half_width
+    hi = p.max(axis=0) + half_width
+    nx = max(2, int(np.ceil((hi[0] - lo[0]) / spacing)) + 1)
+    ny = max(2, int(np.ceil((hi[1] - lo[1]) / spacing)) + 1)
+    xs = np.linspace(lo[0], hi[0], nx)
+    ys = np.linspace(lo[1], hi[1], ny)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    h = np.asarray(height(gx.ravel(), gy.ravel()), dtype=float).reshape(gx.shape)
+    out = []
+    for axis in (0, 1):
+        a = [slice(None), slice(None)]
+        b = [slice(None), slice(None)]
+        a[axis], b[axis] = slice(None, -1), slice(1, None)
+        ha, hb = h[tuple(a)], h[tuple(b)]
+        step = np.abs(hb - ha) > jump
+        if not np.any(step):
+            continue
+        mx = 0.5 * (gx[tuple(a)] + gx[tuple(b)])[step]
+        my = 0.5 * (gy[tuple(a)] + gy[tuple(b)])[step]
+        out.append(np.column_stack((mx, my, np.maximum(ha, hb)[step])))
+    if not out:
+        return np.zeros((0, 3))
+    pts = np.vstack(out)
+    # Keep the corners near the path only.
+    d = np.min(np.linalg.norm(pts[:, None, :2] - p[None, :, :], axis=2), axis=1)
+    return np.asarray(pts[d <= half_width + spacing], dtype=float)
+
+
+def edge_gap(centers: np.ndarray, radius: float, edges: np.ndarray) -> np.ndarray:
+    """Distance (m) from each sphere (centres (n, 3)) to the nearest terrain edge corner,
+    minus the radius; ``inf`` when there is no edge."""
+    c = np.atleast_2d(np.asarray(centers, dtype=float))
+    if len(edges) == 0:
+        return np.full(len(c), np.inf)
+    d = np.linalg.norm(c[:, None, :] - edges[None, :, :], axis=2)
+    return np.asarray(d.min(axis=1) - radius, dtype=float)
 
 
 def _disk_offsets(radius: float, rings: int, per_ring: int) -> np.ndarray:
@@ -127,9 +192,14 @@ def swing_trajectory(
     path = a[:2] + np.linspace(0, 1, 25)[:, None] * (b[:2] - a[:2])
     top_terrain = float(footprint_max_height(height, path, radius + 0.01).max())
     apex = max(top_terrain, ca[2] - radius, cb[2] - radius) + clearance + radius
+    edges = terrain_edges(height, path, radius + clearance + 0.01)
     last_err = ""
+
+    def redo(new_clearance: float) -> SwingTrajectory:
+        return swing_trajectory(a, na, b, nb, height, radius, new_clearance, samples, frame_samples)
+
     # Try arcs whose horizontal move starts later (more vertical lift-off) until one clears.
-    for overlap in (0.2, 0.28, 0.35):
+    for overlap in (0.2, 0.28, 0.35, 0.42):
         h = _smoothstep((s - overlap) / (1.0 - 2.0 * overlap))
         up = _smoothstep(s / 0.4)
         down = _smoothstep((s - 0.6) / 0.4)
@@ -144,14 +214,28 @@ def swing_trajectory(
         near_b = np.linalg.norm(xy - cb[:2], axis=1) <= radius + 0.01
         need = np.where(near_a | near_b, -1e-4, 0.5 * clearance)
         need[0] = need[-1] = -np.inf
-        bad = np.flatnonzero(gap < need)
+        # Away from the edges by the clearance, ramping up from the footholds.
+        d_end = np.minimum(
+            np.linalg.norm(centers - ca, axis=1), np.linalg.norm(centers - cb, axis=1)
+        )
+        need_edge = clearance * np.minimum(1.0, d_end / (2.0 * (radius + clearance) + 1e-12))
+        need_edge = np.maximum(need_edge - 1e-4, -1e-4)
+        need_edge[0] = need_edge[-1] = -np.inf
+        egap = edge_gap(centers, radius, edges)
+        bad = np.flatnonzero((gap < need) | (egap < need_edge))
         if bad.size == 0:
             return SwingTrajectory(
-                s, centers, lowest, float(apex), float(clearance), radius, frame_index
+                s, centers, lowest, float(apex), float(clearance), radius, frame_index, redo
             )
         i = int(bad[0])
-        last_err = (
-            f"swing: the foot passes {gap[i]:.3f} m above the terrain at "
-            f"({xy[i, 0]:.3f}, {xy[i, 1]:.3f}) (s={s[i]:.2f}), needs {need[i]:.3f} m"
-        )
+        if gap[i] < need[i]:
+            last_err = (
+                f"swing: the foot passes {gap[i]:.3f} m above the terrain at "
+                f"({xy[i, 0]:.3f}, {xy[i, 1]:.3f}) (s={s[i]:.2f}), needs {need[i]:.3f} m"
+            )
+        else:
+            last_err = (
+                f"swing: the foot passes {egap[i]:.3f} m from a terrain edge at "
+                f"({xy[i, 0]:.3f}, {xy[i, 1]:.3f}) (s={s[i]:.2f}), needs {need_edge[i]:.3f} m"
+            )
     raise PlanningFailure(last_err)
