@@ -77,6 +77,26 @@ def fit_capsule(points: FloatArray) -> tuple[FloatArray, FloatArray, float]:
     c = p.mean(axis=0)
     _, _, vt = np.linalg.svd(p - c, full_matrices=False)
     frame = vt  # rows: principal axes
+    for _ in range(3):  # the axis through the centres of the two end slabs' cross-sections
+        local = (p - c) @ frame.T
+        t = local[:, 0]
+        lo, hi = np.quantile(t, [0.25, 0.75])
+        ends = []
+        for sel in (t <= lo, t >= hi):
+            box = 0.5 * (local[sel].min(axis=0) + local[sel].max(axis=0))
+            box[0] = float(np.mean(t[sel]))
+            ends.append(c + frame.T @ box)
+        axis = ends[1] - ends[0]
+        if float(np.linalg.norm(axis)) < 1e-12 or hi - lo < 1e-9:
+            break
+        axis /= np.linalg.norm(axis)
+        # Re-orthonormalise the frame around the new axis.
+        other = frame[1] - (frame[1] @ axis) * axis
+        if float(np.linalg.norm(other)) < 1e-9:
+            break
+        other /= np.linalg.norm(other)
+        frame = np.array([axis, other, np.cross(axis, other)])
+        c = 0.5 * (ends[0] + ends[1])
     local = (p - c) @ frame.T
     mid = 0.5 * (local.min(axis=0) + local.max(axis=0))
     mid[0] = 0.0

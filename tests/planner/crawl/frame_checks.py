@@ -239,3 +239,174 @@ def _check_margin(report, i, where, contacts, com, regions, region_tol, m_req) -
         )
     if len(contacts) == 3 and force_witness(contacts, com[:2]) is None:
         report.violations.append(f"{where}: no force witness holds the CoM")
+
+
+# ---------------------------------------------------------------------------------------------
+# Collisions: the URDF's collision geometry (Pinocchio's geometry model, meshes read by coal)
+# sampled densely on its surface, against the terrain height and the keep-out areas. No code
+# of the planner or of robots.collision is used.
+
+SURFACE_SPACING = 0.004  #: m, largest gap between surface samples of a collision element
+LINK_TOL = 2e-4  #: m, a link point below the terrain surface
+STANCE_SHIN_ZONE = 2.0  #: foot radii around a stance foot's sphere centre (the lower shin)
+STANCE_SHIN_DIP = 0.5  #: foot radii the lower shin of a stance foot may dip into the terrain
+
+
+def _sphere_points(r: float) -> np.ndarray:
+    n = max(64, int(4 * np.pi * r * r / SURFACE_SPACING**2))
+    k = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * k / n)
+    theta = np.pi * (1 + 5**0.5) * k
+    return r * np.column_stack(
+        (np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi))
+    )
+
+
+def _cylinder_points(r: float, hl: float) -> np.ndarray:
+    na = max(24, int(np.ceil(2 * np.pi * r / SURFACE_SPACING)))
+    nz = max(2, int(np.ceil(2 * hl / SURFACE_SPACING)) + 1)
+    a = np.linspace(0, 2 * np.pi, na, endpoint=False)
+    z = np.linspace(-hl, hl, nz)
+    aa, zz = np.meshgrid(a, z)
+    side = np.column_stack((r * np.cos(aa).ravel(), r * np.sin(aa).ravel(), zz.ravel()))
+    caps = []
+    for rho in np.linspace(0, r, max(2, int(np.ceil(r / SURFACE_SPACING)) + 1)):
+        for zc in (-hl, hl):
+            caps.append(np.column_stack((rho * np.cos(a), rho * np.sin(a), np.full(na, zc))))
+    return np.vstack([side, *caps])
+
+
+def _box_points(half: np.ndarray) -> np.ndarray:
+    out = []
+    for axis in range(3):
+        u, v = [i for i in range(3) if i != axis]
+        nu = max(2, int(np.ceil(2 * half[u] / SURFACE_SPACING)) + 1)
+        nv = max(2, int(np.ceil(2 * half[v] / SURFACE_SPACING)) + 1)
+        gu, gv = np.meshgrid(np.linspace(-half[u], half[u], nu), np.linspace(-half[v], half[v], nv))
+        for sign in (-1, 1):
+            p = np.zeros((gu.size, 3))
+            p[:, u], p[:, v], p[:, axis] = gu.ravel(), gv.ravel(), sign * half[axis]
+            out.append(p)
+    return np.vstack(out)
+
+
+def _mesh_points(geom) -> np.ndarray:
+    """Vertices, points along every edge and area-proportional points inside every triangle
+    (seeded), at most ``SURFACE_SPACING`` apart along the edges."""
+    v = np.asarray(geom.vertices(), dtype=float).reshape(-1, 3)
+    tris = np.array([[geom.tri_indices(i)[k] for k in range(3)] for i in range(geom.num_tris)])
+    out = [v]
+    if not len(tris):
+        return v
+    rng = np.random.default_rng(0)
+    a, b, c = v[tris[:, 0]], v[tris[:, 1]], v[tris[:, 2]]
+    for p0, p1 in ((a, b), (b, c), (c, a)):
+        n = np.ceil(np.linalg.norm(p1 - p0, axis=1) / SURFACE_SPACING).astype(int)
+        for k in np.unique(n[n >= 2]):
+            sel = n == k
+            t = np.arange(1, k) / k
+            out.append(
+                (p0[sel, None, :] + t[None, :, None] * (p1 - p0)[sel, None, :]).reshape(-1, 3)
+            )
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    count = np.floor(area / SURFACE_SPACING**2 + rng.random(len(area))).astype(int)
+    idx = np.repeat(np.arange(len(tris)), count)
+    if len(idx):
+        u, w = rng.random(len(idx)), rng.random(len(idx))
+        flip = u + w > 1
+        u, w = np.where(flip, 1 - u, u), np.where(flip, 1 - w, w)
+        out.append(a[idx] + u[:, None] * (b - a)[idx] + w[:, None] * (c - a)[idx])
+    return np.vstack(out)
+
+
+_SURFACES: dict[str, tuple] = {}
+
+
+def collision_surfaces(robot):
+    """The robot's collision geometry (Pinocchio geometry model from its URDF) and, per
+    element, surface points in the element's frame and its leg ("" for the trunk)."""
+    key = f"{robot.source}:{id(robot)}"
+    if key in _SURFACES:
+        return _SURFACES[key]
+    gm = pin.buildGeomFromUrdf(
+        robot.model, robot.urdf_path, pin.GeometryType.COLLISION, package_dirs=robot.package_dirs
+    )
+    leg_of = {}
+    for leg, names in robot.leg_joint_names.items():
+        for n in names:
+            leg_of[int(robot.model.getJointId(n))] = leg
+    pts, legs = [], []
+    for go in gm.geometryObjects:
+        g = go.geometry
+        kind = type(g).__name__
+        if kind == "Sphere":
+            p = _sphere_points(float(g.radius))
+        elif kind == "Cylinder":
+            p = _cylinder_points(float(g.radius), float(g.halfLength))
+        elif kind == "Box":
+            p = _box_points(np.asarray(g.halfSide, dtype=float))
+        else:
+            p = _mesh_points(g)
+        pts.append(p)
+        legs.append(leg_of.get(int(go.parentJoint), ""))
+    _SURFACES[key] = (gm, pts, legs)
+    return _SURFACES[key]
+
+
+def link_violations(robot, terrain, q, stance) -> list[str]:
+    """What is wrong with ``q``: link surface points below the terrain (the lower shin of a
+    ``stance`` leg may dip ``STANCE_SHIN_DIP`` foot radii, its foot rests on the terrain)
+    and any point over a keep-out area of ``terrain.keepouts``."""
+    gm, pts, legs = collision_surfaces(robot)
+    gd = gm.createData()
+    data = robot.model.createData()
+    q = np.asarray(q, dtype=float)
+    pin.forwardKinematics(robot.model, data, q)
+    pin.updateGeometryPlacements(robot.model, data, gm, gd)
+    centres = _foot_centres(robot, q, data)
+    out = []
+    keepouts = list(getattr(terrain, "keepouts", ()) or ())
+    for i, go in enumerate(gm.geometryObjects):
+        m = gd.oMg[i]
+        w = pts[i] @ m.rotation.T + m.translation
+        depth = np.asarray(terrain.height(w[:, 0], w[:, 1]), dtype=float) - w[:, 2]
+        allowed = np.full(len(w), LINK_TOL)
+        leg = legs[i]
+        if leg in stance:
+            rf = robot.foot_radius[leg]
+            near = np.linalg.norm(w - centres[leg], axis=1) <= STANCE_SHIN_ZONE * rf
+            allowed = np.where(near, STANCE_SHIN_DIP * rf, allowed)
+            # The foot itself rests on the terrain: points within the foot sphere grown by
+            # 2 mm are in contact, not in collision.
+            on_foot = np.linalg.norm(w - centres[leg], axis=1) <= rf + 0.002
+            allowed = np.where(on_foot, np.inf, allowed)
+        bad = depth > allowed
+        if np.any(bad):
+            j = int(np.argmax(np.where(bad, depth - allowed, -np.inf)))
+            out.append(
+                f"{go.name} ({leg or 'trunk'}) {depth[j] * 1000:.2f} mm inside the terrain at "
+                f"({w[j, 0]:.3f}, {w[j, 1]:.3f}, {w[j, 2]:.3f})"
+            )
+        for k, (x0, y0, x1, y1) in enumerate(tuple(ko[:4]) for ko in keepouts):
+            inside = (w[:, 0] > x0) & (w[:, 0] < x1) & (w[:, 1] > y0) & (w[:, 1] < y1)
+            if np.any(inside):
+                j = int(np.flatnonzero(inside)[0])
+                out.append(
+                    f"{go.name} ({leg or 'trunk'}) over keep-out {k} at "
+                    f"({w[j, 0]:.3f}, {w[j, 1]:.3f})"
+                )
+    return out
+
+
+def assert_no_collisions(robot, terrain, plan, every: int = 1) -> None:
+    """No robot link inside the terrain (blocks and stair edges included) or over a keep-out
+    area in any frame of ``plan`` (every ``every``-th frame and the last), checked on the
+    URDF's collision geometry sampled densely (``link_violations``)."""
+    found = []
+    frames = plan.frames
+    for i, fr in enumerate(frames):
+        if i % every and i != len(frames) - 1:
+            continue
+        for text in link_violations(robot, terrain, fr.q, set(fr.stance)):
+            found.append(f"frame {i} (t={fr.t:.2f}, {fr.phase}): {text}")
+    assert not found, f"{len(found)} link collisions, first: " + "; ".join(found[:3])
