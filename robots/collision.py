@@ -3,7 +3,9 @@
 Every collision element of the URDF (sphere, cylinder, box or mesh, read by Pinocchio's
 geometry model; meshes through coal) becomes one capsule: a segment ``a``-``b`` in the frame
 of the joint that carries it and a radius, enclosing the element (its mesh vertices; a box's
-corners; a cylinder's rims, circumscribed). A capsule belongs to a leg (the joints of
+corners; a cylinder's rims, circumscribed); a flat box or mesh (a trunk plate) becomes a few
+capsules side by side that together cover its surface (``fit_capsules``). Several capsules then
+share the element's name. A capsule belongs to a leg (the joints of
 ``Robot.leg_joint_names``) or to the base, and has a part:
 
     * ``foot``: carried by the foot's joint, centred within the foot sphere
@@ -39,6 +41,7 @@ __all__ = [
     "Capsule",
     "RobotCapsules",
     "fit_capsule",
+    "fit_capsules",
     "geometry_points",
     "robot_capsules",
 ]
@@ -80,7 +83,8 @@ def fit_capsule(points: FloatArray) -> tuple[FloatArray, FloatArray, float]:
     for _ in range(3):  # the axis through the centres of the two end slabs' cross-sections
         local = (p - c) @ frame.T
         t = local[:, 0]
-        lo, hi = np.quantile(t, [0.25, 0.75])
+        ts = np.sort(t)
+        lo, hi = ts[len(ts) // 4], ts[(3 * len(ts)) // 4]
         ends = []
         for sel in (t <= lo, t >= hi):
             box = 0.5 * (local[sel].min(axis=0) + local[sel].max(axis=0))
@@ -191,6 +195,102 @@ def _shape_capsule(geometry: Any) -> tuple[FloatArray, FloatArray, float]:
     return fit_capsule(geometry_points(geometry))
 
 
+def _capsule_volume(a: FloatArray, b: FloatArray, r: float) -> float:
+    return float(np.pi * r * r * np.linalg.norm(b - a) + 4.0 / 3.0 * np.pi * r**3)
+
+
+def _element_edges(geometry: Any, points: FloatArray) -> NDArray[np.int64]:
+    """Edges (m, 2) between ``geometry_points``: a box's 12, a cylinder's rims and sides, a
+    mesh's triangle edges."""
+    kind = type(geometry).__name__
+    if kind == "Box":
+        n = len(points)
+        pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+        return np.array(
+            [(i, j) for i, j in pairs if int(np.sum(points[i] != points[j])) == 1], dtype=np.int64
+        )
+    if kind in ("Cylinder", "Cone"):
+        n = len(points) // 2
+        k = np.arange(n)
+        rims = [np.column_stack((k + o, (k + 1) % n + o)) for o in (0, n)]
+        return np.vstack([*rims, np.column_stack((k, k + n))]).astype(np.int64)
+    if hasattr(geometry, "tri_indices") and int(getattr(geometry, "num_tris", 0)):
+        tris = np.array(
+            [[geometry.tri_indices(i)[k] for k in range(3)] for i in range(geometry.num_tris)],
+            dtype=np.int64,
+        )
+        e = np.vstack((tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]))
+        return np.asarray(np.unique(np.sort(e, axis=1), axis=0), dtype=np.int64)
+    return np.zeros((0, 2), dtype=np.int64)
+
+
+def fit_capsules(
+    points: FloatArray, edges: NDArray[np.int64] | None = None, max_pieces: int = 6
+) -> list[tuple[FloatArray, FloatArray, float]]:
+    """Capsules whose union holds the surface spanned by ``points`` (n, 3) and ``edges``
+    (m, 2): one capsule (``fit_capsule``) or 2 to ``max_pieces`` slices across the middle
+    principal axis, each fitted to the points in it and where the edges cross its boundary
+    planes (so every face is covered piece by piece: a face's part in a slice is the convex
+    hull of those points), whichever has the least volume."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    one = fit_capsule(p)
+    if edges is None or len(edges) == 0 or len(p) < 4:
+        return [one]
+    c = p.mean(axis=0)
+    _, _, vt = np.linalg.svd(p - c, full_matrices=False)
+    local = (p - c) @ vt.T
+    ext = local.max(axis=0) - local.min(axis=0)
+    u = local[:, 1]
+    ua, ub = u[edges[:, 0]], u[edges[:, 1]]
+    best, best_volume = [one], _capsule_volume(*one)
+    for pieces in range(2, max_pieces + 1):
+        if ext[1] / pieces < 0.25 * ext[2]:
+            break
+        levels = np.linspace(u.min(), u.max(), pieces + 1)
+        out = []
+        for k in range(pieces):
+            lo, hi = levels[k], levels[k + 1]
+            sel = [p[(u >= lo - 1e-12) & (u <= hi + 1e-12)]]
+            for level in (lo, hi):
+                cross = (np.minimum(ua, ub) < level) & (np.maximum(ua, ub) > level)
+                if np.any(cross):
+                    e = edges[cross]
+                    t = (level - ua[cross]) / (ub[cross] - ua[cross])
+                    sel.append(p[e[:, 0]] + t[:, None] * (p[e[:, 1]] - p[e[:, 0]]))
+            chunk = np.vstack(sel)
+            if len(chunk):
+                out.append(fit_capsule(chunk))
+        volume = sum(_capsule_volume(*piece) for piece in out)
+        if volume >= best_volume:
+            break  # more slices only get worse from here (fatter ends, more caps)
+        best, best_volume = out, volume
+    return best
+
+
+def _shape_capsules(geometry: Any) -> list[tuple[FloatArray, FloatArray, float]]:
+    """The enclosing capsules of a coal shape in its own frame (one, or slices of a flat one)."""
+    kind = type(geometry).__name__
+    if kind in ("Sphere", "Capsule", "Cylinder"):
+        return [_shape_capsule(geometry)]
+    pts = geometry_points(geometry)
+    if kind != "Box" and len(pts) > 16:
+        # A mesh: its convex hull holds it, and a terrain point inside the hull has the
+        # hull's bottom face above it, so covering the hull's faces covers the mesh.
+        from scipy.spatial import ConvexHull, QhullError
+
+        try:
+            hull = ConvexHull(pts)
+        except (QhullError, ValueError):
+            return fit_capsules(pts, _element_edges(geometry, pts))
+        keep = hull.vertices
+        index = np.full(len(pts), -1, dtype=np.int64)
+        index[keep] = np.arange(len(keep))
+        tri = index[hull.simplices]
+        e = np.vstack((tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]))
+        return fit_capsules(pts[keep], np.unique(np.sort(e, axis=1), axis=0))
+    return fit_capsules(pts, _element_edges(geometry, pts))
+
+
 @dataclass
 class RobotCapsules:
     """A robot's capsules and their world positions for a q.
@@ -221,7 +321,7 @@ class RobotCapsules:
     def __len__(self) -> int:
         return len(self.capsules)
 
-    def select(self, legs: tuple[str, ...] | None = None, base: bool = True) -> FloatArray:
+    def select(self, legs: tuple[str, ...] | None = None, base: bool = True) -> NDArray[np.intp]:
         """Indices of the capsules of ``legs`` (all legs when None) and of the base."""
         wanted = LEGS if legs is None else tuple(legs)
         keep = np.isin(self.leg.astype(str), list(wanted))
@@ -307,22 +407,24 @@ def _build(robot: Robot) -> RobotCapsules:
     base: list[Capsule] = []
     for go in objects:
         try:
-            a, b, r = _shape_capsule(go.geometry)
+            pieces = _shape_capsules(go.geometry)
         except TypeError as exc:
             notes.append(f"{go.name}: {exc}: skipped")
             continue
         m = go.placement
-        a_j = np.asarray(m.act(a), dtype=float)
-        b_j = np.asarray(m.act(b), dtype=float)
         joint = int(go.parentJoint)
-        if joint in leg_of:
-            leg = leg_of[joint]
-            part = _part(robot, leg, joint, a_j, b_j, r)
-            per_leg[leg].append(Capsule(str(go.name), leg, part, joint, a_j, b_j, r))
-        elif joint == 1:
-            base.append(Capsule(str(go.name), "", "base", joint, a_j, b_j, r))
-        else:
+        if joint not in leg_of and joint != 1:
             notes.append(f"{go.name}: on joint {model.names[joint]}, neither a leg nor the base")
+            continue
+        for a, b, r in pieces:
+            a_j = np.asarray(m.act(a), dtype=float)
+            b_j = np.asarray(m.act(b), dtype=float)
+            if joint in leg_of:
+                leg = leg_of[joint]
+                part = _part(robot, leg, joint, a_j, b_j, r)
+                per_leg[leg].append(Capsule(str(go.name), leg, part, joint, a_j, b_j, r))
+            else:
+                base.append(Capsule(str(go.name), "", "base", joint, a_j, b_j, r))
     caps: list[Capsule] = []
     for leg in LEGS:
         mine = per_leg[leg]

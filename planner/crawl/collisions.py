@@ -137,10 +137,6 @@ class LegCollisions:
         self._t = np.concatenate(t) if t else np.zeros(0)
         self._sliver = np.concatenate(sliver) if sliver else np.zeros(0)
         self._r = caps.radius[self._cap]
-        foot_caps = {leg: set() for leg in LEGS}
-        for i, c in enumerate(caps.capsules):
-            if c.part == "foot":
-                foot_caps[c.leg].add(i)
         self._is_foot = caps.part[self._cap] == "foot"
         self._leg = caps.leg[self._cap].astype(str)
         self._foot_radius = np.array(

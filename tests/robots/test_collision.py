@@ -1,7 +1,8 @@
 """Link capsules (robots.collision) against the URDF's collision geometry, read on its own here
-with Pinocchio's geometry model: every capsule holds its element (mesh vertices, box corners,
-points on cylinder rims and sphere surfaces) at random configurations, placed by Pinocchio's
-``updateGeometryPlacements``; every leg has a foot capsule around its foot sphere and a shin."""
+with Pinocchio's geometry model: the capsules of every element hold it (mesh vertices, box
+corners, points on cylinder rims and sphere surfaces) at random configurations, placed by
+Pinocchio's ``updateGeometryPlacements``; every leg has a foot capsule around its foot sphere
+and a shin; trunk plates are not wrapped in one fat capsule."""
 
 from __future__ import annotations
 
@@ -60,7 +61,7 @@ def test_capsules_hold_the_urdf_collision_geometry(name: str) -> None:
         robot.model, robot.urdf_path, pin.GeometryType.COLLISION, package_dirs=robot.package_dirs
     )
     assert not caps.notes, caps.notes
-    assert sorted(caps.names) == sorted(str(g.name) for g in gm.geometryObjects)
+    assert set(caps.names) == {str(g.name) for g in gm.geometryObjects}
     rng = np.random.default_rng(7)
     lower, upper = robot.joint_limits
     data = robot.model.createData()
@@ -80,9 +81,10 @@ def test_capsules_hold_the_urdf_collision_geometry(name: str) -> None:
             pts = _element_points(go.geometry) @ m.rotation.T + m.translation
             if type(go.geometry).__name__ == "Sphere":
                 pts = np.vstack((pts, m.translation))
-            k = caps.names.index(str(go.name))
-            d = _segment_distance(pts, a[k], b[k])
-            excess = float(d.max() - caps.radius[k])
+            # A flat element is held by several capsules side by side: by their union.
+            ks = [k for k, n in enumerate(caps.names) if n == str(go.name)]
+            d = np.min([_segment_distance(pts, a[k], b[k]) - caps.radius[k] for k in ks], axis=0)
+            excess = float(d.max())
             assert excess <= 1e-9, f"{name} {go.name}: a point {excess * 1000:.3f} mm outside"
 
 
@@ -117,3 +119,31 @@ def test_fit_encloses_random_clouds_and_is_tight_on_a_segment() -> None:
     pts = np.column_stack((0.02 * np.cos(ang), 0.02 * np.sin(ang), 0.3 * t))
     a, b, r = fit_capsule(pts)
     assert r <= 0.0201 and np.linalg.norm(b - a) <= 0.3 + 1e-6
+
+
+@pytest.mark.parametrize("name", ["solo12", "a1", "spirit40"])
+def test_flat_trunks_are_sliced_not_wrapped_in_one_fat_capsule(name: str) -> None:
+    """The capsules reach below the trunk's collision element by less than half its height
+    (one capsule around a 5 cm plate would reach 8 cm below it)."""
+    robot = _load(name)
+    caps = robot_capsules(robot)
+    gm = pin.buildGeomFromUrdf(
+        robot.model, robot.urdf_path, pin.GeometryType.COLLISION, package_dirs=robot.package_dirs
+    )
+    q = robot.q_standing
+    data = robot.model.createData()
+    gd = gm.createData()
+    pin.forwardKinematics(robot.model, data, q)
+    pin.updateGeometryPlacements(robot.model, data, gm, gd)
+    a, b = caps.world(robot, q)
+    go = max(
+        (g for g in gm.geometryObjects if g.parentJoint == 1),
+        key=lambda g: np.ptp(_element_points(g.geometry), axis=0).prod(),
+    )
+    i = [str(g.name) for g in gm.geometryObjects].index(str(go.name))
+    m = gd.oMg[i]
+    pts = _element_points(go.geometry) @ m.rotation.T + m.translation
+    bottom, top = pts[:, 2].min(), pts[:, 2].max()
+    ks = [k for k, n in enumerate(caps.names) if n == str(go.name)]
+    lowest = min(min(a[k][2], b[k][2]) - caps.radius[k] for k in ks)
+    assert bottom - lowest < 0.5 * (top - bottom), (name, bottom - lowest, top - bottom)

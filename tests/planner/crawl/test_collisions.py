@@ -1,0 +1,193 @@
+"""Leg collisions (planner.crawl.collisions) on hand-built configurations, each also judged by
+the independent check of frame_checks (the URDF's collision geometry sampled densely against
+the terrain height): a shin through a block, over a stair edge, a thigh over a keep-out area are
+found, naming the leg and the part; the same poses with the obstacle moved aside are clear; on
+random poses the capsules never miss a collision the dense check finds (they are conservative)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from frame_checks import collision_surfaces, link_violations
+
+import robots
+from planner.crawl.collisions import LegCollisions, check_frame
+from planner.terrain import terrain_from_spec
+from robots import LEGS
+from stability.errors import InputError
+
+
+class BlockTerrain:
+    """A terrain with raised blocks (x0, y0, x1, y1, top) and keep-out areas (x0, y0, x1, y1)
+    on a base terrain: the interface the planner's terrains expose (``height``, ``blocks``,
+    ``keepouts``); the terrain's own blocks are used when its spec grammar has them."""
+
+    def __init__(self, blocks=(), keepouts=(), base="flat") -> None:
+        self.base = terrain_from_spec(base)
+        self.blocks = [tuple(map(float, b)) for b in blocks]
+        self.keepouts = [tuple(map(float, k)) for k in keepouts]
+
+    def height(self, x, y):
+        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
+        h = np.array(self.base.height(x, y), dtype=float)
+        for x0, y0, x1, y1, top in self.blocks:
+            inside = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+            h = np.where(inside, np.maximum(h, top), h)
+        return h
+
+
+def _terrain(blocks=(), keepouts=(), base="flat"):
+    spec = base
+    for b in blocks:
+        spec += ("," if ":" in spec else ":") + "block=" + ",".join(f"{v:g}" for v in b)
+    for k in keepouts:
+        spec += ("," if ":" in spec else ":") + "keepout=" + ",".join(f"{v:g}" for v in k)
+    if spec != base:
+        try:
+            t = terrain_from_spec(spec)
+            if len(getattr(t, "blocks", ())) == len(blocks):
+                return t
+        except InputError:
+            pass
+    return BlockTerrain(blocks, keepouts, base)
+
+
+def _knee_and_foot(robot, q, leg):
+    """The knee joint's origin and the foot sphere centre (world), from Pinocchio."""
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q)
+    knee = data.oMi[robot.model.getJointId(robot.leg_joint_names[leg][-1])].translation
+    pin.updateFramePlacements(robot.model, data)
+    m = data.oMf[robot.foot_frame_ids[leg]]
+    return np.array(knee), m.rotation @ robot.foot_offset[leg] + m.translation
+
+
+def _shin_point(robot, q, leg, fraction):
+    """A point of the URDF's shin geometry (elements on the knee joint, away from the foot):
+    among its surface points between the foot and the knee, the one at ``fraction`` of the
+    height from the foot up, nearest the shin's axis in plan."""
+    gm, pts, _ = collision_surfaces(robot)
+    gd = gm.createData()
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q)
+    pin.updateGeometryPlacements(robot.model, data, gm, gd)
+    knee_id = robot.model.getJointId(robot.leg_joint_names[leg][-1])
+    knee, foot = _knee_and_foot(robot, q, leg)
+    rf = robot.foot_radius[leg]
+    world = []
+    for i, go in enumerate(gm.geometryObjects):
+        if go.parentJoint == knee_id:
+            m = gd.oMg[i]
+            world.append(pts[i] @ m.rotation.T + m.translation)
+    w = np.vstack(world)
+    w = w[np.linalg.norm(w - foot, axis=1) > 2 * rf]
+    z = foot[2] + fraction * (knee[2] - foot[2])
+    band = w[np.abs(w[:, 2] - z) < 0.005]
+    centre = band[:, :2].mean(axis=0)
+    return np.array([*centre, z])
+
+
+@pytest.mark.parametrize("name", robots.KNOWN)
+def test_standing_robots_are_clear(name):
+    robot = robots.load(name)
+    t = terrain_from_spec("flat")
+    rep = check_frame(robot, t, robot.q_standing, LEGS)
+    assert rep.ok, rep.describe()
+    assert link_violations(robot, t, robot.q_standing, set(LEGS)) == []
+
+
+@pytest.mark.parametrize("name", ["solo12", "a1", "anymal", "go2", "hyq"])
+def test_a_block_through_a_shin_is_found_and_one_beside_it_is_not(name):
+    robot = robots.load(name)
+    q = robot.q_standing
+    knee, foot = _knee_and_foot(robot, q, "LF")
+    # A 2 cm square block around the shin 40 % of the way up from the foot, its top 1 cm above.
+    p = _shin_point(robot, q, "LF", 0.4)
+    block = (p[0] - 0.01, p[1] - 0.01, p[0] + 0.01, p[1] + 0.01, p[2] + 0.01)
+    t = _terrain(blocks=[block])
+    rep = LegCollisions(robot, t).check_frame(q, LEGS)
+    assert not rep.ok and rep.leg == "LF" and rep.part == "shin", rep.describe()
+    assert "block" in rep.against or rep.against == "terrain"
+    assert link_violations(robot, t, q, set(LEGS)), "the dense check sees no collision"
+    # The same block moved outwards (away from the body) until it clears the shin by 2 cm.
+    caps = LegCollisions(robot, t).capsules
+    shin_r = max(c.radius for c in caps.capsules if c.leg == "LF" and c.part == "shin")
+    dy = 0.01 + shin_r + 0.03 + abs(foot[1] - knee[1])
+    beside = (block[0], block[1] + dy, block[2], block[3] + dy, block[4])
+    t2 = _terrain(blocks=[beside])
+    rep2 = LegCollisions(robot, t2).check_frame(q, LEGS)
+    assert rep2.ok, rep2.describe()
+    assert link_violations(robot, t2, q, set(LEGS)) == []
+
+
+@pytest.mark.parametrize("name", ["solo12", "a1", "anymal_c"])
+def test_a_stair_edge_under_the_shin_is_found(name):
+    robot = robots.load(name)
+    q = robot.q_standing
+    _, foot = _knee_and_foot(robot, q, "LF")
+    # Stairs rising from the foot towards the shin (the URDF's shin geometry halfway up), the
+    # riser halfway there, the tread 3/4 of the way up: the foot stays on the lower tread.
+    p = _shin_point(robot, q, "LF", 0.5)
+    d = p[:2] - foot[:2]
+    assert np.linalg.norm(d) > 0.01, "the shin is vertical: no stair between foot and shin"
+    heading = float(np.degrees(np.arctan2(d[1], d[0])))
+    u = d / np.linalg.norm(d)
+    start = float(foot[:2] @ u + 0.5 * np.linalg.norm(d))
+    rise = float(foot[2] + 0.75 * (p[2] - foot[2]))
+    t = terrain_from_spec(f"stairs:rise={rise:.4f},run=1,start={start:.4f},direction={heading:.3f}")
+    assert float(t.height(*foot[:2])) == 0.0
+    # The stairs run under the other legs too: check the LF leg alone.
+    rep = LegCollisions(robot, t).check(q, LEGS, legs=("LF",), base=False)
+    assert not rep.ok and rep.leg == "LF" and rep.part in ("shin", "thigh"), rep.describe()
+    assert any(v.split()[1] == "(LF)" for v in link_violations(robot, t, q, set(LEGS)))
+    # A riser one leg length ahead of the robot is clear.
+    t2 = terrain_from_spec(f"stairs:rise={rise:.4f},run=1,start=1.5")
+    assert check_frame(robot, t2, q, LEGS).ok
+
+
+def test_a_keepout_under_a_thigh_is_found_and_a_far_one_is_not():
+    robot = robots.load("a1")
+    q = robot.q_standing
+    knee, _ = _knee_and_foot(robot, q, "RH")
+    t = _terrain(keepouts=[(knee[0] - 0.01, knee[1] - 0.01, knee[0] + 0.01, knee[1] + 0.01)])
+    rep = check_frame(robot, t, q, LEGS)
+    assert not rep.ok and rep.leg == "RH" and rep.against == "keep-out 0", rep.describe()
+    assert any("keep-out" in v for v in link_violations(robot, t, q, set(LEGS)))
+    far = _terrain(keepouts=[(1.0, 1.0, 1.5, 1.5)])
+    assert check_frame(robot, far, q, LEGS).ok
+    assert link_violations(robot, far, q, set(LEGS)) == []
+
+
+@pytest.mark.parametrize("name", ["solo12", "a1", "anymal", "go2"])
+def test_capsules_never_miss_what_the_dense_check_finds(name):
+    """Random poses sunk into stairs, blocks and rough ground: every pose the dense check finds
+    colliding has a negative capsule clearance (no foot counted as standing)."""
+    robot = robots.load(name)
+    rng = np.random.default_rng(11)
+    lower, upper = robot.joint_limits
+    terrains = [
+        terrain_from_spec("stairs:rise=0.08,run=0.2,start=-0.1"),
+        terrain_from_spec("rough:seed=4,amplitude=0.06"),
+        _terrain(blocks=[(-0.1, -0.3, 0.05, 0.3, 0.12), (0.15, -0.05, 0.3, 0.05, 0.2)]),
+    ]
+    seen = found = 0
+    false_alarms = []
+    for t in terrains:
+        lc = LegCollisions(robot, t)
+        for _ in range(12):
+            q = robot.q_standing.copy()
+            q[:2] += rng.uniform(-0.1, 0.1, 2)
+            q[2] *= rng.uniform(0.6, 1.1)
+            q[7:] = np.clip(q[7:] + rng.normal(0, 0.3, len(q) - 7), lower, upper)
+            dense = link_violations(robot, t, q, set())
+            rep = lc.check_frame(q, ())
+            if dense:
+                seen += 1
+                found += not rep.ok
+                assert not rep.ok, f"capsules miss: {dense[0]} (capsules: {rep.describe()})"
+            elif not rep.ok:
+                false_alarms.append(rep.clearance)
+    assert seen >= 5, f"only {seen} colliding poses drawn"
+    # Conservative but not wildly so: false alarms are shallow (the capsules' extra volume).
+    assert all(c > -0.03 for c in false_alarms), sorted(false_alarms)[:3]
