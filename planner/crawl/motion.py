@@ -69,26 +69,31 @@ def collision_free_swing(
     raises: tuple[float, ...] = RAISES,
 ) -> tuple[SwingTrajectory, list[np.ndarray], np.ndarray, str | None]:
     """``swing_configs`` with the whole leg checked; when the leg would hit the terrain the
-    swing apex is raised (``swing.raised(extra)`` for each of ``raises``, metres) before
-    giving up. Returns the swing used, its frame configurations, the CoMs at every sample
-    and, when every swing fails, why (the first hit and what the raised swings met)."""
+    swing is made straight up and down, then its apex raised (``swing.raised(extra,
+    vertical)`` for each of ``raises``, metres, both arc shapes) before giving up. Returns the
+    swing used, its frame configurations, the CoMs at every sample and, when every swing
+    fails, why (the first hit and what the last retry met)."""
     qs, coms, why = swing_configs(kin, q_lift_off, leg, swing, collisions)
     if why is None or " hits " not in why:
         return swing, qs, coms, why
     first, last = why, ""
-    for extra in raises:
+    # Straight up and down first (a shin trailing over an edge next to a foothold), then
+    # higher arcs of both shapes.
+    tries = [(0.0, True)] + [(extra, vertical) for extra in raises for vertical in (False, True)]
+    for extra, vertical in tries:
+        what = f"{extra * 100:.0f} cm higher" + (", straight up and down" if vertical else "")
         try:
-            cand = swing.raised(extra)
+            cand = swing.raised(extra, vertical)
         except PlanningFailure as exc:
-            last = f"{extra * 100:.0f} cm higher: {exc.reason}"
+            last = f"{what}: {exc.reason}"
             continue
         qs, coms, why = swing_configs(kin, q_lift_off, leg, cand, collisions)
         if why is None:
             return cand, qs, coms, None
-        last = f"{extra * 100:.0f} cm higher: {why}"
-        if " hits " not in why:  # unreachable or a joint limit: higher will not help
+        last = f"{what}: {why}"
+        if " hits " not in why and not vertical:  # unreachable or a joint limit
             break
-    return swing, [], np.zeros((0, 3)), f"{first}; with the apex raised, {last}"
+    return swing, [], np.zeros((0, 3)), f"{first}; tried up to {last}"
 
 
 def shift_configs(

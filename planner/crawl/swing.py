@@ -7,8 +7,9 @@ then descends, so it clears steps and stones between the two footholds. Every sa
 the sphere's lowest point must stay at least ``clearance`` above the highest terrain point under
 the sphere's footprint once the foot is clear of its footholds (and never below the terrain),
 and the sphere must stay ``clearance`` away from every edge of the terrain (the upper corner of
-a height jump: a stair nosing, a block's rim), the required distance ramping from zero at the
-footholds (where the foot touches the terrain) to ``clearance`` two ``radius + clearance`` away.
+a height jump: a stair nosing, a block's rim), the required distance ramping from zero straight
+above the footholds (where the foot lifts off and lands, beside an edge as close as it stood) to
+``clearance`` at ``radius + clearance / 2`` horizontally from them.
 """
 
 from __future__ import annotations
@@ -23,6 +24,11 @@ from stability.errors import InputError
 
 HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
+#: how much of the swing's phase, at each end, is spent before the horizontal move starts and
+#: after it ends: tried in turn until an arc clears (later: more vertical lift-off and landing)
+OVERLAPS = (0.2, 0.28, 0.35, 0.42)
+VERTICAL = 0.42  #: the most vertical arc: up, across near the apex, down
+
 
 @dataclass(frozen=True)
 class SwingTrajectory:
@@ -36,14 +42,18 @@ class SwingTrajectory:
     clearance: float
     radius: float
     frame_index: np.ndarray  #: indices of the frame samples s = k / frame_samples in ``s``
-    #: the same swing with another clearance (m): ``swing.redo(0.08)``; None when not known
-    redo: Callable[[float], SwingTrajectory] | None = field(default=None, compare=False, repr=False)
+    #: the same swing with another clearance (m) and arc shapes: ``swing.redo(0.08, (0.42,))``
+    redo: Callable[[float, tuple[float, ...]], SwingTrajectory] | None = field(
+        default=None, compare=False, repr=False
+    )
 
-    def raised(self, extra: float) -> SwingTrajectory:
-        """The same swing with ``extra`` metres more clearance (a higher apex)."""
+    def raised(self, extra: float, vertical: bool = False) -> SwingTrajectory:
+        """The same swing with ``extra`` metres more clearance (a higher apex); ``vertical``:
+        lift off and land straight up and down (the horizontal move only near the apex), so a
+        trailing shin clears the edges next to the footholds."""
         if self.redo is None:
             raise InputError("swing: this trajectory does not know how it was made")
-        return self.redo(self.clearance + extra)
+        return self.redo(self.clearance + extra, (VERTICAL,) if vertical else OVERLAPS)
 
 
 def _smoothstep(x: np.ndarray) -> np.ndarray:
@@ -149,6 +159,7 @@ def swing_trajectory(
     clearance: float = 0.04,
     samples: int = 21,
     frame_samples: int | None = None,
+    overlaps: tuple[float, ...] = OVERLAPS,
 ) -> SwingTrajectory:
     """A swing of the foot sphere from ``lift_off`` to ``touchdown`` (contact points, metres).
 
@@ -161,6 +172,7 @@ def swing_trajectory(
         samples: number of evenly spaced check samples including both ends (>= 5).
         frame_samples: if given, the samples ``s = k / frame_samples`` (k = 0..frame_samples)
             are added (the plan's frames); ``frame_index`` locates them.
+        overlaps: the arc shapes tried in turn (see ``OVERLAPS``), each in [0, 0.5).
 
     Raises:
         InputError: on bad arguments.
@@ -195,11 +207,15 @@ def swing_trajectory(
     edges = terrain_edges(height, path, radius + clearance + 0.01)
     last_err = ""
 
-    def redo(new_clearance: float) -> SwingTrajectory:
-        return swing_trajectory(a, na, b, nb, height, radius, new_clearance, samples, frame_samples)
+    def redo(new_clearance: float, shapes: tuple[float, ...]) -> SwingTrajectory:
+        return swing_trajectory(
+            a, na, b, nb, height, radius, new_clearance, samples, frame_samples, shapes
+        )
 
+    if not overlaps or not all(0.0 <= o < 0.5 for o in overlaps):
+        raise InputError(f"swing: overlaps must be in [0, 0.5), got {overlaps}")
     # Try arcs whose horizontal move starts later (more vertical lift-off) until one clears.
-    for overlap in (0.2, 0.28, 0.35, 0.42):
+    for overlap in overlaps:
         h = _smoothstep((s - overlap) / (1.0 - 2.0 * overlap))
         up = _smoothstep(s / 0.4)
         down = _smoothstep((s - 0.6) / 0.4)
@@ -215,10 +231,10 @@ def swing_trajectory(
         need = np.where(near_a | near_b, -1e-4, 0.5 * clearance)
         need[0] = need[-1] = -np.inf
         # Away from the edges by the clearance, ramping up from the footholds.
-        d_end = np.minimum(
-            np.linalg.norm(centers - ca, axis=1), np.linalg.norm(centers - cb, axis=1)
-        )
-        need_edge = clearance * np.minimum(1.0, d_end / (2.0 * (radius + clearance) + 1e-12))
+        # Straight above a foothold (lifting off, landing) the foot may pass beside an edge
+        # as close as it stood; the need ramps up with the horizontal distance from it.
+        d_end = np.minimum(np.linalg.norm(xy - ca[:2], axis=1), np.linalg.norm(xy - cb[:2], axis=1))
+        need_edge = clearance * np.minimum(1.0, d_end / (radius + 0.5 * clearance + 1e-12))
         need_edge = np.maximum(need_edge - 1e-4, -1e-4)
         need_edge[0] = need_edge[-1] = -np.inf
         egap = edge_gap(centers, radius, edges)
