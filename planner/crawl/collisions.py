@@ -38,6 +38,8 @@ __all__ = ["STANCE_TOLERANCE", "CollisionReport", "LegCollisions", "check_frame"
 
 STANCE_TOLERANCE = 0.5  #: foot radii a stance leg's lower shin may dip into the terrain
 _LOWER_SHIN = 2.0  #: foot radii around a stance foot's sphere centre that count as lower shin
+FAR_ABS = 0.01  #: m; a sphere this far above its coarse terrain samples (plus FAR_REL radii)...
+FAR_REL = 0.25  #: ...on smooth or locally flat ground skips the fine footprint sampling
 
 
 @dataclass(frozen=True)
@@ -122,6 +124,7 @@ class LegCollisions:
             dtype=float,
         ).reshape(-1, 4)
         self._disc = _disc(rings, per_ring)
+        self._coarse = _disc(1, 8)
         self._drop = np.sqrt(np.maximum(1.0 - np.sum(self._disc**2, axis=1), 0.0))
         caps = self.capsules
         length = np.linalg.norm(caps.b_local - caps.a_local, axis=1)
@@ -183,13 +186,7 @@ class LegCollisions:
                 near = (leg == lg) & ~self._is_foot[idx]
                 near &= np.linalg.norm(c - fc, axis=1) <= _LOWER_SHIN * rf + r
                 allow = np.where(near, STANCE_TOLERANCE * rf, allow)
-        # Terrain heights under each sphere's footprint.
-        off = self._disc
-        pts = c[:, None, :2] + r[:, None, None] * off[None, :, :]
-        h = np.asarray(
-            self.terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel()), dtype=float
-        ).reshape(pts.shape[:2])
-        gap = np.min(c[:, 2:3] - r[:, None] * self._drop[None, :] - h, axis=1)
+        gap = self._height_gap(c, r)
         terrain = np.where(skip_terrain, math.inf, gap - sliver + allow)
         against = np.zeros(len(idx), dtype=int)  # 0 terrain, k > 0 block k-1, k < 0 keep-out
         best = terrain
@@ -218,6 +215,52 @@ class LegCollisions:
         return CollisionReport(
             float(best[i]), cap.name, cap.leg, cap.part, c[i].copy(), what, per_cap
         )
+
+    def _height_gap(self, c: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """Vertical gap (m) between each sphere's lower surface and the terrain under it.
+
+        First a coarse look (the centre and 8 rim points): a sphere whose bottom is more than
+        ``FAR`` above all of them, with no height jump within its radius (``edge_distance``:
+        the height is constant up to a jump on piecewise-flat terrains), is far above the
+        terrain and its coarse gap is kept; the others get the fine footprint sampling."""
+        edge = getattr(self.terrain, "edge_distance", None)
+        h0 = np.asarray(self.terrain.height(c[:, 0], c[:, 1]), dtype=float).reshape(-1)
+        gap = c[:, 2] - r - h0
+        # Very far above the centre's height (a 56 degree slope within the radius would not
+        # reach): the centre sample is the answer's lower bound.
+        todo = np.flatnonzero(gap <= 2 * FAR_ABS + 1.5 * r) if edge is not None else None
+        if todo is None:
+            todo = np.arange(len(c))
+        elif todo.size < len(c):
+            rest = np.setdiff1d(np.arange(len(c)), todo)
+            d = np.asarray(edge(c[rest, 0], c[rest, 1]), dtype=float).reshape(-1)
+            todo = np.union1d(todo, rest[d <= r[rest]])
+        near = np.zeros(len(c), dtype=bool)
+        if todo.size:
+            coarse = self._coarse
+            pts = c[todo, None, :2] + r[todo, None, None] * coarse[None, :, :]
+            h = np.asarray(
+                self.terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel()), dtype=float
+            ).reshape(pts.shape[:2])
+            gap[todo] = c[todo, 2] - r[todo] - h.max(axis=1)
+            near[todo] = gap[todo] <= FAR_ABS + FAR_REL * r[todo]
+            if edge is None:
+                near[todo] = True
+            else:
+                far = todo[~near[todo]]
+                if far.size:
+                    d = np.asarray(edge(c[far, 0], c[far, 1]), dtype=float).reshape(-1)
+                    near[far[d <= r[far]]] = True
+        idx = np.flatnonzero(near)
+        if idx.size:
+            off = self._disc
+            pts = c[idx, None, :2] + r[idx, None, None] * off[None, :, :]
+            h = np.asarray(
+                self.terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel()), dtype=float
+            ).reshape(pts.shape[:2])
+            fine = np.min(c[idx, 2:3] - r[idx, None] * self._drop[None, :] - h, axis=1)
+            gap[idx] = np.minimum(gap[idx], fine)
+        return np.asarray(gap, dtype=float)
 
     def check_frame(self, q: np.ndarray, stance_legs: Iterable[str]) -> CollisionReport:
         """Every capsule of the robot (legs and trunk) for ``q``, the feet of ``stance_legs``
