@@ -228,10 +228,11 @@ class LegCollisions:
         gap = c[:, 2] - r - h0
         # Very far above the centre's height (a 56 degree slope within the radius would not
         # reach): the centre sample is the answer's lower bound.
-        todo = np.flatnonzero(gap <= 2 * FAR_ABS + 1.5 * r) if edge is not None else None
-        if todo is None:
+        if edge is None:
             todo = np.arange(len(c))
-        elif todo.size < len(c):
+        else:
+            todo = np.flatnonzero(gap <= 2 * FAR_ABS + 1.5 * r)
+        if edge is not None and todo.size < len(c):
             rest = np.setdiff1d(np.arange(len(c)), todo)
             d = np.asarray(edge(c[rest, 0], c[rest, 1]), dtype=float).reshape(-1)
             todo = np.union1d(todo, rest[d <= r[rest]])
