@@ -191,3 +191,22 @@ def test_capsules_never_miss_what_the_dense_check_finds(name):
     assert seen >= 5, f"only {seen} colliding poses drawn"
     # Conservative but not wildly so: false alarms are shallow (the capsules' extra volume).
     assert all(c > -0.03 for c in false_alarms), sorted(false_alarms)[:3]
+
+
+def test_assert_no_collisions_passes_a_stair_plan_and_catches_a_sunk_frame():
+    """The shared plan check: a solo12 stair walk passes; the same plan with one frame's base
+    lowered 4 cm (legs unchanged: the feet and shins sink into the tread) fails, naming it."""
+    from frame_checks import assert_no_collisions
+
+    from planner.crawl import CrawlPlanner
+
+    robot = robots.load("solo12")
+    t = terrain_from_spec("stairs:rise=0.04,run=0.3,start=0.3")
+    plan = CrawlPlanner(robot, t).plan([0.0, 0.0], [0.3, 0.0])
+    assert plan.status == "reached", plan.reason
+    assert_no_collisions(robot, t, plan, every=3)
+    k = len(plan.frames) // 2 - (len(plan.frames) // 2) % 3
+    plan.frames[k].q = plan.frames[k].q.copy()
+    plan.frames[k].q[2] -= 0.04
+    with pytest.raises(AssertionError, match=f"frame {k} "):
+        assert_no_collisions(robot, t, plan, every=3)
