@@ -263,10 +263,17 @@ class LegCollisions:
             gap[idx] = np.minimum(gap[idx], fine)
         return np.asarray(gap, dtype=float)
 
-    def check_frame(self, q: np.ndarray, stance_legs: Iterable[str]) -> CollisionReport:
+    def check_frame(
+        self, q: np.ndarray, stance_legs: Iterable[str], swing_leg: str | None = None
+    ) -> CollisionReport:
         """Every capsule of the robot (legs and trunk) for ``q``, the feet of ``stance_legs``
-        standing on the terrain."""
-        return self.check(q, stance_legs)
+        standing on the terrain. A ``swing_leg``'s foot is left to the swing trajectory (it
+        checks the foot sphere itself, touching the terrain at lift-off and touchdown) and its
+        lower shin gets the stance tolerance; the rest of that leg is checked."""
+        legs = set(stance_legs)
+        if swing_leg is not None:
+            legs.add(swing_leg)
+        return self.check(q, legs)
 
     def check_leg(self, q: np.ndarray, leg: str, touching: bool = True) -> CollisionReport:
         """The capsules of ``leg`` alone (a swing); ``touching``: its foot may touch the

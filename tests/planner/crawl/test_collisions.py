@@ -210,3 +210,19 @@ def test_assert_no_collisions_passes_a_stair_plan_and_catches_a_sunk_frame():
     plan.frames[k].q[2] -= 0.04
     with pytest.raises(AssertionError, match=f"frame {k} "):
         assert_no_collisions(robot, t, plan, every=3)
+
+
+def test_a_swing_leg_foot_touching_at_lift_off_is_left_to_the_swing():
+    """At lift-off the swing foot still rests on the ground: counted as a swing leg its foot is
+    not a collision; its shin through a block still is."""
+    robot = robots.load("solo12")
+    q = robot.q_standing
+    rest = ("RF", "LH", "RH")
+    t = terrain_from_spec("flat")
+    lc = LegCollisions(robot, t)
+    assert lc.check_frame(q, rest, swing_leg="LF").ok
+    assert lc.check_frame(q, rest).clearance <= 1e-3  # the resting foot, not exempt
+    p = _shin_point(robot, q, "LF", 0.4)
+    block = (p[0] - 0.01, p[1] - 0.01, p[0] + 0.01, p[1] + 0.01, p[2] + 0.01)
+    rep = LegCollisions(robot, _terrain(blocks=[block])).check_frame(q, rest, swing_leg="LF")
+    assert not rep.ok and rep.leg == "LF" and rep.part == "shin", rep.describe()
