@@ -25,7 +25,7 @@ point.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -142,6 +142,7 @@ class LegCollisions:
         self._r = caps.radius[self._cap]
         self._is_foot = caps.part[self._cap] == "foot"
         self._leg = caps.leg[self._cap].astype(str)
+        self._leg_mask = {lg: self._leg == lg for lg in (*LEGS, "")}
         self._foot_radius = np.array(
             [robot.foot_radius.get(leg, 0.0) if leg else 0.0 for leg in self._leg], dtype=float
         )
@@ -162,59 +163,85 @@ class LegCollisions:
     ) -> CollisionReport:
         """The clearances of ``legs`` (all when None; the trunk too when ``base``, default as
         built) for ``q``, the feet of ``stance_legs`` standing on the terrain."""
+        return self.check_many([q], stance_legs, legs, base)[0]
+
+    def check_many(
+        self,
+        qs: Sequence[np.ndarray],
+        stance_legs: Iterable[str] = (),
+        legs: Iterable[str] | None = None,
+        base: bool | None = None,
+    ) -> list[CollisionReport]:
+        """``check`` for many configurations at once (one terrain query for all of them: the
+        cheap way to check a whole step's frames); one report per configuration."""
         stance = set(stance_legs)
         use_base = self.base if base is None else base
         wanted = set(LEGS if legs is None else legs)
-        keep = np.isin(self._leg, list(wanted))
+        keep = np.zeros(len(self._leg), dtype=bool)
+        for lg in wanted:
+            keep |= self._leg_mask[lg]
         if use_base:
-            keep |= self._leg == ""
+            keep |= self._leg_mask[""]
         idx = np.flatnonzero(keep)
-        if idx.size == 0:
-            return CollisionReport(math.inf, "", "", "", np.zeros(3), "terrain", {})
-        centres, radii = self.sample_spheres(q)
-        c, r = centres[idx], radii[idx]
+        n_q = len(qs)
+        if idx.size == 0 or n_q == 0:
+            return [CollisionReport(math.inf, "", "", "", np.zeros(3), "terrain", {})] * n_q
+        m = idx.size
+        c = np.empty((n_q, m, 3))
+        feet = {lg: np.empty((n_q, 3)) for lg in stance}
+        for k, q in enumerate(qs):
+            c[k] = self.sample_spheres(q)[0][idx]
+            for lg, fc in self._foot_centres(q, stance).items():
+                feet[lg][k] = fc
+        r = np.broadcast_to(self._r[idx], (n_q, m))
         sliver = self._sliver[idx]
         leg = self._leg[idx]
-        in_stance = np.isin(leg, list(stance))
-        skip_terrain = in_stance & self._is_foot[idx]
+        is_foot = self._is_foot[idx]
+        skip_terrain = np.isin(leg, list(stance)) & is_foot
         # Lower shin of a stance foot: within _LOWER_SHIN foot radii of the foot sphere centre.
-        allow = np.zeros(len(idx))
-        if stance:
-            feet = self._foot_centres(q, stance)
-            rf = self._foot_radius[idx]
-            for lg, fc in feet.items():
-                near = (leg == lg) & ~self._is_foot[idx]
-                near &= np.linalg.norm(c - fc, axis=1) <= _LOWER_SHIN * rf + r
-                allow = np.where(near, STANCE_TOLERANCE * rf, allow)
-        gap = self._height_gap(c, r)
-        terrain = np.where(skip_terrain, math.inf, gap - sliver + allow)
-        against = np.zeros(len(idx), dtype=int)  # 0 terrain, k > 0 block k-1, k < 0 keep-out
-        best = terrain
+        allow = np.zeros((n_q, m))
+        rf = self._foot_radius[idx]
+        for lg, fc in feet.items():
+            mine = (leg == lg) & ~is_foot
+            near = np.linalg.norm(c - fc[:, None, :], axis=2) <= _LOWER_SHIN * rf + r
+            allow = np.where(mine & near, STANCE_TOLERANCE * rf, allow)
+        flat_c = c.reshape(-1, 3)
+        gap = self._height_gap(flat_c, r.reshape(-1)).reshape(n_q, m)
+        best = np.where(skip_terrain, math.inf, gap - sliver + allow)
+        against = np.zeros((n_q, m), dtype=int)  # 0 terrain, k > 0 block k-1, k < 0 keep-out
         for k, (x0, y0, x1, y1, top) in enumerate(self.blocks):
-            d = _box_distance(c, x0, y0, x1, y1, top) - r - sliver + allow
+            d = _box_distance(flat_c, x0, y0, x1, y1, top).reshape(n_q, m) - r - sliver + allow
             d = np.where(skip_terrain, math.inf, d)
             better = d < best
             best = np.where(better, d, best)
             against = np.where(better, k + 1, against)
         for k, (x0, y0, x1, y1) in enumerate(self.keepouts):
-            d = _rect_distance(c[:, :2], x0, y0, x1, y1) - r - sliver
+            d = _rect_distance(flat_c[:, :2], x0, y0, x1, y1).reshape(n_q, m) - r - sliver
             better = d < best
             best = np.where(better, d, best)
             against = np.where(better, -(k + 1), against)
         caps = self._cap[idx]
-        per_cap: dict[str, float] = {}
+        n_caps = len(self.capsules)
+        per = np.full((n_q, n_caps), math.inf)
+        np.minimum.at(per, (np.repeat(np.arange(n_q), m), np.tile(caps, n_q)), best.ravel())
         names = self.capsules.names
-        order = np.argsort(best)
-        for j in order[::-1]:
-            per_cap[names[caps[j]]] = float(best[j])
-        i = int(order[0])
-        ci = int(caps[i])
-        cap = self.capsules.capsules[ci]
-        a = int(against[i])
-        what = "terrain" if a == 0 else f"block {a - 1}" if a > 0 else f"keep-out {-a - 1}"
-        return CollisionReport(
-            float(best[i]), cap.name, cap.leg, cap.part, c[i].copy(), what, per_cap
-        )
+        used = np.unique(caps)
+        out = []
+        for k in range(n_q):
+            i = int(np.argmin(best[k]))
+            cap = self.capsules.capsules[int(caps[i])]
+            a = int(against[k, i])
+            what = "terrain" if a == 0 else f"block {a - 1}" if a > 0 else f"keep-out {-a - 1}"
+            per_cap: dict[str, float] = {}
+            for ci in used:
+                name = names[ci]
+                per_cap[name] = min(per_cap.get(name, math.inf), float(per[k, ci]))
+            out.append(
+                CollisionReport(
+                    float(best[k, i]), cap.name, cap.leg, cap.part, c[k, i].copy(), what, per_cap
+                )
+            )
+        return out
 
     def _height_gap(self, c: np.ndarray, r: np.ndarray) -> np.ndarray:
         """Vertical gap (m) between each sphere's lower surface and the terrain under it.

@@ -49,14 +49,17 @@ def swing_configs(
         if excess > JOINT_TOL:
             why = f"the {leg} swing exceeds joint limits at s={swing.s[i]:.2f} by {excess:.3f} rad"
             return qs, np.zeros((0, 3)), why
-        if collisions is not None:
-            hit = collisions.check_leg(sol.q, leg)
-            if not hit.ok:
-                why = f"the {leg} swing hits at s={swing.s[i]:.2f}: {hit.describe()}"
-                return qs, np.zeros((0, 3)), why
         q = sol.q
         qs.append(q.copy())
         coms.append(kin.com(q))
+    if collisions is not None:
+        # The swing leg alone (the body holds still): its foot is the trajectory's business,
+        # its lower shin gets the stance tolerance (``LegCollisions.check_leg``), all samples
+        # in one terrain query.
+        for i, hit in enumerate(collisions.check_many(qs, (leg,), legs=(leg,), base=False)):
+            if not hit.ok:
+                why = f"the {leg} swing hits at s={swing.s[i]:.2f}: {hit.describe()}"
+                return qs[:i], np.zeros((0, 3)), why
     return [qs[i] for i in swing.frame_index], np.array(coms), None
 
 

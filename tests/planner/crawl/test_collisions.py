@@ -226,3 +226,27 @@ def test_a_swing_leg_foot_touching_at_lift_off_is_left_to_the_swing():
     block = (p[0] - 0.01, p[1] - 0.01, p[0] + 0.01, p[1] + 0.01, p[2] + 0.01)
     rep = LegCollisions(robot, _terrain(blocks=[block])).check_frame(q, rest, swing_leg="LF")
     assert not rep.ok and rep.leg == "LF" and rep.part == "shin", rep.describe()
+
+
+def test_check_many_answers_as_one_check_per_configuration():
+    robot = robots.load("a1")
+    rng = np.random.default_rng(5)
+    t = _terrain(blocks=[(0.1, 0.0, 0.3, 0.2, 0.1)], keepouts=[(-0.3, -0.3, -0.2, -0.1)])
+    lc = LegCollisions(robot, t)
+    lower, upper = robot.joint_limits
+    qs = []
+    for _ in range(6):
+        q = robot.q_standing.copy()
+        q[:2] += rng.uniform(-0.1, 0.1, 2)
+        q[7:] = np.clip(q[7:] + rng.normal(0, 0.3, len(q) - 7), lower, upper)
+        qs.append(q)
+    for stance in ((), ("LF", "RH"), LEGS):
+        many = lc.check_many(qs, stance)
+        for q, rep in zip(qs, many, strict=True):
+            one = lc.check_frame(q, stance)
+            assert (rep.clearance, rep.capsule, rep.against) == (
+                one.clearance,
+                one.capsule,
+                one.against,
+            )
+            assert rep.clearances == one.clearances

@@ -186,6 +186,10 @@ class _HitBelow:
         hit = np.linalg.norm(c[:2] - self.xy) < 0.03 and c[2] < self.z
         return SimpleNamespace(ok=not hit, describe=lambda: "the LF shin (stand-in) is 1 mm inside")
 
+    def check_many(self, qs, stance_legs=(), legs=None, base=None):
+        (leg,) = legs
+        return [self.check_leg(q, leg) for q in qs]
+
 
 def test_a_hit_mid_swing_raises_the_apex_until_it_clears():
     robot = robots.load("a1")
