@@ -1,13 +1,15 @@
 """crawlstance.robots: quadruped models through Pinocchio, from example-robot-data by name or
 from any URDF with a short robot description file.
 
-Kinematics and inertia only (no meshes): ``robots.load(name)`` builds the model in a few
+Kinematics and inertia (meshes only for the link capsules, ``robots.robot_capsules``, read on
+first use): ``robots.load(name)`` builds the model in a few
 milliseconds and caches it; ``robots.load("path/to/robot.toml")`` (or
 ``robots.from_description``) does the same for a described robot. Knows no stability and no
 planner.
 """
 
 from robots.catalog import KNOWN, SPECS, WITH_ARMS, RobotSpec
+from robots.collision import Capsule, RobotCapsules, robot_capsules
 from robots.described import from_description
 from robots.description import RobotDescription, read_description
 from robots.errors import RobotError, RobotWarning
@@ -21,10 +23,12 @@ __all__ = [
     "LEGS",
     "SPECS",
     "WITH_ARMS",
+    "Capsule",
     "IKResult",
     "LegChain",
     "ModelFiles",
     "Robot",
+    "RobotCapsules",
     "RobotDescription",
     "RobotError",
     "RobotParts",
@@ -35,4 +39,5 @@ __all__ = [
     "load",
     "model_files",
     "read_description",
+    "robot_capsules",
 ]
