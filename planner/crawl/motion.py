@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from planner.crawl.collisions import LegCollisions
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.state import PlanningFailure
 from planner.crawl.swing import SwingTrajectory
@@ -18,11 +19,21 @@ IK_TOL = 1e-5  #: m, how far a foot may miss its target
 JOINT_TOL = 1e-9  #: rad, joint-limit excess tolerated
 
 
+RAISES = (0.02, 0.05, 0.1)  #: m of extra swing clearance tried when the leg would hit
+
+
 def swing_configs(
-    kin: CrawlKinematics, q_lift_off: np.ndarray, leg: str, swing: SwingTrajectory
+    kin: CrawlKinematics,
+    q_lift_off: np.ndarray,
+    leg: str,
+    swing: SwingTrajectory,
+    collisions: LegCollisions | None = None,
 ) -> tuple[list[np.ndarray], np.ndarray, str | None]:
     """The configurations at the swing's frame samples and the CoM (n, 3) at every swing sample,
-    the body held at ``q_lift_off``'s base pose; or, third item, why the leg cannot follow."""
+    the body held at ``q_lift_off``'s base pose; or, third item, why the leg cannot follow.
+    With ``collisions``, the whole swing leg (shin, knee, thigh) is checked against the
+    terrain at every sample (``LegCollisions.check_leg``) and a hit is a reason naming the
+    link and the depth."""
     q = q_lift_off.copy()
     qs: list[np.ndarray] = []
     coms: list[np.ndarray] = []
@@ -41,7 +52,51 @@ def swing_configs(
         q = sol.q
         qs.append(q.copy())
         coms.append(kin.com(q))
+    if collisions is not None:
+        # The swing leg alone (the body holds still): its foot is the trajectory's business,
+        # its lower shin gets the stance tolerance (``LegCollisions.check_leg``), all samples
+        # in one terrain query.
+        for i, hit in enumerate(collisions.check_many(qs, (leg,), legs=(leg,), base=False)):
+            if not hit.ok:
+                why = f"the {leg} swing hits at s={swing.s[i]:.2f}: {hit.describe()}"
+                return qs[:i], np.zeros((0, 3)), why
     return [qs[i] for i in swing.frame_index], np.array(coms), None
+
+
+def collision_free_swing(
+    kin: CrawlKinematics,
+    q_lift_off: np.ndarray,
+    leg: str,
+    swing: SwingTrajectory,
+    collisions: LegCollisions,
+    raises: tuple[float, ...] = RAISES,
+) -> tuple[SwingTrajectory, list[np.ndarray], np.ndarray, str | None]:
+    """``swing_configs`` with the whole leg checked; when the leg would hit the terrain the
+    swing is made straight up and down, then its apex raised (``swing.raised(extra,
+    vertical)`` for each of ``raises``, metres, both arc shapes) before giving up. Returns the
+    swing used, its frame configurations, the CoMs at every sample and, when every swing
+    fails, why (the first hit and what the last retry met)."""
+    qs, coms, why = swing_configs(kin, q_lift_off, leg, swing, collisions)
+    if why is None or " hits " not in why:
+        return swing, qs, coms, why
+    first, last = why, ""
+    # Straight up and down first (a shin trailing over an edge next to a foothold), then
+    # higher arcs of both shapes.
+    tries = [(0.0, True)] + [(extra, vertical) for extra in raises for vertical in (False, True)]
+    for extra, vertical in tries:
+        what = f"{extra * 100:.0f} cm higher" + (", straight up and down" if vertical else "")
+        try:
+            cand = swing.raised(extra, vertical)
+        except PlanningFailure as exc:
+            last = f"{what}: {exc.reason}"
+            continue
+        qs, coms, why = swing_configs(kin, q_lift_off, leg, cand, collisions)
+        if why is None:
+            return cand, qs, coms, None
+        last = f"{what}: {why}"
+        if " hits " not in why and not vertical:  # unreachable or a joint limit
+            break
+    return swing, [], np.zeros((0, 3)), f"{first}; tried up to {last}"
 
 
 def shift_configs(
