@@ -119,7 +119,7 @@ def solve_body_pose(
             seeds[j] = np.array(s, dtype=float)
     wp = np.diag(opt.w_position)
     wr = opt.w_rotation * kin.leg_length / 0.3 if kin.leg_length > 0 else opt.w_rotation
-    n_groups = len(samples) + 2  # CoM per sample, joint limits, reach
+    n_groups = len(samples) + 3  # CoM per sample, joint limits, reach, planar feet
     nx = 6 + n_groups
     it = 0
     evals: list = []
@@ -172,6 +172,12 @@ def solve_body_pose(
                 rows.append(np.vstack((row, -row)))
                 hi.append(np.array([rmax - dist, dist - rmin]))
                 groups.append(np.full(2, len(samples) + 1))
+            # A planar leg (no abduction) cannot move its foot across its plane: the base
+            # must (row dv = nu . residual, two inequalities).
+            for prow, rhs in e["planes"].values():
+                rows.append(np.vstack((prow, -prow)))
+                hi.append(np.array([rhs, -rhs]))
+                groups.append(np.full(2, len(samples) + 2))
         x, status = _solve_qp(osqp, pmat, g, rows, hi, groups, opt, n_groups)
         if x is None:
             return _result(kin, q, samples, evals, it, False, f"QP solver: {status}")
@@ -278,13 +284,20 @@ def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarra
     qs[:7] = q[:7]
     sol = kin.solve_feet(qs, s.feet)
     held = tuple(s.feet)
-    com, a, maps = kin.com_linearisation(sol.q, held)
+    com, a, maps, rows = kin.com_linearisation_planes(sol.q, held)
+    _, rot = kin.base(sol.q)
+    planes = {}
+    for leg, row in rows.items():
+        axis = kin.plane_axis[leg]
+        assert axis is not None
+        planes[leg] = (row, float((rot @ axis) @ sol.residuals[leg]))
     worst_leg = max(sol.errors, key=lambda k: sol.errors[k]) if sol.errors else ""
     return {
         "q": sol.q,
         "com": com,
         "A": a,
         "maps": maps,
+        "planes": planes,
         "ik_error": sol.worst,
         "ik_leg": worst_leg,
     }

@@ -1,44 +1,77 @@
-"""Foothold search around the nominal step: reject bad spots, rank the rest.
+"""Foothold search over the stepping leg's reachable area: reject bad spots, rank the rest.
 
-Candidates lie on a square grid (world frame, metres) around the nominal touchdown point. A spot
-is rejected when it is
+Candidates lie on a lattice through the nominal touchdown point (world frame, metres, ``grid_step``
+apart, 1 cm by default) over the whole ground area the leg can reach: the disc around its hip
+for a spatial leg, the line where its plane meets the ground for a planar leg (no abduction
+joint, e.g. solo8), when the caller's reach test says where that is (a
+``planner.crawl.kinematics.StepReach``); else over a disc of ``search_radius`` around the
+nominal point. So a step lengthens or shortens to land on the next tread or stone. The terrain
+is sampled once on a grid around the area; a spot is rejected when it is
+    * on unknown ground: a height or normal that is not a number (a map's hole), ground the
+      terrain says it does not know (``terrain.known``), or unknown ground under the foot;
+    * in a gap: lower by more than ``gap_depth`` than the ground on both sides of it, along
+      some direction, within ``gap_span`` (a trench, the space between stepping stones, a hole);
     * slippery: friction below ``min_friction``;
+    * on an edge: within ``edge_radius`` of a height jump the terrain knows of
+      (``terrain.edge_distance``), or the terrain within ``edge_radius`` departs from the
+      tangent plane by more than ``edge_height`` (a stair nosing, a stone rim, a sharp bump;
+      also a height-map jump that its interpolation turns into a steep ramp: flat ground on
+      both sides of it, not a slope);
     * steep: its normal tilts more than ``max_tilt``, or so much (``90 deg - cone_margin``)
-      that no part of its friction cone points upward with ``cone_margin`` to spare. More
-      friction never makes a spot steeper: the planner narrows a cone wider than its upward
-      part to that part (a sub-cone, so the regions stay inside the true ones; see
+      that no part of its friction cone points upward with ``cone_margin`` to spare, the
+      ground around it being planar. More friction never makes a spot steeper: the planner
+      narrows a cone wider than its upward part to that part (see
       ``planner.crawl.regions.upward_part``);
-    * an edge: the terrain within ``edge_radius`` departs from the tangent plane by more than
-      ``edge_height`` (a stair nosing, the rim of a stone, a sharp bump);
-    * unreachable: the caller's reach test (the leg IK at the expected body pose) says no.
-The survivors get a cheap cost (distance to the nominal point, lost progress, roughness); the
-planner then re-ranks the best few by the margins of the future 3-contact regions they belong to.
+    * unreachable: the caller's reach test (the leg at the expected body pose) says no.
+The survivors get a cheap cost: distance to the nominal point, lost progress, slope, roughness,
+nearness to an edge and the terrain's own foothold penalty (``terrain.foothold_penalty``, when
+it has one); the planner then re-ranks the best few by the margins of the future 3-contact
+regions they belong to.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from planner.terrain import Terrain
+
+#: rejection reasons, in the order they are tested (a spot counts once, for the first)
+REASONS = ("unknown", "gap", "slippery", "edge", "steep", "unreachable")
+#: how each reason reads in a message ("12 in a gap")
+PHRASES = {
+    "unknown": "on unknown ground",
+    "gap": "in a gap",
+    "slippery": "slippery",
+    "edge": "on an edge",
+    "steep": "steep",
+    "unreachable": "unreachable",
+}
 
 
 @dataclass
 class FootholdOptions:
     """Foothold search parameters (metres, degrees)."""
 
-    search_radius: float | None = None  #: default: 0.3 * leg length
-    grid_step: float | None = None  #: default: search_radius / 4
+    search_radius: float | None = None  #: without a reach area: default 0.5 * leg length
+    grid_step: float | None = None  #: default: 0.01 m (coarser beyond ``max_spots``)
+    max_spots: int = 2500  #: the lattice coarsens when the area holds more spots
     max_tilt: float = 35.0  #: degrees
     cone_margin: float = 5.0  #: degrees: a planning cone's edges stay this far above horizontal
     min_friction: float = 0.15
     edge_height: float = 0.006  #: m, departure from the tangent plane that makes an edge
     edge_radius: float | None = None  #: default: foot radius + 0.012 m
+    gap_depth: float | None = None  #: m, default 0.25 * leg length
+    gap_span: float | None = None  #: m, half-width of the widest gap named; default 0.6 * leg
     w_distance: float = 1.0
     w_progress: float = 0.5  #: weight of the progress lost by stepping short of the nominal
     w_roughness: float = 0.5
+    w_slope: float = 0.3  #: per ``max_tilt`` of tilt
+    w_edge: float = 0.5  #: a spot ``edge_radius`` from a rim costs this much more than a far one
+    w_penalty: float = 1.0  #: weight of the terrain's ``foothold_penalty``
     w_margin: float = 2.0  #: weight of the future-region margin (re-ranking stage)
     rerank: int = 4  #: how many of the best cheap candidates get the region-based score
 
@@ -57,15 +90,35 @@ class Foothold:
 
 @dataclass
 class FootholdSearch:
-    """Ranked candidates (best first) and the count of rejections by reason."""
+    """Ranked candidates (best first) and the count of rejections by reason (``REASONS``)."""
 
     candidates: list[Foothold]
     rejected: dict[str, int]
     considered: int
 
     def describe_rejections(self) -> str:
-        parts = [f"{n} {why}" for why, n in sorted(self.rejected.items()) if n]
-        return ", ".join(parts) if parts else "none rejected"
+        """E.g. ``"12 in a gap, 14 on an edge, 19 unreachable"``."""
+        parts = [f"{self.rejected[k]} {PHRASES[k]}" for k in REASONS if self.rejected.get(k)]
+        extra = [f"{n} {k}" for k, n in sorted(self.rejected.items()) if n and k not in PHRASES]
+        return ", ".join(parts + extra) if parts or extra else "none rejected"
+
+
+@dataclass
+class _Grid:
+    """Terrain heights on a regular lattice (``step`` m) whose node (i0, j0) is ``origin``."""
+
+    origin: np.ndarray
+    step: float
+    heights: np.ndarray  #: (nx, ny), NaN where unknown
+    i0: int
+    j0: int
+
+    def index(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = np.rint((xy - self.origin) / self.step).astype(int)
+        return k[:, 0] + self.i0, k[:, 1] + self.j0
+
+    def shifted(self, ii: np.ndarray, jj: np.ndarray, di: int, dj: int) -> np.ndarray:
+        return self.heights[ii + di, jj + dj]
 
 
 def search_footholds(
@@ -77,81 +130,239 @@ def search_footholds(
     reachable: Callable[[np.ndarray, np.ndarray], bool],
     options: FootholdOptions | None = None,
 ) -> FootholdSearch:
-    """Footholds around ``nominal_xy`` (2,), best first.
+    """Footholds for a foot meant to land at ``nominal_xy`` (2,), best first.
 
     Args:
-        terrain: the terrain (heights, normals, friction, edges).
+        terrain: the terrain (heights, normals, friction, edges; optional ``known`` and
+            ``foothold_penalty``).
         nominal_xy: the nominal touchdown point (world, m).
         heading: unit 2-vector of the walking direction (progress is measured along it).
         foot_radius: foot sphere radius (m).
-        leg_length: the robot's leg length (m), scales the default search radius.
-        reachable: ``reachable(contact_point, normal) -> bool`` for the stepping leg.
+        leg_length: the robot's leg length (m), scales the default radii and depths.
+        reachable: ``reachable(contact_point, normal) -> bool`` for the stepping leg; a
+            ``StepReach`` (``many`` and ``spots``) also says where to look and is tested in one
+            vectorised call.
     """
     opt = options or FootholdOptions()
-    radius = opt.search_radius if opt.search_radius is not None else 0.3 * leg_length
-    step = opt.grid_step if opt.grid_step is not None else radius / 4.0
-    edge_r = opt.edge_radius if opt.edge_radius is not None else foot_radius + 0.012
-    nominal_xy = np.asarray(nominal_xy, dtype=float).reshape(2)
+    nominal = np.asarray(nominal_xy, dtype=float).reshape(2)
     heading = np.asarray(heading, dtype=float).reshape(2)
-    k = int(np.floor(radius / step + 1e-9))
-    g = np.arange(-k, k + 1) * step
-    gx, gy = np.meshgrid(g, g, indexing="ij")
-    off = np.column_stack((gx.ravel(), gy.ravel()))
-    off = off[np.linalg.norm(off, axis=1) <= radius + 1e-12]
-    xy = nominal_xy + off
-    h, n = terrain.surface(xy[:, 0], xy[:, 1])
-    n = n.reshape(-1, 3)
+    edge_r = opt.edge_radius if opt.edge_radius is not None else foot_radius + 0.012
+    scale = opt.search_radius if opt.search_radius is not None else 0.3 * leg_length
+    xy, step = _spots(terrain, nominal, leg_length, reachable, opt)
+    rejected = dict.fromkeys(REASONS, 0)
+    if len(xy) == 0:
+        return FootholdSearch([], rejected, 0)
+    gap_depth = opt.gap_depth if opt.gap_depth is not None else 0.25 * leg_length
+    gap_span = opt.gap_span if opt.gap_span is not None else 0.6 * leg_length
+    grid = _grid(terrain, xy, step, max(2.0 * edge_r, gap_span) + step)
+    ii, jj = grid.index(xy)
+    with np.errstate(invalid="ignore"):
+        h, n = terrain.surface(xy[:, 0], xy[:, 1])
+    h = np.asarray(h, dtype=float).reshape(-1)
+    n = np.asarray(n, dtype=float).reshape(-1, 3)
+    unknown = ~np.isfinite(h) | ~np.all(np.isfinite(n), axis=1)
+    h, n = np.where(unknown, 0.0, h), np.where(unknown[:, None], [0.0, 0.0, 1.0], n)
+    rough, rough_far, unknown_near = _roughness(grid, ii, jj, xy, h, n, edge_r)
+    penalty = _penalty(terrain, xy)
+    unknown |= unknown_near | ~_known(terrain, xy) | ~np.isfinite(penalty)
+    rise = np.tan(np.radians(opt.max_tilt))
+    gap = ~unknown & _in_gap(grid, ii, jj, h, gap_depth, gap_span, rise)
     mu = np.asarray(terrain.friction(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)
-    rejected = {"steep": 0, "slippery": 0, "edge": 0, "unreachable": 0}
+    slippery = ~(unknown | gap) & ~(mu >= opt.min_friction)
     tilt = np.degrees(np.arccos(np.clip(n[:, 2], -1.0, 1.0)))
-    slippery = mu < opt.min_friction
-    steep = (~slippery) & ((tilt > opt.max_tilt) | (tilt >= 90.0 - opt.cone_margin))
-    # Roughness: departure of the terrain on a ring around each spot from its tangent plane.
-    ang = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
-    rings = []
-    for rr in (0.5 * edge_r, edge_r):
-        ring = rr * np.column_stack((np.cos(ang), np.sin(ang)))  # (12, 2)
-        pts = xy[:, None, :] + ring[None, :, :]
-        hr = terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel()).reshape(len(xy), -1)
-        plane = (
-            h[:, None]
-            - (n[:, None, 0] * ring[None, :, 0] + n[:, None, 1] * ring[None, :, 1]) / n[:, None, 2]
-        )
-        rings.append(np.abs(hr - plane).max(axis=1))
-    rough = np.max(np.column_stack(rings), axis=1)
-    # The terrain knows its height jumps: keep the foot off them.
-    near_edge = terrain.edge_distance(xy[:, 0], xy[:, 1]).reshape(-1) < edge_r
-    edge = (~steep) & (~slippery) & ((rough > opt.edge_height) | near_edge)
-    rejected["steep"] = int(steep.sum())
-    rejected["slippery"] = int(slippery.sum())
-    rejected["edge"] = int(edge.sum())
-    ok = ~(steep | slippery | edge)
-    d = np.linalg.norm(off, axis=1) / max(radius, 1e-9)
-    prog = (off @ heading) / max(radius, 1e-9)
+    with np.errstate(invalid="ignore"):
+        edge_d = np.asarray(terrain.edge_distance(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)
+    edge_d = np.where(np.isnan(edge_d), 0.0, edge_d)
+    too_steep = (tilt > opt.max_tilt) | (tilt >= 90.0 - opt.cone_margin)
+    free = ~(unknown | gap | slippery)
+    edge = free & ((edge_d < edge_r) | (rough > opt.edge_height))
+    steep = free & ~edge & too_steep
+    for name, mask in (
+        ("unknown", unknown), ("gap", gap), ("slippery", slippery), ("edge", edge),
+        ("steep", steep),
+    ):  # fmt: skip
+        rejected[name] = int(mask.sum())
+    ok = free & ~edge & ~steep
+    off = xy - nominal
+    d = np.linalg.norm(off, axis=1) / max(scale, 1e-9)
+    prog = (off @ heading) / max(scale, 1e-9)
+    # Nearness to a rim: a known edge within 2 edge radii, or a departure from the tangent
+    # plane there (a height-map edge the terrain does not name).
+    near = np.clip((2.0 * edge_r - np.minimum(edge_d, 2.0 * edge_r)) / edge_r, 0.0, 1.0)
+    near = np.maximum(near, (rough_far > opt.edge_height).astype(float))
     cost = (
         opt.w_distance * d**2
         + opt.w_progress * np.maximum(-prog, 0.0)
         + opt.w_roughness * rough / opt.edge_height
+        + opt.w_slope * tilt / opt.max_tilt
+        + opt.w_edge * near
+        + opt.w_penalty * np.where(ok, penalty, 0.0)
     )
-    order = np.argsort(np.where(ok, cost, np.inf), kind="stable")
-    out: list[Foothold] = []
-    for i in order:
-        if not ok[i]:
-            break
-        p = np.array([xy[i, 0], xy[i, 1], h[i]])
-        if not reachable(p, n[i]):
-            rejected["unreachable"] += 1
-            continue
-        out.append(
-            Foothold(
-                p,
-                n[i].copy(),
-                float(mu[i]),
-                float(cost[i]),
-                float(rough[i]),
-                {"distance": float(d[i]), "progress": float(prog[i]), "roughness": float(rough[i])},
-            )
-        )
-        if len(out) >= max(opt.rerank * 3, 8):
-            break  # enough candidates; reachability is the costly test
+    pts = np.column_stack((xy, h))
+    terms = {"distance": d, "progress": prog, "roughness": rough, "tilt": tilt, "edge": near}
+    out = _reachable_best(pts, n, mu, cost, rough, terms, ok, reachable, rejected, opt)
     return FootholdSearch(out, rejected, len(xy))
+
+
+def _spots(
+    terrain: Terrain,
+    nominal: np.ndarray,
+    leg_length: float,
+    reachable: Any,
+    opt: FootholdOptions,
+) -> tuple[np.ndarray, float]:
+    """The spots to try (m, 2) and the lattice step (m)."""
+    step = float(opt.grid_step) if opt.grid_step is not None else 0.01
+    sampler = getattr(reachable, "spots", None)
+    for _ in range(8):
+        if sampler is not None and opt.search_radius is None:
+            xy = np.asarray(sampler(nominal, step, terrain), dtype=float).reshape(-1, 2)
+        else:
+            radius = opt.search_radius if opt.search_radius is not None else 0.5 * leg_length
+            k = int(np.floor(radius / step + 1e-9))
+            g = np.arange(-k, k + 1) * step
+            gx, gy = np.meshgrid(g, g, indexing="ij")
+            off = np.column_stack((gx.ravel(), gy.ravel()))
+            xy = nominal + off[np.linalg.norm(off, axis=1) <= radius + 1e-12]
+        if len(xy) <= opt.max_spots:
+            break
+        step *= float(np.sqrt(len(xy) / opt.max_spots)) * 1.05
+    return xy, step
+
+
+def _grid(terrain: Terrain, xy: np.ndarray, step: float, pad: float) -> _Grid:
+    """Heights on the lattice of the spots, over their bounding box widened by ``pad``."""
+    origin = xy[0]
+    k = np.rint((xy - origin) / step).astype(int)
+    p = int(np.ceil(pad / step))
+    lo, hi = k.min(axis=0) - p, k.max(axis=0) + p
+    gi = np.arange(lo[0], hi[0] + 1)
+    gj = np.arange(lo[1], hi[1] + 1)
+    gx, gy = np.meshgrid(origin[0] + gi * step, origin[1] + gj * step, indexing="ij")
+    with np.errstate(invalid="ignore"):
+        hh = np.asarray(terrain.height(gx, gy), dtype=float).reshape(gx.shape)
+    return _Grid(origin, step, hh, int(-lo[0]), int(-lo[1]))
+
+
+def _roughness(
+    grid: _Grid,
+    ii: np.ndarray,
+    jj: np.ndarray,
+    xy: np.ndarray,
+    h: np.ndarray,
+    n: np.ndarray,
+    edge_r: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Largest departure (m) of the terrain from each spot's tangent plane within ``edge_r``
+    (``rough``) and within ``(edge_r, 2 edge_r]`` (``rough_far``), and whether unknown ground
+    lies within ``edge_r`` (where the foot would rest on it)."""
+    k = int(np.ceil(2.0 * edge_r / grid.step))
+    base = np.column_stack(grid.index(xy))
+    node = grid.origin + (base - [grid.i0, grid.j0]) * grid.step
+    dx0, dy0 = (node - xy).T  # the spot's offset from its lattice node (planar spots)
+    rough = np.zeros(len(xy))
+    far = np.zeros(len(xy))
+    unknown = np.zeros(len(xy), dtype=bool)
+    for di in range(-k, k + 1):
+        for dj in range(-k, k + 1):
+            dx, dy = dx0 + di * grid.step, dy0 + dj * grid.step
+            r = np.hypot(dx, dy)
+            inner, outer = r <= edge_r, (r > edge_r) & (r <= 2.0 * edge_r)
+            if not (inner.any() or outer.any()):
+                continue
+            hr = grid.shifted(ii, jj, di, dj)
+            dev = np.abs(hr - (h - (n[:, 0] * dx + n[:, 1] * dy) / n[:, 2]))
+            bad = ~np.isfinite(dev)
+            unknown |= bad & inner
+            dev = np.where(bad, 0.0, dev)
+            rough = np.where(inner, np.maximum(rough, dev), rough)
+            far = np.where(outer, np.maximum(far, dev), far)
+    return rough, far, unknown
+
+
+def _in_gap(
+    grid: _Grid,
+    ii: np.ndarray,
+    jj: np.ndarray,
+    h: np.ndarray,
+    depth: float,
+    span: float,
+    rise: float,
+) -> np.ndarray:
+    """Spots lower by more than ``depth`` than the ground on both sides, along one of four
+    directions, at some distance ``r`` up to ``span``, the ground rising faster than ``rise``
+    (m per m: steeper than a walkable slope, so a smooth valley is no gap); unknown ground is
+    no evidence."""
+    kmax = max(1, int(span / grid.step))
+    radii = np.unique(np.rint(np.geomspace(1, kmax, 8)).astype(int))
+    gap = np.zeros(len(h), dtype=bool)
+    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        for k in radii:
+            a = grid.shifted(ii, jj, k * di, k * dj)
+            b = grid.shifted(ii, jj, -k * di, -k * dj)
+            dist = k * grid.step * float(np.hypot(di, dj))
+            with np.errstate(invalid="ignore"):
+                up = np.fmin(a, b) - h
+                gap |= (up > depth) & (up > rise * dist)
+    return gap
+
+
+def _known(terrain: Terrain, xy: np.ndarray) -> np.ndarray:
+    """Where the terrain knows its ground (``terrain.known``, when it says)."""
+    fn = getattr(terrain, "known", None)
+    if not callable(fn):
+        return np.ones(len(xy), dtype=bool)
+    return np.asarray(fn(xy[:, 0], xy[:, 1]), dtype=bool).reshape(-1)
+
+
+def _penalty(terrain: Terrain, xy: np.ndarray) -> np.ndarray:
+    """The terrain's foothold penalty (dimensionless, 0 = no penalty; not finite: forbidden)."""
+    fn = getattr(terrain, "foothold_penalty", None)
+    if not callable(fn):
+        return np.zeros(len(xy))
+    p = np.asarray(fn(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)
+    return np.where(np.isnan(p), np.inf, p)
+
+
+def _reachable_best(
+    pts: np.ndarray,
+    n: np.ndarray,
+    mu: np.ndarray,
+    cost: np.ndarray,
+    rough: np.ndarray,
+    terms: dict[str, np.ndarray],
+    ok: np.ndarray,
+    reachable: Any,
+    rejected: dict[str, int],
+    opt: FootholdOptions,
+) -> list[Foothold]:
+    """The cheapest reachable spots, best first (enough for the planner's re-ranking)."""
+    want = max(opt.rerank * 3, 8)
+    idx = np.flatnonzero(ok)
+    idx = idx[np.argsort(cost[idx], kind="stable")]
+    many = getattr(reachable, "many", None)
+    if many is not None:
+        reach = np.asarray(many(pts[idx], n[idx]), dtype=bool)
+        rejected["unreachable"] += int((~reach).sum())
+        chosen = idx[reach][:want]
+    else:
+        picked = []
+        for i in idx:
+            if reachable(pts[i], n[i]):
+                picked.append(i)
+                if len(picked) >= want:
+                    break  # enough candidates; reachability is the costly test
+            else:
+                rejected["unreachable"] += 1
+        chosen = np.array(picked, dtype=int)
+    return [
+        Foothold(
+            pts[i].copy(),
+            n[i].copy(),
+            float(mu[i]),
+            float(cost[i]),
+            float(rough[i]),
+            {k: float(v[i]) for k, v in terms.items()},
+        )
+        for i in chosen
+    ]

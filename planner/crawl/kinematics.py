@@ -12,10 +12,11 @@ Base motion is parameterised like Pinocchio's free flyer: ``dv = (v_lin, w)`` in
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner.terrain import Terrain
 from robots import LEGS, Robot
 from robots.rotations import exp_so3, quat_xyzw_to_matrix, skew
 
@@ -26,6 +27,7 @@ class FeetSolution:
 
     q: np.ndarray
     errors: dict[str, float]
+    residuals: dict[str, np.ndarray] = field(default_factory=dict)  #: target - reached (3,)
 
     @property
     def worst(self) -> float:
@@ -77,6 +79,14 @@ class CrawlKinematics:
             self.reach[leg] = (min(dists), max(dists))
         lengths = [self.reach[leg][1] for leg in LEGS]
         self.leg_length = float(np.mean(lengths))  #: hip-to-foot length, leg straight (m)
+        #: base-frame unit normal of the plane a leg's foot cannot leave (every joint axis
+        #: parallel: a sagittal leg without abduction, e.g. solo8), None for a spatial leg
+        self.plane_axis: dict[str, np.ndarray | None] = {
+            leg: _plane_axis(self.chains[leg].axes) for leg in LEGS
+        }
+        self.planar = any(a is not None for a in self.plane_axis.values())
+        #: a base-frame point of each leg's plane (its foot's centre at zero angles)
+        self.plane_point = {leg: np.array(self.chains[leg].tip, dtype=float) for leg in LEGS}
 
     # --- poses --------------------------------------------------------------------------------
     @staticmethod
@@ -130,11 +140,11 @@ class CrawlKinematics:
                 ql = ch.solve_dls(local, ref)
             out[self.q_index[leg]] = ql
         self._fk(out)
-        errors = {
-            leg: float(np.linalg.norm(self._centre_now(leg) - np.asarray(t, dtype=float)))
-            for leg, t in targets.items()
+        residuals = {
+            leg: np.asarray(t, dtype=float) - self._centre_now(leg) for leg, t in targets.items()
         }
-        return FeetSolution(out, errors)
+        errors = {leg: float(np.linalg.norm(r)) for leg, r in residuals.items()}
+        return FeetSolution(out, errors, residuals)
 
     def joint_excess(self, q: np.ndarray) -> float:
         """Largest joint-limit violation (rad, 0 when within limits)."""
@@ -152,6 +162,16 @@ class CrawlKinematics:
     ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """CoM (3,), d CoM / d dv (3, 6) with the ``held`` feet fixed in the world (the other
         legs keep their joint angles) and the maps d q_leg / d dv (n_leg, 6)."""
+        com, a, maps, _ = self.com_linearisation_planes(q, held)
+        return com, a, maps
+
+    def com_linearisation_planes(
+        self, q: np.ndarray, held: tuple[str, ...]
+    ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """``com_linearisation`` and, for every held planar leg, the row ``nu^T J_base`` (1, 6):
+        the velocity of its foot along its plane's world normal ``nu`` caused by the base
+        motion ``dv`` (its joints cannot move the foot along ``nu``, so a held foot needs
+        ``row dv = nu . residual``)."""
         import pinocchio as pin
 
         model, data = self.model, self.data
@@ -161,11 +181,16 @@ class CrawlKinematics:
         com = np.array(data.com[0])
         a = np.array(jc[:, :6])
         maps = {}
+        planes = {}
+        rot = quat_xyzw_to_matrix(q[3:7])
         for leg in held:
             fid = self.frame_ids[leg]
             j6 = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
             o_w = data.oMf[fid].rotation @ self.offset[leg]
             jp = j6[:3] - skew(o_w) @ j6[3:]  # velocity of the sphere centre (world)
+            axis = self.plane_axis[leg]
+            if axis is not None:
+                planes[leg] = (rot @ axis) @ jp[:, :6]
             vi = self.v_index[leg]
             # Foot fixed in the world: J_base dv + J_leg dq = 0.
             jl = jp[:, vi]
@@ -173,8 +198,137 @@ class CrawlKinematics:
             m = -np.linalg.solve(jl.T @ jl + 1e-8 * np.eye(len(vi)), jl.T @ jp[:, :6])
             maps[leg] = m
             a += jc[:, vi] @ m
-        return com, a, maps
+        return com, a, maps, planes
 
     def hip_positions(self, q: np.ndarray) -> dict[str, np.ndarray]:
         p, rot = self.base(q)
         return {leg: p + rot @ self.hip[leg] for leg in LEGS}
+
+    def leg_plane(self, q: np.ndarray, leg: str) -> tuple[np.ndarray, float] | None:
+        """The world plane ``nu . c = offset`` the sphere centre ``c`` of a planar leg cannot
+        leave at the base pose of ``q`` (``None`` for a spatial leg). The plane is the same at
+        every pose that keeps the other feet of a planar robot down: those poses only
+        translate the base across ``nu`` and rotate it about ``nu``."""
+        axis = self.plane_axis[leg]
+        if axis is None:
+            return None
+        p, rot = self.base(q)
+        nu = rot @ axis
+        return nu, float(nu @ (p + rot @ self.plane_point[leg]))
+
+    def step_reach(
+        self,
+        leg: str,
+        q_now: np.ndarray,
+        base_position: np.ndarray,
+        base_rotation: np.ndarray,
+        scale: tuple[float, float] = (1.15, 0.88),
+    ) -> StepReach:
+        """Where the ``leg``'s foot may land when the body stands near ``base_position``,
+        ``base_rotation`` (world): hip-to-centre distance within ``scale`` times the leg's
+        reach and, for a planar leg, the sphere centre on its plane at ``q_now``."""
+        hip = np.asarray(base_position, dtype=float) + np.asarray(base_rotation) @ self.hip[leg]
+        lo, hi = self.reach[leg]
+        others = [x for x in LEGS if x != leg]
+        feet = self.centres(q_now, tuple(others))
+        ground = min(float(feet[x][2]) - self.radius[x] for x in others)
+        return StepReach(
+            hip, self.radius[leg], lo * scale[0], hi * scale[1], self.leg_plane(q_now, leg), ground
+        )
+
+
+PLANE_TOL = 1e-7  #: m, how far a planar leg's foothold centre may lie off its plane
+
+
+class StepReach:
+    """The set a stepping foot may land in (world frame, metres), for the foothold search.
+
+    Callable as ``reach(contact_point, normal) -> bool``; ``many`` tests (m, 3) arrays;
+    ``spots(anchor_xy, step, terrain)`` samples its ground area: a disc around the hip for a
+    spatial leg, the line where the leg's plane meets the ground for a planar one (each spot
+    moved so that the foot sphere's centre lies on the plane)."""
+
+    def __init__(
+        self,
+        hip: np.ndarray,
+        radius: float,
+        lo: float,
+        hi: float,
+        plane: tuple[np.ndarray, float] | None = None,
+        ground: float | None = None,
+    ) -> None:
+        self.hip = np.asarray(hip, dtype=float)
+        #: m, the ground level the area is sized for (the feet's); default a leg below the hip
+        self.ground = float(ground) if ground is not None else float(hip[2]) - float(hi)
+        self.radius = float(radius)
+        self.lo, self.hi = float(lo), float(hi)
+        self.plane = plane
+
+    def many(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        """Boolean (m,): contact points (m, 3) with unit normals (m, 3) the foot can land on."""
+        c = np.asarray(points, dtype=float) + self.radius * np.asarray(normals, dtype=float)
+        d = np.linalg.norm(c - self.hip, axis=-1)
+        ok = (d >= self.lo) & (d <= self.hi)
+        if self.plane is not None:
+            nu, off = self.plane
+            ok &= np.abs(c @ nu - off) <= PLANE_TOL
+        return np.asarray(ok, dtype=bool)
+
+    def __call__(self, point: np.ndarray, normal: np.ndarray) -> bool:
+        return bool(self.many(np.reshape(point, (1, 3)), np.reshape(normal, (1, 3)))[0])
+
+    def horizontal_reach(self, ground: float) -> float:
+        """Radius (m) of the disc around the hip's xy within reach on ground at ``ground`` m,
+        widened for ground higher by up to 0.15 of the reach (steps up)."""
+        dz = max(0.0, float(self.hip[2]) - ground - 0.15 * self.hi)
+        return float(np.sqrt(max(self.hi**2 - dz**2, 0.0)))
+
+    def spots(self, anchor_xy: np.ndarray, step: float, terrain: Terrain) -> np.ndarray:
+        """Ground points (m, 2) to try, ``step`` m apart, on a lattice through ``anchor_xy``."""
+        anchor = np.asarray(anchor_xy, dtype=float).reshape(2)
+        centre = self.hip[:2]
+        r = self.horizontal_reach(self.ground)
+        if self.plane is None:
+            k = int(np.ceil((r + float(np.linalg.norm(centre - anchor))) / step))
+            g = np.arange(-k, k + 1) * step
+            gx, gy = np.meshgrid(g, g, indexing="ij")
+            xy = anchor + np.column_stack((gx.ravel(), gy.ravel()))
+            return xy[np.linalg.norm(xy - centre, axis=1) <= r]
+        nu, _ = self.plane
+        nxy = nu[:2]
+        if float(nxy @ nxy) < 1e-6:
+            return np.zeros((0, 2))  # a horizontal leg plane meets the ground nowhere useful
+        u = np.array([-nxy[1], nxy[0]]) / float(np.linalg.norm(nxy))
+        a0 = self.onto_plane(anchor[None, :], terrain)[0]
+        s0 = float((centre - a0) @ u)
+        k0, k1 = int(np.floor((s0 - r) / step)), int(np.ceil((s0 + r) / step))
+        xy = a0 + np.arange(k0, k1 + 1)[:, None] * step * u
+        xy = self.onto_plane(xy, terrain)
+        return xy[np.linalg.norm(xy - centre, axis=1) <= r]
+
+    def onto_plane(self, xy: np.ndarray, terrain: Terrain, iterations: int = 6) -> np.ndarray:
+        """Ground points moved across the plane until the foot sphere centre resting there
+        lies on it (fixed-point steps along the plane normal's horizontal part)."""
+        assert self.plane is not None
+        nu, off = self.plane
+        nxy = nu[:2]
+        out = np.array(xy, dtype=float)
+        for _ in range(iterations):
+            h, n = terrain.surface(out[:, 0], out[:, 1])
+            c = np.column_stack((out, h)) + self.radius * n.reshape(-1, 3)
+            g = c @ nu - off
+            g = np.nan_to_num(g)
+            if float(np.max(np.abs(g), initial=0.0)) < 0.1 * PLANE_TOL:
+                break
+            out -= np.outer(g / float(nxy @ nxy), nxy)
+        return out
+
+
+def _plane_axis(joint_axes: np.ndarray) -> np.ndarray | None:
+    """The common joint axis (base frame) when every joint axis of the leg is parallel."""
+    axes = np.asarray(joint_axes, dtype=float).reshape(-1, 3)
+    a0 = axes[0] / np.linalg.norm(axes[0])
+    for a in axes[1:]:
+        if np.linalg.norm(np.cross(a0, a / np.linalg.norm(a))) > 1e-9:
+            return None
+    return a0
