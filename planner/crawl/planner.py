@@ -291,13 +291,9 @@ class CrawlPlanner:
         p_after = p_nom.copy()
         p_after[:2] += 0.25 * self.stride * state.heading
         radius = kin.radius[leg]
-
-        def reachable(p: np.ndarray, n: np.ndarray) -> bool:
-            hip = p_after + rot_nom @ kin.hip[leg]
-            dist = float(np.linalg.norm(p + radius * n - hip))
-            lo, hi = kin.reach[leg]
-            return lo * 1.15 <= dist <= hi * 0.88
-
+        # The leg's reachable set (a disc around its hip; a planar leg's plane): the foothold
+        # search samples it and tests it in one call.
+        reachable = kin.step_reach(leg, state.q, p_after, rot_nom)
         search = search_footholds(
             self.terrain, target_xy, state.heading, radius, kin.leg_length, reachable, opt.foothold
         )
