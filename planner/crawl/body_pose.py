@@ -119,7 +119,7 @@ def solve_body_pose(
             seeds[j] = np.array(s, dtype=float)
     wp = np.diag(opt.w_position)
     wr = opt.w_rotation * kin.leg_length / 0.3 if kin.leg_length > 0 else opt.w_rotation
-    n_groups = len(samples) + 3  # CoM per sample, joint limits, reach, planar feet
+    n_groups = len(samples) + 2  # CoM per sample, joint limits, reach
     nx = 6 + n_groups
     it = 0
     evals: list = []
@@ -172,21 +172,54 @@ def solve_body_pose(
                 rows.append(np.vstack((row, -row)))
                 hi.append(np.array([rmax - dist, dist - rmin]))
                 groups.append(np.full(2, len(samples) + 1))
-            # A planar leg (no abduction) cannot move its foot across its plane: the base
-            # must (row dv = nu . residual, two inequalities).
-            for prow, rhs in e["planes"].values():
-                rows.append(np.vstack((prow, -prow)))
-                hi.append(np.array([rhs, -rhs]))
-                groups.append(np.full(2, len(samples) + 2))
-        x, status = _solve_qp(osqp, pmat, g, rows, hi, groups, opt, n_groups)
+        # Planar legs (no abduction) cannot move their feet across their planes: the base
+        # must (P dv = residuals); dv = dv0 + B z spans exactly the motions that do.
+        dv0, basis = _plane_motions(evals[0]["planes"])
+        x, status = _solve_qp(osqp, *_reduced(pmat, g, rows, hi, dv0, basis), groups, opt, n_groups)
         if x is None:
             return _result(kin, q, samples, evals, it, False, f"QP solver: {status}")
-        dv = x[:6]
+        dv = dv0 + basis @ x[: basis.shape[1]]
         q = kin.integrate_base(q, dv)
         if np.max(np.abs(dv)) < opt.tolerance:
             break
     evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
     return _result(kin, q, samples, evals, it, True, "")
+
+
+def _plane_motions(planes: Mapping[str, tuple[np.ndarray, float]]) -> tuple[np.ndarray, np.ndarray]:
+    """The base motions ``dv = dv0 + B z`` (base frame) that put every planar foot back on
+    its plane (``row dv = rhs`` for each; ``dv0`` the least-norm one) and keep it there
+    (``B``: orthonormal basis of the rows' null space). No planar leg: ``dv0 = 0``, ``B = I``."""
+    if not planes:
+        return np.zeros(6), np.eye(6)
+    prows = np.vstack([r for r, _ in planes.values()])
+    rhs = np.array([v for _, v in planes.values()])
+    _, sv, vt = np.linalg.svd(prows)
+    rank = int(np.sum(sv > 1e-9 * max(float(sv[0]), 1e-12)))
+    dv0 = np.linalg.pinv(prows, rcond=1e-9) @ rhs
+    return dv0, vt[rank:].T
+
+
+def _reduced(
+    pmat: np.ndarray,
+    g: np.ndarray,
+    rows: list[np.ndarray],
+    hi: list[np.ndarray],
+    dv0: np.ndarray,
+    basis: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], list[np.ndarray], int]:
+    """The QP in ``(z, slacks)`` with ``dv = dv0 + basis z`` substituted."""
+    m = basis.shape[1]
+    ns = pmat.shape[0] - 6
+    t = np.zeros((m + ns, pmat.shape[0]))
+    t[:m, :6] = basis.T
+    t[m:, 6:] = np.eye(ns)
+    x0 = np.concatenate((dv0, np.zeros(ns)))
+    p_red = t @ pmat @ t.T
+    g_red = t @ (pmat @ x0 + g)
+    rows_red = [r @ basis for r in rows]
+    hi_red = [h - r @ dv0 for r, h in zip(rows, hi, strict=True)]
+    return p_red, g_red, rows_red, hi_red, m
 
 
 def _solve_qp(
@@ -195,25 +228,29 @@ def _solve_qp(
     g: np.ndarray,
     rows: list[np.ndarray],
     hi: list[np.ndarray],
+    nb: int,
     groups: list[np.ndarray],
     opt: PoseOptions,
     n_groups: int,
 ) -> tuple[np.ndarray | None, str]:
-    """Solve the hard-constrained QP; if it is infeasible, the L1-penalised one (slacks)."""
+    """Solve the hard-constrained QP over ``nb`` base motion coordinates (then ``n_groups``
+    slacks); if it is infeasible, the L1-penalised one (slacks)."""
     amat = np.vstack(rows)
     uvec = np.concatenate(hi)
     grp = np.concatenate(groups)
     trust = np.array([opt.trust_linear] * 3 + [opt.trust_angular] * 3)
+    if nb < 6:
+        trust = np.full(nb, opt.trust_linear)
     settings = dict(
         verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=False, max_iter=4000,
         eps_prim_inf=1e-6, eps_dual_inf=1e-6, check_termination=5,
     )  # fmt: skip
-    a_hard = np.vstack((amat, np.eye(6)))
+    a_hard = np.vstack((amat, np.eye(nb)))
     l_hard = np.concatenate((np.full(len(uvec), -np.inf), -trust))
     u_hard = np.concatenate((uvec, trust))
     solver = osqp.OSQP(algebra="builtin")
     solver.setup(
-        sp.csc_matrix(np.triu(pmat[:6, :6])), g[:6], sp.csc_matrix(a_hard), l_hard, u_hard,
+        sp.csc_matrix(np.triu(pmat[:nb, :nb])), g[:nb], sp.csc_matrix(a_hard), l_hard, u_hard,
         **settings,
     )  # fmt: skip
     res = solver.solve(raise_error=False)

@@ -229,9 +229,7 @@ class CrawlKinematics:
         reach and, for a planar leg, the sphere centre on its plane at ``q_now``."""
         hip = np.asarray(base_position, dtype=float) + np.asarray(base_rotation) @ self.hip[leg]
         lo, hi = self.reach[leg]
-        others = [x for x in LEGS if x != leg]
-        feet = self.centres(q_now, tuple(others))
-        ground = min(float(feet[x][2]) - self.radius[x] for x in others)
+        ground = float(self.centres(q_now, (leg,))[leg][2]) - self.radius[leg]
         return StepReach(
             hip, self.radius[leg], lo * scale[0], hi * scale[1], self.leg_plane(q_now, leg), ground
         )
@@ -258,7 +256,8 @@ class StepReach:
         ground: float | None = None,
     ) -> None:
         self.hip = np.asarray(hip, dtype=float)
-        #: m, the ground level the area is sized for (the feet's); default a leg below the hip
+        #: m, the lowest ground level the area is sized for (the foot's own ground); default a
+        #: leg below the hip
         self.ground = float(ground) if ground is not None else float(hip[2]) - float(hi)
         self.radius = float(radius)
         self.lo, self.hi = float(lo), float(hi)
@@ -287,7 +286,11 @@ class StepReach:
         """Ground points (m, 2) to try, ``step`` m apart, on a lattice through ``anchor_xy``."""
         anchor = np.asarray(anchor_xy, dtype=float).reshape(2)
         centre = self.hip[:2]
-        r = self.horizontal_reach(self.ground)
+        # The ground level: the highest of the foot's own ground and the ground under the
+        # nominal point and under the hip (either may be a gap's floor or unknown).
+        with np.errstate(invalid="ignore"):
+            zs = np.asarray(terrain.height([anchor[0], centre[0]], [anchor[1], centre[1]]))
+        r = self.horizontal_reach(max([self.ground, *zs[np.isfinite(zs)].tolist()]))
         if self.plane is None:
             k = int(np.ceil((r + float(np.linalg.norm(centre - anchor))) / step))
             g = np.arange(-k, k + 1) * step
