@@ -1,11 +1,12 @@
 """Foothold search over the stepping leg's reachable area: reject bad spots, rank the rest.
 
 Candidates lie on a lattice through the nominal touchdown point (world frame, metres, ``grid_step``
-apart, 1 cm by default) over the whole ground area the leg can reach: the disc around its hip
-for a spatial leg, the line where its plane meets the ground for a planar leg (no abduction
-joint, e.g. solo8), when the caller's reach test says where that is (a
-``planner.crawl.kinematics.StepReach``); else over a disc of ``search_radius`` around the
-nominal point. So a step lengthens or shortens to land on the next tread or stone. The terrain
+apart, 1 cm by default) over the ground area the leg can reach within ``search_radius`` of the
+nominal point (0.35 leg lengths by default): the disc around its hip for a spatial leg, the line
+where its plane meets the ground for a planar leg (no abduction joint, e.g. solo8), when the
+caller's reach test says where that is (a ``planner.crawl.kinematics.StepReach``); else the
+whole disc of ``search_radius``. So a step lengthens or shortens to land on the next tread or
+stone, but a foot never wanders off to where another foot stands. The terrain
 is sampled once on a grid around the area; a spot is rejected when it is
     * on unknown ground: a height or normal that is not a number (a map's hole), ground the
       terrain says it does not know (``terrain.known``), or unknown ground under the foot;
@@ -56,7 +57,7 @@ PHRASES = {
 class FootholdOptions:
     """Foothold search parameters (metres, degrees)."""
 
-    search_radius: float | None = None  #: without a reach area: default 0.5 * leg length
+    search_radius: float | None = None  #: m from the nominal point; default 0.35 * leg length
     grid_step: float | None = None  #: default: 0.01 m (coarser beyond ``max_spots``)
     max_spots: int = 2500  #: the lattice coarsens when the area holds more spots
     max_tilt: float = 35.0  #: degrees
@@ -65,7 +66,7 @@ class FootholdOptions:
     edge_height: float = 0.006  #: m, departure from the tangent plane that makes an edge
     edge_radius: float | None = None  #: default: foot radius + 0.012 m
     gap_depth: float | None = None  #: m, default 0.25 * leg length
-    gap_span: float | None = None  #: m, half-width of the widest gap named; default 0.6 * leg
+    gap_span: float | None = None  #: m, half-width of the widest gap named; default 1 leg
     w_distance: float = 1.0
     w_progress: float = 0.5  #: weight of the progress lost by stepping short of the nominal
     w_roughness: float = 0.5
@@ -153,7 +154,7 @@ def search_footholds(
     if len(xy) == 0:
         return FootholdSearch([], rejected, 0)
     gap_depth = opt.gap_depth if opt.gap_depth is not None else 0.25 * leg_length
-    gap_span = opt.gap_span if opt.gap_span is not None else 0.6 * leg_length
+    gap_span = opt.gap_span if opt.gap_span is not None else 1.0 * leg_length
     grid = _grid(terrain, xy, step, max(2.0 * edge_r, gap_span) + step)
     ii, jj = grid.index(xy)
     with np.errstate(invalid="ignore"):
@@ -214,11 +215,12 @@ def _spots(
     """The spots to try (m, 2) and the lattice step (m)."""
     step = float(opt.grid_step) if opt.grid_step is not None else 0.01
     sampler = getattr(reachable, "spots", None)
+    radius = opt.search_radius if opt.search_radius is not None else 0.35 * leg_length
     for _ in range(8):
-        if sampler is not None and opt.search_radius is None:
+        if sampler is not None:
             xy = np.asarray(sampler(nominal, step, terrain), dtype=float).reshape(-1, 2)
+            xy = xy[np.linalg.norm(xy - nominal, axis=1) <= radius + 1e-12]
         else:
-            radius = opt.search_radius if opt.search_radius is not None else 0.5 * leg_length
             k = int(np.floor(radius / step + 1e-9))
             g = np.arange(-k, k + 1) * step
             gx, gy = np.meshgrid(g, g, indexing="ij")
