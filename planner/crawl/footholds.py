@@ -176,7 +176,10 @@ def search_footholds(
     edge_d = np.where(np.isnan(edge_d), 0.0, edge_d)
     too_steep = (tilt > opt.max_tilt) | (tilt >= 90.0 - opt.cone_margin)
     free = ~(unknown | gap | slippery)
-    edge = free & ((edge_d < edge_r) | (rough > opt.edge_height))
+    # A steep spot whose ramp ends within two edge radii is a smoothed height jump (a map's
+    # interpolation across a rim), not a slope.
+    ramp_ends = too_steep & (rough_far > opt.edge_height)
+    edge = free & ((edge_d < edge_r) | (rough > opt.edge_height) | ramp_ends)
     steep = free & ~edge & too_steep
     for name, mask in (
         ("unknown", unknown), ("gap", gap), ("slippery", slippery), ("edge", edge),
