@@ -36,9 +36,9 @@ BASE_M = 0.02
 ATTITUDE_DEG = 3.0
 LANDING_M = 0.02
 
-#: solo8's legs have no abduction joint: the planner cannot crawl with it yet (it fails at the
-#: first lift-off, "foot unreachable by 15 mm"); the navigation issue makes sagittal legs crawl.
-PLANNER_CANNOT_CRAWL = {"solo8"}
+#: robots the planner cannot crawl with (none: solo8's sagittal legs crawl since the planner
+#: keeps each foot in its leg's plane; its simulated walk passed, it was a strict xfail)
+PLANNER_CANNOT_CRAWL: set[str] = set()
 
 
 @pytest.mark.slow
