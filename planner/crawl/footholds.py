@@ -59,7 +59,7 @@ class FootholdOptions:
 
     search_radius: float | None = None  #: m from the nominal point; default 0.35 * leg length
     grid_step: float | None = None  #: default: 0.01 m (coarser beyond ``max_spots``)
-    max_spots: int = 2500  #: the lattice coarsens when the area holds more spots
+    max_spots: int = 1000  #: the lattice coarsens when the area holds more spots
     max_tilt: float = 35.0  #: degrees
     cone_margin: float = 5.0  #: degrees: a planning cone's edges stay this far above horizontal
     min_friction: float = 0.15
@@ -155,7 +155,7 @@ def search_footholds(
         return FootholdSearch([], rejected, 0)
     gap_depth = opt.gap_depth if opt.gap_depth is not None else 0.25 * leg_length
     gap_span = opt.gap_span if opt.gap_span is not None else 1.0 * leg_length
-    grid = _grid(terrain, xy, step, max(2.0 * edge_r, gap_span) + step)
+    grid = _grid(terrain, xy, step, 2.0 * edge_r + step)
     ii, jj = grid.index(xy)
     with np.errstate(invalid="ignore"):
         h, n = terrain.surface(xy[:, 0], xy[:, 1])
@@ -167,7 +167,11 @@ def search_footholds(
     penalty = _penalty(terrain, xy)
     unknown |= unknown_near | ~_known(terrain, xy) | ~np.isfinite(penalty)
     rise = np.tan(np.radians(opt.max_tilt))
-    gap = ~unknown & _in_gap(grid, ii, jj, h, gap_depth, gap_span, rise)
+    # Only spots lower than the ground around them by the gap depth can be in a gap.
+    low = ~unknown & (h < _highest_around(terrain, xy, gap_span) - gap_depth)
+    gap = np.zeros(len(xy), dtype=bool)
+    if low.any():
+        gap[low] = _in_gap(terrain, xy[low], h[low], gap_depth, gap_span, rise, step)
     mu = np.asarray(terrain.friction(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)
     slippery = ~(unknown | gap) & ~(mu >= opt.min_friction)
     tilt = np.degrees(np.arccos(np.clip(n[:, 2], -1.0, 1.0)))
@@ -261,55 +265,68 @@ def _roughness(
     """Largest departure (m) of the terrain from each spot's tangent plane within ``edge_r``
     (``rough``) and within ``(edge_r, 2 edge_r]`` (``rough_far``), and whether unknown ground
     lies within ``edge_r`` (where the foot would rest on it)."""
-    k = int(np.ceil(2.0 * edge_r / grid.step))
     base = np.column_stack(grid.index(xy))
     node = grid.origin + (base - [grid.i0, grid.j0]) * grid.step
     dx0, dy0 = (node - xy).T  # the spot's offset from its lattice node (planar spots)
-    rough = np.zeros(len(xy))
-    far = np.zeros(len(xy))
-    unknown = np.zeros(len(xy), dtype=bool)
-    for di in range(-k, k + 1):
-        for dj in range(-k, k + 1):
-            dx, dy = dx0 + di * grid.step, dy0 + dj * grid.step
-            r = np.hypot(dx, dy)
-            inner, outer = r <= edge_r, (r > edge_r) & (r <= 2.0 * edge_r)
-            if not (inner.any() or outer.any()):
-                continue
-            hr = grid.shifted(ii, jj, di, dj)
-            dev = np.abs(hr - (h - (n[:, 0] * dx + n[:, 1] * dy) / n[:, 2]))
-            bad = ~np.isfinite(dev)
-            unknown |= bad & inner
-            dev = np.where(bad, 0.0, dev)
-            rough = np.where(inner, np.maximum(rough, dev), rough)
-            far = np.where(outer, np.maximum(far, dev), far)
+    # The lattice nodes nearest five rings (24 directions each): four within the edge radius,
+    # one beyond it (for the nearness-to-a-rim cost).
+    ang = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+    ring = np.column_stack((np.cos(ang), np.sin(ang)))
+    fractions = (0.25, 0.5, 0.75, 1.0, 2.0)
+    cells = np.vstack([np.rint(f * edge_r * ring / grid.step) for f in fractions])
+    cells = np.unique(cells.astype(int), axis=0)
+    # All offsets at once: (spots, offsets) arrays.
+    dx = dx0[:, None] + cells[None, :, 0] * grid.step
+    dy = dy0[:, None] + cells[None, :, 1] * grid.step
+    r = np.hypot(dx, dy)
+    inner, outer = r <= edge_r, (r > edge_r) & (r <= 2.0 * edge_r)
+    hr = grid.heights[ii[:, None] + cells[None, :, 0], jj[:, None] + cells[None, :, 1]]
+    plane = h[:, None] - (n[:, 0:1] * dx + n[:, 1:2] * dy) / n[:, 2:3]
+    dev = np.abs(hr - plane)
+    bad = ~np.isfinite(dev)
+    unknown = np.any(bad & inner, axis=1)
+    dev = np.where(bad, 0.0, dev)
+    rough = np.max(np.where(inner, dev, 0.0), axis=1, initial=0.0)
+    far = np.max(np.where(outer, dev, 0.0), axis=1, initial=0.0)
     return rough, far, unknown
 
 
+def _highest_around(terrain: Terrain, xy: np.ndarray, pad: float) -> float:
+    """The highest known ground (m) on a coarse lattice over the spots' box widened by ``pad``."""
+    lo, hi = xy.min(axis=0) - pad, xy.max(axis=0) + pad
+    n = np.maximum(2, np.ceil((hi - lo) / max(0.1 * pad, 0.02)).astype(int) + 1)
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], n[0]), np.linspace(lo[1], hi[1], n[1]))
+    with np.errstate(invalid="ignore"):
+        hh = np.asarray(terrain.height(gx, gy), dtype=float)
+    return float(np.nanmax(hh, initial=-np.inf)) if np.isfinite(hh).any() else -np.inf
+
+
 def _in_gap(
-    grid: _Grid,
-    ii: np.ndarray,
-    jj: np.ndarray,
+    terrain: Terrain,
+    xy: np.ndarray,
     h: np.ndarray,
     depth: float,
     span: float,
     rise: float,
+    step: float,
 ) -> np.ndarray:
     """Spots lower by more than ``depth`` than the ground on both sides, along one of four
     directions, at some distance ``r`` up to ``span``, the ground rising faster than ``rise``
     (m per m: steeper than a walkable slope, so a smooth valley is no gap); unknown ground is
     no evidence."""
-    kmax = max(1, int(span / grid.step))
-    radii = np.unique(np.rint(np.geomspace(1, kmax, 8)).astype(int))
-    gap = np.zeros(len(h), dtype=bool)
-    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
-        for k in radii:
-            a = grid.shifted(ii, jj, k * di, k * dj)
-            b = grid.shifted(ii, jj, -k * di, -k * dj)
-            dist = k * grid.step * float(np.hypot(di, dj))
-            with np.errstate(invalid="ignore"):
-                up = np.fmin(a, b) - h
-                gap |= (up > depth) & (up > rise * dist)
-    return gap
+    radii = np.unique(np.geomspace(step, span, 8))
+    dirs = (
+        np.array([(1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, -1.0)])
+        / np.array([1.0, 1.0, np.sqrt(2.0), np.sqrt(2.0)])[:, None]
+    )
+    off = (radii[:, None, None] * dirs[None, :, :]).reshape(-1, 2)  # (r, dir) pairs
+    pts = np.concatenate((xy[:, None, :] + off, xy[:, None, :] - off), axis=1)
+    with np.errstate(invalid="ignore"):
+        hh = np.asarray(terrain.height(pts[..., 0], pts[..., 1]), dtype=float)
+        hh = hh.reshape(len(xy), 2, len(off))
+        up = np.fmin(hh[:, 0], hh[:, 1]) - h[:, None]
+        dist = np.repeat(radii, len(dirs))[None, :]
+        return np.any((up > depth) & (up > rise * dist), axis=1)
 
 
 def _known(terrain: Terrain, xy: np.ndarray) -> np.ndarray:

@@ -219,6 +219,7 @@ def test_a_longer_or_shorter_step_lands_on_a_stone(tmp_path, kind):
     assert res.rejected["gap"] > 0
 
 
+@NEEDS_MAP_EDGES
 @pytest.mark.parametrize("robot_name", ["solo12", "a1"])
 def test_plans_cross_a_stepping_stone_map(tmp_path, robot_name):
     stones(tmp_path / "stones.npz")
