@@ -143,7 +143,11 @@ class Plan:
     """A whole crawl: the frames at a fixed ``dt`` and the steps, with the outcome.
 
     ``status`` is ``"reached"`` or ``"failed"``; a failed plan keeps every frame planned before
-    the failure and says in ``reason`` which constraint failed where.
+    the failure and says in ``reason`` which constraint failed where. ``start`` and ``goal`` are
+    world xy (m); ``start_yaw`` and ``goal_yaw`` their yaws (rad), ``None`` when not given (a
+    goal without a yaw is reached facing along the walk). ``extra`` holds the optional fields
+    (``route``: the body route's poses ``[x, y, yaw]``; ``failures``: every failed attempt of
+    a stuck step; ``stats``; ``planner``).
     """
 
     robot: str
@@ -157,6 +161,8 @@ class Plan:
     frames: list[Frame] = field(default_factory=list)
     steps: list[Step] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
+    start_yaw: float | None = None
+    goal_yaw: float | None = None
 
     @property
     def reached(self) -> bool:
@@ -170,6 +176,8 @@ class Plan:
             "dt": float(self.dt),
             "start": _floats(self.start),
             "goal": _floats(self.goal),
+            "start_yaw": None if self.start_yaw is None else float(self.start_yaw),
+            "goal_yaw": None if self.goal_yaw is None else float(self.goal_yaw),
             "status": self.status,
             "reason": self.reason,
             "frames": [f.to_dict() for f in self.frames],
@@ -315,6 +323,10 @@ def _parse_plan(d: Any, nq: int | None) -> Plan:
     dt = _number(_require(d, "dt", where), "plan.dt", positive=True)
     start = _vector(_require(d, "start", where), 2, "plan.start")
     goal = _vector(_require(d, "goal", where), 2, "plan.goal")
+    yaws = {}
+    for key in ("start_yaw", "goal_yaw"):
+        v = d.get(key)
+        yaws[key] = None if v is None else _number(v, f"plan.{key}")
     status = _require(d, "status", where)
     if status not in STATUSES:
         raise InputError(f"plan.status: expected one of {', '.join(STATUSES)}, got {status!r}")
@@ -345,11 +357,14 @@ def _parse_plan(d: Any, nq: int | None) -> Plan:
         raise InputError(f"plan.steps: expected a list, got {_short(steps_raw)}")
     steps = [_parse_step(s, f"plan.steps[{i}]") for i, s in enumerate(steps_raw)]
     known = {"robot", "terrain", "margin", "dt", "start", "goal", "status", "reason"}
+    known |= {"start_yaw", "goal_yaw"}
     known |= {"frames", "steps"}
     extra = {k: v for k, v in d.items() if k not in known}
-    return Plan(
+    plan = Plan(
         str(robot), str(terrain), margin, dt, start, goal, str(status), reason, frames, steps, extra
     )
+    plan.start_yaw, plan.goal_yaw = yaws["start_yaw"], yaws["goal_yaw"]
+    return plan
 
 
 def load_plan(plan: str | Path | dict[str, Any] | Plan, nq: int | None = None) -> Plan:

@@ -70,6 +70,23 @@ def point(text: str) -> tuple[float, float]:
     return x, y
 
 
+def pose(text: str) -> tuple[float, ...]:
+    """argparse ``type`` for ``X,Y`` (m) or ``X,Y,YAW`` (m, m, degrees; world frame, z up),
+    negative values welcome; returned as ``(x, y)`` or ``(x, y, yaw)`` with the yaw in radians
+    (the planner's API)."""
+    try:
+        vals = floats(text, "pose", (2, 3))
+    except InputError:
+        raise argparse.ArgumentTypeError(
+            f"expected X,Y (m) or X,Y,YAW (m, m, degrees), got {text!r}"
+        ) from None
+    if len(vals) == 3:
+        if abs(vals[2]) > 36000.0:
+            raise argparse.ArgumentTypeError(f"yaw {vals[2]!r} degrees is not an angle")
+        return vals[0], vals[1], math.radians(vals[2])
+    return vals[0], vals[1]
+
+
 def edges_list(text: str, flag: str = "--edges") -> tuple[int, ...]:
     """Comma-separated pyramid sizes, each an integer >= 3 (``"4,8,16"``)."""
     try:

@@ -17,7 +17,7 @@ from planner.cli.args import (
     floats,
     load_robot,
     load_terrain,
-    point,
+    pose,
     spec_files,
 )
 from planner.crawl.options import REGION_METHODS
@@ -28,7 +28,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "plan",
         help="plan a quasistatic crawl to a goal and write the plan JSON",
         description="Plan a crawl (one leg at a time, the whole-body CoM kept inside the "
-        "feasible region of the three stance feet with a margin) from START to GOAL.",
+        "feasible region of the three stance feet with a margin) from START to GOAL, "
+        "turning, walking sideways or backwards along the straight route between the two "
+        "poses (yaw in degrees, world frame, z up).",
     )
     p.add_argument(
         "--robot",
@@ -36,8 +38,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="robot name (e.g. solo12, anymal, a1) or a robot description .toml",
     )
     p.add_argument("--terrain", default="flat", help="terrain spec, e.g. 'rough:amplitude=0.03'")
-    p.add_argument("--goal", required=True, type=point, help="goal X,Y (m), e.g. -0.4,0")
-    p.add_argument("--start", default=(0.0, 0.0), type=point, help="start X,Y (m), default 0,0")
+    p.add_argument(
+        "--goal",
+        required=True,
+        type=pose,
+        help="goal X,Y (m) or X,Y,YAW (m, m, degrees), e.g. -0.4,0 or 1.5,0.4,90; without a "
+        "yaw the robot ends facing along its walk",
+    )
+    p.add_argument(
+        "--start",
+        default=(0.0, 0.0),
+        type=pose,
+        help="start X,Y or X,Y,YAW (m, m, degrees), default 0,0 (facing the goal)",
+    )
     p.add_argument("--margin", default=None, help="CoM margin (m); default per robot")
     p.add_argument(
         "--region",
@@ -134,6 +147,9 @@ def summary(plan: Any, path: Any, seconds: float | None = None) -> str:
         lines.append(
             f"  no frames: the plan failed before its first step, margin {plan.margin:.3f} m"
         )
+    err, yaw_err = stats.get("goal_position_error"), stats.get("goal_yaw_error_deg")
+    if err is not None and yaw_err is not None and plan.frames:
+        lines.append(f"  the body ends {err:.3f} m and {yaw_err:.1f} deg from the goal pose")
     if seconds is not None:
         per_step = f" (median {1000 * med:.1f} ms per step)" if med else ""
         lines.append(f"  planned in {seconds:.2f} s{per_step}")

@@ -8,12 +8,16 @@ other three feet, computed on demand and cached by the planner) only when it nee
 
 A new rule: a class with ``order(lags, radius)`` (see ``ProgressFirst``), registered in
 ``LEG_CHOICES``; ``CrawlOptions(leg_choice=name)`` selects it.
+
+The crawl order that breaks ties is the one for walking forward; ``crawl_order_for`` turns it
+to the direction of motion in the body frame (backwards it reverses: front legs lead), and the
+planner builds the rule with that order.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -56,3 +60,19 @@ LEG_CHOICES: dict[str, Callable[[float, tuple[str, ...]], LegChoice]] = {
 def make_leg_choice(name: str, stride: float, crawl_order: tuple[str, ...]) -> LegChoice:
     """The rule registered as ``name``."""
     return LEG_CHOICES[name](stride, crawl_order)
+
+
+#: the feet counter-clockwise seen from above (LF front left, LH hind left, ...)
+_CCW = ("LF", "LH", "RH", "RF")
+
+
+def crawl_order_for(order: Sequence[str], direction: Sequence[float] | None) -> tuple[str, ...]:
+    """The forward crawl ``order`` for motion along ``direction`` (unit (2,) body frame; ``None``
+    or forward: unchanged). The robot's quarter turn nearest the direction decides: each role
+    of the forward order (e.g. "the hind left leg lifts first") is played by the leg that
+    stands there once the forward direction is turned onto the motion's. Backwards it is the
+    forward order reversed as a cycle (RF, RH, LF, LH for LH, LF, RH, RF)."""
+    if direction is None:
+        return tuple(order)
+    k = round(math.atan2(float(direction[1]), float(direction[0])) / (0.5 * math.pi)) % 4
+    return tuple(_CCW[(_CCW.index(leg) + k) % 4] for leg in order)

@@ -3,7 +3,11 @@
 A crawl moves one leg at a time. Before a foot lifts off, the body shifts (all four feet down) so
 that the whole-body CoM is inside the feasible region of the three feet that stay down, shrunk
 by the margin; the body then holds still while the leg swings (the CoM moves with the leg and is
-checked at every swing sample); the foot lands and the next leg is chosen.
+checked at every swing sample); the foot lands and the next leg is chosen. The feet follow a
+body route (``planner.crawl.route.Route``: straight from the start pose to the goal pose unless
+the caller gives one): each step's foot targets are the nominal feet of the route pose at the
+reference progress (``planner.crawl.targets``), so the body turns, walks sideways or backwards
+as the route says.
 
 Guarantees, for every frame the planner emits (world frame, metres):
     * swing frames: the CoM is inside the chosen region of the three stance contacts with at
@@ -16,35 +20,53 @@ Guarantees, for every frame the planner emits (world frame, metres):
 
 Interface (a plugin another locomotion stack can call step by step):
     planner = CrawlPlanner(robot, terrain, CrawlOptions(margin=0.02))
-    state = planner.initial_state(start, goal)
+    state = planner.initial_state(start, goal)   # or planner.state_from(q, legs_down, goal)
     step = planner.next_step(state)      # a Step, None at the goal; raises PlanningFailure
     plan = planner.plan(start, goal)     # Plan (planner.plan.Plan), partial with a reason
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from planner.crawl.body_pose import ComSample, PoseResult, halfplanes, solve_body_pose
+from planner.crawl.body_pose import halfplanes
 from planner.crawl.footholds import Foothold, search_footholds
+from planner.crawl.frames import emit_shift, emit_stand, emit_step
 from planner.crawl.kinematics import CrawlKinematics
-from planner.crawl.leg_choice import make_leg_choice
-from planner.crawl.motion import shift_configs, swing_configs
+from planner.crawl.leg_choice import LegChoice, crawl_order_for, make_leg_choice
+from planner.crawl.motion import shift_configs
 from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
-from planner.crawl.regions import PlanningRegion, RegionCache, upward_part
-from planner.crawl.state import CrawlState, PlanningFailure
-from planner.crawl.swing import SwingTrajectory, swing_trajectory
-from planner.plan import Frame, FrameContact, Plan, Step
+from planner.crawl.reasons import motion_failure, swing_failure
+from planner.crawl.regions import PlanningRegion, RegionCache
+from planner.crawl.route import Route, walk_route, wrap_angle
+from planner.crawl.start import (
+    ReachTest,
+    measured_contacts,
+    measured_q,
+    standing_pose,
+    start_contacts,
+)
+from planner.crawl.state import CrawlState, Failure, PlanningFailure, short_reason
+from planner.crawl.step import solve_step
+from planner.crawl.swing import swing_trajectory
+from planner.crawl.targets import NominalStance, RouteTargets
+from planner.plan import Plan, Step
 from planner.terrain import MAX_COORDINATE, Terrain
 from robots import LEGS, Robot
 from stability import Contact
 from stability.errors import InputError
-from stability.geometry import convex_hull, edge_normals, largest_inscribed_circle, signed_distance
+from stability.geometry import convex_hull
 from stability.io import real_array
+
+POSITION_TOL = 0.05  #: m: the body ends this close to a goal pose with a yaw
+YAW_TOL = math.radians(5.0)  #: rad: and turned this close to its yaw
+
+PointLike = Sequence[float] | np.ndarray
 
 
 class CrawlPlanner:
@@ -64,15 +86,12 @@ class CrawlPlanner:
         self.goal_tolerance = (
             float(o.goal_tolerance) if o.goal_tolerance is not None else 0.5 * self.stride
         )
-        q0 = self.kin.q_standing
-        feet0 = self.robot.contact_points(q0)
-        base0 = q0[:3]
-        self.nominal_offsets = {leg: feet0[leg][:2] - base0[:2] for leg in LEGS}
-        self.body_height = (
-            float(o.body_height)
-            if o.body_height is not None
-            else float(base0[2] - np.mean([feet0[leg][2] for leg in LEGS]))
-        )
+        self.nominal = NominalStance(self.kin, o.body_height)
+        self.nominal_offsets = self.nominal.offsets
+        self.body_height = self.nominal.body_height
+        #: m per radian of turn in route lengths (the mean distance of a foot from the body)
+        self.turn_radius = self.nominal.turn_radius
+        self.route_targets = RouteTargets(self.nominal, terrain, self.stride)
         self.regions = RegionCache(
             o.region_method,
             self.margin,
@@ -81,6 +100,7 @@ class CrawlPlanner:
             o.foothold.cone_margin,
         )
         self.leg_choice = make_leg_choice(o.leg_choice, self.stride, tuple(o.crawl_order))
+        self._leg_choices: dict[tuple[str, ...], LegChoice] = {}
 
     @property
     def region_seconds(self) -> float:
@@ -101,77 +121,7 @@ class CrawlPlanner:
         """The planning region of every foot but ``lifted``."""
         return self.region([contacts[x] for x in LEGS if x != lifted])
 
-    # --- state ----------------------------------------------------------------------------------
-    def _heading_rotation(self, heading: np.ndarray, contacts: dict[str, Contact]) -> np.ndarray:
-        """Nominal base rotation: yaw along ``heading``, roll and pitch of the feet plane."""
-        pts = np.array([contacts[leg].position for leg in LEGS])
-        a = np.column_stack((pts[:, 0], pts[:, 1], np.ones(4)))
-        coef, *_ = np.linalg.lstsq(a, pts[:, 2], rcond=None)
-        n = np.array([-coef[0], -coef[1], 1.0])
-        n /= np.linalg.norm(n)
-        yaw = math.atan2(heading[1], heading[0])
-        x = np.array([math.cos(yaw), math.sin(yaw), 0.0])
-        x = x - (x @ n) * n
-        x /= np.linalg.norm(x)
-        y = np.cross(n, x)
-        return np.column_stack((x, y, n))
-
-    def _nominal_base(self, contacts: dict[str, Contact], rot: np.ndarray) -> np.ndarray:
-        """Base position: ``body_height`` along the feet plane's normal above the feet centroid."""
-        pts = np.array([contacts[leg].position for leg in LEGS])
-        return pts.mean(axis=0) + self.body_height * rot[:, 2]
-
-    def _contact(self, xy: np.ndarray, leg: str) -> Contact:
-        return self.terrain.contact(float(xy[0]), float(xy[1]), name=leg)
-
-    def initial_state(
-        self, start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray
-    ) -> CrawlState:
-        """The robot standing at ``start`` (xy, m) facing ``goal``, feet on the terrain.
-
-        Raises ``PlanningFailure`` when the robot cannot stand there, ``InputError`` for a
-        start or goal that is not two finite numbers within ``MAX_COORDINATE``."""
-        s = _xy(start, "start")
-        g = _xy(goal, "goal")
-        d = g - s
-        dist = float(np.linalg.norm(d))
-        heading = d / dist if dist > 1e-9 else np.array([1.0, 0.0])
-        yaw = math.atan2(heading[1], heading[0])
-        r2 = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
-        contacts = {}
-        for leg in LEGS:
-            xy = s + r2 @ self.nominal_offsets[leg]
-            c = self._contact(xy, leg)
-            if upward_part(c, self.options.foothold.cone_margin) is None:
-                raise PlanningFailure(
-                    f"start: the {leg} foot at ({xy[0]:.3f}, {xy[1]:.3f}) stands on a surface "
-                    f"too steep for any friction (normal {np.round(c.normal, 3).tolist()})"
-                )
-            if float(self.terrain.edge_distance(xy[0], xy[1])) < 1.5 * self.kin.radius[leg]:
-                raise PlanningFailure(
-                    f"start: the {leg} foot at ({xy[0]:.3f}, {xy[1]:.3f}) stands on an edge of "
-                    "the terrain (a step or a stone rim); start elsewhere"
-                )
-            contacts[leg] = c
-        rot = self._heading_rotation(heading, contacts)
-        p_nom = self._nominal_base(contacts, rot)
-        q = self.kin.with_base(self.kin.q_standing, p_nom, rot)
-        safe = self._four_foot_safe_set(contacts)
-        if len(safe) < 3:
-            raise PlanningFailure(
-                "start: no CoM position holds the standing stance with margin "
-                f"{self.margin:.3f} m (every 3-foot region is too small)"
-            )
-        sample = ComSample(self._centres(contacts), *_planes(safe), name="start stance")
-        centre, _ = largest_inscribed_circle(safe)
-        res = solve_body_pose(
-            self.kin, q, [sample], p_nom, rot, self.options.pose, com_target=centre
-        )
-        if not res.success:
-            raise PlanningFailure(f"start: no standing body pose: {res.message}")
-        return CrawlState(res.q, contacts, safe, 0, s, g, heading)
-
-    def _four_foot_safe_set(self, contacts: dict[str, Contact]) -> np.ndarray:
+    def four_foot_safe_set(self, contacts: dict[str, Contact]) -> np.ndarray:
         """Hull of the four 3-foot regions, each shrunk by the margin (inside the 4-foot region)."""
         pts = []
         for leg in LEGS:
@@ -182,77 +132,142 @@ class CrawlPlanner:
             return np.zeros((0, 2))
         return convex_hull(np.vstack(pts))
 
-    def _centres(self, contacts: dict[str, Contact]) -> dict[str, np.ndarray]:
+    def centres(self, contacts: dict[str, Contact]) -> dict[str, np.ndarray]:
+        """World foot-sphere centres resting on ``contacts``."""
         return {leg: c.position + self.kin.radius[leg] * c.normal for leg, c in contacts.items()}
+
+    # --- state ----------------------------------------------------------------------------------
+    def initial_state(
+        self, start: PointLike, goal: PointLike, route: Route | None = None
+    ) -> CrawlState:
+        """The robot standing at ``start``, ready to walk to ``goal``, feet on the terrain.
+
+        ``start`` and ``goal``: ``(x, y)`` or ``(x, y, yaw)`` (m, m, rad; world frame, z up). A
+        start without a yaw faces the goal (the first pose of ``route``, when given); a goal
+        without a yaw is reached facing along the walk (today's behaviour), with one within
+        ``POSITION_TOL`` and ``YAW_TOL``. ``route`` (optional): the body route to follow, with
+        the start and goal poses added at its ends. A nominal foot on an edge, a gap, a steep
+        or a slippery spot moves to the nearest valid spot within the leg's reach.
+
+        Raises ``PlanningFailure`` when the robot cannot stand there, ``InputError`` for a
+        start or goal that is not 2 or 3 finite numbers within ``MAX_COORDINATE``."""
+        s, g = _pose(start, "start"), _pose(goal, "goal")
+        path = walk_route(s, g, _route(route), self.turn_radius)
+        pose = path.start
+        contacts, moved = start_contacts(self, pose)
+        rot = self.nominal.rotation(contacts, yaw=float(pose[2]))
+        q, safe = standing_pose(self, self.kin.q_standing, contacts, rot, "start")
+        state = self._state(q, contacts, safe, s, g, path)
+        state.moved = moved
+        return state
+
+    def state_from(
+        self,
+        q: PointLike,
+        contacts_down: Sequence[str] | Mapping[str, Contact],
+        goal: PointLike,
+        route: Route | None = None,
+    ) -> CrawlState:
+        """The state of a robot measured at configuration ``q`` (nq,) (Pinocchio order,
+        quaternion x y z w) with the feet ``contacts_down`` on the ground: leg names (the
+        robot's contact points at ``q``) or leg -> ``stability.Contact`` (their xy); each foot
+        is projected on the terrain. All four feet must be down. ``goal``: ``(x, y)`` or
+        ``(x, y, yaw)`` (m, rad); ``route``: as for ``initial_state``, else straight from the
+        measured base pose. ``next_step`` and ``plan`` continue from the state.
+
+        The legs are put on the projected contacts by IK at the measured base pose; when that
+        cannot hold (a joint limit, the CoM outside the 4-foot safe set), the body pose is
+        re-solved near the measured one. Raises ``InputError`` for bad input and
+        ``PlanningFailure`` when no standing pose holds the measured stance."""
+        qv = self.robot.check_q(np.asarray(q, dtype=float), "q")
+        g = _pose(goal, "goal")
+        contacts = measured_contacts(self, qv, contacts_down)
+        q_fixed, safe = measured_q(self, qv, contacts)
+        p, rot = self.kin.base(q_fixed)
+        s = np.array([p[0], p[1], math.atan2(rot[1, 0], rot[0, 0])])
+        path = walk_route(s, g, _route(route), self.turn_radius)
+        state = self._state(q_fixed, contacts, safe, s, g, path)
+        if route is not None:
+            state.progress0 = path.project(s)
+        return state
+
+    def _state(
+        self,
+        q: np.ndarray,
+        contacts: dict[str, Contact],
+        safe: np.ndarray,
+        start: np.ndarray,
+        goal: np.ndarray,
+        route: Route,
+    ) -> CrawlState:
+        d = goal[:2] - start[:2]
+        dist = float(np.linalg.norm(d))
+        heading = d / dist if dist > 1e-9 else route.heading_at(0.0)
+        goal_yaw = float(goal[2]) if goal.size == 3 else None
+        return CrawlState(
+            q, contacts, safe, 0, start[:2].copy(), goal[:2].copy(), heading,
+            route=route, goal_yaw=goal_yaw,
+        )  # fmt: skip
 
     # --- one step -------------------------------------------------------------------------------
     def _targets(self, state: CrawlState) -> dict[str, np.ndarray]:
-        """Nominal touchdown xy of each leg at this step (progress along the heading)."""
-        s, h = self.stride, state.heading
-        dist = float(np.linalg.norm(state.goal - state.start))
-        ref = -0.25 * s + 0.25 * s * state.step_index + 0.5 * s
-        ref = min(ref, dist)
-        yaw = math.atan2(h[1], h[0])
-        r2 = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
-        out = {}
-        for leg in LEGS:
-            foot = state.contacts[leg].position[:2]
-            nominal = state.start + ref * h + r2 @ self.nominal_offsets[leg]
-            delta = nominal - foot
-            along = float(delta @ h)
-            if along > s:  # never step farther than one stride
-                nominal = foot + delta - (along - s) * h
-            out[leg] = nominal
-        return out
+        """Nominal touchdown xy of each leg at this step (the route pose at the reference)."""
+        return self.route_targets.targets(state)[0]
 
     def remaining_legs(self, state: CrawlState) -> dict[str, float]:
-        """Legs that still have progress to make (leg -> metres along the heading)."""
-        t = self._targets(state)
-        out = {}
-        for leg in LEGS:
-            delta = t[leg] - state.contacts[leg].position[:2]
-            lag = float(delta @ state.heading)
-            side = abs(float(delta @ np.array([-state.heading[1], state.heading[0]])))
-            settled = state.settled.get(leg)
-            if settled is not None and np.allclose(settled, t[leg], atol=1e-9):
-                continue  # no foothold nearer this target than where the foot already is
-            if lag > 0.01 or side > 0.03:
-                out[leg] = lag
-        return out
+        """Legs that still have progress to make (leg -> metres along their local heading)."""
+        return self.route_targets.lags(state)
 
-    def _region_reason(self, leg: str, reg: PlanningRegion) -> str:
-        depth = (
-            "is empty"
-            if not math.isfinite(reg.radius)
-            else f"has no point deeper than {reg.radius:.3f} m <= margin {self.margin:.3f} m"
+    def leg_choice_for(self, state: CrawlState) -> LegChoice:
+        """The leg-choice rule with the crawl order turned to the body's direction of motion."""
+        d = self.route_targets.body_direction(state)
+        order = crawl_order_for(tuple(self.options.crawl_order), None if d is None else tuple(d))
+        rule = self._leg_choices.get(order)
+        if rule is None:
+            rule = make_leg_choice(self.options.leg_choice, self.stride, order)
+            self._leg_choices[order] = rule
+        return rule
+
+    def _region_failure(self, leg: str, reg: PlanningRegion) -> Failure:
+        others = "/".join(x for x in LEGS if x != leg)
+        if not math.isfinite(reg.radius):
+            return Failure(leg, "region empty", f"the region of {others} is empty")
+        return Failure(
+            leg,
+            "region too small",
+            f"region of {others} {reg.radius:.3f} <= margin {self.margin:.3f} m deep",
+            self.margin - reg.radius,
         )
-        return f"{leg}: the region of {'/'.join(x for x in LEGS if x != leg)} {depth}"
 
     def next_step(self, state: CrawlState) -> Step | None:
         """Plan the next step from ``state`` (all feet down): the ``Step``, or ``None`` when
         every leg is at its final foothold (the walk is done). Raises ``PlanningFailure`` with
-        the reason when no leg, foothold or body pose works. The lift-off leg is the first,
-        in the order of the leg-choice rule (``options.leg_choice``), for which a foothold and
-        a body pose work."""
+        a short reason (the step, the leg, the attempt closest to passing) and every attempt
+        in ``failures`` when no leg, foothold or body pose works. The lift-off leg is the
+        first, in the order of the leg-choice rule (``options.leg_choice``, its crawl order
+        turned to the direction of motion), for which a foothold and a body pose work."""
         t0 = time.perf_counter()
+        if state.route is None:  # a state built by hand: the straight walk
+            state.route = walk_route(state.start, state.goal, None, self.turn_radius)
         while True:
             lags = self.remaining_legs(state)
             if not lags:
                 return None
-            targets = self._targets(state)
-            reasons: list[str] = []
+            targets, heads = self.route_targets.targets(state)
+            failures: list[Failure] = []
             settled_now: list[str] = []
-            for leg in self.leg_choice.order(
-                lags, lambda x: self.stance_region(state.contacts, x).radius
-            ):
+            rule = self.leg_choice_for(state)
+            for leg in rule.order(lags, lambda x: self.stance_region(state.contacts, x).radius):
                 reg = self.stance_region(state.contacts, leg)
                 if reg.radius <= self.margin:
-                    reasons.append(self._region_reason(leg, reg))
+                    failures.append(self._region_failure(leg, reg))
                     continue
                 try:
-                    step = self._plan_leg(state, leg, reg, targets[leg])
+                    step = self._plan_leg(state, leg, reg, targets[leg], heads[leg])
                 except PlanningFailure as exc:
-                    reasons.append(f"{leg}: {exc.reason}")
+                    failures += exc.failures or [
+                        Failure(leg, "failed", exc.reason, text=exc.reason)
+                    ]
                     continue
                 if step is None:  # the foot already stands on its best foothold
                     state.settled[leg] = (float(targets[leg][0]), float(targets[leg][1]))
@@ -260,60 +275,57 @@ class CrawlPlanner:
                     continue
                 step.seconds = time.perf_counter() - t0
                 return step
-            if settled_now and (not reasons or not self.remaining_legs(state)):
+            if settled_now and (not failures or not self.remaining_legs(state)):
                 return None
             if not settled_now:
-                raise PlanningFailure(self._no_leg_reason(state, reasons))
+                n = state.step_index + 1
+                for f in failures:
+                    f.step = n
+                raise PlanningFailure(short_reason(n, failures), failures)
             # Some legs settled: the others may now be chosen; choose again.
 
-    def _no_leg_reason(self, state: CrawlState, reasons: list[str]) -> str:
-        where = state.contacts
-        return (
-            f"step {state.step_index + 1} (feet at "
-            + ", ".join(
-                f"{leg} ({where[leg].position[0]:.2f}, {where[leg].position[1]:.2f})"
-                for leg in LEGS
-            )
-            + "): no leg can be lifted: "
-            + "; ".join(reasons)
-        )
-
     def _plan_leg(
-        self, state: CrawlState, leg: str, reg: PlanningRegion, target_xy: np.ndarray
+        self,
+        state: CrawlState,
+        leg: str,
+        reg: PlanningRegion,
+        target_xy: np.ndarray,
+        heading: np.ndarray,
     ) -> Step | None:
-        """The step lifting ``leg`` towards ``target_xy``; ``None`` when the best foothold is
-        where the foot already stands; ``PlanningFailure`` when none works."""
+        """The step lifting ``leg`` towards ``target_xy`` (``heading``: the foot's local
+        direction of motion); ``None`` when the best foothold is where the foot already
+        stands; ``PlanningFailure`` (with its failures) when none works."""
         kin, opt = self.kin, self.options
-        rest_legs = [x for x in LEGS if x != leg]
-        rot_nom = self._heading_rotation(state.heading, state.contacts)
-        p_nom = self._nominal_base(state.contacts, rot_nom)
+        rot_nom = self.nominal.rotation(state.contacts)
+        p_nom = self.nominal.base(state.contacts, rot_nom)
         # Expected body pose after the step (for the reach test of the stepping leg).
-        p_after = p_nom.copy()
-        p_after[:2] += 0.25 * self.stride * state.heading
+        after = dict(state.contacts)
+        z = float(self.terrain.height(float(target_xy[0]), float(target_xy[1])))
+        after[leg] = Contact((target_xy[0], target_xy[1], z), (0.0, 0.0, 1.0), 1.0, name=leg)
+        rot_after = self.nominal.rotation(after)
+        p_after = self.nominal.base(after, rot_after)
         radius = kin.radius[leg]
-
-        def reachable(p: np.ndarray, n: np.ndarray) -> bool:
-            hip = p_after + rot_nom @ kin.hip[leg]
-            dist = float(np.linalg.norm(p + radius * n - hip))
-            lo, hi = kin.reach[leg]
-            return lo * 1.15 <= dist <= hi * 0.88
-
+        reachable = ReachTest(kin, leg, p_after, rot_after)
         search = search_footholds(
-            self.terrain, target_xy, state.heading, radius, kin.leg_length, reachable, opt.foothold
+            self.terrain, target_xy, heading, radius, kin.leg_length, reachable, opt.foothold
         )
         if not search.candidates:
+            detail = (
+                f"near ({target_xy[0]:.2f}, {target_xy[1]:.2f}): {search.considered} spots, "
+                f"{search.describe_rejections()}"
+            )
             raise PlanningFailure(
-                f"no foothold near ({target_xy[0]:.3f}, {target_xy[1]:.3f}): "
-                f"{search.considered} spots, {search.describe_rejections()}"
+                f"no foothold {detail}", [Failure(leg, "no foothold", detail, text=detail)]
             )
         ranked = self._rerank(state, leg, search.candidates)
         here = state.contacts[leg].position
         if np.linalg.norm(ranked[0].position[:2] - here[:2]) < 0.015:
             return None
         shrunk_planes = halfplanes(reg.region.vertices, self.margin)
-        failures = []
+        failures: list[Failure] = []
         for fh in ranked[: max(3, opt.foothold.rerank)]:
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
+            where = (float(fh.position[0]), float(fh.position[1]))
             try:
                 swing = swing_trajectory(
                     state.contacts[leg].position,
@@ -327,23 +339,19 @@ class CrawlPlanner:
                     frame_samples=max(2, round(opt.swing_time / opt.dt)),
                 )
             except PlanningFailure as exc:
-                failures.append(
-                    f"foothold ({fh.position[0]:.3f}, {fh.position[1]:.3f}): {exc.reason}"
-                )
+                failures.append(swing_failure(leg, where, exc.reason))
                 continue
             try:
-                step = self._solve_step(
-                    state, leg, rest_legs, reg, shrunk_planes, touchdown, swing, p_nom, rot_nom
+                step = solve_step(
+                    self, state, leg, reg, shrunk_planes, touchdown, swing, p_nom, rot_nom
                 )
             except PlanningFailure as exc:
-                failures.append(
-                    f"foothold ({fh.position[0]:.3f}, {fh.position[1]:.3f}): {exc.reason}"
-                )
+                failures += exc.failures or [motion_failure(leg, where, exc.reason, self.margin)]
                 continue
             step.candidates = search.considered
             step.rejected = dict(search.rejected)
             return step
-        raise PlanningFailure(_clip("; ".join(failures[:2]), 400))
+        raise PlanningFailure(short_reason(state.step_index + 1, failures), failures)
 
     def future_radius(self, state: CrawlState, leg: str, foothold: Contact) -> float:
         """The look-ahead of a foothold: the radius (m) of the region the next step will rely
@@ -352,20 +360,12 @@ class CrawlPlanner:
         lift (the walk is done), ``-inf`` when none could be lifted."""
         contacts = dict(state.contacts)
         contacts[leg] = foothold
-        after = CrawlState(
-            state.q,
-            contacts,
-            state.safe_set,
-            state.step_index + 1,
-            state.start,
-            state.goal,
-            state.heading,
-            state.settled,
-        )
+        after = dataclasses.replace(state, contacts=contacts, step_index=state.step_index + 1)
         lags = self.remaining_legs(after)
         if not lags:
             return math.inf
-        for nxt in self.leg_choice.order(lags, lambda x: self.stance_region(contacts, x).radius):
+        rule = self.leg_choice_for(after)
+        for nxt in rule.order(lags, lambda x: self.stance_region(contacts, x).radius):
             r = self.stance_region(contacts, nxt).radius
             if r > self.margin:
                 return r
@@ -389,90 +389,6 @@ class CrawlPlanner:
         scored.sort(key=lambda t: t[0])
         return [fh for _, fh in scored] + tail
 
-    def _solve_step(
-        self,
-        state: CrawlState,
-        leg: str,
-        rest_legs: list[str],
-        reg: PlanningRegion,
-        planes: tuple[np.ndarray, np.ndarray],
-        touchdown: Contact,
-        swing: SwingTrajectory,
-        p_nom: np.ndarray,
-        rot_nom: np.ndarray,
-    ) -> Step:
-        kin, opt = self.kin, self.options
-        centres = self._centres(state.contacts)
-        held = {x: centres[x] for x in rest_legs}
-        eps = 2e-4  # m of extra margin in the QP so that the exact checks pass
-        nrm, off = planes[0], planes[1] - eps
-        samples = [ComSample(dict(centres), nrm, off, "lift-off")]
-        idx_mid = len(swing.s) // 2
-        for i, name in ((idx_mid, "mid-swing"), (len(swing.s) - 1, "touchdown")):
-            feet = dict(held)
-            feet[leg] = swing.centers[i]
-            samples.append(ComSample(feet, nrm, off, name))
-        swing_idx = [idx_mid, len(swing.s) - 1]
-        target = reg.centre
-        res: PoseResult | None = None
-        swing_q: list[np.ndarray] = []
-        swing_com = swing_margins = None
-        for _round in range(4):
-            res = solve_body_pose(
-                kin, state.q, samples, p_nom, rot_nom, opt.pose, com_target=target
-            )
-            if not res.success:
-                raise PlanningFailure(f"body pose QP: {res.message}")
-            # Check the CoM at every swing sample (the CoM moves with the leg).
-            swing_q, swing_com, why = swing_configs(kin, res.q, leg, swing)
-            if why is not None:
-                raise PlanningFailure(f"swing: {why}")
-            swing_margins = reg.region.margin(swing_com[:, :2])
-            bad = np.flatnonzero(swing_margins < self.margin)
-            if bad.size == 0:
-                break
-            # Adjust: hold the offending sample in the QP too, and ask for more margin.
-            i = int(bad[np.argmin(swing_margins[bad])])
-            if i in swing_idx:
-                off = off - (self.margin - float(swing_margins[i])) - 1e-3
-                for smp in samples:
-                    smp.offsets = off
-            else:
-                feet = dict(held)
-                feet[leg] = swing.centers[i]
-                samples.append(ComSample(feet, nrm, off, f"swing s={swing.s[i]:.2f}"))
-                swing_idx.append(i)
-        else:
-            assert swing_margins is not None
-            i = int(np.argmin(swing_margins))
-            raise PlanningFailure(
-                f"swing: the CoM leaves the region shrunk by the margin at s={swing.s[i]:.2f} "
-                f"(margin {swing_margins[i]:.4f} m < {self.margin:.4f} m) after 4 adjustments"
-            )
-        assert res is not None and swing_com is not None and swing_margins is not None
-        # The body shift from the current pose to the lift-off pose (all feet down).
-        safe_after = reg.shrunk(self.margin)
-        hull = convex_hull(np.vstack((state.safe_set, safe_after)))
-        shift_q, shift_com, shift_margin = self._shift(state, res.q, centres, hull)
-        return Step(
-            leg=leg,
-            foothold=touchdown.position.copy(),
-            normal=touchdown.normal.copy(),
-            mu=touchdown.mu,
-            lift_off_margin=float(reg.region.margin(res.coms[0][:2])),
-            min_swing_margin=float(np.min(swing_margins)),
-            region=reg.region,
-            shift_region=hull,
-            q_lift_off=res.q,
-            shift_q=shift_q,
-            swing_q=swing_q,
-            swing_feet=swing.lowest[swing.frame_index],
-            shift_coms=shift_com,
-            swing_coms=swing_com[swing.frame_index],
-            shift_margins=shift_margin,
-            swing_margins=swing_margins[swing.frame_index],
-        )
-
     def _shift(
         self, state: CrawlState, q_end: np.ndarray, centres: dict[str, np.ndarray], hull: np.ndarray
     ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
@@ -481,13 +397,21 @@ class CrawlPlanner:
 
     def distance_to_goal(self, state: CrawlState) -> float:
         """Horizontal distance (m) from the centre of the feet to where it is when the robot
-        stands at the goal facing along the heading."""
-        h = state.heading
-        yaw = math.atan2(h[1], h[0])
-        r2 = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
-        mean_offset = np.mean([self.nominal_offsets[leg] for leg in LEGS], axis=0)
+        stands at the end of its route (the goal pose)."""
+        route = state.route or walk_route(state.start, state.goal, None, self.turn_radius)
+        feet = self.nominal.feet_for_pose(route.goal, self.terrain)
+        want = np.mean([feet[leg] for leg in LEGS], axis=0)
         centre = np.mean([state.contacts[leg].position[:2] for leg in LEGS], axis=0)
-        return float(np.linalg.norm(centre - (state.goal + r2 @ mean_offset)))
+        return float(np.linalg.norm(centre - want))
+
+    def pose_error(self, state: CrawlState) -> tuple[float, float]:
+        """How far the body (the base) is from the goal pose: metres horizontally and radians
+        of yaw (absolute)."""
+        route = state.route or walk_route(state.start, state.goal, None, self.turn_radius)
+        p, rot = self.kin.base(state.q)
+        g = route.goal
+        yaw = math.atan2(rot[1, 0], rot[0, 0])
+        return float(np.linalg.norm(p[:2] - g[:2])), abs(wrap_angle(yaw - float(g[2])))
 
     def region_of(self, step: Step) -> PlanningRegion:
         """The cached planning region a step relied on."""
@@ -501,37 +425,82 @@ class CrawlPlanner:
         contacts[step.leg] = Contact(step.foothold, step.normal, step.mu, name=step.leg)
         q = step.swing_q[-1] if step.swing_q else state.q
         safe = self.region_of(step).shrunk(self.margin)
-        return CrawlState(
-            q,
-            contacts,
-            safe,
-            state.step_index + 1,
-            state.start,
-            state.goal,
-            state.heading,
-            dict(state.settled),
-        )
+        return dataclasses.replace(
+            state, q=q, contacts=contacts, safe_set=safe, step_index=state.step_index + 1,
+            settled=dict(state.settled),
+        )  # fmt: skip
 
     # --- whole walk ----------------------------------------------------------------------------
-    def plan(self, start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray) -> Plan:
-        """A whole crawl from ``start`` to ``goal`` (xy, m). Never raises for a terrain that
-        cannot be crossed: returns the partial plan with ``status="failed"`` and the reason."""
+    def plan(
+        self, start: PointLike | CrawlState, goal: PointLike | None, route: Route | None = None
+    ) -> Plan:
+        """A whole crawl from ``start`` to ``goal``: each ``(x, y)`` or ``(x, y, yaw)`` (m, m,
+        rad; world frame), or ``start`` a ``CrawlState`` (``state_from``, ``initial_state``)
+        to continue from (``goal`` then ``None`` keeps its goal). ``route``: an optional body
+        route to follow (see ``initial_state``). Never raises for a terrain that cannot be
+        crossed: returns the partial plan with ``status="failed"``, a short reason and every
+        failed attempt of the stuck step in ``extra["failures"]``. A goal with a yaw is
+        reached when the body ends within ``POSITION_TOL`` and ``YAW_TOL`` of it."""
         opt = self.options
-        s, g = _xy(start, "start"), _xy(goal, "goal")
-        plan = Plan(self.robot.source, self.terrain.spec, self.margin, opt.dt, s, g, "failed", None)
+        t_start = time.perf_counter()
+        state: CrawlState | None = None
+        failure: PlanningFailure | None = None
+        s_yaw: float | None
+        if isinstance(start, CrawlState):
+            state = start
+            if goal is not None or route is not None:
+                g = _pose(goal, "goal") if goal is not None else _goal_of(state)
+                state = self._retarget(state, g, _route(route))
+            s2, g2 = state.start, state.goal
+            s_yaw, g_yaw = self.base_yaw(state), state.goal_yaw
+        else:
+            s, g = _pose(start, "start"), _pose(goal, "goal")
+            s2, g2 = s[:2], g[:2]
+            s_yaw = float(s[2]) if s.size == 3 else None
+            g_yaw = float(g[2]) if g.size == 3 else None
+            try:
+                state = self.initial_state(s, g, route)
+            except PlanningFailure as exc:
+                failure = exc
+        plan = Plan(self.robot.source, self.terrain.spec, self.margin, opt.dt, s2, g2, "failed",
+                    None, start_yaw=s_yaw, goal_yaw=g_yaw)  # fmt: skip
         plan.extra["planner"] = {
             "region_method": opt.region_method,
             "stride": self.stride,
             "clearance": self.clearance,
+            "turn_radius": self.turn_radius,
         }
-        t_start = time.perf_counter()
-        try:
-            state = self.initial_state(s, g)
-        except PlanningFailure as exc:
-            plan.reason = exc.reason
+        if failure is not None or state is None:
+            plan.reason = failure.reason if failure is not None else "no state"
             return plan
-        self._emit_stand(plan, state)
-        dist = float(np.linalg.norm(g - s))
+        assert state.route is not None
+        plan.start_yaw = float(state.route.start[2]) if plan.start_yaw is None else plan.start_yaw
+        plan.extra["route"] = state.route.to_list()
+        if state.moved:
+            plan.extra["start_moved"] = dict(state.moved)
+        self._walk(plan, state, t_start)
+        return plan
+
+    def base_yaw(self, state: CrawlState) -> float:
+        """Yaw (rad) of the base of ``state``."""
+        _, rot = self.kin.base(state.q)
+        return math.atan2(rot[1, 0], rot[0, 0])
+
+    def _retarget(self, state: CrawlState, goal: np.ndarray, route: Route | None) -> CrawlState:
+        p, _ = self.kin.base(state.q)
+        s = np.array([p[0], p[1], self.base_yaw(state)])
+        path = walk_route(s, goal, route, self.turn_radius)
+        new = self._state(state.q, state.contacts, state.safe_set, s, goal, path)
+        new.progress0 = path.project(s) if route is not None else 0.0
+        return new
+
+    def _walk(self, plan: Plan, state: CrawlState, t_start: float) -> None:
+        opt = self.options
+        assert state.route is not None
+        emit_stand(plan, self.kin, state.q, state.contacts, state.safe_set, self.margin,
+                   opt.stand_time)  # fmt: skip
+        path = state.route
+        length = path.length - state.progress0
         done = 0.0
         step_times = []
         while True:
@@ -542,16 +511,18 @@ class CrawlPlanner:
                 step = self.next_step(state)
             except PlanningFailure as exc:
                 plan.reason = exc.reason
+                plan.extra["failures"] = [f.to_dict() for f in exc.failures]
                 break
             if step is None:
                 break
             step_times.append(step.seconds)
-            self._emit_step(plan, state, step)
+            emit_step(plan, state.contacts, step)
             state = self.apply(state, step)
             plan.steps.append(step)
             if opt.progress is not None:
-                left = self.distance_to_goal(state)
-                done = max(done, 1.0 - left / dist if dist > 0 else 1.0)  # never backwards
+                p, _ = self.kin.base(state.q)
+                along = path.project(p[:2]) - state.progress0
+                done = max(done, along / length if length > 0 else 1.0)  # never backwards
                 opt.progress(len(plan.steps), max(0.0, min(1.0, done)))
         if plan.reason is None:
             try:
@@ -559,14 +530,9 @@ class CrawlPlanner:
             except PlanningFailure as exc:
                 plan.reason = f"final stand: {exc.reason}"
         base_err = self.distance_to_goal(state)
+        pos_err, yaw_err = self.pose_error(state)
         if plan.reason is None:
-            if base_err <= self.goal_tolerance:
-                plan.status = "reached"
-            else:
-                plan.reason = (
-                    f"stopped with the feet centred {base_err:.3f} m from their place at the "
-                    f"goal (tolerance {self.goal_tolerance:.3f} m)"
-                )
+            self._judge(plan, state, base_err, pos_err, yaw_err)
         plan.extra["stats"] = {
             "seconds": time.perf_counter() - t_start,
             "step_seconds_median": float(np.median(step_times)) if step_times else None,
@@ -574,118 +540,105 @@ class CrawlPlanner:
             "region_seconds": self.region_seconds,
             "min_margin": min((f.margin for f in plan.frames), default=None),
             "distance_to_goal": base_err,
+            "goal_position_error": pos_err,
+            "goal_yaw_error_deg": math.degrees(yaw_err),
         }
-        return plan
+
+    def _judge(
+        self, plan: Plan, state: CrawlState, base_err: float, pos_err: float, yaw_err: float
+    ) -> None:
+        """Status and reason of a walk that ended without a failure."""
+        if state.goal_yaw is None:
+            if base_err <= self.goal_tolerance:
+                plan.status = "reached"
+            else:
+                plan.reason = (
+                    f"stopped with the feet centred {base_err:.3f} m from their place at the "
+                    f"goal (tolerance {self.goal_tolerance:.3f} m)"
+                )
+            return
+        if pos_err <= POSITION_TOL and yaw_err <= YAW_TOL:
+            plan.status = "reached"
+            return
+        settled = [leg for leg in LEGS if leg in state.settled]
+        why = (
+            f"the {', '.join(settled)} feet found no foothold nearer their final targets"
+            if settled
+            else "the body pose over the final footholds"
+        )
+        plan.reason = (
+            f"stopped with the body {pos_err:.3f} m and {math.degrees(yaw_err):.1f} deg from the "
+            f"goal pose (tolerance {POSITION_TOL:.2f} m, {math.degrees(YAW_TOL):.0f} deg): {why}"
+        )
 
     def _final_stand(self, plan: Plan, state: CrawlState) -> CrawlState:
-        safe = self._four_foot_safe_set(state.contacts)
+        safe = self.four_foot_safe_set(state.contacts)
         if len(safe) < 3:
-            self._emit_stand(plan, state)
+            emit_stand(plan, self.kin, state.q, state.contacts, state.safe_set, self.margin,
+                       self.options.stand_time)  # fmt: skip
             return state
-        rot = self._heading_rotation(state.heading, state.contacts)
-        p_nom = self._nominal_base(state.contacts, rot)
-        c, _ = largest_inscribed_circle(safe)
-        sample = ComSample(self._centres(state.contacts), *_planes(safe), name="final stance")
-        res = solve_body_pose(
-            self.kin, state.q, [sample], p_nom, rot, self.options.pose, com_target=c
-        )
-        if not res.success:
-            raise PlanningFailure(f"no standing body pose: {res.message}")
+        assert state.route is not None
+        rot = self.nominal.rotation(state.contacts, yaw=float(state.route.goal[2]))
+        q, safe = standing_pose(self, state.q, state.contacts, rot, "final stand")
         hull = convex_hull(np.vstack((state.safe_set, safe)))
-        qs, coms, margins = self._shift(state, res.q, self._centres(state.contacts), hull)
-        for q, com, m in zip(qs, coms, margins, strict=True):
-            self._add_frame(plan, q, "shift", state.contacts, com, m)
-        new = CrawlState(
-            res.q, state.contacts, safe, state.step_index, state.start, state.goal, state.heading
-        )
-        self._emit_stand(plan, new)
+        qs, coms, margins = self._shift(state, q, self.centres(state.contacts), hull)
+        emit_shift(plan, qs, coms, margins, state.contacts)
+        new = dataclasses.replace(state, q=q, safe_set=safe)
+        emit_stand(plan, self.kin, new.q, new.contacts, new.safe_set, self.margin,
+                   self.options.stand_time)  # fmt: skip
         return new
 
-    # --- frames ---------------------------------------------------------------------------------
-    def _add_frame(
-        self,
-        plan: Plan,
-        q: np.ndarray,
-        phase: str,
-        contacts: dict[str, Contact],
-        com: np.ndarray,
-        margin: float,
-        swing_foot: np.ndarray | None = None,
-    ) -> None:
-        legs = [leg for leg in LEGS if leg in contacts]
-        plan.frames.append(
-            Frame(
-                t=len(plan.frames) * plan.dt,
-                q=np.array(q, dtype=float),
-                phase=phase,
-                stance=legs,
-                contacts=[
-                    FrameContact(
-                        leg, contacts[leg].position, contacts[leg].normal, contacts[leg].mu
-                    )
-                    for leg in legs
-                ],
-                com=np.array(com, dtype=float),
-                margin=float(margin),
-                swing_foot=None if swing_foot is None else np.array(swing_foot, dtype=float),
-            )
-        )
 
-    def _emit_stand(self, plan: Plan, state: CrawlState) -> None:
-        n = max(1, round(self.options.stand_time / plan.dt))
-        com = self.kin.com(state.q)
-        m = float(_polygon_margin(state.safe_set, com[None, :2])[0]) + self.margin
-        for _ in range(n):
-            self._add_frame(plan, state.q, "stand", state.contacts, com, m)
-
-    def _emit_step(self, plan: Plan, state: CrawlState, step: Step) -> None:
-        assert step.shift_coms is not None and step.shift_margins is not None
-        for q, com, m in zip(step.shift_q, step.shift_coms, step.shift_margins, strict=True):
-            self._add_frame(plan, q, "shift", state.contacts, com, m)
-        rest = {x: state.contacts[x] for x in LEGS if x != step.leg}
-        assert step.swing_coms is not None and step.swing_margins is not None
-        assert step.swing_feet is not None
-        for i, (q, com, m) in enumerate(
-            zip(step.swing_q, step.swing_coms, step.swing_margins, strict=True)
-        ):
-            if i == 0:
-                continue  # s = 0 is the lift-off pose, already the last shift frame
-            self._add_frame(plan, q, "swing", rest, com, m, step.swing_feet[i])
-
-
-def _clip(text: str, n: int) -> str:
-    return text if len(text) <= n else text[: n - 3] + "..."
-
-
-def _xy(v: Sequence[float] | np.ndarray, what: str) -> np.ndarray:
+def _pose(v: PointLike | None, what: str) -> np.ndarray:
+    """``(x, y)`` or ``(x, y, yaw)`` (m, m, rad) as an array, checked."""
+    if v is None:
+        raise InputError(f"{what}: expected x, y or x, y, yaw (m, rad), got None")
     try:
         a = real_array(v, what).reshape(-1)
     except InputError as exc:
-        raise InputError(f"{exc}; expected two finite numbers x, y (m)") from None
-    if a.shape != (2,):
-        raise InputError(f"{what}: expected two finite numbers x, y (m), got {a.size}")
-    if np.any(np.abs(a) > MAX_COORDINATE):
+        raise InputError(f"{exc}; expected x, y or x, y, yaw (m, rad)") from None
+    if a.shape not in ((2,), (3,)):
+        raise InputError(f"{what}: expected x, y or x, y, yaw (m, rad), got {a.size} numbers")
+    if np.any(np.abs(a[:2]) > MAX_COORDINATE):
         raise InputError(
             f"{what}: {a.tolist()} is outside the coordinate range +-{MAX_COORDINATE:g} m"
         )
+    if a.size == 3 and abs(a[2]) > 1e3:
+        raise InputError(f"{what}: yaw {a[2]!r} rad is not an angle")
     return a
 
 
-def _planes(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    n, c = edge_normals(poly)
-    return n, c - 2e-4
+def _goal_of(state: CrawlState) -> np.ndarray:
+    if state.goal_yaw is None:
+        return np.asarray(state.goal, dtype=float)
+    return np.array([state.goal[0], state.goal[1], state.goal_yaw])
 
 
-def _polygon_margin(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Signed distance of points to a convex polygon (positive inside)."""
-    return signed_distance(poly, pts)
+def _route(route: Route | None) -> Route | None:
+    if route is not None and not isinstance(route, Route):
+        raise InputError(f"route: expected a planner.crawl.route.Route, got {type(route).__name__}")
+    return route
 
 
 __all__ = [
     "CRAWL_ORDER",
+    "POSITION_TOL",
     "REGION_METHODS",
+    "YAW_TOL",
     "CrawlOptions",
     "CrawlPlanner",
     "CrawlState",
     "PlanningFailure",
+    "state_from",
 ]
+
+
+def state_from(
+    planner: CrawlPlanner,
+    q: PointLike,
+    contacts_down: Sequence[str] | Mapping[str, Contact],
+    goal: PointLike,
+    route: Route | None = None,
+) -> CrawlState:
+    """``planner.state_from(q, contacts_down, goal, route)``: the state of a measured robot."""
+    return planner.state_from(q, contacts_down, goal, route)

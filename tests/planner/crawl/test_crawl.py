@@ -73,13 +73,44 @@ def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
     assert plan.frames and plan.steps  # it walked up to the trench
     report = check_frames(plan, robot, terrain, every=3)
     assert report.ok, report.violations[:5]
+    # A short reason (the step, the leg, the closest constraint); every attempt in extra.
+    assert len(plan.reason) < 300, plan.reason
+    failures = plan.extra["failures"]
+    assert len(failures) >= 2
+    step = len(plan.steps) + 1
+    assert plan.reason.startswith(f"step {step}, ")
+    for f in failures:
+        assert f["step"] == step and f["leg"] in robots.LEGS and f["constraint"] and f["text"]
+    assert {f["leg"] for f in failures} == set(robots.LEGS)  # every leg was tried
+    back = Plan.from_dict(json.loads(plan.to_json()), nq=robot.nq)
+    assert back.extra["failures"] == failures
 
 
-def test_starting_on_a_stair_edge_is_refused_with_the_reason():
-    plan = CrawlPlanner(robots.load("solo12"), terrain_from_spec("stairs:start=0.2")).plan(
-        [0, 0], [0.5, 0]
-    )
-    assert plan.status == "failed" and "stands on an edge" in plan.reason
+#: a stair edge under the nominal front feet; stones under the whole standing robot
+STANDING = [
+    ("solo12", "stairs:start=0.2", 0.5),
+    ("a1", "stones:size=0.18,gap=0.05,start=-0.5", 0.4),
+]
+
+
+@pytest.mark.parametrize(
+    ("robot_name", "spec", "goal_x"), STANDING, ids=["solo12-stairs", "a1-stones"]
+)
+def test_standing_on_stairs_or_stones_the_start_feet_move_and_the_walk_reaches(
+    robot_name, spec, goal_x
+):
+    robot = robots.load(robot_name)
+    terrain = terrain_from_spec(spec)
+    plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [goal_x, 0.0])
+    assert plan.status == "reached", plan.reason
+    assert plan.extra["start_moved"]  # a nominal foot was on an edge: it moved
+    report = check_frames(plan, robot, terrain, every=2)
+    assert report.ok, report.violations[:5]
+    # The start feet stand off every edge by more than the foot's radius (the terrain's own
+    # distance to its height jumps).
+    for c in plan.frames[0].contacts:
+        edge = float(terrain.edge_distance(c.position[0], c.position[1]))
+        assert edge > robot.foot_radius[c.leg], (c.leg, edge)
 
 
 def test_slope_steeper_than_friction_fails_at_the_start():

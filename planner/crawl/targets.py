@@ -1,0 +1,212 @@
+"""Nominal foot targets along a body route, and the nominal body pose over a stance.
+
+The robot's nominal stance is its standing configuration's: each foot's offset from the base in
+the body frame (``NominalStance.offsets``), the feet plane ``body_height`` below the base. For a
+body pose ``(x, y, yaw)`` over the terrain the nominal feet are those offsets turned by the
+pose's rotation (yaw about the normal of the plane fitted to the terrain under the feet), so the
+base stands over ``(x, y)`` on slopes too. The foot target of a step is the nominal foot of the
+route pose at the reference progress (a quarter stride further per step, capped at the route's
+end), the direction in which that foot moves along the route is its local heading (the
+foothold search measures progress along it, the leg order ranks by it), and a step is never
+longer than one stride along it. World frame, metres, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from planner.crawl.kinematics import CrawlKinematics
+from planner.crawl.route import Route
+from planner.crawl.state import CrawlState
+from planner.terrain import Terrain
+from robots import LEGS
+from stability import Contact
+
+LAG_TOL = 0.01  #: m a foot may lag its target along its heading and be done
+SIDE_TOL = 0.03  #: m a foot may sit beside its target and be done (during the walk)
+FINAL_TOL = 0.01  #: m from its final target a foot is done when the goal has a yaw
+
+
+def rot2(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def plane_normal(points: np.ndarray) -> np.ndarray:
+    """Unit upward normal of the least-squares plane z = a x + b y + c through (n, 3) points."""
+    a = np.column_stack((points[:, 0], points[:, 1], np.ones(len(points))))
+    coef, *_ = np.linalg.lstsq(a, points[:, 2], rcond=None)
+    n = np.array([-coef[0], -coef[1], 1.0])
+    return n / np.linalg.norm(n)
+
+
+def stance_rotation(yaw: float, normal: np.ndarray) -> np.ndarray:
+    """Rotation (3, 3) whose z axis is ``normal`` and whose x axis points along ``yaw``
+    (projected on the plane)."""
+    n = np.asarray(normal, dtype=float)
+    x = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    x = x - (x @ n) * n
+    x /= np.linalg.norm(x)
+    return np.column_stack((x, np.cross(n, x), n))
+
+
+class NominalStance:
+    """The robot's nominal stance: foot offsets from the base (body frame) and body height."""
+
+    def __init__(self, kin: CrawlKinematics, body_height: float | None = None) -> None:
+        q0 = kin.q_standing
+        feet0 = kin.robot.contact_points(q0)
+        base0, rot0 = kin.base(q0)
+        local = {leg: rot0.T @ (feet0[leg] - base0) for leg in LEGS}
+        #: leg -> body-frame xy offset (2,) of the foot's contact point from the base (m)
+        self.offsets = {leg: local[leg][:2].copy() for leg in LEGS}
+        self.mean_offset = np.mean([self.offsets[leg] for leg in LEGS], axis=0)
+        self.body_height = (
+            float(body_height)
+            if body_height is not None
+            else float(-np.mean([local[leg][2] for leg in LEGS]))
+        )
+        #: m per radian: how far a foot travels when the body turns (mean foot distance)
+        self.turn_radius = float(
+            np.mean([np.linalg.norm(self.offsets[leg] - self.mean_offset) for leg in LEGS])
+        )
+        self._cache: dict[tuple, dict[str, np.ndarray]] = {}
+
+    def local(self, leg: str) -> np.ndarray:
+        """Body-frame offset (3,) of ``leg``'s contact point from the base."""
+        o = self.offsets[leg]
+        return np.array([o[0], o[1], -self.body_height])
+
+    def feet_for_pose(self, pose: np.ndarray, terrain: Terrain) -> dict[str, np.ndarray]:
+        """Nominal contact-point xy (2,) of every foot with the base over ``pose`` (x, y, yaw)."""
+        key = (id(terrain), *(round(float(v), 10) for v in pose))
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
+        r = rot2(yaw)
+        xy0 = np.array([[x, y] + r @ self.offsets[leg] for leg in LEGS])
+        z = np.asarray(terrain.height(xy0[:, 0], xy0[:, 1]), dtype=float).reshape(-1)
+        rot = stance_rotation(yaw, plane_normal(np.column_stack((xy0, z))))
+        out = {leg: np.array([x, y]) + (rot @ self.local(leg))[:2] for leg in LEGS}
+        if len(self._cache) > 4096:
+            self._cache.clear()
+        self._cache[key] = out
+        return out
+
+    def stance_yaw(self, feet_xy: Mapping[str, np.ndarray]) -> float:
+        """Yaw (rad) of the rotation that best maps the nominal offsets onto ``feet_xy`` (the
+        least-squares fit in the plane): the body yaw the stance implies."""
+        p = np.array([np.asarray(feet_xy[leg], dtype=float)[:2] for leg in LEGS])
+        o = np.array([self.offsets[leg] for leg in LEGS])
+        p = p - p.mean(axis=0)
+        o = o - o.mean(axis=0)
+        h = o.T @ p
+        return math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+
+    def rotation(self, contacts: Mapping[str, Contact], yaw: float | None = None) -> np.ndarray:
+        """Nominal base rotation over ``contacts``: roll and pitch of the feet plane, yaw of the
+        stance (or ``yaw``)."""
+        pts = np.array([contacts[leg].position for leg in LEGS])
+        if yaw is None:
+            yaw = self.stance_yaw({leg: contacts[leg].position for leg in LEGS})
+        return stance_rotation(yaw, plane_normal(pts))
+
+    def base(self, contacts: Mapping[str, Contact], rot: np.ndarray) -> np.ndarray:
+        """Nominal base position (3,) over ``contacts`` with rotation ``rot``: the point whose
+        nominal feet have the contacts' centroid."""
+        pts = np.array([contacts[leg].position for leg in LEGS])
+        mean_local = np.array([self.mean_offset[0], self.mean_offset[1], -self.body_height])
+        return pts.mean(axis=0) - rot @ mean_local
+
+
+class RouteTargets:
+    """Foot targets of a walk along a route, per step (``stride``: m per gait cycle)."""
+
+    def __init__(self, nominal: NominalStance, terrain: Terrain, stride: float) -> None:
+        self.nominal = nominal
+        self.terrain = terrain
+        self.stride = stride
+
+    def reference(self, state: CrawlState) -> float:
+        """The reference progress (m of route) of the next step."""
+        route = _route(state)
+        return min(state.progress0 + 0.25 * self.stride * (state.step_index + 1), route.length)
+
+    def feet_at(self, route: Route, s: float) -> dict[str, np.ndarray]:
+        return self.nominal.feet_for_pose(route.pose_at(s), self.terrain)
+
+    def directions(self, route: Route, ref: float) -> dict[str, np.ndarray]:
+        """Unit (2,) direction in which each foot's nominal position moves along the route
+        near ``ref`` (the route's heading where they do not move)."""
+        d_s = 0.25 * self.stride
+        lo, hi = max(0.0, ref - d_s), ref
+        if hi - lo < 1e-9:
+            hi = min(route.length, lo + d_s)
+        a, b = self.feet_at(route, lo), self.feet_at(route, hi)
+        out = {}
+        for leg in LEGS:
+            d = b[leg] - a[leg]
+            n = float(np.linalg.norm(d))
+            out[leg] = d / n if n > 1e-6 else route.heading_at(ref)
+        return out
+
+    def targets(self, state: CrawlState) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """Nominal touchdown xy of each leg at this step and its local heading (unit (2,))."""
+        route = _route(state)
+        ref = self.reference(state)
+        nominal = self.feet_at(route, ref)
+        heads = self.directions(route, ref)
+        out = {}
+        for leg in LEGS:
+            foot = state.contacts[leg].position[:2]
+            h = heads[leg]
+            delta = nominal[leg] - foot
+            along = float(delta @ h)
+            target = nominal[leg]
+            if along > self.stride:  # never step farther than one stride
+                target = foot + delta - (along - self.stride) * h
+            out[leg] = target
+        return out, heads
+
+    def lags(self, state: CrawlState) -> dict[str, float]:
+        """Legs that still have progress to make: leg -> metres it lags behind its target along
+        its local heading."""
+        t, heads = self.targets(state)
+        final = state.goal_yaw is not None and self.reference(state) >= _route(state).length
+        out = {}
+        for leg in LEGS:
+            delta = t[leg] - state.contacts[leg].position[:2]
+            h = heads[leg]
+            lag = float(delta @ h)
+            side = abs(float(delta @ np.array([-h[1], h[0]])))
+            settled = state.settled.get(leg)
+            if settled is not None and np.allclose(settled, t[leg], atol=1e-9):
+                continue  # no foothold nearer this target than where the foot already is
+            if final and float(np.linalg.norm(delta)) > FINAL_TOL:
+                out[leg] = max(lag, float(np.linalg.norm(delta)))
+            elif lag > LAG_TOL or side > SIDE_TOL:
+                out[leg] = lag
+        return out
+
+    def body_direction(self, state: CrawlState) -> np.ndarray | None:
+        """Unit (2,) direction of the body's horizontal motion along the route at the next
+        step, in the body frame; ``None`` where the route mostly turns (or ends)."""
+        route = _route(state)
+        ref = self.reference(state)
+        lo = max(0.0, ref - 0.25 * self.stride)
+        a, b = route.pose_at(lo), route.pose_at(min(route.length, lo + 0.5 * self.stride))
+        d = b[:2] - a[:2]
+        turn = abs(b[2] - a[2]) * self.nominal.turn_radius
+        n = float(np.linalg.norm(d))
+        if n < 1e-6 or n < turn:
+            return None
+        return rot2(-float(a[2])) @ (d / n)
+
+
+def _route(state: CrawlState) -> Route:
+    assert state.route is not None, "CrawlState.route is set by the planner"
+    return state.route
