@@ -23,7 +23,7 @@ from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.options import CrawlOptions
 from planner.crawl.regions import upward_part
 from planner.crawl.state import PlanningFailure
-from planner.crawl.targets import NominalStance, plane_normal, stance_rotation
+from planner.crawl.targets import NominalStance, stance_rotation
 from planner.terrain import Terrain
 from robots import LEGS
 from stability import Contact
@@ -84,8 +84,7 @@ def start_contacts(p: Stander, pose: np.ndarray) -> tuple[dict[str, Contact], di
     # tread must not tilt the reach test's body).
     med = float(np.median(z))
     good = np.abs(z - med) < 0.5 * p.nominal.body_height
-    pts = np.column_stack((xy, z))
-    normal = plane_normal(pts[good]) if int(good.sum()) >= 3 else np.array([0.0, 0.0, 1.0])
+    normal = p.nominal.ground_normal(xy, z)
     rot = stance_rotation(float(pose[2]), normal)
     centroid = np.array([pose[0], pose[1], 0.0])
     centroid[2] = float(np.mean(z[good])) + float(

@@ -28,6 +28,7 @@ from stability import Contact
 LAG_TOL = 0.01  #: m a foot may lag its target along its heading and be done
 SIDE_TOL = 0.03  #: m a foot may sit beside its target and be done (during the walk)
 FINAL_TOL = 0.01  #: m from its final target a foot is done when the goal has a yaw
+MAX_TILT = math.radians(35.0)  #: rad, steepest ground plane the nominal stance follows
 
 
 def rot2(yaw: float) -> np.ndarray:
@@ -90,12 +91,31 @@ class NominalStance:
         r = rot2(yaw)
         xy0 = np.array([[x, y] + r @ self.offsets[leg] for leg in LEGS])
         z = np.asarray(terrain.height(xy0[:, 0], xy0[:, 1]), dtype=float).reshape(-1)
-        rot = stance_rotation(yaw, plane_normal(np.column_stack((xy0, z))))
+        rot = stance_rotation(yaw, self.ground_normal(xy0, z))
         out = {leg: np.array([x, y]) + (rot @ self.local(leg))[:2] for leg in LEGS}
         if len(self._cache) > 4096:
             self._cache.clear()
         self._cache[key] = out
         return out
+
+    def ground_normal(self, xy: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Normal of the plane through the terrain under the nominal feet ((4, 2) xy, (4,)
+        heights), leaving out a foot over a gap or a step far from the others (more than half
+        the body height from their median); vertical when fewer than three are left, and
+        tilted at most ``MAX_TILT``."""
+        good = np.abs(z - float(np.median(z))) < 0.5 * self.body_height
+        if int(good.sum()) < 3:
+            return np.array([0.0, 0.0, 1.0])
+        n = plane_normal(np.column_stack((xy[good], z[good])))
+        if n[2] < math.cos(MAX_TILT):
+            h = n[:2] / np.linalg.norm(n[:2]) * math.sin(MAX_TILT)
+            n = np.array([h[0], h[1], math.cos(MAX_TILT)])
+        return n
+
+    def flat_feet(self, pose: np.ndarray) -> dict[str, np.ndarray]:
+        """Nominal feet xy of ``pose`` on level ground (the offsets turned by its yaw)."""
+        r = rot2(float(pose[2]))
+        return {leg: np.asarray(pose[:2], dtype=float) + r @ self.offsets[leg] for leg in LEGS}
 
     def stance_yaw(self, feet_xy: Mapping[str, np.ndarray]) -> float:
         """Yaw (rad) of the rotation that best maps the nominal offsets onto ``feet_xy`` (the
@@ -146,7 +166,8 @@ class RouteTargets:
         lo, hi = max(0.0, ref - d_s), ref
         if hi - lo < 1e-9:
             hi = min(route.length, lo + d_s)
-        a, b = self.feet_at(route, lo), self.feet_at(route, hi)
+        a = self.nominal.flat_feet(route.pose_at(lo))
+        b = self.nominal.flat_feet(route.pose_at(hi))
         out = {}
         for leg in LEGS:
             d = b[leg] - a[leg]

@@ -87,23 +87,27 @@ def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
 
 
 #: a stair edge under the nominal front feet; stones under the whole standing robot
+#: (robot, terrain, goal x, whether a nominal start foot is on an edge)
 STANDING = [
-    ("solo12", "stairs:start=0.2", 0.5),
-    ("a1", "stones:size=0.18,gap=0.05,start=-0.5", 0.4),
+    ("solo12", "stairs:start=0.2", 0.5, True),
+    ("a1", "stones:size=0.18,gap=0.05,start=-0.5", 0.4, True),
+    ("solo12", "stones:size=0.15,gap=0.05,start=-0.5", 0.4, False),
 ]
 
 
 @pytest.mark.parametrize(
-    ("robot_name", "spec", "goal_x"), STANDING, ids=["solo12-stairs", "a1-stones"]
+    ("robot_name", "spec", "goal_x", "moves"),
+    STANDING,
+    ids=["solo12-stairs", "a1-stones", "solo12-stones"],
 )
 def test_standing_on_stairs_or_stones_the_start_feet_move_and_the_walk_reaches(
-    robot_name, spec, goal_x
+    robot_name, spec, goal_x, moves
 ):
     robot = robots.load(robot_name)
     terrain = terrain_from_spec(spec)
     plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [goal_x, 0.0])
     assert plan.status == "reached", plan.reason
-    assert plan.extra["start_moved"]  # a nominal foot was on an edge: it moved
+    assert bool(plan.extra.get("start_moved")) == moves
     report = check_frames(plan, robot, terrain, every=2)
     assert report.ok, report.violations[:5]
     # The start feet stand off every edge by more than the foot's radius (the terrain's own
