@@ -150,6 +150,7 @@ class RouteTargets:
         self.nominal = nominal
         self.terrain = terrain
         self.stride = stride
+        self._cache: dict[tuple[int, float], tuple[Route, dict, dict]] = {}
 
     def reference(self, state: CrawlState) -> float:
         """The reference progress (m of route) of the next step."""
@@ -179,8 +180,14 @@ class RouteTargets:
         """Nominal touchdown xy of each leg at this step and its local heading (unit (2,))."""
         route = _route(state)
         ref = self.reference(state)
-        nominal = self.feet_at(route, ref)
-        heads = self.directions(route, ref)
+        key = (id(route), ref)
+        hit = self._cache.get(key)
+        if hit is None or hit[0] is not route:
+            hit = (route, self.feet_at(route, ref), self.directions(route, ref))
+            if len(self._cache) > 1024:
+                self._cache.clear()
+            self._cache[key] = hit
+        _, nominal, heads = hit
         out = {}
         for leg in LEGS:
             foot = state.contacts[leg].position[:2]

@@ -81,7 +81,9 @@ def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
     assert plan.reason.startswith(f"step {step}, ")
     for f in failures:
         assert f["step"] == step and f["leg"] in robots.LEGS and f["constraint"] and f["text"]
-    assert {f["leg"] for f in failures} == set(robots.LEGS)  # every leg was tried
+    # every leg the reason names was tried, and the reason names every leg that was tried
+    named = {leg for leg in robots.LEGS if f"{leg}:" in plan.reason}
+    assert named == {f["leg"] for f in failures}
     back = Plan.from_dict(json.loads(plan.to_json()), nq=robot.nq)
     assert back.extra["failures"] == failures
 

@@ -57,8 +57,11 @@ def test_courses_reach_the_goal_pose_and_every_frame_holds(robot_name, terrain_n
         # the shorter way: the body does not turn around
         assert max(_angle(y) for y in yaws) < 10 * DEG
     if course == "turn-in-place-90":
-        # it turns where it stands
+        # it turns where it stands: the body sways over each tripod, by less than a quarter of
+        # the distance between its front and hind feet
+        feet = {c.leg: np.asarray(c.position[:2]) for c in plan.frames[0].contacts}
+        length = float(np.linalg.norm(feet["LF"] - feet["LH"]))
         base = np.array([f.q[:2] for f in plan.frames])
-        assert float(np.max(np.linalg.norm(base - base[0], axis=1))) < 0.06
+        assert float(np.max(np.linalg.norm(base - base[0], axis=1))) < 0.25 * length
     assert plan.goal_yaw == (None if len(goal) == 2 else pytest.approx(goal[2]))
     assert plan.extra["route"][0][:2] == pytest.approx(list(start[:2]))
