@@ -144,8 +144,9 @@ class CrawlPlanner:
 
         ``start`` and ``goal``: ``(x, y)`` or ``(x, y, yaw)`` (m, m, rad; world frame, z up). A
         start without a yaw faces the goal (the first pose of ``route``, when given); a goal
-        without a yaw is reached facing along the walk (today's behaviour), with one within
-        ``POSITION_TOL`` and ``YAW_TOL``. ``route`` (optional): the body route to follow, with
+        without a yaw is reached facing along the walk (the feet centred within
+        ``goal_tolerance`` of their place), a goal with a yaw when the base ends within
+        ``POSITION_TOL`` and ``YAW_TOL`` of it. ``route`` (optional): the body route to follow, with
         the start and goal poses added at its ends. A nominal foot on an edge, a gap, a steep
         or a slippery spot moves to the nearest valid spot within the leg's reach.
 

@@ -4,6 +4,7 @@ and the final body pose read from the last frame's q with Pinocchio."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -65,3 +66,34 @@ def test_courses_reach_the_goal_pose_and_every_frame_holds(robot_name, terrain_n
         assert float(np.max(np.linalg.norm(base - base[0], axis=1))) < 0.25 * length
     assert plan.goal_yaw == (None if len(goal) == 2 else pytest.approx(goal[2]))
     assert plan.extra["route"][0][:2] == pytest.approx(list(start[:2]))
+
+
+def _distance_to_polyline(p: np.ndarray, pts: np.ndarray) -> float:
+    best = np.inf
+    for a, b in itertools.pairwise(pts):
+        d = b - a
+        t = 0.0 if d @ d == 0 else float(np.clip((p - a) @ d / (d @ d), 0.0, 1.0))
+        best = min(best, float(np.linalg.norm(a + t * d - p)))
+    return best
+
+
+def test_following_a_given_route_around_a_corner():
+    """A route of poses (as a route search returns them: (N, 3), yaw wrapped): the body walks
+    along it (every frame's base near the polyline) and ends at its last pose."""
+    from planner.crawl import Route
+
+    robot = robots.load("solo12")
+    terrain = terrain_from_spec("flat")
+    poses = np.array(
+        [[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.3, 0.0, math.pi / 2], [0.3, 0.3, math.pi / 2]]
+    )
+    plan = CrawlPlanner(robot, terrain).plan((0.0, 0.0, 0.0), (0.3, 0.3, math.pi / 2),
+                                             route=Route.from_poses(poses))  # fmt: skip
+    assert plan.status == "reached", plan.reason
+    report = check_frames(plan, robot, terrain)
+    assert report.ok, report.violations[:5]
+    far = max(_distance_to_polyline(np.asarray(f.q[:2]), poses[:, :2]) for f in plan.frames)
+    assert far < 0.06, far
+    near_corner = min(float(np.linalg.norm(np.asarray(f.q[:2]) - [0.3, 0.0])) for f in plan.frames)
+    assert near_corner < 0.05
+    assert np.asarray(plan.extra["route"]) == pytest.approx(poses)

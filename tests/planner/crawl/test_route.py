@@ -83,3 +83,9 @@ def test_the_crawl_order_follows_the_direction_of_motion():
     # to the left the right legs are "hind": right-hind leads, then its left neighbour
     assert crawl_order_for(forward, (0.0, 1.0)) == ("RH", "LH", "RF", "LF")
     assert crawl_order_for(forward, (0.0, -1.0)) == ("LF", "RF", "LH", "RH")
+
+
+def test_wrapped_yaws_are_unwrapped_the_short_way():
+    r = Route.from_poses(np.array([[0, 0, 3.0], [1, 0, -3.0]]), turn_radius=1.0)
+    assert r.goal[2] - r.start[2] == pytest.approx(2 * math.pi - 6.0, abs=1e-12)
+    assert r.length == pytest.approx(math.hypot(1.0, 2 * math.pi - 6.0), abs=1e-12)
