@@ -213,11 +213,21 @@ class CrawlPlanner:
     # --- one step -------------------------------------------------------------------------------
     def _targets(self, state: CrawlState) -> dict[str, np.ndarray]:
         """Nominal touchdown xy of each leg at this step (the route pose at the reference)."""
-        return self.route_targets.targets(state)[0]
+        return self.route_targets.targets(self._ensure_route(state))[0]
 
     def remaining_legs(self, state: CrawlState) -> dict[str, float]:
         """Legs that still have progress to make (leg -> metres along their local heading)."""
-        return self.route_targets.lags(state)
+        return self.route_targets.lags(self._ensure_route(state))
+
+    def _ensure_route(self, state: CrawlState) -> CrawlState:
+        """``state`` with its route: a state built by hand (no route) walks straight from its
+        start to its goal, facing along its heading."""
+        if state.route is None:
+            yaw = math.atan2(float(state.heading[1]), float(state.heading[0]))
+            s = np.array([state.start[0], state.start[1], yaw])
+            g = np.array([state.goal[0], state.goal[1], yaw])
+            state.route = walk_route(s, g, None, self.turn_radius)
+        return state
 
     def leg_choice_for(self, state: CrawlState) -> LegChoice:
         """The leg-choice rule with the crawl order turned to the body's direction of motion."""
@@ -248,8 +258,7 @@ class CrawlPlanner:
         first, in the order of the leg-choice rule (``options.leg_choice``, its crawl order
         turned to the direction of motion), for which a foothold and a body pose work."""
         t0 = time.perf_counter()
-        if state.route is None:  # a state built by hand: the straight walk
-            state.route = walk_route(state.start, state.goal, None, self.turn_radius)
+        self._ensure_route(state)
         while True:
             lags = self.remaining_legs(state)
             if not lags:

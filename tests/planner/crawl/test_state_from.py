@@ -98,3 +98,19 @@ def test_state_from_refuses_a_lifted_foot_and_a_foot_in_the_air():
         planner.state_from(high, LEGS, (0.3, 0.0))
     with pytest.raises(ValueError):
         planner.state_from(q[:-1], LEGS, (0.3, 0.0))
+
+
+def test_a_state_built_by_hand_walks_straight_along_its_heading():
+    """A CrawlState made with the old positional fields only (no route): the planner walks it
+    straight from its start to its goal, facing along its heading; the first step equals the
+    one from the initial state of the same walk."""
+    from planner.crawl import CrawlState
+
+    robot = robots.load("solo12")
+    planner = CrawlPlanner(robot, terrain_from_spec("flat"))
+    ref = planner.initial_state((0.0, 0.0), (0.3, 0.0))
+    hand = CrawlState(ref.q, dict(ref.contacts), ref.safe_set, 0, np.zeros(2),
+                      np.array([0.3, 0.0]), np.array([1.0, 0.0]))  # fmt: skip
+    assert planner.remaining_legs(hand) == pytest.approx(planner.remaining_legs(ref))
+    a, b = planner.next_step(hand), planner.next_step(ref)
+    assert a.leg == b.leg and a.foothold == pytest.approx(b.foothold, abs=1e-9)
