@@ -306,13 +306,13 @@ class CrawlPlanner:
         direction of motion); ``None`` when the best foothold is where the foot already
         stands; ``PlanningFailure`` (with its failures) when none works."""
         kin, opt = self.kin, self.options
-        rot_nom = self.nominal.rotation(state.contacts)
+        rot_nom = self.body_rotation(state, state.contacts)
         p_nom = self.nominal.base(state.contacts, rot_nom)
         # Expected body pose after the step (for the reach test of the stepping leg).
         after = dict(state.contacts)
         z = float(self.terrain.height(float(target_xy[0]), float(target_xy[1])))
         after[leg] = Contact((target_xy[0], target_xy[1], z), (0.0, 0.0, 1.0), 1.0, name=leg)
-        rot_after = self.nominal.rotation(after)
+        rot_after = self.body_rotation(state, after)
         p_after = self.nominal.base(after, rot_after)
         radius = kin.radius[leg]
         reachable = ReachTest(kin, leg, p_after, rot_after)
@@ -362,6 +362,20 @@ class CrawlPlanner:
             step.rejected = dict(search.rejected)
             return step
         raise PlanningFailure(short_reason(state.step_index + 1, failures), failures)
+
+    def body_rotation(self, state: CrawlState, contacts: dict[str, Contact]) -> np.ndarray:
+        """Nominal base rotation over ``contacts``: roll and pitch of the feet plane, the yaw of
+        the route where the stance is (its point nearest the stance's fitted pose), so a
+        straight walk keeps its yaw while one foot is ahead of the others."""
+        route = self._ensure_route(state).route
+        assert route is not None
+        yaw = self.nominal.stance_yaw({leg: c.position for leg, c in contacts.items()})
+        centre = np.mean([contacts[leg].position[:2] for leg in LEGS], axis=0)
+        c, s = math.cos(yaw), math.sin(yaw)
+        mo = self.nominal.mean_offset
+        base = centre - np.array([c * mo[0] - s * mo[1], s * mo[0] + c * mo[1]])
+        at = route.yaw_at(route.project((base[0], base[1], yaw)))
+        return self.nominal.rotation(contacts, yaw=yaw + wrap_angle(at - yaw))
 
     def future_radius(self, state: CrawlState, leg: str, foothold: Contact) -> float:
         """The look-ahead of a foothold: the radius (m) of the region the next step will rely
