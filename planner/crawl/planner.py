@@ -54,7 +54,7 @@ from planner.crawl.start import (
 from planner.crawl.state import CrawlState, Failure, PlanningFailure, short_reason
 from planner.crawl.step import solve_step
 from planner.crawl.swing import swing_trajectory
-from planner.crawl.targets import NominalStance, RouteTargets
+from planner.crawl.targets import NominalStance, RouteTargets, stance_rotation
 from planner.plan import Plan, Step
 from planner.terrain import MAX_COORDINATE, Terrain
 from robots import LEGS, Robot
@@ -308,12 +308,18 @@ class CrawlPlanner:
         kin, opt = self.kin, self.options
         rot_nom = self.body_rotation(state, state.contacts)
         p_nom = self.nominal.base(state.contacts, rot_nom)
-        # Expected body pose after the step (for the reach test of the stepping leg).
+        # Expected body pose after the step (for the reach test of the stepping leg): moved
+        # and turned with the feet's centre, at the height and tilt of now (a target over a
+        # gap must not lower the body towards its floor).
         after = dict(state.contacts)
-        z = float(self.terrain.height(float(target_xy[0]), float(target_xy[1])))
-        after[leg] = Contact((target_xy[0], target_xy[1], z), (0.0, 0.0, 1.0), 1.0, name=leg)
-        rot_after = self.body_rotation(state, after)
-        p_after = self.nominal.base(after, rot_after)
+        here_xy = state.contacts[leg].position
+        after[leg] = Contact((target_xy[0], target_xy[1], here_xy[2]), (0.0, 0.0, 1.0), 1.0,
+                             name=leg)  # fmt: skip
+        r_after = self.body_rotation(state, after)
+        yaw_after = math.atan2(r_after[1, 0], r_after[0, 0])
+        rot_after = stance_rotation(yaw_after, rot_nom[:, 2])
+        p_after = p_nom.copy()
+        p_after[:2] += 0.25 * (np.asarray(target_xy, dtype=float) - here_xy[:2])
         radius = kin.radius[leg]
         reachable = ReachTest(kin, leg, p_after, rot_after)
         search = search_footholds(
