@@ -50,6 +50,12 @@ class CrawlOptions:
             to where it is when the robot stands at the goal (default: half a stride).
         crawl_order: the default lift-off order used to break ties.
         leg_choice: the lift-off leg rule (a name in ``planner.crawl.leg_choice.LEG_CHOICES``).
+        check_collisions: check the legs' and trunk's collision capsules (from the URDF's
+            collision geometry) against the terrain, its blocks and keep-out areas in every
+            shift and swing frame; a swing that would hit rises over the edge or is refused.
+            ``None`` (default): on when the terrain has blocks or keep-out areas. (On the
+            stairs kind it costs about twice the planning time and solo12 then stops at the
+            last stair: docs/planner.md.)
     """
 
     margin: float | None = None
@@ -70,6 +76,7 @@ class CrawlOptions:
     leg_choice: str = "progress"
     foothold: FootholdOptions = field(default_factory=FootholdOptions)
     pose: PoseOptions = field(default_factory=PoseOptions)
+    check_collisions: bool | None = None
     progress: Callable[[int, float], None] | None = None  #: called (steps, fraction) per step
 
     def validate(self) -> None:
@@ -103,5 +110,9 @@ class CrawlOptions:
             )
         if integer(self.swing_samples, "options.swing_samples") < 5:
             raise InputError(f"options.swing_samples: must be >= 5, got {self.swing_samples}")
+        if self.check_collisions is not None and not isinstance(self.check_collisions, bool):
+            raise InputError(
+                f"options.check_collisions: must be true, false or None, got {self.check_collisions!r}"
+            )
         integer(self.max_steps, "options.max_steps", minimum=0)
         integer(self.polyhedral_edges, "options.polyhedral_edges", minimum=3)

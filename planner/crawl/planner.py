@@ -35,6 +35,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from planner.crawl.body_pose import halfplanes
+from planner.crawl.collisions import LegCollisions
 from planner.crawl.footholds import Foothold, search_footholds
 from planner.crawl.frames import emit_shift, emit_stand, emit_step
 from planner.crawl.kinematics import CrawlKinematics
@@ -91,6 +92,11 @@ class CrawlPlanner:
         #: m per radian of turn in route lengths (the mean distance of a foot from the body)
         self.turn_radius = self.nominal.turn_radius
         self.route_targets = RouteTargets(self.nominal, terrain, self.stride)
+        #: leg and trunk capsules against the terrain (blocks, keep-outs), every frame
+        check = o.check_collisions
+        if check is None:
+            check = bool(getattr(terrain, "blocks", ())) or bool(getattr(terrain, "keepouts", ()))
+        self.collisions = LegCollisions(robot, terrain) if check else None
         self.regions = RegionCache(
             o.region_method,
             self.margin,
@@ -613,6 +619,10 @@ class CrawlPlanner:
         q, safe = standing_pose(self, state.q, state.contacts, rot, "final stand")
         hull = convex_hull(np.vstack((state.safe_set, safe)))
         qs, coms, margins = self._shift(state, q, self.centres(state.contacts), hull)
+        if self.collisions is not None:
+            for rep in self.collisions.check_many(qs, list(LEGS)):
+                if not rep.ok:
+                    raise PlanningFailure(f"the body shift to the final stance: {rep.describe()}")
         emit_shift(plan, qs, coms, margins, state.contacts)
         new = dataclasses.replace(state, q=q, safe_set=safe)
         emit_stand(plan, self.kin, new.q, new.contacts, new.safe_set, self.margin,

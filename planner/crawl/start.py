@@ -36,6 +36,8 @@ _WHY = {
     "slippery": "a slippery spot",
     "edge": "an edge of the terrain (a step or a stone rim)",
     "unreachable": "a spot out of the leg's reach (a gap or a step)",
+    "gap": "a gap",
+    "unknown": "unknown ground",
 }
 MAX_FOOT_GAP = 0.05  #: m a measured foot that is down may be off the terrain
 
@@ -104,7 +106,7 @@ def start_contacts(p: Stander, pose: np.ndarray) -> tuple[dict[str, Contact], di
         if check.candidates and upward_part(c, opt.cone_margin) is not None:
             contacts[leg] = c
             continue
-        why = next((_WHY[k] for k, n in check.rejected.items() if n), "a spot with no cone")
+        why = next((_WHY.get(k, k) for k, n in check.rejected.items() if n), "a spot with no cone")
         search = search_footholds(terrain, here, heading, kin.radius[leg], kin.leg_length, reach,
                                   _start_search(opt))  # fmt: skip
         ok = [

@@ -10,8 +10,9 @@ from typing import Protocol
 import numpy as np
 
 from planner.crawl.body_pose import ComSample, PoseResult, solve_body_pose
+from planner.crawl.collisions import LegCollisions
 from planner.crawl.kinematics import CrawlKinematics
-from planner.crawl.motion import shift_configs, swing_configs
+from planner.crawl.motion import collision_free_swing, shift_configs, swing_configs
 from planner.crawl.options import CrawlOptions
 from planner.crawl.reasons import motion_failure, pose_failure
 from planner.crawl.regions import PlanningRegion
@@ -29,6 +30,7 @@ class Stepper(Protocol):
     kin: CrawlKinematics
     options: CrawlOptions
     margin: float
+    collisions: LegCollisions | None
 
     def centres(self, contacts: dict[str, Contact]) -> dict[str, np.ndarray]: ...
 
@@ -73,7 +75,12 @@ def solve_step(
             f = pose_failure(leg, where, res.violations, res.message, p.margin)
             raise PlanningFailure(f.text, [f])
         # Check the CoM at every swing sample (the CoM moves with the leg).
-        swing_q, swing_com, why = swing_configs(kin, res.q, leg, swing)
+        if p.collisions is None:
+            swing_q, swing_com, why = swing_configs(kin, res.q, leg, swing)
+        else:  # the whole leg against the terrain; a hit raises the swing's apex
+            swing, swing_q, swing_com, why = collision_free_swing(
+                kin, res.q, leg, swing, p.collisions
+            )
         if why is not None:
             f = motion_failure(leg, where, f"swing: {why}", p.margin)
             raise PlanningFailure(f.text, [f])
@@ -108,6 +115,8 @@ def solve_step(
     shift_q, shift_com, shift_margin = shift_configs(
         kin, state.q, res.q, centres, hull, p.margin, frames
     )
+    if p.collisions is not None:
+        _check_collisions(p.collisions, leg, where, shift_q, res.q, rest_legs)
     return Step(
         leg=leg,
         foothold=touchdown.position.copy(),
@@ -126,3 +135,23 @@ def solve_step(
         shift_margins=shift_margin,
         swing_margins=swing_margins[swing.frame_index],
     )
+
+
+def _check_collisions(
+    lc: LegCollisions,
+    leg: str,
+    where: tuple[float, float],
+    shift_q: list[np.ndarray],
+    q_lift_off: np.ndarray,
+    rest_legs: list[str],
+) -> None:
+    """Every shift frame (four feet down) and the stance legs while ``leg`` swings (they do
+    not move during the swing) clear the terrain, its blocks and keep-out areas; else
+    ``PlanningFailure`` naming the link and the depth."""
+    reports = lc.check_many(shift_q, list(LEGS)) if shift_q else []
+    reports.append(lc.check_frame(q_lift_off, rest_legs, leg))
+    for rep in reports:
+        if not rep.ok:
+            detail = f"body shift: {rep.describe()}"
+            f = Failure(leg, "leg collision", detail, max(0.0, -rep.clearance), where, text=detail)
+            raise PlanningFailure(f.text, [f])

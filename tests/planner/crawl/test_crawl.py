@@ -69,7 +69,7 @@ def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
     plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [1.0, 0.0])
     assert plan.status == "failed"
     assert plan.reason and "no foothold" in plan.reason
-    assert "unreachable" in plan.reason or "edge" in plan.reason
+    assert "in a gap" in plan.reason  # the trench is named as a gap
     assert plan.frames and plan.steps  # it walked up to the trench
     report = check_frames(plan, robot, terrain, every=3)
     assert report.ok, report.violations[:5]
