@@ -112,7 +112,8 @@ class CrawlOptions:
             raise InputError(f"options.swing_samples: must be >= 5, got {self.swing_samples}")
         if self.check_collisions is not None and not isinstance(self.check_collisions, bool):
             raise InputError(
-                f"options.check_collisions: must be true, false or None, got {self.check_collisions!r}"
+                "options.check_collisions: must be true, false or None, "
+                f"got {self.check_collisions!r}"
             )
         integer(self.max_steps, "options.max_steps", minimum=0)
         integer(self.polyhedral_edges, "options.polyhedral_edges", minimum=3)
