@@ -10,7 +10,13 @@ from stability.critical import CriticalCurves, critical_curves
 from stability.equilibrium import GRAVITY
 from stability.errors import CrawlstanceError, InputError, OutOfRangeError
 from stability.feasibility import ForceWitness, force_witness, is_feasible
-from stability.feasible_region import EXACT_ALGORITHMS, METHODS, feasible_region
+from stability.feasible_region import (
+    EXACT_ALGORITHMS,
+    METHODS,
+    feasible_region,
+    gravito_inertial_region,
+)
+from stability.gravito_inertial import GravitoInertialRegion
 from stability.region import FeasibleRegion
 from stability.stance import load_stance
 
@@ -23,12 +29,14 @@ __all__ = [
     "CriticalCurves",
     "FeasibleRegion",
     "ForceWitness",
+    "GravitoInertialRegion",
     "InputError",
     "OutOfRangeError",
     "as_contacts",
     "critical_curves",
     "feasible_region",
     "force_witness",
+    "gravito_inertial_region",
     "is_feasible",
     "load_stance",
 ]

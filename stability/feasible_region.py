@@ -15,6 +15,10 @@ Methods (``METHODS``), each a function of this module's registry:
 
 A new method is one function here plus its entry in ``_METHODS`` (or ``_EXACT``): every other
 place (the CLI's choices, the planner) imports ``METHODS`` and ``EXACT_ALGORITHMS`` from here.
+
+Every method also answers for an accelerating CoM (``acceleration=``, docs/math.md §14):
+``gravito_inertial_region`` rotates the stance so that the gravito-inertial load is vertical,
+runs the method there and returns the tilted prism (``stability.gravito_inertial``).
 """
 
 from __future__ import annotations
@@ -25,10 +29,19 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from stability.cones import check_edges
 from stability.contact import Contact, validated_contacts
+from stability.equilibrium import GRAVITY
 from stability.errors import InputError, OutOfRangeError
+from stability.gravito_inertial import (
+    GravitoInertialRegion,
+    apparent_down,
+    as_acceleration,
+    rotated_contacts,
+    rotation_to_vertical,
+)
 from stability.io import real
 from stability.polyhedral import polyhedral_region
 from stability.ranges import Normalisation, check_range, in_range
@@ -126,8 +139,11 @@ def feasible_region(
     edges: int = 8,
     tolerance: float = DEFAULT_TOLERANCE,
     exact_algorithm: str = "auto",
+    acceleration: ArrayLike | None = None,
+    com_height: float = 0.0,
 ) -> FeasibleRegion:
-    """Horizontal CoM positions at which the contacts can hold the robot still against gravity.
+    """Horizontal CoM positions at which the contacts can hold the robot still against gravity
+    (or, with ``acceleration``, hold its CoM accelerating with no change of angular momentum).
 
     Args:
         contacts: 1 <= k <= ``stability.contact.MAX_CONTACTS`` contacts (``Contact``, dicts or
@@ -143,6 +159,11 @@ def feasible_region(
             outside its assumptions) or ``"socp"`` (the conic method for every stance). Every
             choice is certified; the region's ``method`` field says which ran (the paper's
             method hands stances it cannot certify to the conic method).
+        acceleration: ``None`` (static) or the CoM acceleration (m/s^2, world frame, 3 or 2
+            numbers): the region is then the cut at ``com_height`` of the tilted prism
+            (``gravito_inertial_region(...).at_height(com_height)``, docs/math.md §14).
+        com_height: the CoM height (m, world z) the region is for; only with ``acceleration``
+            (the static region is the same at every height).
 
     Returns:
         A ``FeasibleRegion`` (possibly empty: an empty region is an answer, not an error).
@@ -154,6 +175,18 @@ def feasible_region(
     """
     t0 = time.perf_counter()
     cs = validated_contacts(contacts)
+    if acceleration is not None:
+        region_at = gravito_inertial_region(
+            cs, acceleration, method, edges, tolerance, exact_algorithm
+        ).at_height(com_height)
+        return FeasibleRegion(
+            region_at.vertices,
+            region_at.method,
+            region_at.tolerance,
+            time.perf_counter() - t0,
+            outer_vertices=region_at.outer_vertices,
+            edges=region_at.edges,
+        )
     if method not in _METHODS:
         raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     n = check_edges(edges) if method in PYRAMID_METHODS else 8
@@ -195,6 +228,41 @@ def feasible_region(
     )
 
 
+def gravito_inertial_region(
+    contacts: Iterable[Contact | dict[str, Any] | Sequence[Any]],
+    acceleration: ArrayLike,
+    method: str = "exact",
+    edges: int = 8,
+    tolerance: float = DEFAULT_TOLERANCE,
+    exact_algorithm: str = "auto",
+    gravity: float = GRAVITY,
+) -> GravitoInertialRegion:
+    """The CoM positions at which the contacts hold ``m (g_vec - a)`` with no change of angular
+    momentum: a prism along the apparent down ``d = (g_vec - a) / |g_vec - a|`` (docs/math.md
+    §14). Exact reduction: the stance is rotated about its centroid so that ``d`` points down,
+    ``method`` computes the static region of the rotated contacts (the prism's cross-section),
+    and the result maps it back (``GravitoInertialRegion.at_height``, ``.margin``,
+    ``.contains`` for CoMs at their own heights).
+
+    Args:
+        contacts, method, edges, exact_algorithm: as for ``feasible_region``.
+        acceleration: the CoM acceleration (m/s^2, world frame; 3 numbers, or 2 for a
+            horizontal one); ``a_z > -g`` and the load not within ``MIN_VERTICAL`` of the
+            horizontal, else ``InputError``.
+        tolerance: for ``"exact"``, the certified bound (m) on the distance from the true
+            region to the polygon, in the world-horizontal cut at any height (the section is
+            computed to ``tolerance * -d^z``, since the cut stretches it by ``1 / -d^z``).
+        gravity: m/s^2 (``GRAVITY``).
+    """
+    cs = validated_contacts(contacts)
+    d, _ = apparent_down(acceleration, gravity)
+    rot = rotation_to_vertical(d)
+    pivot = np.mean([c.position for c in cs], axis=0)
+    tol = real(tolerance, "tolerance", positive=True) * float(-d[2])
+    section = feasible_region(rotated_contacts(cs, rot, pivot), method, edges, tol, exact_algorithm)
+    return GravitoInertialRegion(section, rot, pivot, as_acceleration(acceleration), float(gravity))
+
+
 __all__ = [
     "DEFAULT_TOLERANCE",
     "EXACT_ALGORITHMS",
@@ -204,4 +272,5 @@ __all__ = [
     "TOLERANCE_METHODS",
     "RegionRequest",
     "feasible_region",
+    "gravito_inertial_region",
 ]
