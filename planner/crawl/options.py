@@ -50,6 +50,12 @@ class CrawlOptions:
             to where it is when the robot stands at the goal (default: half a stride).
         crawl_order: the default lift-off order used to break ties.
         leg_choice: the lift-off leg rule (a name in ``planner.crawl.leg_choice.LEG_CHOICES``).
+        timed_shifts: time each body shift from its CoM travel (``planner.crawl.timing``):
+            ``shift_time`` is then the shortest shift and every frame holds with its own CoM
+            acceleration; False: every shift takes ``shift_time`` (no dynamic check).
+        max_com_acceleration: peak CoM acceleration of a timed shift (m/s^2); default the one
+            whose ZMP shift ``h a / g`` is ``zmp_share`` of the margin.
+        zmp_share: the share of the margin the ZMP shift of a shift frame may use, in (0, 1].
     """
 
     margin: float | None = None
@@ -68,6 +74,9 @@ class CrawlOptions:
     goal_tolerance: float | None = None
     crawl_order: tuple[str, ...] = CRAWL_ORDER
     leg_choice: str = "progress"
+    timed_shifts: bool = True
+    max_com_acceleration: float | None = None
+    zmp_share: float = 0.8
     foothold: FootholdOptions = field(default_factory=FootholdOptions)
     pose: PoseOptions = field(default_factory=PoseOptions)
     progress: Callable[[int, float], None] | None = None  #: called (steps, fraction) per step
@@ -105,3 +114,8 @@ class CrawlOptions:
             raise InputError(f"options.swing_samples: must be >= 5, got {self.swing_samples}")
         integer(self.max_steps, "options.max_steps", minimum=0)
         integer(self.polyhedral_edges, "options.polyhedral_edges", minimum=3)
+        a = self.max_com_acceleration
+        if a is not None and not (is_real(a) and math.isfinite(a) and 0 < a <= 1000.0):
+            raise InputError(f"options.max_com_acceleration: must be > 0 m/s^2, got {a!r}")
+        if not (is_real(self.zmp_share) and 0 < self.zmp_share <= 1):
+            raise InputError(f"options.zmp_share: must be in (0, 1], got {self.zmp_share!r}")
