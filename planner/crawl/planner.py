@@ -38,6 +38,7 @@ from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
 from planner.crawl.regions import PlanningRegion, RegionCache, upward_part
 from planner.crawl.state import CrawlState, PlanningFailure
 from planner.crawl.swing import SwingTrajectory, swing_trajectory
+from planner.crawl.timing import shift_timing
 from planner.plan import Frame, FrameContact, Plan, Step
 from planner.terrain import MAX_COORDINATE, Terrain
 from robots import LEGS, Robot
@@ -477,7 +478,10 @@ class CrawlPlanner:
         self, state: CrawlState, q_end: np.ndarray, centres: dict[str, np.ndarray], hull: np.ndarray
     ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
         frames = round(self.options.shift_time / self.options.dt)
-        return shift_configs(self.kin, state.q, q_end, centres, hull, self.margin, frames)
+        timing = shift_timing(self.options, state.contacts)
+        return shift_configs(
+            self.kin, state.q, q_end, centres, hull, self.margin, frames, timing=timing
+        )
 
     def distance_to_goal(self, state: CrawlState) -> float:
         """Horizontal distance (m) from the centre of the feet to where it is when the robot
