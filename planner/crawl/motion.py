@@ -11,6 +11,15 @@ import numpy as np
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.state import PlanningFailure
 from planner.crawl.swing import SwingTrajectory
+from planner.crawl.timing import (
+    MAX_LENGTHENINGS,
+    ShiftTiming,
+    acceleration_limit,
+    dynamic_margin,
+    frame_dynamics,
+    min_jerk,
+    support_height,
+)
 from robots.rotations import exp_so3, log_so3
 from stability.geometry import signed_distance
 
@@ -52,22 +61,84 @@ def shift_configs(
     hull: np.ndarray,
     margin: float,
     frames: int,
+    *,
+    timing: ShiftTiming | None = None,
 ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
-    """The body shift from ``q_start`` to ``q_end`` in ``frames`` samples (smooth start and stop),
-    the feet held on their sphere ``centres``: configurations, CoMs (n, 3) and CoM margins (m)
-    in the 4-foot safe set ``hull`` (already shrunk by ``margin``). ``PlanningFailure`` when a
-    foot or a joint cannot follow or the CoM leaves the safe set."""
-    n = max(1, frames)
+    """The body shift from ``q_start`` to ``q_end``, the feet held on their sphere ``centres``:
+    configurations, CoMs (n, 3) and CoM margins (m) in the 4-foot safe set ``hull`` (already
+    shrunk by ``margin``). ``PlanningFailure`` when a foot or a joint cannot follow or the CoM
+    leaves the safe set.
+
+    Without ``timing``: ``frames`` samples of a smooth (half-cosine) start and stop. With
+    ``timing`` (``planner.crawl.timing``): a minimum-jerk profile timed from the CoM's travel so
+    that the peak acceleration stays below ``timing.max_acceleration`` (default from the margin
+    and the CoM height), at least ``timing.minimum`` s; then lengthened until every emitted
+    frame holds with its own acceleration (ZMP shift within ``timing.zmp_share`` of the margin,
+    the CoM inside the gravito-inertial region of ``timing.contacts`` with the margin)."""
+    if timing is None:
+        n = max(1, frames)
+        u = np.arange(1, n + 1) / n
+        qs, coms_arr = _shift_samples(kin, q_start, q_end, centres, 0.5 - 0.5 * np.cos(np.pi * u))
+        return qs, coms_arr, _safe_set_margins(hull, margin, coms_arr)
+    return _timed_shift(kin, q_start, q_end, centres, hull, margin, timing)
+
+
+def _timed_shift(
+    kin: CrawlKinematics,
+    q_start: np.ndarray,
+    q_end: np.ndarray,
+    centres: dict[str, np.ndarray],
+    hull: np.ndarray,
+    margin: float,
+    timing: ShiftTiming,
+) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """``shift_configs`` with ``timing``: time the shift, then lengthen it until it holds."""
+    c0, c1 = kin.com(q_start), kin.com(q_end)
+    feet = np.array(list(centres.values()))
+    height = support_height(c0, timing.contacts, feet)
+    peak = timing.max_acceleration or acceleration_limit(margin, height, timing.zmp_share)
+    n = timing.frames(float(np.linalg.norm(c1 - c0)), peak)
+    why = ""
+    for _ in range(MAX_LENGTHENINGS + 1):
+        qs, coms = _shift_samples(kin, q_start, q_end, centres, min_jerk(np.arange(1, n + 1) / n))
+        margins = _safe_set_margins(hull, margin, coms)
+        dyn = frame_dynamics(coms, timing.dt, height, timing.contacts, timing.edges, before=c0)
+        k, ratio = dyn.worst(margin, timing.zmp_share)
+        if ratio <= 1.0:
+            return qs, coms, margins
+        why = (
+            f"frame {k + 1}/{n}: acceleration {np.linalg.norm(dyn.accelerations[k]):.2f} m/s^2, "
+            f"ZMP shift {dyn.zmp_shifts[k] * 1000:.1f} mm, gravito-inertial margin "
+            f"{dyn.margins[k]:.4f} m (needs {margin:.4f} m)"
+        )
+        if (
+            timing.contacts
+            and dynamic_margin(timing.contacts, coms[k], np.zeros(3), timing.edges) < margin
+        ):
+            # lengthening cannot help a CoM that lacks the margin even at rest
+            break
+        n = max(n + 1, math.ceil(n * max(1.1, 1.05 * math.sqrt(ratio))))
+    raise PlanningFailure(f"body shift: the CoM cannot hold its own acceleration ({why})")
+
+
+def _shift_samples(
+    kin: CrawlKinematics,
+    q_start: np.ndarray,
+    q_end: np.ndarray,
+    centres: dict[str, np.ndarray],
+    profile: np.ndarray,
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """Configurations and CoMs (n, 3) at the base interpolated by ``profile`` (fractions in
+    (0, 1], the last one 1: ``q_end`` itself), the feet held on ``centres``."""
     p0, r0 = kin.base(q_start)
     p1, r1 = kin.base(q_end)
     w = log_so3(r0.T @ r1)
     qs: list[np.ndarray] = []
     coms: list[np.ndarray] = []
     q = q_start.copy()
-    for k in range(1, n + 1):
-        a = 0.5 - 0.5 * math.cos(math.pi * k / n)  # smooth start and stop
+    for k, a in enumerate(profile):
         qb = kin.with_base(q, p0 + a * (p1 - p0), r0 @ exp_so3(a * w))
-        if k == n:
+        if k == len(profile) - 1:
             qb = q_end.copy()
         sol = kin.solve_feet(qb, centres)
         if sol.worst > IK_TOL or kin.joint_excess(sol.q) > JOINT_TOL:
@@ -78,12 +149,18 @@ def shift_configs(
         q = sol.q
         qs.append(q.copy())
         coms.append(kin.com(q))
-    coms_arr = np.array(coms)
-    margins = signed_distance(hull, coms_arr[:, :2]) + margin
+    return qs, np.array(coms)
+
+
+def _safe_set_margins(hull: np.ndarray, margin: float, coms: np.ndarray) -> np.ndarray:
+    """CoM margins (m) in the region the safe set ``hull`` was shrunk from;
+    ``PlanningFailure`` when a CoM leaves the safe set."""
+    n = len(coms)
+    margins = signed_distance(hull, coms[:, :2]) + margin
     if np.any(margins < margin - 1e-9):
         k = int(np.argmin(margins))
         raise PlanningFailure(
             f"body shift: the CoM leaves the 4-foot safe set at frame {k + 1}/{n} "
             f"(margin {margins[k]:.4f} m)"
         )
-    return qs, coms_arr, margins
+    return margins

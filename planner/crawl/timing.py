@@ -1,0 +1,202 @@
+"""Shift timing: how long a body shift takes so that the plan holds with its own accelerations.
+
+A shift moves the base along a minimum-jerk profile ``s(u) = 10 u^3 - 15 u^4 + 6 u^5``
+(``u = t / T``): zero velocity and acceleration at both ends, so the lift-off pose at the end
+of the shift is reached at rest, where the static 3-foot region (with the margin) holds. Its
+peak acceleration is ``MIN_JERK_PEAK D / T^2`` for a CoM travel ``D``. The duration is the
+shortest multiple of ``dt`` that is at least ``minimum`` and keeps the peak below
+``max_acceleration``; the frames are then checked as emitted (finite differences of the CoM
+the kinematics produce) and the shift is lengthened until every frame passes:
+
+    * the ZMP shift ``h |a~| / (g + a^z)`` (``stability.gravito_inertial.zmp_shift``, ``h`` the
+      CoM height over the contacts' mean) is at most ``zmp_share`` times the margin;
+    * with ``contacts`` given, the CoM lies in the gravito-inertial region of its own
+      acceleration (docs/math.md §14; inscribed pyramids, a conservative region) with at least
+      the margin.
+
+World frame, metres, seconds, m/s^2.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.crawl.options import CrawlOptions
+from stability import Contact, GravitoInertialRegion, gravito_inertial_region
+from stability.equilibrium import GRAVITY
+from stability.errors import InputError
+from stability.gravito_inertial import zmp_shift
+
+#: Peak |s''(u)| of the minimum-jerk profile (at u = 1/2 -+ sqrt(3)/6): 10 / sqrt(3).
+MIN_JERK_PEAK = 10.0 / math.sqrt(3.0)
+#: Default share of the margin the ZMP shift may use.
+ZMP_SHARE = 0.8
+#: How often a shift is lengthened before the planner gives up.
+MAX_LENGTHENINGS = 8
+
+
+def min_jerk(u: np.ndarray | float) -> np.ndarray:
+    """``s(u) = 10 u^3 - 15 u^4 + 6 u^5`` for ``u`` in [0, 1]."""
+    x = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    return x**3 * (10.0 + x * (-15.0 + 6.0 * x))
+
+
+def acceleration_limit(
+    margin: float, com_height: float, zmp_share: float = ZMP_SHARE, gravity: float = GRAVITY
+) -> float:
+    """The CoM acceleration (m/s^2) whose ZMP shift ``h a / g`` is ``zmp_share * margin``,
+    ``h = com_height`` (m, over the contacts)."""
+    return zmp_share * margin * gravity / max(com_height, 1e-6)
+
+
+def com_accelerations(
+    coms: np.ndarray, dt: float, before: np.ndarray | None = None, after: np.ndarray | None = None
+) -> np.ndarray:
+    """Central second differences (m/s^2) of CoMs (n, 3) sampled every ``dt`` s; ``before`` /
+    ``after`` are the CoMs one sample outside (default: at rest there, the end sample
+    repeated)."""
+    c = np.asarray(coms, dtype=float).reshape(-1, 3)
+    first = c[0] if before is None else np.asarray(before, dtype=float)
+    last = c[-1] if after is None else np.asarray(after, dtype=float)
+    ext = np.vstack((first, c, last))
+    return (ext[2:] - 2.0 * ext[1:-1] + ext[:-2]) / dt**2
+
+
+@dataclass(frozen=True)
+class ShiftTiming:
+    """How a shift is timed and checked.
+
+    Attributes:
+        dt: frame time step (s).
+        minimum: shortest shift (s).
+        max_acceleration: peak CoM acceleration of the profile (m/s^2); ``None``: from the
+            margin and the CoM height (``acceleration_limit``).
+        zmp_share: the share of the margin the ZMP shift may use at any frame.
+        contacts: the stance contacts of the shift (world frame); ``None`` skips the
+            gravito-inertial region check (for the support-triangle comparison mode).
+        edges: pyramid sides of the gravito-inertial regions.
+    """
+
+    dt: float
+    minimum: float
+    max_acceleration: float | None = None
+    zmp_share: float = ZMP_SHARE
+    contacts: Sequence[Contact] | None = None
+    edges: int = 16
+
+    def __post_init__(self) -> None:
+        for name in ("dt", "minimum"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(f"timing.{name}: must be > 0 seconds, got {v!r}")
+        a = self.max_acceleration
+        if a is not None and not (math.isfinite(a) and a > 0):
+            raise InputError(f"timing.max_acceleration: must be > 0 m/s^2, got {a!r}")
+        if not (0 < self.zmp_share <= 1):
+            raise InputError(f"timing.zmp_share: must be in (0, 1], got {self.zmp_share!r}")
+
+    def frames(self, distance: float, peak: float) -> int:
+        """Frames of a shift of ``distance`` (m) at peak acceleration ``peak`` (m/s^2)."""
+        t = max(self.minimum, math.sqrt(MIN_JERK_PEAK * max(distance, 0.0) / peak))
+        return max(1, math.ceil(t / self.dt - 1e-9))
+
+
+def shift_timing(options: CrawlOptions, contacts: Mapping[str, Contact]) -> ShiftTiming | None:
+    """The timing of a shift on ``contacts`` under ``options`` (``None``: the fixed
+    ``shift_time``, when ``options.timed_shifts`` is off). The support-triangle comparison mode
+    keeps its (unsafe) regions: its shifts get the acceleration bound but no region check."""
+    if not options.timed_shifts:
+        return None
+    held = None if options.region_method == "support-triangle" else list(contacts.values())
+    return ShiftTiming(
+        options.dt,
+        options.shift_time,
+        options.max_com_acceleration,
+        options.zmp_share,
+        held,
+        options.polyhedral_edges,
+    )
+
+
+def support_height(com: np.ndarray, contacts: Sequence[Contact] | None, feet: np.ndarray) -> float:
+    """CoM height (m) over the mean height of the stance contacts (or the feet points)."""
+    pts = np.array([c.position for c in contacts]) if contacts else np.asarray(feet)
+    return float(com[2] - np.mean(pts[:, 2]))
+
+
+@dataclass
+class FrameDynamics:
+    """Per-frame accelerations (n, 3) m/s^2, ZMP shifts (n,) m and gravito-inertial margins
+    (n,) m (``inf`` where not checked)."""
+
+    accelerations: np.ndarray
+    zmp_shifts: np.ndarray
+    margins: np.ndarray
+
+    def worst(self, margin: float, zmp_share: float) -> tuple[int, float]:
+        """The worst frame and by what factor it misses (> 1 when it fails): the ZMP shift
+        against ``zmp_share * margin``, or the region margin against ``margin``."""
+        zr = self.zmp_shifts / max(zmp_share * margin, 1e-12)
+        # a region margin m < margin fails; the ratio grows as the margin is eaten up
+        deficit = np.where(self.margins >= margin, 0.0, 1.0 + (margin - self.margins) / margin)
+        ratio = np.maximum(zr, deficit)
+        k = int(np.argmax(ratio))
+        return k, float(ratio[k])
+
+
+def frame_dynamics(
+    coms: np.ndarray,
+    dt: float,
+    height: float,
+    contacts: Sequence[Contact] | None = None,
+    edges: int = 16,
+    before: np.ndarray | None = None,
+    after: np.ndarray | None = None,
+) -> FrameDynamics:
+    """Accelerations, ZMP shifts and gravito-inertial margins of CoMs (n, 3) sampled every
+    ``dt`` s (``height``: CoM height over the contacts, m). The margin of each frame is its
+    CoM's in the inscribed-pyramid gravito-inertial region of ``contacts`` for its own
+    acceleration (``-inf`` where the region is empty or cannot be computed)."""
+    acc = com_accelerations(coms, dt, before, after)
+    z = np.array([zmp_shift(height, a) for a in acc])
+    m = np.full(len(acc), np.inf)
+    if contacts:
+        for i, a in enumerate(acc):
+            m[i] = dynamic_margin(contacts, coms[i], a, edges)
+    return FrameDynamics(acc, z, m)
+
+
+def dynamic_margin(
+    contacts: Sequence[Contact], com: np.ndarray, acc: np.ndarray, edges: int
+) -> float:
+    """Margin (m) of the CoM (3,) in the inscribed-pyramid gravito-inertial region of the
+    contacts for the acceleration ``acc`` (m/s^2); ``-inf`` when there is none."""
+    try:
+        reg: GravitoInertialRegion = gravito_inertial_region(
+            list(contacts), acc, method="polyhedral", edges=edges
+        )
+    except InputError:
+        return -math.inf
+    if reg.is_empty:
+        return -math.inf
+    return float(reg.margin(np.asarray(com, dtype=float)))
+
+
+__all__ = [
+    "MAX_LENGTHENINGS",
+    "MIN_JERK_PEAK",
+    "ZMP_SHARE",
+    "FrameDynamics",
+    "ShiftTiming",
+    "acceleration_limit",
+    "com_accelerations",
+    "dynamic_margin",
+    "frame_dynamics",
+    "min_jerk",
+    "shift_timing",
+    "support_height",
+]
