@@ -170,6 +170,29 @@ def frame_dynamics(
     return FrameDynamics(acc, z, m)
 
 
+def swing_slowdown(
+    coms: np.ndarray,
+    dt: float,
+    height: float,
+    margin: float,
+    zmp_share: float = ZMP_SHARE,
+    contacts: Sequence[Contact] | None = None,
+    edges: int = 16,
+) -> float:
+    """How many times longer a swing must last so that its frames hold with their own CoM
+    accelerations (1.0: they already do). ``coms`` (n, 3): the CoM at the swing's frames, every
+    ``dt`` s, the body at rest before and after; the CoM moves with the swinging leg, and its
+    acceleration scales as ``1 / T^2``, so a ZMP shift ``r`` times too large needs ``sqrt(r)``.
+    ``inf`` when a frame lacks the margin in the gravito-inertial region even at rest."""
+    dyn = frame_dynamics(coms, dt, height, contacts, edges)
+    k, ratio = dyn.worst(margin, zmp_share)
+    if ratio <= 1.0:
+        return 1.0
+    if contacts and dynamic_margin(contacts, coms[k], np.zeros(3), edges) < margin:
+        return math.inf
+    return 1.05 * math.sqrt(ratio)
+
+
 def dynamic_margin(
     contacts: Sequence[Contact], com: np.ndarray, acc: np.ndarray, edges: int
 ) -> float:
@@ -199,4 +222,5 @@ __all__ = [
     "min_jerk",
     "shift_timing",
     "support_height",
+    "swing_slowdown",
 ]

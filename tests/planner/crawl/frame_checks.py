@@ -239,3 +239,38 @@ def _check_margin(report, i, where, contacts, com, regions, region_tol, m_req) -
         )
     if len(contacts) == 3 and force_witness(contacts, com[:2]) is None:
         report.violations.append(f"{where}: no force witness holds the CoM")
+
+
+def check_frame_dynamics(
+    plan, robot, every: int = 1, disc: bool = True, disc_phases=("shift", "stand")
+) -> FrameReport:
+    """Do the frames of ``plan`` hold with their own CoM accelerations (finite differences of
+    the frames' CoMs)? An independent SOCP per frame (``tests/planner/sim/dynamic_checks.py``):
+    contact forces inside the true cones producing ``m (a - g)`` at the CoM with no change of
+    angular momentum exist; the ZMP shift ``h |a~| / g`` stays below the plan's margin; with
+    ``disc``, the disc of the margin around the CoM is held with the same acceleration (in the
+    frames of ``disc_phases``; "swing" too for the 3-foot phases). The
+    report's ``margins`` are the ZMP shifts (m), ``min_margin`` the smallest cone margin."""
+    from tests.planner.sim.dynamic_checks import plan_dynamics
+
+    d = plan.to_dict() if hasattr(plan, "to_dict") else plan
+    report = FrameReport()
+    for row in plan_dynamics(
+        d, robot.mass, every=every, disc=tuple(disc_phases) if disc else False
+    ):
+        i = row["frame"]
+        where = f"frame {i} ({row['phase']}, |a| {np.linalg.norm(row['acceleration']):.2f} m/s^2)"
+        report.frames += 1
+        report.margins.append(row["zmp_shift"])
+        if row["cone_margin"] < report.min_margin:
+            report.min_margin, report.min_margin_frame = row["cone_margin"], i
+        if row["cone_margin"] <= 0.0:
+            report.violations.append(f"{where}: no forces hold the CoM with its acceleration")
+        if row["zmp_shift"] >= d["margin"]:
+            report.violations.append(
+                f"{where}: ZMP shift {row['zmp_shift'] * 1000:.1f} mm >= margin "
+                f"{d['margin'] * 1000:.1f} mm"
+            )
+        if disc and row["phase"] in disc_phases and not row["disc_held"]:
+            report.violations.append(f"{where}: the disc of the margin is not held")
+    return report

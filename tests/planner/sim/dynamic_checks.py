@@ -92,3 +92,47 @@ def zmp_shift(com: np.ndarray, acc: np.ndarray, contacts: list[dict]) -> float:
     """h |a_xy| / g: how far the CoM's horizontal acceleration moves the ZMP (m)."""
     zc = float(np.mean([c["position"][2] for c in contacts]))
     return float((com[2] - zc) * np.hypot(acc[0], acc[1]) / G)
+
+
+def disc_held(
+    contacts: list[dict], com: np.ndarray, acc: np.ndarray, mass: float, radius: float, k: int = 8
+) -> bool:
+    """True when every CoM of the horizontal disc of ``radius`` (m) around ``com`` (at its
+    height) is held with the acceleration ``acc``: the vertices of the regular k-gon
+    circumscribing the disc each have forces (``dynamic_margin >= 0``), and the set of CoMs held
+    with one acceleration is convex (a prism cut by a plane), so it contains the disc."""
+    ang = np.linspace(0.0, 2 * np.pi, k, endpoint=False)
+    r = radius / np.cos(np.pi / k)
+    for a in ang:
+        p = np.asarray(com, dtype=float) + r * np.array([np.cos(a), np.sin(a), 0.0])
+        if dynamic_margin(contacts, p, acc, mass) < 0.0:
+            return False
+    return True
+
+
+def plan_dynamics(
+    plan: dict, mass: float, every: int = 1, disc: bool | tuple[str, ...] = True
+) -> list[dict]:
+    """Per checked frame of a plan dict: its index, phase, acceleration (m/s^2), ZMP shift (m),
+    cone margin (``dynamic_margin``) and, with ``disc``, whether the disc of the plan's margin
+    around the CoM is held with the frame's acceleration (``disc_held``; a tuple of phase
+    names: only in those phases' frames)."""
+    frames = plan["frames"]
+    t = np.array([f["t"] for f in frames], dtype=float)
+    com = np.array([f["com"] for f in frames], dtype=float)
+    acc = com_accelerations(t, com)
+    out = []
+    for i, f in enumerate(frames):
+        if i % every and i != len(frames) - 1:
+            continue
+        row = {
+            "frame": i,
+            "phase": f["phase"],
+            "acceleration": acc[i],
+            "zmp_shift": zmp_shift(com[i], acc[i], f["contacts"]),
+            "cone_margin": dynamic_margin(f["contacts"], com[i], acc[i], mass),
+        }
+        if disc is True or (disc and f["phase"] in disc):
+            row["disc_held"] = disc_held(f["contacts"], com[i], acc[i], mass, plan["margin"])
+        out.append(row)
+    return out
