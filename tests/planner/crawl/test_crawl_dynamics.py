@@ -146,3 +146,32 @@ def test_swing_frames_hold_the_margin_disc_with_their_own_accelerations():
     assert plan.status == "reached", plan.reason
     report = check_frame_dynamics(plan, robot, every=2, disc_phases=("swing",))
     assert report.ok, report.violations[:5]
+
+
+def test_a_smaller_zmp_share_gives_slower_shifts_that_keep_it():
+    """The ZMP shift of every shift frame (independent finite differences and h |a~| / g)
+    stays within the share asked for; a smaller share costs time."""
+    from tests.planner.sim.dynamic_checks import plan_dynamics
+
+    robot = robots.load("a1")
+    terrain = terrain_from_spec("flat")
+    durations = {}
+    for share in (0.8, 0.3):
+        plan = CrawlPlanner(robot, terrain, CrawlOptions(zmp_share=share)).plan([0, 0], [0.3, 0])
+        assert plan.status == "reached", plan.reason
+        rows = plan_dynamics(plan.to_dict(), robot.mass, disc=False)
+        worst = max(r["zmp_shift"] for r in rows if r["phase"] == "shift")
+        assert worst <= share * plan.margin * (1 + 1e-6)
+        durations[share] = len(plan.frames) * plan.dt
+    assert durations[0.3] > durations[0.8]
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("max_com_acceleration", 0.0), ("max_com_acceleration", float("nan")), ("zmp_share", 1.5)],
+)
+def test_bad_timing_options_are_input_errors(field, value):
+    from stability.errors import InputError
+
+    with pytest.raises(InputError, match=field):
+        CrawlOptions(**{field: value}).validate()
