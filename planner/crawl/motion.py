@@ -4,19 +4,19 @@ metres, radians; configurations in Pinocchio's order (quaternion x y z w)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.state import PlanningFailure
 from planner.crawl.swing import SwingTrajectory
 from planner.crawl.timing import (
+    MAX_GROWTH,
     MAX_LENGTHENINGS,
     ShiftTiming,
     acceleration_limit,
     dynamic_margin,
     frame_dynamics,
+    lengthened,
     min_jerk,
     support_height,
 )
@@ -97,7 +97,7 @@ def _timed_shift(
     feet = np.array(list(centres.values()))
     height = support_height(c0, timing.contacts, feet)
     peak = timing.max_acceleration or acceleration_limit(margin, height, timing.zmp_share)
-    n = timing.frames(float(np.linalg.norm(c1 - c0)), peak)
+    n = first = timing.frames(float(np.linalg.norm(c1 - c0)), peak)
     why = ""
     for _ in range(MAX_LENGTHENINGS + 1):
         qs, coms = _shift_samples(kin, q_start, q_end, centres, min_jerk(np.arange(1, n + 1) / n))
@@ -117,7 +117,9 @@ def _timed_shift(
         ):
             # lengthening cannot help a CoM that lacks the margin even at rest
             break
-        n = max(n + 1, math.ceil(n * max(1.1, 1.05 * math.sqrt(ratio))))
+        n = lengthened(n, ratio)
+        if n > MAX_GROWTH * first:
+            break
     raise PlanningFailure(f"body shift: the CoM cannot hold its own acceleration ({why})")
 
 

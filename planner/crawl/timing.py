@@ -37,12 +37,23 @@ MIN_JERK_PEAK = 10.0 / math.sqrt(3.0)
 ZMP_SHARE = 0.8
 #: How often a shift is lengthened before the planner gives up.
 MAX_LENGTHENINGS = 8
+#: Largest growth of a shift's duration in one lengthening, and over its first timing.
+MAX_GROWTH_STEP = 2.0
+MAX_GROWTH = 4.0
 
 
 def min_jerk(u: np.ndarray | float) -> np.ndarray:
     """``s(u) = 10 u^3 - 15 u^4 + 6 u^5`` for ``u`` in [0, 1]."""
     x = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
     return x**3 * (10.0 + x * (-15.0 + 6.0 * x))
+
+
+def lengthened(frames: int, ratio: float) -> int:
+    """Frames of the next try of a shift whose worst frame missed by ``ratio`` (> 1):
+    accelerations scale as ``1 / T^2``, so ``sqrt(ratio)`` (with 5 % to spare), at least 10 %
+    and one frame more, at most ``MAX_GROWTH_STEP`` times."""
+    f = 1.05 * math.sqrt(ratio) if math.isfinite(ratio) else MAX_GROWTH_STEP
+    return max(frames + 1, math.ceil(frames * min(MAX_GROWTH_STEP, max(1.1, f))))
 
 
 def acceleration_limit(
@@ -210,6 +221,8 @@ def dynamic_margin(
 
 
 __all__ = [
+    "MAX_GROWTH",
+    "MAX_GROWTH_STEP",
     "MAX_LENGTHENINGS",
     "MIN_JERK_PEAK",
     "ZMP_SHARE",
@@ -219,6 +232,7 @@ __all__ = [
     "com_accelerations",
     "dynamic_margin",
     "frame_dynamics",
+    "lengthened",
     "min_jerk",
     "shift_timing",
     "support_height",
