@@ -30,6 +30,7 @@ from stability import Contact, GravitoInertialRegion, gravito_inertial_region
 from stability.equilibrium import GRAVITY
 from stability.errors import InputError
 from stability.gravito_inertial import zmp_shift
+from stability.ranges import MAX_MU
 
 #: Peak |s''(u)| of the minimum-jerk profile (at u = 1/2 -+ sqrt(3)/6): 10 / sqrt(3).
 MIN_JERK_PEAK = 10.0 / math.sqrt(3.0)
@@ -209,9 +210,14 @@ def dynamic_margin(
 ) -> float:
     """Margin (m) of the CoM (3,) in the inscribed-pyramid gravito-inertial region of the
     contacts for the acceleration ``acc`` (m/s^2); ``-inf`` when there is none."""
+    # Friction beyond the methods' range off flat ground (the rotated stance is not flat) is
+    # capped: a narrower cone is inside the wider one, so the region only gets smaller.
+    held = [
+        c if c.mu <= MAX_MU else Contact(c.position, c.normal, MAX_MU, c.name) for c in contacts
+    ]
     try:
         reg: GravitoInertialRegion = gravito_inertial_region(
-            list(contacts), acc, method="polyhedral", edges=edges
+            held, acc, method="polyhedral", edges=edges
         )
     except InputError:
         return -math.inf

@@ -242,21 +242,31 @@ def _check_margin(report, i, where, contacts, com, regions, region_tol, m_req) -
 
 
 def check_frame_dynamics(
-    plan, robot, every: int = 1, disc: bool = True, disc_phases=("shift", "stand")
+    plan,
+    robot,
+    every: int = 1,
+    disc: bool = True,
+    disc_phases=("shift", "stand"),
+    disc_every: int = 3,
 ) -> FrameReport:
     """Do the frames of ``plan`` hold with their own CoM accelerations (finite differences of
     the frames' CoMs)? An independent SOCP per frame (``tests/planner/sim/dynamic_checks.py``):
     contact forces inside the true cones producing ``m (a - g)`` at the CoM with no change of
     angular momentum exist; the ZMP shift ``h |a~| / g`` stays below the plan's margin; with
     ``disc``, the disc of the margin around the CoM is held with the same acceleration (in the
-    frames of ``disc_phases``; "swing" too for the 3-foot phases). The
+    frames of ``disc_phases``, every ``disc_every``-th checked frame; "swing" too for the 3-foot
+    phases; a 24-gon circumscribing the disc, so slightly more than the disc is asked). The
     report's ``margins`` are the ZMP shifts (m), ``min_margin`` the smallest cone margin."""
     from tests.planner.sim.dynamic_checks import plan_dynamics
 
     d = plan.to_dict() if hasattr(plan, "to_dict") else plan
     report = FrameReport()
     for row in plan_dynamics(
-        d, robot.mass, every=every, disc=tuple(disc_phases) if disc else False
+        d,
+        robot.mass,
+        every=every,
+        disc=tuple(disc_phases) if disc else False,
+        disc_every=disc_every,
     ):
         i = row["frame"]
         where = f"frame {i} ({row['phase']}, |a| {np.linalg.norm(row['acceleration']):.2f} m/s^2)"
@@ -271,6 +281,6 @@ def check_frame_dynamics(
                 f"{where}: ZMP shift {row['zmp_shift'] * 1000:.1f} mm >= margin "
                 f"{d['margin'] * 1000:.1f} mm"
             )
-        if disc and row["phase"] in disc_phases and not row["disc_held"]:
+        if disc and row.get("disc_held") is False:
             report.violations.append(f"{where}: the disc of the margin is not held")
     return report

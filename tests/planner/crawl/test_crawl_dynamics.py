@@ -48,7 +48,7 @@ def test_plan_frames_hold_with_their_own_accelerations(robot_name, terrain_name)
     terrain = terrain_from_spec(terrains(robot_name)[terrain_name])
     plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [0.4, 0.0])
     assert plan.status == "reached", plan.reason
-    report = check_frame_dynamics(plan, robot, every=2)
+    report = check_frame_dynamics(plan, robot)
     bad = report.violations
     if robot_name in HEAVY_LEGS:  # asserted (and failing, strictly) in the test below
         bad = [v for v in bad if not _swing_zmp(v)]

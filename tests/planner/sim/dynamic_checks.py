@@ -95,7 +95,7 @@ def zmp_shift(com: np.ndarray, acc: np.ndarray, contacts: list[dict]) -> float:
 
 
 def disc_held(
-    contacts: list[dict], com: np.ndarray, acc: np.ndarray, mass: float, radius: float, k: int = 8
+    contacts: list[dict], com: np.ndarray, acc: np.ndarray, mass: float, radius: float, k: int = 24
 ) -> bool:
     """True when every CoM of the horizontal disc of ``radius`` (m) around ``com`` (at its
     height) is held with the acceleration ``acc``: the vertices of the regular k-gon
@@ -111,12 +111,16 @@ def disc_held(
 
 
 def plan_dynamics(
-    plan: dict, mass: float, every: int = 1, disc: bool | tuple[str, ...] = True
+    plan: dict,
+    mass: float,
+    every: int = 1,
+    disc: bool | tuple[str, ...] = True,
+    disc_every: int = 1,
 ) -> list[dict]:
     """Per checked frame of a plan dict: its index, phase, acceleration (m/s^2), ZMP shift (m),
     cone margin (``dynamic_margin``) and, with ``disc``, whether the disc of the plan's margin
     around the CoM is held with the frame's acceleration (``disc_held``; a tuple of phase
-    names: only in those phases' frames)."""
+    names: only in those phases' frames; every ``disc_every``-th checked frame)."""
     frames = plan["frames"]
     t = np.array([f["t"] for f in frames], dtype=float)
     com = np.array([f["com"] for f in frames], dtype=float)
@@ -132,7 +136,8 @@ def plan_dynamics(
             "zmp_shift": zmp_shift(com[i], acc[i], f["contacts"]),
             "cone_margin": dynamic_margin(f["contacts"], com[i], acc[i], mass),
         }
-        if disc is True or (disc and f["phase"] in disc):
+        wanted = disc is True or (disc and f["phase"] in disc)
+        if wanted and (i // max(every, 1)) % disc_every == 0:
             row["disc_held"] = disc_held(f["contacts"], com[i], acc[i], mass, plan["margin"])
         out.append(row)
     return out
