@@ -85,15 +85,25 @@ def _settings():
     return s
 
 
+class Undecided(Exception):
+    """The reference solver neither solved nor proved infeasibility."""
+
+
 def ne_support(contacts, acc, z_c, u) -> float | None:
-    """max u . (x, y) over CoMs at height z_c held with acceleration acc; None if infeasible."""
+    """max u . (x, y) over CoMs at height z_c held with acceleration acc; None if infeasible
+    (proved); ``Undecided`` when clarabel can do neither (at strict, then default settings)."""
     A, b, cones, nv = _newton_euler(contacts, acc, z_c)
     q = np.zeros(nv)
     q[-2:] = -np.asarray(u, dtype=float)
-    sol = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, A, b, cones, _settings()).solve()
-    if str(sol.status) != "Solved":
-        return None
-    return float(np.dot(u, sol.x[-2:]))
+    for settings_ in (_settings(), clarabel.DefaultSettings()):
+        settings_.verbose = False
+        sol = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, A, b, cones, settings_).solve()
+        status = str(sol.status)
+        if status == "Solved":
+            return float(np.dot(u, sol.x[-2:]))
+        if status in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
+            return None
+    raise Undecided(status)
 
 
 def ne_feasible(contacts, acc, com) -> bool | None:
@@ -284,7 +294,10 @@ def test_fuzz_exact_region_against_the_newton_euler_socp(contacts, ax, ay, az, z
         return
     cut = reg.at_height(z_c)
     for u in DIRECTIONS[::2]:
-        ref = ne_support(contacts, (ax, ay, az), z_c, u)
+        try:
+            ref = ne_support(contacts, (ax, ay, az), z_c, u)
+        except Undecided:
+            continue  # the reference cannot answer this direction: nothing to compare
         if ref is None:
             assert cut.area < 1e-6
             return
