@@ -55,6 +55,7 @@ from planner.crawl.state import CrawlState, Failure, PlanningFailure, short_reas
 from planner.crawl.step import solve_step
 from planner.crawl.swing import swing_trajectory
 from planner.crawl.targets import NominalStance, RouteTargets, stance_rotation
+from planner.crawl.timing import shift_timing
 from planner.plan import Plan, Step
 from planner.terrain import MAX_COORDINATE, Terrain
 from robots import LEGS, Robot
@@ -430,7 +431,10 @@ class CrawlPlanner:
         self, state: CrawlState, q_end: np.ndarray, centres: dict[str, np.ndarray], hull: np.ndarray
     ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
         frames = round(self.options.shift_time / self.options.dt)
-        return shift_configs(self.kin, state.q, q_end, centres, hull, self.margin, frames)
+        timing = shift_timing(self.options, state.contacts)
+        return shift_configs(
+            self.kin, state.q, q_end, centres, hull, self.margin, frames, timing=timing
+        )
 
     def distance_to_goal(self, state: CrawlState) -> float:
         """Horizontal distance (m) from the centre of the feet to where it is when the robot

@@ -18,6 +18,7 @@ from planner.crawl.reasons import motion_failure, pose_failure
 from planner.crawl.regions import PlanningRegion
 from planner.crawl.state import CrawlState, Failure, PlanningFailure
 from planner.crawl.swing import SwingTrajectory
+from planner.crawl.timing import shift_timing
 from planner.plan import Step
 from robots import LEGS
 from stability import Contact
@@ -113,8 +114,9 @@ def solve_step(
     hull = convex_hull(np.vstack((state.safe_set, safe_after)))
     frames = round(opt.shift_time / opt.dt)
     shift_q, shift_com, shift_margin = shift_configs(
-        kin, state.q, res.q, centres, hull, p.margin, frames
-    )
+        kin, state.q, res.q, centres, hull, p.margin, frames,
+        timing=shift_timing(opt, state.contacts),
+    )  # fmt: skip
     if p.collisions is not None:
         _check_collisions(p.collisions, leg, where, shift_q, res.q, rest_legs)
     return Step(
