@@ -78,9 +78,46 @@ class Reference:
 
     def tabulate(self, dt: float) -> None:
         """Precompute :meth:`sample` on a grid of step ``dt`` (s); later calls look it up (the
-        controller's hot path: one lookup instead of a dozen spline evaluations)."""
+        controller's hot path: one lookup instead of a dozen spline evaluations). The splines
+        are evaluated on the whole grid at once (a per-instant evaluation costs about 0.6 ms)."""
         n = math.floor(self.duration / dt) + 1
-        self._table = [self._evaluate(i * dt) for i in range(n)]
+        ts = np.arange(n) * dt
+        rots = self.R0 @ _exp_so3_many(self._rot(ts))
+        w = self._omega_many(ts)
+        h = 1e-4
+        dw = (
+            self._omega_many(np.minimum(ts + h, self.duration))
+            - self._omega_many(np.maximum(ts - h, 0.0))
+        ) / (2 * h)
+        pos, vel, acc = self._pos(ts), self._pos(ts, 1), self._pos(ts, 2)
+        joints, joints_v = self._joints(ts), self._joints(ts, 1)
+        feet = {leg: (s(ts), s(ts, 1), s(ts, 2)) for leg, s in self._feet.items()}
+        index = np.clip(np.searchsorted(self.t, ts, side="right") - 1, 0, len(self.t) - 1)
+        fractions = {leg: self._load_fraction_many(leg, ts) for leg in robots.LEGS}
+        table = []
+        for i in range(n):
+            stance = self._stance[int(index[i])]
+            table.append(
+                Sample(
+                    base_p=pos[i],
+                    base_v=vel[i],
+                    base_a=acc[i],
+                    base_R=rots[i],
+                    base_w=w[i],
+                    base_dw=dw[i],
+                    joints=joints[i],
+                    joints_v=joints_v[i],
+                    feet_p={leg: f[0][i] for leg, f in feet.items()},
+                    feet_v={leg: f[1][i] for leg, f in feet.items()},
+                    feet_a={leg: f[2][i] for leg, f in feet.items()},
+                    stance=stance,
+                    fmax={
+                        leg: float(fractions[leg][i]) if leg in stance else 0.0
+                        for leg in robots.LEGS
+                    },
+                )
+            )
+        self._table = table
         self._table_dt = dt
 
     def stance_at(self, t: float) -> tuple[str, ...]:
@@ -126,6 +163,23 @@ class Reference:
         phi, dphi = self._rot(t), self._rot(t, 1)
         return self.R0 @ (_left_jacobian(phi) @ dphi)
 
+    def _omega_many(self, ts: FloatArray) -> FloatArray:
+        """:meth:`_omega` at every time of ``ts`` (n, 3)."""
+        phi, dphi = self._rot(ts), self._rot(ts, 1)
+        return np.einsum("ij,njk,nk->ni", self.R0, _left_jacobian_many(phi), dphi)
+
+    def _load_fraction_many(self, leg: str, ts: FloatArray) -> FloatArray:
+        """:meth:`_load_fraction` at every time of ``ts``."""
+        frac = np.ones_like(ts)
+        for kind, te in self._events[leg]:
+            if kind == "lift":
+                on = (te - UNLOAD_TIME <= ts) & (ts < te)
+                frac = np.where(on, np.minimum(frac, (te - ts) / UNLOAD_TIME), frac)
+            else:
+                on = (te <= ts) & (ts < te + LOAD_TIME)
+                frac = np.where(on, np.minimum(frac, (ts - te) / LOAD_TIME), frac)
+        return np.maximum(frac, 0.02)
+
     def _load_fraction(self, leg: str, t: float) -> float:
         """1 in steady stance; ramps to 0 before a lift-off and from 0 after a touchdown."""
         frac = 1.0
@@ -144,6 +198,35 @@ def _left_jacobian(phi: FloatArray) -> FloatArray:
     if th < 1e-6:
         return np.eye(3) + 0.5 * k
     return np.eye(3) + (1 - np.cos(th)) / th**2 * k + (th - np.sin(th)) / th**3 * (k @ k)
+
+
+def _skew_many(phi: FloatArray) -> FloatArray:
+    k = np.zeros((len(phi), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
+    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = phi[:, 2], -phi[:, 1], phi[:, 0]
+    return k
+
+
+def _left_jacobian_many(phi: FloatArray) -> FloatArray:
+    """:func:`_left_jacobian` of every row of ``phi`` (n, 3) -> (n, 3, 3)."""
+    th = np.linalg.norm(phi, axis=1)
+    small = th < 1e-6
+    ts = np.where(small, 1.0, th)
+    a = np.where(small, 0.5, (1 - np.cos(ts)) / ts**2)
+    b = np.where(small, 0.0, (ts - np.sin(ts)) / ts**3)
+    k = _skew_many(phi)
+    return np.eye(3) + a[:, None, None] * k + b[:, None, None] * (k @ k)
+
+
+def _exp_so3_many(phi: FloatArray) -> FloatArray:
+    """Rodrigues' formula for every row of ``phi`` (n, 3) -> (n, 3, 3)."""
+    th = np.linalg.norm(phi, axis=1)
+    small = th < 1e-8
+    ts = np.where(small, 1.0, th)
+    a = np.where(small, 1.0 - th**2 / 6.0, np.sin(ts) / ts)
+    b = np.where(small, 0.5 - th**2 / 24.0, (1 - np.cos(ts)) / ts**2)
+    k = _skew_many(phi)
+    return np.eye(3) + a[:, None, None] * k + b[:, None, None] * (k @ k)
 
 
 def _contact_events(
