@@ -46,6 +46,15 @@ class Sample:
     feet_a: dict[str, FloatArray]
     stance: tuple[str, ...]  #: legs that carry load
     fmax: dict[str, float]  #: normal-force bound as a fraction of the full bound (0..1)
+    # The same numbers stacked for the controller's compiled step (set by ``Reference``):
+    #: base_p, base_v, base_a, base_w, base_dw (5, 3)
+    base_stack: FloatArray | None = None
+    #: joints, joints_v (2, nq - 7)
+    joints_stack: FloatArray | None = None
+    #: feet_p, feet_v, feet_a (3, 4, 3) in ``robots.LEGS`` order
+    feet_pva: FloatArray | None = None
+    #: fmax (4,) in ``robots.LEGS`` order (0 for a swing foot)
+    load: FloatArray | None = None
 
 
 class Reference:
@@ -81,7 +90,7 @@ class Reference:
         controller's hot path: one lookup instead of a dozen spline evaluations). The splines
         are evaluated on the whole grid at once (a per-instant evaluation costs about 0.6 ms)."""
         n = math.floor(self.duration / dt) + 1
-        ts = np.arange(n) * dt
+        ts = np.arange(n, dtype=np.float64) * dt
         rots = self.R0 @ _exp_so3_many(self._rot(ts))
         w = self._omega_many(ts)
         h = 1e-4
@@ -92,29 +101,36 @@ class Reference:
         pos, vel, acc = self._pos(ts), self._pos(ts, 1), self._pos(ts, 2)
         joints, joints_v = self._joints(ts), self._joints(ts, 1)
         feet = {leg: (s(ts), s(ts, 1), s(ts, 2)) for leg, s in self._feet.items()}
+        pva = np.stack([np.stack([feet[leg][k] for leg in robots.LEGS], axis=1) for k in range(3)])
+        pva = np.ascontiguousarray(pva.transpose(1, 0, 2, 3))  # (n, 3, 4, 3)
         index = np.clip(np.searchsorted(self.t, ts, side="right") - 1, 0, len(self.t) - 1)
         fractions = {leg: self._load_fraction_many(leg, ts) for leg in robots.LEGS}
+        on = np.array([[leg in st for leg in robots.LEGS] for st in self._stance])[index]
+        load = np.where(on, np.column_stack([fractions[leg] for leg in robots.LEGS]), 0.0)
+        base = np.stack([pos, vel, acc, w, dw], axis=1)  # (n, 5, 3)
+        jstack = np.stack([joints, joints_v], axis=1)  # (n, 2, nj)
         table = []
         for i in range(n):
             stance = self._stance[int(index[i])]
             table.append(
                 Sample(
-                    base_p=pos[i],
-                    base_v=vel[i],
-                    base_a=acc[i],
+                    base_p=base[i, 0],
+                    base_v=base[i, 1],
+                    base_a=base[i, 2],
                     base_R=rots[i],
-                    base_w=w[i],
-                    base_dw=dw[i],
-                    joints=joints[i],
-                    joints_v=joints_v[i],
+                    base_w=base[i, 3],
+                    base_dw=base[i, 4],
+                    joints=jstack[i, 0],
+                    joints_v=jstack[i, 1],
                     feet_p={leg: f[0][i] for leg, f in feet.items()},
                     feet_v={leg: f[1][i] for leg, f in feet.items()},
                     feet_a={leg: f[2][i] for leg, f in feet.items()},
                     stance=stance,
-                    fmax={
-                        leg: float(fractions[leg][i]) if leg in stance else 0.0
-                        for leg in robots.LEGS
-                    },
+                    fmax={leg: float(x) for leg, x in zip(robots.LEGS, load[i], strict=True)},
+                    base_stack=base[i],
+                    joints_stack=jstack[i],
+                    feet_pva=pva[i],
+                    load=load[i],
                 )
             )
         self._table = table
@@ -142,20 +158,27 @@ class Reference:
         dw = (self._omega(min(t + h, self.duration)) - self._omega(max(t - h, 0.0))) / (2 * h)
         stance = self.stance_at(t)
         fmax = {leg: self._load_fraction(leg, t) if leg in stance else 0.0 for leg in robots.LEGS}
+        feet = {leg: (s(t), s(t, 1), s(t, 2)) for leg, s in self._feet.items()}
+        base = np.array([self._pos(t), self._pos(t, 1), self._pos(t, 2), w, dw])
+        jstack = np.array([self._joints(t), self._joints(t, 1)])
         return Sample(
-            base_p=self._pos(t),
-            base_v=self._pos(t, 1),
-            base_a=self._pos(t, 2),
+            base_p=base[0],
+            base_v=base[1],
+            base_a=base[2],
             base_R=rot,
-            base_w=w,
-            base_dw=dw,
-            joints=self._joints(t),
-            joints_v=self._joints(t, 1),
-            feet_p={leg: s(t) for leg, s in self._feet.items()},
-            feet_v={leg: s(t, 1) for leg, s in self._feet.items()},
-            feet_a={leg: s(t, 2) for leg, s in self._feet.items()},
+            base_w=base[3],
+            base_dw=base[4],
+            joints=jstack[0],
+            joints_v=jstack[1],
+            feet_p={leg: f[0] for leg, f in feet.items()},
+            feet_v={leg: f[1] for leg, f in feet.items()},
+            feet_a={leg: f[2] for leg, f in feet.items()},
             stance=stance,
             fmax=fmax,
+            base_stack=base,
+            joints_stack=jstack,
+            feet_pva=np.array([[feet[leg][k] for leg in robots.LEGS] for k in range(3)]),
+            load=np.array([fmax[leg] for leg in robots.LEGS]),
         )
 
     def _omega(self, t: float) -> FloatArray:

@@ -1,38 +1,46 @@
-"""A whole-body inverse-dynamics controller: one QP (OSQP) per control step.
+"""A whole-body inverse-dynamics controller: one QP per control step (quadprog or OSQP).
 
-Decision variables ``x = (dv, f)``: the generalized acceleration ``dv`` (nv, Pinocchio's
+Decision variables ``x = (dv, f_S)``: the generalized acceleration ``dv`` (nv, Pinocchio's
 free-flyer convention: base linear and angular acceleration in the base frame, then joints) and
-one world-frame force ``f_leg`` (3, newtons) per foot. The torques follow from the dynamics,
-``tau = M_a dv + h_a - J_a^T f`` (actuated rows), so they are not variables.
+one world-frame force ``f_leg`` (3, newtons) per stance foot. The torques are eliminated with the
+actuated rows of the dynamics, ``tau = M_a dv + h_a - J_a^T f`` (the standard reduced form: the
+same optimum as a QP over (dv, f, tau) with those rows as equalities), so they are not variables
+but their limits stay rows of the QP:
 
 .. math::
 
     \\min_x \\sum_k w_k \\| A_k x - b_k \\|^2 \\quad \\text{s.t.} \\quad
     M_u dv + h_u = J_u^T f, \\quad |\\tau| \\le \\tau_{max}, \\quad
     f_{leg} \\in \\text{8-sided pyramid inscribed in } \\eta \\mu, \\quad
-    0 \\le n \\cdot f_{leg} \\le \\phi_{leg}(t) f_{max}
+    n \\cdot f_{leg} \\le \\phi_{leg}(t) f_{max}
 
 Tasks (world frame, PD on the reference with its acceleration fed forward): base position and
-attitude, swing-foot positions, stance feet held (zero acceleration, a small damping on their
-velocity), joint posture (a weak regularisation towards the plan's joint angles), small force
-and acceleration regularisation. ``phi_leg(t)`` (from :class:`planner.sim.reference.Reference`)
-hands the load over smoothly: it falls to zero before a lift-off and rises after a touchdown.
+attitude, swing-foot positions, stance feet held (zero acceleration of the sphere's material point
+at the contact, a small damping on its velocity), joint posture (a weak regularisation towards
+the plan's joint angles), small force and acceleration regularisation. ``phi_leg(t)`` (from
+:class:`planner.sim.reference.Reference`) hands the load over smoothly: it falls to zero before a
+lift-off and rises after a touchdown; a foot out of the stance set has no force variable.
+
+Per step: one ``pinocchio.computeAllTerms`` (M, h, joint Jacobians and the velocity-product
+accelerations together), then the frame Jacobians, velocities and drifts of the base and the four
+feet, stacked into preallocated arrays; the QP of the current stance set
+(:mod:`planner.sim.qp`) is built once per stance set and only refilled.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from types import ModuleType
 
 import numpy as np
 from numpy.typing import NDArray
 
 import robots
-from planner.sim.qp import DenseQP
+from planner.sim.qp import ContactQP, make_qp
 from planner.sim.reference import Sample
 from robots import Robot
-from robots.rotations import log_so3, skew
+from robots.rotations import skew
 from stability import GRAVITY, Contact
 from stability.cones import halfspace_rows
 
@@ -41,6 +49,10 @@ FloatArray = NDArray[np.float64]
 
 #: rad/s: the joint speed over which the dry-friction compensation goes from 0 to full.
 FRICTION_VELOCITY = 0.05
+#: Levi-Civita symbol: ``einsum("ijk,nj,nk->ni", EPS, a, b)`` is a x b row by row.
+EPS = np.zeros((3, 3, 3))
+EPS[0, 1, 2] = EPS[1, 2, 0] = EPS[2, 0, 1] = 1.0
+EPS[0, 2, 1] = EPS[2, 1, 0] = EPS[1, 0, 2] = -1.0
 
 
 @dataclass
@@ -74,12 +86,16 @@ class WbcCommand:
 
     tau: FloatArray  #: joint torques (N m, Pinocchio's joint order)
     forces: dict[str, FloatArray]  #: planned contact forces (N, world frame)
-    status: str  #: OSQP's status
+    status: str  #: "solved", "torque limits relaxed", or the solver's reason for failing
     dv: FloatArray = field(default_factory=lambda: np.zeros(0))
 
 
 class WholeBodyController:
-    """Inverse-dynamics QP for ``robot`` with per-joint torque limits ``effort`` (N m)."""
+    """Inverse-dynamics QP for ``robot`` with per-joint torque limits ``effort`` (N m).
+
+    ``solver`` is ``"osqp"`` or ``"quadprog"`` (:mod:`planner.sim.qp`). When a step's QP is
+    infeasible with the torque limits (a torque the stance cannot avoid), it is solved again
+    without them and the torques are clipped; that step's status says so."""
 
     def __init__(
         self,
@@ -94,7 +110,8 @@ class WholeBodyController:
 
         self.pin = pin
         self.robot = robot
-        self.gains = gains or Gains()
+        self.solver = solver
+        self.gains = g = gains or Gains()
         self.effort = np.asarray(effort, dtype=float)
         model = robot.model.copy()
         # Operational frames at the foot-sphere centres and at the base joint.
@@ -115,176 +132,296 @@ class WholeBodyController:
         )
         self.model = model
         self.data = model.createData()
-        self.nv = int(model.nv)
-        self._zero_v = np.zeros(self.nv)
-        self._select_joints = np.hstack([np.zeros((self.nv - 6, 6)), np.eye(self.nv - 6)])
-        self.nf = 3 * len(robots.LEGS)
-        n = self.nv + self.nf
-        self.n = n
+        self.nv = nv = int(model.nv)
         self.weight = float(robot.mass) * GRAVITY
         self.normals = {leg: np.array([0.0, 0.0, 1.0]) for leg in robots.LEGS}
         if contact_normals:
             for leg, nrm in contact_normals.items():
                 self.normals[leg] = np.asarray(nrm, dtype=float) / np.linalg.norm(nrm)
         self.mu = {leg: 1.0 for leg in robots.LEGS}
+        if mu:
+            self.mu.update({k: float(v) for k, v in mu.items()})
         self.damping = np.asarray(robot.model.damping[6:], dtype=float)
         self.friction = np.asarray(robot.model.friction[6:], dtype=float)
         self.radius = {leg: float(robot.foot_radius[leg]) for leg in robots.LEGS}
-        if mu:
-            self.mu.update({k: float(v) for k, v in mu.items()})
-        ne = self.gains.pyramid_edges
-        self.m_rows = 6 + (self.nv - 6) + len(robots.LEGS) * (ne + 1)
-        lower, upper = self._bounds_pattern()
-        self.qp = DenseQP(n, self.m_rows, lower, upper, solver)
-        self._friction: FloatArray | None = None
-        self._friction_lo = np.zeros(0)
-        self._last_tau = np.zeros(self.nv - 6)
+        self._m_pattern, self._j_pattern = _patterns(model, list(self.foot_frames.values()))
+        self._stances: dict[tuple[str, ...], _StanceSet] = {}
+        self._kernels = compiled_kernels()
+        self._P = np.zeros((nv, nv))
+        self._Jpt = np.zeros((4, 3, nv))
+        self._gain_vector = np.array(
+            [
+                g.base_kp,
+                g.base_kd,
+                g.attitude_kp,
+                g.attitude_kd,
+                math.sqrt(g.w_base),
+                math.sqrt(g.w_attitude),
+                g.swing_kp,
+                g.swing_kd,
+                g.stance_kd,
+                math.sqrt(g.w_stance),
+                math.sqrt(g.w_swing),
+                g.w_posture,
+                g.posture_kp,
+                g.posture_kd,
+                FRICTION_VELOCITY,
+                g.fmax_weights,
+            ]
+        )  # fmt: skip (the order of planner.sim.wbc_kernels.N_GAINS)
+        self._joint_terms = np.array([self.damping, self.friction, self.effort])
+        self._out = np.zeros((4, nv - 6))
+        self._joint_diag = np.arange(6, nv) * (nv + 1)  # flat indices of M's joint diagonal
+        self._no_forces = {leg: np.zeros(3) for leg in robots.LEGS}
+        self._last_tau = np.zeros(nv - 6)
+        # Preallocated per-step arrays: 6 base rows and 3 rows per foot of weighted tasks.
+        self._Jt = np.zeros((18, nv))
+        self._bt = np.zeros(18)
+        self._Jf = np.zeros((4, 6, nv))  # feet: linear then angular rows, world-aligned
+        self._af = np.zeros((4, 6))  # feet: drift (classical) accelerations
+        self._vf = np.zeros((4, 6))  # feet: twists
+        self._pf = np.zeros((4, 3))  # sphere centres
+        self._sw_base = np.sqrt(np.repeat([g.w_base, g.w_attitude], 3))
+        self._sw_stance, self._sw_swing = math.sqrt(g.w_stance), math.sqrt(g.w_swing)
+        self._offsets = np.zeros((4, 3))  # sphere centre -> contact point, world
+        self._skews = np.zeros((4, 3, 3))
+        for leg in robots.LEGS:
+            self._update_offset(leg)
 
     def set_contact(self, leg: str, normal: FloatArray, mu: float) -> None:
         """Terrain normal (unit, world) and friction coefficient under ``leg``."""
-        self.normals[leg] = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+        nrm = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+        if np.array_equal(nrm, self.normals[leg]) and float(mu) == self.mu[leg]:
+            return
+        self.normals[leg] = nrm
         self.mu[leg] = float(mu)
-        self._friction = None
+        self._update_offset(leg)
+        self._stances = {key: st for key, st in self._stances.items() if leg not in key}
 
     def compute(self, q: FloatArray, v: FloatArray, ref: Sample) -> WbcCommand:
         """Torques for state (q, v) (Pinocchio's convention) tracking ``ref``."""
-        pin, model, data, g = self.pin, self.model, self.data, self.gains
-        nv = self.nv
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        h = np.array(pin.nonLinearEffects(model, data, q, v))
-        pin.forwardKinematics(model, data, q, v, self._zero_v)
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        tasks: list[tuple[FloatArray, FloatArray, float]] = []
-        # Base position and attitude.
-        Jb = pin.getFrameJacobian(model, data, self.base_frame, lwa)
-        ab = pin.getFrameClassicalAcceleration(model, data, self.base_frame, lwa)
-        vb = pin.getFrameVelocity(model, data, self.base_frame, lwa)
-        ob = data.oMf[self.base_frame]
-        a_lin = (
-            ref.base_a
-            + g.base_kp * (ref.base_p - ob.translation)
-            + g.base_kd * (ref.base_v - vb.linear)
-        )
-        e_rot = ob.rotation @ log_so3(ob.rotation.T @ ref.base_R)  # world frame
-        a_ang = ref.base_dw + g.attitude_kp * e_rot + g.attitude_kd * (ref.base_w - vb.angular)
-        tasks.append((Jb[:3], a_lin - ab.linear, math.sqrt(g.w_base)))
-        tasks.append((Jb[3:], a_ang - ab.angular, math.sqrt(g.w_attitude)))
-        # Feet.
-        Jc: dict[str, FloatArray] = {}
-        for leg in robots.LEGS:
-            fid = self.foot_frames[leg]
-            Jf = pin.getFrameJacobian(model, data, fid, lwa)
-            acc = pin.getFrameClassicalAcceleration(model, data, fid, lwa)
-            twist = pin.getFrameVelocity(model, data, fid, lwa)
-            J, drift, vel = Jf[:3], acc.linear, twist.linear
-            if leg in ref.stance:
-                # Hold the material point of the sphere that touches the ground (not the centre:
-                # a sphere whose shank turns rolls, and holding its centre would make it slide).
-                d = -self.radius[leg] * self.normals[leg]
-                w, dw = twist.angular, acc.angular
-                J = J - skew(d) @ Jf[3:]
-                wd = cross3(w, d)
-                drift = drift + cross3(dw, d) + cross3(w, wd)
-                vel = vel + wd
-                tasks.append((J, -g.stance_kd * vel - drift, math.sqrt(g.w_stance)))
-            else:
-                p = data.oMf[fid].translation
-                a = (
-                    ref.feet_a[leg]
-                    + g.swing_kp * (ref.feet_p[leg] - p)
-                    + g.swing_kd * (ref.feet_v[leg] - vel)
-                )
-                tasks.append((J, a - drift, math.sqrt(g.w_swing)))
-            Jc[leg] = J
-        # Joint posture.
-        Sj = self._select_joints
-        a_post = g.posture_kp * (ref.joints - q[7:]) + g.posture_kd * (ref.joints_v - v[6:])
-        tasks.append((Sj, a_post, math.sqrt(g.w_posture)))
-        P, qv = self._cost(tasks)
-        A, lo, up = self._constraints(M, h, Jc, ref)
-        res = self.qp.solve(P, qv, A, lo, up)
-        status, x = res.status, res.x
-        if x is None or not np.all(np.isfinite(x)):
+        nv, kern = self.nv, self._kernels
+        st = self._stance_set(ref.stance)
+        M, h = self._dynamics(q, v, twists=kern is None)
+        out = self._out  # comp (h + damping + friction), tau_lo, tau_hi, fn_max
+        if kern is not None:
+            P, c, JT = self._P, st.c, st.JT
+            base, joints, pva, load = _stacks(ref)
+            kern.assemble(
+                q, v, base, ref.base_R, joints, self._Jf, self._af, self._pf, self._offsets,
+                st.on, pva, self._gain_vector, self._Jt, self._bt, self._Jpt, P, c, st.idx,
+                self.weight, JT, h, self._joint_terms, load, out,
+            )  # fmt: skip
+        else:
+            P, c, JT = self._tasks_numpy(q, v, ref, st)
+        fn_max = out[3, : len(st.legs)]
+        x, status = st.qp.solve(P, c, M, h, JT, out[1], out[2], fn_max)
+        if x is None:
+            x, why = st.qp.solve(P, c, M, h, JT, out[1], out[2], fn_max, limit_torques=False)
+            status = "torque limits relaxed" if x is not None else f"{status}; relaxed: {why}"
+        if x is None:
             return WbcCommand(self._last_tau.copy(), {}, status)
-        dv, f = x[:nv], self.weight * x[nv:]  # forces are solved for in robot weights
-        JT = np.hstack([Jc[leg].T for leg in robots.LEGS])  # (nv, 12)
-        tau = M[6:] @ dv + h[6:] - JT[6:] @ f
+        tau = np.empty(nv - 6)
+        if kern is not None:
+            kern.torques(M, JT, x, out, self.effort, tau)
+        else:
+            tau = M[6:] @ x[:nv] - JT[6:] @ x[nv:] + out[0]
+            np.clip(tau, -self.effort, self.effort, out=tau)
+        self._last_tau = tau
+        forces = dict(self._no_forces)
+        forces.update(zip(st.legs, self.weight * x[nv:].reshape(-1, 3), strict=True))
+        return WbcCommand(tau, forces, status, x[:nv])
+
+    def _tasks_numpy(
+        self, q: FloatArray, v: FloatArray, ref: Sample, st: _StanceSet
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The weighted task rows, the cost (P on dv, c on x), weight * J_S^T (nv, 3 ns) and the
+        bounds in ``self._out``: the numpy reference of :func:`planner.sim.wbc_kernels.assemble`
+        (the base task here from Pinocchio's frame quantities, there from q and v)."""
+        nv, g = self.nv, self.gains
+        Jt, bt, Jf, af, vf = self._Jt, self._bt, self._Jf, self._af, self._vf
+        self._base_task(ref)
+        Jpt, vpt, apt = self._contact_points()
+        # Stance feet: hold the material point of the sphere that touches the ground (not the
+        # centre: a sphere whose shank turns rolls, and holding its centre would make it slide).
+        # Swing feet: PD on the sphere centre's planned trajectory.
+        p_r, v_r, a_r = _feet_pva(ref)
+        b_swing = a_r + g.swing_kp * (p_r - self._pf) + g.swing_kd * (v_r - vf[:, :3]) - af[:, :3]
+        b_feet = np.where(st.mask2, -g.stance_kd * vpt - apt, b_swing)
+        np.multiply(st.sw3, np.where(st.mask3, Jpt, Jf[:, :3]), out=Jt[6:].reshape(4, 3, nv))
+        np.multiply(st.sw2, b_feet, out=bt[6:].reshape(4, 3))
+        # Cost on dv: the stacked tasks plus the joint posture (a diagonal on the joint block).
+        P = Jt.T @ Jt
+        P.flat[self._joint_diag] += g.w_posture
+        posture = g.posture_kp * (ref.joints - q[7:]) + g.posture_kd * (ref.joints_v - v[6:])
+        c = np.zeros(st.qp.n)
+        c[:nv] = -(Jt.T @ bt)
+        c[6:nv] -= g.w_posture * posture
+        JT = self.weight * Jpt[st.idx].reshape(st.nf, nv).T
         # The URDF's joint damping and dry friction (which MuJoCo applies) are compensated with
         # the planned joint velocity's sign, smoothed over FRICTION_VELOCITY rad/s.
-        vj = v[6:]
-        tau = tau + self.damping * vj + self.friction * np.tanh(ref.joints_v / FRICTION_VELOCITY)
-        tau = np.clip(tau, -self.effort, self.effort)
-        self._last_tau = tau
-        forces = {leg: f[3 * i : 3 * i + 3].copy() for i, leg in enumerate(robots.LEGS)}
-        return WbcCommand(tau, forces, status, dv)
+        h = self.data.nle
+        out = self._out
+        out[0] = h[6:] + self.damping * v[6:]
+        out[0] += self.friction * np.tanh(ref.joints_v / FRICTION_VELOCITY)
+        out[1] = -self.effort - out[0]
+        out[2] = self.effort - out[0]
+        out[3, : len(st.legs)] = [ref.fmax[leg] * g.fmax_weights for leg in st.legs]
+        return P, c, JT
 
-    def _bounds_pattern(self) -> tuple[FloatArray, FloatArray]:
-        """Bounds with the pattern of every step's (which rows are equalities, which infinite)."""
-        ne, nl = self.gains.pyramid_edges, len(robots.LEGS)
-        lower = np.concatenate(
-            [np.zeros(6), -np.ones(self.nv - 6), np.tile([*np.full(ne, -1e30), 0.0], nl)]
+    def _stance_set(self, stance: tuple[str, ...]) -> _StanceSet:
+        """The per-stance-set constants and QP (made on first use, kept while the contacts
+        stay)."""
+        st = self._stances.get(stance)
+        if st is None:
+            legs = tuple(leg for leg in robots.LEGS if leg in stance)
+            st = _StanceSet(legs, self._make_qp(legs), self._sw_stance, self._sw_swing)
+            self._stances[stance] = st
+        return st
+
+    def _dynamics(
+        self, q: FloatArray, v: FloatArray, twists: bool = True
+    ) -> tuple[FloatArray, FloatArray]:
+        """M and h (views into the data); the feet's Jacobians, drifts, centres (and twists)."""
+        pin, model, data = self.pin, self.model, self.data
+        pin.computeAllTerms(model, data, q, v)  # M (both triangles), h, J, and a at dv = 0
+        pin.updateFramePlacements(model, data)
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for i, fid in enumerate(self.foot_frames.values()):
+            self._Jf[i] = pin.getFrameJacobian(model, data, fid, lwa)
+            self._af[i] = pin.getFrameClassicalAcceleration(model, data, fid, lwa).vector
+            if twists:
+                self._vf[i] = pin.getFrameVelocity(model, data, fid, lwa).vector
+            self._pf[i] = data.oMf[fid].translation
+        return data.M, data.nle
+
+    def _base_task(self, ref: Sample) -> None:
+        """Rows 0-5 of the weighted tasks: base position and attitude, PD in the world."""
+        pin, model, data, g = self.pin, self.model, self.data, self.gains
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        fid = self.base_frame
+        ab = pin.getFrameClassicalAcceleration(model, data, fid, lwa).vector
+        vb = pin.getFrameVelocity(model, data, fid, lwa).vector
+        ob = data.oMf[fid]
+        rot = ob.rotation
+        a_lin = ref.base_a + g.base_kp * (ref.base_p - ob.translation)
+        a_lin += g.base_kd * (ref.base_v - vb[:3])
+        e_rot = rot @ pin.log3(rot.T @ ref.base_R)  # world frame
+        a_ang = ref.base_dw + g.attitude_kp * e_rot + g.attitude_kd * (ref.base_w - vb[3:])
+        self._Jt[:6] = self._sw_base[:, None] * pin.getFrameJacobian(model, data, fid, lwa)
+        self._bt[:3] = self._sw_base[:3] * (a_lin - ab[:3])
+        self._bt[3:6] = self._sw_base[3:] * (a_ang - ab[3:])
+
+    def _contact_points(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Jacobian (4, 3, nv), velocity (4, 3) and drift acceleration (4, 3) of the material
+        point of each foot sphere at its contact (centre + d, d = -radius * normal)."""
+        Jf, af, vf, d = self._Jf, self._af, self._vf, self._offsets
+        J = Jf[:, :3] - self._skews @ Jf[:, 3:]
+        w = vf[:, 3:]
+        wd = np.einsum("ijk,nj,nk->ni", EPS, w, d)
+        vel = vf[:, :3] + wd
+        acc = af[:, :3] + np.einsum("ijk,nj,nk->ni", EPS, af[:, 3:], d)
+        acc += np.einsum("ijk,nj,nk->ni", EPS, w, wd)
+        return J, vel, acc
+
+    def _update_offset(self, leg: str) -> None:
+        i = robots.LEGS.index(leg)
+        self._offsets[i] = -self.radius[leg] * self.normals[leg]
+        self._skews[i] = skew(self._offsets[i])
+
+    def _make_qp(self, stance: tuple[str, ...]) -> ContactQP:
+        g = self.gains
+        idx = [robots.LEGS.index(leg) for leg in stance]
+        pyramids = [
+            halfspace_rows(
+                Contact(np.zeros(3), self.normals[leg], g.friction_fraction * self.mu[leg]),
+                g.pyramid_edges,
+            )
+            for leg in stance
+        ]
+        return make_qp(
+            self.solver,
+            self.nv,
+            pyramids,
+            [self.normals[leg] for leg in stance],
+            g.w_force,
+            g.w_dv,
+            self._m_pattern,
+            np.repeat(self._j_pattern[:, idx], 3, axis=1),
+            self._kernels,
         )
-        upper = np.concatenate(
-            [np.zeros(6), np.ones(self.nv - 6), np.tile([*np.zeros(ne), 1.0], nl)]
-        )
-        return lower, upper
 
-    def _cost(self, tasks: list[tuple[FloatArray, FloatArray, float]]) -> tuple[Any, FloatArray]:
-        n, nv, g = self.n, self.nv, self.gains
-        H = np.zeros((n, n))
-        c = np.zeros(n)
-        J = np.vstack([sw * Jk for Jk, _, sw in tasks])
-        b = np.concatenate([sw * bk for _, bk, sw in tasks])
-        H[:nv, :nv] = J.T @ J
-        c[:nv] = -(J.T @ b)
-        H[:nv, :nv] += g.w_dv * np.eye(nv)
-        H[nv:, nv:] += g.w_force * np.eye(self.nf)
-        return np.triu(H), c
 
-    def _constraints(
-        self, M: FloatArray, h: FloatArray, Jc: dict[str, FloatArray], ref: Sample
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        g, nv = self.gains, self.nv
-        rows, lo, up = [], [], []
-        JT = np.hstack([Jc[leg].T for leg in robots.LEGS])  # (nv, 12)
-        # Unactuated dynamics: M_u dv - J_u^T f = -h_u.
-        rows.append(np.hstack([M[:6], -JT[:6]]))
-        lo.append(-h[:6])
-        up.append(-h[:6])
-        # Torque limits: -tau_max <= M_a dv + h_a - J_a^T f <= tau_max.
-        rows.append(np.hstack([M[6:], -JT[6:]]))
-        lo.append(-self.effort - h[6:])
-        up.append(self.effort - h[6:])
-        if self._friction is None:
-            self._friction = self._friction_rows()
-        rows.append(self._friction)
-        ne = g.pyramid_edges
-        lo.append(self._friction_lo)
-        up.append(
-            np.concatenate([[*np.zeros(ne), ref.fmax[leg] * g.fmax_weights] for leg in robots.LEGS])
-        )
-        A = np.vstack(rows)
-        A[:6, nv:] *= self.weight  # dynamics and torque rows: forces in robot weights
-        A[6:nv, nv:] *= self.weight
-        return A, np.concatenate(lo), np.concatenate(up)
+class _StanceSet:
+    """What the controller keeps per stance set: its legs, QP and task-weight masks."""
 
-    def _friction_rows(self) -> FloatArray:
-        """Pyramid rows (8 per foot) and the normal-force row of every foot, world frame."""
-        g, nv = self.gains, self.nv
-        ne = g.pyramid_edges
-        blocks = []
-        for i, leg in enumerate(robots.LEGS):
-            n_ = self.normals[leg]
-            cone = Contact(np.zeros(3), n_, g.friction_fraction * self.mu[leg])
-            block = np.zeros((ne + 1, self.n))
-            block[:ne, nv + 3 * i : nv + 3 * i + 3] = halfspace_rows(cone, ne)  # inscribed pyramid
-            block[ne, nv + 3 * i : nv + 3 * i + 3] = n_
-            blocks.append(block)
-        self._friction_lo = np.tile(np.concatenate([np.full(ne, -1e30), [0.0]]), len(robots.LEGS))
-        return np.vstack(blocks)
+    def __init__(self, legs: tuple[str, ...], qp: ContactQP, sw_stance: float, sw_swing: float):
+        self.legs, self.qp = legs, qp
+        on = np.array([leg in legs for leg in robots.LEGS])
+        self.idx = np.flatnonzero(on)
+        self.on = on.astype(float)
+        self.nf = 3 * len(legs)
+        self.JT = np.zeros((qp.nv, self.nf))
+        self.mask2 = np.repeat(on[:, None], 3, axis=1)
+        self.mask3 = on[:, None, None]
+        self.sw2 = np.where(on, sw_stance, sw_swing)[:, None]
+        self.sw3 = self.sw2[:, :, None]
+        self.c = np.zeros(qp.n)
+
+
+def compiled_kernels() -> ModuleType | None:
+    """:mod:`planner.sim.wbc_kernels` (numba, compiled on first use), or None when numba is
+    off (``CRAWLSTANCE_NUMBA=off``) or missing: the numpy path then answers, same numbers."""
+    from stability._numba.loader import mode
+
+    if mode() == "off":
+        return None
+    try:
+        from planner.sim import wbc_kernels
+    except ImportError:
+        return None
+    return wbc_kernels
+
+
+def _stacks(ref: Sample) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The sample's stacked arrays (made here for a sample that has none)."""
+    if (
+        ref.base_stack is not None
+        and ref.joints_stack is not None
+        and ref.feet_pva is not None
+        and ref.load is not None
+    ):
+        return ref.base_stack, ref.joints_stack, ref.feet_pva, ref.load
+    base = np.array([ref.base_p, ref.base_v, ref.base_a, ref.base_w, ref.base_dw], dtype=float)
+    joints = np.array([ref.joints, ref.joints_v], dtype=float)
+    load = np.array([ref.fmax.get(leg, 0.0) for leg in robots.LEGS])
+    return base, joints, _feet_pva(ref), load
+
+
+def _feet_pva(ref: Sample) -> FloatArray:
+    return np.array([[f[leg] for leg in robots.LEGS] for f in (ref.feet_p, ref.feet_v, ref.feet_a)])
+
+
+def _patterns(model: object, frames: list[int]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Which entries of M (nv, nv) and which dofs of each frame's Jacobian (nv, frames) can be
+    non-zero: the union over a few random configurations (the zeros are the tree's)."""
+    import pinocchio as pin
+
+    nv = model.nv  # type: ignore[attr-defined]
+    data = model.createData()  # type: ignore[attr-defined]
+    rng = np.random.default_rng(0)
+    m_pat = np.zeros((nv, nv), dtype=bool)
+    j_pat = np.zeros((nv, len(frames)), dtype=bool)
+    lo, hi = -np.ones(model.nq), np.ones(model.nq)  # type: ignore[attr-defined]
+    for _ in range(3):
+        q = pin.randomConfiguration(model, lo, hi)
+        pin.computeAllTerms(model, data, q, rng.standard_normal(nv))
+        pin.updateFramePlacements(model, data)
+        m_pat |= data.M != 0.0
+        for k, fid in enumerate(frames):
+            jac = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            j_pat[:, k] |= np.any(jac != 0.0, axis=0)
+    return m_pat, j_pat
 
 
 def cross3(a: FloatArray, b: FloatArray) -> FloatArray:
