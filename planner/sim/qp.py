@@ -35,6 +35,19 @@ BoolArray = NDArray[np.bool_]
 SOLVERS = ("osqp", "quadprog")
 #: OSQP's stand-in for an infinite bound.
 OSQP_INFINITY = 1e30
+#: OSQP's settings (tolerances on rows scaled to robot weights and newton metres). Polishing
+#: (an active-set refinement of ADMM's answer) is on: without it hyq's stance feet slid 2.6 mm
+#: in the first 4 s of its flat plan (5.1 mm over the plan, above the 5 mm bound), with it 1.0
+#: (quadprog's exact answer: 0.5); a tighter eps (1e-6) alone gave 2.9.
+OSQP_SETTINGS: dict[str, object] = {
+    "verbose": False,
+    "warm_starting": True,
+    "polishing": True,
+    "eps_abs": 1e-5,
+    "eps_rel": 1e-5,
+    "max_iter": 400,
+    "adaptive_rho": True,
+}
 
 
 class ContactQP:
@@ -198,13 +211,7 @@ class OsqpQP(ContactQP):
             sparse.csc_matrix((np.ones(len(self._a_idx)), _ij(mask)), shape=(self.m, n)),
             self.lo,
             np.full(self.m, OSQP_INFINITY),
-            verbose=False,
-            warm_starting=True,
-            polishing=False,
-            eps_abs=1e-5,
-            eps_rel=1e-5,
-            max_iter=400,
-            adaptive_rho=True,
+            **OSQP_SETTINGS,
         )
         self._relaxed = False
 
