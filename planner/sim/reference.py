@@ -46,6 +46,15 @@ class Sample:
     feet_a: dict[str, FloatArray]
     stance: tuple[str, ...]  #: legs that carry load
     fmax: dict[str, float]  #: normal-force bound as a fraction of the full bound (0..1)
+    # The same numbers stacked for the controller's compiled step (set by ``Reference``):
+    #: base_p, base_v, base_a, base_w, base_dw (5, 3)
+    base_stack: FloatArray | None = None
+    #: joints, joints_v (2, nq - 7)
+    joints_stack: FloatArray | None = None
+    #: feet_p, feet_v, feet_a (3, 4, 3) in ``robots.LEGS`` order
+    feet_pva: FloatArray | None = None
+    #: fmax (4,) in ``robots.LEGS`` order (0 for a swing foot)
+    load: FloatArray | None = None
 
 
 class Reference:
@@ -78,9 +87,53 @@ class Reference:
 
     def tabulate(self, dt: float) -> None:
         """Precompute :meth:`sample` on a grid of step ``dt`` (s); later calls look it up (the
-        controller's hot path: one lookup instead of a dozen spline evaluations)."""
+        controller's hot path: one lookup instead of a dozen spline evaluations). The splines
+        are evaluated on the whole grid at once (a per-instant evaluation costs about 0.6 ms)."""
         n = math.floor(self.duration / dt) + 1
-        self._table = [self._evaluate(i * dt) for i in range(n)]
+        ts = np.arange(n, dtype=np.float64) * dt
+        rots = self.R0 @ _exp_so3_many(self._rot(ts))
+        w = self._omega_many(ts)
+        h = 1e-4
+        dw = (
+            self._omega_many(np.minimum(ts + h, self.duration))
+            - self._omega_many(np.maximum(ts - h, 0.0))
+        ) / (2 * h)
+        pos, vel, acc = self._pos(ts), self._pos(ts, 1), self._pos(ts, 2)
+        joints, joints_v = self._joints(ts), self._joints(ts, 1)
+        feet = {leg: (s(ts), s(ts, 1), s(ts, 2)) for leg, s in self._feet.items()}
+        pva = np.stack([np.stack([feet[leg][k] for leg in robots.LEGS], axis=1) for k in range(3)])
+        pva = np.ascontiguousarray(pva.transpose(1, 0, 2, 3))  # (n, 3, 4, 3)
+        index = np.clip(np.searchsorted(self.t, ts, side="right") - 1, 0, len(self.t) - 1)
+        fractions = {leg: self._load_fraction_many(leg, ts) for leg in robots.LEGS}
+        on = np.array([[leg in st for leg in robots.LEGS] for st in self._stance])[index]
+        load = np.where(on, np.column_stack([fractions[leg] for leg in robots.LEGS]), 0.0)
+        base = np.stack([pos, vel, acc, w, dw], axis=1)  # (n, 5, 3)
+        jstack = np.stack([joints, joints_v], axis=1)  # (n, 2, nj)
+        table = []
+        for i in range(n):
+            stance = self._stance[int(index[i])]
+            table.append(
+                Sample(
+                    base_p=base[i, 0],
+                    base_v=base[i, 1],
+                    base_a=base[i, 2],
+                    base_R=rots[i],
+                    base_w=base[i, 3],
+                    base_dw=base[i, 4],
+                    joints=jstack[i, 0],
+                    joints_v=jstack[i, 1],
+                    feet_p={leg: f[0][i] for leg, f in feet.items()},
+                    feet_v={leg: f[1][i] for leg, f in feet.items()},
+                    feet_a={leg: f[2][i] for leg, f in feet.items()},
+                    stance=stance,
+                    fmax={leg: float(x) for leg, x in zip(robots.LEGS, load[i], strict=True)},
+                    base_stack=base[i],
+                    joints_stack=jstack[i],
+                    feet_pva=pva[i],
+                    load=load[i],
+                )
+            )
+        self._table = table
         self._table_dt = dt
 
     def stance_at(self, t: float) -> tuple[str, ...]:
@@ -105,26 +158,50 @@ class Reference:
         dw = (self._omega(min(t + h, self.duration)) - self._omega(max(t - h, 0.0))) / (2 * h)
         stance = self.stance_at(t)
         fmax = {leg: self._load_fraction(leg, t) if leg in stance else 0.0 for leg in robots.LEGS}
+        feet = {leg: (s(t), s(t, 1), s(t, 2)) for leg, s in self._feet.items()}
+        base = np.array([self._pos(t), self._pos(t, 1), self._pos(t, 2), w, dw])
+        jstack = np.array([self._joints(t), self._joints(t, 1)])
         return Sample(
-            base_p=self._pos(t),
-            base_v=self._pos(t, 1),
-            base_a=self._pos(t, 2),
+            base_p=base[0],
+            base_v=base[1],
+            base_a=base[2],
             base_R=rot,
-            base_w=w,
-            base_dw=dw,
-            joints=self._joints(t),
-            joints_v=self._joints(t, 1),
-            feet_p={leg: s(t) for leg, s in self._feet.items()},
-            feet_v={leg: s(t, 1) for leg, s in self._feet.items()},
-            feet_a={leg: s(t, 2) for leg, s in self._feet.items()},
+            base_w=base[3],
+            base_dw=base[4],
+            joints=jstack[0],
+            joints_v=jstack[1],
+            feet_p={leg: f[0] for leg, f in feet.items()},
+            feet_v={leg: f[1] for leg, f in feet.items()},
+            feet_a={leg: f[2] for leg, f in feet.items()},
             stance=stance,
             fmax=fmax,
+            base_stack=base,
+            joints_stack=jstack,
+            feet_pva=np.array([[feet[leg][k] for leg in robots.LEGS] for k in range(3)]),
+            load=np.array([fmax[leg] for leg in robots.LEGS]),
         )
 
     def _omega(self, t: float) -> FloatArray:
         """World angular velocity of R(t) = R0 Exp(phi(t)): R0 J_l(phi) dphi/dt."""
         phi, dphi = self._rot(t), self._rot(t, 1)
         return self.R0 @ (_left_jacobian(phi) @ dphi)
+
+    def _omega_many(self, ts: FloatArray) -> FloatArray:
+        """:meth:`_omega` at every time of ``ts`` (n, 3)."""
+        phi, dphi = self._rot(ts), self._rot(ts, 1)
+        return np.einsum("ij,njk,nk->ni", self.R0, _left_jacobian_many(phi), dphi)
+
+    def _load_fraction_many(self, leg: str, ts: FloatArray) -> FloatArray:
+        """:meth:`_load_fraction` at every time of ``ts``."""
+        frac = np.ones_like(ts)
+        for kind, te in self._events[leg]:
+            if kind == "lift":
+                on = (te - UNLOAD_TIME <= ts) & (ts < te)
+                frac = np.where(on, np.minimum(frac, (te - ts) / UNLOAD_TIME), frac)
+            else:
+                on = (te <= ts) & (ts < te + LOAD_TIME)
+                frac = np.where(on, np.minimum(frac, (ts - te) / LOAD_TIME), frac)
+        return np.maximum(frac, 0.02)
 
     def _load_fraction(self, leg: str, t: float) -> float:
         """1 in steady stance; ramps to 0 before a lift-off and from 0 after a touchdown."""
@@ -144,6 +221,35 @@ def _left_jacobian(phi: FloatArray) -> FloatArray:
     if th < 1e-6:
         return np.eye(3) + 0.5 * k
     return np.eye(3) + (1 - np.cos(th)) / th**2 * k + (th - np.sin(th)) / th**3 * (k @ k)
+
+
+def _skew_many(phi: FloatArray) -> FloatArray:
+    k = np.zeros((len(phi), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
+    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = phi[:, 2], -phi[:, 1], phi[:, 0]
+    return k
+
+
+def _left_jacobian_many(phi: FloatArray) -> FloatArray:
+    """:func:`_left_jacobian` of every row of ``phi`` (n, 3) -> (n, 3, 3)."""
+    th = np.linalg.norm(phi, axis=1)
+    small = th < 1e-6
+    ts = np.where(small, 1.0, th)
+    a = np.where(small, 0.5, (1 - np.cos(ts)) / ts**2)
+    b = np.where(small, 0.0, (ts - np.sin(ts)) / ts**3)
+    k = _skew_many(phi)
+    return np.eye(3) + a[:, None, None] * k + b[:, None, None] * (k @ k)
+
+
+def _exp_so3_many(phi: FloatArray) -> FloatArray:
+    """Rodrigues' formula for every row of ``phi`` (n, 3) -> (n, 3, 3)."""
+    th = np.linalg.norm(phi, axis=1)
+    small = th < 1e-8
+    ts = np.where(small, 1.0, th)
+    a = np.where(small, 1.0 - th**2 / 6.0, np.sin(ts) / ts)
+    b = np.where(small, 0.5 - th**2 / 24.0, (1 - np.cos(ts)) / ts**2)
+    k = _skew_many(phi)
+    return np.eye(3) + a[:, None, None] * k + b[:, None, None] * (k @ k)
 
 
 def _contact_events(
