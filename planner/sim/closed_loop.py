@@ -1,0 +1,96 @@
+"""Closed loop with the planner: each step planned from the simulated robot's measured state.
+
+After the settle phase and after every executed step, the robot's measured configuration and
+the feet that touch the terrain (MuJoCo's contact points, world frame, m) go to
+``planner.state_from(q, contacts_down, goal)``; ``planner.next_step`` plans the next step from
+that state, and the step (its body shift, its swing, then ``HOLD_TIME`` with all feet down so
+that the landing foot takes its load) is executed as one reference segment. Landing errors
+therefore do not accumulate: each step starts from where the feet really are.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+import robots
+from planner.sim.reference import Reference
+
+FloatArray = NDArray[np.float64]
+
+#: Seconds with all feet down after each swing, before the state is measured.
+HOLD_TIME = 0.12
+#: Seconds of standing at the end of the walk.
+FINAL_STAND = 0.5
+
+
+def step_frames(q_now: FloatArray, step: Any, stance: list[str], dt: float) -> list[dict[str, Any]]:
+    """The frames of one planned ``step`` from the measured ``q_now``: the body shift (all of
+    ``stance`` down), the swing (the step's leg up), then ``HOLD_TIME`` with every foot down.
+    Each frame is ``{"t", "q", "stance"}`` (t from 0, s; q in Pinocchio's order)."""
+    rest = [leg for leg in stance if leg != step.leg]
+    down = [leg for leg in robots.LEGS if leg in stance or leg == step.leg]
+    qs: list[tuple[FloatArray, list[str]]] = [(np.asarray(q_now, dtype=float), list(stance))]
+    qs += [(np.asarray(q, dtype=float), list(stance)) for q in step.shift_q]
+    qs += [(np.asarray(q, dtype=float), rest) for q in step.swing_q[1:]]
+    last = np.asarray(step.swing_q[-1] if step.swing_q else qs[-1][0], dtype=float)
+    qs += [(last, down)] * max(2, round(HOLD_TIME / dt))
+    return [{"t": i * dt, "q": q.tolist(), "stance": s} for i, (q, s) in enumerate(qs)]
+
+
+def stand_frames(q: FloatArray, stance: list[str], seconds: float, dt: float) -> list[dict]:
+    """Frames holding ``q`` for ``seconds`` (at least two frames)."""
+    n = max(2, round(seconds / dt) + 1)
+    return [{"t": i * dt, "q": list(map(float, q)), "stance": list(stance)} for i in range(n)]
+
+
+def run_closed_loop(
+    runner: Any,
+    planner: Any,
+    frames: list[dict[str, Any]],
+    goal: FloatArray,
+    settle: float,
+    bar: Any = None,
+) -> None:
+    """Drive ``runner`` (:class:`planner.sim.execute.Runner`) step by step with ``planner``
+    from the plan's first configuration to ``goal`` (xy, m). A planning failure from the
+    measured state ends the walk; its reason goes to ``runner.replan_failure``."""
+    from planner.crawl import PlanningFailure
+
+    dt = float(planner.options.dt)
+    timestep = float(runner.sim.model.opt.timestep)
+    legs = list(frames[0]["stance"])
+    first = Reference(runner.robot, stand_frames(np.asarray(frames[0]["q"]), legs, 0.2, dt))
+    first.tabulate(timestep)
+    runner.start(first)
+    t0 = 0.0
+    runner.run_segment(first, t0, settle)
+    t0 += first.duration
+    max_steps = int(getattr(planner.options, "max_steps", 200))
+    for _ in range(max_steps):
+        if runner.fell:
+            break
+        q = runner.measured_q()
+        down = runner.measured_contacts()
+        try:
+            state = planner.state_from(q, down, goal)
+            step = planner.next_step(state)
+        except PlanningFailure as exc:
+            runner.replan_failure = f"step {runner.replans}: {exc.reason}"
+            break
+        if step is None:
+            break
+        seg = Reference(runner.robot, step_frames(q, step, list(down), dt))
+        seg.tabulate(timestep)
+        runner.run_segment(seg, t0)
+        t0 += seg.duration
+        runner.replans += 1
+        if bar is not None:
+            bar.update(1)
+    if not runner.fell:
+        q = runner.measured_q()
+        end = Reference(runner.robot, stand_frames(q, list(robots.LEGS), FINAL_STAND, dt))
+        end.tabulate(timestep)
+        runner.run_segment(end, t0)
