@@ -285,6 +285,10 @@ class Runner:
                 bar.update(100)
         self.wall += time.perf_counter() - wall0
         q_end = sim.q_from_qpos(d.qpos)
+        t_end = t0 + ref.duration
+        if not self.fell and abs(t_end / self.record_dt - round(t_end / self.record_dt)) < 1e-6:
+            if self._fresh(t_end - 1e-6):
+                self._record(t_end, q_end)  # the state at the segment's last instant
         self.final_error = float(np.linalg.norm(q_end[:3] - ref.sample(ref.duration).base_p))
         return not self.fell
 

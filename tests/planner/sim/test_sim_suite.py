@@ -1,0 +1,100 @@
+"""The terrain suite's plans executed open loop by the whole robot in MuJoCo (and in closed loop
+with the planner, once ``CrawlPlanner.state_from`` exists).
+
+One test function per robot and terrain, so ``pytest -n`` spreads them. Truth: the simulation;
+bounds (issue "plans that walk"): no fall, stance slip < 5 mm, base < 2 cm and 3 deg, every
+landing within 2 cm, no joint at its torque limit, no shin or foot core hitting the terrain.
+Each simulated trajectory's stance feet are re-checked from q with Pinocchio.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import robots
+
+pytest.importorskip("mujoco")
+pytest.importorskip("osqp")
+
+from planner.crawl import CrawlPlanner
+from planner.sim.execute import simulate_plan
+from planner.terrain import terrain_from_spec
+from tests.planner.sim.sim_suite import (
+    GOAL,
+    ROBOTS,
+    TERRAINS,
+    failures,
+    stance_gaps,
+    suite,
+)
+
+#: Measured failures (open loop, 0.6 m plans, the controller of this branch), to be fixed where
+#: the fault is; the numbers are those of the first measurement.
+KNOWN_FAILURES = {
+    ("solo12", "up20"): "base 4.7 cm behind, slip 5.7 mm, HR_KFE at its 2.7 N m limit, QP at its "
+    "iteration limit in 82 control steps",
+    ("anymal", "up20"): "base 9.5 cm behind, slip 5.4 mm, QP at its iteration limit in 129 "
+    "control steps",
+    ("a1", "up20"): "base 5.7 cm behind, slip 5.9 mm, RL_calf_joint at its limit, QP at its "
+    "iteration limit in 77 control steps",
+}
+
+CASES = [
+    pytest.param(
+        r,
+        t,
+        marks=[pytest.mark.slow]
+        + (
+            [pytest.mark.xfail(reason=KNOWN_FAILURES[(r, t)], strict=True)]
+            if (r, t) in KNOWN_FAILURES
+            else []
+        ),
+        id=f"{r}-{t}",
+    )
+    for r in ROBOTS
+    for t in TERRAINS
+]
+
+
+def _check(robot, terrain, report, steps: int) -> None:
+    bad = failures(report, steps)
+    assert not bad, f"{report.summary()}\n" + "\n".join(bad)
+    for s in report.trajectory:  # the stance MuJoCo reports holds from q alone
+        gaps = stance_gaps(robot, terrain, s["q"])
+        for leg in s["stance"]:
+            assert gaps[leg] > -3e-3, (s["t"], leg, gaps[leg])
+
+
+@pytest.mark.parametrize(("robot_name", "terrain_name"), CASES)
+def test_suite_plan_walks_open_loop(robot_name: str, terrain_name: str) -> None:
+    robot = robots.load(robot_name)
+    terrain = terrain_from_spec(suite(robot_name)[terrain_name])
+    plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], GOAL)
+    assert plan.status == "reached", plan.reason
+    report = simulate_plan(plan.to_dict())
+    _check(robot, terrain, report, len(plan.steps))
+
+
+CLOSED = [("solo12", "stairs-up"), ("anymal", "rough6"), ("a1", "stones"), ("go2", "lowmu")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("robot_name", "terrain_name"), CLOSED, ids=[f"{r}-{t}" for r, t in CLOSED]
+)
+def test_suite_plan_walks_in_closed_loop(robot_name: str, terrain_name: str) -> None:
+    """Each step replanned from the simulated robot's measured state reaches the goal."""
+    if not hasattr(CrawlPlanner, "state_from"):
+        pytest.skip("CrawlPlanner.state_from (the measured-state entry) is not merged yet")
+    robot = robots.load(robot_name)
+    terrain = terrain_from_spec(suite(robot_name)[terrain_name])
+    planner = CrawlPlanner(robot, terrain)
+    plan = planner.plan([0.0, 0.0], GOAL)
+    assert plan.status == "reached", plan.reason
+    report = simulate_plan(plan.to_dict(), closed_loop=True, planner=CrawlPlanner(robot, terrain))
+    assert report.replan_failure is None, report.replan_failure
+    assert report.replans >= len(plan.steps) // 2
+    _check(robot, terrain, report, report.replans)
+    q_end = report.trajectory[-1]["q"]
+    goal_base = plan.frames[-1].q  # where the open-loop plan ends
+    assert abs(q_end[0] - goal_base[0]) < 0.05 and abs(q_end[1] - goal_base[1]) < 0.05, q_end[:2]
