@@ -15,7 +15,7 @@ import argparse
 import json
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -84,15 +84,19 @@ def main() -> None:
     ap.add_argument("--out", help="also write the markdown here")
     ap.add_argument("--json", dest="json_out", help="append each row here as JSON lines")
     args = ap.parse_args()
-    cases = [(r, t) for r in args.robots.split(",") for t in args.terrains.split(",")]
+    cases = [(r, t) for t in args.terrains.split(",") for r in args.robots.split(",")]
     rows: list[dict[str, Any]] = []
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        for row in pool.map(run_case, *zip(*cases, strict=True)):
+        futures = [pool.submit(run_case, r, t) for r, t in cases]
+        for fut in as_completed(futures):
+            row = fut.result()
             rows.append(row)
             print(f"{row['robot']} {row['terrain']}: {row.get('summary', row.get('reason'))}")
             if args.json_out:
                 with open(args.json_out, "a", encoding="utf-8") as fh:
                     fh.write(json.dumps(row) + "\n")
+    order = {c: i for i, c in enumerate(cases)}
+    rows.sort(key=lambda r: order[(r["robot"], r["terrain"])])
     text = table(rows)
     bad = [r for r in rows if r.get("failures")]
     if bad:

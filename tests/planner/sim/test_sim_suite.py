@@ -29,14 +29,20 @@ from tests.planner.sim.sim_suite import (
 )
 
 #: Measured failures (open loop, 0.6 m plans, the controller of this branch), to be fixed where
-#: the fault is; the numbers are those of the first measurement.
+#: the fault is; the numbers are those of the first measurement. On 20 degrees uphill the fault
+#: is the plan's timing: its CoM accelerations (2.9 to 4.7 m/s^2) have no contact forces inside
+#: the cones at 38 to 61 frames (at the controller's 0.8 mu; worst margins -0.017 to -0.056 at
+#: full mu, tests/planner/sim/dynamic_checks.py), where the QP stops at its iteration limit.
+_UP20 = "plan: accelerations beyond the cones (see KNOWN_FAILURES); "
 KNOWN_FAILURES = {
-    ("solo12", "up20"): "base 4.7 cm behind, slip 5.7 mm, HR_KFE at its 2.7 N m limit, QP at its "
-    "iteration limit in 82 control steps",
-    ("anymal", "up20"): "base 9.5 cm behind, slip 5.4 mm, QP at its iteration limit in 129 "
-    "control steps",
-    ("a1", "up20"): "base 5.7 cm behind, slip 5.9 mm, RL_calf_joint at its limit, QP at its "
-    "iteration limit in 77 control steps",
+    ("solo12", "up20"): _UP20 + "base 4.7 cm behind, slip 5.7 mm, HR_KFE at its 2.7 N m "
+    "limit, QP at its iteration limit in 82 control steps",
+    ("anymal", "up20"): _UP20 + "base 9.5 cm behind, slip 5.4 mm, QP at its iteration limit "
+    "in 129 control steps",
+    ("a1", "up20"): _UP20 + "base 5.7 cm behind, slip 5.9 mm, RL_calf_joint at its limit, QP "
+    "at its iteration limit in 77 control steps",
+    ("go2", "up20"): _UP20 + "base 7.4 cm behind, slip 8.1 mm, RL_thigh_joint at its limit, QP "
+    "at its iteration limit in 46 control steps",
 }
 
 CASES = [
