@@ -180,3 +180,36 @@ def test_tiles_split_at_every_patch_edge() -> None:
         y = rng.uniform(t.y0, t.y1, 50) * 0.999 + 0.0005 * (t.y0 + t.y1)
         assert np.all(terrain.friction(x, y) == t.mu)
         assert (t.x1 - t.x0) / (t.heights.shape[1] - 1) <= CELL + 1e-12
+
+
+def test_why_feet_have_planes_a_sphere_on_the_height_field_gets_tilted_normals() -> None:
+    """A foot-sized sphere pressed 1 mm into the tiles of a plain 10 degree slope: MuJoCo gives
+    it several contacts whose normals are off the slope's by 10 degrees (median) and more,
+    where the feet's tangent planes give the slope's own (the test above). If this ever stops
+    being true, the tiles could carry the feet too."""
+    from planner.sim.terrain_model import TERRAIN_BIT, tiles_hook
+
+    terrain = terrain_from_spec("slope:angle=10")
+    spec = mujoco.MjSpec()
+    tiles_hook(terrain_tiles(terrain, (-0.3, 0.3, -0.3, 0.3)))(spec)
+    body = spec.worldbody.add_body()
+    body.add_freejoint()
+    g = body.add_geom()
+    g.type = mujoco.mjtGeom.mjGEOM_SPHERE
+    g.size = [0.02, 0.0, 0.0]
+    g.contype = TERRAIN_BIT
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(1)
+    errors = []
+    for x, y in rng.uniform(-0.2, 0.2, (50, 2)):
+        n = terrain.normal(x, y).reshape(3)
+        d.qpos[:3] = np.array([x, y, float(terrain.height(x, y))]) + 0.019 * n
+        d.qpos[3:7] = [1.0, 0.0, 0.0, 0.0]
+        mujoco.mj_forward(m, d)
+        for i in range(d.ncon):
+            nm = np.array(d.contact[i].frame[:3])
+            nm = nm if nm[2] > 0 else -nm
+            errors.append(math.degrees(math.acos(min(1.0, float(nm @ n)))))
+    assert len(errors) > 50
+    assert np.median(errors) > 5.0 and max(errors) > 10.0, (np.median(errors), max(errors))
