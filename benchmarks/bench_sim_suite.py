@@ -2,7 +2,7 @@
 MuJoCo, and how well (slip, base tracking, landings, torque, real-time factor).
 
 Run:  .venv/bin/python benchmarks/bench_sim_suite.py [--robots a1,go2] [--terrains up10,stones]
-      [--jobs N] [--out table.md] [--json results.jsonl]
+      [--cases a1:stones,go2:lowmu] [--jobs N] [--out table.md] [--json results.jsonl]
 Prints a markdown table (the one README.md quotes) and, under it, each failure with its step and
 foot or joint (tests/planner/sim/sim_suite.py says what fails). The real-time factor is simulated
 seconds per CPU second of the simulating process (the machine may be shared; wall time would
@@ -80,11 +80,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", default=",".join(ROBOTS))
     ap.add_argument("--terrains", default=",".join(TERRAINS))
+    ap.add_argument("--cases", help="robot:terrain,... instead of --robots x --terrains")
     ap.add_argument("--jobs", type=int, default=1, help="processes (one case each)")
     ap.add_argument("--out", help="also write the markdown here")
     ap.add_argument("--json", dest="json_out", help="append each row here as JSON lines")
     args = ap.parse_args()
     cases = [(r, t) for t in args.terrains.split(",") for r in args.robots.split(",")]
+    if args.cases:
+        cases = [(c.split(":")[0], c.split(":")[1]) for c in args.cases.split(",")]
     rows: list[dict[str, Any]] = []
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         futures = [pool.submit(run_case, r, t) for r, t in cases]
