@@ -1,6 +1,7 @@
 """The simulation report (``simulate_plan`` / ``crawlstance simulate --json``): every field issue
 "plans that walk" lists, JSON-clean, and a trajectory whose stance feet are re-checked from q
-alone with Pinocchio (independent of MuJoCo)."""
+alone with Pinocchio (independent of MuJoCo). Soft contacts: a loaded foot sinks a few millimetres
+(3.2 mm measured on solo12 in a 3-foot stance)."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ pytest.importorskip("osqp")
 
 from planner.crawl import CrawlPlanner
 from planner.sim.execute import simulate_plan
+from planner.sim.terrain_model import CORE_CLEARANCE
 from planner.terrain import terrain_from_spec
 from tests.planner.sim.sim_suite import stance_gaps
 
@@ -66,8 +68,9 @@ def test_the_trajectory_is_at_the_plans_frame_rate_and_its_stance_holds_from_q(r
         assert len(s["q"]) == robot.nq
         gaps = stance_gaps(robot, terrain, s["q"])
         for leg in robots.LEGS:
-            if leg in s["stance"]:  # MuJoCo says touching: the sphere is pressed in, a little
-                assert -3e-3 < gaps[leg] < 1e-6, (s["t"], leg, gaps[leg])
+            if leg in s["stance"]:  # MuJoCo says touching: the sphere is pressed in, less than
+                # the foot core's clearance (deeper, the core would touch the tiles)
+                assert -CORE_CLEARANCE < gaps[leg] < 1e-6, (s["t"], leg, gaps[leg])
             else:
                 assert gaps[leg] > -1e-6, (s["t"], leg, gaps[leg])
         same += set(s["stance"]) == set(f.stance)

@@ -18,6 +18,7 @@ pytest.importorskip("osqp")
 
 from planner.crawl import CrawlPlanner
 from planner.sim.execute import simulate_plan
+from planner.sim.terrain_model import CORE_CLEARANCE
 from planner.terrain import terrain_from_spec
 from tests.planner.sim.sim_suite import (
     GOAL,
@@ -68,7 +69,7 @@ def _check(robot, terrain, report, steps: int) -> None:
     for s in report.trajectory:  # the stance MuJoCo reports holds from q alone
         gaps = stance_gaps(robot, terrain, s["q"])
         for leg in s["stance"]:
-            assert gaps[leg] > -3e-3, (s["t"], leg, gaps[leg])
+            assert gaps[leg] > -CORE_CLEARANCE, (s["t"], leg, gaps[leg])
 
 
 @pytest.mark.parametrize(("robot_name", "terrain_name"), CASES)
