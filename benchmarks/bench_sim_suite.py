@@ -25,7 +25,14 @@ sys.path.insert(0, str(ROOT))
 import robots  # noqa: E402
 from planner.crawl import CrawlPlanner  # noqa: E402
 from planner.terrain import terrain_from_spec  # noqa: E402
-from tests.planner.sim.sim_suite import GOAL, ROBOTS, TERRAINS, failures, suite  # noqa: E402
+from tests.planner.sim.sim_suite import (  # noqa: E402
+    GOAL,
+    ROBOTS,
+    TERRAINS,
+    diagnostics,
+    failures,
+    suite,
+)
 
 
 def run_case(robot_name: str, terrain_name: str) -> dict[str, Any]:
@@ -48,6 +55,7 @@ def run_case(robot_name: str, terrain_name: str) -> dict[str, Any]:
     row["cpu_seconds"] = cpu
     row["rtf_cpu"] = report.sim_seconds / cpu if cpu > 0 else float("inf")
     row["failures"] = failures(report, len(plan.steps))
+    row["diagnostics"] = diagnostics(report)
     row["summary"] = report.summary()
     return row
 
@@ -104,7 +112,8 @@ def main() -> None:
     bad = [r for r in rows if r.get("failures")]
     if bad:
         text += "\nFailures:\n\n" + "".join(
-            f"- {r['robot']} {r['terrain']}: {'; '.join(r['failures'])}\n" for r in bad
+            f"- {r['robot']} {r['terrain']}: {'; '.join(r['failures'] + r['diagnostics'])}\n"
+            for r in bad
         )
     cpu = sum(r.get("cpu_seconds", 0.0) for r in rows)
     text += f"\nTotal simulation CPU time: {cpu:.0f} s for {len(rows)} cases.\n"

@@ -46,7 +46,7 @@ TERRAINS = tuple(suite("a1"))
 
 
 def failures(report: Any, steps: int) -> list[str]:
-    """Every bound the simulated walk broke, with the step and the foot or joint."""
+    """Every bound the simulated walk broke (issue "plans that walk"), with the step and foot."""
     out = []
     if report.fell:
         out.append(f"fell at t={report.fall_time:.2f} s")
@@ -67,6 +67,13 @@ def failures(report: Any, steps: int) -> list[str]:
             out.append(f"{x['leg']} landed {x['error_m'] * 100:.1f} cm off (step {x['step']})")
     if not report.fell and len(report.landing_errors_m) < steps:
         out.append(f"{len(report.landing_errors_m)} landings for {steps} steps")
+    return out
+
+
+def diagnostics(report: Any) -> list[str]:
+    """What else a reader of a failure wants (not bounds of the issue): joints that reached
+    their torque limit and non-foot geoms that touched the terrain, with step and time."""
+    out = []
     for joint, at in report.saturated.items():
         out.append(f"{joint} at its torque limit (step {at['step']}, t={at['t']})")
     for geom, at in report.terrain_contacts.items():

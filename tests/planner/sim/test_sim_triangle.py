@@ -16,7 +16,7 @@ pytest.importorskip("osqp")
 from planner.crawl import CrawlOptions, CrawlPlanner
 from planner.sim.execute import simulate_plan
 from planner.terrain import terrain_from_spec
-from tests.planner.sim.sim_suite import SLIP_MM, failures
+from tests.planner.sim.sim_suite import SLIP_MM, diagnostics, failures
 
 SPEC = "slope:angle=22,direction=90,mu=0.8,patch=-1,-1,3,0,0.2"
 GOAL = (0.3, 0.0)
@@ -44,7 +44,9 @@ def test_support_triangle_plan_slips_where_crawlstances_walks() -> None:
     assert len(naive.frames) > 0
     walked = simulate_plan(ours.to_dict())
     bad = failures(walked, len(ours.steps))
-    assert not bad, f"crawlstance's plan: {walked.summary()}\n" + "\n".join(bad)
+    assert not bad, f"crawlstance's plan: {walked.summary()}\n" + "\n".join(
+        bad + diagnostics(walked)
+    )
     slid = simulate_plan(naive.to_dict())
     assert slid.fell or max(slid.max_slip_mm.values()) >= SLIP_MM, (
         f"the support-triangle plan walked: {slid.summary()}"
