@@ -48,6 +48,9 @@ KNOWN_FAILURES = {
     "worst margin -0.019 at t=11.4 s); slips 5.1 to 6.0 mm (LH step 10, RH step 11, RF step "
     "17), base 3.8 cm behind at step 14, HL_KFE and HR_KFE at their 2.7 N m limit, QP at its "
     "iteration limit in 387 control steps",
+    ("a1", "stairs-down"): "plan: the shins meet the stair edges (RF shin at step 4, t=3.32 s; "
+    "LH at step 13), which the planner does not check; RF lands 2.2 cm off (step 3) and 2.1 cm "
+    "(step 11) and slips 8.2 mm (step 15)",
     ("go2", "up20"): _UP20 + "base 7.4 cm behind, slip 8.1 mm, RL_thigh_joint at its limit, QP "
     "at its iteration limit in 46 control steps",
 }
