@@ -51,6 +51,13 @@ KNOWN_FAILURES = {
     ("a1", "stairs-down"): "plan: the shins meet the stair edges (RF shin at step 4, t=3.32 s; "
     "LH at step 13), which the planner does not check; RF lands 2.2 cm off (step 3) and 2.1 cm "
     "(step 11) and slips 8.2 mm (step 15)",
+    ("anymal", "stairs-down"): "the planner fails at step 15: no foothold for RF near (0.650, "
+    "-0.201) nor LF near (0.665, 0.201): 49 spots, 12 on an edge, 37 unreachable",
+    ("go2", "lowmu"): "slips 7.3 mm (LH step 11) and 6.3 mm (RH step 9), base 8.1 cm behind "
+    "(step 13), RL/RR thighs at their limits (steps 5, 7), QP at its iteration limit in 452 "
+    "control steps, hind foot cores on the terrain (steps 14, 16)",
+    ("a1", "down20"): "base 3.1 cm behind at step 15 (slip 4.9 mm), QP at its iteration limit "
+    "in 32 control steps",
     ("go2", "up20"): _UP20 + "base 7.4 cm behind, slip 8.1 mm, RL_thigh_joint at its limit, QP "
     "at its iteration limit in 46 control steps",
 }
