@@ -116,11 +116,11 @@ class LegCollisions:
         self.data = pin.Data(robot.model)
         self.base = base
         self.blocks = np.array(
-            [tuple(float(v) for v in b[:5]) for b in getattr(terrain, "blocks", ()) or ()],
+            [_numbers(b, ("x0", "y0", "x1", "y1", "top")) for b in getattr(terrain, "blocks", ())],
             dtype=float,
         ).reshape(-1, 5)
         self.keepouts = np.array(
-            [tuple(float(v) for v in k[:4]) for k in getattr(terrain, "keepouts", ()) or ()],
+            [_numbers(k, ("x0", "y0", "x1", "y1")) for k in getattr(terrain, "keepouts", ())],
             dtype=float,
         ).reshape(-1, 4)
         self._disc = _disc(rings, per_ring)
@@ -347,3 +347,11 @@ def check_frame(
     """``LegCollisions(robot, terrain).check_frame(q, stance_legs)`` for a single call (build a
     ``LegCollisions`` once to check many frames)."""
     return LegCollisions(robot, terrain).check_frame(q, stance_legs)
+
+
+def _numbers(obj: Any, names: tuple[str, ...]) -> tuple[float, ...]:
+    """A block's or keep-out's numbers: from the terrain's ``Block``/``Keepout`` attributes,
+    or from a plain sequence in the same order."""
+    if all(hasattr(obj, n) for n in names):
+        return tuple(float(getattr(obj, n)) for n in names)
+    return tuple(float(v) for v in obj[: len(names)])
