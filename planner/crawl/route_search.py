@@ -382,7 +382,7 @@ class _Lattice:
                 float(self.slack(np.array([goal[0]]), np.array([goal[1]]), np.array([goal[2]]))[0])
                 < 0
             ):
-                g_nodes = g_nodes[:0]
+                g_nodes, g_cost = g_nodes[:0], g_cost[:0]
         src = np.concatenate((src, np.full(len(s_nodes), self.start), g_nodes))
         dst = np.concatenate((dst, s_nodes, np.full(len(g_nodes), self.goal)))
         w = np.concatenate((w, s_cost, g_cost)) + 1e-9  # csgraph drops explicit zeros
