@@ -1,0 +1,237 @@
+"""Plan a walk to a goal pose over a body route: route search, then the crawl along it, and
+re-routing when steps get stuck.
+
+World frame, z up, metres, yaws in radians from +x. ``plan_route`` searches a body route
+(``planner.crawl.route_search.find_route``, the robot's standing footprint from
+``robot_footprint``) from the start pose to the goal pose, then plans the crawl along it
+(``CrawlPlanner.plan(start, goal, route=...)``). When a step gets stuck mid-walk (a
+``PlanningFailure`` after some steps), the walk continues from where it stopped (the state
+rebuilt from the last frame, ``CrawlPlanner.state_from``) over a new route that keeps the robot
+out of a disc around the stuck spot (``find_route(..., grid=previous.grid, avoid=[(x, y, r)])``),
+at most ``max_reroutes`` times. When no route exists, the plan fails at once with the
+``RouteNotFound`` reason naming the blocked region (no frames).
+
+The plan's ``extra["route"]`` holds the route poses followed (the last one when re-routed),
+``extra["routes"]`` every route searched, ``extra["stats"]["route_seconds"]`` (CPU) and
+``extra["stats"]["reroutes"]``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from planner.crawl.options import CrawlOptions
+from planner.crawl.planner import CrawlPlanner
+from planner.crawl.route import Route
+from planner.crawl.route_blockage import RouteNotFound
+from planner.crawl.route_search import RouteOptions, RouteResult, find_route, robot_footprint
+from planner.crawl.state import PlanningFailure
+from planner.plan import Plan
+from planner.terrain import Terrain
+from planner.terrain.traversability import TraversabilityGrid
+from robots import LEGS, Robot
+from stability.errors import InputError
+from stability.io import integer, real, real_array
+
+PointLike = Sequence[float] | np.ndarray
+
+
+@dataclass(frozen=True)
+class NavigateOptions:
+    """How ``plan_route`` routes and re-routes (m).
+
+    Attributes:
+        route: the route search's options (``RouteOptions``).
+        footprint_margin: margin (m) added around the standing feet for the route footprint
+            (``robot_footprint``).
+        max_reroutes: how many times a stuck walk is re-routed before it gives up.
+        avoid_radius: radius (m) of the disc around the stuck spot that a new route avoids;
+            ``None``: the planner's stride.
+    """
+
+    route: RouteOptions = field(default_factory=RouteOptions)
+    footprint_margin: float = 0.03
+    max_reroutes: int = 3
+    avoid_radius: float | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.route, RouteOptions):
+            raise InputError(f"route: expected a RouteOptions, got {type(self.route).__name__}")
+        real(self.footprint_margin, "footprint_margin", nonnegative=True)
+        integer(self.max_reroutes, "max_reroutes", minimum=0)
+        if self.avoid_radius is not None:
+            real(self.avoid_radius, "avoid_radius", positive=True)
+
+
+def _pose(v: PointLike, what: str) -> np.ndarray:
+    a = real_array(v, what).reshape(-1)
+    if a.shape not in ((2,), (3,)):
+        raise InputError(f"{what}: expected x, y or x, y, yaw (m, rad), got {a.size} numbers")
+    return a
+
+
+def start_yaw(start: np.ndarray, goal: np.ndarray) -> float:
+    """The start yaw (rad): the start's own, else facing the goal (0 when they coincide)."""
+    if start.size == 3:
+        return float(start[2])
+    d = goal[:2] - start[:2]
+    return math.atan2(float(d[1]), float(d[0])) if float(np.hypot(*d)) > 1e-9 else 0.0
+
+
+def plan_route(
+    robot: Robot,
+    terrain: Terrain,
+    start: PointLike,
+    goal: PointLike,
+    options: CrawlOptions | None = None,
+    route_options: NavigateOptions | None = None,
+) -> Plan:
+    """A crawl of ``robot`` over ``terrain`` from ``start`` to ``goal`` (each ``(x, y)`` or
+    ``(x, y, yaw)``; m, m, rad; world frame) along a searched body route; see the module
+    docstring. ``options``: the crawl planner's; ``route_options``: ``NavigateOptions``. Never
+    raises for a terrain that cannot be crossed: the plan then has ``status="failed"`` and a
+    short reason (the ``RouteNotFound`` reason when there is no route). ``InputError`` for bad
+    arguments."""
+    return Navigator(robot, terrain, options, route_options).plan(start, goal)
+
+
+class Navigator:
+    """Route search plus crawl planning for one robot on one terrain (see ``plan_route``)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        terrain: Terrain,
+        options: CrawlOptions | None = None,
+        route_options: NavigateOptions | None = None,
+    ) -> None:
+        self.planner = CrawlPlanner(robot, terrain, options)
+        self.robot, self.terrain = robot, terrain
+        self.nav = route_options or NavigateOptions()
+        if not isinstance(self.nav, NavigateOptions):
+            raise InputError(
+                f"route_options: expected a NavigateOptions, got {type(self.nav).__name__}"
+            )
+        self.footprint = robot_footprint(robot, self.nav.footprint_margin)
+
+    def route(
+        self,
+        start_pose: np.ndarray,
+        goal: np.ndarray,
+        grid: TraversabilityGrid | None = None,
+        avoid: Sequence[Sequence[float]] = (),
+    ) -> RouteResult:
+        """The body route from ``start_pose`` (x, y, yaw) to ``goal`` (x, y[, yaw]); raises
+        ``RouteNotFound``."""
+        return find_route(
+            self.terrain, start_pose, goal, self.footprint, self.nav.route, grid=grid, avoid=avoid
+        )
+
+    def plan(self, start: PointLike, goal: PointLike) -> Plan:
+        """The whole walk (see ``plan_route``)."""
+        t0 = time.perf_counter()
+        s, g = _pose(start, "start"), _pose(goal, "goal")
+        s3 = np.array([s[0], s[1], start_yaw(s, g)])
+        try:
+            res = self.route(s3, g)
+        except RouteNotFound as exc:
+            return self._no_route(s, g, exc, t0)
+        routes = [res]
+        plan = self.planner.plan(s, g, route=self._as_route(res))
+        avoid: list[tuple[float, float, float]] = []
+        while self._stuck(plan) and len(routes) <= self.nav.max_reroutes:
+            spot = self._stuck_spot(plan)
+            avoid.append(spot)
+            try:
+                state = self.planner.state_from(plan.frames[-1].q, LEGS, g)
+                here = np.array([*state.start, self.planner.base_yaw(state)])
+                res = self.route(here, g, grid=res.grid, avoid=avoid)
+            except PlanningFailure as exc:  # RouteNotFound included
+                plan.reason = f"{plan.reason}; re-route around ({spot[0]:.2f}, {spot[1]:.2f}): "
+                plan.reason += exc.reason
+                break
+            routes.append(res)
+            more = self.planner.plan(state, g, route=self._as_route(res))
+            plan = _joined(plan, more)
+        self._record(plan, routes, avoid, t0)
+        return plan
+
+    def _as_route(self, res: RouteResult) -> Route:
+        return Route.from_poses(res.poses, turn_radius=self.planner.turn_radius)
+
+    def _stuck(self, plan: Plan) -> bool:
+        """A walk that failed at a step after it had made some (not at its first step, where
+        the robot has not moved, not at the start, not for ``max_steps``)."""
+        return (
+            plan.status != "reached"
+            and bool(plan.steps)
+            and "failures" in plan.extra
+            and len(plan.steps) < self.planner.options.max_steps
+        )
+
+    def _stuck_spot(self, plan: Plan) -> tuple[float, float, float]:
+        """The disc (x, y, r) (m) a new route avoids: around the footholds the stuck step
+        tried (the one closest to passing first), else ahead of the body along its route."""
+        r = self.nav.avoid_radius or self.planner.stride
+        failures = plan.extra.get("failures", [])
+        tried = [f for f in failures if f.get("foothold") is not None]
+        if tried:
+            best = min(tried, key=lambda f: f["shortfall"] if f["shortfall"] is not None else 1e9)
+            x, y = best["foothold"]
+            return float(x), float(y), float(r)
+        q = plan.frames[-1].q
+        route = Route.from_poses(plan.extra["route"], self.planner.turn_radius)
+        ahead = route.pose_at(route.project(q[:2]) + self.planner.stride)
+        return float(ahead[0]), float(ahead[1]), float(r)
+
+    def _no_route(self, s: np.ndarray, g: np.ndarray, exc: RouteNotFound, t0: float) -> Plan:
+        p = self.planner
+        plan = Plan(self.robot.source, self.terrain.spec, p.margin, p.options.dt, s[:2], g[:2],
+                    "failed", exc.reason, start_yaw=float(s[2]) if s.size == 3 else None,
+                    goal_yaw=float(g[2]) if g.size == 3 else None)  # fmt: skip
+        plan.extra["no_route"] = {"region": exc.region, "cause": exc.cause}
+        plan.extra["stats"] = {
+            "seconds": time.perf_counter() - t0,
+            "route_seconds": exc.seconds,
+            "reroutes": 0,
+        }
+        return plan
+
+    def _record(self, plan: Plan, routes: list[RouteResult], avoid: list[Any], t0: float) -> None:
+        plan.extra["route"] = routes[-1].poses.tolist()
+        plan.extra["routes"] = [r.poses.tolist() for r in routes]
+        if avoid:
+            plan.extra["avoided"] = [list(a) for a in avoid]
+        stats = plan.extra.setdefault("stats", {})
+        stats["route_seconds"] = float(sum(r.seconds for r in routes))
+        stats["route_length"] = float(routes[0].length)
+        stats["reroutes"] = len(routes) - 1
+        stats["seconds"] = time.perf_counter() - t0
+        times = [st.seconds for st in plan.steps]
+        stats["step_seconds_median"] = float(np.median(times)) if times else None
+
+
+def _joined(first: Plan, more: Plan) -> Plan:
+    """``first`` followed by ``more`` (which starts where ``first`` stopped): its frames
+    shifted in time, its steps, its status, reason and stats."""
+    t_end = first.frames[-1].t + first.dt if first.frames else 0.0
+    for f in more.frames:
+        f.t += t_end
+    first.frames += more.frames
+    first.steps += more.steps
+    first.status, first.reason = more.status, more.reason
+    first.goal_yaw = more.goal_yaw
+    first.extra.pop("failures", None)
+    for key, value in more.extra.items():
+        if key not in ("route", "planner"):
+            first.extra[key] = value
+    return first
+
+
+__all__ = ["NavigateOptions", "Navigator", "plan_route", "start_yaw"]

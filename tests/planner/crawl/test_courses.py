@@ -1,0 +1,169 @@
+"""The navigation course suite (issue 12): every robot on every course of
+``planner.crawl.courses``, planned by ``planner.crawl.navigate.plan_route``.
+
+Every frame is verified independently of the planner: ``frame_checks.check_frames`` (CoM from q
+with Pinocchio, the exact region recomputed from the terrain, feet fixed, joint limits, swing
+feet above the terrain), no point of any link (joint origins, the segments between them, the
+foot spheres, from Pinocchio's placements at the frame's q) inside a block or over a keep-out
+area (read from the terrain), and the last frame's base pose within 0.05 m and 5 degrees of the
+goal pose. The dead end must fail within seconds with a reason naming the wall.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from frame_checks import check_frames
+
+import robots
+from planner.crawl.courses import COURSE_NAMES, COURSE_ROBOTS, courses_for
+from planner.crawl.navigate import plan_route
+from planner.terrain import terrain_from_spec
+
+INSIDE_TOL = 1e-3  #: m: a link point this deep inside a block is a collision
+SEGMENT_SAMPLES = 9  #: points along each link segment
+DEAD_END_CPU = 5.0  #: s: a dead end fails faster than this
+
+#: (robot, course) -> why it does not reach yet (strict: the test fails once it does)
+XFAIL: dict[tuple[str, str], str] = {
+    ("solo12", "start-on-stones"): (
+        "h-nav planner: 15 cm stones with 4 cm gaps (pitch 0.19 m > stride 0.129 m): every "
+        "foot settles on its own stone at step 1, 0 steps, stopped 0.548 m from the goal"
+    ),
+    ("anymal", "start-on-stones"): (
+        "h-nav start stance: 18 cm stones with 4 cm gaps: the LF foot at (0.363, 0.201) is on a "
+        "stone rim and no valid spot is within its reach (49 spots, 40 edge, 9 unreachable)"
+    ),
+}
+_SOLO8 = "solo8 cannot crawl on this branch yet (its legs have no abduction; issue 12): "
+XFAIL.update({
+    ("solo8", "u-turn"): _SOLO8 + "step 1: foot LF unreachable at lift-off by 15.4 mm",
+    ("solo8", "slalom"): _SOLO8 + "step 1: foot LF unreachable at touchdown by 16.2 mm",
+    ("solo8", "passage"): _SOLO8 + "step 1: foot RF unreachable at touchdown by 15.7 mm",
+    ("solo8", "cross-slope-turn"): _SOLO8 + "start: foot LH unreachable by 11.1 mm",
+    ("solo8", "stairs-30deg"): _SOLO8 + "step 1: foot RH unreachable at lift-off by 15.4 mm",
+    ("solo8", "slippery-patch"): _SOLO8 + "step 1: foot RF unreachable at lift-off by 15.4 mm",
+    ("solo8", "start-on-stairs"): _SOLO8 + "step 1: foot RF unreachable at touchdown by 10.6 mm",
+    ("solo8", "start-on-stones"): _SOLO8 + "start: LF on a stone rim, 49 spots, 39 edge, "
+    "10 unreachable",
+})  # fmt: skip
+
+CASES = [(r, c) for r in COURSE_ROBOTS for c in COURSE_NAMES]
+
+
+def _marks(robot: str, course: str) -> list:
+    why = XFAIL.get((robot, course))
+    return [pytest.mark.xfail(strict=True, reason=why)] if why else []
+
+
+def _base_pose(q: np.ndarray) -> tuple[np.ndarray, float]:
+    rot = pin.Quaternion(np.asarray(q[3:7], dtype=float)).toRotationMatrix()
+    return np.asarray(q[:2], dtype=float), math.atan2(rot[1, 0], rot[0, 0])
+
+
+def _angle(a: float) -> float:
+    return abs((a + math.pi) % (2 * math.pi) - math.pi)
+
+
+def link_points(robot, q: np.ndarray, data) -> np.ndarray:
+    """World points (K, 3) along the robot at ``q``: every joint origin, points on the segment
+    from each joint to its parent (the base's joint excluded) and from each leg's last joint to
+    its foot-sphere centre, and each foot sphere's lowest points (Pinocchio's placements)."""
+    model = robot.model
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    s = np.linspace(0.0, 1.0, SEGMENT_SAMPLES)[:, None]
+    pts = []
+    for j in range(1, model.njoints):
+        a = np.asarray(data.oMi[j].translation)
+        b = np.asarray(data.oMi[model.parents[j]].translation)
+        pts.append(a + s * (b - a) if model.parents[j] > 0 else a[None, :])
+    for leg, fid in robot.foot_frame_ids.items():
+        oMf = data.oMf[fid]
+        centre = oMf.rotation @ np.asarray(robot.foot_offset[leg]) + oMf.translation
+        parent = np.asarray(data.oMi[model.frames[fid].parentJoint].translation)
+        pts.append(centre + s * (parent - centre))
+        r = robot.foot_radius[leg]
+        ring = [(r * math.cos(t), r * math.sin(t), 0.0) for t in np.linspace(0, 2 * np.pi, 8)]
+        pts.append(centre + np.array([*ring, (0.0, 0.0, -r)]))
+    return np.vstack(pts)
+
+
+def collisions(plan, robot, terrain) -> list[str]:
+    """Frames where a link point is inside a block or over a keep-out area."""
+    data = robot.model.createData()
+    out = []
+    blocks = [b.values for b in terrain.blocks]
+    keepouts = [k.values for k in terrain.keepouts]
+    for i, fr in enumerate(plan.frames):
+        p = link_points(robot, np.asarray(fr.q, dtype=float), data)
+        x, y, z = p[:, 0], p[:, 1], p[:, 2]
+        for x0, y0, x1, y1, top in blocks:
+            depth = np.minimum.reduce([x - x0, x1 - x, y - y0, y1 - y, top - z])
+            if np.max(depth) > INSIDE_TOL:
+                out.append(f"frame {i} ({fr.phase}): a link point {np.max(depth) * 1000:.1f} mm "
+                           f"inside the block {x0, y0, x1, y1, top}")  # fmt: skip
+        for x0, y0, x1, y1 in keepouts:
+            depth = np.minimum.reduce([x - x0, x1 - x, y - y0, y1 - y])
+            if np.max(depth) > INSIDE_TOL:
+                out.append(f"frame {i} ({fr.phase}): a link point over the keep-out "
+                           f"{x0, y0, x1, y1}")  # fmt: skip
+    return out
+
+
+@pytest.mark.parametrize(
+    ("robot_name", "course_name"),
+    [pytest.param(r, c, marks=_marks(r, c), id=f"{r}-{c}") for r, c in CASES],
+)
+def test_course(robot_name: str, course_name: str) -> None:
+    robot = robots.load(robot_name)
+    course = courses_for(robot)[course_name]
+    terrain = terrain_from_spec(course.spec)
+    t0 = time.process_time()
+    plan = plan_route(robot, terrain, course.start, course.goal)
+    cpu = time.process_time() - t0
+    if not course.reachable:
+        assert plan.status == "failed"
+        assert not plan.frames
+        assert plan.reason is not None and plan.reason.startswith("no route"), plan.reason
+        assert course.blocked in plan.reason, plan.reason
+        assert cpu < DEAD_END_CPU, f"{cpu:.2f} s CPU to find there is no route"
+        return
+    assert plan.status == "reached", (plan.reason, len(plan.steps))
+    report = check_frames(plan, robot, terrain)
+    assert report.ok, report.violations[:5]
+    assert report.min_margin >= plan.margin - 1e-9
+    hits = collisions(plan, robot, terrain)
+    assert not hits, hits[:5]
+    xy, yaw = _base_pose(plan.frames[-1].q)
+    err = float(np.linalg.norm(xy - np.asarray(course.goal[:2])))
+    assert err <= 0.05, f"base {err:.3f} m from the goal"
+    assert _angle(yaw - course.goal[2]) <= math.radians(5.0), math.degrees(yaw)
+    route = np.asarray(plan.extra["route"])
+    assert route.shape[1] == 3
+    assert np.allclose(route[-1, :2], course.goal[:2], atol=1e-6)
+
+
+def test_collision_check_sees_a_leg_in_a_block() -> None:
+    """The independent collision check finds a block put around a standing robot's leg."""
+    robot = robots.load("a1")
+    q = robot.q_standing
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    knee = np.asarray(data.oMi[robot.model.getJointId(robot.leg_joint_names["LF"][-1])].translation)
+    x, y = float(knee[0]), float(knee[1])
+
+    class _Plan:
+        def __init__(self) -> None:
+            self.frames = [type("F", (), {"q": q, "phase": "stand"})()]
+
+    t = terrain_from_spec(f"flat:block={x - 0.02},{y - 0.02},{x + 0.02},{y + 0.02},0.5")
+    assert collisions(_Plan(), robot, t)
+    far = terrain_from_spec("flat:block=3,3,3.5,3.5,0.5,keepout=-3,-3,-2.5,-2.5")
+    assert not collisions(_Plan(), robot, far)
+    over = terrain_from_spec(f"flat:keepout={x - 0.02},{y - 0.02},{x + 0.02},{y + 0.02}")
+    assert collisions(_Plan(), robot, over)
