@@ -84,7 +84,8 @@ def courses_for(robot: Robot) -> dict[str, Course]:
             "flat:"
             + _block(x0, half, x1, half + t, WALL)
             + ","
-            + _block(x0, -half - t, x1, -half, WALL),
+            + _block(x0, -half - t, x1, -half, WALL)
+            + f",keepout={_r(0.3 * fl)},{_r(-half - 0.4)},{_r(0.8 * fl)},{_r(-half - 0.1)}",
             (0.0, 0.6 * fw, 0.0),
             (x1 + 0.8 * fl, 0.0, 0.0),
             obstacles=True,

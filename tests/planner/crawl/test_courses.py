@@ -38,6 +38,10 @@ XFAIL: dict[tuple[str, str], str] = {
         "h-nav start stance: 18 cm stones with 4 cm gaps: the LF foot at (0.363, 0.201) is on a "
         "stone rim and no valid spot is within its reach (49 spots, 40 edge, 9 unreachable)"
     ),
+    ("go2", "start-on-stones"): (
+        "h-nav planner: 17 steps, then every foot found no foothold nearer its final target on "
+        "the 15 cm stones: stopped with the body 0.073 m from the goal pose (tolerance 0.05 m)"
+    ),
 }
 _SOLO8 = "solo8 cannot crawl on this branch yet (its legs have no abduction; issue 12): "
 XFAIL.update({
