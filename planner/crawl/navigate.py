@@ -34,7 +34,7 @@ from planner.crawl.route_search import RouteOptions, RouteResult, find_route, ro
 from planner.crawl.state import PlanningFailure
 from planner.plan import Plan
 from planner.terrain import Terrain
-from planner.terrain.traversability import TraversabilityGrid
+from planner.terrain.traversability import TraversabilityGrid, traversability_grid
 from robots import LEGS, Robot
 from stability.errors import InputError
 from stability.io import integer, real, real_array
@@ -217,6 +217,39 @@ class Navigator:
         stats["step_seconds_median"] = float(np.median(times)) if times else None
 
 
+def straight_is_clear(
+    robot: Robot,
+    terrain: Terrain,
+    start: PointLike,
+    goal: PointLike,
+    route_options: NavigateOptions | None = None,
+) -> bool:
+    """Whether the straight walk from ``start`` to ``goal`` (x, y[, yaw]; m, rad) needs no
+    route: the terrain has no blocks, keep-outs or unknown cells near it, and every cell of the
+    traversability grid within the footprint's half diagonal (plus the route margin) of the
+    straight segment is not blocked and holds the friction cones (edges, which the feet step
+    over, are allowed; conservative: any yaw along the walk)."""
+    nav = route_options or NavigateOptions()
+    if terrain.blocks or terrain.keepouts:
+        return False
+    s, g = _pose(start, "start")[:2], _pose(goal, "goal")[:2]
+    fl, fw = robot_footprint(robot, nav.footprint_margin)
+    reach = 0.5 * math.hypot(fl, fw) + nav.route.margin
+    pad = reach + 2 * nav.route.traversability.cell
+    area = (min(s[0], g[0]) - pad, max(s[0], g[0]) + pad,
+            min(s[1], g[1]) - pad, max(s[1], g[1]) + pad)  # fmt: skip
+    grid = traversability_grid(terrain, area, nav.route.traversability)
+    if bool(np.any(grid.unknown)):
+        return False
+    x, y = np.meshgrid(grid.xs, grid.ys)
+    d = g - s
+    n2 = float(d @ d)
+    t = np.clip(((x - s[0]) * d[0] + (y - s[1]) * d[1]) / n2, 0.0, 1.0) if n2 > 0 else 0.0
+    near = np.hypot(x - s[0] - t * d[0], y - s[1] - t * d[1]) <= reach
+    bad = grid.blocked | ~grid.friction_ok  # edges (stairs, stones) are stepped over
+    return not bool(np.any(bad & near))
+
+
 def _joined(first: Plan, more: Plan) -> Plan:
     """``first`` followed by ``more`` (which starts where ``first`` stopped): its frames
     shifted in time, its steps, its status, reason and stats."""
@@ -234,4 +267,4 @@ def _joined(first: Plan, more: Plan) -> Plan:
     return first
 
 
-__all__ = ["NavigateOptions", "Navigator", "plan_route", "start_yaw"]
+__all__ = ["NavigateOptions", "Navigator", "plan_route", "start_yaw", "straight_is_clear"]
