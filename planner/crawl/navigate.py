@@ -147,11 +147,11 @@ class Navigator:
         avoid: list[tuple[float, float, float]] = []
         while self._stuck(plan) and len(routes) <= self.nav.max_reroutes:
             spot = self._stuck_spot(plan)
-            avoid.append(spot)
             try:
                 state = self.planner.state_from(plan.frames[-1].q, LEGS, g)
                 here = np.array([*state.start, self.planner.base_yaw(state)])
-                res = self.route(here, g, grid=res.grid, avoid=avoid)
+                res, spot = self._reroute(here, g, res.grid, avoid, spot)
+                avoid.append(spot)
             except PlanningFailure as exc:  # RouteNotFound included
                 plan.reason = f"{plan.reason}; re-route around ({spot[0]:.2f}, {spot[1]:.2f}): "
                 plan.reason += exc.reason
@@ -161,6 +161,27 @@ class Navigator:
             plan = _joined(plan, more)
         self._record(plan, routes, avoid, t0)
         return plan
+
+    def _reroute(
+        self,
+        here: np.ndarray,
+        goal: np.ndarray,
+        grid: TraversabilityGrid,
+        avoid: list[tuple[float, float, float]],
+        spot: tuple[float, float, float],
+    ) -> tuple[RouteResult, tuple[float, float, float]]:
+        """A route from ``here`` avoiding ``avoid`` and the disc ``spot``; the disc halved
+        when the robot, standing next to it, finds no free pose to start from. Raises
+        ``RouteNotFound`` (the full disc's) when neither works."""
+        x, y, r = spot
+        try:
+            return self.route(here, goal, grid=grid, avoid=[*avoid, spot]), spot
+        except RouteNotFound as exc:
+            half = (x, y, 0.5 * r)
+            try:
+                return self.route(here, goal, grid=grid, avoid=[*avoid, half]), half
+            except RouteNotFound:
+                raise exc from None
 
     def _as_route(self, res: RouteResult) -> Route:
         return Route.from_poses(res.poses, turn_radius=self.planner.turn_radius)

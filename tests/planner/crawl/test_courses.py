@@ -11,6 +11,7 @@ goal pose. The dead end must fail within seconds with a reason naming the wall.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 
@@ -171,3 +172,70 @@ def test_collision_check_sees_a_leg_in_a_block() -> None:
     assert not collisions(_Plan(), robot, far)
     over = terrain_from_spec(f"flat:keepout={x - 0.02},{y - 0.02},{x + 0.02},{y + 0.02}")
     assert collisions(_Plan(), robot, over)
+
+
+def test_a_stuck_walk_is_rerouted_and_the_joined_plan_holds() -> None:
+    """A step that fails mid-walk (made to fail once, at step 6, as a stuck foothold ahead
+    would) is re-routed around the failed foothold from the last frame: the joined plan reaches
+    the goal pose and every frame, across the join too, passes the independent checks."""
+    from planner.crawl.navigate import Navigator
+    from planner.crawl.state import Failure, PlanningFailure
+
+    robot = robots.load("a1")
+    terrain = terrain_from_spec("flat")
+    nav = Navigator(robot, terrain)
+    real_next = nav.planner.next_step
+    calls = {"n": 0}
+
+    def next_step(state):
+        calls["n"] += 1
+        if calls["n"] == 6:
+            f = Failure("LF", "no foothold", "made to fail", 0.01, foothold=(0.45, 0.1), step=6)
+            raise PlanningFailure("step 6, LF: made to fail", [f])
+        return real_next(state)
+
+    nav.planner.next_step = next_step
+    goal = (1.3, 0.0, 0.0)
+    plan = nav.plan((0.0, 0.0, 0.0), goal)
+    assert plan.extra["stats"]["reroutes"] == 1, (plan.reason, len(plan.steps), calls)
+    assert plan.extra["avoided"][0][:2] == [0.45, 0.1]
+    assert plan.status == "reached", plan.reason
+    ts = [f.t for f in plan.frames]
+    assert all(b > a for a, b in itertools.pairwise(ts))
+    report = check_frames(plan, robot, terrain)
+    assert report.ok, report.violations[:5]
+    xy, yaw = _base_pose(plan.frames[-1].q)
+    assert float(np.linalg.norm(xy - np.asarray(goal[:2]))) <= 0.05
+    assert _angle(yaw) <= math.radians(5.0)
+    # the new route keeps the footprint's circles out of the avoided disc
+    x, y, r = plan.extra["avoided"][0]
+    route = np.asarray(plan.extra["route"])
+    assert float(np.min(np.hypot(route[:, 0] - x, route[:, 1] - y))) > r
+
+
+def test_straight_is_clear_where_the_course_has_no_obstacles() -> None:
+    from planner.crawl.navigate import straight_is_clear
+
+    robot = robots.load("a1")
+    for course in courses_for(robot).values():
+        clear = straight_is_clear(robot, terrain_from_spec(course.spec), course.start, course.goal)
+        assert clear == (not course.obstacles), course.name
+
+
+def test_cli_plan_route_flag(tmp_path) -> None:
+    """``crawlstance plan`` (default ``--route auto``) searches a route on a terrain with a
+    block, ``--route straight`` does not; both reach a goal the block is not in the way of."""
+    import json
+
+    from planner.cli.main import main
+
+    spec = "flat:block=1.5,1.5,1.7,1.7,0.8"
+    found = {}
+    for flag in ("auto", "straight"):
+        out = tmp_path / f"{flag}.json"
+        code = main(["plan", "--robot", "a1", "--terrain", spec, "--goal", "0.3,0,0", "--route",
+                     flag, "--out", str(out), "--quiet"])  # fmt: skip
+        d = json.loads(out.read_text())
+        assert code == 0, d.get("reason")
+        found[flag] = "routes" in d  # the plan's extra fields are top-level keys of its JSON
+    assert found == {"auto": True, "straight": False}
