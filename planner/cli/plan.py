@@ -29,8 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="plan a quasistatic crawl to a goal and write the plan JSON",
         description="Plan a crawl (one leg at a time, the whole-body CoM kept inside the "
         "feasible region of the three stance feet with a margin) from START to GOAL, "
-        "turning, walking sideways or backwards along the straight route between the two "
-        "poses (yaw in degrees, world frame, z up).",
+        "turning, walking sideways or backwards along a body route between the two poses "
+        "(yaw in degrees, world frame, z up; --route).",
     )
     p.add_argument(
         "--robot",
@@ -58,6 +58,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=REGION_METHODS,
         help="region the CoM is kept in (support-triangle is unsafe: comparisons only)",
     )
+    p.add_argument(
+        "--route",
+        default="auto",
+        choices=("auto", "straight"),
+        help="auto (default): search a body route around blocks, keep-outs, unknown ground and "
+        "what the straight line cannot cross (when the terrain has any); straight: walk the "
+        "straight line between the poses",
+    )
     p.add_argument("--out", required=True, help="plan JSON to write")
     p.add_argument("--html", default=None, help="also write the replay HTML here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -73,7 +81,9 @@ def run(args: argparse.Namespace) -> int:
     terrain = load_terrain(args.terrain)
     t0 = time.perf_counter()
     options = crawl_options(margin, args.region)
-    plan = plan_with_progress(robot, terrain, args.start, args.goal, options, quiet=args.quiet)
+    plan = plan_with_progress(
+        robot, terrain, args.start, args.goal, options, quiet=args.quiet, route=args.route
+    )
     seconds = time.perf_counter() - t0
     path = plan.save(out)
     print(summary(plan, path, seconds))
@@ -100,10 +110,17 @@ def crawl_options(margin: float | None, region: str = "auto") -> Any:
 
 
 def plan_with_progress(
-    robot: Any, terrain: Any, start: Any, goal: Any, options: Any, quiet: bool = False
+    robot: Any,
+    terrain: Any,
+    start: Any,
+    goal: Any,
+    options: Any,
+    quiet: bool = False,
+    route: str = "straight",
 ) -> Any:
     """Run the planner (``options``: a ``CrawlOptions``) with a tqdm bar over the distance to
-    the goal."""
+    the goal. ``route``: "straight" (the straight route) or "auto" (a searched body route,
+    ``planner.crawl.navigate``, unless ``straight_is_clear``)."""
     import dataclasses
 
     from tqdm import tqdm
@@ -120,6 +137,11 @@ def plan_with_progress(
 
     opts = dataclasses.replace(options, progress=progress)
     try:
+        if route == "auto":
+            from planner.crawl.navigate import plan_route, straight_is_clear
+
+            if not straight_is_clear(robot, terrain, start, goal):
+                return plan_route(robot, terrain, start, goal, opts)
         plan = CrawlPlanner(robot, terrain, opts).plan(start, goal)
     finally:
         bar.close()
