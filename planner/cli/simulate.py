@@ -27,6 +27,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", choices=("wbc", "pd"), default="wbc")
     p.add_argument("--solver", choices=("osqp", "quadprog"), default="osqp")
     p.add_argument("--settle", type=float, default=0.5, help="seconds held before the plan")
+    p.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="replan every step from the simulated robot's measured state (configuration and "
+        "where the feet touch) instead of replaying the plan's timeline",
+    )
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=run)
 
@@ -37,12 +43,15 @@ def run(args: argparse.Namespace) -> int:
     outputs = Outputs([args.plan])
     json_out = outputs.add("--json", args.json_out) if args.json_out else None
     html_out = outputs.add("--html", args.html) if args.html else None
+    planner = _planner_of(args.plan) if args.closed_loop else None
     report = simulate_plan(
         args.plan,
         controller=args.controller,
         solver=args.solver,
         settle=args.settle,
         progress=not args.no_progress,
+        closed_loop=args.closed_loop,
+        planner=planner,
     )
     print(report.summary())
     if json_out is not None:
@@ -54,3 +63,17 @@ def run(args: argparse.Namespace) -> int:
         path = replay_simulation_html(args.plan, report, html_out)
         print(f"replay: {path} ({path.stat().st_size / 1e6:.1f} MB)")
     return 1 if report.fell else 0
+
+
+def _planner_of(path: str) -> object:
+    """The planner that made the plan at ``path``: its robot, terrain, margin and region
+    method (the closed loop replans with it)."""
+    import robots
+    from planner.crawl import CrawlOptions, CrawlPlanner
+    from planner.plan import load_plan
+    from planner.terrain import terrain_from_spec
+
+    plan = load_plan(path)
+    method = (plan.extra.get("planner") or {}).get("region_method", "auto")
+    options = CrawlOptions(margin=plan.margin, region_method=str(method))
+    return CrawlPlanner(robots.load(plan.robot), terrain_from_spec(plan.terrain), options)

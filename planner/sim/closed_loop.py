@@ -17,6 +17,8 @@ from numpy.typing import NDArray
 
 import robots
 from planner.sim.reference import Reference
+from stability import Contact
+from stability.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
@@ -75,10 +77,12 @@ def run_closed_loop(
         q = runner.measured_q()
         down = runner.measured_contacts()
         try:
-            state = planner.state_from(q, down, goal)
+            # MuJoCo's contact points as contacts (the planner projects each on the terrain)
+            measured = {leg: Contact(p, (0.0, 0.0, 1.0), 1.0, name=leg) for leg, p in down.items()}
+            state = planner.state_from(q, measured, goal)
             step = planner.next_step(state)
-        except PlanningFailure as exc:
-            runner.replan_failure = f"step {runner.replans}: {exc.reason}"
+        except (PlanningFailure, InputError) as exc:  # no step, or a foot not down
+            runner.replan_failure = f"step {runner.replans}: {exc}"
             break
         if step is None:
             break
