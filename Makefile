@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.crawlstance-installed
 
-.PHONY: demo test lint bench browser clean
+.PHONY: test-full demo test lint bench browser clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,9 @@ browser:
 
 test: $(STAMP) browser
 	$(BIN)/python -m pytest -n 2 -q
+
+test-full: $(STAMP) browser  # every robot x terrain simulation and every navigation course
+	CRAWLSTANCE_FULL_SUITES=1 $(BIN)/python -m pytest -n 2 -q
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
