@@ -25,6 +25,7 @@ from robots.rotations import exp_so3, log_so3
 from stability.geometry import signed_distance
 
 IK_TOL = 1e-5  #: m, how far a foot may miss its target
+ZMP_CHECK = 0.99  #: share of ``zmp_share`` a timed shift's own check allows
 JOINT_TOL = 1e-9  #: rad, joint-limit excess tolerated
 
 
@@ -150,7 +151,10 @@ def _timed_shift(
     """``shift_configs`` with ``timing``: time the shift, then lengthen it until it holds."""
     c0, c1 = kin.com(q_start), kin.com(q_end)
     feet = np.array(list(centres.values()))
-    height = support_height(c0, timing.contacts, feet)
+    # The highest CoM of the two ends, and 1 % kept back from the share: the check uses one
+    # height per shift and the ZMP shift of the tilted gravito-inertial vector, which differ
+    # from a frame's own h |a_xy| / g by about 0.1 %.
+    height = max(support_height(c, timing.contacts, feet) for c in (c0, c1))
     peak = timing.max_acceleration or acceleration_limit(margin, height, timing.zmp_share)
     n = first = timing.frames(float(np.linalg.norm(c1 - c0)), peak)
     why = ""
@@ -158,7 +162,7 @@ def _timed_shift(
         qs, coms = _shift_samples(kin, q_start, q_end, centres, min_jerk(np.arange(1, n + 1) / n))
         margins = _safe_set_margins(hull, margin, coms)
         dyn = frame_dynamics(coms, timing.dt, height, timing.contacts, timing.edges, before=c0)
-        k, ratio = dyn.worst(margin, timing.zmp_share)
+        k, ratio = dyn.worst(margin, ZMP_CHECK * timing.zmp_share)
         if ratio <= 1.0:
             return qs, coms, margins
         why = (

@@ -383,6 +383,18 @@ class _Lattice:
                 < 0
             ):
                 g_nodes, g_cost = g_nodes[:0], g_cost[:0]
+        elif len(g_nodes):
+            # Any yaw: the route ends at the goal point with its last node's yaw, so only the
+            # headings at which the robot fits at the goal point itself may end it.
+            k = np.arange(self.h)
+            fits = (
+                self.slack(
+                    np.full(self.h, goal[0]), np.full(self.h, goal[1]), 2 * np.pi * k / self.h
+                )
+                >= 0
+            )
+            keep = fits[g_nodes // (self.ny * self.nx)]
+            g_nodes, g_cost = g_nodes[keep], g_cost[keep]
         src = np.concatenate((src, np.full(len(s_nodes), self.start), g_nodes))
         dst = np.concatenate((dst, s_nodes, np.full(len(g_nodes), self.goal)))
         w = np.concatenate((w, s_cost, g_cost)) + 1e-9  # csgraph drops explicit zeros

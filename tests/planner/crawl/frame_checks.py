@@ -387,7 +387,7 @@ def link_violations(robot, terrain, q, stance) -> list[str]:
                 f"{go.name} ({leg or 'trunk'}) {depth[j] * 1000:.2f} mm inside the terrain at "
                 f"({w[j, 0]:.3f}, {w[j, 1]:.3f}, {w[j, 2]:.3f})"
             )
-        for k, (x0, y0, x1, y1) in enumerate(tuple(ko[:4]) for ko in keepouts):
+        for k, (x0, y0, x1, y1) in enumerate(_rectangle(ko) for ko in keepouts):
             inside = (w[:, 0] > x0) & (w[:, 0] < x1) & (w[:, 1] > y0) & (w[:, 1] < y1)
             if np.any(inside):
                 j = int(np.flatnonzero(inside)[0])
@@ -455,3 +455,10 @@ def check_frame_dynamics(
         if disc and row.get("disc_held") is False:
             report.violations.append(f"{where}: the disc of the margin is not held")
     return report
+
+
+def _rectangle(ko) -> tuple[float, float, float, float]:
+    """A keep-out's x0, y0, x1, y1: the terrain's ``Keepout`` or a plain sequence."""
+    if hasattr(ko, "x0"):
+        return (float(ko.x0), float(ko.y0), float(ko.x1), float(ko.y1))
+    return tuple(float(v) for v in ko[:4])  # type: ignore[return-value]

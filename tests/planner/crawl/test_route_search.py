@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -270,6 +270,9 @@ def test_a_nan_hole_in_a_map_is_walked_around(tmp_path) -> None:
 
 
 @settings(max_examples=8, deadline=None)
+# found by this fuzz: a goal without a yaw ended on a lattice heading at which the robot did not
+# fit at the goal point (its footprint over the block's corner)
+@example(blocks=[(2.69, 0.0, 0.75, 1.0)])
 @given(
     blocks=st.lists(
         st.tuples(
