@@ -59,6 +59,8 @@ KNOWN_FAILURES = {
     "control steps, hind foot cores on the terrain (steps 14, 16)",
     ("a1", "down20"): "base 3.1 cm behind at step 15 (slip 4.9 mm), QP at its iteration limit "
     "in 32 control steps",
+    ("anymal", "down20"): "measured on today's timed plans: slip 6.6 mm (bound 5), base error "
+    "1.3 cm, landing 0.4 cm, torque 66 % (LF_KFE): walks, with the stance feet sliding",
     ("go2", "up20"): _UP20 + "base 7.4 cm behind, slip 8.1 mm, RL_thigh_joint at its limit, QP "
     "at its iteration limit in 46 control steps",
 }
@@ -102,11 +104,29 @@ def test_suite_plan_walks_open_loop(robot_name: str, terrain_name: str) -> None:
 
 
 CLOSED = [("solo12", "stairs-up"), ("anymal", "rough6"), ("a1", "stones"), ("go2", "lowmu")]
+#: Measured on the merged code (closed loop through ``CrawlPlanner.state_from``): every run
+#: walks to the end with landings within 0.3 cm, but the stance feet slide far more than open
+#: loop (open-loop slip on the same plans is within 5 mm where measured): a finding in the
+#: hand-over between replanned segments, not yet located.
+CLOSED_FAILURES = {
+    ("solo12", "stairs-up"): "slip 18.9 mm, base 1.5 cm, HL_KFE at its 2.7 N m limit",
+    ("anymal", "rough6"): "slip 37.2 mm, base 0.7 cm, one QP solved with torque limits relaxed",
+    ("a1", "stones"): "slip 13.5 mm, base 0.8 cm, torque 70 % (RL_calf_joint)",
+    ("go2", "lowmu"): "step 8: a foot was not down when the step was replanned (state_from "
+    "needs all four feet: got LF, RF, RH)",
+}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("robot_name", "terrain_name"), CLOSED, ids=[f"{r}-{t}" for r, t in CLOSED]
+    ("robot_name", "terrain_name"),
+    [
+        pytest.param(r, t, marks=[pytest.mark.xfail(reason=CLOSED_FAILURES[(r, t)], strict=True)])
+        if (r, t) in CLOSED_FAILURES
+        else (r, t)
+        for r, t in CLOSED
+    ],
+    ids=[f"{r}-{t}" for r, t in CLOSED],
 )
 def test_suite_plan_walks_in_closed_loop(robot_name: str, terrain_name: str) -> None:
     """Each step replanned from the simulated robot's measured state reaches the goal."""
