@@ -96,17 +96,21 @@ def _region(contacts, regions, tol, budget: float | None = None):
     if budget is None or not hasattr(signal, "setitimer"):
         reg = feasible_region(contacts, "exact", tolerance=tol)
     else:
+        done = [False]  # an alarm after the region is back must not raise (in `finally`)
 
         def _stop(signum, frame):
-            raise _SlowRegion
+            if not done[0]:
+                raise _SlowRegion
 
         old = signal.signal(signal.SIGALRM, _stop)
         signal.setitimer(signal.ITIMER_REAL, budget)
         try:
             reg = feasible_region(contacts, "exact", tolerance=tol)
+            done[0] = True
         except _SlowRegion:
             reg = None
         finally:
+            done[0] = True
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, old)
     regions[key] = reg
