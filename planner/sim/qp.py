@@ -71,6 +71,16 @@ class ContactQP:
         self._w_dv = w_dv * np.eye(nv)
         self._pyramids, self._normals = pyramids, normals
 
+    def _cone_blocks(self, first_row: int) -> list[tuple[int, slice, FloatArray, FloatArray]]:
+        """Each stance foot's friction rows from ``first_row`` on: (its first row, its force
+        columns, its pyramid rows (ne, 3), its normal (3,)); ``ne + 1`` rows a foot (the
+        pyramid, then the normal-force bound)."""
+        nv, ne = self.nv, self.ne
+        return [
+            (first_row + i * (ne + 1), slice(nv + 3 * i, nv + 3 * i + 3), rows, nrm)
+            for i, (rows, nrm) in enumerate(zip(self._pyramids, self._normals, strict=True))
+        ]
+
     def solve(
         self,
         P: FloatArray,
@@ -115,12 +125,9 @@ class QuadprogQP(ContactQP):
         self.m = 6 + 2 * nj + self.ns * (ne + 1)
         self.Ct = np.zeros((self.m, self.n))  # rows of C^T
         self.b = np.zeros(self.m)
-        r = 6 + 2 * nj
-        for i, (rows, nrm) in enumerate(zip(self._pyramids, self._normals, strict=True)):
-            cols = slice(nv + 3 * i, nv + 3 * i + 3)
+        for r, cols, rows, nrm in self._cone_blocks(6 + 2 * nj):
             self.Ct[r : r + ne, cols] = -rows
             self.Ct[r + ne, cols] = -nrm
-            r += ne + 1
         self._fn_rows = 6 + 2 * nj + ne + np.arange(self.ns) * (ne + 1)
 
     def solve(
@@ -189,14 +196,11 @@ class OsqpQP(ContactQP):
         mask = np.zeros((self.m, n), dtype=bool)
         mask[: 6 + nj, :nv] = m_pattern
         mask[: 6 + nj, nv:] = jt_pattern
-        r = 6 + nj
-        for i, (rows, nrm) in enumerate(zip(self._pyramids, self._normals, strict=True)):
-            cols = slice(nv + 3 * i, nv + 3 * i + 3)
+        for r, cols, rows, nrm in self._cone_blocks(6 + nj):
             self.A[r : r + ne, cols] = rows
             self.A[r + ne, cols] = nrm
             mask[r : r + ne + 1, cols] = True
             self.lo[r + ne] = 0.0
-            r += ne + 1
         self._fn_rows = 6 + nj + ne + np.arange(self.ns) * (ne + 1)
         p_mask = np.zeros((n, n), dtype=bool)
         p_mask[:nv, :nv] = np.triu(np.ones((nv, nv), dtype=bool))
