@@ -13,6 +13,7 @@ from robots.collision import Capsule, RobotCapsules, robot_capsules
 from robots.described import from_description
 from robots.description import RobotDescription, read_description
 from robots.errors import RobotError, RobotWarning
+from robots.force_polytope import LegForceLimits, force_limits, leg_force_limits
 from robots.ik import IKResult, LegChain
 from robots.legs import LEGS
 from robots.loading import ModelFiles, clear_cache, load, model_files
@@ -26,6 +27,7 @@ __all__ = [
     "Capsule",
     "IKResult",
     "LegChain",
+    "LegForceLimits",
     "ModelFiles",
     "Robot",
     "RobotCapsules",
@@ -35,7 +37,9 @@ __all__ = [
     "RobotSpec",
     "RobotWarning",
     "clear_cache",
+    "force_limits",
     "from_description",
+    "leg_force_limits",
     "load",
     "model_files",
     "read_description",

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 from robots.legs import LEGS
 
-__all__ = ["KNOWN", "LEGS", "SPECS", "WITH_ARMS", "RobotSpec"]
+__all__ = ["KNOWN", "LEGS", "SOLO_EFFORT", "SPECS", "WITH_ARMS", "RobotSpec"]
 
 # Sources of joint limits quoted below.
 _ODRI_SOLO12 = (
@@ -45,6 +45,16 @@ _ANYMAL_C = (
 )
 _URDF = "the robot's URDF (example-robot-data 5.0.0), which holds the manufacturer's ranges"
 
+_URDF_EFFORT = "the URDF's effort limits (example-robot-data 5.0.0)"
+#: Solo's motors (Open Dynamic Robot Initiative, Grimminger et al., "An Open Torque-Controlled
+#: Modular Robot Architecture for Legged Locomotion Research", RA-L 2020): 0.025 N m/A x 9:1
+#: gearing x 12 A = 2.7 N m at the joint; the URDF ships 1000 N m placeholders.
+_ODRI_EFFORT = (
+    "ODRI actuator module (Grimminger et al., RA-L 2020): 0.025 N m/A x 9 x 12 A = 2.7 N m "
+    "per joint; the URDF ships 1000 N m placeholders"
+)
+SOLO_EFFORT = 2.7  #: N m, every Solo joint
+
 _PI = 3.141592653589793
 
 
@@ -62,6 +72,8 @@ class RobotSpec:
         limits: joint name -> (lower, upper) (rad) replacing the URDF's values.
         limits_source: where the joint limits come from.
         foot_source: where the foot geometry comes from.
+        efforts: joint name -> torque limit (N m) replacing the URDF's (placeholder) value.
+        efforts_source: where the torque limits come from.
     """
 
     name: str
@@ -72,6 +84,8 @@ class RobotSpec:
     limits: dict[str, tuple[float, float]] = field(default_factory=dict)
     limits_source: str = _URDF
     foot_source: str = "URDF collision sphere of the foot link"
+    efforts: dict[str, float] = field(default_factory=dict)
+    efforts_source: str = _URDF_EFFORT
 
 
 def _per_leg(
@@ -83,6 +97,13 @@ def _per_leg(
         for joint, lim in limits.items():
             out[f"{prefix}_{joint}"] = lim
     return out
+
+
+def _every_joint(
+    prefixes: dict[str, str], joints: tuple[str, ...], value: float
+) -> dict[str, float]:
+    """``value`` for every leg's ``joints``: ``{"FL_HAA": value, ...}``."""
+    return {f"{prefix}_{joint}": value for prefix in prefixes.values() for joint in joints}
 
 
 _SOLO_FEET = {"LF": "FL_FOOT", "RF": "FR_FOOT", "LH": "HL_FOOT", "RH": "HR_FOOT"}
@@ -107,6 +128,8 @@ SPECS: dict[str, RobotSpec] = {
             _SOLO_PREFIX, {"HAA": (-0.9, 0.9), "HFE": (-1.45, 1.45), "KFE": (-2.8, 2.8)}
         ),
         limits_source=_ODRI_SOLO12,
+        efforts=_every_joint(_SOLO_PREFIX, ("HAA", "HFE", "KFE"), SOLO_EFFORT),
+        efforts_source=_ODRI_EFFORT,
         foot_source="URDF collision mesh solo_foot.stl: a ball of radius 0.016 m on the frame",
     ),
     "solo8": RobotSpec(
@@ -116,6 +139,8 @@ SPECS: dict[str, RobotSpec] = {
         0.016,
         limits=_per_leg(_SOLO_PREFIX, {"HFE": (-1.45, 1.45), "KFE": (-2.8, 2.8)}),
         limits_source=_ODRI_SOLO8,
+        efforts=_every_joint(_SOLO_PREFIX, ("HFE", "KFE"), SOLO_EFFORT),
+        efforts_source=_ODRI_EFFORT,
         foot_source="URDF collision mesh solo_foot.obj: a ball of radius 0.016 m on the frame",
     ),
     "anymal": RobotSpec(

@@ -68,6 +68,8 @@ def from_description(path: str | os.PathLike[str] | RobotDescription) -> Robot:
         limits={j: (lo, hi) for j, (lo, hi, _) in desc.limits.items()},
         limits_source=limits_source,
         foot_source="; ".join(foot_text) if foot_text else f"foot_radius of {where}",
+        efforts={j: e for j, (_, _, e) in desc.limits.items() if model.existJointName(j)},
+        efforts_source=limits_source,
     )
     parts = RobotParts(
         spec=spec,

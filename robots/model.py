@@ -13,17 +13,19 @@ x y z w (4), joint angles (nq - 7)]; roll-pitch-yaw as in ``pinocchio.rpy`` (R =
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robots import force_polytope, rotations
 from robots import leg_ik as leg_ik_module
-from robots import rotations
 from robots.catalog import RobotSpec
+from robots.efforts import joint_efforts, missing_efforts
 from robots.errors import RobotError
+from robots.force_polytope import LegForceLimits
 from robots.ik import IKResult, LegChain
 from robots.legs import LEGS
 from robots.standing import derive_standing
@@ -121,6 +123,8 @@ class Robot:
         self._lower = np.array(model.lowerPositionLimit[7:], dtype=float)
         self._upper = np.array(model.upperPositionLimit[7:], dtype=float)
         self.joint_limits_source = spec.limits_source
+        self._efforts = joint_efforts(spec, model)
+        self._efforts.setflags(write=False)
         joint_ids = self._walk_legs()
         self.leg_joint_indices = {
             leg: [int(model.joints[j].idx_q) for j in ids] for leg, ids in joint_ids.items()
@@ -274,6 +278,18 @@ class Robot:
         return self._lower.copy(), self._upper.copy()
 
     @property
+    def effort_limits(self) -> FloatArray:
+        """Torque limit (N m) of every actuated joint, in Pinocchio's v order (= q order here,
+        shape (nv - 6,)): the documented value where the URDF's is a placeholder
+        (``robots.efforts``); ``RobotError`` naming the joints where neither is known."""
+        missing_efforts(self.name, self.joint_names, self._efforts)
+        return self._efforts.copy()
+
+    def known_effort_limits(self) -> FloatArray:
+        """``effort_limits`` with NaN where no limit is known (never raises)."""
+        return self._efforts.copy()
+
+    @property
     def joint_names(self) -> list[str]:
         """Joint names in q order (without the free flyer)."""
         return [str(n) for n in self.model.names[2:]]
@@ -408,6 +424,20 @@ class Robot:
         the joint limits from this base pose. Closed form only: a few microseconds."""
         return leg_ik_module.reachable(
             self, leg, base_position, base_rpy, contact_target, normal, q_init, tolerance
+        )
+
+    def force_limits(
+        self,
+        q: ArrayLike,
+        legs: Iterable[str] = LEGS,
+        *,
+        effort_scale: float = 1.0,
+        normals: Mapping[str, ArrayLike] | None = None,
+    ) -> dict[str, LegForceLimits]:
+        """leg -> the foot forces (on the robot, world frame, N) the leg's motors can hold at
+        ``q``, as ``A f <= b`` (``robots.force_polytope.leg_force_limits``)."""
+        return force_polytope.force_limits(
+            self, q, legs, effort_scale=effort_scale, normals=normals
         )
 
     def joint_limit_violations(self, q: ArrayLike, tol: float = 1e-9) -> dict[str, float]:
