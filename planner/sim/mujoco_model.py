@@ -11,7 +11,7 @@ What it holds (checked by ``tests/planner/sim/test_mujoco_model.py``):
 - one sphere per foot of the robot's foot radius, centred where crawlstance puts the foot sphere
   (so contacts happen where the planner assumed them); the only geoms that touch the terrain;
 - a torque motor per leg joint, clamped to the joint's effort limit (N m; the documented value
-  where the URDF's is a placeholder, see :data:`EFFORT_LIMITS`);
+  where the URDF's is a placeholder: ``robots.Robot.effort_limits``);
 - elliptic friction cones, a 1 ms time step, gravity -9.81 m/s^2 along z.
 
 The terrain is added by the caller (:mod:`planner.sim.terrain_model`) or is a flat plane.
@@ -31,12 +31,6 @@ from robots import Robot
 from stability import GRAVITY
 
 FloatArray = NDArray[np.float64]
-
-#: Effort limits (N m) where the URDF's are placeholders (>= 1000 N m). Solo's motors (Open
-#: Dynamic Robot Initiative, Grimminger et al., RA-L 2020): 0.025 N m/A x 9:1 gearing x 12 A =
-#: 2.7 N m at the joint.
-EFFORT_LIMITS: dict[str, float] = {"solo12": 2.7, "solo8": 2.7}
-_PLACEHOLDER_EFFORT = 1000.0
 
 #: The compiler options that make every example-robot-data URDF compile with Pinocchio's masses.
 _COMPILER = (
@@ -92,17 +86,10 @@ class MujocoRobot:
 
 
 def effort_limits(robot: Robot) -> FloatArray:
-    """Torque limit of each leg joint (N m), in Pinocchio's joint order."""
-    urdf = np.asarray(robot.model.effortLimit[6:], dtype=float)
-    override = EFFORT_LIMITS.get(robot.name)
-    if override is not None:
-        return np.where(urdf >= _PLACEHOLDER_EFFORT, override, urdf)
-    if np.any(urdf >= _PLACEHOLDER_EFFORT) or np.any(urdf <= 0):
-        raise ValueError(
-            f"{robot.name}: the URDF's effort limits {urdf.tolist()} are placeholders and no "
-            "documented limit is known; add one to planner.sim.mujoco_model.EFFORT_LIMITS"
-        )
-    return urdf
+    """Torque limit of each leg joint (N m), in Pinocchio's joint order: ``robot.effort_limits``
+    (the documented value where the URDF's is a placeholder; ``robots.RobotError``, a
+    ``ValueError``, naming the joints where none is known)."""
+    return robot.effort_limits
 
 
 def urdf_for_mujoco(urdf_text: str) -> str:
