@@ -18,6 +18,7 @@ from robots.ik import IKResult, LegChain
 from robots.legs import LEGS
 from robots.loading import ModelFiles, clear_cache, load, model_files
 from robots.model import Robot, RobotParts
+from robots.payload import Payload, format_payload, parse_payload
 
 __all__ = [
     "KNOWN",
@@ -29,6 +30,7 @@ __all__ = [
     "LegChain",
     "LegForceLimits",
     "ModelFiles",
+    "Payload",
     "Robot",
     "RobotCapsules",
     "RobotDescription",
@@ -38,10 +40,12 @@ __all__ = [
     "RobotWarning",
     "clear_cache",
     "force_limits",
+    "format_payload",
     "from_description",
     "leg_force_limits",
     "load",
     "model_files",
+    "parse_payload",
     "read_description",
     "robot_capsules",
 ]

@@ -17,11 +17,13 @@ from os.path import join
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from robots.catalog import KNOWN, LEGS, SPECS, WITH_ARMS, RobotSpec
 from robots.described import from_description
 from robots.errors import RobotError, RobotWarning
 from robots.model import Robot, RobotParts
+from robots.payload import check_payload
 
 __all__ = ["ModelFiles", "build", "clear_cache", "is_description_path", "load", "model_files"]
 
@@ -126,10 +128,16 @@ def _key(name: str | os.PathLike[str]) -> object:
     return (str(path), st.st_mtime_ns, st.st_size)
 
 
-def load(name: str | os.PathLike[str]) -> Robot:
+def load(
+    name: str | os.PathLike[str],
+    *,
+    payload: tuple[float, ArrayLike] | None = None,
+) -> Robot:
     """The robot ``name``: one of ``robots.KNOWN`` or ``robots.WITH_ARMS``, or the path of a
     robot description file (``.toml``, see ``robots.described``); built once and cached
-    (a description file again when it changes).
+    (a description file again when it changes). ``payload`` ``(kg, (x, y, z) m)``, base
+    frame, gives the robot carrying that point mass (``Robot.with_payload``), cached apart
+    from the plain robot.
 
     The returned object is shared between callers: treat it as read-only (its ``data``
     buffer is scratch space for its own methods). Raises ``RobotError`` for an unknown name
@@ -138,6 +146,17 @@ def load(name: str | os.PathLike[str]) -> Robot:
     """
     if not is_description_path(name):
         catalog_spec(name)
+    if payload is not None:
+        mass, point = payload
+        checked = check_payload(mass, np.asarray(point, dtype=float).reshape(-1).tolist())
+        pkey = (_key(name), checked)
+        with _LOCK:
+            carried = _CACHE.get(pkey)
+        if carried is None:
+            carried = load(name).with_payload(*checked)
+            with _LOCK:
+                carried = _CACHE.setdefault(pkey, carried)
+        return carried
     key = _key(name)
     with _LOCK:
         robot = _CACHE.get(key)

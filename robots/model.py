@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -28,6 +28,7 @@ from robots.errors import RobotError
 from robots.force_polytope import LegForceLimits
 from robots.ik import IKResult, LegChain
 from robots.legs import LEGS
+from robots.payload import Payload, add_payload, check_payload, format_payload
 from robots.standing import derive_standing
 from robots.values import unit, vec
 
@@ -59,6 +60,8 @@ class RobotParts:
         derivations: what was derived, one sentence each (the robot adds the legs' chains,
             IK and standing configuration).
         warnings: placeholders found (also issued as ``RobotWarning`` by the loader).
+        payload: a point mass ``(kg, (x, y, z) m in the base frame)`` added to the base body
+            (``robots.payload``), or None.
     """
 
     spec: RobotSpec
@@ -73,6 +76,7 @@ class RobotParts:
     knees: str = "backward"
     derivations: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    payload: Payload | None = None
 
 
 class Robot:
@@ -83,13 +87,15 @@ class Robot:
     ``nq``/``nv``, ``mass`` (kg), ``foot_frame_names``/``foot_frame_ids``, ``foot_radius``
     and ``foot_offset`` (leg -> m), ``leg_joint_names``/``leg_joint_indices`` (base to
     foot), ``chains`` (leg -> ``LegChain``), ``q_reference`` and ``q_standing`` (nq,),
-    ``joint_limits_source``, ``derivations`` and ``warnings`` (sentences).
+    ``joint_limits_source``, ``derivations`` and ``warnings`` (sentences), ``payload``
+    (None or ``(kg, (x, y, z) m)`` in the base frame: ``with_payload``).
     """
 
     def __init__(self, parts: RobotParts) -> None:
         import pinocchio as pin
 
         self._pin = pin
+        self._parts = parts
         spec = parts.spec
         self.spec = spec
         self.name = spec.name
@@ -100,6 +106,10 @@ class Robot:
         self.derivations: list[str] = list(parts.derivations)
         self.warnings: list[str] = list(parts.warnings)
         model = parts.model
+        self.payload: Payload | None = None
+        if parts.payload is not None:
+            self.payload = check_payload(*parts.payload)
+            model = add_payload(model, self.payload)
         # The free-flyer limits are meaningless for planning: never clip a base against them.
         lower_all = model.lowerPositionLimit.copy()
         upper_all = model.upperPositionLimit.copy()
@@ -451,8 +461,18 @@ class Robot:
                 out[name] = float(qq[i] - self._upper[i])
         return out
 
+    def with_payload(self, mass: float, point: ArrayLike) -> Robot:
+        """A new ``Robot`` carrying a point mass of ``mass`` kg at ``point`` (3,) (m, base
+        frame: the free-flyer joint's, i.e. the URDF root link's); it replaces any payload of
+        this robot. Its model's base body holds the mass, so ``com``, ``com_jacobian``,
+        ``mass``, RNEA and the force polytopes include it. Not cached (``robots.load(name,
+        payload=...)`` caches). ``RobotError`` for a negative or non-finite mass or point."""
+        payload = check_payload(mass, np.asarray(point, dtype=float).reshape(-1).tolist())
+        return Robot(replace(self._parts, payload=payload))
+
     def __repr__(self) -> str:
-        return f"Robot({self.name!r}, mass={self.mass:.3f} kg, nq={self.nq})"
+        extra = "" if self.payload is None else f", payload={format_payload(self.payload)}"
+        return f"Robot({self.name!r}, mass={self.mass:.3f} kg, nq={self.nq}{extra})"
 
     def summary(self) -> dict[str, Any]:
         """Facts for tables: mass, standing base height, foot radius, limit source, source."""
@@ -464,6 +484,7 @@ class Robot:
             "foot_radius": self.spec.foot_radius,
             "nq": self.nq,
             "limits_source": self.joint_limits_source,
+            "payload": None if self.payload is None else format_payload(self.payload),
         }
 
     def describe(self) -> str:
@@ -478,7 +499,14 @@ class Robot:
             f"  feet: {', '.join(f'{leg} = {self.foot_frame_names[leg]}' for leg in LEGS)}",
             f"  foot radius (m): {radius}",
             f"  joint limits: {self.joint_limits_source}",
+            f"  torque limits: {self.spec.efforts_source}",
         ]
+        if self.payload is not None:
+            m, p = self.payload
+            lines.append(
+                f"  payload: {m:g} kg at ({p[0]:g}, {p[1]:g}, {p[2]:g}) m in the base frame "
+                "(included in the mass above)"
+            )
         lines += [f"  derived: {text}" for text in self.derivations]
         lines += [f"  warning: {text}" for text in self.warnings]
         return "\n".join(lines)
