@@ -12,6 +12,7 @@ What it holds (checked by ``tests/planner/sim/test_mujoco_model.py``):
   (so contacts happen where the planner assumed them); the only geoms that touch the terrain;
 - a torque motor per leg joint, clamped to the joint's effort limit (N m; the documented value
   where the URDF's is a placeholder: ``robots.Robot.effort_limits``);
+- the robot's payload (``Robot.payload``), a point mass on the trunk, as a body of that mass;
 - elliptic friction cones, a 1 ms time step, gravity -9.81 m/s^2 along z.
 
 The terrain is added by the caller (:mod:`planner.sim.terrain_model`) or is a flat plane.
@@ -128,6 +129,7 @@ def build_mujoco(
     trunk = spec.worldbody.first_body()
     trunk.add_freejoint()
     _add_feet(spec, rob)
+    _add_payload(trunk, rob)
     effort = effort_limits(rob)
     names = rob.joint_names
     for name, tau in zip(names, effort, strict=True):
@@ -154,6 +156,22 @@ def build_mujoco(
     act_index = np.array([model.actuator(f"motor_{n}").id for n in names], dtype=np.int64)
     feet = {leg: int(model.geom(f"foot_{leg}").id) for leg in robots.LEGS}
     return MujocoRobot(rob, model, data, qpos_index, dof_index, act_index, effort, feet)
+
+
+def _add_payload(trunk: Any, rob: Robot) -> None:
+    """The robot's payload (``Robot.payload``) as a body welded to the trunk: its mass at its
+    point of the base frame (the URDF root link's frame, the trunk body's frame here), with a
+    negligible rotational inertia (Pinocchio's point mass has none; MuJoCo needs > 0)."""
+    if rob.payload is None or rob.payload[0] == 0.0:
+        return
+    mass, point = rob.payload
+    body = trunk.add_body()
+    body.name = "payload"
+    body.pos = [float(a) for a in point]
+    body.mass = float(mass)
+    body.ipos = [0.0, 0.0, 0.0]
+    body.inertia = [1e-9, 1e-9, 1e-9]
+    body.explicitinertial = True
 
 
 def _add_feet(spec: Any, rob: Robot) -> None:

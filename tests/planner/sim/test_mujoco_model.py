@@ -53,3 +53,16 @@ def test_motors_are_clamped_torques_in_pinocchio_order(name: str) -> None:
     mujoco.mj_forward(sim.model, sim.data)
     g_pin = pin.computeGeneralizedGravity(sim.robot.model, sim.robot.model.createData(), q)
     np.testing.assert_allclose(sim.data.qfrc_bias[sim.dof_index], g_pin[6:], atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["a1", "solo12"])
+def test_payload_mass_and_com_equal_pinocchio(name: str) -> None:
+    robot = robots.load(name, payload=(2.0, (0.08, -0.03, 0.06)))
+    sim = build_mujoco(robot)
+    q = robot.q_from_base([0.1, 0.2, 0.3], [0.2, -0.1, 0.4])
+    sim.data.qpos[:] = sim.qpos_from_q(q)
+    mujoco.mj_forward(sim.model, sim.data)
+    mass = float(sim.model.body_mass.sum())
+    assert abs(mass - robot.mass) <= 1e-6 * robot.mass
+    assert abs(mass - robots.load(name).mass - 2.0) <= 1e-6 * robot.mass
+    np.testing.assert_allclose(sim.data.subtree_com[0], robot.com(q), atol=1e-6 * 1.0)
