@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from robots import LEGS
-from stability.errors import InputError
+from stability.errors import CrawlstanceError, InputError
 from stability.io import read_json, real, real_array
 
 PHASES = ("shift", "swing", "stand")
@@ -147,7 +147,10 @@ class Plan:
     world xy (m); ``start_yaw`` and ``goal_yaw`` their yaws (rad), ``None`` when not given (a
     goal without a yaw is reached facing along the walk). ``extra`` holds the optional fields
     (``route``: the body route's poses ``[x, y, yaw]``; ``failures``: every failed attempt of
-    a stuck step; ``stats``; ``planner``).
+    a stuck step; ``stats``; ``planner``). ``payload`` is the point mass the robot carried,
+    ``(kg, (x, y, z) m in the base frame)`` (``robots.Robot.payload``), or ``None``; in the
+    JSON an optional ``"payload": {"mass": kg, "point": [x, y, z]}`` (absent: none).
+    ``plan_robot(plan)`` rebuilds the robot the plan was made for.
     """
 
     robot: str
@@ -163,6 +166,7 @@ class Plan:
     extra: dict[str, Any] = field(default_factory=dict)
     start_yaw: float | None = None
     goal_yaw: float | None = None
+    payload: tuple[float, tuple[float, float, float]] | None = None
 
     @property
     def reached(self) -> bool:
@@ -183,6 +187,8 @@ class Plan:
             "frames": [f.to_dict() for f in self.frames],
             "steps": [s.to_dict() for s in self.steps],
         }
+        if self.payload is not None:
+            d["payload"] = {"mass": float(self.payload[0]), "point": _floats(self.payload[1])}
         d.update(self.extra)
         return d
 
@@ -358,13 +364,47 @@ def _parse_plan(d: Any, nq: int | None) -> Plan:
     steps = [_parse_step(s, f"plan.steps[{i}]") for i, s in enumerate(steps_raw)]
     known = {"robot", "terrain", "margin", "dt", "start", "goal", "status", "reason"}
     known |= {"start_yaw", "goal_yaw"}
-    known |= {"frames", "steps"}
+    known |= {"frames", "steps", "payload"}
     extra = {k: v for k, v in d.items() if k not in known}
     plan = Plan(
         str(robot), str(terrain), margin, dt, start, goal, str(status), reason, frames, steps, extra
     )
     plan.start_yaw, plan.goal_yaw = yaws["start_yaw"], yaws["goal_yaw"]
+    plan.payload = payload_from_dict(d)
     return plan
+
+
+def payload_from_dict(d: dict[str, Any]) -> tuple[float, tuple[float, float, float]] | None:
+    """The optional ``payload`` of a plan dict (``{"mass": kg, "point": [x, y, z]}``), or
+    ``None`` when absent; ``InputError`` naming the field when malformed."""
+    raw = d.get("payload")
+    if raw is None:
+        return None
+    if not isinstance(raw, dict) or set(raw) != {"mass", "point"}:
+        raise InputError(
+            f'plan.payload: expected {{"mass": kg, "point": [x, y, z]}}, got {_short(raw)}'
+        )
+    mass = _number(raw["mass"], "plan.payload.mass", nonneg=True)
+    point = _vector(raw["point"], 3, "plan.payload.point")
+    return mass, (float(point[0]), float(point[1]), float(point[2]))
+
+
+def plan_robot(plan: Plan | dict[str, Any]) -> Any:
+    """The robot a plan (a ``Plan`` or a plan dict) was made for: ``robots.load(plan.robot,
+    payload=plan.payload)``. ``InputError`` naming ``plan.robot`` when it cannot be loaded."""
+    import robots
+
+    name, payload = (
+        (plan.robot, plan.payload)
+        if isinstance(plan, Plan)
+        else (plan.get("robot"), payload_from_dict(plan))
+    )
+    try:
+        return robots.load(name, payload=payload)  # type: ignore[arg-type]
+    except CrawlstanceError:
+        raise
+    except ValueError as exc:
+        raise InputError(f"plan.robot: {exc}") from None
 
 
 def load_plan(plan: str | Path | dict[str, Any] | Plan, nq: int | None = None) -> Plan:

@@ -2,8 +2,9 @@
 
 One reader a kind of input: ``read_q`` (configuration files), ``floats`` (comma-separated numbers,
 negative ones included), ``load_robot`` (a robot name or description, through ``robots.load``),
-``load_terrain`` (a terrain spec) and ``Outputs`` (the files a command writes, checked before any
-work is done). Every error is a :class:`stability.errors.InputError` naming the flag and the value.
+``add_payload_argument`` and ``payload`` (``--payload M@X,Y,Z``), ``load_terrain`` (a terrain
+spec) and ``Outputs`` (the files a command writes, checked before any work is done). Every
+error is a :class:`stability.errors.InputError` naming the flag and the value.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from stability.io import read_json, read_text, real_array
 FloatArray = NDArray[np.float64]
 
 #: Flags whose value is a list of numbers that may start with a minus sign (``--goal -0.4,0``).
-NUMERIC_FLAGS = ("--goal", "--start", "--base", "--at")
+NUMERIC_FLAGS = ("--goal", "--start", "--base", "--at", "--payload")
 
 
 def numeric_argv(argv: Sequence[str]) -> list[str]:
@@ -157,16 +158,41 @@ def _read_npy(p: Path, flag: str) -> FloatArray:
     return arr
 
 
-def load_robot(name: str, flag: str = "--robot") -> Any:
-    """``robots.load(name)``: the one robot-name rule for every command; its errors name the
-    flag."""
+def load_robot(name: str, flag: str = "--robot", payload_text: str | None = None) -> Any:
+    """``robots.load(name, payload=...)``: the one robot-name rule for every command; its errors
+    name the flag. ``payload_text``: the ``--payload`` value (``M@X,Y,Z``) or None."""
+    import robots
+    from robots.errors import RobotError
+
+    carried = payload(payload_text)
+    try:
+        return robots.load(name, payload=carried)
+    except RobotError as exc:
+        raise InputError(f"{flag}: {exc}") from exc
+
+
+PAYLOAD_HELP = (
+    "a point mass the robot carries on its base: M@X,Y,Z (kg @ m in the base frame, the "
+    "URDF root link's), e.g. 3.0@0.1,0,0.05; it is in the CoM and the weight everywhere"
+)
+
+
+def add_payload_argument(p: argparse.ArgumentParser, extra_help: str = "") -> None:
+    """The ``--payload M@X,Y,Z`` flag."""
+    p.add_argument("--payload", default=None, metavar="M@X,Y,Z", help=PAYLOAD_HELP + extra_help)
+
+
+def payload(text: str | None, flag: str = "--payload") -> Any:
+    """``robots.parse_payload(text)`` (None for None); ``InputError`` naming the flag."""
+    if text is None:
+        return None
     import robots
     from robots.errors import RobotError
 
     try:
-        return robots.load(name)
+        return robots.parse_payload(text)
     except RobotError as exc:
-        raise InputError(f"{flag}: {exc}") from exc
+        raise InputError(f"{flag}: {exc}") from None
 
 
 def load_terrain(spec: str, flag: str = "--terrain") -> Any:

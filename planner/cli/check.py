@@ -11,7 +11,14 @@ from __future__ import annotations
 
 import argparse
 
-from planner.cli.args import floats, legs, load_robot, load_terrain, read_q
+from planner.cli.args import (
+    add_payload_argument,
+    floats,
+    legs,
+    load_robot,
+    load_terrain,
+    read_q,
+)
 from stability.errors import InputError
 from stability.feasible_region import METHODS
 
@@ -55,6 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--method", choices=METHODS, default="exact",
         help="feasible region method (default exact)",
     )  # fmt: skip
+    add_payload_argument(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
 
@@ -64,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.base is not None and not args.standing:
         raise InputError("--base goes with --standing (a --q file holds its own base pose)")
-    robot = load_robot(args.robot)
+    robot = load_robot(args.robot, payload_text=args.payload)
     terrain = load_terrain(args.terrain)
     if args.q:
         q = read_q(args.q, robot.nq)

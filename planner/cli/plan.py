@@ -14,6 +14,7 @@ from typing import Any
 
 from planner.cli.args import (
     Outputs,
+    add_payload_argument,
     floats,
     load_robot,
     load_terrain,
@@ -66,6 +67,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "what the straight line cannot cross (when the terrain has any); straight: walk the "
         "straight line between the poses",
     )
+    add_payload_argument(p, " (recorded in the plan JSON)")
     p.add_argument("--out", required=True, help="plan JSON to write")
     p.add_argument("--html", default=None, help="also write the replay HTML here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -77,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     out = outputs.add("--out", args.out)
     html = None if args.html is None else outputs.add("--html", args.html)
     margin = None if args.margin is None else floats(args.margin, "--margin", (1,))[0]
-    robot = load_robot(args.robot)
+    robot = load_robot(args.robot, payload_text=args.payload)
     terrain = load_terrain(args.terrain)
     t0 = time.perf_counter()
     options = crawl_options(margin, args.region)
@@ -141,10 +143,13 @@ def plan_with_progress(
             from planner.crawl.navigate import plan_route, straight_is_clear
 
             if not straight_is_clear(robot, terrain, start, goal):
-                return plan_route(robot, terrain, start, goal, opts)
+                routed = plan_route(robot, terrain, start, goal, opts)
+                routed.payload = robot.payload
+                return routed
         plan = CrawlPlanner(robot, terrain, opts).plan(start, goal)
     finally:
         bar.close()
+    plan.payload = robot.payload
     return plan
 
 

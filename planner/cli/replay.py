@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from planner.cli.args import Outputs, edges_list
+from planner.cli.args import Outputs, add_payload_argument, edges_list, payload
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -20,6 +21,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--edges", default="8", help="polyhedral outlines, comma-separated pyramid sizes"
     )
     p.add_argument("--color-by", choices=("height", "friction"), default="height")
+    add_payload_argument(
+        p, " (default: the one the plan records; give it for a plan written without one)"
+    )
     p.set_defaults(func=run)
 
 
@@ -28,6 +32,17 @@ def run(args: argparse.Namespace) -> int:
 
     html = Outputs([args.plan]).add("--html", args.html)
     edges = edges_list(args.edges)
-    path = replay_plan_html(args.plan, html, polyhedral_edges=edges, color_by=args.color_by)
+    plan = plan_with_payload(args.plan, args.payload)
+    path = replay_plan_html(plan, html, polyhedral_edges=edges, color_by=args.color_by)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
     return 0
+
+
+def plan_with_payload(path: str, payload_text: str | None) -> Any:
+    """The plan at ``path`` (validated), its payload replaced by ``--payload`` when given."""
+    from planner.plan import load_plan
+
+    plan = load_plan(path)
+    if payload_text is not None:
+        plan.payload = payload(payload_text)
+    return plan

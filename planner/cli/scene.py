@@ -10,6 +10,7 @@ from typing import Any
 
 from planner.cli.args import (
     Outputs,
+    add_payload_argument,
     edges_list,
     floats,
     load_robot,
@@ -53,13 +54,14 @@ def add_scene_arguments(p: argparse.ArgumentParser, robot_required: bool = True)
         "--edges", default="8", help="polyhedral outlines, comma-separated pyramid sizes"
     )
     p.add_argument("--color-by", choices=("height", "friction"), default="height")
+    add_payload_argument(p)
 
 
 def build_frame(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     """(robot, terrain, the scene's ``ReplayFrame``) of the scene flags."""
     from planner.replay.stance import stance_frame, standing_q
 
-    robot = load_robot(args.robot)
+    robot = load_robot(args.robot, payload_text=args.payload)
     terrain = load_terrain(args.terrain)
     if args.q:
         q = read_q(args.q, robot.nq)

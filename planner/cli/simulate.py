@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+from typing import Any
 
-from planner.cli.args import Outputs
+from planner.cli.args import Outputs, add_payload_argument
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,19 +34,24 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="replan every step from the simulated robot's measured state (configuration and "
         "where the feet touch) instead of replaying the plan's timeline",
     )
+    add_payload_argument(
+        p, " (default: the one the plan records; another one simulates the plan carrying it)"
+    )
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from planner.cli.replay import plan_with_payload
     from planner.sim.execute import simulate_plan
 
     outputs = Outputs([args.plan])
     json_out = outputs.add("--json", args.json_out) if args.json_out else None
     html_out = outputs.add("--html", args.html) if args.html else None
-    planner = _planner_of(args.plan) if args.closed_loop else None
+    plan = plan_with_payload(args.plan, args.payload)
+    planner = _planner_of(plan) if args.closed_loop else None
     report = simulate_plan(
-        args.plan,
+        plan.to_dict(),
         controller=args.controller,
         solver=args.solver,
         settle=args.settle,
@@ -60,20 +66,18 @@ def run(args: argparse.Namespace) -> int:
     if html_out is not None:
         from planner.replay.sim_replay import replay_simulation_html
 
-        path = replay_simulation_html(args.plan, report, html_out)
+        path = replay_simulation_html(plan, report, html_out)
         print(f"replay: {path} ({path.stat().st_size / 1e6:.1f} MB)")
     return 1 if report.fell else 0
 
 
-def _planner_of(path: str) -> object:
-    """The planner that made the plan at ``path``: its robot, terrain, margin and region
+def _planner_of(plan: Any) -> object:
+    """The planner that made ``plan``: its robot (with its payload), terrain, margin and region
     method (the closed loop replans with it)."""
-    import robots
     from planner.crawl import CrawlOptions, CrawlPlanner
-    from planner.plan import load_plan
+    from planner.plan import plan_robot
     from planner.terrain import terrain_from_spec
 
-    plan = load_plan(path)
     method = (plan.extra.get("planner") or {}).get("region_method", "auto")
     options = CrawlOptions(margin=plan.margin, region_method=str(method))
-    return CrawlPlanner(robots.load(plan.robot), terrain_from_spec(plan.terrain), options)
+    return CrawlPlanner(plan_robot(plan), terrain_from_spec(plan.terrain), options)
