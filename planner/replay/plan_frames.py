@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from planner.plan import Plan, load_plan
+from planner.plan import Plan, load_plan, plan_robot
 from planner.replay.frame import ReplayFrame
 from stability import Contact
-from stability.errors import CrawlstanceError, InputError
+from stability.errors import InputError
 
 #: Largest distance (m) of a plan's base, CoM, contact or swing foot from its start and goal.
 MAX_DISTANCE = 1000.0
@@ -32,14 +32,7 @@ def check_plan(plan: Plan, robot: Any = None) -> None:
     robot's ``nq``, a ``com`` that is not the robot's CoM at ``q`` (another robot's name, edited
     values). ``robot`` defaults to ``robots.load(plan.robot)``."""
     if robot is None:
-        import robots
-
-        try:
-            robot = robots.load(plan.robot)
-        except CrawlstanceError:
-            raise
-        except ValueError as exc:
-            raise InputError(f"plan.robot: {exc}") from None
+        robot = plan_robot(plan)  # with the plan's payload
     problems = _far_values(plan)
     if not problems:
         problems = _com_disagreements(plan, robot)

@@ -178,14 +178,13 @@ def replay_simulation_html(plan: Any, report: Any, path: str | Path, **kwargs: A
     path): the simulated robot over the translucent planned one, with the timeline chart.
     ``report``: a ``SimReport``, its ``to_dict()`` or a path to its JSON. Keyword arguments go
     to ``planner.replay.html.write_html``."""
-    import robots
-    from planner.plan import load_plan
+    from planner.plan import load_plan, plan_robot
     from planner.terrain import terrain_from_spec
 
     if isinstance(report, (str, Path)):
         report = read_json(report, "simulation report")
     p = load_plan(plan)
-    robot = robots.load(p.robot)
+    robot = plan_robot(p)
     check_plan(p, robot)
     frames = frames_from_plan(p)
     times, qs, _ = sim_trajectory(report, robot.nq)

@@ -118,6 +118,7 @@ def simulate_plan(
     ``closed_loop=True`` replans every step with ``planner`` (a ``CrawlPlanner`` for the plan's
     robot and terrain) from the simulated robot's measured state, towards the plan's goal; the
     plan then only gives the start, the goal and the first configuration."""
+    from planner.plan import plan_robot
     from planner.terrain import terrain_from_spec
     from stability.io import read_json
 
@@ -126,7 +127,7 @@ def simulate_plan(
         raise InputError(f"controller: expected 'wbc' or 'pd', got {controller!r}")
     if closed_loop and planner is None:
         raise InputError("planner: closed_loop=True needs a CrawlPlanner to replan with")
-    robot = robots.load(data["robot"])
+    robot = plan_robot(data)  # with the plan's payload
     frames = data["frames"]
     terrain = planner.terrain if closed_loop else terrain_from_spec(data["terrain"])
     goal = np.asarray(data.get("goal", frames[-1]["q"][:2]), dtype=float)
