@@ -6,13 +6,16 @@ payload, so ``plan_robot`` rebuilds the same robot."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from frame_checks import check_frames
 
 import robots
 from planner.cli.plan import plan_with_progress
 from planner.crawl import CrawlOptions
 from planner.plan import Plan, plan_robot
+from planner.replay.plan_frames import check_plan
 from planner.terrain import terrain_from_spec
+from stability.errors import InputError
 
 PAYLOAD = (1.0, (0.06, 0.02, 0.05))  # kg, m in the base frame: 40 % of solo12's mass
 
@@ -36,3 +39,8 @@ def test_solo12_with_a_payload_plans_half_a_metre() -> None:
     del legacy["payload"]
     assert Plan.from_dict(legacy).payload is None
     assert plan_robot(Plan.from_dict(legacy)) is plain
+    # replay's consistency check rebuilds the payload robot from the JSON; without the
+    # payload the frames' CoMs contradict the plain robot
+    check_plan(again)
+    with pytest.raises(InputError, match="com"):
+        check_plan(Plan.from_dict(legacy))
