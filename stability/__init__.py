@@ -16,6 +16,7 @@ from stability.feasible_region import (
     feasible_region,
     gravito_inertial_region,
 )
+from stability.force_limits import ForceLimits
 from stability.gravito_inertial import GravitoInertialRegion
 from stability.region import FeasibleRegion
 from stability.stance import load_stance
@@ -28,6 +29,7 @@ __all__ = [
     "CrawlstanceError",
     "CriticalCurves",
     "FeasibleRegion",
+    "ForceLimits",
     "ForceWitness",
     "GravitoInertialRegion",
     "InputError",

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 
 from stability.cones import FloatArray, tangent_frame
 from stability.errors import InputError, OutOfRangeError
+from stability.force_limits import ForceLimits, as_force_limits
 from stability.io import real, real_array
 
 
@@ -29,14 +30,26 @@ class Contact:
             that is not unit length is normalised; a zero normal is an error.
         mu: Coulomb friction coefficient, > 0.
         name: optional label used in error messages and reports (for example ``"LF"``).
+        force_limits: optional linear limits ``A f <= b`` on the force the ground applies here
+            (world frame, newtons; ``stability.force_limits``), beside the cone. A dict
+            ``{"A": [[...]], "b": [...]}`` is accepted. Regions then need the robot's ``mass``.
     """
 
     position: FloatArray
     normal: FloatArray
     mu: float
     name: str = field(default="", compare=False)
+    force_limits: ForceLimits | None = field(default=None, compare=False)
 
-    def __init__(self, position: ArrayLike, normal: ArrayLike, mu: float, name: str = "") -> None:
+    def __init__(
+        self,
+        position: ArrayLike,
+        normal: ArrayLike,
+        mu: float,
+        name: str = "",
+        *,
+        force_limits: ForceLimits | dict[str, Any] | None = None,
+    ) -> None:
         label = f"contact {name!r}" if name else "contact"
         p = _vector3(position, f"{label}: position")
         n = _vector3(normal, f"{label}: normal")
@@ -51,6 +64,17 @@ class Contact:
         object.__setattr__(self, "normal", n)
         object.__setattr__(self, "mu", mu_f)
         object.__setattr__(self, "name", str(name))
+        object.__setattr__(
+            self, "force_limits", as_force_limits(force_limits, f"{label}: force_limits")
+        )
+
+    def with_limits(self, force_limits: ForceLimits | None) -> Contact:
+        """This contact with other (already validated) limits; nothing else changes."""
+        out = object.__new__(Contact)
+        for key in ("position", "normal", "mu", "name"):
+            object.__setattr__(out, key, getattr(self, key))
+        object.__setattr__(out, "force_limits", force_limits)
+        return out
 
     def with_position(self, position: tuple[float, float, float]) -> Contact:
         """This contact moved to ``position`` (three finite floats, metres; e.g. a normalised
@@ -65,6 +89,7 @@ class Contact:
         object.__setattr__(out, "normal", self.normal)
         object.__setattr__(out, "mu", self.mu)
         object.__setattr__(out, "name", self.name)
+        object.__setattr__(out, "force_limits", self.force_limits)
         return out
 
     @property
@@ -105,6 +130,8 @@ class Contact:
         }
         if self.name:
             d["name"] = self.name
+        if self.force_limits is not None:
+            d["force_limits"] = self.force_limits.to_dict()
         return d
 
 
@@ -127,7 +154,15 @@ def as_contacts(contacts: Iterable[Contact | dict[str, Any] | Sequence[Any]]) ->
                 missing = [k for k in ("position", "normal", "mu") if k not in c]
                 if missing:
                     raise InputError(f"missing field(s) {', '.join(missing)}")
-                out.append(Contact(c["position"], c["normal"], c["mu"], c.get("name", "")))
+                out.append(
+                    Contact(
+                        c["position"],
+                        c["normal"],
+                        c["mu"],
+                        c.get("name", ""),
+                        force_limits=c.get("force_limits"),
+                    )
+                )
             else:
                 p, n, mu = c
                 out.append(Contact(p, n, mu))

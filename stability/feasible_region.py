@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -35,6 +35,7 @@ from stability.cones import check_edges
 from stability.contact import Contact, validated_contacts
 from stability.equilibrium import GRAVITY
 from stability.errors import InputError, OutOfRangeError
+from stability.force_limits import has_limits, scaled_contacts, weight_of
 from stability.gravito_inertial import (
     GravitoInertialRegion,
     apparent_down,
@@ -63,6 +64,7 @@ class RegionRequest:
     edges: int
     tolerance: float
     exact_algorithm: str
+    limited: bool = False  #: some contact carries force limits (weight-scaled by now)
 
 
 RegionMethod = Callable[[RegionRequest], FeasibleRegion]
@@ -77,8 +79,14 @@ def _paper_method() -> tuple[Callable[..., FeasibleRegion], Callable[..., bool]]
     return critical_region_validated, supports_validated
 
 
+#: ``region.notes`` when force limits send ``"auto"`` to the conic method.
+LIMITS_NOTE = "socp: force limits; the critical-curve method needs pure cones"
+
+
 def _critical_or_socp(req: RegionRequest) -> FeasibleRegion:
     """``"auto"``: the paper's method where its assumptions hold, else the conic method."""
+    if req.limited:
+        return _socp(req)
     critical_region, supports = _paper_method()
     if supports(req.contacts):
         # The paper's method (closed-form pieces first, then Newton on the critical-curve
@@ -88,6 +96,11 @@ def _critical_or_socp(req: RegionRequest) -> FeasibleRegion:
 
 
 def _critical_only(req: RegionRequest) -> FeasibleRegion:
+    if req.limited:
+        raise InputError(
+            "exact_algorithm: 'critical' needs pure friction cones (the critical curves of "
+            "docs/math.md §6 know no force limits); use 'auto' or 'socp' with force_limits"
+        )
     critical_region, supports = _paper_method()
     if not supports(req.contacts):
         raise InputError(
@@ -141,6 +154,7 @@ def feasible_region(
     exact_algorithm: str = "auto",
     acceleration: ArrayLike | None = None,
     com_height: float = 0.0,
+    mass: float | None = None,
 ) -> FeasibleRegion:
     """Horizontal CoM positions at which the contacts can hold the robot still against gravity
     (or, with ``acceleration``, hold its CoM accelerating with no change of angular momentum).
@@ -164,6 +178,11 @@ def feasible_region(
             (``gravito_inertial_region(...).at_height(com_height)``, docs/math.md §14).
         com_height: the CoM height (m, world z) the region is for; only with ``acceleration``
             (the static region is the same at every height).
+        mass: the robot's mass (kg, > 0; weight ``mass * GRAVITY``), required when a contact
+            carries ``force_limits`` (newtons), ignored otherwise (but validated). With limits
+            ``"exact"`` runs the conic method (``region.notes`` says so; ``"critical"`` raises
+            ``InputError``), ``"polyhedral"`` and ``"outer"`` intersect their pyramids with the
+            limits (docs/math.md §15).
 
     Returns:
         A ``FeasibleRegion`` (possibly empty: an empty region is an answer, not an error).
@@ -175,9 +194,11 @@ def feasible_region(
     """
     t0 = time.perf_counter()
     cs = validated_contacts(contacts)
+    limited = has_limits(cs)
+    weight = weight_of(mass, cs) if mass is not None or limited else GRAVITY  # newtons
     if acceleration is not None:
         region_at = gravito_inertial_region(
-            cs, acceleration, method, edges, tolerance, exact_algorithm
+            cs, acceleration, method, edges, tolerance, exact_algorithm, mass=mass
         ).at_height(com_height)
         return FeasibleRegion(
             region_at.vertices,
@@ -186,7 +207,10 @@ def feasible_region(
             time.perf_counter() - t0,
             outer_vertices=region_at.outer_vertices,
             edges=region_at.edges,
+            notes=region_at.notes,
         )
+    if limited:
+        cs = scaled_contacts(cs, weight)  # weight-scaled from here on (force_limits.py)
     if method not in _METHODS:
         raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     n = check_edges(edges) if method in PYRAMID_METHODS else 8
@@ -209,7 +233,11 @@ def feasible_region(
             f"tolerance: {tol:g} m is below {MIN_RELATIVE_TOLERANCE:g} of the stance size "
             f"{norm.scale:g} m (the finest certified accuracy)"
         )
-    region = _METHODS[method](RegionRequest(normalised, n, tol / norm.scale, exact_algorithm))
+    region = _METHODS[method](
+        RegionRequest(normalised, n, tol / norm.scale, exact_algorithm, limited)
+    )
+    if limited and method == "exact" and not region.notes:
+        region = replace(region, notes=LIMITS_NOTE)
     if method in TOLERANCE_METHODS and region.tolerance > tol / norm.scale * (1.0 + 1e-9):
         raise OutOfRangeError(
             f"tolerance: {tol:g} m could not be certified for this stance (reached "
@@ -225,6 +253,7 @@ def feasible_region(
         time.perf_counter() - t0,
         outer_vertices=outer,
         edges=region.edges,
+        notes=region.notes,
     )
 
 
@@ -236,6 +265,7 @@ def gravito_inertial_region(
     tolerance: float = DEFAULT_TOLERANCE,
     exact_algorithm: str = "auto",
     gravity: float = GRAVITY,
+    mass: float | None = None,
 ) -> GravitoInertialRegion:
     """The CoM positions at which the contacts hold ``m (g_vec - a)`` with no change of angular
     momentum: a prism along the apparent down ``d = (g_vec - a) / |g_vec - a|`` (docs/math.md
@@ -253,19 +283,28 @@ def gravito_inertial_region(
             region to the polygon, in the world-horizontal cut at any height (the section is
             computed to ``tolerance * -d^z``, since the cut stretches it by ``1 / -d^z``).
         gravity: m/s^2 (``GRAVITY``).
+        mass: kg, required with ``force_limits`` (newtons): the load the contacts hold is
+            ``mass |g_vec - a|``, and the limits rotate with the frame (``A Rot^T f' <= b``).
     """
     cs = validated_contacts(contacts)
-    d, _ = apparent_down(acceleration, gravity)
+    d, load = apparent_down(acceleration, gravity)
+    if mass is not None or has_limits(cs):
+        weight_of(mass, cs)  # validates mass
     rot = rotation_to_vertical(d)
     pivot = np.mean([c.position for c in cs], axis=0)
     tol = real(tolerance, "tolerance", positive=True) * float(-d[2])
-    section = feasible_region(rotated_contacts(cs, rot, pivot), method, edges, tol, exact_algorithm)
+    # the section's weight is mass * load; feasible_region counts mass * GRAVITY
+    m_section = None if mass is None else float(mass) * load / GRAVITY
+    section = feasible_region(
+        rotated_contacts(cs, rot, pivot), method, edges, tol, exact_algorithm, mass=m_section
+    )
     return GravitoInertialRegion(section, rot, pivot, as_acceleration(acceleration), float(gravity))
 
 
 __all__ = [
     "DEFAULT_TOLERANCE",
     "EXACT_ALGORITHMS",
+    "LIMITS_NOTE",
     "METHODS",
     "MIN_RELATIVE_TOLERANCE",
     "PYRAMID_METHODS",

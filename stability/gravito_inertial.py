@@ -172,6 +172,7 @@ class GravitoInertialRegion:
             sec.seconds,
             outer_vertices=to_world(sec.outer_vertices),
             edges=sec.edges,
+            notes=sec.notes,
         )
 
     def reference_points(self, coms: ArrayLike, com_height: float = 0.0) -> FloatArray:
@@ -209,12 +210,14 @@ def rotated_contacts(
     contacts: Sequence[Contact], rotation: FloatArray, pivot: FloatArray
 ) -> list[Contact]:
     """The contacts in the rotated frame: positions ``Rot (x_i - pivot)``, normals ``Rot n_i``,
-    the same ``mu`` and names (a Coulomb cone is its normal and ``mu``, docs/math.md §14)."""
+    the same ``mu`` and names (a Coulomb cone is its normal and ``mu``, docs/math.md §14);
+    force limits ``A f <= b`` become ``A Rot^T f' <= b`` (forces rotate with the frame)."""
     out = []
     for c in contacts:
         p = rotation @ (np.asarray(c.position, dtype=float) - pivot)
         n = rotation @ np.asarray(c.normal, dtype=float)
-        out.append(Contact(p, n / np.linalg.norm(n), c.mu, name=c.name))
+        fl = None if c.force_limits is None else c.force_limits.rotated(rotation)
+        out.append(Contact(p, n / np.linalg.norm(n), c.mu, name=c.name, force_limits=fl))
     return out
 
 

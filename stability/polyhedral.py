@@ -17,8 +17,10 @@ The result is then certified independently of the pivoting: each basis is re-sol
 and must be primal feasible and dual feasible (optimal) over its whole arc of directions, which
 proves that the polygon's support function equals the polytope's. If that check or anything
 else fails, an incremental projection with scipy's HiGHS LPs is used instead, so a wrong region
-is never returned. All tolerances are relative: positions are centred and divided by the stance
-size before solving.
+is never returned. Contacts with force limits (weight-scaled ``A f <= b``, docs/math.md §15) add
+rows with slack columns; that larger LP is projected by the HiGHS incremental projection (the
+kernels know the 4-row problem only). All tolerances are relative: positions are centred and
+divided by the stance size before solving.
 
 The pivoting, the certificate and the clean-up run in one compiled call
 (``_numba/polyhedral.py``, numba, imported on first use) when numba is available; the numpy
@@ -40,6 +42,7 @@ from stability._numba import cache as _jit
 from stability.cones import check_edges, generators, halfspace_rows, stacked_from_generators
 from stability.contact import Contact, FloatArray, check_not_collinear, contact_arrays
 from stability.errors import InputError
+from stability.force_limits import has_limits, limit_rows
 from stability.region import FeasibleRegion, empty_region
 
 _B = np.array([0.0, 0.0, 1.0, 0.0])
@@ -53,7 +56,7 @@ _ANG = 1e-10  #: breakpoints closer than this (radians) are ties
 _TWO_PI = 2.0 * math.pi
 _FIVE = np.linspace(0.0, 1.0, 5)
 #: How often each path ran (for tests and benchmarks): contour tracking or the HiGHS fallback.
-STATS = {"fast": 0, "fallback": 0}
+STATS = {"fast": 0, "fallback": 0, "limits": 0}
 #: Contour tracking, certificate and clean-up in the compiled kernel (``_numba/polyhedral.py``)
 #: when numba is available; False forces the numpy path (tests compare the two).
 USE_KERNEL = True
@@ -108,9 +111,11 @@ def polyhedral_region(
         raise InputError("contacts: need at least one contact, got none")
     method = "outer" if outer else "polyhedral"
     p, _, _ = contact_arrays(cs)
+    limited = has_limits(cs)
     if len(cs) == 1:
         # One contact must carry f = e alone (zero horizontal force, unit vertical force).
-        holds = _in_pyramid(cs[0], n, outer)
+        fl = cs[0].force_limits
+        holds = _in_pyramid(cs[0], n, outer) and (fl is None or fl.holds([0.0, 0.0, 1.0]))
         point = p[:1, :2].copy() if holds else np.zeros((0, 2))
         return FeasibleRegion(point, method, 0.0, time.perf_counter() - t0, edges=n)
     if not _clearly_not_collinear(p):
@@ -125,7 +130,13 @@ def polyhedral_region(
 
     verts: FloatArray | None = None
     try:
-        if fast:
+        if limited:
+            # Force limits (weight-scaled): slack columns s >= 0 with lim W lam + s = b; the
+            # contour-tracking kernels know the 4-row problem only, so HiGHS projects.
+            A, C, b = _with_limits(cs, gens, A, C)
+            verts = _incremental(A, C, b=b)
+            STATS["limits"] += 1
+        elif fast:
             try:
                 verts = _tracked_polygon(A, C)
                 STATS["fast"] += 1
@@ -140,6 +151,26 @@ def polyhedral_region(
         return empty_region(method, 0.0, time.perf_counter() - t0)
     world = verts * scale + centre[:2]
     return FeasibleRegion(world, method, 0.0, time.perf_counter() - t0, edges=n)
+
+
+def _with_limits(
+    cs: Sequence[Contact], gens: FloatArray, A: FloatArray, C: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The standard-form LP data with every contact's force limits ``A_i f_i <= b_i``
+    (weight-scaled; ``f_i = gens_i lam_i``) as rows with slack columns: ``(A', C', b')``."""
+    k, _, n = gens.shape
+    lim_A, lim_b = limit_rows(cs)  # (r, 3k)
+    r = len(lim_b)
+    W = np.zeros((3 * k, k * n))
+    for i in range(k):
+        W[3 * i : 3 * i + 3, i * n : (i + 1) * n] = gens[i]
+    A2 = np.zeros((4 + r, k * n + r))
+    A2[:4, : k * n] = A
+    A2[4:, : k * n] = lim_A @ W
+    A2[4:, k * n :] = np.eye(r)
+    C2 = np.zeros((2, k * n + r))
+    C2[:, : k * n] = C
+    return A2, C2, np.concatenate((_B, lim_b))
 
 
 def _clearly_not_collinear(p: FloatArray) -> bool:
@@ -501,15 +532,16 @@ def _clean(pts: FloatArray, eps: float = 1e-9) -> FloatArray:
 # ------------------------------------------------------------------- fallback: HiGHS LPs
 
 
-def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-9) -> FloatArray:
-    """Incremental projection (docs/math.md §11) with scipy HiGHS LPs, normalised units; (0, 2) if
-    empty. Slower (about 2 ms per LP) but independent of the pivoting code above."""
+def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-9, b: FloatArray = _B) -> FloatArray:
+    """Incremental projection (docs/math.md §11) with scipy HiGHS LPs of ``{C lam : A lam = b,
+    lam >= 0}``, normalised units; (0, 2) if empty. Slower (about 2 ms per LP) but independent
+    of the pivoting code above."""
     from scipy.optimize import linprog  # loaded on first use
 
     m = A.shape[1]
 
     def support(d: FloatArray) -> FloatArray | None:
-        res = linprog(-(d @ C), A_eq=A, b_eq=_B, bounds=(0, None), method="highs", options=_HIGHS)
+        res = linprog(-(d @ C), A_eq=A, b_eq=b, bounds=(0, None), method="highs", options=_HIGHS)
         if res.status == 2:
             return None
         if res.status == 3:
@@ -520,8 +552,8 @@ def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-9) -> FloatArray:
         # Polish: re-solve the equalities on the LP's support so the point is exactly feasible.
         supp = np.flatnonzero(lam > 1e-10 * max(1.0, float(lam.max())))
         if 0 < len(supp) <= A.shape[0]:
-            ls, *_ = np.linalg.lstsq(A[:, supp], _B, rcond=None)
-            if np.all(ls >= 0) and np.max(np.abs(A[:, supp] @ ls - _B)) < 1e-12:
+            ls, *_ = np.linalg.lstsq(A[:, supp], b, rcond=None)
+            if np.all(ls >= 0) and np.max(np.abs(A[:, supp] @ ls - b)) < 1e-12:
                 lam = np.zeros(m)
                 lam[supp] = ls
         return np.asarray(C @ lam)

@@ -16,7 +16,10 @@ Two transformations change no answer and are applied before any method runs:
   pyramids): a cone around the vertical normal only holds forces with ``f_z >= 0`` and contains
   the vertical force, so ``x~ = sum_i f_i^z x~_i - z sum_i f~_i = sum_i f_i^z x~_i`` is a convex
   combination of the ``x~_i`` (``sum_i f~_i = 0``), and purely vertical forces reach every such
-  combination. Replacing every ``mu`` by 1 there changes no answer.
+  combination. Replacing every ``mu`` by 1 there changes no answer. Not with force limits
+  (``Contact.force_limits``): a limit row may involve the tangential force, so the friction then
+  matters and must be in range. Translation and scaling stay exact with limits: forces are
+  unchanged by them.
 
 What remains is refused with :class:`~stability.errors.OutOfRangeError` naming the value: a
 friction outside ``[MIN_MU, MAX_MU]`` (not on flat ground), a coordinate beyond
@@ -35,6 +38,7 @@ import numpy as np
 from stability.cones import FloatArray
 from stability.contact import Contact
 from stability.errors import OutOfRangeError
+from stability.force_limits import has_limits
 
 #: Friction coefficients the methods are valid for. Off flat ground the exact region grows like
 #: ``mu`` times the contacts' height differences (at mu = 1e4 it is 1e4 stance sizes across), so a
@@ -82,7 +86,8 @@ def check_friction(contacts: Sequence[Contact]) -> list[Contact]:
     bad = [i for i, c in enumerate(contacts) if not MIN_MU <= c.mu <= MAX_MU]
     if not bad:
         return list(contacts)
-    if is_flat(contacts):
+    if is_flat(contacts) and not has_limits(contacts):
+        # not with force limits: a limit row may make tangential forces matter
         return [Contact(c.position, c.normal, FLAT_MU, c.name) for c in contacts]
     c = contacts[bad[0]]
     raise OutOfRangeError(

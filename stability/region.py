@@ -35,6 +35,8 @@ class FeasibleRegion:
         outer_vertices: optional certified outer polygon (exact methods): the true region lies
             inside it.
         edges: pyramid edge count for polyhedral and outer regions, else None.
+        notes: optional remarks of the dispatcher (for example why a method ran: force limits
+            route the exact region to the conic method), "" when none.
     """
 
     vertices: FloatArray
@@ -43,6 +45,7 @@ class FeasibleRegion:
     seconds: float = 0.0
     outer_vertices: FloatArray | None = field(default=None, repr=False)
     edges: int | None = None
+    notes: str = ""
 
     def __post_init__(self) -> None:
         v = np.asarray(self.vertices, dtype=float).reshape(-1, 2)
@@ -102,6 +105,8 @@ class FeasibleRegion:
         }
         if self.edges is not None:
             d["edges"] = self.edges
+        if self.notes:
+            d["notes"] = self.notes
         return d
 
     def to_json(self, indent: int | None = None) -> str:
@@ -135,7 +140,10 @@ class FeasibleRegion:
         edges = d.get("edges")
         if edges is not None:
             edges = integer(edges, "region.edges", minimum=3)
-        return cls(v, d["method"], tol, seconds, edges=edges)
+        notes = d.get("notes", "")
+        if not isinstance(notes, str):
+            raise InputError(f"region.notes: expected a string, got {notes!r}")
+        return cls(v, d["method"], tol, seconds, edges=edges, notes=notes)
 
     @classmethod
     def from_json(cls, text: str | Path) -> FeasibleRegion:

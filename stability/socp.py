@@ -31,6 +31,10 @@ an actual equilibrium (cone membership checked, residual at rounding level). The
 polygons come from projection.py, and ``region.tolerance = Hausdorff(inner, outer)`` bounds the
 distance of any feasible CoM from the returned polygon.
 
+Force limits (``Contact.force_limits``, weight-scaled here: the dispatcher scales them) add the
+linear rows ``A f <= b`` to the primal and multipliers ``nu >= 0`` to the dual (docs/math.md
+§15): the bound becomes ``lambda_3 + nu . b``, certified the same way (clarabel oracle only).
+
 Emptiness and the strictly interior equilibrium used for mixing come from one clarabel SOCP (the
 max-margin force problem of ``feasibility/max_margin.py``). Geometry is normalised (centroid,
 size) internally.
@@ -50,6 +54,7 @@ from stability.errors import InputError
 from stability.feasibility.max_margin import max_margin_equilibrium
 from stability.feasibility.solver import settings as clarabel_settings
 from stability.feasibility.solver import solved
+from stability.force_limits import limit_rows
 from stability.io import real
 from stability.projection import project
 from stability.region import FeasibleRegion, empty_region
@@ -81,6 +86,9 @@ class _Stance:
     R: FloatArray  # (k, 3, 2)  M_i L_i^T
     H_pinv: FloatArray  # (3k, 4)
     mu: FloatArray  # (k,)
+    lim_A: FloatArray  # (r, 3k) force limits lim_A f <= lim_b (weight-scaled), r >= 0
+    lim_b: FloatArray  # (r,)
+    lim_R: FloatArray  # (k, 3, r)  M_i lim_A_i^T: a limit multiplier's share of g_i
 
 
 def _stance(contacts: Sequence[Contact]) -> _Stance:
@@ -103,7 +111,11 @@ def _stance(contacts: Sequence[Contact]) -> _Stance:
     R = np.einsum("kab,kbj->kaj", M, Lb)
     KJK = np.einsum("kai,a,kaj->kij", K, _J, K)
     H_pinv = np.asarray(np.linalg.pinv(H), dtype=float)
-    return _Stance(tuple(contacts), centre, scale, H, L, M, K, KJK, R, H_pinv, mu)
+    lim_A, lim_b = limit_rows(contacts)
+    lim_R = np.einsum("kab,kbr->kar", M, lim_A.T.reshape(k, 3, len(lim_b)))
+    return _Stance(
+        tuple(contacts), centre, scale, H, L, M, K, KJK, R, H_pinv, mu, lim_A, lim_b, lim_R
+    )
 
 
 def _soc_entry(a: FloatArray, r: FloatArray) -> FloatArray:
@@ -203,8 +215,7 @@ class BarrierOracle:
     def _into_cones(self, f: FloatArray) -> FloatArray:
         """Mix each force vector with the interior equilibrium where it leaves a cone; rows that
         cannot be repaired become NaN (the projection skips them)."""
-        st = self.st
-        marg = cone_margins(st.M, st.mu, f)  # (m, k)
+        marg = self._margins(f)  # (m, k + r)
         bad = np.any(marg < 0.0, axis=1)
         if not np.any(bad):
             return f
@@ -213,16 +224,25 @@ class BarrierOracle:
             f[bad] = np.nan
             return f
         fc = self.f_interior
-        mc = cone_margins(st.M, st.mu, fc[None, :])[0]
+        mc = self._margins(fc[None, :])[0]
         mb = marg[bad]
         theta = np.max(np.where(mb < 0, -mb / (mc[None, :] - mb), 0.0), axis=1)
         theta = np.minimum(1.0, theta * (1.0 + 1e-6) + 1e-15)
         f[bad] = (1.0 - theta[:, None]) * f[bad] + theta[:, None] * fc[None, :]
-        still = np.any(cone_margins(st.M, st.mu, f[bad]) < 0.0, axis=1)
+        still = np.any(self._margins(f[bad]) < 0.0, axis=1)
         if np.any(still):
             idx = np.flatnonzero(bad)[still]
             f[idx] = np.nan
         return f
+
+    def _margins(self, f: FloatArray) -> FloatArray:
+        """Cone margins (m, k) and, with force limits, the slacks ``lim_b - lim_A f`` (m, r),
+        side by side: every entry >= 0 iff the forces are admissible (both concave in f)."""
+        st = self.st
+        marg = cone_margins(st.M, st.mu, f)
+        if len(st.lim_b) == 0:
+            return marg
+        return np.hstack((marg, st.lim_b[None, :] - f @ st.lim_A.T))
 
 
 class ClarabelOracle(BarrierOracle):
@@ -237,15 +257,19 @@ class ClarabelOracle(BarrierOracle):
         import scipy.sparse as sp
 
         k = len(st.mu)
-        rows = [st.H]
+        nl = len(st.lim_b)
+        rows = [st.H, st.lim_A]
         for i, c in enumerate(st.contacts):
             s_, t_ = c.tangents()
             blk = np.zeros((3, 3 * k))
             blk[:, 3 * i : 3 * i + 3] = -np.vstack((c.mu * c.normal, s_, t_))
             rows.append(blk)
         A = sp.csc_matrix(np.vstack(rows))
-        b = np.concatenate((EQUILIBRIUM_RHS, np.zeros(3 * k)))
-        cones = [clarabel.ZeroConeT(4)] + [clarabel.SecondOrderConeT(3)] * k
+        b = np.concatenate((EQUILIBRIUM_RHS, st.lim_b, np.zeros(3 * k)))
+        cones = [clarabel.ZeroConeT(4)]
+        if nl:
+            cones.append(clarabel.NonnegativeConeT(nl))
+        cones += [clarabel.SecondOrderConeT(3)] * k
         P = sp.csc_matrix((3 * k, 3 * k))
         self._solver = clarabel.DefaultSolver(
             P, np.zeros(3 * k), A, b, cones, clarabel_settings(_ORACLE_TOLERANCE)
@@ -255,26 +279,36 @@ class ClarabelOracle(BarrierOracle):
         st = self.st
         m = len(D)
         k = len(st.mu)
+        nl = len(st.lim_b)
         f = np.full((m, 3 * k), np.nan)
         lam = np.zeros((m, 4))
+        nu = np.zeros((m, nl))
         good = np.zeros(m, dtype=bool)
         for j, d in enumerate(D):
             self._solver.update(q=-(st.L.T @ d))
             sol = self._solver.solve()
             if str(sol.status) in ("Solved", "AlmostSolved"):
                 f[j] = sol.x
-                lam[j] = np.asarray(sol.z)[:4]
+                z = np.asarray(sol.z)
+                lam[j] = z[:4]
+                nu[j] = z[4 : 4 + nl]
                 good[j] = True
         self.solves += m
-        # Certified bounds: push each dual point into every dual cone along `direction`.
+        # Certified bounds: push each dual point into every dual cone along `direction`. With
+        # force limits the dual point is (lambda, nu >= 0), g_i = H_i^T lambda + A_i^T nu -
+        # L_i^T d, and the bound lambda_3 + nu . b (docs/math.md §15).
         r = np.einsum("kab,mb->mka", st.R, D)
+        if nl:
+            nu = np.maximum(nu, 0.0)
+            r = r - np.einsum("kar,mr->mka", st.lim_R, nu)
         a = st.K @ self.direction
         rr = r - np.einsum("kaj,mj->mka", st.K, lam)
         alpha = np.maximum(np.max(_soc_entry(a[None, :, :], rr), axis=1), 0.0)
         lam = lam + (alpha * (1.0 + 1e-12) + 1e-13)[:, None] * self.direction[None, :]
         w = np.einsum("kaj,mj->mka", st.K, lam) - r
         feasible = np.all((w[..., 0] ** 2 >= w[..., 1] ** 2 + w[..., 2] ** 2) & (w[..., 0] >= 0), 1)
-        bounds = np.where(good & feasible, lam[:, 2], np.inf)
+        value = lam[:, 2] + (nu @ st.lim_b if nl else 0.0)
+        bounds = np.where(good & feasible, value, np.inf)
         res = EQUILIBRIUM_RHS[None, :] - np.nan_to_num(f) @ st.H.T
         f = f + res @ st.H_pinv.T
         f[~good] = np.nan
@@ -322,7 +356,8 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
     k = len(cs)
     if k == 1:
         c = cs[0]
-        if c.holds_vertical:
+        fl = c.force_limits
+        if c.holds_vertical and (fl is None or fl.holds([0.0, 0.0, 1.0])):
             v = c.position[:2].reshape(1, 2)
             return FeasibleRegion(v, METHOD, 0.0, time.perf_counter() - t0, outer_vertices=v)
         return empty_region(METHOD, 0.0, time.perf_counter() - t0)
@@ -337,7 +372,9 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
         return FeasibleRegion(v, METHOD, 0.0, time.perf_counter() - t0, outer_vertices=v)
     st = _stance(cs)
     direction = _dual_direction(st)
-    oracle = (ClarabelOracle if ORACLE == "clarabel" else BarrierOracle)(st, direction, f_int)
+    # the barrier oracle knows the cones only: force limits always use clarabel
+    barrier = ORACLE == "barrier" and len(st.lim_b) == 0
+    oracle = (BarrierOracle if barrier else ClarabelOracle)(st, direction, f_int)
     tol_n = tol / st.scale
     # Barrier gap 2k/t well below the tolerance, so the polygons meet it with few directions.
     oracle.t_final = 16.0 * 2.0 * len(cs) / tol_n

@@ -1,5 +1,8 @@
 """Stance files: ``{"contacts": [{"position": [x, y, z], "normal": [nx, ny, nz], "mu": m}, ...]}``.
 
+A contact may also carry ``"force_limits": {"A": [[ax, ay, az], ...], "b": [...]}`` (``A f <=
+b``, world frame, newtons; ``stability.force_limits``) and ``"name"``.
+
 Positions in metres, world frame (z up). Read strictly (``stability.io``) and validated on load;
 errors name the file and field.
 """
@@ -14,6 +17,7 @@ import numpy as np
 
 from stability.contact import Contact, check_not_collinear, validated_contacts
 from stability.errors import InputError
+from stability.force_limits import ForceLimits
 from stability.io import read_json, real, real_array
 
 
@@ -42,8 +46,11 @@ def stance_from_dict(data: Any, source: str = "stance") -> list[Contact]:
         position = real_array(c["position"], f"{where}.position", (3,))
         normal = real_array(c["normal"], f"{where}.normal", (3,))
         mu = real(c["mu"], f"{where}.mu", positive=True)
+        limits = None
+        if "force_limits" in c:
+            limits = ForceLimits.from_dict(c["force_limits"], f"{where}.force_limits")
         try:
-            out.append(Contact(position, normal, mu, name))
+            out.append(Contact(position, normal, mu, name, force_limits=limits))
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
     return validated_contacts(out, f"{source}: contacts")

@@ -22,6 +22,7 @@ from stability.contact import Contact, FloatArray
 from stability.feasibility.certificates import StanceCertificates
 from stability.feasibility.max_margin import max_margin_problem
 from stability.feasibility.solver import solved
+from stability.force_limits import has_limits, limits_key
 from stability.ranges import Normalisation, in_range
 
 FEASIBILITY_SLACK = 1e-6  #: weight-scaled margin below which a CoM is called infeasible
@@ -34,7 +35,18 @@ _by_id: dict[tuple[Any, ...], tuple[tuple[Contact, ...], tuple[Any, ...]]] = {}
 class _Entry:
     """A cached stance problem: clarabel solver, right-hand side, wrench matrix, certificates."""
 
-    __slots__ = ("G", "b", "centre", "certs", "contacts", "inv_scale", "pending", "rows", "solver")
+    __slots__ = (
+        "G",
+        "b",
+        "centre",
+        "certs",
+        "contacts",
+        "inv_scale",
+        "limited",
+        "pending",
+        "rows",
+        "solver",
+    )
 
     def __init__(
         self,
@@ -53,6 +65,7 @@ class _Entry:
         self.certs: StanceCertificates | None = None
         self.pending: tuple[FloatArray, bool, FloatArray] | None = None  # first solve's lesson
         self.rows: FloatArray | None = None  # pyramids' face rows (k, edges, 3)
+        self.limited = has_limits(contacts)  # force limits: no certificates (see ``feasible``)
 
 
 def clear_cache() -> None:
@@ -62,7 +75,13 @@ def clear_cache() -> None:
 
 
 def _key(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> tuple[Any, ...]:
-    return (kind, edges, tol, *((c.position.tobytes(), c.normal.tobytes(), c.mu) for c in contacts))
+    return (
+        kind,
+        edges,
+        tol,
+        limits_key(contacts),
+        *((c.position.tobytes(), c.normal.tobytes(), c.mu) for c in contacts),
+    )
 
 
 def _build(contacts: Sequence[Contact], kind: str, edges: int, tol: float) -> _Entry:
@@ -155,7 +174,8 @@ def feasible(
     entry = _entry(contacts, kind, edges, FEASIBILITY_SLACK)
     com_xy = _local(entry, com_xy)
     certs = entry.certs
-    if not certificates:
+    if not certificates or entry.limited:
+        # the certificates know the cones only, not force limits: always solve
         learn = False
     elif certs is not None:
         got = certs.answer(com_xy)

@@ -5,7 +5,8 @@ Variables ``(f_1, ..., f_k, s)``: weight-scaled contact forces (world frame) and
 cone margin ``s``, maximised and capped at 1 (the weight) so that the problem stays bounded when
 cones reach below the horizontal. Constraints: the equilibrium rows (the six wrench equations
 ``G f = (e, x x e)`` at a CoM, or the four CoM-free ones ``H f = b``, docs/math.md §2), ``s <= 1``
-and, per contact, the margin ``s`` inside its true Coulomb cone (SOC) or inscribed pyramid (LP).
+and, per contact, the margin ``s`` inside its true Coulomb cone (SOC) or inscribed pyramid (LP)
+and inside its force limits, when it has any (weight-scaled ``A f + s |A| <= b``).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from numpy.typing import ArrayLike
 from stability.cones import FloatArray, FrictionCone, normal_frames, unit_face_rows
 from stability.equilibrium import EQUILIBRIUM_RHS, equilibrium_matrix, wrench_matrix
 from stability.feasibility.solver import csc, settings, solved, zero_csc
+from stability.force_limits import limit_rows
 
 
 @dataclass
@@ -100,16 +102,31 @@ def max_margin_problem(
             cone_rows[i * edges : (i + 1) * edges, 3 * i : 3 * i + 3] = rows[i]
         cone_rows[:, -1] = 1.0
         tail = [clarabel.NonnegativeConeT(len(cone_rows))]
-    A = np.zeros((ne + 1 + len(cone_rows), nv))
+    # Force limits A_i f_i + s |A_i| <= b_i (weight-scaled, docs/math.md §15): the margin s is
+    # also the distance from every limit's hyperplane, so s > 0 is strictly inside them too.
+    lim_A, lim_b = limit_rows(contacts)
+    lim = np.zeros((len(lim_A), nv))
+    lim[:, : 3 * k] = lim_A
+    r = 0
+    for i, c in enumerate(contacts):
+        fl = getattr(c, "force_limits", None)
+        if fl is None:
+            continue
+        if only is None or i in only:
+            lim[r : r + fl.rows, -1] = np.linalg.norm(fl.A, axis=1)
+        r += fl.rows
+    A = np.zeros((ne + 1 + len(lim) + len(cone_rows), nv))
     A[:ne, : 3 * k] = eq
     A[ne, -1] = 1.0  # s <= 1
-    A[ne + 1 :] = cone_rows
+    A[ne + 1 : ne + 1 + len(lim)] = lim
+    A[ne + 1 + len(lim) :] = cone_rows
     b = np.zeros(len(A))
     b[:ne] = rhs
     b[ne] = 1.0
+    b[ne + 1 : ne + 1 + len(lim)] = lim_b
     q = np.zeros(nv)
     q[-1] = -1.0
-    cones = [clarabel.ZeroConeT(ne), clarabel.NonnegativeConeT(1), *tail]
+    cones = [clarabel.ZeroConeT(ne), clarabel.NonnegativeConeT(1 + len(lim)), *tail]
     return MaxMarginProblem(A, b, q, cones, eq, ne, rows)
 
 

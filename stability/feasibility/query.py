@@ -25,14 +25,19 @@ def is_feasible(
     com_xy: ArrayLike,
     method: str = "exact",
     edges: int = 8,
+    mass: float | None = None,
 ) -> bool:
     """Can the contacts hold the robot still with its CoM above ``com_xy`` (metres, world)?
 
     ``method="exact"``: true Coulomb cones; ``"polyhedral"``: inscribed ``edges``-sided pyramids
     (conservative). Points within about 1e-6 (of the weight, in cone margin) of the boundary may
     go either way. Bad input raises ``stability.InputError`` naming the field.
+
+    Contacts with ``force_limits`` (``A f <= b``, newtons) need ``mass`` (kg, > 0; the weight
+    is ``mass * GRAVITY``): the forces must then also satisfy the limits. Such queries always
+    solve (the cached certificates know the cones only).
     """
-    cs, xy, n = validated_query(contacts, com_xy, method, edges)
+    cs, xy, n = validated_query(contacts, com_xy, method, edges, mass)
     if method == "polyhedral":
         return pyramid_feasible(cs, xy, n)
     return exact_feasible(cs, xy)

@@ -21,6 +21,7 @@ from stability.equilibrium import GRAVITY, equilibrium_residual, gravity_wrench,
 from stability.feasibility.conic import solve_at
 from stability.feasibility.inputs import validated_query
 from stability.feasibility.margins import exact_cone_margins, pyramid_margins
+from stability.force_limits import has_limits
 from stability.io import real
 from stability.ranges import in_range
 
@@ -41,6 +42,9 @@ class ForceWitness:
         com_xy: (2,) the CoM the forces hold, metres.
         newtons: whether ``forces`` are in newtons.
         method: ``"exact"`` or ``"polyhedral"``.
+        limit_margins: (k,) per contact the smallest distance ``(b - A f) / |A_row|`` of its
+            force from its force limits' hyperplanes (>= 0: the limits hold), units of
+            ``forces``; ``inf`` for a contact without limits; None when no contact has any.
     """
 
     forces: FloatArray
@@ -49,6 +53,7 @@ class ForceWitness:
     com_xy: FloatArray
     newtons: bool
     method: str = "exact"
+    limit_margins: FloatArray | None = None
 
     @property
     def min_margin(self) -> float:
@@ -63,6 +68,11 @@ class ForceWitness:
             "com": self.com_xy.tolist(),
             "units": "N" if self.newtons else "weight",
             "method": self.method,
+            **(
+                {}
+                if self.limit_margins is None
+                else {"limit_margins": [float(v) for v in self.limit_margins]}
+            ),
         }
 
 
@@ -78,9 +88,11 @@ def force_witness(
     The forces maximise the smallest Euclidean distance of any force from its friction cone's
     boundary (``method="exact"``: true cones, an SOCP; ``"polyhedral"``: the inscribed pyramids,
     an LP), i.e. the equilibrium farthest from slipping. ``mass`` in kg gives newtons
-    (``GRAVITY`` m/s^2); without it forces are weight-scaled.
+    (``GRAVITY`` m/s^2); without it forces are weight-scaled. Contacts with ``force_limits``
+    need ``mass``; the forces then also satisfy ``A f <= b`` (the margin maximised is the
+    smaller of the cone margin and the distance from every limit's hyperplane).
     """
-    cs, xy, n = validated_query(contacts, com_xy, method, edges)
+    cs, xy, n = validated_query(contacts, com_xy, method, edges, mass)
     m = None if mass is None else real(mass, "mass", positive=True)
     kind = "pyramid" if method == "polyhedral" else "exact"
     x = solve_at(cs, xy, kind, n, WITNESS_TOLERANCE)
@@ -97,7 +109,15 @@ def force_witness(
     margins = pyramid_margins(cs, f, n) if method == "polyhedral" else exact_cone_margins(cs, f)
     residual = equilibrium_residual(cs, f, xy)
     scale = 1.0 if m is None else m * GRAVITY
-    return ForceWitness(f * scale, margins * scale, residual, xy, m is not None, method)
+    lm = None
+    if has_limits(cs):
+        lm = np.full(len(cs), np.inf)
+        for i, c in enumerate(cs):
+            if c.force_limits is not None:
+                fl = c.force_limits  # weight-scaled (validated_query)
+                lm[i] = float(np.min((fl.b - fl.A @ f[i]) / np.linalg.norm(fl.A, axis=1)))
+        lm = lm * scale
+    return ForceWitness(f * scale, margins * scale, residual, xy, m is not None, method, lm)
 
 
 __all__ = ["WITNESS_TOLERANCE", "ForceWitness", "force_witness"]
