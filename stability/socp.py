@@ -226,7 +226,8 @@ class BarrierOracle:
         fc = self.f_interior
         mc = self._margins(fc[None, :])[0]
         mb = marg[bad]
-        theta = np.max(np.where(mb < 0, -mb / (mc[None, :] - mb), 0.0), axis=1)
+        gap = np.maximum(mc[None, :] - mb, 1e-300)  # > 0 where mb < 0 (mc > 0)
+        theta = np.max(np.where(mb < 0, -mb / gap, 0.0), axis=1)
         theta = np.minimum(1.0, theta * (1.0 + 1e-6) + 1e-15)
         f[bad] = (1.0 - theta[:, None]) * f[bad] + theta[:, None] * fc[None, :]
         still = np.any(self._margins(f[bad]) < 0.0, axis=1)
