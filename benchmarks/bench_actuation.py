@@ -75,9 +75,7 @@ def main() -> None:
                 lcs, "exact", tolerance=1e-4, mass=MASS
             ),
             "poly8": lambda cs=cs: feasible_region(cs, "polyhedral", edges=8),
-            "poly8 +limits": lambda lcs=lcs: feasible_region(
-                lcs, "polyhedral", edges=8, mass=MASS
-            ),
+            "poly8 +limits": lambda lcs=lcs: feasible_region(lcs, "polyhedral", edges=8, mass=MASS),
         }
         ts = {c: cpu_median(f) * 1e3 for c, f in calls.items()}
         for c in cols:

@@ -18,9 +18,9 @@ and must be primal feasible and dual feasible (optimal) over its whole arc of di
 proves that the polygon's support function equals the polytope's. If that check or anything
 else fails, an incremental projection with scipy's HiGHS LPs is used instead, so a wrong region
 is never returned. Contacts with force limits (weight-scaled ``A f <= b``, docs/math.md §15) add
-rows with slack columns; that larger LP is projected by the HiGHS incremental projection (the
-kernels know the 4-row problem only). All tolerances are relative: positions are centred and
-divided by the stance size before solving.
+rows with slack columns; that larger LP is tracked by the numpy contour tracking (the compiled
+kernels know the 4-row problem only), with the same certificate and the HiGHS fallback. All
+tolerances are relative: positions are centred and divided by the stance size before solving.
 
 The pivoting, the certificate and the clean-up run in one compiled call
 (``_numba/polyhedral.py``, numba, imported on first use) when numba is available; the numpy
@@ -133,9 +133,18 @@ def polyhedral_region(
         if limited:
             # Force limits (weight-scaled): slack columns s >= 0 with lim W lam + s = b; the
             # contour-tracking kernels know the 4-row problem only, so HiGHS projects.
+            # limits: the numpy contour tracking on the larger LP, HiGHS when it cannot certify
             A, C, b = _with_limits(cs, gens, A, C)
-            verts = _incremental(A, C, b=b)
-            STATS["limits"] += 1
+            try:
+                if not fast:
+                    raise _Fail("fast=False")
+                support = _contour(A, C, b)
+                verts = _clean(support)
+                _check_hull(verts, support)
+                STATS["limits"] += 1
+            except _Fail:
+                verts = _incremental(A, C, b=b)
+                STATS["fallback"] += 1
         elif fast:
             try:
                 verts = _tracked_polygon(A, C)
@@ -170,7 +179,11 @@ def _with_limits(
     A2[4:, k * n :] = np.eye(r)
     C2 = np.zeros((2, k * n + r))
     C2[:, : k * n] = C
-    return A2, C2, np.concatenate((_B, lim_b))
+    b2 = np.concatenate((_B, lim_b))
+    neg = b2 < 0.0  # the simplex's phase 1 starts from b >= 0: flip those equations
+    A2[neg] *= -1.0
+    b2[neg] *= -1.0
+    return A2, C2, b2
 
 
 def _clearly_not_collinear(p: FloatArray) -> bool:
@@ -295,11 +308,11 @@ def _simplex(
     raise _Fail("simplex did not converge")
 
 
-def _refactor(A: FloatArray, C: FloatArray, basis: list[int]) -> FloatArray:
+def _refactor(A: FloatArray, C: FloatArray, basis: list[int], b: FloatArray = _B) -> FloatArray:
     """Fresh tableau ``[B^-1 A | B^-1 b ; C - C_B B^-1 A | -C_B B^-1 b]``."""
     nr, m = A.shape
     try:
-        top = np.linalg.solve(A[:, basis], np.column_stack((A, _B)))
+        top = np.linalg.solve(A[:, basis], np.column_stack((A, b)))
     except np.linalg.LinAlgError:
         raise _Fail("singular basis") from None
     M = np.empty((nr + 2, m + 1))
@@ -340,7 +353,7 @@ def _tracked_polygon(A: FloatArray, C: FloatArray) -> FloatArray:
     return out[:nv].copy()
 
 
-def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
+def _contour(A: FloatArray, C: FloatArray, b: FloatArray = _B) -> FloatArray:
     """Polygon vertices (normalised units, CCW, possibly repeated) by contour tracking;
     an empty (0, 2) array when the polytope is empty (numpy path, the reference of
     ``_numba/polyhedral.contour``)."""
@@ -350,10 +363,10 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
     M = np.zeros((nr + 3, w + 1))
     M[:nr, :m] = A
     M[:nr, m:w] = np.eye(nr)
-    M[:nr, w] = _B
+    M[:nr, w] = b
     M[nr : nr + 2, :m] = C
     M[nr + 2, :m] = A.sum(axis=0)
-    M[nr + 2, w] = _B.sum()
+    M[nr + 2, w] = b.sum()
     basis = list(range(m, w))
     cap = 60 + 20 * m
     try:
@@ -448,15 +461,20 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
         basis[r] = q
         pivots += 1
         if pivots % 32 == 0:
-            M = _refactor(A, C, basis)
+            M = _refactor(A, C, basis, b)
             G = M[nr:, :m]
     else:
         raise _Fail("contour tracking did not close")
-    return _certify(A, C, np.array(bases), np.array(starts), np.array(ends))
+    return _certify(A, C, np.array(bases), np.array(starts), np.array(ends), b)
 
 
 def _certify(
-    A: FloatArray, C: FloatArray, bases: Any, starts: FloatArray, ends: FloatArray
+    A: FloatArray,
+    C: FloatArray,
+    bases: Any,
+    starts: FloatArray,
+    ends: FloatArray,
+    b: FloatArray = _B,
 ) -> FloatArray:
     """Re-solve every basis from scratch; each must be primal feasible and optimal over its
     arc ``[start, end]`` of directions (checked at 5 directions, sub-arcs <= pi/2: optimality
@@ -468,10 +486,10 @@ def _certify(
         inv = np.linalg.inv(AB)
     except np.linalg.LinAlgError:
         raise _Fail("certificate: singular basis") from None
-    lam = inv[:, :, 2]  # B^-1 b with b = e_3
+    lam = inv[:, :, 2] if b is _B else (inv @ b)  # B^-1 b (b = e_3 without limits)
     if lam.min() < -_FEAS * (1.0 + np.abs(lam).max()):
         raise _Fail("certificate: infeasible basis")
-    if np.abs((AB @ lam[:, :, None])[:, :, 0] - _B).max() > 1e-9:
+    if np.abs((AB @ lam[:, :, None])[:, :, 0] - b).max() > 1e-9 * (1.0 + np.abs(b).max()):
         raise _Fail("certificate: equilibrium residual")
     CB = C[:, bases].transpose(1, 0, 2)  # (K, 2, nr)
     pts = (CB @ lam[:, :, None])[:, :, 0]

@@ -212,6 +212,25 @@ def test_fuzz_random_stances_and_limit_rows(seed):
     _check_against_reference(cs, _random_limits(rng, cs), rng, n_points=10)
 
 
+def test_pyramids_with_limits_contour_tracking_matches_highs():
+    # the contour tracking on the larger LP against the HiGHS projection (one LP per direction)
+    from stability.force_limits import scaled_contacts
+    from stability.polyhedral import polyhedral_region
+
+    rng = np.random.default_rng(17)
+    lower = ForceLimits([[0.0, 0.0, -1.0]], [-0.05 * W])  # a minimum load: b < 0
+    for cs in random_uneven_stances(3, seed=31):
+        lim = _random_limits(rng, cs)
+        lim[0] = lower if lim[0] is None else lim[0]
+        sc = scaled_contacts(_with(cs, lim), W)
+        for outer in (False, True):
+            a = polyhedral_region(sc, 8, outer)
+            b = polyhedral_region(sc, 8, outer, fast=False)
+            assert len(a.vertices) == len(b.vertices) or a.is_empty == b.is_empty
+            if not a.is_empty:
+                assert _hausdorff(a.vertices, b.vertices) <= 1e-8
+
+
 def test_four_contacts_and_a_torque_like_box():
     # four feet, each with a box |f_x|, |f_y| <= 0.15 W and f_z <= 0.45 W (a leg's polytope is
     # of this kind); the reference decides sampled CoMs
