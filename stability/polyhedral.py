@@ -17,8 +17,10 @@ The result is then certified independently of the pivoting: each basis is re-sol
 and must be primal feasible and dual feasible (optimal) over its whole arc of directions, which
 proves that the polygon's support function equals the polytope's. If that check or anything
 else fails, an incremental projection with scipy's HiGHS LPs is used instead, so a wrong region
-is never returned. All tolerances are relative: positions are centred and divided by the stance
-size before solving.
+is never returned. Contacts with force limits (weight-scaled ``A f <= b``, docs/math.md §15) add
+rows with slack columns; that larger LP is tracked by the numpy contour tracking (the compiled
+kernels know the 4-row problem only), with the same certificate and the HiGHS fallback. All
+tolerances are relative: positions are centred and divided by the stance size before solving.
 
 The pivoting, the certificate and the clean-up run in one compiled call
 (``_numba/polyhedral.py``, numba, imported on first use) when numba is available; the numpy
@@ -40,6 +42,7 @@ from stability._numba import cache as _jit
 from stability.cones import check_edges, generators, halfspace_rows, stacked_from_generators
 from stability.contact import Contact, FloatArray, check_not_collinear, contact_arrays
 from stability.errors import InputError
+from stability.force_limits import has_limits, limit_rows
 from stability.region import FeasibleRegion, empty_region
 
 _B = np.array([0.0, 0.0, 1.0, 0.0])
@@ -53,7 +56,7 @@ _ANG = 1e-10  #: breakpoints closer than this (radians) are ties
 _TWO_PI = 2.0 * math.pi
 _FIVE = np.linspace(0.0, 1.0, 5)
 #: How often each path ran (for tests and benchmarks): contour tracking or the HiGHS fallback.
-STATS = {"fast": 0, "fallback": 0}
+STATS = {"fast": 0, "fallback": 0, "limits": 0}
 #: Contour tracking, certificate and clean-up in the compiled kernel (``_numba/polyhedral.py``)
 #: when numba is available; False forces the numpy path (tests compare the two).
 USE_KERNEL = True
@@ -108,9 +111,11 @@ def polyhedral_region(
         raise InputError("contacts: need at least one contact, got none")
     method = "outer" if outer else "polyhedral"
     p, _, _ = contact_arrays(cs)
+    limited = has_limits(cs)
     if len(cs) == 1:
         # One contact must carry f = e alone (zero horizontal force, unit vertical force).
-        holds = _in_pyramid(cs[0], n, outer)
+        fl = cs[0].force_limits
+        holds = _in_pyramid(cs[0], n, outer) and (fl is None or fl.holds([0.0, 0.0, 1.0]))
         point = p[:1, :2].copy() if holds else np.zeros((0, 2))
         return FeasibleRegion(point, method, 0.0, time.perf_counter() - t0, edges=n)
     if not _clearly_not_collinear(p):
@@ -125,7 +130,22 @@ def polyhedral_region(
 
     verts: FloatArray | None = None
     try:
-        if fast:
+        if limited:
+            # Force limits (weight-scaled): slack columns s >= 0 with lim W lam + s = b; the
+            # contour-tracking kernels know the 4-row problem only, so HiGHS projects.
+            # limits: the numpy contour tracking on the larger LP, HiGHS when it cannot certify
+            A, C, b = _with_limits(cs, gens, A, C)
+            try:
+                if not fast:
+                    raise _Fail("fast=False")
+                support = _contour(A, C, b)
+                verts = _clean(support)
+                _check_hull(verts, support)
+                STATS["limits"] += 1
+            except _Fail:
+                verts = _incremental(A, C, b=b)
+                STATS["fallback"] += 1
+        elif fast:
             try:
                 verts = _tracked_polygon(A, C)
                 STATS["fast"] += 1
@@ -140,6 +160,30 @@ def polyhedral_region(
         return empty_region(method, 0.0, time.perf_counter() - t0)
     world = verts * scale + centre[:2]
     return FeasibleRegion(world, method, 0.0, time.perf_counter() - t0, edges=n)
+
+
+def _with_limits(
+    cs: Sequence[Contact], gens: FloatArray, A: FloatArray, C: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The standard-form LP data with every contact's force limits ``A_i f_i <= b_i``
+    (weight-scaled; ``f_i = gens_i lam_i``) as rows with slack columns: ``(A', C', b')``."""
+    k, _, n = gens.shape
+    lim_A, lim_b = limit_rows(cs)  # (r, 3k)
+    r = len(lim_b)
+    W = np.zeros((3 * k, k * n))
+    for i in range(k):
+        W[3 * i : 3 * i + 3, i * n : (i + 1) * n] = gens[i]
+    A2 = np.zeros((4 + r, k * n + r))
+    A2[:4, : k * n] = A
+    A2[4:, : k * n] = lim_A @ W
+    A2[4:, k * n :] = np.eye(r)
+    C2 = np.zeros((2, k * n + r))
+    C2[:, : k * n] = C
+    b2 = np.concatenate((_B, lim_b))
+    neg = b2 < 0.0  # the simplex's phase 1 starts from b >= 0: flip those equations
+    A2[neg] *= -1.0
+    b2[neg] *= -1.0
+    return A2, C2, b2
 
 
 def _clearly_not_collinear(p: FloatArray) -> bool:
@@ -264,11 +308,11 @@ def _simplex(
     raise _Fail("simplex did not converge")
 
 
-def _refactor(A: FloatArray, C: FloatArray, basis: list[int]) -> FloatArray:
+def _refactor(A: FloatArray, C: FloatArray, basis: list[int], b: FloatArray = _B) -> FloatArray:
     """Fresh tableau ``[B^-1 A | B^-1 b ; C - C_B B^-1 A | -C_B B^-1 b]``."""
     nr, m = A.shape
     try:
-        top = np.linalg.solve(A[:, basis], np.column_stack((A, _B)))
+        top = np.linalg.solve(A[:, basis], np.column_stack((A, b)))
     except np.linalg.LinAlgError:
         raise _Fail("singular basis") from None
     M = np.empty((nr + 2, m + 1))
@@ -309,7 +353,7 @@ def _tracked_polygon(A: FloatArray, C: FloatArray) -> FloatArray:
     return out[:nv].copy()
 
 
-def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
+def _contour(A: FloatArray, C: FloatArray, b: FloatArray = _B) -> FloatArray:
     """Polygon vertices (normalised units, CCW, possibly repeated) by contour tracking;
     an empty (0, 2) array when the polytope is empty (numpy path, the reference of
     ``_numba/polyhedral.contour``)."""
@@ -319,10 +363,10 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
     M = np.zeros((nr + 3, w + 1))
     M[:nr, :m] = A
     M[:nr, m:w] = np.eye(nr)
-    M[:nr, w] = _B
+    M[:nr, w] = b
     M[nr : nr + 2, :m] = C
     M[nr + 2, :m] = A.sum(axis=0)
-    M[nr + 2, w] = _B.sum()
+    M[nr + 2, w] = b.sum()
     basis = list(range(m, w))
     cap = 60 + 20 * m
     try:
@@ -417,15 +461,20 @@ def _contour(A: FloatArray, C: FloatArray) -> FloatArray:
         basis[r] = q
         pivots += 1
         if pivots % 32 == 0:
-            M = _refactor(A, C, basis)
+            M = _refactor(A, C, basis, b)
             G = M[nr:, :m]
     else:
         raise _Fail("contour tracking did not close")
-    return _certify(A, C, np.array(bases), np.array(starts), np.array(ends))
+    return _certify(A, C, np.array(bases), np.array(starts), np.array(ends), b)
 
 
 def _certify(
-    A: FloatArray, C: FloatArray, bases: Any, starts: FloatArray, ends: FloatArray
+    A: FloatArray,
+    C: FloatArray,
+    bases: Any,
+    starts: FloatArray,
+    ends: FloatArray,
+    b: FloatArray = _B,
 ) -> FloatArray:
     """Re-solve every basis from scratch; each must be primal feasible and optimal over its
     arc ``[start, end]`` of directions (checked at 5 directions, sub-arcs <= pi/2: optimality
@@ -437,10 +486,10 @@ def _certify(
         inv = np.linalg.inv(AB)
     except np.linalg.LinAlgError:
         raise _Fail("certificate: singular basis") from None
-    lam = inv[:, :, 2]  # B^-1 b with b = e_3
+    lam = inv[:, :, 2] if b is _B else (inv @ b)  # B^-1 b (b = e_3 without limits)
     if lam.min() < -_FEAS * (1.0 + np.abs(lam).max()):
         raise _Fail("certificate: infeasible basis")
-    if np.abs((AB @ lam[:, :, None])[:, :, 0] - _B).max() > 1e-9:
+    if np.abs((AB @ lam[:, :, None])[:, :, 0] - b).max() > 1e-9 * (1.0 + np.abs(b).max()):
         raise _Fail("certificate: equilibrium residual")
     CB = C[:, bases].transpose(1, 0, 2)  # (K, 2, nr)
     pts = (CB @ lam[:, :, None])[:, :, 0]
@@ -501,15 +550,16 @@ def _clean(pts: FloatArray, eps: float = 1e-9) -> FloatArray:
 # ------------------------------------------------------------------- fallback: HiGHS LPs
 
 
-def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-9) -> FloatArray:
-    """Incremental projection (docs/math.md §11) with scipy HiGHS LPs, normalised units; (0, 2) if
-    empty. Slower (about 2 ms per LP) but independent of the pivoting code above."""
+def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-9, b: FloatArray = _B) -> FloatArray:
+    """Incremental projection (docs/math.md §11) with scipy HiGHS LPs of ``{C lam : A lam = b,
+    lam >= 0}``, normalised units; (0, 2) if empty. Slower (about 2 ms per LP) but independent
+    of the pivoting code above."""
     from scipy.optimize import linprog  # loaded on first use
 
     m = A.shape[1]
 
     def support(d: FloatArray) -> FloatArray | None:
-        res = linprog(-(d @ C), A_eq=A, b_eq=_B, bounds=(0, None), method="highs", options=_HIGHS)
+        res = linprog(-(d @ C), A_eq=A, b_eq=b, bounds=(0, None), method="highs", options=_HIGHS)
         if res.status == 2:
             return None
         if res.status == 3:
@@ -520,8 +570,8 @@ def _incremental(A: FloatArray, C: FloatArray, tol: float = 1e-9) -> FloatArray:
         # Polish: re-solve the equalities on the LP's support so the point is exactly feasible.
         supp = np.flatnonzero(lam > 1e-10 * max(1.0, float(lam.max())))
         if 0 < len(supp) <= A.shape[0]:
-            ls, *_ = np.linalg.lstsq(A[:, supp], _B, rcond=None)
-            if np.all(ls >= 0) and np.max(np.abs(A[:, supp] @ ls - _B)) < 1e-12:
+            ls, *_ = np.linalg.lstsq(A[:, supp], b, rcond=None)
+            if np.all(ls >= 0) and np.max(np.abs(A[:, supp] @ ls - b)) < 1e-12:
                 lam = np.zeros(m)
                 lam[supp] = ls
         return np.asarray(C @ lam)
