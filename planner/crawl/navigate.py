@@ -215,7 +215,8 @@ class Navigator:
         p = self.planner
         plan = Plan(self.robot.source, self.terrain.spec, p.margin, p.options.dt, s[:2], g[:2],
                     "failed", exc.reason, start_yaw=float(s[2]) if s.size == 3 else None,
-                    goal_yaw=float(g[2]) if g.size == 3 else None)  # fmt: skip
+                    goal_yaw=float(g[2]) if g.size == 3 else None,
+                    payload=self.robot.payload)  # fmt: skip
         plan.extra["no_route"] = {"region": exc.region, "cause": exc.cause}
         plan.extra["stats"] = {
             "seconds": time.perf_counter() - t0,

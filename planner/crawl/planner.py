@@ -504,7 +504,7 @@ class CrawlPlanner:
             except PlanningFailure as exc:
                 failure = exc
         plan = Plan(self.robot.source, self.terrain.spec, self.margin, opt.dt, s2, g2, "failed",
-                    None, start_yaw=s_yaw, goal_yaw=g_yaw)  # fmt: skip
+                    None, start_yaw=s_yaw, goal_yaw=g_yaw, payload=self.robot.payload)  # fmt: skip
         plan.extra["planner"] = {
             "region_method": opt.region_method,
             "stride": self.stride,

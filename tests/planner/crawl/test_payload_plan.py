@@ -11,7 +11,7 @@ from frame_checks import check_frames
 
 import robots
 from planner.cli.plan import plan_with_progress
-from planner.crawl import CrawlOptions
+from planner.crawl import CrawlOptions, CrawlPlanner
 from planner.plan import Plan, plan_robot
 from planner.replay.plan_frames import check_plan
 from planner.terrain import terrain_from_spec
@@ -44,3 +44,9 @@ def test_solo12_with_a_payload_plans_half_a_metre() -> None:
     check_plan(again)
     with pytest.raises(InputError, match="com"):
         check_plan(Plan.from_dict(legacy))
+
+
+def test_the_library_planner_records_the_payload_too() -> None:
+    robot = robots.load("solo12", payload=PAYLOAD)
+    plan = CrawlPlanner(robot, terrain_from_spec("flat"), CrawlOptions()).plan((0, 0), (0.01, 0))
+    assert plan.payload == PAYLOAD
