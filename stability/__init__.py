@@ -5,6 +5,7 @@ time numpy takes (solvers load on first use). Frame: world, z up; units: SI; for
 package are scaled by the robot's weight unless a function says newtons.
 """
 
+from stability.batch import BatchRegions, feasible_regions
 from stability.contact import Contact, as_contacts
 from stability.critical import CriticalCurves, critical_curves
 from stability.equilibrium import GRAVITY
@@ -24,6 +25,7 @@ __all__ = [
     "EXACT_ALGORITHMS",
     "GRAVITY",
     "METHODS",
+    "BatchRegions",
     "Contact",
     "CrawlstanceError",
     "CriticalCurves",
@@ -35,6 +37,7 @@ __all__ = [
     "as_contacts",
     "critical_curves",
     "feasible_region",
+    "feasible_regions",
     "force_witness",
     "gravito_inertial_region",
     "is_feasible",

@@ -27,6 +27,7 @@ KERNEL_SOURCES = (
     "_numba/critical_setup.py",
     "_numba/critical_certify.py",
     "_numba/critical_pipeline.py",
+    "_numba/batch.py",
     "critical/constants.py",
 )
 #: The kernel modules whose cache files are dropped together.
@@ -37,6 +38,7 @@ KERNEL_MODULES = (
     "critical_setup",
     "critical_certify",
     "critical_pipeline",
+    "batch",
 )
 #: Marker of the sources the cache files were built from.
 SOURCES_MARKER = "crawlstance-kernels.sha1"

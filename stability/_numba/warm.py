@@ -61,6 +61,17 @@ def warm_polyhedral() -> str:
     return "polyhedral kernels (contour tracking, polygon tests)"
 
 
+def warm_batch() -> str:
+    """Compile the batch kernels (``batch.py``) through ``feasible_regions``."""
+    from stability.batch import batch_kernels, feasible_regions
+
+    if batch_kernels() is None:
+        raise RuntimeError("the compiled batch kernels are not available (numba?)")
+    for method in ("exact", "polyhedral"):
+        feasible_regions([TILTED, FLAT], method)
+    return "batch kernels (feasible_regions)"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Compile every kernel; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m stability._numba.warm", description=__doc__)
@@ -72,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     say = (lambda _msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
     status = 0
     try:
-        for step in (warm_critical, warm_polyhedral):
+        for step in (warm_critical, warm_polyhedral, warm_batch):
             t0 = time.perf_counter()
             try:
                 what = step()

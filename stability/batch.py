@@ -1,0 +1,656 @@
+"""``feasible_regions``: the feasible CoM regions of many stances in one call, over all cores.
+
+Each stance gets exactly what ``feasible_region(stance, method, edges, tolerance)`` gives it:
+the same validation, the same range normalisation (``ranges.py``: translation to the centroid,
+division by the stance size; for the pyramid methods ``polyhedral.py``'s own centring) and the
+same per-region compiled kernel (``_numba/polyhedral.tracked_polygon`` for the pyramid
+methods, ``_numba/critical_pipeline.region`` for the exact three-contact region), only
+vectorised over stances in numpy and run over the cores by ``_numba/batch.py`` (numba
+``prange``). A stance the compiled path cannot take (outside the paper's method's assumptions
+(``critical/assumptions.py``), a kernel that could not certify, a value near a range limit)
+is computed by the one-by-one ``feasible_region`` itself, and its status says so.
+
+Statuses (``STATUSES``): ``"ok"`` (compiled path, a nonempty region), ``"empty"`` (compiled
+path, no feasible CoM), ``"fallback"`` (computed one by one: ``messages[i]`` says why, and the
+region's ``method`` which method answered, for example ``"exact-socp"``), ``"invalid"`` (the
+one-by-one call raised ``InputError``, e.g. collinear contacts or an unbounded region:
+``messages[i]`` is its message, the region is absent and its area NaN).
+
+Units: metres, world frame z up (as ``feasible_region``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stability.cones import FloatArray, check_edges
+from stability.contact import MAX_CONTACTS, Contact, as_contacts
+from stability.critical.assumptions import UPWARD_MARGIN
+from stability.critical.constants import METHOD as CRITICAL_METHOD
+from stability.errors import InputError, OutOfRangeError
+from stability.feasible_region import (
+    DEFAULT_TOLERANCE,
+    EXACT_ALGORITHMS,
+    METHODS,
+    MIN_RELATIVE_TOLERANCE,
+    PYRAMID_METHODS,
+    feasible_region,
+)
+from stability.io import integer, real
+from stability.ranges import MAX_COORDINATE, MAX_MU, MIN_MU, MIN_RELATIVE_SIZE
+from stability.region import FeasibleRegion
+
+IntArray = NDArray[np.int64]
+#: The per-stance statuses, see the module docstring.
+STATUSES = ("ok", "empty", "fallback", "invalid")
+#: Vertices per stance the compiled kernels' result slots hold (a region with more, inner or
+#: outer) is computed one by one; measured on 300 random uneven stances at 1e-4 m: at most 236).
+VERTEX_CAP = 1024
+#: Stances per call of a compiled kernel (bounds the memory of the result slots).
+CHUNK = 1024
+#: Stances per ``prange`` block of the pyramid kernel (one set of work arrays per block).
+BLOCK = 16
+#: The exact method's refinement limits (``critical.refine.DEFAULT_LIMITS``).
+LIMITS = np.array([24, 2000, 25], dtype=np.int64)
+#: ``critical_pipeline.region`` status codes, as fallback reasons (``critical.region.WHY``).
+WHY_EXACT = {
+    1: "no all-on-boundary equilibrium found on the chart",
+    2: "critical bound not reached",
+    3: "a vertex failed equilibrium verification",
+    4: "degenerate inner polygon",
+    9: "more vertices than the batch slots hold",
+}
+WHY_PYRAMID = {
+    2: "contour tracking could not certify the polygon",
+    3: "contour tracking found a ray to confirm",
+    9: "more vertices than the batch slots hold",
+}
+#: Progress callback: (stances done, stances in all).
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class BatchRegions:
+    """The regions of N stances, packed.
+
+    Attributes:
+        areas: (N,) m^2 (NaN for invalid stances).
+        offsets: (N+1,) stance i's polygon is ``vertices[offsets[i]:offsets[i + 1]]``.
+        vertices: (M, 2) every polygon's vertices, metres, world frame, CCW per polygon.
+        statuses: (N,) one of ``STATUSES`` per stance.
+        messages: (N,) why a stance is not ``"ok"`` ("" when it is).
+        methods: (N,) the region's ``method`` (``"exact-critical"``, ``"exact-socp"``,
+            ``"polyhedral"``, ``"outer"``; "" for invalid stances).
+        tolerances: (N,) the certified tolerance (m) of each region (0 for pyramid methods).
+        outer_offsets, outer_vertices: the certified outer polygons of exact regions, packed the
+            same way (empty slices when a region has none).
+        edges: pyramid edges for the pyramid methods, else None.
+        seconds: wall time of the whole call.
+    """
+
+    areas: FloatArray
+    offsets: IntArray
+    vertices: FloatArray
+    statuses: tuple[str, ...]
+    messages: tuple[str, ...]
+    methods: tuple[str, ...]
+    tolerances: FloatArray
+    outer_offsets: IntArray
+    outer_vertices: FloatArray
+    edges: int | None = None
+    seconds: float = 0.0
+
+    def __len__(self) -> int:
+        return len(self.statuses)
+
+    def polygon(self, i: int) -> FloatArray:
+        """Stance ``i``'s polygon (V, 2) (empty for empty and invalid stances)."""
+        return self.vertices[self.offsets[i] : self.offsets[i + 1]]
+
+    def outer_polygon(self, i: int) -> FloatArray | None:
+        """Stance ``i``'s certified outer polygon, or None when its region has none."""
+        o = self.outer_vertices[self.outer_offsets[i] : self.outer_offsets[i + 1]]
+        return o if len(o) else None
+
+    def region(self, i: int) -> FeasibleRegion:
+        """Stance ``i``'s region as ``feasible_region`` returns it; ``InputError`` (its message)
+        for an invalid stance."""
+        i = integer(i, "i")
+        if not -len(self) <= i < len(self):
+            raise InputError(f"i: {i} is out of range for {len(self)} stances")
+        i %= len(self)
+        if self.statuses[i] == "invalid":
+            raise InputError(f"stance {i}: {self.messages[i]}")
+        return FeasibleRegion(
+            self.polygon(i),
+            self.methods[i],
+            float(self.tolerances[i]),
+            outer_vertices=self.outer_polygon(i),
+            edges=self.edges,
+        )
+
+    def __iter__(self) -> Iterator[FloatArray]:
+        """Every stance's polygon (V, 2) in order."""
+        return (self.polygon(i) for i in range(len(self)))
+
+    def count(self, status: str) -> int:
+        """How many stances have ``status``."""
+        return sum(1 for s in self.statuses if s == status)
+
+
+# ------------------------------------------------------------------------------- input
+
+
+@dataclass
+class _Stances:
+    """Validated stances: raw arrays (as given), unit normals, and each stance's contacts for
+    the one-by-one path (built on demand from the arrays)."""
+
+    positions: FloatArray  # (N, k, 3)
+    normals: FloatArray  # (N, k, 3), as given
+    unit: FloatArray  # (N, k, 3), normalised as ``Contact`` does
+    mu: FloatArray  # (N, k)
+    lists: list[list[Contact]] | None
+
+    def contacts(self, i: int) -> list[Contact]:
+        if self.lists is not None:
+            return self.lists[i]
+        p, n, mu = self.positions[i], self.normals[i], self.mu[i]
+        return [Contact(p[j], n[j], float(mu[j])) for j in range(p.shape[0])]
+
+
+def _float_array(value: Any, field: str) -> FloatArray:
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "iuf" or arr.dtype == np.bool_:
+        raise InputError(f"{field}: expected real numbers, got an array of dtype {arr.dtype}")
+    return np.ascontiguousarray(arr, dtype=np.float64)
+
+
+def _first_bad(mask: Any, field: str, what: str) -> None:
+    """``InputError`` naming the first (stance, contact) where ``mask`` is true."""
+    if np.any(mask):
+        idx = np.argwhere(mask)[0]
+        where = f"stance {idx[0]}, contact {idx[1]}" if len(idx) > 1 else f"stance {idx[0]}"
+        raise InputError(f"{field}: {where}: {what}")
+
+
+def _from_arrays(positions: Any, normals: Any, mu: Any) -> _Stances:
+    p = _float_array(positions, "positions")
+    if p.ndim != 3 or p.shape[2] != 3:
+        raise InputError(f"positions: expected shape (N, k, 3), got {p.shape}")
+    n_st, k = p.shape[0], p.shape[1]
+    n = _float_array(normals, "normals")
+    if n.shape != p.shape:
+        raise InputError(f"normals: expected shape {p.shape} (as positions), got {n.shape}")
+    m = _float_array(mu, "mu")
+    if m.ndim == 1 and m.shape[0] == n_st and n_st != k:
+        m = m[:, None]  # one friction coefficient per stance
+    try:
+        m = np.ascontiguousarray(np.broadcast_to(m, (n_st, k)), dtype=np.float64)
+    except ValueError:
+        raise InputError(
+            f"mu: shape {np.shape(mu)} does not broadcast to (N, k) = {(n_st, k)}"
+        ) from None
+    if not 1 <= k <= MAX_CONTACTS and n_st > 0:
+        raise OutOfRangeError(f"positions: {k} contacts per stance (1 to {MAX_CONTACTS})")
+    _first_bad(~np.isfinite(p).all(axis=2), "positions", "not finite (NaN or infinity)")
+    _first_bad(~np.isfinite(n).all(axis=2), "normals", "not finite (NaN or infinity)")
+    _first_bad(~np.isfinite(m), "mu", "not finite (NaN or infinity)")
+    _first_bad(~(m > 0.0), "mu", "must be > 0")
+    norm = np.sqrt(np.einsum("nki,nki->nk", n, n))
+    _first_bad(~(norm >= 1e-12), "normals", "must be nonzero")
+    return _Stances(p, n, n / norm[:, :, None], m, None)
+
+
+def _from_lists(stances: Sequence[Any]) -> _Stances:
+    lists: list[list[Contact]] = []
+    k = -1
+    for i, s in enumerate(stances):
+        if isinstance(s, (str, bytes)) or not isinstance(s, Sequence):
+            raise InputError(f"stances[{i}]: expected a list of contacts, got {type(s).__name__}")
+        if all(type(c) is Contact for c in s):
+            cs = list(s)
+        else:
+            try:
+                cs = as_contacts(s)
+            except InputError as exc:
+                raise InputError(f"stances[{i}]: {exc}") from None
+        if k < 0:
+            k = len(cs)
+        if len(cs) != k or not cs:
+            raise InputError(
+                f"stances[{i}]: {len(cs)} contacts, but stance 0 has {k} (one contact count "
+                "per call, at least one)"
+            )
+        if k > MAX_CONTACTS:
+            raise OutOfRangeError(f"stances[{i}]: more than {MAX_CONTACTS} contacts")
+        lists.append(cs)
+    if not lists:
+        none = np.zeros((0, 1, 3))
+        return _Stances(none, none, none, np.zeros((0, 1)), lists)
+    p = np.array([[c.position for c in cs] for cs in lists], dtype=float)
+    n = np.array([[c.normal for c in cs] for cs in lists], dtype=float)
+    m = np.array([[c.mu for c in cs] for cs in lists], dtype=float)
+    return _Stances(p, n, n, m, lists)
+
+
+def stance_arrays(stances: Any) -> _Stances:
+    """The validated stances of ``feasible_regions`` (see there for the accepted forms)."""
+    if isinstance(stances, Mapping):
+        missing = [f for f in ("positions", "normals", "mu") if f not in stances]
+        if missing:
+            raise InputError(f"stances: missing field(s) {', '.join(missing)}")
+        return _from_arrays(stances["positions"], stances["normals"], stances["mu"])
+    if isinstance(stances, tuple) and len(stances) == 3 and isinstance(stances[0], np.ndarray):
+        return _from_arrays(*stances)
+    if isinstance(stances, np.ndarray) or isinstance(stances, (str, bytes)):
+        raise InputError(
+            "stances: expected a list of contact lists or (positions, normals, mu) arrays, got "
+            f"{type(stances).__name__}"
+        )
+    if not isinstance(stances, Sequence):
+        stances = list(stances)
+    return _from_lists(stances)
+
+
+# ------------------------------------------------------------------------ the kernels
+
+_warming: list[bool] = []
+
+
+def batch_kernels() -> ModuleType | None:
+    """The compiled batch kernels (``_numba/batch.py``), or None: numba off or missing, or (in
+    the default ``background`` mode) not compiled yet, when a background compilation is
+    started and the stances are computed one by one meanwhile (``_numba/loader.py``)."""
+    from stability._numba import cache, loader
+
+    how = loader.mode()
+    if how == "off":
+        return None
+    try:
+        from stability._numba import batch as kernels
+    except Exception:  # numba missing or broken: the one-by-one path stays correct
+        return None
+    if how == "sync" or cache.is_warm(kernels):
+        return kernels
+    if not _warming:
+        _warming.append(loader.start_warming(kernels))
+    return None
+
+
+def _threads(threads: int | None) -> int:
+    import numba
+
+    most = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+    if threads is None:
+        return most
+    t = integer(threads, "threads", minimum=1)
+    if t > most:
+        raise InputError(f"threads: {t} is more than numba's {most} threads (NUMBA_NUM_THREADS)")
+    return t
+
+
+# ------------------------------------------------------------------------ the result
+
+
+class _Collector:
+    """Per-stance results as they come, packed at the end."""
+
+    def __init__(self, n: int, edges: int | None) -> None:
+        self.inner: list[FloatArray | None] = [None] * n
+        self.outer: list[FloatArray | None] = [None] * n
+        self.status = ["ok"] * n
+        self.message = [""] * n
+        self.method = [""] * n
+        self.tol = np.zeros(n)
+        self.edges = edges
+
+    def compiled(self, i: int, verts: FloatArray, method: str, tol: float, outer: Any) -> None:
+        self.inner[i] = verts
+        self.outer[i] = outer
+        self.status[i] = "ok" if len(verts) else "empty"
+        self.method[i] = method
+        self.tol[i] = tol
+
+    def one_by_one(self, i: int, st: _Stances, why: str, args: tuple[Any, ...]) -> None:
+        try:
+            r = feasible_region(st.contacts(i), *args)
+        except InputError as exc:
+            self.status[i] = "invalid"
+            self.message[i] = str(exc)
+            self.tol[i] = np.nan
+            return
+        self.inner[i] = np.asarray(r.vertices)
+        self.outer[i] = None if r.outer_vertices is None else np.asarray(r.outer_vertices)
+        self.status[i] = "fallback"
+        self.message[i] = why + (" (empty region)" if r.is_empty else "")
+        self.method[i] = r.method
+        self.tol[i] = r.tolerance
+
+    def packed(self, seconds: float) -> BatchRegions:
+        n = len(self.status)
+        counts = np.array([0 if v is None else len(v) for v in self.inner], dtype=np.int64)
+        ocounts = np.array([0 if v is None else len(v) for v in self.outer], dtype=np.int64)
+        offsets = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(counts, out=offsets[1:])
+        ooffsets = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(ocounts, out=ooffsets[1:])
+        empty = np.zeros((0, 2))
+        verts = np.concatenate([empty, *(v for v in self.inner if v is not None)], axis=0)
+        outer = np.concatenate([empty, *(v for v in self.outer if v is not None)], axis=0)
+        areas = _areas(verts, offsets)
+        areas[np.array([s == "invalid" for s in self.status], dtype=bool)] = np.nan
+        for a in (verts, outer, areas, offsets, ooffsets, self.tol):
+            a.setflags(write=False)
+        return BatchRegions(
+            areas, offsets, verts, tuple(self.status), tuple(self.message), tuple(self.method),
+            self.tol, ooffsets, outer, self.edges, seconds,
+        )  # fmt: skip
+
+
+def _areas(verts: FloatArray, offsets: IntArray) -> FloatArray:
+    """Shoelace areas of the packed CCW polygons (0 for points and segments)."""
+    n = len(offsets) - 1
+    out = np.zeros(n)
+    if len(verts) == 0:
+        return out
+    idx = np.arange(len(verts))
+    owner = np.repeat(np.arange(n), np.diff(offsets))
+    nxt = idx + 1
+    last = offsets[1:] - 1
+    has = np.diff(offsets) > 0
+    nxt[last[has]] = offsets[:-1][has]
+    cross = verts[:, 0] * verts[nxt, 1] - verts[nxt, 0] * verts[:, 1]
+    np.add.at(out, owner, cross)
+    out *= 0.5
+    out[np.diff(offsets) < 3] = 0.0
+    return out
+
+
+# --------------------------------------------------------------------------- the API
+
+
+def feasible_regions(
+    stances: Any,
+    method: str = "exact",
+    edges: int = 8,
+    tolerance: float = DEFAULT_TOLERANCE,
+    exact_algorithm: str = "auto",
+    *,
+    threads: int | None = None,
+    progress: Progress | None = None,
+) -> BatchRegions:
+    """``feasible_region`` for N stances of the same contact count, compiled over the cores.
+
+    Args:
+        stances: a list of N contact lists (``Contact``, dicts or ``(p, n, mu)`` tuples, as
+            ``feasible_region`` takes), or arrays ``(positions, normals, mu)`` (a tuple, or a
+            dict with those keys): positions and normals (N, k, 3) (metres, world frame; normals
+            need not be unit), mu (N, k) or anything that broadcasts to it; a 1-D mu of length N
+            (N != k) is one coefficient per stance.
+        method, edges, tolerance, exact_algorithm: as for ``feasible_region`` (``tolerance`` in
+            metres, for every stance).
+        threads: numba threads to run on (default: all of numba's, ``NUMBA_NUM_THREADS``).
+        progress: called as ``progress(done, total)`` after each chunk of stances.
+
+    Returns:
+        ``BatchRegions``: stance i's region equals ``feasible_region(stances[i], ...)`` (to the
+        certified tolerance; the same pyramid polygon), with a status per stance
+        (``STATUSES``).
+
+    Raises:
+        InputError: a bad argument, or a stance that cannot be read (NaN, a wrong shape, a zero
+            normal, mu <= 0, contact counts that differ), naming the field and the stance index.
+            A stance that the one-by-one call refuses (collinear contacts, an unbounded region,
+            a value out of the numerical range) is not an error: its status is ``"invalid"``.
+    """
+    t0 = time.perf_counter()
+    if method not in METHODS:
+        raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+    pyramid = method in PYRAMID_METHODS
+    n_edges = check_edges(edges) if pyramid else 8
+    tol = DEFAULT_TOLERANCE
+    if not pyramid:
+        tol = real(tolerance, "tolerance", positive=True)
+        if exact_algorithm not in EXACT_ALGORITHMS:
+            raise InputError(
+                f"exact_algorithm: expected one of {', '.join(EXACT_ALGORITHMS)}, "
+                f"got {exact_algorithm!r}"
+            )
+    st = stance_arrays(stances)
+    n = st.positions.shape[0]
+    n_threads = _threads(threads) if n else 1
+    out = _Collector(n, n_edges if pyramid else None)
+    args = (method, n_edges, tol, exact_algorithm)
+    kernels = batch_kernels() if n else None
+    if kernels is None:
+        for i in range(n):
+            out.one_by_one(i, st, "compiled kernels not available", args)
+        if progress is not None:
+            progress(n, n)
+        return out.packed(time.perf_counter() - t0)
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(n_threads)
+    try:
+        for lo in range(0, n, CHUNK):
+            hi = min(n, lo + CHUNK)
+            if pyramid:
+                _pyramid_chunk(kernels, st, lo, hi, method == "outer", n_edges, out, args)
+            else:
+                _exact_chunk(kernels, st, lo, hi, tol, exact_algorithm, out, args)
+            if progress is not None:
+                progress(hi, n)
+    finally:
+        numba.set_num_threads(before)
+    return out.packed(time.perf_counter() - t0)
+
+
+def _range_ok(p: FloatArray, mu: FloatArray) -> NDArray[np.bool_]:
+    """Stances plainly inside the numerical range (``ranges.check_range`` passes and changes
+    nothing): the rest go one by one, where ``ranges`` decides."""
+    ok = np.all((mu >= MIN_MU) & (mu <= MAX_MU), axis=1)
+    ok &= np.all(np.abs(p) <= MAX_COORDINATE, axis=(1, 2))
+    return np.asarray(ok)
+
+
+def _normalised(p: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
+    """``ranges.in_range``'s map, vectorised: centroids (N, 3), scales (N,), the normalised
+    positions, and which stances pass the relative-size check."""
+    k = p.shape[1]
+    centre = p.sum(axis=1) / k
+    d = p - centre[:, None, :]
+    size = np.sqrt(np.max(d[:, :, 0] ** 2 + d[:, :, 1] ** 2 + d[:, :, 2] ** 2, axis=1))
+    far = np.sqrt(np.sum(centre**2, axis=1))
+    ok = ~((k > 1) & (size > 0.0) & (size < MIN_RELATIVE_SIZE * far))
+    scale = np.where((k > 1) & (size > 0.0), size, 1.0)
+    inv = 1.0 / scale
+    return centre, scale, d * inv[:, None, None], ok
+
+
+def _supported(p: FloatArray, n: FloatArray, mu: FloatArray) -> NDArray[np.bool_]:
+    """``critical.assumptions.supports_validated`` for normalised three-contact stances."""
+    ok = np.all(n[:, :, 2] > mu / np.sqrt(1.0 + mu**2), axis=1)
+    xy = p[:, :, :2]
+    span = np.max(np.ptp(xy, axis=1), axis=1)
+    ok &= ~(span <= 1e-12 * np.maximum(1.0, np.max(np.abs(xy), axis=(1, 2))))
+    sv = np.linalg.svd(xy - xy.mean(axis=1, keepdims=True), compute_uv=False)
+    ok &= ~(sv[:, 1] <= 1e-9 * sv[:, 0])
+    m = 1.0 + mu**2
+    ok &= np.all(m * n[:, :, 2] ** 2 - (m - 1.0) > UPWARD_MARGIN, axis=1)
+    return np.asarray(ok)
+
+
+def _exact_chunk(
+    kernels: ModuleType,
+    st: _Stances,
+    lo: int,
+    hi: int,
+    tol: float,
+    algorithm: str,
+    out: _Collector,
+    args: tuple[Any, ...],
+) -> None:
+    """Stances ``lo:hi`` for ``method="exact"``: the compiled exact region where the paper's
+    method applies and ``algorithm`` allows it, one by one otherwise."""
+    p, n, mu = st.positions[lo:hi], st.unit[lo:hi], st.mu[lo:hi]
+    m = hi - lo
+    why = np.full(m, "", dtype=object)
+    centre, scale, pn, size_ok = _normalised(p)
+    ok = _range_ok(p, mu) & size_ok & (tol >= MIN_RELATIVE_TOLERANCE * scale)
+    why[~ok] = "near a limit of the numerical range"
+    if algorithm == "socp":
+        why[ok] = "exact_algorithm 'socp'"
+        ok[:] = False
+    elif p.shape[1] != 3:
+        why[ok] = f"{p.shape[1]} contacts: the conic method"
+        ok[:] = False
+    else:
+        sup = _supported(pn, n, mu)
+        why[ok & ~sup] = "outside the paper's method's assumptions: the conic method"
+        ok &= sup
+    idx = np.flatnonzero(ok)
+    if len(idx):
+        c = len(idx)
+        inner = np.empty((c, VERTEX_CAP, 2))
+        outer = np.empty((c, VERTEX_CAP, 2))
+        ninner = np.empty(c, dtype=np.int64)
+        nouter = np.empty(c, dtype=np.int64)
+        bound = np.empty(c)
+        status = np.empty(c, dtype=np.int64)
+        tols = tol / scale[idx]
+        kernels.critical_regions(
+            np.ascontiguousarray(pn[idx]), np.ascontiguousarray(n[idx]),
+            np.ascontiguousarray(mu[idx]), tols, LIMITS, VERTEX_CAP, inner, ninner, outer, nouter,
+            bound, status,
+        )  # fmt: skip
+        for t, j in enumerate(idx.tolist()):
+            if status[t] != 0:
+                why[j] = "exact: " + WHY_EXACT.get(int(status[t]), "unknown") + ", one by one"
+                continue
+            s, cxy = scale[j], centre[j, :2]
+            out.compiled(
+                lo + j,
+                cxy + s * inner[t, : ninner[t]],
+                CRITICAL_METHOD,
+                float(bound[t] * s),
+                cxy + s * outer[t, : nouter[t]],
+            )
+    for j in np.flatnonzero(why != "").tolist():
+        out.one_by_one(lo + j, st, str(why[j]), args)
+
+
+def _clearly_not_collinear(p: FloatArray) -> NDArray[np.bool_]:
+    """``polyhedral._clearly_not_collinear`` vectorised (3+ contacts far from collinear)."""
+    xy = p[:, :, :2]
+    d = xy - xy.mean(axis=1, keepdims=True)
+    sxx = np.sum(d[:, :, 0] ** 2, axis=1)
+    syy = np.sum(d[:, :, 1] ** 2, axis=1)
+    sxy = np.sum(d[:, :, 0] * d[:, :, 1], axis=1)
+    tr = sxx + syy
+    det = sxx * syy - sxy * sxy
+    big = 0.5 * (tr + np.sqrt(np.maximum(tr * tr - 4.0 * det, 0.0)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok = (tr > 0.0) & (det > 0.0) & (det / big > 1e-10 * big)
+    return np.asarray(ok) & (p.shape[1] >= 3)
+
+
+def _pyramid_matrices(
+    p: FloatArray, n: FloatArray, mu: FloatArray, edges: int, outer: bool
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """``cones.generators`` and ``cones.stacked_from_generators`` on ``polyhedral_region``'s
+    centred and scaled positions, vectorised: (A (N, 4, k e), C (N, 2, k e), centres, scales)."""
+    nx, ny, nz = n[..., 0], n[..., 1], n[..., 2]
+    ax, ay, az = np.abs(nx), np.abs(ny), np.abs(nz)
+    use_x = (ax <= ay) & (ax <= az)
+    use_y = ~use_x & (ay <= az)
+    zero = np.zeros_like(nx)
+    sx = np.where(use_x, 0.0, np.where(use_y, nz, -ny))
+    sy = np.where(use_x, -nz, np.where(use_y, zero, nx))
+    sz = np.where(use_x, ny, np.where(use_y, -nx, zero))
+    r = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)
+    sx, sy, sz = sx * r, sy * r, sz * r
+    tx, ty, tz = ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
+    th = 2.0 * np.pi * np.arange(edges) / edges
+    cth, sth = np.cos(th), np.sin(th)
+    m = mu * (1.0 / math.cos(math.pi / edges) if outer else 1.0)
+    # generator j of contact i: m (cos s + sin t) + n, world frame (N, k, 3, edges)
+    g = np.empty((*p.shape[:2], 3, edges))
+    for a, (s_, t_, n_) in enumerate(((sx, tx, nx), (sy, ty, ny), (sz, tz, nz))):
+        g[:, :, a, :] = (m * s_)[..., None] * cth + (m * t_)[..., None] * sth + n_[..., None]
+    centre = p.mean(axis=1)
+    scale = np.max(np.ptp(p, axis=1), axis=1)
+    q = (p - centre[:, None, :]) / scale[:, None, None]
+    big_n, k = p.shape[0], p.shape[1]
+    gw = g.transpose(0, 2, 1, 3).reshape(big_n, 3, k * edges)
+    x, y, z = (np.repeat(q[:, :, i], edges, axis=1) for i in range(3))
+    A = np.empty((big_n, 4, k * edges))
+    A[:, :3] = gw
+    A[:, 3] = x * gw[:, 1] - y * gw[:, 0]
+    C = np.empty((big_n, 2, k * edges))
+    C[:, 0] = x * gw[:, 2] - z * gw[:, 0]
+    C[:, 1] = y * gw[:, 2] - z * gw[:, 1]
+    return A, C, centre, scale
+
+
+def _pyramid_chunk(
+    kernels: ModuleType,
+    st: _Stances,
+    lo: int,
+    hi: int,
+    outer: bool,
+    edges: int,
+    out: _Collector,
+    args: tuple[Any, ...],
+) -> None:
+    """Stances ``lo:hi`` for the pyramid methods: contour tracking compiled over the cores
+    where ``polyhedral_region`` would track the contour, one by one otherwise."""
+    p, n, mu = st.positions[lo:hi], st.unit[lo:hi], st.mu[lo:hi]
+    m = hi - lo
+    why = np.full(m, "", dtype=object)
+    ok = _range_ok(p, mu) & _normalised(p)[3]
+    why[~ok] = "near a limit of the numerical range"
+    shape = _clearly_not_collinear(p)
+    why[ok & ~shape] = "fewer than 3 contacts or nearly collinear ones"
+    ok &= shape
+    idx = np.flatnonzero(ok)
+    method = "outer" if outer else "polyhedral"
+    if len(idx):
+        A, C, centre, scale = _pyramid_matrices(p[idx], n[idx], mu[idx], edges, outer)
+        c = len(idx)
+        verts = np.empty((c, VERTEX_CAP, 2))
+        counts = np.empty(c, dtype=np.int64)
+        status = np.empty(c, dtype=np.int64)
+        kernels.polyhedral_regions(A, C, VERTEX_CAP, BLOCK, verts, counts, status)
+        for t, j in enumerate(idx.tolist()):
+            s = int(status[t])
+            if s == 1:  # EMPTY
+                out.compiled(lo + j, np.zeros((0, 2)), method, 0.0, None)
+            elif s == 0:
+                v = verts[t, : counts[t]] * scale[t] + centre[t, :2]
+                out.compiled(lo + j, v, method, 0.0, None)
+            else:
+                why[j] = f"{method}: " + WHY_PYRAMID.get(s, "unknown") + ", one by one"
+    for j in np.flatnonzero(why != "").tolist():
+        out.one_by_one(lo + j, st, str(why[j]), args)
+
+
+__all__ = [
+    "BLOCK",
+    "CHUNK",
+    "STATUSES",
+    "VERTEX_CAP",
+    "BatchRegions",
+    "batch_kernels",
+    "feasible_regions",
+    "stance_arrays",
+]
