@@ -205,7 +205,10 @@ def _from_arrays(positions: Any, normals: Any, mu: Any) -> _Stances:
     _first_bad(~np.isfinite(n).all(axis=2), "normals", "not finite (NaN or infinity)")
     _first_bad(~np.isfinite(m), "mu", "not finite (NaN or infinity)")
     _first_bad(~(m > 0.0), "mu", "must be > 0")
-    norm = np.sqrt(np.einsum("nki,nki->nk", n, n))
+    # |n| exactly as ``Contact`` computes it (``np.linalg.norm``: sqrt(n.dot(n))), so that the
+    # unit normals, and so the regions, are the ones of the one-by-one call to the last bit
+    rows = n.reshape(-1, 3)
+    norm = np.sqrt(np.fromiter((r.dot(r) for r in rows), float, len(rows))).reshape(n_st, k)
     _first_bad(~(norm >= 1e-12), "normals", "must be nonzero")
     return _Stances(p, n, n / norm[:, :, None], m, None)
 
@@ -302,23 +305,34 @@ def _threads(threads: int | None) -> int:
 
 
 class _Collector:
-    """Per-stance results as they come, packed at the end."""
+    """Per-stance results as they come (blocks of compiled stances, single fallbacks), packed
+    at the end without a Python step per compiled stance."""
 
     def __init__(self, n: int, edges: int | None) -> None:
-        self.inner: list[FloatArray | None] = [None] * n
-        self.outer: list[FloatArray | None] = [None] * n
-        self.status = ["ok"] * n
-        self.message = [""] * n
-        self.method = [""] * n
+        self.n_in = np.zeros(n, dtype=np.int64)
+        self.n_out = np.zeros(n, dtype=np.int64)
+        # (stance indices, their vertex counts, their vertices in stance order)
+        self.inner: list[tuple[IntArray, IntArray, FloatArray]] = []
+        self.outer: list[tuple[IntArray, IntArray, FloatArray]] = []
+        self.status = np.full(n, "ok", dtype=object)
+        self.message = np.full(n, "", dtype=object)
+        self.method = np.full(n, "", dtype=object)
         self.tol = np.zeros(n)
         self.edges = edges
 
-    def compiled(self, i: int, verts: FloatArray, method: str, tol: float, outer: Any) -> None:
-        self.inner[i] = verts
-        self.outer[i] = outer
-        self.status[i] = "ok" if len(verts) else "empty"
-        self.method[i] = method
-        self.tol[i] = tol
+    def compiled(
+        self, idx: IntArray, inner: tuple[IntArray, FloatArray], method: str, tol: FloatArray,
+        outer: tuple[IntArray, FloatArray] | None = None,
+    ) -> None:  # fmt: skip
+        """Stances ``idx`` (global indices) from a kernel: counts and packed vertices."""
+        self.n_in[idx] = inner[0]
+        self.inner.append((idx, inner[0], inner[1]))
+        if outer is not None:
+            self.n_out[idx] = outer[0]
+            self.outer.append((idx, outer[0], outer[1]))
+        self.status[idx] = np.where(inner[0] > 0, "ok", "empty")
+        self.method[idx] = method
+        self.tol[idx] = tol
 
     def one_by_one(self, i: int, st: _Stances, why: str, args: tuple[Any, ...]) -> None:
         try:
@@ -328,40 +342,61 @@ class _Collector:
             self.message[i] = str(exc)
             self.tol[i] = np.nan
             return
-        self.inner[i] = np.asarray(r.vertices)
-        self.outer[i] = None if r.outer_vertices is None else np.asarray(r.outer_vertices)
+        one = np.array([i], dtype=np.int64)
+        v = np.asarray(r.vertices, dtype=float).reshape(-1, 2)
+        self.n_in[i] = len(v)
+        self.inner.append((one, self.n_in[i : i + 1].copy(), v))
+        if r.outer_vertices is not None:
+            o = np.asarray(r.outer_vertices, dtype=float).reshape(-1, 2)
+            self.n_out[i] = len(o)
+            self.outer.append((one, self.n_out[i : i + 1].copy(), o))
         self.status[i] = "fallback"
         self.message[i] = why + (" (empty region)" if r.is_empty else "")
         self.method[i] = r.method
         self.tol[i] = r.tolerance
 
     def packed(self, seconds: float) -> BatchRegions:
-        n = len(self.status)
-        counts = np.array([0 if v is None else len(v) for v in self.inner], dtype=np.int64)
-        ocounts = np.array([0 if v is None else len(v) for v in self.outer], dtype=np.int64)
-        offsets = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(counts, out=offsets[1:])
-        ooffsets = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(ocounts, out=ooffsets[1:])
-        empty = np.zeros((0, 2))
-        verts = np.concatenate([empty, *(v for v in self.inner if v is not None)], axis=0)
-        outer = np.concatenate([empty, *(v for v in self.outer if v is not None)], axis=0)
+        offsets, verts = _pack(self.n_in, self.inner)
+        ooffsets, outer = _pack(self.n_out, self.outer)
         areas = _areas(verts, offsets)
-        areas[np.array([s == "invalid" for s in self.status], dtype=bool)] = np.nan
+        areas[self.status == "invalid"] = np.nan
         for a in (verts, outer, areas, offsets, ooffsets, self.tol):
             a.setflags(write=False)
         return BatchRegions(
-            areas, offsets, verts, tuple(self.status), tuple(self.message), tuple(self.method),
-            self.tol, ooffsets, outer, self.edges, seconds,
+            areas, offsets, verts, tuple(self.status.tolist()), tuple(self.message.tolist()),
+            tuple(self.method.tolist()), self.tol, ooffsets, outer, self.edges, seconds,
         )  # fmt: skip
+
+
+def _gather(slots: FloatArray, counts: IntArray, sel: IntArray) -> tuple[IntArray, FloatArray]:
+    """The vertices of slots ``sel`` (``counts[sel]`` each), concatenated in order, and the
+    slot row of each vertex: ``(rows, vertices)``."""
+    cnt = counts[sel]
+    rows = np.repeat(sel, cnt)
+    starts = np.cumsum(cnt) - cnt
+    cols = np.arange(int(cnt.sum())) - np.repeat(starts, cnt)
+    return rows, slots[rows, cols]
+
+
+def _pack(
+    counts: IntArray, blocks: list[tuple[IntArray, IntArray, FloatArray]]
+) -> tuple[IntArray, FloatArray]:
+    """Offsets (N+1,) and the vertices (M, 2) of every stance in order."""
+    offsets = np.zeros(len(counts) + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    verts = np.empty((int(offsets[-1]), 2))
+    for idx, cnt, v in blocks:
+        starts = np.cumsum(cnt) - cnt
+        within = np.arange(len(v)) - np.repeat(starts, cnt)
+        verts[np.repeat(offsets[idx], cnt) + within] = v
+    return offsets, verts
 
 
 def _areas(verts: FloatArray, offsets: IntArray) -> FloatArray:
     """Shoelace areas of the packed CCW polygons (0 for points and segments)."""
     n = len(offsets) - 1
-    out = np.zeros(n)
     if len(verts) == 0:
-        return out
+        return np.zeros(n)
     idx = np.arange(len(verts))
     owner = np.repeat(np.arange(n), np.diff(offsets))
     nxt = idx + 1
@@ -369,10 +404,9 @@ def _areas(verts: FloatArray, offsets: IntArray) -> FloatArray:
     has = np.diff(offsets) > 0
     nxt[last[has]] = offsets[:-1][has]
     cross = verts[:, 0] * verts[nxt, 1] - verts[nxt, 0] * verts[:, 1]
-    np.add.at(out, owner, cross)
-    out *= 0.5
-    out[np.diff(offsets) < 3] = 0.0
-    return out
+    areas = np.asarray(0.5 * np.bincount(owner, weights=cross, minlength=n), dtype=np.float64)
+    areas[np.diff(offsets) < 3] = 0.0
+    return areas
 
 
 # --------------------------------------------------------------------------- the API
@@ -533,18 +567,18 @@ def _exact_chunk(
             np.ascontiguousarray(mu[idx]), tols, LIMITS, VERTEX_CAP, inner, ninner, outer, nouter,
             bound, status,
         )  # fmt: skip
-        for t, j in enumerate(idx.tolist()):
-            if status[t] != 0:
-                why[j] = "exact: " + WHY_EXACT.get(int(status[t]), "unknown") + ", one by one"
-                continue
-            s, cxy = scale[j], centre[j, :2]
-            out.compiled(
-                lo + j,
-                cxy + s * inner[t, : ninner[t]],
-                CRITICAL_METHOD,
-                float(bound[t] * s),
-                cxy + s * outer[t, : nouter[t]],
-            )
+        good = np.flatnonzero(status == 0)
+        for t in np.flatnonzero(status != 0).tolist():
+            why[idx[t]] = "exact: " + WHY_EXACT.get(int(status[t]), "unknown") + ", one by one"
+        sel = idx[good]
+        rows, vin = _gather(inner, ninner, good)
+        vin = centre[idx[rows], :2] + scale[idx[rows], None] * vin
+        rows, vout = _gather(outer, nouter, good)
+        vout = centre[idx[rows], :2] + scale[idx[rows], None] * vout
+        out.compiled(
+            lo + sel, (ninner[good], vin), CRITICAL_METHOD, bound[good] * scale[sel],
+            (nouter[good], vout),
+        )  # fmt: skip
     for j in np.flatnonzero(why != "").tolist():
         out.one_by_one(lo + j, st, str(why[j]), args)
 
@@ -631,15 +665,14 @@ def _pyramid_chunk(
         counts = np.empty(c, dtype=np.int64)
         status = np.empty(c, dtype=np.int64)
         kernels.polyhedral_regions(A, C, VERTEX_CAP, BLOCK, verts, counts, status)
-        for t, j in enumerate(idx.tolist()):
-            s = int(status[t])
-            if s == 1:  # EMPTY
-                out.compiled(lo + j, np.zeros((0, 2)), method, 0.0, None)
-            elif s == 0:
-                v = verts[t, : counts[t]] * scale[t] + centre[t, :2]
-                out.compiled(lo + j, v, method, 0.0, None)
-            else:
-                why[j] = f"{method}: " + WHY_PYRAMID.get(s, "unknown") + ", one by one"
+        good = np.flatnonzero((status == 0) | (status == 1))  # OK, EMPTY
+        counts[status == 1] = 0
+        for t in np.flatnonzero((status != 0) & (status != 1)).tolist():
+            reason = WHY_PYRAMID.get(int(status[t]), "unknown")
+            why[idx[t]] = f"{method}: {reason}, one by one"
+        rows, v = _gather(verts, counts, good)
+        v = v * scale[rows, None] + centre[rows, :2]
+        out.compiled(lo + idx[good], (counts[good], v), method, np.zeros(len(good)))
     for j in np.flatnonzero(why != "").tolist():
         out.one_by_one(lo + j, st, str(why[j]), args)
 
