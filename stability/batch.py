@@ -77,7 +77,7 @@ WHY_PYRAMID = {
 Progress = Callable[[int, int], None]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BatchRegions:
     """The regions of N stances, packed.
 

@@ -7,13 +7,14 @@ one Parquet file (docs/datasets.md).
 
 Stances come from the library's own seeded generator (``stability.stance.random_uneven_stances``),
 their regions from ``stability.feasible_regions`` (compiled over the cores). Each stance gets K
-CoM points drawn uniformly in its region's bounding box grown on every side by half its size,
-labelled by exact containment: inside the certified inner polygon, feasible; outside the
-certified outer polygon, infeasible; in between (only the exact method has a band), by
-``stability.is_feasible`` (the conic test). For the pyramid methods the polygon is the exact
-projection of their polytope, so it is both the inner and the outer polygon and the labels are
-those of the pyramid model. One row per stance, written in row groups as the stances are done
-(``--chunk``), with a progress bar on stderr.
+CoM points, half uniform in its region and half uniform in the region's bounding box grown on
+every side by a quarter of its size, labelled by exact containment: inside the certified inner
+polygon, feasible; outside the certified outer polygon (or, for a region without one, outside
+the inner polygon grown by its certified tolerance), infeasible; in between (only the exact
+method has a band), by ``stability.is_feasible`` (the conic test). For the pyramid methods the
+polygon is the exact projection of their polytope, so it is both the inner and the outer
+polygon and the labels are those of the pyramid model. One row per stance, written in row groups
+as the stances are done (``--chunk``), with a progress bar on stderr.
 """
 
 from __future__ import annotations
@@ -33,8 +34,8 @@ from stability.feasible_region import METHODS
 INSIDE_INNER, OUTSIDE_OUTER, CONIC_TEST = 0, 1, 2
 #: How far around the region the points are drawn: the bounding box grown on each side by this
 #: fraction of its larger side (at least ``MIN_SPREAD`` metres).
-SPREAD = 0.5
-MIN_SPREAD = 0.05
+SPREAD = 0.25
+MIN_SPREAD = 0.02
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -112,36 +113,58 @@ def schema() -> Any:
 def sample_points(
     rng: np.random.Generator, inner: np.ndarray, outer: np.ndarray, xy: np.ndarray, k: int
 ) -> np.ndarray:
-    """``k`` points (k, 2) uniform in the bounding box of ``outer`` (else ``inner``, else the
-    contacts ``xy``) grown on every side by ``SPREAD`` of its larger side."""
+    """``k`` points (k, 2): half uniform in the polygon ``inner`` (when it has an area), the
+    rest uniform in the bounding box of ``outer`` (else ``inner``, else the contacts ``xy``)
+    grown on every side by ``SPREAD`` of its larger side (at least ``MIN_SPREAD`` m)."""
     base = outer if len(outer) else (inner if len(inner) else xy)
     lo, hi = base.min(axis=0), base.max(axis=0)
     grow = max(SPREAD * float(np.max(hi - lo)), MIN_SPREAD)
-    return rng.uniform(lo - grow, hi + grow, size=(k, 2))
+    n_in = k // 2 if len(inner) >= 3 else 0
+    box = rng.uniform(lo - grow, hi + grow, size=(k - n_in, 2))
+    if n_in == 0:
+        return box
+    # uniform in the convex polygon: a fan triangle by area, then a uniform point in it
+    a, b, c = inner[0], inner[1:-1], inner[2:]
+    w = np.abs((b[:, 0] - a[0]) * (c[:, 1] - a[1]) - (b[:, 1] - a[1]) * (c[:, 0] - a[0]))
+    tri = rng.choice(len(w), size=n_in, p=w / w.sum())
+    u, v = rng.uniform(size=(2, n_in))
+    flip = u + v > 1.0
+    u[flip], v[flip] = 1.0 - u[flip], 1.0 - v[flip]
+    pts = a + u[:, None] * (b[tri] - a) + v[:, None] * (c[tri] - a)
+    return np.concatenate((pts, box))
 
 
 def label(
-    contacts: list[Any], pts: np.ndarray, inner: np.ndarray, outer: np.ndarray, exact: bool
+    contacts: list[Any],
+    pts: np.ndarray,
+    inner: np.ndarray,
+    outer: np.ndarray,
+    tol: float,
+    exact: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Labels (feasible) and their sources (``INSIDE_INNER``, ``OUTSIDE_OUTER``, ``CONIC_TEST``)
-    of ``pts`` for a region with the given inner and outer polygons (metres)."""
+    of ``pts`` for a region with the inner polygon ``inner``, the certified outer polygon
+    ``outer`` (may be empty) and the certified tolerance ``tol`` (m): without an outer polygon
+    the true region lies in ``inner`` grown by ``tol``. An empty region: every point is
+    infeasible. ``exact`` False (pyramid methods): the polygon is exact, no band."""
     from stability import is_feasible
     from stability.geometry import contains
 
     feasible = np.zeros(len(pts), dtype=bool)
     source = np.full(len(pts), OUTSIDE_OUTER, dtype=np.int8)
-    if len(inner) >= 3:
-        ins = contains(inner, pts)
-        feasible[ins] = True
-        source[ins] = INSIDE_INNER
-    else:
-        ins = np.zeros(len(pts), dtype=bool)
+    if len(inner) == 0:
+        return feasible, source
+    ins = contains(inner, pts) if len(inner) >= 3 else np.zeros(len(pts), dtype=bool)
+    feasible[ins] = True
+    source[ins] = INSIDE_INNER
     if not exact:
         return feasible, source
-    out_poly = outer if len(outer) >= 3 else inner
-    band = ~ins & (contains(out_poly, pts) if len(out_poly) >= 3 else np.zeros(len(pts), bool))
-    if len(outer) < 3 and len(inner) < 3:
-        band = np.ones(len(pts), dtype=bool)  # no polygon to decide with: the conic test
+    if len(outer) >= 3:
+        band = ~ins & contains(outer, pts)
+    elif len(inner) >= 3:
+        band = ~ins & contains(inner, pts, tol)
+    else:
+        band = ~ins  # a point or a segment: the conic test decides
     for j in np.flatnonzero(band).tolist():
         feasible[j] = bool(is_feasible(contacts, pts[j], "exact"))
         source[j] = CONIC_TEST
@@ -154,15 +177,15 @@ def _rows(
     cols: dict[str, list[Any]] = {name: [] for name in schema().names}
     for i, cs in enumerate(stances):
         inner = res.polygon(i)
-        outer = res.outer_polygon(i)
-        outer = inner if outer is None else outer
+        got = res.outer_polygon(i)
+        outer = np.zeros((0, 2)) if got is None else got
         xy = np.array([c.position[:2] for c in cs])
         if res.statuses[i] == "invalid" or k == 0:
             pts = np.zeros((0, 2))
             feas, src = np.zeros(0, dtype=bool), np.zeros(0, dtype=np.int8)
         else:
             pts = sample_points(rng, inner, outer, xy, k)
-            feas, src = label(cs, pts, inner, outer, exact)
+            feas, src = label(cs, pts, inner, outer, float(res.tolerances[i]), exact)
         cols["stance"].append(first + i)
         cols["positions"].append([c.position.tolist() for c in cs])
         cols["normals"].append([c.normal.tolist() for c in cs])

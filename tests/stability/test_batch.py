@@ -214,3 +214,14 @@ def test_hypothesis_pyramids_equal_one_by_one(batch, edges) -> None:
     for i, cs in enumerate(batch):
         one = feasible_region(cs, "polyhedral", edges=edges)
         assert hausdorff(res.polygon(i), one.vertices) <= 1e-9
+
+
+def test_without_kernels_every_stance_goes_one_by_one(stances, monkeypatch) -> None:
+    """``CRAWLSTANCE_NUMBA=off``: the same regions, each from the one-by-one call."""
+    monkeypatch.setenv("CRAWLSTANCE_NUMBA", "off")
+    res = feasible_regions(stances[:3], "polyhedral")
+    assert res.statuses == ("fallback",) * 3
+    assert all("not available" in m for m in res.messages)
+    monkeypatch.setenv("CRAWLSTANCE_NUMBA", "sync")
+    for i, cs in enumerate(stances[:3]):
+        assert hausdorff(res.polygon(i), feasible_region(cs, "polyhedral").vertices) <= 1e-9
