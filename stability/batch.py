@@ -461,7 +461,8 @@ def feasible_regions(
             )
     st = stance_arrays(stances)
     n = st.positions.shape[0]
-    n_threads = _threads(threads) if n else 1
+    if threads is not None:
+        integer(threads, "threads", minimum=1)
     out = _Collector(n, n_edges if pyramid else None)
     args = (method, n_edges, tol, exact_algorithm)
     kernels = batch_kernels() if n else None
@@ -473,6 +474,7 @@ def feasible_regions(
         return out.packed(time.perf_counter() - t0)
     import numba
 
+    n_threads = _threads(threads)
     before = numba.get_num_threads()
     numba.set_num_threads(n_threads)
     try:

@@ -225,3 +225,26 @@ def test_without_kernels_every_stance_goes_one_by_one(stances, monkeypatch) -> N
     monkeypatch.setenv("CRAWLSTANCE_NUMBA", "sync")
     for i, cs in enumerate(stances[:3]):
         assert hausdorff(res.polygon(i), feasible_region(cs, "polyhedral").vertices) <= 1e-9
+
+
+def test_off_mode_never_imports_numba() -> None:
+    """``CRAWLSTANCE_NUMBA=off``: numba is never imported (docs of ``stability._numba.loader``)."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from stability import feasible_regions;"
+        "from stability.stance import random_uneven_stances;"
+        "r = feasible_regions(random_uneven_stances(2, seed=1), 'polyhedral', threads=1);"
+        "assert r.statuses == ('fallback', 'fallback'), r.statuses;"
+        "assert 'numba' not in sys.modules"
+    )
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "CRAWLSTANCE_NUMBA": "off"}
+    proc = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, cwd=root
+    )
+    assert proc.returncode == 0, proc.stderr
