@@ -159,6 +159,7 @@ class _Stances:
     unit: FloatArray  # (N, k, 3), normalised as ``Contact`` does
     mu: FloatArray  # (N, k)
     lists: list[list[Contact]] | None
+    limited: NDArray[np.bool_] | None = None  # (N,) a contact carries force limits
 
     def contacts(self, i: int) -> list[Contact]:
         if self.lists is not None:
@@ -242,7 +243,8 @@ def _from_lists(stances: Sequence[Any]) -> _Stances:
     p = np.array([[c.position for c in cs] for cs in lists], dtype=float)
     n = np.array([[c.normal for c in cs] for cs in lists], dtype=float)
     m = np.array([[c.mu for c in cs] for cs in lists], dtype=float)
-    return _Stances(p, n, n, m, lists)
+    lim = [any(getattr(c, "force_limits", None) is not None for c in cs) for cs in lists]
+    return _Stances(p, n, n, m, lists, np.array(lim, dtype=bool))
 
 
 def stance_arrays(stances: Any) -> _Stances:
@@ -492,8 +494,8 @@ def feasible_regions(
 
 
 def _range_ok(p: FloatArray, mu: FloatArray) -> NDArray[np.bool_]:
-    """Stances plainly inside the numerical range (``ranges.check_range`` passes and changes
-    nothing): the rest go one by one, where ``ranges`` decides."""
+    """Stances plainly inside the numerical range (``ranges.check_range`` passes, changes
+    nothing)."""
     ok = np.all((mu >= MIN_MU) & (mu <= MAX_MU), axis=1)
     ok &= np.all(np.abs(p) <= MAX_COORDINATE, axis=(1, 2))
     return np.asarray(ok)
@@ -544,6 +546,8 @@ def _exact_chunk(
     centre, scale, pn, size_ok = _normalised(p)
     ok = _range_ok(p, mu) & size_ok & (tol >= MIN_RELATIVE_TOLERANCE * scale)
     why[~ok] = "near a limit of the numerical range"
+    if st.limited is not None and st.limited[lo:hi].any():
+        why[st.limited[lo:hi]], ok = "force limits: one by one", ok & ~st.limited[lo:hi]
     if algorithm == "socp":
         why[ok] = "exact_algorithm 'socp'"
         ok[:] = False
@@ -655,6 +659,8 @@ def _pyramid_chunk(
     why = np.full(m, "", dtype=object)
     ok = _range_ok(p, mu) & _normalised(p)[3]
     why[~ok] = "near a limit of the numerical range"
+    if st.limited is not None and st.limited[lo:hi].any():
+        why[st.limited[lo:hi]], ok = "force limits: one by one", ok & ~st.limited[lo:hi]
     shape = _clearly_not_collinear(p)
     why[ok & ~shape] = "fewer than 3 contacts or nearly collinear ones"
     ok &= shape
