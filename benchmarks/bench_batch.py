@@ -26,6 +26,9 @@ from typing import Any
 import numpy as np
 
 os.environ.setdefault("CRAWLSTANCE_NUMBA", "sync")
+# Idle OpenMP workers (numba's default layer here) otherwise spin and their spinning counts as
+# CPU time of the process, which is what the per-core rates divide by.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
@@ -175,7 +178,8 @@ def main() -> None:
     print(f"# Batch regions (random uneven 3-contact stances, seed {args.seed})\n")
     print(
         f"python {sys.version.split()[0]}, numpy {np.__version__}, numba {numba.__version__} "
-        f"(threading layer {numba.threading_layer()}), {os.cpu_count()} cores, load average "
+        f"(threading layer {numba.threading_layer()}, OMP_WAIT_POLICY "
+        f"{os.environ.get('OMP_WAIT_POLICY')}), {os.cpu_count()} cores, load average "
         f"{load0:.1f} -> {load1:.1f}; polyhedral 8 edges, exact 1e-4 m\n"
     )
     print(table(rows))

@@ -35,6 +35,7 @@ from stability.cones import FloatArray, check_edges
 from stability.contact import MAX_CONTACTS, Contact, as_contacts
 from stability.critical.assumptions import UPWARD_MARGIN
 from stability.critical.constants import METHOD as CRITICAL_METHOD
+from stability.critical.region import WHY
 from stability.errors import InputError, OutOfRangeError
 from stability.feasible_region import (
     DEFAULT_TOLERANCE,
@@ -60,14 +61,8 @@ CHUNK = 1024
 BLOCK = 16
 #: The exact method's refinement limits (``critical.refine.DEFAULT_LIMITS``).
 LIMITS = np.array([24, 2000, 25], dtype=np.int64)
-#: ``critical_pipeline.region`` status codes, as fallback reasons (``critical.region.WHY``).
-WHY_EXACT = {
-    1: "no all-on-boundary equilibrium found on the chart",
-    2: "critical bound not reached",
-    3: "a vertex failed equilibrium verification",
-    4: "degenerate inner polygon",
-    9: "more vertices than the batch slots hold",
-}
+#: ``critical_pipeline.region`` status codes, as fallback reasons (and the batch's own, 9).
+WHY_EXACT = {**WHY, 9: "more vertices than the batch slots hold"}
 WHY_PYRAMID = {
     2: "contour tracking could not certify the polygon",
     3: "contour tracking found a ray to confirm",
@@ -559,6 +554,7 @@ def _exact_chunk(
         why[ok & ~sup] = "outside the paper's method's assumptions: the conic method"
         ok &= sup
     idx = np.flatnonzero(ok)
+    socp = np.zeros(m, dtype=bool)
     if len(idx):
         c = len(idx)
         inner = np.empty((c, VERTEX_CAP, 2))
@@ -576,6 +572,9 @@ def _exact_chunk(
         good = np.flatnonzero(status == 0)
         for t in np.flatnonzero(status != 0).tolist():
             why[idx[t]] = "exact: " + WHY_EXACT.get(int(status[t]), "unknown") + ", one by one"
+            # the paper's method then hands the stance to socp_region(contacts, max(tol, 1e-6)):
+            # exactly what exact_algorithm="socp" runs when tol >= 1e-6 (no second attempt)
+            socp[idx[t]] = tols[t] >= 1e-6
         sel = idx[good]
         rows, vin = _gather(inner, ninner, good)
         vin = centre[idx[rows], :2] + scale[idx[rows], None] * vin
@@ -586,7 +585,7 @@ def _exact_chunk(
             (nouter[good], vout),
         )  # fmt: skip
     for j in np.flatnonzero(why != "").tolist():
-        out.one_by_one(lo + j, st, str(why[j]), args)
+        out.one_by_one(lo + j, st, str(why[j]), (*args[:3], "socp") if socp[j] else args)
 
 
 def _clearly_not_collinear(p: FloatArray) -> NDArray[np.bool_]:
