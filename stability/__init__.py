@@ -5,6 +5,7 @@ time numpy takes (solvers load on first use). Frame: world, z up; units: SI; for
 package are scaled by the robot's weight unless a function says newtons.
 """
 
+from stability.batch import BatchRegions, feasible_regions
 from stability.contact import Contact, as_contacts
 from stability.critical import CriticalCurves, critical_curves
 from stability.equilibrium import GRAVITY
@@ -25,6 +26,7 @@ __all__ = [
     "EXACT_ALGORITHMS",
     "GRAVITY",
     "METHODS",
+    "BatchRegions",
     "Contact",
     "CrawlstanceError",
     "CriticalCurves",
@@ -37,6 +39,7 @@ __all__ = [
     "as_contacts",
     "critical_curves",
     "feasible_region",
+    "feasible_regions",
     "force_witness",
     "gravito_inertial_region",
     "is_feasible",
