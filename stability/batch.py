@@ -302,10 +302,10 @@ def _threads(threads: int | None) -> int:
 
 
 class _Collector:
-    """Per-stance results as they come (blocks of compiled stances, single fallbacks), packed
-    at the end without a Python step per compiled stance."""
+    """Per-stance results as they come (compiled blocks, single fallbacks), packed at the end."""
 
-    def __init__(self, n: int, edges: int | None) -> None:
+    def __init__(self, n: int, edges: int | None, mass: float | None = None) -> None:
+        self.mass = mass
         self.n_in = np.zeros(n, dtype=np.int64)
         self.n_out = np.zeros(n, dtype=np.int64)
         # (stance indices, their vertex counts, their vertices in stance order)
@@ -333,7 +333,7 @@ class _Collector:
 
     def one_by_one(self, i: int, st: _Stances, why: str, args: tuple[Any, ...]) -> None:
         try:
-            r = feasible_region(st.contacts(i), *args)
+            r = feasible_region(st.contacts(i), *args, mass=self.mass)
         except InputError as exc:
             self.status[i] = "invalid"
             self.message[i] = str(exc)
@@ -418,6 +418,7 @@ def feasible_regions(
     *,
     threads: int | None = None,
     progress: Progress | None = None,
+    mass: float | None = None,
 ) -> BatchRegions:
     """``feasible_region`` for N stances of the same contact count, compiled over the cores.
 
@@ -431,6 +432,8 @@ def feasible_regions(
             metres, for every stance).
         threads: numba threads to run on (default: all of numba's, ``NUMBA_NUM_THREADS``).
         progress: called as ``progress(done, total)`` after each chunk of stances.
+        mass: kg, as ``feasible_region`` takes it (required for stances with force limits, which
+            are computed one by one).
 
     Returns:
         ``BatchRegions``: stance i's region equals ``feasible_region(stances[i], ...)`` (to the
@@ -460,7 +463,7 @@ def feasible_regions(
     n = st.positions.shape[0]
     if threads is not None:
         integer(threads, "threads", minimum=1)
-    out = _Collector(n, n_edges if pyramid else None)
+    out = _Collector(n, n_edges if pyramid else None, mass)
     args = (method, n_edges, tol, exact_algorithm)
     kernels = batch_kernels() if n else None
     if kernels is None:

@@ -248,3 +248,18 @@ def test_off_mode_never_imports_numba() -> None:
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, cwd=root
     )
     assert proc.returncode == 0, proc.stderr
+
+
+def test_stances_with_force_limits_take_the_mass_and_match_the_one_by_one_call(
+    stances: list[list[Contact]],
+) -> None:
+    from stability import ForceLimits
+
+    cap = ForceLimits([[0.0, 0.0, 1.0]], [0.45 * 9.81 * 10.0])  # 45 % of a 10 kg weight, N
+    limited = [[c.with_limits(cap) if j == 0 else c for j, c in enumerate(s)] for s in stances[:4]]
+    batch = feasible_regions(limited, "exact", tolerance=TOL, mass=10.0)
+    for i, s in enumerate(limited):
+        alone = feasible_region(s, "exact", tolerance=TOL, mass=10.0)
+        assert hausdorff(batch.polygon(i), alone.vertices) <= 1e-12
+        assert batch.statuses[i] in ("ok", "empty", "fallback"), batch.messages[i]
+    assert feasible_regions(limited[:1], "exact", tolerance=TOL).statuses[0] == "invalid"
