@@ -4,7 +4,11 @@
 foot within ``contact_tol`` of the ground), builds the frictional contacts, the feasible CoM
 region (``stability.feasible_region``), the whole-body CoM and its signed margin, the contact
 forces that hold it (``stability.force_witness``, newtons) and lists every violation: a stance
-foot off the ground or in it, a joint beyond its limits, a CoM outside the region.
+foot off the ground or in it, a joint beyond its limits, a CoM outside the region. With
+``actuation=True`` (the default) it also computes the actuation-aware region (each stance leg's
+torque limits at q as force limits, ``planner.actuation``), the torque use and the binding limit,
+and a CoM outside that region is a violation too (docs/stability.md, "The actuation-aware
+region").
 
 World frame, z up, metres, newtons.
 """
@@ -22,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import robots
+from planner.actuation import ActuationReport, actuation_check
 from planner.terrain import MAX_COORDINATE, Terrain, terrain_from_spec
 from stability import Contact, FeasibleRegion, feasible_region, force_witness
 from stability.errors import InputError
@@ -121,6 +126,8 @@ class PostureReport:
         violations: one sentence per problem; empty when the posture can stand.
         warnings: things worth knowing that do not make the posture infeasible.
         method: the region method; seconds: time taken.
+        actuation: the actuation-aware region and torque use (``planner.actuation``), None
+            when not asked for (``check_posture(..., actuation=False)``) or without contacts.
     """
 
     robot: str
@@ -138,6 +145,7 @@ class PostureReport:
     method: str = "exact"
     mass: float = 0.0
     seconds: float = 0.0
+    actuation: ActuationReport | None = None
 
     @property
     def feasible(self) -> bool:
@@ -172,6 +180,7 @@ class PostureReport:
             "forces": {leg: [float(v) for v in f] for leg, f in self.forces.items()},
             "region": None if self.region is None else self.region.to_dict(),
             "q": [float(v) for v in self.q],
+            "actuation": None if self.actuation is None else self.actuation.to_dict(),
         }
 
     def to_json(self, indent: int | None = 2) -> str:
@@ -214,6 +223,8 @@ class PostureReport:
                 f"({n[0]:+.2f}, {n[1]:+.2f}, {n[2]:+.2f})  {f.mu:4.2f}  "
                 f"{f.gap * 1000:+8.1f}  {ftxt}"
             )
+        if self.actuation is not None:
+            lines.extend(self.actuation.lines())
         for title, items in (("violations", self.violations), ("warnings", self.warnings)):
             if items:
                 lines.append(f"{title}:")
@@ -230,6 +241,8 @@ def check_posture(
     contact_tol: float = CONTACT_TOL,
     edges: int = 8,
     tolerance: float = 1e-4,
+    actuation: bool = True,
+    effort_scale: float = 1.0,
 ) -> PostureReport:
     """Check whether configuration ``q`` of ``robot`` can stand still on ``terrain``.
 
@@ -243,6 +256,10 @@ def check_posture(
             "outer"); the force witness uses the exact cones except for "polyhedral".
         contact_tol: metres.
         edges, tolerance: passed to ``feasible_region``.
+        actuation: also compute the actuation-aware region (``PostureReport.actuation``); a
+            CoM inside the frictional region but outside it is a violation; a robot without
+            known torque limits gets a warning instead.
+        effort_scale: multiplies every torque limit (> 0; 0.8 keeps 20 % in reserve).
     """
     t0 = time.perf_counter()
     rob = robots.load(robot) if isinstance(robot, str) else robot
@@ -255,6 +272,7 @@ def check_posture(
             f"+-{MAX_COORDINATE:g} m"
         )
     tol = real(contact_tol, "contact_tol", nonnegative=True)
+    scale = real(effort_scale, "effort_scale", positive=True)
     if tol > MAX_CONTACT_TOL:
         raise InputError(f"contact_tol: {tol:g} m is more than {MAX_CONTACT_TOL:g} m")
     centres = rob.sphere_centres(qq)
@@ -333,6 +351,11 @@ def check_posture(
                 warnings.append("the CoM is on the region's boundary: no force witness found")
             else:
                 forces = {leg: np.array(f) for leg, f in zip(legs, witness.forces, strict=True)}
+    act = None
+    if actuation and contacts:
+        act = actuation_check(rob, qq, contacts, com, region, forces, method=method,
+                              edges=edges, tolerance=tolerance, effort_scale=scale)  # fmt: skip
+        _actuation_findings(act, legs, com, margin >= 0, violations, warnings)
     return PostureReport(
         robot=rob.name,
         terrain=terr.spec,
@@ -349,7 +372,36 @@ def check_posture(
         method=method,
         mass=rob.mass,
         seconds=time.perf_counter() - t0,
+        actuation=act,
     )
+
+
+def _actuation_findings(
+    act: ActuationReport,
+    legs: tuple[str, ...],
+    com: FloatArray,
+    frictional_ok: bool,
+    violations: list[str],
+    warnings: list[str],
+) -> None:
+    """The actuation report's violations (only where the frictional check passed: outside
+    the frictional region is outside the actuation-aware one too) and warnings."""
+    stance = " ".join(legs)
+    if act.region is None:
+        warnings.append(f"torque limits not checked: {act.error}")
+    elif not frictional_ok:
+        return
+    elif act.region.is_empty:
+        violations.append(
+            f"no CoM position is feasible within the torque limits for stance {stance} (empty "
+            "actuation-aware region)"
+        )
+    elif act.margin < 0:
+        violations.append(
+            f"CoM ({com[0]:+.3f}, {com[1]:+.3f}) is {-act.margin * 1000:.1f} mm outside the "
+            f"actuation-aware region of stance {stance} (the motors cannot hold it; "
+            f"{act.binding_text()} binds, max torque use {act.max_use * 100:.0f} %)"
+        )
 
 
 def standing_on(
