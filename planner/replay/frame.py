@@ -28,6 +28,8 @@ class ReplayFrame:
         forces: force witness per leg (N), or None (computed when the stability package offers
             ``force_witness``; otherwise no arrows).
         swing_foot: the swing foot's position (3,) or None.
+        actuation: the actuation-aware region of the stance at this q (the legs' torque limits,
+            ``planner.actuation``), drawn in its own colour when given; never computed here.
     """
 
     t: float
@@ -38,6 +40,7 @@ class ReplayFrame:
     forces: Mapping[str, ArrayLike] | None = None
     swing_foot: ArrayLike | None = None
     label: str = field(default="", compare=False)
+    actuation: FeasibleRegion | None = None
 
 
 def validate_frames(frames: Sequence[ReplayFrame]) -> list[ReplayFrame]:
