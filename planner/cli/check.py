@@ -1,10 +1,13 @@
 """``crawlstance check``: can this robot posture stand still on this terrain?
 
     crawlstance check --robot NAME --terrain SPEC (--q FILE | --standing [--base x,y[,z[,r,p,y]]])
-                      [--stance LF,RF,LH] [--method exact|polyhedral|outer] [--json]
+                      [--stance LF,RF,LH] [--method exact|polyhedral|outer] [--payload M@X,Y,Z]
+                      [--no-actuation] [--json]
 
-Prints the posture report (or its JSON); exit status 0 when the posture is feasible, 1 when
-not, 2 on a user error.
+Prints the posture report (or its JSON): the frictional region and, unless ``--no-actuation``,
+the actuation-aware one (each stance leg's torque limits at q), the CoM's margin in each, the
+torque use per joint and the limit that binds. Exit status 0 when the posture is feasible
+(inside both), 1 when not, 2 on a user error.
 """
 
 from __future__ import annotations
@@ -28,8 +31,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "check",
         help="check whether a robot posture can stand still on a terrain",
         description="Project the feet onto the terrain, build the stance's frictional contacts, "
-        "its feasible CoM region and the whole-body CoM, and report the margin, the contact "
-        "forces and every violation. Exit status 0: feasible, 1: infeasible, 2: bad input.",
+        "its feasible CoM region (frictional, and with the legs' torque limits at q unless "
+        "--no-actuation) and the whole-body CoM, and report the margins, the contact forces, "
+        "the torque use per joint, the binding limit and every violation. Exit status 0: feasible, 1: infeasible, 2: bad input.",
     )
     p.add_argument(
         "--robot",
@@ -63,6 +67,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="feasible region method (default exact)",
     )  # fmt: skip
     add_payload_argument(p)
+    p.add_argument(
+        "--no-actuation",
+        action="store_true",
+        help="skip the actuation-aware region (the torque limits at q; on by default)",
+    )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
 
@@ -79,6 +88,13 @@ def run(args: argparse.Namespace) -> int:
     else:
         base = None if args.base is None else floats(args.base, "--base", (2, 3, 6))
         q = standing_on(robot, terrain, base)
-    report = check_posture(robot, q, terrain, stance=legs(args.stance), method=args.method)
+    report = check_posture(
+        robot,
+        q,
+        terrain,
+        stance=legs(args.stance),
+        method=args.method,
+        actuation=not args.no_actuation,
+    )
     print(report.to_json() if args.json else report)
     return 0 if report.feasible else 1
