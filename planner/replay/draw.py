@@ -34,6 +34,7 @@ from planner.replay.robot import RobotVisual, load_robot_visual
 from planner.replay.scene import (
     ROOT,
     arrow_pose,
+    draw_actuation_region,
     draw_com,
     draw_force_arrow,
     draw_region,
@@ -188,6 +189,14 @@ def _draw_markers(vis, frames, prep: Prepared, terrain, size: float, r_marker: f
             z_outline=float(np.median(com_z[used])),
             tube_radius=0.12 * r_marker,
         )
+    for k, poly in enumerate(prep.actuation):
+        used = [i for i, a in enumerate(prep.actuation_of) if a == k]
+        z_ground = min(min(c.position[2] for c in prep.stances[prep.stance_of[i]]) for i in used)
+        draw_actuation_region(
+            vis, f"{root}/actuation/a{k}", poly, z_ground - 0.02,
+            float(com_z[used].max()) + 0.15 * size,
+            float(np.median(com_z[used])) + 0.24 * r_marker, 0.12 * r_marker,
+        )  # fmt: skip
     # Polyhedral outlines of stances whose exact region failed still appear.
     for s in prep.polyhedral_only:
         used = [i for i in range(len(frames)) if prep.stance_of[i] == s]
@@ -248,6 +257,8 @@ def _frame_state(
         st[f"{ROOT}/region/r{k}"] = ("visible", prep.region_of[i] == k)
     for s in prep.polyhedral_only:
         st[f"{ROOT}/region/p{s}"] = ("visible", prep.stance_of[i] == s)
+    for k in range(len(prep.actuation)):
+        st[f"{ROOT}/actuation/a{k}"] = ("visible", prep.actuation_of[i] == k)
     com = np.asarray(fr.com, dtype=float)
     T = np.eye(4)
     T[:3, 3] = com
