@@ -33,7 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Project the feet onto the terrain, build the stance's frictional contacts, "
         "its feasible CoM region (frictional, and with the legs' torque limits at q unless "
         "--no-actuation) and the whole-body CoM, and report the margins, the contact forces, "
-        "the torque use per joint, the binding limit and every violation. Exit status 0: feasible, 1: infeasible, 2: bad input.",
+        "the torque use per joint, the binding limit and every violation. Exit status 0: "
+        "feasible, 1: infeasible, 2: bad input.",
     )
     p.add_argument(
         "--robot",

@@ -1,5 +1,6 @@
 """What a replay draws, computed once: the distinct stances and regions, the polyhedral outlines,
-whether each frame's CoM is inside, and the force witness of each frame.
+whether each frame's CoM is inside, the force witness of each frame and the actuation-aware
+regions the frames carry (``ReplayFrame.actuation``).
 
 Regions and witnesses are display aids: a stance whose region cannot be computed is drawn
 without it (with a warning), never fails the replay.
@@ -9,7 +10,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +36,8 @@ class Prepared:
     inside: list[bool]
     forces: list[dict[str, FloatArray]]
     polyhedral_only: list[int]  # stances with polyhedral outlines but no exact region drawn
+    actuation_of: list[int] = field(default_factory=list)  # frame -> actuation region (-1: none)
+    actuation: list[FloatArray] = field(default_factory=list)  # distinct actuation polygons
 
 
 def prepare(frames: list[ReplayFrame], edges: tuple[int, ...], mass: float) -> Prepared:
@@ -88,9 +91,31 @@ def prepare(frames: list[ReplayFrame], edges: tuple[int, ...], mass: float) -> P
     forces = [_frame_forces(fr, stances[stance_of[i]], mass) for i, fr in enumerate(frames)]
     with_region = {stance_of[i] for i in range(len(frames)) if region_of[i] >= 0}
     polyhedral_only = [s for s, d in enumerate(polyhedral) if d and s not in with_region]
+    actuation_of, actuation = _actuation_polygons(frames)
     return Prepared(
-        frames, stance_of, stances, region_of, regions, polyhedral, inside, forces, polyhedral_only
-    )
+        frames, stance_of, stances, region_of, regions, polyhedral, inside, forces,
+        polyhedral_only, actuation_of, actuation,
+    )  # fmt: skip
+
+
+def _actuation_polygons(frames: list[ReplayFrame]) -> tuple[list[int], list[FloatArray]]:
+    """frame -> index of its distinct actuation-aware polygon (-1: none or empty), and the
+    polygons (xy, m)."""
+    polys: list[FloatArray] = []
+    keys: dict[bytes, int] = {}
+    of = []
+    for fr in frames:
+        reg = getattr(fr, "actuation", None)
+        if reg is None or reg.is_empty or len(reg.vertices) < 3:
+            of.append(-1)
+            continue
+        v = np.round(np.asarray(reg.vertices, dtype=float), 9)
+        k = v.tobytes()
+        if k not in keys:
+            keys[k] = len(polys)
+            polys.append(v)
+        of.append(keys[k])
+    return of, polys
 
 
 def _frame_forces(fr: ReplayFrame, contacts: list[Contact], mass: float) -> dict[str, FloatArray]:

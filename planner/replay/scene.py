@@ -8,6 +8,9 @@ World frame, z up, metres. Scene tree under ``/crawlstance``:
   visible while the frame's stance has it);
 - ``region/r<k>``: region k's translucent vertical prism (the paper's R), its exact
   cross-section outline (white) and its polyhedral outlines (orange, one per pyramid size);
+- ``actuation/a<k>``: actuation-aware region k (the legs' torque limits at the frame's q) as
+  its own translucent prism (``prism``, orange-red) with its outline (``outline``) a little
+  above the exact one: the part of the frictional prism the motors can hold;
 - ``forces/<leg>``: force-witness arrows (a unit shaft scaled along z, a head moved to the tip);
 - ``com``: the CoM sphere (``inside`` green, ``outside`` red) and its vertical line to the ground;
 - ``swing``: the swing-foot target.
@@ -38,6 +41,7 @@ CONE = 0xFFD166
 CONTACT = 0x1B1B1B
 FORCE = 0xC03AE0
 SWING = 0x00D0FF
+ACTUATION = 0xFF5A36  #: the actuation-aware prism and outline
 
 
 class CompactMesh(mg.Geometry):
@@ -205,6 +209,26 @@ def draw_region(
             _outline(
                 vis, f"{path}/polyhedral{edges}", poly, z_outline + tube_radius, tube_radius, POLY
             )
+
+
+def draw_actuation_region(
+    vis,
+    path: str,
+    region_xy: FloatArray,
+    z_bottom: float,
+    z_top: float,
+    z_outline: float,
+    tube_radius: float,
+) -> None:
+    """The actuation-aware prism (``path/prism``, ``ACTUATION``) from z_bottom to z_top, a bit
+    more opaque than the frictional one it sits in, and its outline (``path/outline``) at
+    z_outline."""
+    if len(region_xy) < 3:
+        return
+    v, f = prism(region_xy, z_bottom, z_top)
+    geom, mat = mesh_object(v, f, ACTUATION, 0.3)
+    vis[f"{path}/prism"].set_object(geom, mat)
+    _outline(vis, f"{path}/outline", region_xy, z_outline, tube_radius, ACTUATION)
 
 
 def _outline(vis, path: str, xy: FloatArray, z: float, radius: float, color: int) -> None:
