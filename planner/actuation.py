@@ -4,7 +4,7 @@ At a configuration q, the forces the ground may apply to a stance foot (on the r
 frame, newtons) are those inside the friction cone **and** inside the leg's force polytope
 ``A f <= b`` (``robots.force_polytope``: ``|g_leg(q) - J(q)^T f| <= tau_max``). This module is
 the one place the planner turns a robot and a configuration into ``stability.ForceLimits`` on
-the stance's contacts (docs/stability.md, "The actuation-aware region"). The limits depend on q:
+the stance's contacts (docs/actuation.md). The limits depend on q:
 a region computed with them holds for that configuration only.
 """
 

@@ -7,8 +7,7 @@ forces that hold it (``stability.force_witness``, newtons) and lists every viola
 foot off the ground or in it, a joint beyond its limits, a CoM outside the region. With
 ``actuation=True`` (the default) it also computes the actuation-aware region (each stance leg's
 torque limits at q as force limits, ``planner.actuation``), the torque use and the binding limit,
-and a CoM outside that region is a violation too (docs/stability.md, "The actuation-aware
-region").
+and a CoM outside that region is a violation too (docs/actuation.md).
 
 World frame, z up, metres, newtons.
 """
