@@ -295,3 +295,19 @@ def test_stance_force_limits_agree_with_the_torques_at_random_forces():
                 continue
             assert lc.force_limits.holds(f) == ok
             assert lims[c.name].holds(f) == ok
+
+
+def test_ample_torques_leave_the_frictional_region_and_friction_binds():
+    robot = robots.load("go1")  # 23.7 N m knees for 13 kg
+    q = robot.q_standing
+    rep = check_posture(robot, q, "flat")
+    ds = directions()
+    truth = conic_support(robot, q, rep.contacts, ds, robot.mass)
+    fric = np.max(ds @ rep.region.vertices.T, axis=1)
+    # The torque rows cut nothing (independently): the true region is the frictional one ...
+    assert np.all(np.abs(truth - fric) <= REGION_TOL + 1e-6)
+    act = rep.actuation
+    assert np.all(np.abs(np.max(ds @ act.region.vertices.T, axis=1) - truth) <= REGION_TOL + 1e-6)
+    # ... so friction is what stops the CoM, and the motors have room.
+    assert act.binding == "friction" and act.binding_leg in rep.stance
+    assert act.max_use < 1.0 and not rep.violations
