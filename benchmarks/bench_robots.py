@@ -89,19 +89,29 @@ def posture_row(name: str, spec: str, quick: bool) -> str:
     terrain = terrain_from_spec(spec)
     q = feasible_tripod_pose(robot, terrain)
     stance = ("LF", "RF", "LH")
-    report = check_posture(robot, q, terrain, stance=stance)
-    t_all = median_time(lambda: check_posture(robot, q, terrain, stance=stance), rep)
+    report = check_posture(robot, q, terrain, stance=stance, actuation=False)
+    t_all = median_time(
+        lambda: check_posture(robot, q, terrain, stance=stance, actuation=False), rep
+    )
+    try:
+        t_act = median_time(lambda: check_posture(robot, q, terrain, stance=stance), rep)
+        act_txt = f"{t_act * 1e3:.1f}"
+    except robots.RobotError:  # no known torque limits
+        act_txt = "-"
     contacts = report.contacts
     t_reg = median_time(lambda: feasible_region(contacts), rep)
     com_xy = report.com[:2]
     t_wit = median_time(lambda: force_witness(contacts, com_xy, mass=robot.mass), rep)
     t_poly = median_time(
-        lambda: check_posture(robot, q, terrain, stance=stance, method="polyhedral"), rep
+        lambda: check_posture(
+            robot, q, terrain, stance=stance, method="polyhedral", actuation=False
+        ),
+        rep,
     )
     method = report.region.method if report.region is not None else "-"
     return (
         f"| {name} | {spec} | {t_all * 1e3:.1f} | {t_reg * 1e3:.1f} | "
-        f"{t_wit * 1e3:.1f} | {method} | {report.feasible} | {t_poly * 1e3:.1f} |"
+        f"{t_wit * 1e3:.1f} | {method} | {report.feasible} | {t_poly * 1e3:.1f} | {act_txt} |"
     )
 
 
@@ -168,9 +178,10 @@ def main() -> None:
     print("\n## check_posture with an exact 3-contact region, stance LF RF LH (medians, ms)\n")
     print(
         "| robot | terrain | check_posture | of which: feasible_region | force_witness | "
-        "region method | feasible | check_posture, polyhedral region (8 edges) |"
+        "region method | feasible | check_posture, polyhedral region (8 edges) | "
+        "check_posture with the actuation-aware region |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in robots.KNOWN:
         for spec in ("flat", "rough:seed=3,amplitude=0.03"):
             print(posture_row(name, spec, args.quick))
