@@ -15,13 +15,13 @@ import sys
 import traceback
 from collections.abc import Sequence
 
-from planner.cli import check, demo, plan, region, replay, scene, show, simulate
+from planner.cli import check, demo, plan, region, replay, scene, show, simulate, sweep
 from planner.cli.args import numeric_argv
 from robots.errors import RobotError
 from stability.errors import CrawlstanceError
 
 #: The sub-commands in the order ``crawlstance --help`` lists them.
-COMMANDS = (demo, region, check, scene, show, plan, replay, simulate)
+COMMANDS = (demo, region, check, scene, show, plan, replay, simulate, sweep)
 
 BUG = "this is a bug in crawlstance, please report it (with the command and the traceback above)"
 
