@@ -28,6 +28,12 @@ def _task(cell: Cell, shared: tuple[CellOptions, tuple[str, ...]]) -> dict[str, 
     return run_cell(cell, options)
 
 
+def _warm(robots: tuple[str, ...]) -> float:
+    t0 = time.perf_counter()
+    prepare(robots)
+    return time.perf_counter() - t0
+
+
 def connect(address: str) -> bool:
     """Join the Ray cluster at ``address`` ("auto": the running one, else a new local one on
     this machine); True when this call started Ray (the caller then shuts it down). An
@@ -59,6 +65,11 @@ def run_ray(
     remote = ray.remote(num_cpus=1, max_retries=0)(_task)
     shared = ray.put((options, robots))
     limit = max(1, int(ray.cluster_resources().get("CPU", 1)))
+    # Warm every worker first (robots, kernels), so that no cell's clock counts a start-up; a
+    # worker replacing one that died starts up during its first cell: that cell gets `grace`.
+    warm = ray.remote(num_cpus=1, max_retries=0)(_warm)
+    grace = 2.0 * max(ray.get([warm.remote(robots) for _ in range(limit)]), default=0.0)
+    fresh = 0
     todo = list(reversed(cells))
     running: dict[Any, tuple[Cell, float]] = {}
     cancelled: set[Any] = set()
@@ -66,7 +77,9 @@ def run_ray(
         while todo or running:
             while todo and len(running) < limit:
                 cell = todo.pop()
-                running[remote.remote(cell, shared)] = (cell, time.monotonic())
+                extra = grace if fresh else 0.0
+                fresh = max(0, fresh - 1)
+                running[remote.remote(cell, shared)] = (cell, time.monotonic() + extra)
             ready, _ = ray.wait(list(running), num_returns=1, timeout=POLL)
             now = time.monotonic()
             for ref in ready:
@@ -74,9 +87,11 @@ def run_ray(
                 try:
                     row = ray.get(ref)
                 except TaskCancelledError:
+                    fresh += 1
                     row = error_row(cell, timed_out(timeout), now - started)
                 except RayError:
-                    row = error_row(cell, DIED, now - started)
+                    fresh += 1
+                    row = error_row(cell, DIED, max(0.0, now - started))
                 yield row
             for ref, (_cell, started) in list(running.items()):
                 if ref not in cancelled and now - started > timeout:
