@@ -94,19 +94,21 @@ def main() -> None:
                   f"{rates[2]:.3f})")  # fmt: skip
         finally:
             ray.shutdown()
-    per_cell = 1.0 / rates[1]  # one worker's wall per cell, overhead included, this machine
     cores = os.cpu_count() or 1
     n = 10_000
-    print(f"\n10,000 cells here: {n} x {per_cell:.2f} s / ({cores} cores x {eff:.2f}) = "
-          f"{n * per_cell / (cores * eff) / 3600:.2f} h wall")  # fmt: skip
-    idle_cost = cpu  # a node whose cores are not shared: a cell costs its CPU time
+    loaded = n / (rates[2] if cores >= 2 else rates[1])
+    idle = n * cpu / (cores * eff)
+    print(f"\n10,000 cells on this machine: {loaded / 3600:.1f} h at the rate measured now "
+          f"(2 workers); idle, {n} x {cpu:.2f} s CPU / ({cores} cores x {eff:.2f}) = "
+          f"{idle / 3600:.1f} h")  # fmt: skip
     over = ray_over if ray_over is not None else local_over
+    driver = 2.0 / over  # rows per second one driver handed out and collected, 2 workers
     nodes, per_node = 100, 16
-    wall_100 = n * (idle_cost + over) / (nodes * per_node)
-    print(f"100 Ray nodes x {per_node} cores (a cell = {idle_cost:.2f} s CPU measured + "
-          f"{1000 * over:.0f} ms overhead): {n} x {idle_cost + over:.2f} s / {nodes * per_node} "
-          f"= {wall_100:.0f} s wall, plus the cluster's start-up and each worker's warm-up; "
-          f"the driver collects {nodes * per_node / (idle_cost + over):.0f} rows/s")  # fmt: skip
+    compute = n * (cpu + over) / (nodes * per_node)
+    print(f"100 Ray nodes x {per_node} cores: compute {n} x ({cpu:.2f} s + {1000 * over:.0f} ms) "
+          f"/ {nodes * per_node} = {compute:.0f} s; the driver at {driver:.0f} rows/s (measured) "
+          f"needs {n / driver:.0f} s: about {max(compute, n / driver):.0f} s plus the cluster's "
+          f"start-up and each worker's warm-up")  # fmt: skip
 
 
 if __name__ == "__main__":

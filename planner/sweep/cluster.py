@@ -80,7 +80,10 @@ def run_ray(
                 extra = grace if fresh else 0.0
                 fresh = max(0, fresh - 1)
                 running[remote.remote(cell, shared)] = (cell, time.monotonic() + extra)
-            ready, _ = ray.wait(list(running), num_returns=1, timeout=POLL)
+            refs = list(running)
+            ready, _ = ray.wait(refs, num_returns=1, timeout=POLL)
+            if ready:  # everything ready now, in one call
+                ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
             now = time.monotonic()
             for ref in ready:
                 cell, started = running.pop(ref)

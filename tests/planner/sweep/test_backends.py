@@ -114,3 +114,7 @@ def test_a_killed_sweep_resumes_without_duplicates_or_gaps(tmp_path):
     assert all(r["status"] == "reached" for r in rows)
     again = run_sweep(spec, out, workers=2, progress=False)
     assert again.ran == 0 and again.skipped == 4
+    from planner.cli.main import main
+
+    assert main(["sweep", str(spec), "--out", str(out), "--quiet"]) == 0
+    assert (out / "summary" / "rough_seed.png").stat().st_size > 1000
