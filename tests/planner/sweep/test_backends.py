@@ -14,8 +14,10 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
+from planner.plan import load_plan
 from planner.sweep import TIMING, parse_spec, read_results, run_sweep
 from planner.sweep.local import DIED
+from planner.terrain import terrain_from_spec
 
 ROOT = Path(__file__).resolve().parents[3]
 TIMEOUT = 40.0  #: s per cell: a 0.1 m plan takes ~0.5 s of CPU, far more wall time under load
@@ -40,7 +42,7 @@ def _rows(out):
 @pytest.fixture(scope="module")
 def local_table(tmp_path_factory):
     out = tmp_path_factory.mktemp("local")
-    result = run_sweep(_spec(), out, workers=2, progress=False)
+    result = run_sweep(_spec(), out, workers=2, progress=False, plans=True)
     return out, result
 
 
@@ -56,6 +58,10 @@ def test_faults_are_error_rows_and_the_rest_complete(local_table):
         assert r["verified"] is True and r["verify_violations"] == 0
         assert r["verify_min_margin"] >= r["margin_used"] - 1e-9
         assert r["steps"] > 0
+        plan = load_plan(out / r["plan_file"])  # --plans: the cell's plan as it was checked
+        assert plan.status == "reached" and len(plan.steps) == r["steps"]
+        assert len(plan.frames) == r["frames"]
+        assert plan.terrain == terrain_from_spec(r["terrain"]).spec
     for kind, message in (
         ("raise", "RuntimeError: injected fault: the cell raised"),
         ("hang", f"timed out after {TIMEOUT:g} s"),
@@ -73,7 +79,7 @@ def test_ray_gives_the_same_table(local_table, tmp_path):
     out, _ = local_table
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        run_sweep(_spec(), tmp_path, ray="auto", progress=False)
+        run_sweep(_spec(), tmp_path, ray="auto", progress=False, plans=True)
     finally:
         ray.shutdown()
     assert _rows(tmp_path) == _rows(out)
