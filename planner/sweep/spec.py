@@ -161,7 +161,8 @@ class SweepSpec:
 
     def cells(self) -> list[Cell]:
         """Every cell, in order: robots, terrains (their samples or grid points), frictions,
-        goals, margins, region methods, faults (the last varies fastest)."""
+        goals, margins, region methods, faults (the last varies fastest). Samples that draw
+        the same values make the same cell: it is listed once (at its first place)."""
         terrains = [t for i, tpl in enumerate(self.templates) for t in _instances(self, i, tpl)]
         frictions: list[float | None] = list(self.friction) or [None]
         out: list[Cell] = []
@@ -169,6 +170,7 @@ class SweepSpec:
             self.robots, terrains, frictions, self.goals, self.margins, self.region_methods,
             self.faults,
         )  # fmt: skip
+        seen: set[str] = set()
         for robot, (tpl, sample, spec, params), mu, goal, margin, method, fault in combos:
             cell = Cell(
                 index=len(out), robot=robot, terrain=_with_mu(spec, mu), template=tpl.text,
@@ -176,11 +178,15 @@ class SweepSpec:
                 margin=margin, region_method=method, route=self.route, simulate=self.simulate,
                 max_steps=self.max_steps, fault=fault, seed=self.seed,
             )  # fmt: skip
-            out.append(_with_id(cell))
+            cell = _with_id(cell)
+            if cell.id not in seen:  # a repeated draw is the same experiment: one cell
+                seen.add(cell.id)
+                out.append(cell)
         return out
 
     def count(self) -> int:
-        """How many cells the spec expands to (without building them)."""
+        """How many cells the spec expands to at most (without building them): repeated
+        samples are counted each time."""
         per_terrain = sum(_instance_count(self, t) for t in self.templates)
         return (
             len(self.robots) * per_terrain * max(1, len(self.friction)) * len(self.goals)

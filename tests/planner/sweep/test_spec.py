@@ -67,11 +67,17 @@ def test_the_issue_example_expands_to_80_cells(tmp_path):
     )
     spec = load_spec(path)
     cells = spec.cells()
-    assert len(cells) == spec.count() == 2 * (20 + 20)
-    assert [c.robot for c in cells] == ["solo12"] * 40 + ["a1"] * 40
+    assert spec.count() == 2 * (20 + 20)
+    # 20 integer draws among the 16 angles of 5..20 repeat some: a repeated draw is one cell
+    rng = np.random.default_rng([0, 1])
+    angles = sorted({int(rng.integers(5, 21)) for _ in range(20)})
     slopes = [c.params["slope.angle"] for c in cells if c.template.startswith("slope")]
-    assert all(float(a).is_integer() and 5 <= a <= 20 for a in slopes)
-    assert len({c.id for c in cells}) == len({(c.robot, c.terrain) for c in cells})
+    assert sorted(slopes) == sorted(2 * angles) and len(angles) < 20
+    rough = [c for c in cells if c.template.startswith("rough")]
+    assert len(rough) == 2 * 20  # 20 (seed, amplitude) draws: no repeat
+    assert len(cells) == 2 * (20 + len(angles))
+    assert [c.index for c in cells] == list(range(len(cells)))
+    assert len({c.id for c in cells}) == len(cells) == len({(c.robot, c.terrain) for c in cells})
 
 
 def test_axes_multiply_and_friction_joins_the_terrain_spec():
