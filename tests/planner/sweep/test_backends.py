@@ -20,7 +20,7 @@ from planner.sweep.local import DIED
 from planner.terrain import terrain_from_spec
 
 ROOT = Path(__file__).resolve().parents[3]
-TIMEOUT = 40.0  #: s per cell: a 0.1 m plan takes ~0.5 s of CPU, far more wall time under load
+TIMEOUT = 20.0  #: s per cell: a 0.1 m plan takes ~0.5 s of CPU (up to 10 s wall at load 15)
 
 
 def _spec(**kw):
