@@ -24,7 +24,7 @@ import robots
 from planner.sim.mujoco_model import MujocoRobot, build_mujoco
 from planner.sim.reference import Reference
 from planner.sim.terrain_model import FootGround, terrain_hook
-from planner.sim.wbc import Gains, WholeBodyController, cross3
+from planner.sim.wbc import Gains, WholeBodyController, compiled_kernels
 from stability.errors import InputError
 
 FloatArray = NDArray[np.float64]
@@ -35,6 +35,10 @@ FALL_HEIGHT_FRACTION = 0.5
 FALL_TILT_DEG = 45.0
 #: A joint counts as saturated at this fraction of its torque limit.
 SATURATION = 0.999
+#: With every foot in stance the feet's planes are re-placed every this many control steps
+#: (stance feet only roll, by far less than a millimetre in that time); with a foot in the air,
+#: every step.
+GROUND_EVERY = 10
 #: The height-field tiles cover the plan's feet and base positions plus this much (m).
 AREA_PAD = 0.4
 
@@ -202,10 +206,25 @@ class Runner:
             if controller == "wbc"
             else None
         )
-        self.slip: dict[str, float] = {leg: 0.0 for leg in robots.LEGS}
         self.slip_at: dict[str, dict[str, Any]] = {}
-        self.anchor: dict[str, FloatArray | None] = {leg: None for leg in robots.LEGS}
+        # Slip: each stance foot's contact-point sliding, integrated over its stance (m, xy).
+        self._slip = np.zeros(4)
+        self._acc = np.zeros((4, 2))
+        self._acc_on = np.zeros(4, dtype=bool)
+        # Per-step index arrays (one fancy index instead of per-leg Python).
+        self._qsel = np.concatenate([[0, 1, 2, 4, 5, 6, 3], sim.qpos_index]).astype(np.intp)
+        self._vsel = np.concatenate([np.arange(6), sim.dof_index]).astype(np.intp)
+        feet_ids = np.array([sim.foot_geoms[leg] for leg in robots.LEGS], dtype=np.intp)
+        self._foot_geom = feet_ids
+        self._foot_body = np.asarray(m.geom_bodyid[feet_ids], dtype=np.intp)
+        self._foot_root = np.asarray(m.body_rootid[self._foot_body], dtype=np.intp)
+        self._leg_lookup = np.full(m.ngeom, -1, dtype=np.intp)
+        self._leg_lookup[feet_ids] = np.arange(4)
+        self._saturation = SATURATION * sim.effort
+        self._grew = np.zeros(4, dtype=bool)
+        self._kernels = compiled_kernels()
         self.torque_max = np.zeros(len(sim.effort))
+        self._abs_tau = np.zeros(len(sim.effort))
         self.saturated: dict[str, dict[str, Any]] = {}
         self.trajectory: list[dict[str, Any]] = []
         self.landings: list[dict[str, Any]] = []
@@ -254,31 +273,36 @@ class Runner:
         steps = round((settle + ref.duration) / dt)
         settle_steps = round(settle / dt)
         every = max(1, round(self.record_dt / dt))
-        prev_stance: tuple[str, ...] = ref.stance_at(0.0)
+        table = ref.grid(dt)
+        last = len(table) - 1
+        prev_stance: tuple[str, ...] = table[0].stance
         self._contacts_to_controller()
         wall0 = time.perf_counter()
         for k in range(steps):
-            t_seg = (k - settle_steps) * dt
-            t_plan = t0 + t_seg
-            q = sim.q_from_qpos(d.qpos)
-            v = _v_pinocchio(sim, d)
-            sample = ref.sample(max(t_seg, 0.0))
-            stance = sample.stance if t_seg >= 0 else prev_stance
-            if t_seg >= 0:
+            j = k - settle_steps
+            t_plan = t0 + j * dt
+            q, v, rot = self._measure()
+            sample = table[min(max(j, 0), last)]
+            stance = sample.stance if j >= 0 else prev_stance
+            changed = stance != prev_stance
+            if changed:
                 self.steps_done += sum(1 for leg in prev_stance if leg not in stance)
             tau = self._torques(q, v, sample)
-            d.ctrl[:] = sim.torques_to_ctrl(tau)
+            d.ctrl[sim.actuator_index] = tau
             self._torque_use(tau, t_plan)
-            if k >= settle_steps and (k - settle_steps) % every == 0 and self._fresh(t_plan):
+            if j >= 0 and j % every == 0 and self._fresh(t_plan):
                 self._record(t_plan, q)
-            self.ground.update(d)
+            if len(stance) < 4 or k % GROUND_EVERY == 0:
+                self.ground.update(d)
             mujoco.mj_step(m, d)
             self.steps_run += 1
-            if stance != prev_stance:
+            if changed:
                 self._contacts_to_controller()
-            self._feet(ref, t_seg, t_plan, stance, prev_stance)
+                self._stance_change(ref, j * dt, t_plan, stance, prev_stance)
+            if j >= 0:
+                self._slide(dt, stance, t_plan)
             prev_stance = stance
-            if self._fell(q, sample, t_plan):
+            if self._fell(q, rot, sample, t_plan):
                 self.fell, self.fall_time = True, max(t_plan, 0.0)
                 break
             if bar is not None and k % 100 == 0:
@@ -291,6 +315,24 @@ class Runner:
                 self._record(t_end, q_end)  # the state at the segment's last instant
         self.final_error = float(np.linalg.norm(q_end[:3] - ref.sample(ref.duration).base_p))
         return not self.fell
+
+    def _measure(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Pinocchio's q and v of MuJoCo's state, and the base rotation (world from base).
+        MuJoCo's free joint gives the base's linear velocity in the world frame, Pinocchio's
+        in the base frame; the angular one is in the base frame in both."""
+        d = self.sim.data
+        q = d.qpos[self._qsel]
+        x, y, z, w = q[3:7].tolist()
+        rot = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+        v = d.qvel[self._vsel]
+        v[:3] = rot.T @ v[:3]
+        return q, v, rot
 
     def _fresh(self, t_plan: float) -> bool:
         """Not yet recorded at this time (segments share their end and start instants)."""
@@ -318,7 +360,7 @@ class Runner:
             controller=self.controller,
             fell=self.fell,
             fall_time=self.fall_time,
-            max_slip_mm={leg: 1e3 * s for leg, s in self.slip.items()},
+            max_slip_mm=dict(zip(robots.LEGS, (1e3 * self._slip).tolist(), strict=True)),
             base_error_max_m=self.base_err_max,
             base_error_final_m=self.final_error,
             attitude_error_max_deg=self.att_err_max,
@@ -358,18 +400,19 @@ class Runner:
 
     def _torques(self, q: FloatArray, v: FloatArray, sample: Any) -> FloatArray:
         if self.wbc is not None:
-            cmd = self.wbc.compute(q, v, sample)
-            if cmd.status != "solved":
+            tau, status = self.wbc.torques(q, v, sample)
+            if status != "solved":
                 self.qp_failures += 1
-                self.qp_statuses[cmd.status] = self.qp_statuses.get(cmd.status, 0) + 1
-            return np.asarray(cmd.tau)
+                self.qp_statuses[status] = self.qp_statuses.get(status, 0) + 1
+            return tau
         return _pd_torques(self.robot, self.sim, q, v, sample)
 
     def _torque_use(self, tau: FloatArray, t_plan: float) -> None:
-        a = np.minimum(np.abs(tau), self.sim.effort)
-        self.torque_max = np.maximum(self.torque_max, a)
-        if t_plan >= 0:
-            for i in np.flatnonzero(a >= SATURATION * self.sim.effort):
+        a = np.abs(tau, out=self._abs_tau)
+        np.minimum(a, self.sim.effort, out=a)
+        np.maximum(self.torque_max, a, out=self.torque_max)
+        if t_plan >= 0 and (a >= self._saturation).any():
+            for i in np.flatnonzero(a >= self._saturation):
                 name = self.robot.joint_names[i]
                 if name not in self.saturated:
                     self.saturated[name] = {"t": round(t_plan, 4), "step": self.steps_done}
@@ -415,7 +458,7 @@ class Runner:
             )
             entry["samples"] += 1
 
-    def _feet(
+    def _stance_change(
         self,
         ref: Reference,
         t_seg: float,
@@ -423,48 +466,85 @@ class Runner:
         stance: tuple[str, ...],
         prev: tuple[str, ...],
     ) -> None:
-        """Landing errors at touchdown; slip = the sliding of each stance foot's contact point
-        (the material point of the sphere at the contact, integrated over the stance: rolling
-        of the sphere is not slip)."""
-        import mujoco
-
-        m, d, feet = self.sim.model, self.sim.data, self.sim.foot_geoms
-        dt = float(m.opt.timestep)
-        contacts = self._contact_points()
-        vel = np.zeros(6)
-        for leg in robots.LEGS:
-            gid = feet[leg]
-            if leg in stance and t_seg >= 0:
-                if leg not in prev:  # touchdown: landing error against the plan
-                    pos = np.array(d.geom_xpos[gid])
-                    planned = ref.sample(t_seg + 0.1).feet_p[leg]
-                    self.landings.append(
-                        {
-                            "leg": leg,
-                            "t": round(t_plan, 4),
-                            "step": max(self.steps_done - 1, 0),
-                            "error_m": float(np.linalg.norm(pos - planned)),
-                        }
-                    )
-                    self.anchor[leg] = np.zeros(2)
-                point = contacts.get(gid)
-                acc = self.anchor[leg]
-                if point is None or acc is None:
-                    continue
-                mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, gid, vel, 0)
-                v_pt = vel[3:] + cross3(vel[:3], point - d.geom_xpos[gid])
-                acc += dt * v_pt[:2]
-                s = float(np.hypot(acc[0], acc[1]))
-                if s > self.slip[leg]:
-                    self.slip[leg] = s
-                    self.slip_at[leg] = {"t": round(t_plan, 4), "step": self.steps_done}
+        """At a change of the stance set: a landing foot's error against its planned foothold
+        (the sphere centre 0.1 s after the planned touchdown) and a new slip integral; a lifted
+        foot's integral ends."""
+        d = self.sim.data
+        for k, leg in enumerate(robots.LEGS):
+            if leg in stance and leg not in prev and t_seg >= 0:
+                pos = np.array(d.geom_xpos[self._foot_geom[k]])
+                planned = ref.sample(t_seg + 0.1).feet_p[leg]
+                self.landings.append(
+                    {
+                        "leg": leg,
+                        "t": round(t_plan, 4),
+                        "step": max(self.steps_done - 1, 0),
+                        "error_m": float(np.linalg.norm(pos - planned)),
+                    }
+                )
+                self._acc[k] = 0.0
+                self._acc_on[k] = True
             elif leg not in stance:
-                self.anchor[leg] = None
-            elif self.anchor[leg] is None:
-                self.anchor[leg] = np.zeros(2)
+                self._acc_on[k] = False
+
+    def _slide(self, dt: float, stance: tuple[str, ...], t_plan: float) -> None:
+        """Slip = the sliding of each stance foot's contact point (the material point of the
+        sphere at the contact, integrated over the stance: rolling of the sphere is not slip).
+        Its velocity from MuJoCo's body velocities (``cvel``: angular, then linear at the
+        subtree's CoM, world frame) at the step's contacts, all feet at once."""
+        d = self.sim.data
+        on = self._acc_on
+        for k, leg in enumerate(robots.LEGS):
+            if leg in stance and not on[k]:
+                on[k] = True  # a foot in stance from the segment's start
+                self._acc[k] = 0.0
+        n = d.ncon
+        if n == 0:
+            return
+        con = d.contact
+        kern = self._kernels
+        if kern is not None:
+            grew = self._grew
+            if kern.slide(
+                con.geom, con.pos, self._leg_lookup, on, d.cvel, d.subtree_com, self._foot_body,
+                self._foot_root, dt, self._acc, self._slip, grew,
+            ):  # fmt: skip
+                for k in np.flatnonzero(grew).tolist():
+                    self.slip_at[robots.LEGS[k]] = {"t": round(t_plan, 4), "step": self.steps_done}
+            return
+        g = con.geom[:n]
+        legs = self._leg_lookup[g]
+        which = np.where(legs[:, 0] >= 0, legs[:, 0], legs[:, 1])
+        keep = which >= 0
+        if not keep.any():
+            return
+        which = which[keep]
+        pts = con.pos[:n][keep]
+        sel = on[which]
+        if not sel.any():
+            return
+        which, pts = which[sel], pts[sel]
+        if len(which) > 1 and len(np.unique(which)) < len(which):  # a foot with two contacts
+            last = {int(w): i for i, w in enumerate(which)}
+            rows = np.array(sorted(last.values()))
+            which, pts = which[rows], pts[rows]
+        cv = d.cvel[self._foot_body[which]]
+        r = pts - d.subtree_com[self._foot_root[which]]
+        w = cv[:, :3]
+        vx = cv[:, 3] + w[:, 1] * r[:, 2] - w[:, 2] * r[:, 1]
+        vy = cv[:, 4] + w[:, 2] * r[:, 0] - w[:, 0] * r[:, 2]
+        acc = self._acc
+        acc[which, 0] += dt * vx
+        acc[which, 1] += dt * vy
+        s = np.hypot(acc[which, 0], acc[which, 1])
+        more = s > self._slip[which]
+        if more.any():
+            for k, sk in zip(which[more].tolist(), s[more].tolist(), strict=True):
+                self._slip[k] = sk
+                self.slip_at[robots.LEGS[k]] = {"t": round(t_plan, 4), "step": self.steps_done}
 
     def _contact_points(self) -> dict[int, FloatArray]:
-        """Foot geom -> contact position (world, m)."""
+        """Foot geom -> contact position (world, m; a foot's last contact)."""
         d = self.sim.data
         out: dict[int, FloatArray] = {}
         for i in range(d.ncon):
@@ -475,18 +555,30 @@ class Runner:
                 out[foot] = np.array(c.pos)
         return out
 
-    def _fell(self, q: FloatArray, sample: Any, t_plan: float) -> bool:
-        err = float(np.linalg.norm(q[:3] - sample.base_p))
+    def _fell(self, q: FloatArray, rot: FloatArray, sample: Any, t_plan: float) -> bool:
+        e = q[:3] - sample.base_p
+        err = math.sqrt(float(e @ e))
         if err > self.base_err_max:
             self.base_err_max = err
             self.base_err_at = {"t": round(max(t_plan, 0.0), 4), "step": self.steps_done}
-        from robots.rotations import log_so3, quat_xyzw_to_matrix
-
-        rot = quat_xyzw_to_matrix(q[3:7])
-        att = math.degrees(float(np.linalg.norm(log_so3(rot.T @ sample.base_R))))
-        self.att_err_max = max(self.att_err_max, att)
-        feet_z = min(float(p[2]) for p in sample.feet_p.values())
+        att = math.degrees(_angle(rot.T @ sample.base_R))
+        if att > self.att_err_max:
+            self.att_err_max = att
+        feet_z = (
+            float(sample.feet_pva[0, :, 2].min())
+            if sample.feet_pva is not None
+            else min(float(p[2]) for p in sample.feet_p.values())
+        )
         return (q[2] - feet_z) < FALL_HEIGHT_FRACTION * self.height0 or att > FALL_TILT_DEG
+
+
+def _angle(rot: FloatArray) -> float:
+    """The rotation angle of ``rot`` (rad), accurate near zero (atan2 of sin and cos)."""
+    s = 0.5 * math.sqrt(
+        (rot[2, 1] - rot[1, 2]) ** 2 + (rot[0, 2] - rot[2, 0]) ** 2 + (rot[1, 0] - rot[0, 1]) ** 2
+    )
+    c = 0.5 * (rot[0, 0] + rot[1, 1] + rot[2, 2] - 1.0)
+    return math.atan2(s, c)
 
 
 def _base_q(ref: Reference, t: float) -> FloatArray:
@@ -498,27 +590,14 @@ def _base_q(ref: Reference, t: float) -> FloatArray:
     return np.concatenate([s.base_p, [quat.x, quat.y, quat.z, quat.w]])
 
 
-def _v_pinocchio(sim: MujocoRobot, d: Any) -> FloatArray:
-    """Pinocchio's v from MuJoCo's qvel: base linear velocity to the base frame (MuJoCo's free
-    joint gives it in the world frame, the angular one in the body frame, as Pinocchio)."""
-    from robots.rotations import quat_xyzw_to_matrix
-
-    q = sim.q_from_qpos(d.qpos)
-    rot = quat_xyzw_to_matrix(q[3:7])
-    v = np.zeros(sim.robot.nv)
-    v[:3] = rot.T @ d.qvel[:3]
-    v[3:6] = d.qvel[3:6]
-    v[6:] = d.qvel[sim.dof_index]
-    return v
-
-
 def _pd_torques(robot: Any, sim: MujocoRobot, q: FloatArray, v: FloatArray, s: Any) -> FloatArray:
     """Joint PD around the plan plus gravity compensation of the legs (the baseline)."""
     import pinocchio as pin
 
     kp, kd = (5.0, 0.2) if robot.mass < 5 else (60.0, 2.0)
     g = pin.computeGeneralizedGravity(robot.model, robot.data, q)[6:]
-    return np.asarray(g + kp * (s.joints - q[7:]) + kd * (s.joints_v - v[6:]))
+    tau = g + kp * (s.joints - q[7:]) + kd * (s.joints_v - v[6:])
+    return np.asarray(np.clip(tau, -sim.effort, sim.effort))
 
 
 def progress_bar(total: int, show: bool, name: str) -> Any:

@@ -136,6 +136,13 @@ class Reference:
         self._table = table
         self._table_dt = dt
 
+    def grid(self, dt: float) -> list[Sample]:
+        """The samples at ``i * dt`` for ``i = 0 .. floor(duration / dt)`` (tabulated on first
+        use): ``grid(dt)[i]`` is ``sample(i * dt)``."""
+        if not self._table or abs(self._table_dt - dt) > 1e-15:
+            self.tabulate(dt)
+        return self._table
+
     def stance_at(self, t: float) -> tuple[str, ...]:
         """Legs the plan has on the ground at time t (the frame at or before t)."""
         i = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 1))

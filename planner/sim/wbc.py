@@ -200,6 +200,23 @@ class WholeBodyController:
 
     def compute(self, q: FloatArray, v: FloatArray, ref: Sample) -> WbcCommand:
         """Torques for state (q, v) (Pinocchio's convention) tracking ``ref``."""
+        tau, status, x = self._step(q, v, ref)
+        if x is None:
+            return WbcCommand(tau, {}, status)
+        nv, legs = self.nv, self._stance_set(ref.stance).legs
+        forces = dict(self._no_forces)
+        forces.update(zip(legs, self.weight * x[nv:].reshape(-1, 3), strict=True))
+        return WbcCommand(tau, forces, status, x[:nv])
+
+    def torques(self, q: FloatArray, v: FloatArray, ref: Sample) -> tuple[FloatArray, str]:
+        """:meth:`compute`'s torques (N m) and status only (the simulation loop's call)."""
+        tau, status, _ = self._step(q, v, ref)
+        return tau, status
+
+    def _step(
+        self, q: FloatArray, v: FloatArray, ref: Sample
+    ) -> tuple[FloatArray, str, FloatArray | None]:
+        """Torques, status and the QP's solution (None when it failed: the previous torques)."""
         nv, kern = self.nv, self._kernels
         st = self._stance_set(ref.stance)
         M, h = self._dynamics(q, v, twists=kern is None)
@@ -214,13 +231,13 @@ class WholeBodyController:
             )  # fmt: skip
         else:
             P, c, JT = self._tasks_numpy(q, v, ref, st)
-        fn_max = out[3, : len(st.legs)]
+        fn_max = out[3, : st.ns]
         x, status = st.qp.solve(P, c, M, h, JT, out[1], out[2], fn_max)
         if x is None:
             x, why = st.qp.solve(P, c, M, h, JT, out[1], out[2], fn_max, limit_torques=False)
             status = "torque limits relaxed" if x is not None else f"{status}; relaxed: {why}"
         if x is None:
-            return WbcCommand(self._last_tau.copy(), {}, status)
+            return self._last_tau.copy(), status, None
         tau = np.empty(nv - 6)
         if kern is not None:
             kern.torques(M, JT, x, out, self.effort, tau)
@@ -228,9 +245,7 @@ class WholeBodyController:
             tau = M[6:] @ x[:nv] - JT[6:] @ x[nv:] + out[0]
             np.clip(tau, -self.effort, self.effort, out=tau)
         self._last_tau = tau
-        forces = dict(self._no_forces)
-        forces.update(zip(st.legs, self.weight * x[nv:].reshape(-1, 3), strict=True))
-        return WbcCommand(tau, forces, status, x[:nv])
+        return tau, status, x
 
     def _tasks_numpy(
         self, q: FloatArray, v: FloatArray, ref: Sample, st: _StanceSet
@@ -357,6 +372,7 @@ class _StanceSet:
 
     def __init__(self, legs: tuple[str, ...], qp: ContactQP, sw_stance: float, sw_swing: float):
         self.legs, self.qp = legs, qp
+        self.ns = len(legs)
         on = np.array([leg in legs for leg in robots.LEGS])
         self.idx = np.flatnonzero(on)
         self.on = on.astype(float)

@@ -272,3 +272,49 @@ def pack_quadprog(
         b[nv + i] = -tau_hi[i]
     for s in range(fn_rows.shape[0]):
         b[fn_rows[s]] = -fn_max[s]
+
+
+@njit(cache=True)
+def slide(
+    geom: Any,  # (ncon, 2) the contacts' geoms
+    pos: FloatArray,  # (ncon, 3) their positions (world)
+    leg_of: Any,  # (ngeom,) foot index of a foot geom, else -1
+    on: Any,  # (4,) bool: the foot's slip is being integrated (it is in stance)
+    cvel: FloatArray,  # (nbody, 6) MuJoCo's body velocities: angular, linear at the subtree CoM
+    subtree_com: FloatArray,  # (nbody, 3)
+    foot_body: Any,  # (4,)
+    foot_root: Any,  # (4,) the root body of each foot's tree
+    dt: float,
+    acc: FloatArray,  # (4, 2) in/out: the integrals (m)
+    slip: FloatArray,  # (4,) in/out: their largest norm so far (m)
+    grew: Any,  # (4,) out, bool: the largest norm grew this step
+) -> bool:
+    """The simulation loop's slip integral (:meth:`planner.sim.execute.Runner._slide`): each
+    stance foot's contact point (the last contact of the foot) integrates the velocity of the
+    sphere's material point there, ``v_lin + w x (p - c)``."""
+    last = np.full(4, -1)
+    for i in range(geom.shape[0]):
+        k = leg_of[geom[i, 0]]
+        if k < 0:
+            k = leg_of[geom[i, 1]]
+        if k >= 0:
+            last[k] = i
+    out = False
+    for k in range(4):
+        grew[k] = False
+        i = last[k]
+        if i < 0 or not on[k]:
+            continue
+        b, rt = foot_body[k], foot_root[k]
+        r0 = pos[i, 0] - subtree_com[rt, 0]
+        r1 = pos[i, 1] - subtree_com[rt, 1]
+        r2 = pos[i, 2] - subtree_com[rt, 2]
+        w0, w1, w2 = cvel[b, 0], cvel[b, 1], cvel[b, 2]
+        acc[k, 0] += dt * (cvel[b, 3] + w1 * r2 - w2 * r1)
+        acc[k, 1] += dt * (cvel[b, 4] + w2 * r0 - w0 * r2)
+        s = np.sqrt(acc[k, 0] ** 2 + acc[k, 1] ** 2)
+        if s > slip[k]:
+            slip[k] = s
+            grew[k] = True
+            out = True
+    return out
