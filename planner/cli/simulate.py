@@ -25,7 +25,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "planned one, with a timeline of tracking error and stance slip)",
     )
     p.add_argument("--controller", choices=("wbc", "pd"), default="wbc")
-    p.add_argument("--solver", choices=("osqp", "quadprog"), default="osqp")
+    p.add_argument(
+        "--solver",
+        choices=("auto", "osqp", "quadprog"),
+        default="auto",
+        help="the controller's QP solver (auto: quadprog when installed, else OSQP)",
+    )
     p.add_argument("--settle", type=float, default=0.5, help="seconds held before the plan")
     p.add_argument(
         "--closed-loop",

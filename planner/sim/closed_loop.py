@@ -26,6 +26,10 @@ FloatArray = NDArray[np.float64]
 HOLD_TIME = 0.12
 #: Seconds of standing at the end of the walk.
 FINAL_STAND = 0.5
+#: When a foot is not in contact at the measurement, the robot holds the step's last planned
+#: configuration in pieces of WAIT_PIECE seconds, at most WAIT_MAX in all, until every foot is.
+WAIT_PIECE = 0.04
+WAIT_MAX = 0.3
 
 
 def step_frames(q_now: FloatArray, step: Any, stance: list[str], dt: float) -> list[dict[str, Any]]:
@@ -70,12 +74,15 @@ def run_closed_loop(
     t0 = 0.0
     runner.run_segment(first, t0, settle)
     t0 += first.duration
+    runner.t_end = t0
+    last_q = np.asarray(frames[0]["q"], dtype=float)
     max_steps = int(getattr(planner.options, "max_steps", 200))
     for _ in range(max_steps):
         if runner.fell:
             break
+        down = wait_for_feet(runner, last_q, t0, dt)
+        t0 = runner.t_end
         q = runner.measured_q()
-        down = runner.measured_contacts()
         try:
             # MuJoCo's contact points as contacts (the planner projects each on the terrain)
             measured = {leg: Contact(p, (0.0, 0.0, 1.0), 1.0, name=leg) for leg, p in down.items()}
@@ -86,15 +93,38 @@ def run_closed_loop(
             break
         if step is None:
             break
-        seg = Reference(runner.robot, step_frames(q, step, list(down), dt))
+        seg_frames = step_frames(q, step, list(down), dt)
+        seg = Reference(runner.robot, seg_frames)
         seg.tabulate(timestep)
         runner.run_segment(seg, t0)
         t0 += seg.duration
+        runner.t_end = t0
+        last_q = np.asarray(seg_frames[-1]["q"], dtype=float)
         runner.replans += 1
         if bar is not None:
             bar.update(1)
     if not runner.fell:
+        t0 = runner.t_end
         q = runner.measured_q()
         end = Reference(runner.robot, stand_frames(q, list(robots.LEGS), FINAL_STAND, dt))
         end.tabulate(timestep)
         runner.run_segment(end, t0)
+
+
+def wait_for_feet(runner: Any, q_hold: FloatArray, t0: float, dt: float) -> dict[str, FloatArray]:
+    """The feet in contact now (leg -> MuJoCo's contact point, world, m); when one is not
+    down yet (a landing foot that touches a little late, or bounced), the robot holds
+    ``q_hold`` with every foot planned down, ``WAIT_PIECE`` s at a time and at most
+    ``WAIT_MAX`` s in all, until all four are. ``runner.t_end`` is the plan time after it."""
+    down = runner.measured_contacts()
+    waited = 0.0
+    timestep = float(runner.sim.model.opt.timestep)
+    while len(down) < len(robots.LEGS) and waited < WAIT_MAX - 1e-9 and not runner.fell:
+        hold = Reference(runner.robot, stand_frames(q_hold, list(robots.LEGS), WAIT_PIECE, dt))
+        hold.tabulate(timestep)
+        runner.run_segment(hold, t0 + waited)
+        waited += hold.duration
+        runner.waits += 1
+        down = runner.measured_contacts()
+    runner.t_end = t0 + waited
+    return down

@@ -80,6 +80,7 @@ class SimReport:
     closed_loop: bool = False
     replans: int = 0  #: steps planned from the measured state (closed loop)
     replan_failure: str | None = None  #: why the closed loop stopped planning, if it did
+    feet_waits: int = 0  #: closed loop: 0.04 s holds waiting for a foot to touch down
 
     def to_dict(self) -> dict[str, Any]:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -112,13 +113,15 @@ def simulate_plan(
     progress: bool = False,
     record_dt: float | None = None,
     gains: Gains | None = None,
-    solver: str = "osqp",
+    solver: str = "auto",
     closed_loop: bool = False,
     planner: Any = None,
 ) -> SimReport:
     """Run ``plan`` (a plan dict or a plan JSON path) and return the :class:`SimReport`.
 
     ``record_dt`` (s) is the trajectory's sampling period, the plan's ``dt`` by default.
+    ``solver``: the controller's QP solver, ``"quadprog"``, ``"osqp"`` or ``"auto"`` (quadprog
+    when installed, else OSQP).
     ``closed_loop=True`` replans every step with ``planner`` (a ``CrawlPlanner`` for the plan's
     robot and terrain) from the simulated robot's measured state, towards the plan's goal; the
     plan then only gives the start, the goal and the first configuration."""
@@ -183,7 +186,7 @@ class Runner:
         controller: str,
         record_dt: float,
         gains: Gains | None = None,
-        solver: str = "osqp",
+        solver: str = "auto",
     ) -> None:
         self.sim, self.controller = sim, controller
         self.terrain = terrain
@@ -241,6 +244,8 @@ class Runner:
         self.steps_run = 0
         self.wall = 0.0
         self.replans = 0
+        self.waits = 0  #: closed loop: holds until every foot was down before a replan
+        self.t_end = 0.0  #: closed loop: the plan time the last segment ended at
         self.replan_failure: str | None = None
         self.final_error = 0.0
 
@@ -388,6 +393,7 @@ class Runner:
             closed_loop=closed_loop,
             replans=self.replans,
             replan_failure=self.replan_failure,
+            feet_waits=self.waits,
         )
 
     def _contacts_to_controller(self) -> None:

@@ -33,6 +33,25 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
 SOLVERS = ("osqp", "quadprog")
+#: ``solver="auto"``: quadprog when it is installed (exact, and 2 to 4 times faster than OSQP on
+#: these 24 to 30 variable problems, docs/simulation.md), else OSQP (a dependency).
+AUTO = "auto"
+
+
+def default_solver() -> str:
+    """The solver ``"auto"`` stands for: ``"quadprog"`` if importable, else ``"osqp"``."""
+    try:
+        import quadprog  # noqa: F401
+    except ImportError:
+        return "osqp"
+    return "quadprog"
+
+
+def resolve_solver(solver: str) -> str:
+    """``solver`` with ``"auto"`` resolved (:func:`default_solver`)."""
+    return default_solver() if solver == AUTO else solver
+
+
 #: OSQP's stand-in for an infinite bound.
 OSQP_INFINITY = 1e30
 #: OSQP's settings (tolerances on rows scaled to robot weights and newton metres). Polishing
@@ -262,14 +281,15 @@ def make_qp(
     jt_pattern: BoolArray,
     kernels: ModuleType | None = None,
 ) -> ContactQP:
-    """The QP of one stance set for ``solver`` (one of :data:`SOLVERS`)."""
+    """The QP of one stance set for ``solver`` (one of :data:`SOLVERS`, or ``"auto"``)."""
+    solver = resolve_solver(solver)
     if solver == "quadprog":
         return QuadprogQP(nv, pyramids, normals, w_force, w_dv, kernels)
     if solver == "osqp":
         return OsqpQP(nv, pyramids, normals, w_force, w_dv, m_pattern, jt_pattern)
     from stability.errors import InputError
 
-    raise InputError(f"solver: expected one of {', '.join(SOLVERS)}, got {solver!r}")
+    raise InputError(f"solver: expected auto, {', '.join(SOLVERS)}, got {solver!r}")
 
 
 def _ij(mask: BoolArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:

@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import robots
-from planner.sim.qp import ContactQP, make_qp
+from planner.sim.qp import ContactQP, make_qp, resolve_solver
 from planner.sim.reference import Sample
 from robots import Robot
 from robots.rotations import skew
@@ -93,7 +93,8 @@ class WbcCommand:
 class WholeBodyController:
     """Inverse-dynamics QP for ``robot`` with per-joint torque limits ``effort`` (N m).
 
-    ``solver`` is ``"osqp"`` or ``"quadprog"`` (:mod:`planner.sim.qp`). When a step's QP is
+    ``solver`` is ``"osqp"``, ``"quadprog"`` or ``"auto"`` (quadprog when installed, else OSQP;
+    :mod:`planner.sim.qp`). When a step's QP is
     infeasible with the torque limits (a torque the stance cannot avoid), it is solved again
     without them and the torques are clipped; that step's status says so."""
 
@@ -104,13 +105,13 @@ class WholeBodyController:
         gains: Gains | None = None,
         contact_normals: dict[str, FloatArray] | None = None,
         mu: dict[str, float] | None = None,
-        solver: str = "osqp",
+        solver: str = "auto",
     ) -> None:
         import pinocchio as pin
 
         self.pin = pin
         self.robot = robot
-        self.solver = solver
+        self.solver = resolve_solver(solver)
         self.gains = g = gains or Gains()
         self.effort = np.asarray(effort, dtype=float)
         model = robot.model.copy()
