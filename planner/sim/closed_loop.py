@@ -5,7 +5,9 @@ the feet that touch the terrain (MuJoCo's contact points, world frame, m) go to
 ``planner.state_from(q, contacts_down, goal)``; ``planner.next_step`` plans the next step from
 that state, and the step (its body shift, its swing, then ``HOLD_TIME`` with all feet down so
 that the landing foot takes its load) is executed as one reference segment. Landing errors
-therefore do not accumulate: each step starts from where the feet really are.
+therefore do not accumulate: each step starts from where the feet really are. A foot not in
+contact at the measurement (it touched a little late, or bounced) is waited for
+(:func:`wait_for_feet`), holding the step's last planned configuration.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from numpy.typing import NDArray
 
 import robots
 from planner.sim.reference import Reference
+from robots.rotations import exp_so3, log_so3, quat_xyzw_to_matrix
 from stability import Contact
 from stability.errors import InputError
 
@@ -30,20 +33,66 @@ FINAL_STAND = 0.5
 #: configuration in pieces of WAIT_PIECE seconds, at most WAIT_MAX in all, until every foot is.
 WAIT_PIECE = 0.04
 WAIT_MAX = 0.3
+#: Start each step's reference where the previous one ended (``step_frames``' ``q_prev``).
+SEAM_BLEND = True
 
 
-def step_frames(q_now: FloatArray, step: Any, stance: list[str], dt: float) -> list[dict[str, Any]]:
+def step_frames(
+    q_now: FloatArray,
+    step: Any,
+    stance: list[str],
+    dt: float,
+    q_prev: FloatArray | None = None,
+    q_start: FloatArray | None = None,
+) -> list[dict[str, Any]]:
     """The frames of one planned ``step`` from the measured ``q_now``: the body shift (all of
     ``stance`` down), the swing (the step's leg up), then ``HOLD_TIME`` with every foot down.
-    Each frame is ``{"t", "q", "stance"}`` (t from 0, s; q in Pinocchio's order)."""
+    Each frame is ``{"t", "q", "stance"}`` (t from 0, s; q in Pinocchio's order).
+
+    With ``q_prev`` (where the previous segment's reference ended) and ``q_start`` (the
+    configuration the planner's shift starts from, ``state.q``), the segment starts at
+    ``q_prev`` instead: the offset ``q_prev - q_start`` (base position, attitude, joints) is
+    blended out over the shift along a minimum-jerk profile, so the reference and its velocity
+    are continuous at the seam and the controller's tracking error carries over rather than
+    jumping to zero."""
     rest = [leg for leg in stance if leg != step.leg]
     down = [leg for leg in robots.LEGS if leg in stance or leg == step.leg]
-    qs: list[tuple[FloatArray, list[str]]] = [(np.asarray(q_now, dtype=float), list(stance))]
-    qs += [(np.asarray(q, dtype=float), list(stance)) for q in step.shift_q]
+    shift = [np.asarray(q, dtype=float) for q in step.shift_q]
+    first = np.asarray(q_now, dtype=float)
+    if q_prev is not None and q_start is not None and shift:
+        first = np.asarray(q_prev, dtype=float)
+        shift = _blend_out(first, np.asarray(q_start, dtype=float), shift)
+    qs: list[tuple[FloatArray, list[str]]] = [(first, list(stance))]
+    qs += [(q, list(stance)) for q in shift]
     qs += [(np.asarray(q, dtype=float), rest) for q in step.swing_q[1:]]
     last = np.asarray(step.swing_q[-1] if step.swing_q else qs[-1][0], dtype=float)
     qs += [(last, down)] * max(2, round(HOLD_TIME / dt))
     return [{"t": i * dt, "q": q.tolist(), "stance": s} for i, (q, s) in enumerate(qs)]
+
+
+def _blend_out(
+    q_prev: FloatArray, q_start: FloatArray, shift: list[FloatArray]
+) -> list[FloatArray]:
+    """``shift`` with the offset of ``q_prev`` from ``q_start`` added, weighted from 1 (before
+    the first frame) down to 0 (at the last) by a minimum-jerk profile."""
+    import pinocchio as pin
+
+    dp = q_prev[:3] - q_start[:3]
+    dj = q_prev[7:] - q_start[7:]
+    phi = log_so3(quat_xyzw_to_matrix(q_prev[3:7]) @ quat_xyzw_to_matrix(q_start[3:7]).T)
+    n = len(shift)
+    out = []
+    for i, q in enumerate(shift, start=1):
+        u = i / n
+        w = 1.0 - (10 * u**3 - 15 * u**4 + 6 * u**5)
+        qb = q.copy()
+        qb[:3] += w * dp
+        qb[7:] += w * dj
+        quat = pin.Quaternion(exp_so3(w * phi) @ quat_xyzw_to_matrix(q[3:7]))
+        quat.normalize()
+        qb[3:7] = [quat.x, quat.y, quat.z, quat.w]
+        out.append(qb)
+    return out
 
 
 def stand_frames(q: FloatArray, stance: list[str], seconds: float, dt: float) -> list[dict]:
@@ -93,7 +142,7 @@ def run_closed_loop(
             break
         if step is None:
             break
-        seg_frames = step_frames(q, step, list(down), dt)
+        seg_frames = step_frames(q, step, list(down), dt, last_q if SEAM_BLEND else None, state.q)
         seg = Reference(runner.robot, seg_frames)
         seg.tabulate(timestep)
         runner.run_segment(seg, t0)
