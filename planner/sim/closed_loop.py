@@ -126,6 +126,7 @@ def run_closed_loop(
     runner.t_end = t0
     last_q = np.asarray(frames[0]["q"], dtype=float)
     max_steps = int(getattr(planner.options, "max_steps", 200))
+    previous: tuple[Any, Any] | None = None
     for _ in range(max_steps):
         if runner.fell:
             break
@@ -136,12 +137,15 @@ def run_closed_loop(
             # MuJoCo's contact points as contacts (the planner projects each on the terrain)
             measured = {leg: Contact(p, (0.0, 0.0, 1.0), 1.0, name=leg) for leg, p in down.items()}
             state = planner.state_from(q, measured, goal)
+            if previous is not None:
+                state = carry_over(planner, state, *previous)
             step = planner.next_step(state)
         except (PlanningFailure, InputError) as exc:  # no step, or a foot not down
             runner.replan_failure = f"step {runner.replans}: {exc}"
             break
         if step is None:
             break
+        previous = (state, step)
         seg_frames = step_frames(q, step, list(down), dt, last_q if SEAM_BLEND else None, state.q)
         seg = Reference(runner.robot, seg_frames)
         seg.tabulate(timestep)
@@ -177,3 +181,20 @@ def wait_for_feet(runner: Any, q_hold: FloatArray, t0: float, dt: float) -> dict
         down = runner.measured_contacts()
     runner.t_end = t0 + waited
     return down
+
+
+def carry_over(planner: Any, measured: Any, previous: Any, step: Any) -> Any:
+    """The measured state (its configuration, contacts and safe set) with the walk's own
+    bookkeeping: the state the planner expects after ``step`` from ``previous``
+    (``planner.apply``: the start, route, reference progress, step count and settled legs).
+    Without it every measured state is the first step of a new walk from where the body is
+    (step 0, the reference progress a quarter stride ahead of the body, no settled legs): the
+    legs were then chosen out of the crawl order (a1, flat, 0.3 m: LH LF RH RF LH RH LH RF LF
+    RH LH LH ... against the plan's LH LF RH RF LH LF RH RF) and the walk took several times
+    the plan's steps, its stance feet standing, and creeping, for longer."""
+    import dataclasses
+
+    expected = planner.apply(previous, step)
+    return dataclasses.replace(
+        expected, q=measured.q, contacts=measured.contacts, safe_set=measured.safe_set
+    )
