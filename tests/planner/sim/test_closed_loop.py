@@ -99,3 +99,32 @@ def test_a_step_starts_where_the_previous_reference_ended() -> None:
     assert all(a >= b - 1e-12 for a, b in itertools.pairwise(gaps))
     plain = step_frames(q0, step, list(robots.LEGS), 0.04)  # without q_prev: from q_now
     np.testing.assert_allclose(plain[0]["q"], q0, atol=0)
+
+
+def test_a_measured_state_continues_the_walk_in_the_crawl_order() -> None:
+    """From measured states (here the planner's own post-step configurations, fed back through
+    ``state_from`` as a simulator would), the carried-over states choose the legs of the
+    open-loop plan, in its order (the independent reference: ``CrawlPlanner.plan``)."""
+    from planner.crawl import CrawlPlanner
+    from planner.sim.closed_loop import carry_over
+    from planner.terrain import terrain_from_spec
+
+    robot = robots.load("a1")
+    planner = CrawlPlanner(robot, terrain_from_spec("flat"))
+    goal = (0.3, 0.0)
+    legs = [s.leg for s in planner.plan([0.0, 0.0], goal).steps][:6]
+    state = planner.initial_state([0.0, 0.0], goal)
+    previous = None
+    got = []
+    for _ in legs:
+        if previous is not None:
+            after = planner.apply(*previous)
+            measured = planner.state_from(after.q, list(robots.LEGS), goal)
+            state = carry_over(planner, measured, *previous)
+            assert state.step_index == after.step_index
+            np.testing.assert_allclose(state.q, measured.q)
+        step = planner.next_step(state)
+        assert step is not None
+        got.append(step.leg)
+        previous = (state, step)
+    assert got == legs
