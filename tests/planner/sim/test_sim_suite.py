@@ -104,16 +104,20 @@ def test_suite_plan_walks_open_loop(robot_name: str, terrain_name: str) -> None:
 
 
 CLOSED = [("solo12", "stairs-up"), ("anymal", "rough6"), ("a1", "stones"), ("go2", "lowmu")]
-#: Measured on the merged code (closed loop through ``CrawlPlanner.state_from``): every run
-#: walks to the end with landings within 0.3 cm, but the stance feet slide far more than open
-#: loop (open-loop slip on the same plans is within 5 mm where measured): a finding in the
-#: hand-over between replanned segments, not yet located.
+#: Closed loop, measured after the glue fixes of planner/sim/closed_loop.py (the walk's
+#: bookkeeping carried over, a continuous reference at the seams, waiting for a foot to be
+#: down; docs/simulation.md). Before them every run chose its legs out of the crawl order and
+#: walked far longer than its plan: slips of 13.5 (a1 stones) to 37.2 mm (anymal rough6), and
+#: go2's foot not down at a replan (step 8). a1 on stones now walks within the bounds; go2 on
+#: the slippery band walks all 17 steps but fails as its open-loop plan does (the plan's: thighs
+#: at their torque limits on the mu 0.18 band of a 12 degree slope).
 CLOSED_FAILURES = {
-    ("solo12", "stairs-up"): "slip 18.9 mm, base 1.5 cm, HL_KFE at its 2.7 N m limit",
-    ("anymal", "rough6"): "slip 37.2 mm, base 0.7 cm, one QP solved with torque limits relaxed",
-    ("a1", "stones"): "slip 13.5 mm, base 0.8 cm, torque 70 % (RL_calf_joint)",
-    ("go2", "lowmu"): "step 8: a foot was not down when the step was replanned (state_from "
-    "needs all four feet: got LF, RF, RH)",
+    ("go2", "lowmu"): "as open loop (the plan's): slips 6.1 to 7.7 mm (LH step 3, RH step 5, "
+    "LF step 12, RF step 14), RL_thigh_joint at its torque limit; base 0.7 cm, landings 0.1 cm, "
+    "17 steps replanned, none waited for",
+    ("solo12", "stairs-up"): "measured before the glue fixes: slip 18.9 mm, base 1.5 cm, "
+    "HL_KFE at its 2.7 N m limit",
+    ("anymal", "rough6"): "measured before the glue fixes: slip 37.2 mm, base 0.7 cm",
 }
 
 
