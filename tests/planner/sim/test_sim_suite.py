@@ -108,16 +108,19 @@ CLOSED = [("solo12", "stairs-up"), ("anymal", "rough6"), ("a1", "stones"), ("go2
 #: bookkeeping carried over, a continuous reference at the seams, waiting for a foot to be
 #: down; docs/simulation.md). Before them every run chose its legs out of the crawl order and
 #: walked far longer than its plan: slips of 13.5 (a1 stones) to 37.2 mm (anymal rough6), and
-#: go2's foot not down at a replan (step 8). a1 on stones now walks within the bounds; go2 on
+#: go2's foot not down at a replan (step 8). a1 on stones and solo12 on stairs up now walk
+#: within the bounds; anymal on rough ground slips 5.2 mm (reason below); go2 on
 #: the slippery band walks all 17 steps but fails as its open-loop plan does (the plan's: thighs
 #: at their torque limits on the mu 0.18 band of a 12 degree slope).
 CLOSED_FAILURES = {
     ("go2", "lowmu"): "as open loop (the plan's): slips 6.1 to 7.7 mm (LH step 3, RH step 5, "
     "LF step 12, RF step 14), RL_thigh_joint at its torque limit; base 0.7 cm, landings 0.1 cm, "
     "17 steps replanned, none waited for",
-    ("solo12", "stairs-up"): "measured before the glue fixes: slip 18.9 mm, base 1.5 cm, "
-    "HL_KFE at its 2.7 N m limit",
-    ("anymal", "rough6"): "measured before the glue fixes: slip 37.2 mm, base 0.7 cm",
+    ("anymal", "rough6"): "slip 5.2 mm (RF, step 13, t=17.68; bound 5): RF stands 3.4 s, from "
+    "its landing at t=14.24 to the end, creeping 0.6 to 1.3 mm/s in the shifts, jumping 0.4 to "
+    "1.1 mm at the other feet's touchdowns (LH t=15.8: +1.1; LF t=17.1: +0.8) and 0.46 mm in "
+    "the final 0.5 s stand at rest, 1.1 mm/s (MuJoCo's soft contacts on 6 cm rough ground); the same 5.2 "
+    "mm without the seam blend; base 0.5 cm, landings 0.3 cm",
 }
 
 
