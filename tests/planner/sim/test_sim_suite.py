@@ -119,8 +119,8 @@ CLOSED_FAILURES = {
     ("anymal", "rough6"): "slip 5.2 mm (RF, step 13, t=17.68; bound 5): RF stands 3.4 s, from "
     "its landing at t=14.24 to the end, creeping 0.6 to 1.3 mm/s in the shifts, jumping 0.4 to "
     "1.1 mm at the other feet's touchdowns (LH t=15.8: +1.1; LF t=17.1: +0.8) and 0.46 mm in "
-    "the final 0.5 s stand at rest, 1.1 mm/s (MuJoCo's soft contacts on 6 cm rough ground); the same 5.2 "
-    "mm without the seam blend; base 0.5 cm, landings 0.3 cm",
+    "the final 0.5 s stand at rest, 1.1 mm/s (MuJoCo's soft contacts on 6 cm rough ground); "
+    "the same 5.2 mm without the seam blend; base 0.5 cm, landings 0.3 cm",
 }
 
 
