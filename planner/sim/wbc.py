@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import robots
-from planner.sim.qp import ContactQP, make_qp
+from planner.sim.qp import ContactQP, make_qp, resolve_solver
 from planner.sim.reference import Sample
 from robots import Robot
 from robots.rotations import skew
@@ -93,7 +93,8 @@ class WbcCommand:
 class WholeBodyController:
     """Inverse-dynamics QP for ``robot`` with per-joint torque limits ``effort`` (N m).
 
-    ``solver`` is ``"osqp"`` or ``"quadprog"`` (:mod:`planner.sim.qp`). When a step's QP is
+    ``solver`` is ``"osqp"``, ``"quadprog"`` or ``"auto"`` (quadprog when installed, else OSQP;
+    :mod:`planner.sim.qp`). When a step's QP is
     infeasible with the torque limits (a torque the stance cannot avoid), it is solved again
     without them and the torques are clipped; that step's status says so."""
 
@@ -104,13 +105,13 @@ class WholeBodyController:
         gains: Gains | None = None,
         contact_normals: dict[str, FloatArray] | None = None,
         mu: dict[str, float] | None = None,
-        solver: str = "osqp",
+        solver: str = "auto",
     ) -> None:
         import pinocchio as pin
 
         self.pin = pin
         self.robot = robot
-        self.solver = solver
+        self.solver = resolve_solver(solver)
         self.gains = g = gains or Gains()
         self.effort = np.asarray(effort, dtype=float)
         model = robot.model.copy()
@@ -200,6 +201,23 @@ class WholeBodyController:
 
     def compute(self, q: FloatArray, v: FloatArray, ref: Sample) -> WbcCommand:
         """Torques for state (q, v) (Pinocchio's convention) tracking ``ref``."""
+        tau, status, x = self._step(q, v, ref)
+        if x is None:
+            return WbcCommand(tau, {}, status)
+        nv, legs = self.nv, self._stance_set(ref.stance).legs
+        forces = dict(self._no_forces)
+        forces.update(zip(legs, self.weight * x[nv:].reshape(-1, 3), strict=True))
+        return WbcCommand(tau, forces, status, x[:nv])
+
+    def torques(self, q: FloatArray, v: FloatArray, ref: Sample) -> tuple[FloatArray, str]:
+        """:meth:`compute`'s torques (N m) and status only (the simulation loop's call)."""
+        tau, status, _ = self._step(q, v, ref)
+        return tau, status
+
+    def _step(
+        self, q: FloatArray, v: FloatArray, ref: Sample
+    ) -> tuple[FloatArray, str, FloatArray | None]:
+        """Torques, status and the QP's solution (None when it failed: the previous torques)."""
         nv, kern = self.nv, self._kernels
         st = self._stance_set(ref.stance)
         M, h = self._dynamics(q, v, twists=kern is None)
@@ -214,13 +232,13 @@ class WholeBodyController:
             )  # fmt: skip
         else:
             P, c, JT = self._tasks_numpy(q, v, ref, st)
-        fn_max = out[3, : len(st.legs)]
+        fn_max = out[3, : st.ns]
         x, status = st.qp.solve(P, c, M, h, JT, out[1], out[2], fn_max)
         if x is None:
             x, why = st.qp.solve(P, c, M, h, JT, out[1], out[2], fn_max, limit_torques=False)
             status = "torque limits relaxed" if x is not None else f"{status}; relaxed: {why}"
         if x is None:
-            return WbcCommand(self._last_tau.copy(), {}, status)
+            return self._last_tau.copy(), status, None
         tau = np.empty(nv - 6)
         if kern is not None:
             kern.torques(M, JT, x, out, self.effort, tau)
@@ -228,9 +246,7 @@ class WholeBodyController:
             tau = M[6:] @ x[:nv] - JT[6:] @ x[nv:] + out[0]
             np.clip(tau, -self.effort, self.effort, out=tau)
         self._last_tau = tau
-        forces = dict(self._no_forces)
-        forces.update(zip(st.legs, self.weight * x[nv:].reshape(-1, 3), strict=True))
-        return WbcCommand(tau, forces, status, x[:nv])
+        return tau, status, x
 
     def _tasks_numpy(
         self, q: FloatArray, v: FloatArray, ref: Sample, st: _StanceSet
@@ -357,6 +373,7 @@ class _StanceSet:
 
     def __init__(self, legs: tuple[str, ...], qp: ContactQP, sw_stance: float, sw_swing: float):
         self.legs, self.qp = legs, qp
+        self.ns = len(legs)
         on = np.array([leg in legs for leg in robots.LEGS])
         self.idx = np.flatnonzero(on)
         self.on = on.astype(float)
