@@ -84,8 +84,7 @@ def start_contacts(p: Stander, pose: np.ndarray) -> tuple[dict[str, Contact], di
     z = np.asarray(terrain.height(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)
     # The body over the feet that stand on the median height (a foot in a gap or on the next
     # tread must not tilt the reach test's body).
-    med = float(np.median(z))
-    good = np.abs(z - med) < 0.5 * p.nominal.body_height
+    good = _level_feet(z, 0.5 * p.nominal.body_height)
     normal = p.nominal.ground_normal(xy, z)
     rot = stance_rotation(float(pose[2]), normal)
     centroid = np.array([pose[0], pose[1], 0.0])
@@ -124,6 +123,15 @@ def start_contacts(p: Stander, pose: np.ndarray) -> tuple[dict[str, Contact], di
         d = float(np.linalg.norm(best.position[:2] - here))
         moved[leg] = f"{why}: moved {d:.3f} m"
     return contacts, moved
+
+
+def _level_feet(z: np.ndarray, tol: float) -> np.ndarray:
+    """The feet (mask) on the most common level of heights ``z`` (m): the largest group within
+    ``tol`` of one foot's height, the higher one on a tie. Two feet in a gap deeper than
+    ``2 tol`` and two on stones have no median level, so the median would keep none."""
+    counts = np.sum(np.abs(z[:, None] - z[None, :]) < tol, axis=1)
+    best = max(range(len(z)), key=lambda i: (int(counts[i]), float(z[i])))
+    return np.asarray(np.abs(z - z[best]) < tol)
 
 
 def _start_search(opt: FootholdOptions) -> FootholdOptions:
