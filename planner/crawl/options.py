@@ -52,10 +52,9 @@ class CrawlOptions:
         leg_choice: the lift-off leg rule (a name in ``planner.crawl.leg_choice.LEG_CHOICES``).
         check_collisions: check the legs' and trunk's collision capsules (from the URDF's
             collision geometry) against the terrain, its blocks and keep-out areas in every
-            shift and swing frame; a swing that would hit rises over the edge or is refused.
-            ``None`` (default): on when the terrain has blocks or keep-out areas. (On the
-            stairs kind it costs about twice the planning time and solo12 then stops at the
-            last stair: docs/planner.md.)
+            shift and swing frame; a swing that would hit rises over the edge, else the next
+            foothold is tried. True (default): on every terrain; ``None``: only when the
+            terrain has blocks or keep-out areas; False: never.
         timed_shifts: time each body shift from its CoM travel (``planner.crawl.timing``):
             ``shift_time`` is then the shortest shift and every frame holds with its own CoM
             acceleration; False: every shift takes ``shift_time`` (no dynamic check).
@@ -85,7 +84,7 @@ class CrawlOptions:
     zmp_share: float = 0.8
     foothold: FootholdOptions = field(default_factory=FootholdOptions)
     pose: PoseOptions = field(default_factory=PoseOptions)
-    check_collisions: bool | None = None
+    check_collisions: bool | None = True
     progress: Callable[[int, float], None] | None = None  #: called (steps, fraction) per step
 
     def validate(self) -> None:
