@@ -326,6 +326,11 @@ class CrawlPlanner:
         rot_after = stance_rotation(yaw_after, rot_nom[:, 2])
         p_after = p_nom.copy()
         p_after[:2] += 0.25 * (np.asarray(target_xy, dtype=float) - here_xy[:2])
+        # Stepping down onto a lower tread (not into a gap: a drop of a step's height) the body
+        # may sink by the drop, as the lift-off pose's reach constraints will make it do.
+        drop = float(here_xy[2]) - float(self.terrain.height(target_xy[0], target_xy[1]))
+        if 0.0 < drop <= STEP_DOWN * kin.leg_length:
+            p_after[2] -= drop
         radius = kin.radius[leg]
         # The leg's reachable set (a disc around its hip; a planar leg's plane): the foothold
         # search samples it and tests it in one call.
@@ -632,6 +637,10 @@ class CrawlPlanner:
         emit_stand(plan, self.kin, new.q, new.contacts, new.safe_set, self.margin,
                    self.options.stand_time)  # fmt: skip
         return new
+
+
+#: leg lengths: the largest drop to a foothold the reach test lowers the body for
+STEP_DOWN = 0.3
 
 
 def _pose(v: PointLike | None, what: str) -> np.ndarray:
