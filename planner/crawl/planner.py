@@ -45,6 +45,7 @@ from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
 from planner.crawl.reasons import motion_failure, swing_failure
 from planner.crawl.regions import PlanningRegion, RegionCache
 from planner.crawl.route import Route, walk_route, wrap_angle
+from planner.crawl.stance_ahead import clear_tries
 from planner.crawl.start import (
     measured_contacts,
     measured_q,
@@ -328,13 +329,14 @@ class CrawlPlanner:
         p_after[:2] += 0.25 * (np.asarray(target_xy, dtype=float) - here_xy[:2])
         # Stepping down onto a lower tread (not into a gap: a drop of a step's height) the body
         # may sink by the drop, as the lift-off pose's reach constraints will make it do.
+        p_reach = p_after.copy()
         drop = float(here_xy[2]) - float(self.terrain.height(target_xy[0], target_xy[1]))
         if 0.0 < drop <= STEP_DOWN * kin.leg_length:
-            p_after[2] -= drop
+            p_reach[2] -= drop
         radius = kin.radius[leg]
         # The leg's reachable set (a disc around its hip; a planar leg's plane): the foothold
         # search samples it and tests it in one call.
-        reachable = kin.step_reach(leg, state.q, p_after, rot_after)
+        reachable = kin.step_reach(leg, state.q, p_reach, rot_after)
         search = search_footholds(
             self.terrain, target_xy, heading, radius, kin.leg_length, reachable, opt.foothold
         )
@@ -352,7 +354,20 @@ class CrawlPlanner:
             return None
         shrunk_planes = halfplanes(reg.region.vertices, self.margin)
         failures: list[Failure] = []
-        for fh in ranked[: max(3, opt.foothold.rerank)]:
+        tries = ranked[: max(3, opt.foothold.rerank)]
+        if self.collisions is not None:  # a shin that will cross an edge later: tried last
+            edge_r = opt.foothold.edge_radius
+            edge_r = radius + 0.012 if edge_r is None else edge_r
+
+            def research(extra: float) -> list[Foothold]:
+                wide = dataclasses.replace(opt.foothold, edge_radius=edge_r + extra)
+                found = search_footholds(self.terrain, target_xy, heading, radius,
+                                         kin.leg_length, reachable, wide)  # fmt: skip
+                return self._rerank(state, leg, found.candidates)
+
+            tries = clear_tries(kin, self.collisions, state.q, leg, tries, p_after, rot_after,
+                                heading, self.stride, research)  # fmt: skip
+        for fh in tries:
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
             where = (float(fh.position[0]), float(fh.position[1]))
             try:
