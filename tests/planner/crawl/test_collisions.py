@@ -250,3 +250,36 @@ def test_check_many_answers_as_one_check_per_configuration():
                 one.against,
             )
             assert rep.clearances == one.clearances
+
+
+def test_a_foothold_whose_shin_will_cross_the_rim_behind_it_is_tried_last():
+    """a1's shins trail behind its feet: a hind foot just past a rim (the tread behind 5 cm
+    higher) clears it while the body stands, and its shin crosses the rim once the body sways
+    back half a stride; ``clear_first`` puts that foothold after one 15 cm past the rim. The
+    configurations are judged by the independent check of frame_checks too."""
+    from planner.crawl.kinematics import CrawlKinematics
+    from planner.crawl.stance_ahead import clear_first
+
+    robot = robots.load("a1")
+    kin = CrawlKinematics(robot)
+    q = robot.q_standing.copy()
+    foot = kin.centres(q, ("LH",))["LH"]
+    r = kin.radius["LH"]
+    near, far = float(foot[0]) - 0.03, float(foot[0]) - 0.15  # the rim behind the foot
+    base, rot = kin.base(q)
+    back = np.array([-0.08, 0.0])  # half a stride (a1: 0.16 m) back
+    verdict = {}
+    for name, rim in (("near", near), ("far", far)):
+        t = terrain_from_spec(f"stairs:rise=0.05,run=5,start={-rim:.4f},direction=180")
+        lc = LegCollisions(robot, t)
+        point = foot - np.array([0.0, 0.0, r])
+        _, n_clear = clear_first(kin, lc, q, "LH", [(point, np.array([0.0, 0.0, 1.0]))],
+                                     base, rot, np.array([1.0, 0.0]), 0.16)  # fmt: skip
+        p = base.copy()
+        p[:2] += back
+        sol = kin.solve_feet(kin.with_base(q, p, rot), {"LH": foot})
+        assert sol.worst < 1e-5
+        hits = [v for v in link_violations(robot, t, sol.q, set(LEGS)) if "(LH)" in v]
+        verdict[name] = (n_clear, bool(hits))
+    assert verdict["near"] == (0, True), verdict  # the dense check sees the shin in the rim
+    assert verdict["far"] == (1, False), verdict

@@ -31,20 +31,7 @@ SEGMENT_SAMPLES = 9  #: points along each link segment
 DEAD_END_CPU = 5.0  #: s: a dead end fails faster than this
 
 #: (robot, course) -> why it does not reach yet (strict: the test fails once it does)
-XFAIL: dict[tuple[str, str], str] = {
-    ("solo12", "start-on-stones"): (
-        "h-nav planner: 15 cm stones with 4 cm gaps (pitch 0.19 m > stride 0.129 m): every "
-        "foot settles on its own stone at step 1, 0 steps, stopped 0.548 m from the goal"
-    ),
-    ("anymal", "start-on-stones"): (
-        "h-nav start stance: 18 cm stones with 4 cm gaps: the LF foot at (0.363, 0.201) is on a "
-        "stone rim and no valid spot is within its reach (49 spots, 40 edge, 9 unreachable)"
-    ),
-    ("go2", "start-on-stones"): (
-        "h-nav planner: 17 steps, then every foot found no foothold nearer its final target on "
-        "the 15 cm stones: stopped with the body 0.073 m from the goal pose (tolerance 0.05 m)"
-    ),
-}
+XFAIL: dict[tuple[str, str], str] = {}
 _SOLO8 = "solo8 cannot crawl on this branch yet (its legs have no abduction; issue 12): "
 XFAIL.update({
     ("solo8", "u-turn"): _SOLO8 + "step 1: foot LF unreachable at lift-off by 15.4 mm",

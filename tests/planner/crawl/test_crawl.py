@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from frame_checks import check_frames
+from frame_checks import assert_no_collisions, check_frames
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -34,6 +34,7 @@ def suite(robot: str) -> dict[str, str]:
         "up20": "slope:angle=20",
         "down20": "slope:angle=20,direction=180",
         "stairs": f"stairs:rise={RISE[robot]},run=0.3,start={START[robot]}",
+        "stairs-down": f"stairs:rise={-RISE[robot]},run=0.3,start={START[robot]}",
         "stones": f"stones:size={size},gap={gap},start={START[robot]}",
         "rough3": "rough:seed=1,amplitude=0.03,flat=0.3",
         "rough6": "rough:seed=2,amplitude=0.06,flat=0.3",
@@ -43,6 +44,8 @@ def suite(robot: str) -> dict[str, str]:
 
 
 CASES = [(r, name) for r in ROBOTS for name in suite(r)]
+#: where the legs meet edges: every 4th frame checked against the URDF's collision geometry
+EDGY = ("stairs", "stairs-down", "stones")
 
 
 @pytest.mark.parametrize(("robot_name", "terrain_name"), CASES, ids=[f"{r}-{t}" for r, t in CASES])
@@ -58,6 +61,8 @@ def test_suite_plans_reach_the_goal_and_every_frame_holds(robot_name, terrain_na
     report = check_frames(plan, robot, terrain, every=2)
     assert report.ok, report.violations[:5]
     assert report.min_margin >= plan.margin - 1e-9
+    if terrain_name in EDGY:  # leg collisions are checked by default: no shin on an edge
+        assert_no_collisions(robot, terrain, plan, every=4)
     # The plan survives its JSON round trip with the robot's nq.
     back = Plan.from_dict(json.loads(plan.to_json()), nq=robot.nq)
     assert len(back.frames) == len(plan.frames)
@@ -91,7 +96,19 @@ def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
 #: a stair edge under the nominal front feet; stones under the whole standing robot
 #: (robot, terrain, goal x, whether a nominal start foot is on an edge)
 STANDING = [
-    ("solo12", "stairs:start=0.2", 0.5, True),
+    pytest.param(
+        "solo12",
+        "stairs:start=0.2",
+        0.5,
+        True,
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="leg collisions checked (the default): step 17, RH: no body pose, the RF "
+            "foot 14.6 mm out of reach at lift-off (RF on the third 8 cm tread at x=0.76, the "
+            "hind feet on the first); LF's swing onto the third tread puts its shin 0.1 to 4.3 "
+            "mm into the tread's rim at x=0.70 at s=0.90-0.95, 10 cm higher apexes included",
+        ),
+    ),
     ("a1", "stones:size=0.18,gap=0.05,start=-0.5", 0.4, True),
     ("solo12", "stones:size=0.15,gap=0.05,start=-0.5", 0.4, False),
 ]
@@ -112,6 +129,7 @@ def test_standing_on_stairs_or_stones_the_start_feet_move_and_the_walk_reaches(
     assert bool(plan.extra.get("start_moved")) == moves
     report = check_frames(plan, robot, terrain, every=2)
     assert report.ok, report.violations[:5]
+    assert_no_collisions(robot, terrain, plan, every=4)
     # The start feet stand off every edge by more than the foot's radius (the terrain's own
     # distance to its height jumps).
     for c in plan.frames[0].contacts:

@@ -1,0 +1,134 @@
+"""Will a foothold's leg hit an edge later, while its foot stays down and the body walks on?
+
+A foot that lands just past a stair rim (or a stone's) can clear the rim at touchdown and yet
+have its shin cross it a step or two later, when the body has moved on and the leg has turned
+about the foot: a shin trailing behind its foot (a1's and go2's knees point backwards) then
+sweeps through the corner of the tread behind. Raising the swing cannot cure that; a foothold
+farther from the rim does. ``clearance_ahead`` looks at the leg alone with its foot sphere held
+on a candidate and the body moved along the direction of motion by the ``advances`` (m); the
+foothold search's candidates are then re-ordered so that the ones whose leg stays clear are
+tried first (``clear_first``). World frame, metres; configurations in Pinocchio's order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Protocol, TypeVar
+
+import numpy as np
+
+from planner.crawl.collisions import LegCollisions
+from planner.crawl.kinematics import CrawlKinematics
+
+__all__ = [
+    "ADVANCES",
+    "AHEAD_MARGIN",
+    "EDGE_WIDENINGS",
+    "clear_first",
+    "clear_tries",
+    "clearance_ahead",
+]
+
+#: strides the body is moved on, from the pose it will have when the foot lands (back too: the
+#: body sways back to lift a front leg)
+ADVANCES = (-0.5, 0.0, 0.5, 1.0)
+#: m of clearance asked at those poses: the later poses also tilt and sink a little
+AHEAD_MARGIN = 0.005
+#: m added to the foothold search's edge radius, one after the other, when no candidate is clear
+EDGE_WIDENINGS = (0.03, 0.06, 0.09, 0.12)
+_IK_TOL = 1e-4  #: m: a body pose that leaves the foot off its spot is out of this check's scope
+
+
+def clearance_ahead(
+    kin: CrawlKinematics,
+    collisions: LegCollisions,
+    q: np.ndarray,
+    leg: str,
+    centre: np.ndarray,
+    base: np.ndarray,
+    rot: np.ndarray,
+    shifts: Sequence[np.ndarray],
+) -> float:
+    """The worst clearance (m) of ``leg``'s capsules (its foot on the terrain: the stance rule
+    of ``LegCollisions``) with its foot sphere centre on ``centre`` and the base at ``base +
+    s`` (rotation ``rot``) for each horizontal shift ``s`` of ``shifts``; ``inf`` when no such
+    pose reaches the foot (reach is checked elsewhere)."""
+    qs = []
+    for s in shifts:
+        p = np.asarray(base, dtype=float).copy()
+        p[:2] += np.asarray(s, dtype=float)[:2]
+        sol = kin.solve_feet(kin.with_base(q, p, rot), {leg: centre})
+        if sol.worst <= _IK_TOL:
+            qs.append(sol.q)
+    if not qs:
+        return math.inf
+    reports = collisions.check_many(qs, (leg,), legs=(leg,), base=False)
+    return min(r.clearance for r in reports)
+
+
+def clear_first(
+    kin: CrawlKinematics,
+    collisions: LegCollisions,
+    q: np.ndarray,
+    leg: str,
+    candidates: Sequence[tuple[np.ndarray, np.ndarray]],
+    base: np.ndarray,
+    rot: np.ndarray,
+    heading: np.ndarray,
+    stride: float,
+) -> tuple[list[int], int]:
+    """The candidates' indices and how many are clear: those whose leg stays clear of the
+    terrain (``clearance_ahead`` >= ``AHEAD_MARGIN`` for the body moved on by ``ADVANCES``
+    strides along the unit ``heading``) first, each group in its given order.
+    ``candidates``: (contact point, unit normal) pairs."""
+    h = np.asarray(heading, dtype=float)[:2]
+    n = float(np.linalg.norm(h))
+    h = h / n if n > 1e-9 else np.array([1.0, 0.0])
+    shifts = [a * stride * h for a in ADVANCES]
+    radius = kin.radius[leg]
+    clear, hit = [], []
+    for i, (point, normal) in enumerate(candidates):
+        centre = np.asarray(point, dtype=float) + radius * np.asarray(normal, dtype=float)
+        c = clearance_ahead(kin, collisions, q, leg, centre, base, rot, shifts)
+        (clear if c >= AHEAD_MARGIN else hit).append(i)
+    return clear + hit, len(clear)
+
+
+class _Spot(Protocol):
+    position: np.ndarray
+    normal: np.ndarray
+
+
+S = TypeVar("S", bound=_Spot)
+
+
+def clear_tries(
+    kin: CrawlKinematics,
+    collisions: LegCollisions,
+    q: np.ndarray,
+    leg: str,
+    tries: Sequence[S],
+    base: np.ndarray,
+    rot: np.ndarray,
+    heading: np.ndarray,
+    stride: float,
+    research: Callable[[float], Sequence[S]],
+) -> list[S]:
+    """The footholds to try, in order: ``tries`` (best first) with the clear ones first
+    (``clear_first``); when none is clear, the clear ones among the best ``len(tries)`` of
+    ``research(extra)`` (the search again with its edge radius grown by ``extra`` m, for each of
+    ``EDGE_WIDENINGS`` until one gives some) go first: a foothold farther from the rim."""
+    args = (kin, collisions, q, leg)
+    order, n = clear_first(*args, [(f.position, f.normal) for f in tries], base, rot, heading,
+                           stride)  # fmt: skip
+    out = [tries[i] for i in order]
+    if n or not out:
+        return out
+    for extra in EDGE_WIDENINGS:
+        more = list(research(extra))[: len(tries)]
+        order, n = clear_first(*args, [(f.position, f.normal) for f in more], base, rot,
+                               heading, stride)  # fmt: skip
+        if n:
+            return [more[i] for i in order[:n]] + out
+    return out
