@@ -367,6 +367,8 @@ class CrawlPlanner:
 
             tries = clear_tries(kin, self.collisions, state.q, leg, tries, p_after, rot_after,
                                 heading, self.stride, research)  # fmt: skip
+            if tries and np.linalg.norm(tries[0].position[:2] - here[:2]) < 0.015:
+                return None  # the foot already stands on the first clear foothold
         for fh in tries:
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
             where = (float(fh.position[0]), float(fh.position[1]))

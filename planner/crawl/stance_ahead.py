@@ -87,7 +87,8 @@ def clear_first(
     h = h / n if n > 1e-9 else np.array([1.0, 0.0])
     shifts = [a * stride * h for a in ADVANCES]
     radius = kin.radius[leg]
-    clear, hit = [], []
+    clear: list[int] = []
+    hit: list[int] = []
     for i, (point, normal) in enumerate(candidates):
         centre = np.asarray(point, dtype=float) + radius * np.asarray(normal, dtype=float)
         c = clearance_ahead(kin, collisions, q, leg, centre, base, rot, shifts)
