@@ -45,7 +45,7 @@ from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
 from planner.crawl.reasons import motion_failure, swing_failure
 from planner.crawl.regions import PlanningRegion, RegionCache
 from planner.crawl.route import Route, walk_route, wrap_angle
-from planner.crawl.stance_ahead import clear_tries
+from planner.crawl.stance_ahead import ordered_tries
 from planner.crawl.start import (
     measured_contacts,
     measured_q,
@@ -65,6 +65,7 @@ from stability.errors import InputError
 from stability.geometry import convex_hull
 from stability.io import real_array
 
+STEP_DOWN = 0.3  #: leg lengths: the largest drop to a foothold the reach test sinks the body by
 POSITION_TOL = 0.05  #: m: the body ends this close to a goal pose with a yaw
 YAW_TOL = math.radians(5.0)  #: rad: and turned this close to its yaw
 
@@ -327,12 +328,9 @@ class CrawlPlanner:
         rot_after = stance_rotation(yaw_after, rot_nom[:, 2])
         p_after = p_nom.copy()
         p_after[:2] += 0.25 * (np.asarray(target_xy, dtype=float) - here_xy[:2])
-        # Stepping down onto a lower tread (not into a gap: a drop of a step's height) the body
-        # may sink by the drop, as the lift-off pose's reach constraints will make it do.
-        p_reach = p_after.copy()
+        p_reach = p_after.copy()  # stepping down onto a lower tread, the body may sink
         drop = float(here_xy[2]) - float(self.terrain.height(target_xy[0], target_xy[1]))
-        if 0.0 < drop <= STEP_DOWN * kin.leg_length:
-            p_reach[2] -= drop
+        p_reach[2] -= drop if 0.0 < drop <= STEP_DOWN * kin.leg_length else 0.0
         radius = kin.radius[leg]
         # The leg's reachable set (a disc around its hip; a planar leg's plane): the foothold
         # search samples it and tests it in one call.
@@ -356,19 +354,10 @@ class CrawlPlanner:
         failures: list[Failure] = []
         tries = ranked[: max(3, opt.foothold.rerank)]
         if self.collisions is not None:  # a shin that will cross an edge later: tried last
-            edge_r = opt.foothold.edge_radius
-            edge_r = radius + 0.012 if edge_r is None else edge_r
-
-            def research(extra: float) -> list[Foothold]:
-                wide = dataclasses.replace(opt.foothold, edge_radius=edge_r + extra)
-                found = search_footholds(self.terrain, target_xy, heading, radius,
-                                         kin.leg_length, reachable, wide)  # fmt: skip
-                return self._rerank(state, leg, found.candidates)
-
-            tries = clear_tries(kin, self.collisions, state.q, leg, tries, p_after, rot_after,
-                                heading, self.stride, research)  # fmt: skip
+            tries = ordered_tries(self, state, leg, tries, target_xy, heading, reachable,
+                                  (p_after, rot_after))  # fmt: skip
             if tries and np.linalg.norm(tries[0].position[:2] - here[:2]) < 0.015:
-                return None  # the foot already stands on the first clear foothold
+                return None  # already on the first clear foothold
         for fh in tries:
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
             where = (float(fh.position[0]), float(fh.position[1]))
@@ -654,10 +643,6 @@ class CrawlPlanner:
         emit_stand(plan, self.kin, new.q, new.contacts, new.safe_set, self.margin,
                    self.options.stand_time)  # fmt: skip
         return new
-
-
-#: leg lengths: the largest drop to a foothold the reach test lowers the body for
-STEP_DOWN = 0.3
 
 
 def _pose(v: PointLike | None, what: str) -> np.ndarray:

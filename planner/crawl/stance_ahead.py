@@ -12,14 +12,16 @@ tried first (``clear_first``). World frame, metres; configurations in Pinocchio'
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
-from typing import Protocol, TypeVar
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
 from planner.crawl.collisions import LegCollisions
-from planner.crawl.kinematics import CrawlKinematics
+from planner.crawl.footholds import Foothold, search_footholds
+from planner.crawl.kinematics import CrawlKinematics, StepReach
 
 __all__ = [
     "ADVANCES",
@@ -133,3 +135,43 @@ def clear_tries(
         if n:
             return [more[i] for i in order[:n]] + out
     return out
+
+
+class _Planner(Protocol):
+    """What ``ordered_tries`` needs of the planner."""
+
+    kin: CrawlKinematics
+    collisions: LegCollisions | None
+    stride: float
+    terrain: Any
+    options: Any
+
+    def _rerank(self, state: Any, leg: str, cands: list[Foothold]) -> list[Foothold]: ...
+
+
+def ordered_tries(
+    p: _Planner,
+    state: Any,
+    leg: str,
+    tries: list[Foothold],
+    target_xy: np.ndarray,
+    heading: np.ndarray,
+    reachable: StepReach,
+    pose: tuple[np.ndarray, np.ndarray],
+) -> list[Foothold]:
+    """``clear_tries`` for the planner's step of ``leg`` towards ``target_xy``: its foothold
+    search again (``search_footholds``, re-ranked) with wider rims when none is clear.
+    ``pose``: the body position and rotation expected when the foot lands."""
+    assert p.collisions is not None
+    opt = p.options.foothold
+    radius = p.kin.radius[leg]
+    edge_r = radius + 0.012 if opt.edge_radius is None else opt.edge_radius
+
+    def research(extra: float) -> list[Foothold]:
+        wide = dataclasses.replace(opt, edge_radius=edge_r + extra)
+        found = search_footholds(p.terrain, target_xy, heading, radius, p.kin.leg_length,
+                                 reachable, wide)  # fmt: skip
+        return p._rerank(state, leg, found.candidates)
+
+    return clear_tries(p.kin, p.collisions, state.q, leg, tries, pose[0], pose[1], heading,
+                       p.stride, research)  # fmt: skip
