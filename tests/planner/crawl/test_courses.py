@@ -32,17 +32,21 @@ DEAD_END_CPU = 5.0  #: s: a dead end fails faster than this
 
 #: (robot, course) -> why it does not reach yet (strict: the test fails once it does)
 XFAIL: dict[tuple[str, str], str] = {}
-_SOLO8 = "solo8 cannot crawl on this branch yet (its legs have no abduction; issue 12): "
+_SOLO8 = "solo8 (sagittal legs) measured with leg collisions on (benchmarks/bench_navigation.py): "
 XFAIL.update({
-    ("solo8", "u-turn"): _SOLO8 + "step 1: foot LF unreachable at lift-off by 15.4 mm",
-    ("solo8", "slalom"): _SOLO8 + "step 1: foot LF unreachable at touchdown by 16.2 mm",
-    ("solo8", "passage"): _SOLO8 + "step 1: foot RF unreachable at touchdown by 15.7 mm",
-    ("solo8", "cross-slope-turn"): _SOLO8 + "start: foot LH unreachable by 11.1 mm",
-    ("solo8", "stairs-30deg"): _SOLO8 + "step 1: foot RH unreachable at lift-off by 15.4 mm",
-    ("solo8", "slippery-patch"): _SOLO8 + "step 1: foot RF unreachable at lift-off by 15.4 mm",
-    ("solo8", "start-on-stairs"): _SOLO8 + "step 1: foot RF unreachable at touchdown by 10.6 mm",
-    ("solo8", "start-on-stones"): _SOLO8 + "start: LF on a stone rim, 49 spots, 39 edge, "
-    "10 unreachable",
+    ("solo8", "u-turn"): _SOLO8 + "21 steps, 1 re-route, then step 12 of the new route: RH no "
+    "foothold near (-0.59, -0.03), 0 spots on its leg's plane",
+    ("solo8", "slalom"): _SOLO8 + "15 steps, 1 re-route, then step 13: RH no foothold near "
+    "(-0.43, -0.02), 0 spots on its leg's plane",
+    ("solo8", "passage"): _SOLO8 + "0 steps: stopped 1.568 m from the goal pose",
+    ("solo8", "cross-slope-turn"): _SOLO8 + "step 1, LF: no body pose, foot LF unreachable at "
+    "(0.20, 0.21)",
+    ("solo8", "stairs-30deg"): _SOLO8 + "24 steps, 3 re-routes, then step 3: body shift puts the "
+    "RH shin 0.8 mm into the first tread at (0.271, -0.015, 0.048)",
+    ("solo8", "slippery-patch"): _SOLO8 + "0 steps: stopped 1.220 m from the goal pose",
+    ("solo8", "start-on-stairs"): _SOLO8 + "9 steps, then step 10, LH: no body pose, foot LH "
+    "unreachable at mid-swing by 0.1 mm; no route around (0.17, 0.15)",
+    ("solo8", "start-on-stones"): _SOLO8 + "0 steps: stopped 0.531 m from the goal pose",
 })  # fmt: skip
 
 CASES = matrix_sample(COURSE_ROBOTS, COURSE_NAMES, 2)
@@ -50,9 +54,7 @@ CASES = matrix_sample(COURSE_ROBOTS, COURSE_NAMES, 2)
 
 def _marks(robot: str, course: str) -> list:
     why = XFAIL.get((robot, course))
-    # Measured before the foothold search over the leg's reachable set, solo8's planar legs,
-    # timed shifts and collision checks were merged: not strict until measured again.
-    return [pytest.mark.xfail(strict=False, reason=why)] if why else []
+    return [pytest.mark.xfail(strict=True, reason=why)] if why else []
 
 
 def _base_pose(q: np.ndarray) -> tuple[np.ndarray, float]:
