@@ -45,6 +45,7 @@ from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
 from planner.crawl.reasons import motion_failure, swing_failure
 from planner.crawl.regions import PlanningRegion, RegionCache
 from planner.crawl.route import Route, walk_route, wrap_angle
+from planner.crawl.stance_ahead import ordered_tries
 from planner.crawl.start import (
     measured_contacts,
     measured_q,
@@ -64,6 +65,7 @@ from stability.errors import InputError
 from stability.geometry import convex_hull
 from stability.io import real_array
 
+STEP_DOWN = 0.3  #: leg lengths: the largest drop to a foothold the reach test sinks the body by
 POSITION_TOL = 0.05  #: m: the body ends this close to a goal pose with a yaw
 YAW_TOL = math.radians(5.0)  #: rad: and turned this close to its yaw
 
@@ -326,10 +328,13 @@ class CrawlPlanner:
         rot_after = stance_rotation(yaw_after, rot_nom[:, 2])
         p_after = p_nom.copy()
         p_after[:2] += 0.25 * (np.asarray(target_xy, dtype=float) - here_xy[:2])
+        p_reach = p_after.copy()  # stepping down onto a lower tread, the body may sink
+        drop = float(here_xy[2]) - float(self.terrain.height(target_xy[0], target_xy[1]))
+        p_reach[2] -= drop if 0.0 < drop <= STEP_DOWN * kin.leg_length else 0.0
         radius = kin.radius[leg]
         # The leg's reachable set (a disc around its hip; a planar leg's plane): the foothold
         # search samples it and tests it in one call.
-        reachable = kin.step_reach(leg, state.q, p_after, rot_after)
+        reachable = kin.step_reach(leg, state.q, p_reach, rot_after)
         search = search_footholds(
             self.terrain, target_xy, heading, radius, kin.leg_length, reachable, opt.foothold
         )
@@ -347,7 +352,13 @@ class CrawlPlanner:
             return None
         shrunk_planes = halfplanes(reg.region.vertices, self.margin)
         failures: list[Failure] = []
-        for fh in ranked[: max(3, opt.foothold.rerank)]:
+        tries = ranked[: max(3, opt.foothold.rerank)]
+        if self.collisions is not None:  # a shin that will cross an edge later: tried last
+            tries = ordered_tries(self, state, leg, tries, target_xy, heading, reachable,
+                                  (p_after, rot_after))  # fmt: skip
+            if tries and np.linalg.norm(tries[0].position[:2] - here[:2]) < 0.015:
+                return None  # already on the first clear foothold
+        for fh in tries:
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
             where = (float(fh.position[0]), float(fh.position[1]))
             try:
