@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.crawl.collisions import LegCollisions
+from planner.crawl.dynamic_bounds import checked_frame_dynamics
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.state import PlanningFailure
 from planner.crawl.swing import SwingTrajectory
@@ -16,7 +17,6 @@ from planner.crawl.timing import (
     ShiftTiming,
     acceleration_limit,
     dynamic_margin,
-    frame_dynamics,
     lengthened,
     min_jerk,
     support_height,
@@ -161,14 +161,20 @@ def _timed_shift(
     for _ in range(MAX_LENGTHENINGS + 1):
         qs, coms = _shift_samples(kin, q_start, q_end, centres, min_jerk(np.arange(1, n + 1) / n))
         margins = _safe_set_margins(hull, margin, coms)
-        dyn = frame_dynamics(coms, timing.dt, height, timing.contacts, timing.edges, before=c0)
+        # frame_dynamics' answer, with a few regions per shift (dynamic_bounds)
+        dyn = checked_frame_dynamics(
+            coms, timing.dt, height, timing.contacts, timing.edges, margin, before=c0
+        )
         k, ratio = dyn.worst(margin, ZMP_CHECK * timing.zmp_share)
         if ratio <= 1.0:
             return qs, coms, margins
+        m_k = float(dyn.margins[k])
+        if timing.contacts and m_k >= margin:  # a bound: the message gives the frame's own
+            m_k = dynamic_margin(timing.contacts, coms[k], dyn.accelerations[k], timing.edges)
         why = (
             f"frame {k + 1}/{n}: acceleration {np.linalg.norm(dyn.accelerations[k]):.2f} m/s^2, "
             f"ZMP shift {dyn.zmp_shifts[k] * 1000:.1f} mm, gravito-inertial margin "
-            f"{dyn.margins[k]:.4f} m (needs {margin:.4f} m)"
+            f"{m_k:.4f} m (needs {margin:.4f} m)"
         )
         if (
             timing.contacts
