@@ -108,10 +108,10 @@ def _corner_bound(
     u = tilt[far] / size if size > 1e-12 else np.array([1.0, 0.0])
     v = np.array([-u[1], u[0]])
     s, lat = tilt @ u, tilt @ v
-    corners = []
-    for a in (float(s.min()), float(s.max())):
-        for b in (float(lat.min()), float(lat.max())):
-            t = a * u + b * v
+    corners: list[np.ndarray] = []
+    for along in (float(s.min()), float(s.max())):
+        for across in (float(lat.min()), float(lat.max())):
+            t = along * u + across * v
             if not any(np.array_equal(t, x) for x in corners):
                 corners.append(t)
     shrink = math.cos(math.pi / edges)
@@ -121,9 +121,9 @@ def _corner_bound(
     best = np.full(len(coms), np.inf)
     for t in corners:
         # the horizontal acceleration whose load g_vec - a is along (t, -1)
-        a = np.array([-GRAVITY * t[0], -GRAVITY * t[1], 0.0])
+        a_t = np.array([-GRAVITY * t[0], -GRAVITY * t[1], 0.0])
         try:
-            reg = gravito_inertial_region(narrowed, a, method="polyhedral", edges=edges)
+            reg = gravito_inertial_region(narrowed, a_t, method="polyhedral", edges=edges)
         except InputError:
             return np.full(len(coms), -np.inf)
         if reg.is_empty:
