@@ -4,6 +4,8 @@ metres, radians; configurations in Pinocchio's order (quaternion x y z w)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from planner.crawl.collisions import LegCollisions
@@ -13,6 +15,7 @@ from planner.crawl.swing import SwingTrajectory
 from planner.crawl.timing import (
     MAX_GROWTH,
     MAX_LENGTHENINGS,
+    TOUCHDOWN_HOLD,
     ShiftTiming,
     acceleration_limit,
     dynamic_margin,
@@ -164,7 +167,13 @@ def _timed_shift(
         dyn = frame_dynamics(coms, timing.dt, height, timing.contacts, timing.edges, before=c0)
         k, ratio = dyn.worst(margin, ZMP_CHECK * timing.zmp_share)
         if ratio <= 1.0:
-            return qs, coms, margins
+            hold = max(1, math.ceil(TOUCHDOWN_HOLD / timing.dt - 1e-9))  # the CoM at rest first
+            still = _safe_set_margins(hull, margin, c0[None, :])
+            return (
+                [q_start.copy()] * hold + qs,
+                np.vstack([c0] * hold + [coms]),
+                np.concatenate([still] * hold + [margins]),
+            )
         why = (
             f"frame {k + 1}/{n}: acceleration {np.linalg.norm(dyn.accelerations[k]):.2f} m/s^2, "
             f"ZMP shift {dyn.zmp_shifts[k] * 1000:.1f} mm, gravito-inertial margin "

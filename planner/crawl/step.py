@@ -5,6 +5,7 @@ metres; configurations in Pinocchio's order (quaternion x y z w).
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
@@ -18,11 +19,22 @@ from planner.crawl.reasons import motion_failure, pose_failure
 from planner.crawl.regions import PlanningRegion
 from planner.crawl.state import CrawlState, Failure, PlanningFailure
 from planner.crawl.swing import SwingTrajectory
-from planner.crawl.timing import shift_timing
+from planner.crawl.timing import (
+    MAX_GROWTH,
+    MAX_SWING_GROWTH,
+    SWING_RESERVE,
+    SwingRetiming,
+    shift_timing,
+    support_height,
+    swing_retiming,
+)
 from planner.plan import Step
 from robots import LEGS
 from stability import Contact
 from stability.geometry import convex_hull
+
+#: Rounds of the lift-off pose and swing: margin adjustments and swing retimings together.
+ROUNDS = 8
 
 
 class Stepper(Protocol):
@@ -65,12 +77,13 @@ def solve_step(
         feet = dict(held)
         feet[leg] = swing.centers[i]
         samples.append(ComSample(feet, nrm, off, name))
-    swing_idx = [idx_mid, len(swing.s) - 1]
+    in_qp = {round(float(swing.s[idx_mid]), 9), 1.0}  # swing phases the QP holds
     target = reg.centre
     res: PoseResult | None = None
     swing_q: list[np.ndarray] = []
     swing_com = swing_margins = None
-    for _round in range(4):
+    retimer = _SwingTimer(p, state, leg, swing)
+    for _round in range(ROUNDS):
         res = solve_body_pose(kin, state.q, samples, p_nom, rot_nom, opt.pose, com_target=target)
         if not res.success:
             f = pose_failure(leg, where, res.violations, res.message, p.margin)
@@ -88,10 +101,18 @@ def solve_step(
         swing_margins = reg.region.margin(swing_com[:, :2])
         bad = np.flatnonzero(swing_margins < p.margin)
         if bad.size == 0:
-            break
+            # Then the frames with their own accelerations: slow the swing, or ask the pose
+            # for more margin where slowing is not enough (timing.swing_retiming).
+            fix = retimer.check(swing, swing_com, swing_margins)
+            if fix is None:
+                break
+            swing, extra_sample = retimer.apply(fix, swing, swing_margins, held, nrm, off)
+            if extra_sample is not None:
+                samples.append(extra_sample)
+            continue
         # Adjust: hold the offending sample in the QP too, and ask for more margin.
         i = int(bad[np.argmin(swing_margins[bad])])
-        if i in swing_idx:
+        if round(float(swing.s[i]), 9) in in_qp:
             off = off - (p.margin - float(swing_margins[i])) - 1e-3
             for smp in samples:
                 smp.offsets = off
@@ -99,14 +120,18 @@ def solve_step(
             feet = dict(held)
             feet[leg] = swing.centers[i]
             samples.append(ComSample(feet, nrm, off, f"swing s={swing.s[i]:.2f}"))
-            swing_idx.append(i)
+            in_qp.add(round(float(swing.s[i]), 9))
     else:
         assert swing_margins is not None
+        if retimer.last is not None and np.all(swing_margins >= p.margin):
+            detail = f"{retimer.last} after {ROUNDS} adjustments"
+            f = Failure(leg, "swing timing", detail, 0.0, where, text=f"swing: {detail}")
+            raise PlanningFailure(f.text, [f])
         i = int(np.argmin(swing_margins))
         m = float(swing_margins[i])
         detail = f"swing CoM margin {m:.3f} < {p.margin:.3f} m at s={swing.s[i]:.2f}"
         f = Failure(leg, "swing CoM margin", detail, p.margin - m, where,
-                    text=f"swing: {detail} after 4 adjustments")  # fmt: skip
+                    text=f"swing: {detail} after {ROUNDS} adjustments")  # fmt: skip
         raise PlanningFailure(f.text, [f])
     assert res is not None and swing_com is not None and swing_margins is not None
     # The body shift from the current pose to the lift-off pose (all feet down).
@@ -137,6 +162,63 @@ def solve_step(
         shift_margins=shift_margin,
         swing_margins=swing_margins[swing.frame_index],
     )
+
+
+class _SwingTimer:
+    """The swing's frames with their own CoM accelerations (``timing.swing_retiming``): the
+    three stance contacts, the CoM height, the nominal and the longest frame counts."""
+
+    def __init__(self, p: Stepper, state: CrawlState, leg: str, swing: SwingTrajectory) -> None:
+        rest = {x: c for x, c in state.contacts.items() if x != leg}
+        self.timing = shift_timing(p.options, rest)
+        self.margin = p.margin
+        self.nominal = len(swing.frame_index) - 1
+        self.last: str | None = None
+        self.leg = leg
+
+    def check(
+        self, swing: SwingTrajectory, coms: np.ndarray, margins: np.ndarray
+    ) -> SwingRetiming | None:
+        t = self.timing
+        if t is None:
+            return None
+        frame_coms = coms[swing.frame_index]
+        height = support_height(frame_coms[0], t.contacts, np.asarray(frame_coms))
+        longest = math.ceil(MAX_SWING_GROWTH * self.nominal)
+        fix = swing_retiming(frame_coms, t.dt, height, self.margin + SWING_RESERVE, t.zmp_share,
+                             t.contacts, t.edges, longest, self.nominal)  # fmt: skip
+        if fix is not None:
+            self.last = fix.detail
+            if fix.frames > MAX_GROWTH * self.nominal:
+                raise PlanningFailure(f"swing: {fix.detail}, even {MAX_GROWTH:.0f} times slower")
+        return fix
+
+    def apply(
+        self,
+        fix: SwingRetiming,
+        swing: SwingTrajectory,
+        margins: np.ndarray,
+        held: dict[str, np.ndarray],
+        normals: np.ndarray,
+        offsets: np.ndarray,
+    ) -> tuple[SwingTrajectory, ComSample | None]:
+        """The retimed swing and, when a frame needs more margin at rest, the pose sample that
+        asks for it (its half-plane offsets lowered by ``fix.extra`` beyond the frame's
+        present margin)."""
+        sample = None
+        if fix.sample is not None:
+            i = int(swing.frame_index[fix.sample])
+            feet = dict(held)
+            feet[self.leg] = swing.centers[i]
+            deeper = max(float(margins[i]) - self.margin, 0.0) + fix.extra
+            sample = ComSample(feet, normals, offsets - deeper, f"swing s={swing.s[i]:.2f}")
+        if fix.frames != len(swing.frame_index) - 1:
+            try:
+                swing = swing.retimed(fix.frames)
+            except PlanningFailure as exc:
+                why = f"swing: retimed to {fix.frames} frames: {exc.reason}"
+                raise PlanningFailure(why) from exc
+        return swing, sample
 
 
 def _check_collisions(

@@ -43,9 +43,8 @@ class SwingTrajectory:
     radius: float
     frame_index: np.ndarray  #: indices of the frame samples s = k / frame_samples in ``s``
     #: the same swing with another clearance (m) and arc shapes: ``swing.redo(0.08, (0.42,))``
-    redo: Callable[[float, tuple[float, ...]], SwingTrajectory] | None = field(
-        default=None, compare=False, repr=False
-    )
+    redo: Callable[..., SwingTrajectory] | None = field(default=None, compare=False, repr=False)
+    overlap: float = OVERLAPS[0]  #: the arc shape used (see ``OVERLAPS``)
 
     def raised(self, extra: float, vertical: bool = False) -> SwingTrajectory:
         """The same swing with ``extra`` metres more clearance (a higher apex); ``vertical``:
@@ -54,6 +53,14 @@ class SwingTrajectory:
         if self.redo is None:
             raise InputError("swing: this trajectory does not know how it was made")
         return self.redo(self.clearance + extra, (VERTICAL,) if vertical else OVERLAPS)
+
+    def retimed(self, frame_samples: int) -> SwingTrajectory:
+        """The same arc (clearance and shape) with ``frame_samples`` frame intervals: a slower
+        or faster swing along the same path (``PlanningFailure`` if a new check sample does
+        not clear the terrain)."""
+        if self.redo is None:
+            raise InputError("swing: this trajectory does not know how it was made")
+        return self.redo(self.clearance, (self.overlap,), frame_samples)
 
 
 def _smoothstep(x: np.ndarray) -> np.ndarray:
@@ -207,9 +214,11 @@ def swing_trajectory(
     edges = terrain_edges(height, path, radius + clearance + 0.01)
     last_err = ""
 
-    def redo(new_clearance: float, shapes: tuple[float, ...]) -> SwingTrajectory:
+    def redo(
+        new_clearance: float, shapes: tuple[float, ...], frames: int | None = frame_samples
+    ) -> SwingTrajectory:
         return swing_trajectory(
-            a, na, b, nb, height, radius, new_clearance, samples, frame_samples, shapes
+            a, na, b, nb, height, radius, new_clearance, samples, frames, shapes
         )
 
     if not overlaps or not all(0.0 <= o < 0.5 for o in overlaps):
@@ -241,7 +250,15 @@ def swing_trajectory(
         bad = np.flatnonzero((gap < need) | (egap < need_edge))
         if bad.size == 0:
             return SwingTrajectory(
-                s, centers, lowest, float(apex), float(clearance), radius, frame_index, redo
+                s,
+                centers,
+                lowest,
+                float(apex),
+                float(clearance),
+                radius,
+                frame_index,
+                redo,
+                overlap,
             )
         i = int(bad[0])
         if gap[i] < need[i]:

@@ -41,6 +41,20 @@ MAX_LENGTHENINGS = 8
 #: Largest growth of a shift's duration in one lengthening, and over its first timing.
 MAX_GROWTH_STEP = 2.0
 MAX_GROWTH = 4.0
+#: Longest a swing is slowed to hold its frames, as a multiple of ``swing_time``; beyond it the
+#: lift-off pose is asked for more margin at the frame instead (``swing_retiming``).
+MAX_SWING_GROWTH = 2.0
+#: How much a swing is slowed for the gravito-inertial region alone before its worst frame asks
+#: the lift-off pose for more margin instead (the ZMP shift is met by time alone).
+REGION_SLOWDOWN = 1.25
+#: Metres beyond the margin a swing frame keeps in its gravito-inertial region: the planner's
+#: 16-sided pyramids, one CoM height per swing and the finite differences differ from an exact
+#: check of the disc by a fraction of a millimetre.
+SWING_RESERVE = 1e-3
+#: Seconds every timed shift holds still first: the landing foot takes its load (a controller
+#: hands it over gradually; the simulation's ramps it up over 0.1 s) while the CoM is still
+#: where the 3-foot swing left it, and the swing's last frame ends at rest.
+TOUCHDOWN_HOLD = 0.1
 
 
 def min_jerk(u: np.ndarray | float) -> np.ndarray:
@@ -205,6 +219,73 @@ def swing_slowdown(
     return 1.05 * math.sqrt(ratio)
 
 
+@dataclass(frozen=True)
+class SwingRetiming:
+    """What a swing whose frames do not hold needs: ``frames`` intervals (its new duration over
+    ``dt``) and, when slowing it to the longest allowed is not enough, the frame ``sample``
+    (index into the CoMs) whose CoM needs ``extra`` metres more margin at rest."""
+
+    frames: int
+    sample: int | None
+    extra: float
+    detail: str
+
+
+def swing_retiming(
+    coms: np.ndarray,
+    dt: float,
+    height: float,
+    margin: float,
+    zmp_share: float,
+    contacts: Sequence[Contact] | None,
+    edges: int,
+    max_frames: int,
+    nominal: int | None = None,
+) -> SwingRetiming | None:
+    """``None`` when every frame of a swing holds with its own CoM acceleration, else how to
+    fix its worst frame. ``coms`` (n + 1, 3): the CoM at the swing's frames ``s = k / n`` (the
+    lift-off pose first, the touchdown last; at rest before and after, as the shift ends and
+    the next one starts at rest, ``TOUCHDOWN_HOLD``), every ``dt`` s; ``contacts``: the three
+    stance contacts (``None``: the ZMP shift only). A frame holds when its ZMP shift is at most
+    ``zmp_share`` of the margin and its CoM lies in the gravito-inertial region of its
+    acceleration (inscribed pyramids of ``edges`` sides) with the margin. Slowing the swing by
+    ``r`` scales its accelerations by ``1 / r^2``: with ``R`` the frame's margin at rest and
+    ``G`` its margin now, the margin after is about ``R - (R - G) / r^2``; when that needs more
+    than ``REGION_SLOWDOWN`` times the ``nominal`` intervals (or any needs more than
+    ``max_frames``), the frame asks for ``extra`` margin at rest instead."""
+    c = np.asarray(coms, dtype=float)
+    n = len(c) - 1
+    dyn = frame_dynamics(c, dt, height, contacts, edges)
+    k, ratio = dyn.worst(margin, zmp_share)
+    if ratio <= 1.0:
+        return None
+    a = float(np.linalg.norm(dyn.accelerations[k]))
+    detail = (
+        f"swing frame {k}/{n}: CoM acceleration {a:.2f} m/s^2, ZMP shift "
+        f"{dyn.zmp_shifts[k] * 1000:.1f} mm, gravito-inertial margin {dyn.margins[k]:.4f} m "
+        f"(needs {margin:.4f} m)"
+    )
+    rest = effect = 0.0
+    g_need = 1.0
+    if contacts:
+        rest = dynamic_margin(contacts, c[k], np.zeros(3), edges)
+        effect = max(rest - float(dyn.margins[k]), 0.0)
+        g_need = effect / (rest - margin) if rest > margin else math.inf
+
+    def frames_for(x: float) -> int:  # 5 % to spare on the 1 / r^2 scaling, one interval more
+        return n if x <= 1.0 else max(n + 1, math.ceil(n * 1.05 * math.sqrt(x)))
+
+    f_zmp = frames_for(float(dyn.zmp_shifts[k]) / max(zmp_share * margin, 1e-12))
+    f_region = frames_for(g_need) if math.isfinite(g_need) else max_frames + 1
+    cheap = max(f_zmp, min(max_frames, math.ceil(REGION_SLOWDOWN * (nominal or n))))
+    if max(f_zmp, f_region) <= cheap:
+        return SwingRetiming(max(f_zmp, f_region), None, 0.0, detail)
+    # Only time lowers the ZMP shift; beyond a little slowing, margin at rest is cheaper.
+    frames = max(f_zmp, min(cheap, f_region))
+    extra = margin + effect / (frames / n) ** 2 - rest + 1e-3
+    return SwingRetiming(frames, k, max(extra, 1e-3), detail)
+
+
 def dynamic_margin(
     contacts: Sequence[Contact], com: np.ndarray, acc: np.ndarray, edges: int
 ) -> float:
@@ -230,10 +311,15 @@ __all__ = [
     "MAX_GROWTH",
     "MAX_GROWTH_STEP",
     "MAX_LENGTHENINGS",
+    "MAX_SWING_GROWTH",
     "MIN_JERK_PEAK",
+    "REGION_SLOWDOWN",
+    "SWING_RESERVE",
+    "TOUCHDOWN_HOLD",
     "ZMP_SHARE",
     "FrameDynamics",
     "ShiftTiming",
+    "SwingRetiming",
     "acceleration_limit",
     "com_accelerations",
     "dynamic_margin",
@@ -242,5 +328,6 @@ __all__ = [
     "min_jerk",
     "shift_timing",
     "support_height",
+    "swing_retiming",
     "swing_slowdown",
 ]

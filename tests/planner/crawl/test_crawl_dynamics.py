@@ -33,15 +33,6 @@ def terrains(robot: str) -> dict[str, str]:
 CASES = [(r, t) for r in ("a1", "go2", "anymal", "solo12") for t in terrains(r)]
 
 
-#: robots whose swinging leg moves the CoM enough that the ZMP shift of a swing frame exceeds the
-#: margin (a finding, see test_anymal_swing_frames_keep_the_zmp_shift_inside_the_margin)
-HEAVY_LEGS = ("anymal",)
-
-
-def _swing_zmp(violation: str) -> bool:
-    return "(swing," in violation and "ZMP shift" in violation
-
-
 @pytest.mark.parametrize(("robot_name", "terrain_name"), CASES, ids=[f"{r}-{t}" for r, t in CASES])
 def test_plan_frames_hold_with_their_own_accelerations(robot_name, terrain_name):
     robot = robots.load(robot_name)
@@ -49,30 +40,24 @@ def test_plan_frames_hold_with_their_own_accelerations(robot_name, terrain_name)
     plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [0.4, 0.0])
     assert plan.status == "reached", plan.reason
     report = check_frame_dynamics(plan, robot)
-    bad = report.violations
-    if robot_name in HEAVY_LEGS:  # asserted (and failing, strictly) in the test below
-        bad = [v for v in bad if not _swing_zmp(v)]
-    assert not bad, bad[:5]
+    assert not report.violations, report.violations[:5]
     assert report.min_margin > 0.0
-    if robot_name not in HEAVY_LEGS:
-        assert max(report.margins) < plan.margin
+    assert max(report.margins) < plan.margin
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="finding: anymal's swinging leg accelerates the CoM by up to 1.1-1.6 m/s^2 in swing "
-    "frames (the swing lasts a fixed swing_time): ZMP shift 34.5-47.0 mm against a 34.5 mm "
-    "margin on flat, the 14 deg slope and stairs; forces still exist at every frame. The swing "
-    "must be timed like the shifts (timing.swing_slowdown, docs/physics.md)",
-)
 @pytest.mark.parametrize("terrain_name", ["flat", "slope14"])
 def test_anymal_swing_frames_keep_the_zmp_shift_inside_the_margin(terrain_name):
+    """anymal's heavy legs: with swings of the fixed 0.4 s, the swinging leg alone accelerated
+    the CoM by 1.1 to 2.2 m/s^2 (ZMP shifts of 34.5 to 62.7 mm against a 34.5 mm margin);
+    the swings are now timed (timing.swing_retiming). Every swing frame's disc of the margin is
+    held with its own acceleration too."""
     robot = robots.load("anymal")
     terrain = terrain_from_spec(terrains("anymal")[terrain_name])
     plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [0.4, 0.0])
     assert plan.status == "reached", plan.reason
-    report = check_frame_dynamics(plan, robot, every=2, disc=False)
-    assert not [v for v in report.violations if _swing_zmp(v)]
+    report = check_frame_dynamics(plan, robot, every=2, disc_phases=("swing",))
+    assert report.ok, report.violations[:5]
+    assert max(report.margins) < plan.margin
 
 
 def test_the_fixed_timing_does_not_hold_so_the_check_is_not_vacuous():
@@ -134,13 +119,10 @@ def test_shifts_are_timed_from_their_distance():
     assert durations[order[-1]] > durations[order[0]]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="finding: swing frames are planned on the static margin; the swinging leg's own CoM "
-    "acceleration (0.2-0.3 m/s^2 on a1, up to 1.3 m/s^2 on anymal) moves the held disc inside "
-    "the margin. The swing timing/pose must use the gravito-inertial regions (docs/physics.md)",
-)
 def test_swing_frames_hold_the_margin_disc_with_their_own_accelerations():
+    """Swing frames planned at rest had the CoM at the margin: the swinging leg's own CoM
+    acceleration (0.05 to 0.3 m/s^2 on a1) moved the disc out. The swing is timed and the
+    lift-off pose keeps the margin that acceleration needs."""
     robot = robots.load("a1")
     plan = CrawlPlanner(robot, terrain_from_spec("flat")).plan([0.0, 0.0], [0.4, 0.0])
     assert plan.status == "reached", plan.reason
