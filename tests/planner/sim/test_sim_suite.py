@@ -32,42 +32,37 @@ from tests.planner.sim.sim_suite import (
 )
 from tests.sampling import matrix_sample
 
-#: Measured failures (open loop, 0.6 m plans, the controller of this branch), to be fixed where
-#: the fault is; the numbers are those of the first measurement. On 20 degrees uphill the fault
-#: is the plan's timing: its CoM accelerations (2.9 to 4.7 m/s^2) have no contact forces inside
-#: the cones at 38 to 61 frames (at the controller's 0.8 mu; worst margins -0.017 to -0.056 at
-#: full mu, tests/planner/sim/dynamic_checks.py), where the QP stops at its iteration limit.
-_UP20 = "plan: accelerations beyond the cones (see KNOWN_FAILURES); "
+#: Measured failures (open loop, 0.6 m plans), to be fixed where the fault is. With untimed
+#: shifts the 20 degree uphill plans fell behind (CoM accelerations of 2.9 to 4.7 m/s^2 beyond
+#: the cones); with timed shifts they walk within the base and landing bounds and fail on slip
+#: with knees or hips at their torque limits: the fault moved from the timing to the torques.
+_UP20 = "torques (timed shifts: forces exist at every frame); "
+_MAIN = " (measured on timed shifts, before swings were timed)"
 KNOWN_FAILURES = {
-    ("solo12", "up20"): _UP20 + "base 4.7 cm behind, slip 5.7 mm, HR_KFE at its 2.7 N m "
-    "limit, QP at its iteration limit in 82 control steps",
-    ("anymal", "up20"): _UP20 + "base 9.5 cm behind, slip 5.4 mm, QP at its iteration limit "
-    "in 129 control steps",
-    ("a1", "up20"): _UP20 + "base 5.7 cm behind, slip 5.9 mm, RL_calf_joint at its limit, QP "
-    "at its iteration limit in 77 control steps",
-    ("solo12", "lowmu"): "plan: accelerations beyond the cones at 6 frames (34 at 0.8 mu; "
-    "worst margin -0.019 at t=11.4 s); slips 5.1 to 6.0 mm (LH step 10, RH step 11, RF step "
-    "17), base 3.8 cm behind at step 14, HL_KFE and HR_KFE at their 2.7 N m limit, QP at its "
-    "iteration limit in 387 control steps",
-    ("a1", "stairs-down"): "plan: the shins meet the stair edges (RF shin at step 4, t=3.32 s; "
-    "LH at step 13), which the planner does not check; RF lands 2.2 cm off (step 3) and 2.1 cm "
-    "(step 11) and slips 8.2 mm (step 15)",
-    ("anymal", "stairs-down"): "the planner fails at step 15: no foothold for RF near (0.650, "
-    "-0.201) nor LF near (0.665, 0.201): 49 spots, 12 on an edge, 37 unreachable",
-    ("go2", "lowmu"): "slips 7.3 mm (LH step 11) and 6.3 mm (RH step 9), base 8.1 cm behind "
-    "(step 13), RL/RR thighs at their limits (steps 5, 7), QP at its iteration limit in 452 "
-    "control steps, hind foot cores on the terrain (steps 14, 16)",
-    ("a1", "down20"): "base 3.1 cm behind at step 15 (slip 4.9 mm), QP at its iteration limit "
-    "in 32 control steps",
-    ("anymal", "down20"): "measured on today's timed plans: slip 6.6 mm (bound 5), base error "
-    "1.3 cm, landing 0.4 cm, torque 66 % (LF_KFE): walks, with the stance feet sliding",
-    ("go2", "up20"): _UP20 + "base 7.4 cm behind, slip 8.1 mm, RL_thigh_joint at its limit, QP "
-    "at its iteration limit in 46 control steps",
+    ("solo12", "up20"): _UP20 + "walks, base 0.7 cm, landings 1 mm, but slips 7.0 mm, HL_KFE at "
+    "its 2.7 N m limit" + _MAIN,
+    ("anymal", "up20"): "first measurement, untimed shifts: base 9.5 cm behind, slip 5.4 mm",
+    ("a1", "up20"): _UP20 + "walks, base 0.8 cm, landings 1 mm, but slips 8.5 mm, "
+    "RL_calf_joint at its limit" + _MAIN,
+    ("solo12", "lowmu"): "walks, base 1.0 cm, landings 1 mm, but slips 6.2 mm, HR_KFE at 98 % "
+    "of its 2.7 N m, 43 QPs solved with torque limits relaxed" + _MAIN,
+    ("a1", "stairs-down"): "walks, slip 1.9 mm, landings 4 mm, but attitude 6.8 deg and the "
+    "LF and RH shins on the stair edges" + _MAIN,
+    ("anymal", "stairs-down"): "the planner fails at step 13: no foothold for LF near (0.69, "
+    "0.20) nor RF near (0.68, -0.20): 889 spots, 284 on an edge, 605 unreachable" + _MAIN,
+    ("go2", "lowmu"): "walks, base 0.6 cm, landings 1 mm, but slips 8.3 mm, RL_thigh_joint at "
+    "its limit" + _MAIN,
+    ("a1", "down20"): "walks, base 0.8 cm, landings 2 mm, but slips 5.2 mm (bound 5), "
+    "RL_calf_joint at 57 %" + _MAIN,
+    ("anymal", "down20"): "walks, base 1.3 cm, landings 4 mm, but slips 6.6 mm (bound 5), "
+    "LF_KFE at 66 %" + _MAIN,
+    ("go2", "up20"): _UP20 + "walks, base 0.7 cm, landings 1 mm, but slips 10.9 mm, "
+    "RL_thigh_joint at its limit" + _MAIN,
 }
 
-#: The failures above were measured on plans made before shifts were timed from their CoM
-#: travel (planner/crawl/timing.py), which lowered the peak CoM accelerations: not strict until
-#: they are measured again on today's plans (an XPASS is listed in the test summary).
+#: Measured on main's plans (timed shifts, swings at the fixed 0.4 s); the swings are timed now
+#: (planner/crawl/timing.py), which changes every plan: not strict until measured again on
+#: these plans (an XPASS is listed in the test summary).
 CASES = [
     pytest.param(
         r,

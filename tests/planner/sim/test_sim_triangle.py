@@ -1,8 +1,11 @@
 """The support-triangle comparison, whole robot: on a 22 degree cross slope whose downhill half
 is slippery (mu 0.2 < tan 22 deg = 0.40), the plan made with the support triangle as its region
-slips or falls when solo12 executes it in MuJoCo, while crawlstance's plan on the same terrain
+slips or falls when a1 executes it in MuJoCo, while crawlstance's plan on the same terrain
 walks within the bounds. The terrain is the planner-level comparison's
-(``tests/planner/crawl/test_crawl_triangle.py``)."""
+(``tests/planner/crawl/test_crawl_triangle.py``). a1, not solo12: solo12's uphill hind hip
+(HL_HFE) saturates its 2.7 N m motor in the first shift of crawlstance's plan although every
+frame has cone forces with its own acceleration (worst margin +0.007 of the load): a torque
+limit the regions do not model (the actuation issue), whereas a1 uses 24 % of its torques."""
 
 from __future__ import annotations
 
@@ -25,16 +28,19 @@ GOAL = (0.3, 0.0)
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="crawlstance's own plan falls too (measured): solo12 at t=0.36 s in the first shift, "
-    "HL_HFE at its 2.7 N m limit, the QP at its iteration limit in 248 control steps; a1's at "
-    "t=0.61 s, its downhill feet (mu 0.2) sliding 13 mm. The plan holds at rest (smallest "
-    "static margin 7 mm, solo12) but not with its own CoM accelerations (up to 6.7 m/s^2; no "
-    "cone forces at some frames: worst margin -0.078 at t=2.16 s): the plan's timing, not the "
-    "terrain model. The support-triangle plan falls at t=0.16 s (its CoM starts over the "
-    "slippery feet).",
+    reason="measured (a1, timed shifts and swings): crawlstance's plan falls at t=0.67 s in its "
+    "first shift, its downhill feet (mu 0.2) sliding 14.1 and 14.5 mm. Every frame of the plan "
+    "has forces inside the full cones with its own acceleration (worst margin 0.011 of the "
+    "load, |a| <= 0.80 m/s^2), not inside the controller's pyramid inscribed in 0.8 mu. With "
+    "that pyramid at the full mu (16 edges) it walks all 12 steps (base 0.6 cm, landings 1 mm) "
+    "but the uphill feet slide: LF 15.3 mm (step 3), LH 16.6 mm (step 11), and the LF thigh and "
+    "shin touch the slope (step 4; with the planner's leg collisions on: LF 26.6 mm at step 5, "
+    "LH 17.0 mm): forces at the cone's edge, the plan has no friction reserve. The "
+    "support-triangle plan falls at t=0.13 s (RF, RH slide 15 mm).",
 )
+@pytest.mark.slow
 def test_support_triangle_plan_slips_where_crawlstances_walks() -> None:
-    robot = robots.load("solo12")
+    robot = robots.load("a1")
     terrain = terrain_from_spec(SPEC)
     ours = CrawlPlanner(robot, terrain).plan([0.0, 0.0], GOAL)
     naive = CrawlPlanner(robot, terrain, CrawlOptions(region_method="support-triangle")).plan(
