@@ -88,6 +88,9 @@ def solve_step(
         if not res.success:
             f = pose_failure(leg, where, res.violations, res.message, p.margin)
             raise PlanningFailure(f.text, [f])
+        q_branch = _continuous_branch(kin, state.q, res.q, centres)
+        if q_branch is not res.q:
+            res.q, res.coms[0] = q_branch, kin.com(q_branch)
         # Check the CoM at every swing sample (the CoM moves with the leg).
         if p.collisions is None:
             swing_q, swing_com, why = swing_configs(kin, res.q, leg, swing)
@@ -219,6 +222,26 @@ class _SwingTimer:
                 why = f"swing: retimed to {fix.frames} frames: {exc.reason}"
                 raise PlanningFailure(why) from exc
         return swing, sample
+
+
+#: rad: a joint farther than this from where continuity from the current pose takes it is on
+#: another IK branch (a knee bent the other way)
+BRANCH_JUMP = 0.5
+
+
+def _continuous_branch(
+    kin: CrawlKinematics, q_from: np.ndarray, q: np.ndarray, centres: dict[str, np.ndarray]
+) -> np.ndarray:
+    """``q`` with its legs on the IK branches the body shift reaches from ``q_from`` (its base
+    kept, every foot on its sphere centre): the pose QP may put a knee that bends both ways
+    (solo12) on the other branch, which the shift's last frame would jump to in one frame."""
+    p1, r1 = kin.base(q)
+    sol = kin.solve_feet(kin.with_base(q_from, p1, r1), centres)
+    if sol.worst > 1e-5 or kin.joint_excess(sol.q) > 1e-9:
+        return q
+    if float(np.max(np.abs(sol.q[7:] - q[7:]))) <= BRANCH_JUMP:
+        return q
+    return sol.q
 
 
 def _check_collisions(
