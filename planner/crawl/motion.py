@@ -4,6 +4,8 @@ metres, radians; configurations in Pinocchio's order (quaternion x y z w)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from planner.crawl.collisions import LegCollisions
@@ -14,6 +16,7 @@ from planner.crawl.swing import SwingTrajectory
 from planner.crawl.timing import (
     MAX_GROWTH,
     MAX_LENGTHENINGS,
+    TOUCHDOWN_HOLD,
     ShiftTiming,
     acceleration_limit,
     dynamic_margin,
@@ -167,7 +170,13 @@ def _timed_shift(
         )
         k, ratio = dyn.worst(margin, ZMP_CHECK * timing.zmp_share)
         if ratio <= 1.0:
-            return qs, coms, margins
+            hold = max(1, math.ceil(TOUCHDOWN_HOLD / timing.dt - 1e-9))  # the CoM at rest first
+            still = _safe_set_margins(hull, margin, c0[None, :])
+            return (
+                [q_start.copy()] * hold + qs,
+                np.vstack([c0] * hold + [coms]),
+                np.concatenate([still] * hold + [margins]),
+            )
         m_k = float(dyn.margins[k])
         if timing.contacts and m_k >= margin:  # a bound: the message gives the frame's own
             m_k = dynamic_margin(timing.contacts, coms[k], dyn.accelerations[k], timing.edges)
