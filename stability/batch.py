@@ -333,7 +333,8 @@ class _Collector:
 
     def one_by_one(self, i: int, st: _Stances, why: str, args: tuple[Any, ...]) -> None:
         try:
-            r = feasible_region(st.contacts(i), *args, mass=self.mass)
+            method, edges, tolerance, algorithm = args
+            r = feasible_region(st.contacts(i), method, edges, tolerance, algorithm, mass=self.mass)
         except InputError as exc:
             self.status[i] = "invalid"
             self.message[i] = str(exc)
