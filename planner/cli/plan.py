@@ -57,7 +57,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--region",
         default="auto",
         choices=REGION_METHODS,
-        help="region the CoM is kept in (support-triangle is unsafe: comparisons only)",
+        help=(
+            "region the CoM is kept in (actuation: with the legs' torque limits; "
+            "support-triangle is unsafe: comparisons only)"
+        ),
     )
     p.add_argument(
         "--route",

@@ -18,7 +18,7 @@ from stability.errors import InputError
 from stability.io import integer, is_real
 
 #: The regions the CoM can be kept in (see ``CrawlOptions.region_method``).
-REGION_METHODS = ("auto", "exact", "polyhedral", "support-triangle")
+REGION_METHODS = ("auto", "exact", "polyhedral", "support-triangle", "actuation")
 #: The classic forward crawl: the tie-break preference of the lift-off leg.
 CRAWL_ORDER = ("LH", "LF", "RH", "RF")
 
@@ -41,7 +41,10 @@ class CrawlOptions:
             region. "exact": the stability module's exact region (true Coulomb cones, slower).
             "polyhedral": inscribed pyramids (conservative). All three keep the guarantee.
             "support-triangle": the support triangle regardless of the cones: NOT safe on
-            steep or slippery ground; only for comparisons.
+            steep or slippery ground; only for comparisons. "actuation": the inscribed-pyramid
+            region intersected with the regions under the stance legs' torque limits at the
+            stance's configurations (``planner.crawl.actuation_region``; slower; the payload
+            included; docs/planner.md "Actuation-aware regions").
         polyhedral_edges: pyramid sides for "polyhedral" and "auto".
         region_tolerance: certified tolerance (m) of the exact region.
         swing_samples: CoM checks per swing (every frame sample is checked too).

@@ -3,7 +3,8 @@
 A stance's region (``RegionCache.region``) is computed once per stance with the chosen method
 (``CrawlOptions.region_method``) on the stance's cones narrowed to their upward part
 (``upward_part``), and summarised as a ``PlanningRegion``: the polygon, a point deep inside it
-and that point's margin. World frame, metres.
+and that point's margin. World frame, metres. The "actuation" method also needs the robot
+(``RegionCache.actuation``: the legs' torque limits, ``planner.crawl.actuation_region``).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -75,7 +77,17 @@ def upward_part(contact: Contact, margin_deg: float) -> Contact | None:
     mu_up = math.tan(math.radians(room))
     if contact.mu <= mu_up:
         return contact
-    return Contact(contact.position, contact.normal, mu_up, contact.name)
+    return Contact(
+        contact.position, contact.normal, mu_up, contact.name, force_limits=contact.force_limits
+    )
+
+
+class ActuationRegions(Protocol):
+    """The region under the robot's torque limits (``planner.crawl.actuation_region``)."""
+
+    def region(self, contacts: Sequence[Contact], edges: int, margin: float) -> FeasibleRegion:
+        """The actuation-aware region of a stance (``edges``-sided pyramids, margin in m)."""
+        ...
 
 
 class RegionCache:
@@ -95,6 +107,8 @@ class RegionCache:
         self.cone_margin = cone_margin
         self.seconds = 0.0
         self.count = 0
+        #: the robot's torque limits, for the "actuation" method (the planner sets it)
+        self.actuation: ActuationRegions | None = None
         self._regions: dict[tuple, PlanningRegion] = {}
 
     def region(self, contacts: Sequence[Contact]) -> PlanningRegion:
@@ -125,6 +139,10 @@ class RegionCache:
         if method == "support-triangle":
             v = convex_hull(np.array([c.position[:2] for c in contacts]))
             return FeasibleRegion(v, "support-triangle (unsafe comparison)")
+        if method == "actuation":
+            if self.actuation is None:
+                raise ValueError("region method 'actuation' needs RegionCache.actuation")
+            return self.actuation.region(contacts, self.edges, self.margin)
         if method in ("polyhedral", "auto"):
             return feasible_region(contacts, "polyhedral", edges=self.edges)
         return feasible_region(contacts, "exact", tolerance=self.tolerance)

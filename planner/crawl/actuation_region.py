@@ -1,0 +1,189 @@
+"""The crawl planner's actuation-aware region (``CrawlOptions(region_method="actuation")``).
+
+The region of a three-foot stance under the legs' torque limits depends on the configuration
+q (the legs' Jacobians and own-weight torques, ``planner.actuation``), and q depends on where
+the planner puts the CoM. The planner handles it in two stages:
+
+1. per stance (cached, for choosing legs and footholds): the inscribed-pyramid region
+   (``edges`` sides) intersected with the region under the torque limits at the stance's
+   nominal configuration (``ActuationModel.region``: the body at its nominal pose over the
+   three feet, the legs on them by IK);
+2. per step (``ActuationModel.refine``): once the step's lift-off pose is solved, the region
+   under the torque limits **at that pose** is computed; the lift-off CoM and every swing
+   sample's CoM must have the margin in it, else the planning region is cut by it and the step
+   solved again (at most ``ROUNDS`` times; then the step fails: "torque limits").
+
+During a swing the stance legs do not move, so the lift-off, mid-swing and touchdown
+configurations (and every swing frame) have the same torque limits: those at the lift-off
+pose, which stage 2 checks exactly (with the polyhedral region: inscribed pyramids, so
+conservative). The body-shift frames (four feet down) are covered at their two ends only
+(docs/planner.md, "Actuation-aware regions"). World frame, metres, newtons.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from planner.actuation import actuation_contacts
+from planner.crawl.body_pose import halfplanes
+from planner.crawl.kinematics import CrawlKinematics
+from planner.crawl.regions import PlanningRegion, summarise
+from planner.crawl.state import CrawlState, Failure, PlanningFailure
+from planner.crawl.step import Stepper, solve_step
+from planner.crawl.swing import SwingTrajectory
+from planner.crawl.targets import plane_normal, stance_rotation
+from planner.plan import Step
+from stability import Contact, FeasibleRegion, feasible_region
+from stability.geometry import convex_hull, polygon_area
+
+__all__ = ["ActuationModel", "clip_convex"]
+
+IK_TOL = 1e-3  #: m: a configuration whose feet miss their contacts by more is skipped
+ROUNDS = 4  #: re-solves of a step whose lift-off pose the torque limits do not hold
+MARGIN_SLACK = 1e-4  #: m: the step's QP keeps 2e-4 m to spare; the checks allow this much less
+
+
+def clip_convex(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Intersection (M, 2) of two convex CCW polygons (Sutherland-Hodgman); (0, 2) if empty."""
+    out = np.asarray(a, dtype=float).reshape(-1, 2)
+    bv = np.asarray(b, dtype=float).reshape(-1, 2)
+    if len(out) < 3 or len(bv) < 3:
+        return np.zeros((0, 2))
+    for i in range(len(bv)):
+        p0, p1 = bv[i], bv[(i + 1) % len(bv)]
+        edge = p1 - p0
+        side = edge[0] * (out[:, 1] - p0[1]) - edge[1] * (out[:, 0] - p0[0])  # >= 0: inside
+        pts: list[np.ndarray] = []
+        n = len(out)
+        for j in range(n):
+            cur, nxt = out[j], out[(j + 1) % n]
+            sc, sn = side[j], side[(j + 1) % n]
+            if sc >= 0:
+                pts.append(cur)
+            if (sc >= 0) != (sn >= 0):
+                t = sc / (sc - sn)
+                pts.append(cur + t * (nxt - cur))
+        if len(pts) < 3:
+            return np.zeros((0, 2))
+        out = np.array(pts)
+    return convex_hull(out)
+
+
+class ActuationModel:
+    """The robot's torque limits for the planner's regions (see the module docstring).
+
+    Attributes:
+        kin: the planner's ``CrawlKinematics`` (its robot carries any payload).
+        body_height: the nominal base height over the feet plane (m).
+        offsets: leg -> body-frame xy offset (2,) of the foot's contact point from the base.
+        effort_scale: multiplies every torque limit (1: the documented limits).
+    """
+
+    def __init__(
+        self,
+        kin: CrawlKinematics,
+        offsets: dict[str, np.ndarray],
+        body_height: float,
+        effort_scale: float = 1.0,
+    ) -> None:
+        self.kin = kin
+        self.offsets = offsets
+        self.body_height = float(body_height)
+        self.effort_scale = float(effort_scale)
+
+    def nominal_q(self, contacts: Sequence[Contact]) -> np.ndarray | None:
+        """The robot over the stance ``contacts`` (named by leg) at its nominal pose: the base
+        rotated to the feet's plane and yaw, the stance feet on their contacts by IK (the other
+        leg at its standing angles). ``None`` when the legs cannot reach."""
+        legs = [c.name for c in contacts]
+        pts = np.array([c.position for c in contacts])
+        o = np.array([self.offsets[leg] for leg in legs])
+        po, oo = pts[:, :2] - pts[:, :2].mean(axis=0), o - o.mean(axis=0)
+        h = oo.T @ po
+        yaw = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+        rot = stance_rotation(yaw, plane_normal(pts))
+        local = np.array([o.mean(axis=0)[0], o.mean(axis=0)[1], -self.body_height])
+        return self._solve(contacts, pts.mean(axis=0) - rot @ local, rot)
+
+    def _solve(
+        self, contacts: Sequence[Contact], p: np.ndarray, rot: np.ndarray
+    ) -> np.ndarray | None:
+        kin = self.kin
+        q = kin.with_base(kin.q_standing, p, rot)
+        targets = {c.name: c.position + kin.radius[c.name] * c.normal for c in contacts}
+        sol = kin.solve_feet(q, targets)
+        if max(sol.errors.values()) > IK_TOL or kin.joint_excess(sol.q) > 1e-6:
+            return None
+        return sol.q
+
+    def limited(self, q: np.ndarray, contacts: Sequence[Contact]) -> list[Contact]:
+        """``contacts`` with their legs' torque polytopes at ``q`` as force limits."""
+        return actuation_contacts(self.kin.robot, q, contacts, effort_scale=self.effort_scale)
+
+    def region(self, contacts: Sequence[Contact], edges: int, margin: float) -> FeasibleRegion:
+        """The actuation-aware region of ``contacts`` with the torque limits at the stance's
+        nominal configuration (``nominal_q``): the planner's first guess, refined per step
+        (``refine``)."""
+        fr = feasible_region(contacts, "polyhedral", edges=edges)
+        if fr.is_empty or len(fr.vertices) < 3:
+            return fr
+        q = self.nominal_q(contacts)
+        if q is None:
+            return FeasibleRegion(np.zeros((0, 2)), "actuation: the legs cannot reach the stance")
+        return self.region_at(q, contacts, edges, fr.vertices, "at the nominal pose")
+
+    def region_at(
+        self,
+        q: np.ndarray,
+        contacts: Sequence[Contact],
+        edges: int,
+        within: np.ndarray,
+        what: str,
+    ) -> FeasibleRegion:
+        """The polygon ``within`` (CCW) intersected with the region of ``contacts`` under the
+        torque limits at ``q``."""
+        mass = float(self.kin.robot.mass)
+        reg = feasible_region(self.limited(q, contacts), "polyhedral", edges=edges, mass=mass)
+        v = clip_convex(within, reg.vertices)
+        if len(v) < 3 or polygon_area(v) <= 0:
+            return FeasibleRegion(np.zeros((0, 2)), f"actuation: torque limits {what} (empty)")
+        return FeasibleRegion(v, f"actuation (polyhedral, torque limits {what})", edges=edges)
+
+    def refine(
+        self,
+        planner: Stepper,
+        state: CrawlState,
+        reg: PlanningRegion,
+        step: Step,
+        args: tuple[Contact, SwingTrajectory, np.ndarray, np.ndarray],
+    ) -> Step:
+        """``step`` (``solve_step(planner, state, step.leg, reg, planes, *args)``: touchdown,
+        swing, nominal base position and rotation) when its lift-off and every swing CoM is the
+        planner's margin (m) inside the region under the torque limits at its lift-off pose
+        (the stance legs do not move during the swing: the lift-off, mid-swing and touchdown
+        configurations have the same limits); else the region is cut by that one and the step
+        solved again, at most ``ROUNDS`` times. ``PlanningFailure`` when no round holds."""
+        margin, edges = planner.margin, planner.options.polyhedral_edges
+        contacts = state.contacts
+        leg = step.leg
+        stance = [c for x, c in contacts.items() if x != leg]
+        worst = -math.inf
+        for _ in range(ROUNDS):
+            assert step.q_lift_off is not None and step.swing_coms is not None
+            at = self.region_at(step.q_lift_off, stance, edges, reg.region.vertices, "at lift-off")
+            coms = np.vstack((self.kin.com(step.q_lift_off)[None, :2], step.swing_coms[:, :2]))
+            worst = float(np.min(at.margin(coms))) if not at.is_empty else -math.inf
+            if worst >= margin - MARGIN_SLACK:
+                step.region = at
+                return step
+            reg = summarise(at, margin)
+            if reg.radius <= margin:
+                break
+            planes = halfplanes(reg.region.vertices, margin)
+            step = solve_step(planner, state, leg, reg, planes, *args)
+        detail = f"torque limits at lift-off: CoM {worst:.3f} m inside, < margin {margin:.3f} m"
+        f = Failure(leg, "torque limits", detail, margin - worst, text=detail)
+        raise PlanningFailure(detail, [f])
