@@ -34,6 +34,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from planner.crawl.actuation_region import ActuationModel
 from planner.crawl.body_pose import halfplanes
 from planner.crawl.collisions import LegCollisions
 from planner.crawl.footholds import Foothold, search_footholds
@@ -105,6 +106,8 @@ class CrawlPlanner:
             o.region_tolerance,
             o.foothold.cone_margin,
         )
+        act = ActuationModel(self.kin, self.nominal_offsets, self.body_height)
+        self.actuation = self.regions.actuation = act if o.region_method == "actuation" else None
         self.leg_choice = make_leg_choice(o.leg_choice, self.stride, tuple(o.crawl_order))
         self._leg_choices: dict[tuple[str, ...], LegChoice] = {}
 
@@ -369,6 +372,9 @@ class CrawlPlanner:
                 step = solve_step(
                     self, state, leg, reg, shrunk_planes, touchdown, swing, p_nom, rot_nom
                 )
+                if self.actuation is not None:  # the torque limits at lift-off
+                    args = (touchdown, swing, p_nom, rot_nom)
+                    step = self.actuation.refine(self, state, reg, step, args)
             except PlanningFailure as exc:
                 failures += exc.failures or [motion_failure(leg, where, exc.reason, self.margin)]
                 continue
