@@ -55,7 +55,8 @@ def plot_actuation_regions(
     xy = np.array([c.position[:2] for c in contacts])
     ax.plot(xy[:, 0], xy[:, 1], "ks", ms=7, label="stance feet")
     for c in contacts:
-        ax.annotate(f"{c.name} z={c.position[2]:.2f}", c.position[:2], textcoords="offset points",
+        at = (float(c.position[0]), float(c.position[1]))
+        ax.annotate(f"{c.name} z={c.position[2]:.2f}", at, textcoords="offset points",
                     xytext=(5, 5), fontsize=8)  # fmt: skip
     markers = iter(("x", "+", "o", "^"))
     for label, pts in (coms or {}).items():
