@@ -12,6 +12,19 @@ Three-contact stances: the public ones with three contacts and seeded random une
   (the conic method with the linear rows, the only exact method that takes them);
 * polyhedral at 8 edges: without limits (contour tracking), with limits (HiGHS projection).
 Prints markdown.
+
+    .venv/bin/python benchmarks/bench_actuation.py --jet-leg
+
+jet-leg 0.4.0 (the bench extra; it also needs pypoman, cvxopt and pycddlib < 3 installed by
+hand: it declares no dependencies) beside crawlstance on HyQ (example-robot-data; jet-leg's own
+HyQ kinematics on its side) with jet-leg's example torque limits (50, 100, 100 N m): jet-leg's
+example stances (each leg lifted, flat and uneven) and crawlstance's public three-contact
+stances scaled under HyQ's hips (one mu: the smallest). Per stance: CPU ms of jet-leg's
+iterative projection (4-sided pyramids), crawlstance's exact region with the torque polytopes
+at 1e-4 m and its polyhedral one at 8 edges; areas; 150 points sampled in jet-leg's region
+tested with ``is_feasible`` (true cones, the limits) and with an LP written here (64-sided
+circumscribed pyramids, torques from Pinocchio's Jacobians), and 50 in the exact region with
+that LP.
 """
 
 from __future__ import annotations
