@@ -113,3 +113,15 @@ def test_clip_convex_against_closed_form() -> None:
     shifted = sq + 0.5
     assert polygon_area(clip_convex(sq, shifted)) == pytest.approx(0.25)
     assert len(clip_convex(sq, sq + 2.0)) == 0
+
+
+def test_upward_part_keeps_force_limits() -> None:
+    from planner.crawl.regions import upward_part
+    from stability import Contact, ForceLimits
+
+    lim = ForceLimits(np.array([[0.0, 0.0, 1.0]]), np.array([10.0]), "cap")
+    tilt = math.radians(30.0)
+    c = Contact((0, 0, 0), (math.sin(tilt), 0.0, math.cos(tilt)), 2.0, "LF", force_limits=lim)
+    narrowed = upward_part(c, 5.0)
+    assert narrowed is not None and narrowed.mu == pytest.approx(math.tan(math.radians(55.0)))
+    assert narrowed.force_limits is lim
