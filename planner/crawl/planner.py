@@ -45,7 +45,7 @@ from planner.crawl.motion import shift_configs
 from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
 from planner.crawl.reasons import motion_failure, swing_failure
 from planner.crawl.regions import PlanningRegion, RegionCache
-from planner.crawl.route import Route, walk_route, wrap_angle
+from planner.crawl.route import Route, checked_route, parse_pose, walk_route, wrap_angle
 from planner.crawl.stance_ahead import ordered_tries
 from planner.crawl.start import (
     measured_contacts,
@@ -59,12 +59,10 @@ from planner.crawl.swing import swing_trajectory
 from planner.crawl.targets import NominalStance, RouteTargets, stance_rotation
 from planner.crawl.timing import shift_timing
 from planner.plan import Plan, Step
-from planner.terrain import MAX_COORDINATE, Terrain
+from planner.terrain import Terrain
 from robots import LEGS, Robot
 from stability import Contact
-from stability.errors import InputError
 from stability.geometry import convex_hull
-from stability.io import real_array
 
 STEP_DOWN = 0.3  #: leg lengths: the largest drop to a foothold the reach test sinks the body by
 POSITION_TOL = 0.05  #: m: the body ends this close to a goal pose with a yaw
@@ -163,8 +161,8 @@ class CrawlPlanner:
 
         Raises ``PlanningFailure`` when the robot cannot stand there, ``InputError`` for a
         start or goal that is not 2 or 3 finite numbers within ``MAX_COORDINATE``."""
-        s, g = _pose(start, "start"), _pose(goal, "goal")
-        path = walk_route(s, g, _route(route), self.turn_radius)
+        s, g = parse_pose(start, "start"), parse_pose(goal, "goal")
+        path = walk_route(s, g, checked_route(route), self.turn_radius)
         pose = path.start
         contacts, moved = start_contacts(self, pose)
         rot = self.nominal.rotation(contacts, yaw=float(pose[2]))
@@ -192,12 +190,12 @@ class CrawlPlanner:
         re-solved near the measured one. Raises ``InputError`` for bad input and
         ``PlanningFailure`` when no standing pose holds the measured stance."""
         qv = self.robot.check_q(np.asarray(q, dtype=float), "q")
-        g = _pose(goal, "goal")
+        g = parse_pose(goal, "goal")
         contacts = measured_contacts(self, qv, contacts_down)
         q_fixed, safe = measured_q(self, qv, contacts)
         p, rot = self.kin.base(q_fixed)
         s = np.array([p[0], p[1], math.atan2(rot[1, 0], rot[0, 0])])
-        path = walk_route(s, g, _route(route), self.turn_radius)
+        path = walk_route(s, g, checked_route(route), self.turn_radius)
         state = self._state(q_fixed, contacts, safe, s, g, path)
         if route is not None:
             state.progress0 = path.project(s)
@@ -507,12 +505,12 @@ class CrawlPlanner:
         if isinstance(start, CrawlState):
             state = start
             if goal is not None or route is not None:
-                g = _pose(goal, "goal") if goal is not None else _goal_of(state)
-                state = self._retarget(state, g, _route(route))
+                g = parse_pose(goal, "goal") if goal is not None else _goal_of(state)
+                state = self._retarget(state, g, checked_route(route))
             s2, g2 = state.start, state.goal
             s_yaw, g_yaw = self.base_yaw(state), state.goal_yaw
         else:
-            s, g = _pose(start, "start"), _pose(goal, "goal")
+            s, g = parse_pose(start, "start"), parse_pose(goal, "goal")
             s2, g2 = s[:2], g[:2]
             s_yaw = float(s[2]) if s.size == 3 else None
             g_yaw = float(g[2]) if g.size == 3 else None
@@ -651,35 +649,10 @@ class CrawlPlanner:
         return new
 
 
-def _pose(v: PointLike | None, what: str) -> np.ndarray:
-    """``(x, y)`` or ``(x, y, yaw)`` (m, m, rad) as an array, checked."""
-    if v is None:
-        raise InputError(f"{what}: expected x, y or x, y, yaw (m, rad), got None")
-    try:
-        a = real_array(v, what).reshape(-1)
-    except InputError as exc:
-        raise InputError(f"{exc}; expected x, y or x, y, yaw (m, rad)") from None
-    if a.shape not in ((2,), (3,)):
-        raise InputError(f"{what}: expected x, y or x, y, yaw (m, rad), got {a.size} numbers")
-    if np.any(np.abs(a[:2]) > MAX_COORDINATE):
-        raise InputError(
-            f"{what}: {a.tolist()} is outside the coordinate range +-{MAX_COORDINATE:g} m"
-        )
-    if a.size == 3 and abs(a[2]) > 1e3:
-        raise InputError(f"{what}: yaw {a[2]!r} rad is not an angle")
-    return a
-
-
 def _goal_of(state: CrawlState) -> np.ndarray:
     if state.goal_yaw is None:
         return np.asarray(state.goal, dtype=float)
     return np.array([state.goal[0], state.goal[1], state.goal_yaw])
-
-
-def _route(route: Route | None) -> Route | None:
-    if route is not None and not isinstance(route, Route):
-        raise InputError(f"route: expected a planner.crawl.route.Route, got {type(route).__name__}")
-    return route
 
 
 __all__ = [

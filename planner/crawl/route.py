@@ -213,3 +213,29 @@ def _differs(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 __all__ = ["DEFAULT_TURN_RADIUS", "Route", "walk_route", "wrap_angle"]
+
+
+def parse_pose(v: Sequence[float] | np.ndarray | None, what: str) -> np.ndarray:
+    """``(x, y)`` or ``(x, y, yaw)`` (m, m, rad) as an array, checked."""
+    if v is None:
+        raise InputError(f"{what}: expected x, y or x, y, yaw (m, rad), got None")
+    try:
+        a = real_array(v, what).reshape(-1)
+    except InputError as exc:
+        raise InputError(f"{exc}; expected x, y or x, y, yaw (m, rad)") from None
+    if a.shape not in ((2,), (3,)):
+        raise InputError(f"{what}: expected x, y or x, y, yaw (m, rad), got {a.size} numbers")
+    if np.any(np.abs(a[:2]) > MAX_COORDINATE):
+        raise InputError(
+            f"{what}: {a.tolist()} is outside the coordinate range +-{MAX_COORDINATE:g} m"
+        )
+    if a.size == 3 and abs(a[2]) > 1e3:
+        raise InputError(f"{what}: yaw {a[2]!r} rad is not an angle")
+    return a
+
+
+def checked_route(route: Route | None) -> Route | None:
+    """``route`` if it is a ``Route`` or None; anything else is an ``InputError``."""
+    if route is not None and not isinstance(route, Route):
+        raise InputError(f"route: expected a planner.crawl.route.Route, got {type(route).__name__}")
+    return route
