@@ -35,6 +35,9 @@ STILL_TOL = 5e-5  #: m, stance foot motion between frames
 COM_TOL = 1e-6  #: m, recomputed CoM vs the frame's
 TERRAIN_TOL = 1e-7  #: m, contact height on the terrain
 JOINT_TOL = 1e-6  #: rad
+#: rad/s: the fastest joint motion between consecutive frames a real motor could follow (a knee
+#: that flips to its other bend between two frames moves at 50-90 rad/s)
+MAX_JOINT_SPEED = 30.0
 PENETRATION_TOL = 2e-4  #: m, swing sphere below the terrain surface
 REGION_BUDGET = 2.0  #: s; an exact region slower than this is replaced by the disc proof
 
@@ -173,6 +176,7 @@ def check_frames(
     prev_feet: dict[str, np.ndarray] | None = None
     prev_stance: set[str] = set()
     deferred: list = []
+    prev_q: tuple[float, np.ndarray] | None = None
     for i, fr in enumerate(plan.frames):
         report.frames += 1
         q = np.asarray(fr.q, dtype=float)
@@ -181,6 +185,11 @@ def check_frames(
             report.violations.append(f"{where}: q has {q.size} entries, robot has {robot.nq}")
             continue
         qj = q[7:]
+        if prev_q is not None and fr.t > prev_q[0]:
+            speed = float(np.max(np.abs(qj - prev_q[1]))) / (fr.t - prev_q[0])
+            if speed > MAX_JOINT_SPEED:
+                report.violations.append(f"{where}: a joint moves at {speed:.1f} rad/s")
+        prev_q = (fr.t, qj.copy())
         if np.any(qj < lower - JOINT_TOL) or np.any(qj > upper + JOINT_TOL):
             worst = float(max(np.max(lower - qj), np.max(qj - upper)))
             report.violations.append(f"{where}: joint limits exceeded by {worst:.2e} rad")
