@@ -41,7 +41,8 @@ lint: $(STAMP)
 bench: $(STAMP)
 	@if [ "$$(id -u)" = 0 ] && ! dpkg -s libcdd-dev >/dev/null 2>&1; then \
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libcdd-dev libgmp-dev) >/dev/null || true; fi
-	$(BIN)/python -m pip install --quiet -e '.[bench]' || echo "some peers did not install: their rows are skipped"
+	@for peer in hpp-centroidal-dynamics pypoman "jet-leg cvxopt"; do \
+	  $(BIN)/python -m pip install --quiet $$peer || echo "$$peer did not install: its rows are skipped"; done
 	$(BIN)/python benchmarks/run_all.py
 
 clean:
