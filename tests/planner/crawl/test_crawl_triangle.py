@@ -52,13 +52,6 @@ def test_support_triangle_plan_leaves_the_true_region(setting):
     assert not stance_stands(cs, fr.com, robot.mass).stood  # and physics agrees: it slides
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="with the swings timed (planner/crawl/timing.py swing_retiming, lift-off poses deeper "
-    "in their regions), solo12's walk fails at step 11: LH's body-pose QP infeasible (CoM margin "
-    "at lift-off 0.019 < 0.019 m), LF's region too small; it reached in 13 steps before, with "
-    "knee flips of 3.4 rad in one frame at the ends of shifts (fixed in step.py)",
-)
 def test_crawlstance_plan_stays_inside_with_the_margin(setting):
     robot, terrain = setting
     plan = CrawlPlanner(robot, terrain).plan([0.0, 0.0], [0.3, 0.0])
