@@ -48,8 +48,6 @@ KNOWN_FAILURES = {
     "of its 2.7 N m, 43 QPs solved with torque limits relaxed" + _MAIN,
     ("a1", "stairs-down"): "walks, slip 1.9 mm, landings 4 mm, but attitude 6.8 deg and the "
     "LF and RH shins on the stair edges" + _MAIN,
-    ("anymal", "stairs-down"): "the planner fails at step 13: no foothold for LF near (0.69, "
-    "0.20) nor RF near (0.68, -0.20): 889 spots, 284 on an edge, 605 unreachable" + _MAIN,
     ("go2", "lowmu"): "walks, base 0.6 cm, landings 1 mm, but slips 8.3 mm, RL_thigh_joint at "
     "its limit" + _MAIN,
     ("a1", "down20"): "walks, base 0.8 cm, landings 2 mm, but slips 5.2 mm (bound 5), "
@@ -104,18 +102,14 @@ CLOSED = [("solo12", "stairs-up"), ("anymal", "rough6"), ("a1", "stones"), ("go2
 #: down; docs/simulation.md). Before them every run chose its legs out of the crawl order and
 #: walked far longer than its plan: slips of 13.5 (a1 stones) to 37.2 mm (anymal rough6), and
 #: go2's foot not down at a replan (step 8). a1 on stones and solo12 on stairs up now walk
-#: within the bounds; anymal on rough ground slips 5.2 mm (reason below); go2 on
+#: within the bounds, and anymal on 6 cm rough ground (5.2 mm before the last merges, within
+#: 5 mm on the merged plans: its strict xfail passed in a fresh-clone run); go2 on
 #: the slippery band walks all 17 steps but fails as its open-loop plan does (the plan's: thighs
 #: at their torque limits on the mu 0.18 band of a 12 degree slope).
 CLOSED_FAILURES = {
     ("go2", "lowmu"): "as open loop (the plan's): slips 6.1 to 7.7 mm (LH step 3, RH step 5, "
     "LF step 12, RF step 14), RL_thigh_joint at its torque limit; base 0.7 cm, landings 0.1 cm, "
     "17 steps replanned, none waited for",
-    ("anymal", "rough6"): "slip 5.2 mm (RF, step 13, t=17.68; bound 5): RF stands 3.4 s, from "
-    "its landing at t=14.24 to the end, creeping 0.6 to 1.3 mm/s in the shifts, jumping 0.4 to "
-    "1.1 mm at the other feet's touchdowns (LH t=15.8: +1.1; LF t=17.1: +0.8) and 0.46 mm in "
-    "the final 0.5 s stand at rest, 1.1 mm/s (MuJoCo's soft contacts on 6 cm rough ground); "
-    "the same 5.2 mm without the seam blend; base 0.5 cm, landings 0.3 cm",
 }
 
 
