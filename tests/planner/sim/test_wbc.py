@@ -93,6 +93,18 @@ def _contact_jacobians(robot: Any, q: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
+def _assert_dynamics_hold(robot, q, v, s, cmd, solver: str) -> None:
+    """The command against Pinocchio's RNEA: M dv + h = S^T (tau - joint friction) + sum J^T f."""
+    comp = robot.model.damping[6:] * v[6:]
+    comp = comp + robot.model.friction[6:] * np.tanh(s.joints_v / FRICTION_VELOCITY)
+    Jc = _contact_jacobians(robot, q)
+    rhs = np.concatenate([np.zeros(6), cmd.tau - comp])
+    for leg in robots.LEGS:
+        rhs = rhs + Jc[leg].T @ cmd.forces[leg]
+    lhs = pin.rnea(robot.model, robot.model.createData(), q, v, cmd.dv)
+    np.testing.assert_allclose(lhs, rhs, atol=DYNAMICS_TOL[solver] * robot.mass * GRAVITY)
+
+
 def _sample_times(ref: Reference) -> list[float]:
     """A 4-foot instant, a 3-foot instant, and instants inside a lift-off's unloading ramp."""
     times = [0.2]
@@ -116,15 +128,7 @@ def test_qp_satisfies_the_rigid_body_dynamics_cones_and_limits(name: str, solver
         cmd = wbc.compute(q, v, s)
         assert cmd.status == "solved", (t, cmd.status)
         assert np.all(np.abs(cmd.tau) <= effort + 1e-9)
-        comp = robot.model.damping[6:] * v[6:]
-        comp = comp + robot.model.friction[6:] * np.tanh(s.joints_v / FRICTION_VELOCITY)
-        tau_id = cmd.tau - comp
-        Jc = _contact_jacobians(robot, q)
-        rhs = np.concatenate([np.zeros(6), tau_id])
-        for leg in robots.LEGS:
-            rhs = rhs + Jc[leg].T @ cmd.forces[leg]
-        lhs = pin.rnea(robot.model, robot.model.createData(), q, v, cmd.dv)
-        np.testing.assert_allclose(lhs, rhs, atol=DYNAMICS_TOL[solver] * weight)
+        _assert_dynamics_hold(robot, q, v, s, cmd, solver)
         for leg in robots.LEGS:
             f = cmd.forces[leg]
             if leg not in s.stance:
@@ -150,14 +154,7 @@ def test_torque_limits_bind_without_breaking_the_dynamics(solver: str) -> None:
     cmd = _controller(robot, solver, effort).compute(q, v, s)
     assert cmd.status == "solved", cmd.status
     assert abs(cmd.tau[j]) <= effort[j] * (1 + 1e-6)
-    comp = robot.model.damping[6:] * v[6:]
-    comp = comp + robot.model.friction[6:] * np.tanh(s.joints_v / FRICTION_VELOCITY)
-    Jc = _contact_jacobians(robot, q)
-    rhs = np.concatenate([np.zeros(6), cmd.tau - comp])
-    for leg in robots.LEGS:
-        rhs = rhs + Jc[leg].T @ cmd.forces[leg]
-    lhs = pin.rnea(robot.model, robot.model.createData(), q, v, cmd.dv)
-    np.testing.assert_allclose(lhs, rhs, atol=DYNAMICS_TOL[solver] * robot.mass * GRAVITY)
+    _assert_dynamics_hold(robot, q, v, s, cmd, solver)
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -177,14 +174,7 @@ def test_tiny_torque_limits_still_give_a_consistent_step(solver: str) -> None:
     else:
         assert cmd.status in ("solved", "torque limits relaxed")
     if cmd.status == "solved":
-        comp = robot.model.damping[6:] * v[6:]
-        comp = comp + robot.model.friction[6:] * np.tanh(s.joints_v / FRICTION_VELOCITY)
-        Jc = _contact_jacobians(robot, q)
-        rhs = np.concatenate([np.zeros(6), cmd.tau - comp])
-        for leg in robots.LEGS:
-            rhs = rhs + Jc[leg].T @ cmd.forces[leg]
-        lhs = pin.rnea(robot.model, robot.model.createData(), q, v, cmd.dv)
-        np.testing.assert_allclose(lhs, rhs, atol=DYNAMICS_TOL[solver] * robot.mass * GRAVITY)
+        _assert_dynamics_hold(robot, q, v, s, cmd, solver)
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
