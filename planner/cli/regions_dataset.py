@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -47,41 +48,36 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(columns: docs/datasets.md).",
     )
     p.add_argument("--out", metavar="FILE.parquet", required=True, help="the Parquet file")
-    p.add_argument("--count", type=_count, default=1000, help="stances (default 1000)")
-    p.add_argument("--contacts", type=_count, default=3, help="contacts per stance (3)")
-    p.add_argument("--seed", type=_seed, default=0, help="generator seed (default 0)")
+    p.add_argument("--count", type=_positive, default=1000, help="stances (default 1000)")
+    p.add_argument("--contacts", type=_positive, default=3, help="contacts per stance (3)")
+    p.add_argument("--seed", type=_non_negative, default=0, help="generator seed (default 0)")
     p.add_argument("--method", default="exact", choices=METHODS, help="region method (exact)")
-    p.add_argument("--edges", type=_count, default=8, help="pyramid sides (default 8)")
+    p.add_argument("--edges", type=_positive, default=8, help="pyramid sides (default 8)")
     p.add_argument("--tolerance", type=float, default=1e-4, help="exact: metres (1e-4)")
-    p.add_argument("--points-per-stance", type=_points, default=32, help="labelled CoM points (32)")
-    p.add_argument("--threads", type=_count, default=None, help="threads (default all cores)")
-    p.add_argument("--chunk", type=_count, default=2048, help="stances per row group (2048)")
+    p.add_argument(
+        "--points-per-stance", type=_non_negative, default=32, help="labelled CoM points (32)"
+    )
+    p.add_argument("--threads", type=_positive, default=None, help="threads (default all cores)")
+    p.add_argument("--chunk", type=_positive, default=2048, help="stances per row group (2048)")
     p.set_defaults(func=run)
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
+def _at_least(minimum: int) -> Callable[[str], int]:
+    """An argparse type: an integer >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = minimum - 1
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}")
+        return value
+
+    return parse
 
 
-def _points(text: str) -> int:
-    value = _count(text) if text.strip() != "0" else 0
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
+_positive, _non_negative = _at_least(1), _at_least(0)
 
 
 def schema() -> Any:
