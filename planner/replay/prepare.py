@@ -66,18 +66,10 @@ def prepare(frames: list[ReplayFrame], edges: tuple[int, ...], mass: float) -> P
             if s not in exact_cache:
                 exact_cache[s] = _try_region(stances[s], "exact", 8)
             reg = exact_cache[s]
+        k = _intern_polygon(reg, region_keys, regions)
+        region_of.append(k)
         com_xy = np.asarray(fr.com, dtype=float)[:2]
-        if reg is None or reg.is_empty or len(reg.vertices) < 3:
-            region_of.append(-1)
-            inside.append(False)
-            continue
-        v = np.round(np.asarray(reg.vertices, dtype=float), 9)
-        rk = v.tobytes()
-        if rk not in region_keys:
-            region_keys[rk] = len(regions)
-            regions.append(v)
-        region_of.append(region_keys[rk])
-        inside.append(bool(reg.contains(com_xy)))
+        inside.append(reg is not None and k >= 0 and bool(reg.contains(com_xy)))
 
     polyhedral: list[dict[int, FloatArray]] = []
     for st in stances:
@@ -103,19 +95,23 @@ def _actuation_polygons(frames: list[ReplayFrame]) -> tuple[list[int], list[Floa
     polygons (xy, m)."""
     polys: list[FloatArray] = []
     keys: dict[bytes, int] = {}
-    of = []
-    for fr in frames:
-        reg = getattr(fr, "actuation", None)
-        if reg is None or reg.is_empty or len(reg.vertices) < 3:
-            of.append(-1)
-            continue
-        v = np.round(np.asarray(reg.vertices, dtype=float), 9)
-        k = v.tobytes()
-        if k not in keys:
-            keys[k] = len(polys)
-            polys.append(v)
-        of.append(keys[k])
+    of = [_intern_polygon(getattr(fr, "actuation", None), keys, polys) for fr in frames]
     return of, polys
+
+
+def _intern_polygon(
+    reg: FeasibleRegion | None, keys: dict[bytes, int], polys: list[FloatArray]
+) -> int:
+    """The index of ``reg``'s polygon among the distinct ``polys`` (vertices rounded to 1e-9 m;
+    appended when new), or -1 for no region, an empty one or fewer than three vertices."""
+    if reg is None or reg.is_empty or len(reg.vertices) < 3:
+        return -1
+    v = np.round(np.asarray(reg.vertices, dtype=float), 9)
+    k = v.tobytes()
+    if k not in keys:
+        keys[k] = len(polys)
+        polys.append(v)
+    return keys[k]
 
 
 def _frame_forces(fr: ReplayFrame, contacts: list[Contact], mass: float) -> dict[str, FloatArray]:
