@@ -75,7 +75,17 @@ class ForceLimits:
     def scaled(self, weight: float) -> ForceLimits:
         """The same limits for forces in units of ``weight`` (newtons, > 0): ``b / weight``."""
         w = real(weight, "weight", positive=True)
-        return ForceLimits(self.A, self.b / w, self.name)
+        b = self.b / w
+        if not np.all(np.isfinite(b)):
+            raise InputError(f"weight: {w!r} overflows the limits {self.name!r} (b / weight)")
+        # A and the name are validated already: skip __post_init__ (region calls scale every
+        # contact's limits once; the validation cost more than the polyhedral projection)
+        out = object.__new__(ForceLimits)
+        b.setflags(write=False)
+        object.__setattr__(out, "A", self.A)
+        object.__setattr__(out, "b", b)
+        object.__setattr__(out, "name", self.name)
+        return out
 
     def rotated(self, rotation: FloatArray) -> ForceLimits:
         """The limits in a frame rotated by ``rotation`` (3x3, ``f' = R f``): ``A R^T f' <= b``."""

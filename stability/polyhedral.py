@@ -131,16 +131,13 @@ def polyhedral_region(
     verts: FloatArray | None = None
     try:
         if limited:
-            # Force limits (weight-scaled): slack columns s >= 0 with lim W lam + s = b; the
-            # contour-tracking kernels know the 4-row problem only, so HiGHS projects.
-            # limits: the numpy contour tracking on the larger LP, HiGHS when it cannot certify
+            # Force limits (weight-scaled): slack columns s >= 0 with lim W lam + s = b, the
+            # same certified contour tracking on the larger LP, HiGHS when it cannot certify.
             A, C, b = _with_limits(cs, gens, A, C)
             try:
                 if not fast:
                     raise _Fail("fast=False")
-                support = _contour(A, C, b)
-                verts = _clean(support)
-                _check_hull(verts, support)
+                verts = _tracked_polygon(A, C, b)
                 STATS["limits"] += 1
             except _Fail:
                 verts = _incremental(A, C, b=b)
@@ -323,14 +320,15 @@ def _refactor(A: FloatArray, C: FloatArray, basis: list[int], b: FloatArray = _B
     return M
 
 
-def _tracked_polygon(A: FloatArray, C: FloatArray) -> FloatArray:
-    """The certified, cleaned polygon (normalised units, CCW) by contour tracking; (0, 2) when
-    the polytope is empty. In one compiled call (``_numba/polyhedral.tracked_polygon``: the same
-    pivoting rules, certificate and clean-up as below) when numba is available, else with
-    numpy. Raises ``_Fail`` (use the fallback) or ``UnboundedRegion``."""
+def _tracked_polygon(A: FloatArray, C: FloatArray, b: FloatArray = _B) -> FloatArray:
+    """The certified, cleaned polygon (normalised units, CCW) of ``{C lam : A lam = b, lam >=
+    0}`` (``b >= 0``) by contour tracking; (0, 2) when the polytope is empty. In one compiled
+    call (``_numba/polyhedral.tracked_polygon_rhs``: the same pivoting rules, certificate and
+    clean-up as below) when numba is available, else with numpy. Raises ``_Fail`` (use the
+    fallback) or ``UnboundedRegion``."""
     k = _jit.kernels() if USE_KERNEL else None
     if k is None:
-        support = _contour(A, C)
+        support = _contour(A, C, b)
         verts = _clean(support)
         _check_hull(verts, support)
         return verts
@@ -343,7 +341,8 @@ def _tracked_polygon(A: FloatArray, C: FloatArray) -> FloatArray:
     ends = np.empty(cap)
     info = np.empty(nr + 1, dtype=np.int64)
     out = np.empty((cap, 2))
-    status, nv = k.tracked_polygon(A, C, bases, starts, ends, info, out)
+    b = np.ascontiguousarray(b, dtype=float)
+    status, nv = k.tracked_polygon_rhs(A, C, b, bases, starts, ends, info, out)
     if status == k.EMPTY:
         return np.zeros((0, 2))
     if status == k.RAY:

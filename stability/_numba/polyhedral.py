@@ -121,7 +121,7 @@ def _simplex(M, nr, orow, ncols, basis, cap):
 
 
 @njit(cache=True)
-def _refactor(A, C, basis, M):
+def _refactor(A, C, b, basis, M):
     """Fresh tableau ``[B^-1 A | B^-1 b ; C - C_B B^-1 A | -C_B B^-1 b]`` into ``M``; False
     for a singular basis."""
     nr, m = A.shape
@@ -132,7 +132,7 @@ def _refactor(A, C, basis, M):
             Bm[i, j] = A[i, basis[j]]
         for j in range(m):
             T[i, j] = A[i, j]
-        T[i, m] = 1.0 if i == 2 else 0.0  # b = e_3
+        T[i, m] = b[i]
     if not _small_solve(Bm, T):
         return False
     for i in range(nr):
@@ -150,7 +150,7 @@ def _refactor(A, C, basis, M):
 
 
 @njit(cache=True)
-def _first_vertex(A, C, basis, cap):
+def _first_vertex(A, C, b, basis, cap):
     """Two-phase simplex to a vertex maximising x: returns (status, M, q) with ``M`` the
     phase-2 tableau ``[B^-1 A | B^-1 b ; CoM rows]`` (nr + 2, m + 1) and ``basis`` updated;
     status OK, EMPTY, FAIL or RAY (``q`` the unbounded column)."""
@@ -162,8 +162,9 @@ def _first_vertex(A, C, basis, cap):
             M1[i, j] = A[i, j]
             M1[nr + 2, j] += A[i, j]
         M1[i, m + i] = 1.0
-    M1[2, w] = 1.0  # b = e_3
-    M1[nr + 2, w] = 1.0
+    for i in range(nr):
+        M1[i, w] = b[i]
+        M1[nr + 2, w] += b[i]
     for i in range(2):
         for j in range(m):
             M1[nr + i, j] = C[i, j]
@@ -188,8 +189,8 @@ def _first_vertex(A, C, basis, cap):
             v = abs(M1[r, j])
             if v > big:
                 big = v
-            for b in basis:
-                if b == j:
+            for bj in basis:
+                if bj == j:
                     v = 0.0
             if v > best:
                 best = v
@@ -296,8 +297,9 @@ def _tie_column(M, nr, m, key, R1, R0, elig, stalls):
 
 
 @njit(cache=True)
-def contour(A, C, bases, starts, ends, info):
-    """Contour tracking of ``{C lam : A lam = b, lam >= 0}`` (normalised units).
+def contour(A, C, b, bases, starts, ends, info):
+    """Contour tracking of ``{C lam : A lam = b, lam >= 0}`` (normalised units; ``b >= 0``,
+    ``b = e_3`` without force limits).
 
     Writes the optimal bases in order (``bases[:K]``, rows of column indices) with their arcs
     ``[starts[i], ends[i]]`` of directions. Returns (status, K): OK; EMPTY (the polytope is
@@ -309,7 +311,7 @@ def contour(A, C, bases, starts, ends, info):
     nr, m = A.shape
     cap = 60 + 20 * m
     basis = np.empty(nr, np.int64)
-    st, M, q = _first_vertex(A, C, basis, cap)
+    st, M, q = _first_vertex(A, C, b, basis, cap)
     if st == RAY:
         info[0] = q
         info[1:] = basis
@@ -360,7 +362,7 @@ def contour(A, C, bases, starts, ends, info):
         basis[r] = q
         pivots += 1
         if pivots % 32 == 0:
-            if not _refactor(A, C, basis, M):
+            if not _refactor(A, C, b, basis, M):
                 return FAIL, K
     if not closed:
         return FAIL, K
@@ -368,7 +370,7 @@ def contour(A, C, bases, starts, ends, info):
 
 
 @njit(cache=True)
-def certify(A, C, bases, K, starts, ends, pts):
+def certify(A, C, b, bases, K, starts, ends, pts):
     """``polyhedral._certify`` compiled: re-solve every basis from ``A``; each must be primal
     feasible and optimal over its arc of directions ``[starts[i], ends[i]]`` (checked at 5
     directions; the arcs must tile ``[0, 2 pi]``). Per basis ``B``: ``lam = B^-1 b`` and the
@@ -386,12 +388,15 @@ def certify(A, C, bases, K, starts, ends, pts):
     Y = np.empty((nr, 2))
     cs = np.empty(5)
     sn = np.empty(5)
-    for b in range(K):
-        basis = bases[b]
+    bmax = 1.0  # the equilibrium residual's scale: 1 without limits (b = e_3)
+    for i in range(nr):
+        bmax = max(bmax, abs(b[i]))
+    for kb in range(K):
+        basis = bases[kb]
         for i in range(nr):
             for r in range(nr):
                 Bm[i, r] = A[i, basis[r]]
-            lam[i, 0] = 1.0 if i == 2 else 0.0
+            lam[i, 0] = b[i]
         if not _small_solve(Bm, lam):
             return False
         for r in range(nr):  # B^T (rows: basic columns)
@@ -409,18 +414,18 @@ def certify(A, C, bases, K, starts, ends, pts):
         if lmin < -_FEAS * (1.0 + lmax):
             return False
         for i in range(nr):
-            s = -1.0 if i == 2 else 0.0
+            s = -b[i]
             for r in range(nr):
                 s += A[i, basis[r]] * lam[r, 0]
-            if abs(s) > 1e-9:
+            if abs(s) > 1e-9 * bmax:
                 return False
         for i in range(2):
             s = 0.0
             for r in range(nr):
                 s += C[i, basis[r]] * lam[r, 0]
-            pts[b, i] = s
-        t0 = starts[b]
-        dt = ends[b] - t0
+            pts[kb, i] = s
+        t0 = starts[kb]
+        dt = ends[kb] - t0
         for f in range(5):
             th = t0 + dt * (0.25 * f)
             cs[f] = math.cos(th)
@@ -523,13 +528,22 @@ def hull_keeps(verts, nv, support, ns):
 
 @njit(cache=True)
 def tracked_polygon(A, C, bases, starts, ends, info, out):
-    """``contour``, ``certify``, ``clean`` and ``hull_keeps`` in one call. Returns (status,
+    """``tracked_polygon_rhs`` without force limits (``b = e_3``, 4 rows)."""
+    b = np.zeros(A.shape[0])
+    b[2] = 1.0
+    return tracked_polygon_rhs(A, C, b, bases, starts, ends, info, out)
+
+
+@njit(cache=True)
+def tracked_polygon_rhs(A, C, b, bases, starts, ends, info, out):
+    """``contour``, ``certify``, ``clean`` and ``hull_keeps`` of ``{C lam : A lam = b, lam >=
+    0}`` in one call (``b >= 0``; force limits add rows and slack columns). Returns (status,
     vertex count) with the polygon in ``out``; a failed certificate or clean-up is FAIL."""
-    st, K = contour(A, C, bases, starts, ends, info)
+    st, K = contour(A, C, b, bases, starts, ends, info)
     if st != OK:
         return st, 0
     pts = np.empty((K, 2))
-    if not certify(A, C, bases, K, starts, ends, pts):
+    if not certify(A, C, b, bases, K, starts, ends, pts):
         return FAIL, 0
     nv = clean(pts, 1e-9, out)
     if not hull_keeps(out, nv, pts, K):
