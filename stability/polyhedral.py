@@ -18,8 +18,8 @@ and must be primal feasible and dual feasible (optimal) over its whole arc of di
 proves that the polygon's support function equals the polytope's. If that check or anything
 else fails, an incremental projection with scipy's HiGHS LPs is used instead, so a wrong region
 is never returned. Contacts with force limits (weight-scaled ``A f <= b``, docs/math.md §15) add
-rows with slack columns; that larger LP is tracked by the numpy contour tracking (the compiled
-kernels know the 4-row problem only), with the same certificate and the HiGHS fallback. All
+rows with slack columns (``b`` the right-hand side instead of ``e_3``); that larger LP is tracked
+the same way (compiled or numpy), with the same certificate and the HiGHS fallback. All
 tolerances are relative: positions are centred and divided by the stance size before solving.
 
 The pivoting, the certificate and the clean-up run in one compiled call

@@ -6,7 +6,10 @@ is missing:
 
 - ``contour``: the whole contour-tracking loop of ``polyhedral._contour`` (two-phase
   simplex, the theta sweep, tie walks, Harris/Bland ratio test, periodic refactorisation) on
-  dense small arrays. The caller certifies its bases exactly as before.
+  dense small arrays, for any right-hand side ``b >= 0`` (``e_3``, or with force limits the
+  limit rows' ``b``); ``certify`` re-checks its bases as ``polyhedral._certify`` does.
+- ``tracked_polygon`` (4 rows, ``b = e_3``; the batch kernels call it) and
+  ``tracked_polygon_rhs`` (any ``b``): contour, certificate and clean-up in one call.
 - ``max_excess_below`` / ``signed_distance``: point-in-convex-polygon and signed distance to the
   boundary, one pass over the points.
 
