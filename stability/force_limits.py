@@ -75,7 +75,8 @@ class ForceLimits:
     def scaled(self, weight: float) -> ForceLimits:
         """The same limits for forces in units of ``weight`` (newtons, > 0): ``b / weight``."""
         w = real(weight, "weight", positive=True)
-        b = self.b / w
+        with np.errstate(over="ignore"):
+            b = self.b / w
         if not np.all(np.isfinite(b)):
             raise InputError(f"weight: {w!r} overflows the limits {self.name!r} (b / weight)")
         # A and the name are validated already: skip __post_init__ (region calls scale every

@@ -205,3 +205,18 @@ def test_compiled_and_numpy_tracking_agree_with_limits():
             assert len(a) == len(b)
             if len(a):
                 assert hausdorff(a, b) <= 1e-9
+
+
+def test_scaled_limits_divide_b_and_keep_the_checks():
+    import pytest
+
+    from stability import InputError
+
+    lim = ForceLimits([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], [300.0, -20.0], "leg")
+    s = lim.scaled(200.0)
+    assert s.b.tolist() == [1.5, -0.1] and s.A is lim.A and s.name == "leg"
+    assert not s.b.flags.writeable
+    with pytest.raises(InputError, match="weight"):
+        ForceLimits([[0.0, 0.0, 1.0]], [1e300]).scaled(1e-300)  # b / weight overflows
+    with pytest.raises(InputError, match="weight"):
+        lim.scaled(0.0)
