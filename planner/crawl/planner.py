@@ -378,12 +378,13 @@ class CrawlPlanner:
                 failures.append(swing_failure(leg, where, exc.reason))
                 continue
             try:
-                step = solve_step(
-                    self, state, leg, reg, shrunk_planes, touchdown, swing, p_nom, rot_nom
-                )
                 if self.actuation is not None:  # the torque limits at lift-off
                     args = (touchdown, swing, p_nom, rot_nom)
-                    step = self.actuation.refine(self, state, reg, step, args)
+                    step = self.actuation.solve(self, state, leg, reg, args)
+                else:
+                    step = solve_step(
+                        self, state, leg, reg, shrunk_planes, touchdown, swing, p_nom, rot_nom
+                    )
             except PlanningFailure as exc:
                 failures += exc.failures or [motion_failure(leg, where, exc.reason, self.margin)]
                 continue
