@@ -2,16 +2,22 @@
 
 The region of a three-foot stance under the legs' torque limits depends on the configuration
 q (the legs' Jacobians and own-weight torques, ``planner.actuation``), and q depends on where
-the planner puts the CoM. The planner handles it in two stages:
+the planner puts the body: the region moves with the body, nearly as far as the body moves
+(solo12 + 3 kg on a 20 degree slope: about 1 m/m forward). A region computed at one pose and
+used at another misleads: the CoM chases it. The planner handles it in two stages:
 
-1. per stance (cached, for choosing legs and footholds): the inscribed-pyramid region
-   (``edges`` sides) intersected with the region under the torque limits at the stance's
-   nominal configuration (``ActuationModel.region``: the body at its nominal pose over the
-   three feet, the legs on them by IK);
-2. per step (``ActuationModel.refine``): once the step's lift-off pose is solved, the region
-   under the torque limits **at that pose** is computed; the lift-off CoM and every swing
-   sample's CoM must have the margin in it, else the planning region is cut by it and the step
-   solved again (at most ``ROUNDS`` times; then the step fails: "torque limits").
+1. per stance (cached, for choosing legs and footholds; ``ActuationModel.posture``): a
+   torque-aware body pose and the inscribed-pyramid region (``edges`` sides) cut by the region
+   under the torque limits **at that pose**. The pose starts from the nominal one over the
+   three feet, turned ``LEVEL`` of the way from the feet's plane to level (legs nearer the
+   vertical carry the weight with less hip torque), and the base is moved up to ``SEARCH``
+   times by the offset of its CoM from the centre of its own region; the pose whose CoM is
+   deepest in its own region is kept;
+2. per step (``ActuationModel.solve``): the step's body pose is pulled towards that pose and
+   solved; the region under the torque limits **at the lift-off pose** is computed and the
+   lift-off CoM and every swing sample's CoM must have the margin in it, else the body is
+   moved by its CoM's offset from that region's centre and the step solved again with that
+   region (at most ``ROUNDS`` solves; then the step fails: "torque limits").
 
 During a swing the stance legs do not move, so the lift-off, mid-swing and touchdown
 configurations (and every swing frame) have the same torque limits: those at the lift-off
@@ -107,7 +113,7 @@ class ActuationModel:
         effort_scale: multiplies every torque limit (1: the documented limits).
         level: share (0..1) of the way from the feet plane's tilt to level that the nominal
             base is turned (``LEVEL``).
-        seconds, count: CPU-independent wall time (s) and regions under torque limits computed.
+        seconds, count: wall time (s) spent on regions under torque limits, and how many.
     """
 
     def __init__(
