@@ -5,8 +5,10 @@ the friction cones as pyramids; the base rows of the same equation are the equil
 
 The case: solo12 (2.7 N m per joint) with a 3 kg payload on a 20 degree slope. The frictional
 plan ("auto") has frames whose weight no contact forces can hold within the torque limits
-(even with circumscribed pyramids, a relaxation of the true cones); every frame of the
-actuation-aware plan is held within the limits with inscribed pyramids (inside the true cones).
+(even with circumscribed pyramids, a relaxation of the true cones; it fails in its first swing,
+so a short walk shows it); the actuation-aware plan walks 0.5 m uphill to its goal and every
+frame of it, body shifts included, is held within the limits with inscribed pyramids (inside
+the true cones).
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ from stability.geometry import polygon_area
 
 PAYLOAD = (3.0, (0.0, 0.0, 0.05))
 SLOPE = "slope:angle=20"
-GOAL = (0.06, 0.0)
+SHORT_GOAL = (0.06, 0.0)  #: the frictional plan: its first swing already needs too much
+GOAL = (0.5, 0.0)  #: the actuation-aware plan walks this far uphill
 
 
 @cache
@@ -37,9 +40,9 @@ def robot() -> robots.Robot:
 
 
 @cache
-def plan(method: str) -> Plan:
+def plan(method: str, goal: tuple[float, float]) -> Plan:
     planner = CrawlPlanner(robot(), terrain_from_spec(SLOPE), CrawlOptions(region_method=method))
-    return planner.plan((0.0, 0.0), GOAL)
+    return planner.plan((0.0, 0.0), goal)
 
 
 def contact_jacobian(r: robots.Robot, q: np.ndarray, leg: str, point: np.ndarray) -> np.ndarray:
@@ -91,8 +94,10 @@ def min_torque_use(r: robots.Robot, f: Frame, mu_scale: float, edges: int = 16) 
 
 
 def test_actuation_plan_frames_within_torque_limits() -> None:
-    p = plan("actuation")
-    assert p.steps, "the actuation-aware plan made no step"
+    p = plan("actuation", GOAL)
+    assert p.reached, p.reason
+    base_x = float(p.frames[-1].q[0])
+    assert base_x >= GOAL[0] - 0.05, base_x
     r = robot()
     inscribed = math.cos(math.pi / 16)
     use = [min_torque_use(r, f, inscribed) for f in p.frames]
@@ -101,7 +106,7 @@ def test_actuation_plan_frames_within_torque_limits() -> None:
 
 
 def test_frictional_plan_needs_more_torque_than_the_motors_have() -> None:
-    p = plan("auto")
+    p = plan("auto", SHORT_GOAL)
     r = robot()
     outer = 1.0 / math.cos(math.pi / 16)
     use = [min_torque_use(r, f, outer) for f in p.frames]
