@@ -194,6 +194,8 @@ class _SwingTimer:
             self.last = fix.detail
             if fix.frames > MAX_GROWTH * self.nominal:
                 raise PlanningFailure(f"swing: {fix.detail}, even {MAX_GROWTH:.0f} times slower")
+            if not math.isfinite(fix.extra):  # no region for the frame's acceleration at all
+                raise PlanningFailure(f"swing: {fix.detail}")
         return fix
 
     def apply(
