@@ -67,8 +67,23 @@ EMPTY_MARGIN = 1e-9
 _J = np.array([1.0, -1.0, -1.0])
 #: clarabel's default gap and feasibility tolerance (the oracle's bounds are certified anyway).
 _ORACLE_TOLERANCE = 1e-8
-#: Support oracle: "barrier" (batched numpy log-barrier) or "clarabel" (one SOCP per direction).
-ORACLE = "clarabel"
+#: Support oracle: ``"auto"`` (the compiled dual barrier for stances with force limits when
+#: the kernels are loaded, else clarabel), ``"compiled"`` (the compiled one for every stance it
+#: takes), ``"clarabel"`` (one SOCP per direction) or ``"barrier"`` (batched numpy log-barrier,
+#: cones only).
+ORACLE = "auto"
+#: ``region.notes`` of a region with force limits: which oracle answered.
+COMPILED_NOTE = "oracle: compiled dual barrier"
+CLARABEL_NOTE = "oracle: clarabel"
+FALLBACK_NOTE = "oracle: clarabel (the compiled dual barrier did not certify the tolerance)"
+#: The compiled oracle takes stances with at most this many limit rows (dense Newton systems
+#: of 4 + rows unknowns); more rows go to clarabel.
+COMPILED_MAX_ROWS = 64
+#: Compiled barrier: final duality gap ``(2k + r) / t`` as a fraction of the tolerance, the
+#: factor between two path values of ``t``, and ``t_final / t`` of the warm-start iterate.
+COMPILED_GAP = 0.1
+COMPILED_FACTOR = 10.0
+COMPILED_WARM = 100.0
 
 
 @dataclass(frozen=True)
@@ -373,14 +388,30 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
         return FeasibleRegion(v, METHOD, 0.0, time.perf_counter() - t0, outer_vertices=v)
     st = _stance(cs)
     direction = _dual_direction(st)
+    tol_n = tol / st.scale
+    xy_c, ell = st.centre[:2], st.scale
+    line = _line_direction(cs)
+    notes = ""
+    if line is None and _wants_compiled(st, f_int):
+        got = compiled_region(st, direction, f_int, tol_n)
+        if got is not None:
+            inner, outer, gap = got
+            return FeasibleRegion(
+                xy_c + ell * inner,
+                METHOD,
+                float(gap * ell),
+                time.perf_counter() - t0,
+                outer_vertices=xy_c + ell * outer,
+                notes=COMPILED_NOTE,
+            )
+        notes = FALLBACK_NOTE
+    elif len(st.lim_b):
+        notes = CLARABEL_NOTE
     # the barrier oracle knows the cones only: force limits always use clarabel
     barrier = ORACLE == "barrier" and len(st.lim_b) == 0
     oracle = (BarrierOracle if barrier else ClarabelOracle)(st, direction, f_int)
-    tol_n = tol / st.scale
     # Barrier gap 2k/t well below the tolerance, so the polygons meet it with few directions.
     oracle.t_final = 16.0 * 2.0 * len(cs) / tol_n
-    xy_c, ell = st.centre[:2], st.scale
-    line = _line_direction(cs)
     if line is not None:
         inner, outer, gap = _segment(oracle, line)
     else:
@@ -392,7 +423,56 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
         float(gap * ell),
         time.perf_counter() - t0,
         outer_vertices=xy_c + ell * outer,
+        notes=notes,
     )
+
+
+def _wants_compiled(st: _Stance, f_int: FloatArray | None) -> bool:
+    if f_int is None or ORACLE not in ("auto", "compiled"):
+        return False
+    if ORACLE == "auto" and len(st.lim_b) == 0:
+        return False
+    return len(st.lim_b) <= COMPILED_MAX_ROWS
+
+
+def compiled_region(
+    st: _Stance, direction: FloatArray, f_int: FloatArray, tol_n: float
+) -> tuple[FloatArray, FloatArray, float] | None:
+    """Inner polygon, outer polygon and certified gap (normalised coordinates) from the compiled
+    dual-barrier kernel (``stability/_numba/socp_kernels.py``), or None when the kernels are not
+    loaded or did not certify ``tol_n`` (the caller then runs the clarabel oracle)."""
+    from stability._numba import loader
+
+    kern = loader.socp_kernels()
+    if kern is None:
+        return None
+    k = len(st.mu)
+    nl = len(st.lim_b)
+    n = 4 + nl
+    KF = np.concatenate((st.K, st.lim_R), axis=2)  # (k, 3, 4 + r)
+    owner = np.argmax(np.abs(st.lim_A).reshape(nl, k, 3).sum(axis=2), axis=1) if nl else []
+    per = [4 + np.flatnonzero(np.asarray(owner) == i) for i in range(k)]
+    ncol = np.array([4 + len(p) for p in per], dtype=np.int64)
+    cols = np.zeros((k, int(ncol.max())), dtype=np.int64)
+    for i, p in enumerate(per):
+        cols[i, : ncol[i]] = np.concatenate((np.arange(4), p))
+    c = np.concatenate((EQUILIBRIUM_RHS, st.lim_b))
+    # the interior equilibrium made exact to rounding, and its margins (cones, then rows)
+    f0 = f_int + st.H_pinv @ (EQUILIBRIUM_RHS - st.H @ f_int)
+    m0 = cone_margins(st.M, st.mu, f0[None, :])[0]
+    if nl:
+        m0 = np.concatenate((m0, st.lim_b - st.lim_A @ f0))
+    if not np.all(m0 > 0):
+        return None
+    data = (KF, st.R, cols, ncol, c, np.asarray(direction, dtype=float), st.K @ direction,
+            st.M, st.mu, st.H, st.H_pinv, st.L, st.lim_A, st.lim_b, EQUILIBRIUM_RHS, f0, m0)  # fmt: skip
+    t_final = (2.0 * k + nl) / (COMPILED_GAP * tol_n)
+    status, inner, outer, gap, *_ = kern.region(
+        data, tol_n, 16, 2000, 60, t_final, COMPILED_FACTOR, COMPILED_WARM
+    )
+    if status != kern.OK or not gap <= tol_n:
+        return None
+    return inner, outer, float(gap)
 
 
 def _live_contacts(cs: list[Contact]) -> tuple[list[Contact], FloatArray | None] | None:

@@ -28,6 +28,7 @@ KERNEL_SOURCES = (
     "_numba/critical_certify.py",
     "_numba/critical_pipeline.py",
     "_numba/batch.py",
+    "_numba/socp_kernels.py",
     "critical/constants.py",
 )
 #: The kernel modules whose cache files are dropped together.
@@ -39,6 +40,7 @@ KERNEL_MODULES = (
     "critical_certify",
     "critical_pipeline",
     "batch",
+    "socp_kernels",
 )
 #: Marker of the sources the cache files were built from.
 SOURCES_MARKER = "crawlstance-kernels.sha1"

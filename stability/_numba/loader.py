@@ -66,11 +66,21 @@ def critical_pipeline() -> ModuleType | None:
     return _load("critical_pipeline")
 
 
+def socp_kernels() -> ModuleType | None:
+    """The compiled dual-barrier kernel of the conic method (``socp_kernels.py``), or None (use
+    the clarabel oracle of ``stability.socp``)."""
+    return _load("socp_kernels")
+
+
 def _import(name: str) -> ModuleType:
     if name == "polyhedral":
         from stability._numba import polyhedral
 
         return polyhedral
+    if name == "socp_kernels":
+        from stability._numba import socp_kernels
+
+        return socp_kernels
     from stability._numba import critical_pipeline as pipeline
 
     return pipeline
@@ -154,5 +164,6 @@ __all__ = [
     "critical_pipeline",
     "mode",
     "polyhedral_kernels",
+    "socp_kernels",
     "start_warming",
 ]
