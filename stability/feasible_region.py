@@ -236,8 +236,9 @@ def feasible_region(
     region = _METHODS[method](
         RegionRequest(normalised, n, tol / norm.scale, exact_algorithm, limited)
     )
-    if limited and method == "exact" and not region.notes:
-        region = replace(region, notes=LIMITS_NOTE)
+    if limited and method == "exact" and LIMITS_NOTE not in region.notes:
+        # the conic method's own note (which oracle answered) follows the dispatcher's
+        region = replace(region, notes="; ".join(n for n in (LIMITS_NOTE, region.notes) if n))
     if method in TOLERANCE_METHODS and region.tolerance > tol / norm.scale * (1.0 + 1e-9):
         raise OutOfRangeError(
             f"tolerance: {tol:g} m could not be certified for this stance (reached "
