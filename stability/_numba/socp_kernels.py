@@ -103,7 +103,7 @@ def _centre(KF, R, cols, ncol, c, y, d, t, tol2, work):
     squared Newton decrement is below ``tol2``. Returns (steps, ok)."""
     k = KF.shape[0]
     n = y.shape[0]
-    grad, step, ytry, w, Hm = work
+    grad, step, ytry, w, Hm, Hc = work
     steps = 0
     for _ in range(_NEWTON_MAX):
         for j in range(n):
@@ -132,8 +132,16 @@ def _centre(KF, R, cols, ncol, c, y, d, t, tol2, work):
         for j in range(4, n):
             grad[j] -= 1.0 / y[j]
             Hm[j, j] += 1.0 / (y[j] * y[j])
+        Hc[:, :] = Hm
         if not _cholesky_solve(Hm, grad, step):
-            return steps, False
+            # ill-conditioned at large t: any positive definite matrix gives a descent step
+            big = 0.0
+            for j in range(n):
+                big = max(big, Hc[j, j])
+            for j in range(n):
+                Hc[j, j] += 1e-12 * big
+            if not _cholesky_solve(Hc, grad, step):
+                return steps, False
         steps += 1
         dec2 = 0.0
         for j in range(n):
@@ -260,19 +268,19 @@ def _recover(M, mu, H, Hpinv, L, limA, limb, rhs, f_int, m_int, w_all, t, pt):
 
 
 @njit(cache=True)
-def _path(KF, R, cols, ncol, c, d, y, t_start, t_end, factor):
+def _path(KF, R, cols, ncol, c, d, y, t_start, t_end, factor, tol_mid, tol_end):
     """Barrier path from ``y`` (in the domain) at ``t_start`` to ``t_end``, in place; the last
-    centring is tight. Returns (newton steps, t reached)."""
+    centring is tight. Returns (newton steps, t reached, whether every centring converged)."""
     n = y.shape[0]
-    work = (np.empty(n), np.empty(n), np.empty(n), np.empty(3), np.empty((n, n)))
+    work = (np.empty(n), np.empty(n), np.empty(n), np.empty(3), np.empty((n, n)), np.empty((n, n)))
     t = t_start
     steps = 0
     while True:
         last = t >= t_end
-        got, ok = _centre(KF, R, cols, ncol, c, y, d, t, 1e-10 if last else 0.5, work)
+        got, ok = _centre(KF, R, cols, ncol, c, y, d, t, tol_end if last else tol_mid, work)
         steps += got
         if last or not ok:
-            return steps, t
+            return steps, t, ok
         t = min(t * factor, t_end)
 
 
@@ -434,7 +442,7 @@ def _distances(poly, pts, dist, closest):
 
 
 @njit(cache=True)
-def region(data, tol, initial, max_queries, max_rounds, t_final, factor, t_warm_gap):
+def region(data, tol, initial, max_queries, max_rounds, t_final, factor, t_warm_gap, tol_mid, tol_end):
     """The certified inner/outer pair of the stance in ``data`` (see ``socp.compiled_region``).
 
     Returns ``(status, inner (N, 2), outer (M, 2), gap, queries, rounds, newton steps)``."""
@@ -481,11 +489,17 @@ def region(data, tol, initial, max_queries, max_rounds, t_final, factor, t_warm_
                     t0 = t_mid
             if t0 == 1.0:
                 _start(KF, R, cols, ncol, c, adir, Ka, d, y, 1.0)
-            got, _t = _path(KF, R, cols, ncol, c, d, y, t0, t_mid, factor)
-            steps += got
-            ys[j] = y
-            got, t = _path(KF, R, cols, ncol, c, d, y, t_mid, t_final, factor)
-            steps += got
+            for attempt in range(2):
+                if attempt == 1:  # the warm start failed: start again from scratch
+                    t0 = 1.0
+                    _start(KF, R, cols, ncol, c, adir, Ka, d, y, 1.0)
+                got, _t, ok1 = _path(KF, R, cols, ncol, c, d, y, t0, t_mid, factor, tol_mid, tol_mid)
+                steps += got
+                ys[j] = y
+                got, t, ok2 = _path(KF, R, cols, ncol, c, d, y, t_mid, t_final, factor, tol_mid, tol_end)
+                steps += got
+                if (ok1 and ok2) or t0 == 1.0:
+                    break
             bounds[j] = _finish(data, d, y, t, pt)
             pts[j, 0], pts[j, 1] = pt[0], pt[1]
         nq += pending
