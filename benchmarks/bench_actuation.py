@@ -9,7 +9,8 @@ Three-contact stances: the public ones with three contacts and seeded random une
 (``time.process_time``: the machine is shared, wall time is not meaningful) per region, in ms:
 
 * exact at 1e-4 m: without limits (``auto``: the paper's method; and ``socp``), with limits
-  (the conic method with the linear rows, the only exact method that takes them);
+  (the conic method with the linear rows, the only exact method that takes them: its compiled
+  dual-barrier oracle, and "clarabel", the former oracle of one SOCP per direction, same run);
 * polyhedral at 8 edges: without limits (contour tracking), with limits (HiGHS projection).
 Prints markdown.
 
@@ -21,7 +22,7 @@ HyQ kinematics on its side) with jet-leg's example torque limits (50, 100, 100 N
 example stances (each leg lifted, flat and uneven) and crawlstance's public three-contact
 stances scaled under HyQ's hips (one mu: the smallest). Per stance: CPU ms of jet-leg's
 iterative projection (4-sided pyramids), crawlstance's exact region with the torque polytopes
-at 1e-4 m and its polyhedral one at 8 edges; areas; 150 points sampled in jet-leg's region
+at 1e-4 m (compiled dual-barrier oracle, and the clarabel oracle) and its polyhedral one at 8 edges; areas; 150 points sampled in jet-leg's region
 tested with ``is_feasible`` (true cones, the limits) and with an LP written here (64-sided
 circumscribed pyramids, torques from Pinocchio's Jacobians), and 50 in the exact region with
 that LP.
@@ -41,6 +42,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import stability.socp as socp  # noqa: E402
 from stability import GRAVITY, Contact, ForceLimits, feasible_region, load_stance  # noqa: E402
 from stability.geometry import convex_hull  # noqa: E402
 from stability.stance import random_uneven_stances  # noqa: E402
@@ -61,6 +63,21 @@ def cpu_median(fn: Callable[[], Any], budget: float = 0.5, min_reps: int = 5) ->
     return float(np.median(times))
 
 
+def with_oracle(oracle: str, fn: Callable[[], Any]) -> Callable[[], Any]:
+    """``fn`` run with ``stability.socp.ORACLE = oracle`` (``"auto"``: the compiled dual barrier
+    for stances with limits; ``"clarabel"``: the former oracle, one SOCP per direction)."""
+
+    def run() -> Any:
+        old = socp.ORACLE
+        socp.ORACLE = oracle
+        try:
+            return fn()
+        finally:
+            socp.ORACLE = old
+
+    return run
+
+
 def limited(cs: list[Contact]) -> list[Contact]:
     A = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], dtype=float)
     b = np.array([0.2, 0.2, 0.2, 0.2, 0.55]) * W
@@ -75,7 +92,14 @@ def main() -> None:
         if len(cs) == 3:
             stances.append((path.stem, cs))
     stances += [(f"random {i}", cs) for i, cs in enumerate(random_uneven_stances(8, seed=7))]
-    cols = ("exact auto", "exact socp", "exact +limits", "poly8", "poly8 +limits")
+    cols = (
+        "exact auto",
+        "exact socp",
+        "exact +limits",
+        "exact +limits clarabel",
+        "poly8",
+        "poly8 +limits",
+    )
     print("| stance | " + " | ".join(f"{c} (ms)" for c in cols) + " | area ratio limits/none |")
     print("|---|" + "---:|" * (len(cols) + 1))
     all_t: dict[str, list[float]] = {c: [] for c in cols}
@@ -88,6 +112,9 @@ def main() -> None:
             ),
             "exact +limits": lambda lcs=lcs: feasible_region(
                 lcs, "exact", tolerance=1e-4, mass=MASS
+            ),
+            "exact +limits clarabel": with_oracle(
+                "clarabel", partial(feasible_region, lcs, "exact", tolerance=1e-4, mass=MASS)
             ),
             "poly8": lambda cs=cs: feasible_region(cs, "polyhedral", edges=8),
             "poly8 +limits": lambda lcs=lcs: feasible_region(lcs, "polyhedral", edges=8, mass=MASS),
@@ -195,7 +222,7 @@ def hyq_contacts(robot: Any, feet: np.ndarray, normals: np.ndarray, mu: float,
         return None
     cs = []
     for f, n, leg in zip(feet, normals, legs, strict=True):
-        lim = leg_force_limits(robot, sol.q, leg)
+        lim = leg_force_limits(robot, sol.q, leg, normal=n)  # at the contact point for n
         J, g = lim.jacobian, lim.gravity_torque  # (3, n), (n,)
         A = np.vstack((-J.T, J.T))
         b = np.concatenate((JL_TAU - g, JL_TAU + g))
@@ -260,28 +287,31 @@ def jetleg_main() -> None:
     robot = robots.load("hyq")
     mass = float(robot.mass)
     print(
-        "| stance | jet-leg IP (ms) | exact+limits (ms) | poly8+limits (ms) | area jet-leg / exact"
-        " (cm²) | jet-leg points infeasible (exact / LP) | exact points infeasible (LP) |"
+        "| stance | jet-leg IP (ms) | exact+limits (ms) | exact+limits clarabel (ms) "
+        "| poly8+limits (ms) | area jet-leg / exact (cm²) "
+        "| jet-leg points infeasible (exact / LP) | exact points infeasible (LP) |"
     )
-    print("|---|---:|---:|---:|---|---:|---:|")
-    tj, te, tp = [], [], []
+    print("|---|---:|---:|---:|---:|---|---:|---:|")
+    tj, te, tc, tp = [], [], [], []
     rng = np.random.default_rng(0)
     for name, feet, normals, mu, legs in hyq_stances():
         got = hyq_contacts(robot, feet, normals, mu, legs)
         if got is None:
-            print(f"| {name} | legs cannot reach | | | | | |")
+            print(f"| {name} | legs cannot reach | | | | | | |")
             continue
         q, cs = got
         try:
             jl = jetleg_region(feet, normals, mu, legs, mass)
         except Exception as exc:  # jet-leg's own failures are a result of the comparison
-            print(f"| {name} | jet-leg failed: {type(exc).__name__} | | | | | |")
+            print(f"| {name} | jet-leg failed: {type(exc).__name__} | | | | | | |")
             continue
         args = (feet, normals, mu, legs, mass)
         t_jl = cpu_median(lambda a=args: jetleg_region(*a), budget=0.3) * 1e3
         ex = feasible_region(cs, "exact", tolerance=1e-4, mass=mass)
         exact = partial(feasible_region, cs, "exact", tolerance=1e-4, mass=mass)
         t_ex = cpu_median(exact, budget=0.3) * 1e3
+        t_cl = cpu_median(with_oracle("clarabel", exact), budget=0.3) * 1e3
+        tc.append(t_cl)
         t_p8 = cpu_median(partial(feasible_region, cs, "polyhedral", edges=8, mass=mass), 0.3) * 1e3
         tj.append(t_jl)
         te.append(t_ex)
@@ -304,11 +334,11 @@ def jetleg_main() -> None:
         a_jl = polygon_area(jl) if len(jl) >= 3 else 0.0
         areas = f"{a_jl * 1e4:.0f} / {ex.area * 1e4:.0f}"
         print(
-            f"| {name} (mu {mu:g}) | {t_jl:.1f} | {t_ex:.1f} | {t_p8:.1f} | {areas} | "
+            f"| {name} (mu {mu:g}) | {t_jl:.1f} | {t_ex:.1f} | {t_cl:.1f} | {t_p8:.1f} | {areas} | "
             f"{bad_ex} / {bad_lp} of {n} | {ex_bad} of {len(pts) if len(ex.vertices) >= 3 else 0} |"
         )
     if tj:
-        med = " | ".join(f"**{np.median(t):.1f}**" for t in (tj, te, tp))
+        med = " | ".join(f"**{np.median(t):.1f}**" for t in (tj, te, tc, tp))
         print(f"| **median** | {med} | | | |")
         ratio = np.median(tj) / np.median(tp)
         print(f"\njet-leg IP / poly8+limits: {ratio:.1f}x (CPU medians, one run)")

@@ -89,7 +89,7 @@ def limited_stances(draw):
             b = np.array([a, a, a, a, cap]) * W
         else:
             J = np.array([[draw(st.floats(-0.4, 0.4)) for _ in range(3)] for _ in range(3)])
-            J += np.diag([0.3, 0.3, 0.3])
+            J = 0.3 * np.eye(3) + 0.5 * J  # diagonal >= 0.1: no zero row
             tau = np.array([draw(st.floats(0.3, 1.0)) for _ in range(3)]) * 0.3 * W
             g = np.array([draw(st.floats(-0.05, 0.05)) for _ in range(3)]) * W
             A = np.vstack((-J.T, J.T))
@@ -143,15 +143,20 @@ def oracle():
 def test_compiled_and_clarabel_oracles_agree():
     from stability.geometry import hausdorff  # a measuring tool here, not the answer
 
-    for cs in random_uneven_stances(3, seed=21):
+    checked = 0
+    for cs in random_uneven_stances(6, seed=21):
         lcs = _box(cs)
         socp.ORACLE = "auto"
         a = feasible_region(lcs, "exact", tolerance=1e-4, mass=MASS)
+        if a.is_empty or checked == 3:  # an empty region never reaches an oracle
+            continue
+        checked += 1
         socp.ORACLE = "clarabel"
         b = feasible_region(lcs, "exact", tolerance=1e-4, mass=MASS)
         assert socp.COMPILED_NOTE in a.notes and socp.CLARABEL_NOTE in b.notes
         assert hausdorff(a.vertices, b.vertices) <= a.tolerance + b.tolerance + 1e-9
         assert abs(a.area - b.area) <= 1e-3 * b.area
+    assert checked == 3
 
 
 @pytest.mark.usefixtures("oracle")
@@ -167,8 +172,7 @@ def test_a_stance_the_kernel_cannot_certify_goes_to_clarabel(monkeypatch):
         return (kern.STALLED, *got[1:])
 
     monkeypatch.setattr(kern, "region", stalled)
-    (cs,) = random_uneven_stances(1, seed=5)
-    lcs = _box(cs)
+    lcs = _box(random_uneven_stances(1, seed=7)[0])  # a non-empty region
     r = feasible_region(lcs, "exact", tolerance=1e-4, mass=MASS)
     assert socp.FALLBACK_NOTE in r.notes and r.tolerance <= 1e-4
     check_region(lcs, r)
