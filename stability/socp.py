@@ -84,6 +84,8 @@ COMPILED_MAX_ROWS = 64
 COMPILED_GAP = 0.1
 COMPILED_FACTOR = 100.0
 COMPILED_WARM = 100.0
+#: Directions of the first round.
+COMPILED_INITIAL = 16
 #: Squared Newton decrements that end a centring: on the path, and at ``t_final``.
 COMPILED_CENTRING = (0.5, 1e-10)
 
@@ -470,7 +472,7 @@ def compiled_region(
             st.M, st.mu, st.H, st.H_pinv, st.L, st.lim_A, st.lim_b, EQUILIBRIUM_RHS, f0, m0)  # fmt: skip
     t_final = (2.0 * k + nl) / (COMPILED_GAP * tol_n)
     status, inner, outer, gap, *_ = kern.region(
-        data, tol_n, 16, 2000, 60, t_final, COMPILED_FACTOR, COMPILED_WARM, *COMPILED_CENTRING
+        data, tol_n, COMPILED_INITIAL, 2000, 60, t_final, COMPILED_FACTOR, COMPILED_WARM, *COMPILED_CENTRING
     )
     if status != kern.OK or not gap <= tol_n:
         return None

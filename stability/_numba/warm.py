@@ -2,7 +2,7 @@
 
 Runs each compiled path once, synchronously, with the argument types of the library's own calls
 (the exact-method pipeline on a tilted and a flat stance; the polyhedral region, the outer
-approximation and the polygon tests), then writes the warm marker (``cache.mark_warm``) that
+approximation and the polygon tests; the conic method's kernel on regions with force limits), then writes the warm marker (``cache.mark_warm``) that
 lets ``CRAWLSTANCE_NUMBA=background`` (the default) use the compiled kernels. Prints what it did
 (``--quiet``: nothing). Started detached by ``loader.start_warming`` on a cold cache; the set-up
 of a checkout can run it once to leave the cache warm. Exit status 0 when every kernel compiled.
@@ -72,6 +72,22 @@ def warm_batch() -> str:
     return "batch kernels (feasible_regions)"
 
 
+def warm_socp() -> str:
+    """Compile the conic method's dual-barrier kernel (``socp_kernels.region``) through a
+    region with force limits."""
+    from stability import ForceLimits, feasible_region
+    from stability._numba import loader
+    from stability.contact import as_contacts
+
+    if loader.socp_kernels() is None:
+        raise RuntimeError("the compiled conic-method kernel is not available (numba?)")
+    box = ForceLimits(np.vstack((np.eye(3), -np.eye(3))), np.full(6, 60.0))
+    for cs in (TILTED, FLAT):
+        lcs = [c.with_limits(box) for c in as_contacts(cs)]
+        feasible_region(lcs, "exact", tolerance=1e-4, mass=10.0)
+    return "conic-method kernel (socp_kernels.region)"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Compile every kernel; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m stability._numba.warm", description=__doc__)
@@ -83,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     say = (lambda _msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
     status = 0
     try:
-        for step in (warm_critical, warm_polyhedral, warm_batch):
+        for step in (warm_critical, warm_polyhedral, warm_batch, warm_socp):
             t0 = time.perf_counter()
             try:
                 what = step()
