@@ -22,9 +22,10 @@ HyQ kinematics on its side) with jet-leg's example torque limits (50, 100, 100 N
 example stances (each leg lifted, flat and uneven) and crawlstance's public three-contact
 stances scaled under HyQ's hips (one mu: the smallest). Per stance: CPU ms of jet-leg's
 iterative projection (4-sided pyramids), crawlstance's exact region with the torque polytopes
-at 1e-4 m (compiled dual-barrier oracle, and the clarabel oracle) and its polyhedral one at 8 edges; areas; 150 points sampled in jet-leg's region
-tested with ``is_feasible`` (true cones, the limits) and with an LP written here (64-sided
-circumscribed pyramids, torques from Pinocchio's Jacobians), and 50 in the exact region with
+at 1e-4 m (compiled dual-barrier oracle, and the clarabel oracle) and its polyhedral one at 8
+edges; areas; 150 points sampled in jet-leg's region tested with ``is_feasible`` (true cones,
+the limits) and with an LP written here (64-sided circumscribed pyramids, torques from
+Pinocchio's Jacobians), and 50 in the exact region with
 that LP.
 """
 

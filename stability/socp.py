@@ -396,7 +396,7 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
     xy_c, ell = st.centre[:2], st.scale
     line = _line_direction(cs)
     notes = ""
-    if line is None and _wants_compiled(st, f_int):
+    if line is None and f_int is not None and _wants_compiled(st, f_int):
         got = compiled_region(st, direction, f_int, tol_n)
         if got is not None:
             inner, outer, gap = got
@@ -452,7 +452,6 @@ def compiled_region(
         return None
     k = len(st.mu)
     nl = len(st.lim_b)
-    n = 4 + nl
     KF = np.concatenate((st.K, st.lim_R), axis=2)  # (k, 3, 4 + r)
     owner = np.argmax(np.abs(st.lim_A).reshape(nl, k, 3).sum(axis=2), axis=1) if nl else []
     per = [4 + np.flatnonzero(np.asarray(owner) == i) for i in range(k)]
@@ -468,11 +467,19 @@ def compiled_region(
         m0 = np.concatenate((m0, st.lim_b - st.lim_A @ f0))
     if not np.all(m0 > 0):
         return None
-    data = (KF, st.R, cols, ncol, c, np.asarray(direction, dtype=float), st.K @ direction,
-            st.M, st.mu, st.H, st.H_pinv, st.L, st.lim_A, st.lim_b, EQUILIBRIUM_RHS, f0, m0)  # fmt: skip
+    dual = (KF, st.R, cols, ncol, c, np.asarray(direction, dtype=float), st.K @ direction)
+    data = (*dual, st.M, st.mu, st.H, st.H_pinv, st.L, st.lim_A, st.lim_b, EQUILIBRIUM_RHS, f0, m0)
     t_final = (2.0 * k + nl) / (COMPILED_GAP * tol_n)
     status, inner, outer, gap, *_ = kern.region(
-        data, tol_n, COMPILED_INITIAL, 2000, 60, t_final, COMPILED_FACTOR, COMPILED_WARM, *COMPILED_CENTRING
+        data,
+        tol_n,
+        COMPILED_INITIAL,
+        2000,
+        60,
+        t_final,
+        COMPILED_FACTOR,
+        COMPILED_WARM,
+        *COMPILED_CENTRING,
     )
     if status != kern.OK or not gap <= tol_n:
         return None

@@ -442,7 +442,9 @@ def _distances(poly, pts, dist, closest):
 
 
 @njit(cache=True)
-def region(data, tol, initial, max_queries, max_rounds, t_final, factor, t_warm_gap, tol_mid, tol_end):
+def region(
+    data, tol, initial, max_queries, max_rounds, t_final, factor, t_warm_gap, tol_mid, tol_end
+):
     """The certified inner/outer pair of the stance in ``data`` (see ``socp.compiled_region``).
 
     Returns ``(status, inner (N, 2), outer (M, 2), gap, queries, rounds, newton steps)``."""
@@ -493,10 +495,14 @@ def region(data, tol, initial, max_queries, max_rounds, t_final, factor, t_warm_
                 if attempt == 1:  # the warm start failed: start again from scratch
                     t0 = 1.0
                     _start(KF, R, cols, ncol, c, adir, Ka, d, y, 1.0)
-                got, _t, ok1 = _path(KF, R, cols, ncol, c, d, y, t0, t_mid, factor, tol_mid, tol_mid)
+                got, _t, ok1 = _path(
+                    KF, R, cols, ncol, c, d, y, t0, t_mid, factor, tol_mid, tol_mid
+                )
                 steps += got
                 ys[j] = y
-                got, t, ok2 = _path(KF, R, cols, ncol, c, d, y, t_mid, t_final, factor, tol_mid, tol_end)
+                got, t, ok2 = _path(
+                    KF, R, cols, ncol, c, d, y, t_mid, t_final, factor, tol_mid, tol_end
+                )
                 steps += got
                 if (ok1 and ok2) or t0 == 1.0:
                     break

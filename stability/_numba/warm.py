@@ -2,9 +2,10 @@
 
 Runs each compiled path once, synchronously, with the argument types of the library's own calls
 (the exact-method pipeline on a tilted and a flat stance; the polyhedral region, the outer
-approximation and the polygon tests; the conic method's kernel on regions with force limits), then writes the warm marker (``cache.mark_warm``) that
-lets ``CRAWLSTANCE_NUMBA=background`` (the default) use the compiled kernels. Prints what it did
-(``--quiet``: nothing). Started detached by ``loader.start_warming`` on a cold cache; the set-up
+approximation and the polygon tests; the conic method's kernel on regions with force limits),
+then writes the warm marker (``cache.mark_warm``) that lets ``CRAWLSTANCE_NUMBA=background``
+(the default) use the compiled kernels. Prints what it did (``--quiet``: nothing). Started
+detached by ``loader.start_warming`` on a cold cache; the set-up
 of a checkout can run it once to leave the cache warm. Exit status 0 when every kernel compiled.
 """
 

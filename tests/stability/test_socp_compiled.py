@@ -118,7 +118,10 @@ def test_compiled_oracle_regions_are_certified(cs, tol):
     if r.is_empty:
         # then no CoM is held: the independent margin at the contacts' centroid says so too
         xy = np.mean([c.position[:2] for c in cs], axis=0)
-        assert reference_margin(cs, [(c.force_limits.A, c.force_limits.b) for c in cs], MASS, xy) < 1e-7 * W
+        assert (
+            reference_margin(cs, [(c.force_limits.A, c.force_limits.b) for c in cs], MASS, xy)
+            < 1e-7 * W
+        )
         return
     assert r.method == "exact-socp" and r.tolerance <= tol
     assert socp.COMPILED_NOTE in r.notes, r.notes
