@@ -30,11 +30,12 @@ from stability import force_witness, is_feasible, load_stance  # noqa: E402
 
 
 def region(cs: list, tol: float, oracle: str):  # type: ignore[no-untyped-def]
+    old = socp.ORACLE
     socp.ORACLE = oracle
     try:
         return socp.socp_region(cs, tol)
     finally:
-        socp.ORACLE = "clarabel"
+        socp.ORACLE = old
 
 
 def main() -> None:

@@ -12,7 +12,13 @@ where ``H f = b`` are the four CoM-free equilibrium equations and ``x~ = L f`` i
 
 and weak duality makes ``lambda_3`` of *any* dual-feasible ``lambda`` an upper bound on h(d).
 
-Oracles (both certified, selected by the module constant ``ORACLE``):
+Oracles (all certified, selected by the module constant ``ORACLE``):
+
+* ``"auto"`` (default): with force limits the compiled dual barrier below, else clarabel.
+* ``"compiled"``: the whole projection in one numba call (``stability/_numba/socp_kernels.py``,
+  docs/math.md §15.1): a log-barrier Newton method per direction on the dual with the limit
+  multipliers, the same certification rules as below; clarabel answers whatever it does not
+  certify (``region.notes`` says which oracle answered when the stance has limits).
 
 * ``"clarabel"`` (default): one clarabel SOCP per direction, the problem built once per stance
   and only the objective updated. Clarabel's equality multipliers are a dual point; pushing it
@@ -33,7 +39,8 @@ distance of any feasible CoM from the returned polygon.
 
 Force limits (``Contact.force_limits``, weight-scaled here: the dispatcher scales them) add the
 linear rows ``A f <= b`` to the primal and multipliers ``nu >= 0`` to the dual (docs/math.md
-§15): the bound becomes ``lambda_3 + nu . b``, certified the same way (clarabel oracle only).
+§15): the bound becomes ``lambda_3 + nu . b``, certified the same way (compiled and clarabel
+oracles; the numpy barrier knows the cones only).
 
 Emptiness and the strictly interior equilibrium used for mixing come from one clarabel SOCP (the
 max-margin force problem of ``feasibility/max_margin.py``). Geometry is normalised (centroid,
