@@ -105,6 +105,7 @@ def _centre(KF, R, cols, ncol, c, y, d, t, tol2, work):
     n = y.shape[0]
     grad, step, ytry, w, Hm, Hc = work
     steps = 0
+    f0 = _barrier(KF, R, cols, ncol, c, y, d, t, w)
     for _ in range(_NEWTON_MAX):
         for j in range(n):
             grad[j] = t * c[j]
@@ -148,7 +149,6 @@ def _centre(KF, R, cols, ncol, c, y, d, t, tol2, work):
             dec2 -= grad[j] * step[j]
         if dec2 < tol2:
             return steps, True
-        f0 = _barrier(KF, R, cols, ncol, c, y, d, t, w)
         s = 1.0
         moved = False
         for _ls in range(_LS_MAX):
@@ -157,6 +157,7 @@ def _centre(KF, R, cols, ncol, c, y, d, t, tol2, work):
             f1 = _barrier(KF, R, cols, ncol, c, ytry, d, t, w)
             if f1 <= f0 - 0.25 * s * dec2:
                 moved = True
+                f0 = f1  # the barrier at the new iterate: not evaluated again
                 break
             s *= 0.5
         if not moved:
