@@ -40,6 +40,7 @@ __all__ = [
     "PARTS",
     "Capsule",
     "RobotCapsules",
+    "clip_outside_sphere",
     "fit_capsule",
     "fit_capsules",
     "geometry_points",
@@ -267,6 +268,62 @@ def fit_capsules(
     return best
 
 
+def _hull_surface(pts: FloatArray) -> tuple[FloatArray, NDArray[np.int64]] | None:
+    """The convex hull of ``pts`` (n, 3): its vertices (k, 3) and triangles (t, 3) indexing
+    them; None when the points are flat or degenerate."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        hull = ConvexHull(pts)
+    except (QhullError, ValueError):
+        return None
+    keep = hull.vertices
+    index = np.full(len(pts), -1, dtype=np.int64)
+    index[keep] = np.arange(len(keep))
+    return pts[keep], index[hull.simplices]
+
+
+def _sphere_crossing(p: FloatArray, q: FloatArray, centre: FloatArray, radius: float) -> FloatArray:
+    """The point where the segment from ``p`` (inside the sphere) to ``q`` (outside) crosses
+    its surface."""
+    d = q - p
+    f = p - centre
+    a, b, c = float(d @ d), 2.0 * float(f @ d), float(f @ f) - radius * radius
+    t = (-b + np.sqrt(max(b * b - 4.0 * a * c, 0.0))) / (2.0 * a)
+    return np.asarray(p + min(max(t, 0.0), 1.0) * d, dtype=float)
+
+
+def clip_outside_sphere(
+    points: FloatArray, triangles: NDArray[np.int64], centre: FloatArray, radius: float
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """The part of a triangulated surface outside a sphere, as points (n, 3) and edges (m, 2)
+    for ``fit_capsules``: each triangle's vertices outside the sphere and the points where its
+    edges cross the sphere's surface, joined in order round the triangle. A triangle's part
+    outside the sphere lies in the convex hull of those points (the sphere cuts each face in a
+    disc, whose boundary bulges away from the vertices inside it), so capsules holding them
+    hold, with the sphere, the whole surface. Empty arrays when every vertex is inside."""
+    p = np.asarray(points, dtype=float)
+    inside = np.linalg.norm(p - centre, axis=1) <= radius
+    out_pts: list[FloatArray] = []
+    out_edges: list[tuple[int, int]] = []
+    for tri in np.asarray(triangles, dtype=np.int64):
+        ring: list[FloatArray] = []
+        for k in range(3):
+            i, j = int(tri[k]), int(tri[(k + 1) % 3])
+            if not inside[i]:
+                ring.append(p[i])
+            if inside[i] != inside[j]:
+                a, b = (p[i], p[j]) if inside[i] else (p[j], p[i])
+                ring.append(_sphere_crossing(a, b, centre, radius))
+        n0 = len(out_pts)
+        out_pts += ring
+        if len(ring) > 1:
+            out_edges += [(n0 + k, n0 + (k + 1) % len(ring)) for k in range(len(ring))]
+    if not out_pts:
+        return np.zeros((0, 3)), np.zeros((0, 2), dtype=np.int64)
+    return np.array(out_pts), np.array(out_edges, dtype=np.int64).reshape(-1, 2)
+
+
 def _shape_capsules(geometry: Any) -> list[tuple[FloatArray, FloatArray, float]]:
     """The enclosing capsules of a coal shape in its own frame (one, or slices of a flat one)."""
     kind = type(geometry).__name__
@@ -366,6 +423,69 @@ def _part(robot: Robot, leg: str, joint: int, a: FloatArray, b: FloatArray, r: f
     return "hip"
 
 
+def _shortened(
+    piece: tuple[FloatArray, FloatArray, float], points: FloatArray
+) -> tuple[FloatArray, FloatArray, float]:
+    """The shortest sub-segment of a capsule's axis that, with the same radius, still holds
+    ``points`` (n, 3), all inside the capsule: it holds their convex hull too."""
+    a, b, r = piece
+    ab = b - a
+    length = float(np.linalg.norm(ab))
+    if length < 1e-12:
+        return piece
+    u = ab / length
+    t = (points - a) @ u
+    d2 = np.sum((points - a) ** 2, axis=1) - t * t
+    reach = np.sqrt(np.maximum(r * r - d2, 0.0))
+    t1 = min(float(np.max(t - reach)), length)
+    t0 = max(float(np.min(t + reach)), 0.0)
+    if t0 > t1:
+        t0 = t1 = 0.5 * (t0 + t1)
+    return a + t0 * u, a + t1 * u, r
+
+
+def _clipped_at_foot(
+    robot: Robot,
+    leg: str,
+    joint: int,
+    go: Any,
+    placed: list[tuple[FloatArray, FloatArray, float]],
+) -> tuple[list[tuple[FloatArray, FloatArray, float]], list[str]] | None:
+    """A lower-leg element carried by the foot's joint that reaches into the foot sphere, as
+    capsules of its part outside the sphere (``clip_outside_sphere``) plus the foot sphere
+    itself (part ``foot``): together they hold the element, and the capsule fitted to the
+    whole element would reach past the foot sphere's bottom (a box or mesh ending inside the
+    foot is enclosed by a capsule whose rounded end pokes out below it). None when the element
+    is not on the foot's joint, is a sphere or capsule, or stays out of the foot sphere."""
+    model = robot.model
+    frame = model.frames[robot.foot_frame_ids[leg]]
+    if joint != int(frame.parentJoint) or type(go.geometry).__name__ in ("Sphere", "Capsule"):
+        return None
+    centre = np.asarray(frame.placement.act(robot.foot_offset[leg]), dtype=float)
+    rf = float(robot.foot_radius[leg])
+    m = go.placement
+    pts = np.asarray(geometry_points(go.geometry), dtype=float) @ np.asarray(m.rotation).T
+    pts = pts + np.asarray(m.translation, dtype=float)
+    if not np.any(np.linalg.norm(pts - centre, axis=1) < rf):
+        return None
+    surface = _hull_surface(pts)
+    if surface is None:
+        return None
+    outside, edges = clip_outside_sphere(surface[0], surface[1], centre, rf)
+    if len(outside):
+        # The least volume of a refit and, for a single capsule, the same one shortened.
+        tries = [fit_capsules(outside, edges)]
+        if len(placed) == 1:
+            tries.append([_shortened(placed[0], outside)])
+        best = min(tries, key=lambda ps: sum(_capsule_volume(*c) for c in ps))
+    else:
+        best = []
+    if sum(_capsule_volume(*c) for c in best) >= sum(_capsule_volume(*c) for c in placed):
+        return None
+    parts = [_part(robot, leg, joint, a, b, r) for a, b, r in best]
+    return [*best, (centre, centre.copy(), rf)], [*parts, "foot"]
+
+
 def _chain_capsules(robot: Robot, leg: str) -> list[Capsule]:
     """Capsules along the leg's chain (joint origins to the foot sphere centre)."""
     model = robot.model
@@ -416,14 +536,19 @@ def _build(robot: Robot) -> RobotCapsules:
         if joint not in leg_of and joint != 1:
             notes.append(f"{go.name}: on joint {model.names[joint]}, neither a leg nor the base")
             continue
-        for a, b, r in pieces:
-            a_j = np.asarray(m.act(a), dtype=float)
-            b_j = np.asarray(m.act(b), dtype=float)
-            if joint in leg_of:
-                leg = leg_of[joint]
-                part = _part(robot, leg, joint, a_j, b_j, r)
+        placed = [(np.asarray(m.act(a), dtype=float), np.asarray(m.act(b), dtype=float), r)
+                  for a, b, r in pieces]  # fmt: skip
+        if joint in leg_of:
+            leg = leg_of[joint]
+            parts = [_part(robot, leg, joint, a, b, r) for a, b, r in placed]
+            if any(part != "foot" for part in parts):
+                clipped = _clipped_at_foot(robot, leg, joint, go, placed)
+                if clipped is not None:
+                    placed, parts = clipped
+            for (a_j, b_j, r), part in zip(placed, parts, strict=True):
                 per_leg[leg].append(Capsule(str(go.name), leg, part, joint, a_j, b_j, r))
-            else:
+        else:
+            for a_j, b_j, r in placed:
                 base.append(Capsule(str(go.name), "", "base", joint, a_j, b_j, r))
     caps: list[Capsule] = []
     for leg in LEGS:

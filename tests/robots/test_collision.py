@@ -147,3 +147,21 @@ def test_flat_trunks_are_sliced_not_wrapped_in_one_fat_capsule(name: str) -> Non
     ks = [k for k, n in enumerate(caps.names) if n == str(go.name)]
     lowest = min(min(a[k][2], b[k][2]) - caps.radius[k] for k in ks)
     assert bottom - lowest < 0.5 * (top - bottom), (name, bottom - lowest, top - bottom)
+
+
+@pytest.mark.parametrize("name", robots.KNOWN + DESCRIBED)
+def test_no_lower_leg_capsule_reaches_below_the_standing_foot(name: str) -> None:
+    """Standing on flat ground, only the foot touches: no shin, thigh or hip capsule reaches
+    below the foot sphere's bottom (a capsule fitted to a whole shank mesh that ends inside
+    the foot once poked 12.2 mm below it on laikago, 0.9 mm on mini_cheetah; the mesh itself
+    stays inside the foot sphere there, checked against the URDF's vertices)."""
+    robot = _load(name)
+    caps = robot_capsules(robot)
+    q = robot.q_standing
+    a, b = caps.world(robot, q)
+    centres = robot.sphere_centres(q)
+    for leg in robots.LEGS:
+        bottom = float(centres[leg][2]) - robot.foot_radius[leg]
+        mine = [i for i, c in enumerate(caps.capsules) if c.leg == leg and c.part != "foot"]
+        lowest = min(min(a[i][2], b[i][2]) - caps.radius[i] for i in mine)
+        assert lowest >= bottom, (name, leg, (bottom - lowest) * 1000)

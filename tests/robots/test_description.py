@@ -182,27 +182,16 @@ def warm_kernels() -> None:
     feasible_region([Contact(p, (0, 0, 1), 0.6) for p in feet], "exact")
 
 
-#: measured with leg collisions on (the planner's default since this stop): step 1 fails
-COLLISION_FAILURES = {
-    "laikago": "leg collisions on (the default): step 1 fails, every leg: the RF shin "
-    "(FR_lower_leg_0) 2.1 mm inside the 3 cm rough terrain at (0.197, -0.129, 0.031) during the "
-    "body shift; the LH and LF swings hit at s=0 (the lower-leg collision capsules, fitted to "
-    "the URDF's boxes, reach the ground beside the stance foot)",
-    "mini_cheetah": "leg collisions on (the default): step 1 fails, every leg: the LH shin "
-    "(shank_hl_0) 0.3 mm inside the 3 cm rough terrain at (-0.191, 0.089, 0.017) during the "
-    "body shift (18 attempts)",
-}
-
-
 def _crawl_cases() -> list:
-    cases = []
-    for spec in ("flat", "rough:seed=3,amplitude=0.03"):
-        for name in NAMES:
-            marks = []
-            if spec != "flat" and name in COLLISION_FAILURES:
-                marks = [pytest.mark.xfail(strict=True, reason=COLLISION_FAILURES[name])]
-            cases.append(pytest.param(spec, name, marks=marks, id=f"{spec}-{name}"))
-    return cases
+    # With leg collisions on (the default), laikago and mini_cheetah on 3 cm rough ground once
+    # failed at step 1: their lower-leg capsules, fitted to the whole shank mesh, poked out past
+    # the foot sphere (12.2 and 0.9 mm below its bottom standing). The shank's part inside the
+    # foot sphere is now held by that sphere (robots.collision.clip_outside_sphere).
+    return [
+        pytest.param(spec, name, id=f"{spec}-{name}")
+        for spec in ("flat", "rough:seed=3,amplitude=0.03")
+        for name in NAMES
+    ]
 
 
 @pytest.mark.slow
