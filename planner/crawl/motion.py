@@ -29,7 +29,9 @@ from stability.geometry import signed_distance
 
 IK_TOL = 1e-5  #: m, how far a foot may miss its target
 ZMP_CHECK = 0.99  #: share of ``zmp_share`` a timed shift's own check allows
-JOINT_TOL = 1e-9  #: rad, joint-limit excess tolerated
+#: rad, joint-limit excess tolerated: what the body-pose QP accepts (body_pose.py); at 1e-9 a
+#: lift-off pose 2e-9 rad past a knee limit failed every swing (go2 on 5 cm stairs, step 21)
+JOINT_TOL = 1e-6
 
 
 RAISES = (0.02, 0.05, 0.1)  #: m of extra swing clearance tried when the leg would hit
