@@ -29,7 +29,9 @@ class Course:
     """One course: ``spec`` (terrain spec), ``start`` and ``goal`` ((x, y, yaw); m, rad),
     ``reachable`` (False: there is no route and the plan must fail naming ``blocked``, a
     phrase its reason contains), ``obstacles`` (True when a fixed-heading walk straight at
-    the goal is not expected to work: blocks, walls, keep-outs, slippery patches)."""
+    the goal is not expected to work: blocks, walls, keep-outs, slippery patches), ``turns``
+    (True when the body must turn or move sideways on the way: a robot with sagittal legs,
+    which can do neither with its feet down, must refuse it)."""
 
     name: str
     spec: str
@@ -38,6 +40,7 @@ class Course:
     reachable: bool = True
     obstacles: bool = False
     blocked: str = ""
+    turns: bool = False
 
 
 def _r(v: float) -> str:
@@ -60,7 +63,7 @@ def courses_for(robot: Robot) -> dict[str, Course]:
     def add(c: Course) -> None:
         out[c.name] = c
 
-    add(Course("u-turn", "flat", (0.0, 0.0, 0.0), (-1.2 * fl, 0.0, math.pi)))
+    add(Course("u-turn", "flat", (0.0, 0.0, 0.0), (-1.2 * fl, 0.0, math.pi), turns=True))
     t = 0.15  # m, thickness of a block or a wall
     a = 1.0 * fl
     b = a + t + 1.8 * fl  # room to cross over between the blocks
@@ -74,6 +77,7 @@ def courses_for(robot: Robot) -> dict[str, Course]:
             (0.0, 0.0, 0.0),
             (b + t + 1.0 * fl, 0.0, 0.0),
             obstacles=True,
+            turns=True,
         )
     )
     half = 0.5 * fw + 0.08  # a passage 16 cm wider than the footprint
@@ -89,6 +93,7 @@ def courses_for(robot: Robot) -> dict[str, Course]:
             (0.0, 0.6 * fw, 0.0),
             (x1 + 0.8 * fl, 0.0, 0.0),
             obstacles=True,
+            turns=True,
         )
     )
     add(
@@ -97,6 +102,7 @@ def courses_for(robot: Robot) -> dict[str, Course]:
             "slope:angle=15,direction=90",
             (0.0, 0.0, 0.0),
             (1.0 * fl, 0.4 * fl, 90 * deg),
+            turns=True,
         )
     )
     rise, run = round(0.15 * leg, 3), round(max(0.25, 0.9 * fl), 3)
@@ -118,6 +124,7 @@ def courses_for(robot: Robot) -> dict[str, Course]:
             (0.0, 0.0, 0.0),
             (p1 + 0.8 * fl, 0.0, 0.0),
             obstacles=True,
+            turns=True,
         )
     )
     # Standing on the stairs: the first riser under the robot's middle, walking on up.

@@ -11,6 +11,12 @@ out of a disc around the stuck spot (``find_route(..., grid=previous.grid, avoid
 at most ``max_reroutes`` times. When no route exists, the plan fails at once with the
 ``RouteNotFound`` reason naming the blocked region (no frames).
 
+A robot whose legs have no abduction joint (``CrawlKinematics.planar``, solo8) can neither
+turn nor move sideways with its feet down (docs/planner.md, "Sagittal legs"): it walks the
+straight line it faces along (forwards or backwards), searched only to name what blocks it,
+never re-routed; a goal off that line, a goal yaw off its heading or a straight line that only
+a detour avoids fails at once with a reason starting "no route its legs allow".
+
 The plan's ``extra["route"]`` holds the route poses followed (the last one when re-routed),
 ``extra["routes"]`` every route searched, ``extra["stats"]["route_seconds"]`` (CPU) and
 ``extra["stats"]["reroutes"]``.
@@ -27,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from planner.crawl.options import CrawlOptions
-from planner.crawl.planner import CrawlPlanner
-from planner.crawl.route import Route
+from planner.crawl.planner import POSITION_TOL, YAW_TOL, CrawlPlanner
+from planner.crawl.route import Route, wrap_angle
 from planner.crawl.route_blockage import RouteNotFound
 from planner.crawl.route_search import RouteOptions, RouteResult, find_route, robot_footprint
 from planner.crawl.state import PlanningFailure
@@ -138,10 +144,26 @@ class Navigator:
         t0 = time.perf_counter()
         s, g = _pose(start, "start"), _pose(goal, "goal")
         s3 = np.array([s[0], s[1], start_yaw(s, g)])
-        try:
-            res = self.route(s3, g)
-        except RouteNotFound as exc:
-            return self._no_route(s, g, exc, t0)
+        if self.planner.kin.planar:
+            why = off_axis(s3, g)
+            if why:
+                return self._no_route(s, g, self._sagittal(why), t0)
+            res: RouteResult | None = None
+            if not straight_is_clear(self.robot, self.terrain, s3, g, self.nav):
+                try:
+                    res = self.route(s3, g)
+                except RouteNotFound as exc:
+                    return self._no_route(s, g, exc, t0)
+                why = route_off_axis(res.poses, s3)
+                if why:
+                    return self._no_route(s, g, self._sagittal(why, res.seconds), t0)
+            if res is None:
+                res = self._straight(s3, g)
+        else:
+            try:
+                res = self.route(s3, g)
+            except RouteNotFound as exc:
+                return self._no_route(s, g, exc, t0)
         routes = [res]
         plan = self.planner.plan(s, g, route=self._as_route(res))
         avoid: list[tuple[float, float, float]] = []
@@ -183,6 +205,29 @@ class Navigator:
             except RouteNotFound:
                 raise exc from None
 
+    def _sagittal(self, why: str, seconds: float = 0.0) -> RouteNotFound:
+        """The failure of a robot whose legs have no abduction joint (``CrawlKinematics.planar``)
+        asked for a turn or a sideways move: with three or four feet down its body can neither
+        yaw nor move sideways (docs/planner.md, "Sagittal legs"), so a crawl keeps its heading
+        and its line."""
+        reason = (
+            f"no route its legs allow: {self.robot.name}'s legs have no abduction joint, so "
+            f"with its feet down its body can neither turn nor move sideways; {why}"
+        )
+        return RouteNotFound(reason, None, "sagittal legs", None, seconds)
+
+    def _straight(self, s3: np.ndarray, g: np.ndarray) -> RouteResult:
+        """The straight route from ``s3`` to ``g`` at the start's heading (no search)."""
+        t0 = time.process_time()
+        g3 = np.array([g[0], g[1], s3[2]])
+        grid = traversability_grid(
+            self.terrain, _area(s3, g3, self.footprint), self.nav.route.traversability
+        )
+        poses = np.vstack((s3, g3))
+        length = float(np.hypot(*(g3[:2] - s3[:2])))
+        return RouteResult(poses, length, length, grid, time.process_time() - t0,
+                           self.footprint, self.nav.route)  # fmt: skip
+
     def _as_route(self, res: RouteResult) -> Route:
         return Route.from_poses(res.poses, turn_radius=self.planner.turn_radius)
 
@@ -191,6 +236,7 @@ class Navigator:
         the robot has not moved, not at the start, not for ``max_steps``)."""
         return (
             plan.status != "reached"
+            and not self.planner.kin.planar  # its one line: a route around would turn
             and bool(plan.steps)
             and "failures" in plan.extra
             and len(plan.steps) < self.planner.options.max_steps
@@ -237,6 +283,47 @@ class Navigator:
         stats["seconds"] = time.perf_counter() - t0
         times = [st.seconds for st in plan.steps]
         stats["step_seconds_median"] = float(np.median(times)) if times else None
+
+
+def off_axis(start: np.ndarray, goal: np.ndarray) -> str:
+    """Why a robot that can neither turn nor move sideways cannot walk from ``start`` (x, y,
+    yaw) to ``goal`` (x, y[, yaw]) (m, rad): the goal off its line by more than
+    ``POSITION_TOL``, or a goal yaw more than ``YAW_TOL`` from its heading; "" when it can."""
+    heading = np.array([math.cos(start[2]), math.sin(start[2])])
+    d = goal[:2] - start[:2]
+    side = abs(float(heading[0] * d[1] - heading[1] * d[0]))
+    out = []
+    if side > POSITION_TOL:
+        out.append(f"the goal is {side:.3f} m off the line it faces along")
+    if goal.size == 3:
+        turn = abs(wrap_angle(float(goal[2]) - float(start[2])))
+        if turn > YAW_TOL:
+            out.append(f"the goal pose is turned {math.degrees(turn):.0f} deg from its heading")
+    return " and ".join(out)
+
+
+def route_off_axis(poses: np.ndarray, start: np.ndarray) -> str:
+    """Why a searched route (N, 3) is not one a robot that keeps its heading and its line can
+    follow from ``start`` (x, y, yaw); "" when it is."""
+    heading = np.array([math.cos(start[2]), math.sin(start[2])])
+    d = poses[:, :2] - start[:2]
+    side = float(np.max(np.abs(heading[0] * d[:, 1] - heading[1] * d[:, 0])))
+    turn = float(np.max(np.abs([wrap_angle(float(y) - float(start[2])) for y in poses[:, 2]])))
+    if side <= POSITION_TOL and turn <= YAW_TOL:
+        return ""
+    return (
+        f"the straight line is blocked and the route around it goes {side:.2f} m sideways and "
+        f"turns {math.degrees(turn):.0f} deg"
+    )
+
+
+def _area(
+    s3: np.ndarray, g3: np.ndarray, footprint: tuple[float, float]
+) -> tuple[float, float, float, float]:
+    """The xy box (m) around a straight walk, padded by the footprint's diagonal."""
+    pad = math.hypot(*footprint)
+    return (min(s3[0], g3[0]) - pad, max(s3[0], g3[0]) + pad,
+            min(s3[1], g3[1]) - pad, max(s3[1], g3[1]) + pad)  # fmt: skip
 
 
 def straight_is_clear(
@@ -289,4 +376,12 @@ def _joined(first: Plan, more: Plan) -> Plan:
     return first
 
 
-__all__ = ["NavigateOptions", "Navigator", "plan_route", "start_yaw", "straight_is_clear"]
+__all__ = [
+    "NavigateOptions",
+    "Navigator",
+    "off_axis",
+    "plan_route",
+    "route_off_axis",
+    "start_yaw",
+    "straight_is_clear",
+]

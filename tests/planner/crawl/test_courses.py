@@ -32,24 +32,21 @@ DEAD_END_CPU = 5.0  #: s: a dead end fails faster than this
 
 #: (robot, course) -> why it does not reach yet (strict: the test fails once it does)
 XFAIL: dict[tuple[str, str], str] = {}
-_SOLO8 = "solo8 (sagittal legs) measured with leg collisions on (benchmarks/bench_navigation.py): "
+_SOLO8 = "solo8 (sagittal legs) measured with leg collisions on: "
 XFAIL.update({
-    ("solo8", "u-turn"): _SOLO8 + "21 steps, 1 re-route, then step 12 of the new route: RH no "
-    "foothold near (-0.59, -0.03), 0 spots on its leg's plane",
-    ("solo8", "slalom"): _SOLO8 + "15 steps, 1 re-route, then step 13: RH no foothold near "
-    "(-0.43, -0.02), 0 spots on its leg's plane",
-    ("solo8", "passage"): _SOLO8 + "0 steps: stopped 1.568 m from the goal pose",
-    ("solo8", "cross-slope-turn"): _SOLO8 + "step 1, LF: no body pose, foot LF unreachable at "
-    "(0.20, 0.21)",
-    ("solo8", "stairs-30deg"): _SOLO8 + "24 steps, 3 re-routes, then step 3: body shift puts the "
-    "RH shin 0.8 mm into the first tread at (0.271, -0.015, 0.048)",
-    ("solo8", "slippery-patch"): _SOLO8 + "0 steps: stopped 1.220 m from the goal pose",
-    ("solo8", "start-on-stairs"): _SOLO8 + "9 steps, then step 10, LH: no body pose, foot LH "
-    "unreachable at mid-swing by 0.1 mm; no route around (0.17, 0.15)",
-    ("solo8", "start-on-stones"): _SOLO8 + "0 steps: stopped 0.531 m from the goal pose",
+    ("solo8", "stairs-30deg"): _SOLO8 + "17 steps, then step 18, LH: the body shift "
+    "puts the RH shin 0.6 mm into the first tread at (0.271, -0.015, 0.048); RH and LF: shin "
+    "hits at lift-off (12 attempts)",
+    ("solo8", "start-on-stairs"): _SOLO8 + "11 steps, then step 12: no body pose "
+    "for any leg (16 attempts), closest RF at (0.62, -0.15): foot unreachable at mid-swing by "
+    "under 0.05 mm",
+    ("solo8", "start-on-stones"): _SOLO8 + "0 steps: the LF and RF feet find no "
+    "foothold nearer their final targets on their legs' lines (stopped 0.531 m from the goal)",
 })  # fmt: skip
 
 CASES = matrix_sample(COURSE_ROBOTS, COURSE_NAMES, 2)
+#: robots whose legs have no abduction joint (planner.crawl.kinematics.CrawlKinematics.planar)
+SAGITTAL = ("solo8",)
 
 
 def _marks(robot: str, course: str) -> list:
@@ -123,6 +120,12 @@ def test_course(robot_name: str, course_name: str) -> None:
     t0 = time.process_time()
     plan = plan_route(robot, terrain, course.start, course.goal)
     cpu = time.process_time() - t0
+    if course.turns and robot_name in SAGITTAL:
+        # It cannot (test_sagittal_legs_can_neither_turn_nor_sidestep): refused at once.
+        assert plan.status == "failed" and not plan.frames, plan.reason
+        assert plan.reason is not None and plan.reason.startswith("no route its legs allow")
+        assert cpu < DEAD_END_CPU, f"{cpu:.2f} s CPU to refuse it"
+        return
     if not course.reachable:
         assert plan.status == "failed"
         assert not plan.frames
@@ -143,6 +146,48 @@ def test_course(robot_name: str, course_name: str) -> None:
     route = np.asarray(plan.extra["route"])
     assert route.shape[1] == 3
     assert np.allclose(route[-1, :2], course.goal[:2], atol=1e-6)
+
+
+@pytest.mark.parametrize("terrain_spec", ["flat", "rough:seed=3,amplitude=0.03"])
+def test_sagittal_legs_can_neither_turn_nor_sidestep(terrain_spec: str) -> None:
+    """solo8 standing with its four foot-sphere centres fixed in the world (on flat and on
+    rough ground, by its own leg IK): every base twist its joints allow, from the null space
+    of the feet's Pinocchio Jacobians (base and joint columns together), has no yaw rate and
+    no sideways velocity of the feet's line; so no sequence of crawl steps (a swing moves no
+    foot that is down, the body holds still) turns it or moves it sideways, whatever the
+    feet's spacing. solo12, with abduction, can do both."""
+    from planner.posture import standing_on
+
+    terrain = terrain_from_spec(terrain_spec)
+    for name, expect_locked in (("solo8", True), ("solo12", False)):
+        robot = robots.load(name)
+        q = standing_on(robot, terrain, (0.05, 0.02))
+        model, data = robot.model, robot.model.createData()
+        pin.computeJointJacobians(model, data, q)
+        pin.framesForwardKinematics(model, data, q)
+        rows = []
+        for leg, fid in robot.foot_frame_ids.items():
+            offset = pin.SE3(np.eye(3), np.asarray(robot.foot_offset[leg], dtype=float))
+            frame = model.frames[fid]
+            jac = pin.getFrameJacobian(
+                model, data, frame.parentJoint, frame.placement * offset, pin.LOCAL_WORLD_ALIGNED
+            )
+            rows.append(jac[:3])
+        _, sv, vt = np.linalg.svd(np.vstack(rows))
+        null = vt[int(np.sum(sv > 1e-9 * sv[0])) :]
+        base = null[:, :6]  # free-flyer tangent: linear (base frame), angular (base frame)
+        rot = pin.Quaternion(np.asarray(q[3:7])).toRotationMatrix()
+        omega = base[:, 3:] @ rot.T  # world angular velocity of each null-space motion
+        v = base[:, :3] @ rot.T
+        yaw = float(np.max(np.abs(omega[:, 2]))) if len(null) else 0.0
+        # sideways: the base point under the feet's line moves across it (at the feet height)
+        h = float(q[2] - np.mean([c[2] for c in robot.sphere_centres(q).values()]))
+        side = v[:, 1] + h * omega[:, 0] if len(null) else np.zeros(0)
+        sway = float(np.max(np.abs(side))) if len(null) else 0.0
+        if expect_locked:
+            assert yaw < 1e-9 and sway < 1e-6, (name, terrain_spec, yaw, sway)
+        else:
+            assert yaw > 0.01 and sway > 0.01, (name, terrain_spec, yaw, sway)
 
 
 def test_collision_check_sees_a_leg_in_a_block() -> None:
