@@ -57,10 +57,19 @@ def clearance_ahead(
     s`` (rotation ``rot``) for each horizontal shift ``s`` of ``shifts``; ``inf`` when no such
     pose reaches the foot (reach is checked elsewhere)."""
     qs = []
+    axis = kin.plane_axis[leg]
     for s in shifts:
         p = np.asarray(base, dtype=float).copy()
         p[:2] += np.asarray(s, dtype=float)[:2]
         sol = kin.solve_feet(kin.with_base(q, p, rot), {leg: centre})
+        if sol.worst > _IK_TOL and axis is not None:
+            # A planar leg (no abduction) reaches only its plane: the body, shifted along the
+            # heading with a slight yaw or sway, carries the plane a little off the foot
+            # (0.2 to 0.3 mm on solo8, enough to skip every pose and call the leg clear).
+            # Move the base across to the foot, as the walk's own body poses do.
+            n = rot @ np.asarray(axis, dtype=float)
+            p = p + n * float(n @ sol.residuals[leg])
+            sol = kin.solve_feet(kin.with_base(q, p, rot), {leg: centre})
         if sol.worst <= _IK_TOL:
             qs.append(sol.q)
     if not qs:
@@ -119,21 +128,26 @@ def clear_tries(
     research: Callable[[float], Sequence[S]],
 ) -> list[S]:
     """The footholds to try, in order: ``tries`` (best first) with the clear ones first
-    (``clear_first``); when none is clear, the clear ones among the best ``len(tries)`` of
+    (``clear_first``); when some are not clear, the clear ones among the best ``len(tries)`` of
     ``research(extra)`` (the search again with its edge radius grown by ``extra`` m, for each of
-    ``EDGE_WIDENINGS`` until one gives some) go first: a foothold farther from the rim."""
+    ``EDGE_WIDENINGS`` until one gives some) go before those: a foothold farther from the
+    rim."""
     args = (kin, collisions, q, leg)
     order, n = clear_first(*args, [(f.position, f.normal) for f in tries], base, rot, heading,
                            stride)  # fmt: skip
     out = [tries[i] for i in order]
-    if n or not out:
+    if n == len(out):
         return out
+    # Some (or all) hit later: the clear ones of a search farther from the rims go before
+    # them (a clear candidate may still fail its step; a hit one leads to a stuck step later:
+    # solo8 on a 4 cm step took a hind foot 5.5 cm before the riser whose shin met the rim
+    # two steps on).
     for extra in EDGE_WIDENINGS:
         more = list(research(extra))[: len(tries)]
-        order, n = clear_first(*args, [(f.position, f.normal) for f in more], base, rot,
-                               heading, stride)  # fmt: skip
-        if n:
-            return [more[i] for i in order[:n]] + out
+        order2, n2 = clear_first(*args, [(f.position, f.normal) for f in more], base, rot,
+                                 heading, stride)  # fmt: skip
+        if n2:
+            return out[:n] + [more[i] for i in order2[:n2]] + out[n:]
     return out
 
 

@@ -34,9 +34,9 @@ DEAD_END_CPU = 5.0  #: s: a dead end fails faster than this
 XFAIL: dict[tuple[str, str], str] = {}
 _SOLO8 = "solo8 (sagittal legs) measured with leg collisions on: "
 XFAIL.update({
-    ("solo8", "stairs-30deg"): _SOLO8 + "17 steps, then step 18, LH: the body shift "
-    "puts the RH shin 0.6 mm into the first tread at (0.271, -0.015, 0.048); RH and LF: shin "
-    "hits at lift-off (12 attempts)",
+    ("solo8", "stairs-30deg"): _SOLO8 + "18 steps, then step 19, LF: the body shift "
+    "puts the RH shin under 0.05 mm into the first tread at (0.270, -0.016, 0.049); LH: leg "
+    "collision; RH: swing past joint limits (13 attempts)",
     ("solo8", "start-on-stairs"): _SOLO8 + "11 steps, then step 12: no body pose "
     "for any leg (16 attempts), closest RF at (0.62, -0.15): foot unreachable at mid-swing by "
     "under 0.05 mm",

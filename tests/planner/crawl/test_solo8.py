@@ -49,11 +49,14 @@ def test_solo8_legs_are_planar_and_the_others_are_not():
     assert not kin12.planar
 
 
-#: measured once leg collisions were checked by default (h-nav): not fixed in time
+#: measured with leg collisions on (the default): not fixed in time. The hind shins (knees
+#: forward) sweep the riser's rim as the body moves on over a hind foot 4 to 7 cm before it;
+#: the footholds on the tread beyond are out of the swing's reach from there.
 _STEP4CM = pytest.mark.xfail(
     strict=True,
-    reason="leg collisions on (the default): step 18, RH: its swing past joint limits by "
-    "0.011 rad for each of 4 footholds near (0.35, -0.15) (passed with collisions off)",
+    reason="leg collisions on (the default): 17 steps, then step 18, LH: the body shift puts "
+    "the RH shin 6.8 mm into the step's rim at (0.286, -0.149, 0.049) (its foot at x = 0.245, "
+    "the riser at 0.30); RH: its swing past joint limits (passed with collisions off)",
 )
 
 
