@@ -1,15 +1,16 @@
 """``run_sweep``: expand a spec, skip the cells already done, run the rest, write the table.
 
-The one entry of the CLI (``crawlstance sweep``) and of Python users (docs/sweep.md). Rows are
-written as they arrive (``planner.sweep.table``); a re-run with the same spec and directory runs
-only the cells missing from the table; Ctrl-C (KeyboardInterrupt) stops the workers, writes what
-is done and re-raises.
+The one entry of the CLI (``crawlstance sweep``) and of Python users (docs/sweep.md). Each row is
+on disk as it arrives, before the next is taken (``planner.sweep.table``); a re-run with the same
+spec and directory runs only the cells missing from the table; Ctrl-C (KeyboardInterrupt) stops
+the workers, writes what is done and re-raises.
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,6 +45,8 @@ def run_sweep(
     simulate: bool | None = None,
     progress: bool = True,
     batch: int = 64,
+    on_row: Callable[[dict[str, Any]], None] | None = None,
+    fsync: bool = True,
 ) -> SweepResult:
     """Run the sweep ``spec`` (a ``SweepSpec`` or a TOML path) into the directory ``out``.
 
@@ -51,12 +54,14 @@ def run_sweep(
     run on Ray instead (an already initialised Ray is used as it is); ``timeout``: seconds per
     cell (default the spec's); ``plans``: also write each cell's plan JSON under ``out/plans``;
     ``simulate``: run every plan in the whole-robot simulation (None: the spec's ``simulate``);
-    ``batch``: rows per part file."""
+    ``on_row``: called with each row once it is on disk; ``fsync``: sync each row to the disk
+    (False: to the operating system, which a killed driver does not lose but a power cut can);
+    ``batch``: unused (rows are written one by one; kept for compatibility)."""
     t0 = time.perf_counter()
     if not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
     out = Path(out)
-    table = ResultTable(out, spec.param_columns, batch=batch)
+    table = ResultTable(out, spec.param_columns, batch=batch, fsync=fsync)
     cells = spec.cells()
     done = table.done_ids()
     todo = [c for c in cells if c.id not in done]
@@ -82,6 +87,8 @@ def run_sweep(
     try:
         for row in rows:
             table.add(row)
+            if on_row is not None:
+                on_row(row)
             counts["ran"] += 1
             if row.get("status") in ("error", "failed"):
                 counts[row["status"]] += 1
@@ -92,7 +99,7 @@ def run_sweep(
         if close is not None:
             close()
         bar.close()
-        path = table.consolidate()
+        path = table.close()
         if started_ray:
             import ray as ray_module
 

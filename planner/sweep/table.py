@@ -1,16 +1,23 @@
-"""The sweep's result table: one row per cell, written to Parquet as results arrive.
+"""The sweep's result table: one row per cell, each row durable on disk as it arrives.
 
-Rows are buffered and written as one part file per batch under ``DIR/parts/`` (each written to a
-temporary name and renamed, so a part is whole or absent); ``DIR/results.parquet`` is the
-consolidation of every part (sorted by cell index, one row per cell id), rewritten at the end of a
-run and readable at any time. The parts are the record: a re-run reads them to skip the cells
-already done (docs/sweep.md, "Resume"). Columns and units: ``COLUMNS`` and docs/sweep.md.
+Every finished row is appended to ``DIR/journal.jsonl`` (one JSON object a line, written with
+one ``write`` and fsynced before the next row is taken), so a driver killed at any moment
+(SIGKILL, a power cut after the fsync) loses no finished row. ``DIR/results.parquet`` is the
+compacted table (sorted by cell index, one row per cell id): opening a ``ResultTable`` (a
+resume) and closing it (the end of a run, Ctrl-C) fold the journal into it, written under a
+temporary name, fsynced and renamed, before the journal is removed. A kill during a compaction
+leaves either the old table and the journal, or the new table and a journal whose rows it
+already holds: the record is always ``results.parquet`` plus the journal, read with the first
+row of each cell id (``read_results``), so no row is lost or counted twice; a torn last journal
+line (a kill inside the write) is ignored, and that cell runs again (docs/sweep.md, "Resume").
+Part files of earlier versions (``DIR/parts/part-*.parquet``) are read and folded in the same
+way. Columns and units: ``COLUMNS`` and docs/sweep.md.
 """
 
 from __future__ import annotations
 
+import json
 import os
-import time
 from pathlib import Path
 from typing import Any
 
@@ -62,94 +69,185 @@ COLUMNS: dict[str, tuple[pa.DataType, str]] = {
 }
 #: Columns that measure time: they differ from run to run (left out when tables are compared).
 TIMING = ("ms_per_step", "plan_seconds", "verify_seconds", "sim_seconds", "seconds")
-PARTS = "parts"
 RESULTS = "results.parquet"
+JOURNAL = "journal.jsonl"
+#: The part files of earlier versions (read and folded into ``results.parquet``, never written).
+PARTS = "parts"
+PARAM = "param:"
 
 
 def schema(param_columns: tuple[str, ...] = ()) -> pa.Schema:
     """The table's schema: the fixed columns, then one float column per swept parameter."""
     fields = [pa.field(name, kind) for name, (kind, _) in COLUMNS.items()]
-    fields += [pa.field(f"param:{p}", pa.float64()) for p in param_columns]
+    fields += [pa.field(f"{PARAM}{p}", pa.float64()) for p in param_columns]
     return pa.schema(fields)
 
 
 class ResultTable:
-    """The table of one sweep directory: ``add`` rows, ``flush`` them as a part file,
-    ``consolidate`` the parts into ``results.parquet``.
+    """The table of one sweep directory: ``add`` a row (durable when it returns), ``close``
+    (or ``consolidate``) to compact the journal into ``results.parquet``.
 
-    ``batch``: rows per part file; ``every``: seconds after which buffered rows are written
-    anyway (so a long cell never holds finished ones back for long)."""
+    Opening compacts what an earlier run left (its journal, old part files), so ``done_ids``
+    reads one file and the new journal starts empty. ``fsync``: sync each row to the disk
+    (False: to the operating system only, which survives a killed driver but not a power cut).
+    ``batch`` and ``every`` are accepted for compatibility and unused (rows are not buffered)."""
 
     def __init__(
-        self, out: str | Path, params: tuple[str, ...] = (), batch: int = 64, every: float = 5.0
+        self,
+        out: str | Path,
+        params: tuple[str, ...] = (),
+        batch: int = 64,
+        every: float = 5.0,
+        *,
+        fsync: bool = True,
     ) -> None:
+        del batch, every
         self.out = Path(out)
         self.schema = schema(params)
-        self.batch = batch
-        self.every = every
-        self._rows: list[dict[str, Any]] = []
-        self._since = time.monotonic()
-        self._seq = 0
-        (self.out / PARTS).mkdir(parents=True, exist_ok=True)
+        self.fsync = fsync
+        self.out.mkdir(parents=True, exist_ok=True)
+        self._fd: int | None = None
+        compact(self.out)
 
     def done_ids(self) -> set[str]:
-        """The ids of the cells already in the table (every part on disk)."""
-        table = read_parts(self.out, columns=["cell_id"])
+        """The ids of the cells already in the table."""
+        table = read_table(self.out, columns=["cell_id"])
         return set() if table is None else set(table.column("cell_id").to_pylist())
 
     def add(self, row: dict[str, Any]) -> None:
-        """Buffer a row; write the buffer when it is a batch, or old."""
-        if not self._rows:
-            self._since = time.monotonic()
-        self._rows.append(row)
-        if len(self._rows) >= self.batch or time.monotonic() - self._since >= self.every:
-            self.flush()
+        """Append ``row`` to the journal: on disk (fsynced) when this returns."""
+        data = (json.dumps(row, default=_plain, separators=(",", ":")) + "\n").encode()
+        if self._fd is None:
+            path = self.out / JOURNAL
+            self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+            if self.fsync:
+                _sync_dir(self.out)  # the journal's name is durable too
+        view = memoryview(data)
+        while view:
+            view = view[os.write(self._fd, view) :]
+        if self.fsync:
+            os.fsync(self._fd)
 
     def flush(self) -> None:
-        """Write the buffered rows as one part file (atomically: a temporary name, renamed)."""
-        if not self._rows:
-            return
-        table = pa.Table.from_pylist(self._rows, schema=self.schema)
-        self._seq += 1
-        name = f"part-{time.time_ns()}-{os.getpid()}-{self._seq:05d}.parquet"
-        tmp = self.out / PARTS / (name + ".tmp")
-        pq.write_table(table, tmp)
-        os.replace(tmp, self.out / PARTS / name)
-        self._rows = []
+        """Nothing to do: every row is written when added (kept for compatibility)."""
 
-    def consolidate(self) -> Path:
-        """Write ``results.parquet``: every part's rows, one per cell id, sorted by index."""
-        self.flush()
-        table = read_parts(self.out)
-        if table is None:
-            table = self.schema.empty_table()
-        path = self.out / RESULTS
-        tmp = path.with_name(path.name + ".tmp")
-        pq.write_table(table, tmp)
-        os.replace(tmp, path)
-        return path
+    def close(self) -> Path:
+        """Close the journal and compact it into ``results.parquet``; the table's path."""
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+        compact(self.out, self.schema)
+        return self.out / RESULTS
+
+    consolidate = close
 
 
-def read_parts(out: str | Path, columns: list[str] | None = None) -> pa.Table | None:
-    """Every part of a sweep directory as one table (the first row of each cell id, sorted by
-    index), or None when there is none. Temporary files of an interrupted write are ignored."""
-    files = sorted((Path(out) / PARTS).glob("part-*.parquet"))
-    if not files:
-        return None
+def compact(out: str | Path, empty: pa.Schema | None = None) -> bool:
+    """Fold the journal and any old part files of ``out`` into ``results.parquet`` (written
+    under a temporary name, fsynced, renamed), then remove them. True when something was
+    folded. ``empty``: the schema of the empty table written when there are no rows at all
+    (None: write nothing then)."""
+    out = Path(out)
+    journal = out / JOURNAL
+    parts = sorted((out / PARTS).glob("part-*.parquet"))
+    path = out / RESULTS
+    if not journal.exists() and not parts:
+        if empty is not None and not path.exists():
+            _write_atomic(empty.empty_table(), path)
+        return False
+    table = read_table(out)
+    if table is None:
+        table = (empty or schema()).empty_table()
+    _write_atomic(table, path)
+    for stale in [journal, *parts]:
+        stale.unlink(missing_ok=True)
+    _sync_dir(out)
+    return True
+
+
+def read_table(out: str | Path, columns: list[str] | None = None) -> pa.Table | None:
+    """The record of a sweep directory as one table: ``results.parquet``, old part files and
+    the journal, the first row of each cell id, sorted by index; None when there is no row."""
+    out = Path(out)
     want = None if columns is None else sorted(set(columns) | {"cell_id", "index"})
-    tables = [pq.read_table(f, columns=want) for f in files]
+    tables = []
+    if (out / RESULTS).exists():
+        tables.append(pq.read_table(out / RESULTS, columns=want))
+    for part in sorted((out / PARTS).glob("part-*.parquet")):
+        tables.append(pq.read_table(part, columns=want))
+    journal = read_journal(out / JOURNAL)
+    if journal is not None:
+        tables.append(journal if want is None else journal.select(want))
+    tables = [t for t in tables if t.num_rows]
+    if not tables:
+        return None
     table = pa.concat_tables(tables, promote_options="default")
     ids = table.column("cell_id").to_pylist()
     seen: set[str] = set()
     keep = [i for i, c in enumerate(ids) if not (c in seen or seen.add(c))]  # type: ignore[func-returns-value]
-    table = table.take(pa.array(keep, type=pa.int64()))
-    table = table.sort_by("index")
+    table = table.take(pa.array(keep, type=pa.int64())).sort_by("index")
     return table if columns is None else table.select(columns)
 
 
+def read_journal(path: str | Path) -> pa.Table | None:
+    """The rows of a journal file (None when absent or empty). A last line without its newline
+    (a write cut by a kill) is ignored unless it is a whole row."""
+    try:
+        text = Path(path).read_bytes().decode("utf-8", errors="replace")
+    except FileNotFoundError:
+        return None
+    rows = []
+    for line in text.split("\n"):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue  # the torn tail of a killed write
+        if isinstance(row, dict) and "cell_id" in row and "index" in row:
+            rows.append(row)
+    if not rows:
+        return None
+    params = sorted({k[len(PARAM) :] for r in rows for k in r if k.startswith(PARAM)})
+    return pa.Table.from_pylist(rows, schema=schema(tuple(params)))
+
+
+def read_parts(out: str | Path, columns: list[str] | None = None) -> pa.Table | None:
+    """The table as it stands (``read_table``; the name of earlier versions)."""
+    return read_table(out, columns)
+
+
 def read_results(out: str | Path) -> pa.Table:
-    """The sweep's table as it stands (the parts written so far, consolidated in memory)."""
-    table = read_parts(out)
+    """The sweep's table as it stands: every row written so far (during a run too)."""
+    table = read_table(out)
     if table is None:
-        raise FileNotFoundError(f"{out}: no sweep results (no {PARTS}/part-*.parquet)")
+        raise FileNotFoundError(f"{out}: no sweep results (no {RESULTS} or {JOURNAL})")
     return table
+
+
+def _plain(value: Any) -> Any:
+    """JSON for the numpy scalars a row may hold."""
+    item = getattr(value, "item", None)
+    if item is not None:
+        return item()
+    raise TypeError(f"a sweep row value of type {type(value).__name__} is not JSON: {value!r}")
+
+
+def _write_atomic(table: pa.Table, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    pq.write_table(table, tmp)
+    fd = os.open(tmp, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    os.replace(tmp, path)
+    _sync_dir(path.parent)
+
+
+def _sync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
