@@ -66,10 +66,15 @@ class _Worker:
         return self.begin() + timeout
 
     def kill(self) -> None:
+        """SIGKILL the worker's process, also while it is still in its initializer (its pid
+        then comes from the pool: a worker timed out while starting must not live on)."""
         self._read_pid()
+        pids = set(getattr(self.pool, "_processes", None) or ())
         if self.pid is not None:
+            pids.add(self.pid)
+        for pid in pids:
             try:
-                os.kill(self.pid, signal.SIGKILL)
+                os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
         self.pool.shutdown(wait=False, cancel_futures=True)

@@ -15,7 +15,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from planner.plan import load_plan
-from planner.sweep import TIMING, parse_spec, read_results, run_sweep
+from planner.sweep import TIMING, CellOptions, local, parse_spec, read_results, run_sweep
 from planner.sweep.local import DIED
 from planner.terrain import terrain_from_spec
 
@@ -28,7 +28,7 @@ def _spec(**kw):
         "robots": ["solo12"],
         "terrains": ["flat", "rough:seed=1,amplitude=0.02"],
         "goals": [[0.1, 0.0]],
-        "faults": ["none", "raise", "hang", "exit"],
+        "faults": ["none", "raise", "hang", "exit", "segfault"],
         "timeout": TIMEOUT,
     }
     base.update(kw)
@@ -37,6 +37,11 @@ def _spec(**kw):
 
 def _rows(out):
     return read_results(out).drop_columns(list(TIMING)).to_pylist()
+
+
+def _by_id(out):
+    """The rows without their index, by cell id."""
+    return {r["cell_id"]: {k: v for k, v in r.items() if k != "index"} for r in _rows(out)}
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +54,7 @@ def local_table(tmp_path_factory):
 def test_faults_are_error_rows_and_the_rest_complete(local_table):
     out, result = local_table
     rows = _rows(out)
-    assert result.cells == result.ran == len(rows) == 8
+    assert result.cells == result.ran == len(rows) == 10
     by_fault = {}
     for r in rows:
         by_fault.setdefault(r["fault"], []).append(r)
@@ -66,56 +71,107 @@ def test_faults_are_error_rows_and_the_rest_complete(local_table):
         ("raise", "RuntimeError: injected fault: the cell raised"),
         ("hang", f"timed out after {TIMEOUT:g} s"),
         ("exit", DIED),
+        ("segfault", DIED),
     ):
         assert [r["status"] for r in by_fault[kind]] == ["error", "error"]
         assert {r["error"] for r in by_fault[kind]} == {message}
-    assert result.errors == 6
+    assert result.errors == 8
     table = pq.read_table(out / "results.parquet")
-    assert table.num_rows == 8 and table.column("index").to_pylist() == list(range(8))
+    assert table.num_rows == 10 and table.column("index").to_pylist() == list(range(10))
 
 
 def test_ray_gives_the_same_table(local_table, tmp_path):
+    """The same cells on Ray, the segfault aside (each dead worker costs a warm-up, and `exit`
+    already kills one the same way): the same rows, keyed by cell id (the index shifts)."""
     ray = pytest.importorskip("ray")
     out, _ = local_table
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        run_sweep(_spec(), tmp_path, ray="auto", progress=False, plans=True)
+        faults = ["none", "raise", "hang", "exit"]
+        run_sweep(_spec(faults=faults), tmp_path, ray="auto", progress=False, plans=True)
     finally:
         ray.shutdown()
-    assert _rows(tmp_path) == _rows(out)
+    local, remote = _by_id(out), _by_id(tmp_path)
+    assert len(remote) == 8 and remote == {k: local[k] for k in remote}
 
 
-def test_a_killed_sweep_resumes_without_duplicates_or_gaps(tmp_path):
+def _spawned_children() -> set[int]:
+    """This process's live children that are spawned multiprocessing workers."""
+    out = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmd = (stat.parent / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if int(fields[1]) == os.getpid() and fields[0] != "Z" and b"spawn_main" in cmd:
+            out.add(int(stat.parent.name))
+    return out
+
+
+def test_a_worker_timed_out_while_starting_is_killed(monkeypatch):
+    """A cell whose worker is still starting when the start grace and the timeout are over is
+    an error row, and that worker (its pid not known yet) is killed, not left running."""
+    monkeypatch.setattr(local, "START_GRACE", 0.0)
+    before = _spawned_children()
+    cell = _spec(terrains=["flat"], faults=["none"]).cells()
+    rows = list(local.run_local(cell, CellOptions(), ("solo12",), 0.5, workers=1))
+    assert [(r["status"], r["error"]) for r in rows] == [("error", "timed out after 0.5 s")]
+    deadline = time.monotonic() + 30
+    while _spawned_children() - before and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not _spawned_children() - before
+
+
+_DRIVER = """
+import sys
+import time
+from planner.sweep import run_sweep
+
+def report(row):
+    print(row["cell_id"], repr(row["seconds"]), flush=True)
+
+if __name__ == "__main__":
+    run_sweep(sys.argv[1], sys.argv[2], workers=2, progress=False, on_row=report)
+"""
+
+
+def test_a_sweep_killed_after_n_rows_keeps_them_and_resumes_without_duplicates_or_gaps(tmp_path):
+    """SIGKILL the driver right after it reported its first row: that row is in the table
+    (not recomputed on resume: the same wall time, to the bit), nothing is run twice, and the
+    resumed table has every row once."""
     spec = tmp_path / "spec.toml"
     spec.write_text(
         'robots = ["solo12"]\nterrains = ["rough:seed=0..3,amplitude=0.02"]\ngoals = [[0.1, 0.0]]\n'
     )
     out = tmp_path / "out"
-    code = (
-        "import sys\nfrom planner.sweep import run_sweep\n"
-        "if __name__ == '__main__':\n"
-        f"    run_sweep({str(spec)!r}, {str(out)!r}, workers=2, batch=1, progress=False)\n"
-    )
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, "-c", code], env=env, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _DRIVER, str(spec), str(out)],
+        env=env, start_new_session=True, stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    assert proc.stdout is not None
     try:
-        t0 = time.monotonic()
-        while not list((out / "parts").glob("part-*.parquet")):
-            assert proc.poll() is None, "the sweep ended before it could be killed"
-            assert time.monotonic() - t0 < 600
-            time.sleep(0.2)
+        first = proc.stdout.readline()  # blocks until the driver reports a row
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
-    written = len(read_results(out))
-    assert 1 <= written < 4, written
+    reported = dict(line.split() for line in [first, *proc.stdout.read().splitlines()] if line)
+    assert reported, "the sweep ended before it reported a row"
+    assert not (out / "results.parquet").exists()  # killed: nothing was compacted
+    before = {r["cell_id"]: r for r in read_results(out).to_pylist()}
+    assert set(reported) <= set(before) and len(before) < 4, (reported, len(before))
     result = run_sweep(spec, out, workers=2, progress=False)
-    assert result.skipped == written and result.ran == 4 - written
-    raw = [pq.read_table(f) for f in sorted((out / "parts").glob("part-*.parquet"))]
-    ids = [i for t in raw for i in t.column("cell_id").to_pylist()]
-    assert len(ids) == len(set(ids)) == 4
+    assert result.skipped == len(before) and result.ran == 4 - len(before)
+    raw = pq.read_table(out / "results.parquet")
+    assert sorted(raw.column("index").to_pylist()) == [0, 1, 2, 3]  # each row once
+    assert not (out / "journal.jsonl").exists()
     rows = read_results(out).to_pylist()
-    assert [r["index"] for r in rows] == [0, 1, 2, 3]
+    for r in rows:
+        if r["cell_id"] in reported:
+            assert repr(r["seconds"]) == reported[r["cell_id"]]  # the row reported, kept
+        if r["cell_id"] in before:
+            assert r == before[r["cell_id"]]
     assert [r["terrain"] for r in rows] == [f"rough:seed={s},amplitude=0.02" for s in range(4)]
     assert all(r["status"] == "reached" for r in rows)
     again = run_sweep(spec, out, workers=2, progress=False)
