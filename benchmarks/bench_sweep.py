@@ -1,27 +1,53 @@
-"""Sweep throughput: plans per second on 1 and 2 local workers, per-cell cost and overhead of the
-local and Ray backends, and the arithmetic for a 10,000-cell sweep and for 100 Ray nodes.
+"""Sweep throughput: the cost of a cell (its distribution over the issue's example spec and over
+a cheap spec), plans per second on 1 and 2 local workers, the per-cell overhead of the local and
+Ray backends, the cost of writing a row, and the arithmetic for a 10,000-cell sweep and for 100
+Ray nodes; with ``--cells N``, an N-cell sweep run for real.
 
-    PYTHONPATH=. python benchmarks/bench_sweep.py [--cells 6] [--trivial 40] [--no-ray]
+    PYTHONPATH=. python benchmarks/bench_sweep.py [--throughput 6] [--trivial 40] [--sample 6]
+                                                  [--no-ray]
+    PYTHONPATH=. nice -n 19 python benchmarks/bench_sweep.py --cells 1000 [--workers 2]
 
-The cells are solo12 crawls of 0.3 m on rough ground (seeds 0..N-1). Cost: one cell run in this
-process after warm-up (CPU and wall). Throughput: the same cells through the local backend with
-1 and 2 workers, timed from the first row to the last (start-up excluded; printed apart).
-Overhead: cells that raise at once (``faults = ["raise"]``, no planning), whose rows arrive as
-fast as the backend can hand cells out and collect them. On a loaded machine compare the ratios
-of one run, not the wall times.
+Cost: cells run one by one in this process after warm-up (CPU and wall per cell), a sample of
+the issue's example spec (solo12 and a1, 1 m on rough and sloped ground) and of the cheap spec
+(solo12, 0.1 m on rough ground). Throughput: 0.3 m solo12 crawls on rough ground through the
+local backend with 1 and 2 workers, timed from the first row to the last (start-up printed
+apart). Overhead: cells that raise at once (``faults = ["raise"]``, no planning). ``--cells N``:
+``run_sweep`` over N cheap cells into a fresh directory: wall time, cells/s, the driver's CPU per
+row, the table's size, the resume time (a re-run with every cell done) and the driver's RSS
+along the run. On a loaded machine compare the ratios of one run, not the wall times.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
+import tempfile
 import time
+from pathlib import Path
 
-from planner.sweep import CellOptions, parse_spec, prepare, run_cell
+from planner.sweep import CellOptions, parse_spec, prepare, run_cell, run_sweep
 from planner.sweep.local import run_local
+from planner.sweep.table import JOURNAL, ResultTable
+
+EXAMPLE = {
+    "robots": ["solo12", "a1"],
+    "terrains": ["rough:seed=0..9,amplitude=0.02..0.06", "slope:angle=5..20"],
+    "goals": [[1.0, 0.0]],
+    "samples": 20,
+}
 
 
-def _spec(cells: int, faults: tuple[str, ...] = ("none",)) -> list:
+def cheap(cells: int) -> dict:
+    """The cheap spec: ``cells`` solo12 crawls of 0.1 m on rough ground (seeds 0..cells-1)."""
+    return {
+        "robots": ["solo12"],
+        "terrains": [f"rough:seed=0..{cells - 1},amplitude=0.02"],
+        "goals": [[0.1, 0.0]],
+    }
+
+
+def _rough(cells: int, faults: tuple[str, ...] = ("none",)) -> list:
     return parse_spec(
         {
             "robots": ["solo12"],
@@ -30,6 +56,14 @@ def _spec(cells: int, faults: tuple[str, ...] = ("none",)) -> list:
             "faults": list(faults),
         }
     ).cells()
+
+
+def rss_mb() -> float:
+    """This process's resident set size (MB, /proc)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    return float("nan")
 
 
 def _timed(rows) -> tuple[float, float, list[dict]]:
@@ -45,14 +79,117 @@ def _timed(rows) -> tuple[float, float, list[dict]]:
     return first - t0, end - first, out
 
 
+def _spread(values: list[float]) -> str:
+    q = statistics.quantiles(values, n=10, method="inclusive") if len(values) > 1 else values * 9
+    return (f"min {min(values):.2f}, median {statistics.median(values):.2f}, "
+            f"p90 {q[-1]:.2f}, max {max(values):.2f}")  # fmt: skip
+
+
+def cost_distribution(name: str, cells: list, k: int) -> list[float]:
+    """CPU seconds of ``k`` cells spread over ``cells`` (every len/k-th), one by one here."""
+    picked = cells[:: max(1, len(cells) // k)][:k]
+    prepare(tuple(dict.fromkeys(c.robot for c in picked)))
+    cpu, wall, status = [], [], []
+    for c in picked:
+        c0, w0 = time.process_time(), time.perf_counter()
+        row = run_cell(c, CellOptions())
+        cpu.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - w0)
+        status.append(row["status"])
+    print(f"| {name} | {len(cells)} | {len(picked)} | {_spread(cpu)} | "
+          f"{statistics.median(cpu) / statistics.median(wall):.2f} | "
+          f"{status.count('reached')}/{len(picked)} reached |")  # fmt: skip
+    return cpu
+
+
+def row_write_cost(n: int = 2000) -> dict[bool, float]:
+    """Seconds per ``ResultTable.add`` of a real row, with and without fsync."""
+    row = run_cell(parse_spec(cheap(1) | {"faults": ["raise"]}).cells()[0], CellOptions())
+    out = {}
+    for fsync in (True, False):
+        with tempfile.TemporaryDirectory() as d:
+            table = ResultTable(d, fsync=fsync)
+            t0 = time.perf_counter()
+            for i in range(n):
+                table.add(dict(row, cell_id=f"{i:016x}", index=i))
+            out[fsync] = (time.perf_counter() - t0) / n
+            t0 = time.perf_counter()
+            table.close()
+            compaction = time.perf_counter() - t0
+        kind = "fsync" if fsync else "no fsync"
+        print(f"row write ({kind}): {1e3 * out[fsync]:.3f} ms per row ({1 / out[fsync]:.0f} "
+              f"rows/s); compacting {n} rows {compaction:.2f} s")  # fmt: skip
+    return out
+
+
+def sweep_run(cells: int, workers: int, out: Path) -> None:
+    """``run_sweep`` over ``cells`` cheap cells into ``out``: the numbers of ``--cells``."""
+    spec = parse_spec(cheap(cells))
+    rss: list[tuple[int, float]] = [(0, rss_mb())]
+    journal = [0]
+    cell_seconds: list[float] = []
+
+    def on_row(row: dict) -> None:
+        n = len(cell_seconds) + 1
+        cell_seconds.append(row["seconds"])
+        if n % max(1, cells // 10) == 0 or n == cells:
+            rss.append((n, rss_mb()))
+            at, cpu = time.perf_counter() - w0, time.process_time() - c0
+            print(f"  {n} rows at {at:.0f} s, driver CPU {cpu:.1f} s, RSS {rss[-1][1]:.0f} MB",
+                  flush=True)  # fmt: skip
+        if n == cells:
+            journal[0] = (out / JOURNAL).stat().st_size
+
+    c0, w0 = time.process_time(), time.perf_counter()
+    result = run_sweep(spec, out, workers=workers, progress=False, on_row=on_row)
+    wall, driver = time.perf_counter() - w0, time.process_time() - c0
+    assert result.ran == cells, result
+    t0 = time.perf_counter()
+    again = run_sweep(spec, out, workers=workers, progress=False)
+    resume = time.perf_counter() - t0
+    assert again.ran == 0 and again.skipped == cells
+    size = (out / "results.parquet").stat().st_size
+    worker = sum(cell_seconds)
+    print(f"\n{cells}-cell sweep (cheap spec, {workers} workers, nice {os.nice(0)}): wall "
+          f"{wall:.0f} s ({cells / wall:.2f} cells/s), {result.failed} failed, "
+          f"{result.errors} errors")  # fmt: skip
+    print(f"cells' own wall time in their workers: {worker:.0f} s in all, "
+          f"{worker / cells:.2f} s per cell; the workers were busy {worker / (workers * wall):.0%} "
+          f"of the run")  # fmt: skip
+    print(f"driver: {driver:.1f} s CPU in all, {1e3 * driver / cells:.1f} ms per row (spec "
+          f"expansion, hand-out, collection, journal write and fsync, progress bar)")  # fmt: skip
+    print(f"table: results.parquet {size / 1e3:.0f} kB ({size / cells:.0f} B per row); journal "
+          f"before compaction {journal[0] / 1e3:.0f} kB")  # fmt: skip
+    print(f"resume with every cell done: {resume:.2f} s (expansion, reading the ids, no worker)")
+    print("driver RSS (rows done: MB): " + ", ".join(f"{n}: {m:.0f}" for n, m in rss))
+    print(f"10,000 such cells at this rate: {10_000 / (cells / wall) / 3600:.1f} h "
+          f"(extrapolated from {cells} measured cells, not run)")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--cells", type=int, default=6)
-    ap.add_argument("--trivial", type=int, default=40)
+    ap.add_argument("--cells", type=int, default=None, help="run an N-cell sweep (cheap spec)")
+    ap.add_argument("--workers", type=int, default=2, help="workers of --cells")
+    ap.add_argument("--out", default=None, help="directory of --cells (default: a temporary one)")
+    ap.add_argument("--throughput", type=int, default=6, help="cells of the 1/2-worker runs")
+    ap.add_argument("--trivial", type=int, default=40, help="no-op cells of the overhead runs")
+    ap.add_argument("--sample", type=int, default=6, help="cells of each cost distribution")
     ap.add_argument("--no-ray", action="store_true")
     args = ap.parse_args()
-    cells = _spec(args.cells)
+    if args.cells is not None:
+        if args.out is not None:
+            sweep_run(args.cells, args.workers, Path(args.out))
+        else:
+            with tempfile.TemporaryDirectory() as d:
+                sweep_run(args.cells, args.workers, Path(d))
+        return
     opts = CellOptions()
+    print("| spec | cells | run | CPU s per cell | CPU/wall | status |\n|---|---|---|---|---|---|")
+    example_cpu = cost_distribution("issue example (1 m)", parse_spec(EXAMPLE).cells(), args.sample)
+    cheap_cpu = cost_distribution(
+        "cheap (solo12 0.1 m)", parse_spec(cheap(200)).cells(), args.sample
+    )
+    cells = _rough(args.throughput)
     prepare(("solo12",))
     run_cell(cells[0], opts)  # warm this process
     c0, w0 = time.process_time(), time.perf_counter()
@@ -60,8 +197,9 @@ def main() -> None:
     cpu = (time.process_time() - c0) / len(cells)
     wall = (time.perf_counter() - w0) / len(cells)
     assert all(r["status"] == "reached" for r in rows), [r["reason"] for r in rows]
-    print(f"cell cost in-process: {cpu:.3f} s CPU, {wall:.3f} s wall per 0.3 m plan "
+    print(f"\ncell cost in-process: {cpu:.3f} s CPU, {wall:.3f} s wall per 0.3 m plan "
           f"(CPU/wall {cpu / wall:.2f}: the machine's load)")  # fmt: skip
+    write = row_write_cost()
     rates = {}
     for n in (1, 2):
         start, span, out = _timed(run_local(cells, opts, ("solo12",), 600.0, workers=n))
@@ -70,7 +208,7 @@ def main() -> None:
         print(f"local {n} worker(s): start-up {start:.1f} s, then {rates[n]:.3f} plans/s")
     eff = rates[2] / (2 * rates[1])
     print(f"scaling 1 -> 2 workers: x{rates[2] / rates[1]:.2f}, efficiency {100 * eff:.0f} %")
-    trivial = _spec(args.trivial, ("raise",))
+    trivial = _rough(args.trivial, ("raise",))
     _, span, out = _timed(run_local(trivial, opts, ("solo12",), 600.0, workers=2))
     local_over = 2 * span / (len(out) - 1)
     print(f"local overhead: {1000 * local_over:.1f} ms per cell per worker (no-op cells)")
@@ -96,19 +234,21 @@ def main() -> None:
             ray.shutdown()
     cores = os.cpu_count() or 1
     n = 10_000
-    loaded = n / (rates[2] if cores >= 2 else rates[1])
-    idle = n * cpu / (cores * eff)
-    print(f"\n10,000 cells on this machine: {loaded / 3600:.1f} h at the rate measured now "
-          f"(2 workers); idle, {n} x {cpu:.2f} s CPU / ({cores} cores x {eff:.2f}) = "
-          f"{idle / 3600:.1f} h")  # fmt: skip
-    over = ray_over if ray_over is not None else local_over
-    driver = 2.0 / over  # rows per second one driver handed out and collected, 2 workers
+    print(f"\n10,000 cells on {cores} idle cores at {100 * eff:.0f} % efficiency (arithmetic, "
+          f"not run): issue example {n} x {statistics.median(example_cpu):.2f} s = "
+          f"{n * statistics.median(example_cpu) / (cores * eff) / 3600:.1f} h; cheap "
+          f"{n} x {statistics.median(cheap_cpu):.2f} s = "
+          f"{n * statistics.median(cheap_cpu) / (cores * eff) / 3600:.1f} h; 0.3 m plans "
+          f"{n * cpu / (cores * eff) / 3600:.1f} h")  # fmt: skip
+    over = (ray_over if ray_over is not None else local_over) + write[True]
+    driver = 2.0 / over  # rows per second one driver handed out, collected and wrote, 2 workers
     nodes, per_node = 100, 16
     compute = n * (cpu + over) / (nodes * per_node)
     print(f"100 Ray nodes x {per_node} cores: compute {n} x ({cpu:.2f} s + {1000 * over:.0f} ms) "
-          f"/ {nodes * per_node} = {compute:.0f} s; the driver at {driver:.0f} rows/s (measured) "
-          f"needs {n / driver:.0f} s: about {max(compute, n / driver):.0f} s plus the cluster's "
-          f"start-up and each worker's warm-up")  # fmt: skip
+          f"/ {nodes * per_node} = {compute:.0f} s; the driver at {driver:.0f} rows/s (measured, "
+          f"with the fsynced row write) needs {n / driver:.0f} s: about "
+          f"{max(compute, n / driver):.0f} s plus the cluster's start-up and each worker's "
+          f"warm-up")  # fmt: skip
 
 
 if __name__ == "__main__":
