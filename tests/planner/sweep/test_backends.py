@@ -20,7 +20,8 @@ from planner.sweep.local import DIED
 from planner.terrain import terrain_from_spec
 
 ROOT = Path(__file__).resolve().parents[3]
-TIMEOUT = 20.0  #: s per cell: a 0.1 m plan takes ~0.5 s of CPU (up to 10 s wall at load 15)
+TIMEOUT = 120.0  #: s per cell: a 0.1 m plan takes ~0.5 s of CPU, 28-33 s wall at load 20 (more on
+#: a Ray worker whose start lands in its first cell: 62 s, measured)
 
 
 def _spec(**kw):
