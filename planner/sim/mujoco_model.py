@@ -13,7 +13,9 @@ What it holds (checked by ``tests/planner/sim/test_mujoco_model.py``):
 - a torque motor per leg joint, clamped to the joint's effort limit (N m; the documented value
   where the URDF's is a placeholder: ``robots.Robot.effort_limits``);
 - the robot's payload (``Robot.payload``), a point mass on the trunk, as a body of that mass;
-- elliptic friction cones, a 1 ms time step, gravity -9.81 m/s^2 along z.
+- elliptic friction cones, a 1 ms time step, gravity -9.81 m/s^2 along z; friction that
+  sticks below the cone's edge (``IMPRATIO``, ``NOSLIP_ITERATIONS``: without them MuJoCo's soft
+  contacts let a loaded foot creep at any load, docs/simulation.md "Contact creep").
 
 The terrain is added by the caller (:mod:`planner.sim.terrain_model`) or is a flat plane.
 """
@@ -39,6 +41,16 @@ _COMPILER = (
     'boundinertia="1e-9" inertiafromgeom="false" discardvisual="true" strippath="false" '
     'angle="radian"/></mujoco>'
 )
+#: Friction-to-normal impedance ratio of the elliptic cones, and the noslip post-pass's
+#: iterations (MuJoCo's PGS pass that removes the soft constraints' slip of the friction
+#: forces inside their cones; it cannot exceed a cone). A foot of a light leg has a large
+#: inverse inertia at its contact, so MuJoCo's regulariser (proportional to it) made stance feet
+#: creep at a speed proportional to their tangential load, far inside the cone: a1 on 20 deg
+#: uphill 1.7 mm/s at 0.63 of the cone with impratio 10 and no noslip. Rigid ground sticks
+#: below Coulomb's limit; these are the settings of the lumped-body check
+#: (``planner.sim.stance_check``), whose slope threshold is right to 0.03 deg.
+IMPRATIO = 100.0
+NOSLIP_ITERATIONS = 20
 _GEOMETRY = re.compile(r"<(visual|collision)\b.*?</\1\s*>", re.S)
 
 
@@ -111,11 +123,15 @@ def build_mujoco(
     floor: bool = True,
     floor_mu: float = 1.0,
     spec_hook: Any = None,
+    impratio: float = IMPRATIO,
+    noslip_iterations: int = NOSLIP_ITERATIONS,
 ) -> MujocoRobot:
     """Compile ``robot`` (a ``robots.Robot`` or a name for ``robots.load``) for MuJoCo.
 
     ``floor`` adds a plane at z = 0 with friction ``floor_mu``; pass ``floor=False`` and a
     ``spec_hook(spec)`` that adds the terrain otherwise (it runs before compilation).
+    ``impratio`` and ``noslip_iterations``: MuJoCo's friction settings (the defaults stick below
+    the cone's edge; impratio 10 and 0 were the settings before, which creep).
     """
     import mujoco
 
@@ -125,7 +141,8 @@ def build_mujoco(
     spec.option.timestep = timestep
     spec.option.gravity = [0.0, 0.0, -GRAVITY]
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 10.0
+    spec.option.impratio = float(impratio)
+    spec.option.noslip_iterations = int(noslip_iterations)
     trunk = spec.worldbody.first_body()
     trunk.add_freejoint()
     _add_feet(spec, rob)
