@@ -19,6 +19,8 @@ from stability.io import integer, is_real
 
 #: The regions the CoM can be kept in (see ``CrawlOptions.region_method``).
 REGION_METHODS = ("auto", "exact", "polyhedral", "support-triangle", "actuation")
+#: The default ``CrawlOptions.friction_reserve`` (docs/simulation.md "The friction reserve").
+FRICTION_RESERVE = 1.0
 #: The classic forward crawl: the tie-break preference of the lift-off leg.
 CRAWL_ORDER = ("LH", "LF", "RH", "RF")
 
@@ -64,6 +66,12 @@ class CrawlOptions:
         max_com_acceleration: peak CoM acceleration of a timed shift (m/s^2); default the one
             whose ZMP shift ``h a / g`` is ``zmp_share`` of the margin.
         zmp_share: the share of the margin the ZMP shift of a shift frame may use, in (0, 1].
+        friction_reserve: every region and gravito-inertial check of the plan uses each
+            contact's friction coefficient times this factor, in (0, 1]: the forces a plan
+            relies on (at rest and with its accelerations) then lie inside cones this much
+            narrower than the terrain's, and a controller keeping its forces in the cones of
+            ``FRICTION_RESERVE / cos(pi / edges)`` times mu or more (``planner.sim.wbc``) can
+            apply them with friction to spare (docs/simulation.md "The friction reserve").
     """
 
     margin: float | None = None
@@ -85,6 +93,7 @@ class CrawlOptions:
     timed_shifts: bool = True
     max_com_acceleration: float | None = None
     zmp_share: float = 0.8
+    friction_reserve: float = FRICTION_RESERVE
     foothold: FootholdOptions = field(default_factory=FootholdOptions)
     pose: PoseOptions = field(default_factory=PoseOptions)
     check_collisions: bool | None = True
@@ -133,3 +142,6 @@ class CrawlOptions:
             raise InputError(f"options.max_com_acceleration: must be > 0 m/s^2, got {a!r}")
         if not (is_real(self.zmp_share) and 0 < self.zmp_share <= 1):
             raise InputError(f"options.zmp_share: must be in (0, 1], got {self.zmp_share!r}")
+        r = self.friction_reserve
+        if not (is_real(r) and 0 < r <= 1):
+            raise InputError(f"options.friction_reserve: must be in (0, 1], got {r!r}")

@@ -5,6 +5,11 @@ A stance's region (``RegionCache.region``) is computed once per stance with the 
 (``upward_part``), and summarised as a ``PlanningRegion``: the polygon, a point deep inside it
 and that point's margin. World frame, metres. The "actuation" method also needs the robot
 (``RegionCache.actuation``: the legs' torque limits, ``planner.crawl.actuation_region``).
+
+The friction reserve (``CrawlOptions.friction_reserve``, ``with_friction_reserve``): every
+region and every gravito-inertial check of the planner uses each contact's friction scaled by
+it, so that the forces a plan relies on lie inside a cone narrower than the terrain's by that
+factor (docs/simulation.md, "The friction reserve").
 """
 
 from __future__ import annotations
@@ -82,6 +87,17 @@ def upward_part(contact: Contact, margin_deg: float) -> Contact | None:
     )
 
 
+def with_friction_reserve(contacts: Sequence[Contact], reserve: float) -> list[Contact]:
+    """``contacts`` with each friction coefficient scaled by ``reserve`` (in (0, 1]; 1: the
+    contacts themselves): the cones a plan's forces must lie in."""
+    if reserve == 1.0:
+        return list(contacts)
+    return [
+        Contact(c.position, c.normal, c.mu * reserve, c.name, force_limits=c.force_limits)
+        for c in contacts
+    ]
+
+
 class ActuationRegions(Protocol):
     """The region under the robot's torque limits (``planner.crawl.actuation_region``)."""
 
@@ -98,9 +114,17 @@ class RegionCache:
     """
 
     def __init__(
-        self, method: str, margin: float, edges: int, tolerance: float, cone_margin: float
+        self,
+        method: str,
+        margin: float,
+        edges: int,
+        tolerance: float,
+        cone_margin: float,
+        friction_reserve: float = 1.0,
     ) -> None:
         self.method = method
+        #: each contact's friction is scaled by this before its region is computed
+        self.friction_reserve = friction_reserve
         self.margin = margin
         self.edges = edges
         self.tolerance = tolerance
@@ -120,7 +144,8 @@ class RegionCache:
         if hit is not None:
             return hit
         t0 = time.perf_counter()
-        cones = [upward_part(c, self.cone_margin) for c in contacts]
+        reserved = with_friction_reserve(contacts, self.friction_reserve)
+        cones = [upward_part(c, self.cone_margin) for c in reserved]
         if any(c is None for c in cones):
             reg = FeasibleRegion(np.zeros((0, 2)), "none: a contact too steep for any cone")
         else:
