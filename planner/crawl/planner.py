@@ -105,6 +105,7 @@ class CrawlPlanner:
             o.polyhedral_edges,
             o.region_tolerance,
             o.foothold.cone_margin,
+            o.friction_reserve,
         )
         act = ActuationModel(self.kin, self.nominal_offsets, self.body_height)
         self.actuation = self.regions.actuation = act if o.region_method == "actuation" else None

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.crawl.options import CrawlOptions
+from planner.crawl.regions import with_friction_reserve
 from stability import Contact, GravitoInertialRegion, gravito_inertial_region
 from stability.equilibrium import GRAVITY
 from stability.errors import InputError
@@ -137,7 +138,9 @@ def shift_timing(options: CrawlOptions, contacts: Mapping[str, Contact]) -> Shif
     keeps its (unsafe) regions: its shifts get the acceleration bound but no region check."""
     if not options.timed_shifts:
         return None
-    held = None if options.region_method == "support-triangle" else list(contacts.values())
+    held = None
+    if options.region_method != "support-triangle":
+        held = with_friction_reserve(list(contacts.values()), options.friction_reserve)
     return ShiftTiming(
         options.dt,
         options.shift_time,
