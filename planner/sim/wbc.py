@@ -79,6 +79,14 @@ class Gains:
     pyramid_edges: int = 8
     fmax_weights: float = 3.0  #: full normal-force bound, in robot weights
 
+    @property
+    def held_friction(self) -> float:
+        """The fraction of mu whose whole cone lies inside the controller's pyramid
+        (``friction_fraction cos(pi / pyramid_edges)``, 0.739 by default): every force of a plan
+        made with ``CrawlOptions.friction_reserve`` at most this is one the controller may
+        apply (docs/simulation.md "The friction reserve")."""
+        return self.friction_fraction * math.cos(math.pi / self.pyramid_edges)
+
 
 @dataclass
 class WbcCommand:
