@@ -11,7 +11,7 @@ but their limits stay rows of the QP:
 
     \\min_x \\sum_k w_k \\| A_k x - b_k \\|^2 \\quad \\text{s.t.} \\quad
     M_u dv + h_u = J_u^T f, \\quad |\\tau| \\le \\tau_{max}, \\quad
-    f_{leg} \\in \\text{8-sided pyramid inscribed in } \\eta \\mu, \\quad
+    f_{leg} \\in \\text{16-sided pyramid inscribed in } \\eta \\mu, \\quad
     n \\cdot f_{leg} \\le \\phi_{leg}(t) f_{max}
 
 Tasks (world frame, PD on the reference with its acceleration fed forward): base position and
@@ -75,14 +75,20 @@ class Gains:
     w_posture: float = 0.05
     w_force: float = 1e-4
     w_dv: float = 1e-6
-    friction_fraction: float = 0.8  #: the pyramid is inscribed in this fraction of mu
-    pyramid_edges: int = 8
+    #: The pyramid is inscribed in this fraction of mu: its corners keep 5 % of the cone unused
+    #: (a force on the cone's edge slides at the least disturbance: a1's mu 0.2 feet slid 7.4
+    #: mm at 1.0), and it holds the cone of ``held_friction`` = 0.932 mu, so every force of a
+    #: plan made with ``CrawlOptions.friction_reserve`` <= 0.932 is one it may apply. It was 0.8
+    #: with 8 sides (0.739 mu held): less friction than the plans rely on (a1 fell on the
+    #: slippery cross slope; docs/simulation.md "The friction reserve").
+    friction_fraction: float = 0.95
+    pyramid_edges: int = 16
     fmax_weights: float = 3.0  #: full normal-force bound, in robot weights
 
     @property
     def held_friction(self) -> float:
         """The fraction of mu whose whole cone lies inside the controller's pyramid
-        (``friction_fraction cos(pi / pyramid_edges)``, 0.739 by default): every force of a plan
+        (``friction_fraction cos(pi / pyramid_edges)``, 0.932 by default): every force of a plan
         made with ``CrawlOptions.friction_reserve`` at most this is one the controller may
         apply (docs/simulation.md "The friction reserve")."""
         return self.friction_fraction * math.cos(math.pi / self.pyramid_edges)

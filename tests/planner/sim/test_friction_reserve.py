@@ -40,11 +40,13 @@ def test_the_controllers_pyramid_holds_the_cone_it_claims() -> None:
 
     g = Gains()
     held = g.held_friction
-    assert held == pytest.approx(0.8 * math.cos(math.pi / 8))
+    assert held == pytest.approx(0.95 * math.cos(math.pi / 16))
     for normal in ([0.0, 0.0, 1.0], [0.0, math.sin(0.4), math.cos(0.4)]):
         n = np.asarray(normal)
         for mu in (0.2, 0.6, 1.0):
-            rows = halfspace_rows(Contact(np.zeros(3), n, g.friction_fraction * mu), 8)
+            rows = halfspace_rows(
+                Contact(np.zeros(3), n, g.friction_fraction * mu), g.pyramid_edges
+            )
             t1 = np.cross(n, [1.0, 0.0, 0.0])
             t1 /= np.linalg.norm(t1)
             t2 = np.cross(n, t1)
