@@ -3,8 +3,9 @@
 Each check recomputes from q with Pinocchio on the robot's own model (not the controller's copy
 with its added frames): the full rigid-body dynamics with RNEA, ``rnea(q, v, dv) = S^T tau +
 sum J_c^T f`` (J_c the Jacobian of each stance foot's contact point, rebuilt from the foot
-frame and ``robot.sphere_centres``); forces inside the friction cone of 0.8 mu (the circle that
-contains the controller's inscribed pyramid) and under the hand-over bound; torques within
+frame and ``robot.sphere_centres``); forces inside the friction cone of
+``Gains.friction_fraction`` mu (the circle that contains the controller's inscribed pyramid)
+and under the hand-over bound; torques within
 their limits. The compiled step and the numpy step must give the same numbers (their base tasks
 are computed differently: from q and v, and from Pinocchio's frames).
 """
@@ -136,7 +137,7 @@ def test_qp_satisfies_the_rigid_body_dynamics_cones_and_limits(name: str, solver
                 continue
             fn, ft = f[2], math.hypot(f[0], f[1])
             slack = DYNAMICS_TOL[solver] * weight
-            assert ft <= 0.8 * MU * fn + slack, (t, leg, f)
+            assert ft <= wbc.gains.friction_fraction * MU * fn + slack, (t, leg, f)
             assert fn <= s.fmax[leg] * wbc.gains.fmax_weights * weight + slack, (t, leg, f)
 
 
