@@ -5,7 +5,15 @@ walks within the bounds. The terrain is the planner-level comparison's
 (``tests/planner/crawl/test_crawl_triangle.py``). a1, not solo12: solo12's uphill hind hip
 (HL_HFE) saturates its 2.7 N m motor in the first shift of crawlstance's plan although every
 frame has cone forces with its own acceleration (worst margin +0.007 of the load): a torque
-limit the regions do not model (the actuation issue), whereas a1 uses 24 % of its torques."""
+limit the regions do not model (the actuation issue), whereas a1 uses 24 % of its torques.
+
+Measured (docs/simulation.md, "The support-triangle comparison"): crawlstance's plan walks all
+12 steps, slip 2.4 mm, base 0.7 cm, landings 1 mm, its mu 0.2 feet at 0.95 of their cone (the
+controller's pyramid) for their whole stance; the support-triangle plan falls at t = 0.22 s, its
+downhill feet sliding 16 mm. Before (a strict xfail): the controller's pyramid held 0.739 mu,
+less than the plan relies on on the slippery feet, and the plan fell at 0.67 s; with the full
+cone it walked but those feet slid 7.4 mm at 1.00 of their cone (with MuJoCo's creep, fixed
+since, the uphill feet slid 15 to 17 mm too)."""
 
 from __future__ import annotations
 
@@ -25,19 +33,6 @@ SPEC = "slope:angle=22,direction=90,mu=0.8,patch=-1,-1,3,0,0.2"
 GOAL = (0.3, 0.0)
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured (a1, timed shifts and swings): crawlstance's plan falls at t=0.67 s in its "
-    "first shift, its downhill feet (mu 0.2) sliding 14.1 and 14.5 mm. Every frame of the plan "
-    "has forces inside the full cones with its own acceleration (worst margin 0.011 of the "
-    "load, |a| <= 0.80 m/s^2), not inside the controller's pyramid inscribed in 0.8 mu. With "
-    "that pyramid at the full mu (16 edges) it walks all 12 steps (base 0.6 cm, landings 1 mm) "
-    "but the uphill feet slide: LF 15.3 mm (step 3), LH 16.6 mm (step 11), and the LF thigh and "
-    "shin touch the slope (step 4; with the planner's leg collisions on: LF 26.6 mm at step 5, "
-    "LH 17.0 mm): forces at the cone's edge, the plan has no friction reserve. The "
-    "support-triangle plan falls at t=0.13 s (RF, RH slide 15 mm).",
-)
 @pytest.mark.slow
 def test_support_triangle_plan_slips_where_crawlstances_walks() -> None:
     robot = robots.load("a1")
