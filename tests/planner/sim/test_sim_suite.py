@@ -32,42 +32,22 @@ from tests.planner.sim.sim_suite import (
 )
 from tests.sampling import matrix_sample
 
-#: Measured failures (open loop, 0.6 m plans), to be fixed where the fault is. With untimed
-#: shifts the 20 degree uphill plans fell behind (CoM accelerations of 2.9 to 4.7 m/s^2 beyond
-#: the cones); with timed shifts they walk within the base and landing bounds and fail on slip
-#: with knees or hips at their torque limits: the fault moved from the timing to the torques.
-_UP20 = "torques (timed shifts: forces exist at every frame); "
-_MAIN = " (measured on timed shifts, before swings were timed)"
-KNOWN_FAILURES = {
-    ("solo12", "up20"): _UP20 + "walks, base 0.7 cm, landings 1 mm, but slips 7.0 mm, HL_KFE at "
-    "its 2.7 N m limit" + _MAIN,
-    ("anymal", "up20"): "first measurement, untimed shifts: base 9.5 cm behind, slip 5.4 mm",
-    ("a1", "up20"): _UP20 + "walks, base 0.8 cm, landings 1 mm, but slips 8.5 mm, "
-    "RL_calf_joint at its limit" + _MAIN,
-    ("solo12", "lowmu"): "walks, base 1.0 cm, landings 1 mm, but slips 6.2 mm, HR_KFE at 98 % "
-    "of its 2.7 N m, 43 QPs solved with torque limits relaxed" + _MAIN,
-    ("a1", "stairs-down"): "walks, slip 1.9 mm, landings 4 mm, but attitude 6.8 deg and the "
-    "LF and RH shins on the stair edges" + _MAIN,
-    ("go2", "lowmu"): "walks, base 0.6 cm, landings 1 mm, but slips 8.3 mm, RL_thigh_joint at "
-    "its limit" + _MAIN,
-    ("a1", "down20"): "walks, base 0.8 cm, landings 2 mm, but slips 5.2 mm (bound 5), "
-    "RL_calf_joint at 57 %" + _MAIN,
-    ("anymal", "down20"): "walks, base 1.3 cm, landings 4 mm, but slips 6.6 mm (bound 5), "
-    "LF_KFE at 66 %" + _MAIN,
-    ("go2", "up20"): _UP20 + "walks, base 0.7 cm, landings 1 mm, but slips 10.9 mm, "
-    "RL_thigh_joint at its limit" + _MAIN,
-}
+#: Measured failures (open loop, 0.6 m plans), to be fixed where the fault is: none now. The
+#: nine listed before (20 degree slopes up and down and the slippery band for solo12, anymal,
+#: a1 and go2: slips of 5.1 to 11.5 mm on main's plans; a1 down stairs: its shins on the
+#: edges, gone since the planner checks leg collisions) were MuJoCo's soft-contact creep at
+#: 0.24 to 0.8 of the cone, not friction or torque: with impratio 100 and noslip
+#: (planner/sim/mujoco_model.py) the same plans slip 1.0 to 2.0 mm (docs/simulation.md
+#: "Contact creep"). An entry here is a strict xfail with its measured numbers.
+KNOWN_FAILURES: dict[tuple[str, str], str] = {}
 
-#: Measured on main's plans (timed shifts, swings at the fixed 0.4 s); the swings are timed now
-#: (planner/crawl/timing.py), which changes every plan: not strict until measured again on
-#: these plans (an XPASS is listed in the test summary).
 CASES = [
     pytest.param(
         r,
         t,
         marks=[pytest.mark.slow]
         + (
-            [pytest.mark.xfail(reason=KNOWN_FAILURES[(r, t)], strict=False)]
+            [pytest.mark.xfail(reason=KNOWN_FAILURES[(r, t)], strict=True)]
             if (r, t) in KNOWN_FAILURES
             else []
         ),
@@ -100,17 +80,10 @@ CLOSED = [("solo12", "stairs-up"), ("anymal", "rough6"), ("a1", "stones"), ("go2
 #: Closed loop, measured after the glue fixes of planner/sim/closed_loop.py (the walk's
 #: bookkeeping carried over, a continuous reference at the seams, waiting for a foot to be
 #: down; docs/simulation.md). Before them every run chose its legs out of the crawl order and
-#: walked far longer than its plan: slips of 13.5 (a1 stones) to 37.2 mm (anymal rough6), and
-#: go2's foot not down at a replan (step 8). a1 on stones and solo12 on stairs up now walk
-#: within the bounds, and anymal on 6 cm rough ground (5.2 mm before the last merges, within
-#: 5 mm on the merged plans: its strict xfail passed in a fresh-clone run); go2 on
-#: the slippery band walks all 17 steps but fails as its open-loop plan does (the plan's: thighs
-#: at their torque limits on the mu 0.18 band of a 12 degree slope).
-CLOSED_FAILURES = {
-    ("go2", "lowmu"): "as open loop (the plan's): slips 6.1 to 7.7 mm (LH step 3, RH step 5, "
-    "LF step 12, RF step 14), RL_thigh_joint at its torque limit; base 0.7 cm, landings 0.1 cm, "
-    "17 steps replanned, none waited for",
-}
+#: walked far longer than its plan: slips of 13.5 (a1 stones) to 37.2 mm (anymal rough6).
+#: go2 on the slippery band slipped 6.1 to 7.7 mm as its open-loop plan did: MuJoCo's creep
+#: (docs/simulation.md "Contact creep"), fixed in the contact model.
+CLOSED_FAILURES: dict[tuple[str, str], str] = {}
 
 
 @pytest.mark.slow
