@@ -19,7 +19,8 @@ from stability.io import integer, is_real
 
 #: The regions the CoM can be kept in (see ``CrawlOptions.region_method``).
 REGION_METHODS = ("auto", "exact", "polyhedral", "support-triangle", "actuation")
-#: The default ``CrawlOptions.friction_reserve`` (docs/simulation.md "The friction reserve").
+#: The default ``CrawlOptions.friction_reserve``: none (docs/simulation.md "The friction
+#: reserve": chosen from the measurements there).
 FRICTION_RESERVE = 1.0
 #: The classic forward crawl: the tie-break preference of the lift-off leg.
 CRAWL_ORDER = ("LH", "LF", "RH", "RF")
@@ -69,9 +70,11 @@ class CrawlOptions:
         friction_reserve: every region and gravito-inertial check of the plan uses each
             contact's friction coefficient times this factor, in (0, 1]: the forces a plan
             relies on (at rest and with its accelerations) then lie inside cones this much
-            narrower than the terrain's, and a controller keeping its forces in the cones of
-            ``FRICTION_RESERVE / cos(pi / edges)`` times mu or more (``planner.sim.wbc``) can
-            apply them with friction to spare (docs/simulation.md "The friction reserve").
+            narrower than the terrain's. Default 1.0 (none; measured: the simulated suite
+            needs none, and a1's plan on the slippery cross slope exists only above 0.93);
+            at most 0.932 keeps every planned force inside the simulated whole-body
+            controller's pyramid (``planner.sim.wbc.Gains.held_friction``; docs/simulation.md
+            "The friction reserve").
     """
 
     margin: float | None = None
