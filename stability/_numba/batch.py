@@ -68,8 +68,8 @@ def critical_regions(P, N, MU, tol, limits, cap, inner, ninner, outer, nouter, b
     """Exact regions of N three-contact stances: ``P``, ``N`` (N, 3, 3) positions and unit
     normals, ``MU`` (N, 3), ``tol`` (N,) (all normalised as the one-by-one call does), ``limits``
     (initial directions, max directions, max rounds). Writes per stance ``critical_pipeline``'s
-    status (0 certified; ``OVERFLOW``), the inner polygon and the certified outer polygon into
-    ``cap``-vertex slots, and the proven bound."""
+    status (``CERTIFIED``: 0 a polygon, 5 empty, 6 a point or segment; ``OVERFLOW``), the inner
+    polygon and the certified outer polygon into ``cap``-vertex slots, and the proven bound."""
     n = P.shape[0]
     for i in prange(n):
         st, verts, _forces, out, b, _nd = critical_region(
@@ -77,9 +77,11 @@ def critical_regions(P, N, MU, tol, limits, cap, inner, ninner, outer, nouter, b
         )
         nv = verts.shape[0]
         no = out.shape[0]
-        if st == 0 and (nv > cap or no > cap):
+        ok = st == 0 or st == 5 or st == 6  # critical_pipeline.CERTIFIED
+        if ok and (nv > cap or no > cap):
             st = OVERFLOW
-        if st != 0:
+            ok = False
+        if not ok:
             nv = 0
             no = 0
         status[i] = st

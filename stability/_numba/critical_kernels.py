@@ -57,22 +57,34 @@ def solve_lu(A, b, n):
 
 
 @njit(cache=True, error_model="numpy")
+def newton_scratch():
+    """Work arrays of ``newton_into``: the 7x7 step matrix, its right-hand side, and (9, 3)
+    rows for the pieces' values, Hessians and gradients."""
+    return np.empty((7, 7)), np.empty(7), np.empty((9, 3))
+
+
+@njit(cache=True, error_model="numpy")
 def newton1(M, c, Jp, xt, z, scale, d0, d1, y, b, iters):
     """Newton from ``y`` (3,), ``b`` (3,) (updated in place) for direction (d0, d1)."""
+    K, rhs, V = newton_scratch()
+    newton_into(M, c, Jp, xt, z, scale, d0, d1, y, b, iters, K, rhs, V)
+
+
+@njit(cache=True, error_model="numpy")
+def newton_into(M, c, Jp, xt, z, scale, d0, d1, y, b, iters, K, rhs, V):
+    """``newton1`` on the caller's work arrays (``newton_scratch``): no allocation per solve."""
     eps = 1e-13 * (1.0 + scale)
     tol = 1e-13 * (1.0 + scale)
     far_tol = 1e-3 * (1.0 + scale)
     floor = 1e-11 * (1.0 + scale)
     nal = ALPHAS.shape[0]
-    K = np.empty((7, 7))
-    rhs = np.empty(7)
-    phi = np.empty(3)
-    hxx = np.empty(3)
-    hxy = np.empty(3)
-    hyy = np.empty(3)
-    qq = np.empty(3)
-    gr = np.empty((3, 3))
-    R2 = np.empty(3)
+    phi = V[0]
+    hxx = V[1]
+    hxy = V[2]
+    hyy = V[3]
+    qq = V[4]
+    R2 = V[5]
+    gr = V[6:9]
     y0, y1, y2 = y[0], y[1], y[2]
     b0, b1, b2 = b[0], b[1], b[2]
     s = umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)

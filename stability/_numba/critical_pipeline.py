@@ -14,7 +14,10 @@ Differences that change which verified points are found, never what is certified
   its closed-form duals are tried before Newton) is judged from its two neighbours' support
   points rather than from the whole pool;
 * support points come from a rotating sweep over the pool's convex hull (the brute-force argmax
-  up to exact ties), and the pool is pruned to its hull once per batch of directions.
+  up to exact ties), and the pool is pruned to its hull once per batch of directions;
+* a Newton solve from a warm start (a neighbour, an interpolation) stops after
+  ``NEWTON_WARM_ITERS`` iterations, a cold one after ``NEWTON_ITERS`` (the reference batches
+  both kinds and runs ``NEWTON_ITERS`` for all; its continuation uses ``NEWTON_WARM_ITERS`` too).
 
 Every upper bound is ``umax`` of an explicit dual point plus the same rounding margin as
 ``critical.dual.dual_bound``; every returned vertex is re-verified here (equilibrium residual and
@@ -22,9 +25,13 @@ cone residual <= 1e-9) and ``bound`` is the same proven Hausdorff bound as
 ``critical.certify.outer_bound`` (docs/math.md §9). Constants come from
 ``stability.critical.constants`` only (numba compiles them in).
 
-Status codes of ``region``: 0 certified; 1 no equilibrium found on the chart or among the
-closed-form candidates; 2 the bound was not reached (stall, caps); 3 a vertex failed
-verification; 4 degenerate inner polygon (a point or a segment).
+Status codes of ``region``: 0 a certified polygon (three vertices or more); 5 a certified empty
+region (no vertices: a Farkas vector of the CoM-free equilibrium equations,
+``critical_certify.empty_certificate``); 6 a certified point or segment (one or two vertices,
+the same Hausdorff bound); failures: 1 no equilibrium found on the chart or among the
+closed-form candidates and no emptiness certificate; 2 the bound was not reached (stall, caps);
+3 a vertex failed verification; 4 a degenerate inner polygon (a point or a segment) whose bound
+was not reached. ``CERTIFIED`` lists the successes.
 """
 
 from __future__ import annotations
@@ -35,6 +42,7 @@ import numpy as np
 from numba import njit
 
 from stability._numba.critical_certify import (
+    empty_certificate,
     interval_errors,
     new_directions,
     outer_bound,
@@ -47,8 +55,9 @@ from stability._numba.critical_kernels import (
     cone_residual_max,
     dual_from_primal1,
     hull,
-    newton1,
     newton_finish,
+    newton_into,
+    newton_scratch,
     qmin,
     residual4,
     take1,
@@ -64,6 +73,7 @@ from stability.critical.constants import (
     CONTINUATION_MIN_STEP,
     CONTINUATION_STEPS,
     NEWTON_ITERS,
+    NEWTON_WARM_ITERS,
     OTHERS,
     SEED_GRID,
     TARGET_FRACTION,
@@ -71,6 +81,8 @@ from stability.critical.constants import (
 )
 
 _TWO_PI = 2.0 * math.pi
+#: The status codes of a certified answer (polygon, empty, point or segment).
+CERTIFIED = (0, 5, 6)
 
 
 @njit(cache=True, error_model="numpy")
@@ -145,13 +157,15 @@ def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):
 
 
 @njit(cache=True, error_model="numpy")
-def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, yw, bw, fw, pw, pp, pf, npool):
+def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, work, pp, pf, npool):
     """Newton warm-started along directions from the converged ``th0`` to ``th1`` (step doubled
-    on success, halved on failure); every converged intermediate point joins the pool. Returns
-    (converged at th1, pool size); ``yw``, ``bw``, ``fw``, ``pw`` hold the final iterate."""
+    on success, halved on failure; ``NEWTON_WARM_ITERS`` per solve); every converged
+    intermediate point joins the pool. Returns (converged at th1, pool size); ``work``'s
+    ``yw``, ``bw``, ``fw``, ``pw`` hold the final iterate."""
+    yw, bw, yc, bc, fw, pw, K, rhs, V = work
     delta = (th1 - th0 + math.pi) % _TWO_PI - math.pi
-    yc = y0.copy()
-    bc = b0.copy()
+    yc[:] = y0  # (the cold start's arrays: free once the directions' starts are done)
+    bc[:] = b0
     done = 0.0
     h = 0.25
     for _ in range(CONTINUATION_STEPS):
@@ -160,7 +174,7 @@ def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, yw, bw, fw, pw, pp, 
         d0, d1 = math.cos(t), math.sin(t)
         yw[:] = yc
         bw[:] = bc
-        newton1(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_ITERS)
+        newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_WARM_ITERS, K, rhs, V)
         if newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw):
             if npool < pp.shape[0]:
                 pp[npool] = pw
@@ -280,8 +294,13 @@ def _allocate(cap):
 
 @njit(cache=True, error_model="numpy")
 def _scratch():
-    """Work arrays of one Newton solve: y, beta, cold y, cold beta, forces, CoM."""
-    return np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)), np.empty(2)
+    """Work arrays of one Newton solve: y, beta, cold y, cold beta, forces, CoM, and
+    ``newton_scratch``'s."""
+    K, rhs, V = newton_scratch()
+    return (
+        np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)), np.empty(2), K,
+        rhs, V,
+    )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
@@ -330,7 +349,7 @@ def _solve_direction(st, cands, seeds_, pool, npool, dirs, q, ia, ib, w, tols, w
     scom, sfrc = seeds_
     pp, pf = pool
     th, up, Y, Bt, nok, _pt, done_extra, solved = dirs
-    yw, bw, yc, bc, fw, pw = work
+    yw, bw, yc, bc, fw, pw, K, rhs, V = work
     d0, d1 = math.cos(th[q]), math.sin(th[q])
     up[q] = np.inf
     Y[q, :] = 0.0
@@ -374,7 +393,9 @@ def _solve_direction(st, cands, seeds_, pool, npool, dirs, q, ia, ib, w, tols, w
                 have_cold = True
             yw[:] = yc
             bw[:] = bc
-        newton1(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_ITERS)
+        # a warm start near its solution converges in a few steps: a failing one is cut short
+        iters = NEWTON_ITERS if kind == 3 else NEWTON_WARM_ITERS
+        newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, iters, K, rhs, V)
         up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
         okn = newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw)
         val = d0 * pw[0] + d1 * pw[1] if okn else -np.inf
@@ -416,7 +437,7 @@ def _continue_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol, work):
     _cp, _cf, is_e1, G = cands
     pp, pf = pool
     th, up, Y, Bt, nok, _pt, done_extra, solved = dirs
-    yw, bw, _yc, _bc, fw, pw = work
+    yw, bw = work[0], work[1]
     ntot = nd + nb
     src = np.full(nb, -1, dtype=np.int64)
     for t in range(nb):
@@ -443,7 +464,7 @@ def _continue_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol, work):
             continue
         q = nd + t
         okc, npool = _continuation(
-            M, c, Jp, xt, z, scale, th[j], Y[j], Bt[j], th[q], yw, bw, fw, pw, pp, pf, npool
+            M, c, Jp, xt, z, scale, th[j], Y[j], Bt[j], th[q], work, pp, pf, npool
         )
         if okc:
             d0, d1 = math.cos(th[q]), math.sin(th[q])
@@ -574,6 +595,31 @@ def _seed_hull(p, n, mu, S, T):
 
 
 @njit(cache=True, error_model="numpy")
+def _degenerate(xt, n, mu, pp, pf, idx, th, up, nd, tol):
+    """A region that is a point or a segment (the hull of the verified points has one or two
+    vertices): certified like a polygon, by the Hausdorff bound of the outer polygon to the
+    segment (or point) of the kept vertices, recomputed for them (status 6), else status 4."""
+    empty2 = np.zeros((0, 2))
+    empty3 = np.zeros((0, 3, 3))
+    nv = idx.shape[0]
+    if nv == 2:  # the same point twice (the hull keeps both of two equal points)
+        a, b = idx[0], idx[1]
+        size = 1.0 + abs(pp[a, 0]) + abs(pp[a, 1])
+        if math.hypot(pp[a, 0] - pp[b, 0], pp[a, 1] - pp[b, 1]) <= 1e-12 * size:
+            nv = 1
+    verts = take2(pp, idx[:nv])
+    vf = take3(pf, idx[:nv])
+    pt = np.empty((nd, 2))
+    support_points(verts, nv, False, th, nd, pt)
+    outer, bound = outer_bound(th, up, pt, nd, np.mean(verts[:, 0]), np.mean(verts[:, 1]))
+    if not (bound <= tol):
+        return 4, empty2, empty3, empty2, bound, nd
+    if not _verified(xt, n, mu, vf):
+        return 3, empty2, empty3, empty2, bound, nd
+    return 6, verts, vf, outer, bound, nd
+
+
+@njit(cache=True, error_model="numpy")
 def _finish(xt, n, mu, pool, npool, dirs, nd, reached, tol):
     """The inner polygon, its certificate and the verification of every vertex: the return
     value of ``region``."""
@@ -583,7 +629,9 @@ def _finish(xt, n, mu, pool, npool, dirs, nd, reached, tol):
     th, up, _Y, _Bt, _nok, pt, _done_extra, _solved = dirs
     idx = hull(pp[:npool])
     if idx.shape[0] < 3:
-        return 4, empty2, empty3, empty2, np.inf, nd
+        if not reached:
+            return 4, empty2, empty3, empty2, np.inf, nd
+        return _degenerate(xt, n, mu, pp, pf, idx, th, up, nd, tol)
     verts = take2(pp, idx)
     vf = take3(pf, idx)
     if not reached:
@@ -613,6 +661,8 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):
             return 0, verts, vf, outer, bound, verts.shape[0]
     scom, sfrc = _seed_hull(p, n, mu, S, T)
     if scom.shape[0] + cp.shape[0] == 0:
+        if empty_certificate(p, n, mu, M, c, Jp, np.empty(4)):
+            return 5, np.zeros((0, 2)), np.zeros((0, 3, 3)), np.zeros((0, 2)), 0.0, 0
         return 1, np.zeros((0, 2)), np.zeros((0, 3, 3)), np.zeros((0, 2)), np.inf, 0
     pp, pf, npool = _initial_pool(scom, sfrc, cp, cf, max_directions)
     st = (M, c, Jp, xt, z, B, scale, span)

@@ -49,7 +49,7 @@ from stability.critical.dual import (
 )
 from stability.critical.parametrization import Stance3, cone_residual, equilibrium_residual4
 from stability.critical.refine import DEFAULT_LIMITS, Limits, Pool, refine, seed_points
-from stability.region import FeasibleRegion
+from stability.region import FeasibleRegion, empty_region
 
 #: Who ``critical_region``'s errors name.
 WHO = "critical_region (use feasible_region(method='exact'), which falls back to the conic method)"
@@ -161,12 +161,15 @@ def closed_form_region(
     return candidate_hull_region(dual_data(st), candidates(cs, st), tol, t0)
 
 
-#: ``critical_pipeline.region`` status codes other than 0 (certified), as fallback reasons.
+#: ``critical_pipeline.region``'s certified answers: a polygon, the empty region, a point or
+#: a segment (its module docstring).
+CERTIFIED = (0, 5, 6)
+#: ``critical_pipeline.region``'s other status codes, as fallback reasons.
 WHY = {
-    1: "no all-on-boundary equilibrium found on the chart",
+    1: "no all-on-boundary equilibrium found on the chart and no emptiness certificate",
     2: "critical bound not reached",
     3: "a vertex failed equilibrium verification",
-    4: "degenerate inner polygon",
+    4: "degenerate inner polygon (a point or a segment) not certified",
 }
 
 
@@ -179,8 +182,10 @@ def compiled_region(
     status, verts, _forces, outer, bound, _ndir = pipe.region(
         p, n, mu, tol, limits.initial_directions, limits.max_directions, limits.max_rounds
     )
-    if status != 0:
+    if status not in CERTIFIED:
         return fallback(cs, tol, t0, WHY.get(int(status), "unknown"))
+    if len(verts) == 0:  # certified empty (a Farkas vector, status 5)
+        return empty_region(METHOD, 0.0, time.perf_counter() - t0)
     return certified(verts, bound, outer, t0)
 
 
@@ -253,6 +258,7 @@ def fallback(cs: list[Contact], tol: float, t0: float, why: str) -> FeasibleRegi
 # from this module (planner/plots/critical.py); new code imports them from ``stability.critical``.
 
 __all__ = [
+    "CERTIFIED",
     "DEFAULT_LIMITS",
     "METHOD",
     "WHY",

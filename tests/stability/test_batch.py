@@ -65,7 +65,7 @@ def test_exact_equals_one_by_one(stances, exact_batch) -> None:
         one = feasible_region(cs, "exact", tolerance=TOL)
         got = exact_batch.region(i)
         assert got.method == one.method
-        assert exact_batch.statuses[i] in ("ok", "fallback")
+        assert exact_batch.statuses[i] in ("ok", "empty", "fallback")
         d = hausdorff(got.vertices, one.vertices)
         worst = max(worst, d)
         assert d <= TOL, (i, d)

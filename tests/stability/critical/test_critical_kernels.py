@@ -199,10 +199,10 @@ def test_pipeline_vertices_are_equilibria(contacts, tol):
     status, verts, forces, _outer, bound, _nd = critical_pipeline.region(
         p, n, mu, tol, 24, 2000, 25
     )
-    if status != 0:
-        return  # handed to the conic method (checked in test_critical.py)
+    if status not in (0, 6):
+        return  # empty (test_batch_degenerate.py) or handed to the conic method
     assert bound <= tol
-    assert len(verts) >= 3
+    assert len(verts) >= 3 if status == 0 else len(verts) in (1, 2)
     for v, f in zip(verts, forces, strict=True):
         assert np.max(np.abs(f.sum(axis=0) - [0.0, 0.0, 1.0])) <= 1e-9
         moment = np.sum(np.cross(p, f), axis=0)
@@ -246,7 +246,7 @@ def test_compiled_candidates_when_both_cones_miss_the_pair_plane():
     np.testing.assert_allclose(pts, cand.points, atol=1e-9)
     np.testing.assert_allclose(frc, cand.forces, atol=1e-12)
     status, *_ = critical_pipeline.region(pa, na, mua, 5.6e-6, 24, 2000, 25)
-    assert status in (0, 1, 2, 3, 4)
+    assert status in (0, 1, 2, 3, 4, 5, 6)
 
 
 def test_cached_kernels_are_dropped_when_any_kernel_source_changes(tmp_path):
@@ -313,10 +313,14 @@ while done < 400:
     done += 1
     tol = max(1e-9, float(10 ** rng.uniform(-6, -3)) * scale)
     st, v, f, o, b, nd = P.region(*contact_arrays(cs), tol, 24, 2000, 25)
-    assert st in (0, 1, 2, 3, 4), st
+    assert st in (0, 1, 2, 3, 4, 5, 6), st
     if st == 0:
         assert b <= tol and len(v) >= 3 and len(f) == len(v), (b, tol)
         certified += 1
+    if st == 5:
+        assert len(v) == 0 and len(o) == 0
+    if st == 6:
+        assert b <= tol and len(v) in (1, 2) and len(f) == len(v), (b, tol)
 print(certified)
 """
 
