@@ -8,10 +8,13 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from stability import Contact, feasible_region, feasible_regions
 from stability.stance import random_uneven_stances
 from tests.stability.conic_reference import conic_feasible, conic_support, polygon_support
+from tests.stability.stances_strategies import uneven_stances
 
 TOL = 1e-4
 DIRECTIONS = [np.array([math.cos(a), math.sin(a)]) for a in np.linspace(0, 2 * np.pi, 8, False)]
@@ -68,3 +71,28 @@ def test_regions_with_an_interior_are_not_affected(stances, batch) -> None:
     for i in range(0, len(stances), 6):
         h = conic_support(stances[i], DIRECTIONS[1])
         assert (h == -math.inf) == (batch.statuses[i] == "empty"), (i, batch.statuses[i])
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(uneven_stances(tilt_factor=0.97), min_size=1, max_size=3))
+def test_hypothesis_exact_equals_one_by_one_and_brackets_the_conic_solver(stances) -> None:
+    """Random uneven stances (hypothesis; cones up to 97 % of the upward limit, so empty and
+    point regions come up too): every batch region equals the one-by-one call to round-off,
+    and its inner and outer polygons bracket the independent conic solver's support values."""
+    res = feasible_regions(stances, "exact", tolerance=TOL)
+    for i, cs in enumerate(stances):
+        one = feasible_region(cs, "exact", tolerance=TOL)
+        got = res.region(i)
+        assert got.method == one.method and got.is_empty == one.is_empty
+        a, b = np.asarray(got.vertices), np.asarray(one.vertices)
+        assert a.shape == b.shape and (len(a) == 0 or np.max(np.abs(a - b)) <= 1e-12)
+        assert got.tolerance <= TOL * (1 + 1e-9)
+        for d in DIRECTIONS[::2]:
+            h = conic_support(cs, d)
+            if got.is_empty:
+                assert h == -math.inf
+                continue
+            assert polygon_support(got.vertices, d) <= h + 1e-7
+            assert h <= polygon_support(got.vertices, d) + got.tolerance + 1e-7
+            if got.outer_vertices is not None:
+                assert polygon_support(got.outer_vertices, d) >= h - 1e-7
