@@ -15,9 +15,8 @@ Differences that change which verified points are found, never what is certified
   points rather than from the whole pool;
 * support points come from a rotating sweep over the pool's convex hull (the brute-force argmax
   up to exact ties), and the pool is pruned to its hull once per batch of directions;
-* a Newton solve from a warm start (a neighbour, an interpolation) stops after
-  ``NEWTON_WARM_ITERS`` iterations, a cold one after ``NEWTON_ITERS`` (the reference batches
-  both kinds and runs ``NEWTON_ITERS`` for all; its continuation uses ``NEWTON_WARM_ITERS`` too).
+* empty regions and point or segment regions are certified here (status 5, 6); the reference
+  hands them to the conic method.
 
 Every upper bound is ``umax`` of an explicit dual point plus the same rounding margin as
 ``critical.dual.dual_bound``; every returned vertex is re-verified here (equilibrium residual and
@@ -73,7 +72,6 @@ from stability.critical.constants import (
     CONTINUATION_MIN_STEP,
     CONTINUATION_STEPS,
     NEWTON_ITERS,
-    NEWTON_WARM_ITERS,
     OTHERS,
     SEED_GRID,
     TARGET_FRACTION,
@@ -159,9 +157,9 @@ def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):
 @njit(cache=True, error_model="numpy")
 def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, work, pp, pf, npool):
     """Newton warm-started along directions from the converged ``th0`` to ``th1`` (step doubled
-    on success, halved on failure; ``NEWTON_WARM_ITERS`` per solve); every converged
-    intermediate point joins the pool. Returns (converged at th1, pool size); ``work``'s
-    ``yw``, ``bw``, ``fw``, ``pw`` hold the final iterate."""
+    on success, halved on failure); every converged intermediate point joins the pool. Returns
+    (converged at th1, pool size); ``work``'s ``yw``, ``bw``, ``fw``, ``pw`` hold the final
+    iterate."""
     yw, bw, yc, bc, fw, pw, K, rhs, V = work
     delta = (th1 - th0 + math.pi) % _TWO_PI - math.pi
     yc[:] = y0  # (the cold start's arrays: free once the directions' starts are done)
@@ -174,7 +172,7 @@ def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, work, pp, pf, npool)
         d0, d1 = math.cos(t), math.sin(t)
         yw[:] = yc
         bw[:] = bc
-        newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_WARM_ITERS, K, rhs, V)
+        newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_ITERS, K, rhs, V)
         if newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw):
             if npool < pp.shape[0]:
                 pp[npool] = pw
@@ -393,9 +391,7 @@ def _solve_direction(st, cands, seeds_, pool, npool, dirs, q, ia, ib, w, tols, w
                 have_cold = True
             yw[:] = yc
             bw[:] = bc
-        # a warm start near its solution converges in a few steps: a failing one is cut short
-        iters = NEWTON_ITERS if kind == 3 else NEWTON_WARM_ITERS
-        newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, iters, K, rhs, V)
+        newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_ITERS, K, rhs, V)
         up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
         okn = newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw)
         val = d0 * pw[0] + d1 * pw[1] if okn else -np.inf

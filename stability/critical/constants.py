@@ -21,13 +21,8 @@ CONE_TOL = 1e-9
 OTHERS = np.array([[1, 2], [0, 2], [0, 1]])
 #: Newton step lengths tried in order (backtracking and the fraction-to-the-apex rule).
 ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
-#: Newton iterations per solve from a cold start (an angle-chart seed).
+#: Newton iterations per solve.
 NEWTON_ITERS = 30
-#: Newton iterations per solve from a warm start (a converged neighbouring direction, their
-#: interpolation, a continuation step): converging ones take a few, so a failing one is cut
-#: short here (on 30 random uneven stances at 1e-4 m, 2/3 of all Newton iterations were spent in
-#: continuation solves, mostly in failing ones that ran all 30).
-NEWTON_WARM_ITERS = 12
 #: Bisection steps of the ``a_i = 0`` duals.
 VERTEX_DUAL_ITERS = 36
 #: Angle-chart grid of the seeds: ``SEED_GRID x SEED_GRID`` per solved contact and root.
@@ -51,7 +46,6 @@ __all__ = [
     "CONTINUATION_STEPS",
     "METHOD",
     "NEWTON_ITERS",
-    "NEWTON_WARM_ITERS",
     "OTHERS",
     "RESIDUAL_TOL",
     "SEED_GRID",

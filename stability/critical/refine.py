@@ -24,7 +24,6 @@ from stability.critical.constants import (
     CHORD_MARGIN,
     CONTINUATION_MIN_STEP,
     CONTINUATION_STEPS,
-    NEWTON_WARM_ITERS,
     SEED_GRID,
 )
 from stability.critical.dual import (
@@ -251,9 +250,7 @@ def continuation(
         if len(idx) == 0:
             break
         frac = np.minimum(1.0, done[idx] + h[idx])
-        nr = newton(
-            D, directions(th0[idx] + frac * delta[idx]), yc[idx], bc[idx], NEWTON_WARM_ITERS
-        )
+        nr = newton(D, directions(th0[idx] + frac * delta[idx]), yc[idx], bc[idx])
         if np.any(nr.ok):
             pool.add(nr.points[nr.ok], nr.forces[nr.ok])
         fin = nr.ok & (frac >= 1.0)
