@@ -373,6 +373,7 @@ class CrawlPlanner:
                     self.clearance,
                     samples=opt.swing_samples,
                     frame_samples=max(2, round(opt.swing_time / opt.dt)),
+                    plane=kin.leg_plane(state.q, leg),
                 )
             except PlanningFailure as exc:
                 failures.append(swing_failure(leg, where, exc.reason))

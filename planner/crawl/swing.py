@@ -156,6 +156,22 @@ def _disk_offsets(radius: float, rings: int, per_ring: int) -> np.ndarray:
     return np.vstack(offsets)
 
 
+def onto_plane(centers: np.ndarray, plane: tuple[np.ndarray, float]) -> np.ndarray:
+    """``centers`` (n, 3) with every sample but the first and last moved onto the world plane
+    ``nu . c = offset``: horizontally (along ``nu``'s horizontal part, heights kept), or along
+    ``nu`` for a plane within 1e-6 of horizontal. A body rolled by ``phi`` tilts a sagittal
+    leg's plane by ``phi``: a foot raised ``dz`` straight up would leave it by ``dz sin phi``."""
+    nu = np.asarray(plane[0], dtype=float).reshape(3)
+    nu = nu / np.linalg.norm(nu)
+    off = float(plane[1]) / float(np.linalg.norm(plane[0]))
+    horizontal = np.array([nu[0], nu[1], 0.0])
+    along = horizontal if float(horizontal @ nu) > 1e-6 else nu
+    out = np.array(centers, dtype=float)
+    err = off - out[1:-1] @ nu
+    out[1:-1] += (err / float(along @ nu))[:, None] * along[None, :]
+    return out
+
+
 def swing_trajectory(
     lift_off: np.ndarray,
     lift_normal: np.ndarray,
@@ -167,6 +183,7 @@ def swing_trajectory(
     samples: int = 21,
     frame_samples: int | None = None,
     overlaps: tuple[float, ...] = OVERLAPS,
+    plane: tuple[np.ndarray, float] | None = None,
 ) -> SwingTrajectory:
     """A swing of the foot sphere from ``lift_off`` to ``touchdown`` (contact points, metres).
 
@@ -180,6 +197,10 @@ def swing_trajectory(
         frame_samples: if given, the samples ``s = k / frame_samples`` (k = 0..frame_samples)
             are added (the plan's frames); ``frame_index`` locates them.
         overlaps: the arc shapes tried in turn (see ``OVERLAPS``), each in [0, 0.5).
+        plane: ``(nu, offset)``, the world plane ``nu . c = offset`` a planar leg's sphere
+            centre ``c`` cannot leave (``CrawlKinematics.leg_plane``; both footholds' centres
+            on it): every sample between them is moved onto it horizontally (its height kept),
+            so the foot rises along the plane's steepest direction, not straight up.
 
     Raises:
         InputError: on bad arguments.
@@ -218,7 +239,7 @@ def swing_trajectory(
         new_clearance: float, shapes: tuple[float, ...], frames: int | None = frame_samples
     ) -> SwingTrajectory:
         return swing_trajectory(
-            a, na, b, nb, height, radius, new_clearance, samples, frames, shapes
+            a, na, b, nb, height, radius, new_clearance, samples, frames, shapes, plane
         )
 
     if not overlaps or not all(0.0 <= o < 0.5 for o in overlaps):
@@ -232,6 +253,9 @@ def swing_trajectory(
         z = np.where(s > 0.5, apex + (cb[2] - apex) * down, z)
         xy = ca[:2] + h[:, None] * (cb[:2] - ca[:2])
         centers = np.column_stack((xy, z))
+        if plane is not None:
+            centers = onto_plane(centers, plane)
+            xy = centers[:, :2]
         lowest = centers - np.array([0.0, 0.0, radius])
         gap = sphere_gap(height, centers, radius)
         # The gap may be small only while the foot is still over (or next to) its footholds.
