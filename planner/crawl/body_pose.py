@@ -1,4 +1,5 @@
-"""Body pose before lift-off: a sequential QP (OSQP) over the base position and orientation.
+"""Body pose before lift-off: a sequential QP over the base position and orientation (each QP
+by a dense active-set solver, OSQP as the fallback).
 
 Unknown: the base motion ``dv = (v_lin, w)`` (base frame, Pinocchio's free-flyer tangent). The
 feet are held on their world points, so the joint angles follow the base through the leg IK and
@@ -234,13 +235,64 @@ def _solve_qp(
     n_groups: int,
 ) -> tuple[np.ndarray | None, str]:
     """Solve the hard-constrained QP over ``nb`` base motion coordinates (then ``n_groups``
-    slacks); if it is infeasible, the L1-penalised one (slacks)."""
+    slacks); if it is infeasible, the L1-penalised one (slacks). A small dense QP: the
+    Goldfarb-Idnani active-set solver (quadprog, exact) answers; OSQP only when it cannot."""
     amat = np.vstack(rows)
     uvec = np.concatenate(hi)
     grp = np.concatenate(groups)
     trust = np.array([opt.trust_linear] * 3 + [opt.trust_angular] * 3)
     if nb < 6:
         trust = np.full(nb, opt.trust_linear)
+    x = _dense_qp(pmat[:nb, :nb], g[:nb], amat, uvec, -trust, trust)
+    if isinstance(x, np.ndarray):
+        return np.concatenate((x, np.zeros(n_groups))), "solved"
+    nx = pmat.shape[0]
+    slack = np.zeros((len(uvec), n_groups))
+    slack[np.arange(len(uvec)), grp] = -1.0
+    a_soft = np.hstack((amat, slack))
+    lo_soft = np.concatenate((-trust, np.zeros(n_groups)))
+    hi_soft = np.concatenate((trust, np.full(n_groups, np.inf)))
+    if x == "infeasible":
+        # Infeasible (out of reach within one trust step, or for good): minimise the
+        # violations instead (exact L1 penalty), so the iteration still moves towards
+        # feasibility.
+        xs = _dense_qp(pmat, g, a_soft, uvec, lo_soft, hi_soft)
+        if isinstance(xs, np.ndarray):
+            return xs, "penalised"
+    return _osqp_qp(osqp, pmat, g, amat, uvec, a_soft, trust, nb, n_groups, nx)
+
+
+def _dense_qp(
+    pmat: np.ndarray, g: np.ndarray, amat: np.ndarray, upper: np.ndarray,
+    lo: np.ndarray, hi: np.ndarray,
+) -> np.ndarray | str:  # fmt: skip
+    """``argmin 1/2 x'Px + g'x`` s.t. ``A x <= upper``, ``lo <= x <= hi`` (infinite bounds
+    dropped) by quadprog; ``"infeasible"`` when the constraints are inconsistent, ``"failed"``
+    when quadprog cannot answer (then OSQP does)."""
+    import quadprog
+
+    n = len(g)
+    eye = np.eye(n)
+    fin_u = np.isfinite(upper)
+    fin_lo, fin_hi = np.isfinite(lo), np.isfinite(hi)
+    c = np.vstack((-amat[fin_u], eye[fin_lo], -eye[fin_hi])).T
+    b = np.concatenate((-upper[fin_u], lo[fin_lo], -hi[fin_hi]))
+    try:
+        x = quadprog.solve_qp(0.5 * (pmat + pmat.T), -g, c, b, 0)[0]
+    except ValueError as exc:
+        return "infeasible" if "inconsistent" in str(exc) else "failed"
+    if not np.all(np.isfinite(x)):
+        return "failed"
+    # quadprog is exact up to rounding; a constraint broken beyond it means trouble
+    viol = float(np.max(b - c.T @ x, initial=0.0))
+    return x if viol <= 1e-9 * (1.0 + float(np.max(np.abs(b), initial=0.0))) else "failed"
+
+
+def _osqp_qp(
+    osqp: Any, pmat: np.ndarray, g: np.ndarray, amat: np.ndarray, uvec: np.ndarray,
+    a_soft: np.ndarray, trust: np.ndarray, nb: int, n_groups: int, nx: int,
+) -> tuple[np.ndarray | None, str]:  # fmt: skip
+    """The fallback: the hard QP, then the penalised one, by OSQP (ADMM)."""
     settings = dict(
         verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=False, max_iter=4000,
         eps_prim_inf=1e-6, eps_dual_inf=1e-6, check_termination=5,
@@ -258,16 +310,11 @@ def _solve_qp(
         print("hard", res.info.status, res.info.iter)
     if res.info.status in ("solved", "solved inaccurate") and res.x is not None:
         return np.concatenate((res.x, np.zeros(n_groups))), "solved"
-    # Infeasible (out of reach within one trust step, or for good): minimise the violations
-    # instead (exact L1 penalty), so the iteration still moves towards feasibility.
-    nx = pmat.shape[0]
-    slack = np.zeros((len(uvec), n_groups))
-    slack[np.arange(len(uvec)), grp] = -1.0
-    a_soft = np.vstack((np.hstack((amat, slack)), np.eye(nx)))
+    a_full = np.vstack((a_soft, np.eye(nx)))
     l_soft = np.concatenate((np.full(len(uvec), -np.inf), -trust, np.zeros(n_groups)))
     u_soft = np.concatenate((uvec, trust, np.full(n_groups, np.inf)))
     solver = osqp.OSQP(algebra="builtin")
-    solver.setup(sp.csc_matrix(np.triu(pmat)), g, sp.csc_matrix(a_soft), l_soft, u_soft, **settings)
+    solver.setup(sp.csc_matrix(np.triu(pmat)), g, sp.csc_matrix(a_full), l_soft, u_soft, **settings)
     res = solver.solve(raise_error=False)
     if DEBUG:
         print("soft", res.info.status, res.info.iter, res.x[6:])

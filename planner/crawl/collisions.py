@@ -146,6 +146,8 @@ class LegCollisions:
         self._foot_radius = np.array(
             [robot.foot_radius.get(leg, 0.0) if leg else 0.0 for leg in self._leg], dtype=float
         )
+        self._slot = np.searchsorted(caps.joints, caps.joint)  # capsule -> its joint's slot
+        self._selections: dict[tuple[frozenset[str], bool], _Selection] = {}
 
     # ----------------------------------------------------------------------------------------
     def sample_spheres(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -176,23 +178,13 @@ class LegCollisions:
         cheap way to check a whole step's frames); one report per configuration."""
         stance = set(stance_legs)
         use_base = self.base if base is None else base
-        wanted = set(LEGS if legs is None else legs)
-        keep = np.zeros(len(self._leg), dtype=bool)
-        for lg in wanted:
-            keep |= self._leg_mask[lg]
-        if use_base:
-            keep |= self._leg_mask[""]
-        idx = np.flatnonzero(keep)
+        sel = self._selection(frozenset(LEGS if legs is None else legs), use_base)
+        idx = sel.idx
         n_q = len(qs)
         if idx.size == 0 or n_q == 0:
             return [CollisionReport(math.inf, "", "", "", np.zeros(3), "terrain", {})] * n_q
         m = idx.size
-        c = np.empty((n_q, m, 3))
-        feet = {lg: np.empty((n_q, 3)) for lg in stance}
-        for k, q in enumerate(qs):
-            c[k] = self.sample_spheres(q)[0][idx]
-            for lg, fc in self._foot_centres(q, stance).items():
-                feet[lg][k] = fc
+        c, feet = self._spheres_and_feet(qs, sel, stance)
         r = np.broadcast_to(self._r[idx], (n_q, m))
         sliver = self._sliver[idx]
         leg = self._leg[idx]
@@ -203,11 +195,18 @@ class LegCollisions:
         rf = self._foot_radius[idx]
         for lg, fc in feet.items():
             mine = (leg == lg) & ~is_foot
-            near = np.linalg.norm(c - fc[:, None, :], axis=2) <= _LOWER_SHIN * rf + r
+            d = c - fc[:, None, :]
+            near = np.sqrt(np.einsum("qmi,qmi->qm", d, d)) <= _LOWER_SHIN * rf + r
             allow = np.where(mine & near, STANCE_TOLERANCE * rf, allow)
-        flat_c = c.reshape(-1, 3)
-        gap = self._height_gap(flat_c, r.reshape(-1)).reshape(n_q, m)
+        # The feet standing on the terrain are not checked against it: no terrain query.
+        gap = np.full((n_q, m), math.inf)
+        ask = ~skip_terrain
+        if ask.any():
+            gap[:, ask] = self._height_gap(c[:, ask].reshape(-1, 3), r[:, ask].reshape(-1)).reshape(
+                n_q, -1
+            )
         best = np.where(skip_terrain, math.inf, gap - sliver + allow)
+        flat_c = c.reshape(-1, 3)
         against = np.zeros((n_q, m), dtype=int)  # 0 terrain, k > 0 block k-1, k < 0 keep-out
         for k, (x0, y0, x1, y1, top) in enumerate(self.blocks):
             d = _box_distance(flat_c, x0, y0, x1, y1, top).reshape(n_q, m) - r - sliver + allow
@@ -220,28 +219,65 @@ class LegCollisions:
             better = d < best
             best = np.where(better, d, best)
             against = np.where(better, -(k + 1), against)
-        caps = self._cap[idx]
-        n_caps = len(self.capsules)
-        per = np.full((n_q, n_caps), math.inf)
-        np.minimum.at(per, (np.repeat(np.arange(n_q), m), np.tile(caps, n_q)), best.ravel())
-        names = self.capsules.names
-        used = np.unique(caps)
+        # Per capsule: its spheres are contiguous (sorted by capsule), one reduction each.
+        per = np.minimum.reduceat(best, sel.starts, axis=1)
+        worst = np.argmin(best, axis=1)
         out = []
         for k in range(n_q):
-            i = int(np.argmin(best[k]))
-            cap = self.capsules.capsules[int(caps[i])]
+            i = int(worst[k])
+            cap = self.capsules.capsules[int(sel.caps[i])]
             a = int(against[k, i])
             what = "terrain" if a == 0 else f"block {a - 1}" if a > 0 else f"keep-out {-a - 1}"
-            per_cap: dict[str, float] = {}
-            for ci in used:
-                name = names[ci]
-                per_cap[name] = min(per_cap.get(name, math.inf), float(per[k, ci]))
             out.append(
                 CollisionReport(
-                    float(best[k, i]), cap.name, cap.leg, cap.part, c[k, i].copy(), what, per_cap
+                    float(best[k, i]), cap.name, cap.leg, cap.part, c[k, i].copy(), what,
+                    sel.per_name(per[k]),
                 )
-            )
+            )  # fmt: skip
         return out
+
+    def _selection(self, legs: frozenset[str], base: bool) -> _Selection:
+        """The spheres of ``legs`` (and of the trunk when ``base``), built once per choice."""
+        key = (legs, base)
+        sel = self._selections.get(key)
+        if sel is None:
+            keep = np.zeros(len(self._leg), dtype=bool)
+            for lg in legs:
+                keep |= self._leg_mask[lg]
+            if base:
+                keep |= self._leg_mask[""]
+            sel = _Selection(np.flatnonzero(keep), self._cap, self.capsules, self._slot)
+            sel.t = self._t[sel.idx]
+            self._selections[key] = sel
+        return sel
+
+    def _spheres_and_feet(
+        self, qs: Sequence[np.ndarray], sel: _Selection, stance: set[str]
+    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Sphere centres (n_q, m, 3) of the selection and the stance feet's sphere centres
+        (n_q, 3) each, from one Pinocchio forward kinematics per configuration."""
+        import pinocchio as pin
+
+        robot, data, model = self.robot, self.data, self.robot.model
+        joints = [int(j) for j in self.capsules.joints]
+        n_q = len(qs)
+        hom = np.empty((n_q, len(joints), 4, 4))
+        feet = {lg: np.empty((n_q, 3)) for lg in stance}
+        fids = {lg: robot.foot_frame_ids[lg] for lg in stance}
+        for k, q in enumerate(qs):
+            pin.forwardKinematics(model, data, np.asarray(q, dtype=float))
+            oMi = data.oMi
+            hom[k] = [oMi[j].homogeneous for j in joints]
+            for lg, fid in fids.items():
+                pin.updateFramePlacement(model, data, fid)
+                mf = data.oMf[fid]
+                feet[lg][k] = mf.rotation @ robot.foot_offset[lg] + mf.translation
+        per_cap = hom[:, sel.slot]  # (n_q, capsules, 4, 4)
+        rot, pos = per_cap[:, :, :3, :3], per_cap[:, :, :3, 3]
+        a = np.einsum("qnij,nj->qni", rot, sel.a_local) + pos
+        b = np.einsum("qnij,nj->qni", rot, sel.b_local) + pos
+        t = sel.t[None, :, None]
+        return a[:, sel.local] * (1.0 - t) + b[:, sel.local] * t, feet
 
     def _height_gap(self, c: np.ndarray, r: np.ndarray) -> np.ndarray:
         """Vertical gap (m) between each sphere's lower surface and the terrain under it.
@@ -256,39 +292,39 @@ class LegCollisions:
         # Very far above the centre's height (a 56 degree slope within the radius would not
         # reach): the centre sample is the answer's lower bound.
         if edge is None:
-            todo = np.arange(len(c))
+            todo = np.ones(len(c), dtype=bool)
         else:
-            todo = np.flatnonzero(gap <= 2 * FAR_ABS + 1.5 * r)
-        if edge is not None and todo.size < len(c):
-            rest = np.setdiff1d(np.arange(len(c)), todo)
-            d = np.asarray(edge(c[rest, 0], c[rest, 1]), dtype=float).reshape(-1)
-            todo = np.union1d(todo, rest[d <= r[rest]])
+            todo = gap <= 2 * FAR_ABS + 1.5 * r
+            rest = ~todo
+            if rest.any():
+                d = np.asarray(edge(c[rest, 0], c[rest, 1]), dtype=float).reshape(-1)
+                todo[rest] = d <= r[rest]
         near = np.zeros(len(c), dtype=bool)
-        if todo.size:
-            coarse = self._coarse
-            pts = c[todo, None, :2] + r[todo, None, None] * coarse[None, :, :]
-            h = np.asarray(
-                self.terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel()), dtype=float
-            ).reshape(pts.shape[:2])
-            gap[todo] = c[todo, 2] - r[todo] - h.max(axis=1)
-            near[todo] = gap[todo] <= FAR_ABS + FAR_REL * r[todo]
+        if todo.any():
+            # the coarse disc's centre is the sample above: its rim only
+            hc = self._heights_around(c[todo], r[todo], self._coarse[1:])
+            gap[todo] = c[todo, 2] - r[todo] - np.maximum(h0[todo], hc.max(axis=1))
             if edge is None:
-                near[todo] = True
+                near = todo
             else:
-                far = todo[~near[todo]]
-                if far.size:
+                near[todo] = gap[todo] <= FAR_ABS + FAR_REL * r[todo]
+                far = todo & ~near
+                if far.any():
                     d = np.asarray(edge(c[far, 0], c[far, 1]), dtype=float).reshape(-1)
-                    near[far[d <= r[far]]] = True
-        idx = np.flatnonzero(near)
-        if idx.size:
-            off = self._disc
-            pts = c[idx, None, :2] + r[idx, None, None] * off[None, :, :]
-            h = np.asarray(
-                self.terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel()), dtype=float
-            ).reshape(pts.shape[:2])
-            fine = np.min(c[idx, 2:3] - r[idx, None] * self._drop[None, :] - h, axis=1)
-            gap[idx] = np.minimum(gap[idx], fine)
+                    near[far] = d <= r[far]
+        if near.any():
+            # the fine disc's centre gives the centre gap, never below the coarse one: its rings
+            h = self._heights_around(c[near], r[near], self._disc[1:])
+            fine = np.min(c[near, 2:3] - r[near, None] * self._drop[None, 1:] - h, axis=1)
+            gap[near] = np.minimum(gap[near], fine)
         return np.asarray(gap, dtype=float)
+
+    def _heights_around(self, c: np.ndarray, r: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """Terrain heights (n, k) at the unit-disc ``offsets`` (k, 2) scaled by each sphere's
+        radius around its centre (n, 3)."""
+        pts = c[:, None, :2] + r[:, None, None] * offsets[None, :, :]
+        h = self.terrain.height(pts[..., 0].ravel(), pts[..., 1].ravel())
+        return np.asarray(h, dtype=float).reshape(pts.shape[:2])
 
     def check_frame(
         self, q: np.ndarray, stance_legs: Iterable[str], swing_leg: str | None = None
@@ -318,6 +354,36 @@ class LegCollisions:
             pin.updateFramePlacement(robot.model, data, fid)
             m = data.oMf[fid]
             out[leg] = np.asarray(m.rotation @ robot.foot_offset[leg] + m.translation)
+        return out
+
+
+class _Selection:
+    """The spheres of some legs (and maybe the trunk): indices ``idx`` into every sphere, their
+    capsules ``caps`` (sorted: each capsule's spheres contiguous, starting at ``starts``), the
+    capsules' joint slots and local end points, each sphere's capsule among them (``local``)
+    and place ``t`` along it."""
+
+    def __init__(
+        self, idx: np.ndarray, cap: np.ndarray, capsules: RobotCapsules, slot: np.ndarray
+    ) -> None:
+        self.idx = idx
+        self.caps = cap[idx]
+        found = np.unique(self.caps, return_index=True, return_inverse=True)
+        ucaps, self.starts, self.local = found
+        self.slot = slot[ucaps]
+        self.a_local = capsules.a_local[ucaps]
+        self.b_local = capsules.b_local[ucaps]
+        self.t = np.zeros(0)
+        self.names = [capsules.names[int(i)] for i in ucaps]
+        self.unique_names = len(set(self.names)) == len(self.names)
+
+    def per_name(self, values: np.ndarray) -> dict[str, float]:
+        """Capsule name -> the smallest of its capsules' ``values`` (one per capsule)."""
+        if self.unique_names:
+            return dict(zip(self.names, values.tolist(), strict=True))
+        out: dict[str, float] = {}
+        for name, v in zip(self.names, values.tolist(), strict=True):
+            out[name] = min(out.get(name, math.inf), v)
         return out
 
 
