@@ -22,6 +22,7 @@ slack left at convergence names the constraint that cannot be met. Units: metres
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -121,6 +122,7 @@ def solve_body_pose(
     wp = np.diag(opt.w_position)
     wr = opt.w_rotation * kin.leg_length / 0.3 if kin.leg_length > 0 else opt.w_rotation
     n_groups = len(samples) + 2  # CoM per sample, joint limits, reach
+    legs = _LegData(kin, opt)
     nx = 6 + n_groups
     it = 0
     evals: list = []
@@ -147,32 +149,7 @@ def solve_body_pose(
         pmat[6:, 6:] += 1e-6 * np.eye(n_groups)
         g[6:] = opt.penalty
         # --- constraints: rows . dv <= upper, one slack group per sample, joints, reach
-        rows: list[np.ndarray] = []
-        hi: list[np.ndarray] = []
-        groups: list[np.ndarray] = []
-        for j, (smp, e) in enumerate(zip(samples, evals, strict=True)):
-            nrm, off = smp.normals, smp.offsets
-            rows.append(nrm @ e["A"][:2])
-            hi.append(off - nrm @ e["com"][:2])
-            groups.append(np.full(len(off), j))
-            for leg, m in e["maps"].items():
-                qi = kin.q_index[leg]
-                ql = e["q"][qi]
-                rows.append(np.vstack((m, -m)))
-                hi.append(np.concatenate((kin.upper[qi - 7] - ql, ql - kin.lower[qi - 7])))
-                groups.append(np.full(2 * len(qi), len(samples)))
-                # reach: hip-to-foot distance; foot fixed, so d|d| = -n . dhip,
-                # dhip = R (v_lin + w x hip_local)
-                hip = p + rot @ kin.hip[leg]
-                d = smp.feet[leg] - hip
-                dist = float(np.linalg.norm(d))
-                n_w = d / max(dist, 1e-9)
-                row = -(n_w @ (rot @ np.hstack((np.eye(3), -skew(kin.hip[leg])))))
-                rmin, rmax = kin.reach[leg]
-                rmin, rmax = rmin * opt.reach_scale[0], rmax * opt.reach_scale[1]
-                rows.append(np.vstack((row, -row)))
-                hi.append(np.array([rmax - dist, dist - rmin]))
-                groups.append(np.full(2, len(samples) + 1))
+        rows, hi, groups = _constraints(kin, samples, evals, p, rot, legs)
         # Planar legs (no abduction) cannot move their feet across their planes: the base
         # must (P dv = residuals); dv = dv0 + B z spans exactly the motions that do.
         dv0, basis = _plane_motions(evals[0]["planes"])
@@ -185,6 +162,61 @@ def solve_body_pose(
             break
     evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
     return _result(kin, q, samples, evals, it, True, "")
+
+
+class _LegData:
+    """Per leg, what the constraints reuse at every iteration: the joint indices and limits,
+    the map ``[I, -[hip]x]`` from ``dv`` to the hip's base-frame motion, the scaled reach."""
+
+    def __init__(self, kin: CrawlKinematics, opt: PoseOptions) -> None:
+        self.q_index = kin.q_index
+        self.upper = {leg: kin.upper[qi - 7] for leg, qi in kin.q_index.items()}
+        self.lower = {leg: kin.lower[qi - 7] for leg, qi in kin.q_index.items()}
+        self.hip = kin.hip
+        self.hip_map = {leg: np.hstack((np.eye(3), -skew(h))) for leg, h in kin.hip.items()}
+        self.reach = {
+            leg: (lo * opt.reach_scale[0], hi * opt.reach_scale[1])
+            for leg, (lo, hi) in kin.reach.items()
+        }
+
+
+def _constraints(
+    kin: CrawlKinematics,
+    samples: Sequence[ComSample],
+    evals: list,
+    p: np.ndarray,
+    rot: np.ndarray,
+    legs: _LegData,
+) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+    """The linearised constraints ``rows . dv <= hi`` at the base pose ``p``, ``rot``, with
+    their slack groups: per sample its CoM half-planes (group j), and per held leg its joint
+    limits (group ``len(samples)``) and its reach (group ``len(samples) + 1``)."""
+    rows: list[np.ndarray] = []
+    hi: list[np.ndarray] = []
+    groups: list[np.ndarray] = []
+    n = len(samples)
+    for j, (smp, e) in enumerate(zip(samples, evals, strict=True)):
+        nrm, off = smp.normals, smp.offsets
+        rows.append(nrm @ e["A"][:2])
+        hi.append(off - nrm @ e["com"][:2])
+        groups.append(np.full(len(off), j))
+        for leg, m in e["maps"].items():
+            ql = e["q"][legs.q_index[leg]]
+            rows.append(np.concatenate((m, -m)))
+            hi.append(np.concatenate((legs.upper[leg] - ql, ql - legs.lower[leg])))
+            groups.append(np.full(2 * len(ql), n))
+            # reach: hip-to-foot distance; foot fixed, so d|d| = -n . dhip,
+            # dhip = R (v_lin + w x hip_local)
+            hip = p + rot @ legs.hip[leg]
+            d = smp.feet[leg] - hip
+            dist = math.sqrt(float(d @ d))  # np.linalg.norm's value, without its overhead
+            n_w = d / max(dist, 1e-9)
+            row = -(n_w @ (rot @ legs.hip_map[leg]))
+            rmin, rmax = legs.reach[leg]
+            rows.append(np.stack((row, -row)))
+            hi.append(np.array([rmax - dist, dist - rmin]))
+            groups.append(np.full(2, n + 1))
+    return rows, hi, groups
 
 
 def _plane_motions(planes: Mapping[str, tuple[np.ndarray, float]]) -> tuple[np.ndarray, np.ndarray]:
@@ -366,9 +398,7 @@ def _result(
 def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarray) -> dict:
     qs = np.array(seed, dtype=float)
     qs[:7] = q[:7]
-    sol = kin.solve_feet(qs, s.feet)
-    held = tuple(s.feet)
-    com, a, maps, rows = kin.com_linearisation_planes(sol.q, held)
+    sol, com, a, maps, rows = kin.solve_feet_linearised(qs, s.feet)
     _, rot = kin.base(sol.q)
     planes = {}
     for leg, row in rows.items():

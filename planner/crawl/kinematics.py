@@ -11,6 +11,7 @@ Base motion is parameterised like Pinocchio's free flyer: ``dv = (v_lin, w)`` in
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -64,6 +65,7 @@ class CrawlKinematics:
         self.frame_ids = {leg: int(robot.foot_frame_ids[leg]) for leg in LEGS}
         self.offset = {leg: np.array(robot.foot_offset[leg], dtype=float) for leg in LEGS}
         self.v_index = {leg: np.array(self.chains[leg].v_index) for leg in LEGS}
+        self._damp = {leg: 1e-8 * np.eye(len(self.v_index[leg])) for leg in LEGS}
         # Hip (second joint of the chain: HFE, or the first for 2-joint legs) and leg reach.
         self.hip = {}
         self.reach = {}
@@ -128,23 +130,56 @@ class CrawlKinematics:
         """Joint angles putting each given foot's sphere centre on its world target, from the
         base pose of ``q`` (its joint angles pick the branch). Other legs keep their angles.
         ``errors`` (m) are measured with Pinocchio's forward kinematics."""
+        import pinocchio as pin
+
+        out = self._leg_ik(q, targets)
+        pin.forwardKinematics(self.model, self.data, out)
+        return self._measured(out, targets)
+
+    def _leg_ik(self, q: np.ndarray, targets: Mapping[str, np.ndarray]) -> np.ndarray:
+        """``q`` with the legs of ``targets`` solved by their chains' IK (no measurement)."""
         p, rot = self.base(q)
         out = np.array(q, dtype=float)
         for leg, target in targets.items():
             ch = self.chains[leg]
             local = rot.T @ (np.asarray(target, dtype=float) - p)
-            ref = out[self.q_index[leg]]
+            qi = self.q_index[leg]
+            ref = out[qi]
             if ch.closed_form:
                 ql = ch.solve_closed_form(local, ref)
             else:
                 ql = ch.solve_dls(local, ref)
-            out[self.q_index[leg]] = ql
-        self._fk(out)
+            out[qi] = ql
+        return out
+
+    def _measured(self, out: np.ndarray, targets: Mapping[str, np.ndarray]) -> FeetSolution:
+        """The solution ``out`` with its feet measured (the joint placements of ``out`` are in
+        ``self.data``): the targets' frames placed, residuals and errors."""
+        import pinocchio as pin
+
+        model, data = self.model, self.data
+        for leg in self.frame_ids:  # every foot frame placed, as after a full update
+            pin.updateFramePlacement(model, data, self.frame_ids[leg])
         residuals = {
             leg: np.asarray(t, dtype=float) - self._centre_now(leg) for leg, t in targets.items()
         }
-        errors = {leg: float(np.linalg.norm(r)) for leg, r in residuals.items()}
+        # sqrt(r . r): what np.linalg.norm computes for a vector, without its overhead
+        errors = {leg: math.sqrt(float(r @ r)) for leg, r in residuals.items()}
         return FeetSolution(out, errors, residuals)
+
+    def solve_feet_linearised(
+        self, q: np.ndarray, targets: Mapping[str, np.ndarray]
+    ) -> tuple[FeetSolution, np.ndarray, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """``solve_feet(q, targets)`` and ``com_linearisation_planes`` at its answer with the
+        targets' legs held, from one Pinocchio pass (the joint Jacobians' pass places the
+        joints for the measurement too): the same numbers as the two calls."""
+        import pinocchio as pin
+
+        out = self._leg_ik(q, targets)
+        pin.computeJointJacobians(self.model, self.data, out)
+        sol = self._measured(out, targets)
+        com, a, maps, planes = self._linearised(out, tuple(targets))
+        return sol, com, a, maps, planes
 
     def joint_excess(self, q: np.ndarray) -> float:
         """Largest joint-limit violation (rad, 0 when within limits)."""
@@ -174,9 +209,18 @@ class CrawlKinematics:
         ``row dv = nu . residual``)."""
         import pinocchio as pin
 
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        return self._linearised(q, held)
+
+    def _linearised(
+        self, q: np.ndarray, held: tuple[str, ...]
+    ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """``com_linearisation_planes`` once the joint Jacobians of ``q`` and the held feet's
+        frame placements are in ``self.data``."""
+        import pinocchio as pin
+
         model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
         jc = pin.jacobianCenterOfMass(model, data, False)
         com = np.array(data.com[0])
         a = np.array(jc[:, :6])
@@ -195,7 +239,7 @@ class CrawlKinematics:
             # Foot fixed in the world: J_base dv + J_leg dq = 0.
             jl = jp[:, vi]
             # Damped least squares: well defined at a straight (singular) knee too.
-            m = -np.linalg.solve(jl.T @ jl + 1e-8 * np.eye(len(vi)), jl.T @ jp[:, :6])
+            m = -np.linalg.solve(jl.T @ jl + self._damp[leg], jl.T @ jp[:, :6])
             maps[leg] = m
             a += jc[:, vi] @ m
         return com, a, maps, planes
