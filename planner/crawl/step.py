@@ -12,6 +12,7 @@ import numpy as np
 
 from planner.crawl.body_pose import ComSample, PoseResult, solve_body_pose
 from planner.crawl.collisions import LegCollisions
+from planner.crawl.dynamic_bounds import checked_frame_dynamics
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.motion import collision_free_swing, shift_configs, swing_configs
 from planner.crawl.options import CrawlOptions
@@ -188,8 +189,11 @@ class _SwingTimer:
         frame_coms = coms[swing.frame_index]
         height = support_height(frame_coms[0], t.contacts, np.asarray(frame_coms))
         longest = math.ceil(MAX_SWING_GROWTH * self.nominal)
-        fix = swing_retiming(frame_coms, t.dt, height, self.margin + SWING_RESERVE, t.zmp_share,
-                             t.contacts, t.edges, longest, self.nominal)  # fmt: skip
+        need = self.margin + SWING_RESERVE
+        # a few regions per swing (dynamic_bounds), the same answer as one per frame
+        dyn = checked_frame_dynamics(frame_coms, t.dt, height, t.contacts, t.edges, need)
+        fix = swing_retiming(frame_coms, t.dt, height, need, t.zmp_share, t.contacts, t.edges,
+                             longest, self.nominal, dynamics=dyn)  # fmt: skip
         if fix is not None:
             self.last = fix.detail
             if fix.frames > MAX_GROWTH * self.nominal:

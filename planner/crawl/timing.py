@@ -241,6 +241,7 @@ def swing_retiming(
     edges: int,
     max_frames: int,
     nominal: int | None = None,
+    dynamics: FrameDynamics | None = None,
 ) -> SwingRetiming | None:
     """``None`` when every frame of a swing holds with its own CoM acceleration, else how to
     fix its worst frame. ``coms`` (n + 1, 3): the CoM at the swing's frames ``s = k / n`` (the
@@ -252,13 +253,18 @@ def swing_retiming(
     ``r`` scales its accelerations by ``1 / r^2``: with ``R`` the frame's margin at rest and
     ``G`` its margin now, the margin after is about ``R - (R - G) / r^2``; when that needs more
     than ``REGION_SLOWDOWN`` times the ``nominal`` intervals (or any needs more than
-    ``max_frames``), the frame asks for ``extra`` margin at rest instead."""
+    ``max_frames``), the frame asks for ``extra`` margin at rest instead. ``dynamics``:
+    these frames' ``frame_dynamics`` already computed, or a check's whose margins are exact
+    below ``margin`` and bounds of at least it elsewhere (``dynamic_bounds``): the same answer."""
     c = np.asarray(coms, dtype=float)
     n = len(c) - 1
-    dyn = frame_dynamics(c, dt, height, contacts, edges)
+    dyn = frame_dynamics(c, dt, height, contacts, edges) if dynamics is None else dynamics
     k, ratio = dyn.worst(margin, zmp_share)
     if ratio <= 1.0:
         return None
+    if dynamics is not None and contacts:  # the worst frame's own margin, not a bound
+        dyn = FrameDynamics(dyn.accelerations, dyn.zmp_shifts, dyn.margins.copy())
+        dyn.margins[k] = dynamic_margin(contacts, c[k], dyn.accelerations[k], edges)
     a = float(np.linalg.norm(dyn.accelerations[k]))
     detail = (
         f"swing frame {k}/{n}: CoM acceleration {a:.2f} m/s^2, ZMP shift "
