@@ -275,7 +275,7 @@ def _solve_qp(
     trust = np.array([opt.trust_linear] * 3 + [opt.trust_angular] * 3)
     if nb < 6:
         trust = np.full(nb, opt.trust_linear)
-    x = _dense_qp(pmat[:nb, :nb], g[:nb], amat, uvec, -trust, trust)
+    x = dense_qp(pmat[:nb, :nb], g[:nb], amat, uvec, -trust, trust)
     if isinstance(x, np.ndarray):
         return np.concatenate((x, np.zeros(n_groups))), "solved"
     nx = pmat.shape[0]
@@ -288,13 +288,13 @@ def _solve_qp(
         # Infeasible (out of reach within one trust step, or for good): minimise the
         # violations instead (exact L1 penalty), so the iteration still moves towards
         # feasibility.
-        xs = _dense_qp(pmat, g, a_soft, uvec, lo_soft, hi_soft)
+        xs = dense_qp(pmat, g, a_soft, uvec, lo_soft, hi_soft)
         if isinstance(xs, np.ndarray):
             return xs, "penalised"
     return _osqp_qp(osqp, pmat, g, amat, uvec, a_soft, trust, nb, n_groups, nx)
 
 
-def _dense_qp(
+def dense_qp(
     pmat: np.ndarray, g: np.ndarray, amat: np.ndarray, upper: np.ndarray,
     lo: np.ndarray, hi: np.ndarray,
 ) -> np.ndarray | str:  # fmt: skip

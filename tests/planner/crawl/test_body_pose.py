@@ -97,3 +97,48 @@ def test_infeasible_region_is_reported(solo):
     res = solve_body_pose(kin, q0, [ComSample(feet, n, c, "test stance")], q0[:3], np.eye(3))
     assert not res.success
     assert "CoM outside the shrunk region at test stance" in res.message
+
+
+def test_dense_qp_matches_a_conic_solver_and_names_infeasible_constraints():
+    """``dense_qp`` (quadprog) against clarabel on random strictly convex QPs with half-planes
+    and boxes (some bounds infinite), and on a pair of contradicting half-planes."""
+    import clarabel
+    import scipy.sparse as sp
+
+    from planner.crawl.body_pose import dense_qp
+
+    rng = np.random.default_rng(3)
+    solved = 0
+    for _ in range(20):
+        n, m = int(rng.integers(3, 9)), int(rng.integers(5, 40))
+        b = rng.normal(size=(n, n))
+        p = b @ b.T + 1e-3 * np.eye(n)
+        g = rng.normal(size=n)
+        a = rng.normal(size=(m, n))
+        u = rng.uniform(-0.2, 1.0, m)
+        u[rng.random(m) < 0.1] = np.inf
+        lo, hi = -rng.uniform(0.05, 1.0, n), rng.uniform(0.05, 1.0, n)
+        hi[rng.random(n) < 0.2] = np.inf
+        x = dense_qp(p, g, a, u, lo, hi)
+        # the same QP for clarabel: A x + s = b, s in the nonnegative cone
+        rows = [a[np.isfinite(u)], -np.eye(n), np.eye(n)[np.isfinite(hi)]]
+        rhs = [u[np.isfinite(u)], -lo, hi[np.isfinite(hi)]]
+        s = clarabel.DefaultSettings()
+        s.verbose = False
+        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
+        solver = clarabel.DefaultSolver(
+            sp.csc_matrix(np.triu(p)), g, sp.csc_matrix(np.vstack(rows)), np.concatenate(rhs),
+            [clarabel.NonnegativeConeT(sum(len(r) for r in rhs))], s,
+        )  # fmt: skip
+        sol = solver.solve()
+        if str(sol.status) != "Solved":
+            assert isinstance(x, str)
+            continue
+        assert isinstance(x, np.ndarray), x
+        assert np.allclose(x, np.array(sol.x), atol=1e-6), (x, np.array(sol.x))
+        solved += 1
+    assert solved >= 10, f"only {solved} feasible QPs drawn"
+    a = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    box = np.full(2, 5.0)
+    got = dense_qp(np.eye(2), np.zeros(2), a, np.array([-1.0, -1.0]), -box, box)
+    assert got == "infeasible"

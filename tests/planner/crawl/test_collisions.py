@@ -283,3 +283,66 @@ def test_a_foothold_whose_shin_will_cross_the_rim_behind_it_is_tried_last():
         verdict[name] = (n_clear, bool(hits))
     assert verdict["near"] == (0, True), verdict  # the dense check sees the shin in the rim
     assert verdict["far"] == (1, False), verdict
+
+
+@pytest.mark.parametrize("name", ["anymal", "go2"])
+def test_fast_clearances_agree_with_a_plain_recomputation_from_pinocchio(name):
+    """``check_many`` (all configurations at once, early accepts far above the terrain) against
+    a plain recomputation: each capsule's end points placed by Pinocchio (``oMi.act``), its
+    spheres (spacing at most half the radius, the slivers subtracted) each sampled over its
+    whole footprint with no shortcut. Where the plain clearance is within FAR_ABS the fast one
+    is at most it (no near miss skipped); everywhere it is at least the plain flat-bottomed
+    bound (the sphere's lowest point against the highest terrain under it), the most the
+    coarse looks may lose."""
+    from planner.crawl.collisions import FAR_ABS
+    from robots.collision import robot_capsules
+
+    robot = robots.load(name)
+    caps = robot_capsules(robot)
+    data = robot.model.createData()
+    rng = np.random.default_rng(7)
+    lower, upper = robot.joint_limits
+    near = 0
+    ang = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    ring = np.column_stack((np.cos(ang), np.sin(ang)))
+    disc = np.vstack([np.zeros((1, 2))] + [k / 4 * ring for k in (1, 2, 3, 4)])
+    drop = np.sqrt(np.maximum(1.0 - np.sum(disc**2, axis=1), 0.0))
+    for spec in ("stairs:rise=0.08,run=0.2,start=-0.1", "rough:seed=4,amplitude=0.06"):
+        t = terrain_from_spec(spec)
+        lc = LegCollisions(robot, t)
+        qs = []
+        for _ in range(4):
+            q = robot.q_standing.copy()
+            q[:2] += rng.uniform(-0.1, 0.1, 2)
+            q[2] *= rng.uniform(0.7, 1.05)
+            q[7:] = np.clip(q[7:] + rng.normal(0, 0.3, len(q) - 7), lower, upper)
+            qs.append(q)
+        for q, rep in zip(qs, lc.check_many(qs, ()), strict=True):
+            pin.forwardKinematics(robot.model, data, q)
+            plain, flat = {}, {}
+            for c in caps.capsules:
+                m = data.oMi[int(c.joint)]
+                a, b = m.act(np.asarray(c.a, float)), m.act(np.asarray(c.b, float))
+                r, ln = float(c.radius), float(np.linalg.norm(b - a))
+                n = max(1, int(np.ceil(ln / max(0.5 * r, 1e-3))))
+                h = 0.5 * ln / n
+                sliver = r - np.sqrt(max(r * r - h * h, 0.0))
+                best = low = np.inf
+                for s in np.linspace(0.0, 1.0, n + 1):
+                    p = a + s * (b - a)
+                    xy = p[:2] + r * disc
+                    z = t.height(xy[:, 0], xy[:, 1])
+                    best = min(best, float(np.min(p[2] - r * drop - z)) - sliver)
+                    low = min(low, float(p[2] - r - np.max(z)) - sliver)
+                plain[c.name] = min(plain.get(c.name, np.inf), best)
+                flat[c.name] = min(flat.get(c.name, np.inf), low)
+            assert set(rep.clearances) == set(plain)
+            for k, v in plain.items():
+                got = rep.clearances[k]
+                # 2 mm: the two footprint samplings differ
+                assert got >= flat[k] - 2e-3, (k, got, flat[k])
+                if v < FAR_ABS:
+                    near += 1
+                    assert got <= v + 2e-3, (k, got, v)
+            assert rep.clearance == min(rep.clearances.values())
+    assert near >= 10, f"only {near} capsules near the terrain drawn"
