@@ -300,9 +300,11 @@ def dense_qp(
 ) -> np.ndarray | str:  # fmt: skip
     """``argmin 1/2 x'Px + g'x`` s.t. ``A x <= upper``, ``lo <= x <= hi`` (infinite bounds
     dropped) by quadprog; ``"infeasible"`` when the constraints are inconsistent, ``"failed"``
-    when quadprog cannot answer (then OSQP does)."""
-    import quadprog
-
+    when quadprog cannot answer or is not installed (then OSQP does)."""
+    try:  # an optional dependency (the sim extra): OSQP answers without it
+        import quadprog
+    except ImportError:
+        return "failed"
     n = len(g)
     eye = np.eye(n)
     fin_u = np.isfinite(upper)
