@@ -344,18 +344,6 @@ class LegCollisions:
         tolerance."""
         return self.check(q, (leg,) if touching else (), legs=(leg,), base=False)
 
-    def _foot_centres(self, q: np.ndarray, legs: Iterable[str]) -> dict[str, np.ndarray]:
-        import pinocchio as pin
-
-        robot, data = self.robot, self.data
-        out = {}
-        for leg in legs:
-            fid = robot.foot_frame_ids[leg]
-            pin.updateFramePlacement(robot.model, data, fid)
-            m = data.oMf[fid]
-            out[leg] = np.asarray(m.rotation @ robot.foot_offset[leg] + m.translation)
-        return out
-
 
 class _Selection:
     """The spheres of some legs (and maybe the trunk): indices ``idx`` into every sphere, their
