@@ -89,7 +89,8 @@ def short_reason(step: int, failures: Sequence[Failure], prefix: str = "") -> st
 
 
 def _clip(text: str, n: int) -> str:
-    return text if len(text) <= n else text[: n - 3] + "..."
+    """``text`` under ``n`` characters (cut with "..." when longer)."""
+    return text if len(text) < n else text[: n - 4] + "..."
 
 
 @dataclass
