@@ -1,4 +1,5 @@
-"""Body pose before lift-off: a sequential QP (OSQP) over the base position and orientation.
+"""Body pose before lift-off: a sequential QP over the base position and orientation (each QP
+by a dense active-set solver, OSQP as the fallback).
 
 Unknown: the base motion ``dv = (v_lin, w)`` (base frame, Pinocchio's free-flyer tangent). The
 feet are held on their world points, so the joint angles follow the base through the leg IK and
@@ -21,6 +22,7 @@ slack left at convergence names the constraint that cannot be met. Units: metres
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -120,6 +122,7 @@ def solve_body_pose(
     wp = np.diag(opt.w_position)
     wr = opt.w_rotation * kin.leg_length / 0.3 if kin.leg_length > 0 else opt.w_rotation
     n_groups = len(samples) + 2  # CoM per sample, joint limits, reach
+    legs = _LegData(kin, opt)
     nx = 6 + n_groups
     it = 0
     evals: list = []
@@ -146,32 +149,7 @@ def solve_body_pose(
         pmat[6:, 6:] += 1e-6 * np.eye(n_groups)
         g[6:] = opt.penalty
         # --- constraints: rows . dv <= upper, one slack group per sample, joints, reach
-        rows: list[np.ndarray] = []
-        hi: list[np.ndarray] = []
-        groups: list[np.ndarray] = []
-        for j, (smp, e) in enumerate(zip(samples, evals, strict=True)):
-            nrm, off = smp.normals, smp.offsets
-            rows.append(nrm @ e["A"][:2])
-            hi.append(off - nrm @ e["com"][:2])
-            groups.append(np.full(len(off), j))
-            for leg, m in e["maps"].items():
-                qi = kin.q_index[leg]
-                ql = e["q"][qi]
-                rows.append(np.vstack((m, -m)))
-                hi.append(np.concatenate((kin.upper[qi - 7] - ql, ql - kin.lower[qi - 7])))
-                groups.append(np.full(2 * len(qi), len(samples)))
-                # reach: hip-to-foot distance; foot fixed, so d|d| = -n . dhip,
-                # dhip = R (v_lin + w x hip_local)
-                hip = p + rot @ kin.hip[leg]
-                d = smp.feet[leg] - hip
-                dist = float(np.linalg.norm(d))
-                n_w = d / max(dist, 1e-9)
-                row = -(n_w @ (rot @ np.hstack((np.eye(3), -skew(kin.hip[leg])))))
-                rmin, rmax = kin.reach[leg]
-                rmin, rmax = rmin * opt.reach_scale[0], rmax * opt.reach_scale[1]
-                rows.append(np.vstack((row, -row)))
-                hi.append(np.array([rmax - dist, dist - rmin]))
-                groups.append(np.full(2, len(samples) + 1))
+        rows, hi, groups = _constraints(kin, samples, evals, p, rot, legs)
         # Planar legs (no abduction) cannot move their feet across their planes: the base
         # must (P dv = residuals); dv = dv0 + B z spans exactly the motions that do.
         dv0, basis = _plane_motions(evals[0]["planes"])
@@ -184,6 +162,61 @@ def solve_body_pose(
             break
     evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
     return _result(kin, q, samples, evals, it, True, "")
+
+
+class _LegData:
+    """Per leg, what the constraints reuse at every iteration: the joint indices and limits,
+    the map ``[I, -[hip]x]`` from ``dv`` to the hip's base-frame motion, the scaled reach."""
+
+    def __init__(self, kin: CrawlKinematics, opt: PoseOptions) -> None:
+        self.q_index = kin.q_index
+        self.upper = {leg: kin.upper[qi - 7] for leg, qi in kin.q_index.items()}
+        self.lower = {leg: kin.lower[qi - 7] for leg, qi in kin.q_index.items()}
+        self.hip = kin.hip
+        self.hip_map = {leg: np.hstack((np.eye(3), -skew(h))) for leg, h in kin.hip.items()}
+        self.reach = {
+            leg: (lo * opt.reach_scale[0], hi * opt.reach_scale[1])
+            for leg, (lo, hi) in kin.reach.items()
+        }
+
+
+def _constraints(
+    kin: CrawlKinematics,
+    samples: Sequence[ComSample],
+    evals: list,
+    p: np.ndarray,
+    rot: np.ndarray,
+    legs: _LegData,
+) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+    """The linearised constraints ``rows . dv <= hi`` at the base pose ``p``, ``rot``, with
+    their slack groups: per sample its CoM half-planes (group j), and per held leg its joint
+    limits (group ``len(samples)``) and its reach (group ``len(samples) + 1``)."""
+    rows: list[np.ndarray] = []
+    hi: list[np.ndarray] = []
+    groups: list[np.ndarray] = []
+    n = len(samples)
+    for j, (smp, e) in enumerate(zip(samples, evals, strict=True)):
+        nrm, off = smp.normals, smp.offsets
+        rows.append(nrm @ e["A"][:2])
+        hi.append(off - nrm @ e["com"][:2])
+        groups.append(np.full(len(off), j))
+        for leg, m in e["maps"].items():
+            ql = e["q"][legs.q_index[leg]]
+            rows.append(np.concatenate((m, -m)))
+            hi.append(np.concatenate((legs.upper[leg] - ql, ql - legs.lower[leg])))
+            groups.append(np.full(2 * len(ql), n))
+            # reach: hip-to-foot distance; foot fixed, so d|d| = -n . dhip,
+            # dhip = R (v_lin + w x hip_local)
+            hip = p + rot @ legs.hip[leg]
+            d = smp.feet[leg] - hip
+            dist = math.sqrt(float(d @ d))  # np.linalg.norm's value, without its overhead
+            n_w = d / max(dist, 1e-9)
+            row = -(n_w @ (rot @ legs.hip_map[leg]))
+            rmin, rmax = legs.reach[leg]
+            rows.append(np.stack((row, -row)))
+            hi.append(np.array([rmax - dist, dist - rmin]))
+            groups.append(np.full(2, n + 1))
+    return rows, hi, groups
 
 
 def _plane_motions(planes: Mapping[str, tuple[np.ndarray, float]]) -> tuple[np.ndarray, np.ndarray]:
@@ -234,13 +267,66 @@ def _solve_qp(
     n_groups: int,
 ) -> tuple[np.ndarray | None, str]:
     """Solve the hard-constrained QP over ``nb`` base motion coordinates (then ``n_groups``
-    slacks); if it is infeasible, the L1-penalised one (slacks)."""
+    slacks); if it is infeasible, the L1-penalised one (slacks). A small dense QP: the
+    Goldfarb-Idnani active-set solver (quadprog, exact) answers; OSQP only when it cannot."""
     amat = np.vstack(rows)
     uvec = np.concatenate(hi)
     grp = np.concatenate(groups)
     trust = np.array([opt.trust_linear] * 3 + [opt.trust_angular] * 3)
     if nb < 6:
         trust = np.full(nb, opt.trust_linear)
+    x = dense_qp(pmat[:nb, :nb], g[:nb], amat, uvec, -trust, trust)
+    if isinstance(x, np.ndarray):
+        return np.concatenate((x, np.zeros(n_groups))), "solved"
+    nx = pmat.shape[0]
+    slack = np.zeros((len(uvec), n_groups))
+    slack[np.arange(len(uvec)), grp] = -1.0
+    a_soft = np.hstack((amat, slack))
+    lo_soft = np.concatenate((-trust, np.zeros(n_groups)))
+    hi_soft = np.concatenate((trust, np.full(n_groups, np.inf)))
+    if x == "infeasible":
+        # Infeasible (out of reach within one trust step, or for good): minimise the
+        # violations instead (exact L1 penalty), so the iteration still moves towards
+        # feasibility.
+        xs = dense_qp(pmat, g, a_soft, uvec, lo_soft, hi_soft)
+        if isinstance(xs, np.ndarray):
+            return xs, "penalised"
+    return _osqp_qp(osqp, pmat, g, amat, uvec, a_soft, trust, nb, n_groups, nx)
+
+
+def dense_qp(
+    pmat: np.ndarray, g: np.ndarray, amat: np.ndarray, upper: np.ndarray,
+    lo: np.ndarray, hi: np.ndarray,
+) -> np.ndarray | str:  # fmt: skip
+    """``argmin 1/2 x'Px + g'x`` s.t. ``A x <= upper``, ``lo <= x <= hi`` (infinite bounds
+    dropped) by quadprog; ``"infeasible"`` when the constraints are inconsistent, ``"failed"``
+    when quadprog cannot answer or is not installed (then OSQP does)."""
+    try:  # an optional dependency (the sim extra): OSQP answers without it
+        import quadprog
+    except ImportError:
+        return "failed"
+    n = len(g)
+    eye = np.eye(n)
+    fin_u = np.isfinite(upper)
+    fin_lo, fin_hi = np.isfinite(lo), np.isfinite(hi)
+    c = np.vstack((-amat[fin_u], eye[fin_lo], -eye[fin_hi])).T
+    b = np.concatenate((-upper[fin_u], lo[fin_lo], -hi[fin_hi]))
+    try:
+        x = quadprog.solve_qp(0.5 * (pmat + pmat.T), -g, c, b, 0)[0]
+    except ValueError as exc:
+        return "infeasible" if "inconsistent" in str(exc) else "failed"
+    if not np.all(np.isfinite(x)):
+        return "failed"
+    # quadprog is exact up to rounding; a constraint broken beyond it means trouble
+    viol = float(np.max(b - c.T @ x, initial=0.0))
+    return x if viol <= 1e-9 * (1.0 + float(np.max(np.abs(b), initial=0.0))) else "failed"
+
+
+def _osqp_qp(
+    osqp: Any, pmat: np.ndarray, g: np.ndarray, amat: np.ndarray, uvec: np.ndarray,
+    a_soft: np.ndarray, trust: np.ndarray, nb: int, n_groups: int, nx: int,
+) -> tuple[np.ndarray | None, str]:  # fmt: skip
+    """The fallback: the hard QP, then the penalised one, by OSQP (ADMM)."""
     settings = dict(
         verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=False, max_iter=4000,
         eps_prim_inf=1e-6, eps_dual_inf=1e-6, check_termination=5,
@@ -258,16 +344,11 @@ def _solve_qp(
         print("hard", res.info.status, res.info.iter)
     if res.info.status in ("solved", "solved inaccurate") and res.x is not None:
         return np.concatenate((res.x, np.zeros(n_groups))), "solved"
-    # Infeasible (out of reach within one trust step, or for good): minimise the violations
-    # instead (exact L1 penalty), so the iteration still moves towards feasibility.
-    nx = pmat.shape[0]
-    slack = np.zeros((len(uvec), n_groups))
-    slack[np.arange(len(uvec)), grp] = -1.0
-    a_soft = np.vstack((np.hstack((amat, slack)), np.eye(nx)))
+    a_full = np.vstack((a_soft, np.eye(nx)))
     l_soft = np.concatenate((np.full(len(uvec), -np.inf), -trust, np.zeros(n_groups)))
     u_soft = np.concatenate((uvec, trust, np.full(n_groups, np.inf)))
     solver = osqp.OSQP(algebra="builtin")
-    solver.setup(sp.csc_matrix(np.triu(pmat)), g, sp.csc_matrix(a_soft), l_soft, u_soft, **settings)
+    solver.setup(sp.csc_matrix(np.triu(pmat)), g, sp.csc_matrix(a_full), l_soft, u_soft, **settings)
     res = solver.solve(raise_error=False)
     if DEBUG:
         print("soft", res.info.status, res.info.iter, res.x[6:])
@@ -319,9 +400,7 @@ def _result(
 def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarray) -> dict:
     qs = np.array(seed, dtype=float)
     qs[:7] = q[:7]
-    sol = kin.solve_feet(qs, s.feet)
-    held = tuple(s.feet)
-    com, a, maps, rows = kin.com_linearisation_planes(sol.q, held)
+    sol, com, a, maps, rows = kin.solve_feet_linearised(qs, s.feet)
     _, rot = kin.base(sol.q)
     planes = {}
     for leg, row in rows.items():
