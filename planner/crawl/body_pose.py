@@ -151,8 +151,12 @@ def solve_body_pose(
         # --- constraints: rows . dv <= upper, one slack group per sample, joints, reach
         rows, hi, groups = _constraints(kin, samples, evals, p, rot, legs)
         # Planar legs (no abduction) cannot move their feet across their planes: the base
-        # must (P dv = residuals); dv = dv0 + B z spans exactly the motions that do.
-        dv0, basis = _plane_motions(evals[0]["planes"])
+        # must (P dv = residuals); dv = dv0 + B z spans exactly the motions that do. Every
+        # sample's planes, not only the lift-off's: a roll that is free at lift-off (level
+        # stance feet) turns the swing leg's plane away from its mid-swing foot.
+        dv0, basis = _plane_motions(
+            {f"{k}@{j}": v for j, e in enumerate(evals) for k, v in e["planes"].items()}
+        )
         x, status = _solve_qp(osqp, *_reduced(pmat, g, rows, hi, dv0, basis), groups, opt, n_groups)
         if x is None:
             return _result(kin, q, samples, evals, it, False, f"QP solver: {status}")

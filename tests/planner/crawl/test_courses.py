@@ -37,12 +37,6 @@ XFAIL.update({
     ("solo8", "stairs-30deg"): _SOLO8 + "18 steps, then step 19, LF: the body shift "
     "puts the RH shin under 0.05 mm into the first tread at (0.270, -0.016, 0.049); LH: leg "
     "collision; RH: swing past joint limits (13 attempts)",
-    ("solo8", "start-on-stairs"): _SOLO8 + "11 steps, then step 12: no body pose "
-    "for any leg (16 attempts), closest LF at (0.62, 0.15): foot unreachable at mid-swing by "
-    "0.03 mm. The swing now stays in its leg's plane at lift-off, but the pose QP holds only "
-    "the lift-off sample's feet on their planes: the base rolls 0.70-0.75 mrad (free to first "
-    "order with the stance feet level), turning the swing leg's plane away from the mid-swing "
-    "foot by 30-33 um on RH's tries (body_pose: every sample's plane rows: 18 steps, reached)",
     ("solo8", "start-on-stones"): _SOLO8 + "0 steps: the LF and RF feet find no "
     "foothold nearer their final targets on their legs' lines (stopped 0.531 m from the goal)",
 })  # fmt: skip
