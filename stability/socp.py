@@ -406,15 +406,7 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
     if line is None and f_int is not None and _wants_compiled(st, f_int):
         got = compiled_region(st, direction, f_int, tol_n)
         if got is not None:
-            inner, outer, gap = got
-            return FeasibleRegion(
-                xy_c + ell * inner,
-                METHOD,
-                float(gap * ell),
-                time.perf_counter() - t0,
-                outer_vertices=xy_c + ell * outer,
-                notes=COMPILED_NOTE,
-            )
+            return _unscaled(*got, xy_c, ell, t0, COMPILED_NOTE)
         notes = FALLBACK_NOTE
     elif len(st.lim_b):
         notes = CLARABEL_NOTE
@@ -428,6 +420,20 @@ def socp_region(contacts: Sequence[Contact], tolerance: float = 1e-4) -> Feasibl
     else:
         proj = project(oracle, tol_n, initial=16)
         inner, outer, gap = proj.inner, proj.outer, proj.gap
+    return _unscaled(inner, outer, gap, xy_c, ell, t0, notes)
+
+
+def _unscaled(
+    inner: FloatArray,
+    outer: FloatArray,
+    gap: float,
+    xy_c: FloatArray,
+    ell: float,
+    t0: float,
+    notes: str,
+) -> FeasibleRegion:
+    """The region in world units from the normalised polygons (centre ``xy_c``, size ``ell``,
+    m) and gap; ``t0`` the ``perf_counter`` start."""
     return FeasibleRegion(
         xy_c + ell * inner,
         METHOD,
