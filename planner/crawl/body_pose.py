@@ -63,6 +63,11 @@ class PoseOptions:
     max_iterations: int = 25
     tolerance: float = 5e-5  #: step size (m / rad) at convergence
     ik_tolerance: float = 1e-5  #: m
+    #: Solve each QP with quadprog (exact, 2.4-3x faster than OSQP) instead of OSQP. Off by
+    #: default: its exact poses change plans, and solo12's plan on the 22 degree cross slope
+    #: with a slippery half then fails at step 14 (a shift needing 5.1 m/s^2) where OSQP's
+    #: reaches (tests/planner/crawl/test_crawl_triangle.py).
+    dense: bool = False
 
 
 @dataclass
@@ -279,13 +284,14 @@ def _solve_qp(
     trust = np.array([opt.trust_linear] * 3 + [opt.trust_angular] * 3)
     if nb < 6:
         trust = np.full(nb, opt.trust_linear)
+    if not opt.dense:
+        return _osqp_qp(osqp, pmat, g, amat, uvec, _soft(amat, grp, n_groups), trust, nb, n_groups,
+                        pmat.shape[0])  # fmt: skip
     x = dense_qp(pmat[:nb, :nb], g[:nb], amat, uvec, -trust, trust)
     if isinstance(x, np.ndarray):
         return np.concatenate((x, np.zeros(n_groups))), "solved"
     nx = pmat.shape[0]
-    slack = np.zeros((len(uvec), n_groups))
-    slack[np.arange(len(uvec)), grp] = -1.0
-    a_soft = np.hstack((amat, slack))
+    a_soft = _soft(amat, grp, n_groups)
     lo_soft = np.concatenate((-trust, np.zeros(n_groups)))
     hi_soft = np.concatenate((trust, np.full(n_groups, np.inf)))
     if x == "infeasible":
@@ -296,6 +302,13 @@ def _solve_qp(
         if isinstance(xs, np.ndarray):
             return xs, "penalised"
     return _osqp_qp(osqp, pmat, g, amat, uvec, a_soft, trust, nb, n_groups, nx)
+
+
+def _soft(amat: np.ndarray, grp: np.ndarray, n_groups: int) -> np.ndarray:
+    """The constraint rows with each row's slack group (``A x - s_group <= upper``)."""
+    slack = np.zeros((amat.shape[0], n_groups))
+    slack[np.arange(amat.shape[0]), grp] = -1.0
+    return np.hstack((amat, slack))
 
 
 def dense_qp(

@@ -6,12 +6,29 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import robots
 
 LEGS = robots.LEGS
+LEG_CONDITION = 10.0  #: largest leg-Jacobian condition number on a DLS test's path
+
+
+def well_conditioned(robot: robots.Robot, q_a: np.ndarray, q_b: np.ndarray) -> bool:
+    """Every leg's position Jacobian (Pinocchio-independent chain, base frame) has condition
+    number at most ``LEG_CONDITION`` at six points of the segment from ``q_a`` to ``q_b``."""
+    for leg in LEGS:
+        chain = robot.chains[leg]
+        idx = robot.leg_joint_indices[leg]
+        for s in np.linspace(0.0, 1.0, 6):
+            q = (1.0 - s) * q_a[idx] + s * q_b[idx]
+            sv = np.linalg.svd(chain.fk_jacobian(q)[1], compute_uv=False)
+            if sv[-1] * LEG_CONDITION < sv[0]:
+                return False
+    return True
+
+
 ALL = robots.KNOWN + robots.WITH_ARMS
 
 
@@ -47,18 +64,30 @@ def pinocchio_contact(robot: robots.Robot, q: np.ndarray, leg: str, n: np.ndarra
 @pytest.mark.parametrize("name", ALL)
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
+@example(seed=2060)
+@example(seed=2254)
 def test_ik_round_trip(name: str, method: str, seed: int) -> None:
     robot = robots.load(name)
     rng = np.random.default_rng(seed)
     # DLS is a local method: its claim is convergence from within 0.15 rad of a solution that
-    # is itself 0.15 rad inside the limits (so the start is inside too).
-    p, rpy, q_true = random_pose(robot, rng, margin=1e-6 if method == "closed-form" else 0.15)
-    normals = random_normals(rng)
-    targets = {leg: pinocchio_contact(robot, q_true, leg, normals[leg]) for leg in LEGS}
-    q_init = None
-    if method == "dls":
+    # is itself 0.15 rad inside the limits (so the start is inside too), along a path on which
+    # each leg stays away from its singular configurations (every leg Jacobian's condition
+    # number at most LEG_CONDITION on the segment from the start to the solution). Near a
+    # singularity two IK branches meet and a start across it belongs to the other branch: seed
+    # 2060, anymal_kinova's LF knee at 0.045 rad (straight: singular) started at -0.076 and
+    # converged to the mirror branch, whose hip is past its limit; seed 2254 (a later
+    # draw), anymal_c's LH foot near its HAA boundary, the same with the two hip branches.
+    while True:
+        p, rpy, q_true = random_pose(robot, rng, margin=1e-6 if method == "closed-form" else 0.15)
+        normals = random_normals(rng)
+        q_init = None
+        if method == "closed-form":
+            break
         q_init = q_true.copy()
         q_init[7:] += rng.uniform(-0.15, 0.15, robot.nq - 7)
+        if well_conditioned(robot, q_init, q_true):
+            break
+    targets = {leg: pinocchio_contact(robot, q_true, leg, normals[leg]) for leg in LEGS}
     res = robot.leg_ik(p, rpy, targets, normals=normals, q_init=q_init, method=method)
     assert res.success, res.message
     lo, hi = robot.joint_limits
