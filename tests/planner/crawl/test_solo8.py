@@ -49,20 +49,7 @@ def test_solo8_legs_are_planar_and_the_others_are_not():
     assert not kin12.planar
 
 
-#: measured with leg collisions on (the default): not fixed in time. The hind shins (knees
-#: forward) sweep the riser's rim as the body moves on over a hind foot 4 to 7 cm before it;
-#: the footholds on the tread beyond are out of the swing's reach from there.
-_STEP4CM = pytest.mark.xfail(
-    strict=True,
-    reason="leg collisions on (the default): 17 steps, then step 18, LH: the body shift puts "
-    "the RH shin 6.8 mm into the step's rim at (0.286, -0.149, 0.049) (its foot at x = 0.245, "
-    "the riser at 0.30); RH: its swing past joint limits (passed with collisions off)",
-)
-
-
-@pytest.mark.parametrize(
-    "name", [pytest.param(n, marks=[_STEP4CM] if n == "step4cm" else []) for n in TERRAINS]
-)
+@pytest.mark.parametrize("name", TERRAINS)
 def test_solo8_crawls_and_every_frame_holds(name):
     robot = robots.load("solo8")
     terrain = terrain_from_spec(TERRAINS[name])
