@@ -44,7 +44,6 @@ def run_sweep(
     plans: bool = False,
     simulate: bool | None = None,
     progress: bool = True,
-    batch: int = 64,
     on_row: Callable[[dict[str, Any]], None] | None = None,
     fsync: bool = True,
 ) -> SweepResult:
@@ -55,13 +54,12 @@ def run_sweep(
     cell (default the spec's); ``plans``: also write each cell's plan JSON under ``out/plans``;
     ``simulate``: run every plan in the whole-robot simulation (None: the spec's ``simulate``);
     ``on_row``: called with each row once it is on disk; ``fsync``: sync each row to the disk
-    (False: to the operating system, which a killed driver does not lose but a power cut can);
-    ``batch``: unused (rows are written one by one; kept for compatibility)."""
+    (False: to the operating system, which a killed driver does not lose but a power cut can)."""
     t0 = time.perf_counter()
     if not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
     out = Path(out)
-    table = ResultTable(out, spec.param_columns, batch=batch, fsync=fsync)
+    table = ResultTable(out, spec.param_columns, fsync=fsync)
     cells = spec.cells()
     done = table.done_ids()
     todo = [c for c in cells if c.id not in done]

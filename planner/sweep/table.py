@@ -85,23 +85,19 @@ def schema(param_columns: tuple[str, ...] = ()) -> pa.Schema:
 
 class ResultTable:
     """The table of one sweep directory: ``add`` a row (durable when it returns), ``close``
-    (or ``consolidate``) to compact the journal into ``results.parquet``.
+    to compact the journal into ``results.parquet``.
 
     Opening compacts what an earlier run left (its journal, old part files), so ``done_ids``
     reads one file and the new journal starts empty. ``fsync``: sync each row to the disk
-    (False: to the operating system only, which survives a killed driver but not a power cut).
-    ``batch`` and ``every`` are accepted for compatibility and unused (rows are not buffered)."""
+    (False: to the operating system only, which survives a killed driver but not a power cut)."""
 
     def __init__(
         self,
         out: str | Path,
         params: tuple[str, ...] = (),
-        batch: int = 64,
-        every: float = 5.0,
         *,
         fsync: bool = True,
     ) -> None:
-        del batch, every
         self.out = Path(out)
         self.schema = schema(params)
         self.fsync = fsync
@@ -128,9 +124,6 @@ class ResultTable:
         if self.fsync:
             os.fsync(self._fd)
 
-    def flush(self) -> None:
-        """Nothing to do: every row is written when added (kept for compatibility)."""
-
     def close(self) -> Path:
         """Close the journal and compact it into ``results.parquet``; the table's path."""
         if self._fd is not None:
@@ -138,8 +131,6 @@ class ResultTable:
             self._fd = None
         compact(self.out, self.schema)
         return self.out / RESULTS
-
-    consolidate = close
 
 
 def compact(out: str | Path, empty: pa.Schema | None = None) -> bool:
@@ -210,11 +201,6 @@ def read_journal(path: str | Path) -> pa.Table | None:
         return None
     params = sorted({k[len(PARAM) :] for r in rows for k in r if k.startswith(PARAM)})
     return pa.Table.from_pylist(rows, schema=schema(tuple(params)))
-
-
-def read_parts(out: str | Path, columns: list[str] | None = None) -> pa.Table | None:
-    """The table as it stands (``read_table``; the name of earlier versions)."""
-    return read_table(out, columns)
 
 
 def read_results(out: str | Path) -> pa.Table:
