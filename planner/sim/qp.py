@@ -57,15 +57,17 @@ OSQP_INFINITY = 1e30
 #: OSQP's settings (tolerances on rows scaled to robot weights and newton metres). Polishing
 #: (an active-set refinement of ADMM's answer) is on: without it hyq's stance feet slid 2.6 mm
 #: in the first 4 s of its flat plan (5.1 mm over the plan, above the 5 mm bound), with it 1.0
-#: (quadprog's exact answer: 0.5); a tighter eps (1e-6) alone gave 2.9. ``max_iter`` 1000:
-#: with the 16-sided pyramids (``wbc.Gains``) 400 iterations left some a1 steps unsolved.
+#: (quadprog's exact answer: 0.5); a tighter eps (1e-6) alone gave 2.9. ``max_iter`` 4000:
+#: with the 16-sided pyramids (``wbc.Gains``) 400 iterations left some a1 steps unsolved, and
+#: a cold start with an unloading foot's bound and a torque limit both active took 1250
+#: (warm-started steps in a simulation take far fewer; the limit only bounds the worst).
 OSQP_SETTINGS: dict[str, object] = {
     "verbose": False,
     "warm_starting": True,
     "polishing": True,
     "eps_abs": 1e-5,
     "eps_rel": 1e-5,
-    "max_iter": 1000,
+    "max_iter": 4000,
     "adaptive_rho": True,
 }
 

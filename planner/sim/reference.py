@@ -6,6 +6,13 @@ first frame's attitude), the joint angles and each foot's sphere centre, so that
 positions, velocities (m/s, rad/s) and accelerations (m/s^2, rad/s^2) at any time, plus the
 contact schedule: which legs are in stance at time t, and the normal-force bound that hands the
 load over smoothly at lift-off and touchdown.
+
+The contact schedule is the plan's: a swing starts at the last frame with the leg down (the
+swing's s = 0, the lift-off pose) and ends at its last swing frame (s = 1, the foot on its
+foothold), so the stance set changes where the foot starts and stops moving. Each swing foot
+follows a quintic spline through its swing's frames with zero velocity and acceleration at both
+ends: the swing task's target starts and ends at rest, continuous with the stance task's zero
+acceleration (docs/simulation.md "Lift-off and touchdown").
 """
 
 from __future__ import annotations
@@ -27,6 +34,8 @@ FloatArray = NDArray[np.float64]
 UNLOAD_TIME = 0.2
 #: Seconds over which a landing foot's normal-force bound rises to full after touchdown.
 LOAD_TIME = 0.1
+#: The bound's fraction never falls below this (a stance foot keeps a force variable).
+MIN_FRACTION = 0.02
 
 
 @dataclass
@@ -55,6 +64,9 @@ class Sample:
     feet_pva: FloatArray | None = None
     #: fmax (4,) in ``robots.LEGS`` order (0 for a swing foot)
     load: FloatArray | None = None
+    #: (4,) in ``robots.LEGS`` order: 1.0 where the foot is unloading before a lift-off (its
+    #: bound then falls from the load it carried when the ramp began, :mod:`planner.sim.wbc`)
+    unload: FloatArray | None = None
 
 
 class Reference:
@@ -81,7 +93,9 @@ class Reference:
             for leg in robots.LEGS
         }
         self._stance = [tuple(f["stance"]) for f in frames]
-        self._events = _contact_events(t, self._stance)
+        self._swings = _swings(t, self._stance)
+        self._events = _contact_events(t, self._swings)
+        self._swing_paths = _swing_paths(t, centres, self._swings)
         self._table: list[Sample] = []
         self._table_dt = 0.0
 
@@ -100,18 +114,23 @@ class Reference:
         ) / (2 * h)
         pos, vel, acc = self._pos(ts), self._pos(ts, 1), self._pos(ts, 2)
         joints, joints_v = self._joints(ts), self._joints(ts, 1)
-        feet = {leg: (s(ts), s(ts, 1), s(ts, 2)) for leg, s in self._feet.items()}
+        feet = {leg: self._feet_many(leg, ts) for leg in robots.LEGS}
         pva = np.stack([np.stack([feet[leg][k] for leg in robots.LEGS], axis=1) for k in range(3)])
         pva = np.ascontiguousarray(pva.transpose(1, 0, 2, 3))  # (n, 3, 4, 3)
-        index = np.clip(np.searchsorted(self.t, ts, side="right") - 1, 0, len(self.t) - 1)
-        fractions = {leg: self._load_fraction_many(leg, ts) for leg in robots.LEGS}
-        on = np.array([[leg in st for leg in robots.LEGS] for st in self._stance])[index]
-        load = np.where(on, np.column_stack([fractions[leg] for leg in robots.LEGS]), 0.0)
+        on = np.column_stack([~self._swinging_many(leg, ts) for leg in robots.LEGS])
+        fractions = [self._load_fraction_many(leg, ts) for leg in robots.LEGS]
+        load = np.where(on, np.column_stack([f for f, _ in fractions]), 0.0)
+        unload = np.where(on, np.column_stack([u for _, u in fractions]), 0.0)
+        codes = on @ (1 << np.arange(4))
+        stances = {
+            int(c): tuple(leg for k, leg in enumerate(robots.LEGS) if c >> k & 1)
+            for c in set(codes.tolist())
+        }
         base = np.stack([pos, vel, acc, w, dw], axis=1)  # (n, 5, 3)
         jstack = np.stack([joints, joints_v], axis=1)  # (n, 2, nj)
         table = []
         for i in range(n):
-            stance = self._stance[int(index[i])]
+            stance = stances[int(codes[i])]
             table.append(
                 Sample(
                     base_p=base[i, 0],
@@ -131,6 +150,7 @@ class Reference:
                     joints_stack=jstack[i],
                     feet_pva=pva[i],
                     load=load[i],
+                    unload=unload[i],
                 )
             )
         self._table = table
@@ -144,9 +164,11 @@ class Reference:
         return self._table
 
     def stance_at(self, t: float) -> tuple[str, ...]:
-        """Legs the plan has on the ground at time t (the frame at or before t)."""
-        i = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 1))
-        return self._stance[i]
+        """Legs on the ground at time t: all but those between a swing's lift-off (the last
+        frame with the leg down) and its touchdown (its last swing frame), ``robots.LEGS``
+        order."""
+        ts = np.array([float(t)])
+        return tuple(leg for leg in robots.LEGS if not self._swinging_many(leg, ts)[0])
 
     def sample(self, t: float) -> Sample:
         """The reference at time ``t`` (clamped to the plan's time span)."""
@@ -164,8 +186,11 @@ class Reference:
         h = 1e-4
         dw = (self._omega(min(t + h, self.duration)) - self._omega(max(t - h, 0.0))) / (2 * h)
         stance = self.stance_at(t)
-        fmax = {leg: self._load_fraction(leg, t) if leg in stance else 0.0 for leg in robots.LEGS}
-        feet = {leg: (s(t), s(t, 1), s(t, 2)) for leg, s in self._feet.items()}
+        ts = np.array([t])
+        fractions = {leg: self._load_fraction_many(leg, ts) for leg in robots.LEGS}
+        fmax = {leg: float(fractions[leg][0][0]) if leg in stance else 0.0 for leg in robots.LEGS}
+        unload = [float(fractions[leg][1][0]) if leg in stance else 0.0 for leg in robots.LEGS]
+        feet = {leg: tuple(x[0] for x in self._feet_many(leg, ts)) for leg in robots.LEGS}
         base = np.array([self._pos(t), self._pos(t, 1), self._pos(t, 2), w, dw])
         jstack = np.array([self._joints(t), self._joints(t, 1)])
         return Sample(
@@ -186,6 +211,7 @@ class Reference:
             joints_stack=jstack,
             feet_pva=np.array([[feet[leg][k] for leg in robots.LEGS] for k in range(3)]),
             load=np.array([fmax[leg] for leg in robots.LEGS]),
+            unload=np.array(unload),
         )
 
     def _omega(self, t: float) -> FloatArray:
@@ -198,27 +224,40 @@ class Reference:
         phi, dphi = self._rot(ts), self._rot(ts, 1)
         return np.einsum("ij,njk,nk->ni", self.R0, _left_jacobian_many(phi), dphi)
 
-    def _load_fraction_many(self, leg: str, ts: FloatArray) -> FloatArray:
-        """:meth:`_load_fraction` at every time of ``ts``."""
+    def _load_fraction_many(self, leg: str, ts: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The normal-force bound's fraction at every time of ``ts``: 1 in steady stance; ramps
+        to 0 before a lift-off and from 0 after a touchdown (at least ``MIN_FRACTION``); and
+        1.0 where the ramp is a lift-off's (else 0)."""
         frac = np.ones_like(ts)
+        unload = np.zeros_like(ts)
         for kind, te in self._events[leg]:
             if kind == "lift":
                 on = (te - UNLOAD_TIME <= ts) & (ts < te)
                 frac = np.where(on, np.minimum(frac, (te - ts) / UNLOAD_TIME), frac)
+                unload = np.where(on, 1.0, unload)
             else:
                 on = (te <= ts) & (ts < te + LOAD_TIME)
                 frac = np.where(on, np.minimum(frac, (ts - te) / LOAD_TIME), frac)
-        return np.maximum(frac, 0.02)
+        return np.maximum(frac, MIN_FRACTION), unload
 
-    def _load_fraction(self, leg: str, t: float) -> float:
-        """1 in steady stance; ramps to 0 before a lift-off and from 0 after a touchdown."""
-        frac = 1.0
-        for kind, te in self._events[leg]:
-            if kind == "lift" and te - UNLOAD_TIME <= t < te:
-                frac = min(frac, (te - t) / UNLOAD_TIME)
-            elif kind == "land" and te <= t < te + LOAD_TIME:
-                frac = min(frac, (t - te) / LOAD_TIME)
-        return float(max(frac, 0.02))
+    def _swinging_many(self, leg: str, ts: FloatArray) -> NDArray[np.bool_]:
+        """Whether ``leg`` is in a swing (lift-off <= t < touchdown) at every time of ``ts``."""
+        out = np.zeros(ts.shape, dtype=bool)
+        for ta, tb, _ in self._swing_paths[leg]:
+            out |= (ta <= ts) & (ts < tb)
+        return out
+
+    def _feet_many(self, leg: str, ts: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The sphere centre's position, velocity and acceleration (n, 3) at ``ts``: the cubic
+        spline through every frame, and in each swing the swing's rest-to-rest quintic."""
+        spl = self._feet[leg]
+        p, v, a = spl(ts), spl(ts, 1), spl(ts, 2)
+        for ta, tb, path in self._swing_paths[leg]:
+            on = (ta <= ts) & (ts <= tb)
+            if on.any():
+                x = ts[on]
+                p[on], v[on], a[on] = path(x), path(x, 1), path(x, 2)
+        return p, v, a
 
 
 def _left_jacobian(phi: FloatArray) -> FloatArray:
@@ -259,15 +298,71 @@ def _exp_so3_many(phi: FloatArray) -> FloatArray:
     return np.eye(3) + a[:, None, None] * k + b[:, None, None] * (k @ k)
 
 
-def _contact_events(
+def _swings(
     t: FloatArray, stances: list[tuple[str, ...]]
+) -> dict[str, list[tuple[int, int, bool]]]:
+    """Each leg's swings as frame indices ``(a, b, lands)``: ``a`` the last frame with the leg
+    down before the swing (the lift-off pose; -1 for a leg up from the start), ``b`` its last
+    swing frame (the foot on its foothold) and whether a frame with the leg down follows."""
+    out: dict[str, list[tuple[int, int, bool]]] = {leg: [] for leg in robots.LEGS}
+    n = len(t)
+    for leg in robots.LEGS:
+        down = [leg in st for st in stances]
+        i = 0
+        while i < n:
+            if down[i]:
+                i += 1
+                continue
+            j = i
+            while j + 1 < n and not down[j + 1]:
+                j += 1
+            out[leg].append((i - 1, j, j + 1 < n))
+            i = j + 1
+    return out
+
+
+def _contact_events(
+    t: FloatArray, swings: dict[str, list[tuple[int, int, bool]]]
 ) -> dict[str, list[tuple[str, float]]]:
+    """Each leg's ("lift", t) and ("land", t) events (s), from its swings."""
     events: dict[str, list[tuple[str, float]]] = {leg: [] for leg in robots.LEGS}
-    for i in range(1, len(t)):
-        for leg in robots.LEGS:
-            was, now = leg in stances[i - 1], leg in stances[i]
-            if was and not now:
-                events[leg].append(("lift", float(t[i])))
-            elif now and not was:
-                events[leg].append(("land", float(t[i])))
+    for leg, legs_swings in swings.items():
+        for a, b, lands in legs_swings:
+            if a >= 0:
+                events[leg].append(("lift", float(t[a])))
+            if lands:
+                events[leg].append(("land", float(t[b])))
     return events
+
+
+def _swing_paths(
+    t: FloatArray,
+    centres: list[dict[str, FloatArray]],
+    swings: dict[str, list[tuple[int, int, bool]]],
+) -> dict[str, list[tuple[float, float, Any]]]:
+    """Each leg's swings as (lift-off time, touchdown time, path): -inf for a leg up from the
+    start, inf for one that does not land; the path is :func:`_rest_to_rest` through the sphere
+    centres of the swing's frames, lift-off and touchdown frames included."""
+    out: dict[str, list[tuple[float, float, Any]]] = {}
+    for leg, legs_swings in swings.items():
+        out[leg] = []
+        for a, b, lands in legs_swings:
+            first = max(a, 0)
+            path = _rest_to_rest(
+                t[first : b + 1], np.array([c[leg] for c in centres[first : b + 1]])
+            )
+            out[leg].append(
+                (float(t[a]) if a >= 0 else -math.inf, float(t[b]) if lands else math.inf, path)
+            )
+    return out
+
+
+def _rest_to_rest(t: FloatArray, p: FloatArray) -> Any:
+    """A quintic spline through the points ``p`` (n, 3) at times ``t`` with zero velocity and
+    acceleration at both ends (``path(t, nu)``: position or its ``nu``-th derivative)."""
+    from scipy.interpolate import make_interp_spline
+
+    if len(t) < 2:
+        return lambda x, nu=0: np.broadcast_to(p[0] if nu == 0 else np.zeros(3), (len(x), 3))
+    zero = np.zeros(3)
+    return make_interp_spline(t, p, k=5, bc_type=([(1, zero), (2, zero)], [(1, zero), (2, zero)]))

@@ -84,6 +84,8 @@ class Gains:
     friction_fraction: float = 0.95
     pyramid_edges: int = 16
     fmax_weights: float = 3.0  #: full normal-force bound, in robot weights
+    #: a landing foot's bound rises to this (robot weights) over ``reference.LOAD_TIME``
+    land_weights: float = 1.0
 
     @property
     def held_friction(self) -> float:
@@ -189,6 +191,10 @@ class WholeBodyController:
         self._joint_diag = np.arange(6, nv) * (nv + 1)  # flat indices of M's joint diagonal
         self._no_forces = {leg: np.zeros(3) for leg in robots.LEGS}
         self._last_tau = np.zeros(nv - 6)
+        #: each foot's normal force in the last solved step (robot weights; before any: the
+        #: full bound) and the fraction of the full bound its unloading ramp started from
+        self._last_fn = np.full(4, g.fmax_weights)
+        self._unload_from = np.full(4, np.nan)
         # Preallocated per-step arrays: 6 base rows and 3 rows per foot of weighted tasks.
         self._Jt = np.zeros((18, nv))
         self._bt = np.zeros(18)
@@ -239,6 +245,7 @@ class WholeBodyController:
         if kern is not None:
             P, c, JT = self._P, st.c, st.JT
             base, joints, pva, load = _stacks(ref)
+            load = self._bound_fractions(load, ref.unload)
             kern.assemble(
                 q, v, base, ref.base_R, joints, self._Jf, self._af, self._pf, self._offsets,
                 st.on, pva, self._gain_vector, self._Jt, self._bt, self._Jpt, P, c, st.idx,
@@ -253,6 +260,11 @@ class WholeBodyController:
             status = "torque limits relaxed" if x is not None else f"{status}; relaxed: {why}"
         if x is None:
             return self._last_tau.copy(), status, None
+        for k, i in enumerate(st.idx):
+            f = x[nv + 3 * k : nv + 3 * k + 3]
+            self._last_fn[i] = (
+                f[0] * st.normals[k, 0] + f[1] * st.normals[k, 1] + f[2] * st.normals[k, 2]
+            )
         tau = np.empty(nv - 6)
         if kern is not None:
             kern.torques(M, JT, x, out, self.effort, tau)
@@ -296,8 +308,33 @@ class WholeBodyController:
         out[0] += self.friction * np.tanh(ref.joints_v / FRICTION_VELOCITY)
         out[1] = -self.effort - out[0]
         out[2] = self.effort - out[0]
-        out[3, : len(st.legs)] = [ref.fmax[leg] * g.fmax_weights for leg in st.legs]
+        load = np.array([ref.fmax.get(leg, 0.0) for leg in robots.LEGS])
+        load = self._bound_fractions(load, ref.unload)
+        out[3, : len(st.legs)] = load[st.idx] * g.fmax_weights
         return P, c, JT
+
+    def _bound_fractions(self, load: FloatArray, unload: FloatArray | None) -> FloatArray:
+        """Each foot's normal-force bound as a fraction of the full bound (``fmax_weights``
+        robot weights), from the reference's ramp fractions ``load`` (0 for a swing foot):
+        a smoothstep ``S`` of the fraction times where the ramp goes. A foot unloading before
+        its lift-off (``unload``) starts from the load it carried when its ramp began, so the
+        bound binds from the ramp's first step and the load leaves over the whole ramp; a
+        landing foot's bound rises to ``land_weights``. The full bound ramped linearly bound
+        only in a ramp's last few milliseconds: the lifting foot's load went to the other
+        feet in one or two control steps (docs/simulation.md "Lift-off and touchdown")."""
+        start = self._unload_from
+        ramp = (load > 0.0) & (load < 1.0)
+        if not ramp.any():
+            start[:] = np.nan
+            return load
+        lifting = ramp & (unload > 0.0) if unload is not None else np.zeros(4, dtype=bool)
+        start[~lifting] = np.nan
+        fresh = lifting & np.isnan(start)
+        if fresh.any():
+            start[fresh] = np.clip(self._last_fn[fresh] / self.gains.fmax_weights, 0.0, 1.0)
+        scale = np.where(lifting, start, self.gains.land_weights / self.gains.fmax_weights)
+        smooth = load * load * (3.0 - 2.0 * load)
+        return np.where(ramp, np.minimum(load, scale * smooth), load)
 
     def _stance_set(self, stance: tuple[str, ...]) -> _StanceSet:
         """The per-stance-set constants and QP (made on first use, kept while the contacts
@@ -306,6 +343,7 @@ class WholeBodyController:
         if st is None:
             legs = tuple(leg for leg in robots.LEGS if leg in stance)
             st = _StanceSet(legs, self._make_qp(legs), self._sw_stance, self._sw_swing)
+            st.normals[:] = [self.normals[leg] for leg in legs]
             self._stances[stance] = st
         return st
 
@@ -398,6 +436,7 @@ class _StanceSet:
         self.sw2 = np.where(on, sw_stance, sw_swing)[:, None]
         self.sw3 = self.sw2[:, :, None]
         self.c = np.zeros(qp.n)
+        self.normals = np.zeros((len(legs), 3))
 
 
 def compiled_kernels() -> ModuleType | None:
