@@ -12,7 +12,8 @@ is sampled once on a grid around the area; a spot is rejected when it is
       terrain says it does not know (``terrain.known``), or unknown ground under the foot;
     * in a gap: lower by more than ``gap_depth`` than the ground on both sides of it, along
       some direction, within ``gap_span`` (a trench, the space between stepping stones, a hole);
-    * slippery: friction below ``min_friction``;
+    * slippery: friction below ``min_friction`` (a spot's friction is the lowest within
+      ``edge_radius``: a sphere foot's contact rolls that far);
     * on an edge: within ``edge_radius`` of a height jump the terrain knows of
       (``terrain.edge_distance``), or the terrain within ``edge_radius`` departs from the
       tangent plane by more than ``edge_height`` (a stair nosing, a stone rim, a sharp bump;
@@ -173,6 +174,7 @@ def search_footholds(
     if low.any():
         gap[low] = _in_gap(terrain, xy[low], h[low], gap_depth, gap_span, rise, step)
     mu = np.asarray(terrain.friction(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)
+    mu = _lowest_friction(terrain, xy, mu, edge_r)
     slippery = ~(unknown | gap) & ~(mu >= opt.min_friction)
     tilt = np.degrees(np.arccos(np.clip(n[:, 2], -1.0, 1.0)))
     with np.errstate(invalid="ignore"):
@@ -210,6 +212,21 @@ def search_footholds(
     terms = {"distance": d, "progress": prog, "roughness": rough, "tilt": tilt, "edge": near}
     out = _reachable_best(pts, n, mu, cost, rough, terms, ok, reachable, rejected, opt)
     return FootholdSearch(out, rejected, len(xy))
+
+
+def _lowest_friction(terrain: Terrain, xy: np.ndarray, mu: np.ndarray, radius: float) -> np.ndarray:
+    """Each spot's friction: the lowest within ``radius`` (m; the edge radius), sampled on two
+    rings of 8 and 16 points. A sphere foot's contact point rolls as its shank turns (a1:
+    up to 12.6 mm in a stance, simulated), so a foothold next to a slippery patch stands on
+    it part of the time: a1's hind foot planned 6 mm from the slippery band's edge rolled
+    onto its mu 0.18 and slid 9.4 mm (docs/simulation.md)."""
+    out = mu.copy()
+    for r, k in ((0.5 * radius, 8), (radius, 16)):
+        a = 2.0 * np.pi * np.arange(k) / k
+        for dx, dy in zip(r * np.cos(a), r * np.sin(a), strict=True):
+            ring = np.asarray(terrain.friction(xy[:, 0] + dx, xy[:, 1] + dy), dtype=float)
+            out = np.fmin(out, ring.reshape(-1))
+    return out
 
 
 def _spots(
