@@ -69,6 +69,9 @@ class SimReport:
     torque_max_nm: dict[str, float] = field(default_factory=dict)  #: joint -> max |tau| (N m)
     torque_limit_nm: dict[str, float] = field(default_factory=dict)  #: joint -> limit (N m)
     saturated: dict[str, dict[str, Any]] = field(default_factory=dict)  #: joint -> first {t, step}
+    #: joint -> control steps of the plan's timeline it spent at its torque limit
+    saturated_steps: dict[str, int] = field(default_factory=dict)
+    saturated_fraction: float = 0.0  #: of the plan's control steps, those with any joint at it
     slip_at: dict[str, dict[str, Any]] = field(default_factory=dict)  #: leg -> {t, step} of max
     base_error_at: dict[str, Any] = field(default_factory=dict)  #: {t, step} of the max error
     contact_friction_error_max: float = 0.0  #: |mu of a foot contact - terrain.friction there|
@@ -230,6 +233,9 @@ class Runner:
         self.torque_max = np.zeros(len(sim.effort))
         self._abs_tau = np.zeros(len(sim.effort))
         self.saturated: dict[str, dict[str, Any]] = {}
+        self._sat_steps = np.zeros(len(sim.effort), dtype=np.int64)
+        self._sat_any = 0
+        self._plan_steps = 0
         self.trajectory: list[dict[str, Any]] = []
         self.landings: list[dict[str, Any]] = []
         self.terrain_contacts: dict[str, dict[str, Any]] = {}
@@ -282,7 +288,7 @@ class Runner:
         table = ref.grid(dt)
         last = len(table) - 1
         prev_stance: tuple[str, ...] = table[0].stance
-        self._contacts_to_controller()
+        self._contacts_to_controller(ref, 0.0)
         wall0 = time.perf_counter()
         for k in range(steps):
             j = k - settle_steps
@@ -303,7 +309,7 @@ class Runner:
             mujoco.mj_step(m, d)
             self.steps_run += 1
             if changed:
-                self._contacts_to_controller()
+                self._contacts_to_controller(ref, j * dt)
                 self._stance_change(ref, j * dt, t_plan, stance, prev_stance)
             if j >= 0:
                 self._slide(dt, stance, t_plan)
@@ -385,6 +391,10 @@ class Runner:
             torque_max_nm={n: float(u) for n, u in zip(names, self.torque_max, strict=True)},
             torque_limit_nm={n: float(u) for n, u in zip(names, sim.effort, strict=True)},
             saturated=self.saturated,
+            saturated_steps={
+                n: int(c) for n, c in zip(names, self._sat_steps, strict=True) if c > 0
+            },
+            saturated_fraction=self._sat_any / max(self._plan_steps, 1),
             slip_at=self.slip_at,
             base_error_at=self.base_err_at,
             contact_friction_error_max=self.friction_error_max,
@@ -397,13 +407,18 @@ class Runner:
             feet_waits=self.waits,
         )
 
-    def _contacts_to_controller(self) -> None:
+    def _contacts_to_controller(self, ref: Reference, t_seg: float) -> None:
         """Tell the controller the terrain's normal and friction under each foot (at every change
-        of the stance set: stance feet do not move)."""
+        of the stance set: stance feet do not move). The friction is the lower of the
+        terrain's at the contact and the plan's for the foot's stance (a foothold next to a
+        slippery patch is planned with the patch's friction, since a rolling foot's contact
+        reaches it: docs/simulation.md "a1 on the slippery band")."""
         if self.wbc is None:
             return
+        planned = ref.planned_friction(t_seg)
         for k, leg in enumerate(robots.LEGS):
-            self.wbc.set_contact(leg, self.ground.normals[k], float(self.ground.mu[k]))
+            mu = min(float(self.ground.mu[k]), planned.get(leg, math.inf))
+            self.wbc.set_contact(leg, self.ground.normals[k], mu)
 
     def _torques(self, q: FloatArray, v: FloatArray, sample: Any) -> FloatArray:
         if self.wbc is not None:
@@ -418,7 +433,12 @@ class Runner:
         a = np.abs(tau, out=self._abs_tau)
         np.minimum(a, self.sim.effort, out=a)
         np.maximum(self.torque_max, a, out=self.torque_max)
-        if t_plan >= 0 and (a >= self._saturation).any():
+        if t_plan < 0:
+            return
+        self._plan_steps += 1
+        if (a >= self._saturation).any():
+            self._sat_any += 1
+            self._sat_steps += a >= self._saturation
             for i in np.flatnonzero(a >= self._saturation):
                 name = self.robot.joint_names[i]
                 if name not in self.saturated:

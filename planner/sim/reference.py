@@ -93,6 +93,11 @@ class Reference:
             for leg in robots.LEGS
         }
         self._stance = [tuple(f["stance"]) for f in frames]
+        #: each frame's planned friction per contact (plan files carry ``contacts``)
+        self._mu = [
+            {str(c["leg"]): float(c["mu"]) for c in f.get("contacts", ()) if "mu" in c}
+            for f in frames
+        ]
         self._swings = _swings(t, self._stance)
         self._events = _contact_events(t, self._swings)
         self._swing_paths = _swing_paths(t, centres, self._swings)
@@ -162,6 +167,20 @@ class Reference:
         if not self._table or abs(self._table_dt - dt) > 1e-15:
             self.tabulate(dt)
         return self._table
+
+    def planned_friction(self, t: float) -> dict[str, float]:
+        """Leg -> the friction coefficient the plan gives its contact for the stance at time
+        ``t`` (s): from the first frame at or after ``t`` that lists the leg's contact (a
+        landing foot's contact appears in the frame after its touchdown); legs without one
+        (frames without ``contacts``) are absent."""
+        out: dict[str, float] = {}
+        i = int(np.searchsorted(self.t, float(t) - 1e-9))
+        for mu in self._mu[i:]:
+            for leg, m in mu.items():
+                out.setdefault(leg, m)
+            if len(out) == 4:
+                break
+        return out
 
     def stance_at(self, t: float) -> tuple[str, ...]:
         """Legs on the ground at time t: all but those between a swing's lift-off (the last
