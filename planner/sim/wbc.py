@@ -191,9 +191,9 @@ class WholeBodyController:
         self._joint_diag = np.arange(6, nv) * (nv + 1)  # flat indices of M's joint diagonal
         self._no_forces = {leg: np.zeros(3) for leg in robots.LEGS}
         self._last_tau = np.zeros(nv - 6)
-        #: each foot's normal force in the last solved step (robot weights; before any: the
-        #: full bound) and the fraction of the full bound its unloading ramp started from
-        self._last_fn = np.full(4, g.fmax_weights)
+        #: the last solved step's x and stance set; the fraction of the full normal-force bound
+        #: each unloading foot's ramp started from (NaN: not unloading)
+        self._last_solution: tuple[FloatArray, _StanceSet] | None = None
         self._unload_from = np.full(4, np.nan)
         # Preallocated per-step arrays: 6 base rows and 3 rows per foot of weighted tasks.
         self._Jt = np.zeros((18, nv))
@@ -260,11 +260,7 @@ class WholeBodyController:
             status = "torque limits relaxed" if x is not None else f"{status}; relaxed: {why}"
         if x is None:
             return self._last_tau.copy(), status, None
-        for k, i in enumerate(st.idx):
-            f = x[nv + 3 * k : nv + 3 * k + 3]
-            self._last_fn[i] = (
-                f[0] * st.normals[k, 0] + f[1] * st.normals[k, 1] + f[2] * st.normals[k, 2]
-            )
+        self._last_solution = (x, st)
         tau = np.empty(nv - 6)
         if kern is not None:
             kern.torques(M, JT, x, out, self.effort, tau)
@@ -331,10 +327,23 @@ class WholeBodyController:
         start[~lifting] = np.nan
         fresh = lifting & np.isnan(start)
         if fresh.any():
-            start[fresh] = np.clip(self._last_fn[fresh] / self.gains.fmax_weights, 0.0, 1.0)
+            start[fresh] = np.clip(
+                self._last_normal_forces()[fresh] / self.gains.fmax_weights, 0, 1
+            )
         scale = np.where(lifting, start, self.gains.land_weights / self.gains.fmax_weights)
         smooth = load * load * (3.0 - 2.0 * load)
         return np.where(ramp, np.minimum(load, scale * smooth), load)
+
+    def _last_normal_forces(self) -> FloatArray:
+        """Each foot's normal force in the last solved step (robot weights; 0 for a foot out of
+        that stance set; the full bound before any step)."""
+        if self._last_solution is None:
+            return np.full(4, self.gains.fmax_weights)
+        x, st = self._last_solution
+        fn = np.zeros(4)
+        forces = x[self.nv :].reshape(-1, 3)
+        fn[st.idx] = np.einsum("ij,ij->i", forces, st.normals)
+        return fn
 
     def _stance_set(self, stance: tuple[str, ...]) -> _StanceSet:
         """The per-stance-set constants and QP (made on first use, kept while the contacts
