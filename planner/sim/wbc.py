@@ -195,6 +195,7 @@ class WholeBodyController:
         #: each unloading foot's ramp started from (NaN: not unloading)
         self._last_solution: tuple[FloatArray, _StanceSet] | None = None
         self._unload_from = np.full(4, np.nan)
+        self._unloading = False
         # Preallocated per-step arrays: 6 base rows and 3 rows per foot of weighted tasks.
         self._Jt = np.zeros((18, nv))
         self._bt = np.zeros(18)
@@ -319,10 +320,13 @@ class WholeBodyController:
         only in a ramp's last few milliseconds: the lifting foot's load went to the other
         feet in one or two control steps (docs/simulation.md "Lift-off and touchdown")."""
         start = self._unload_from
-        ramp = (load > 0.0) & (load < 1.0)
-        if not ramp.any():
-            start[:] = np.nan
+        if not self._ramping(load):
+            if self._unloading:
+                start[:] = np.nan
+                self._unloading = False
             return load
+        self._unloading = True
+        ramp = (load > 0.0) & (load < 1.0)
         lifting = ramp & (unload > 0.0) if unload is not None else np.zeros(4, dtype=bool)
         start[~lifting] = np.nan
         fresh = lifting & np.isnan(start)
@@ -333,6 +337,15 @@ class WholeBodyController:
         scale = np.where(lifting, start, self.gains.land_weights / self.gains.fmax_weights)
         smooth = load * load * (3.0 - 2.0 * load)
         return np.where(ramp, np.minimum(load, scale * smooth), load)
+
+    @staticmethod
+    def _ramping(load: FloatArray) -> bool:
+        """Whether a foot's bound is ramping (a fraction strictly between 0 and 1): a scalar
+        loop, a few times cheaper than numpy on 4 numbers."""
+        for x in load.tolist():
+            if 0.0 < x < 1.0:
+                return True
+        return False
 
     def _last_normal_forces(self) -> FloatArray:
         """Each foot's normal force in the last solved step (robot weights; 0 for a foot out of
