@@ -203,7 +203,11 @@ def check_frames(
             mu_t = float(terrain.friction(x, y))
             if abs(z - h) > TERRAIN_TOL:
                 report.violations.append(f"{where}: {c.leg} contact {z - h:+.2e} m off the terrain")
-            if np.linalg.norm(n_t - c.normal) > 1e-6 or abs(mu_t - c.mu) > 1e-9:
+            # The planned mu is the lowest within the foot radius + 12 mm (a rolling sphere
+            # foot's contact reaches that far: planner/crawl/footholds.py), so it lies between
+            # the lowest friction on that disc, sampled densely here, and the point's.
+            lowest = _lowest_friction_on_disc(terrain, x, y, robot.foot_radius[c.leg] + 0.012)
+            if np.linalg.norm(n_t - c.normal) > 1e-6 or not (lowest - 1e-9 <= c.mu <= mu_t + 1e-9):
                 report.violations.append(f"{where}: {c.leg} normal/mu differ from the terrain's")
             foot = centres[c.leg] - robot.foot_radius[c.leg] * n_t
             err = float(np.linalg.norm(foot - np.asarray(c.position)))
@@ -475,3 +479,13 @@ def _rectangle(ko) -> tuple[float, float, float, float]:
     if hasattr(ko, "x0"):
         return (float(ko.x0), float(ko.y0), float(ko.x1), float(ko.y1))
     return tuple(float(v) for v in ko[:4])  # type: ignore[return-value]
+
+
+def _lowest_friction_on_disc(terrain: object, x: float, y: float, radius: float) -> float:
+    """The lowest terrain friction on the disc of ``radius`` (m) around (x, y): 8 rings of 48
+    points (every 7.5 degrees) and the centre, a superset of the planner's two rings."""
+    r = np.repeat(np.linspace(radius / 8, radius, 8), 48)
+    a = np.tile(np.linspace(0.0, 2 * np.pi, 48, endpoint=False), 8)
+    px = np.concatenate([[x], x + r * np.cos(a)])
+    py = np.concatenate([[y], y + r * np.sin(a)])
+    return float(np.min(np.asarray(terrain.friction(px, py), dtype=float)))  # type: ignore[attr-defined]
