@@ -41,6 +41,7 @@ class Sample:
     base_dw: FloatArray  #: base angular acceleration (3,), rad/s^2, world frame
     joints: FloatArray  #: joint angles (nq - 7,), rad
     joints_v: FloatArray  #: joint velocities (nq - 7,), rad/s
+    joints_a: FloatArray  #: joint accelerations (nq - 7,), rad/s^2
     feet_p: dict[str, FloatArray]  #: sphere centres, m
     feet_v: dict[str, FloatArray]
     feet_a: dict[str, FloatArray]
@@ -49,7 +50,7 @@ class Sample:
     # The same numbers stacked for the controller's compiled step (set by ``Reference``):
     #: base_p, base_v, base_a, base_w, base_dw (5, 3)
     base_stack: FloatArray | None = None
-    #: joints, joints_v (2, nq - 7)
+    #: joints, joints_v, joints_a (3, nq - 7)
     joints_stack: FloatArray | None = None
     #: feet_p, feet_v, feet_a (3, 4, 3) in ``robots.LEGS`` order
     feet_pva: FloatArray | None = None
@@ -99,7 +100,7 @@ class Reference:
             - self._omega_many(np.maximum(ts - h, 0.0))
         ) / (2 * h)
         pos, vel, acc = self._pos(ts), self._pos(ts, 1), self._pos(ts, 2)
-        joints, joints_v = self._joints(ts), self._joints(ts, 1)
+        joints, joints_v, joints_a = self._joints(ts), self._joints(ts, 1), self._joints(ts, 2)
         feet = {leg: (s(ts), s(ts, 1), s(ts, 2)) for leg, s in self._feet.items()}
         pva = np.stack([np.stack([feet[leg][k] for leg in robots.LEGS], axis=1) for k in range(3)])
         pva = np.ascontiguousarray(pva.transpose(1, 0, 2, 3))  # (n, 3, 4, 3)
@@ -108,7 +109,7 @@ class Reference:
         on = np.array([[leg in st for leg in robots.LEGS] for st in self._stance])[index]
         load = np.where(on, np.column_stack([fractions[leg] for leg in robots.LEGS]), 0.0)
         base = np.stack([pos, vel, acc, w, dw], axis=1)  # (n, 5, 3)
-        jstack = np.stack([joints, joints_v], axis=1)  # (n, 2, nj)
+        jstack = np.stack([joints, joints_v, joints_a], axis=1)  # (n, 3, nj)
         table = []
         for i in range(n):
             stance = self._stance[int(index[i])]
@@ -122,6 +123,7 @@ class Reference:
                     base_dw=base[i, 4],
                     joints=jstack[i, 0],
                     joints_v=jstack[i, 1],
+                    joints_a=jstack[i, 2],
                     feet_p={leg: f[0][i] for leg, f in feet.items()},
                     feet_v={leg: f[1][i] for leg, f in feet.items()},
                     feet_a={leg: f[2][i] for leg, f in feet.items()},
@@ -167,7 +169,7 @@ class Reference:
         fmax = {leg: self._load_fraction(leg, t) if leg in stance else 0.0 for leg in robots.LEGS}
         feet = {leg: (s(t), s(t, 1), s(t, 2)) for leg, s in self._feet.items()}
         base = np.array([self._pos(t), self._pos(t, 1), self._pos(t, 2), w, dw])
-        jstack = np.array([self._joints(t), self._joints(t, 1)])
+        jstack = np.array([self._joints(t), self._joints(t, 1), self._joints(t, 2)])
         return Sample(
             base_p=base[0],
             base_v=base[1],
@@ -177,6 +179,7 @@ class Reference:
             base_dw=base[4],
             joints=jstack[0],
             joints_v=jstack[1],
+            joints_a=jstack[2],
             feet_p={leg: f[0] for leg, f in feet.items()},
             feet_v={leg: f[1] for leg, f in feet.items()},
             feet_a={leg: f[2] for leg, f in feet.items()},

@@ -283,7 +283,10 @@ class WholeBodyController:
         # Cost on dv: the stacked tasks plus the joint posture (a diagonal on the joint block).
         P = Jt.T @ Jt
         P.flat[self._joint_diag] += g.w_posture
-        posture = g.posture_kp * (ref.joints - q[7:]) + g.posture_kd * (ref.joints_v - v[6:])
+        # The plan's joint acceleration fed forward: without it the posture term brakes every
+        # fast joint motion (go2's swing feet stopped 2 mm above their footholds).
+        posture = ref.joints_a + g.posture_kp * (ref.joints - q[7:])
+        posture += g.posture_kd * (ref.joints_v - v[6:])
         c = np.zeros(st.qp.n)
         c[:nv] = -(Jt.T @ bt)
         c[6:nv] -= g.w_posture * posture
@@ -424,7 +427,7 @@ def _stacks(ref: Sample) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray
     ):
         return ref.base_stack, ref.joints_stack, ref.feet_pva, ref.load
     base = np.array([ref.base_p, ref.base_v, ref.base_a, ref.base_w, ref.base_dw], dtype=float)
-    joints = np.array([ref.joints, ref.joints_v], dtype=float)
+    joints = np.array([ref.joints, ref.joints_v, ref.joints_a], dtype=float)
     load = np.array([ref.fmax.get(leg, 0.0) for leg in robots.LEGS])
     return base, joints, _feet_pva(ref), load
 

@@ -51,7 +51,7 @@ def assemble(
     v: FloatArray,  # (nv,)
     base: FloatArray,  # (6, 3) planned base p, v, a, angular velocity, angular acceleration, 0
     base_R: FloatArray,  # (3, 3) planned base rotation
-    joints: FloatArray,  # (2, nv - 6) planned joint angles and velocities
+    joints: FloatArray,  # (3, nv - 6) planned joint angles, velocities and accelerations
     Jf: FloatArray,  # (4, 6, nv) sphere-centre Jacobians (linear, angular)
     af: FloatArray,  # (4, 6) their drift accelerations
     pf: FloatArray,  # (4, 3) sphere centres
@@ -99,7 +99,8 @@ def assemble(
     fric_v, fmax_w = gains[14], gains[15]
     for j in range(nj):
         P[6 + j, 6 + j] += wpost
-        c[6 + j] -= wpost * (kp * (joints[0, j] - q[7 + j]) + kd * (joints[1, j] - v[6 + j]))
+        posture = joints[2, j] + kp * (joints[0, j] - q[7 + j]) + kd * (joints[1, j] - v[6 + j])
+        c[6 + j] -= wpost * posture
         comp = (
             h[6 + j]
             + joint_terms[0, j] * v[6 + j]
