@@ -81,7 +81,7 @@ class Reference:
             leg: CubicSpline(t, np.array([c[leg] for c in centres]), bc_type="clamped")
             for leg in robots.LEGS
         }
-        self._stance = [tuple(f["stance"]) for f in frames]
+        self._stance = _interval_stances([tuple(f["stance"]) for f in frames])
         self._events = _contact_events(t, self._stance)
         self._table: list[Sample] = []
         self._table_dt = 0.0
@@ -146,7 +146,8 @@ class Reference:
         return self._table
 
     def stance_at(self, t: float) -> tuple[str, ...]:
-        """Legs the plan has on the ground at time t (the frame at or before t)."""
+        """Legs the plan has on the ground at time t (the frame at or before t, less a leg
+        that lifts before the next frame)."""
         i = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 1))
         return self._stance[i]
 
@@ -260,6 +261,19 @@ def _exp_so3_many(phi: FloatArray) -> FloatArray:
     b = np.where(small, 0.5 - th**2 / 24.0, (1 - np.cos(ts)) / ts**2)
     k = _skew_many(phi)
     return np.eye(3) + a[:, None, None] * k + b[:, None, None] * (k @ k)
+
+
+def _interval_stances(stances: list[tuple[str, ...]]) -> list[tuple[str, ...]]:
+    """The legs in stance over each frame interval [t_i, t_i+1): frame i's, less a leg that is
+    off the ground at frame i + 1. A plan's last stance frame before a swing has the foot down
+    at rest and the swing starts there (the next frame has it in the air: go2 on stairs 11.7 mm
+    up after 0.04 s); held as a stance foot over that interval, the foot was 13.6 mm behind its
+    reference when it was let go, and the catch-up spiked a hind foot's force to 212 N."""
+    out = []
+    for i, st in enumerate(stances):
+        nxt = stances[i + 1] if i + 1 < len(stances) else st
+        out.append(tuple(leg for leg in st if leg in nxt))
+    return out
 
 
 def _contact_events(
