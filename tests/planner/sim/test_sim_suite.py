@@ -40,14 +40,14 @@ from tests.sampling import matrix_sample
 #: (planner/sim/mujoco_model.py) the same plans slip 1.0 to 2.0 mm (docs/simulation.md
 #: "Contact creep"). An entry here is a strict xfail with its measured numbers.
 #: The full matrix (CRAWLSTANCE_FULL_SUITES=1) after that fix, run once: 36 of 40 walk; these
-#: four fail (the make-test sample does not draw them).
+#: four fail (the make-test sample does not draw them). go2's three (stones: LF slid 5.6 mm at
+#: a touchdown; 20 deg down: RF 5.04 mm into the slope; stairs up: LH 5.3 mm into a tread, from
+#: q) were the controller's: its posture term had no acceleration feed-forward and braked the
+#: swings, and a lifting leg was held in stance one frame into its swing (docs/simulation.md
+#: "go2 on stones, 20 degrees down and stairs up"); fixed, they walk (slip 1.4, 2.1, 0.8 mm).
 _FULL = "full matrix after the contact fix, measured once: "
 KNOWN_FAILURES: dict[tuple[str, str], str] = {
-    ("go2", "stones"): _FULL + "walks, but LF slips 5.6 mm (step 11, t=14.8 s; bound 5), RF 4.1; "
-    "base 0.5 cm, landings 0.3 cm, torque 70 % (FR_hip_joint)",
     ("a1", "lowmu"): _FULL + "fails the bounds (not diagnosed yet)",
-    ("go2", "down20"): _FULL + "fails the bounds (not diagnosed yet)",
-    ("go2", "stairs-up"): _FULL + "fails the bounds (not diagnosed yet)",
 }
 
 CASES = [
