@@ -44,10 +44,11 @@ from tests.sampling import matrix_sample
 #: a touchdown; 20 deg down: RF 5.04 mm into the slope; stairs up: LH 5.3 mm into a tread, from
 #: q) were the controller's: its posture term had no acceleration feed-forward and braked the
 #: swings, and a lifting leg was held in stance one frame into its swing (docs/simulation.md
-#: "go2 on stones, 20 degrees down and stairs up"); fixed, they walk (slip 1.4, 2.1, 0.8 mm).
+#: "go2 on stones, 20 degrees down and stairs up"); fixed, they walk (slip 1.4, 1.9, 0.8 mm).
 _FULL = "full matrix after the contact fix, measured once: "
 KNOWN_FAILURES: dict[tuple[str, str], str] = {
-    ("a1", "lowmu"): _FULL + "fails the bounds (not diagnosed yet)",
+    ("a1", "lowmu"): _FULL + "RH slips 7.7 mm (step 9, t=12.9 s; bound 5); base 0.1 cm, "
+    "landings 0.0 cm, torque 46 % (after go2's controller fixes; not diagnosed yet)",
 }
 
 CASES = [
