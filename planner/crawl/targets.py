@@ -13,12 +13,14 @@ longer than one stride along it. World frame, metres, radians.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 
 import numpy as np
 
-from planner.crawl.kinematics import CrawlKinematics
+from planner.crawl.footholds import FootholdOptions, search_footholds
+from planner.crawl.kinematics import CrawlKinematics, StepReach
 from planner.crawl.route import Route
 from planner.crawl.state import CrawlState
 from planner.terrain import Terrain
@@ -29,6 +31,13 @@ LAG_TOL = 0.01  #: m a foot may lag its target along its heading and be done
 SIDE_TOL = 0.03  #: m a foot may sit beside its target and be done (during the walk)
 FINAL_TOL = 0.01  #: m from its final target a foot is done when the goal has a yaw
 MAX_TILT = math.radians(35.0)  #: rad, steepest ground plane the nominal stance follows
+GOAL_CHOICES = 10  #: footholds per leg the goal stance chooses among
+GOAL_SPACING = 0.02  #: m between two footholds of one leg the goal stance chooses among
+GOAL_RADIUS = 0.3  #: leg lengths: how far from its nominal spot a goal foothold may lie
+#: weight of the feet centre's offset from the nominal centre against the feet's own offsets
+#: (squared metres both): above 4 (the sum of four squared offsets is at least four times the
+#: squared mean) the stance balances its offsets rather than moving each foot the least
+GOAL_CENTRE_WEIGHT = 16.0
 
 
 def rot2(yaw: float) -> np.ndarray:
@@ -58,6 +67,7 @@ class NominalStance:
     """The robot's nominal stance: foot offsets from the base (body frame) and body height."""
 
     def __init__(self, kin: CrawlKinematics, body_height: float | None = None) -> None:
+        self.kin = kin
         q0 = kin.q_standing
         feet0 = kin.robot.contact_points(q0)
         base0, rot0 = kin.base(q0)
@@ -146,11 +156,19 @@ class NominalStance:
 class RouteTargets:
     """Foot targets of a walk along a route, per step (``stride``: m per gait cycle)."""
 
-    def __init__(self, nominal: NominalStance, terrain: Terrain, stride: float) -> None:
+    def __init__(
+        self,
+        nominal: NominalStance,
+        terrain: Terrain,
+        stride: float,
+        foothold: FootholdOptions | None = None,
+    ) -> None:
         self.nominal = nominal
         self.terrain = terrain
         self.stride = stride
+        self.foothold = foothold or FootholdOptions()
         self._cache: dict[tuple[int, float], tuple[Route, dict, dict]] = {}
+        self._goal: dict[int, tuple[Route, dict[str, np.ndarray]]] = {}
 
     def reference(self, state: CrawlState) -> float:
         """The reference progress (m of route) of the next step."""
@@ -158,7 +176,26 @@ class RouteTargets:
         return min(state.progress0 + 0.25 * self.stride * (state.step_index + 1), route.length)
 
     def feet_at(self, route: Route, s: float) -> dict[str, np.ndarray]:
+        """Foot targets xy (2,) at arc length ``s``: the nominal feet of the route pose, the
+        goal stance (``goal_feet``) at the route's end."""
+        if s >= route.length:
+            return self.goal_feet(route)
         return self.nominal.feet_for_pose(route.pose_at(s), self.terrain)
+
+    def goal_feet(self, route: Route) -> dict[str, np.ndarray]:
+        """The feet xy (2,) the walk ends on: the nominal feet of the goal pose where each is
+        a valid foothold; else (stairs, stones) valid footholds near them chosen together, so
+        that their centre stays near the nominal centre (``goal_stance``)."""
+        hit = self._goal.get(id(route))
+        if hit is not None and hit[0] is route:
+            return hit[1]
+        feet = self.nominal.feet_for_pose(route.goal, self.terrain)
+        if not self.nominal.kin.planar:  # a planar leg's footholds lie on its plane
+            feet = goal_stance(self.nominal, self.terrain, route.goal, feet, self.foothold)
+        if len(self._goal) > 64:
+            self._goal.clear()
+        self._goal[id(route)] = (route, feet)
+        return feet
 
     def directions(self, route: Route, ref: float) -> dict[str, np.ndarray]:
         """Unit (2,) direction in which each foot's nominal position moves along the route
@@ -233,6 +270,69 @@ class RouteTargets:
         if n < 1e-6 or n < turn:
             return None
         return rot2(-float(a[2])) @ (d / n)
+
+
+def goal_stance(
+    nominal: NominalStance,
+    terrain: Terrain,
+    pose: np.ndarray,
+    feet: Mapping[str, np.ndarray],
+    options: FootholdOptions,
+) -> dict[str, np.ndarray]:
+    """The final stance for the body at ``pose`` (x, y, yaw) whose nominal feet xy are
+    ``feet``: ``feet`` itself when every nominal spot is a valid foothold; else, per leg, up to
+    ``GOAL_CHOICES`` valid footholds within reach (the foothold search's rules, the body at
+    ``pose`` over the terrain), ``GOAL_SPACING`` apart, and of all their combinations the one
+    minimising the feet's squared offsets from their nominal spots plus ``GOAL_CENTRE_WEIGHT``
+    times the squared offset of their centre (m^2). Moving each foot to its nearest valid spot
+    alone can shift the centre by as much as the offsets (two feet pushed the same way across
+    a stone field's gaps); the goal is judged at the centre. A leg with no valid spot keeps its
+    nominal one (its step then fails with the search's reason)."""
+    kin = nominal.kin
+    xy = np.array([feet[leg] for leg in LEGS], dtype=float)
+    z = np.asarray(terrain.height(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)
+    good = np.isfinite(z)
+    if not good.any():
+        return dict(feet)
+    normal = nominal.ground_normal(np.where(good[:, None], xy, xy[good][0]),
+                                   np.where(good, z, float(np.median(z[good]))))  # fmt: skip
+    rot = stance_rotation(float(pose[2]), normal)
+    base = np.array([pose[0], pose[1], float(np.median(z[good]))]) + nominal.body_height * normal
+    heading = np.array([math.cos(float(pose[2])), math.sin(float(pose[2]))])
+    single = dataclasses.replace(options, search_radius=0.0, grid_step=1.0)
+    wide = dataclasses.replace(
+        options, search_radius=GOAL_RADIUS * kin.leg_length, rerank=max(options.rerank, 100)
+    )
+    choices = []
+    moved = False
+    for leg in LEGS:
+        hip = base + rot @ kin.hip[leg]
+        lo, hi = kin.reach[leg]
+        reach = StepReach(hip, kin.radius[leg], lo * 1.15, hi * 0.88)
+        here = np.asarray(feet[leg], dtype=float)
+        args = (terrain, here, heading, kin.radius[leg], kin.leg_length, reach)
+        if search_footholds(*args, single).candidates:
+            choices.append([here])
+            continue
+        found = [fh.position[:2] for fh in search_footholds(*args, wide).candidates]
+        found.sort(key=lambda p: float(np.linalg.norm(p - here)))
+        kept: list[np.ndarray] = []
+        for p in found:
+            if all(float(np.linalg.norm(p - k)) >= GOAL_SPACING for k in kept):
+                kept.append(np.array(p, dtype=float))
+            if len(kept) >= GOAL_CHOICES:
+                break
+        choices.append(kept or [here])
+        moved = True
+    if not moved:
+        return dict(feet)
+    offs = [np.asarray(c) - xy[i] for i, c in enumerate(choices)]
+    grids = np.meshgrid(*[np.arange(len(o)) for o in offs], indexing="ij")
+    idx = [g.ravel() for g in grids]
+    d = np.stack([offs[i][idx[i]] for i in range(len(LEGS))])  # (4, combos, 2)
+    cost = np.sum(d**2, axis=(0, 2)) + GOAL_CENTRE_WEIGHT * np.sum(d.mean(axis=0) ** 2, axis=1)
+    best = int(np.argmin(cost))
+    return {leg: xy[i] + d[i, best] for i, leg in enumerate(LEGS)}
 
 
 def _route(state: CrawlState) -> Route:

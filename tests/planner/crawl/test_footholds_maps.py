@@ -222,17 +222,7 @@ def test_a_longer_or_shorter_step_lands_on_a_stone(tmp_path, kind):
 @NEEDS_MAP_EDGES
 @pytest.mark.parametrize(
     "robot_name",
-    [
-        "solo12",
-        pytest.param(
-            "a1",
-            marks=pytest.mark.xfail(
-                reason="a1's last feet settle on the stones short of the goal stance: 0.080 m "
-                "from it, tolerance 0.080 m (the planner core's goal stance on a stone field)",
-                strict=True,
-            ),
-        ),
-    ],
+    ["solo12", "a1"],
 )
 def test_plans_cross_a_stepping_stone_map(tmp_path, robot_name):
     stones(tmp_path / "stones.npz")
