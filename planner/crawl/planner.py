@@ -93,7 +93,7 @@ class CrawlPlanner:
         self.body_height = self.nominal.body_height
         #: m per radian of turn in route lengths (the mean distance of a foot from the body)
         self.turn_radius = self.nominal.turn_radius
-        self.route_targets = RouteTargets(self.nominal, terrain, self.stride)
+        self.route_targets = RouteTargets(self.nominal, terrain, self.stride, o.foothold)
         #: leg and trunk capsules against the terrain (blocks, keep-outs), every frame
         check = o.check_collisions
         if check is None:
