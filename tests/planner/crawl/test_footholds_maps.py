@@ -234,3 +234,29 @@ def test_plans_cross_a_stepping_stone_map(tmp_path, robot_name):
     assert report.ok, report.violations[:5]
     on_field = [s.foothold for s in plan.steps if s.foothold[0] > 0.45]
     assert on_field and all(abs(p[2]) < 0.01 for p in on_field)  # on stones, not in gaps
+
+
+@NEEDS_MAP_EDGES
+def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
+    """a1 (feet 0.26 m apart across) at x = 0.8 on the stone map (pitch 0.24 m): its nominal
+    goal feet fall in gaps or on rims; the goal stance puts each foot on a stone clear of its
+    rims (the construction's) and balances the offsets: by hand, a left foot 4.1 cm out and
+    a right one 8.1 cm out (other stone rows) leave the centre 2 cm off, where each foot's
+    nearest spot alone (both pushed +y) leaves it 5 cm off."""
+    from planner.crawl.route import Route
+
+    pitch, side, rim0, ys0 = stones(tmp_path / "stones.npz")
+    t = terrain_from_spec(f"heightmap:path={tmp_path / 'stones.npz'}")
+    planner = CrawlPlanner(robots.load("a1"), t)
+    route = Route.from_poses([[0.0, 0.0, 0.0], [0.8, 0.0, 0.0]], planner.turn_radius)
+    nominal = planner.nominal.feet_for_pose(route.goal, t)
+    feet = planner.route_targets.goal_feet(route)
+    for leg, p in feet.items():
+        assert _on_stone_clear(np.array([p[0], p[1], 0.0]), pitch, side, rim0, ys0), (leg, p)
+    centre = np.mean([feet[leg] - nominal[leg] for leg in feet], axis=0)
+    assert np.linalg.norm(centre) <= 0.03, centre
+    # On flat ground the goal stance is the nominal one.
+    flat = CrawlPlanner(robots.load("a1"), Flat({}))
+    nominal = flat.nominal.feet_for_pose(route.goal, flat.terrain)
+    got = flat.route_targets.goal_feet(route)
+    assert all(np.array_equal(got[leg], nominal[leg]) for leg in nominal)
