@@ -103,10 +103,15 @@ STANDING = [
         True,
         marks=pytest.mark.xfail(
             strict=True,
-            reason="leg collisions checked (the default): step 17, RH: no body pose, the RF "
-            "foot 14.6 mm out of reach at lift-off (RF on the third 8 cm tread at x=0.76, the "
-            "hind feet on the first); LF's swing onto the third tread puts its shin 0.1 to 4.3 "
-            "mm into the tread's rim at x=0.70 at s=0.90-0.95, 10 cm higher apexes included",
+            reason="leg collisions checked (the default): step 17, RH: no body pose, RF (third "
+            "8 cm tread, x=0.76) 16.4 mm out of reach at lift-off; LF's swing onto that tread "
+            "puts its shin 0.1-4.3 mm into its rim (x=0.70) at s=0.90-0.95. The cause, step 11: "
+            "RH on the ground at x=0.059, LH on tread 1, the front feet on tread 2; its 7 tries "
+            "onto tread 1 (x=0.26) fail: the body shift puts the RH thigh 0.1 mm into the rim "
+            "(x=0.19, z=0.107), 4 swings its shin 3.5-9.6 mm into it at s=0.70-0.85 (10 cm "
+            "higher and straight up-and-down arcs included), the QP at joint limits; at steps "
+            "13-17 it fails again (HR_HAA past -0.9 rad by 0.008-0.096 rad on swings to x=0.15; "
+            "CoM margin 0.019 < 0.019 m) while the other legs climb on",
         ),
     ),
     ("a1", "stones:size=0.18,gap=0.05,start=-0.5", 0.4, True),

@@ -260,3 +260,49 @@ def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
     nominal = flat.nominal.feet_for_pose(route.goal, flat.terrain)
     got = flat.route_targets.goal_feet(route)
     assert all(np.array_equal(got[leg], nominal[leg]) for leg in nominal)
+
+
+@NEEDS_MAP_EDGES
+@pytest.mark.parametrize(
+    "robot_name",
+    [
+        pytest.param(
+            "solo12",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="step 15, no leg lifts: LF never leaves the ground before the first "
+                "10 cm rim (x=0.38): its 9 tries onto tread 1 (x=0.44-0.48) fail, the swing's "
+                "FL_HFE past its 1.45 rad limit by 0.08-0.11 rad (steps 6-8: the foot lifted "
+                "0.10 m rise + 4.8 cm clearance), the swing's gravito-inertial margin -0.025 to "
+                "-0.065 m (9-10), FL_KFE past its limit by 0.004-0.016 rad (12-13), then out "
+                "of reach; the right legs climb on, the body yaws 9.9 deg, and at step 15 RF "
+                "keeps 0.019 < 0.019 m of CoM margin at touchdown",
+            ),
+        ),
+        pytest.param(
+            "a1",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="step 14, every leg: front feet on tread 1 (x=0.48-0.52), hind ones "
+                "on the ground (x=0.30-0.32); the front swings onto tread 2 put the calf 0.7-4.7 "
+                "mm into its rim (x=0.57, z=0.21) at s=0.85-0.90 and the raised arcs fold the "
+                "calf past its -2.7 rad limit by 0.001-0.15 rad; the hind swings onto tread 1 "
+                "put the calf 0.7-7.0 mm into its rim (x=0.37) at s=0.75-0.85 and the raised "
+                "arcs push the hip abduction past 0.8 rad by 0.001-0.065 rad",
+            ),
+        ),
+    ],
+)
+def test_plans_climb_a_staircase_map(tmp_path, robot_name):
+    """The staircase map (10 cm rises, 10 to 20 cm treads, 4 cm cells) climbed to its top."""
+    rims = staircase(tmp_path / "stairs.npz")
+    robot = robots.load(robot_name)
+    t = terrain_from_spec(f"heightmap:path={tmp_path / 'stairs.npz'}")
+    plan = CrawlPlanner(robot, t).plan([0.0, 0.0], [1.0, 0.0])
+    assert plan.status == "reached", plan.reason
+    report = check_frames(plan, robot, t, every=3)
+    assert report.ok, report.violations[:5]
+    for s in plan.steps:  # on a tread, at its height, off its rims
+        x = s.foothold[0]
+        assert np.min(np.abs(rims - x)) >= FOOT, s.foothold
+        assert abs(s.foothold[2] - RISE * _tread_of(x, rims)) < 0.01, s.foothold
