@@ -111,9 +111,9 @@ STANDING = [
             "(x=0.19, z=0.107), 4 swings its shin 3.5-9.6 mm into it at s=0.70-0.85 (10 cm "
             "higher and straight up-and-down arcs included), the QP at joint limits; footholds "
             "at x=0.29-0.35 clear the rim but push HR_HAA past -0.9 rad by up to 0.026 rad at "
-            "s=0.30-0.35 (the foot lifted to 0.144 m, 8.7 cm under its hip, body pitched 20 "
-            "deg); at steps 13-17 it fails again (HR_HAA on swings to x=0.15; CoM margin 0.019 "
-            "< 0.019 m) while the other legs climb on",
+            "s=0.30-0.35 (the foot lifted to 0.144 m, its hip at 0.231 m before the shift, "
+            "the body pitched 20 deg); at steps 13-17 it fails again (HR_HAA on swings to "
+            "x=0.15; CoM margin 0.019 < 0.019 m) while the other legs climb on",
         ),
     ),
     ("a1", "stones:size=0.18,gap=0.05,start=-0.5", 0.4, True),
