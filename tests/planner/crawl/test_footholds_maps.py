@@ -270,25 +270,25 @@ def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
             "solo12",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="step 13, no leg lifts: LF never leaves the ground before the first "
-                "10 cm rim (x=0.38): its tries onto tread 1 (x=0.44) fail, the swing's FL_HFE "
-                "past its 1.45 rad limit by 0.08-0.11 rad (steps 6-8: the foot lifted 0.10 m "
-                "rise + 4.8 cm clearance), the swing's gravito-inertial margin -inf (ZMP shift "
-                "141-153 mm, steps 9-10), FL_KFE past its limit, then out of reach by 1 mm "
-                "(13); the other legs climb on until RH keeps 0.019 < 0.019 m of CoM margin at "
-                "lift-off, LH's 18 spots are unreachable and RF's region is too small",
+                reason="step 15, no leg lifts: LF never leaves the ground before the first "
+                "10 cm rim (x=0.38): its 9 tries onto tread 1 (x=0.44-0.48) fail, the swing's "
+                "FL_HFE past its 1.45 rad limit by 0.08-0.11 rad (steps 6-8: the foot lifted "
+                "0.10 m rise + 4.8 cm clearance), the swing's gravito-inertial margin -0.025 to "
+                "-0.065 m (9-10), FL_KFE past its limit by 0.004-0.016 rad (12-13), then out "
+                "of reach; the right legs climb on, the body yaws 9.9 deg, and at step 15 RF "
+                "keeps 0.019 < 0.019 m of CoM margin at touchdown",
             ),
         ),
         pytest.param(
             "a1",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="step 18, every leg: LH lags on the ground (x=0.205, last moved at "
-                "step 9), RH on tread 1, the front feet on tread 2 (x=0.62-0.67); LH's tries "
-                "at x=0.32 fail (the body shift puts the RH shin 1.8 mm into the first rim at "
-                "x=0.37, z=0.11; the QP at joint limits at touchdown); the front swings onto "
-                "tread 3 (x=0.78-0.80) put the calf 0.6-7.1 mm into its rim (x=0.69, z=0.31) "
-                "at s=0.75-0.95, 10 cm higher and straight up-and-down arcs included",
+                reason="step 14, every leg: front feet on tread 1 (x=0.48-0.52), hind ones "
+                "on the ground (x=0.30-0.32); the front swings onto tread 2 put the calf 0.7-4.7 "
+                "mm into its rim (x=0.57, z=0.21) at s=0.85-0.90 and the raised arcs fold the "
+                "calf past its -2.7 rad limit by 0.001-0.15 rad; the hind swings onto tread 1 "
+                "put the calf 0.7-7.0 mm into its rim (x=0.37) at s=0.75-0.85 and the raised "
+                "arcs push the hip abduction past 0.8 rad by 0.001-0.065 rad",
             ),
         ),
     ],
