@@ -26,14 +26,11 @@ from planner.crawl.state import CrawlState
 from planner.terrain import Terrain
 from robots import LEGS
 from stability import Contact
-from stability.geometry import convex_hull, signed_distance
 
 LAG_TOL = 0.01  #: m a foot may lag its target along its heading and be done
 SIDE_TOL = 0.03  #: m a foot may sit beside its target and be done (during the walk)
 FINAL_TOL = 0.01  #: m from its final target a foot is done when the goal has a yaw
 MAX_TILT = math.radians(35.0)  #: rad, steepest ground plane the nominal stance follows
-EDGE_LIFT_SPACING = 0.01  #: m, the lattice on which ``edge_lift`` looks for edges
-EDGE_LIFT_MAX = 0.25  #: body heights: the most ``edge_lift`` raises the base
 GOAL_CHOICES = 10  #: footholds per leg the goal stance chooses among
 GOAL_SPACING = 0.02  #: m between two footholds of one leg the goal stance chooses among
 GOAL_RADIUS = 0.3  #: leg lengths: how far from its nominal spot a goal foothold may lie
@@ -69,12 +66,8 @@ def stance_rotation(yaw: float, normal: np.ndarray) -> np.ndarray:
 class NominalStance:
     """The robot's nominal stance: foot offsets from the base (body frame) and body height."""
 
-    def __init__(
-        self, kin: CrawlKinematics, body_height: float | None = None, terrain: Terrain | None = None
-    ) -> None:
+    def __init__(self, kin: CrawlKinematics, body_height: float | None = None) -> None:
         self.kin = kin
-        #: the terrain the base keeps its height over (``edge_lift``); None: the feet plane
-        self.terrain = terrain
         q0 = kin.q_standing
         feet0 = kin.robot.contact_points(q0)
         base0, rot0 = kin.base(q0)
@@ -154,53 +147,10 @@ class NominalStance:
 
     def base(self, contacts: Mapping[str, Contact], rot: np.ndarray) -> np.ndarray:
         """Nominal base position (3,) over ``contacts`` with rotation ``rot``: the point whose
-        nominal feet have the contacts' centroid, raised along ``rot``'s z axis by how far the
-        terrain's edges ahead of a lower foot stand above the feet's plane (``edge_lift``)."""
+        nominal feet have the contacts' centroid."""
         pts = np.array([contacts[leg].position for leg in LEGS])
         mean_local = np.array([self.mean_offset[0], self.mean_offset[1], -self.body_height])
-        p = pts.mean(axis=0) - rot @ mean_local
-        if self.terrain is not None:
-            r = np.asarray(rot, dtype=float)
-            p = p + self.edge_lift(pts, r[:, 2], r[:, 0]) * r[:, 2]
-        return p
-
-    def edge_lift(self, feet: np.ndarray, normal: np.ndarray, forward: np.ndarray) -> float:
-        """How far (m, along ``normal``) the terrain's height jumps inside the feet's hull
-        ((4, 3) contact points) that lie ahead (along ``forward``, the body's x axis) of a
-        foot lower than them stand above the plane through the feet's centroid with unit
-        ``normal``: on stairs up the noses between a foot on the ground and feet two treads up
-        (solo12 on 8 cm stairs: 2.7 cm); 0 on planes, rough ground, stairs down and wherever
-        no edge is.
-        The body keeps its height over the terrain under it, not over the feet's plane alone:
-        a lagging foot has room to lift over the nose ahead of it."""
-        assert self.terrain is not None
-        hull = convex_hull(feet[:, :2])
-        if len(hull) < 3:
-            return 0.0
-        lo, hi = hull.min(axis=0), hull.max(axis=0)
-        n = np.maximum(2, np.ceil((hi - lo) / EDGE_LIFT_SPACING).astype(int) + 1)
-        gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], n[0]), np.linspace(lo[1], hi[1], n[1]))
-        xy = np.column_stack((gx.ravel(), gy.ravel()))
-        xy = xy[signed_distance(hull, xy) > 0.0]
-        if len(xy) == 0:
-            return 0.0
-        with np.errstate(invalid="ignore"):
-            edge = np.asarray(self.terrain.edge_distance(xy[:, 0], xy[:, 1]), dtype=float)
-        xy = xy[edge.reshape(-1) <= EDGE_LIFT_SPACING]
-        if len(xy) == 0:
-            return 0.0
-        with np.errstate(invalid="ignore"):
-            h = np.asarray(self.terrain.height(xy[:, 0], xy[:, 1]), dtype=float).reshape(-1)
-        c = feet.mean(axis=0)
-        nz = max(float(normal[2]), 1e-6)
-        plane = c[2] - (normal[0] * (xy[:, 0] - c[0]) + normal[1] * (xy[:, 1] - c[1])) / nz
-        # Only an edge ahead of a lower foot (along ``forward``): the nose that foot must lift
-        # over; going down, the low feet stand ahead of the noses and step down from them.
-        ahead = (xy[:, None, :] - feet[None, :, :2]) @ np.asarray(forward, dtype=float)[:2] > 0.0
-        lower = feet[None, :, 2] < h[:, None] - EDGE_LIFT_SPACING
-        above = np.where(np.any(ahead & lower, axis=1), (h - plane) * nz, 0.0)
-        above = above[np.isfinite(above)]
-        return float(min(max(np.max(above, initial=0.0), 0.0), EDGE_LIFT_MAX * self.body_height))
+        return pts.mean(axis=0) - rot @ mean_local
 
 
 class RouteTargets:
