@@ -113,7 +113,10 @@ STANDING = [
             "at x=0.29-0.35 clear the rim but push HR_HAA past -0.9 rad by up to 0.026 rad at "
             "s=0.30-0.35 (the foot lifted to 0.144 m, its hip at 0.231 m before the shift, "
             "the body pitched 20 deg); at steps 13-17 it fails again (HR_HAA on swings to "
-            "x=0.15; CoM margin 0.019 < 0.019 m) while the other legs climb on",
+            "x=0.15; CoM margin 0.019 < 0.019 m) while the other legs climb on. A nominal body "
+            "3 cm higher (CrawlOptions(body_height=0.262)) reaches the goal in 19 steps; a base "
+            "raised by the stair noses above the feet's plane (2.7 cm here) did too, but lifted "
+            "anymal's by up to 5.8 cm on its 30 deg stairs course and left its feet unreachable",
         ),
     ),
     ("a1", "stones:size=0.18,gap=0.05,start=-0.5", 0.4, True),
