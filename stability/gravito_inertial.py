@@ -102,6 +102,21 @@ def zmp_shift(com_height: float, acceleration: ArrayLike, gravity: float = GRAVI
     return float(abs(com_height) * math.hypot(d[0], d[1]) / -d[2])
 
 
+def zmp_shifts(com_height: float, accelerations: ArrayLike, gravity: float = GRAVITY) -> FloatArray:
+    """``zmp_shift(com_height, a)`` (m) of each acceleration (n, 3) (m/s^2), vectorised; the
+    same ``InputError`` as ``apparent_down`` names the first acceleration it refuses."""
+    a = real_array(accelerations, "accelerations").reshape(-1, 3)
+    g = real(gravity, "gravity", positive=True)
+    big = np.linalg.norm(a, axis=1) > MAX_ACCELERATION
+    load = np.column_stack((-a[:, 0], -a[:, 1], -g - a[:, 2]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = load / np.linalg.norm(load, axis=1)[:, None]
+    bad = big | ~(-d[:, 2] >= MIN_VERTICAL)
+    if bad.any():
+        apparent_down(a[int(np.argmax(bad))], g)  # raises, with its message
+    return np.asarray(abs(com_height) * np.hypot(d[:, 0], d[:, 1]) / -d[:, 2])
+
+
 @dataclass(frozen=True)
 class GravitoInertialRegion:
     """The feasible CoM set of contacts holding ``m (g_vec - a)``: a prism along ``direction``.
@@ -239,4 +254,5 @@ __all__ = [
     "rotated_contacts",
     "rotation_to_vertical",
     "zmp_shift",
+    "zmp_shifts",
 ]

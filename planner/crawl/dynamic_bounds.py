@@ -33,12 +33,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from planner.crawl.timing import FrameDynamics, com_accelerations, dynamic_margin, frame_dynamics
-from stability import Contact, gravito_inertial_region
+from planner.crawl.timing import (
+    FrameDynamics,
+    com_accelerations,
+    dynamic_cuts,
+    dynamic_margins,
+    frame_dynamics,
+)
+from stability import Contact
 from stability.equilibrium import GRAVITY
-from stability.errors import InputError
-from stability.gravito_inertial import zmp_shift
-from stability.ranges import MAX_MU
+from stability.gravito_inertial import zmp_shifts
 
 #: m a corner bound must exceed the required margin by before it counts as a proof (the
 #: projections are exact to rounding; this keeps a borderline frame on its own exact region)
@@ -67,8 +71,9 @@ def frame_margins(
     proved = bound >= margin + PROOF_SLACK
     out[proved] = bound[proved]
     exact[proved] = False
-    for i in np.flatnonzero(~proved):
-        out[i] = dynamic_margin(contacts, c[i], acc[i], edges)
+    rest = np.flatnonzero(~proved)
+    if len(rest):  # the frames left, in one compiled call
+        out[rest] = dynamic_margins(contacts, c[rest], acc[rest], edges)
     return out, exact
 
 
@@ -89,7 +94,7 @@ def checked_frame_dynamics(
     if not contacts:
         return frame_dynamics(coms, dt, height, contacts, edges, before, after)
     acc = com_accelerations(coms, dt, before, after)
-    z = np.array([zmp_shift(height, a) for a in acc])
+    z = zmp_shifts(height, acc)
     m, _ = frame_margins(coms, acc, contacts, edges, margin)
     return FrameDynamics(acc, z, m)
 
@@ -114,21 +119,14 @@ def _corner_bound(
             t = along * u + across * v
             if not any(np.array_equal(t, x) for x in corners):
                 corners.append(t)
-    shrink = math.cos(math.pi / edges)
-    narrowed = [
-        Contact(ct.position, ct.normal, min(ct.mu, MAX_MU) * shrink, ct.name) for ct in contacts
-    ]
+    # the horizontal accelerations whose loads g_vec - a are along (t, -1)
+    a_t = np.array([[-GRAVITY * t[0], -GRAVITY * t[1], 0.0] for t in corners])
+    cuts = dynamic_cuts(contacts, a_t, edges, math.cos(math.pi / edges))
+    if cuts is None or not cuts.held.all():
+        return np.full(len(coms), -np.inf)
     best = np.full(len(coms), np.inf)
-    for t in corners:
-        # the horizontal acceleration whose load g_vec - a is along (t, -1)
-        a_t = np.array([-GRAVITY * t[0], -GRAVITY * t[1], 0.0])
-        try:
-            reg = gravito_inertial_region(narrowed, a_t, method="polyhedral", edges=edges)
-        except InputError:
-            return np.full(len(coms), -np.inf)
-        if reg.is_empty:
-            return np.full(len(coms), -np.inf)
-        best = np.minimum(best, np.asarray(reg.margin(coms), dtype=float))
+    for i in range(len(corners)):
+        best = np.minimum(best, cuts.margins_of(i, coms))
     return best
 
 

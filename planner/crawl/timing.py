@@ -28,9 +28,11 @@ import numpy as np
 from planner.crawl.options import CrawlOptions
 from planner.crawl.regions import with_friction_reserve
 from stability import Contact, GravitoInertialRegion, gravito_inertial_region
+from stability.contact import contact_arrays
 from stability.equilibrium import GRAVITY
 from stability.errors import InputError
-from stability.gravito_inertial import zmp_shift
+from stability.gravito_inertial import zmp_shifts
+from stability.gravito_inertial_batch import GravitoInertialCuts, pyramid_cuts
 from stability.ranges import MAX_MU
 
 #: Peak |s''(u)| of the minimum-jerk profile (at u = 1/2 -+ sqrt(3)/6): 10 / sqrt(3).
@@ -191,11 +193,10 @@ def frame_dynamics(
     CoM's in the inscribed-pyramid gravito-inertial region of ``contacts`` for its own
     acceleration (``-inf`` where the region is empty or cannot be computed)."""
     acc = com_accelerations(coms, dt, before, after)
-    z = np.array([zmp_shift(height, a) for a in acc])
+    z = zmp_shifts(height, acc)
     m = np.full(len(acc), np.inf)
     if contacts:
-        for i, a in enumerate(acc):
-            m[i] = dynamic_margin(contacts, coms[i], a, edges)
+        m = dynamic_margins(contacts, np.asarray(coms, dtype=float).reshape(-1, 3), acc, edges)
     return FrameDynamics(acc, z, m)
 
 
@@ -300,8 +301,40 @@ def dynamic_margin(
 ) -> float:
     """Margin (m) of the CoM (3,) in the inscribed-pyramid gravito-inertial region of the
     contacts for the acceleration ``acc`` (m/s^2); ``-inf`` when there is none."""
+    c = np.asarray(com, dtype=float).reshape(1, 3)
+    return float(dynamic_margins(contacts, c, np.asarray(acc, dtype=float).reshape(1, 3), edges)[0])
+
+
+def dynamic_margins(
+    contacts: Sequence[Contact], coms: np.ndarray, accelerations: np.ndarray, edges: int
+) -> np.ndarray:
+    """``dynamic_margin`` of each CoM (n, 3) for its acceleration (n, 3), m: the regions of all
+    frames in one compiled call (``stability.gravito_inertial_batch``)."""
+    cuts = dynamic_cuts(contacts, accelerations, edges)
+    if cuts is None:  # force limits: the public path, frame by frame
+        return np.array([
+            _limited_margin(contacts, c, a, edges) for c, a in zip(coms, accelerations, strict=True)
+        ])  # fmt: skip
+    return cuts.margins(coms)
+
+
+def dynamic_cuts(
+    contacts: Sequence[Contact], accelerations: np.ndarray, edges: int, shrink: float = 1.0
+) -> GravitoInertialCuts | None:
+    """The inscribed-pyramid gravito-inertial regions of the contacts for each acceleration
+    (n, 3) (m/s^2), each friction capped at ``MAX_MU`` and then scaled by ``shrink``; ``None``
+    when a contact carries force limits (``pyramid_cuts`` takes pure cones)."""
     # Friction beyond the methods' range off flat ground (the rotated stance is not flat) is
     # capped: a narrower cone is inside the wider one, so the region only gets smaller.
+    if any(c.force_limits is not None for c in contacts):
+        return None
+    p, n, mu = contact_arrays(contacts)  # validated by Contact
+    return pyramid_cuts(p, n, np.minimum(mu, MAX_MU) * shrink, accelerations, edges)
+
+
+def _limited_margin(
+    contacts: Sequence[Contact], com: np.ndarray, acc: np.ndarray, edges: int
+) -> float:
     held = [
         c if c.mu <= MAX_MU else Contact(c.position, c.normal, MAX_MU, c.name) for c in contacts
     ]
@@ -331,7 +364,9 @@ __all__ = [
     "SwingRetiming",
     "acceleration_limit",
     "com_accelerations",
+    "dynamic_cuts",
     "dynamic_margin",
+    "dynamic_margins",
     "frame_dynamics",
     "lengthened",
     "min_jerk",

@@ -1,0 +1,350 @@
+"""Inscribed-pyramid gravito-inertial regions of one stance for many CoM accelerations, in one
+compiled call: the planner's per-frame checks (docs/math.md §14).
+
+``pyramid_cuts(positions, normals, mu, accelerations, edges)`` gives, for every acceleration
+``a_i``, what ``gravito_inertial_region(contacts, a_i, method="polyhedral", edges=edges)``
+gives: the same rotation of the stance about its centroid (``rotation_to_vertical`` of the
+apparent down), the same rotated contacts, the same inscribed pyramids (the tangent frames of
+``cones.tangent_frame``), the same contour-tracking kernel (``_numba/polyhedral``, through the
+batch kernel of ``stability.batch``), mapped back to the region's world-horizontal cut at
+``z = 0`` and the shear ``s = d~ / d^z`` (a CoM ``c`` is held iff ``c_xy - c_z s`` lies in that
+cut; its margin is the signed distance, ``GravitoInertialRegion.margin``). The only
+difference is the Python around it: no ``Contact`` objects, no validation, every rotation and
+every pyramid matrix in one numpy pass, all regions in one kernel call.
+
+The input is NOT checked (internal fast path, for callers that validated the stance already:
+``Contact`` fields as arrays, unit normals, ``mu`` within ``ranges.MAX_MU``, no force limits);
+users call ``gravito_inertial_region``. Accelerations that ``apparent_down`` refuses, stances
+the compiled path cannot take and kernels that cannot certify a polygon are handed to
+``gravito_inertial_region`` itself, one by one (an ``InputError`` there: no region, margin
+``-inf``), so every answer is the public function's. World frame, metres, m/s^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import ModuleType
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stability.batch import BLOCK, batch_kernels
+from stability.cones import FloatArray
+from stability.contact import Contact
+from stability.equilibrium import GRAVITY
+from stability.errors import InputError
+from stability.feasible_region import gravito_inertial_region
+from stability.geometry import edge_normals, signed_distance
+from stability.gravito_inertial import MAX_ACCELERATION, MIN_VERTICAL, GravitoInertialRegion
+from stability.ranges import MAX_COORDINATE, MAX_MU, MIN_MU, MIN_RELATIVE_SIZE
+
+#: Vertices a compiled slot holds (a region with more is computed one by one).
+SLOT_VERTICES = 256
+#: How many frames of one stance are computed in one kernel call at most.
+CHUNK = 256
+
+_kernels: list[ModuleType] = []
+
+
+def _batch_kernels() -> ModuleType | None:
+    """The batch kernels, looked up once they are ready (``batch_kernels`` checks the cache
+    files at every call); None when numba is switched off (``CRAWLSTANCE_NUMBA``)."""
+    from stability._numba import loader
+
+    if loader.mode() == "off":
+        return None
+    if _kernels:
+        return _kernels[0]
+    k = batch_kernels()
+    if k is not None:
+        _kernels.append(k)
+    return k
+
+
+@dataclass(frozen=True, eq=False)
+class GravitoInertialCuts:
+    """Per acceleration ``i``: the gravito-inertial region's world-horizontal cut at ``z = 0``
+    (``cut(i)``, CCW vertices, metres), the shear ``shears[i]`` (2,) and whether a region
+    was computed (``held[i]``; False: the acceleration or the stance was refused, or the region
+    is empty: every margin is ``-inf``). A CoM ``c`` (3,) is in region ``i`` iff its reference
+    point ``c_xy - c_z shears[i]`` is in the cut; its margin is that point's signed distance
+    to the cut's boundary (``GravitoInertialRegion.margin``)."""
+
+    offsets: NDArray[np.int64]
+    vertices: FloatArray
+    shears: FloatArray
+    held: NDArray[np.bool_]
+
+    def __len__(self) -> int:
+        return len(self.held)
+
+    def cut(self, i: int) -> FloatArray:
+        """Vertices (V, 2) of region ``i``'s cut at ``z = 0`` (empty when not held)."""
+        return self.vertices[self.offsets[i] : self.offsets[i + 1]]
+
+    def margins_of(self, i: int, coms: FloatArray) -> FloatArray:
+        """Signed world-horizontal distances (m, positive inside) of CoMs (n, 3) to the
+        boundary of region ``i`` at their own heights (``GravitoInertialRegion.margin``)."""
+        c = np.asarray(coms, dtype=float).reshape(-1, 3)
+        v = self.cut(i)
+        if not self.held[i] or len(v) == 0:
+            return np.full(len(c), -np.inf)
+        ref = c[:, :2] - c[:, 2:3] * self.shears[i]
+        if len(v) < 3:
+            return np.asarray(signed_distance(v, ref))
+        n, off = edge_normals(v)
+        excess = ref @ n.T - off  # (points, edges)
+        out = -excess.max(axis=1)
+        far = ~(out >= 0.0) | np.isnan(n).any()
+        if far.any():  # outside (or a degenerate edge): the distance to the boundary
+            out[far] = signed_distance(v, ref[far])
+        return out
+
+    def margins(self, coms: FloatArray) -> FloatArray:
+        """The margin (m) of CoM ``coms[i]`` (n, 3) in region ``i``, for every ``i``."""
+        c = np.asarray(coms, dtype=float).reshape(-1, 3)
+        out = np.full(len(c), -np.inf)
+        sizes = np.diff(self.offsets)
+        full = np.flatnonzero(self.held & (sizes >= 3))
+        if len(full):
+            v = self.vertices
+            owner = np.repeat(np.arange(len(sizes)), sizes)
+            nxt = np.arange(len(v)) + 1
+            last = self.offsets[1:] - 1
+            nxt[last[sizes > 0]] = self.offsets[:-1][sizes > 0]
+            e = v[nxt] - v
+            n = np.column_stack((e[:, 1], -e[:, 0]))
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+            off = np.einsum("ij,ij->i", n, v)
+            ref = c[:, :2] - c[:, 2:3] * self.shears
+            mine = np.isin(owner, full)
+            r = ref[owner[mine]]
+            excess = n[mine, 0] * r[:, 0] + n[mine, 1] * r[:, 1] - off[mine]
+            starts = np.concatenate(([0], np.cumsum(sizes[full])[:-1]))
+            out[full] = -np.maximum.reduceat(excess, starts)
+        redo = np.flatnonzero(self.held & ~(out >= 0.0))
+        for i in redo.tolist():  # outside, a segment or a point, a degenerate edge
+            out[i] = self.margins_of(i, c[i])[0]
+        return out
+
+
+def rotations_to_vertical(down: FloatArray) -> FloatArray:
+    """``gravito_inertial.rotation_to_vertical`` of each unit apparent down (n, 3), (n, 3, 3)."""
+    u = np.asarray(down, dtype=float).reshape(-1, 3)
+    u = u / np.linalg.norm(u, axis=1)[:, None]
+    s = np.hypot(u[:, 0], u[:, 1])  # |u x (-e)| with u x (-e) = (-u_y, u_x, 0)
+    c = -u[:, 2]
+    out = np.tile(np.eye(3), (len(u), 1, 1))
+    big = s >= 1e-15
+    out[~big & (c <= 0)] = np.diag([1.0, -1.0, -1.0])
+    kx, ky = -u[big, 1] / s[big], u[big, 0] / s[big]
+    zero = np.zeros_like(kx)
+    k = np.stack(
+        (
+            np.stack((zero, zero, ky), axis=1),
+            np.stack((zero, zero, -kx), axis=1),
+            np.stack((-ky, kx, zero), axis=1),
+        ),
+        axis=1,
+    )
+    kk = k @ k
+    out[big] += s[big, None, None] * k + (1.0 - c[big])[:, None, None] * kk
+    return out
+
+
+def _downs(acc: FloatArray, gravity: float) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Unit apparent downs (n, 3) and which accelerations ``apparent_down`` accepts."""
+    load = np.column_stack((-acc[:, 0], -acc[:, 1], -gravity - acc[:, 2]))
+    size = np.linalg.norm(load, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = load / size[:, None]
+    ok = np.isfinite(acc).all(axis=1) & (np.linalg.norm(acc, axis=1) <= MAX_ACCELERATION)
+    ok &= size > 0.0
+    ok[ok] &= -d[ok, 2] >= MIN_VERTICAL
+    return d, ok
+
+
+def _compilable(p: FloatArray, mu: FloatArray) -> NDArray[np.bool_]:
+    """Rotated stances (n, k, 3) the compiled path takes as ``polyhedral_region`` would: inside
+    the numerical range (no friction replaced, no refusal) and 3+ contacts clearly not
+    collinear (``stability.batch``'s own tests, for ``feasible_regions``)."""
+    n, k = p.shape[0], p.shape[1]
+    if k < 3 or not (np.all(mu >= MIN_MU) and np.all(mu <= MAX_MU)):
+        return np.zeros(n, dtype=bool)
+    ok = np.all(np.abs(p) <= MAX_COORDINATE, axis=(1, 2))
+    centre = p.mean(axis=1)
+    size = np.sqrt(np.max(np.sum((p - centre[:, None, :]) ** 2, axis=2), axis=1))
+    ok &= ~((size > 0.0) & (size < MIN_RELATIVE_SIZE * np.linalg.norm(centre, axis=1)))
+    d = p[:, :, :2] - p[:, :, :2].mean(axis=1, keepdims=True)
+    sxx, syy = np.sum(d[:, :, 0] ** 2, axis=1), np.sum(d[:, :, 1] ** 2, axis=1)
+    sxy = np.sum(d[:, :, 0] * d[:, :, 1], axis=1)
+    tr, det = sxx + syy, sxx * syy - sxy * sxy
+    big = 0.5 * (tr + np.sqrt(np.maximum(tr * tr - 4.0 * det, 0.0)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok &= (tr > 0.0) & (det > 0.0) & (det / big > 1e-10 * big)
+    return np.asarray(ok)
+
+
+def _cut_maps(rot: FloatArray, pivot: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``GravitoInertialRegion._cut_map`` of each rotation (n, 3, 3): ``(A, b0, s)``."""
+    m = rot.transpose(0, 2, 1)
+    mz = m[:, 2, 2]
+    a = m[:, :2, :2] - m[:, :2, 2, None] * m[:, None, 2, :2] / mz[:, None, None]
+    s = m[:, :2, 2] / mz[:, None]
+    b0 = pivot[None, :2] - s * pivot[2]
+    return a, b0, s
+
+
+def _generators(n: FloatArray, mu: FloatArray, edges: int) -> FloatArray:
+    """``cones.generators`` of unit normals (m, k, 3) with friction (k,), vectorised (the
+    tangents of ``cones.tangent_frame``): (m, k, 3, edges)."""
+    nx, ny, nz = n[..., 0], n[..., 1], n[..., 2]
+    ax, ay, az = np.abs(nx), np.abs(ny), np.abs(nz)
+    use_x = (ax <= ay) & (ax <= az)
+    use_y = ~use_x & (ay <= az)
+    zero = np.zeros_like(nx)
+    sx = np.where(use_x, 0.0, np.where(use_y, nz, -ny))
+    sy = np.where(use_x, -nz, np.where(use_y, zero, nx))
+    sz = np.where(use_x, ny, np.where(use_y, -nx, zero))
+    r = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)
+    sx, sy, sz = sx * r, sy * r, sz * r
+    tx, ty, tz = ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
+    th = 2.0 * np.pi * np.arange(edges) / edges
+    cth, sth = np.cos(th), np.sin(th)
+    g = np.empty((*n.shape[:2], 3, edges))
+    for a, (s_, t_, n_) in enumerate(((sx, tx, nx), (sy, ty, ny), (sz, tz, nz))):
+        g[:, :, a, :] = (mu * s_)[..., None] * cth + (mu * t_)[..., None] * sth + n_[..., None]
+    return g
+
+
+def _tracked(
+    kernels: ModuleType, p: FloatArray, n: FloatArray, mu: FloatArray, edges: int
+) -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray]:
+    """The inscribed-pyramid regions of stances (m, k, 3) (``polyhedral_region``'s centring,
+    scaling and matrices, vectorised; friction (k,)): statuses, vertex counts and vertices (m,
+    SLOT_VERTICES, 2) in the stances' own coordinates (zeros beyond the counts)."""
+    big_n, k = p.shape[0], p.shape[1]
+    g = _generators(n, mu, edges)
+    centre = p.mean(axis=1)
+    scale = np.max(np.ptp(p, axis=1), axis=1)
+    q = (p - centre[:, None, :]) / scale[:, None, None]
+    gw = g.transpose(0, 2, 1, 3).reshape(big_n, 3, k * edges)
+    x, y, z = (np.repeat(q[:, :, i], edges, axis=1) for i in range(3))
+    A = np.empty((big_n, 4, k * edges))
+    A[:, :3] = gw
+    A[:, 3] = x * gw[:, 1] - y * gw[:, 0]
+    C = np.empty((big_n, 2, k * edges))
+    C[:, 0] = x * gw[:, 2] - z * gw[:, 0]
+    C[:, 1] = y * gw[:, 2] - z * gw[:, 1]
+    verts = np.zeros((big_n, SLOT_VERTICES, 2))
+    counts = np.empty(big_n, dtype=np.int64)
+    status = np.empty(big_n, dtype=np.int64)
+    import numba  # only with the kernels (numba is optional)
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # a few small regions: waking the other threads costs more
+    try:
+        kernels.polyhedral_regions(A, C, SLOT_VERTICES, BLOCK, verts, counts, status)
+    finally:
+        numba.set_num_threads(threads)
+    counts[status != 0] = 0
+    verts = verts * scale[:, None, None] + centre[:, None, :2]
+    return status, counts, verts
+
+
+def pyramid_cuts(
+    positions: FloatArray,
+    normals: FloatArray,
+    mu: FloatArray,
+    accelerations: FloatArray,
+    edges: int,
+    gravity: float = GRAVITY,
+) -> GravitoInertialCuts:
+    """The inscribed-pyramid gravito-inertial regions of one stance for every acceleration.
+
+    Args (NOT checked, see the module docstring):
+        positions: (k, 3) contact points, metres, world frame.
+        normals: (k, 3) unit normals into the robot.
+        mu: (k,) friction coefficients in ``(0, ranges.MAX_MU]``.
+        accelerations: (n, 3) CoM accelerations, m/s^2, world frame.
+        edges: pyramid sides (an int >= 3).
+        gravity: m/s^2.
+
+    Returns:
+        ``GravitoInertialCuts``: region ``i`` is ``gravito_inertial_region(contacts,
+        accelerations[i], method="polyhedral", edges=edges)`` (its cut at ``z = 0`` and shear);
+        not held where that raises ``InputError`` or is empty.
+    """
+    p = np.asarray(positions, dtype=float).reshape(-1, 3)
+    nrm = np.asarray(normals, dtype=float).reshape(-1, 3)
+    mus = np.asarray(mu, dtype=float).reshape(-1)
+    acc = np.asarray(accelerations, dtype=float).reshape(-1, 3)
+    count = len(acc)
+    down, ok = _downs(acc, gravity)
+    rot = np.tile(np.eye(3), (count, 1, 1))
+    if ok.any():
+        rot[ok] = rotations_to_vertical(down[ok])
+    pivot = np.mean(p, axis=0)
+    a_map, b0, shears = _cut_maps(rot, pivot)
+    rp = np.einsum("nij,kj->nki", rot, p - pivot)
+    rn = np.einsum("nij,kj->nki", rot, nrm)
+    rn /= np.linalg.norm(rn, axis=2)[:, :, None]
+    rn /= np.linalg.norm(rn, axis=2)[:, :, None]  # ``Contact`` normalises once more
+    fast = ok & _compilable(rp, mus[None, :])
+    kernels = _batch_kernels() if fast.any() else None
+    if kernels is None:
+        fast[:] = False
+    counts = np.zeros(count, dtype=np.int64)
+    slots = np.zeros((count, 0, 2))
+    idx = np.flatnonzero(fast)
+    if len(idx) and kernels is not None:
+        status = np.full(count, -1, dtype=np.int64)
+        slots = np.zeros((count, SLOT_VERTICES, 2))
+        for lo in range(0, len(idx), CHUNK):
+            part = idx[lo : lo + CHUNK]
+            status[part], counts[part], slots[part] = _tracked(
+                kernels, rp[part], rn[part], mus, edges
+            )
+        fast &= (status == 0) | (status == 1)  # else not certified, a ray, too many vertices
+        width = int(counts.max())
+        slots = np.einsum("nvj,nij->nvi", slots[:, :width], a_map) + b0[:, None, :]
+        flip = (np.linalg.det(a_map) < 0) & (counts >= 3)
+        for i in np.flatnonzero(flip).tolist():
+            slots[i, : counts[i]] = slots[i, : counts[i]][::-1]
+    cuts = [slots[i, : counts[i]] for i in range(count)]
+    for i in np.flatnonzero(~fast).tolist():
+        cut, shear = _one_by_one(p, nrm, mus, acc[i], edges, gravity)
+        cuts[i] = cut
+        if shear is not None:
+            shears[i] = shear
+    sizes = np.array([len(c) for c in cuts], dtype=np.int64)
+    offsets = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
+    vertices = np.vstack(cuts) if count else np.zeros((0, 2))
+    return GravitoInertialCuts(offsets, vertices.reshape(-1, 2), shears, sizes > 0)
+
+
+def _one_by_one(
+    p: FloatArray, n: FloatArray, mu: FloatArray, acc: FloatArray, edges: int, gravity: float
+) -> tuple[FloatArray, FloatArray | None]:
+    """The public path for one acceleration: the cut at ``z = 0`` and the shear (an empty cut
+    and no shear where it raises ``InputError``)."""
+    contacts = [Contact(p[j], n[j], float(mu[j])) for j in range(len(p))]
+    try:
+        reg: GravitoInertialRegion = gravito_inertial_region(
+            contacts, acc, method="polyhedral", edges=edges, gravity=gravity
+        )
+    except InputError:
+        return np.zeros((0, 2)), None
+    if reg.is_empty:
+        return np.zeros((0, 2)), None
+    _, _, s = _cut_maps(reg.rotation[None], reg.pivot)
+    return np.asarray(reg.at_height(0.0).vertices, dtype=float), s[0]
+
+
+__all__ = [
+    "CHUNK",
+    "SLOT_VERTICES",
+    "GravitoInertialCuts",
+    "pyramid_cuts",
+    "rotations_to_vertical",
+]
