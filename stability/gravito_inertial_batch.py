@@ -61,6 +61,12 @@ def _batch_kernels() -> ModuleType | None:
     return k
 
 
+def compiled() -> bool:
+    """Whether ``pyramid_cuts`` runs compiled now (else every region goes the public path:
+    numba off, missing, or still compiling in the background)."""
+    return _batch_kernels() is not None
+
+
 @dataclass(frozen=True, eq=False)
 class GravitoInertialCuts:
     """Per acceleration ``i``: the gravito-inertial region's world-horizontal cut at ``z = 0``
@@ -129,26 +135,29 @@ class GravitoInertialCuts:
 
 
 def rotations_to_vertical(down: FloatArray) -> FloatArray:
-    """``gravito_inertial.rotation_to_vertical`` of each unit apparent down (n, 3), (n, 3, 3)."""
+    """``gravito_inertial.rotation_to_vertical`` of each apparent down (n, 3), (n, 3, 3): about
+    the unit axis ``k = u x (-e) / s = (-u_y, u_x, 0) / s``, ``s = |u x (-e)|``, ``c = -u_z``,
+    ``Rot = I + s [k]x + (1 - c) (k k^T - I)`` (Rodrigues)."""
     u = np.asarray(down, dtype=float).reshape(-1, 3)
-    u = u / np.linalg.norm(u, axis=1)[:, None]
-    s = np.hypot(u[:, 0], u[:, 1])  # |u x (-e)| with u x (-e) = (-u_y, u_x, 0)
+    u = u / np.sqrt(np.einsum("ij,ij->i", u, u))[:, None]
+    s = np.hypot(u[:, 0], u[:, 1])
     c = -u[:, 2]
-    out = np.tile(np.eye(3), (len(u), 1, 1))
     big = s >= 1e-15
-    out[~big & (c <= 0)] = np.diag([1.0, -1.0, -1.0])
-    kx, ky = -u[big, 1] / s[big], u[big, 0] / s[big]
-    zero = np.zeros_like(kx)
-    k = np.stack(
-        (
-            np.stack((zero, zero, ky), axis=1),
-            np.stack((zero, zero, -kx), axis=1),
-            np.stack((-ky, kx, zero), axis=1),
-        ),
-        axis=1,
-    )
-    kk = k @ k
-    out[big] += s[big, None, None] * k + (1.0 - c[big])[:, None, None] * kk
+    sd = np.where(big, s, 1.0)
+    kx, ky = np.where(big, -u[:, 1] / sd, 0.0), np.where(big, u[:, 0] / sd, 0.0)
+    w = np.where(big, 1.0 - c, 0.0)
+    out = np.empty((len(u), 3, 3))
+    out[:, 0, 0] = 1.0 + w * (kx * kx - 1.0)
+    out[:, 0, 1] = w * kx * ky
+    out[:, 0, 2] = s * ky
+    out[:, 1, 0] = out[:, 0, 1]
+    out[:, 1, 1] = 1.0 + w * (ky * ky - 1.0)
+    out[:, 1, 2] = -s * kx
+    out[:, 2, 0] = -s * ky
+    out[:, 2, 1] = s * kx
+    out[:, 2, 2] = 1.0 - w
+    up = ~big & (c <= 0)  # straight up: a half turn about x
+    out[up] = np.diag([1.0, -1.0, -1.0])
     return out
 
 
@@ -164,25 +173,26 @@ def _downs(acc: FloatArray, gravity: float) -> tuple[FloatArray, NDArray[np.bool
     return d, ok
 
 
-def _compilable(p: FloatArray, mu: FloatArray) -> NDArray[np.bool_]:
+def _compilable(p: FloatArray, mu: FloatArray, span: float, far: float) -> NDArray[np.bool_]:
     """Rotated stances (n, k, 3) the compiled path takes as ``polyhedral_region`` would: inside
-    the numerical range (no friction replaced, no refusal) and 3+ contacts clearly not
-    collinear (``stability.batch``'s own tests, for ``feasible_regions``)."""
+    the numerical range (no friction replaced, no refusal: ``span`` the largest distance of a
+    contact from the centroid the stance is rotated about, ``far`` the centroid's distance
+    from the rotated origin, both kept by the rotation) and 3+ contacts clearly not collinear
+    (``stability.batch``'s own tests, for ``feasible_regions``)."""
     n, k = p.shape[0], p.shape[1]
-    if k < 3 or not (np.all(mu >= MIN_MU) and np.all(mu <= MAX_MU)):
+    inside = span <= MAX_COORDINATE and not (0.0 < span < MIN_RELATIVE_SIZE * far)
+    if k < 3 or not inside or not (np.all(mu >= MIN_MU) and np.all(mu <= MAX_MU)):
         return np.zeros(n, dtype=bool)
-    ok = np.all(np.abs(p) <= MAX_COORDINATE, axis=(1, 2))
-    centre = p.mean(axis=1)
-    size = np.sqrt(np.max(np.sum((p - centre[:, None, :]) ** 2, axis=2), axis=1))
-    ok &= ~((size > 0.0) & (size < MIN_RELATIVE_SIZE * np.linalg.norm(centre, axis=1)))
     d = p[:, :, :2] - p[:, :, :2].mean(axis=1, keepdims=True)
-    sxx, syy = np.sum(d[:, :, 0] ** 2, axis=1), np.sum(d[:, :, 1] ** 2, axis=1)
-    sxy = np.sum(d[:, :, 0] * d[:, :, 1], axis=1)
+    sxx, syy = (
+        np.einsum("nk,nk->n", d[:, :, 0], d[:, :, 0]),
+        np.einsum("nk,nk->n", d[:, :, 1], d[:, :, 1]),
+    )
+    sxy = np.einsum("nk,nk->n", d[:, :, 0], d[:, :, 1])
     tr, det = sxx + syy, sxx * syy - sxy * sxy
     big = 0.5 * (tr + np.sqrt(np.maximum(tr * tr - 4.0 * det, 0.0)))
     with np.errstate(divide="ignore", invalid="ignore"):
-        ok &= (tr > 0.0) & (det > 0.0) & (det / big > 1e-10 * big)
-    return np.asarray(ok)
+        return np.asarray((tr > 0.0) & (det > 0.0) & (det / big > 1e-10 * big))
 
 
 def _cut_maps(rot: FloatArray, pivot: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -281,21 +291,23 @@ def pyramid_cuts(
     acc = np.asarray(accelerations, dtype=float).reshape(-1, 3)
     count = len(acc)
     down, ok = _downs(acc, gravity)
-    rot = np.tile(np.eye(3), (count, 1, 1))
-    if ok.any():
-        rot[ok] = rotations_to_vertical(down[ok])
-    pivot = np.mean(p, axis=0)
+    rot = rotations_to_vertical(np.where(ok[:, None], down, [0.0, 0.0, -1.0]))
+    pivot = p.mean(axis=0)
     a_map, b0, shears = _cut_maps(rot, pivot)
-    rp = np.einsum("nij,kj->nki", rot, p - pivot)
+    rel = p - pivot
+    rp = np.einsum("nij,kj->nki", rot, rel)
     rn = np.einsum("nij,kj->nki", rot, nrm)
-    rn /= np.linalg.norm(rn, axis=2)[:, :, None]
-    rn /= np.linalg.norm(rn, axis=2)[:, :, None]  # ``Contact`` normalises once more
-    fast = ok & _compilable(rp, mus[None, :])
+    rn /= np.sqrt(np.einsum("nki,nki->nk", rn, rn))[:, :, None]
+    rn /= np.sqrt(np.einsum("nki,nki->nk", rn, rn))[:, :, None]  # ``Contact`` normalises again
+    span = float(np.sqrt(np.max(np.einsum("ki,ki->k", rel, rel))))
+    centre = rp.mean(axis=1)
+    far = float(np.sqrt(np.max(np.einsum("ni,ni->n", centre, centre), initial=0.0)))
+    fast = ok & _compilable(rp, mus, span, far)
     kernels = _batch_kernels() if fast.any() else None
     if kernels is None:
         fast[:] = False
     counts = np.zeros(count, dtype=np.int64)
-    slots = np.zeros((count, 0, 2))
+    vertices = np.zeros((0, 2))
     idx = np.flatnonzero(fast)
     if len(idx) and kernels is not None:
         status = np.full(count, -1, dtype=np.int64)
@@ -306,21 +318,27 @@ def pyramid_cuts(
                 kernels, rp[part], rn[part], mus, edges
             )
         fast &= (status == 0) | (status == 1)  # else not certified, a ray, too many vertices
+        counts[~fast] = 0
         width = int(counts.max())
         slots = np.einsum("nvj,nij->nvi", slots[:, :width], a_map) + b0[:, None, :]
-        flip = (np.linalg.det(a_map) < 0) & (counts >= 3)
-        for i in np.flatnonzero(flip).tolist():
+        det = a_map[:, 0, 0] * a_map[:, 1, 1] - a_map[:, 0, 1] * a_map[:, 1, 0]
+        for i in np.flatnonzero((det < 0) & (counts >= 3)).tolist():
             slots[i, : counts[i]] = slots[i, : counts[i]][::-1]
-    cuts = [slots[i, : counts[i]] for i in range(count)]
-    for i in np.flatnonzero(~fast).tolist():
-        cut, shear = _one_by_one(p, nrm, mus, acc[i], edges, gravity)
-        cuts[i] = cut
-        if shear is not None:
-            shears[i] = shear
-    sizes = np.array([len(c) for c in cuts], dtype=np.int64)
-    offsets = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
-    vertices = np.vstack(cuts) if count else np.zeros((0, 2))
-    return GravitoInertialCuts(offsets, vertices.reshape(-1, 2), shears, sizes > 0)
+        vertices = slots[np.arange(width)[None, :] < counts[:, None]]
+    redo = np.flatnonzero(~fast).tolist()
+    if redo:  # the public path, one by one
+        cuts = [
+            vertices[o : o + c] for o, c in zip(np.cumsum(counts) - counts, counts, strict=True)
+        ]
+        for i in redo:
+            cuts[i], shear = _one_by_one(p, nrm, mus, acc[i], edges, gravity)
+            if shear is not None:
+                shears[i] = shear
+        counts = np.array([len(c) for c in cuts], dtype=np.int64)
+        vertices = np.vstack(cuts)
+    offsets = np.zeros(count + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    return GravitoInertialCuts(offsets, vertices.reshape(-1, 2), shears, counts > 0)
 
 
 def _one_by_one(
@@ -345,6 +363,7 @@ __all__ = [
     "CHUNK",
     "SLOT_VERTICES",
     "GravitoInertialCuts",
+    "compiled",
     "pyramid_cuts",
     "rotations_to_vertical",
 ]

@@ -43,6 +43,7 @@ from planner.crawl.timing import (
 from stability import Contact
 from stability.equilibrium import GRAVITY
 from stability.gravito_inertial import zmp_shifts
+from stability.gravito_inertial_batch import compiled
 
 #: m a corner bound must exceed the required margin by before it counts as a proof (the
 #: projections are exact to rounding; this keeps a borderline frame on its own exact region)
@@ -90,8 +91,12 @@ def checked_frame_dynamics(
     """``timing.frame_dynamics`` for a check against ``margin`` (m): the same accelerations
     and ZMP shifts, and region margins from ``frame_margins`` (exact below ``margin``, a proven
     bound of at least ``margin`` otherwise), so ``FrameDynamics.worst(margin, share)`` answers
-    exactly as it does on ``frame_dynamics``'s result, for a few regions per call."""
-    if not contacts:
+    exactly as it does on ``frame_dynamics``'s result, for a few regions per call. When the
+    regions run compiled (``stability.gravito_inertial_batch.compiled``) the margins are
+    ``frame_dynamics``'s own: all frames in one kernel call cost about what the corners do."""
+    if not contacts or compiled():
+        # compiled, every frame's own region costs about what the corner regions cost (one
+        # kernel call for all frames): the exact margins, no bound needed
         return frame_dynamics(coms, dt, height, contacts, edges, before, after)
     acc = com_accelerations(coms, dt, before, after)
     z = zmp_shifts(height, acc)

@@ -266,19 +266,24 @@ def swing_retiming(
     k, ratio = dyn.worst(margin, zmp_share)
     if ratio <= 1.0:
         return None
-    if dynamics is not None and contacts:  # the worst frame's own margin, not a bound
+    own = rest = 0.0
+    if contacts:  # the worst frame's own margin (not a bound) and its margin at rest
+        both = dynamic_margins(
+            contacts, c[[k, k]], np.vstack((dyn.accelerations[k], np.zeros(3))), edges
+        )
+        own, rest = float(both[0]), float(both[1])
+    if dynamics is not None and contacts:
         dyn = FrameDynamics(dyn.accelerations, dyn.zmp_shifts, dyn.margins.copy())
-        dyn.margins[k] = dynamic_margin(contacts, c[k], dyn.accelerations[k], edges)
+        dyn.margins[k] = own
     a = float(np.linalg.norm(dyn.accelerations[k]))
     detail = (
         f"swing frame {k}/{n}: CoM acceleration {a:.2f} m/s^2, ZMP shift "
         f"{dyn.zmp_shifts[k] * 1000:.1f} mm, gravito-inertial margin {dyn.margins[k]:.4f} m "
         f"(needs {margin:.4f} m)"
     )
-    rest = effect = 0.0
+    effect = 0.0
     g_need = 1.0
     if contacts:
-        rest = dynamic_margin(contacts, c[k], np.zeros(3), edges)
         effect = max(rest - float(dyn.margins[k]), 0.0)
         g_need = effect / (rest - margin) if rest > margin else math.inf
 
