@@ -111,22 +111,23 @@ class GravitoInertialCuts:
         c = np.asarray(coms, dtype=float).reshape(-1, 3)
         out = np.full(len(c), -np.inf)
         sizes = np.diff(self.offsets)
-        full = np.flatnonzero(self.held & (sizes >= 3))
-        if len(full):
-            v = self.vertices
-            owner = np.repeat(np.arange(len(sizes)), sizes)
-            nxt = np.arange(len(v)) + 1
-            last = self.offsets[1:] - 1
-            nxt[last[sizes > 0]] = self.offsets[:-1][sizes > 0]
+        full = self.held & (sizes >= 3)
+        if full.any():
+            # every polygon's edges at once; the others' vertices are left out first
+            keep = np.repeat(full, sizes)
+            v = self.vertices[keep]
+            k = sizes[full]
+            starts = np.zeros(len(k), dtype=np.int64)
+            np.cumsum(k[:-1], out=starts[1:])
+            nxt = np.arange(1, len(v) + 1)
+            nxt[starts + k - 1] = starts
             e = v[nxt] - v
-            n = np.column_stack((e[:, 1], -e[:, 0]))
-            n /= np.linalg.norm(n, axis=1, keepdims=True)
-            off = np.einsum("ij,ij->i", n, v)
-            ref = c[:, :2] - c[:, 2:3] * self.shears
-            mine = np.isin(owner, full)
-            r = ref[owner[mine]]
-            excess = n[mine, 0] * r[:, 0] + n[mine, 1] * r[:, 1] - off[mine]
-            starts = np.concatenate(([0], np.cumsum(sizes[full])[:-1]))
+            norm = np.hypot(e[:, 0], e[:, 1])
+            nx, ny = e[:, 1] / norm, -e[:, 0] / norm
+            off = nx * v[:, 0] + ny * v[:, 1]
+            ref = (c[:, :2] - c[:, 2:3] * self.shears)[full]
+            r = np.repeat(ref, k, axis=0)
+            excess = nx * r[:, 0] + ny * r[:, 1] - off
             out[full] = -np.maximum.reduceat(excess, starts)
         redo = np.flatnonzero(self.held & ~(out >= 0.0))
         for i in redo.tolist():  # outside, a segment or a point, a degenerate edge

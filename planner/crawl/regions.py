@@ -137,8 +137,9 @@ class RegionCache:
 
     def region(self, contacts: Sequence[Contact]) -> PlanningRegion:
         """The planning region of a stance (cached), its inradius and centre."""
-        key = tuple(
-            tuple(round(float(x), 9) for x in (*c.position, *c.normal, c.mu)) for c in contacts
+        key = tuple(  # Python floats (``tolist``): the same key, without numpy scalars
+            tuple(round(x, 9) for x in (*c.position.tolist(), *c.normal.tolist(), c.mu))
+            for c in contacts
         )
         hit = self._regions.get(key)
         if hit is not None:
