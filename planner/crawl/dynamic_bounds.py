@@ -24,6 +24,11 @@ So with the corner regions computed on the contacts' pyramids of friction ``mu c
 edges)``, a frame whose CoM has at least ``b`` in every corner region (its tilt in the hull of
 the corners) has at least ``b`` in the region ``timing.dynamic_margin`` computes for it. Frames
 that this does not prove to hold get their own region, as before. World frame, metres, m/s^2.
+
+When the regions run compiled (``stability.gravito_inertial_batch``: every frame of a check in
+one kernel call) the frames' own regions cost what the corner regions do, so
+``checked_frame_dynamics`` then returns ``frame_dynamics``'s exact margins; the bound serves
+the one-by-one path (numba off or still compiling).
 """
 
 from __future__ import annotations
