@@ -24,6 +24,11 @@ So with the corner regions computed on the contacts' pyramids of friction ``mu c
 edges)``, a frame whose CoM has at least ``b`` in every corner region (its tilt in the hull of
 the corners) has at least ``b`` in the region ``timing.dynamic_margin`` computes for it. Frames
 that this does not prove to hold get their own region, as before. World frame, metres, m/s^2.
+
+When the regions run compiled (``stability.gravito_inertial_batch``: every frame of a check in
+one kernel call) the frames' own regions cost what the corner regions do, so
+``checked_frame_dynamics`` then returns ``frame_dynamics``'s exact margins; the bound serves
+the one-by-one path (numba off or still compiling).
 """
 
 from __future__ import annotations
@@ -33,12 +38,17 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from planner.crawl.timing import FrameDynamics, com_accelerations, dynamic_margin, frame_dynamics
-from stability import Contact, gravito_inertial_region
+from planner.crawl.timing import (
+    FrameDynamics,
+    com_accelerations,
+    dynamic_cuts,
+    dynamic_margins,
+    frame_dynamics,
+)
+from stability import Contact
 from stability.equilibrium import GRAVITY
-from stability.errors import InputError
-from stability.gravito_inertial import zmp_shift
-from stability.ranges import MAX_MU
+from stability.gravito_inertial import zmp_shifts
+from stability.gravito_inertial_batch import compiled
 
 #: m a corner bound must exceed the required margin by before it counts as a proof (the
 #: projections are exact to rounding; this keeps a borderline frame on its own exact region)
@@ -67,8 +77,9 @@ def frame_margins(
     proved = bound >= margin + PROOF_SLACK
     out[proved] = bound[proved]
     exact[proved] = False
-    for i in np.flatnonzero(~proved):
-        out[i] = dynamic_margin(contacts, c[i], acc[i], edges)
+    rest = np.flatnonzero(~proved)
+    if len(rest):  # the frames left, in one compiled call
+        out[rest] = dynamic_margins(contacts, c[rest], acc[rest], edges)
     return out, exact
 
 
@@ -85,11 +96,15 @@ def checked_frame_dynamics(
     """``timing.frame_dynamics`` for a check against ``margin`` (m): the same accelerations
     and ZMP shifts, and region margins from ``frame_margins`` (exact below ``margin``, a proven
     bound of at least ``margin`` otherwise), so ``FrameDynamics.worst(margin, share)`` answers
-    exactly as it does on ``frame_dynamics``'s result, for a few regions per call."""
-    if not contacts:
+    exactly as it does on ``frame_dynamics``'s result, for a few regions per call. When the
+    regions run compiled (``stability.gravito_inertial_batch.compiled``) the margins are
+    ``frame_dynamics``'s own: all frames in one kernel call cost about what the corners do."""
+    if not contacts or compiled():
+        # compiled, every frame's own region costs about what the corner regions cost (one
+        # kernel call for all frames): the exact margins, no bound needed
         return frame_dynamics(coms, dt, height, contacts, edges, before, after)
     acc = com_accelerations(coms, dt, before, after)
-    z = np.array([zmp_shift(height, a) for a in acc])
+    z = zmp_shifts(height, acc)
     m, _ = frame_margins(coms, acc, contacts, edges, margin)
     return FrameDynamics(acc, z, m)
 
@@ -114,21 +129,14 @@ def _corner_bound(
             t = along * u + across * v
             if not any(np.array_equal(t, x) for x in corners):
                 corners.append(t)
-    shrink = math.cos(math.pi / edges)
-    narrowed = [
-        Contact(ct.position, ct.normal, min(ct.mu, MAX_MU) * shrink, ct.name) for ct in contacts
-    ]
+    # the horizontal accelerations whose loads g_vec - a are along (t, -1)
+    a_t = np.array([[-GRAVITY * t[0], -GRAVITY * t[1], 0.0] for t in corners])
+    cuts = dynamic_cuts(contacts, a_t, edges, math.cos(math.pi / edges))
+    if cuts is None or not cuts.held.all():
+        return np.full(len(coms), -np.inf)
     best = np.full(len(coms), np.inf)
-    for t in corners:
-        # the horizontal acceleration whose load g_vec - a is along (t, -1)
-        a_t = np.array([-GRAVITY * t[0], -GRAVITY * t[1], 0.0])
-        try:
-            reg = gravito_inertial_region(narrowed, a_t, method="polyhedral", edges=edges)
-        except InputError:
-            return np.full(len(coms), -np.inf)
-        if reg.is_empty:
-            return np.full(len(coms), -np.inf)
-        best = np.minimum(best, np.asarray(reg.margin(coms), dtype=float))
+    for i in range(len(corners)):
+        best = np.minimum(best, cuts.margins_of(i, coms))
     return best
 
 
