@@ -272,7 +272,13 @@ class CrawlPlanner:
         while True:
             lags = self.remaining_legs(state)
             if not lags:
-                return None
+                # Every foot is at (or settled short of) its target at this reference, the
+                # route not done (a start stance moved ahead, feet on stones): look one
+                # quarter stride further along the route rather than end the walk here.
+                if self.route_targets.reference(state) >= state.route.length - 1e-9:
+                    return None
+                state.progress0 += 0.25 * self.stride
+                continue
             targets, heads = self.route_targets.targets(state)
             failures: list[Failure] = []
             settled_now: list[str] = []
@@ -296,7 +302,7 @@ class CrawlPlanner:
                 step.seconds = time.perf_counter() - t0
                 return step
             if settled_now and (not failures or not self.remaining_legs(state)):
-                return None
+                continue  # every leg done at this reference: the loop's top looks further on
             if not settled_now:
                 n = state.step_index + 1
                 for f in failures:
