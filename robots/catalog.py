@@ -7,9 +7,13 @@ Foot geometry (checked against the URDF collision elements by ``tests/robots/tes
     The foot is a sphere of ``foot_radius`` whose centre sits at ``foot_offset`` in the foot
     frame. The contact point on a surface of unit normal ``n`` is ``centre - radius * n``.
     solo's foot collision is a mesh (``solo_foot.stl``, a ball of radius 0.016 m centred on the
-    frame) and go2's a convex mesh (``foot_convex.stl``: its lowest vertex 0.0229 m below the
-    frame; a least-squares sphere through its lower cap has radius 0.0232 m and centre within
-    1.3 mm of the frame): both are modelled as spheres centred on the frame.
+    frame: its vertices lie within 0.01612 m of it). go2's is a convex mesh (``foot_convex.stl``,
+    not a ball: its lowest vertex 0.0229 m below the frame, its heel 0.0263 m from it), so its
+    sphere is the mesh's smallest enclosing ball (radius 0.02369 m, centre (-2.77, 0.04, -0.92)
+    mm in the foot frame), rounded out: whatever the shin's pitch, no vertex of the mesh reaches
+    below the sphere's contact point, and the planner and MuJoCo (which both use the sphere)
+    agree on where the foot rests. ``tests/robots/test_robot_catalog.py`` checks every robot's
+    sphere against its foot collision geometry.
 """
 
 from __future__ import annotations
@@ -173,10 +177,13 @@ SPECS: dict[str, RobotSpec] = {
         "go2",
         "Go2Loader",
         _UNITREE_FEET,
-        0.023,
+        0.0238,
+        (-0.0028, 0.0, -0.0009),
         foot_source=(
             "URDF convex collision mesh foot_convex.stl (lowest vertex 0.0229 m below the "
-            "frame) modelled as a ball of radius 0.023 m on the frame"
+            "frame, heel 0.0263 m from it), modelled as its smallest enclosing ball (radius "
+            "0.02369 m, centre (-2.77, 0.04, -0.92) mm), rounded out to 0.0238 m at "
+            "(-2.8, 0, -0.9) mm"
         ),
     ),
     "b1": RobotSpec("b1", "B1Loader", _UNITREE_FEET, 0.04),

@@ -24,6 +24,12 @@ NOTES_HEIGHTS = {
     "b1": 0.5277,
 }
 MESH_FEET = {"solo12", "solo8", "go2"}  # foot collision is a mesh, modelled as a sphere
+#: mesh feet that are not balls, modelled by the mesh's enclosing ball (robots/catalog.py): the
+#: ball touches the ground, the mesh's sole up to ENCLOSED_LIFT above it when standing
+ENCLOSED = {"go2"}
+ENCLOSED_LIFT = 0.004  #: m; go2: the ball's gap under the mesh is 3.45 mm at most for a shin
+#: pitched 0-45 deg (the standing pitch is 37 deg)
+ENCLOSE_TOL = 2e-4  #: m, a foot geometry point this far outside its sphere (frame_checks' tol)
 
 
 def random_q(robot: robots.Robot, rng: np.random.Generator) -> np.ndarray:
@@ -71,6 +77,7 @@ def test_against_example_robot_data(robot_name: str) -> None:
     """One test per robot so that erd's slow full load happens once per robot and worker."""
     check_model_matches(robot_name)
     check_standing_feet_touch_the_ground(robot_name)
+    check_foot_sphere_encloses_the_foot_geometry(robot_name)
 
 
 def check_model_matches(robot_name: str) -> None:
@@ -121,6 +128,10 @@ def check_standing_feet_touch_the_ground(robot_name: str) -> None:
             if lowest is None or point[2] < lowest[2]:
                 lowest = point
         assert lowest is not None, f"{robot_name} {leg}: no foot collision geometry"
+        if robot_name in ENCLOSED:  # the ball touches z = 0, the mesh's sole is not below it
+            assert -1e-9 <= lowest[2] <= ENCLOSED_LIFT, (leg, lowest)
+            assert abs(contacts[leg][2]) <= 1e-9, (leg, contacts[leg])
+            continue
         assert abs(lowest[2]) <= tol, (leg, lowest)
         # A mesh's lowest vertex is not a well-defined point horizontally (flat-ish sole):
         # within a centimetre for meshes, exact for spheres.
@@ -129,11 +140,68 @@ def check_standing_feet_touch_the_ground(robot_name: str) -> None:
         assert contacts[leg][2] == pytest.approx(lowest[2], abs=tol)
 
 
+def _foot_geometries(robot_name: str):
+    """(leg, geometry object) of erd's collision geometry attached to each foot frame."""
+    ours, ref = robots.load(robot_name), erd_robot(robot_name)
+    for leg, frame in ours.foot_frame_names.items():
+        for i, g in enumerate(ref.collision_model.geometryObjects):
+            if ref.model.frames[g.parentFrame].name == frame:
+                yield leg, i, g
+
+
+def _mesh_points(g) -> np.ndarray | None:
+    kind = type(g.geometry).__name__
+    if kind.startswith("BVH") or kind.startswith("Convex"):
+        return np.asarray(g.geometry.vertices()) * g.meshScale
+    return None
+
+
+def check_foot_sphere_encloses_the_foot_geometry(robot_name: str) -> None:
+    """Every foot collision sphere and mesh vertex of erd's model (placed by Pinocchio at a
+    random q) lies inside our foot sphere, so no part of the foot reaches below the sphere's
+    contact point whatever the shin's pitch. Measured (furthest point beyond the sphere):
+    URDF spheres 0 (the same spheres), solo's tessellated ball 0.12 mm, go2's mesh -0.07 mm
+    (3.26 mm with the 23 mm sphere on the frame it had before)."""
+    ours, ref = robots.load(robot_name), erd_robot(robot_name)
+    q = random_q(ours, np.random.default_rng(5))
+    data, gdata = ref.model.createData(), ref.collision_model.createData()
+    pin.forwardKinematics(ref.model, data, q)
+    pin.updateGeometryPlacements(ref.model, data, ref.collision_model, gdata)
+    centres, found = ours.sphere_centres(q), set()
+    for leg, i, g in _foot_geometries(robot_name):
+        placement, radius = gdata.oMg[i], ours.foot_radius[leg]
+        pts = _mesh_points(g)
+        if type(g.geometry).__name__ == "Sphere":
+            out = np.linalg.norm(placement.translation - centres[leg]) + g.geometry.radius
+        elif pts is not None:
+            world = pts @ placement.rotation.T + placement.translation
+            out = float(np.max(np.linalg.norm(world - centres[leg], axis=1)))
+        else:
+            continue  # ANYmal C's adapter cylinder: the shank above the foot ball
+        assert out <= radius + ENCLOSE_TOL, (robot_name, leg, g.name, out, radius)
+        found.add(leg)
+    assert found == set(robots.LEGS), (robot_name, found)
+
+
 @pytest.mark.parametrize("robot_name", list(NOTES_HEIGHTS))
 def test_standing_height_matches_notes(robot_name: str) -> None:
-    assert robots.load(robot_name).q_standing[2] == pytest.approx(
-        NOTES_HEIGHTS[robot_name], abs=5e-4
-    )
+    """The notes put the lowest point of the foot geometry on z = 0; a foot modelled by its
+    enclosing ball stands higher by the mesh's lift above the ground (erd's collision mesh
+    at our q_standing)."""
+    q = robots.load(robot_name).q_standing
+    lift = 0.0
+    if robot_name in ENCLOSED:
+        ref = erd_robot(robot_name)
+        data, gdata = ref.model.createData(), ref.collision_model.createData()
+        pin.forwardKinematics(ref.model, data, q)
+        pin.updateGeometryPlacements(ref.model, data, ref.collision_model, gdata)
+        lift = min(
+            float(np.min((pts @ gdata.oMg[i].rotation.T + gdata.oMg[i].translation)[:, 2]))
+            for _, i, g in _foot_geometries(robot_name)
+            if (pts := _mesh_points(g)) is not None
+        )
+        assert lift > 0.0
+    assert q[2] == pytest.approx(NOTES_HEIGHTS[robot_name] + lift, abs=5e-4)
 
 
 def test_standing_within_limits(robot: robots.Robot) -> None:

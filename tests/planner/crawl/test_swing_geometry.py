@@ -1,7 +1,10 @@
 """go2's swinging foot, as the URDF's collision geometry (not the planner's sphere), stays out
 of the terrain on stairs: every foot mesh vertex placed by Pinocchio at each swing frame's q,
-against the terrain height under it. go2's foot mesh reaches 26.3 mm from the foot sphere's
-centre (radius 23 mm); the planner plans the sphere."""
+against the terrain height under it, in the air and landed. The planner plans the foot sphere;
+go2's foot mesh is no ball (its heel 26.3 mm from the frame, its sole 22.9 mm below it), so the
+sphere is the mesh's enclosing ball (robots/catalog.py). With the 23 mm sphere on the frame it
+had before, 11 of the 12 touchdowns put the mesh 0.26 to 2.55 mm into the stairs (the shin
+pitched 40 to 72 degrees at touchdown)."""
 
 from __future__ import annotations
 
@@ -65,14 +68,6 @@ def test_go2_airborne_swing_foot_geometry_stays_out_of_the_stairs(go2_gaps):
     assert worst[0] >= -TOL, f"frame {worst[1]}, {worst[2]}: foot mesh {-worst[0] * 1e3:.2f} mm in"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="go2's foot mesh, at the shin's pitch when the foot lands, reaches below the "
-    "sphere's contact point: 11 of the plan's 12 touchdowns on stairs:rise=0.05 put it 0.26 "
-    "to 2.55 mm into the terrain (the worst RF on the first tread, frame 119), the same in the "
-    "stance frames after; the airborne frames keep 0.70 mm or more. The sphere is the contact "
-    "model: no swing clearance changes where the foot rests (robots' foot model)",
-)
 def test_go2_landed_foot_geometry_stays_out_of_the_stairs(go2_gaps):
     gaps = go2_gaps["resting"]
     assert gaps
