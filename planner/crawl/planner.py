@@ -275,6 +275,7 @@ class CrawlPlanner:
                 # Every foot is at (or settled short of) its target at this reference, the
                 # route not done (a start stance moved ahead, feet on stones): look one
                 # quarter stride further along the route rather than end the walk here.
+                assert state.route is not None  # set by _ensure_route above
                 if self.route_targets.reference(state) >= state.route.length - 1e-9:
                     return None
                 state.progress0 += 0.25 * self.stride
