@@ -131,6 +131,7 @@ def solve_body_pose(
     nx = 6 + n_groups
     it = 0
     evals: list = []
+    warm: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # OSQP's last solution
     for it in range(1, opt.max_iterations + 1):
         evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
         for j, e in enumerate(evals):
@@ -162,7 +163,9 @@ def solve_body_pose(
         dv0, basis = _plane_motions(
             {f"{k}@{j}": v for j, e in enumerate(evals) for k, v in e["planes"].items()}
         )
-        x, status = _solve_qp(osqp, *_reduced(pmat, g, rows, hi, dv0, basis), groups, opt, n_groups)
+        x, status = _solve_qp(
+            osqp, *_reduced(pmat, g, rows, hi, dv0, basis), groups, opt, n_groups, warm
+        )
         if x is None:
             return _result(kin, q, samples, evals, it, False, f"QP solver: {status}")
         dv = dv0 + basis @ x[: basis.shape[1]]
@@ -175,7 +178,8 @@ def solve_body_pose(
 
 class _LegData:
     """Per leg, what the constraints reuse at every iteration: the joint indices and limits,
-    the map ``[I, -[hip]x]`` from ``dv`` to the hip's base-frame motion, the scaled reach."""
+    the map ``[I, -[hip]x]`` from ``dv`` to the hip's base-frame motion, the scaled reach;
+    and the same stacked (rows in ``legs`` order) for the constraints of a whole sample."""
 
     def __init__(self, kin: CrawlKinematics, opt: PoseOptions) -> None:
         self.q_index = kin.q_index
@@ -187,6 +191,25 @@ class _LegData:
             leg: (lo * opt.reach_scale[0], hi * opt.reach_scale[1])
             for leg, (lo, hi) in kin.reach.items()
         }
+        self._stacks: dict[tuple[str, ...], tuple[np.ndarray, ...] | None] = {}
+
+    def stacked(self, legs: tuple[str, ...]) -> tuple[np.ndarray, ...] | None:
+        """For ``legs`` with equal joint counts: q indices (k, n), upper and lower limits
+        (k, n), hips (k, 3), hip maps (k, 3, 6), reach min and max (k,); else None."""
+        if legs not in self._stacks:
+            if len({len(self.q_index[x]) for x in legs}) != 1:
+                self._stacks[legs] = None
+            else:
+                self._stacks[legs] = (
+                    np.stack([self.q_index[x] for x in legs]),
+                    np.stack([self.upper[x] for x in legs]),
+                    np.stack([self.lower[x] for x in legs]),
+                    np.stack([self.hip[x] for x in legs]),
+                    np.stack([self.hip_map[x] for x in legs]),
+                    np.array([self.reach[x][0] for x in legs]),
+                    np.array([self.reach[x][1] for x in legs]),
+                )
+        return self._stacks[legs]
 
 
 def _constraints(
@@ -209,23 +232,54 @@ def _constraints(
         rows.append(nrm @ e["A"][:2])
         hi.append(off - nrm @ e["com"][:2])
         groups.append(np.full(len(off), j))
-        for leg, m in e["maps"].items():
-            ql = e["q"][legs.q_index[leg]]
-            rows.append(np.concatenate((m, -m)))
-            hi.append(np.concatenate((legs.upper[leg] - ql, ql - legs.lower[leg])))
-            groups.append(np.full(2 * len(ql), n))
-            # reach: hip-to-foot distance; foot fixed, so d|d| = -n . dhip,
-            # dhip = R (v_lin + w x hip_local)
-            hip = p + rot @ legs.hip[leg]
-            d = smp.feet[leg] - hip
-            dist = math.sqrt(float(d @ d))  # np.linalg.norm's value, without its overhead
-            n_w = d / max(dist, 1e-9)
-            row = -(n_w @ (rot @ legs.hip_map[leg]))
-            rmin, rmax = legs.reach[leg]
-            rows.append(np.stack((row, -row)))
-            hi.append(np.array([rmax - dist, dist - rmin]))
-            groups.append(np.full(2, n + 1))
+        held = tuple(e["maps"])
+        st = legs.stacked(held) if held else None
+        if st is None:
+            for leg in held:
+                r, h, g = _leg_rows(smp, e, leg, p, rot, legs, n)
+                rows.append(r)
+                hi.append(h)
+                groups.append(g)
+            continue
+        # every held leg at once, rows in the order of _leg_rows: limits (2 n_leg), reach (2)
+        qi, upper, lower, hips, hip_maps, rmin, rmax = st
+        k, nl = qi.shape
+        ql = e["q"][qi]  # (k, nl)
+        m = np.stack(list(e["maps"].values()))  # (k, nl, 6)
+        d = np.stack([smp.feet[leg] for leg in held]) - (p + hips @ rot.T)
+        dist = np.sqrt(np.einsum("ki,ki->k", d, d))
+        n_w = d / np.maximum(dist, 1e-9)[:, None]
+        # reach: hip-to-foot distance; foot fixed, so d|d| = -n . dhip,
+        # dhip = R (v_lin + w x hip_local)
+        row = -np.einsum("kj,kjl->kl", n_w @ rot, hip_maps)
+        block = np.concatenate((m, -m, row[:, None, :], -row[:, None, :]), axis=1)
+        bhi = np.concatenate(
+            (upper - ql, ql - lower, (rmax - dist)[:, None], (dist - rmin)[:, None]), axis=1
+        )
+        rows.append(block.reshape(-1, 6))
+        hi.append(bhi.reshape(-1))
+        groups.append(
+            np.repeat(np.array([n, n + 1]), [2 * nl, 2])[None, :].repeat(k, 0).reshape(-1)
+        )
     return rows, hi, groups
+
+
+def _leg_rows(
+    smp: ComSample, e: dict, leg: str, p: np.ndarray, rot: np.ndarray, legs: _LegData, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One held leg's joint-limit and reach rows (legs of unequal joint counts)."""
+    m = e["maps"][leg]
+    ql = e["q"][legs.q_index[leg]]
+    hip = p + rot @ legs.hip[leg]
+    d = smp.feet[leg] - hip
+    dist = math.sqrt(float(d @ d))
+    n_w = d / max(dist, 1e-9)
+    row = -(n_w @ (rot @ legs.hip_map[leg]))
+    rmin, rmax = legs.reach[leg]
+    r = np.concatenate((m, -m, row[None, :], -row[None, :]))
+    h = np.concatenate((legs.upper[leg] - ql, ql - legs.lower[leg], [rmax - dist, dist - rmin]))
+    g = np.concatenate((np.full(2 * len(ql), n), np.full(2, n + 1)))
+    return r, h, g
 
 
 def _plane_motions(planes: Mapping[str, tuple[np.ndarray, float]]) -> tuple[np.ndarray, np.ndarray]:
@@ -274,10 +328,12 @@ def _solve_qp(
     groups: list[np.ndarray],
     opt: PoseOptions,
     n_groups: int,
+    warm: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]],
 ) -> tuple[np.ndarray | None, str]:
     """Solve the hard-constrained QP over ``nb`` base motion coordinates (then ``n_groups``
-    slacks); if it is infeasible, the L1-penalised one (slacks). A small dense QP: the
-    Goldfarb-Idnani active-set solver (quadprog, exact) answers; OSQP only when it cannot."""
+    slacks); if it is infeasible, the L1-penalised one (slacks). By OSQP, warm-started from
+    the previous iteration's solution (``warm``); with ``opt.dense`` the Goldfarb-Idnani
+    active-set solver (quadprog, exact) answers and OSQP only when it cannot."""
     amat = np.vstack(rows)
     uvec = np.concatenate(hi)
     grp = np.concatenate(groups)
@@ -286,7 +342,7 @@ def _solve_qp(
         trust = np.full(nb, opt.trust_linear)
     if not opt.dense:
         return _osqp_qp(osqp, pmat, g, amat, uvec, _soft(amat, grp, n_groups), trust, nb, n_groups,
-                        pmat.shape[0])  # fmt: skip
+                        pmat.shape[0], warm)  # fmt: skip
     x = dense_qp(pmat[:nb, :nb], g[:nb], amat, uvec, -trust, trust)
     if isinstance(x, np.ndarray):
         return np.concatenate((x, np.zeros(n_groups))), "solved"
@@ -301,7 +357,7 @@ def _solve_qp(
         xs = dense_qp(pmat, g, a_soft, uvec, lo_soft, hi_soft)
         if isinstance(xs, np.ndarray):
             return xs, "penalised"
-    return _osqp_qp(osqp, pmat, g, amat, uvec, a_soft, trust, nb, n_groups, nx)
+    return _osqp_qp(osqp, pmat, g, amat, uvec, a_soft, trust, nb, n_groups, nx, warm)
 
 
 def _soft(amat: np.ndarray, grp: np.ndarray, n_groups: int) -> np.ndarray:
@@ -342,8 +398,12 @@ def dense_qp(
 def _osqp_qp(
     osqp: Any, pmat: np.ndarray, g: np.ndarray, amat: np.ndarray, uvec: np.ndarray,
     a_soft: np.ndarray, trust: np.ndarray, nb: int, n_groups: int, nx: int,
+    warm: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]],
 ) -> tuple[np.ndarray | None, str]:  # fmt: skip
-    """The fallback: the hard QP, then the penalised one, by OSQP (ADMM)."""
+    """The hard QP, then the penalised one, by OSQP (ADMM). The hard QP starts from the last
+    hard solution of this solve with the same shape (``warm``: primal, dual): successive SQP
+    iterations differ little, so ADMM needs a fraction of its cold-start iterations (a
+    quarter to a half on recorded walks) and its inexact steps stall the SQP less often."""
     settings = dict(
         verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=False, max_iter=4000,
         eps_prim_inf=1e-6, eps_dual_inf=1e-6, check_termination=5,
@@ -352,26 +412,39 @@ def _osqp_qp(
     l_hard = np.concatenate((np.full(len(uvec), -np.inf), -trust))
     u_hard = np.concatenate((uvec, trust))
     solver = osqp.OSQP(algebra="builtin")
-    solver.setup(
-        sp.csc_matrix(np.triu(pmat[:nb, :nb])), g[:nb], sp.csc_matrix(a_hard), l_hard, u_hard,
-        **settings,
-    )  # fmt: skip
+    solver.setup(_csc(np.triu(pmat[:nb, :nb])), g[:nb], _csc(a_hard), l_hard, u_hard, **settings)
+    key = (nb, a_hard.shape[0])
+    if key in warm:
+        solver.warm_start(x=warm[key][0], y=warm[key][1])
     res = solver.solve(raise_error=False)
     if DEBUG:
         print("hard", res.info.status, res.info.iter)
+    if res.info.status == "solved" and res.x is not None:
+        warm[key] = (np.array(res.x), np.array(res.y))
     if res.info.status in ("solved", "solved inaccurate") and res.x is not None:
         return np.concatenate((res.x, np.zeros(n_groups))), "solved"
     a_full = np.vstack((a_soft, np.eye(nx)))
     l_soft = np.concatenate((np.full(len(uvec), -np.inf), -trust, np.zeros(n_groups)))
     u_soft = np.concatenate((uvec, trust, np.full(n_groups, np.inf)))
     solver = osqp.OSQP(algebra="builtin")
-    solver.setup(sp.csc_matrix(np.triu(pmat)), g, sp.csc_matrix(a_full), l_soft, u_soft, **settings)
+    solver.setup(_csc(np.triu(pmat)), g, _csc(a_full), l_soft, u_soft, **settings)
     res = solver.solve(raise_error=False)
     if DEBUG:
         print("soft", res.info.status, res.info.iter, res.x[6:])
     if res.x is None or not np.all(np.isfinite(res.x)):
         return None, str(res.info.status)
     return res.x, "penalised"
+
+
+def _csc(mat: np.ndarray) -> sp.csc_matrix:
+    """``scipy.sparse.csc_matrix(mat)`` of a dense array (its nonzeros, column by column),
+    built from the index arrays directly: the same matrix without the COO detour."""
+    mt = mat.T
+    nz = mt != 0
+    _, rows = np.nonzero(nz)
+    indptr = np.zeros(mat.shape[1] + 1, dtype=np.int32)
+    np.cumsum(np.count_nonzero(nz, axis=1), out=indptr[1:])
+    return sp.csc_matrix((mt[nz], rows.astype(np.int32), indptr), shape=mat.shape)
 
 
 def _result(

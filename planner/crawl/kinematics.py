@@ -19,7 +19,7 @@ import numpy as np
 
 from planner.terrain import Terrain
 from robots import LEGS, Robot
-from robots.rotations import exp_so3, quat_xyzw_to_matrix, skew
+from robots.rotations import exp_so3, quat_xyzw_to_matrix
 
 
 @dataclass
@@ -217,31 +217,46 @@ class CrawlKinematics:
         self, q: np.ndarray, held: tuple[str, ...]
     ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
         """``com_linearisation_planes`` once the joint Jacobians of ``q`` and the held feet's
-        frame placements are in ``self.data``."""
+        frame placements are in ``self.data``. The held legs' damped solves as one stacked
+        ``np.linalg.solve`` (legs with as many joints as each other)."""
         import pinocchio as pin
 
         model, data = self.model, self.data
         jc = pin.jacobianCenterOfMass(model, data, False)
         com = np.array(data.com[0])
         a = np.array(jc[:, :6])
-        maps = {}
-        planes = {}
-        rot = quat_xyzw_to_matrix(q[3:7])
-        for leg in held:
-            fid = self.frame_ids[leg]
-            j6 = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-            o_w = data.oMf[fid].rotation @ self.offset[leg]
-            jp = j6[:3] - skew(o_w) @ j6[3:]  # velocity of the sphere centre (world)
-            axis = self.plane_axis[leg]
-            if axis is not None:
-                planes[leg] = (rot @ axis) @ jp[:, :6]
-            vi = self.v_index[leg]
-            # Foot fixed in the world: J_base dv + J_leg dq = 0.
-            jl = jp[:, vi]
-            # Damped least squares: well defined at a straight (singular) knee too.
-            m = -np.linalg.solve(jl.T @ jl + self._damp[leg], jl.T @ jp[:, :6])
+        maps: dict[str, np.ndarray] = {}
+        planes: dict[str, np.ndarray] = {}
+        if not held:
+            return com, a, maps, planes
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        j6 = np.stack([pin.getFrameJacobian(model, data, self.frame_ids[leg], lwa) for leg in held])
+        o_w = np.stack([data.oMf[self.frame_ids[leg]].rotation @ self.offset[leg] for leg in held])
+        # velocity of each sphere centre (world): v + w x o
+        jp = j6[:, :3] + np.cross(j6[:, 3:], o_w[:, :, None], axis=1)
+        if self.planar:
+            rot = quat_xyzw_to_matrix(q[3:7])
+            for k, leg in enumerate(held):
+                axis = self.plane_axis[leg]
+                if axis is not None:
+                    planes[leg] = (rot @ axis) @ jp[k, :, :6]
+        vis = [self.v_index[leg] for leg in held]
+        if len({len(v) for v in vis}) == 1:
+            vi = np.stack(vis)  # (k, n_leg)
+            jl = np.take_along_axis(jp, vi[:, None, :], axis=2)  # (k, 3, n_leg)
+            jlt = np.swapaxes(jl, 1, 2)
+            # Foot fixed in the world: J_base dv + J_leg dq = 0; damped least squares, well
+            # defined at a straight (singular) knee too.
+            ms = -np.linalg.solve(jlt @ jl + self._damp[held[0]], jlt @ jp[:, :, :6])
+            for k, leg in enumerate(held):
+                maps[leg] = ms[k]
+                a += jc[:, vis[k]] @ ms[k]
+            return com, a, maps, planes
+        for k, leg in enumerate(held):
+            jl = jp[k][:, vis[k]]
+            m = -np.linalg.solve(jl.T @ jl + self._damp[leg], jl.T @ jp[k, :, :6])
             maps[leg] = m
-            a += jc[:, vi] @ m
+            a += jc[:, vis[k]] @ m
         return com, a, maps, planes
 
     def hip_positions(self, q: np.ndarray) -> dict[str, np.ndarray]:
