@@ -52,18 +52,27 @@ class CrawlKinematics:
         import pinocchio as pin
 
         self.robot = robot
-        self.model = robot.model
-        self.data = pin.Data(self.model)  # our own scratch buffer
         self.chains = robot.chains
         self.radius = {leg: float(robot.foot_radius[leg]) for leg in LEGS}
+        self.frame_ids = {leg: int(robot.foot_frame_ids[leg]) for leg in LEGS}
+        self.offset = {leg: np.array(robot.foot_offset[leg], dtype=float) for leg in LEGS}
+        # Our own copy of the model with a frame at each foot sphere's centre: its placement
+        # and its Jacobian are the centre's, without composing the offset per query.
+        self.model = pin.Model(robot.model)
+        self.centre_ids = {}
+        for leg in LEGS:
+            foot = self.model.frames[self.frame_ids[leg]]
+            placement = foot.placement * pin.SE3(np.eye(3), self.offset[leg])
+            frame = pin.Frame(f"crawlstance_{leg}_centre", foot.parentJoint, self.frame_ids[leg],
+                              placement, pin.FrameType.OP_FRAME)  # fmt: skip
+            self.centre_ids[leg] = int(self.model.addFrame(frame))
+        self.data = pin.Data(self.model)  # our own scratch buffer
         self.nq = int(self.model.nq)
         self.nv = int(self.model.nv)
         self.lower, self.upper = robot.joint_limits
         self.q_standing = np.array(robot.q_standing, dtype=float)
         self.mass = float(robot.mass)
         self.q_index = {leg: np.array(self.chains[leg].q_index) for leg in LEGS}
-        self.frame_ids = {leg: int(robot.foot_frame_ids[leg]) for leg in LEGS}
-        self.offset = {leg: np.array(robot.foot_offset[leg], dtype=float) for leg in LEGS}
         self.v_index = {leg: np.array(self.chains[leg].v_index) for leg in LEGS}
         self._damp = {leg: 1e-8 * np.eye(len(self.v_index[leg])) for leg in LEGS}
         # Hip (second joint of the chain: HFE, or the first for 2-joint legs) and leg reach.
@@ -114,12 +123,12 @@ class CrawlKinematics:
         import pinocchio as pin
 
         pin.forwardKinematics(self.model, self.data, q)
-        for fid in self.frame_ids.values():
+        for fid in self.centre_ids.values():
             pin.updateFramePlacement(self.model, self.data, fid)
 
     def _centre_now(self, leg: str) -> np.ndarray:
-        oMf = self.data.oMf[self.frame_ids[leg]]
-        return oMf.rotation @ self.offset[leg] + oMf.translation
+        """The sphere centre (world) of ``leg`` once its centre frame is placed."""
+        return self.data.oMf[self.centre_ids[leg]].translation
 
     def centres(self, q: np.ndarray, legs: tuple[str, ...] = LEGS) -> dict[str, np.ndarray]:
         """Foot sphere centres (world) of q."""
@@ -158,8 +167,8 @@ class CrawlKinematics:
         import pinocchio as pin
 
         model, data = self.model, self.data
-        for leg in self.frame_ids:  # every foot frame placed, as after a full update
-            pin.updateFramePlacement(model, data, self.frame_ids[leg])
+        for fid in self.centre_ids.values():  # every centre frame placed
+            pin.updateFramePlacement(model, data, fid)
         residuals = {
             leg: np.asarray(t, dtype=float) - self._centre_now(leg) for leg, t in targets.items()
         }
@@ -230,10 +239,10 @@ class CrawlKinematics:
         if not held:
             return com, a, maps, planes
         lwa = pin.LOCAL_WORLD_ALIGNED
-        j6 = np.stack([pin.getFrameJacobian(model, data, self.frame_ids[leg], lwa) for leg in held])
-        o_w = np.stack([data.oMf[self.frame_ids[leg]].rotation @ self.offset[leg] for leg in held])
-        # velocity of each sphere centre (world): v + w x o
-        jp = j6[:, :3] + np.cross(j6[:, 3:], o_w[:, :, None], axis=1)
+        # velocity of each sphere centre (world): the linear rows of its frame's Jacobian
+        jp = np.stack(
+            [pin.getFrameJacobian(model, data, self.centre_ids[leg], lwa)[:3] for leg in held]
+        )
         if self.planar:
             rot = quat_xyzw_to_matrix(q[3:7])
             for k, leg in enumerate(held):
@@ -243,14 +252,13 @@ class CrawlKinematics:
         vis = [self.v_index[leg] for leg in held]
         if len({len(v) for v in vis}) == 1:
             vi = np.stack(vis)  # (k, n_leg)
-            jl = np.take_along_axis(jp, vi[:, None, :], axis=2)  # (k, 3, n_leg)
-            jlt = np.swapaxes(jl, 1, 2)
+            jlt = jp[np.arange(len(held))[:, None], :, vi]  # (k, n_leg, 3): J_leg transposed
+            jl = np.swapaxes(jlt, 1, 2)
             # Foot fixed in the world: J_base dv + J_leg dq = 0; damped least squares, well
             # defined at a straight (singular) knee too.
             ms = -np.linalg.solve(jlt @ jl + self._damp[held[0]], jlt @ jp[:, :, :6])
-            for k, leg in enumerate(held):
-                maps[leg] = ms[k]
-                a += jc[:, vis[k]] @ ms[k]
+            a += np.einsum("ckn,kns->cs", jc[:, vi], ms)
+            maps = dict(zip(held, ms, strict=True))
             return com, a, maps, planes
         for k, leg in enumerate(held):
             jl = jp[k][:, vis[k]]
