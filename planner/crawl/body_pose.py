@@ -404,47 +404,104 @@ def _osqp_qp(
     hard solution of this solve with the same shape (``warm``: primal, dual): successive SQP
     iterations differ little, so ADMM needs a fraction of its cold-start iterations (a
     quarter to a half on recorded walks) and its inexact steps stall the SQP less often."""
-    settings = dict(
-        verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=False, max_iter=4000,
-        eps_prim_inf=1e-6, eps_dual_inf=1e-6, check_termination=5,
-    )  # fmt: skip
     a_hard = np.vstack((amat, np.eye(nb)))
     l_hard = np.concatenate((np.full(len(uvec), -np.inf), -trust))
     u_hard = np.concatenate((uvec, trust))
-    solver = osqp.OSQP(algebra="builtin")
-    solver.setup(_csc(np.triu(pmat[:nb, :nb])), g[:nb], _csc(a_hard), l_hard, u_hard, **settings)
     key = (nb, a_hard.shape[0])
-    if key in warm:
-        solver.warm_start(x=warm[key][0], y=warm[key][1])
-    res = solver.solve(raise_error=False)
+    status, x, y = admm_qp(osqp, np.triu(pmat[:nb, :nb]), g[:nb], a_hard, l_hard, u_hard,
+                         warm.get(key))  # fmt: skip
     if DEBUG:
-        print("hard", res.info.status, res.info.iter)
-    if res.info.status == "solved" and res.x is not None:
-        warm[key] = (np.array(res.x), np.array(res.y))
-    if res.info.status in ("solved", "solved inaccurate") and res.x is not None:
-        return np.concatenate((res.x, np.zeros(n_groups))), "solved"
+        print("hard", status)
+    if status == "solved" and x is not None:
+        warm[key] = (x, y)
+    if status in ("solved", "solved inaccurate") and x is not None:
+        return np.concatenate((x, np.zeros(n_groups))), "solved"
     a_full = np.vstack((a_soft, np.eye(nx)))
     l_soft = np.concatenate((np.full(len(uvec), -np.inf), -trust, np.zeros(n_groups)))
     u_soft = np.concatenate((uvec, trust, np.full(n_groups, np.inf)))
-    solver = osqp.OSQP(algebra="builtin")
-    solver.setup(_csc(np.triu(pmat)), g, _csc(a_full), l_soft, u_soft, **settings)
-    res = solver.solve(raise_error=False)
+    status, x, _ = admm_qp(osqp, np.triu(pmat), g, a_full, l_soft, u_soft, None)
     if DEBUG:
-        print("soft", res.info.status, res.info.iter, res.x[6:])
-    if res.x is None or not np.all(np.isfinite(res.x)):
-        return None, str(res.info.status)
-    return res.x, "penalised"
+        print("soft", status)
+    if x is None or not np.all(np.isfinite(x)):
+        return None, status
+    return x, "penalised"
+
+
+#: OSQP's settings for the pose QPs (accurate: the SQP's steps end at 5e-5)
+_OSQP_SETTINGS = dict(
+    verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=False, max_iter=4000,
+    eps_prim_inf=1e-6, eps_dual_inf=1e-6, check_termination=5,
+)  # fmt: skip
+
+
+def _osqp_ext() -> Any:
+    """OSQP's builtin-algebra extension module, or None."""
+    try:
+        from osqp import ext_builtin
+    except ImportError:
+        return None
+    return ext_builtin
+
+
+def admm_qp(
+    osqp: Any, p_triu: np.ndarray, g: np.ndarray, amat: np.ndarray, lo: np.ndarray,
+    up: np.ndarray, start: tuple[np.ndarray, np.ndarray] | None,
+) -> tuple[str, np.ndarray | None, np.ndarray | None]:  # fmt: skip
+    """``min 1/2 x'Px + g'x`` s.t. ``lo <= A x <= up`` by OSQP (``p_triu``: P's upper
+    triangle; ``start``: a warm start, primal and dual): its status, x and y. Through OSQP's
+    extension module when it has the one this was written for (the Python wrapper's checks
+    and scipy conversions cost as much as the solver's setup on these small problems: the
+    same calls, the same answers), else through ``osqp.OSQP``."""
+    ext = _osqp_ext()
+    solver_cls = getattr(ext, "OSQPSolver", None)
+    if solver_cls is None:
+        solver = osqp.OSQP(algebra="builtin")
+        solver.setup(_csc(p_triu), g, _csc(amat), lo, up, **_OSQP_SETTINGS)
+        if start is not None:
+            solver.warm_start(x=start[0], y=start[1])
+        res = solver.solve(raise_error=False)
+        x = None if res.x is None else np.array(res.x)
+        return str(res.info.status), x, None if res.y is None else np.array(res.y)
+    assert ext is not None
+    settings = ext.OSQPSettings()
+    ext.osqp_set_default_settings(settings)
+    for k, v in _OSQP_SETTINGS.items():
+        setattr(settings, k, v)
+    inf = float(ext.OSQP_INFTY)
+    m, n = amat.shape
+    solver = solver_cls(
+        ext.CSC(_Csc(p_triu)), np.ascontiguousarray(g, dtype=float), ext.CSC(_Csc(amat)),
+        np.maximum(lo, -inf), np.minimum(up, inf), m, n, settings,
+    )  # fmt: skip
+    if start is not None:
+        solver.warm_start(start[0], start[1])
+    solver.solve()
+    sol = solver.solution
+    x = None if sol.x is None else np.array(sol.x)
+    y = None if sol.y is None else np.array(sol.y)
+    return str(solver.info.status), x, y
+
+
+class _Csc:
+    """A dense array's nonzeros, column by column, as OSQP's extension module reads a CSC
+    matrix (``shape``, ``nnz``, ``data``, ``indices``, ``indptr``: scipy's names)."""
+
+    def __init__(self, mat: np.ndarray) -> None:
+        mt = mat.T
+        nz = mt != 0
+        _, rows = np.nonzero(nz)
+        self.shape = mat.shape
+        self.data = mt[nz]
+        self.nnz = len(self.data)
+        self.indices = rows.astype(np.int32)
+        self.indptr = np.zeros(mat.shape[1] + 1, dtype=np.int32)
+        np.cumsum(np.count_nonzero(nz, axis=1), out=self.indptr[1:])
 
 
 def _csc(mat: np.ndarray) -> sp.csc_matrix:
-    """``scipy.sparse.csc_matrix(mat)`` of a dense array (its nonzeros, column by column),
-    built from the index arrays directly: the same matrix without the COO detour."""
-    mt = mat.T
-    nz = mt != 0
-    _, rows = np.nonzero(nz)
-    indptr = np.zeros(mat.shape[1] + 1, dtype=np.int32)
-    np.cumsum(np.count_nonzero(nz, axis=1), out=indptr[1:])
-    return sp.csc_matrix((mt[nz], rows.astype(np.int32), indptr), shape=mat.shape)
+    """``scipy.sparse.csc_matrix(mat)`` of a dense array, from ``_Csc``'s index arrays."""
+    c = _Csc(mat)
+    return sp.csc_matrix((c.data, c.indices, c.indptr), shape=c.shape)
 
 
 def _result(

@@ -142,3 +142,52 @@ def test_dense_qp_matches_a_conic_solver_and_names_infeasible_constraints():
     box = np.full(2, 5.0)
     got = dense_qp(np.eye(2), np.zeros(2), a, np.array([-1.0, -1.0]), -box, box)
     assert got == "infeasible"
+
+
+def test_admm_qp_matches_a_conic_solver_cold_and_warm(monkeypatch):
+    """``admm_qp`` (OSQP, as the pose SQP calls it: through OSQP's extension module or its
+    Python wrapper) against clarabel on random strictly convex QPs ``lo <= A x <= up``, from
+    a cold start and warm-started from a perturbed answer (primal and dual); and the two
+    routes give the same answer bit for bit."""
+    import clarabel
+    import osqp
+    import scipy.sparse as sp
+
+    from planner.crawl import body_pose
+
+    rng = np.random.default_rng(5)
+    solved = 0
+    for _ in range(15):
+        n, m = int(rng.integers(3, 8)), int(rng.integers(5, 40))
+        b = rng.normal(size=(n, n))
+        p = b @ b.T + 1e-2 * np.eye(n)
+        g = rng.normal(size=n)
+        a = np.vstack((rng.normal(size=(m, n)), np.eye(n)))
+        up = np.concatenate((rng.uniform(0.0, 1.0, m), np.full(n, 0.5)))
+        lo = np.concatenate((np.full(m, -np.inf), np.full(n, -0.5)))
+        s = clarabel.DefaultSettings()
+        s.verbose = False
+        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
+        fin = np.isfinite(lo)
+        solver = clarabel.DefaultSolver(
+            sp.csc_matrix(np.triu(p)), g, sp.csc_matrix(np.vstack((a, -a[fin]))),
+            np.concatenate((up, -lo[fin])), [clarabel.NonnegativeConeT(m + 2 * n)], s,
+        )  # fmt: skip
+        ref = solver.solve()
+        if str(ref.status) != "Solved":
+            continue
+        x_ref = np.array(ref.x)
+        status, x, y = body_pose.admm_qp(osqp, np.triu(p), g, a, lo, up, None)
+        assert status == "solved", status
+        assert x is not None and y is not None
+        assert np.allclose(x, x_ref, atol=1e-5), (x, x_ref)
+        start = (x + 1e-3 * rng.normal(size=n), y + 1e-3 * rng.normal(size=len(y)))
+        status, xw, _ = body_pose.admm_qp(osqp, np.triu(p), g, a, lo, up, start)
+        assert status == "solved", status
+        assert xw is not None and np.allclose(xw, x_ref, atol=1e-5), (xw, x_ref)
+        monkeypatch.setattr(body_pose, "_osqp_ext", lambda: None)
+        _, x_wrapper, _ = body_pose.admm_qp(osqp, np.triu(p), g, a, lo, up, start)
+        monkeypatch.undo()
+        assert x_wrapper is not None and np.array_equal(xw, x_wrapper)
+        solved += 1
+    assert solved >= 10, f"only {solved} QPs solved by clarabel"
