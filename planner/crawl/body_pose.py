@@ -131,7 +131,9 @@ def solve_body_pose(
     nx = 6 + n_groups
     it = 0
     evals: list = []
-    warm: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # OSQP's last solution
+    # OSQP's warm start: the last hard QP's step (dv, base frame) and duals, and the start
+    # they give in this iteration's coordinates (z with dv = dv0 + B z, B may turn)
+    warm: dict[str, Any] = {}
     for it in range(1, opt.max_iterations + 1):
         evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
         for j, e in enumerate(evals):
@@ -163,12 +165,16 @@ def solve_body_pose(
         dv0, basis = _plane_motions(
             {f"{k}@{j}": v for j, e in enumerate(evals) for k, v in e["planes"].items()}
         )
+        if "dv" in warm and not kin.planar:  # planar: cold starts (CrawlKinematics.planar)
+            warm["start"] = (basis.T @ (warm["dv"] - dv0), warm["y"])
         x, status = _solve_qp(
             osqp, *_reduced(pmat, g, rows, hi, dv0, basis), groups, opt, n_groups, warm
         )
         if x is None:
             return _result(kin, q, samples, evals, it, False, f"QP solver: {status}")
         dv = dv0 + basis @ x[: basis.shape[1]]
+        if warm.pop("solved", False):
+            warm["dv"] = dv
         q = kin.integrate_base(q, dv)
         if np.max(np.abs(dv)) < opt.tolerance:
             break
@@ -233,7 +239,8 @@ def _constraints(
         hi.append(off - nrm @ e["com"][:2])
         groups.append(np.full(len(off), j))
         held = tuple(e["maps"])
-        st = legs.stacked(held) if held else None
+        # planar robots row by row (see CrawlKinematics.planar)
+        st = legs.stacked(held) if held and not kin.planar else None
         if st is None:
             for leg in held:
                 r, h, g = _leg_rows(smp, e, leg, p, rot, legs, n)
@@ -328,7 +335,7 @@ def _solve_qp(
     groups: list[np.ndarray],
     opt: PoseOptions,
     n_groups: int,
-    warm: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]],
+    warm: dict[str, Any],
 ) -> tuple[np.ndarray | None, str]:
     """Solve the hard-constrained QP over ``nb`` base motion coordinates (then ``n_groups``
     slacks); if it is infeasible, the L1-penalised one (slacks). By OSQP, warm-started from
@@ -398,22 +405,24 @@ def dense_qp(
 def _osqp_qp(
     osqp: Any, pmat: np.ndarray, g: np.ndarray, amat: np.ndarray, uvec: np.ndarray,
     a_soft: np.ndarray, trust: np.ndarray, nb: int, n_groups: int, nx: int,
-    warm: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]],
+    warm: dict[str, Any],
 ) -> tuple[np.ndarray | None, str]:  # fmt: skip
-    """The hard QP, then the penalised one, by OSQP (ADMM). The hard QP starts from the last
-    hard solution of this solve with the same shape (``warm``: primal, dual): successive SQP
-    iterations differ little, so ADMM needs a fraction of its cold-start iterations (a
-    quarter to a half on recorded walks) and its inexact steps stall the SQP less often."""
+    """The hard QP, then the penalised one, by OSQP (ADMM). The hard QP starts from
+    ``warm["start"]`` (primal, dual: the last hard solution of this solve, when the shapes
+    agree): successive SQP iterations differ little, so ADMM needs a fraction of its
+    cold-start iterations (less than half on recorded walks). A solved hard QP leaves its
+    duals in ``warm["y"]`` and ``warm["solved"] = True``."""
     a_hard = np.vstack((amat, np.eye(nb)))
     l_hard = np.concatenate((np.full(len(uvec), -np.inf), -trust))
     u_hard = np.concatenate((uvec, trust))
-    key = (nb, a_hard.shape[0])
-    status, x, y = admm_qp(osqp, np.triu(pmat[:nb, :nb]), g[:nb], a_hard, l_hard, u_hard,
-                         warm.get(key))  # fmt: skip
+    start = warm.pop("start", None)
+    if start is not None and (len(start[0]) != nb or len(start[1]) != a_hard.shape[0]):
+        start = None
+    status, x, y = admm_qp(osqp, np.triu(pmat[:nb, :nb]), g[:nb], a_hard, l_hard, u_hard, start)
     if DEBUG:
         print("hard", status)
     if status == "solved" and x is not None:
-        warm[key] = (x, y)
+        warm["y"], warm["solved"] = y, True
     if status in ("solved", "solved inaccurate") and x is not None:
         return np.concatenate((x, np.zeros(n_groups))), "solved"
     a_full = np.vstack((a_soft, np.eye(nx)))

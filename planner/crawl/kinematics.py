@@ -19,7 +19,7 @@ import numpy as np
 
 from planner.terrain import Terrain
 from robots import LEGS, Robot
-from robots.rotations import exp_so3, quat_xyzw_to_matrix
+from robots.rotations import exp_so3, quat_xyzw_to_matrix, skew
 
 
 @dataclass
@@ -96,6 +96,11 @@ class CrawlKinematics:
             leg: _plane_axis(self.chains[leg].axes) for leg in LEGS
         }
         self.planar = any(a is not None for a in self.plane_axis.values())
+        # A planar robot's pose QP reduces to the null space of its plane rows (an SVD with a
+        # relative rank threshold): rounding-level changes there move its poses by 1e-5 and
+        # flipped solo8's 4 cm step plan, so it keeps the per-leg arithmetic of the foot
+        # frames (``_linearised_legwise``); the others use the sphere-centre frames.
+        self._placed = list((self.frame_ids if self.planar else self.centre_ids).values())
         #: a base-frame point of each leg's plane (its foot's centre at zero angles)
         self.plane_point = {leg: np.array(self.chains[leg].tip, dtype=float) for leg in LEGS}
 
@@ -123,12 +128,16 @@ class CrawlKinematics:
         import pinocchio as pin
 
         pin.forwardKinematics(self.model, self.data, q)
-        for fid in self.centre_ids.values():
+        for fid in self._placed:
             pin.updateFramePlacement(self.model, self.data, fid)
 
     def _centre_now(self, leg: str) -> np.ndarray:
-        """The sphere centre (world) of ``leg`` once its centre frame is placed."""
-        return self.data.oMf[self.centre_ids[leg]].translation
+        """The sphere centre (world) of ``leg`` once its frames are placed (a copy: a frame's
+        translation is a view into ``self.data``, which the next pass overwrites)."""
+        if self.planar:
+            oMf = self.data.oMf[self.frame_ids[leg]]
+            return oMf.rotation @ self.offset[leg] + oMf.translation
+        return np.array(self.data.oMf[self.centre_ids[leg]].translation)
 
     def centres(self, q: np.ndarray, legs: tuple[str, ...] = LEGS) -> dict[str, np.ndarray]:
         """Foot sphere centres (world) of q."""
@@ -167,7 +176,7 @@ class CrawlKinematics:
         import pinocchio as pin
 
         model, data = self.model, self.data
-        for fid in self.centre_ids.values():  # every centre frame placed
+        for fid in self._placed:  # every foot's frame placed
             pin.updateFramePlacement(model, data, fid)
         residuals = {
             leg: np.asarray(t, dtype=float) - self._centre_now(leg) for leg, t in targets.items()
@@ -230,6 +239,8 @@ class CrawlKinematics:
         ``np.linalg.solve`` (legs with as many joints as each other)."""
         import pinocchio as pin
 
+        if self.planar:
+            return self._linearised_legwise(q, held)
         model, data = self.model, self.data
         jc = pin.jacobianCenterOfMass(model, data, False)
         com = np.array(data.com[0])
@@ -265,6 +276,36 @@ class CrawlKinematics:
             m = -np.linalg.solve(jl.T @ jl + self._damp[leg], jl.T @ jp[k, :, :6])
             maps[leg] = m
             a += jc[:, vis[k]] @ m
+        return com, a, maps, planes
+
+    def _linearised_legwise(
+        self, q: np.ndarray, held: tuple[str, ...]
+    ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """``_linearised`` leg by leg from the foot frames (planar robots)."""
+        import pinocchio as pin
+
+        model, data = self.model, self.data
+        jc = pin.jacobianCenterOfMass(model, data, False)
+        com = np.array(data.com[0])
+        a = np.array(jc[:, :6])
+        maps = {}
+        planes = {}
+        rot = quat_xyzw_to_matrix(q[3:7])
+        for leg in held:
+            fid = self.frame_ids[leg]
+            j6 = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            o_w = data.oMf[fid].rotation @ self.offset[leg]
+            jp = j6[:3] - skew(o_w) @ j6[3:]  # velocity of the sphere centre (world)
+            axis = self.plane_axis[leg]
+            if axis is not None:
+                planes[leg] = (rot @ axis) @ jp[:, :6]
+            vi = self.v_index[leg]
+            # Foot fixed in the world: J_base dv + J_leg dq = 0.
+            jl = jp[:, vi]
+            # Damped least squares: well defined at a straight (singular) knee too.
+            m = -np.linalg.solve(jl.T @ jl + self._damp[leg], jl.T @ jp[:, :6])
+            maps[leg] = m
+            a += jc[:, vi] @ m
         return com, a, maps, planes
 
     def hip_positions(self, q: np.ndarray) -> dict[str, np.ndarray]:
