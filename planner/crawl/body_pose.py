@@ -1,5 +1,5 @@
 """Body pose before lift-off: a sequential QP over the base position and orientation (each QP
-by a dense active-set solver, OSQP as the fallback).
+by OSQP, warm-started from the previous iteration; ``PoseOptions.dense``: by quadprog).
 
 Unknown: the base motion ``dv = (v_lin, w)`` (base frame, Pinocchio's free-flyer tangent). The
 feet are held on their world points, so the joint angles follow the base through the leg IK and
@@ -63,10 +63,14 @@ class PoseOptions:
     max_iterations: int = 25
     tolerance: float = 5e-5  #: step size (m / rad) at convergence
     ik_tolerance: float = 1e-5  #: m
-    #: Solve each QP with quadprog (exact, 2.4-3x faster than OSQP) instead of OSQP. Off by
-    #: default: its exact poses change plans, and solo12's plan on the 22 degree cross slope
-    #: with a slippery half then fails at step 14 (a shift needing 5.1 m/s^2) where OSQP's
-    #: reaches (tests/planner/crawl/test_crawl_triangle.py).
+    #: Solve each QP with quadprog (exact; the whole solve 1.6x faster than warm-started
+    #: OSQP) instead of OSQP. Off by default: its exact poses change plans, and solo12's plan
+    #: on the 22 degree cross slope with a slippery half then fails at step 14 (a shift
+    #: needing 5.1 m/s^2) where OSQP's reaches (tests/planner/crawl/test_crawl_triangle.py).
+    #: Not a pose on a constraint boundary: of that walk's 134 pose solves, OSQP's inexact
+    #: steps keep 32 SQPs from converging in 25 iterations (19 fail, 15 of which quadprog
+    #: solves); the candidates they veto steer the greedy plan onto a path that reaches, and
+    #: quadprog's plan, keeping them, dead-ends. Solo8's 4 cm step is as fragile.
     dense: bool = False
 
 
