@@ -52,18 +52,27 @@ class CrawlKinematics:
         import pinocchio as pin
 
         self.robot = robot
-        self.model = robot.model
-        self.data = pin.Data(self.model)  # our own scratch buffer
         self.chains = robot.chains
         self.radius = {leg: float(robot.foot_radius[leg]) for leg in LEGS}
+        self.frame_ids = {leg: int(robot.foot_frame_ids[leg]) for leg in LEGS}
+        self.offset = {leg: np.array(robot.foot_offset[leg], dtype=float) for leg in LEGS}
+        # Our own copy of the model with a frame at each foot sphere's centre: its placement
+        # and its Jacobian are the centre's, without composing the offset per query.
+        self.model = pin.Model(robot.model)
+        self.centre_ids = {}
+        for leg in LEGS:
+            foot = self.model.frames[self.frame_ids[leg]]
+            placement = foot.placement * pin.SE3(np.eye(3), self.offset[leg])
+            frame = pin.Frame(f"crawlstance_{leg}_centre", foot.parentJoint, self.frame_ids[leg],
+                              placement, pin.FrameType.OP_FRAME)  # fmt: skip
+            self.centre_ids[leg] = int(self.model.addFrame(frame))
+        self.data = pin.Data(self.model)  # our own scratch buffer
         self.nq = int(self.model.nq)
         self.nv = int(self.model.nv)
         self.lower, self.upper = robot.joint_limits
         self.q_standing = np.array(robot.q_standing, dtype=float)
         self.mass = float(robot.mass)
         self.q_index = {leg: np.array(self.chains[leg].q_index) for leg in LEGS}
-        self.frame_ids = {leg: int(robot.foot_frame_ids[leg]) for leg in LEGS}
-        self.offset = {leg: np.array(robot.foot_offset[leg], dtype=float) for leg in LEGS}
         self.v_index = {leg: np.array(self.chains[leg].v_index) for leg in LEGS}
         self._damp = {leg: 1e-8 * np.eye(len(self.v_index[leg])) for leg in LEGS}
         # Hip (second joint of the chain: HFE, or the first for 2-joint legs) and leg reach.
@@ -87,6 +96,11 @@ class CrawlKinematics:
             leg: _plane_axis(self.chains[leg].axes) for leg in LEGS
         }
         self.planar = any(a is not None for a in self.plane_axis.values())
+        # A planar robot's pose QP reduces to the null space of its plane rows (an SVD with a
+        # relative rank threshold): rounding-level changes there move its poses by 1e-5 and
+        # flipped solo8's 4 cm step plan, so it keeps the per-leg arithmetic of the foot
+        # frames (``_linearised_legwise``); the others use the sphere-centre frames.
+        self._placed = list((self.frame_ids if self.planar else self.centre_ids).values())
         #: a base-frame point of each leg's plane (its foot's centre at zero angles)
         self.plane_point = {leg: np.array(self.chains[leg].tip, dtype=float) for leg in LEGS}
 
@@ -114,12 +128,16 @@ class CrawlKinematics:
         import pinocchio as pin
 
         pin.forwardKinematics(self.model, self.data, q)
-        for fid in self.frame_ids.values():
+        for fid in self._placed:
             pin.updateFramePlacement(self.model, self.data, fid)
 
     def _centre_now(self, leg: str) -> np.ndarray:
-        oMf = self.data.oMf[self.frame_ids[leg]]
-        return oMf.rotation @ self.offset[leg] + oMf.translation
+        """The sphere centre (world) of ``leg`` once its frames are placed (a copy: a frame's
+        translation is a view into ``self.data``, which the next pass overwrites)."""
+        if self.planar:
+            oMf = self.data.oMf[self.frame_ids[leg]]
+            return oMf.rotation @ self.offset[leg] + oMf.translation
+        return np.array(self.data.oMf[self.centre_ids[leg]].translation)
 
     def centres(self, q: np.ndarray, legs: tuple[str, ...] = LEGS) -> dict[str, np.ndarray]:
         """Foot sphere centres (world) of q."""
@@ -158,8 +176,8 @@ class CrawlKinematics:
         import pinocchio as pin
 
         model, data = self.model, self.data
-        for leg in self.frame_ids:  # every foot frame placed, as after a full update
-            pin.updateFramePlacement(model, data, self.frame_ids[leg])
+        for fid in self._placed:  # every foot's frame placed
+            pin.updateFramePlacement(model, data, fid)
         residuals = {
             leg: np.asarray(t, dtype=float) - self._centre_now(leg) for leg, t in targets.items()
         }
@@ -217,7 +235,53 @@ class CrawlKinematics:
         self, q: np.ndarray, held: tuple[str, ...]
     ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
         """``com_linearisation_planes`` once the joint Jacobians of ``q`` and the held feet's
-        frame placements are in ``self.data``."""
+        frame placements are in ``self.data``. The held legs' damped solves as one stacked
+        ``np.linalg.solve`` (legs with as many joints as each other)."""
+        import pinocchio as pin
+
+        if self.planar:
+            return self._linearised_legwise(q, held)
+        model, data = self.model, self.data
+        jc = pin.jacobianCenterOfMass(model, data, False)
+        com = np.array(data.com[0])
+        a = np.array(jc[:, :6])
+        maps: dict[str, np.ndarray] = {}
+        planes: dict[str, np.ndarray] = {}
+        if not held:
+            return com, a, maps, planes
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        # velocity of each sphere centre (world): the linear rows of its frame's Jacobian
+        jp = np.stack(
+            [pin.getFrameJacobian(model, data, self.centre_ids[leg], lwa)[:3] for leg in held]
+        )
+        if self.planar:
+            rot = quat_xyzw_to_matrix(q[3:7])
+            for k, leg in enumerate(held):
+                axis = self.plane_axis[leg]
+                if axis is not None:
+                    planes[leg] = (rot @ axis) @ jp[k, :, :6]
+        vis = [self.v_index[leg] for leg in held]
+        if len({len(v) for v in vis}) == 1:
+            vi = np.stack(vis)  # (k, n_leg)
+            jlt = jp[np.arange(len(held))[:, None], :, vi]  # (k, n_leg, 3): J_leg transposed
+            jl = np.swapaxes(jlt, 1, 2)
+            # Foot fixed in the world: J_base dv + J_leg dq = 0; damped least squares, well
+            # defined at a straight (singular) knee too.
+            ms = -np.linalg.solve(jlt @ jl + self._damp[held[0]], jlt @ jp[:, :, :6])
+            a += np.einsum("ckn,kns->cs", jc[:, vi], ms)
+            maps = dict(zip(held, ms, strict=True))
+            return com, a, maps, planes
+        for k, leg in enumerate(held):
+            jl = jp[k][:, vis[k]]
+            m = -np.linalg.solve(jl.T @ jl + self._damp[leg], jl.T @ jp[k, :, :6])
+            maps[leg] = m
+            a += jc[:, vis[k]] @ m
+        return com, a, maps, planes
+
+    def _linearised_legwise(
+        self, q: np.ndarray, held: tuple[str, ...]
+    ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """``_linearised`` leg by leg from the foot frames (planar robots)."""
         import pinocchio as pin
 
         model, data = self.model, self.data
