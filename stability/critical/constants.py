@@ -23,13 +23,26 @@ OTHERS = np.array([[1, 2], [0, 2], [0, 1]])
 ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
 #: Newton iterations per solve.
 NEWTON_ITERS = 30
-#: Bisection steps of the ``a_i = 0`` duals.
+#: Bisection steps of the ``a_i = 0`` duals (the numpy reference).
 VERTEX_DUAL_ITERS = 36
+#: Bisection steps of the compiled ``a_i = 0`` duals, which then polish the bracket's end
+#: (``_numba.critical_kernels.vertex_y4``): tighter than 36 plain steps, and cheaper.
+VERTEX_BISECTIONS = 24
 #: Angle-chart grid of the seeds: ``SEED_GRID x SEED_GRID`` per solved contact and root.
 SEED_GRID = 8
+#: The compiled pipeline's grid (``_numba.critical_pipeline``): on the bench's stances a 6 x 6
+#: grid needs no more directions nor Newton iterations than 8 x 8, at half the seeds' cost.
+SEED_GRID_COMPILED = 6
 #: Continuation: at most this many Newton solves per direction, steps down to this (radians).
 CONTINUATION_STEPS = 24
 CONTINUATION_MIN_STEP = 1e-7
+#: Compiled continuation: Newton iterations a step (a converging step takes at most 18 on the
+#: bench's stances, most 3 to 8; a step that needs more is halved).
+CONTINUATION_ITERS = 14
+#: Compiled continuation: none for a direction whose closed-form dual bound is within this
+#: fraction of the refinement target of its best verified point (it costs the certificate
+#: nothing).
+CONTINUATION_SKIP = 1e-3
 #: A chord normal this close (fraction of the interval) to an end is not used as a new direction.
 CHORD_MARGIN = 0.001
 #: Refinement stops when every interval's bound is below this fraction of the tolerance.
@@ -42,13 +55,17 @@ __all__ = [
     "BOUND_MARGIN",
     "CHORD_MARGIN",
     "CONE_TOL",
+    "CONTINUATION_ITERS",
     "CONTINUATION_MIN_STEP",
+    "CONTINUATION_SKIP",
     "CONTINUATION_STEPS",
     "METHOD",
     "NEWTON_ITERS",
     "OTHERS",
     "RESIDUAL_TOL",
     "SEED_GRID",
+    "SEED_GRID_COMPILED",
     "TARGET_FRACTION",
+    "VERTEX_BISECTIONS",
     "VERTEX_DUAL_ITERS",
 ]
