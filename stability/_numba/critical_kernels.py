@@ -391,7 +391,11 @@ def _pop_non_left(pts, h, k, stop, i):
         a, b = h[k - 2], h[k - 1]
         ux, uy = pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1]
         wx, wy = pts[i, 0] - pts[a, 0], pts[i, 1] - pts[a, 1]
-        if ux * wy - uy * wx > 1e-13 * math.hypot(ux, uy) * math.hypot(wx, wy):
+        # |u| |w| as one square root (hypot is several times slower; it only matters when
+        # the squares overflow)
+        uw = (ux * ux + uy * uy) * (wx * wx + wy * wy)
+        nuw = math.sqrt(uw) if uw < 1e300 else math.hypot(ux, uy) * math.hypot(wx, wy)
+        if ux * wy - uy * wx > 1e-13 * nuw:
             break
         k -= 1
     return k

@@ -19,8 +19,10 @@ Differences that change which verified points are found, never what is certified
   hands them to the conic method;
 * the ``a_i = 0`` duals take 24 bisections and a polish (``critical_kernels.vertex_y4``), the
   closed-form duals are searched E1 first, then the V point's own contact, and the search stops
-  once the bound is within the caller's gap tolerance (``candidate_bound``); the seeds' grid is
-  ``SEED_GRID_COMPILED``;
+  once the bound is within the caller's gap tolerance (``candidate_bound``); before Newton, a
+  direction whose best point is a candidate tries that candidate's own duals only (the others
+  later, where it is still loose); the seeds' grid is ``SEED_GRID_COMPILED`` (``SEED_GRID``
+  when that finds fewer than three);
 * continuation steps take at most ``CONTINUATION_ITERS`` Newton iterations; no continuation
   for a direction whose closed-form bound is within ``CONTINUATION_SKIP`` of the refinement
   target, nor from a direction past the end of a critical curve where one from that direction
@@ -83,6 +85,7 @@ from stability.critical.constants import (
     CONTINUATION_STEPS,
     NEWTON_ITERS,
     OTHERS,
+    SEED_GRID,
     SEED_GRID_COMPILED,
     TARGET_FRACTION,
     VERTEX_BISECTIONS,
@@ -119,11 +122,12 @@ def _vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i):
 
 
 @njit(cache=True, error_model="numpy")
-def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop):
+def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop, others=True):
     """Smallest bound from the E1 duals and the three ``a_i = 0`` duals, these in the order
     ``own`` (the contact of the V point at hand, or -1) first; the search stops as soon as the
     bound is <= ``stop`` (-inf: never; the rest could lower it by less than what the caller
-    needs: ``stop`` is the support value it has plus its gap tolerance)."""
+    needs: ``stop`` is the support value it has plus its gap tolerance). Without ``others``,
+    only the E1 duals and ``own``'s."""
     best = np.inf
     for k in range(G.shape[0]):  # one umax each: before the bisections
         if is_e1[k]:
@@ -138,7 +142,7 @@ def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop):
         if best <= stop:
             return best
     for i in range(3):
-        if i != own:
+        if i != own and others:
             best = min(best, _vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i))
             if best <= stop:
                 return best
@@ -233,8 +237,10 @@ def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, work, pp, pf, npool)
 @njit(cache=True, error_model="numpy")
 def _near_candidate(cp, x, y, tol):
     """The first candidate within ``tol`` of (x, y), or -1."""
+    tol2 = tol * tol
     for k in range(cp.shape[0]):
-        if math.hypot(cp[k, 0] - x, cp[k, 1] - y) <= tol:
+        dx, dy = cp[k, 0] - x, cp[k, 1] - y
+        if dx * dx + dy * dy <= tol2:
             return k
     return -1
 
@@ -376,9 +382,13 @@ def _candidate_first(st, cands, pool, npool, dirs, q, ia, ib, tols):
         return False
     val = d0 * px + d1 * py
     own = _own_contact(xt, cp, k)
-    up[q] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, val + gap_tol)
-    done_extra[q] = True
-    return up[q] - val <= gap_tol
+    # the candidate's own duals only: when they do not certify it, Newton runs and the other
+    # duals are tried later only where the direction is still loose (continuation, merge)
+    stop = val + gap_tol
+    up[q] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop, False)
+    tight = up[q] - val <= gap_tol
+    done_extra[q] = tight
+    return tight
 
 
 @njit(cache=True, error_model="numpy")
@@ -654,8 +664,12 @@ def _initial_pool(scom, sfrc, cp, cf, max_directions):
 
 @njit(cache=True, error_model="numpy")
 def _seed_hull(p, n, mu, S, T):
-    """The angle-chart seeds (``critical.refine.seed_points``), reduced to their hull."""
+    """The angle-chart seeds (``critical.refine.seed_points``), reduced to their hull: on the
+    ``SEED_GRID_COMPILED`` grid, on the reference's ``SEED_GRID`` when that finds fewer than
+    three (a small region)."""
     scom, sfrc = seeds(p, n, mu, S, T, SEED_GRID_COMPILED)
+    if scom.shape[0] < 3:
+        scom, sfrc = seeds(p, n, mu, S, T, SEED_GRID)
     if scom.shape[0] >= 3:
         sh = hull(scom)
         if sh.shape[0] >= 3:
