@@ -61,108 +61,40 @@ from stability._numba.critical_kernels import (
     RESIDUAL_TOL,
     argmax_dot,
     argsort1,
+    candidate_bound,
+    certified_bound,
     cone_residual_max,
     dual_from_primal1,
+    dual_span,
     hull,
+    near_candidate,
     newton_finish,
     newton_into,
     newton_scratch,
+    own_contact,
     qmin,
     residual4,
     take1,
     take2,
     take3,
     umax,
-    vertex_y4,
 )
 from stability._numba.critical_setup import candidates, seeds, setup
 from stability.critical.constants import (
-    BOUND_MARGIN,
     CONE_TOL,
     CONTINUATION_ITERS,
     CONTINUATION_MIN_STEP,
     CONTINUATION_SKIP,
     CONTINUATION_STEPS,
     NEWTON_ITERS,
-    OTHERS,
     SEED_GRID,
     SEED_GRID_COMPILED,
     TARGET_FRACTION,
-    VERTEX_BISECTIONS,
 )
 
 _TWO_PI = 2.0 * math.pi
 #: The status codes of a certified answer (polygon, empty, point or segment).
 CERTIFIED = (0, 5, 6)
-
-
-@njit(cache=True, error_model="numpy")
-def _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2):
-    """Certified upper bound on h(d) from the dual point y (``critical.dual.dual_bound``)."""
-    u = umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
-    return u + BOUND_MARGIN * (scale + abs(u))
-
-
-@njit(cache=True, error_model="numpy")
-def _dual_span(Jp, scale):
-    wmin = np.inf
-    for i in range(3):
-        for kk in range(2):
-            j = OTHERS[i, kk]
-            wmin = min(wmin, math.hypot(Jp[j, 0] - Jp[i, 0], Jp[j, 1] - Jp[i, 1]))
-    return 4.0 * (1.0 + scale) / max(wmin, 1e-12)
-
-
-@njit(cache=True, error_model="numpy")
-def _vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i):
-    y4 = vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, VERTEX_BISECTIONS)
-    y0 = -y4 * Jp[i, 0] - z[i] * d0
-    y1 = -y4 * Jp[i, 1] - z[i] * d1
-    return _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y4)
-
-
-@njit(cache=True, error_model="numpy")
-def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop, others=True):
-    """Smallest bound from the E1 duals and the three ``a_i = 0`` duals, these in the order
-    ``own`` (the contact of the V point at hand, or -1) first; the search stops as soon as the
-    bound is <= ``stop`` (-inf: never; the rest could lower it by less than what the caller
-    needs: ``stop`` is the support value it has plus its gap tolerance). Without ``others``,
-    only the E1 duals and ``own``'s."""
-    best = np.inf
-    for k in range(G.shape[0]):  # one umax each: before the bisections
-        if is_e1[k]:
-            y0 = G[k, 0, 0] * d0 + G[k, 0, 1] * d1
-            y1 = G[k, 1, 0] * d0 + G[k, 1, 1] * d1
-            y2 = G[k, 2, 0] * d0 + G[k, 2, 1] * d1
-            best = min(best, _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2))
-    if best <= stop:
-        return best
-    if own >= 0:
-        best = min(best, _vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, own))
-        if best <= stop:
-            return best
-    for i in range(3):
-        if i != own and others:
-            best = min(best, _vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i))
-            if best <= stop:
-                return best
-    return best
-
-
-@njit(cache=True, error_model="numpy")
-def _own_contact(xt, cp, k):
-    """The contact of candidate k when it is a V point (its position is the contact's), or -1."""
-    if k < 0:
-        return -1
-    for i in range(3):
-        if cp[k, 0] == xt[i, 0] and cp[k, 1] == xt[i, 1]:
-            return i
-    return -1
-
-
-# --------------------------------------------------------------------------------------------
-# Cold starts, continuation and the pool (critical.refine)
-# --------------------------------------------------------------------------------------------
 
 
 @njit(cache=True, error_model="numpy")
@@ -232,17 +164,6 @@ def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, work, pp, pf, npool)
             if h * abs(delta) < CONTINUATION_MIN_STEP:
                 break
     return False, npool, done * abs(delta)
-
-
-@njit(cache=True, error_model="numpy")
-def _near_candidate(cp, x, y, tol):
-    """The first candidate within ``tol`` of (x, y), or -1."""
-    tol2 = tol * tol
-    for k in range(cp.shape[0]):
-        dx, dy = cp[k, 0] - x, cp[k, 1] - y
-        if dx * dx + dy * dy <= tol2:
-            return k
-    return -1
 
 
 @njit(cache=True, error_model="numpy")
@@ -377,11 +298,11 @@ def _candidate_first(st, cands, pool, npool, dirs, q, ia, ib, tols):
         va = d0 * pt[ia, 0] + d1 * pt[ia, 1]
         vb = d0 * pt[ib, 0] + d1 * pt[ib, 1]
         px, py = (pt[ia, 0], pt[ia, 1]) if va >= vb else (pt[ib, 0], pt[ib, 1])
-    k = _near_candidate(cp, px, py, cand_tol)
+    k = near_candidate(cp, px, py, cand_tol)
     if k < 0:
         return False
     val = d0 * px + d1 * py
-    own = _own_contact(xt, cp, k)
+    own = own_contact(xt, cp, k)
     # the candidate's own duals only: when they do not certify it, Newton runs and the other
     # duals are tried later only where the direction is still loose (continuation, merge)
     stop = val + gap_tol
@@ -445,7 +366,7 @@ def _solve_direction(st, cands, seeds_, pool, npool, dirs, q, ia, ib, w, tols, w
             yw[:] = yc
             bw[:] = bc
         newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_ITERS, K, rhs, V)
-        up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
+        up[q] = min(up[q], certified_bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
         okn = newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw)
         val = d0 * pw[0] + d1 * pw[1] if okn else -np.inf
         if val > best_val or si == 0:
@@ -510,7 +431,7 @@ def _continue_batch(st, cands, pool, npool, dirs, nd, nb, skip_tol, work, walls,
         j = argmax_dot(pp, npool, d0, d1)
         val = d0 * pp[j, 0] + d1 * pp[j, 1]
         if not done_extra[q]:
-            own = _own_contact(xt, cp, _near_candidate(cp, pp[j, 0], pp[j, 1], cand_tol))
+            own = own_contact(xt, cp, near_candidate(cp, pp[j, 0], pp[j, 1], cand_tol))
             stop = val + skip_tol
             cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop)
             up[q] = min(up[q], cb)
@@ -539,7 +460,7 @@ def _continue_batch(st, cands, pool, npool, dirs, nd, nb, skip_tol, work, walls,
             d0, d1 = math.cos(th[q]), math.sin(th[q])
             Y[q, :] = yw
             Bt[q, :] = bw
-            up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
+            up[q] = min(up[q], certified_bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
             cont_ok[t] = True
         elif nwall < walls.shape[0]:
             walls[nwall, 0], walls[nwall, 1] = th[j], math.copysign(1.0, delta)
@@ -734,7 +655,7 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):
     M, c, Jp, B, S, T, scale = setup(p, n, mu)
     xt = p[:, :2].copy()
     z = p[:, 2].copy()
-    span = _dual_span(Jp, scale)
+    span = dual_span(Jp, scale)
     cp, cf, is_e1, G = candidates(p, n, mu, B, Jp)
     if cp.shape[0] >= 3:
         ok, verts, vf, outer, bound = _quick(
