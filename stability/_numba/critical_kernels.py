@@ -10,8 +10,7 @@ batched:
   the same fraction-to-the-apex and backtracking rules, the same stopping rules), and
   ``newton_finish``: the forces of the iterate and their verification
   (``critical.newton.newton_finish``).
-- ``vertex_y4``: the bisection of ``critical.dual.vertex_duals_all`` (the ``a_i = 0`` duals),
-  shorter and polished at its end.
+- ``vertex_y4``: the bisection of ``critical.dual.vertex_duals_all`` (the ``a_i = 0`` duals).
 - ``dual_from_nu`` / ``dual_from_primal1``: the complementary-slackness duals of
   ``critical.dual.dual_from_primal``.
 - ``certified_bound`` (``critical.dual.dual_bound``: ``umax`` plus the rounding margin) and
@@ -39,7 +38,7 @@ from stability.critical.constants import (
     BOUND_MARGIN,
     OTHERS,
     RESIDUAL_TOL,
-    VERTEX_BISECTIONS,
+    VERTEX_DUAL_ITERS,
 )
 
 
@@ -266,78 +265,35 @@ def com_of_forces(xt, z, f, pt):
 
 
 @njit(cache=True, error_model="numpy")
-def _vpiece(M, c, Jp, xt, z, d0, d1, i, j, t):
-    """Piece ``phi_j`` of the ``a_i = 0`` dual at ``y4 = t``: (value, slope in t)."""
-    wx = Jp[j, 0] - Jp[i, 0]
-    wy = Jp[j, 1] - Jp[i, 1]
-    dz = z[j] - z[i]
-    ax = t * wx + dz * d0
-    ay = t * wy + dz * d1
-    mx = M[j, 0, 0] * ax + M[j, 0, 1] * ay
-    my = M[j, 0, 1] * ax + M[j, 1, 1] * ay
-    rq = math.sqrt(max(ax * mx + ay * my, 1e-300))
-    val = d0 * xt[j, 0] + d1 * xt[j, 1] - (ax * c[j, 0] + ay * c[j, 1]) + rq
-    der = -(wx * c[j, 0] + wy * c[j, 1]) + (mx * wx + my * wy) / rq
-    return val, der
-
-
-@njit(cache=True, error_model="numpy")
 def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):
-    """The ``a_i = 0`` dual of contact i (``critical.dual.vertex_duals_all``): ``y4`` minimising
-    the convex ``F = max(phi_j, phi_k)`` by ``iters`` bisections on its slope, then polished
-    inside the last bracket (a secant and Newton steps on ``phi_j = phi_k`` when the pieces
-    cross there, a secant step on the active piece's slope otherwise); the point of smallest
-    ``F`` among those tried is returned (any ``y4`` is a valid dual: only the bound's
-    tightness depends on it)."""
-    j, k = OTHERS[i, 0], OTHERS[i, 1]
+    """The ``a_i = 0`` dual of contact i (``critical.dual.vertex_duals_all``): ``y4`` by
+    bisection on the slope of ``max(phi_j, phi_k)``."""
     lo, hi = -span, span
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
-        vj, sj = _vpiece(M, c, Jp, xt, z, d0, d1, i, j, mid)
-        vk, sk = _vpiece(M, c, Jp, xt, z, d0, d1, i, k, mid)
-        slope = sj if vj >= vk else sk  # numpy keeps piece 0 on ties
-        if slope > 0:
+        best_v = -np.inf
+        best_s = 0.0
+        for kk in range(2):
+            j = OTHERS[i, kk]
+            wx = Jp[j, 0] - Jp[i, 0]
+            wy = Jp[j, 1] - Jp[i, 1]
+            dz = z[j] - z[i]
+            ax = mid * wx + dz * d0
+            ay = mid * wy + dz * d1
+            mx = M[j, 0, 0] * ax + M[j, 0, 1] * ay
+            my = M[j, 0, 1] * ax + M[j, 1, 1] * ay
+            rq = math.sqrt(max(ax * mx + ay * my, 1e-300))
+            base = d0 * xt[j, 0] + d1 * xt[j, 1]
+            val = base - (ax * c[j, 0] + ay * c[j, 1]) + rq
+            der = -(wx * c[j, 0] + wy * c[j, 1]) + (mx * wx + my * wy) / rq
+            if kk == 0 or val > best_v:  # numpy keeps piece 0 on ties
+                best_v = val
+                best_s = der
+        if best_s > 0:
             hi = mid
         else:
             lo = mid
-    best_t = 0.5 * (lo + hi)
-    vj, _sj = _vpiece(M, c, Jp, xt, z, d0, d1, i, j, best_t)
-    vk, _sk = _vpiece(M, c, Jp, xt, z, d0, d1, i, k, best_t)
-    best_f = max(vj, vk)
-    vjl, sjl = _vpiece(M, c, Jp, xt, z, d0, d1, i, j, lo)
-    vkl, skl = _vpiece(M, c, Jp, xt, z, d0, d1, i, k, lo)
-    vjh, sjh = _vpiece(M, c, Jp, xt, z, d0, d1, i, j, hi)
-    vkh, skh = _vpiece(M, c, Jp, xt, z, d0, d1, i, k, hi)
-    if max(vjl, vkl) < best_f:  # a bracket end: the minimum at the end of the span
-        best_f, best_t = max(vjl, vkl), lo
-    if max(vjh, vkh) < best_f:
-        best_f, best_t = max(vjh, vkh), hi
-    gl, gh = vjl - vkl, vjh - vkh
-    if gl * gh < 0.0:  # the pieces cross in the bracket: the minimum is (near) the crossing
-        t = lo - gl * (hi - lo) / (gh - gl)
-        for _ in range(3):
-            vj, sj = _vpiece(M, c, Jp, xt, z, d0, d1, i, j, t)
-            vk, sk = _vpiece(M, c, Jp, xt, z, d0, d1, i, k, t)
-            f = max(vj, vk)
-            if f < best_f:
-                best_f, best_t = f, t
-            ds = sj - sk
-            if ds == 0.0:
-                break
-            t = t - (vj - vk) / ds
-            if not (t >= lo and t <= hi):
-                break
-    else:  # one piece active across the bracket: its slope's zero
-        sl = sjl if gl >= 0.0 else skl
-        sh = sjh if gh >= 0.0 else skh
-        if sl < 0.0 < sh:
-            t = lo - sl * (hi - lo) / (sh - sl)
-            vj, _sj = _vpiece(M, c, Jp, xt, z, d0, d1, i, j, t)
-            vk, _sk = _vpiece(M, c, Jp, xt, z, d0, d1, i, k, t)
-            f = max(vj, vk)
-            if f < best_f:
-                best_f, best_t = f, t
-    return best_t
+    return 0.5 * (lo + hi)
 
 
 @njit(cache=True, error_model="numpy")
@@ -537,7 +493,7 @@ def dual_span(Jp, scale):
 
 @njit(cache=True, error_model="numpy")
 def vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i):
-    y4 = vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, VERTEX_BISECTIONS)
+    y4 = vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, VERTEX_DUAL_ITERS)
     y0 = -y4 * Jp[i, 0] - z[i] * d0
     y1 = -y4 * Jp[i, 1] - z[i] * d1
     return certified_bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y4)

@@ -17,8 +17,7 @@ Differences that change which verified points are found, never what is certified
   up to exact ties), and the pool is pruned to its hull once per batch of directions;
 * empty regions and point or segment regions are certified here (status 5, 6); the reference
   hands them to the conic method;
-* the ``a_i = 0`` duals take 24 bisections and a polish (``critical_kernels.vertex_y4``), the
-  closed-form duals are searched E1 first, then the V point's own contact, and the search stops
+* the closed-form duals are searched E1 first, then the V point's own contact, and the search stops
   once the bound is within the caller's gap tolerance (``candidate_bound``); before Newton, a
   direction whose best point is a candidate tries that candidate's own duals only (the others
   later, where it is still loose); the seeds' grid is ``SEED_GRID_COMPILED`` (``SEED_GRID``

@@ -23,11 +23,8 @@ OTHERS = np.array([[1, 2], [0, 2], [0, 1]])
 ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
 #: Newton iterations per solve.
 NEWTON_ITERS = 30
-#: Bisection steps of the ``a_i = 0`` duals (the numpy reference).
+#: Bisection steps of the ``a_i = 0`` duals.
 VERTEX_DUAL_ITERS = 36
-#: Bisection steps of the compiled ``a_i = 0`` duals, which then polish the bracket's end
-#: (``_numba.critical_kernels.vertex_y4``): tighter than 36 plain steps, and cheaper.
-VERTEX_BISECTIONS = 24
 #: Angle-chart grid of the seeds: ``SEED_GRID x SEED_GRID`` per solved contact and root.
 SEED_GRID = 8
 #: The compiled pipeline's grid (``_numba.critical_pipeline``): on the bench's stances a 6 x 6
@@ -66,6 +63,5 @@ __all__ = [
     "SEED_GRID",
     "SEED_GRID_COMPILED",
     "TARGET_FRACTION",
-    "VERTEX_BISECTIONS",
     "VERTEX_DUAL_ITERS",
 ]
