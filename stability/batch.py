@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stability.batch_stances import BatchStances, stance_arrays
-from stability.cones import FloatArray, check_edges
+from stability.cones import FloatArray, check_edges, stance_generators
 from stability.critical.assumptions import UPWARD_MARGIN
 from stability.critical.constants import METHOD as CRITICAL_METHOD
 from stability.critical.region import CERTIFIED, WHY
@@ -493,24 +493,8 @@ def _pyramid_matrices(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """``cones.generators`` and ``cones.stacked_from_generators`` on ``polyhedral_region``'s
     centred and scaled positions, vectorised: (A (N, 4, k e), C (N, 2, k e), centres, scales)."""
-    nx, ny, nz = n[..., 0], n[..., 1], n[..., 2]
-    ax, ay, az = np.abs(nx), np.abs(ny), np.abs(nz)
-    use_x = (ax <= ay) & (ax <= az)
-    use_y = ~use_x & (ay <= az)
-    zero = np.zeros_like(nx)
-    sx = np.where(use_x, 0.0, np.where(use_y, nz, -ny))
-    sy = np.where(use_x, -nz, np.where(use_y, zero, nx))
-    sz = np.where(use_x, ny, np.where(use_y, -nx, zero))
-    r = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)
-    sx, sy, sz = sx * r, sy * r, sz * r
-    tx, ty, tz = ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
-    th = 2.0 * np.pi * np.arange(edges) / edges
-    cth, sth = np.cos(th), np.sin(th)
     m = mu * (1.0 / math.cos(math.pi / edges) if outer else 1.0)
-    # generator j of contact i: m (cos s + sin t) + n, world frame (N, k, 3, edges)
-    g = np.empty((*p.shape[:2], 3, edges))
-    for a, (s_, t_, n_) in enumerate(((sx, tx, nx), (sy, ty, ny), (sz, tz, nz))):
-        g[:, :, a, :] = (m * s_)[..., None] * cth + (m * t_)[..., None] * sth + n_[..., None]
+    g = stance_generators(n, m, edges)  # generator j of contact i (N, k, 3, edges)
     centre = p.mean(axis=1)
     scale = np.max(np.ptp(p, axis=1), axis=1)
     q = (p - centre[:, None, :]) / scale[:, None, None]

@@ -181,6 +181,29 @@ def inscribed_generators(normals: FloatArray, mus: FloatArray, edges: int) -> Fl
     )
 
 
+def stance_generators(normals: FloatArray, mu: FloatArray, edges: int) -> FloatArray:
+    """Pyramid generators ``mu (cos th_j s + sin th_j t) + n`` of many stances' unit normals
+    (m, k, 3), world frame, with the tangents of :func:`tangent_frame`: (m, k, 3, edges).
+    ``mu`` broadcasts against (m, k). Unchecked input (the batch paths' arrays are validated)."""
+    nx, ny, nz = normals[..., 0], normals[..., 1], normals[..., 2]
+    ax, ay, az = np.abs(nx), np.abs(ny), np.abs(nz)
+    use_x = (ax <= ay) & (ax <= az)
+    use_y = ~use_x & (ay <= az)
+    zero = np.zeros_like(nx)
+    sx = np.where(use_x, 0.0, np.where(use_y, nz, -ny))
+    sy = np.where(use_x, -nz, np.where(use_y, zero, nx))
+    sz = np.where(use_x, ny, np.where(use_y, -nx, zero))
+    r = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)
+    sx, sy, sz = sx * r, sy * r, sz * r
+    tx, ty, tz = ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
+    th = 2.0 * np.pi * np.arange(edges) / edges
+    cth, sth = np.cos(th), np.sin(th)
+    g = np.empty((*normals.shape[:2], 3, edges))
+    for a, (s_, t_, n_) in enumerate(((sx, tx, nx), (sy, ty, ny), (sz, tz, nz))):
+        g[:, :, a, :] = (mu * s_)[..., None] * cth + (mu * t_)[..., None] * sth + n_[..., None]
+    return g
+
+
 def in_pyramid(contact: FrictionCone, force: FloatArray, edges: int, outer: bool = False) -> bool:
     """True when ``force`` (3,) lies in the pyramid, with a tolerance relative to ``|force|``."""
     f = np.asarray(force, dtype=float).reshape(3)

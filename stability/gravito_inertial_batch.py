@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stability.batch import BLOCK, batch_kernels
-from stability.cones import FloatArray
+from stability.cones import FloatArray, stance_generators
 from stability.contact import Contact
 from stability.equilibrium import GRAVITY
 from stability.errors import InputError
@@ -206,28 +206,6 @@ def _cut_maps(rot: FloatArray, pivot: FloatArray) -> tuple[FloatArray, FloatArra
     return a, b0, s
 
 
-def _generators(n: FloatArray, mu: FloatArray, edges: int) -> FloatArray:
-    """``cones.generators`` of unit normals (m, k, 3) with friction (k,), vectorised (the
-    tangents of ``cones.tangent_frame``): (m, k, 3, edges)."""
-    nx, ny, nz = n[..., 0], n[..., 1], n[..., 2]
-    ax, ay, az = np.abs(nx), np.abs(ny), np.abs(nz)
-    use_x = (ax <= ay) & (ax <= az)
-    use_y = ~use_x & (ay <= az)
-    zero = np.zeros_like(nx)
-    sx = np.where(use_x, 0.0, np.where(use_y, nz, -ny))
-    sy = np.where(use_x, -nz, np.where(use_y, zero, nx))
-    sz = np.where(use_x, ny, np.where(use_y, -nx, zero))
-    r = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)
-    sx, sy, sz = sx * r, sy * r, sz * r
-    tx, ty, tz = ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
-    th = 2.0 * np.pi * np.arange(edges) / edges
-    cth, sth = np.cos(th), np.sin(th)
-    g = np.empty((*n.shape[:2], 3, edges))
-    for a, (s_, t_, n_) in enumerate(((sx, tx, nx), (sy, ty, ny), (sz, tz, nz))):
-        g[:, :, a, :] = (mu * s_)[..., None] * cth + (mu * t_)[..., None] * sth + n_[..., None]
-    return g
-
-
 def _tracked(
     kernels: ModuleType, p: FloatArray, n: FloatArray, mu: FloatArray, edges: int
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray]:
@@ -235,7 +213,7 @@ def _tracked(
     scaling and matrices, vectorised; friction (k,)): statuses, vertex counts and vertices (m,
     SLOT_VERTICES, 2) in the stances' own coordinates (zeros beyond the counts)."""
     big_n, k = p.shape[0], p.shape[1]
-    g = _generators(n, mu, edges)
+    g = stance_generators(n, mu, edges)
     centre = p.mean(axis=1)
     scale = np.max(np.ptp(p, axis=1), axis=1)
     q = (p - centre[:, None, :]) / scale[:, None, None]
