@@ -10,6 +10,7 @@ Each simulated trajectory's stance feet are re-checked from q with Pinocchio.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import robots
@@ -119,6 +120,10 @@ def test_suite_plan_walks_in_closed_loop(robot_name: str, terrain_name: str) -> 
     assert report.replan_failure is None, report.replan_failure
     assert report.replans >= len(plan.steps) // 2
     _check(robot, terrain, report, report.replans)
+    # The body ends within the planner's own goal tolerance (what "reached" means for an x, y
+    # goal). Not compared with where the open-loop plan ends: on stones each replan picks its
+    # own goal stance among the stone spots (a1: the open-loop walk ends at (0.586, 0.011), the
+    # closed loop at (0.625, -0.039), on the other side of the goal (0.6, 0)).
     q_end = report.trajectory[-1]["q"]
-    goal_base = plan.frames[-1].q  # where the open-loop plan ends
-    assert abs(q_end[0] - goal_base[0]) < 0.05 and abs(q_end[1] - goal_base[1]) < 0.05, q_end[:2]
+    off = float(np.hypot(q_end[0] - GOAL[0], q_end[1] - GOAL[1]))
+    assert off <= planner.goal_tolerance, (q_end[:2], off, planner.goal_tolerance)
