@@ -32,6 +32,14 @@ DEAD_END_CPU = 5.0  #: s: a dead end fails faster than this
 
 #: (robot, course) -> why it does not reach yet (strict: the test fails once it does)
 XFAIL: dict[tuple[str, str], str] = {}
+_SOLO8 = "solo8 (sagittal legs) measured with leg collisions on: "
+XFAIL.update({
+    ("solo8", "stairs-30deg"): _SOLO8 + "18 steps, then step 19, LF: the body shift "
+    "puts the RH shin under 0.05 mm into the first tread at (0.270, -0.016, 0.049); LH: leg "
+    "collision; RH: swing past joint limits (13 attempts)",
+    ("solo8", "start-on-stones"): _SOLO8 + "0 steps: the LF and RF feet find no "
+    "foothold nearer their final targets on their legs' lines (stopped 0.531 m from the goal)",
+})  # fmt: skip
 
 CASES = matrix_sample(COURSE_ROBOTS, COURSE_NAMES, 2)
 #: robots whose legs have no abduction joint (planner.crawl.kinematics.CrawlKinematics.planar)
