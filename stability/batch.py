@@ -488,7 +488,7 @@ def _clearly_not_collinear(p: FloatArray) -> NDArray[np.bool_]:
     return np.asarray(ok) & (p.shape[1] >= 3)
 
 
-def _pyramid_matrices(
+def pyramid_matrices(
     p: FloatArray, n: FloatArray, mu: FloatArray, edges: int, outer: bool
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """``cones.generators`` and ``cones.stacked_from_generators`` on ``polyhedral_region``'s
@@ -535,7 +535,7 @@ def _pyramid_chunk(
     idx = np.flatnonzero(ok)
     method = "outer" if outer else "polyhedral"
     if len(idx):
-        A, C, centre, scale = _pyramid_matrices(p[idx], n[idx], mu[idx], edges, outer)
+        A, C, centre, scale = pyramid_matrices(p[idx], n[idx], mu[idx], edges, outer)
         c = len(idx)
         verts = np.empty((c, VERTEX_CAP, 2))
         counts = np.empty(c, dtype=np.int64)

@@ -28,8 +28,8 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import NDArray
 
-from stability.batch import BLOCK, batch_kernels
-from stability.cones import FloatArray, stance_generators
+from stability.batch import BLOCK, batch_kernels, pyramid_matrices
+from stability.cones import FloatArray
 from stability.contact import Contact
 from stability.equilibrium import GRAVITY
 from stability.errors import InputError
@@ -212,19 +212,8 @@ def _tracked(
     """The inscribed-pyramid regions of stances (m, k, 3) (``polyhedral_region``'s centring,
     scaling and matrices, vectorised; friction (k,)): statuses, vertex counts and vertices (m,
     SLOT_VERTICES, 2) in the stances' own coordinates (zeros beyond the counts)."""
-    big_n, k = p.shape[0], p.shape[1]
-    g = stance_generators(n, mu, edges)
-    centre = p.mean(axis=1)
-    scale = np.max(np.ptp(p, axis=1), axis=1)
-    q = (p - centre[:, None, :]) / scale[:, None, None]
-    gw = g.transpose(0, 2, 1, 3).reshape(big_n, 3, k * edges)
-    x, y, z = (np.repeat(q[:, :, i], edges, axis=1) for i in range(3))
-    A = np.empty((big_n, 4, k * edges))
-    A[:, :3] = gw
-    A[:, 3] = x * gw[:, 1] - y * gw[:, 0]
-    C = np.empty((big_n, 2, k * edges))
-    C[:, 0] = x * gw[:, 2] - z * gw[:, 0]
-    C[:, 1] = y * gw[:, 2] - z * gw[:, 1]
+    A, C, centre, scale = pyramid_matrices(p, n, mu, edges, False)
+    big_n = p.shape[0]
     verts = np.zeros((big_n, SLOT_VERTICES, 2))
     counts = np.empty(big_n, dtype=np.int64)
     status = np.empty(big_n, dtype=np.int64)
