@@ -8,7 +8,7 @@ import itertools
 import numpy as np
 import pytest
 from conic_reference import conic_feasible
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from stances_strategies import (
     in_triangle,
@@ -101,21 +101,42 @@ def test_pyramids_sandwich_the_exact_region(cs, edges):
         assert poly.is_empty
 
 
+# A contact at its friction limit for the vertical (23.26 deg tilt, mu 0.4297, critical
+# 0.42985): the exact region loses an 8.6e-6 m^2 sliver at c0 that every circumscribed pyramid
+# below about 120 edges keeps, so outer - inner does not shrink from 4 to 32 edges there.
+_AT_LIMIT = [
+    Contact([0.0, 0.0, 0.0], [0.395, 0.0, 0.919], 0.4297, "c0"),
+    Contact([0.5, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0, "c1"),
+    Contact([0.0, 0.5, 0.0], [0.0, 0.0, 1.0], 1.0, "c2"),
+]
+
+
 @needs_poly
 @settings(max_examples=10, deadline=None)
+@example(cs=_AT_LIMIT)
 @given(cs=uneven_stances(mu_scale=1 / np.cos(np.pi / 4)))
 def test_pyramid_areas_converge_monotonically(cs):
     # Generators of n edges are among those of 2n, so inscribed areas grow with n; the
     # circumscribed pyramids are not nested (their faces sit at odd multiples of pi/n), but
-    # they too close in on the exact area.
-    exact = socp_region(cs, 1e-5)
-    inner = [feasible_region(cs, method="polyhedral", edges=e).area for e in (4, 8, 16, 32)]
-    outer = [feasible_region(cs, method="outer", edges=e).area for e in (4, 8, 16, 32)]
+    # they too close in on the exact area: an n-edge pyramid lies between the cones of
+    # mu cos(pi/n) and mu / cos(pi/n), so its region lies between those exact regions, which
+    # tend to the exact one as n grows (a ratio of gaps would not: near a contact at its
+    # friction limit the region jumps with mu).
+    tol = 1e-5
+    exact = socp_region(cs, tol)
+    edges = (4, 8, 16, 32)
+    inner = [feasible_region(cs, method="polyhedral", edges=e).area for e in edges]
+    outer = [feasible_region(cs, method="outer", edges=e).area for e in edges]
     assert all(a <= b + 1e-12 for a, b in itertools.pairwise(inner))
     assert all(o >= exact.area - 1e-12 for o in outer)
     assert inner[-1] <= exact.area + 1e-4 and exact.area <= outer[-1] + 1e-12
-    if exact.area > 1e-4:
-        assert outer[-1] - inner[-1] <= 0.25 * (outer[0] - inner[0]) + 1e-12
+    for e, a, o in ((edges[0], inner[0], outer[0]), (edges[-1], inner[-1], outer[-1])):
+        c = np.cos(np.pi / e)
+        for scaled, bound, sign in ((c, a, 1.0), (1 / c, o, -1.0)):
+            ref = socp_region(scaled_mu(cs, scaled), tol)
+            v = np.asarray(ref.vertices, float).reshape(-1, 2)
+            slack = tol * float(np.sum(np.linalg.norm(v - np.roll(v, 1, axis=0), axis=1)))
+            assert sign * (bound - ref.area) >= -(slack + 1e-12), (e, scaled, bound, ref.area)
 
 
 @settings(max_examples=20, deadline=None)

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from planner.terrain import Terrain, terrain_from_spec
@@ -105,6 +105,7 @@ def test_slope_closed_form(angle: float, direction: float, x: float, y: float) -
     steps=st.integers(0, 6),
     s=st.floats(-3, 5),
 )
+@example(rise=0.125, run=0.05, start=-1.0, steps=0, s=-0.9)  # on a riser, rounded down
 def test_stairs_closed_form(rise: float, run: float, start: float, steps: int, s: float) -> None:
     t = terrain_from_spec(f"stairs:rise={rise!r},run={run!r},start={start!r},steps={steps}")
     # Count the risers at or behind s: riser k is at start + k * run.
@@ -113,7 +114,14 @@ def test_stairs_closed_form(rise: float, run: float, start: float, steps: int, s
     while start + k * run <= s and (steps == 0 or k < steps):
         risers += 1
         k += 1
-    assert float(t.height(s, 0.3)) == pytest.approx(risers * rise, abs=1e-12)
+    h = float(t.height(s, 0.3))
+    n = steps if steps else risers + 1
+    near = [j for j in range(n) if abs(s - (start + j * run)) < 1e-9]
+    if near:
+        # On riser j the height is either tread's (a vertical face; rounding picks one).
+        assert min(abs(h - near[0] * rise), abs(h - (near[0] + 1) * rise)) < 1e-12
+    else:
+        assert h == pytest.approx(risers * rise, abs=1e-12)
 
 
 def test_stones_and_gaps_layout() -> None:
