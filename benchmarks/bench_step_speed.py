@@ -120,6 +120,11 @@ def compare(a_path: str, b_path: str) -> None:
     ma, pa = stats(all_a)
     mb, pb = stats(all_b)
     print(f"| all | all | | | {ma:.1f} | {mb:.1f} | {pa:.1f} | {pb:.1f} | | |")
+    if all_a and all_b:
+        print(
+            f"\nsteps {len(all_a)}/{len(all_b)}: median B/A {mb / ma:.2f}, p90 B/A {pb / pa:.2f}, "
+            f"total CPU {sum(all_a):.1f} -> {sum(all_b):.1f} s ({sum(all_b) / sum(all_a):.2f})"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:

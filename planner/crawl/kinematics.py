@@ -152,37 +152,57 @@ class CrawlKinematics:
 
         out = self._leg_ik(q, targets)
         pin.forwardKinematics(self.model, self.data, out)
-        return self._measured(out, targets)
+        return self._measured(out, targets, all_frames=False)
 
     def _leg_ik(self, q: np.ndarray, targets: Mapping[str, np.ndarray]) -> np.ndarray:
-        """``q`` with the legs of ``targets`` solved by their chains' IK (no measurement)."""
-        p, rot = self.base(q)
+        """``q`` with the legs of ``targets`` solved by their chains' IK (no measurement).
+
+        Plain floats throughout (the base rotation is ``quat_xyzw_to_matrix``'s arithmetic and
+        ``rot.T @ (target - p)`` written out in the order numpy sums it): the same numbers as
+        the array expressions, without their per-call cost on these 3-vectors."""
+        x, y, z, w = (float(v) for v in q[3:7])
+        r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+        r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+        r20, r21, r22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+        px, py, pz = float(q[0]), float(q[1]), float(q[2])
         out = np.array(q, dtype=float)
         for leg, target in targets.items():
             ch = self.chains[leg]
-            local = rot.T @ (np.asarray(target, dtype=float) - p)
+            tx, ty, tz = (float(v) for v in target)
+            dx, dy, dz = tx - px, ty - py, tz - pz
+            lx = r00 * dx + r10 * dy + r20 * dz
+            ly = r01 * dx + r11 * dy + r21 * dz
+            lz = r02 * dx + r12 * dy + r22 * dz
             qi = self.q_index[leg]
-            ref = out[qi]
             if ch.closed_form:
-                ql = ch.solve_closed_form(local, ref)
+                out[qi] = ch.closed_form_raw(lx, ly, lz, out[qi].tolist())[0]
             else:
-                ql = ch.solve_dls(local, ref)
-            out[qi] = ql
+                out[qi] = ch.solve_dls(np.array((lx, ly, lz)), out[qi])
         return out
 
-    def _measured(self, out: np.ndarray, targets: Mapping[str, np.ndarray]) -> FeetSolution:
+    def _measured(
+        self, out: np.ndarray, targets: Mapping[str, np.ndarray], all_frames: bool = True
+    ) -> FeetSolution:
         """The solution ``out`` with its feet measured (the joint placements of ``out`` are in
-        ``self.data``): the targets' frames placed, residuals and errors."""
+        ``self.data``): the targets' frames placed (every foot's with ``all_frames``),
+        residuals and errors."""
         import pinocchio as pin
 
         model, data = self.model, self.data
-        for fid in self._placed:  # every foot's frame placed
-            pin.updateFramePlacement(model, data, fid)
-        residuals = {
-            leg: np.asarray(t, dtype=float) - self._centre_now(leg) for leg, t in targets.items()
-        }
-        # sqrt(r . r): what np.linalg.norm computes for a vector, without its overhead
-        errors = {leg: math.sqrt(float(r @ r)) for leg, r in residuals.items()}
+        if all_frames or self.planar:
+            for fid in self._placed:
+                pin.updateFramePlacement(model, data, fid)
+        else:
+            for leg in targets:
+                pin.updateFramePlacement(model, data, self.centre_ids[leg])
+        residuals = {}
+        errors = {}
+        for leg, t in targets.items():
+            r = np.asarray(t, dtype=float) - self._centre_now(leg)
+            residuals[leg] = r
+            # sqrt(r . r): what np.linalg.norm computes for a vector, without its overhead
+            rx, ry, rz = r.tolist()
+            errors[leg] = math.sqrt(rx * rx + ry * ry + rz * rz)
         return FeetSolution(out, errors, residuals)
 
     def solve_feet_linearised(
@@ -202,7 +222,7 @@ class CrawlKinematics:
     def joint_excess(self, q: np.ndarray) -> float:
         """Largest joint-limit violation (rad, 0 when within limits)."""
         qj = q[7:]
-        return float(max(0.0, np.max(self.lower - qj), np.max(qj - self.upper)))
+        return max(0.0, float(np.maximum(self.lower - qj, qj - self.upper).max()))
 
     # --- CoM ----------------------------------------------------------------------------------
     def com(self, q: np.ndarray) -> np.ndarray:
