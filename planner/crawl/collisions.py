@@ -259,7 +259,7 @@ class LegCollisions:
         import pinocchio as pin
 
         robot, data, model = self.robot, self.data, self.robot.model
-        joints = [int(j) for j in self.capsules.joints]
+        joints = sel.joints  # only the joints the selection's capsules hang on
         n_q = len(qs)
         hom = np.empty((n_q, len(joints), 4, 4))
         feet = {lg: np.empty((n_q, 3)) for lg in stance}
@@ -358,7 +358,9 @@ class _Selection:
         self.caps = cap[idx]
         found = np.unique(self.caps, return_index=True, return_inverse=True)
         ucaps, self.starts, self.local = found
-        self.slot = slot[ucaps]
+        # the joints these capsules hang on, and each capsule's slot among them
+        slots, self.slot = np.unique(slot[ucaps], return_inverse=True)
+        self.joints = [int(capsules.joints[int(k)]) for k in slots]
         self.a_local = capsules.a_local[ucaps]
         self.b_local = capsules.b_local[ucaps]
         self.t = np.zeros(0)

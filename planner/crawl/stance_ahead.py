@@ -30,6 +30,7 @@ __all__ = [
     "clear_first",
     "clear_tries",
     "clearance_ahead",
+    "clearances_ahead",
 ]
 
 #: strides the body is moved on, from the pose it will have when the foot lands (back too: the
@@ -56,26 +57,51 @@ def clearance_ahead(
     of ``LegCollisions``) with its foot sphere centre on ``centre`` and the base at ``base +
     s`` (rotation ``rot``) for each horizontal shift ``s`` of ``shifts``; ``inf`` when no such
     pose reaches the foot (reach is checked elsewhere)."""
-    qs = []
+    return clearances_ahead(kin, collisions, q, leg, [centre], base, rot, shifts)[0]
+
+
+def clearances_ahead(
+    kin: CrawlKinematics,
+    collisions: LegCollisions,
+    q: np.ndarray,
+    leg: str,
+    centres: Sequence[np.ndarray],
+    base: np.ndarray,
+    rot: np.ndarray,
+    shifts: Sequence[np.ndarray],
+) -> list[float]:
+    """``clearance_ahead`` of each of ``centres`` (m), the configurations of all of them
+    checked in one ``check_many`` call (its reports do not depend on what else it checks)."""
     axis = kin.plane_axis[leg]
+    rot = np.asarray(rot, dtype=float)
+    # the base poses (the same for every centre) and their configurations
+    poses = []
     for s in shifts:
         p = np.asarray(base, dtype=float).copy()
         p[:2] += np.asarray(s, dtype=float)[:2]
-        sol = kin.solve_feet(kin.with_base(q, p, rot), {leg: centre})
-        if sol.worst > _IK_TOL and axis is not None:
-            # A planar leg (no abduction) reaches only its plane: the body, shifted along the
-            # heading with a slight yaw or sway, carries the plane a little off the foot
-            # (0.2 to 0.3 mm on solo8, enough to skip every pose and call the leg clear).
-            # Move the base across to the foot, as the walk's own body poses do.
-            n = rot @ np.asarray(axis, dtype=float)
-            p = p + n * float(n @ sol.residuals[leg])
-            sol = kin.solve_feet(kin.with_base(q, p, rot), {leg: centre})
-        if sol.worst <= _IK_TOL:
-            qs.append(sol.q)
-    if not qs:
-        return math.inf
-    reports = collisions.check_many(qs, (leg,), legs=(leg,), base=False)
-    return min(r.clearance for r in reports)
+        poses.append((p, kin.with_base(q, p, rot)))
+    qs: list[np.ndarray] = []
+    owner: list[int] = []
+    for k, centre in enumerate(centres):
+        for p, qp in poses:
+            sol = kin.solve_feet(qp, {leg: centre})
+            if sol.worst > _IK_TOL and axis is not None:
+                # A planar leg (no abduction) reaches only its plane: the body, shifted along
+                # the heading with a slight yaw or sway, carries the plane a little off the
+                # foot (0.2 to 0.3 mm on solo8, enough to skip every pose and call the leg
+                # clear). Move the base across to the foot, as the walk's own body poses do.
+                n = rot @ np.asarray(axis, dtype=float)
+                p2 = p + n * float(n @ sol.residuals[leg])
+                sol = kin.solve_feet(kin.with_base(q, p2, rot), {leg: centre})
+            if sol.worst <= _IK_TOL:
+                qs.append(sol.q)
+                owner.append(k)
+    out = [math.inf] * len(centres)
+    if qs:
+        reports = collisions.check_many(qs, (leg,), legs=(leg,), base=False)
+        for k, r in zip(owner, reports, strict=True):
+            out[k] = min(out[k], r.clearance)
+    return out
 
 
 def clear_first(
@@ -100,9 +126,12 @@ def clear_first(
     radius = kin.radius[leg]
     clear: list[int] = []
     hit: list[int] = []
-    for i, (point, normal) in enumerate(candidates):
-        centre = np.asarray(point, dtype=float) + radius * np.asarray(normal, dtype=float)
-        c = clearance_ahead(kin, collisions, q, leg, centre, base, rot, shifts)
+    centres = [
+        np.asarray(point, dtype=float) + radius * np.asarray(normal, dtype=float)
+        for point, normal in candidates
+    ]
+    found = clearances_ahead(kin, collisions, q, leg, centres, base, rot, shifts)
+    for i, c in enumerate(found):
         (clear if c >= AHEAD_MARGIN else hit).append(i)
     return clear + hit, len(clear)
 
