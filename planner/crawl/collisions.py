@@ -220,7 +220,7 @@ class LegCollisions:
             best = np.where(better, d, best)
             against = np.where(better, -(k + 1), against)
         # Per capsule: its spheres are contiguous (sorted by capsule), one reduction each.
-        per = np.minimum.reduceat(best, sel.starts, axis=1)
+        per = sel.per_name_rows(np.minimum.reduceat(best, sel.starts, axis=1))
         worst = np.argmin(best, axis=1)
         out = []
         for k in range(n_q):
@@ -231,7 +231,7 @@ class LegCollisions:
             out.append(
                 CollisionReport(
                     float(best[k, i]), cap.name, cap.leg, cap.part, c[k, i].copy(), what,
-                    sel.per_name(per[k]),
+                    dict(zip(sel.unique, per[k], strict=True)),
                 )
             )  # fmt: skip
         return out
@@ -366,6 +366,20 @@ class _Selection:
         self.t = np.zeros(0)
         self.names = [capsules.names[int(i)] for i in ucaps]
         self.unique_names = len(set(self.names)) == len(self.names)
+        #: the capsule names in first-seen order; the capsules grouped by name (stable) and
+        #: where each name's group starts
+        self.unique = list(dict.fromkeys(self.names))
+        rank = {name: i for i, name in enumerate(self.unique)}
+        keys = np.array([rank[name] for name in self.names], dtype=int)
+        self._by_name = np.argsort(keys, kind="stable")
+        self._name_starts = np.searchsorted(keys[self._by_name], np.arange(len(self.unique)))
+
+    def per_name_rows(self, values: np.ndarray) -> list[list[float]]:
+        """Per row of ``values`` (n, capsules): the smallest value of each name of ``unique``
+        (the names in first-seen order), as plain floats (``per_name`` row by row)."""
+        if self.unique_names:
+            return values.tolist()
+        return np.minimum.reduceat(values[:, self._by_name], self._name_starts, axis=1).tolist()
 
     def per_name(self, values: np.ndarray) -> dict[str, float]:
         """Capsule name -> the smallest of its capsules' ``values`` (one per capsule)."""
