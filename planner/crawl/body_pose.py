@@ -561,8 +561,8 @@ def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarra
     qs = np.array(seed, dtype=float)
     qs[:7] = q[:7]
     sol, com, a, maps, rows = kin.solve_feet_linearised(qs, s.feet)
-    _, rot = kin.base(sol.q)
     planes = {}
+    rot = kin.base(sol.q)[1] if rows else np.eye(3)
     for leg, row in rows.items():
         axis = kin.plane_axis[leg]
         assert axis is not None

@@ -215,7 +215,7 @@ class CrawlKinematics:
 
         out = self._leg_ik(q, targets)
         pin.computeJointJacobians(self.model, self.data, out)
-        sol = self._measured(out, targets)
+        sol = self._measured(out, targets, all_frames=False)
         com, a, maps, planes = self._linearised(out, tuple(targets))
         return sol, com, a, maps, planes
 
@@ -271,7 +271,7 @@ class CrawlKinematics:
             return com, a, maps, planes
         lwa = pin.LOCAL_WORLD_ALIGNED
         # velocity of each sphere centre (world): the linear rows of its frame's Jacobian
-        jp = np.stack(
+        jp = np.array(
             [pin.getFrameJacobian(model, data, self.centre_ids[leg], lwa)[:3] for leg in held]
         )
         if self.planar:
@@ -280,10 +280,10 @@ class CrawlKinematics:
                 axis = self.plane_axis[leg]
                 if axis is not None:
                     planes[leg] = (rot @ axis) @ jp[k, :, :6]
-        vis = [self.v_index[leg] for leg in held]
-        if len({len(v) for v in vis}) == 1:
-            vi = np.stack(vis)  # (k, n_leg)
-            jlt = jp[np.arange(len(held))[:, None], :, vi]  # (k, n_leg, 3): J_leg transposed
+        stacked = self._held_index(held)
+        if stacked is not None:
+            rows, vi = stacked  # (k, 1), (k, n_leg)
+            jlt = jp[rows, :, vi]  # (k, n_leg, 3): J_leg transposed
             jl = np.swapaxes(jlt, 1, 2)
             # Foot fixed in the world: J_base dv + J_leg dq = 0; damped least squares, well
             # defined at a straight (singular) knee too.
@@ -291,12 +291,26 @@ class CrawlKinematics:
             a += np.einsum("ckn,kns->cs", jc[:, vi], ms)
             maps = dict(zip(held, ms, strict=True))
             return com, a, maps, planes
+        vis = [self.v_index[leg] for leg in held]
         for k, leg in enumerate(held):
             jl = jp[k][:, vis[k]]
             m = -np.linalg.solve(jl.T @ jl + self._damp[leg], jl.T @ jp[k, :, :6])
             maps[leg] = m
             a += jc[:, vis[k]] @ m
         return com, a, maps, planes
+
+    def _held_index(self, held: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray] | None:
+        """For held legs with as many joints as each other: the row index (k, 1) and the
+        legs' v indices (k, n_leg) that gather their Jacobians; None otherwise (cached)."""
+        cache = self.__dict__.setdefault("_held_cache", {})
+        if held not in cache:
+            vis = [self.v_index[leg] for leg in held]
+            cache[held] = (
+                (np.arange(len(held))[:, None], np.stack(vis))
+                if len({len(v) for v in vis}) == 1
+                else None
+            )
+        return cache[held]
 
     def _linearised_legwise(
         self, q: np.ndarray, held: tuple[str, ...]
