@@ -86,7 +86,8 @@ class Rough(Terrain):
         return b, db_dr * dx / safe, db_dr * dy / safe
 
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        h, _, _ = self._raw(x, y)
+        # the sum of sines alone (``_raw``'s h, the same numbers, without its gradient)
+        h = np.sin(x[..., None] * self._kx + y[..., None] * self._ky + self._phase) @ self._amp
         b, _, _ = self._blend(x, y)
         return b * h
 
