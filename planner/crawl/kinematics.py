@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.linalg import _umath_linalg
 
 from planner.terrain import Terrain
 from robots import LEGS, Robot
@@ -287,7 +288,7 @@ class CrawlKinematics:
             jl = np.swapaxes(jlt, 1, 2)
             # Foot fixed in the world: J_base dv + J_leg dq = 0; damped least squares, well
             # defined at a straight (singular) knee too.
-            ms = -np.linalg.solve(jlt @ jl + self._damp[held[0]], jlt @ jp[:, :, :6])
+            ms = -_stacked_solve(jlt @ jl + self._damp[held[0]], jlt @ jp[:, :, :6])
             a += np.einsum("ckn,kns->cs", jc[:, vi], ms)
             maps = dict(zip(held, ms, strict=True))
             return com, a, maps, planes
@@ -467,6 +468,17 @@ class StepReach:
                 break
             out -= np.outer(g / float(nxy @ nxy), nxy)
         return out
+
+
+def _stacked_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(a, b)`` for stacked (k, n, n), (k, n, m) float arrays: the gufunc it
+    calls, without its wrapper's checks (a tenth of a pose solve's linearisation); a singular
+    matrix (not finite answer) goes through ``np.linalg.solve`` itself, which raises."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        x = _umath_linalg.solve(a, b, signature="dd->d")
+    if not np.all(np.isfinite(x)):
+        return np.linalg.solve(a, b)
+    return np.asarray(x)
 
 
 def _plane_axis(joint_axes: np.ndarray) -> np.ndarray | None:
