@@ -177,6 +177,13 @@ class LegCollisions:
         """``check`` for many configurations at once (one terrain query for all of them: the
         cheap way to check a whole step's frames); one report per configuration."""
         stance = set(stance_legs)
+        # The same array object more than once (a shift's rest frames): checked once.
+        first: dict[int, int] = {}
+        where = [first.setdefault(id(q), len(first)) for q in qs]
+        if len(first) < len(where):
+            unique = list({id(q): q for q in qs}.values())
+            reports = self.check_many(unique, stance, legs, base)
+            return [reports[k] for k in where]
         use_base = self.base if base is None else base
         sel = self._selection(frozenset(LEGS if legs is None else legs), use_base)
         idx = sel.idx

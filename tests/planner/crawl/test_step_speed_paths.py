@@ -109,3 +109,20 @@ def test_per_name_rows_match_per_name(name: str) -> None:
             rows = sel.per_name_rows(values)
             for k in range(len(values)):
                 assert dict(zip(sel.unique, rows[k], strict=True)) == sel.per_name(values[k])
+
+
+def test_repeated_configurations_are_checked_once_with_the_same_reports() -> None:
+    """A list holding one array several times (a shift's rest frames) gets the reports of
+    distinct copies of it."""
+    robot = robots.load("solo12")
+    kin = CrawlKinematics(robot)
+    col = LegCollisions(robot, terrain_from_spec("stairs:rise=0.04,run=0.3,start=0.1"))
+    rng = np.random.default_rng(11)
+    a, b = _random_q(kin, rng), _random_q(kin, rng)
+    same = col.check_many([a, a, b, a], LEGS)
+    copies = col.check_many([a.copy(), a.copy(), b.copy(), a.copy()], LEGS)
+    for x, y in zip(same, copies, strict=True):
+        assert (x.clearance, x.capsule, x.against, x.clearances) == (
+            y.clearance, y.capsule, y.against, y.clearances,
+        )  # fmt: skip
+        assert np.array_equal(x.point, y.point)
