@@ -177,6 +177,13 @@ class LegCollisions:
         """``check`` for many configurations at once (one terrain query for all of them: the
         cheap way to check a whole step's frames); one report per configuration."""
         stance = set(stance_legs)
+        # The same array object more than once (a shift's rest frames): checked once.
+        first: dict[int, int] = {}
+        where = [first.setdefault(id(q), len(first)) for q in qs]
+        if len(first) < len(where):
+            unique = list({id(q): q for q in qs}.values())
+            reports = self.check_many(unique, stance, legs, base)
+            return [reports[k] for k in where]
         use_base = self.base if base is None else base
         sel = self._selection(frozenset(LEGS if legs is None else legs), use_base)
         idx = sel.idx
@@ -220,7 +227,7 @@ class LegCollisions:
             best = np.where(better, d, best)
             against = np.where(better, -(k + 1), against)
         # Per capsule: its spheres are contiguous (sorted by capsule), one reduction each.
-        per = np.minimum.reduceat(best, sel.starts, axis=1)
+        per = sel.per_name_rows(np.minimum.reduceat(best, sel.starts, axis=1))
         worst = np.argmin(best, axis=1)
         out = []
         for k in range(n_q):
@@ -231,7 +238,7 @@ class LegCollisions:
             out.append(
                 CollisionReport(
                     float(best[k, i]), cap.name, cap.leg, cap.part, c[k, i].copy(), what,
-                    sel.per_name(per[k]),
+                    dict(zip(sel.unique, per[k], strict=True)),
                 )
             )  # fmt: skip
         return out
@@ -259,7 +266,7 @@ class LegCollisions:
         import pinocchio as pin
 
         robot, data, model = self.robot, self.data, self.robot.model
-        joints = [int(j) for j in self.capsules.joints]
+        joints = sel.joints  # only the joints the selection's capsules hang on
         n_q = len(qs)
         hom = np.empty((n_q, len(joints), 4, 4))
         feet = {lg: np.empty((n_q, 3)) for lg in stance}
@@ -358,12 +365,28 @@ class _Selection:
         self.caps = cap[idx]
         found = np.unique(self.caps, return_index=True, return_inverse=True)
         ucaps, self.starts, self.local = found
-        self.slot = slot[ucaps]
+        # the joints these capsules hang on, and each capsule's slot among them
+        slots, self.slot = np.unique(slot[ucaps], return_inverse=True)
+        self.joints = [int(capsules.joints[int(k)]) for k in slots]
         self.a_local = capsules.a_local[ucaps]
         self.b_local = capsules.b_local[ucaps]
         self.t = np.zeros(0)
         self.names = [capsules.names[int(i)] for i in ucaps]
         self.unique_names = len(set(self.names)) == len(self.names)
+        #: the capsule names in first-seen order; the capsules grouped by name (stable) and
+        #: where each name's group starts
+        self.unique = list(dict.fromkeys(self.names))
+        rank = {name: i for i, name in enumerate(self.unique)}
+        keys = np.array([rank[name] for name in self.names], dtype=int)
+        self._by_name = np.argsort(keys, kind="stable")
+        self._name_starts = np.searchsorted(keys[self._by_name], np.arange(len(self.unique)))
+
+    def per_name_rows(self, values: np.ndarray) -> list[list[float]]:
+        """Per row of ``values`` (n, capsules): the smallest value of each name of ``unique``
+        (the names in first-seen order), as plain floats (``per_name`` row by row)."""
+        if self.unique_names:
+            return values.tolist()
+        return np.minimum.reduceat(values[:, self._by_name], self._name_starts, axis=1).tolist()
 
     def per_name(self, values: np.ndarray) -> dict[str, float]:
         """Capsule name -> the smallest of its capsules' ``values`` (one per capsule)."""

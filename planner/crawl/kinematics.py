@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.linalg import _umath_linalg
 
 from planner.terrain import Terrain
 from robots import LEGS, Robot
@@ -152,37 +153,57 @@ class CrawlKinematics:
 
         out = self._leg_ik(q, targets)
         pin.forwardKinematics(self.model, self.data, out)
-        return self._measured(out, targets)
+        return self._measured(out, targets, all_frames=False)
 
     def _leg_ik(self, q: np.ndarray, targets: Mapping[str, np.ndarray]) -> np.ndarray:
-        """``q`` with the legs of ``targets`` solved by their chains' IK (no measurement)."""
-        p, rot = self.base(q)
+        """``q`` with the legs of ``targets`` solved by their chains' IK (no measurement).
+
+        Plain floats throughout (the base rotation is ``quat_xyzw_to_matrix``'s arithmetic and
+        ``rot.T @ (target - p)`` written out in the order numpy sums it): the same numbers as
+        the array expressions, without their per-call cost on these 3-vectors."""
+        x, y, z, w = (float(v) for v in q[3:7])
+        r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+        r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+        r20, r21, r22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+        px, py, pz = float(q[0]), float(q[1]), float(q[2])
         out = np.array(q, dtype=float)
         for leg, target in targets.items():
             ch = self.chains[leg]
-            local = rot.T @ (np.asarray(target, dtype=float) - p)
+            tx, ty, tz = (float(v) for v in target)
+            dx, dy, dz = tx - px, ty - py, tz - pz
+            lx = r00 * dx + r10 * dy + r20 * dz
+            ly = r01 * dx + r11 * dy + r21 * dz
+            lz = r02 * dx + r12 * dy + r22 * dz
             qi = self.q_index[leg]
-            ref = out[qi]
             if ch.closed_form:
-                ql = ch.solve_closed_form(local, ref)
+                out[qi] = ch.closed_form_raw(lx, ly, lz, out[qi].tolist())[0]
             else:
-                ql = ch.solve_dls(local, ref)
-            out[qi] = ql
+                out[qi] = ch.solve_dls(np.array((lx, ly, lz)), out[qi])
         return out
 
-    def _measured(self, out: np.ndarray, targets: Mapping[str, np.ndarray]) -> FeetSolution:
+    def _measured(
+        self, out: np.ndarray, targets: Mapping[str, np.ndarray], all_frames: bool = True
+    ) -> FeetSolution:
         """The solution ``out`` with its feet measured (the joint placements of ``out`` are in
-        ``self.data``): the targets' frames placed, residuals and errors."""
+        ``self.data``): the targets' frames placed (every foot's with ``all_frames``),
+        residuals and errors."""
         import pinocchio as pin
 
         model, data = self.model, self.data
-        for fid in self._placed:  # every foot's frame placed
-            pin.updateFramePlacement(model, data, fid)
-        residuals = {
-            leg: np.asarray(t, dtype=float) - self._centre_now(leg) for leg, t in targets.items()
-        }
-        # sqrt(r . r): what np.linalg.norm computes for a vector, without its overhead
-        errors = {leg: math.sqrt(float(r @ r)) for leg, r in residuals.items()}
+        if all_frames or self.planar:
+            for fid in self._placed:
+                pin.updateFramePlacement(model, data, fid)
+        else:
+            for leg in targets:
+                pin.updateFramePlacement(model, data, self.centre_ids[leg])
+        residuals = {}
+        errors = {}
+        for leg, t in targets.items():
+            r = np.asarray(t, dtype=float) - self._centre_now(leg)
+            residuals[leg] = r
+            # sqrt(r . r): what np.linalg.norm computes for a vector, without its overhead
+            rx, ry, rz = r.tolist()
+            errors[leg] = math.sqrt(rx * rx + ry * ry + rz * rz)
         return FeetSolution(out, errors, residuals)
 
     def solve_feet_linearised(
@@ -195,14 +216,14 @@ class CrawlKinematics:
 
         out = self._leg_ik(q, targets)
         pin.computeJointJacobians(self.model, self.data, out)
-        sol = self._measured(out, targets)
+        sol = self._measured(out, targets, all_frames=False)
         com, a, maps, planes = self._linearised(out, tuple(targets))
         return sol, com, a, maps, planes
 
     def joint_excess(self, q: np.ndarray) -> float:
         """Largest joint-limit violation (rad, 0 when within limits)."""
         qj = q[7:]
-        return float(max(0.0, np.max(self.lower - qj), np.max(qj - self.upper)))
+        return max(0.0, float(np.maximum(self.lower - qj, qj - self.upper).max()))
 
     # --- CoM ----------------------------------------------------------------------------------
     def com(self, q: np.ndarray) -> np.ndarray:
@@ -251,7 +272,7 @@ class CrawlKinematics:
             return com, a, maps, planes
         lwa = pin.LOCAL_WORLD_ALIGNED
         # velocity of each sphere centre (world): the linear rows of its frame's Jacobian
-        jp = np.stack(
+        jp = np.array(
             [pin.getFrameJacobian(model, data, self.centre_ids[leg], lwa)[:3] for leg in held]
         )
         if self.planar:
@@ -260,23 +281,37 @@ class CrawlKinematics:
                 axis = self.plane_axis[leg]
                 if axis is not None:
                     planes[leg] = (rot @ axis) @ jp[k, :, :6]
-        vis = [self.v_index[leg] for leg in held]
-        if len({len(v) for v in vis}) == 1:
-            vi = np.stack(vis)  # (k, n_leg)
-            jlt = jp[np.arange(len(held))[:, None], :, vi]  # (k, n_leg, 3): J_leg transposed
+        stacked = self._held_index(held)
+        if stacked is not None:
+            rows, vi = stacked  # (k, 1), (k, n_leg)
+            jlt = jp[rows, :, vi]  # (k, n_leg, 3): J_leg transposed
             jl = np.swapaxes(jlt, 1, 2)
             # Foot fixed in the world: J_base dv + J_leg dq = 0; damped least squares, well
             # defined at a straight (singular) knee too.
-            ms = -np.linalg.solve(jlt @ jl + self._damp[held[0]], jlt @ jp[:, :, :6])
+            ms = -_stacked_solve(jlt @ jl + self._damp[held[0]], jlt @ jp[:, :, :6])
             a += np.einsum("ckn,kns->cs", jc[:, vi], ms)
             maps = dict(zip(held, ms, strict=True))
             return com, a, maps, planes
+        vis = [self.v_index[leg] for leg in held]
         for k, leg in enumerate(held):
             jl = jp[k][:, vis[k]]
             m = -np.linalg.solve(jl.T @ jl + self._damp[leg], jl.T @ jp[k, :, :6])
             maps[leg] = m
             a += jc[:, vis[k]] @ m
         return com, a, maps, planes
+
+    def _held_index(self, held: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray] | None:
+        """For held legs with as many joints as each other: the row index (k, 1) and the
+        legs' v indices (k, n_leg) that gather their Jacobians; None otherwise (cached)."""
+        cache = self.__dict__.setdefault("_held_cache", {})
+        if held not in cache:
+            vis = [self.v_index[leg] for leg in held]
+            cache[held] = (
+                (np.arange(len(held))[:, None], np.stack(vis))
+                if len({len(v) for v in vis}) == 1
+                else None
+            )
+        return cache[held]
 
     def _linearised_legwise(
         self, q: np.ndarray, held: tuple[str, ...]
@@ -433,6 +468,17 @@ class StepReach:
                 break
             out -= np.outer(g / float(nxy @ nxy), nxy)
         return out
+
+
+def _stacked_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(a, b)`` for stacked (k, n, n), (k, n, m) float arrays: the gufunc it
+    calls, without its wrapper's checks (a tenth of a pose solve's linearisation); a singular
+    matrix (not finite answer) goes through ``np.linalg.solve`` itself, which raises."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        x = _umath_linalg.solve(a, b, signature="dd->d")
+    if not np.all(np.isfinite(x)):
+        return np.linalg.solve(a, b)
+    return np.asarray(x)
 
 
 def _plane_axis(joint_axes: np.ndarray) -> np.ndarray | None:
