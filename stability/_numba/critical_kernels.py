@@ -13,6 +13,9 @@ batched:
 - ``vertex_y4``: the bisection of ``critical.dual.vertex_duals_all`` (the ``a_i = 0`` duals).
 - ``dual_from_nu`` / ``dual_from_primal1``: the complementary-slackness duals of
   ``critical.dual.dual_from_primal``.
+- ``certified_bound`` (``critical.dual.dual_bound``: ``umax`` plus the rounding margin) and
+  ``candidate_bound`` (the E1 and ``a_i = 0`` duals, ``critical.dual.candidate_bounds``, with
+  an early stop), used by the pipeline.
 - ``hull``: a monotone-chain convex hull; ``umax``: ``max_i phi_i(y)``
   (``critical.dual.dual_values``); ``residual4``, ``cone_residual_max``, ``com_of_forces``:
   the checks and CoM of ``critical.parametrization``.
@@ -30,7 +33,13 @@ import numpy as np
 from numba import njit
 
 from stability._numba.linalg import small_solve
-from stability.critical.constants import ALPHAS, OTHERS, RESIDUAL_TOL
+from stability.critical.constants import (
+    ALPHAS,
+    BOUND_MARGIN,
+    OTHERS,
+    RESIDUAL_TOL,
+    VERTEX_DUAL_ITERS,
+)
 
 
 @njit(cache=True, error_model="numpy")
@@ -347,7 +356,11 @@ def _pop_non_left(pts, h, k, stop, i):
         a, b = h[k - 2], h[k - 1]
         ux, uy = pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1]
         wx, wy = pts[i, 0] - pts[a, 0], pts[i, 1] - pts[a, 1]
-        if ux * wy - uy * wx > 1e-13 * math.hypot(ux, uy) * math.hypot(wx, wy):
+        # |u| |w| as one square root (hypot is several times slower; it only matters when
+        # the squares overflow)
+        uw = (ux * ux + uy * uy) * (wx * wx + wy * wy)
+        nuw = math.sqrt(uw) if uw < 1e300 else math.hypot(ux, uy) * math.hypot(wx, wy)
+        if ux * wy - uy * wx > 1e-13 * nuw:
             break
         k -= 1
     return k
@@ -454,3 +467,88 @@ def hull(pts):
         h[k] = i
         k += 1
     return h[: max(k - 1, 1)].copy()
+
+
+# ------------------------------------------------------------------------------------------
+# Closed-form dual bounds (critical.dual.dual_bound, candidate_bounds)
+# ------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def certified_bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2):
+    """Certified upper bound on h(d) from the dual point y (``critical.dual.dual_bound``)."""
+    u = umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
+    return u + BOUND_MARGIN * (scale + abs(u))
+
+
+@njit(cache=True, error_model="numpy")
+def dual_span(Jp, scale):
+    wmin = np.inf
+    for i in range(3):
+        for kk in range(2):
+            j = OTHERS[i, kk]
+            wmin = min(wmin, math.hypot(Jp[j, 0] - Jp[i, 0], Jp[j, 1] - Jp[i, 1]))
+    return 4.0 * (1.0 + scale) / max(wmin, 1e-12)
+
+
+@njit(cache=True, error_model="numpy")
+def vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i):
+    y4 = vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, VERTEX_DUAL_ITERS)
+    y0 = -y4 * Jp[i, 0] - z[i] * d0
+    y1 = -y4 * Jp[i, 1] - z[i] * d1
+    return certified_bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y4)
+
+
+@njit(cache=True, error_model="numpy")
+def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop, others=True):
+    """Smallest bound from the E1 duals and the three ``a_i = 0`` duals, these in the order
+    ``own`` (the contact of the V point at hand, or -1) first; the search stops as soon as the
+    bound is <= ``stop`` (-inf: never; the rest could lower it by less than what the caller
+    needs: ``stop`` is the support value it has plus its gap tolerance). Without ``others``,
+    only the E1 duals and ``own``'s."""
+    best = np.inf
+    for k in range(G.shape[0]):  # one umax each: before the bisections
+        if is_e1[k]:
+            y0 = G[k, 0, 0] * d0 + G[k, 0, 1] * d1
+            y1 = G[k, 1, 0] * d0 + G[k, 1, 1] * d1
+            y2 = G[k, 2, 0] * d0 + G[k, 2, 1] * d1
+            best = min(best, certified_bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2))
+    if best <= stop:
+        return best
+    if own >= 0:
+        best = min(best, vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, own))
+        if best <= stop:
+            return best
+    for i in range(3):
+        if i != own and others:
+            best = min(best, vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i))
+            if best <= stop:
+                return best
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def own_contact(xt, cp, k):
+    """The contact of candidate k when it is a V point (its position is the contact's), or -1."""
+    if k < 0:
+        return -1
+    for i in range(3):
+        if cp[k, 0] == xt[i, 0] and cp[k, 1] == xt[i, 1]:
+            return i
+    return -1
+
+
+# --------------------------------------------------------------------------------------------
+# Cold starts, continuation and the pool (critical.refine)
+# --------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def near_candidate(cp, x, y, tol):
+    """The first candidate within ``tol`` of (x, y), or -1."""
+    tol2 = tol * tol
+    for k in range(cp.shape[0]):
+        dx, dy = cp[k, 0] - x, cp[k, 1] - y
+        if dx * dx + dy * dy <= tol2:
+            return k
+    return -1

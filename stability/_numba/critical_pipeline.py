@@ -16,7 +16,16 @@ Differences that change which verified points are found, never what is certified
 * support points come from a rotating sweep over the pool's convex hull (the brute-force argmax
   up to exact ties), and the pool is pruned to its hull once per batch of directions;
 * empty regions and point or segment regions are certified here (status 5, 6); the reference
-  hands them to the conic method.
+  hands them to the conic method;
+* the closed-form duals are searched E1 first, then the V point's own contact, and the search stops
+  once the bound is within the caller's gap tolerance (``candidate_bound``); before Newton, a
+  direction whose best point is a candidate tries that candidate's own duals only (the others
+  later, where it is still loose); the seeds' grid is ``SEED_GRID_COMPILED`` (``SEED_GRID``
+  when that finds fewer than three);
+* continuation steps take at most ``CONTINUATION_ITERS`` Newton iterations; no continuation
+  for a direction whose closed-form bound is within ``CONTINUATION_SKIP`` of the refinement
+  target, nor from a direction past the end of a critical curve where one from that direction
+  already stopped (``_walled``).
 
 Every upper bound is ``umax`` of an explicit dual point plus the same rounding margin as
 ``critical.dual.dual_bound``; every returned vertex is re-verified here (equilibrium residual and
@@ -51,76 +60,40 @@ from stability._numba.critical_kernels import (
     RESIDUAL_TOL,
     argmax_dot,
     argsort1,
+    candidate_bound,
+    certified_bound,
     cone_residual_max,
     dual_from_primal1,
+    dual_span,
     hull,
+    near_candidate,
     newton_finish,
     newton_into,
     newton_scratch,
+    own_contact,
     qmin,
     residual4,
     take1,
     take2,
     take3,
     umax,
-    vertex_y4,
 )
 from stability._numba.critical_setup import candidates, seeds, setup
 from stability.critical.constants import (
-    BOUND_MARGIN,
     CONE_TOL,
+    CONTINUATION_ITERS,
     CONTINUATION_MIN_STEP,
+    CONTINUATION_SKIP,
     CONTINUATION_STEPS,
     NEWTON_ITERS,
-    OTHERS,
     SEED_GRID,
+    SEED_GRID_COMPILED,
     TARGET_FRACTION,
-    VERTEX_DUAL_ITERS,
 )
 
 _TWO_PI = 2.0 * math.pi
 #: The status codes of a certified answer (polygon, empty, point or segment).
 CERTIFIED = (0, 5, 6)
-
-
-@njit(cache=True, error_model="numpy")
-def _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2):
-    """Certified upper bound on h(d) from the dual point y (``critical.dual.dual_bound``)."""
-    u = umax(M, c, Jp, xt, z, d0, d1, y0, y1, y2)
-    return u + BOUND_MARGIN * (scale + abs(u))
-
-
-@njit(cache=True, error_model="numpy")
-def _dual_span(Jp, scale):
-    wmin = np.inf
-    for i in range(3):
-        for kk in range(2):
-            j = OTHERS[i, kk]
-            wmin = min(wmin, math.hypot(Jp[j, 0] - Jp[i, 0], Jp[j, 1] - Jp[i, 1]))
-    return 4.0 * (1.0 + scale) / max(wmin, 1e-12)
-
-
-@njit(cache=True, error_model="numpy")
-def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1):
-    """Smallest bound from the three ``a_i = 0`` duals and the E1 duals."""
-    best = np.inf
-    for i in range(3):
-        y4 = vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, VERTEX_DUAL_ITERS)
-        y0 = -y4 * Jp[i, 0] - z[i] * d0
-        y1 = -y4 * Jp[i, 1] - z[i] * d1
-        best = min(best, _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y4))
-    for k in range(G.shape[0]):
-        if is_e1[k]:
-            y0 = G[k, 0, 0] * d0 + G[k, 0, 1] * d1
-            y1 = G[k, 1, 0] * d0 + G[k, 1, 1] * d1
-            y2 = G[k, 2, 0] * d0 + G[k, 2, 1] * d1
-            best = min(best, _bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y2))
-    return best
-
-
-# --------------------------------------------------------------------------------------------
-# Cold starts, continuation and the pool (critical.refine)
-# --------------------------------------------------------------------------------------------
 
 
 @njit(cache=True, error_model="numpy")
@@ -157,9 +130,10 @@ def cold_start(M, c, Jp, xt, z, B, scale, scom, sfrc, G, is_e1, d0, d1, y, b):
 @njit(cache=True, error_model="numpy")
 def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, work, pp, pf, npool):
     """Newton warm-started along directions from the converged ``th0`` to ``th1`` (step doubled
-    on success, halved on failure); every converged intermediate point joins the pool. Returns
-    (converged at th1, pool size); ``work``'s ``yw``, ``bw``, ``fw``, ``pw`` hold the final
-    iterate."""
+    on success, halved on failure; ``CONTINUATION_ITERS`` iterations a step: a step that needs
+    more is halved); every converged intermediate point joins the pool. Returns (converged at
+    th1, pool size, the angle reached from ``th0`` (rad)); ``work``'s ``yw``, ``bw``, ``fw``,
+    ``pw`` hold the final iterate."""
     yw, bw, yc, bc, fw, pw, K, rhs, V = work
     delta = (th1 - th0 + math.pi) % _TWO_PI - math.pi
     yc[:] = y0  # (the cold start's arrays: free once the directions' starts are done)
@@ -172,14 +146,14 @@ def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, work, pp, pf, npool)
         d0, d1 = math.cos(t), math.sin(t)
         yw[:] = yc
         bw[:] = bc
-        newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_ITERS, K, rhs, V)
+        newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, CONTINUATION_ITERS, K, rhs, V)
         if newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw):
             if npool < pp.shape[0]:
                 pp[npool] = pw
                 pf[npool] = fw
                 npool += 1
             if frac >= 1.0:
-                return True, npool
+                return True, npool, abs(delta)
             done = frac
             yc[:] = yw
             bc[:] = bw
@@ -188,15 +162,7 @@ def _continuation(M, c, Jp, xt, z, scale, th0, y0, b0, th1, work, pp, pf, npool)
             h *= 0.5
             if h * abs(delta) < CONTINUATION_MIN_STEP:
                 break
-    return False, npool
-
-
-@njit(cache=True, error_model="numpy")
-def _near_candidate(cp, x, y, tol):
-    for k in range(cp.shape[0]):
-        if math.hypot(cp[k, 0] - x, cp[k, 1] - y) <= tol:
-            return True
-    return False
+    return False, npool, done * abs(delta)
 
 
 @njit(cache=True, error_model="numpy")
@@ -259,7 +225,7 @@ def _quick(M, c, Jp, xt, z, n, mu, scale, span, cp, cf, is_e1, G, tol):
     pt = np.empty((nv, 2))
     for t in range(nv):
         d0, d1 = math.cos(ths[t]), math.sin(ths[t])
-        up[t] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
+        up[t] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, -1, -np.inf)
         pt[t, 0], pt[t, 1] = verts[order[t], 0], verts[order[t], 1]
         if up[t] - (d0 * pt[t, 0] + d1 * pt[t, 1]) > 0.5 * tol:
             return False, empty2, empty3, empty2, np.inf
@@ -331,11 +297,18 @@ def _candidate_first(st, cands, pool, npool, dirs, q, ia, ib, tols):
         va = d0 * pt[ia, 0] + d1 * pt[ia, 1]
         vb = d0 * pt[ib, 0] + d1 * pt[ib, 1]
         px, py = (pt[ia, 0], pt[ia, 1]) if va >= vb else (pt[ib, 0], pt[ib, 1])
-    if not _near_candidate(cp, px, py, cand_tol):
+    k = near_candidate(cp, px, py, cand_tol)
+    if k < 0:
         return False
-    up[q] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
-    done_extra[q] = True
-    return up[q] - (d0 * px + d1 * py) <= gap_tol
+    val = d0 * px + d1 * py
+    own = own_contact(xt, cp, k)
+    # the candidate's own duals only: when they do not certify it, Newton runs and the other
+    # duals are tried later only where the direction is still loose (continuation, merge)
+    stop = val + gap_tol
+    up[q] = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop, False)
+    tight = up[q] - val <= gap_tol
+    done_extra[q] = tight
+    return tight
 
 
 @njit(cache=True, error_model="numpy")
@@ -392,7 +365,7 @@ def _solve_direction(st, cands, seeds_, pool, npool, dirs, q, ia, ib, w, tols, w
             yw[:] = yc
             bw[:] = bc
         newton_into(M, c, Jp, xt, z, scale, d0, d1, yw, bw, NEWTON_ITERS, K, rhs, V)
-        up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
+        up[q] = min(up[q], certified_bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
         okn = newton_finish(M, c, Jp, xt, z, scale, d0, d1, yw, bw, fw, pw)
         val = d0 * pw[0] + d1 * pw[1] if okn else -np.inf
         if val > best_val or si == 0:
@@ -425,27 +398,44 @@ def _solve_batch(st, cands, seeds_, pool, npool, dirs, nd, new, tols, work):
 
 
 @njit(cache=True, error_model="numpy")
-def _continue_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol, work):
+def _walled(walls, nwall, th0, delta):
+    """Whether a continuation from ``th0`` over ``delta`` (rad) goes past the end of a critical
+    curve an earlier one from the same direction ran into (``walls``: start, sign, angle
+    reached)."""
+    for w in range(nwall):
+        if walls[w, 0] == th0 and walls[w, 1] * delta > 0.0 and abs(delta) > walls[w, 2]:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _continue_batch(st, cands, pool, npool, dirs, nd, nb, skip_tol, work, walls, nwall):
     """Continuation along the critical curve for the new directions no start solved (and no
-    closed-form dual certifies), from the nearest converged direction (chosen for all of them
-    before any continues). Returns the pool size."""
+    closed-form dual certifies to within ``skip_tol``), from the nearest converged direction
+    (chosen for all of them before any continues); none past the end of a curve where one from
+    the same direction stopped (``walls``, kept over the rounds). Returns (pool size, walls)."""
     M, c, Jp, xt, z, _B, scale, span = st
-    _cp, _cf, is_e1, G = cands
+    cp, _cf, is_e1, G = cands
     pp, pf = pool
     th, up, Y, Bt, nok, _pt, done_extra, solved = dirs
     yw, bw = work[0], work[1]
     ntot = nd + nb
     src = np.full(nb, -1, dtype=np.int64)
+    cand_tol = 1e-12 * (1.0 + scale)
     for t in range(nb):
         q = nd + t
         if solved[q]:
             continue
         d0, d1 = math.cos(th[q]), math.sin(th[q])
-        if not done_extra[q]:
-            up[q] = min(up[q], candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1))
-            done_extra[q] = True
         j = argmax_dot(pp, npool, d0, d1)
-        if up[q] - (d0 * pp[j, 0] + d1 * pp[j, 1]) <= gap_tol:
+        val = d0 * pp[j, 0] + d1 * pp[j, 1]
+        if not done_extra[q]:
+            own = own_contact(xt, cp, near_candidate(cp, pp[j, 0], pp[j, 1], cand_tol))
+            stop = val + skip_tol
+            cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop)
+            up[q] = min(up[q], cb)
+            done_extra[q] = True
+        if up[q] - val <= skip_tol:
             continue  # a corner certified by the closed-form duals needs no continuation
         best_gap = np.inf
         for j in range(ntot):
@@ -459,19 +449,26 @@ def _continue_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol, work):
         if j < 0:
             continue
         q = nd + t
-        okc, npool = _continuation(
+        delta = (th[q] - th[j] + math.pi) % _TWO_PI - math.pi
+        if _walled(walls, nwall, th[j], delta):
+            continue
+        okc, npool, reach = _continuation(
             M, c, Jp, xt, z, scale, th[j], Y[j], Bt[j], th[q], work, pp, pf, npool
         )
         if okc:
             d0, d1 = math.cos(th[q]), math.sin(th[q])
             Y[q, :] = yw
             Bt[q, :] = bw
-            up[q] = min(up[q], _bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
+            up[q] = min(up[q], certified_bound(M, c, Jp, xt, z, scale, d0, d1, yw[0], yw[1], yw[2]))
             cont_ok[t] = True
+        elif nwall < walls.shape[0]:
+            walls[nwall, 0], walls[nwall, 1] = th[j], math.copysign(1.0, delta)
+            walls[nwall, 2] = reach
+            nwall += 1
     for t in range(nb):
         if cont_ok[t]:
             nok[nd + t] = True
-    return npool
+    return npool, nwall
 
 
 @njit(cache=True, error_model="numpy")
@@ -497,7 +494,8 @@ def _merge_batch(st, cands, pool, npool, dirs, nd, nb, gap_tol):
         if order[k] >= nd and not done_extra[k]:
             d0, d1 = math.cos(th[k]), math.sin(th[k])
             if up[k] - (d0 * pt[k, 0] + d1 * pt[k, 1]) > gap_tol:
-                cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1)
+                stop = d0 * pt[k, 0] + d1 * pt[k, 1] + gap_tol
+                cb = candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, -1, stop)
                 up[k] = min(up[k], cb)
     return npool
 
@@ -541,10 +539,15 @@ def _refine(st, cands, seeds_, pool, npool, dirs, target, limits, tols):
     nd = 0
     stall = 0
     best_worst = np.inf
+    walls = np.empty((64, 3))  # continuation: start, sign, angle reached where a curve ended
+    nwall = 0
+    skip_tol = max(tols[0], CONTINUATION_SKIP * target)
     for rnd in range(max_rounds + 1):
         nb = new[0].shape[0]
         npool = _solve_batch(st, cands, seeds_, pool, npool, dirs, nd, new, tols, work)
-        npool = _continue_batch(st, cands, pool, npool, dirs, nd, nb, tols[0], work)
+        npool, nwall = _continue_batch(
+            st, cands, pool, npool, dirs, nd, nb, skip_tol, work, walls, nwall
+        )
         npool = _merge_batch(st, cands, pool, npool, dirs, nd, nb, tols[0])
         nd += nb
         if rnd == max_rounds or nd >= max_directions:
@@ -581,8 +584,12 @@ def _initial_pool(scom, sfrc, cp, cf, max_directions):
 
 @njit(cache=True, error_model="numpy")
 def _seed_hull(p, n, mu, S, T):
-    """The angle-chart seeds (``critical.refine.seed_points``), reduced to their hull."""
-    scom, sfrc = seeds(p, n, mu, S, T, SEED_GRID)
+    """The angle-chart seeds (``critical.refine.seed_points``), reduced to their hull: on the
+    ``SEED_GRID_COMPILED`` grid, on the reference's ``SEED_GRID`` when that finds fewer than
+    three (a small region)."""
+    scom, sfrc = seeds(p, n, mu, S, T, SEED_GRID_COMPILED)
+    if scom.shape[0] < 3:
+        scom, sfrc = seeds(p, n, mu, S, T, SEED_GRID)
     if scom.shape[0] >= 3:
         sh = hull(scom)
         if sh.shape[0] >= 3:
@@ -647,7 +654,7 @@ def region(p, n, mu, tol, initial_directions, max_directions, max_rounds):
     M, c, Jp, B, S, T, scale = setup(p, n, mu)
     xt = p[:, :2].copy()
     z = p[:, 2].copy()
-    span = _dual_span(Jp, scale)
+    span = dual_span(Jp, scale)
     cp, cf, is_e1, G = candidates(p, n, mu, B, Jp)
     if cp.shape[0] >= 3:
         ok, verts, vf, outer, bound = _quick(

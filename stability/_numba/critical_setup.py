@@ -272,6 +272,7 @@ def seeds(p, n, mu, S, T, ngrid):
     ws = np.empty(4)
     wt = np.empty(4)
     om = np.empty(4)
+    rb = np.empty((ngrid, 4))
     for k in range(3):
         ia = 0 if k != 0 else 1
         ib = 2 if k != 2 else 1
@@ -283,10 +284,15 @@ def seeds(p, n, mu, S, T, ngrid):
         w0[3] = p[k, 0] * w0[1] - p[k, 1] * w0[0]
         ws[3] = p[k, 0] * ws[1] - p[k, 1] * ws[0]
         wt[3] = p[k, 0] * wt[1] - p[k, 1] * wt[0]
+        for gb in range(ngrid):  # contact ib's rays, once for every ga
+            _ray4(p, n, mu, S, T, ib, _TWO_PI * gb / ngrid + 0.1, cb)
+            for a in range(4):
+                rb[gb, a] = cb[a]
         for ga in range(ngrid):
             _ray4(p, n, mu, S, T, ia, _TWO_PI * ga / ngrid + 0.1, ca)
             for gb in range(ngrid):
-                _ray4(p, n, mu, S, T, ib, _TWO_PI * gb / ngrid + 0.1, cb)
+                for a in range(4):
+                    cb[a] = rb[gb, a]
                 # omega: signed 3x3 minors of [ca cb e_3] (4x3), row m deleted
                 for m in range(4):
                     i0 = 0 if m > 0 else 1

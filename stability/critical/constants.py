@@ -27,9 +27,21 @@ NEWTON_ITERS = 30
 VERTEX_DUAL_ITERS = 36
 #: Angle-chart grid of the seeds: ``SEED_GRID x SEED_GRID`` per solved contact and root.
 SEED_GRID = 8
+#: The compiled pipeline's grid (``_numba.critical_pipeline``; ``SEED_GRID`` again when it
+#: finds fewer than three seeds). 6 x 6 costs half as much, but one stance of
+#: ``test_pipeline_answers_every_two_dimensional_region`` then stalls at 1e-6 m.
+SEED_GRID_COMPILED = 8
 #: Continuation: at most this many Newton solves per direction, steps down to this (radians).
 CONTINUATION_STEPS = 24
 CONTINUATION_MIN_STEP = 1e-7
+#: Compiled continuation: Newton iterations a step (a converging step takes at most 18 on the
+#: bench's stances, most 3 to 8; a step that needs more is halved).
+CONTINUATION_ITERS = 14
+#: Compiled continuation: none for a direction whose closed-form dual bound is within this
+#: fraction of the refinement target of its best verified point (it costs the certificate
+#: nothing; 1e-3 made regions stall at 1e-6 m: a skipped direction leaves no converged
+#: neighbour to warm-start the next rounds).
+CONTINUATION_SKIP = 1e-6
 #: A chord normal this close (fraction of the interval) to an end is not used as a new direction.
 CHORD_MARGIN = 0.001
 #: Refinement stops when every interval's bound is below this fraction of the tolerance.
@@ -42,13 +54,16 @@ __all__ = [
     "BOUND_MARGIN",
     "CHORD_MARGIN",
     "CONE_TOL",
+    "CONTINUATION_ITERS",
     "CONTINUATION_MIN_STEP",
+    "CONTINUATION_SKIP",
     "CONTINUATION_STEPS",
     "METHOD",
     "NEWTON_ITERS",
     "OTHERS",
     "RESIDUAL_TOL",
     "SEED_GRID",
+    "SEED_GRID_COMPILED",
     "TARGET_FRACTION",
     "VERTEX_DUAL_ITERS",
 ]
