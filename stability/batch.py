@@ -456,10 +456,13 @@ def _exact_chunk(
         certified = np.isin(status, CERTIFIED)
         good = np.flatnonzero(certified)
         for t in np.flatnonzero(~certified).tolist():
-            why[idx[t]] = "exact: " + WHY_EXACT.get(int(status[t]), "unknown") + ", one by one"
+            code = int(status[t])
+            why[idx[t]] = "exact: " + WHY_EXACT.get(code, "unknown") + ", one by one"
             # the paper's method then hands the stance to socp_region(contacts, max(tol, 1e-6)):
-            # exactly what exact_algorithm="socp" runs when tol >= 1e-6 (no second attempt)
-            socp[idx[t]] = tols[t] >= 1e-6
+            # exactly what exact_algorithm="socp" runs when tol >= 1e-6 (no second attempt). A
+            # region certified with more vertices than the slots hold is certified one by one
+            # too: it reruns with the same algorithm
+            socp[idx[t]] = code != kernels.OVERFLOW and tols[t] >= 1e-6
         sel = idx[good]
         rows, vin = _gather(inner, ninner, good)
         vin = centre[idx[rows], :2] + scale[idx[rows], None] * vin

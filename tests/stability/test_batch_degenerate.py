@@ -8,9 +8,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+import stability.batch
 from stability import Contact, feasible_region, feasible_regions
 from stability.stance import random_uneven_stances
 from tests.stability.conic_reference import conic_feasible, conic_support, polygon_support
@@ -73,7 +74,37 @@ def test_regions_with_an_interior_are_not_affected(stances, batch) -> None:
         assert (h == -math.inf) == (batch.statuses[i] == "empty"), (i, batch.statuses[i])
 
 
+# A region certified with 3499 vertices at 1e-4 m (more than the batch's slots hold): the
+# batch once handed it to the conic method where the one-by-one call certified it (found with
+# many examples of the test below, seed 1; the same stance as the test after it).
+OVERFLOWING = [
+    Contact([0.2857619005893294, -0.10845592234354207, 0.2536154815785175],
+            [-0.2144562357413099, -0.38409343848861977, 0.8980427347635839], 0.6860571606962558),
+    Contact([-0.07403534343227192, 0.17158710295532253, -0.23766446264055754],
+            [0.028094140357213342, 0.03685882649535487, 0.9989254958138643], 0.4583184663487959),
+    Contact([-0.09685173506381828, 0.4281975648379005, 0.07096429770025031],
+            [-0.174989620509539, -0.025712725863996033, 0.9842344682252144], 0.6794906422522637),
+]  # fmt: skip
+
+
+def test_regions_over_the_vertex_slots_are_certified_one_by_one(stances, monkeypatch) -> None:
+    """With slots of 8 vertices, every curved region overflows: each is then recomputed one by
+    one with the same algorithm (the paper's method, not the conic one) and equals that call."""
+    monkeypatch.setattr(stability.batch, "VERTEX_CAP", 8)
+    some = stances[:24]
+    res = feasible_regions(some, "exact", tolerance=TOL)
+    over = [i for i, m in enumerate(res.messages) if "more vertices" in m]
+    assert len(over) >= 5, res.messages
+    for i in over:
+        one = feasible_region(some[i], "exact", tolerance=TOL)
+        assert one.method == "exact-critical" and one.outer_vertices is not None
+        assert max(len(one.vertices), len(one.outer_vertices)) > 8  # (inner or outer)
+        assert res.methods[i] == one.method and res.statuses[i] == "fallback"
+        assert np.max(np.abs(res.polygon(i) - np.asarray(one.vertices))) <= 1e-12
+
+
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@example([OVERFLOWING])
 @given(st.lists(uneven_stances(tilt_factor=0.97), min_size=1, max_size=3))
 def test_hypothesis_exact_equals_one_by_one_and_brackets_the_conic_solver(stances) -> None:
     """Random uneven stances (hypothesis; cones up to 97 % of the upward limit, so empty and
