@@ -74,9 +74,9 @@ def test_regions_with_an_interior_are_not_affected(stances, batch) -> None:
         assert (h == -math.inf) == (batch.statuses[i] == "empty"), (i, batch.statuses[i])
 
 
-# A region certified with 3499 vertices at 1e-4 m (more than the batch's slots hold): the
-# batch once handed it to the conic method where the one-by-one call certified it (found with
-# many examples of the test below, seed 1; the same stance as the test after it).
+# Regions certified with thousands of vertices at 1e-4 m (more than the batch's slots hold):
+# the batch handed them to the conic method where the one-by-one call certified them. This one
+# (3499 vertices on main) came from 2000 random stances drawn like the test below's.
 OVERFLOWING = [
     Contact([0.2857619005893294, -0.10845592234354207, 0.2536154815785175],
             [-0.2144562357413099, -0.38409343848861977, 0.8980427347635839], 0.6860571606962558),
@@ -85,6 +85,13 @@ OVERFLOWING = [
     Contact([-0.09685173506381828, 0.4281975648379005, 0.07096429770025031],
             [-0.174989620509539, -0.025712725863996033, 0.9842344682252144], 0.6794906422522637),
 ]  # fmt: skip
+# main's own failure with 1000 examples of the test below (hypothesis seed 2): 2889 vertices
+# (its positions and normals as hypothesis printed them, to 8 digits)
+FLAT_PAIR = [
+    Contact([0.25, -0.5, 2.0**-126], [0.68163876, 0.0, 0.73168887], 0.75),
+    Contact([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0),
+    Contact([0.5, 0.25, 0.0], [0.0, 0.0, 1.0], 1.0),
+]
 
 
 def test_regions_over_the_vertex_slots_are_certified_one_by_one(stances, monkeypatch) -> None:
@@ -105,6 +112,7 @@ def test_regions_over_the_vertex_slots_are_certified_one_by_one(stances, monkeyp
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @example([OVERFLOWING])
+@example([FLAT_PAIR])
 @given(st.lists(uneven_stances(tilt_factor=0.97), min_size=1, max_size=3))
 def test_hypothesis_exact_equals_one_by_one_and_brackets_the_conic_solver(stances) -> None:
     """Random uneven stances (hypothesis; cones up to 97 % of the upward limit, so empty and
