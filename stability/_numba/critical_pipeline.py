@@ -588,7 +588,7 @@ def _seed_hull(p, n, mu, S, T):
     ``SEED_GRID_COMPILED`` grid, on the reference's ``SEED_GRID`` when that finds fewer than
     three (a small region)."""
     scom, sfrc = seeds(p, n, mu, S, T, SEED_GRID_COMPILED)
-    if scom.shape[0] < 3:
+    if scom.shape[0] < 3 and SEED_GRID != SEED_GRID_COMPILED:  # (not the same grid twice)
         scom, sfrc = seeds(p, n, mu, S, T, SEED_GRID)
     if scom.shape[0] >= 3:
         sh = hull(scom)

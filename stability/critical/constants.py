@@ -27,9 +27,10 @@ NEWTON_ITERS = 30
 VERTEX_DUAL_ITERS = 36
 #: Angle-chart grid of the seeds: ``SEED_GRID x SEED_GRID`` per solved contact and root.
 SEED_GRID = 8
-#: The compiled pipeline's grid (``_numba.critical_pipeline``; ``SEED_GRID`` again when it
-#: finds fewer than three seeds). 6 x 6 costs half as much, but one stance of
-#: ``test_pipeline_answers_every_two_dimensional_region`` then stalls at 1e-6 m.
+#: The compiled pipeline's grid (``_numba.critical_pipeline``; ``SEED_GRID`` when it finds
+#: fewer than three seeds and the grids differ). 6 x 6 costs about half as much, but on 3,000
+#: stances with cones up to 97 % of the upward limit it gave 16 regions to the conic method at
+#: 1e-4 m where 8 x 8 gives 7 (docs/critical.md).
 SEED_GRID_COMPILED = 8
 #: Continuation: at most this many Newton solves per direction, steps down to this (radians).
 CONTINUATION_STEPS = 24
