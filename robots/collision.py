@@ -4,8 +4,10 @@ Every collision element of the URDF (sphere, cylinder, box or mesh, read by Pino
 geometry model; meshes through coal) becomes one capsule: a segment ``a``-``b`` in the frame
 of the joint that carries it and a radius, enclosing the element (its mesh vertices; a box's
 corners; a cylinder's rims, circumscribed); a flat box or mesh (a trunk plate) becomes a few
-capsules side by side that together cover its surface (``fit_capsules``). Several capsules then
-share the element's name. A capsule belongs to a leg (the joints of
+capsules side by side that together cover its surface, a long mesh of varying width (a shank
+thin between a wide ankle and a wide knee) a few slabs along it (``fit_capsules``, the least
+volume; a closed mesh's own faces are covered, another mesh's convex hull). Several capsules
+then share the element's name. A capsule belongs to a leg (the joints of
 ``Robot.leg_joint_names``) or to the base, and has a part:
 
     * ``foot``: carried by the foot's joint, centred within the foot sphere
@@ -25,6 +27,7 @@ Units: metres; world frame z up; q in Pinocchio's order (base quaternion x y z w
 
 from __future__ import annotations
 
+import itertools
 import threading
 import weakref
 from dataclasses import dataclass, field
@@ -40,6 +43,7 @@ __all__ = [
     "PARTS",
     "Capsule",
     "RobotCapsules",
+    "axial_capsules",
     "clip_outside_sphere",
     "fit_capsule",
     "fit_capsules",
@@ -232,17 +236,29 @@ def fit_capsules(
     (m, 2): one capsule (``fit_capsule``) or 2 to ``max_pieces`` slices across the middle
     principal axis, each fitted to the points in it and where the edges cross its boundary
     planes (so every face is covered piece by piece: a face's part in a slice is the convex
-    hull of those points), whichever has the least volume."""
+    hull of those points), or 2 to ``max_pieces`` slabs along its long axis
+    (``axial_capsules``), whichever has the least volume."""
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     one = fit_capsule(p)
     if edges is None or len(edges) == 0 or len(p) < 4:
         return [one]
+    across = _sliced_across(p, edges, one, max_pieces)
+    along = [axial_capsules(p, edges, k) for k in range(2, max_pieces + 1)]
+    return _least_volume([across, *along])
+
+
+def _sliced_across(
+    p: FloatArray,
+    edges: NDArray[np.int64],
+    one: tuple[FloatArray, FloatArray, float],
+    max_pieces: int,
+) -> list[tuple[FloatArray, FloatArray, float]]:
+    """``one`` or slices across the middle principal axis, whichever has less volume."""
     c = p.mean(axis=0)
     _, _, vt = np.linalg.svd(p - c, full_matrices=False)
     local = (p - c) @ vt.T
     ext = local.max(axis=0) - local.min(axis=0)
     u = local[:, 1]
-    ua, ub = u[edges[:, 0]], u[edges[:, 1]]
     best, best_volume = [one], _capsule_volume(*one)
     for pieces in range(2, max_pieces + 1):
         if ext[1] / pieces < 0.25 * ext[2]:
@@ -250,15 +266,7 @@ def fit_capsules(
         levels = np.linspace(u.min(), u.max(), pieces + 1)
         out = []
         for k in range(pieces):
-            lo, hi = levels[k], levels[k + 1]
-            sel = [p[(u >= lo - 1e-12) & (u <= hi + 1e-12)]]
-            for level in (lo, hi):
-                cross = (np.minimum(ua, ub) < level) & (np.maximum(ua, ub) > level)
-                if np.any(cross):
-                    e = edges[cross]
-                    t = (level - ua[cross]) / (ub[cross] - ua[cross])
-                    sel.append(p[e[:, 0]] + t[:, None] * (p[e[:, 1]] - p[e[:, 0]]))
-            chunk = np.vstack(sel)
+            chunk = _slab_points(p, edges, u, float(levels[k]), float(levels[k + 1]))
             if len(chunk):
                 out.append(fit_capsule(chunk))
         volume = sum(_capsule_volume(*piece) for piece in out)
@@ -266,6 +274,79 @@ def fit_capsules(
             break  # more slices only get worse from here (fatter ends, more caps)
         best, best_volume = out, volume
     return best
+
+
+def _slab_points(
+    p: FloatArray, edges: NDArray[np.int64], t: FloatArray, lo: float, hi: float
+) -> FloatArray:
+    """The points with ``lo <= t <= hi`` and where the edges cross the planes ``t = lo`` and
+    ``t = hi``: a face's part in the slab is the convex hull of such points."""
+    sel = [p[(t >= lo - 1e-12) & (t <= hi + 1e-12)]]
+    ta, tb = t[edges[:, 0]], t[edges[:, 1]]
+    for level in (lo, hi):
+        cross = (np.minimum(ta, tb) < level) & (np.maximum(ta, tb) > level)
+        if np.any(cross):
+            e = edges[cross]
+            s = (level - ta[cross]) / (tb[cross] - ta[cross])
+            sel.append(p[e[:, 0]] + s[:, None] * (p[e[:, 1]] - p[e[:, 0]]))
+    return np.vstack(sel)
+
+
+def axial_capsules(
+    points: FloatArray, edges: NDArray[np.int64], pieces: int
+) -> list[tuple[FloatArray, FloatArray, float]]:
+    """Capsules whose union holds the surface spanned by ``points`` (n, 3) and ``edges``
+    (m, 2), in ``pieces`` slabs along its long (first principal) axis, each a capsule along
+    that axis through the middle of its slab's cross-section (then shortened): a shank that
+    is thin between a wide ankle and a wide knee is not wrapped in its widest radius."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    c = p.mean(axis=0)
+    _, _, vt = np.linalg.svd(p - c, full_matrices=False)
+    u, across = vt[0], vt[1:]
+    t = (p - c) @ u
+    levels = np.linspace(float(t.min()), float(t.max()), pieces + 1)
+    out = []
+    for lo, hi in itertools.pairwise(levels):
+        chunk = _slab_points(p, edges, t, float(lo), float(hi))
+        if not len(chunk):
+            continue
+        cs = (chunk - c) @ across.T
+        mid = 0.5 * (cs.min(axis=0) + cs.max(axis=0))
+        r = float(np.max(np.linalg.norm(cs - mid, axis=1)))
+        axis_at = c + across.T @ mid
+        a, b, r = _shortened((axis_at + lo * u, axis_at + hi * u, r + 1e-12), chunk)
+        r = max(r, float(np.max(segment_distance(chunk, a, b))))
+        out.append((a, b, r))
+    return out
+
+
+def _least_volume(
+    tries: list[list[tuple[FloatArray, FloatArray, float]]],
+) -> list[tuple[FloatArray, FloatArray, float]]:
+    return min(tries, key=lambda ps: sum(_capsule_volume(*c) for c in ps))
+
+
+def _closed_surface(geometry: Any, pts: FloatArray) -> NDArray[np.int64] | None:
+    """The triangles (t, 3) of a mesh whose surface is closed (every edge, its vertices
+    merged where they coincide, shared by exactly two triangles), else None. Capsules that
+    hold a closed surface hold what it encloses from a terrain below: a vertical line
+    through the volume enters and leaves it through the surface."""
+    n = int(getattr(geometry, "num_tris", 0) or 0)
+    if not n or not hasattr(geometry, "tri_indices"):
+        return None
+    tris = np.array([[geometry.tri_indices(i)[k] for k in range(3)] for i in range(n)])
+    if tris.max() >= len(pts):
+        return None
+    _, inv = np.unique(np.round(pts, 9), axis=0, return_inverse=True)
+    merged = inv.reshape(-1)[tris]
+    e = np.sort(np.vstack((merged[:, [0, 1]], merged[:, [1, 2]], merged[:, [2, 0]])), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    return np.asarray(tris, dtype=np.int64) if np.all(counts == 2) else None
+
+
+def _edges_of(triangles: NDArray[np.int64]) -> NDArray[np.int64]:
+    e = np.vstack((triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]))
+    return np.asarray(np.unique(np.sort(e, axis=1), axis=0), dtype=np.int64)
 
 
 def _hull_surface(pts: FloatArray) -> tuple[FloatArray, NDArray[np.int64]] | None:
@@ -330,6 +411,9 @@ def _shape_capsules(geometry: Any) -> list[tuple[FloatArray, FloatArray, float]]
     if kind in ("Sphere", "Capsule", "Cylinder"):
         return [_shape_capsule(geometry)]
     pts = geometry_points(geometry)
+    closed = _closed_surface(geometry, pts) if kind != "Box" else None
+    if closed is not None:  # a closed mesh: covering its own faces covers it
+        return fit_capsules(pts, _edges_of(closed))
     if kind != "Box" and len(pts) > 16:
         # A mesh: its convex hull holds it, and a terrain point inside the hull has the
         # hull's bottom face above it, so covering the hull's faces covers the mesh.
@@ -468,7 +552,8 @@ def _clipped_at_foot(
     pts = pts + np.asarray(m.translation, dtype=float)
     if not np.any(np.linalg.norm(pts - centre, axis=1) < rf):
         return None
-    surface = _hull_surface(pts)
+    closed = _closed_surface(go.geometry, pts)
+    surface = (pts, closed) if closed is not None else _hull_surface(pts)
     if surface is None:
         return None
     outside, edges = clip_outside_sphere(surface[0], surface[1], centre, rf)

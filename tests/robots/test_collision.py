@@ -165,3 +165,36 @@ def test_no_lower_leg_capsule_reaches_below_the_standing_foot(name: str) -> None
         mine = [i for i, c in enumerate(caps.capsules) if c.leg == leg and c.part != "foot"]
         lowest = min(min(a[i][2], b[i][2]) - caps.radius[i] for i in mine)
         assert lowest >= bottom, (name, leg, (bottom - lowest) * 1000)
+
+
+@pytest.mark.parametrize("name", ["solo8", "go2"])
+def test_capsules_hold_the_mesh_faces_between_the_vertices(name: str) -> None:
+    """Points spread over every triangle of each mesh element (random barycentric points, not
+    only its vertices), in the frame of the joint that carries it: each lies in the union of
+    that element's capsules. A shank cut into slabs along its length (solo's lower leg: five
+    slabs, 10.3 to 15.0 mm, instead of one of 15.0 mm) must still hold its faces where they
+    cross from one slab into the next."""
+    robot = _load(name)
+    caps = robot_capsules(robot)
+    gm = pin.buildGeomFromUrdf(
+        robot.model, robot.urdf_path, pin.GeometryType.COLLISION, package_dirs=robot.package_dirs
+    )
+    rng = np.random.default_rng(11)
+    checked = 0
+    for go in gm.geometryObjects:
+        geom = go.geometry
+        if not int(getattr(geom, "num_tris", 0) or 0):
+            continue
+        v = np.asarray(geom.vertices(), dtype=float) @ go.placement.rotation.T
+        v = v + go.placement.translation
+        tris = np.array([[geom.tri_indices(i)[k] for k in range(3)] for i in range(geom.num_tris)])
+        w = rng.dirichlet(np.ones(3), size=(len(tris), 4))  # 4 points a triangle
+        pts = np.einsum("tkc,tcd->tkd", w, v[tris]).reshape(-1, 3)
+        ks = [k for k, n in enumerate(caps.names) if n == str(go.name)]
+        d = np.min(
+            [_segment_distance(pts, caps.a_local[k], caps.b_local[k]) - caps.radius[k] for k in ks],
+            axis=0,
+        )
+        assert float(d.max()) <= 1e-9, f"{name} {go.name}: {float(d.max()) * 1e3:.3f} mm outside"
+        checked += 1
+    assert checked >= 8
