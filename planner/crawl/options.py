@@ -52,6 +52,11 @@ class CrawlOptions:
         region_tolerance: certified tolerance (m) of the exact region.
         swing_samples: CoM checks per swing (every frame sample is checked too).
         max_steps: give up after that many steps.
+        max_backtracks: when no step holds, steps undone (each re-planned with the steps
+            already tried from its stance excluded) before the walk gives up at that place;
+            0: greedy, never undo (``planner.crawl.backtrack``).
+        backtrack_depth: how many steps behind the furthest step reached the walk may go
+            back.
         goal_tolerance: the walk has reached the goal when the feet's centre is this close (m)
             to where it is when the robot stands at the goal (default: half a stride).
         crawl_order: the default lift-off order used to break ties.
@@ -90,6 +95,8 @@ class CrawlOptions:
     region_tolerance: float = 1e-4
     swing_samples: int = 21
     max_steps: int = 200
+    max_backtracks: int = 6
+    backtrack_depth: int = 2
     goal_tolerance: float | None = None
     crawl_order: tuple[str, ...] = CRAWL_ORDER
     leg_choice: str = "progress"
@@ -139,6 +146,8 @@ class CrawlOptions:
                 f"got {self.check_collisions!r}"
             )
         integer(self.max_steps, "options.max_steps", minimum=0)
+        integer(self.max_backtracks, "options.max_backtracks", minimum=0)
+        integer(self.backtrack_depth, "options.backtrack_depth", minimum=1)
         integer(self.polyhedral_edges, "options.polyhedral_edges", minimum=3)
         a = self.max_com_acceleration
         if a is not None and not (is_real(a) and math.isfinite(a) and 0 < a <= 1000.0):

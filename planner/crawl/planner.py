@@ -30,15 +30,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 
 import numpy as np
 
 from planner.crawl.actuation_region import ActuationModel
+from planner.crawl.backtrack import StepKey, step_key, walk_steps
 from planner.crawl.body_pose import halfplanes
 from planner.crawl.collisions import LegCollisions
 from planner.crawl.footholds import Foothold, search_footholds
-from planner.crawl.frames import emit_shift, emit_stand, emit_step
+from planner.crawl.frames import emit_shift, emit_stand
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.leg_choice import LegChoice, crawl_order_for, make_leg_choice
 from planner.crawl.motion import shift_configs
@@ -260,13 +261,15 @@ class CrawlPlanner:
             self.margin - reg.radius,
         )
 
-    def next_step(self, state: CrawlState) -> Step | None:
+    def next_step(self, state: CrawlState, avoid: Collection[StepKey] = ()) -> Step | None:
         """Plan the next step from ``state`` (all feet down): the ``Step``, or ``None`` when
         every leg is at its final foothold (the walk is done). Raises ``PlanningFailure`` with
         a short reason (the step, the leg, the attempt closest to passing) and every attempt
         in ``failures`` when no leg, foothold or body pose works. The lift-off leg is the
         first, in the order of the leg-choice rule (``options.leg_choice``, its crawl order
-        turned to the direction of motion), for which a foothold and a body pose work."""
+        turned to the direction of motion), for which a foothold and a body pose work.
+        ``avoid``: steps not to take (``backtrack.step_key`` of their leg and foothold: the
+        walk backtracking to this state tries the next alternative)."""
         t0 = time.perf_counter()
         self._ensure_route(state)
         while True:
@@ -290,7 +293,7 @@ class CrawlPlanner:
                     failures.append(self._region_failure(leg, reg))
                     continue
                 try:
-                    step = self._plan_leg(state, leg, reg, targets[leg], heads[leg])
+                    step = self._plan_leg(state, leg, reg, targets[leg], heads[leg], avoid)
                 except PlanningFailure as exc:
                     failures += exc.failures or [
                         Failure(leg, "failed", exc.reason, text=exc.reason)
@@ -318,6 +321,7 @@ class CrawlPlanner:
         reg: PlanningRegion,
         target_xy: np.ndarray,
         heading: np.ndarray,
+        avoid: Collection[StepKey] = (),
     ) -> Step | None:
         """The step lifting ``leg`` towards ``target_xy`` (``heading``: the foot's local
         direction of motion); ``None`` when the best foothold is where the foot already
@@ -367,6 +371,8 @@ class CrawlPlanner:
                                   (p_after, rot_after))  # fmt: skip
             if tries and np.linalg.norm(tries[0].position[:2] - here[:2]) < 0.015:
                 return None  # already on the first clear foothold
+        if avoid:
+            tries = [fh for fh in tries if step_key(leg, fh.position) not in avoid]
         for fh in tries:
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
             where = (float(fh.position[0]), float(fh.position[1]))
@@ -567,29 +573,17 @@ class CrawlPlanner:
                    opt.stand_time)  # fmt: skip
         path = state.route
         length = path.length - state.progress0
-        done = 0.0
-        step_times = []
-        while True:
-            if len(plan.steps) >= opt.max_steps:
-                plan.reason = f"gave up after {opt.max_steps} steps (options.max_steps)"
-                break
-            try:
-                step = self.next_step(state)
-            except PlanningFailure as exc:
-                plan.reason = exc.reason
-                plan.extra["failures"] = [f.to_dict() for f in exc.failures]
-                break
-            if step is None:
-                break
-            step_times.append(step.seconds)
-            emit_step(plan, state.contacts, step)
-            state = self.apply(state, step)
-            plan.steps.append(step)
+        done = [0.0]
+
+        def progress(now: CrawlState) -> None:
             if opt.progress is not None:
-                p, _ = self.kin.base(state.q)
-                along = path.project(p[:2]) - state.progress0
-                done = max(done, along / length if length > 0 else 1.0)  # never backwards
-                opt.progress(len(plan.steps), max(0.0, min(1.0, done)))
+                p, _ = self.kin.base(now.q)
+                along = path.project(p[:2]) - now.progress0
+                done[0] = max(done[0], along / length if length > 0 else 1.0)  # never back
+                opt.progress(len(plan.steps), max(0.0, min(1.0, done[0])))
+
+        state, _ = walk_steps(self, plan, state, progress)
+        step_times = [st.seconds for st in plan.steps]
         if plan.reason is None:
             try:
                 state = self._final_stand(plan, state)
@@ -601,6 +595,7 @@ class CrawlPlanner:
             self._judge(plan, state, base_err, pos_err, yaw_err)
         plan.extra["stats"] = {
             "seconds": time.perf_counter() - t_start,
+            "backtracks": len(plan.extra["backtracks"]["undone"]),
             "step_seconds_median": float(np.median(step_times)) if step_times else None,
             "regions": self.region_count,
             "region_seconds": self.region_seconds,

@@ -32,15 +32,6 @@ DEAD_END_CPU = 5.0  #: s: a dead end fails faster than this
 
 #: (robot, course) -> why it does not reach yet (strict: the test fails once it does)
 XFAIL: dict[tuple[str, str], str] = {}
-_SOLO8 = "solo8 (sagittal legs) measured with leg collisions on: "
-XFAIL.update({
-    ("solo8", "stairs-30deg"): _SOLO8 + "18 steps, then step 19, LF: the body shift "
-    "puts the RH shin under 0.05 mm into the first tread at (0.270, -0.016, 0.049); LH: leg "
-    "collision; RH: swing past joint limits (13 attempts). The hit is the capsule's: one 15 mm "
-    "capsule wraps a shin 9.5 to 10.7 mm wide there; capsules fitted in slices along the mesh "
-    "reach in 44 steps, but they turned solo12's walk on the 22 degree slippery cross slope "
-    "(test_crawl_triangle) into a dead end at step 11, so they were not kept",
-})  # fmt: skip
 
 CASES = matrix_sample(COURSE_ROBOTS, COURSE_NAMES, 2)
 #: robots whose legs have no abduction joint (planner.crawl.kinematics.CrawlKinematics.planar)
