@@ -7,13 +7,13 @@ have. When no step holds at step k, the walk goes back one step (undoing it: its
 entry in the plan are removed) and plans that step again with every step already tried from
 there excluded (``next_step(state, avoid=...)``: the next foothold of the same leg, then the
 next legs); when that fails too it goes back one more, at most ``CrawlOptions.backtrack_depth``
-steps behind the deepest step reached. ``CrawlOptions.max_backtracks`` bounds the steps undone
-while stuck at one place (the count starts again once the walk gets past it), so a true dead
-end still fails after a few extra step plans. When it gives up, the plan is the one that got
-furthest, with the failure of its stuck step.
+steps behind the furthest step reached. ``CrawlOptions.max_backtracks`` bounds the steps
+undone while stuck at one place (the count starts again once the walk gets past it), so a true
+dead end still fails after a few extra step plans. When it gives up, the plan is the one that
+got furthest, with the failure of its stuck step.
 
-The plan's ``extra["backtracks"]`` says how many steps were undone and which (step number, leg,
-foothold xy in m, world frame).
+The plan's ``extra["backtracks"]`` says how many steps were undone and which (the step no step
+held at, the leg and foothold xy of the step undone; m, world frame).
 """
 
 from __future__ import annotations

@@ -44,6 +44,7 @@ from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.leg_choice import LegChoice, crawl_order_for, make_leg_choice
 from planner.crawl.motion import shift_configs
 from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
+from planner.crawl.outcome import POSITION_TOL, YAW_TOL, judge
 from planner.crawl.reasons import motion_failure, swing_failure
 from planner.crawl.regions import PlanningRegion, RegionCache
 from planner.crawl.route import Route, checked_route, parse_pose, walk_route, wrap_angle
@@ -66,8 +67,6 @@ from stability import Contact
 from stability.geometry import convex_hull
 
 STEP_DOWN = 0.3  #: leg lengths: the largest drop to a foothold the reach test sinks the body by
-POSITION_TOL = 0.05  #: m: the body ends this close to a goal pose with a yaw
-YAW_TOL = math.radians(5.0)  #: rad: and turned this close to its yaw
 
 PointLike = Sequence[float] | np.ndarray
 
@@ -293,7 +292,7 @@ class CrawlPlanner:
                     failures.append(self._region_failure(leg, reg))
                     continue
                 try:
-                    step = self._plan_leg(state, leg, reg, targets[leg], heads[leg], avoid)
+                    step = self._plan_leg_raised(state, leg, reg, targets[leg], heads[leg], avoid)
                 except PlanningFailure as exc:
                     failures += exc.failures or [
                         Failure(leg, "failed", exc.reason, text=exc.reason)
@@ -314,6 +313,32 @@ class CrawlPlanner:
                 raise PlanningFailure(short_reason(n, failures), failures)
             # Some legs settled: the others may now be chosen; choose again.
 
+    def _plan_leg_raised(
+        self,
+        state: CrawlState,
+        leg: str,
+        reg: PlanningRegion,
+        target_xy: np.ndarray,
+        heading: np.ndarray,
+        avoid: Collection[StepKey],
+    ) -> Step | None:
+        """``_plan_leg``; when every foothold failed and a link met the terrain in one of the
+        tries (a shin or thigh on a rim), the leg again with the nominal body raised by
+        ``options.rim_raise`` leg lengths (world z): a higher hip lifts the leg clear of the
+        rim and away from the joint limits the lowered poses met."""
+        try:
+            return self._plan_leg(state, leg, reg, target_xy, heading, avoid)
+        except PlanningFailure as exc:
+            hit = any(_met_terrain(f.text or f.detail) for f in exc.failures)
+            if not hit or self.options.rim_raise <= 0.0:
+                raise
+            first = exc
+        raise_by = self.options.rim_raise * self.kin.leg_length
+        try:
+            return self._plan_leg(state, leg, reg, target_xy, heading, avoid, raise_by)
+        except PlanningFailure as exc:
+            raise PlanningFailure(first.reason, first.failures + exc.failures) from None
+
     def _plan_leg(
         self,
         state: CrawlState,
@@ -322,6 +347,7 @@ class CrawlPlanner:
         target_xy: np.ndarray,
         heading: np.ndarray,
         avoid: Collection[StepKey] = (),
+        raise_by: float = 0.0,
     ) -> Step | None:
         """The step lifting ``leg`` towards ``target_xy`` (``heading``: the foot's local
         direction of motion); ``None`` when the best foothold is where the foot already
@@ -329,6 +355,7 @@ class CrawlPlanner:
         kin, opt = self.kin, self.options
         rot_nom = self.body_rotation(state, state.contacts)
         p_nom = self.nominal.base(state.contacts, rot_nom)
+        p_nom[2] += raise_by
         # Expected body pose after the step (for the reach test of the stepping leg): moved
         # and turned with the feet's centre, at the height and tilt of now (a target over a
         # gap must not lower the body towards its floor).
@@ -371,7 +398,7 @@ class CrawlPlanner:
                                   (p_after, rot_after))  # fmt: skip
             if tries and np.linalg.norm(tries[0].position[:2] - here[:2]) < 0.015:
                 return None  # already on the first clear foothold
-        if avoid:
+        if avoid:  # backtracking to this state: the steps already tried from it
             tries = [fh for fh in tries if step_key(leg, fh.position) not in avoid]
         for fh in tries:
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
@@ -592,7 +619,7 @@ class CrawlPlanner:
         base_err = self.distance_to_goal(state)
         pos_err, yaw_err = self.pose_error(state)
         if plan.reason is None:
-            self._judge(plan, state, base_err, pos_err, yaw_err)
+            judge(plan, state, self.goal_tolerance, base_err, pos_err, yaw_err)
         plan.extra["stats"] = {
             "seconds": time.perf_counter() - t_start,
             "backtracks": len(plan.extra["backtracks"]["undone"]),
@@ -604,33 +631,6 @@ class CrawlPlanner:
             "goal_position_error": pos_err,
             "goal_yaw_error_deg": math.degrees(yaw_err),
         }
-
-    def _judge(
-        self, plan: Plan, state: CrawlState, base_err: float, pos_err: float, yaw_err: float
-    ) -> None:
-        """Status and reason of a walk that ended without a failure."""
-        if state.goal_yaw is None:
-            if base_err <= self.goal_tolerance:
-                plan.status = "reached"
-            else:
-                plan.reason = (
-                    f"stopped with the feet centred {base_err:.3f} m from their place at the "
-                    f"goal (tolerance {self.goal_tolerance:.3f} m)"
-                )
-            return
-        if pos_err <= POSITION_TOL and yaw_err <= YAW_TOL:
-            plan.status = "reached"
-            return
-        settled = [leg for leg in LEGS if leg in state.settled]
-        why = (
-            f"the {', '.join(settled)} feet found no foothold nearer their final targets"
-            if settled
-            else "the body pose over the final footholds"
-        )
-        plan.reason = (
-            f"stopped with the body {pos_err:.3f} m and {math.degrees(yaw_err):.1f} deg from the "
-            f"goal pose (tolerance {POSITION_TOL:.2f} m, {math.degrees(YAW_TOL):.0f} deg): {why}"
-        )
 
     def _final_stand(self, plan: Plan, state: CrawlState) -> CrawlState:
         safe = self.four_foot_safe_set(state.contacts)
@@ -652,6 +652,11 @@ class CrawlPlanner:
         emit_stand(plan, self.kin, new.q, new.contacts, new.safe_set, self.margin,
                    self.options.stand_time)  # fmt: skip
         return new
+
+
+def _met_terrain(text: str) -> bool:
+    """Whether a failure's text says a link met the terrain (``CollisionReport.describe``)."""
+    return " inside the " in text or " hits " in text
 
 
 def _goal_of(state: CrawlState) -> np.ndarray:
