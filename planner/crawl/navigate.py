@@ -370,9 +370,17 @@ def _joined(first: Plan, more: Plan) -> Plan:
     first.status, first.reason = more.status, more.reason
     first.goal_yaw = more.goal_yaw
     first.extra.pop("failures", None)
+    before = first.extra.get("backtracks", {"count": 0, "undone": []})
     for key, value in more.extra.items():
         if key not in ("route", "planner"):
             first.extra[key] = value
+    if "backtracks" in more.extra:  # the steps undone over the whole walk
+        after = more.extra["backtracks"]
+        first.extra["backtracks"] = {
+            "count": before["count"] + after["count"],
+            "undone": before["undone"] + after["undone"],
+        }
+        first.extra.setdefault("stats", {})["backtracks"] = first.extra["backtracks"]["count"]
     return first
 
 

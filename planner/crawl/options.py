@@ -57,9 +57,6 @@ class CrawlOptions:
             0: greedy, never undo (``planner.crawl.backtrack``).
         backtrack_depth: how many steps behind the furthest step reached the walk may go
             back.
-        rim_raise: when every foothold of a leg failed and a link met the terrain in one of
-            the tries (a shin on a stair rim), the leg is tried again with the nominal body
-            this many leg lengths higher (0, the default: never).
         goal_tolerance: the walk has reached the goal when the feet's centre is this close (m)
             to where it is when the robot stands at the goal (default: half a stride).
         crawl_order: the default lift-off order used to break ties.
@@ -100,7 +97,6 @@ class CrawlOptions:
     max_steps: int = 200
     max_backtracks: int = 6
     backtrack_depth: int = 2
-    rim_raise: float = 0.0
     goal_tolerance: float | None = None
     crawl_order: tuple[str, ...] = CRAWL_ORDER
     leg_choice: str = "progress"
@@ -152,10 +148,6 @@ class CrawlOptions:
         integer(self.max_steps, "options.max_steps", minimum=0)
         integer(self.max_backtracks, "options.max_backtracks", minimum=0)
         integer(self.backtrack_depth, "options.backtrack_depth", minimum=1)
-        if not (is_real(self.rim_raise) and 0 <= self.rim_raise <= 1):
-            raise InputError(
-                f"options.rim_raise: must be in [0, 1] leg lengths, got {self.rim_raise!r}"
-            )
         integer(self.polyhedral_edges, "options.polyhedral_edges", minimum=3)
         a = self.max_com_acceleration
         if a is not None and not (is_real(a) and math.isfinite(a) and 0 < a <= 1000.0):

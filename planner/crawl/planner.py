@@ -292,7 +292,7 @@ class CrawlPlanner:
                     failures.append(self._region_failure(leg, reg))
                     continue
                 try:
-                    step = self._plan_leg_raised(state, leg, reg, targets[leg], heads[leg], avoid)
+                    step = self._plan_leg(state, leg, reg, targets[leg], heads[leg], avoid)
                 except PlanningFailure as exc:
                     failures += exc.failures or [
                         Failure(leg, "failed", exc.reason, text=exc.reason)
@@ -313,32 +313,6 @@ class CrawlPlanner:
                 raise PlanningFailure(short_reason(n, failures), failures)
             # Some legs settled: the others may now be chosen; choose again.
 
-    def _plan_leg_raised(
-        self,
-        state: CrawlState,
-        leg: str,
-        reg: PlanningRegion,
-        target_xy: np.ndarray,
-        heading: np.ndarray,
-        avoid: Collection[StepKey],
-    ) -> Step | None:
-        """``_plan_leg``; when every foothold failed and a link met the terrain in one of the
-        tries (a shin or thigh on a rim), the leg again with the nominal body raised by
-        ``options.rim_raise`` leg lengths (world z): a higher hip lifts the leg clear of the
-        rim and away from the joint limits the lowered poses met."""
-        try:
-            return self._plan_leg(state, leg, reg, target_xy, heading, avoid)
-        except PlanningFailure as exc:
-            hit = any(_met_terrain(f.text or f.detail) for f in exc.failures)
-            if not hit or self.options.rim_raise <= 0.0:
-                raise
-            first = exc
-        raise_by = self.options.rim_raise * self.kin.leg_length
-        try:
-            return self._plan_leg(state, leg, reg, target_xy, heading, avoid, raise_by)
-        except PlanningFailure as exc:
-            raise PlanningFailure(first.reason, first.failures + exc.failures) from None
-
     def _plan_leg(
         self,
         state: CrawlState,
@@ -347,7 +321,6 @@ class CrawlPlanner:
         target_xy: np.ndarray,
         heading: np.ndarray,
         avoid: Collection[StepKey] = (),
-        raise_by: float = 0.0,
     ) -> Step | None:
         """The step lifting ``leg`` towards ``target_xy`` (``heading``: the foot's local
         direction of motion); ``None`` when the best foothold is where the foot already
@@ -355,7 +328,6 @@ class CrawlPlanner:
         kin, opt = self.kin, self.options
         rot_nom = self.body_rotation(state, state.contacts)
         p_nom = self.nominal.base(state.contacts, rot_nom)
-        p_nom[2] += raise_by
         # Expected body pose after the step (for the reach test of the stepping leg): moved
         # and turned with the feet's centre, at the height and tilt of now (a target over a
         # gap must not lower the body towards its floor).
@@ -652,11 +624,6 @@ class CrawlPlanner:
         emit_stand(plan, self.kin, new.q, new.contacts, new.safe_set, self.margin,
                    self.options.stand_time)  # fmt: skip
         return new
-
-
-def _met_terrain(text: str) -> bool:
-    """Whether a failure's text says a link met the terrain (``CollisionReport.describe``)."""
-    return " inside the " in text or " hits " in text
 
 
 def _goal_of(state: CrawlState) -> np.ndarray:

@@ -9,12 +9,15 @@ import dataclasses
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
+from planner.crawl import CrawlOptions
 from planner.crawl.backtrack import step_key, walk_steps
 from planner.crawl.state import CrawlState, Failure, PlanningFailure
 from planner.plan import Plan, Step
 from robots import LEGS
 from stability import Contact
+from stability.errors import InputError
 
 #: stance path (the footholds' x taken so far) -> the steps that hold from it, best first
 #: (leg, x); a path absent here is a stance from which no step holds
@@ -125,3 +128,9 @@ def test_a_true_dead_end_gives_up_after_its_budget_with_the_furthest_failure():
     assert len(plan.frames) == (2 + 1) + (3 + 1)
     # the two steps, the first stuck call, then per step undone its re-plan and the stuck call
     assert walker.calls == 2 + 1 + 2 * 2
+
+
+def test_backtrack_options_are_checked():
+    for bad in ({"max_backtracks": -1}, {"backtrack_depth": 0}, {"max_backtracks": 1.5}):
+        with pytest.raises(InputError, match=next(iter(bad))):
+            CrawlOptions(**bad).validate()

@@ -103,20 +103,18 @@ STANDING = [
         True,
         marks=pytest.mark.xfail(
             strict=True,
-            reason="leg collisions checked (the default): step 17, RH: no body pose, RF (third "
-            "8 cm tread, x=0.76) 16.4 mm out of reach at lift-off; LF's swing onto that tread "
-            "puts its shin 0.1-4.3 mm into its rim (x=0.70) at s=0.90-0.95. The cause, step 11: "
-            "RH on the ground at x=0.059, LH on tread 1, the front feet on tread 2; its 7 tries "
-            "onto tread 1 (x=0.26) fail: the body shift puts the RH thigh 0.1 mm into the rim "
-            "(x=0.19, z=0.107), 4 swings its shin 3.5-9.6 mm into it at s=0.70-0.85 (10 cm "
-            "higher and straight up-and-down arcs included), the QP at joint limits; footholds "
-            "at x=0.29-0.35 clear the rim but push HR_HAA past -0.9 rad by up to 0.026 rad at "
-            "s=0.30-0.35 (the foot lifted to 0.144 m, its hip at 0.231 m before the shift, "
-            "the body pitched 20 deg); at steps 13-17 it fails again (HR_HAA on swings to "
-            "x=0.15; CoM margin 0.019 < 0.019 m) while the other legs climb on. A nominal body "
-            "3 cm higher (CrawlOptions(body_height=0.262)) reaches the goal in 19 steps; a base "
-            "raised by the stair noses above the feet's plane (2.7 cm here) did too, but lifted "
-            "anymal's by up to 5.8 cm on its 30 deg stairs course and left its feet unreachable",
+            reason="leg collisions checked (the default), with the sliced shin capsules and "
+            "the backtracking: step 13, RH: leg collision, closest: foothold (0.15, -0.19), the "
+            "body shift puts the LH shin 1.0 mm into the terrain at (0.193, 0.186, 0.092); LF: "
+            "its swing's CoM acceleration 5.25 m/s^2 out of the region; LH: its swing hits. 6 "
+            "steps undone (5 RF footholds at (0.63-0.64, -0.15 to -0.18) at step 12, then RF "
+            "at step 11, the backtrack depth of 2): no alternative holds; with 20 undone, 7 "
+            "steps deep it was still searching after 18 min CPU. Retrying a leg whose link met "
+            "the terrain with the body 0.1 leg lengths higher (tried) fails the same way. "
+            "Before (one 15 mm shin capsule, greedy): step 17, RF 16.4 mm out of reach; the "
+            "cause from step 11, RH left on the ground (its shin on the first rim, footholds "
+            "further off push HR_HAA past -0.9 rad). A nominal body 3 cm higher "
+            "(CrawlOptions(body_height=0.262)) reached in 19 steps with the one capsule",
         ),
     ),
     ("a1", "stones:size=0.18,gap=0.05,start=-0.5", 0.4, True),

@@ -270,25 +270,27 @@ def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
             "solo12",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="step 15, no leg lifts: LF never leaves the ground before the first "
-                "10 cm rim (x=0.38): its 9 tries onto tread 1 (x=0.44-0.48) fail, the swing's "
-                "FL_HFE past its 1.45 rad limit by 0.08-0.11 rad (steps 6-8: the foot lifted "
-                "0.10 m rise + 4.8 cm clearance), the swing's gravito-inertial margin -0.025 to "
-                "-0.065 m (9-10), FL_KFE past its limit by 0.004-0.016 rad (12-13), then out "
-                "of reach; the right legs climb on, the body yaws 9.9 deg, and at step 15 RF "
-                "keeps 0.019 < 0.019 m of CoM margin at touchdown",
+                reason="with the backtracking (6 steps undone at most per place, 2 deep): "
+                "step 17, LF: swing foot unreachable by 0.001 m onto (0.44, 0.15), tread 1 "
+                "after the first 10 cm rim (x=0.38); RF, RH: region too small; LH: its swing's "
+                "CoM acceleration 3.85 m/s^2 out of the region (10 attempts). Greedy it "
+                "stopped at step 15: LF's tries onto tread 1 put FL_HFE past its 1.45 rad "
+                "limit by 0.08-0.11 rad (the foot lifted 0.10 m rise + 4.8 cm clearance)",
             ),
         ),
         pytest.param(
             "a1",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="step 14, every leg: front feet on tread 1 (x=0.48-0.52), hind ones "
-                "on the ground (x=0.30-0.32); the front swings onto tread 2 put the calf 0.7-4.7 "
-                "mm into its rim (x=0.57, z=0.21) at s=0.85-0.90 and the raised arcs fold the "
-                "calf past its -2.7 rad limit by 0.001-0.15 rad; the hind swings onto tread 1 "
-                "put the calf 0.7-7.0 mm into its rim (x=0.37) at s=0.75-0.85 and the raised "
-                "arcs push the hip abduction past 0.8 rad by 0.001-0.065 rad",
+                reason="with the backtracking (6 steps undone at most per place, 2 deep): "
+                "step 14, every leg's swing past a joint limit, closest LH onto (0.46, 0.14) "
+                "by 0.001 rad (16 attempts). The greedy walk stopped at the same step: front "
+                "feet on tread 1 (x=0.48-0.52), "
+                "hind ones on the ground (x=0.30-0.32); the front swings onto tread 2 put the "
+                "calf 0.7-4.7 mm into its rim (x=0.57, z=0.21) at s=0.85-0.90 and the raised "
+                "arcs fold the calf past its -2.7 rad limit by 0.001-0.15 rad; the hind swings "
+                "onto tread 1 put the calf 0.7-7.0 mm into its rim (x=0.37) at s=0.75-0.85 and "
+                "the raised arcs push the hip abduction past 0.8 rad by 0.001-0.065 rad",
             ),
         ),
     ],
