@@ -204,21 +204,24 @@ def test_a_stuck_walk_is_rerouted_and_the_joined_plan_holds() -> None:
     """A step that fails mid-walk (made to fail once, at step 6, as a stuck foothold ahead
     would) is re-routed around the failed foothold from the last frame: the joined plan reaches
     the goal pose and every frame, across the join too, passes the independent checks."""
+    from planner.crawl import CrawlOptions
     from planner.crawl.navigate import Navigator
     from planner.crawl.state import Failure, PlanningFailure
 
     robot = robots.load("a1")
     terrain = terrain_from_spec("flat")
-    nav = Navigator(robot, terrain)
+    # greedy: the one made-up failure below is a stance the backtracking (test_backtrack.py)
+    # would step around by taking another step before it; here the re-route is under test
+    nav = Navigator(robot, terrain, CrawlOptions(max_backtracks=0))
     real_next = nav.planner.next_step
     calls = {"n": 0}
 
-    def next_step(state):
+    def next_step(state, avoid=()):
         calls["n"] += 1
         if calls["n"] == 6:
             f = Failure("LF", "no foothold", "made to fail", 0.01, foothold=(0.45, 0.1), step=6)
             raise PlanningFailure("step 6, LF: made to fail", [f])
-        return real_next(state)
+        return real_next(state, avoid)
 
     nav.planner.next_step = next_step
     goal = (1.3, 0.0, 0.0)
