@@ -37,7 +37,7 @@ def step_key(leg: str, xy: Any) -> StepKey:
 class _Walker(Protocol):
     options: Any
 
-    def next_step(self, state: CrawlState, avoid: Any = ...) -> Step | None: ...
+    def next_step(self, state: CrawlState, avoid: Any = ..., failed: Any = ...) -> Step | None: ...
 
     def apply(self, state: CrawlState, step: Step) -> CrawlState: ...
 
@@ -45,7 +45,8 @@ class _Walker(Protocol):
 @dataclass
 class _Taken:
     """One step taken: the state before it, the plan's frame count before it, and the steps
-    already tried from that state (this one included)."""
+    already tried from that state (this one included, and the footholds that failed there:
+    a re-plan from the state skips them rather than failing them again)."""
 
     state: CrawlState
     frames: int
@@ -97,7 +98,8 @@ def walk_steps(
             plan.reason = f"gave up after {opt.max_steps} steps (options.max_steps)"
             break
         try:
-            step = p.next_step(state, avoid=tried)
+            failed: set[StepKey] = set()
+            step = p.next_step(state, avoid=tried, failed=failed)
         except PlanningFailure as exc:
             n = len(plan.steps)
             if furthest is None or n > len(furthest.steps):
@@ -120,7 +122,8 @@ def walk_steps(
             break
         if step is None:
             break
-        taken.append(_Taken(state, len(plan.frames), tried | {step_key(step.leg, step.foothold)}))
+        done = tried | failed | {step_key(step.leg, step.foothold)}
+        taken.append(_Taken(state, len(plan.frames), done))
         emit_step(plan, state.contacts, step)
         state = p.apply(state, step)
         tried = set()

@@ -260,7 +260,12 @@ class CrawlPlanner:
             self.margin - reg.radius,
         )
 
-    def next_step(self, state: CrawlState, avoid: Collection[StepKey] = ()) -> Step | None:
+    def next_step(
+        self,
+        state: CrawlState,
+        avoid: Collection[StepKey] = (),
+        failed: set[StepKey] | None = None,
+    ) -> Step | None:
         """Plan the next step from ``state`` (all feet down): the ``Step``, or ``None`` when
         every leg is at its final foothold (the walk is done). Raises ``PlanningFailure`` with
         a short reason (the step, the leg, the attempt closest to passing) and every attempt
@@ -268,7 +273,9 @@ class CrawlPlanner:
         first, in the order of the leg-choice rule (``options.leg_choice``, its crawl order
         turned to the direction of motion), for which a foothold and a body pose work.
         ``avoid``: steps not to take (``backtrack.step_key`` of their leg and foothold: the
-        walk backtracking to this state tries the next alternative)."""
+        walk backtracking to this state tries the next alternative). ``failed``: when given,
+        the keys of the footholds that failed from this state are added to it (a later call
+        with them in ``avoid`` skips them)."""
         t0 = time.perf_counter()
         self._ensure_route(state)
         while True:
@@ -292,7 +299,7 @@ class CrawlPlanner:
                     failures.append(self._region_failure(leg, reg))
                     continue
                 try:
-                    step = self._plan_leg(state, leg, reg, targets[leg], heads[leg], avoid)
+                    step = self._plan_leg(state, leg, reg, targets[leg], heads[leg], avoid, failed)
                 except PlanningFailure as exc:
                     failures += exc.failures or [
                         Failure(leg, "failed", exc.reason, text=exc.reason)
@@ -321,6 +328,7 @@ class CrawlPlanner:
         target_xy: np.ndarray,
         heading: np.ndarray,
         avoid: Collection[StepKey] = (),
+        failed: set[StepKey] | None = None,
     ) -> Step | None:
         """The step lifting ``leg`` towards ``target_xy`` (``heading``: the foot's local
         direction of motion); ``None`` when the best foothold is where the foot already
@@ -372,7 +380,9 @@ class CrawlPlanner:
                 return None  # already on the first clear foothold
         if avoid:  # backtracking to this state: the steps already tried from it
             tries = [fh for fh in tries if step_key(leg, fh.position) not in avoid]
-        for fh in tries:
+        for i, fh in enumerate(tries):
+            if failed is not None and i > 0:  # the foothold before this one failed
+                failed.add(step_key(leg, tries[i - 1].position))
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
             where = (float(fh.position[0]), float(fh.position[1]))
             try:
@@ -405,6 +415,8 @@ class CrawlPlanner:
             step.candidates = search.considered
             step.rejected = dict(search.rejected)
             return step
+        if failed is not None and tries:
+            failed.add(step_key(leg, tries[-1].position))
         raise PlanningFailure(short_reason(state.step_index + 1, failures), failures)
 
     def body_rotation(self, state: CrawlState, contacts: dict[str, Contact]) -> np.ndarray:

@@ -48,7 +48,7 @@ class _Scripted:
                                        backtrack_depth=depth)  # fmt: skip
         self.calls = 0
 
-    def next_step(self, state: CrawlState, avoid=()) -> Step | None:
+    def next_step(self, state: CrawlState, avoid=(), failed=None) -> Step | None:
         self.calls += 1
         path = state.path  # type: ignore[attr-defined]
         options = self.tree.get(path)

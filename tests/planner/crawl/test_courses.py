@@ -216,12 +216,12 @@ def test_a_stuck_walk_is_rerouted_and_the_joined_plan_holds() -> None:
     real_next = nav.planner.next_step
     calls = {"n": 0}
 
-    def next_step(state, avoid=()):
+    def next_step(state, avoid=(), failed=None):
         calls["n"] += 1
         if calls["n"] == 6:
             f = Failure("LF", "no foothold", "made to fail", 0.01, foothold=(0.45, 0.1), step=6)
             raise PlanningFailure("step 6, LF: made to fail", [f])
-        return real_next(state, avoid)
+        return real_next(state, avoid, failed)
 
     nav.planner.next_step = next_step
     goal = (1.3, 0.0, 0.0)
