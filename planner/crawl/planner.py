@@ -30,19 +30,21 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 
 import numpy as np
 
 from planner.crawl.actuation_region import ActuationModel
+from planner.crawl.backtrack import StepKey, step_key, walk_steps
 from planner.crawl.body_pose import halfplanes
 from planner.crawl.collisions import LegCollisions
 from planner.crawl.footholds import Foothold, search_footholds
-from planner.crawl.frames import emit_shift, emit_stand, emit_step
+from planner.crawl.frames import emit_shift, emit_stand
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.leg_choice import LegChoice, crawl_order_for, make_leg_choice
 from planner.crawl.motion import shift_configs
 from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
+from planner.crawl.outcome import POSITION_TOL, YAW_TOL, judge
 from planner.crawl.reasons import motion_failure, swing_failure
 from planner.crawl.regions import PlanningRegion, RegionCache
 from planner.crawl.route import Route, checked_route, parse_pose, walk_route, wrap_angle
@@ -65,8 +67,6 @@ from stability import Contact
 from stability.geometry import convex_hull
 
 STEP_DOWN = 0.3  #: leg lengths: the largest drop to a foothold the reach test sinks the body by
-POSITION_TOL = 0.05  #: m: the body ends this close to a goal pose with a yaw
-YAW_TOL = math.radians(5.0)  #: rad: and turned this close to its yaw
 
 PointLike = Sequence[float] | np.ndarray
 
@@ -260,13 +260,22 @@ class CrawlPlanner:
             self.margin - reg.radius,
         )
 
-    def next_step(self, state: CrawlState) -> Step | None:
+    def next_step(
+        self,
+        state: CrawlState,
+        avoid: Collection[StepKey] = (),
+        failed: set[StepKey] | None = None,
+    ) -> Step | None:
         """Plan the next step from ``state`` (all feet down): the ``Step``, or ``None`` when
         every leg is at its final foothold (the walk is done). Raises ``PlanningFailure`` with
         a short reason (the step, the leg, the attempt closest to passing) and every attempt
         in ``failures`` when no leg, foothold or body pose works. The lift-off leg is the
         first, in the order of the leg-choice rule (``options.leg_choice``, its crawl order
-        turned to the direction of motion), for which a foothold and a body pose work."""
+        turned to the direction of motion), for which a foothold and a body pose work.
+        ``avoid``: steps not to take (``backtrack.step_key`` of their leg and foothold: the
+        walk backtracking to this state tries the next alternative). ``failed``: when given,
+        the keys of the footholds that failed from this state are added to it (a later call
+        with them in ``avoid`` skips them)."""
         t0 = time.perf_counter()
         self._ensure_route(state)
         while True:
@@ -290,7 +299,7 @@ class CrawlPlanner:
                     failures.append(self._region_failure(leg, reg))
                     continue
                 try:
-                    step = self._plan_leg(state, leg, reg, targets[leg], heads[leg])
+                    step = self._plan_leg(state, leg, reg, targets[leg], heads[leg], avoid, failed)
                 except PlanningFailure as exc:
                     failures += exc.failures or [
                         Failure(leg, "failed", exc.reason, text=exc.reason)
@@ -318,6 +327,8 @@ class CrawlPlanner:
         reg: PlanningRegion,
         target_xy: np.ndarray,
         heading: np.ndarray,
+        avoid: Collection[StepKey] = (),
+        failed: set[StepKey] | None = None,
     ) -> Step | None:
         """The step lifting ``leg`` towards ``target_xy`` (``heading``: the foot's local
         direction of motion); ``None`` when the best foothold is where the foot already
@@ -367,7 +378,11 @@ class CrawlPlanner:
                                   (p_after, rot_after))  # fmt: skip
             if tries and np.linalg.norm(tries[0].position[:2] - here[:2]) < 0.015:
                 return None  # already on the first clear foothold
-        for fh in tries:
+        if avoid:  # backtracking to this state: the steps already tried from it
+            tries = [fh for fh in tries if step_key(leg, fh.position) not in avoid]
+        for i, fh in enumerate(tries):
+            if failed is not None and i > 0:  # the foothold before this one failed
+                failed.add(step_key(leg, tries[i - 1].position))
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
             where = (float(fh.position[0]), float(fh.position[1]))
             try:
@@ -400,6 +415,8 @@ class CrawlPlanner:
             step.candidates = search.considered
             step.rejected = dict(search.rejected)
             return step
+        if failed is not None and tries:
+            failed.add(step_key(leg, tries[-1].position))
         raise PlanningFailure(short_reason(state.step_index + 1, failures), failures)
 
     def body_rotation(self, state: CrawlState, contacts: dict[str, Contact]) -> np.ndarray:
@@ -567,29 +584,17 @@ class CrawlPlanner:
                    opt.stand_time)  # fmt: skip
         path = state.route
         length = path.length - state.progress0
-        done = 0.0
-        step_times = []
-        while True:
-            if len(plan.steps) >= opt.max_steps:
-                plan.reason = f"gave up after {opt.max_steps} steps (options.max_steps)"
-                break
-            try:
-                step = self.next_step(state)
-            except PlanningFailure as exc:
-                plan.reason = exc.reason
-                plan.extra["failures"] = [f.to_dict() for f in exc.failures]
-                break
-            if step is None:
-                break
-            step_times.append(step.seconds)
-            emit_step(plan, state.contacts, step)
-            state = self.apply(state, step)
-            plan.steps.append(step)
+        done = [0.0]
+
+        def progress(now: CrawlState) -> None:
             if opt.progress is not None:
-                p, _ = self.kin.base(state.q)
-                along = path.project(p[:2]) - state.progress0
-                done = max(done, along / length if length > 0 else 1.0)  # never backwards
-                opt.progress(len(plan.steps), max(0.0, min(1.0, done)))
+                p, _ = self.kin.base(now.q)
+                along = path.project(p[:2]) - now.progress0
+                done[0] = max(done[0], along / length if length > 0 else 1.0)  # never back
+                opt.progress(len(plan.steps), max(0.0, min(1.0, done[0])))
+
+        state, _ = walk_steps(self, plan, state, progress)
+        step_times = [st.seconds for st in plan.steps]
         if plan.reason is None:
             try:
                 state = self._final_stand(plan, state)
@@ -598,9 +603,10 @@ class CrawlPlanner:
         base_err = self.distance_to_goal(state)
         pos_err, yaw_err = self.pose_error(state)
         if plan.reason is None:
-            self._judge(plan, state, base_err, pos_err, yaw_err)
+            judge(plan, state, self.goal_tolerance, base_err, pos_err, yaw_err)
         plan.extra["stats"] = {
             "seconds": time.perf_counter() - t_start,
+            "backtracks": len(plan.extra["backtracks"]["undone"]),
             "step_seconds_median": float(np.median(step_times)) if step_times else None,
             "regions": self.region_count,
             "region_seconds": self.region_seconds,
@@ -609,33 +615,6 @@ class CrawlPlanner:
             "goal_position_error": pos_err,
             "goal_yaw_error_deg": math.degrees(yaw_err),
         }
-
-    def _judge(
-        self, plan: Plan, state: CrawlState, base_err: float, pos_err: float, yaw_err: float
-    ) -> None:
-        """Status and reason of a walk that ended without a failure."""
-        if state.goal_yaw is None:
-            if base_err <= self.goal_tolerance:
-                plan.status = "reached"
-            else:
-                plan.reason = (
-                    f"stopped with the feet centred {base_err:.3f} m from their place at the "
-                    f"goal (tolerance {self.goal_tolerance:.3f} m)"
-                )
-            return
-        if pos_err <= POSITION_TOL and yaw_err <= YAW_TOL:
-            plan.status = "reached"
-            return
-        settled = [leg for leg in LEGS if leg in state.settled]
-        why = (
-            f"the {', '.join(settled)} feet found no foothold nearer their final targets"
-            if settled
-            else "the body pose over the final footholds"
-        )
-        plan.reason = (
-            f"stopped with the body {pos_err:.3f} m and {math.degrees(yaw_err):.1f} deg from the "
-            f"goal pose (tolerance {POSITION_TOL:.2f} m, {math.degrees(YAW_TOL):.0f} deg): {why}"
-        )
 
     def _final_stand(self, plan: Plan, state: CrawlState) -> CrawlState:
         safe = self.four_foot_safe_set(state.contacts)

@@ -32,15 +32,6 @@ DEAD_END_CPU = 5.0  #: s: a dead end fails faster than this
 
 #: (robot, course) -> why it does not reach yet (strict: the test fails once it does)
 XFAIL: dict[tuple[str, str], str] = {}
-_SOLO8 = "solo8 (sagittal legs) measured with leg collisions on: "
-XFAIL.update({
-    ("solo8", "stairs-30deg"): _SOLO8 + "18 steps, then step 19, LF: the body shift "
-    "puts the RH shin under 0.05 mm into the first tread at (0.270, -0.016, 0.049); LH: leg "
-    "collision; RH: swing past joint limits (13 attempts). The hit is the capsule's: one 15 mm "
-    "capsule wraps a shin 9.5 to 10.7 mm wide there; capsules fitted in slices along the mesh "
-    "reach in 44 steps, but they turned solo12's walk on the 22 degree slippery cross slope "
-    "(test_crawl_triangle) into a dead end at step 11, so they were not kept",
-})  # fmt: skip
 
 CASES = matrix_sample(COURSE_ROBOTS, COURSE_NAMES, 2)
 #: robots whose legs have no abduction joint (planner.crawl.kinematics.CrawlKinematics.planar)
@@ -213,21 +204,24 @@ def test_a_stuck_walk_is_rerouted_and_the_joined_plan_holds() -> None:
     """A step that fails mid-walk (made to fail once, at step 6, as a stuck foothold ahead
     would) is re-routed around the failed foothold from the last frame: the joined plan reaches
     the goal pose and every frame, across the join too, passes the independent checks."""
+    from planner.crawl import CrawlOptions
     from planner.crawl.navigate import Navigator
     from planner.crawl.state import Failure, PlanningFailure
 
     robot = robots.load("a1")
     terrain = terrain_from_spec("flat")
-    nav = Navigator(robot, terrain)
+    # greedy: the one made-up failure below is a stance the backtracking (test_backtrack.py)
+    # would step around by taking another step before it; here the re-route is under test
+    nav = Navigator(robot, terrain, CrawlOptions(max_backtracks=0))
     real_next = nav.planner.next_step
     calls = {"n": 0}
 
-    def next_step(state):
+    def next_step(state, avoid=(), failed=None):
         calls["n"] += 1
         if calls["n"] == 6:
             f = Failure("LF", "no foothold", "made to fail", 0.01, foothold=(0.45, 0.1), step=6)
             raise PlanningFailure("step 6, LF: made to fail", [f])
-        return real_next(state)
+        return real_next(state, avoid, failed)
 
     nav.planner.next_step = next_step
     goal = (1.3, 0.0, 0.0)
