@@ -6,6 +6,9 @@ Ray nodes; with ``--cells N``, an N-cell sweep run for real.
     PYTHONPATH=. python benchmarks/bench_sweep.py [--throughput 6] [--trivial 40] [--sample 6]
                                                   [--no-ray]
     PYTHONPATH=. nice -n 19 python benchmarks/bench_sweep.py --cells 1000 [--workers 2]
+    PYTHONPATH=. nice -n 10 python benchmarks/bench_sweep.py --spec benchmarks/sweep_10k.toml \
+        --out runs/10k [--workers 2]          # resumable: re-run the same line to go on
+    PYTHONPATH=. python benchmarks/bench_sweep.py --summarize runs/10k
 
 Cost: cells run one by one in this process after warm-up (CPU and wall per cell), a sample of
 the issue's example spec (solo12 and a1, 1 m on rough and sloped ground) and of the cheap spec
@@ -14,19 +17,32 @@ local backend with 1 and 2 workers, timed from the first row to the last (start-
 apart). Overhead: cells that raise at once (``faults = ["raise"]``, no planning). ``--cells N``:
 ``run_sweep`` over N cheap cells into a fresh directory: wall time, cells/s, the driver's CPU per
 row, the table's size, the resume time (a re-run with every cell done) and the driver's RSS
-along the run. On a loaded machine compare the ratios of one run, not the wall times.
+along the run. ``--spec FILE --out DIR``: one segment of a resumable sweep of any spec (the
+cells already in DIR are skipped): its wall time, cells/s, the cells' CPU (``cpu_seconds``),
+cells per CPU second, failures and errors, a line every 1 % of the cells. ``--summarize DIR``:
+the table's summary (status per robot, steps, margins, CPU per cell, by swept parameter).
+On a loaded machine compare the ratios of one run (and cells per CPU second), not wall times.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import statistics
 import tempfile
 import time
 from pathlib import Path
 
-from planner.sweep import CellOptions, parse_spec, prepare, run_cell, run_sweep
+from planner.sweep import (
+    CellOptions,
+    load_spec,
+    parse_spec,
+    prepare,
+    read_results,
+    run_cell,
+    run_sweep,
+)
 from planner.sweep.local import run_local
 from planner.sweep.table import JOURNAL, ResultTable
 
@@ -166,6 +182,90 @@ def sweep_run(cells: int, workers: int, out: Path) -> None:
           f"(extrapolated from {cells} measured cells, not run)")  # fmt: skip
 
 
+def spec_segment(path: Path, workers: int, out: Path) -> None:
+    """One segment of the resumable sweep ``path`` into ``out`` (``--spec``)."""
+    spec = load_spec(path)
+    total = spec.count()
+    cpu: list[float] = []
+    status: dict[str, int] = {}
+    every = max(1, total // 100)
+
+    def on_row(row: dict) -> None:
+        cpu.append(float(row.get("cpu_seconds") or 0.0))
+        status[row["status"]] = status.get(row["status"], 0) + 1
+        if len(cpu) % every == 0:
+            at = time.perf_counter() - w0
+            print(f"  {len(cpu)} rows at {at:.0f} s ({len(cpu) / at:.3f} cells/s), cells' CPU "
+                  f"{sum(cpu):.0f} s ({len(cpu) / max(sum(cpu), 1e-9):.3f} cells/CPU s), "
+                  f"{status}", flush=True)  # fmt: skip
+
+    print(f"{path}: {total} cells into {out}, {workers} workers, nice {os.nice(0)}, "
+          f"started {time.strftime('%H:%M:%S', time.gmtime())} UTC", flush=True)  # fmt: skip
+    c0, w0 = time.process_time(), time.perf_counter()
+    try:
+        result = run_sweep(spec, out, workers=workers, progress=False, on_row=on_row)
+    finally:
+        wall, driver = time.perf_counter() - w0, time.process_time() - c0
+        n, busy = len(cpu), sum(cpu)
+        print(f"segment: {n} cells in {wall:.0f} s wall ({n / max(wall, 1e-9):.3f} cells/s), "
+              f"cells' CPU {busy:.0f} s ({busy / max(n, 1):.3f} s per cell, "
+              f"{n / max(busy, 1e-9):.3f} cells per CPU s), driver CPU {driver:.1f} s, "
+              f"{status}, ended {time.strftime('%H:%M:%S', time.gmtime())} UTC",
+              flush=True)  # fmt: skip
+    print(f"sweep: {result.cells} cells, {result.skipped} done before, {result.ran} now, "
+          f"{result.failed} failed, {result.errors} errors")  # fmt: skip
+
+
+def summarize(out: Path) -> None:
+    """A markdown summary of the table in ``out`` (``--summarize``)."""
+    import numpy as np
+
+    rows = read_results(out).to_pylist()
+    print(f"{len(rows)} rows in {out}\n")
+    print("| robot | cells | reached | failed | error | verified | steps (median, max) | "
+          "min margin mm (min, median) | CPU s per cell (median, p90, sum) |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    for robot in sorted({r["robot"] for r in rows}):
+        rs = [r for r in rows if r["robot"] == robot]
+        st = [r["status"] for r in rs]
+        ok = [r for r in rs if r["status"] == "reached"]
+        steps = [r["steps"] for r in ok] or [0]
+        mm = [1e3 * r["min_margin"] for r in ok if r["min_margin"] is not None] or [np.nan]
+        cpu = [r["cpu_seconds"] for r in rs if r.get("cpu_seconds") is not None] or [np.nan]
+        ver = sum(1 for r in rs if r.get("verified"))
+        print(f"| {robot} | {len(rs)} | {st.count('reached')} | {st.count('failed')} | "
+              f"{st.count('error')} | {ver} | {np.median(steps):.0f}, {max(steps)} | "
+              f"{min(mm):.1f}, {np.median(mm):.1f} | {np.median(cpu):.3f}, "
+              f"{np.quantile(cpu, 0.9):.3f}, {np.nansum(cpu):.0f} |")  # fmt: skip
+    params = sorted({k for r in rows for k in r if k.startswith("param:")})
+    for p in params:
+        vals = np.array([r[p] for r in rows if r[p] is not None], dtype=float)
+        if len(np.unique(vals)) < 2:
+            continue
+        edges = np.quantile(vals, np.linspace(0, 1, 6))
+        print(f"\n| {p} bin | robot | cells | reached | median min margin mm |")
+        print("|---|---|---|---|---|")
+        for k, (lo, hi) in enumerate(itertools.pairwise(edges)):
+            last = k == len(edges) - 2
+            for robot in sorted({r["robot"] for r in rows}):
+                rs = [r for r in rows if r["robot"] == robot and r[p] is not None
+                      and lo <= r[p] and (r[p] < hi or (last and r[p] <= hi))]  # fmt: skip
+                ok = [1e3 * r["min_margin"] for r in rs
+                      if r["status"] == "reached" and r["min_margin"] is not None]  # fmt: skip
+                med = f"{np.median(ok):.1f}" if ok else "-"
+                print(f"| {lo:.4g}..{hi:.4g} | {robot} | {len(rs)} | "
+                      f"{sum(r['status'] == 'reached' for r in rs)} | {med} |")  # fmt: skip
+    reasons: dict[str, int] = {}
+    for r in rows:
+        if r["status"] != "reached":
+            key = f"{r['robot']} {r['status']}: {(r['reason'] or r['error'] or '')[:80]}"
+            reasons[key] = reasons.get(key, 0) + 1
+    if reasons:
+        print("\n| robot, status: reason or error | cells |\n|---|---|")
+        for k, v in sorted(reasons.items(), key=lambda kv: -kv[1])[:15]:
+            print(f"| {k} | {v} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cells", type=int, default=None, help="run an N-cell sweep (cheap spec)")
@@ -175,7 +275,17 @@ def main() -> None:
     ap.add_argument("--trivial", type=int, default=40, help="no-op cells of the overhead runs")
     ap.add_argument("--sample", type=int, default=6, help="cells of each cost distribution")
     ap.add_argument("--no-ray", action="store_true")
+    ap.add_argument("--spec", default=None, help="run (or resume) this spec into --out")
+    ap.add_argument("--summarize", default=None, help="summarise the table of this directory")
     args = ap.parse_args()
+    if args.summarize is not None:
+        summarize(Path(args.summarize))
+        return
+    if args.spec is not None:
+        if args.out is None:
+            ap.error("--spec needs --out (the directory a re-run resumes)")
+        spec_segment(Path(args.spec), args.workers, Path(args.out))
+        return
     if args.cells is not None:
         if args.out is not None:
             sweep_run(args.cells, args.workers, Path(args.out))

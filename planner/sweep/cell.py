@@ -70,7 +70,7 @@ def init_worker(robot_names: tuple[str, ...]) -> None:
 
 def run_cell(cell: Cell, options: CellOptions = CellOptions()) -> dict[str, Any]:
     """Plan the cell, check the plan's frames, simulate it when asked: its table row."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row = input_row(cell)
     try:
         _inject(cell.fault)
@@ -79,6 +79,7 @@ def run_cell(cell: Cell, options: CellOptions = CellOptions()) -> dict[str, Any]
     except Exception as exc:  # a cell's own error is its row, the sweep goes on
         row.update(status="error", error=f"{type(exc).__name__}: {exc}"[:1000])
     row["seconds"] = time.perf_counter() - t0
+    row["cpu_seconds"] = time.process_time() - c0
     return row
 
 

@@ -99,23 +99,27 @@ def run_local(
         pool = ProcessPoolExecutor(1, mp_context=ctx, initializer=init_worker, initargs=(robots,))
         return _Worker(pool, pool.submit(os.getpid), time.monotonic())
 
+    def hand_out() -> None:
+        while todo and idle:
+            w = idle.pop()
+            try:
+                w.future = w.pool.submit(run_cell, todo[-1], options)
+            except BrokenProcessPool:  # the idle worker died (killed from outside)
+                w.kill()
+                idle.append(new_worker())
+                continue
+            w.cell = todo.pop()
+            w.started = time.monotonic()
+            busy.append(w)
+
     try:
         idle = [new_worker() for _ in range(n)]
         while todo or busy:
-            while todo and idle:
-                w = idle.pop()
-                try:
-                    w.future = w.pool.submit(run_cell, todo[-1], options)
-                except BrokenProcessPool:  # the idle worker died (killed from outside)
-                    w.kill()
-                    idle.append(new_worker())
-                    continue
-                w.cell = todo.pop()
-                w.started = time.monotonic()
-                busy.append(w)
+            hand_out()
             futures = [w.future for w in busy if w.future is not None]
             done, _ = wait(futures, timeout=POLL, return_when=FIRST_COMPLETED)
             now = time.monotonic()
+            rows: list[dict[str, Any]] = []
             for w in list(busy):
                 assert w.future is not None and w.cell is not None
                 if w.future not in done:
@@ -124,7 +128,7 @@ def run_local(
                         w.kill()
                         busy.remove(w)
                         idle.append(new_worker())
-                        yield error_row(w.cell, w.killed, now - w.begin())
+                        rows.append(error_row(w.cell, w.killed, now - w.begin()))
                     continue
                 busy.remove(w)
                 try:
@@ -132,13 +136,17 @@ def run_local(
                 except BrokenProcessPool:
                     w.kill()
                     idle.append(new_worker())
-                    yield error_row(w.cell, DIED, now - min(now, w.begin()))
+                    rows.append(error_row(w.cell, DIED, now - min(now, w.begin())))
                     continue
                 except Exception as exc:  # e.g. a cell that cannot be sent to the worker
                     row = error_row(w.cell, f"{type(exc).__name__}: {exc}", now - w.started)
                 w.cell, w.future = None, None
                 idle.append(w)
-                yield row
+                rows.append(row)
+            # The freed workers take their next cells before the caller writes these rows
+            # (a durable write is milliseconds a worker would otherwise sit idle).
+            hand_out()
+            yield from rows
     finally:
         for w in idle + busy:
             w.kill()

@@ -66,9 +66,12 @@ COLUMNS: dict[str, tuple[pa.DataType, str]] = {
     "verify_seconds": (pa.float64(), "s, CPU time of the frame check (timing)"),
     "sim_seconds": (pa.float64(), "s, simulation wall time (timing)"),
     "seconds": (pa.float64(), "s, the cell's wall time in its worker (timing)"),
+    "cpu_seconds": (pa.float64(), "s, the cell's CPU time in its worker process (timing)"),
 }
 #: Columns that measure time: they differ from run to run (left out when tables are compared).
-TIMING = ("ms_per_step", "plan_seconds", "verify_seconds", "sim_seconds", "seconds")
+TIMING = (
+    "ms_per_step", "plan_seconds", "verify_seconds", "sim_seconds", "seconds", "cpu_seconds"
+)  # fmt: skip
 RESULTS = "results.parquet"
 JOURNAL = "journal.jsonl"
 #: The part files of earlier versions (read and folded into ``results.parquet``, never written).

@@ -65,7 +65,7 @@ def verify_plan(plan: Any, robot: Any, terrain: Any, margin: float | None = None
     data = robot.model.createData()
     lower, upper = (np.asarray(a, dtype=float) for a in robot.joint_limits)
     out = Verification()
-    regions: dict[tuple, FeasibleRegion] = {}
+    cache = _Cache()
     prev: dict[str, np.ndarray] = {}
     for i, fr in enumerate(plan.frames):
         out.frames += 1
@@ -80,7 +80,7 @@ def verify_plan(plan: Any, robot: Any, terrain: Any, margin: float | None = None
         if excess > JOINT_TOL:
             out.violations.append(f"{where}: a joint is {excess:.2e} beyond its limit")
         pin.framesForwardKinematics(robot.model, data, q)
-        contacts, feet = _stance(robot, data, terrain, fr, where, out.violations)
+        contacts, feet = _stance(robot, data, terrain, fr, where, out.violations, cache)
         for leg in set(prev) & set(feet):
             moved = float(np.linalg.norm(feet[leg] - prev[leg]))
             if moved > STILL_TOL:
@@ -93,7 +93,7 @@ def verify_plan(plan: Any, robot: Any, terrain: Any, margin: float | None = None
         if len(contacts) < 3:
             out.violations.append(f"{where}: {len(contacts)} stance contacts")
             continue
-        m = _margin(contacts, com[:2], regions, promised)
+        m = _margin(contacts, com[:2], cache, promised)
         out.min_margin = min(out.min_margin, m)
         if m < promised - MARGIN_TOL:
             out.violations.append(
@@ -103,17 +103,62 @@ def verify_plan(plan: Any, robot: Any, terrain: Any, margin: float | None = None
     return out
 
 
+@dataclass
+class _Cache:
+    """What one check computes once: the terrain at each contact point, each contact, the
+    region of each stance and the hull of a four-foot stance's three-foot regions. Stance
+    feet stay put over many frames, so most frames repeat these (the answers are the same
+    function of the same inputs: caching changes no number)."""
+
+    terrain: dict[tuple[float, float], tuple[float, np.ndarray, float]] = field(
+        default_factory=dict
+    )
+    contacts: dict[tuple, Contact] = field(default_factory=dict)
+    rkeys: dict[int, tuple] = field(default_factory=dict)
+    regions: dict[tuple, FeasibleRegion] = field(default_factory=dict)
+    hulls: dict[tuple, np.ndarray | None] = field(default_factory=dict)
+
+    def ground(self, terrain: Any, x: float, y: float) -> tuple[float, np.ndarray, float]:
+        """The terrain's height (m), unit normal and friction at (x, y)."""
+        got = self.terrain.get((x, y))
+        if got is None:
+            h = float(np.asarray(terrain.height(x, y)))
+            n = np.asarray(terrain.normal(x, y), dtype=float).reshape(3)
+            mu = float(np.asarray(terrain.friction(x, y)))
+            got = self.terrain[(x, y)] = (h, n, mu)
+        return got
+
+    def contact(self, leg: str, p: tuple[float, float, float], n: np.ndarray, mu: float) -> Contact:
+        """The contact of ``leg`` at ``p`` (one object per contact: its region key by its id)."""
+        key = (leg, p, mu)
+        c = self.contacts.get(key)
+        if c is None:
+            c = self.contacts[key] = Contact(p, n, mu, name=leg)
+            self.rkeys[id(c)] = (
+                tuple(np.round(c.position, 9)), tuple(np.round(c.normal, 9)), round(c.mu, 12)
+            )  # fmt: skip
+        return c
+
+    def key(self, contacts: list[Contact]) -> tuple:
+        """A stance's region key: its contacts rounded (to 1e-9), as the regions are shared."""
+        return tuple(self.rkeys[id(c)] for c in contacts)
+
+
 def _stance(
-    robot: Any, data: Any, terrain: Any, fr: Any, where: str, violations: list[str]
+    robot: Any,
+    data: Any,
+    terrain: Any,
+    fr: Any,
+    where: str,
+    violations: list[str],
+    cache: _Cache,
 ) -> tuple[list[Contact], dict[str, np.ndarray]]:
     """The frame's stance contacts rebuilt from the terrain, and the feet from the kinematics."""
     contacts: list[Contact] = []
     feet: dict[str, np.ndarray] = {}
     for c in fr.contacts:
         x, y, z = (float(v) for v in c.position)
-        h = float(np.asarray(terrain.height(x, y)))
-        n = np.asarray(terrain.normal(x, y), dtype=float).reshape(3)
-        mu = float(np.asarray(terrain.friction(x, y)))
+        h, n, mu = cache.ground(terrain, x, y)
         if abs(z - h) > TERRAIN_TOL:
             violations.append(f"{where}: {c.leg} contact {z - h:+.2e} m off the terrain")
         if np.linalg.norm(n - np.asarray(c.normal)) > NORMAL_TOL or abs(mu - c.mu) > 1e-9:
@@ -125,30 +170,29 @@ def _stance(
         if gap > FOOT_TOL:
             violations.append(f"{where}: {c.leg} foot {gap * 1000:.3f} mm from its contact")
         feet[c.leg] = foot
-        contacts.append(Contact((x, y, h), n, mu, name=c.leg))
+        contacts.append(cache.contact(c.leg, (x, y, h), n, mu))
     return contacts, feet
 
 
-def _region(contacts: list[Contact], regions: dict[tuple, FeasibleRegion]) -> FeasibleRegion:
-    key = tuple(
-        (tuple(np.round(c.position, 9)), tuple(np.round(c.normal, 9)), round(c.mu, 12))
-        for c in contacts
-    )
-    if key not in regions:
-        regions[key] = feasible_region(contacts, "exact", tolerance=REGION_TOLERANCE)
-    return regions[key]
+def _region(contacts: list[Contact], cache: _Cache) -> FeasibleRegion:
+    key = cache.key(contacts)
+    if key not in cache.regions:
+        cache.regions[key] = feasible_region(contacts, "exact", tolerance=REGION_TOLERANCE)
+    return cache.regions[key]
 
 
-def _margin(
-    contacts: list[Contact], xy: np.ndarray, regions: dict[tuple, FeasibleRegion], promised: float
-) -> float:
+def _margin(contacts: list[Contact], xy: np.ndarray, cache: _Cache, promised: float) -> float:
     """The CoM's margin (m) in the exact region of the contacts, a lower bound."""
     if len(contacts) == 3:
-        return float(_region(contacts, regions).margin(xy))
-    subsets = [[c for j, c in enumerate(contacts) if j != k] for k in range(len(contacts))]
-    pts = [r.vertices for r in (_region(s, regions) for s in subsets) if len(r.vertices)]
-    if pts:
-        m = float(signed_distance(convex_hull(np.vstack(pts)), xy[None, :])[0])
+        return float(_region(contacts, cache).margin(xy))
+    key = cache.key(contacts)
+    if key not in cache.hulls:
+        subsets = [[c for j, c in enumerate(contacts) if j != k] for k in range(len(contacts))]
+        pts = [r.vertices for r in (_region(s, cache) for s in subsets) if len(r.vertices)]
+        cache.hulls[key] = convex_hull(np.vstack(pts)) if pts else None
+    hull = cache.hulls[key]
+    if hull is not None:
+        m = float(signed_distance(hull, xy[None, :])[0])
         if m >= promised:
             return m
-    return float(_region(contacts, regions).margin(xy))
+    return float(_region(contacts, cache).margin(xy))

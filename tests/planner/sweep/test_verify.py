@@ -65,3 +65,20 @@ def test_a_moved_com_a_claimed_margin_and_a_joint_past_its_limit_are_flagged(pla
     bad.frames[3].q[7] = lower[0] - 0.1
     found = verify_plan(bad, robot, terrain).violations
     assert any("frame 3" in v and "beyond its limit" in v for v in found)
+
+
+def test_a_contact_changed_in_one_frame_is_flagged_there_only(planned):
+    # the check computes the terrain, the contacts and the regions once per contact point and
+    # stance: a contact that repeats over many frames, altered in one, must still be caught in
+    # that frame (and in none of the others)
+    robot, terrain, plan = planned
+    bad = copy.deepcopy(plan)
+    i = _mid_swing(bad)
+    c = bad.frames[i].contacts[0]
+    assert sum(
+        any(np.array_equal(d.position, c.position) for d in f.contacts) for f in bad.frames
+    ) > 10  # fmt: skip
+    c.position = np.asarray(c.position, dtype=float) + np.array([0.0, 0.0, 0.001])
+    found = verify_plan(bad, robot, terrain).violations
+    off = [v for v in found if "off the terrain" in v]
+    assert len(off) == 1 and off[0].startswith(f"frame {i} ") and "+1.00e-03 m" in off[0]
