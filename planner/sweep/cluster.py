@@ -73,18 +73,24 @@ def run_ray(
     todo = list(reversed(cells))
     running: dict[Any, tuple[Cell, float]] = {}
     cancelled: set[Any] = set()
+
+    def hand_out() -> None:
+        nonlocal fresh
+        while todo and len(running) < limit:
+            cell = todo.pop()
+            extra = grace if fresh else 0.0
+            fresh = max(0, fresh - 1)
+            running[remote.remote(cell, shared)] = (cell, time.monotonic() + extra)
+
     try:
         while todo or running:
-            while todo and len(running) < limit:
-                cell = todo.pop()
-                extra = grace if fresh else 0.0
-                fresh = max(0, fresh - 1)
-                running[remote.remote(cell, shared)] = (cell, time.monotonic() + extra)
+            hand_out()
             refs = list(running)
             ready, _ = ray.wait(refs, num_returns=1, timeout=POLL)
             if ready:  # everything ready now, in one call
                 ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
             now = time.monotonic()
+            rows = []
             for ref in ready:
                 cell, started = running.pop(ref)
                 try:
@@ -95,11 +101,13 @@ def run_ray(
                 except RayError:
                     fresh += 1
                     row = error_row(cell, DIED, max(0.0, now - started))
-                yield row
+                rows.append(row)
             for ref, (_cell, started) in list(running.items()):
                 if ref not in cancelled and now - started > timeout:
                     cancelled.add(ref)
                     ray.cancel(ref, force=True)
+            hand_out()  # the freed CPUs take their next cells before these rows are written
+            yield from rows
     finally:
         for ref in running:
             ray.cancel(ref, force=True)
