@@ -1,5 +1,6 @@
 """Body pose before lift-off: a sequential QP over the base position and orientation (each QP
-by OSQP, warm-started from the previous iteration; ``PoseOptions.dense``: by quadprog).
+by quadprog, ``PoseOptions.dense``, the default; else by OSQP, warm-started from the previous
+iteration).
 
 Unknown: the base motion ``dv = (v_lin, w)`` (base frame, Pinocchio's free-flyer tangent). The
 feet are held on their world points, so the joint angles follow the base through the leg IK and
@@ -63,15 +64,12 @@ class PoseOptions:
     max_iterations: int = 25
     tolerance: float = 5e-5  #: step size (m / rad) at convergence
     ik_tolerance: float = 1e-5  #: m
-    #: Solve each QP with quadprog (exact; the whole solve 1.6x faster than warm-started
-    #: OSQP) instead of OSQP. Off by default: its exact poses change plans, and solo12's plan
-    #: on the 22 degree cross slope with a slippery half then fails at step 14 (a shift
-    #: needing 5.1 m/s^2) where OSQP's reaches (tests/planner/crawl/test_crawl_triangle.py).
-    #: Not a pose on a constraint boundary: of that walk's 134 pose solves, OSQP's inexact
-    #: steps keep 32 SQPs from converging in 25 iterations (19 fail, 15 of which quadprog
-    #: solves); the candidates they veto steer the greedy plan onto a path that reaches, and
-    #: quadprog's plan, keeping them, dead-ends. Solo8's 4 cm step is as fragile.
-    dense: bool = False
+    #: Solve each QP with quadprog (Goldfarb-Idnani, exact) instead of OSQP, which answers
+    #: only when quadprog cannot. On by default: on the step-speed benchmark's walks the QP
+    #: time falls 3-6x and the pose solve's 10-35 %, with the same footholds; solo12's walk on
+    #: the 22 degree cross slope with a slippery half (test_crawl_triangle.py), which once
+    #: dead-ended with it, reaches without a backtrack (with OSQP: after 5).
+    dense: bool = True
 
 
 @dataclass
