@@ -31,6 +31,7 @@ that LP.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -39,6 +40,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+# Time the compiled paths: wait for the kernels to compile rather than timing the numpy
+# fallbacks that answer meanwhile (the first run after an install or a kernel change).
+os.environ.setdefault("CRAWLSTANCE_NUMBA", "sync")
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))

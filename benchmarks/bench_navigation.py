@@ -17,11 +17,16 @@ inflated by a shared machine's load.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+# Time the compiled paths: wait for the kernels to compile rather than timing the numpy
+# fallbacks that answer meanwhile (the first run after an install or a kernel change).
+os.environ.setdefault("CRAWLSTANCE_NUMBA", "sync")
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))

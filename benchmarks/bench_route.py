@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import sys
 import tempfile
@@ -21,6 +22,10 @@ from pathlib import Path
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
+
+# Time the compiled paths: wait for the kernels to compile rather than timing the numpy
+# fallbacks that answer meanwhile (the first run after an install or a kernel change).
+os.environ.setdefault("CRAWLSTANCE_NUMBA", "sync")
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))

@@ -13,12 +13,17 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import os
 import statistics
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+# Time the compiled paths: wait for the kernels to compile rather than timing the numpy
+# fallbacks that answer meanwhile (the first run after an install or a kernel change).
+os.environ.setdefault("CRAWLSTANCE_NUMBA", "sync")
 
 ROOT = Path(__file__).resolve().parents[1]
 if not any(Path(x or ".").resolve() == ROOT for x in sys.path):  # PYTHONPATH may name another tree
