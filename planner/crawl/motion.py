@@ -32,6 +32,19 @@ ZMP_CHECK = 0.99  #: share of ``zmp_share`` a timed shift's own check allows
 #: rad, joint-limit excess tolerated: what the body-pose QP accepts (body_pose.py); at 1e-9 a
 #: lift-off pose 2e-9 rad past a knee limit failed every swing (go2 on 5 cm stairs, step 21)
 JOINT_TOL = 1e-6
+#: rad, the most a joint may turn between two samples of a swing or a shift. The closed-form leg
+#: IK keeps the previous sample's branch only while it is within the limits; past them it takes
+#: the other knee branch (solo12's RF swing on rough ground: HFE -1.45 -> 0.69 rad, KFE 2.21 ->
+#: -2.16 rad between two samples 3 mm apart), a jump no motor makes in one sample.
+MAX_JOINT_STEP = 0.5
+
+
+def joint_jump(q_prev: np.ndarray, q_next: np.ndarray) -> tuple[float, int]:
+    """The largest joint change (rad) between two configurations and its joint's index in
+    ``q`` (Pinocchio order: the 7 base coordinates first, not compared)."""
+    d = np.abs(np.asarray(q_next, dtype=float)[7:] - np.asarray(q_prev, dtype=float)[7:])
+    k = int(np.argmax(d)) if d.size else 0
+    return (float(d[k]) if d.size else 0.0), 7 + k
 
 
 RAISES = (0.02, 0.05, 0.1)  #: m of extra swing clearance tried when the leg would hit
@@ -63,6 +76,13 @@ def swing_configs(
         excess = kin.joint_excess(sol.q)
         if excess > JOINT_TOL:
             why = f"the {leg} swing exceeds joint limits at s={swing.s[i]:.2f} by {excess:.3f} rad"
+            return qs, np.zeros((0, 3)), why
+        jump, _ = joint_jump(q, sol.q)
+        if jump > MAX_JOINT_STEP:
+            why = (
+                f"the {leg} swing would flip its leg's IK branch at s={swing.s[i]:.2f} (a joint "
+                f"turns {jump:.2f} rad in one sample: its own branch leaves the joint limits)"
+            )
             return qs, np.zeros((0, 3)), why
         q = sol.q
         qs.append(q.copy())
@@ -223,6 +243,12 @@ def _shift_samples(
             raise PlanningFailure(
                 f"body shift: a foot leaves its contact or a joint its limits at {a:.0%} "
                 f"of the shift (IK error {sol.worst * 1000:.1f} mm)"
+            )
+        jump, _ = joint_jump(q, sol.q)
+        if jump > MAX_JOINT_STEP:
+            raise PlanningFailure(
+                f"body shift: a leg's IK flips its branch at {a:.0%} of the shift (a joint "
+                f"turns {jump:.2f} rad in one frame)"
             )
         q = sol.q
         qs.append(q.copy())
