@@ -39,12 +39,10 @@ JOINT_TOL = 1e-6
 MAX_JOINT_STEP = 0.5
 
 
-def joint_jump(q_prev: np.ndarray, q_next: np.ndarray) -> tuple[float, int]:
-    """The largest joint change (rad) between two configurations and its joint's index in
-    ``q`` (Pinocchio order: the 7 base coordinates first, not compared)."""
-    d = np.abs(np.asarray(q_next, dtype=float)[7:] - np.asarray(q_prev, dtype=float)[7:])
-    k = int(np.argmax(d)) if d.size else 0
-    return (float(d[k]) if d.size else 0.0), 7 + k
+def joint_jump(q_prev: np.ndarray, q_next: np.ndarray) -> float:
+    """The largest joint change (rad) between two configurations (Pinocchio order: the 7 base
+    coordinates first, not compared)."""
+    return float(np.max(np.abs(np.asarray(q_next, dtype=float)[7:] - q_prev[7:]), initial=0.0))
 
 
 RAISES = (0.02, 0.05, 0.1)  #: m of extra swing clearance tried when the leg would hit
@@ -77,7 +75,7 @@ def swing_configs(
         if excess > JOINT_TOL:
             why = f"the {leg} swing exceeds joint limits at s={swing.s[i]:.2f} by {excess:.3f} rad"
             return qs, np.zeros((0, 3)), why
-        jump, _ = joint_jump(q, sol.q)
+        jump = joint_jump(q, sol.q)
         if jump > MAX_JOINT_STEP:
             why = (
                 f"the {leg} swing would flip its leg's IK branch at s={swing.s[i]:.2f} (a joint "
@@ -244,7 +242,7 @@ def _shift_samples(
                 f"body shift: a foot leaves its contact or a joint its limits at {a:.0%} "
                 f"of the shift (IK error {sol.worst * 1000:.1f} mm)"
             )
-        jump, _ = joint_jump(q, sol.q)
+        jump = joint_jump(q, sol.q)
         if jump > MAX_JOINT_STEP:
             raise PlanningFailure(
                 f"body shift: a leg's IK flips its branch at {a:.0%} of the shift (a joint "

@@ -63,8 +63,12 @@ class Rough(Terrain):
         w = lam
         self._amp = w * (float(p["amplitude"]) / 2.0) / math.sqrt(float(np.sum(w * w)) / 2.0)
 
+    def _arg(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """The phase of every sine at every point (..., k)."""
+        return x[..., None] * self._kx + y[..., None] * self._ky + self._phase
+
     def _raw(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        arg = x[..., None] * self._kx + y[..., None] * self._ky + self._phase
+        arg = self._arg(x, y)
         s, c = np.sin(arg), np.cos(arg)
         h = s @ self._amp
         ac = c * self._amp
@@ -86,8 +90,7 @@ class Rough(Terrain):
         return b, db_dr * dx / safe, db_dr * dy / safe
 
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        # the sum of sines alone (``_raw``'s h, the same numbers, without its gradient)
-        h = np.sin(x[..., None] * self._kx + y[..., None] * self._ky + self._phase) @ self._amp
+        h = np.sin(self._arg(x, y)) @ self._amp  # ``_raw``'s h without the gradient
         b, _, _ = self._blend(x, y)
         return b * h
 

@@ -18,7 +18,7 @@ def test_joint_jump_compares_joints_only() -> None:
     b = a.copy()
     b[:7] = 5.0  # the base moves: not a joint
     b[12] = -0.3
-    assert joint_jump(a, b) == (0.3, 12)
+    assert joint_jump(a, b) == 0.3
 
 
 def test_a_knee_flip_is_named_and_no_emitted_frame_jumps() -> None:
