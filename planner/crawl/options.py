@@ -57,6 +57,14 @@ class CrawlOptions:
             0: greedy, never undo (``planner.crawl.backtrack``).
         backtrack_depth: how many steps behind the furthest step reached the walk may go
             back.
+        max_backtracks_total: steps undone in all by one plan (a navigation's re-routes
+            together) before it gives up, the reason saying so.
+        backtrack_lag: a leg that cannot step while it lags its target by more than this many
+            strides is left behind: the walk goes back to the latest stance where it lagged
+            less and steps it first there; ``None``: never.
+        cpu_budget: seconds of this process's CPU one plan (a navigation's re-routes
+            together) may spend before it gives up, the reason saying so; ``None`` (default):
+            no limit (the steps and backtracking bounds still end every plan).
         goal_tolerance: the walk has reached the goal when the feet's centre is this close (m)
             to where it is when the robot stands at the goal (default: half a stride).
         crawl_order: the default lift-off order used to break ties.
@@ -97,6 +105,9 @@ class CrawlOptions:
     max_steps: int = 200
     max_backtracks: int = 6
     backtrack_depth: int = 2
+    max_backtracks_total: int = 30
+    backtrack_lag: float | None = 0.75
+    cpu_budget: float | None = None
     goal_tolerance: float | None = None
     crawl_order: tuple[str, ...] = CRAWL_ORDER
     leg_choice: str = "progress"
@@ -148,6 +159,11 @@ class CrawlOptions:
         integer(self.max_steps, "options.max_steps", minimum=0)
         integer(self.max_backtracks, "options.max_backtracks", minimum=0)
         integer(self.backtrack_depth, "options.backtrack_depth", minimum=1)
+        integer(self.max_backtracks_total, "options.max_backtracks_total", minimum=0)
+        for name in ("backtrack_lag", "cpu_budget"):
+            v = getattr(self, name)
+            if v is not None and not (is_real(v) and math.isfinite(v) and v > 0):
+                raise InputError(f"options.{name}: must be a number > 0 or None, got {v!r}")
         integer(self.polyhedral_edges, "options.polyhedral_edges", minimum=3)
         a = self.max_com_acceleration
         if a is not None and not (is_real(a) and math.isfinite(a) and 0 < a <= 1000.0):
