@@ -17,7 +17,7 @@ planner builds the rule with that order.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -76,3 +76,13 @@ def crawl_order_for(order: Sequence[str], direction: Sequence[float] | None) -> 
         return tuple(order)
     k = round(math.atan2(float(direction[1]), float(direction[0])) / (0.5 * math.pi)) % 4
     return tuple(_CCW[(_CCW.index(leg) + k) % 4] for leg in order)
+
+
+def preferred_first(
+    order: Iterable[str], prefer: Sequence[str], lags: Mapping[str, float]
+) -> Iterator[str]:
+    """The legs of ``prefer`` that may lift (keys of ``lags``), then the rest of ``order``: the
+    walk's backtracking makes a leg left behind step first (``planner.crawl.backtrack``)."""
+    first = [leg for leg in prefer if leg in lags]
+    yield from first
+    yield from (leg for leg in order if leg not in first)
