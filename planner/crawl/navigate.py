@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.crawl.backtrack import WorkBudget
 from planner.crawl.options import CrawlOptions
 from planner.crawl.planner import POSITION_TOL, YAW_TOL, CrawlPlanner
 from planner.crawl.route import Route, wrap_angle
@@ -142,6 +143,7 @@ class Navigator:
     def plan(self, start: PointLike, goal: PointLike) -> Plan:
         """The whole walk (see ``plan_route``)."""
         t0 = time.perf_counter()
+        budget = WorkBudget.of(self.planner.options)  # one for the walk and its re-routes
         s, g = _pose(start, "start"), _pose(goal, "goal")
         s3 = np.array([s[0], s[1], start_yaw(s, g)])
         if self.planner.kin.planar:
@@ -165,7 +167,7 @@ class Navigator:
             except RouteNotFound as exc:
                 return self._no_route(s, g, exc, t0)
         routes = [res]
-        plan = self.planner.plan(s, g, route=self._as_route(res))
+        plan = self.planner.plan(s, g, route=self._as_route(res), budget=budget)
         avoid: list[tuple[float, float, float]] = []
         while self._stuck(plan) and len(routes) <= self.nav.max_reroutes:
             spot = self._stuck_spot(plan)
@@ -179,7 +181,7 @@ class Navigator:
                 plan.reason += exc.reason
                 break
             routes.append(res)
-            more = self.planner.plan(state, g, route=self._as_route(res))
+            more = self.planner.plan(state, g, route=self._as_route(res), budget=budget)
             plan = _joined(plan, more)
         self._record(plan, routes, avoid, t0)
         return plan
@@ -233,9 +235,11 @@ class Navigator:
 
     def _stuck(self, plan: Plan) -> bool:
         """A walk that failed at a step after it had made some (not at its first step, where
-        the robot has not moved, not at the start, not for ``max_steps``)."""
+        the robot has not moved, not at the start, not for ``max_steps``, not when the work
+        budget has run out)."""
         return (
             plan.status != "reached"
+            and not plan.extra.get("budget", {}).get("exhausted")
             and not self.planner.kin.planar  # its one line: a route around would turn
             and bool(plan.steps)
             and "failures" in plan.extra
@@ -379,6 +383,7 @@ def _joined(first: Plan, more: Plan) -> Plan:
         first.extra["backtracks"] = {
             "count": before["count"] + after["count"],
             "undone": before["undone"] + after["undone"],
+            "jumps": before.get("jumps", []) + after.get("jumps", []),
         }
         first.extra.setdefault("stats", {})["backtracks"] = first.extra["backtracks"]["count"]
     return first

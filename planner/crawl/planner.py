@@ -35,13 +35,13 @@ from collections.abc import Collection, Mapping, Sequence
 import numpy as np
 
 from planner.crawl.actuation_region import ActuationModel
-from planner.crawl.backtrack import StepKey, step_key, walk_steps
+from planner.crawl.backtrack import StepKey, WorkBudget, step_key, walk_steps
 from planner.crawl.body_pose import halfplanes
 from planner.crawl.collisions import LegCollisions
 from planner.crawl.footholds import Foothold, search_footholds
 from planner.crawl.frames import emit_shift, emit_stand
 from planner.crawl.kinematics import CrawlKinematics
-from planner.crawl.leg_choice import LegChoice, crawl_order_for, make_leg_choice
+from planner.crawl.leg_choice import LegChoice, crawl_order_for, make_leg_choice, preferred_first
 from planner.crawl.motion import shift_configs
 from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
 from planner.crawl.outcome import POSITION_TOL, YAW_TOL, judge
@@ -67,6 +67,7 @@ from stability import Contact
 from stability.geometry import convex_hull
 
 STEP_DOWN = 0.3  #: leg lengths: the largest drop to a foothold the reach test sinks the body by
+SAME_SPOT = 0.015  #: m: a foothold this close to where the foot stands is where it stands
 
 PointLike = Sequence[float] | np.ndarray
 
@@ -265,6 +266,7 @@ class CrawlPlanner:
         state: CrawlState,
         avoid: Collection[StepKey] = (),
         failed: set[StepKey] | None = None,
+        prefer: Sequence[str] = (),
     ) -> Step | None:
         """Plan the next step from ``state`` (all feet down): the ``Step``, or ``None`` when
         every leg is at its final foothold (the walk is done). Raises ``PlanningFailure`` with
@@ -275,7 +277,8 @@ class CrawlPlanner:
         ``avoid``: steps not to take (``backtrack.step_key`` of their leg and foothold: the
         walk backtracking to this state tries the next alternative). ``failed``: when given,
         the keys of the footholds that failed from this state are added to it (a later call
-        with them in ``avoid`` skips them)."""
+        with them in ``avoid`` skips them). ``prefer``: legs tried first, before the rule's
+        order (the backtracking's leg left behind)."""
         t0 = time.perf_counter()
         self._ensure_route(state)
         while True:
@@ -293,7 +296,8 @@ class CrawlPlanner:
             failures: list[Failure] = []
             settled_now: list[str] = []
             rule = self.leg_choice_for(state)
-            for leg in rule.order(lags, lambda x: self.stance_region(state.contacts, x).radius):
+            order = rule.order(lags, lambda x: self.stance_region(state.contacts, x).radius)
+            for leg in preferred_first(order, prefer, lags):
                 reg = self.stance_region(state.contacts, leg)
                 if reg.radius <= self.margin:
                     failures.append(self._region_failure(leg, reg))
@@ -368,7 +372,7 @@ class CrawlPlanner:
             )
         ranked = self._rerank(state, leg, search.candidates)
         here = state.contacts[leg].position
-        if np.linalg.norm(ranked[0].position[:2] - here[:2]) < 0.015:
+        if np.linalg.norm(ranked[0].position[:2] - here[:2]) < SAME_SPOT:
             return None
         shrunk_planes = halfplanes(reg.region.vertices, self.margin)
         failures: list[Failure] = []
@@ -376,10 +380,12 @@ class CrawlPlanner:
         if self.collisions is not None:  # a shin that will cross an edge later: tried last
             tries = ordered_tries(self, state, leg, tries, target_xy, heading, reachable,
                                   (p_after, rot_after))  # fmt: skip
-            if tries and np.linalg.norm(tries[0].position[:2] - here[:2]) < 0.015:
+            if tries and np.linalg.norm(tries[0].position[:2] - here[:2]) < SAME_SPOT:
                 return None  # already on the first clear foothold
         if avoid:  # backtracking to this state: the steps already tried from it
             tries = [fh for fh in tries if step_key(leg, fh.position) not in avoid]
+        # onto the foothold it stands on is no step (a loop the walk would repeat)
+        tries = [fh for fh in tries if np.linalg.norm(fh.position[:2] - here[:2]) >= SAME_SPOT]
         for i, fh in enumerate(tries):
             if failed is not None and i > 0:  # the foothold before this one failed
                 failed.add(step_key(leg, tries[i - 1].position))
@@ -515,7 +521,11 @@ class CrawlPlanner:
 
     # --- whole walk ----------------------------------------------------------------------------
     def plan(
-        self, start: PointLike | CrawlState, goal: PointLike | None, route: Route | None = None
+        self,
+        start: PointLike | CrawlState,
+        goal: PointLike | None,
+        route: Route | None = None,
+        budget: WorkBudget | None = None,
     ) -> Plan:
         """A whole crawl from ``start`` to ``goal``: each ``(x, y)`` or ``(x, y, yaw)`` (m, m,
         rad; world frame), or ``start`` a ``CrawlState`` (``state_from``, ``initial_state``)
@@ -523,7 +533,9 @@ class CrawlPlanner:
         route to follow (see ``initial_state``). Never raises for a terrain that cannot be
         crossed: returns the partial plan with ``status="failed"``, a short reason and every
         failed attempt of the stuck step in ``extra["failures"]``. A goal with a yaw is
-        reached when the body ends within ``POSITION_TOL`` and ``YAW_TOL`` of it."""
+        reached when the body ends within ``POSITION_TOL`` and ``YAW_TOL`` of it. ``budget``:
+        the work the walk may spend (``backtrack.WorkBudget``; default ``options``' own from
+        now; a navigation shares one over its re-routes), in ``extra["budget"]``."""
         opt = self.options
         t_start = time.perf_counter()
         state: CrawlState | None = None
@@ -561,7 +573,7 @@ class CrawlPlanner:
         plan.extra["route"] = state.route.to_list()
         if state.moved:
             plan.extra["start_moved"] = dict(state.moved)
-        self._walk(plan, state, t_start)
+        self._walk(plan, state, t_start, budget or WorkBudget.of(opt))
         return plan
 
     def base_yaw(self, state: CrawlState) -> float:
@@ -577,7 +589,7 @@ class CrawlPlanner:
         new.progress0 = path.project(s) if route is not None else 0.0
         return new
 
-    def _walk(self, plan: Plan, state: CrawlState, t_start: float) -> None:
+    def _walk(self, plan: Plan, state: CrawlState, t_start: float, budget: WorkBudget) -> None:
         opt = self.options
         assert state.route is not None
         emit_stand(plan, self.kin, state.q, state.contacts, state.safe_set, self.margin,
@@ -593,7 +605,7 @@ class CrawlPlanner:
                 done[0] = max(done[0], along / length if length > 0 else 1.0)  # never back
                 opt.progress(len(plan.steps), max(0.0, min(1.0, done[0])))
 
-        state, _ = walk_steps(self, plan, state, progress)
+        state, _ = walk_steps(self, plan, state, progress, budget)
         step_times = [st.seconds for st in plan.steps]
         if plan.reason is None:
             try:
