@@ -9,7 +9,8 @@ are printed too, with the load average.
 Targets (issue #16): 8-edge polyhedral at least 20,000 regions/s per core, exact (1e-4 m) at
 least 3,000.
 
-    python benchmarks/bench_batch.py [--polyhedral N] [--exact N] [--json OUT.json]
+    python benchmarks/bench_batch.py [--polyhedral N] [--exact N] [--methods exact]
+        [--json OUT.json]
 """
 
 from __future__ import annotations
@@ -166,14 +167,19 @@ def main() -> None:
     ap.add_argument("--exact", type=int, default=400, help="stances (default 400)")
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument(
+        "--methods", nargs="+", choices=("polyhedral", "exact"), default=["polyhedral", "exact"]
+    )
     args = ap.parse_args()
     import numba
 
     stances = random_uneven_stances(max(args.polyhedral, args.exact), seed=args.seed)
     rows: list[dict[str, Any]] = []
     load0 = os.getloadavg()[0]
-    bench_method("polyhedral", stances[: args.polyhedral], rows)
-    bench_method("exact", stances[: args.exact], rows)
+    if "polyhedral" in args.methods:
+        bench_method("polyhedral", stances[: args.polyhedral], rows)
+    if "exact" in args.methods:
+        bench_method("exact", stances[: args.exact], rows)
     load1 = os.getloadavg()[0]
     print(f"# Batch regions (random uneven 3-contact stances, seed {args.seed})\n")
     print(

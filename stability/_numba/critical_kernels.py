@@ -6,11 +6,13 @@ a function of the numpy reference in ``stability.critical``, one direction at a 
 batched:
 
 - ``newton1``: the Newton iteration of ``critical.newton.newton`` on the three-active minimax
-  conditions of the dual (the 7x7 quasi-definite step by ``solve_lu``, LU with partial pivoting;
-  the same fraction-to-the-apex and backtracking rules, the same stopping rules), and
+  conditions of the dual (the 7x7 quasi-definite step by ``linalg.solve7``, LU with partial
+  pivoting; the same fraction-to-the-apex and backtracking rules, the same stopping rules), and
   ``newton_finish``: the forces of the iterate and their verification
   (``critical.newton.newton_finish``).
-- ``vertex_y4``: the bisection of ``critical.dual.vertex_duals_all`` (the ``a_i = 0`` duals).
+- ``vertex_y4``: the bisection of ``critical.dual.vertex_duals_all`` (the ``a_i = 0`` duals);
+  ``vertex_bound``: its certified bound as the pipeline uses it (an early stop, and the dual
+  line followed past the interval when its minimum lies beyond: a dual ray).
 - ``dual_from_nu`` / ``dual_from_primal1``: the complementary-slackness duals of
   ``critical.dual.dual_from_primal``.
 - ``certified_bound`` (``critical.dual.dual_bound``: ``umax`` plus the rounding margin) and
@@ -32,11 +34,12 @@ import math
 import numpy as np
 from numba import njit
 
-from stability._numba.linalg import small_solve
+from stability._numba.linalg import small_solve, solve7
 from stability.critical.constants import (
     ALPHAS,
     BOUND_MARGIN,
     OTHERS,
+    RAY_DOUBLINGS,
     RESIDUAL_TOL,
     VERTEX_DUAL_ITERS,
 )
@@ -154,7 +157,7 @@ def newton_into(M, c, Jp, xt, z, scale, d0, d1, y, b, iters, K, rhs, V):
             rhs[k] = -R2[k]
             rhs[3 + k] = -(phi[k] - s)
         rhs[6] = b0 + b1 + b2 - 1.0
-        det = solve_lu(K, rhs, 7)
+        det = solve7(K, rhs)
         fin = det != 0.0
         for k in range(7):
             if not math.isfinite(rhs[k]):
@@ -492,11 +495,83 @@ def dual_span(Jp, scale):
 
 
 @njit(cache=True, error_model="numpy")
-def vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i):
-    y4 = vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, VERTEX_DUAL_ITERS)
+def ray_margin(M, c, Jp, z, y0, y1, y2):
+    """Rounding margin of ``umax`` at a dual point far outside the stance's scale (``|y|`` up to
+    thousands): 18 units of roundoff of the largest ``|a_i|`` term times the Lipschitz constant of
+    ``phi_i`` in ``a_i`` (``|c_i| + sqrt(|M_i|)``); ``BOUND_MARGIN`` covers points of the
+    stance's own scale only."""
+    worst = 0.0
+    for i in range(3):
+        r = abs(y0) + abs(y1) + abs(y2) * (abs(Jp[i, 0]) + abs(Jp[i, 1])) + abs(z[i])
+        lip = 1.0 + abs(c[i, 0]) + abs(c[i, 1])
+        lip += math.sqrt(abs(M[i, 0, 0]) + abs(M[i, 0, 1]) + abs(M[i, 1, 1]))
+        worst = max(worst, r * lip)
+    return 2e-15 * worst
+
+
+@njit(cache=True, error_model="numpy")
+def vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i, stop=-np.inf):
+    """Certified bound from the ``a_i = 0`` dual of contact i (``critical.dual.vertex_duals_all``:
+    ``y4`` by ``VERTEX_DUAL_ITERS`` bisection steps on ``[-span, span]``, as ``vertex_y4``), with
+    two additions: the bisection stops at a midpoint whose certified bound is already <= ``stop``
+    (what the caller needs), and when the minimum lies at an end of the interval (the bound
+    keeps decreasing along the dual line: a dual ray, as for a region that is one point) the
+    line is followed beyond it, doubling ``y4`` up to ``RAY_DOUBLINGS`` times while the bound
+    (with ``ray_margin`` for the larger dual point) decreases. Any dual point gives a valid
+    bound: these only change which one is used."""
+    lo, hi = -span, span
+    own = d0 * xt[i, 0] + d1 * xt[i, 1]  # phi_i at a_i = 0
+    slack = 1e-15 * (1.0 + scale)
+    for _ in range(VERTEX_DUAL_ITERS):
+        mid = 0.5 * (lo + hi)
+        best_v = -np.inf
+        best_s = 0.0
+        for kk in range(2):
+            j = OTHERS[i, kk]
+            wx = Jp[j, 0] - Jp[i, 0]
+            wy = Jp[j, 1] - Jp[i, 1]
+            dz = z[j] - z[i]
+            ax = mid * wx + dz * d0
+            ay = mid * wy + dz * d1
+            mx = M[j, 0, 0] * ax + M[j, 0, 1] * ay
+            my = M[j, 0, 1] * ax + M[j, 1, 1] * ay
+            rq = math.sqrt(max(ax * mx + ay * my, 1e-300))
+            base = d0 * xt[j, 0] + d1 * xt[j, 1]
+            val = base - (ax * c[j, 0] + ay * c[j, 1]) + rq
+            der = -(wx * c[j, 0] + wy * c[j, 1]) + (mx * wx + my * wy) / rq
+            if kk == 0 or val > best_v:  # numpy keeps piece 0 on ties
+                best_v = val
+                best_s = der
+        u = max(best_v, own)
+        if u + BOUND_MARGIN * (scale + abs(u)) <= stop - slack:  # (then check it exactly)
+            y0 = -mid * Jp[i, 0] - z[i] * d0
+            y1 = -mid * Jp[i, 1] - z[i] * d1
+            b = certified_bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, mid)
+            if b <= stop:
+                return b
+        if best_s > 0:
+            hi = mid
+        else:
+            lo = mid
+    y4 = 0.5 * (lo + hi)
     y0 = -y4 * Jp[i, 0] - z[i] * d0
     y1 = -y4 * Jp[i, 1] - z[i] * d1
-    return certified_bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y4)
+    best = certified_bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, y4)
+    if abs(y4) < span * (1.0 - 1e-6):
+        return best  # an interior minimum of a convex function: nothing lower on the line
+    t = y4
+    for _ in range(RAY_DOUBLINGS):
+        t *= 2.0
+        y0 = -t * Jp[i, 0] - z[i] * d0
+        y1 = -t * Jp[i, 1] - z[i] * d1
+        b = certified_bound(M, c, Jp, xt, z, scale, d0, d1, y0, y1, t)
+        b += ray_margin(M, c, Jp, z, y0, y1, t)
+        if not (b < best):
+            break
+        best = b
+        if best <= stop:
+            break
+    return best
 
 
 @njit(cache=True, error_model="numpy")
@@ -516,12 +591,12 @@ def candidate_bound(M, c, Jp, xt, z, scale, span, G, is_e1, d0, d1, own, stop, o
     if best <= stop:
         return best
     if own >= 0:
-        best = min(best, vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, own))
+        best = min(best, vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, own, stop))
         if best <= stop:
             return best
     for i in range(3):
         if i != own and others:
-            best = min(best, vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i))
+            best = min(best, vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i, stop))
             if best <= stop:
                 return best
     return best

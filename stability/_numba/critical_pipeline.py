@@ -22,6 +22,12 @@ Differences that change which verified points are found, never what is certified
   direction whose best point is a candidate tries that candidate's own duals only (the others
   later, where it is still loose); the seeds' grid is ``SEED_GRID_COMPILED`` (``SEED_GRID``
   when that finds fewer than three);
+* the ``a_i = 0`` duals (``critical_kernels.vertex_bound``) stop their bisection at a midpoint
+  whose bound is already what the caller needs, and follow the dual line past the bisection's
+  interval when its minimum lies beyond it (a dual ray: it certifies the support of a region
+  that is one point in every direction, where the bisection's end leaves a gap of the stance's
+  size); the seeds' two roots are computed from cosines and sines rather than angles (the same
+  seeds to 1e-13);
 * continuation steps take at most ``CONTINUATION_ITERS`` Newton iterations; no continuation
   for a direction whose closed-form bound is within ``CONTINUATION_SKIP`` of the refinement
   target, nor from a direction past the end of a critical curve where one from that direction

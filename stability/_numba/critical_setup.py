@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from stability._numba.critical_kernels import com_of_forces, solve_lu
+from stability._numba.linalg import solve3
 
 _TWO_PI = 2.0 * math.pi
 
@@ -237,18 +238,14 @@ def candidates(p, n, mu, B, Jp):
 
 
 @njit(cache=True, error_model="numpy")
-def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
-    return (
-        a00 * (a11 * a22 - a12 * a21)
-        - a01 * (a10 * a22 - a12 * a20)
-        + a02 * (a10 * a21 - a11 * a20)
-    )
+def _ray4(p, n, mu, S, T, k, ang, out):
+    """Boundary ray ``g_k(ang)`` (3,) in out[:3] and its yaw moment in out[3]."""
+    _ray4cs(p, n, mu, S, T, k, math.cos(ang), math.sin(ang), out)
 
 
 @njit(cache=True, error_model="numpy")
-def _ray4(p, n, mu, S, T, k, ang, out):
-    """Boundary ray ``g_k(ang)`` (3,) in out[:3] and its yaw moment in out[3]."""
-    ca, sa = math.cos(ang), math.sin(ang)
+def _ray4cs(p, n, mu, S, T, k, ca, sa, out):
+    """``_ray4`` from the angle's cosine and sine."""
     for a in range(3):
         out[a] = n[k, a] + mu[k] * (ca * S[k, a] + sa * T[k, a])
     out[3] = p[k, 0] * out[1] - p[k, 1] * out[0]
@@ -293,27 +290,29 @@ def seeds(p, n, mu, S, T, ngrid):
             for gb in range(ngrid):
                 for a in range(4):
                     cb[a] = rb[gb, a]
-                # omega: signed 3x3 minors of [ca cb e_3] (4x3), row m deleted
-                for m in range(4):
-                    i0 = 0 if m > 0 else 1
-                    i1 = 1 if m > 1 else 2
-                    i2 = 2 if m > 2 else 3
-                    dm = _det3(
-                        ca[i0], cb[i0], 1.0 if i0 == 2 else 0.0,
-                        ca[i1], cb[i1], 1.0 if i1 == 2 else 0.0,
-                        ca[i2], cb[i2], 1.0 if i2 == 2 else 0.0,
-                    )  # fmt: skip
-                    om[m] = dm if m % 2 == 0 else -dm
+                # omega: signed 3x3 minors of [ca cb e_3] (4x3), row m deleted; e_3's column
+                # makes each a 2x2 minor (the same products as the 3x3 expansion) and om[2] 0
+                om[0] = cb[1] * ca[3] - ca[1] * cb[3]
+                om[1] = ca[0] * cb[3] - cb[0] * ca[3]
+                om[2] = 0.0
+                om[3] = cb[0] * ca[1] - ca[0] * cb[1]
                 a0 = om[0] * w0[0] + om[1] * w0[1] + om[2] * w0[2] + om[3] * w0[3]
                 ac = om[0] * ws[0] + om[1] * ws[1] + om[2] * ws[2] + om[3] * ws[3]
                 asn = om[0] * wt[0] + om[1] * wt[1] + om[2] * wt[2] + om[3] * wt[3]
-                arg = -a0 / math.hypot(ac, asn)
+                hyp = math.sqrt(ac * ac + asn * asn)  # (unit-scale values: no overflow)
+                arg = -a0 / hyp
                 if not (abs(arg) <= 1.0):
                     continue
-                base = math.atan2(asn, ac)
-                delta = math.acos(min(1.0, max(-1.0, arg)))
+                # the two roots base +- delta (base = atan2(asn, ac), cos delta = arg) by their
+                # cosines and sines, without the angles
+                cbase, sbase = ac / hyp, asn / hyp
+                cd = min(1.0, max(-1.0, arg))
+                sd = math.sqrt(max(0.0, 1.0 - cd * cd))
                 for sgn in range(2):
-                    _ray4(p, n, mu, S, T, k, base + delta if sgn == 0 else base - delta, cc)
+                    sg = 1.0 if sgn == 0 else -1.0
+                    cr = cbase * cd - sg * sbase * sd
+                    sr = sbase * cd + sg * cbase * sd
+                    _ray4cs(p, n, mu, S, T, k, cr, sr, cc)
                     for a in range(4):
                         C[a, 0], C[a, 1], C[a, 2] = ca[a], cb[a], cc[a]
                     for u in range(3):
@@ -323,7 +322,7 @@ def seeds(p, n, mu, S, T, ngrid):
                                 acc += C[a, u] * C[a, v]
                             A[u, v] = acc + (1e-14 if u == v else 0.0)
                         r[u] = C[2, u]
-                    if solve_lu(A, r, 3) == 0.0:
+                    if solve3(A, r) == 0.0:
                         continue
                     if r[0] < 0.0 or r[1] < 0.0 or r[2] < 0.0:
                         continue

@@ -25,6 +25,9 @@ ALPHAS = np.array([1.0, 0.5, 0.25, 0.1, 0.03, 0.01])
 NEWTON_ITERS = 30
 #: Bisection steps of the ``a_i = 0`` duals.
 VERTEX_DUAL_ITERS = 36
+#: Compiled ``a_i = 0`` duals whose minimum lies beyond the bisection's interval (a dual ray,
+#: as for a region that is one point): doublings of ``y4`` past its end (up to 4096 times it).
+RAY_DOUBLINGS = 12
 #: Angle-chart grid of the seeds: ``SEED_GRID x SEED_GRID`` per solved contact and root.
 SEED_GRID = 8
 #: The compiled pipeline's grid (``_numba.critical_pipeline``; ``SEED_GRID`` when it finds
@@ -45,8 +48,10 @@ CONTINUATION_ITERS = 14
 CONTINUATION_SKIP = 1e-6
 #: A chord normal this close (fraction of the interval) to an end is not used as a new direction.
 CHORD_MARGIN = 0.001
-#: Refinement stops when every interval's bound is below this fraction of the tolerance.
-TARGET_FRACTION = 0.9
+#: Refinement stops when every interval's bound is below this fraction of the tolerance: the
+#: whole tolerance (the certificate's bound is the largest interval bound, the same numbers;
+#: 0.9 certified regions to 0.84 of the tolerance in the median, for about 3 % more work).
+TARGET_FRACTION = 1.0
 #: Relative rounding margin added to every dual bound (of the stance scale and of the value).
 BOUND_MARGIN = 1e-13
 
@@ -62,6 +67,7 @@ __all__ = [
     "METHOD",
     "NEWTON_ITERS",
     "OTHERS",
+    "RAY_DOUBLINGS",
     "RESIDUAL_TOL",
     "SEED_GRID",
     "SEED_GRID_COMPILED",
