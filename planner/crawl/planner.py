@@ -88,7 +88,7 @@ class CrawlPlanner:
         self.goal_tolerance = (
             float(o.goal_tolerance) if o.goal_tolerance is not None else 0.5 * self.stride
         )
-        self.nominal = NominalStance(self.kin, o.body_height)
+        self.nominal = NominalStance(self.kin, o.body_height, terrain, o.rim_lift)
         self.nominal_offsets = self.nominal.offsets
         self.body_height = self.nominal.body_height
         #: m per radian of turn in route lengths (the mean distance of a foot from the body)
