@@ -36,6 +36,12 @@ class CrawlOptions:
         stride: body advance per gait cycle (m); default 0.4 L.
         clearance: swing-foot clearance over the terrain (m); default 0.15 L.
         body_height: base height over the feet plane (m); default the standing height.
+        rim_lift: on stepped ground, the nominal base rises over the feet plane by this share
+            of the highest rim (the upper edge of a height jump: a stair nosing, a block's
+            rim) between the feet above that plane (``targets.rim_height``; at most 0.15 leg
+            lengths), so the legs clear the nosings the plane through the treads runs under;
+            0 keeps ``body_height`` everywhere. No rim (flat ground, slopes, smooth rough
+            ground): no change.
         dt: frame time step (s); shift_time, swing_time, stand_time: phase durations (s).
         region_method: the region the CoM is kept in. "auto" (default): when every stance
             contact's friction cone holds the vertical force, the support triangle, which then
@@ -86,6 +92,7 @@ class CrawlOptions:
     stride: float | None = None
     clearance: float | None = None
     body_height: float | None = None
+    rim_lift: float = 1.0
     dt: float = 0.04
     shift_time: float = 0.4
     swing_time: float = 0.4
@@ -118,6 +125,8 @@ class CrawlOptions:
             bad = not is_real(v) or not math.isfinite(v) or v < 0 or v > 100.0
             if bad or (name == "stride" and v == 0):
                 raise InputError(f"options.{name}: must be a finite number >= 0 (m), got {v!r}")
+        if not (is_real(self.rim_lift) and 0.0 <= self.rim_lift <= 2.0):
+            raise InputError(f"options.rim_lift: must be in [0, 2], got {self.rim_lift!r}")
         for name in ("dt", "shift_time", "swing_time", "stand_time"):
             v = getattr(self, name)
             if not (is_real(v) and math.isfinite(v) and 0 < v <= 3600.0):

@@ -26,6 +26,7 @@ from planner.crawl.state import CrawlState
 from planner.terrain import Terrain
 from robots import LEGS
 from stability import Contact
+from stability.geometry import contains, convex_hull
 
 LAG_TOL = 0.01  #: m a foot may lag its target along its heading and be done
 SIDE_TOL = 0.03  #: m a foot may sit beside its target and be done (during the walk)
@@ -38,6 +39,14 @@ GOAL_RADIUS = 0.3  #: leg lengths: how far from its nominal spot a goal foothold
 #: (squared metres both): above 4 (the sum of four squared offsets is at least four times the
 #: squared mean) the stance balances its offsets rather than moving each foot the least
 GOAL_CENTRE_WEIGHT = 16.0
+RIM_SPACING = 0.01  #: m between the terrain samples the rim search compares
+#: m of height between two samples ``RIM_SPACING`` apart that makes a rim (steeper than 63 deg)
+RIM_JUMP = 0.02
+RIM_LIFT_CAP = 0.15  #: leg lengths: the most the nominal body rises over the rims under it
+#: leg lengths: the highest nominal body over the feet plane the rim lift leads to (a leg
+#: stretched further leaves no reach for the swing and the next step: anymal stands at 0.85,
+#: solo12 at 0.72, a1 at 0.66)
+RIM_BODY_CAP = 0.82
 
 
 def rot2(yaw: float) -> np.ndarray:
@@ -66,8 +75,19 @@ def stance_rotation(yaw: float, normal: np.ndarray) -> np.ndarray:
 class NominalStance:
     """The robot's nominal stance: foot offsets from the base (body frame) and body height."""
 
-    def __init__(self, kin: CrawlKinematics, body_height: float | None = None) -> None:
+    def __init__(
+        self,
+        kin: CrawlKinematics,
+        body_height: float | None = None,
+        terrain: Terrain | None = None,
+        rim_lift: float = 0.0,
+    ) -> None:
         self.kin = kin
+        #: the terrain whose rims under the stance raise the nominal base (``rim_height``)
+        self.terrain = terrain
+        #: share of the highest rim's height above the feet plane the nominal base rises by
+        self.rim_lift = float(rim_lift)
+        self._rims: dict[tuple, float] = {}
         q0 = kin.q_standing
         feet0 = kin.robot.contact_points(q0)
         base0, rot0 = kin.base(q0)
@@ -149,8 +169,71 @@ class NominalStance:
         """Nominal base position (3,) over ``contacts`` with rotation ``rot``: the point whose
         nominal feet have the contacts' centroid."""
         pts = np.array([contacts[leg].position for leg in LEGS])
-        mean_local = np.array([self.mean_offset[0], self.mean_offset[1], -self.body_height])
+        height = self.body_height + self.rim_lift_of(pts, rot[:, 2])
+        mean_local = np.array([self.mean_offset[0], self.mean_offset[1], -height])
         return pts.mean(axis=0) - rot @ mean_local
+
+    def rim_lift_of(self, feet: np.ndarray, normal: np.ndarray) -> float:
+        """How much (m, along ``normal``) the nominal base rises over the feet ``feet`` (4, 3):
+        ``rim_lift`` times the height of the highest rim between the feet above their plane
+        (``rim_height``), at most ``RIM_LIFT_CAP`` leg lengths and at most up to a body
+        ``RIM_BODY_CAP`` leg lengths over the plane. On stairs the feet stand on
+        treads and the plane through them runs below the nosings by up to a rise: the legs
+        (shins, knees) and the swings meet those nosings unless the body rises over them.
+        Zero on flat ground, slopes and smooth rough ground (no rim)."""
+        if self.terrain is None or self.rim_lift <= 0.0:
+            return 0.0
+        key = (id(self.terrain), *np.round(feet, 6).ravel(), *np.round(normal, 6))
+        hit = self._rims.get(key)
+        if hit is None:
+            rim = rim_height(self.terrain, feet, normal)
+            leg = self.kin.leg_length
+            cap = min(RIM_LIFT_CAP * leg, max(0.0, RIM_BODY_CAP * leg - self.body_height))
+            hit = min(self.rim_lift * rim, cap)
+            if len(self._rims) > 4096:
+                self._rims.clear()
+            self._rims[key] = hit
+        return hit
+
+
+def rim_height(terrain: Terrain, feet: np.ndarray, normal: np.ndarray) -> float:
+    """Height (m, along the unit ``normal``) of the highest rim inside the feet's polygon
+    (``feet`` (k, 3), world) above their plane (the plane through their centroid normal to
+    ``normal``); 0 when no rim rises above it. A rim is the upper side of a height jump: two
+    terrain samples ``RIM_SPACING`` apart (along x or y) differing by more than ``RIM_JUMP``;
+    unknown (NaN) samples are left out."""
+    pts = np.asarray(feet, dtype=float)
+    xy = pts[:, :2]
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    nx = max(2, math.ceil((hi[0] - lo[0]) / RIM_SPACING) + 1)
+    ny = max(2, math.ceil((hi[1] - lo[1]) / RIM_SPACING) + 1)
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], nx), np.linspace(lo[1], hi[1], ny),
+                         indexing="ij")  # fmt: skip
+    h = np.asarray(terrain.height(gx.ravel(), gy.ravel()), dtype=float).reshape(gx.shape)
+    corners = []
+    for a, b in (
+        ((slice(None, -1), slice(None)), (slice(1, None), slice(None))),
+        ((slice(None), slice(None, -1)), (slice(None), slice(1, None))),
+    ):
+        ha, hb = h[a], h[b]
+        with np.errstate(invalid="ignore"):
+            jump = np.abs(hb - ha) > RIM_JUMP
+        if np.any(jump):  # the higher sample of each pair: the rim's upper corner
+            top = ha >= hb
+            cx = np.where(top, gx[a], gx[b])[jump]
+            cy = np.where(top, gy[a], gy[b])[jump]
+            corners.append(np.column_stack((cx, cy, np.maximum(ha, hb)[jump])))
+    if not corners:
+        return 0.0
+    c = np.vstack(corners)
+    hull = convex_hull(xy)
+    if len(hull) >= 3:
+        c = c[contains(hull, c[:, :2], tol=RIM_SPACING)]
+    if not len(c):
+        return 0.0
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    return max(0.0, float(np.max((c - pts.mean(axis=0)) @ n)))
 
 
 class RouteTargets:

@@ -96,27 +96,7 @@ def test_impossible_trench_fails_with_a_reason_and_a_valid_partial_plan():
 #: a stair edge under the nominal front feet; stones under the whole standing robot
 #: (robot, terrain, goal x, whether a nominal start foot is on an edge)
 STANDING = [
-    pytest.param(
-        "solo12",
-        "stairs:start=0.2",
-        0.5,
-        True,
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="leg collisions checked (the default), with the sliced shin capsules and "
-            "the backtracking: step 13, RH: leg collision, closest: foothold (0.15, -0.19), the "
-            "body shift puts the LH shin 1.0 mm into the terrain at (0.193, 0.186, 0.092); LF: "
-            "its swing's CoM acceleration 5.25 m/s^2 out of the region; LH: its swing hits. 6 "
-            "steps undone (5 RF footholds at (0.63-0.64, -0.15 to -0.18) at step 12, then RF "
-            "at step 11, the backtrack depth of 2): no alternative holds; with 20 undone, 7 "
-            "steps deep it was still searching after 18 min CPU. Retrying a leg whose link met "
-            "the terrain with the body 0.1 leg lengths higher (tried) fails the same way. "
-            "Before (one 15 mm shin capsule, greedy): step 17, RF 16.4 mm out of reach; the "
-            "cause from step 11, RH left on the ground (its shin on the first rim, footholds "
-            "further off push HR_HAA past -0.9 rad). A nominal body 3 cm higher "
-            "(CrawlOptions(body_height=0.262)) reached in 19 steps with the one capsule",
-        ),
-    ),
+    ("solo12", "stairs:start=0.2", 0.5, True),
     ("a1", "stones:size=0.18,gap=0.05,start=-0.5", 0.4, True),
     ("solo12", "stones:size=0.15,gap=0.05,start=-0.5", 0.4, False),
 ]
