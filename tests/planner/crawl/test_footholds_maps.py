@@ -270,27 +270,27 @@ def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
             "solo12",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="with the backtracking (6 steps undone at most per place, 2 deep): "
-                "step 17, LF: swing foot unreachable by 0.001 m onto (0.44, 0.15), tread 1 "
-                "after the first 10 cm rim (x=0.38); RF, RH: region too small; LH: its swing's "
-                "CoM acceleration 3.85 m/s^2 out of the region (10 attempts). Greedy it "
-                "stopped at step 15: LF's tries onto tread 1 put FL_HFE past its 1.45 rad "
-                "limit by 0.08-0.11 rad (the foot lifted 0.10 m rise + 4.8 cm clearance)",
+                reason="with the rim lift (the body 3.2 cm higher over the rims, its cap at "
+                "0.82 leg lengths) and the backtracking (7 steps undone): step 14, LF left on "
+                "the ground (x=0.26) with RF on tread 1: LF's swings onto tread 1 flip the knee "
+                "branch at s=0.20 (a 2.67 rad jump: FL_HFE's branch leaves its limits, the foot "
+                "lifted 0.10 m rise + 4.8 cm clearance); LH: no foothold near the first rim "
+                "(0.38, 0.17), 98 spots, 98 unreachable; RF, RH: regions 0.000 and 0.009 m <= "
+                "margin 0.019 m (12.9 s CPU). Without the rim lift it stopped at step 17 (LF "
+                "1 mm out of reach onto (0.44, 0.15))",
             ),
         ),
         pytest.param(
             "a1",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="with the backtracking (6 steps undone at most per place, 2 deep): "
-                "step 14, every leg's swing past a joint limit, closest LH onto (0.46, 0.14) "
-                "by 0.001 rad (16 attempts). The greedy walk stopped at the same step: front "
-                "feet on tread 1 (x=0.48-0.52), "
-                "hind ones on the ground (x=0.30-0.32); the front swings onto tread 2 put the "
-                "calf 0.7-4.7 mm into its rim (x=0.57, z=0.21) at s=0.85-0.90 and the raised "
-                "arcs fold the calf past its -2.7 rad limit by 0.001-0.15 rad; the hind swings "
-                "onto tread 1 put the calf 0.7-7.0 mm into its rim (x=0.37) at s=0.75-0.85 and "
-                "the raised arcs push the hip abduction past 0.8 rad by 0.001-0.065 rad",
+                reason="with the rim lift (the body up to 6 cm higher over the rims) and "
+                "the backtracking (9 steps undone): step 20 (was 14 without the lift), the hind "
+                "feet on tread 1 (x=0.48-0.51), RF on tread 2 (x=0.67); the front swings onto "
+                "tread 3 (x=0.78-0.80) put the calf 0.0-3.9 mm into its rim (x=0.69, z=0.31) at "
+                "s=0.70-0.95 and their raised arcs leave the RF foot out of reach at s=0.35 by "
+                "0.7-3.2 mm; LH: the body shift puts the RH calf 2.9 mm into the tread-1 rim "
+                "(x=0.37, z=0.11), or its foot 31 mm out of reach at lift-off (103 s CPU)",
             ),
         ),
     ],
