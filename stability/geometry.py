@@ -7,6 +7,8 @@ Thresholds are relative to the polygon's size, never absolute.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -35,12 +37,26 @@ def convex_hull(points: FloatArray, rel_tol: float = 1e-12) -> FloatArray:
         return np.zeros((0, 2))
     if len(pts) >= _QHULL_FROM:
         pts = _extreme_points(pts)
-    scale = max(float(np.max(np.ptp(pts, axis=0))), 1e-300)
-    eps = rel_tol * scale
-    pts = _sorted_within(pts, eps)
-    if float(np.max(np.ptp(pts, axis=0))) <= eps:
-        return pts[:1].copy()
-    seq = pts.tolist()  # plain floats: the loop below is faster on them than on numpy rows
+        scale = max(float(np.max(np.ptp(pts, axis=0))), 1e-300)
+        eps = rel_tol * scale
+        pts = _sorted_within(pts, eps)
+        if float(np.max(np.ptp(pts, axis=0))) <= eps:
+            return pts[:1].copy()
+        seq = pts.tolist()  # plain floats: the loop below is faster on them than on numpy rows
+    else:
+        # a few points (the planner's stances): the same steps on plain floats
+        small = _sorted_small(pts.tolist(), rel_tol)
+        if small is None:  # not finite: numpy's ordering of NaN
+            scale = max(float(np.max(np.ptp(pts, axis=0))), 1e-300)
+            eps = rel_tol * scale
+            pts = _sorted_within(pts, eps)
+            if float(np.max(np.ptp(pts, axis=0))) <= eps:
+                return pts[:1].copy()
+            seq = pts.tolist()
+        else:
+            seq, scale, eps, single = small
+            if single:
+                return np.array(seq[:1])
     area_eps = eps * scale
 
     def half(points_: list[list[float]]) -> list[list[float]]:
@@ -82,6 +98,32 @@ def _sorted_within(pts: FloatArray, eps: float) -> FloatArray:
     return np.vstack(out)
 
 
+def _sorted_small(
+    seq: list[list[float]], rel_tol: float
+) -> tuple[list[list[float]], float, float, bool] | None:
+    """``convex_hull``'s first steps on plain floats (the same numbers as the numpy path):
+    the points in ``_sorted_within``'s order, the scale, the merge distance and whether the
+    points are all within it (one point); ``None`` when a coordinate is not finite."""
+    xs = [p[0] for p in seq]
+    ys = [p[1] for p in seq]
+    if not all(math.isfinite(v) for v in xs) or not all(math.isfinite(v) for v in ys):
+        return None
+    spread = max(max(xs) - min(xs), max(ys) - min(ys))
+    scale = max(spread, 1e-300)
+    eps = rel_tol * scale
+    order = sorted(range(len(seq)), key=lambda i: (xs[i], ys[i]))  # stable, as lexsort
+    out = [seq[i] for i in order]
+    if len(out) >= 2 and any(out[i + 1][0] - out[i][0] <= eps for i in range(len(out) - 1)):
+        runs: list[list[float]] = []
+        start = 0
+        for i in range(1, len(out) + 1):
+            if i == len(out) or out[i][0] - out[start][0] > eps:
+                runs.extend(sorted(out[start:i], key=lambda p: p[1]))  # stable
+                start = i
+        out = runs
+    return out, scale, eps, spread <= eps
+
+
 #: Point sets at least this large go through qhull before the monotone chain.
 _QHULL_FROM = 16
 
@@ -103,14 +145,17 @@ def polygon_area(vertices: FloatArray) -> float:
     if len(v) < 3:
         return 0.0
     x, y = v[:, 0], v[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))  # np.roll(., -1)
+    return 0.5 * float(np.dot(x, yn) - np.dot(y, xn))
 
 
 def edge_normals(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Outward unit normals (N, 2) and offsets (N,) so the polygon is ``{p : n_j . p <= c_j}``."""
     v = np.asarray(vertices, dtype=float).reshape(-1, 2)
-    e = np.roll(v, -1, axis=0) - v
-    n = np.column_stack((e[:, 1], -e[:, 0]))
+    e = np.concatenate((v[1:], v[:1])) - v  # np.roll(v, -1, axis=0) - v
+    n = np.empty_like(e)
+    n[:, 0] = e[:, 1]
+    n[:, 1] = -e[:, 0]
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     return n, np.einsum("ij,ij->i", n, v)
 

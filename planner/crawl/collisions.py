@@ -196,15 +196,18 @@ class LegCollisions:
         sliver = self._sliver[idx]
         leg = self._leg[idx]
         is_foot = self._is_foot[idx]
-        skip_terrain = np.isin(leg, list(stance)) & is_foot
-        # Lower shin of a stance foot: within _LOWER_SHIN foot radii of the foot sphere centre.
+        skip_terrain = sel.stance_feet(frozenset(stance), leg, is_foot)
+        # Lower shin of a stance foot: within _LOWER_SHIN foot radii of the foot sphere centre
+        # (only that leg's spheres other than its foot's are measured).
         allow = np.zeros((n_q, m))
         rf = self._foot_radius[idx]
         for lg, fc in feet.items():
-            mine = (leg == lg) & ~is_foot
-            d = c - fc[:, None, :]
-            near = np.sqrt(np.einsum("qmi,qmi->qm", d, d)) <= _LOWER_SHIN * rf + r
-            allow = np.where(mine & near, STANCE_TOLERANCE * rf, allow)
+            mine = sel.leg_columns(lg, leg, is_foot)
+            if not mine.size:
+                continue
+            d = c[:, mine] - fc[:, None, :]
+            near = np.sqrt(np.einsum("qmi,qmi->qm", d, d)) <= _LOWER_SHIN * rf[mine] + r[:, mine]
+            allow[:, mine] = np.where(near, STANCE_TOLERANCE * rf[mine], 0.0)
         # The feet standing on the terrain are not checked against it: no terrain query.
         gap = np.full((n_q, m), math.inf)
         ask = ~skip_terrain
@@ -255,8 +258,22 @@ class LegCollisions:
                 keep |= self._leg_mask[""]
             sel = _Selection(np.flatnonzero(keep), self._cap, self.capsules, self._slot)
             sel.t = self._t[sel.idx]
+            sel.foot_slot = self._foot_slots(sel.joints)
             self._selections[key] = sel
         return sel
+
+    def _foot_slots(self, joints: list[int]) -> dict[str, tuple[int, np.ndarray]]:
+        """Leg -> (slot among ``joints`` of the joint its foot frame hangs on, the foot sphere
+        centre in that joint's frame), for the legs whose foot joint is among ``joints``."""
+        out = {}
+        model = self.robot.model
+        for lg, fid in self.robot.foot_frame_ids.items():
+            frame = model.frames[fid]
+            if frame.parentJoint in joints:
+                m = frame.placement
+                local = m.rotation @ self.robot.foot_offset[lg] + m.translation
+                out[lg] = (joints.index(frame.parentJoint), np.asarray(local, dtype=float))
+        return out
 
     def _spheres_and_feet(
         self, qs: Sequence[np.ndarray], sel: _Selection, stance: set[str]
@@ -269,16 +286,22 @@ class LegCollisions:
         joints = sel.joints  # only the joints the selection's capsules hang on
         n_q = len(qs)
         hom = np.empty((n_q, len(joints), 4, 4))
-        feet = {lg: np.empty((n_q, 3)) for lg in stance}
-        fids = {lg: robot.foot_frame_ids[lg] for lg in stance}
+        # a stance foot whose frame hangs on one of these joints: its centre from that joint's
+        # placement (after the loop, for all configurations at once); the others through
+        # Pinocchio's frame placement
+        held = {lg: sel.foot_slot[lg] for lg in stance if lg in sel.foot_slot}
+        feet = {lg: np.empty((n_q, 3)) for lg in stance if lg not in held}
+        fids = {lg: robot.foot_frame_ids[lg] for lg in feet}
         for k, q in enumerate(qs):
             pin.forwardKinematics(model, data, np.asarray(q, dtype=float))
-            oMi = data.oMi
+            oMi = data.oMi.tolist()  # one conversion: indexing the vector costs as much per joint
             hom[k] = [oMi[j].homogeneous for j in joints]
             for lg, fid in fids.items():
                 pin.updateFramePlacement(model, data, fid)
                 mf = data.oMf[fid]
                 feet[lg][k] = mf.rotation @ robot.foot_offset[lg] + mf.translation
+        for lg, (slot, local) in held.items():
+            feet[lg] = np.einsum("qij,j->qi", hom[:, slot, :3, :3], local) + hom[:, slot, :3, 3]
         per_cap = hom[:, sel.slot]  # (n_q, capsules, 4, 4)
         rot, pos = per_cap[:, :, :3, :3], per_cap[:, :, :3, 3]
         a = np.einsum("qnij,nj->qni", rot, sel.a_local) + pos
@@ -371,6 +394,10 @@ class _Selection:
         self.a_local = capsules.a_local[ucaps]
         self.b_local = capsules.b_local[ucaps]
         self.t = np.zeros(0)
+        #: leg -> (slot in ``joints`` of its foot frame's joint, the foot centre in it)
+        self.foot_slot: dict[str, tuple[int, np.ndarray]] = {}
+        self._stance_feet: dict[frozenset[str], np.ndarray] = {}
+        self._leg_columns: dict[str, np.ndarray] = {}
         self.names = [capsules.names[int(i)] for i in ucaps]
         self.unique_names = len(set(self.names)) == len(self.names)
         #: the capsule names in first-seen order; the capsules grouped by name (stable) and
@@ -380,6 +407,25 @@ class _Selection:
         keys = np.array([rank[name] for name in self.names], dtype=int)
         self._by_name = np.argsort(keys, kind="stable")
         self._name_starts = np.searchsorted(keys[self._by_name], np.arange(len(self.unique)))
+
+    def stance_feet(
+        self, stance: frozenset[str], leg: np.ndarray, is_foot: np.ndarray
+    ) -> np.ndarray:
+        """Which spheres (``leg``, ``is_foot``: this selection's) are feet of ``stance`` legs
+        (built once per stance)."""
+        hit = self._stance_feet.get(stance)
+        if hit is None:
+            hit = np.isin(leg, list(stance)) & is_foot
+            self._stance_feet[stance] = hit
+        return hit
+
+    def leg_columns(self, lg: str, leg: np.ndarray, is_foot: np.ndarray) -> np.ndarray:
+        """Indices of the spheres of leg ``lg`` other than its foot's (built once per leg)."""
+        hit = self._leg_columns.get(lg)
+        if hit is None:
+            hit = np.flatnonzero((leg == lg) & ~is_foot)
+            self._leg_columns[lg] = hit
+        return hit
 
     def per_name_rows(self, values: np.ndarray) -> list[list[float]]:
         """Per row of ``values`` (n, capsules): the smallest value of each name of ``unique``

@@ -445,8 +445,16 @@ class CrawlPlanner:
         if not lags:
             return math.inf
         rule = self.leg_choice_for(after)
-        for nxt in rule.order(lags, lambda x: self.stance_region(contacts, x).radius):
-            r = self.stance_region(contacts, nxt).radius
+        radii: dict[str, float] = {}
+
+        def radius(x: str) -> float:
+            r = radii.get(x)
+            if r is None:
+                r = radii[x] = self.stance_region(contacts, x).radius
+            return r
+
+        for nxt in rule.order(lags, radius):
+            r = radius(nxt)
             if r > self.margin:
                 return r
         return -math.inf

@@ -55,7 +55,7 @@ def summarise(reg: FeasibleRegion, margin: float) -> PlanningRegion:
     if reg.is_empty or len(v) < 3 or reg.area <= 0:
         return PlanningRegion(reg, -math.inf, np.zeros(2))
     x, y = v[:, 0], v[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))  # np.roll(., -1)
     cross = x * yn - xn * y
     a = cross.sum() / 2.0
     c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
@@ -134,9 +134,24 @@ class RegionCache:
         #: the robot's torque limits, for the "actuation" method (the planner sets it)
         self.actuation: ActuationRegions | None = None
         self._regions: dict[tuple, PlanningRegion] = {}
+        self._by_id: dict[tuple[int, ...], tuple[tuple[Contact, ...], PlanningRegion]] = {}
 
     def region(self, contacts: Sequence[Contact]) -> PlanningRegion:
         """The planning region of a stance (cached), its inradius and centre."""
+        # The same Contact objects again (the common case: the planner asks for the regions of
+        # one stance from the leg choice, the look-ahead and the step): found by identity. A
+        # Contact is immutable (frozen, read-only arrays) and the cache keeps it alive, so its
+        # id cannot be reused for another contact while the entry exists.
+        ids = tuple(map(id, contacts))
+        seen = self._by_id.get(ids)
+        if seen is not None and all(a is b for a, b in zip(seen[0], contacts, strict=True)):
+            return seen[1]
+        out = self._by_value(contacts)
+        self._by_id[ids] = (tuple(contacts), out)
+        return out
+
+    def _by_value(self, contacts: Sequence[Contact]) -> PlanningRegion:
+        """The planning region of a stance, cached by the contacts' values."""
         key = tuple(  # Python floats (``tolist``): the same key, without numpy scalars
             tuple(round(x, 9) for x in (*c.position.tolist(), *c.normal.tolist(), c.mu))
             for c in contacts

@@ -115,8 +115,11 @@ class Option:
 
 def broadcast_xy(x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """``x`` and ``y`` as float arrays broadcast to one shape."""
-    xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-    return xa, ya
+    xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if xa.shape == ya.shape:  # what ``broadcast_arrays`` returns then (the arrays themselves)
+        return xa, ya
+    xb, yb = np.broadcast_arrays(xa, ya)
+    return xb, yb
 
 
 def checked_friction(value: Any, field: str) -> float:
