@@ -433,18 +433,23 @@ class CrawlPlanner:
         at = route.yaw_at(route.project((base[0], base[1], yaw)))
         return self.nominal.rotation(contacts, yaw=yaw + wrap_angle(at - yaw))
 
-    def future_radius(self, state: CrawlState, leg: str, foothold: Contact) -> float:
+    def future_radius(
+        self, state: CrawlState, leg: str, foothold: Contact, rule: LegChoice | None = None
+    ) -> float:
         """The look-ahead of a foothold: the radius (m) of the region the next step will rely
         on once ``leg`` lands on ``foothold``, the next leg being the one the leg-choice rule
         picks then (the first whose region has the margin). ``inf`` when no leg is left to
-        lift (the walk is done), ``-inf`` when none could be lifted."""
+        lift (the walk is done), ``-inf`` when none could be lifted. ``rule``: that step's
+        ``leg_choice_for`` when known (it follows the route and the step index, not the
+        feet: the same for every foothold of a step)."""
         contacts = dict(state.contacts)
         contacts[leg] = foothold
         after = dataclasses.replace(state, contacts=contacts, step_index=state.step_index + 1)
         lags = self.remaining_legs(after)
         if not lags:
             return math.inf
-        rule = self.leg_choice_for(after)
+        if rule is None:
+            rule = self.leg_choice_for(after)
         radii: dict[str, float] = {}
 
         def radius(x: str) -> float:
@@ -465,9 +470,13 @@ class CrawlPlanner:
         k = self.options.foothold.rerank
         head, tail = cands[:k], cands[k:]
         scored = []
+        rule = None
+        if head:  # the step after's rule, the same for every candidate (``future_radius``)
+            after = dataclasses.replace(state, step_index=state.step_index + 1)
+            rule = self.leg_choice_for(self._ensure_route(after))
         for fh in head:
             touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
-            future_radius = self.future_radius(state, leg, touchdown)
+            future_radius = self.future_radius(state, leg, touchdown, rule)
             future = min(future_radius, 3 * self.margin) if future_radius > -math.inf else -1.0
             fh.terms["future_radius"] = float(future_radius)
             score = fh.cost - self.options.foothold.w_margin * future / max(self.margin, 1e-9)

@@ -5,6 +5,8 @@ contacts die and new ones take their ids), and the small-set convex hull against
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -98,3 +100,33 @@ def test_small_hulls_are_qhulls_counter_clockwise(n: int) -> None:
         assert {tuple(p) for p in got.tolist()} == {tuple(p) for p in want.tolist()}
         x, y = got[:, 0], got[:, 1]
         assert float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) > 0.0
+
+
+def test_the_look_ahead_rule_does_not_depend_on_the_landed_foot() -> None:
+    """``_rerank`` builds the step after's leg-choice rule once for all its candidates: the rule
+    ``leg_choice_for`` gives for the state after each candidate foothold (landed feet moved by
+    up to 10 cm, on a turning route) is that one, and each candidate's look-ahead radius is the
+    one computed with its own rule."""
+    from planner.crawl import CrawlOptions, CrawlPlanner
+
+    planner = CrawlPlanner(robots.load("solo12"), terrain_from_spec("flat"), CrawlOptions())
+    state = planner.initial_state([0.0, 0.0], [0.6, 0.4, 60.0])
+    rng = np.random.default_rng(2)
+    for _ in range(4):
+        step = planner.next_step(state)
+        assert step is not None
+        after = planner._ensure_route(dataclasses.replace(state, step_index=state.step_index + 1))
+        shared = planner.leg_choice_for(after)
+        for _ in range(5):
+            moved = Contact(step.foothold + np.r_[rng.uniform(-0.1, 0.1, 2), 0.0], step.normal,
+                            step.mu, name=step.leg)  # fmt: skip
+            contacts = dict(state.contacts)
+            contacts[step.leg] = moved
+            own = planner._ensure_route(
+                dataclasses.replace(state, contacts=contacts, step_index=state.step_index + 1)
+            )
+            assert planner.leg_choice_for(own) == shared
+            assert planner.future_radius(state, step.leg, moved, shared) == planner.future_radius(
+                state, step.leg, moved
+            )
+        state = planner.apply(state, step)
