@@ -158,8 +158,7 @@ def rotations_to_vertical(down: FloatArray) -> FloatArray:
     out[:, 2, 1] = s * kx
     out[:, 2, 2] = 1.0 - w
     up = ~big & (c <= 0)  # straight up: a half turn about x
-    if up.any():
-        out[up] = np.diag([1.0, -1.0, -1.0])
+    out[up] = np.diag([1.0, -1.0, -1.0])
     return out
 
 
@@ -183,7 +182,7 @@ def _compilable(p: FloatArray, mu: FloatArray, span: float, far: float) -> NDArr
     (``stability.batch``'s own tests, for ``feasible_regions``)."""
     n, k = p.shape[0], p.shape[1]
     inside = span <= MAX_COORDINATE and not (0.0 < span < MIN_RELATIVE_SIZE * far)
-    if k < 3 or not inside or not (mu.min() >= MIN_MU and mu.max() <= MAX_MU):
+    if k < 3 or not inside or not (np.all(mu >= MIN_MU) and np.all(mu <= MAX_MU)):
         return np.zeros(n, dtype=bool)
     d = p[:, :, :2] - p[:, :, :2].mean(axis=1, keepdims=True)
     sxx, syy = (
@@ -260,7 +259,7 @@ def pyramid_cuts(
     acc = np.asarray(accelerations, dtype=float).reshape(-1, 3)
     count = len(acc)
     down, ok = _downs(acc, gravity)
-    rot = rotations_to_vertical(down if ok.all() else np.where(ok[:, None], down, [0.0, 0.0, -1.0]))
+    rot = rotations_to_vertical(np.where(ok[:, None], down, [0.0, 0.0, -1.0]))
     pivot = p.mean(axis=0)
     a_map, b0, shears = _cut_maps(rot, pivot)
     rel = p - pivot
