@@ -35,6 +35,10 @@ from planner.crawl.kinematics import CrawlKinematics
 from robots.rotations import log_so3, skew
 
 DEBUG = False
+#: m (rad for the joint limits) the linearised CoM and joint-limit rows keep back from their
+#: bounds: what a converging step's second-order error takes back, so that the pose after it
+#: already holds them exactly (``PoseOptions.feasible_stop``) more often than not
+BACK_OFF = 1e-6
 
 
 @dataclass
@@ -63,6 +67,12 @@ class PoseOptions:
     reach_scale: tuple[float, float] = (1.08, 0.93)  #: of (min, max) hip-to-foot distance
     max_iterations: int = 25
     tolerance: float = 5e-5  #: step size (m / rad) at convergence
+    #: Stop early after a step below this (m / rad) when every constraint holds exactly at the
+    #: new pose (each sample's CoM in its shrunk region, joints within their limits, feet
+    #: reached, hips within reach): the objective is then converged to about this step squared
+    #: (the SQP converges quadratically), while one more iteration would only confirm it.
+    #: 0 turns it off. Spatial legs only (planar robots keep the strict criterion).
+    feasible_stop: float = 1e-2
     ik_tolerance: float = 1e-5  #: m
     #: Solve each QP with quadprog (Goldfarb-Idnani, exact) instead of OSQP, which answers
     #: only when quadprog cannot. On by default: on the step-speed benchmark's walks the QP
@@ -136,8 +146,8 @@ def solve_body_pose(
     # OSQP's warm start: the last hard QP's step (dv, base frame) and duals, and the start
     # they give in this iteration's coordinates (z with dv = dv0 + B z, B may turn)
     warm: dict[str, Any] = {}
+    evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
     for it in range(1, opt.max_iterations + 1):
-        evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
         for j, e in enumerate(evals):
             seeds[j] = e["q"]
         p, rot = kin.base(q)
@@ -178,10 +188,34 @@ def solve_body_pose(
         if warm.pop("solved", False):
             warm["dv"] = dv
         q = kin.integrate_base(q, dv)
-        if np.max(np.abs(dv)) < opt.tolerance:
+        evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
+        step = float(np.max(np.abs(dv)))
+        if step < opt.tolerance:
             break
-    evals = [_evaluate(kin, q, s, seeds[j]) for j, s in enumerate(samples)]
+        if step < opt.feasible_stop and not kin.planar and _holds(kin, samples, evals, legs):
+            break
     return _result(kin, q, samples, evals, it, True, "")
+
+
+def _holds(
+    kin: CrawlKinematics, samples: Sequence[ComSample], evals: list, legs: _LegData
+) -> bool:
+    """Whether every constraint of the pose QP holds exactly (no tolerance) at the evaluated
+    pose: each sample's CoM inside its shrunk region, its joints within their limits, its feet
+    reached (to rounding: 1e-9 m) and its held feet within the scaled reach of their hips."""
+    for s, e in zip(samples, evals, strict=True):
+        if e["ik_error"] > 1e-9 or kin.joint_excess(e["q"]) > 1e-9:
+            return False
+        if len(s.offsets) and float(np.min(s.offsets - s.normals @ e["com"][:2])) < -1e-9:
+            return False
+        p, rot = kin.base(e["q"])
+        for leg in e["maps"]:
+            d = s.feet[leg] - (p + rot @ legs.hip[leg])
+            dist = math.sqrt(float(d @ d))
+            lo, hi = legs.reach[leg]
+            if dist < lo or dist > hi:
+                return False
+    return True
 
 
 class _LegData:
@@ -238,7 +272,7 @@ def _constraints(
     for j, (smp, e) in enumerate(zip(samples, evals, strict=True)):
         nrm, off = smp.normals, smp.offsets
         rows.append(nrm @ e["A"][:2])
-        hi.append(off - nrm @ e["com"][:2])
+        hi.append(off - nrm @ e["com"][:2] - BACK_OFF)
         groups.append(np.full(len(off), j))
         held = tuple(e["maps"])
         # planar robots row by row (see CrawlKinematics.planar)
@@ -263,8 +297,9 @@ def _constraints(
         row = -np.einsum("kj,kjl->kl", n_w @ rot, hip_maps)
         block = np.concatenate((m, -m, row[:, None, :], -row[:, None, :]), axis=1)
         bhi = np.concatenate(
-            (upper - ql, ql - lower, (rmax - dist)[:, None], (dist - rmin)[:, None]), axis=1
-        )
+            (upper - ql - BACK_OFF, ql - lower - BACK_OFF, (rmax - dist)[:, None],
+             (dist - rmin)[:, None]), axis=1,
+        )  # fmt: skip
         rows.append(block.reshape(-1, 6))
         hi.append(bhi.reshape(-1))
         groups.append(
@@ -575,3 +610,4 @@ def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarra
         "ik_error": sol.worst,
         "ik_leg": worst_leg,
     }
+
