@@ -300,6 +300,24 @@ class LegChain:
                     best_key, best, best_exact = key, cand, ok
         return best, best_key[0], best_exact
 
+    def closed_form_params(self) -> FloatArray:
+        """The closed form's constants as one float row (``robots.ik_kernels.PARAMS`` wide),
+        the layout ``robots.ik_kernels.closed_form`` reads: origin of the first joint (3),
+        frame rows a, b, c (9), d, v0 (c, a), W (c, a), U (c, a), lw, lu, phi_w, phi_u, s3,
+        haa (1 or 0), joint count, lower limits (3), upper limits (3). Only when
+        ``closed_form`` is True."""
+        cf = self._cf
+        row = np.zeros(32)
+        row[0:3] = cf["o1_t"]
+        row[3:12] = np.ravel(cf["frame_t"])
+        row[12] = cf["d"]
+        row[13:15], row[15:17], row[17:19] = cf["v0"], cf["W"], cf["U"]
+        row[19:24] = (cf["lw"], cf["lu"], cf["phi_w"], cf["phi_u"], cf["s3"])
+        row[24], row[25] = float(cf["haa"]), float(self.n)
+        row[26 : 26 + self.n] = self._lo_list
+        row[29 : 29 + self.n] = self._hi_list
+        return row
+
     def closed_form_fk(self, q: FloatArray) -> FloatArray:
         """Sphere centre (3,), base frame: the closed form's own forward kinematics (equal to
         ``fk`` when ``closed_form`` is True; cheaper)."""

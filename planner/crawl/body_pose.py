@@ -197,9 +197,7 @@ def solve_body_pose(
     return _result(kin, q, samples, evals, it, True, "")
 
 
-def _holds(
-    kin: CrawlKinematics, samples: Sequence[ComSample], evals: list, legs: _LegData
-) -> bool:
+def _holds(kin: CrawlKinematics, samples: Sequence[ComSample], evals: list, legs: _LegData) -> bool:
     """Whether every constraint of the pose QP holds exactly (no tolerance) at the evaluated
     pose: each sample's CoM inside its shrunk region, its joints within their limits, its feet
     reached (to rounding: 1e-9 m) and its held feet within the scaled reach of their hips."""
@@ -610,4 +608,3 @@ def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarra
         "ik_error": sol.worst,
         "ik_leg": worst_leg,
     }
-

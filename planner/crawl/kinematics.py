@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.linalg import _umath_linalg
@@ -160,7 +161,37 @@ class CrawlKinematics:
 
         Plain floats throughout (the base rotation is ``quat_xyzw_to_matrix``'s arithmetic and
         ``rot.T @ (target - p)`` written out in the order numpy sums it): the same numbers as
-        the array expressions, without their per-call cost on these 3-vectors."""
+        the array expressions, without their per-call cost on these 3-vectors. Closed-form
+        legs go through the compiled kernel (``robots.ik_kernels.legs_ik``, the same
+        arithmetic) when numba is on."""
+        packed = self._packed(tuple(targets))
+        if packed is not None:
+            pts = np.array([targets[leg] for leg in targets], dtype=float).reshape(-1, 3)
+            return packed[0](np.asarray(q, dtype=float), pts, packed[1], packed[2])
+        return self.leg_ik_python(q, targets)
+
+    def _packed(self, legs: tuple[str, ...]) -> tuple[Any, np.ndarray, np.ndarray] | None:
+        """The compiled kernel, its parameter rows (k, PARAMS) and q indices (k, 3) of
+        ``legs``; None when numba is off or missing (``ik_kernels``, looked up once per
+        instance) or one of the legs has no closed form (cached)."""
+        cache = self.__dict__.setdefault("_packed_cache", {})
+        if legs not in cache:
+            if "_kernel" not in self.__dict__:
+                self._kernel = ik_kernels()
+            chains = [self.chains[leg] for leg in legs]
+            if self._kernel is None or not legs or not all(ch.closed_form for ch in chains):
+                cache[legs] = None
+            else:
+                qidx = np.zeros((len(legs), 3), dtype=np.int64)
+                for k, ch in enumerate(chains):
+                    qidx[k, : ch.n] = ch.q_index
+                params = np.array([ch.closed_form_params() for ch in chains])
+                cache[legs] = (self._kernel.legs_ik, params, qidx)
+        return cache[legs]
+
+    def leg_ik_python(self, q: np.ndarray, targets: Mapping[str, np.ndarray]) -> np.ndarray:
+        """``_leg_ik`` in Python (each chain's ``closed_form_raw``): the reference of the
+        compiled kernel and the path without numba."""
         x, y, z, w = (float(v) for v in q[3:7])
         r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
         r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
@@ -468,6 +499,27 @@ class StepReach:
                 break
             out -= np.outer(g / float(nxy @ nxy), nxy)
         return out
+
+
+_KERNELS: list[Any] = []
+
+
+def ik_kernels() -> Any:
+    """:mod:`robots.ik_kernels` (numba, compiled on first use), or None when numba is off
+    (``CRAWLSTANCE_NUMBA=off``) or missing: ``CrawlKinematics.leg_ik_python`` then answers,
+    the same numbers."""
+    from stability._numba.loader import mode
+
+    if mode() == "off":
+        return None
+    if not _KERNELS:
+        kern: Any = None
+        try:
+            from robots import ik_kernels as kern
+        except ImportError:
+            pass
+        _KERNELS.append(kern)
+    return _KERNELS[0]
 
 
 def _stacked_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
