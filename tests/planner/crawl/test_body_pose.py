@@ -191,3 +191,35 @@ def test_admm_qp_matches_a_conic_solver_cold_and_warm(monkeypatch):
         assert x_wrapper is not None and np.array_equal(xw, x_wrapper)
         solved += 1
     assert solved >= 10, f"only {solved} QPs solved by clarabel"
+
+
+def test_feasible_stop_holds_every_constraint_near_the_converged_pose(solo):
+    """The early stop (``PoseOptions.feasible_stop``) against the strict criterion (the same
+    solver run to a step below ``tolerance``): every constraint holds at the early pose,
+    measured with the robots module's own CoM and sphere centres (CoM inside the triangle
+    shrunk by the margin, feet on their points, joints within limits), and the pose lies
+    within a millimetre / milliradian of the converged one."""
+    robot, kin = solo
+    q0 = robot.q_standing.copy()
+    stopped_early = 0
+    for legs in (("LF", "RF", "RH"), ("LF", "RF", "LH"), ("LF", "LH", "RH"), ("RF", "LH", "RH")):
+        feet, tri = _triangle(kin, q0, legs)
+        for margin in (0.02, 0.035):
+            n, c = halfplanes(tri, margin)
+            smp = [ComSample(feet, n, c)]
+            early = solve_body_pose(kin, q0, smp, q0[:3], np.eye(3))
+            strict = solve_body_pose(
+                kin, q0, smp, q0[:3], np.eye(3), PoseOptions(feasible_stop=0.0)
+            )
+            assert early.success and strict.success, (early.message, strict.message)
+            com = robot.com(early.q)
+            assert signed_distance(tri, com[None, :2])[0] >= margin - 1e-9
+            pts = robot.sphere_centres(early.q)
+            for leg in feet:
+                assert np.linalg.norm(pts[leg] - feet[leg]) < 1e-9
+            assert not robot.joint_limit_violations(early.q)
+            assert np.linalg.norm(early.q[:3] - strict.q[:3]) < 1e-3
+            r_e, r_s = rotation_from_quat(early.q[3:7]), rotation_from_quat(strict.q[3:7])
+            assert np.arccos(min(1.0, (np.trace(r_e.T @ r_s) - 1) / 2)) < 1e-3
+            stopped_early += early.iterations < strict.iterations
+    assert stopped_early >= 1, "the early stop never fired: the test would check nothing"
