@@ -175,3 +175,56 @@ def legs_ik(q: FloatArray, targets: FloatArray, params: FloatArray,
         for i in range(n):
             out[qidx[k, i]] = res[i]
     return out
+
+
+@njit(cache=True)
+def closed_form_fk(prm: FloatArray, qa: FloatArray, out: FloatArray) -> None:
+    """``LegChain.closed_form_fk``: the sphere centre (base frame, m) of the leg angles ``qa``
+    into ``out`` (3,)."""
+    s3c = prm[23]
+    if prm[24] > 0.5:
+        q1, q2, th3 = qa[0], qa[1], s3c * qa[2]
+    else:
+        q1, q2, th3 = 0.0, qa[0], s3c * qa[1]
+    wc, wa = prm[15], prm[16]
+    uc, ua = prm[17], prm[18]
+    c3, s3 = math.cos(th3), math.sin(th3)
+    ec = wc + c3 * uc - s3 * ua
+    ea = wa + s3 * uc + c3 * ua
+    c2, s2 = math.cos(q2), math.sin(q2)
+    pc = prm[13] + c2 * ec - s2 * ea
+    pa = prm[14] + s2 * ec + c2 * ea
+    d = prm[12]
+    c1, s1 = math.cos(q1), math.sin(q1)
+    pb, pc = c1 * d - s1 * pc, s1 * d + c1 * pc
+    for i in range(3):
+        out[i] = prm[i] + prm[3 + i] * pa + prm[6 + i] * pb + prm[9 + i] * pc
+
+
+@njit(cache=True)
+def legs_ik_measured(q: FloatArray, targets: FloatArray, params: FloatArray,
+                     qidx: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """``legs_ik`` and where each solved foot lands, by the closed form's own forward
+    kinematics at the base pose of ``q``: the configuration, the residuals ``target -
+    reached`` (k, 3, world, m) and their lengths (k,)."""
+    out = legs_ik(q, targets, params, qidx)
+    x, y, z, w = q[3], q[4], q[5], q[6]
+    r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+    r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+    r20, r21, r22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+    k_legs = targets.shape[0]
+    res = np.empty((k_legs, 3))
+    err = np.empty(k_legs)
+    qa = np.empty(3)
+    loc = np.empty(3)
+    for k in range(k_legs):
+        n = int(params[k, 25])
+        for i in range(n):
+            qa[i] = out[qidx[k, i]]
+        closed_form_fk(params[k], qa, loc)
+        rx = targets[k, 0] - (q[0] + (r00 * loc[0] + r01 * loc[1] + r02 * loc[2]))
+        ry = targets[k, 1] - (q[1] + (r10 * loc[0] + r11 * loc[1] + r12 * loc[2]))
+        rz = targets[k, 2] - (q[2] + (r20 * loc[0] + r21 * loc[1] + r22 * loc[2]))
+        res[k, 0], res[k, 1], res[k, 2] = rx, ry, rz
+        err[k] = math.sqrt(rx * rx + ry * ry + rz * rz)
+    return out, res, err

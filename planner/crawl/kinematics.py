@@ -149,9 +149,20 @@ class CrawlKinematics:
     def solve_feet(self, q: np.ndarray, targets: Mapping[str, np.ndarray]) -> FeetSolution:
         """Joint angles putting each given foot's sphere centre on its world target, from the
         base pose of ``q`` (its joint angles pick the branch). Other legs keep their angles.
-        ``errors`` (m) are measured with Pinocchio's forward kinematics."""
+        ``errors`` (m) are measured with Pinocchio's forward kinematics; for closed-form legs
+        of a spatial robot with the compiled kernel, with the closed form's own forward
+        kinematics (``robots.ik_kernels.legs_ik_measured``: the same chain, equal to rounding)."""
         import pinocchio as pin
 
+        packed = None if self.planar else self._packed(tuple(targets))
+        if packed is not None:
+            pts = np.array([targets[leg] for leg in targets], dtype=float).reshape(-1, 3)
+            out, res, err = self._kernel.legs_ik_measured(
+                np.asarray(q, dtype=float), pts, packed[1], packed[2]
+            )
+            legs = tuple(targets)
+            return FeetSolution(out, dict(zip(legs, err.tolist(), strict=True)),
+                                dict(zip(legs, res, strict=True)))  # fmt: skip
         out = self._leg_ik(q, targets)
         pin.forwardKinematics(self.model, self.data, out)
         return self._measured(out, targets, all_frames=False)

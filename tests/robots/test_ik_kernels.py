@@ -57,3 +57,39 @@ def test_kernel_matches_python_and_pinocchio(name: str) -> None:
             for leg in legs:
                 got = np.array(data.oMf[kin.centre_ids[leg]].translation)
                 np.testing.assert_allclose(got, targets[leg], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["solo12", "anymal", "go2"])
+def test_measured_kernel_matches_pinocchio(name: str) -> None:
+    """``legs_ik_measured`` (the closed form's own forward kinematics) against Pinocchio's
+    placement of the solved feet: the same residuals to rounding, reachable or not; the same
+    angles as ``legs_ik``; compiled and interpreted bit for bit."""
+    kern = ik_kernels()
+    if kern is None:
+        pytest.skip("numba is off or missing: only the Python path answers")
+    robot = robots.load(name)
+    kin = CrawlKinematics(robot)
+    rng = np.random.default_rng(11)
+    data = pin.Data(kin.model)
+    q0 = robot.q_standing.copy()
+    pin.framesForwardKinematics(kin.model, data, q0)
+    feet = {leg: np.array(data.oMf[kin.centre_ids[leg]].translation) for leg in LEGS}
+    for trial in range(40):
+        q = q0.copy()
+        q[:3] += rng.normal(0.0, 0.03, 3)
+        legs = tuple(rng.permutation(LEGS)[: 1 + trial % 4])
+        spread = 0.02 if trial % 2 else 0.3  # mostly reachable, mostly not
+        pts = np.array([feet[leg] + rng.normal(0.0, spread, 3) for leg in legs])
+        params = np.array([robot.chains[leg].closed_form_params() for leg in legs])
+        qidx = np.array([robot.chains[leg].q_index for leg in legs], dtype=np.int64)
+        out, res, err = kern.legs_ik_measured(q, pts, params, qidx)
+        out_i, res_i, err_i = kern.legs_ik_measured.py_func(q, pts, params, qidx)
+        np.testing.assert_array_equal(out, kern.legs_ik(q, pts, params, qidx))
+        np.testing.assert_array_equal(out, out_i)
+        np.testing.assert_array_equal(res, res_i)
+        np.testing.assert_array_equal(err, err_i)
+        pin.framesForwardKinematics(kin.model, data, out)
+        for k, leg in enumerate(legs):
+            reached = np.array(data.oMf[kin.centre_ids[leg]].translation)
+            np.testing.assert_allclose(res[k], pts[k] - reached, rtol=0, atol=1e-12)
+            assert abs(err[k] - np.linalg.norm(pts[k] - reached)) < 1e-12
