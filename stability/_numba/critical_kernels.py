@@ -267,6 +267,31 @@ def com_of_forces(xt, z, f, pt):
         pt[1] += f[i, 2] * xt[i, 1] - z[i] * f[i, 1]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _upper_piece(M, c, Jp, xt, z, d0, d1, i, y4):
+    """``max(phi_j, phi_k)`` of the two contacts other than i on the ``a_i = 0`` dual line at
+    ``y4``, and its slope there (the piece that attains it; numpy keeps piece 0 on ties)."""
+    best_v = -np.inf
+    best_s = 0.0
+    for kk in range(2):
+        j = OTHERS[i, kk]
+        wx = Jp[j, 0] - Jp[i, 0]
+        wy = Jp[j, 1] - Jp[i, 1]
+        dz = z[j] - z[i]
+        ax = y4 * wx + dz * d0
+        ay = y4 * wy + dz * d1
+        mx = M[j, 0, 0] * ax + M[j, 0, 1] * ay
+        my = M[j, 0, 1] * ax + M[j, 1, 1] * ay
+        rq = math.sqrt(max(ax * mx + ay * my, 1e-300))
+        base = d0 * xt[j, 0] + d1 * xt[j, 1]
+        val = base - (ax * c[j, 0] + ay * c[j, 1]) + rq
+        der = -(wx * c[j, 0] + wy * c[j, 1]) + (mx * wx + my * wy) / rq
+        if kk == 0 or val > best_v:
+            best_v = val
+            best_s = der
+    return best_v, best_s
+
+
 @njit(cache=True, error_model="numpy")
 def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):
     """The ``a_i = 0`` dual of contact i (``critical.dual.vertex_duals_all``): ``y4`` by
@@ -274,24 +299,7 @@ def vertex_y4(M, c, Jp, xt, z, span, d0, d1, i, iters):
     lo, hi = -span, span
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
-        best_v = -np.inf
-        best_s = 0.0
-        for kk in range(2):
-            j = OTHERS[i, kk]
-            wx = Jp[j, 0] - Jp[i, 0]
-            wy = Jp[j, 1] - Jp[i, 1]
-            dz = z[j] - z[i]
-            ax = mid * wx + dz * d0
-            ay = mid * wy + dz * d1
-            mx = M[j, 0, 0] * ax + M[j, 0, 1] * ay
-            my = M[j, 0, 1] * ax + M[j, 1, 1] * ay
-            rq = math.sqrt(max(ax * mx + ay * my, 1e-300))
-            base = d0 * xt[j, 0] + d1 * xt[j, 1]
-            val = base - (ax * c[j, 0] + ay * c[j, 1]) + rq
-            der = -(wx * c[j, 0] + wy * c[j, 1]) + (mx * wx + my * wy) / rq
-            if kk == 0 or val > best_v:  # numpy keeps piece 0 on ties
-                best_v = val
-                best_s = der
+        _, best_s = _upper_piece(M, c, Jp, xt, z, d0, d1, i, mid)
         if best_s > 0:
             hi = mid
         else:
@@ -524,24 +532,7 @@ def vertex_bound(M, c, Jp, xt, z, scale, span, d0, d1, i, stop=-np.inf):
     slack = 1e-15 * (1.0 + scale)
     for _ in range(VERTEX_DUAL_ITERS):
         mid = 0.5 * (lo + hi)
-        best_v = -np.inf
-        best_s = 0.0
-        for kk in range(2):
-            j = OTHERS[i, kk]
-            wx = Jp[j, 0] - Jp[i, 0]
-            wy = Jp[j, 1] - Jp[i, 1]
-            dz = z[j] - z[i]
-            ax = mid * wx + dz * d0
-            ay = mid * wy + dz * d1
-            mx = M[j, 0, 0] * ax + M[j, 0, 1] * ay
-            my = M[j, 0, 1] * ax + M[j, 1, 1] * ay
-            rq = math.sqrt(max(ax * mx + ay * my, 1e-300))
-            base = d0 * xt[j, 0] + d1 * xt[j, 1]
-            val = base - (ax * c[j, 0] + ay * c[j, 1]) + rq
-            der = -(wx * c[j, 0] + wy * c[j, 1]) + (mx * wx + my * wy) / rq
-            if kk == 0 or val > best_v:  # numpy keeps piece 0 on ties
-                best_v = val
-                best_s = der
+        best_v, best_s = _upper_piece(M, c, Jp, xt, z, d0, d1, i, mid)
         u = max(best_v, own)
         if u + BOUND_MARGIN * (scale + abs(u)) <= stop - slack:  # (then check it exactly)
             y0 = -mid * Jp[i, 0] - z[i] * d0
