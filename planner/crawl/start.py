@@ -18,12 +18,13 @@ from typing import Protocol
 import numpy as np
 
 from planner.crawl.body_pose import ComSample, solve_body_pose
+from planner.crawl.collisions import LegCollisions
 from planner.crawl.footholds import FootholdOptions, search_footholds
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.options import CrawlOptions
 from planner.crawl.regions import upward_part
 from planner.crawl.state import PlanningFailure
-from planner.crawl.targets import NominalStance, stance_rotation
+from planner.crawl.targets import RIM_BODY_CAP, RIM_LIFT_CAP, NominalStance, stance_rotation
 from planner.terrain import Terrain
 from robots import LEGS
 from stability import Contact
@@ -40,6 +41,9 @@ _WHY = {
     "unknown": "unknown ground",
 }
 MAX_FOOT_GAP = 0.05  #: m a measured foot that is down may be off the terrain
+#: m the standing body rises by per try while a link of a leg (a hind knee over a bump behind
+#: the feet) is inside the terrain, up to the rim lift's caps (``RIM_LIFT_CAP``, ``RIM_BODY_CAP``)
+STAND_LIFT_STEP = 0.01
 
 
 class Stander(Protocol):
@@ -50,6 +54,7 @@ class Stander(Protocol):
     options: CrawlOptions
     nominal: NominalStance
     margin: float
+    collisions: LegCollisions | None
 
     def four_foot_safe_set(self, contacts: dict[str, Contact]) -> np.ndarray: ...
 
@@ -162,6 +167,22 @@ def standing_pose(
     res = solve_body_pose(p.kin, q, [sample], p_nom, rot, p.options.pose, com_target=centre)
     if not res.success:
         raise PlanningFailure(f"{what}: no standing body pose: {res.message}")
+    # On rough ground a link outside the feet's polygon (a1's hind knees stick out behind the
+    # hind feet) can hang over terrain higher than the feet plane: the body rises until the
+    # links clear it (each lift's pose solved anew), within the rim lift's caps; a stance no
+    # lift clears keeps the nominal pose and the first step's checks name the link.
+    if p.collisions is not None and not p.collisions.check(res.q, LEGS).ok:
+        leg = p.kin.leg_length
+        cap = min(RIM_LIFT_CAP * leg, max(0.0, RIM_BODY_CAP * leg - p.nominal.body_height))
+        lift = STAND_LIFT_STEP
+        while lift <= cap + 1e-9:
+            p_up = p_nom + lift * rot[:, 2]
+            q_up = p.kin.with_base(res.q, p_up, rot)
+            up = solve_body_pose(p.kin, q_up, [sample], p_up, rot, p.options.pose,
+                                 com_target=centre)  # fmt: skip
+            if up.success and p.collisions.check(up.q, LEGS).ok:
+                return up.q, safe
+            lift += STAND_LIFT_STEP
     return res.q, safe
 
 

@@ -1,0 +1,48 @@
+"""The standing pose rises while a leg's link is inside the terrain: on a1 rough ground whose
+bump behind the hind feet met the RH thigh at the start (18.4 mm inside at the nominal body
+height), the start's thighs clear the terrain by an independent dense check and the walk
+reaches."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import robots
+from planner.crawl import CrawlPlanner
+from planner.terrain import terrain_from_spec
+from robots.collision import robot_capsules
+
+SPEC = "rough:seed=6077,amplitude=0.0482711"
+
+
+def _thigh_clearance(robot: robots.Robot, terrain, q: np.ndarray) -> float:
+    """Smallest clearance (m) of the thigh capsules over the height field: spheres 1 mm apart
+    along each capsule, the terrain on a 1 mm grid under each sphere (Pinocchio FK)."""
+    caps = robot_capsules(robot)
+    a, b = caps.world(robot, q)
+    g = np.arange(-0.03, 0.0301, 0.001)
+    gx, gy = np.meshgrid(g, g)
+    worst = np.inf
+    for i, cap in enumerate(caps.capsules):
+        if cap.part != "thigh":
+            continue
+        r = float(caps.radius[i])
+        n = max(2, int(np.linalg.norm(b[i] - a[i]) / 0.001) + 1)
+        for t in np.linspace(0.0, 1.0, n):
+            c = a[i] * (1 - t) + b[i] * t
+            inside = gx**2 + gy**2 <= r * r
+            dx, dy = gx[inside], gy[inside]
+            h = np.asarray(terrain.height(c[0] + dx, c[1] + dy), dtype=float).reshape(-1)
+            bottom = c[2] - np.sqrt(np.maximum(r * r - dx**2 - dy**2, 0.0))
+            worst = min(worst, float(np.min(bottom - h)))
+    return worst
+
+
+def test_start_rises_over_a_bump_under_the_thigh() -> None:
+    robot = robots.load("a1")
+    terrain = terrain_from_spec(SPEC)
+    planner = CrawlPlanner(robot, terrain)
+    state = planner.initial_state((0.0, 0.0), (0.1, 0.0))
+    assert _thigh_clearance(robot, terrain, state.q) >= 0.0
+    plan = planner.plan((0.0, 0.0), (0.1, 0.0))
+    assert plan.status == "reached", plan.reason
