@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from stability import Contact, ForceWitness, force_witness, is_feasible
@@ -32,6 +32,11 @@ def barycentric(tri, p):
 
 @settings(max_examples=30, deadline=None)
 @given(tri=triangles(), mu=st.floats(0.05, 1.5), w=st.tuples(*[st.floats(-0.3, 1.3)] * 3))
+@example(
+    tri=np.array([[0.0, 0.0], [0.0, 0.5], [0.5, -0.5]]),
+    mu=1.0,
+    w=(0.0625, 0.03125, -1.192092896e-07),
+)
 def test_flat_ground_feasible_iff_inside_the_support_triangle(tri, mu, w):
     cs = [Contact([x, y, 0.0], [0, 0, 1], mu) for x, y in tri]
     w = np.array(w)
@@ -40,8 +45,12 @@ def test_flat_ground_feasible_iff_inside_the_support_triangle(tri, mu, w):
     w = w / w.sum()
     p = w @ tri
     bary = barycentric(tri, p)
-    scale = np.max(np.ptp(tri, axis=0))
-    if np.min(np.abs(bary)) * scale < 1e-6:
+    # The distance (m) from p to the nearest edge line; a barycentric weight times the
+    # triangle's extent overstates it (a weight of 1.27e-6 was a point 6.4e-7 m from an edge).
+    edges = np.roll(tri, -1, axis=0) - tri
+    rel = p - tri
+    dist = np.abs(edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]) / np.linalg.norm(edges, axis=1)
+    if np.min(dist) < 1e-6:
         return  # too close to an edge to call
     inside = bool(np.all(bary > 0))
     for method in ("exact", "polyhedral"):
