@@ -24,7 +24,7 @@ from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.options import CrawlOptions
 from planner.crawl.regions import upward_part
 from planner.crawl.state import PlanningFailure
-from planner.crawl.targets import RIM_BODY_CAP, RIM_LIFT_CAP, NominalStance, stance_rotation
+from planner.crawl.targets import NominalStance, stance_rotation
 from planner.terrain import Terrain
 from robots import LEGS
 from stability import Contact
@@ -172,14 +172,14 @@ def standing_pose(
     # links clear it (each lift's pose solved anew), within the rim lift's caps; a stance no
     # lift clears keeps the nominal pose and the first step's checks name the link.
     if p.collisions is not None and not p.collisions.check(res.q, LEGS).ok:
-        leg = p.kin.leg_length
-        cap = min(RIM_LIFT_CAP * leg, max(0.0, RIM_BODY_CAP * leg - p.nominal.body_height))
+        cap = p.nominal.lift_cap()
         lift = STAND_LIFT_STEP
         while lift <= cap + 1e-9:
             p_up = p_nom + lift * rot[:, 2]
             q_up = p.kin.with_base(res.q, p_up, rot)
-            up = solve_body_pose(p.kin, q_up, [sample], p_up, rot, p.options.pose,
-                                 com_target=centre)  # fmt: skip
+            up = solve_body_pose(
+                p.kin, q_up, [sample], p_up, rot, p.options.pose, com_target=centre
+            )
             if up.success and p.collisions.check(up.q, LEGS).ok:
                 return up.q, safe
             lift += STAND_LIFT_STEP

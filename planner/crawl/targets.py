@@ -173,6 +173,12 @@ class NominalStance:
         mean_local = np.array([self.mean_offset[0], self.mean_offset[1], -height])
         return pts.mean(axis=0) - rot @ mean_local
 
+    def lift_cap(self) -> float:
+        """The most (m) the nominal base may rise over its ``body_height``: ``RIM_LIFT_CAP`` leg
+        lengths, and no higher than a body ``RIM_BODY_CAP`` leg lengths over the feet plane."""
+        leg = self.kin.leg_length
+        return min(RIM_LIFT_CAP * leg, max(0.0, RIM_BODY_CAP * leg - self.body_height))
+
     def rim_lift_of(self, feet: np.ndarray, normal: np.ndarray) -> float:
         """How much (m, along ``normal``) the nominal base rises over the feet ``feet`` (4, 3):
         ``rim_lift`` times the height of the highest rim between the feet above their plane
@@ -187,9 +193,7 @@ class NominalStance:
         hit = self._rims.get(key)
         if hit is None:
             rim = rim_height(self.terrain, feet, normal)
-            leg = self.kin.leg_length
-            cap = min(RIM_LIFT_CAP * leg, max(0.0, RIM_BODY_CAP * leg - self.body_height))
-            hit = min(self.rim_lift * rim, cap)
+            hit = min(self.rim_lift * rim, self.lift_cap())
             if len(self._rims) > 4096:
                 self._rims.clear()
             self._rims[key] = hit
