@@ -1,10 +1,16 @@
 """An independent conic formulation of equilibrium with force limits, for tests only.
 
-Newtons throughout: forces ``f_i`` in the true Coulomb cones (tangents from an SVD null space),
-``A_i f_i <= b_i`` per contact, net force ``m (a - g_vec)``, net torque about the CoM zero. The
-largest margin ``t`` (the smaller of every cone margin and every limit's distance, capped at the
-weight) is returned: the CoM is feasible iff ``t >= 0``. Shares nothing with ``stability`` beyond
-reading ``position``, ``normal``, ``mu`` and the limit arrays.
+Forces ``f_i`` in the true Coulomb cones (tangents from an SVD null space), ``A_i f_i <= b_i``
+per contact (newtons), net force ``m (a - g_vec)``, net torque about the CoM zero. The largest
+margin ``t`` (the smaller of every cone margin and every limit's distance, capped at the weight)
+is returned in newtons: the CoM is feasible iff ``t >= 0``. Shares nothing with ``stability``
+beyond reading ``position``, ``normal``, ``mu`` and the limit arrays.
+
+The problem is solved with the forces in units of the weight first (every entry of order one),
+then in newtons if clarabel does not solve that one (a reduced-accuracy ``AlmostSolved`` is
+taken only when neither scaling is ``Solved``): clarabel's answer on a CoM near a vertex
+of the region can flip from ``Solved`` to ``InsufficientProgress`` when the CoM moves by 1e-18 m
+(a drawn stance of test_socp_compiled.py), and a failed solve says nothing about feasibility.
 """
 
 from __future__ import annotations
@@ -14,6 +20,10 @@ import numpy as np
 import scipy.sparse as sp
 
 G = 9.81
+
+
+class ReferenceFailure(RuntimeError):
+    """The reference could not answer (no formulation solved): not a verdict on the CoM."""
 
 
 def _settings() -> clarabel.DefaultSettings:
@@ -30,12 +40,30 @@ def _cross(a: np.ndarray) -> np.ndarray:
 
 def reference_margin(contacts, limits, mass, com, acceleration=(0.0, 0.0, 0.0)) -> float:
     """Best margin (newtons) of forces holding a CoM ``com`` (x, y) or (x, y, z); ``limits`` a
-    list of ``(A (m, 3), b (m,))`` or None per contact; ``-inf`` when clarabel says infeasible."""
+    list of ``(A (m, 3), b (m,))`` or None per contact; ``-inf`` when clarabel proves the
+    equations infeasible. Raises ``ReferenceFailure`` when neither scaling solves."""
+    statuses, almost = [], []
+    for unit in (mass * G, 1.0):
+        status, t = _margin(contacts, limits, mass, com, acceleration, unit)
+        if status == "Solved":
+            return t * unit
+        if status == "PrimalInfeasible":
+            return -np.inf
+        if status == "AlmostSolved":  # reduced accuracy: only when the other scaling fails
+            almost.append(t * unit)
+        statuses.append(status)
+    if almost:
+        return almost[0]
+    raise ReferenceFailure(f"reference_margin at {com}: clarabel {statuses}")
+
+
+def _margin(contacts, limits, mass, com, acceleration, unit) -> tuple[str, float]:
+    """(clarabel status, margin in units of ``unit`` newtons)."""
     k = len(contacts)
     nv = 3 * k + 1
     c3 = np.zeros(3)
     c3[: len(com)] = com
-    load = mass * (np.asarray(acceleration, dtype=float) + np.array([0.0, 0.0, G]))
+    load = mass * (np.asarray(acceleration, dtype=float) + np.array([0.0, 0.0, G])) / unit
     A_eq = np.zeros((6, nv))
     for i, c in enumerate(contacts):
         A_eq[:3, 3 * i : 3 * i + 3] = np.eye(3)
@@ -45,7 +73,7 @@ def reference_margin(contacts, limits, mass, com, acceleration=(0.0, 0.0, 0.0)) 
     cones = [clarabel.ZeroConeT(6)]
     cap = np.zeros((1, nv))
     cap[0, -1] = 1.0
-    lin_rows, lin_b = [cap], [np.array([mass * G])]
+    lin_rows, lin_b = [cap], [np.array([mass * G / unit])]
     for i, lim in enumerate(limits):
         if lim is None:
             continue
@@ -54,7 +82,7 @@ def reference_margin(contacts, limits, mass, com, acceleration=(0.0, 0.0, 0.0)) 
         blk[:, 3 * i : 3 * i + 3] = A
         blk[:, -1] = np.linalg.norm(A, axis=1)
         lin_rows.append(blk)
-        lin_b.append(b)
+        lin_b.append(b / unit)
     lin = np.vstack(lin_rows)
     rows.append(lin)
     rhs.append(np.concatenate(lin_b))
@@ -81,6 +109,4 @@ def reference_margin(contacts, limits, mass, com, acceleration=(0.0, 0.0, 0.0)) 
         _settings(),
     )
     sol = solver.solve()
-    if str(sol.status) in ("Solved", "AlmostSolved"):
-        return float(sol.x[-1])
-    return -np.inf
+    return str(sol.status), float(sol.x[-1])

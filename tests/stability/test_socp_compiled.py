@@ -9,9 +9,9 @@ import clarabel
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
-from limits_reference import reference_margin
+from limits_reference import ReferenceFailure, reference_margin
 from stances_strategies import uneven_stances
 
 import stability.socp as socp
@@ -26,18 +26,32 @@ DIRS = np.array([[np.cos(a), np.sin(a)] for a in np.linspace(0, 2 * np.pi, 48, e
 def limited_support(contacts, d) -> float:
     """``max d . (x, y)`` over CoMs held by forces in the Coulomb cones and within every
     contact's ``A f <= b`` (newtons, weight ``W``): variables (f_1..f_k, x, y), the six wrench
-    equations written out, tangents from an SVD null space, clarabel at 1e-11."""
+    equations written out, tangents from an SVD null space, clarabel at 1e-11. Forces in units
+    of the weight first, then in newtons; only a ``Solved`` status counts (an ``AlmostSolved``
+    answer was 1.1e-6 m off the true support 0 on a drawn stance, pinned below)."""
+    statuses = []
+    for unit in (W, 1.0):
+        status, value = _limited_support(contacts, d, unit)
+        if status == "Solved":
+            return value
+        statuses.append(status)
+    raise ReferenceFailure(f"limited_support in direction {d}: clarabel {statuses}")
+
+
+def _limited_support(contacts, d, unit) -> tuple[str, float]:
+    """(clarabel status, support value in metres) with the forces in units of ``unit`` N."""
     k = len(contacts)
     nv = 3 * k + 2
+    w = W / unit
     A_eq = np.zeros((6, nv))
     for i, c in enumerate(contacts):
         p = np.asarray(c.position, dtype=float)
         A_eq[:3, 3 * i : 3 * i + 3] = np.eye(3)
         A_eq[3:, 3 * i : 3 * i + 3] = [[0, -p[2], p[1]], [p[2], 0, -p[0]], [-p[1], p[0], 0]]
-    # net torque about the origin: sum p_i x f_i = (x, y, 0) x (0, 0, W) = (W y, -W x, 0)
-    A_eq[3, 3 * k + 1] = -W
-    A_eq[4, 3 * k] = W
-    b_eq = np.array([0.0, 0.0, W, 0.0, 0.0, 0.0])
+    # net torque about the origin: sum p_i x f_i = (x, y, 0) x (0, 0, w) = (w y, -w x, 0)
+    A_eq[3, 3 * k + 1] = -w
+    A_eq[4, 3 * k] = w
+    b_eq = np.array([0.0, 0.0, w, 0.0, 0.0, 0.0])
     rows, rhs, cones = [A_eq], [b_eq], [clarabel.ZeroConeT(6)]
     lin = []
     for i, c in enumerate(contacts):
@@ -45,7 +59,7 @@ def limited_support(contacts, d) -> float:
             continue
         blk = np.zeros((len(c.force_limits.b), nv))
         blk[:, 3 * i : 3 * i + 3] = c.force_limits.A
-        lin.append((blk, c.force_limits.b))
+        lin.append((blk, c.force_limits.b / unit))
     if lin:
         rows.append(np.vstack([a for a, _ in lin]))
         rhs.append(np.concatenate([b for _, b in lin]))
@@ -67,8 +81,7 @@ def limited_support(contacts, d) -> float:
     A = sp.csc_matrix(np.vstack(rows))
     sol = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, A, np.concatenate(rhs), cones, s)
     res = sol.solve()
-    assert str(res.status) in ("Solved", "AlmostSolved"), res.status
-    return float(-res.obj_val)
+    return str(res.status), float(-res.obj_val)
 
 
 def _support(poly, d) -> float:
@@ -111,8 +124,44 @@ def check_region(cs, r):
         assert _support(r.outer_vertices, d) >= h - 1e-8
 
 
+def _leg(position, JT, tau) -> Contact:
+    """A flat mu = 1 contact with the leg-like limits of ``limited_stances`` (g = 0)."""
+    JT = np.asarray(JT, dtype=float)
+    tau = np.asarray(tau, dtype=float) * 0.3 * W
+    lim = ForceLimits(np.vstack((-JT, JT)), np.concatenate((tau, tau)))
+    return Contact(position, [0.0, 0.0, 1.0], 1.0, force_limits=lim)
+
+
+def _box_contact(position, a=0.25, cap=0.5) -> Contact:
+    A = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1.0]])
+    lim = ForceLimits(A, np.array([a, a, a, a, cap]) * W)
+    return Contact(position, [0.0, 0.0, 1.0], 1.0, force_limits=lim)
+
+
+_I3 = 0.3 * np.eye(3)
+# Drawn stances where the references, not the regions, were wrong (both regions proven right
+# by explicit forces). 1: limited_support took clarabel's AlmostSolved -1.06e-6 m for the
+# support in (-1, 0), whose true value is 0 (all the weight on c0 at its limit f_z = W; every
+# x_i >= 0 and f_iz >= 0 give x >= 0). 2: reference_margin read clarabel's InsufficientProgress
+# as infeasible (-inf) at the inner vertex (0.00099498, 0.24999997), whose margin is +2.3e-3 N
+# (clarabel in weight units; cvxopt; forces checked by hand), and the same solve is Solved
+# when the CoM moves by 1.5e-18 m.
+_PINNED_1 = [
+    _leg([0.0, 0.5, 0.0], [[0.3, 0, 0], [0, 0.3, 0], [0, 0.125, 0.3]], [1, 1, 1]),
+    _leg([4.324261130899229e-06, 0.0, 0.0], _I3, [1, 1, 1]),
+    _box_contact([0.5, 0.0, 0.0]),
+]
+_PINNED_2 = [
+    _leg([0.0, 0.0, 0.25], [[0.3, 0, 0], [0, 0.3, 0], [0.125, 0, 0.3]], [1, 1, 1]),
+    _leg([0.001953125, 0.5, 0.25], _I3, [1, 1, 0.5]),
+    _box_contact([0.5, 0.0, 0.0]),
+]
+
+
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(cs=limited_stances(), tol=st.sampled_from([1e-3, 1e-4]))
+@example(cs=_PINNED_1, tol=1e-4)
+@example(cs=_PINNED_2, tol=1e-3)
 def test_compiled_oracle_regions_are_certified(cs, tol):
     r = feasible_region(cs, "exact", tolerance=tol, mass=MASS)
     if r.is_empty:
