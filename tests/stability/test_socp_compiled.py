@@ -1,17 +1,16 @@
 """The compiled dual-barrier oracle of the conic method with force limits
-(stability/_numba/socp_kernels.py through stability/socp.py) against an independent conic
-formulation written here (support values with the limits, newtons) and the independent max-margin
-test of limits_reference.py; against the clarabel oracle on the same stances; the fallback."""
+(stability/_numba/socp_kernels.py through stability/socp.py) against the independent conic
+formulations of limits_reference.py (support values with the limits, the max-margin test);
+against the clarabel oracle on the same stances; the fallback."""
 
 from __future__ import annotations
 
-import clarabel
 import numpy as np
 import pytest
-import scipy.sparse as sp
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
-from limits_reference import ReferenceFailure, reference_margin
+from limits_reference import limited_support as reference_support
+from limits_reference import reference_margin
 from stances_strategies import uneven_stances
 
 import stability.socp as socp
@@ -24,64 +23,8 @@ DIRS = np.array([[np.cos(a), np.sin(a)] for a in np.linspace(0, 2 * np.pi, 48, e
 
 
 def limited_support(contacts, d) -> float:
-    """``max d . (x, y)`` over CoMs held by forces in the Coulomb cones and within every
-    contact's ``A f <= b`` (newtons, weight ``W``): variables (f_1..f_k, x, y), the six wrench
-    equations written out, tangents from an SVD null space, clarabel at 1e-11. Forces in units
-    of the weight first, then in newtons; only a ``Solved`` status counts (an ``AlmostSolved``
-    answer was 1.1e-6 m off the true support 0 on a drawn stance, pinned below)."""
-    statuses = []
-    for unit in (W, 1.0):
-        status, value = _limited_support(contacts, d, unit)
-        if status == "Solved":
-            return value
-        statuses.append(status)
-    raise ReferenceFailure(f"limited_support in direction {d}: clarabel {statuses}")
-
-
-def _limited_support(contacts, d, unit) -> tuple[str, float]:
-    """(clarabel status, support value in metres) with the forces in units of ``unit`` N."""
-    k = len(contacts)
-    nv = 3 * k + 2
-    w = W / unit
-    A_eq = np.zeros((6, nv))
-    for i, c in enumerate(contacts):
-        p = np.asarray(c.position, dtype=float)
-        A_eq[:3, 3 * i : 3 * i + 3] = np.eye(3)
-        A_eq[3:, 3 * i : 3 * i + 3] = [[0, -p[2], p[1]], [p[2], 0, -p[0]], [-p[1], p[0], 0]]
-    # net torque about the origin: sum p_i x f_i = (x, y, 0) x (0, 0, w) = (w y, -w x, 0)
-    A_eq[3, 3 * k + 1] = -w
-    A_eq[4, 3 * k] = w
-    b_eq = np.array([0.0, 0.0, w, 0.0, 0.0, 0.0])
-    rows, rhs, cones = [A_eq], [b_eq], [clarabel.ZeroConeT(6)]
-    lin = []
-    for i, c in enumerate(contacts):
-        if c.force_limits is None:
-            continue
-        blk = np.zeros((len(c.force_limits.b), nv))
-        blk[:, 3 * i : 3 * i + 3] = c.force_limits.A
-        lin.append((blk, c.force_limits.b / unit))
-    if lin:
-        rows.append(np.vstack([a for a, _ in lin]))
-        rhs.append(np.concatenate([b for _, b in lin]))
-        cones.append(clarabel.NonnegativeConeT(len(rhs[-1])))
-    for i, c in enumerate(contacts):
-        n = np.asarray(c.normal, dtype=float)
-        _, _, vt = np.linalg.svd(n.reshape(1, 3))
-        blk = np.zeros((3, nv))
-        blk[0, 3 * i : 3 * i + 3] = -c.mu * n
-        blk[1:, 3 * i : 3 * i + 3] = -vt[1:]
-        rows.append(blk)
-        rhs.append(np.zeros(3))
-        cones.append(clarabel.SecondOrderConeT(3))
-    q = np.zeros(nv)
-    q[3 * k :] = -np.asarray(d, dtype=float)
-    s = clarabel.DefaultSettings()
-    s.verbose = False
-    s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-11
-    A = sp.csc_matrix(np.vstack(rows))
-    sol = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, A, np.concatenate(rhs), cones, s)
-    res = sol.solve()
-    return str(res.status), float(-res.obj_val)
+    """The support value (m) of the region with the limits, weight ``W``: limits_reference.py."""
+    return reference_support(contacts, d, W)
 
 
 def _support(poly, d) -> float:
@@ -158,10 +101,73 @@ _PINNED_2 = [
 ]
 
 
+# 3 (drawn): only c1 can carry a force in any equilibrium (its cone holds the vertical), so
+# the region is the single point above it (the reference support agrees to 1e-13 m in every
+# direction) and no oracle runs: the test had asked every region for the compiled oracle's note.
+_PINNED_3 = [
+    Contact(
+        [-0.004305700784364874, 1.303650656102224e-234, 0.16642650075963344],
+        [0.8101406248244443, 2.771467274293263e-75, 0.5862355908754254],
+        0.5745179546641728,
+        force_limits=ForceLimits(
+            [
+                [-0.3, -2.9802322387695312e-08, -0.03524411016876905],
+                [5.877471754111438e-39, -0.39420740085725287, 0.016000027788568655],
+                [0.03086130430121048, -0.08045633045014794, -0.3],
+                [0.3, 2.9802322387695312e-08, 0.03524411016876905],
+                [-5.877471754111438e-39, 0.39420740085725287, -0.016000027788568655],
+                [-0.03086130430121048, 0.08045633045014794, 0.3],
+            ],
+            [
+                *(65.04690109861066, 19.799672946736617, 31.843135490083846),
+                *(46.69429830351149, 19.799672946736617, 49.44785379597928),
+            ],
+        ),
+    ),
+    Contact(
+        [-5.258486540419418e-187, -0.32577279430553907, -0.2127700458735646],
+        [0.6355632524583844, 0.22006603210220158, 0.7400204683921335],
+        0.9237874063534757,
+        force_limits=ForceLimits(
+            [
+                [-0.3000000000000005, 6.162654045810659e-217, 0.2],
+                [1.0374233666385114e-213, -0.31844919386227444, 1.104527071631389e-12],
+                [-0.03633726827904932, 3.913886097808508e-265, -0.1],
+                [0.3000000000000005, -6.162654045810659e-217, -0.2],
+                [-1.0374233666385114e-213, 0.31844919386227444, -1.104527071631389e-12],
+                [0.03633726827904932, -3.913886097808508e-265, 0.1],
+            ],
+            [
+                *(46.70017770422886, 26.69280740290641, 20.581465997200077),
+                *(62.22409131994366, 35.795440597027834, 20.581465997200077),
+            ],
+        ),
+    ),
+    Contact(
+        [0.5, 6.103515625e-05, 2.026305801265011e-147],
+        [0.154888104043813, -0.48519214665907123, 0.8605801857154715],
+        0.2768721401884767,
+        force_limits=ForceLimits(
+            [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]],
+            [67.77293133848842] * 4 + [138.04114978865385],
+        ),
+    ),
+]
+# 4 (built): c2's limit f_z <= 0 leaves it no force, so the region is the segment of the two
+# others, projected along their line with the clarabel oracle (socp._segment).
+_PINNED_4 = [
+    _box_contact([0.0, 0.0, 0.0], 0.25, 0.9),
+    _box_contact([0.4, 0.1, 0.0], 0.25, 0.9),
+    Contact([0.1, 0.5, 0.0], [0.0, 0.0, 1.0], 0.8, force_limits=ForceLimits([[0, 0, 1.0]], [0.0])),
+]
+
+
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(cs=limited_stances(), tol=st.sampled_from([1e-3, 1e-4]))
 @example(cs=_PINNED_1, tol=1e-4)
 @example(cs=_PINNED_2, tol=1e-3)
+@example(cs=_PINNED_3, tol=1e-3)
+@example(cs=_PINNED_4, tol=1e-4)
 def test_compiled_oracle_regions_are_certified(cs, tol):
     r = feasible_region(cs, "exact", tolerance=tol, mass=MASS)
     if r.is_empty:
@@ -173,7 +179,10 @@ def test_compiled_oracle_regions_are_certified(cs, tol):
         )
         return
     assert r.method == "exact-socp" and r.tolerance <= tol
-    assert socp.COMPILED_NOTE in r.notes, r.notes
+    if len(r.vertices) >= 3:
+        assert socp.COMPILED_NOTE in r.notes, r.notes
+    # else one or two contacts carry every equilibrium (the others none): a point needs no
+    # oracle, a segment takes the clarabel one along the line; checked all the same
     check_region(cs, r)
 
 
