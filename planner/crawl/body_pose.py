@@ -29,12 +29,16 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 
-from planner.crawl.kinematics import CrawlKinematics
+from planner.crawl.kinematics import CrawlKinematics, HeldKernel
+from planner.crawl.pose_qp import admm_qp, dense_qp, solve_pose_qp, solve_stacked
 from robots.rotations import log_so3, skew
 
-DEBUG = False
+__all__ = [
+    "BACK_OFF", "ComSample", "PoseOptions", "PoseResult", "admm_qp", "dense_qp", "halfplanes",
+    "pose_kernels", "solve_body_pose",
+]  # fmt: skip
+
 #: m (rad for the joint limits) the linearised CoM and joint-limit rows keep back from their
 #: bounds: what a converging step's second-order error takes back, so that the pose after it
 #: already holds them exactly (``PoseOptions.feasible_stop``) more often than not
@@ -128,19 +132,37 @@ def solve_body_pose(
         com_target: optional xy the lift-off CoM is pulled towards (weight ``w_com``).
         joint_seeds: optional per-sample start configurations (joint angles) for the IK.
     """
+    opt = options or PoseOptions()
+    held = kin.held_kernel()
+    rows_kernel = pose_kernels() if held is not None else None
+    if held is not None and rows_kernel is not None:
+        return _solve_held(kin, held, rows_kernel, q0, samples, p_nom, rot_nom, opt, com_target,
+                           joint_seeds)  # fmt: skip
+    return _solve_legwise(kin, q0, samples, p_nom, rot_nom, opt, com_target, joint_seeds)
+
+
+def _solve_legwise(
+    kin: CrawlKinematics,
+    q0: np.ndarray,
+    samples: Sequence[ComSample],
+    p_nom: np.ndarray,
+    rot_nom: np.ndarray,
+    opt: PoseOptions,
+    com_target: np.ndarray | None,
+    joint_seeds: Mapping[int, np.ndarray] | None,
+) -> PoseResult:
+    """``solve_body_pose`` sample by sample through ``CrawlKinematics.solve_feet_linearised``
+    and numpy rows (``_constraints``): the planar robots' path, the path without numba and
+    the reference of ``_solve_held``."""
     import osqp
 
-    opt = options or PoseOptions()
     q = np.array(q0, dtype=float)
     seeds = [np.array(q0, dtype=float) for _ in samples]
     if joint_seeds:
         for j, s in joint_seeds.items():
             seeds[j] = np.array(s, dtype=float)
-    wp = np.diag(opt.w_position)
-    wr = opt.w_rotation * kin.leg_length / 0.3 if kin.leg_length > 0 else opt.w_rotation
     n_groups = len(samples) + 2  # CoM per sample, joint limits, reach
     legs = _LegData(kin, opt)
-    nx = 6 + n_groups
     it = 0
     evals: list = []
     # OSQP's warm start: the last hard QP's step (dv, base frame) and duals, and the start
@@ -151,23 +173,8 @@ def solve_body_pose(
         for j, e in enumerate(evals):
             seeds[j] = e["q"]
         p, rot = kin.base(q)
-        # --- objective
-        pmat = np.zeros((nx, nx))
-        g = np.zeros(nx)
-        wpr = wp @ rot
-        pmat[:3, :3] += wpr.T @ wpr
-        g[:3] += wpr.T @ (wp @ (p - p_nom))
-        e0 = log_so3(rot_nom.T @ rot)
-        pmat[3:6, 3:6] += wr**2 * np.eye(3)
-        g[3:6] += wr**2 * e0
-        if com_target is not None:
-            a0 = evals[0]["A"][:2]
-            r0 = evals[0]["com"][:2] - np.asarray(com_target, dtype=float)
-            pmat[:6, :6] += opt.w_com**2 * a0.T @ a0
-            g[:6] += opt.w_com**2 * a0.T @ r0
-        pmat[:6, :6] += opt.damping * np.eye(6)
-        pmat[6:, 6:] += 1e-6 * np.eye(n_groups)
-        g[6:] = opt.penalty
+        pmat, g = _objective(kin, p, rot, p_nom, rot_nom, opt, com_target, evals[0]["A"],
+                             evals[0]["com"], n_groups)  # fmt: skip
         # --- constraints: rows . dv <= upper, one slack group per sample, joints, reach
         rows, hi, groups = _constraints(kin, samples, evals, p, rot, legs)
         # Planar legs (no abduction) cannot move their feet across their planes: the base
@@ -179,9 +186,10 @@ def solve_body_pose(
         )
         if "dv" in warm and not kin.planar:  # planar: cold starts (CrawlKinematics.planar)
             warm["start"] = (basis.T @ (warm["dv"] - dv0), warm["y"])
-        x, status = _solve_qp(
-            osqp, *_reduced(pmat, g, rows, hi, dv0, basis), groups, opt, n_groups, warm
-        )
+        x, status = solve_pose_qp(
+            osqp, *_reduced(pmat, g, rows, hi, dv0, basis), groups,
+            (opt.trust_linear, opt.trust_angular), opt.dense, n_groups, warm,
+        )  # fmt: skip
         if x is None:
             return _result(kin, q, samples, evals, it, False, f"QP solver: {status}")
         dv = dv0 + basis @ x[: basis.shape[1]]
@@ -195,6 +203,42 @@ def solve_body_pose(
         if step < opt.feasible_stop and not kin.planar and _holds(kin, samples, evals, legs):
             break
     return _result(kin, q, samples, evals, it, True, "")
+
+
+def _objective(
+    kin: CrawlKinematics,
+    p: np.ndarray,
+    rot: np.ndarray,
+    p_nom: np.ndarray,
+    rot_nom: np.ndarray,
+    opt: PoseOptions,
+    com_target: np.ndarray | None,
+    a_lift: np.ndarray,
+    com_lift: np.ndarray,
+    n_groups: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The QP's Hessian and gradient over ``(dv, slacks)`` at the base pose ``p``, ``rot``
+    (``a_lift``, ``com_lift``: the lift-off sample's ``A`` and CoM)."""
+    nx = 6 + n_groups
+    wp = np.diag(opt.w_position)
+    wr = opt.w_rotation * kin.leg_length / 0.3 if kin.leg_length > 0 else opt.w_rotation
+    pmat = np.zeros((nx, nx))
+    g = np.zeros(nx)
+    wpr = wp @ rot
+    pmat[:3, :3] += wpr.T @ wpr
+    g[:3] += wpr.T @ (wp @ (p - p_nom))
+    e0 = log_so3(rot_nom.T @ rot)
+    pmat[3:6, 3:6] += wr**2 * np.eye(3)
+    g[3:6] += wr**2 * e0
+    if com_target is not None:
+        a0 = a_lift[:2]
+        r0 = com_lift[:2] - np.asarray(com_target, dtype=float)
+        pmat[:6, :6] += opt.w_com**2 * a0.T @ a0
+        g[:6] += opt.w_com**2 * a0.T @ r0
+    pmat[:6, :6] += opt.damping * np.eye(6)
+    pmat[6:, 6:] += 1e-6 * np.eye(n_groups)
+    g[6:] = opt.penalty
+    return pmat, g
 
 
 def _holds(kin: CrawlKinematics, samples: Sequence[ComSample], evals: list, legs: _LegData) -> bool:
@@ -360,194 +404,6 @@ def _reduced(
     return p_red, g_red, rows_red, hi_red, m
 
 
-def _solve_qp(
-    osqp: Any,
-    pmat: np.ndarray,
-    g: np.ndarray,
-    rows: list[np.ndarray],
-    hi: list[np.ndarray],
-    nb: int,
-    groups: list[np.ndarray],
-    opt: PoseOptions,
-    n_groups: int,
-    warm: dict[str, Any],
-) -> tuple[np.ndarray | None, str]:
-    """Solve the hard-constrained QP over ``nb`` base motion coordinates (then ``n_groups``
-    slacks); if it is infeasible, the L1-penalised one (slacks). By OSQP, warm-started from
-    the previous iteration's solution (``warm``); with ``opt.dense`` the Goldfarb-Idnani
-    active-set solver (quadprog, exact) answers and OSQP only when it cannot."""
-    amat = np.vstack(rows)
-    uvec = np.concatenate(hi)
-    grp = np.concatenate(groups)
-    trust = np.array([opt.trust_linear] * 3 + [opt.trust_angular] * 3)
-    if nb < 6:
-        trust = np.full(nb, opt.trust_linear)
-    if not opt.dense:
-        return _osqp_qp(osqp, pmat, g, amat, uvec, _soft(amat, grp, n_groups), trust, nb, n_groups,
-                        pmat.shape[0], warm)  # fmt: skip
-    x = dense_qp(pmat[:nb, :nb], g[:nb], amat, uvec, -trust, trust)
-    if isinstance(x, np.ndarray):
-        return np.concatenate((x, np.zeros(n_groups))), "solved"
-    nx = pmat.shape[0]
-    a_soft = _soft(amat, grp, n_groups)
-    lo_soft = np.concatenate((-trust, np.zeros(n_groups)))
-    hi_soft = np.concatenate((trust, np.full(n_groups, np.inf)))
-    if x == "infeasible":
-        # Infeasible (out of reach within one trust step, or for good): minimise the
-        # violations instead (exact L1 penalty), so the iteration still moves towards
-        # feasibility.
-        xs = dense_qp(pmat, g, a_soft, uvec, lo_soft, hi_soft)
-        if isinstance(xs, np.ndarray):
-            return xs, "penalised"
-    return _osqp_qp(osqp, pmat, g, amat, uvec, a_soft, trust, nb, n_groups, nx, warm)
-
-
-def _soft(amat: np.ndarray, grp: np.ndarray, n_groups: int) -> np.ndarray:
-    """The constraint rows with each row's slack group (``A x - s_group <= upper``)."""
-    slack = np.zeros((amat.shape[0], n_groups))
-    slack[np.arange(amat.shape[0]), grp] = -1.0
-    return np.hstack((amat, slack))
-
-
-def dense_qp(
-    pmat: np.ndarray, g: np.ndarray, amat: np.ndarray, upper: np.ndarray,
-    lo: np.ndarray, hi: np.ndarray,
-) -> np.ndarray | str:  # fmt: skip
-    """``argmin 1/2 x'Px + g'x`` s.t. ``A x <= upper``, ``lo <= x <= hi`` (infinite bounds
-    dropped) by quadprog; ``"infeasible"`` when the constraints are inconsistent, ``"failed"``
-    when quadprog cannot answer or is not installed (then OSQP does)."""
-    try:  # an optional dependency (the sim extra): OSQP answers without it
-        import quadprog
-    except ImportError:
-        return "failed"
-    n = len(g)
-    eye = np.eye(n)
-    fin_u = np.isfinite(upper)
-    fin_lo, fin_hi = np.isfinite(lo), np.isfinite(hi)
-    c = np.vstack((-amat[fin_u], eye[fin_lo], -eye[fin_hi])).T
-    b = np.concatenate((-upper[fin_u], lo[fin_lo], -hi[fin_hi]))
-    try:
-        x = quadprog.solve_qp(0.5 * (pmat + pmat.T), -g, c, b, 0)[0]
-    except ValueError as exc:
-        return "infeasible" if "inconsistent" in str(exc) else "failed"
-    if not np.all(np.isfinite(x)):
-        return "failed"
-    # quadprog is exact up to rounding; a constraint broken beyond it means trouble
-    viol = float(np.max(b - c.T @ x, initial=0.0))
-    return x if viol <= 1e-9 * (1.0 + float(np.max(np.abs(b), initial=0.0))) else "failed"
-
-
-def _osqp_qp(
-    osqp: Any, pmat: np.ndarray, g: np.ndarray, amat: np.ndarray, uvec: np.ndarray,
-    a_soft: np.ndarray, trust: np.ndarray, nb: int, n_groups: int, nx: int,
-    warm: dict[str, Any],
-) -> tuple[np.ndarray | None, str]:  # fmt: skip
-    """The hard QP, then the penalised one, by OSQP (ADMM). The hard QP starts from
-    ``warm["start"]`` (primal, dual: the last hard solution of this solve, when the shapes
-    agree): successive SQP iterations differ little, so ADMM needs a fraction of its
-    cold-start iterations (less than half on recorded walks). A solved hard QP leaves its
-    duals in ``warm["y"]`` and ``warm["solved"] = True``."""
-    a_hard = np.vstack((amat, np.eye(nb)))
-    l_hard = np.concatenate((np.full(len(uvec), -np.inf), -trust))
-    u_hard = np.concatenate((uvec, trust))
-    start = warm.pop("start", None)
-    if start is not None and (len(start[0]) != nb or len(start[1]) != a_hard.shape[0]):
-        start = None
-    status, x, y = admm_qp(osqp, np.triu(pmat[:nb, :nb]), g[:nb], a_hard, l_hard, u_hard, start)
-    if DEBUG:
-        print("hard", status)
-    if status == "solved" and x is not None:
-        warm["y"], warm["solved"] = y, True
-    if status in ("solved", "solved inaccurate") and x is not None:
-        return np.concatenate((x, np.zeros(n_groups))), "solved"
-    a_full = np.vstack((a_soft, np.eye(nx)))
-    l_soft = np.concatenate((np.full(len(uvec), -np.inf), -trust, np.zeros(n_groups)))
-    u_soft = np.concatenate((uvec, trust, np.full(n_groups, np.inf)))
-    status, x, _ = admm_qp(osqp, np.triu(pmat), g, a_full, l_soft, u_soft, None)
-    if DEBUG:
-        print("soft", status)
-    if x is None or not np.all(np.isfinite(x)):
-        return None, status
-    return x, "penalised"
-
-
-#: OSQP's settings for the pose QPs (accurate: the SQP's steps end at 5e-5)
-_OSQP_SETTINGS = dict(
-    verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=False, max_iter=4000,
-    eps_prim_inf=1e-6, eps_dual_inf=1e-6, check_termination=5,
-)  # fmt: skip
-
-
-def _osqp_ext() -> Any:
-    """OSQP's builtin-algebra extension module, or None."""
-    try:
-        from osqp import ext_builtin
-    except ImportError:
-        return None
-    return ext_builtin
-
-
-def admm_qp(
-    osqp: Any, p_triu: np.ndarray, g: np.ndarray, amat: np.ndarray, lo: np.ndarray,
-    up: np.ndarray, start: tuple[np.ndarray, np.ndarray] | None,
-) -> tuple[str, np.ndarray | None, np.ndarray | None]:  # fmt: skip
-    """``min 1/2 x'Px + g'x`` s.t. ``lo <= A x <= up`` by OSQP (``p_triu``: P's upper
-    triangle; ``start``: a warm start, primal and dual): its status, x and y. Through OSQP's
-    extension module when it has the one this was written for (the Python wrapper's checks
-    and scipy conversions cost as much as the solver's setup on these small problems: the
-    same calls, the same answers), else through ``osqp.OSQP``."""
-    ext = _osqp_ext()
-    solver_cls = getattr(ext, "OSQPSolver", None)
-    if solver_cls is None:
-        solver = osqp.OSQP(algebra="builtin")
-        solver.setup(_csc(p_triu), g, _csc(amat), lo, up, **_OSQP_SETTINGS)
-        if start is not None:
-            solver.warm_start(x=start[0], y=start[1])
-        res = solver.solve(raise_error=False)
-        x = None if res.x is None else np.array(res.x)
-        return str(res.info.status), x, None if res.y is None else np.array(res.y)
-    assert ext is not None
-    settings = ext.OSQPSettings()
-    ext.osqp_set_default_settings(settings)
-    for k, v in _OSQP_SETTINGS.items():
-        setattr(settings, k, v)
-    inf = float(ext.OSQP_INFTY)
-    m, n = amat.shape
-    solver = solver_cls(
-        ext.CSC(_Csc(p_triu)), np.ascontiguousarray(g, dtype=float), ext.CSC(_Csc(amat)),
-        np.maximum(lo, -inf), np.minimum(up, inf), m, n, settings,
-    )  # fmt: skip
-    if start is not None:
-        solver.warm_start(start[0], start[1])
-    solver.solve()
-    sol = solver.solution
-    x = None if sol.x is None else np.array(sol.x)
-    y = None if sol.y is None else np.array(sol.y)
-    return str(solver.info.status), x, y
-
-
-class _Csc:
-    """A dense array's nonzeros, column by column, as OSQP's extension module reads a CSC
-    matrix (``shape``, ``nnz``, ``data``, ``indices``, ``indptr``: scipy's names)."""
-
-    def __init__(self, mat: np.ndarray) -> None:
-        mt = mat.T
-        nz = mt != 0
-        _, rows = np.nonzero(nz)
-        self.shape = mat.shape
-        self.data = mt[nz]
-        self.nnz = len(self.data)
-        self.indices = rows.astype(np.int32)
-        self.indptr = np.zeros(mat.shape[1] + 1, dtype=np.int32)
-        np.cumsum(np.count_nonzero(nz, axis=1), out=self.indptr[1:])
-
-
-def _csc(mat: np.ndarray) -> sp.csc_matrix:
-    """``scipy.sparse.csc_matrix(mat)`` of a dense array, from ``_Csc``'s index arrays."""
-    c = _Csc(mat)
-    return sp.csc_matrix((c.data, c.indices, c.indptr), shape=c.shape)
-
-
 def _result(
     kin: CrawlKinematics,
     q: np.ndarray,
@@ -608,3 +464,171 @@ def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarra
         "ik_error": sol.worst,
         "ik_leg": worst_leg,
     }
+
+
+_POSE_KERNELS: list[Any] = []
+
+
+def pose_kernels() -> Any:
+    """:mod:`planner.crawl.body_pose_kernels` (numba, compiled on first use), or None when
+    numba is off (``CRAWLSTANCE_NUMBA=off``) or missing: ``_solve_legwise`` then answers."""
+    from stability._numba.loader import mode
+
+    if mode() == "off":
+        return None
+    if not _POSE_KERNELS:
+        kern: Any = None
+        try:
+            from planner.crawl import body_pose_kernels as kern
+        except ImportError:
+            pass
+        _POSE_KERNELS.append(kern)
+    return _POSE_KERNELS[0]
+
+
+class _HeldProblem:
+    """The samples of one solve as the compiled kernels read them: per sample its legs (rows
+    of ``HeldKernel.leg_row`` in the order of ``ComSample.feet``, -1 padded) and feet (S, 4,
+    3), every half-plane stacked (``hstart``: each sample's first), and per leg row (``LEGS``
+    order) its q indices, joint limits, hip, hip map and scaled reach."""
+
+    def __init__(self, kin: CrawlKinematics, held: HeldKernel, samples: Sequence[ComSample],
+                 opt: PoseOptions) -> None:  # fmt: skip
+        n_s = len(samples)
+        self.legs = np.full((n_s, 4), -1, dtype=np.int64)
+        self.feet = np.zeros((n_s, 4, 3))
+        for j, smp in enumerate(samples):
+            for k, (leg, c) in enumerate(smp.feet.items()):
+                self.legs[j, k] = held.leg_row[leg]
+                self.feet[j, k] = c
+        self.normals = np.concatenate(
+            [np.asarray(s.normals, dtype=float).reshape(-1, 2) for s in samples]
+        )
+        self.offsets = np.concatenate([np.asarray(s.offsets, dtype=float) for s in samples])
+        self.hstart = np.zeros(n_s + 1, dtype=np.int64)
+        np.cumsum([len(s.offsets) for s in samples], out=self.hstart[1:])
+        cache = kin.__dict__.setdefault("_pose_leg_rows", {})
+        key = tuple(opt.reach_scale)
+        if key not in cache:
+            legs = _LegData(kin, opt)
+            order = list(held.leg_row)
+            cache[key] = (
+                np.stack([legs.q_index[x] for x in order]).astype(np.int64),
+                np.stack([legs.upper[x] for x in order]),
+                np.stack([legs.lower[x] for x in order]),
+                np.stack([legs.hip[x] for x in order]),
+                np.stack([legs.hip_map[x] for x in order]),
+                np.array([legs.reach[x][0] for x in order]),
+                np.array([legs.reach[x][1] for x in order]),
+            )
+        self.leg_rows = cache[key]
+
+    def evaluate(self, kin: CrawlKinematics, held: HeldKernel, rows_kernel: Any, q: np.ndarray,
+                 seeds: np.ndarray) -> tuple[np.ndarray, ...]:  # fmt: skip
+        """``held_samples`` at ``q`` (configurations, CoMs, ``A``, maps, foot errors), then
+        ``pose_rows`` at its base pose (rows, bounds, groups, CoM margins, reach held)."""
+        qs, com, amat, maps, errs = held.samples(q, seeds, self.legs, self.feet)
+        p, rot = kin.base(q)
+        out = rows_kernel.pose_rows(com, amat, qs, maps, self.legs, self.feet, self.normals,
+                                    self.offsets, self.hstart, p, rot, *self.leg_rows,
+                                    BACK_OFF)  # fmt: skip
+        return (qs, com, amat, errs, *out)
+
+
+def _solve_held(
+    kin: CrawlKinematics,
+    held: HeldKernel,
+    rows_kernel: Any,
+    q0: np.ndarray,
+    samples: Sequence[ComSample],
+    p_nom: np.ndarray,
+    rot_nom: np.ndarray,
+    opt: PoseOptions,
+    com_target: np.ndarray | None,
+    joint_seeds: Mapping[int, np.ndarray] | None,
+) -> PoseResult:
+    """``_solve_legwise`` with every sample evaluated and every row built by one compiled
+    call each per iterate (``HeldKernel``, ``body_pose_kernels.pose_rows``): the same steps
+    (a spatial robot's plane motions are ``dv0 = 0``, ``B = I``, which ``_reduced`` leaves
+    unchanged), the same numbers to rounding."""
+    import osqp
+
+    q = np.array(q0, dtype=float)
+    seeds = np.tile(q, (len(samples), 1))
+    if joint_seeds:
+        for j, s in joint_seeds.items():
+            seeds[j] = np.asarray(s, dtype=float)
+    n_groups = len(samples) + 2
+    prob = _HeldProblem(kin, held, samples, opt)
+    trust = np.array([opt.trust_linear] * 3 + [opt.trust_angular] * 3)
+    warm: dict[str, Any] = {}
+    ev = prob.evaluate(kin, held, rows_kernel, q, seeds)
+    it = 0
+    for it in range(1, opt.max_iterations + 1):
+        seeds = ev[0]
+        p, rot = kin.base(q)
+        pmat, g = _objective(kin, p, rot, p_nom, rot_nom, opt, com_target, ev[2][0], ev[1][0],
+                             n_groups)  # fmt: skip
+        if "dv" in warm:
+            warm["start"] = (warm["dv"], warm["y"])
+        x, status = solve_stacked(osqp, pmat, g, ev[4], ev[5], ev[6], trust, opt.dense, 6,
+                                  n_groups, warm)  # fmt: skip
+        if x is None:
+            return _held_result(kin, q, samples, ev, it, False, f"QP solver: {status}")
+        dv = x[:6].copy()
+        if warm.pop("solved", False):
+            warm["dv"] = dv
+        q = kin.integrate_base(q, dv)
+        ev = prob.evaluate(kin, held, rows_kernel, q, seeds)
+        step = float(np.max(np.abs(dv)))
+        if step < opt.tolerance:
+            break
+        if step < opt.feasible_stop and _held_holds(kin, ev):
+            break
+    return _held_result(kin, q, samples, ev, it, True, "")
+
+
+def _held_holds(kin: CrawlKinematics, ev: tuple[np.ndarray, ...]) -> bool:
+    """``_holds`` of an evaluation of ``_HeldProblem.evaluate``."""
+    qs, errs, margin, reach_ok = ev[0], ev[3], ev[7], ev[8]
+    if float(errs.max(initial=0.0)) > 1e-9 or not bool(reach_ok.all()):
+        return False
+    if float(margin.min(initial=np.inf)) < -1e-9:
+        return False
+    return all(kin.joint_excess(qj) <= 1e-9 for qj in qs)
+
+
+def _held_result(
+    kin: CrawlKinematics,
+    q: np.ndarray,
+    samples: Sequence[ComSample],
+    ev: tuple[np.ndarray, ...],
+    iterations: int,
+    solved: bool,
+    message: str,
+) -> PoseResult:
+    """``_result`` of an evaluation of ``_HeldProblem.evaluate``."""
+    qs, com, errs, margin = ev[0], ev[1], ev[3], ev[7]
+    margins = []
+    violations: dict[str, float] = {}
+    for j, s in enumerate(samples):
+        m = float(margin[j]) if len(s.offsets) else -np.inf
+        margins.append(m)
+        if m < -1e-6:
+            violations[f"CoM outside the shrunk region at {s.name}"] = -m
+        if s.feet:
+            k = int(np.argmax(errs[j, : len(s.feet)]))
+            if errs[j, k] > 1e-5:
+                violations[f"foot {list(s.feet)[k]} unreachable at {s.name}"] = float(errs[j, k])
+        exc = kin.joint_excess(qs[j])
+        if exc > 1e-6:
+            violations[f"joint limits at {s.name}"] = exc
+    ok = solved and not violations
+    if not message:
+        message = (
+            "ok"
+            if ok
+            else "; ".join(f"{k} (by {v * 1000:.1f} mm/mrad)" for k, v in violations.items())
+        )
+    return PoseResult(qs[0].copy(), ok, message, margins, [c.copy() for c in com],
+                      [x.copy() for x in qs], iterations, violations)  # fmt: skip

@@ -262,6 +262,15 @@ class CrawlKinematics:
         com, a, maps, planes = self._linearised(out, tuple(targets))
         return sol, com, a, maps, planes
 
+    def held_kernel(self) -> HeldKernel | None:
+        """The compiled ``solve_feet_linearised`` of several samples at once
+        (``robots.ik_kernels.held_samples``), or None: numba off or missing, a planar robot
+        (its legwise arithmetic, see ``planar``), a leg without the 3-joint closed form, or a
+        joint other than a free flyer at the root and revolute x/y/z joints below it."""
+        if "_held" not in self.__dict__:
+            self._held = HeldKernel.build(self)
+        return self._held
+
     def joint_excess(self, q: np.ndarray) -> float:
         """Largest joint-limit violation (rad, 0 when within limits)."""
         qj = q[7:]
@@ -552,3 +561,70 @@ def _plane_axis(joint_axes: np.ndarray) -> np.ndarray | None:
         if np.linalg.norm(np.cross(a0, a / np.linalg.norm(a))) > 1e-9:
             return None
     return a0
+
+
+class HeldKernel:
+    """The arrays ``robots.ik_kernels.held_samples`` reads, built once from a
+    ``CrawlKinematics``: leg rows in ``LEGS`` order (closed-form parameters, q indices, the
+    tree joints of each leg, its sphere centre frame) and the kinematic tree (see the kernel
+    module). ``leg_row`` maps a leg name to its row."""
+
+    def __init__(self, kern: Any, legs: tuple[np.ndarray, ...], tree: tuple[np.ndarray, ...]):
+        self.kern = kern
+        self.legs = legs
+        self.tree = tree
+        self.leg_row = {leg: k for k, leg in enumerate(LEGS)}
+
+    @staticmethod
+    def build(kin: CrawlKinematics) -> HeldKernel | None:
+        """The kernel's arrays of ``kin`` or None (see ``CrawlKinematics.held_kernel``)."""
+        kern = ik_kernels()
+        chains = [kin.chains[leg] for leg in LEGS]
+        if kern is None or kin.planar or not all(ch.closed_form and ch.n == 3 for ch in chains):
+            return None
+        model = kin.model
+        nj = int(model.njoints)
+        kinds = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
+        if nj < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
+            return None
+        parent = np.array(model.parents, dtype=np.int64)
+        axis_id = np.zeros(nj, dtype=np.int64)
+        jq = np.zeros(nj, dtype=np.int64)
+        jv = np.zeros(nj, dtype=np.int64)
+        jrot = np.zeros((nj, 3, 3))
+        jtrans = np.zeros((nj, 3))
+        mass = np.zeros(nj)
+        lever = np.zeros((nj, 3))
+        for i in range(1, nj):
+            jm = model.joints[i]
+            if i >= 2:
+                kind = kinds.get(jm.shortname())
+                if kind is None or int(parent[i]) >= i or int(parent[i]) < 1:
+                    return None
+                axis_id[i], jq[i], jv[i] = kind, jm.idx_q, jm.idx_v
+            jrot[i] = model.jointPlacements[i].rotation
+            jtrans[i] = model.jointPlacements[i].translation
+            mass[i] = model.inertias[i].mass
+            lever[i] = model.inertias[i].lever
+        by_q = {int(jq[i]): i for i in range(2, nj)}
+        ljoint = np.array([[by_q[int(qi)] for qi in ch.q_index] for ch in chains], dtype=np.int64)
+        frames = [model.frames[kin.centre_ids[leg]] for leg in LEGS]
+        fparent = np.array([f.parentJoint for f in frames], dtype=np.int64)
+        ftrans = np.array([f.placement.translation for f in frames], dtype=float)
+        params = np.array([ch.closed_form_params() for ch in chains])
+        qidx = np.array([ch.q_index for ch in chains], dtype=np.int64)
+        return HeldKernel(
+            kern,
+            (params, qidx, ljoint, fparent, ftrans),
+            (parent, axis_id, jq, jv, jrot, jtrans, mass, lever),
+        )
+
+    def samples(
+        self, q: np.ndarray, seeds: np.ndarray, legs: np.ndarray, feet: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``held_samples`` at the base pose of ``q`` (nq,): per sample ``s`` the seed joint
+        angles ``seeds[s]``, the legs ``legs[s]`` (rows of ``leg_row``, -1 ends) held on
+        ``feet[s]`` (world sphere centres, m). Returns the configurations (S, nq), CoMs (S, 3),
+        ``A`` (S, 3, 6), the legs' maps ``d q_leg / d dv`` (S, 4, 3, 6) and foot errors (S, 4,
+        m): ``solve_feet_linearised`` sample by sample, to rounding."""
+        return self.kern.held_samples(q, seeds, legs, feet, *self.legs, *self.tree, 1e-8)

@@ -105,7 +105,7 @@ def test_dense_qp_matches_a_conic_solver_and_names_infeasible_constraints():
     import clarabel
     import scipy.sparse as sp
 
-    from planner.crawl.body_pose import dense_qp
+    from planner.crawl.pose_qp import dense_qp
 
     rng = np.random.default_rng(3)
     solved = 0
@@ -153,7 +153,7 @@ def test_admm_qp_matches_a_conic_solver_cold_and_warm(monkeypatch):
     import osqp
     import scipy.sparse as sp
 
-    from planner.crawl import body_pose
+    from planner.crawl import pose_qp as body_pose
 
     rng = np.random.default_rng(5)
     solved = 0
