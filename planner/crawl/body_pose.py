@@ -523,22 +523,22 @@ class _HeldProblem:
             )
         self.leg_rows = cache[key]
 
-    def evaluate(self, kin: CrawlKinematics, held: HeldKernel, rows_kernel: Any, q: np.ndarray,
-                 seeds: np.ndarray) -> tuple[np.ndarray, ...]:  # fmt: skip
+    def evaluate(self, held: HeldKernel, kern: Any, q: np.ndarray, p: np.ndarray,
+                 rot: np.ndarray, seeds: np.ndarray) -> tuple[np.ndarray, ...]:  # fmt: skip
         """``held_samples`` at ``q`` (configurations, CoMs, ``A``, maps, foot errors), then
-        ``pose_rows`` at its base pose (rows, bounds, groups, CoM margins, reach held)."""
+        ``pose_rows`` at its base pose ``p``, ``rot`` (rows, bounds, groups, CoM margins,
+        reach held)."""
         qs, com, amat, maps, errs = held.samples(q, seeds, self.legs, self.feet)
-        p, rot = kin.base(q)
-        out = rows_kernel.pose_rows(com, amat, qs, maps, self.legs, self.feet, self.normals,
-                                    self.offsets, self.hstart, p, rot, *self.leg_rows,
-                                    BACK_OFF)  # fmt: skip
+        out = kern.pose_rows(com, amat, qs, maps, self.legs, self.feet, self.normals,
+                             self.offsets, self.hstart, p, rot, *self.leg_rows,
+                             BACK_OFF)  # fmt: skip
         return (qs, com, amat, errs, *out)
 
 
 def _solve_held(
     kin: CrawlKinematics,
     held: HeldKernel,
-    rows_kernel: Any,
+    kern: Any,
     q0: np.ndarray,
     samples: Sequence[ComSample],
     p_nom: np.ndarray,
@@ -547,10 +547,11 @@ def _solve_held(
     com_target: np.ndarray | None,
     joint_seeds: Mapping[int, np.ndarray] | None,
 ) -> PoseResult:
-    """``_solve_legwise`` with every sample evaluated and every row built by one compiled
-    call each per iterate (``HeldKernel``, ``body_pose_kernels.pose_rows``): the same steps
-    (a spatial robot's plane motions are ``dv0 = 0``, ``B = I``, which ``_reduced`` leaves
-    unchanged), the same numbers to rounding."""
+    """``_solve_legwise`` with every sample evaluated, every row and the objective built by
+    compiled calls per iterate (``HeldKernel``, ``body_pose_kernels``): the same steps (a
+    spatial robot's plane motions are ``dv0 = 0``, ``B = I``, which ``_reduced`` leaves
+    unchanged), the same numbers to rounding. The hard QP goes to quadprog directly
+    (``dense_qp``'s checks); anything else through ``solve_stacked`` as before."""
     import osqp
 
     q = np.array(q0, dtype=float)
@@ -561,31 +562,59 @@ def _solve_held(
     n_groups = len(samples) + 2
     prob = _HeldProblem(kin, held, samples, opt)
     trust = np.array([opt.trust_linear] * 3 + [opt.trust_angular] * 3)
+    wp = np.array(opt.w_position, dtype=float)
+    wr = opt.w_rotation * kin.leg_length / 0.3 if kin.leg_length > 0 else opt.w_rotation
+    target = np.full(2, np.nan) if com_target is None else np.asarray(com_target, dtype=float)
+    p_nom = np.asarray(p_nom, dtype=float)
+    rot_nom = np.asarray(rot_nom, dtype=float)
     warm: dict[str, Any] = {}
-    ev = prob.evaluate(kin, held, rows_kernel, q, seeds)
+    p, rot = kin.base(q)
+    ev = prob.evaluate(held, kern, q, p, rot, seeds)
     it = 0
     for it in range(1, opt.max_iterations + 1):
         seeds = ev[0]
-        p, rot = kin.base(q)
-        pmat, g = _objective(kin, p, rot, p_nom, rot_nom, opt, com_target, ev[2][0], ev[1][0],
-                             n_groups)  # fmt: skip
-        if "dv" in warm:
-            warm["start"] = (warm["dv"], warm["y"])
-        x, status = solve_stacked(osqp, pmat, g, ev[4], ev[5], ev[6], trust, opt.dense, 6,
-                                  n_groups, warm)  # fmt: skip
+        pmat, g, hess = kern.objective(p, rot, p_nom, rot_nom, wp, wr, opt.w_com, target,
+                                       ev[2][0], ev[1][0], opt.damping, opt.penalty,
+                                       n_groups)  # fmt: skip
+        x = _hard_qp(kern, hess, g, ev[4], ev[5], trust) if opt.dense else None
         if x is None:
-            return _held_result(kin, q, samples, ev, it, False, f"QP solver: {status}")
+            if "dv" in warm:
+                warm["start"] = (warm["dv"], warm["y"])
+            x, status = solve_stacked(osqp, pmat, g, ev[4], ev[5], ev[6], trust, opt.dense, 6,
+                                      n_groups, warm)  # fmt: skip
+            if x is None:
+                return _held_result(kin, q, samples, ev, it, False, f"QP solver: {status}")
         dv = x[:6].copy()
         if warm.pop("solved", False):
             warm["dv"] = dv
-        q = kin.integrate_base(q, dv)
-        ev = prob.evaluate(kin, held, rows_kernel, q, seeds)
+        q, p, rot = kern.integrate_base(q, dv)
+        ev = prob.evaluate(held, kern, q, p, rot, seeds)
         step = float(np.max(np.abs(dv)))
         if step < opt.tolerance:
             break
         if step < opt.feasible_stop and _held_holds(kin, ev):
             break
     return _held_result(kin, q, samples, ev, it, True, "")
+
+
+def _hard_qp(kern: Any, hess: np.ndarray, g: np.ndarray, rows: np.ndarray, hi: np.ndarray,
+             trust: np.ndarray) -> np.ndarray | None:  # fmt: skip
+    """``dense_qp`` of the hard QP (``rows dv <= hi``, ``|dv| <= trust``) with quadprog's
+    arrays packed by ``body_pose_kernels.hard_constraints``: its answer, or None when it has
+    none (infeasible, failed, quadprog missing: ``solve_stacked`` then decides)."""
+    try:
+        import quadprog
+    except ImportError:
+        return None
+    cmat, b = kern.hard_constraints(rows, hi, trust)
+    try:
+        x = quadprog.solve_qp(hess, -g[:6], cmat, b, 0)[0]
+    except ValueError:
+        return None
+    if not np.all(np.isfinite(x)):
+        return None
+    viol = float(np.max(b - cmat.T @ x, initial=0.0))
+    return x if viol <= 1e-9 * (1.0 + float(np.max(np.abs(b), initial=0.0))) else None
 
 
 def _held_holds(kin: CrawlKinematics, ev: tuple[np.ndarray, ...]) -> bool:
