@@ -72,6 +72,9 @@ class CrawlKinematics:
         self.nq = int(self.model.nq)
         self.nv = int(self.model.nv)
         self.lower, self.upper = robot.joint_limits
+        self._lower_list = [float(v) for v in self.lower]
+        self._packed_cache: dict[tuple[str, ...], tuple[Any, np.ndarray, np.ndarray] | None] = {}
+        self._upper_list = [float(v) for v in self.upper]
         self.q_standing = np.array(robot.q_standing, dtype=float)
         self.mass = float(robot.mass)
         self.q_index = {leg: np.array(self.chains[leg].q_index) for leg in LEGS}
@@ -152,17 +155,17 @@ class CrawlKinematics:
         ``errors`` (m) are measured with Pinocchio's forward kinematics; for closed-form legs
         of a spatial robot with the compiled kernel, with the closed form's own forward
         kinematics (``robots.ik_kernels.legs_ik_measured``: the same chain, equal to rounding)."""
-        import pinocchio as pin
-
-        packed = None if self.planar else self._packed(tuple(targets))
+        legs = tuple(targets)
+        packed = None if self.planar else self._packed(legs)
         if packed is not None:
-            pts = np.array([targets[leg] for leg in targets], dtype=float).reshape(-1, 3)
+            pts = np.array([targets[leg] for leg in legs], dtype=float).reshape(-1, 3)
             out, res, err = self._kernel.legs_ik_measured(
                 np.asarray(q, dtype=float), pts, packed[1], packed[2]
             )
-            legs = tuple(targets)
             return FeetSolution(out, dict(zip(legs, err.tolist(), strict=True)),
                                 dict(zip(legs, res, strict=True)))  # fmt: skip
+        import pinocchio as pin
+
         out = self._leg_ik(q, targets)
         pin.forwardKinematics(self.model, self.data, out)
         return self._measured(out, targets, all_frames=False)
@@ -185,7 +188,7 @@ class CrawlKinematics:
         """The compiled kernel, its parameter rows (k, PARAMS) and q indices (k, 3) of
         ``legs``; None when numba is off or missing (``ik_kernels``, looked up once per
         instance) or one of the legs has no closed form (cached)."""
-        cache = self.__dict__.setdefault("_packed_cache", {})
+        cache = self._packed_cache
         if legs not in cache:
             if "_kernel" not in self.__dict__:
                 self._kernel = ik_kernels()
@@ -273,8 +276,19 @@ class CrawlKinematics:
 
     def joint_excess(self, q: np.ndarray) -> float:
         """Largest joint-limit violation (rad, 0 when within limits)."""
-        qj = q[7:]
-        return max(0.0, float(np.maximum(self.lower - qj, qj - self.upper).max()))
+        # plain floats (the same differences and their exact maximum; a NaN angle gives 0
+        # like ``max(0, np.maximum(lower - qj, qj - upper).max())``): a third of its cost
+        best = 0.0
+        for v, lo, hi in zip(q[7:].tolist(), self._lower_list, self._upper_list, strict=True):
+            if v != v:
+                return 0.0
+            e = lo - v
+            if e > best:
+                best = e
+            e = v - hi
+            if e > best:
+                best = e
+        return best
 
     # --- CoM ----------------------------------------------------------------------------------
     def com(self, q: np.ndarray) -> np.ndarray:

@@ -126,3 +126,19 @@ def test_repeated_configurations_are_checked_once_with_the_same_reports() -> Non
             y.clearance, y.capsule, y.against, y.clearances,
         )  # fmt: skip
         assert np.array_equal(x.point, y.point)
+
+
+@pytest.mark.parametrize("name", ["solo12", "anymal"])
+def test_joint_excess_is_the_array_expression(name: str) -> None:
+    """``joint_excess`` on plain floats against ``max(0, np.maximum(lower - qj, qj -
+    upper).max())`` bit for bit, within and beyond the limits and with a NaN angle."""
+    kin = CrawlKinematics(robots.load(name))
+    rng = np.random.default_rng(13)
+    for trial in range(300):
+        q = _random_q(kin, rng)
+        q[7:] = rng.uniform(kin.lower - 0.3, kin.upper + 0.3)
+        if trial % 50 == 0:
+            q[7 + trial % (len(q) - 7)] = np.nan
+        qj = q[7:]
+        want = max(0.0, float(np.maximum(kin.lower - qj, qj - kin.upper).max()))
+        assert kin.joint_excess(q) == want
