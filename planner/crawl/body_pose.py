@@ -611,10 +611,11 @@ def _hard_qp(kern: Any, hess: np.ndarray, g: np.ndarray, rows: np.ndarray, hi: n
         x = quadprog.solve_qp(hess, -g[:6], cmat, b, 0)[0]
     except ValueError:
         return None
-    if not np.all(np.isfinite(x)):
+    if not math.isfinite(float(x.sum())):
         return None
-    viol = float(np.max(b - cmat.T @ x, initial=0.0))
-    return x if viol <= 1e-9 * (1.0 + float(np.max(np.abs(b), initial=0.0))) else None
+    # b holds the 12 trust bounds: never empty (``dense_qp``'s ``initial=0`` as max(0, .))
+    viol = max(0.0, float((b - cmat.T @ x).max()))
+    return x if viol <= 1e-9 * (1.0 + max(0.0, float(np.abs(b).max()))) else None
 
 
 def _held_holds(kin: CrawlKinematics, ev: tuple[np.ndarray, ...]) -> bool:
