@@ -126,3 +126,19 @@ def test_compiled_pieces_and_solve_match_the_legwise_path(name, seed, margin) ->
     np.testing.assert_allclose(fast.margins, ref.margins, rtol=0.0, atol=1e-9)
     for a, b in zip(fast.samples_q, ref.samples_q, strict=True):
         np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-9)
+
+
+def test_without_numba_the_legwise_path_answers_the_same(monkeypatch) -> None:
+    """``CRAWLSTANCE_NUMBA=off``: no compiled kernel is looked up (``held_kernel`` and
+    ``pose_kernels`` are None) and the legwise path gives the compiled path's pose."""
+    kin = _kin("a1")
+    _kernels(kin)
+    q0, samples, p_nom, rot_nom, target = _scene(kin, np.random.default_rng(4), 0.02)
+    fast = body_pose.solve_body_pose(kin, q0, samples, p_nom, rot_nom, com_target=target)
+    monkeypatch.setenv("CRAWLSTANCE_NUMBA", "off")
+    plain = CrawlKinematics(kin.robot)
+    assert plain.held_kernel() is None and pose_kernels() is None
+    ref = body_pose.solve_body_pose(plain, q0, samples, p_nom, rot_nom, com_target=target)
+    assert fast.success and ref.success, (fast.message, ref.message)
+    assert fast.iterations == ref.iterations
+    np.testing.assert_allclose(fast.q, ref.q, rtol=0.0, atol=1e-9)
