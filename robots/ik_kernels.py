@@ -232,8 +232,9 @@ def legs_ik_measured(q: FloatArray, targets: FloatArray, params: FloatArray,
 
 # --- the whole body at held feet: IK, CoM and its linearisation ------------------------------
 # A kinematic tree of revolute joints on a free flyer, as Pinocchio's model holds it (joint 1
-# the free flyer, joints 2.. revolute about their frame's x, y or z axis, parents before
-# children): ``parent`` (nj,), ``axis_id`` (nj,) 0/1/2, ``jq`` (nj,) q index, ``jrot`` (nj, 3,
+# the free flyer, joints 2.. revolute about an axis of their frame, parents before
+# children): ``parent`` (nj,), ``axis_id`` (nj,) 0/1/2 (x/y/z) or 3 (the unit ``jaxis`` (nj,
+# 3), which also holds x/y/z as unit vectors), ``jq`` (nj,) q index, ``jrot`` (nj, 3,
 # 3) and ``jtrans`` (nj, 3) the joint placements in their parents, ``mass`` (nj,) and ``lever``
 # (nj, 3) each body's mass and CoM in its joint frame. ``CrawlKinematics.tree_arrays`` builds
 # them from the Pinocchio model; the arithmetic follows Pinocchio's forward kinematics and
@@ -248,8 +249,15 @@ def _cross(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
 
 
 @njit(cache=True)
-def tree_fk(q: FloatArray, parent: FloatArray, axis_id: FloatArray, jq: FloatArray,
-            jrot: FloatArray, jtrans: FloatArray, orot: FloatArray,
+def _axis(rot: FloatArray, axis: FloatArray, out: FloatArray) -> None:
+    """``rot @ axis``: a joint's world axis (a column of ``rot`` exactly for x, y, z)."""
+    for row in range(3):
+        out[row] = rot[row, 0] * axis[0] + rot[row, 1] * axis[1] + rot[row, 2] * axis[2]
+
+
+@njit(cache=True)
+def tree_fk(q: FloatArray, parent: FloatArray, axis_id: FloatArray, jaxis: FloatArray,
+            jq: FloatArray, jrot: FloatArray, jtrans: FloatArray, orot: FloatArray,
             opos: FloatArray) -> None:  # fmt: skip
     """World placements of every joint of ``q`` (Pinocchio's ``oMi``) into ``orot`` (nj, 3, 3)
     and ``opos`` (nj, 3); joint 0 is the world, joint 1 the free flyer (quaternion x y z w
@@ -265,10 +273,21 @@ def tree_fk(q: FloatArray, parent: FloatArray, axis_id: FloatArray, jq: FloatArr
     r[2, 0], r[2, 1], r[2, 2] = txz - twy, tyz + twx, 1.0 - (txx + tyy)
     opos[1, 0], opos[1, 1], opos[1, 2] = q[0], q[1], q[2]
     loc = np.empty((3, 3))
+    rj = np.empty((3, 3))
     for i in range(2, parent.shape[0]):
         c, s = math.cos(q[jq[i]]), math.sin(q[jq[i]])
         a = axis_id[i]
         pr = jrot[i]
+        if a == 3:  # about the unit axis jaxis[i] (Pinocchio's toRotationMatrix)
+            ux, uy, uz = jaxis[i, 0], jaxis[i, 1], jaxis[i, 2]
+            omc = 1.0 - c
+            rj[0, 0], rj[1, 1], rj[2, 2] = c + ux * ux * omc, c + uy * uy * omc, c + uz * uz * omc
+            t = omc * ux * uy
+            rj[0, 1], rj[1, 0] = t - s * uz, t + s * uz
+            t = omc * ux * uz
+            rj[0, 2], rj[2, 0] = t + s * uy, t - s * uy
+            t = omc * uy * uz
+            rj[1, 2], rj[2, 1] = t - s * ux, t + s * ux
         # liMi rotation: the placement's rotation times the joint's
         for row in range(3):
             p0, p1, p2 = pr[row, 0], pr[row, 1], pr[row, 2]
@@ -276,8 +295,11 @@ def tree_fk(q: FloatArray, parent: FloatArray, axis_id: FloatArray, jq: FloatArr
                 loc[row, 0], loc[row, 1], loc[row, 2] = p0, p1 * c + p2 * s, p2 * c - p1 * s
             elif a == 1:
                 loc[row, 0], loc[row, 1], loc[row, 2] = p0 * c - p2 * s, p1, p0 * s + p2 * c
-            else:
+            elif a == 2:
                 loc[row, 0], loc[row, 1], loc[row, 2] = p0 * c + p1 * s, p1 * c - p0 * s, p2
+            else:
+                for col in range(3):
+                    loc[row, col] = p0 * rj[0, col] + p1 * rj[1, col] + p2 * rj[2, col]
         j = parent[i]
         rp = orot[j]
         for row in range(3):
@@ -320,16 +342,16 @@ def _solve3(mat: FloatArray, rhs: FloatArray, out: FloatArray) -> None:
 
 
 @njit(cache=True)
-def com_jacobian(q: FloatArray, parent: FloatArray, axis_id: FloatArray, jq: FloatArray,
-                 jv: FloatArray, jrot: FloatArray, jtrans: FloatArray, mass: FloatArray,
-                 lever: FloatArray, orot: FloatArray, opos: FloatArray, com: FloatArray,
-                 jcom: FloatArray) -> None:  # fmt: skip
+def com_jacobian(q: FloatArray, parent: FloatArray, axis_id: FloatArray, jaxis: FloatArray,
+                 jq: FloatArray, jv: FloatArray, jrot: FloatArray, jtrans: FloatArray,
+                 mass: FloatArray, lever: FloatArray, orot: FloatArray, opos: FloatArray,
+                 com: FloatArray, jcom: FloatArray) -> None:  # fmt: skip
     """The placements of ``q`` (``tree_fk``), the whole-body CoM (3,) into ``com`` and its
     Jacobian (3, nv) into ``jcom`` (free-flyer velocity in the base frame first: Pinocchio's
     ``jacobianCenterOfMass``): per joint, the subtree's mass times the velocity of the world
     origin minus the subtree's first mass moment crossed with the angular velocity, over the
     total mass."""
-    tree_fk(q, parent, axis_id, jq, jrot, jtrans, orot, opos)
+    tree_fk(q, parent, axis_id, jaxis, jq, jrot, jtrans, orot, opos)
     nj = parent.shape[0]
     moment = np.zeros((nj, 3))
     msub = np.zeros(nj)
@@ -357,8 +379,7 @@ def com_jacobian(q: FloatArray, parent: FloatArray, axis_id: FloatArray, jq: Flo
                 for row in range(3):
                     jcom[row, 3 + c] = msub[1] * v[row] - cr[row]
         else:
-            for row in range(3):
-                ax[row] = orot[i, row, axis_id[i]]
+            _axis(orot[i], jaxis[i], ax)
             _cross(opos[i], ax, v)
             _cross(moment[i], ax, cr)
             for row in range(3):
@@ -372,10 +393,11 @@ def com_jacobian(q: FloatArray, parent: FloatArray, axis_id: FloatArray, jq: Flo
 @njit(cache=True)
 def held_samples(q: FloatArray, seeds: FloatArray, legs: FloatArray, feet: FloatArray,
                  params: FloatArray, qidx: FloatArray, ljoint: FloatArray, fparent: FloatArray,
-                 ftrans: FloatArray, parent: FloatArray, axis_id: FloatArray, jq: FloatArray,
-                 jv: FloatArray, jrot: FloatArray, jtrans: FloatArray, mass: FloatArray,
-                 lever: FloatArray, damping: float) -> tuple[FloatArray, FloatArray, FloatArray,
-                                                             FloatArray, FloatArray]:  # fmt: skip
+                 ftrans: FloatArray, parent: FloatArray, axis_id: FloatArray,
+                 jaxis: FloatArray, jq: FloatArray, jv: FloatArray, jrot: FloatArray,
+                 jtrans: FloatArray, mass: FloatArray, lever: FloatArray,
+                 damping: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
+                                          FloatArray]:  # fmt: skip
     """Every sample ``s`` at the base pose of ``q``: its legs ``legs[s, k]`` (index into the
     leg rows of ``params``, ``qidx`` (4, 3), ``ljoint`` (4, 3): the legs' tree joints, -1
     ends the list) solved by the closed form onto ``feet[s, k]`` (world sphere centres, m)
@@ -433,8 +455,8 @@ def held_samples(q: FloatArray, seeds: FloatArray, legs: FloatArray, feet: Float
             closed_form(params[lg], lx, ly, lz, ref, res)
             for i in range(n):
                 out[qidx[lg, i]] = res[i]
-        com_jacobian(out, parent, axis_id, jq, jv, jrot, jtrans, mass, lever, orot, opos,
-                     coms[s], jcom)  # fmt: skip
+        com_jacobian(out, parent, axis_id, jaxis, jq, jv, jrot, jtrans, mass, lever, orot,
+                     opos, coms[s], jcom)  # fmt: skip
         for row in range(3):
             for c in range(6):
                 amat[s, row, c] = jcom[row, c]
@@ -464,10 +486,9 @@ def held_samples(q: FloatArray, seeds: FloatArray, legs: FloatArray, feet: Float
                     jp[row, 3 + c] -= v[row]
             for i in range(3):
                 jt = ljoint[lg, i]
+                _axis(orot[jt], jaxis[jt], ax)
                 for row in range(3):
-                    ax[row] = orot[jt, row, axis_id[jt]]
-                    foot_rel = foot[row] - opos[jt, row]
-                    v[row] = foot_rel
+                    v[row] = foot[row] - opos[jt, row]
                 jl[0, i] = ax[1] * v[2] - ax[2] * v[1]
                 jl[1, i] = ax[2] * v[0] - ax[0] * v[2]
                 jl[2, i] = ax[0] * v[1] - ax[1] * v[0]

@@ -269,7 +269,7 @@ class CrawlKinematics:
         """The compiled ``solve_feet_linearised`` of several samples at once
         (``robots.ik_kernels.held_samples``), or None: numba off or missing, a planar robot
         (its legwise arithmetic, see ``planar``), a leg without the 3-joint closed form, or a
-        joint other than a free flyer at the root and revolute x/y/z joints below it."""
+        joint other than a free flyer at the root and revolute joints below it."""
         if "_held" not in self.__dict__:
             self._held = HeldKernel.build(self)
         return self._held
@@ -598,11 +598,13 @@ class HeldKernel:
             return None
         model = kin.model
         nj = int(model.njoints)
-        kinds = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
+        kinds = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2,
+                 "JointModelRevoluteUnaligned": 3}  # fmt: skip
         if nj < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
             return None
         parent = np.array(model.parents, dtype=np.int64)
         axis_id = np.zeros(nj, dtype=np.int64)
+        jaxis = np.zeros((nj, 3))
         jq = np.zeros(nj, dtype=np.int64)
         jv = np.zeros(nj, dtype=np.int64)
         jrot = np.zeros((nj, 3, 3))
@@ -616,6 +618,11 @@ class HeldKernel:
                 if kind is None or int(parent[i]) >= i or int(parent[i]) < 1:
                     return None
                 axis_id[i], jq[i], jv[i] = kind, jm.idx_q, jm.idx_v
+                if kind == 3:
+                    jaxis[i] = jm.extract().axis
+                    jaxis[i] /= np.linalg.norm(jaxis[i])
+                else:
+                    jaxis[i, kind] = 1.0
             jrot[i] = model.jointPlacements[i].rotation
             jtrans[i] = model.jointPlacements[i].translation
             mass[i] = model.inertias[i].mass
@@ -630,7 +637,7 @@ class HeldKernel:
         return HeldKernel(
             kern,
             (params, qidx, ljoint, fparent, ftrans),
-            (parent, axis_id, jq, jv, jrot, jtrans, mass, lever),
+            (parent, axis_id, jaxis, jq, jv, jrot, jtrans, mass, lever),
         )
 
     def samples(

@@ -16,7 +16,7 @@ import robots
 from planner.crawl.kinematics import CrawlKinematics
 from robots import LEGS
 
-NAMES = ("solo12", "anymal", "a1", "go2", "hyq")
+NAMES = ("solo12", "anymal", "anymal_c", "a1", "go2", "hyq")
 _KIN: dict[str, CrawlKinematics] = {}
 
 

@@ -56,7 +56,7 @@ def _scene(kin: CrawlKinematics, rng: np.random.Generator, margin: float):
     return q0, samples, p_nom, np.eye(3), tri.mean(axis=0)
 
 
-@pytest.mark.parametrize("name", ["solo12", "anymal", "a1", "go2"])
+@pytest.mark.parametrize("name", ["solo12", "anymal", "anymal_c", "a1", "go2"])
 @settings(max_examples=8, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), margin=st.sampled_from([0.0, 0.02, 0.5]))
 def test_compiled_pieces_and_solve_match_the_legwise_path(name, seed, margin) -> None:
