@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner.crawl.rim_swing import RIM, RIM_POINTS, rim_centers, rim_heights
 from planner.crawl.state import PlanningFailure
 from stability.errors import InputError
 
@@ -28,6 +29,9 @@ HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 #: after it ends: tried in turn until an arc clears (later: more vertical lift-off and landing)
 OVERLAPS = (0.2, 0.28, 0.35, 0.42)
 VERTICAL = 0.42  #: the most vertical arc: up, across near the apex, down
+#: an arc shape: an overlap of ``OVERLAPS``, or ``RIM`` (``rim_swing``: the path shaped to the
+#: rims it crosses, tried first where the line between the footholds passes a terrain edge)
+Shape = float | str
 
 
 @dataclass(frozen=True)
@@ -44,7 +48,8 @@ class SwingTrajectory:
     frame_index: np.ndarray  #: indices of the frame samples s = k / frame_samples in ``s``
     #: the same swing with another clearance (m) and arc shapes: ``swing.redo(0.08, (0.42,))``
     redo: Callable[..., SwingTrajectory] | None = field(default=None, compare=False, repr=False)
-    overlap: float = OVERLAPS[0]  #: the arc shape used (see ``OVERLAPS``)
+    overlap: Shape = OVERLAPS[0]  #: the arc shape used (see ``OVERLAPS``, ``Shape``)
+    edges: int = 0  #: how many terrain edge corners lie near the path (``terrain_edges``)
 
     def raised(self, extra: float, vertical: bool = False) -> SwingTrajectory:
         """The same swing with ``extra`` metres more clearance (a higher apex); ``vertical``:
@@ -52,7 +57,23 @@ class SwingTrajectory:
         trailing shin clears the edges next to the footholds."""
         if self.redo is None:
             raise InputError("swing: this trajectory does not know how it was made")
-        return self.redo(self.clearance + extra, (VERTICAL,) if vertical else OVERLAPS)
+        if vertical:
+            return self.redo(self.clearance + extra, (VERTICAL,))
+        shapes = (RIM, *OVERLAPS) if self.overlap == RIM else OVERLAPS
+        return self.redo(self.clearance + extra, shapes)
+
+    def rim_shaped(self) -> SwingTrajectory | None:
+        """The same swing (clearance, timing) shaped to the rims it crosses (``rim_swing``:
+        the lowest path over the terrain's edges, its top over the rim), for a leg that cannot
+        follow the arc (a knee folded out of its limits by a foot lifted straight up behind
+        its hip, a shin meeting the rim the foot lands past); ``None`` when this one is that
+        shape, no terrain edge is near the path, or the shape does not clear the terrain."""
+        if self.redo is None or self.overlap == RIM or not self.edges:
+            return None
+        try:
+            return self.redo(self.clearance, (RIM,))
+        except PlanningFailure:
+            return None
 
     def retimed(self, frame_samples: int) -> SwingTrajectory:
         """The same arc (clearance and shape) with ``frame_samples`` frame intervals: a slower
@@ -182,7 +203,7 @@ def swing_trajectory(
     clearance: float = 0.04,
     samples: int = 21,
     frame_samples: int | None = None,
-    overlaps: tuple[float, ...] = OVERLAPS,
+    overlaps: tuple[Shape, ...] = OVERLAPS,
     plane: tuple[np.ndarray, float] | None = None,
 ) -> SwingTrajectory:
     """A swing of the foot sphere from ``lift_off`` to ``touchdown`` (contact points, metres).
@@ -196,7 +217,8 @@ def swing_trajectory(
         samples: number of evenly spaced check samples including both ends (>= 5).
         frame_samples: if given, the samples ``s = k / frame_samples`` (k = 0..frame_samples)
             are added (the plan's frames); ``frame_index`` locates them.
-        overlaps: the arc shapes tried in turn (see ``OVERLAPS``), each in [0, 0.5).
+        overlaps: the arc shapes tried in turn (see ``OVERLAPS``), each in [0, 0.5), or
+            ``RIM`` (``SwingTrajectory.rim_shaped``).
         plane: ``(nu, offset)``, the world plane ``nu . c = offset`` a planar leg's sphere
             centre ``c`` cannot leave (``CrawlKinematics.leg_plane``; both footholds' centres
             on it): every sample between them is moved onto it horizontally (its height kept),
@@ -236,23 +258,34 @@ def swing_trajectory(
     last_err = ""
 
     def redo(
-        new_clearance: float, shapes: tuple[float, ...], frames: int | None = frame_samples
+        new_clearance: float, shapes: tuple[Shape, ...], frames: int | None = frame_samples
     ) -> SwingTrajectory:
         return swing_trajectory(
             a, na, b, nb, height, radius, new_clearance, samples, frames, shapes, plane
         )
 
-    if not overlaps or not all(0.0 <= o < 0.5 for o in overlaps):
-        raise InputError(f"swing: overlaps must be in [0, 0.5), got {overlaps}")
+    if not overlaps or not all(o == RIM or (isinstance(o, float) and 0.0 <= o < 0.5)
+                               for o in overlaps):  # fmt: skip
+        raise InputError(f"swing: overlaps must be in [0, 0.5) or {RIM!r}, got {overlaps}")
     # Try arcs whose horizontal move starts later (more vertical lift-off) until one clears.
     for overlap in overlaps:
-        h = _smoothstep((s - overlap) / (1.0 - 2.0 * overlap))
-        up = _smoothstep(s / 0.4)
-        down = _smoothstep((s - 0.6) / 0.4)
-        z = ca[2] + (apex - ca[2]) * up
-        z = np.where(s > 0.5, apex + (cb[2] - apex) * down, z)
-        xy = ca[:2] + h[:, None] * (cb[:2] - ca[:2])
-        centers = np.column_stack((xy, z))
+        if overlap == RIM:
+            u = np.linspace(0.0, 1.0, RIM_POINTS)
+            tops = footprint_max_height(height, ca[:2] + u[:, None] * (cb[:2] - ca[:2]), radius)
+            need_z = rim_heights(ca, cb, u, tops, edges, radius, clearance)
+            centers = rim_centers(ca, cb, s, u, need_z)
+            shape_apex = float(centers[:, 2].max())
+        else:
+            assert isinstance(overlap, float)
+            h = _smoothstep((s - overlap) / (1.0 - 2.0 * overlap))
+            up = _smoothstep(s / 0.4)
+            down = _smoothstep((s - 0.6) / 0.4)
+            z = ca[2] + (apex - ca[2]) * up
+            z = np.where(s > 0.5, apex + (cb[2] - apex) * down, z)
+            xy = ca[:2] + h[:, None] * (cb[:2] - ca[:2])
+            centers = np.column_stack((xy, z))
+            shape_apex = float(apex)
+        xy = centers[:, :2]
         if plane is not None:
             centers = onto_plane(centers, plane)
             xy = centers[:, :2]
@@ -277,12 +310,13 @@ def swing_trajectory(
                 s,
                 centers,
                 lowest,
-                float(apex),
+                shape_apex,
                 float(clearance),
                 radius,
                 frame_index,
                 redo,
                 overlap,
+                len(edges),
             )
         i = int(bad[0])
         if gap[i] < need[i]:
