@@ -110,7 +110,16 @@ def collision_free_swing(
     swing used, its frame configurations, the CoMs at every sample and, when every swing
     fails, why (the first hit and what the last retry met)."""
     qs, coms, why = swing_configs(kin, q_lift_off, leg, swing, collisions)
-    if why is None or " hits " not in why:
+    if why is None:
+        return swing, qs, coms, why
+    rim = swing.rim_shaped()  # over a rim: the path shaped to it (swing.py, rim_swing.py)
+    if rim is not None:
+        qr, cr, why_rim = swing_configs(kin, q_lift_off, leg, rim, collisions)
+        if why_rim is None:
+            return rim, qr, cr, None
+        if " hits " in why_rim and " hits " not in why:  # raise the one that only hits
+            swing, qs, coms, why = rim, qr, cr, why_rim
+    if " hits " not in why:
         return swing, qs, coms, why
     first, last = why, ""
     # Straight up and down first (a shin trailing over an edge next to a foothold), then
