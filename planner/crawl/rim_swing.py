@@ -19,7 +19,8 @@ import numpy as np
 RIM = "rim"  #: the name of this arc shape among ``swing.OVERLAPS``'s arcs
 RIM_POINTS = 97  #: points of the height envelope along the horizontal line
 RIM_MARGIN = 0.003  #: m kept above the envelope (the checks are sampled elsewhere)
-ROUND = 0.012  #: m, half-width of the corner rounding (a moving average along the line)
+ROUNDINGS = 4  #: rounds of the rounding (``rim_profile``)
+ROUND = 0.006  #: m, half-width of the corner rounding (a moving average along the line)
 
 
 def rim_heights(
@@ -41,14 +42,13 @@ def rim_heights(
     want = clearance * np.minimum(1.0, d_end / (radius + 0.5 * clearance + 1e-12))
     # off the footholds (beyond radius + 1 cm) the gap over the terrain is at least c / 2
     want_gap = np.where(d_end > radius + 0.01, np.maximum(want, 0.5 * clearance), want)
-    z = tops + radius + want_gap
+    z = tops + radius + want_gap + RIM_MARGIN
     if len(edges):
         reach = radius + want + RIM_MARGIN
         dh = np.linalg.norm(xy[:, None, :] - edges[None, :, :2], axis=2)
         over = np.sqrt(np.maximum(reach[:, None] ** 2 - dh**2, 0.0))
         zc = np.where(dh < reach[:, None], edges[None, :, 2] + over, -np.inf)
         z = np.maximum(z, zc.max(axis=1))
-    z = z + RIM_MARGIN
     z[0], z[-1] = ca[2], cb[2]
     return np.asarray(z, dtype=float)
 
@@ -72,20 +72,23 @@ def upper_hull(t: np.ndarray, z: np.ndarray) -> np.ndarray:
 def rim_profile(t: np.ndarray, need: np.ndarray) -> np.ndarray:
     """Heights over the horizontal distances ``t`` (n,) (from 0 to the line's length) that are
     never below ``need`` (n,): the upper hull, its corners rounded by a moving average of
-    half-width ``ROUND`` (narrower near the ends, which stay put), raised where the rounding
-    dipped below ``need`` by the largest dip (tapering to zero at the ends)."""
-    hull = upper_hull(t, need)
+    half-width ``ROUND`` (narrower near the ends, which stay put). Where the rounding dips
+    below ``need`` the dip is added to ``need`` there and the hull rounded again (a few
+    rounds), and what is left of a dip is filled (the path never below ``need``)."""
     length = float(t[-1])
     if length <= 0.0:
-        return hull
+        return upper_hull(t, need)
     half = np.minimum(ROUND, np.minimum(t, length - t))
     window = t[:, None] + half[:, None] * np.linspace(-1.0, 1.0, 9)[None, :]
-    smooth = np.interp(window.ravel(), t, hull).reshape(window.shape).mean(axis=1)
-    taper = np.minimum(1.0, np.minimum(t, length - t) / max(2.0 * ROUND, 1e-9))
-    dip = need - smooth
-    inner = taper > 0.0
-    raise_by = float(np.max(dip[inner] / taper[inner], initial=0.0)) if inner.any() else 0.0
-    return np.asarray(smooth + max(raise_by, 0.0) * taper, dtype=float)
+    lifted = need.copy()
+    for _ in range(ROUNDINGS):
+        hull = upper_hull(t, lifted)
+        smooth = np.interp(window.ravel(), t, hull).reshape(window.shape).mean(axis=1)
+        dip = need - smooth
+        if float(np.max(dip)) <= 0.0:
+            break
+        lifted = lifted + np.maximum(dip, 0.0)
+    return np.asarray(np.maximum(smooth, need), dtype=float)
 
 
 def rim_centers(
