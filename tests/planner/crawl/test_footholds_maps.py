@@ -270,27 +270,31 @@ def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
             "solo12",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="with the rim lift (the body 3.2 cm higher over the rims, its cap at "
-                "0.82 leg lengths) and the backtracking (7 steps undone): step 14, LF left on "
-                "the ground (x=0.26) with RF on tread 1: LF's swings onto tread 1 flip the knee "
-                "branch at s=0.20 (a 2.67 rad jump: FL_HFE's branch leaves its limits, the foot "
-                "lifted 0.10 m rise + 4.8 cm clearance); LH: no foothold near the first rim "
-                "(0.38, 0.17), 98 spots, 98 unreachable; RF, RH: regions 0.000 and 0.009 m <= "
-                "margin 0.019 m (12.9 s CPU). Without the rim lift it stopped at step 17 (LF "
-                "1 mm out of reach onto (0.44, 0.15))",
+                reason="with the rim-shaped swing (LF now climbs onto tread 1 at step 7: its "
+                "arc from x=0.26, 10-16 cm behind its hip, folded FL_HFE out of its branch at "
+                "s=0.20), the rim lift and the backtracking (15 steps undone): step 30 (was 14), "
+                "the front feet on tread 4 (x=0.92-0.94), LH on tread 1 (x=0.52), RH left on the "
+                "ground at x=0.24 since step 12: its footholds before the first rim put its shin "
+                "3.9 mm into that rim (x=0.37, z=0.11) at touchdown itself, and its target "
+                "(x=0.32-0.37) keeps tread 1 out of its search; at step 30 RH onto tread 1 "
+                "(x=0.44): the pose QP leaves RF out of reach by 4.8-5.7 mm or the CoM 2.4-3.0 mm "
+                "short of the margin; LH: the CoM 0.3-1.2 mm short at mid-swing; LF, RF: no "
+                "foothold on tread 5 (edges, unreachable) (17 s CPU)",
             ),
         ),
         pytest.param(
             "a1",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="with the rim lift (the body up to 6 cm higher over the rims) and "
-                "the backtracking (9 steps undone): step 20 (was 14 without the lift), the hind "
-                "feet on tread 1 (x=0.48-0.51), RF on tread 2 (x=0.67); the front swings onto "
-                "tread 3 (x=0.78-0.80) put the calf 0.0-3.9 mm into its rim (x=0.69, z=0.31) at "
-                "s=0.70-0.95 and their raised arcs leave the RF foot out of reach at s=0.35 by "
-                "0.7-3.2 mm; LH: the body shift puts the RH calf 2.9 mm into the tread-1 rim "
-                "(x=0.37, z=0.11), or its foot 31 mm out of reach at lift-off (103 s CPU)",
+                reason="with the rim lift and the backtracking (13 steps undone; the "
+                "rim-shaped swing changes no step here): step 22, LH left on the ground at "
+                "x=0.205 since step 9 (a lag is capped at one stride, 0.16 m: the leg choice ties "
+                "it with the legs one stride behind) with LF on tread 4 (x=0.90), RH on tread 1 "
+                "(x=0.535): RF's footholds on tread 3 (x=0.79-0.80, short of its target 0.83) "
+                "put its calf 5.8 mm into the tread-3 rim (x=0.69, z=0.31) at touchdown "
+                "itself (the swings hit from s=0.85-0.90 on, the raised arcs exceed the joint "
+                "limits by 0.17 rad at s=0.30); RH: no foothold near (0.70, -0.13), 57 spots on "
+                "an edge; LH: 131 spots unreachable near (0.37, 0.13) (61 s CPU)",
             ),
         ),
     ],
