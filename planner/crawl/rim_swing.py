@@ -17,7 +17,9 @@ from __future__ import annotations
 import numpy as np
 
 RIM = "rim"  #: the name of this arc shape among ``swing.OVERLAPS``'s arcs
-RIM_POINTS = 97  #: points of the height envelope along the horizontal line
+#: points of the height envelope along the horizontal line (fine: between two points a steep
+#: descent past a nosing cuts its clearance circle, by 0.5 mm at 97 points over 16 cm)
+RIM_POINTS = 321
 RIM_MARGIN = 0.003  #: m kept above the envelope (the checks are sampled elsewhere)
 ROUNDINGS = 4  #: rounds of the rounding (``rim_profile``)
 ROUND = 0.006  #: m, half-width of the corner rounding (a moving average along the line)

@@ -11,6 +11,8 @@ import itertools
 import numpy as np
 import pytest
 from frame_checks import link_violations
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from test_swing import _contact, _dense_gap, _lift_off_pose
 
 import robots
@@ -18,6 +20,7 @@ from planner.crawl.collisions import LegCollisions
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.motion import MAX_JOINT_STEP, collision_free_swing, swing_configs
 from planner.crawl.rim_swing import RIM, upper_hull
+from planner.crawl.state import PlanningFailure
 from planner.crawl.swing import swing_trajectory
 from planner.terrain import terrain_from_spec
 
@@ -105,3 +108,40 @@ def test_solo12_climbs_a_riser_from_behind_its_hip_on_the_rim_shaped_swing():
     centres = np.array([robot.sphere_centres(qi)["LF"] for qi in qs])
     d, need = _nosing_clearance(centres, r, used.clearance, riser, rise)
     assert np.all(d[1:-1] >= need[1:-1] - 2e-4), (d - need).min()
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    rise=st.floats(-0.15, 0.15).filter(lambda v: abs(v) >= 0.02),
+    run=st.floats(0.06, 0.3),
+    before=st.floats(0.02, 0.2),
+    after=st.floats(0.02, 0.35),
+    radius=st.floats(0.0, 0.03),
+    clearance=st.floats(0.02, 0.07),
+)
+def test_rim_shaped_swings_up_and_down_stairs_clear_every_nosing(
+    rise, run, before, after, radius, clearance
+):
+    """Up or down one or more steps (``run`` m treads): the sphere stays out of the terrain
+    (dense grid) and clear of every nosing line by the ramped clearance, or the swing says it
+    cannot (``PlanningFailure``). Both footholds off every riser by the foot radius + 12 mm
+    (the foothold search's edge rule)."""
+    riser = 0.3
+    off = radius + 0.012
+    assume(before >= off and all(abs(after - k * run) >= off for k in range(4)))
+    t = terrain_from_spec(f"stairs:rise={rise},run={run},start={riser},steps=3")
+    a, na = _contact(t, riser - before, 0.0)
+    b, nb = _contact(t, riser + after, 0.0)
+    try:
+        sw = swing_trajectory(a, na, b, nb, t.height, radius, clearance, samples=41,
+                              overlaps=(RIM,))  # fmt: skip
+    except PlanningFailure:
+        return
+    assert _dense_gap(t, sw.centers[1:-1], max(radius, 1e-6)).min() > -2e-6
+    for k in range(3):  # the nosing of each riser: its upper corner
+        x = riser + k * run
+        top = max(k * rise, (k + 1) * rise)
+        if not riser - before < x < riser + after:
+            continue
+        d, need = _nosing_clearance(sw.centers, radius, clearance, x, top)
+        assert np.all(d[1:-1] >= need[1:-1] - 1e-4), (k, (d - need).min())
