@@ -35,7 +35,12 @@ from stability.equilibrium import GRAVITY
 from stability.errors import InputError
 from stability.feasible_region import gravito_inertial_region
 from stability.geometry import edge_normals, signed_distance
-from stability.gravito_inertial import MAX_ACCELERATION, MIN_VERTICAL, GravitoInertialRegion
+from stability.gravito_inertial import (
+    MAX_ACCELERATION,
+    MIN_VERTICAL,
+    GravitoInertialRegion,
+    zmp_shifts,
+)
 from stability.ranges import MAX_COORDINATE, MAX_MU, MIN_MU, MIN_RELATIVE_SIZE
 
 #: Vertices a compiled slot holds (a region with more is computed one by one).
@@ -44,6 +49,9 @@ SLOT_VERTICES = 256
 CHUNK = 256
 
 _kernels: list[ModuleType] = []
+_fused: list[ModuleType] = []
+_fused_warming: list[bool] = []
+_sides: dict[int, tuple[FloatArray, FloatArray]] = {}
 
 
 def _batch_kernels() -> ModuleType | None:
@@ -59,6 +67,29 @@ def _batch_kernels() -> ModuleType | None:
     if k is not None:
         _kernels.append(k)
     return k
+
+
+def _fused_kernel() -> ModuleType | None:
+    """The fused kernel of ``pyramid_checks`` (``_numba/gravito_kernels.py``) once it is ready;
+    None when numba is off or missing or (``background`` mode) the kernel is still compiling,
+    when a background compilation is started (``_numba/loader.py``)."""
+    from stability._numba import cache, loader
+
+    how = loader.mode()
+    if how == "off":
+        return None
+    if _fused:
+        return _fused[0]
+    try:
+        from stability._numba import gravito_kernels as k
+    except Exception:  # numba missing or broken: the numpy path stays correct
+        return None
+    if how == "sync" or cache.is_warm(k):
+        _fused.append(k)
+        return k
+    if not _fused_warming:
+        _fused_warming.append(loader.start_warming(k))
+    return None
 
 
 def compiled() -> bool:
@@ -309,6 +340,106 @@ def pyramid_cuts(
     return GravitoInertialCuts(offsets, vertices.reshape(-1, 2), shears, counts > 0)
 
 
+def pyramid_margins(
+    positions: FloatArray,
+    normals: FloatArray,
+    mu: FloatArray,
+    accelerations: FloatArray,
+    coms: FloatArray,
+    edges: int,
+    gravity: float = GRAVITY,
+) -> FloatArray:
+    """``pyramid_cuts(positions, normals, mu, accelerations, edges, gravity).margins(coms)``:
+    the margin (m) of CoM ``coms[i]`` (n, 3) in the region of ``accelerations[i]`` (n, 3),
+    ``-inf`` where there is none; the input is NOT checked (as ``pyramid_cuts``). Compiled,
+    one kernel call without numpy set-up per frame (``_numba/gravito_kernels``)."""
+    return _checks(positions, normals, mu, accelerations, coms, edges, None, gravity)[0]
+
+
+def pyramid_checks(
+    positions: FloatArray,
+    normals: FloatArray,
+    mu: FloatArray,
+    accelerations: FloatArray,
+    coms: FloatArray,
+    edges: int,
+    com_height: float,
+    gravity: float = GRAVITY,
+) -> tuple[FloatArray, FloatArray]:
+    """``pyramid_margins`` and ``gravito_inertial.zmp_shifts(com_height, accelerations)``
+    (m, ``com_height`` in m) in one pass: the per-frame checks of a planner's shift or swing.
+    The ZMP shifts' ``InputError`` for an acceleration that ``apparent_down`` refuses."""
+    m, z = _checks(positions, normals, mu, accelerations, coms, edges, com_height, gravity)
+    assert z is not None
+    return m, z
+
+
+def _pyramid_sides(edges: int) -> tuple[FloatArray, FloatArray]:
+    """Cosines and sines of the pyramid sides' angles, as ``cones.stance_generators``."""
+    got = _sides.get(edges)
+    if got is None:
+        th = 2.0 * np.pi * np.arange(edges) / edges
+        got = _sides[edges] = (np.cos(th), np.sin(th))
+    return got
+
+
+def _checks(
+    positions: FloatArray,
+    normals: FloatArray,
+    mu: FloatArray,
+    accelerations: FloatArray,
+    coms: FloatArray,
+    edges: int,
+    com_height: float | None,
+    gravity: float,
+) -> tuple[FloatArray, FloatArray | None]:
+    p = np.asarray(positions, dtype=float).reshape(-1, 3)
+    nrm = np.asarray(normals, dtype=float).reshape(-1, 3)
+    mus = np.asarray(mu, dtype=float).reshape(-1)
+    acc = np.asarray(accelerations, dtype=float).reshape(-1, 3)
+    c = np.asarray(coms, dtype=float).reshape(-1, 3)
+    kernel = _fused_kernel() if len(acc) else None
+    if kernel is None:  # the numpy path (the reference of the kernel)
+        z = None if com_height is None else zmp_shifts(com_height, acc, gravity)
+        return pyramid_cuts(p, nrm, mus, acc, edges, gravity).margins(c), z
+    cth, sth = _pyramid_sides(edges)
+    limits = np.array(
+        [gravity, MAX_ACCELERATION, MIN_VERTICAL, MAX_COORDINATE, MIN_RELATIVE_SIZE, MIN_MU, MAX_MU]
+    )
+    status, counts, verts, shears, m, z = kernel.pyramid_margins(
+        np.ascontiguousarray(p),
+        np.ascontiguousarray(nrm),
+        np.ascontiguousarray(mus),
+        np.ascontiguousarray(acc),
+        np.ascontiguousarray(c),
+        cth,
+        sth,
+        limits,
+        0.0 if com_height is None else float(com_height),
+        SLOT_VERTICES,
+    )
+    if com_height is not None and np.isnan(z).any():
+        zmp_shifts(com_height, acc, gravity)  # raises its InputError
+    redo = (status != 0) & (status != 1)
+    fix = np.flatnonzero(redo | np.isnan(m))
+    if len(fix):  # the public path, or a CoM outside: as ``pyramid_cuts`` and ``margins``
+        cuts = []
+        for i in fix.tolist():
+            if redo[i]:
+                cut, shear = _one_by_one(p, nrm, mus, acc[i], edges, gravity)
+                if shear is not None:
+                    shears[i] = shear
+            else:
+                cut = verts[i, : counts[i]]
+            cuts.append(cut)
+        sizes = np.array([len(x) for x in cuts], dtype=np.int64)
+        offsets = np.zeros(len(cuts) + 1, dtype=np.int64)
+        np.cumsum(sizes, out=offsets[1:])
+        sub = GravitoInertialCuts(offsets, np.vstack(cuts).reshape(-1, 2), shears[fix], sizes > 0)
+        m[fix] = sub.margins(c[fix])
+    return m, (None if com_height is None else z)
+
+
 def _one_by_one(
     p: FloatArray, n: FloatArray, mu: FloatArray, acc: FloatArray, edges: int, gravity: float
 ) -> tuple[FloatArray, FloatArray | None]:
@@ -332,6 +463,8 @@ __all__ = [
     "SLOT_VERTICES",
     "GravitoInertialCuts",
     "compiled",
+    "pyramid_checks",
     "pyramid_cuts",
+    "pyramid_margins",
     "rotations_to_vertical",
 ]

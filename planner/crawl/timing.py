@@ -32,7 +32,12 @@ from stability.contact import contact_arrays
 from stability.equilibrium import GRAVITY
 from stability.errors import InputError
 from stability.gravito_inertial import zmp_shifts
-from stability.gravito_inertial_batch import GravitoInertialCuts, pyramid_cuts
+from stability.gravito_inertial_batch import (
+    GravitoInertialCuts,
+    pyramid_checks,
+    pyramid_cuts,
+    pyramid_margins,
+)
 from stability.ranges import MAX_MU
 
 #: Peak |s''(u)| of the minimum-jerk profile (at u = 1/2 -+ sqrt(3)/6): 10 / sqrt(3).
@@ -193,10 +198,15 @@ def frame_dynamics(
     CoM's in the inscribed-pyramid gravito-inertial region of ``contacts`` for its own
     acceleration (``-inf`` where the region is empty or cannot be computed)."""
     acc = com_accelerations(coms, dt, before, after)
+    c = np.asarray(coms, dtype=float).reshape(-1, 3)
+    if contacts and not any(x.force_limits is not None for x in contacts):
+        p, n, mu = contact_arrays(contacts)  # both checks in one compiled pass
+        m, z = pyramid_checks(p, n, np.minimum(mu, MAX_MU), acc, c, edges, height)
+        return FrameDynamics(acc, z, m)
     z = zmp_shifts(height, acc)
     m = np.full(len(acc), np.inf)
     if contacts:
-        m = dynamic_margins(contacts, np.asarray(coms, dtype=float).reshape(-1, 3), acc, edges)
+        m = dynamic_margins(contacts, c, acc, edges)
     return FrameDynamics(acc, z, m)
 
 
@@ -315,12 +325,12 @@ def dynamic_margins(
 ) -> np.ndarray:
     """``dynamic_margin`` of each CoM (n, 3) for its acceleration (n, 3), m: the regions of all
     frames in one compiled call (``stability.gravito_inertial_batch``)."""
-    cuts = dynamic_cuts(contacts, accelerations, edges)
-    if cuts is None:  # force limits: the public path, frame by frame
+    if any(c.force_limits is not None for c in contacts):  # the public path, frame by frame
         return np.array([
             _limited_margin(contacts, c, a, edges) for c, a in zip(coms, accelerations, strict=True)
         ])  # fmt: skip
-    return cuts.margins(coms)
+    p, n, mu = contact_arrays(contacts)  # validated by Contact; friction capped as dynamic_cuts
+    return pyramid_margins(p, n, np.minimum(mu, MAX_MU), accelerations, coms, edges)
 
 
 def dynamic_cuts(
