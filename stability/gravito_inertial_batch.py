@@ -22,6 +22,7 @@ the compiled path cannot take and kernels that cannot certify a polygon are hand
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import ModuleType
 
@@ -90,6 +91,12 @@ def _fused_kernel() -> ModuleType | None:
     if not _fused_warming:
         _fused_warming.append(loader.start_warming(k))
     return None
+
+
+def fused() -> bool:
+    """Whether ``pyramid_margins`` and ``pyramid_checks`` run compiled now (one kernel call
+    per stance; else the numpy path, ``pyramid_cuts``)."""
+    return _fused_kernel() is not None
 
 
 def compiled() -> bool:
@@ -353,7 +360,7 @@ def pyramid_margins(
     the margin (m) of CoM ``coms[i]`` (n, 3) in the region of ``accelerations[i]`` (n, 3),
     ``-inf`` where there is none; the input is NOT checked (as ``pyramid_cuts``). Compiled,
     one kernel call without numpy set-up per frame (``_numba/gravito_kernels``)."""
-    return _checks(positions, normals, mu, accelerations, coms, edges, None, gravity)[0]
+    return _checks(positions, normals, mu, accelerations, coms, edges, None, None, gravity)[0]
 
 
 def pyramid_checks(
@@ -364,14 +371,27 @@ def pyramid_checks(
     coms: FloatArray,
     edges: int,
     com_height: float,
+    at_least: float | None = None,
     gravity: float = GRAVITY,
-) -> tuple[FloatArray, FloatArray]:
-    """``pyramid_margins`` and ``gravito_inertial.zmp_shifts(com_height, accelerations)``
-    (m, ``com_height`` in m) in one pass: the per-frame checks of a planner's shift or swing.
-    The ZMP shifts' ``InputError`` for an acceleration that ``apparent_down`` refuses."""
-    m, z = _checks(positions, normals, mu, accelerations, coms, edges, com_height, gravity)
-    assert z is not None
-    return m, z
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """The per-frame checks of a planner's shift or swing in one compiled pass: margins,
+    ZMP shifts and which margins are exact.
+
+    ``pyramid_margins`` (m) and ``gravito_inertial.zmp_shifts(com_height, accelerations)``
+    (m; its ``InputError`` for an acceleration that ``apparent_down`` refuses). With
+    ``at_least`` (m), a frame may get instead of its margin a proven lower bound of it that is
+    at least ``at_least`` (``exact`` False there), so ``margin >= at_least`` reads the same
+    either way, for a few regions per call instead of one per frame. The proof: only the load
+    direction ``g_vec - a`` matters, a frame is its tilt ``t = -a_xy / (g + a_z)``; for a
+    fixed CoM the loads the contacts hold form a convex cone, so a CoM held with a margin for
+    the loads of the corners of a box around the frames' tilts is held with it for every tilt
+    in the box (a horizontal disc of CoMs around it held for each corner); and every pyramid of
+    ``edges`` sides inscribed in a friction cone (whatever its rotation) contains the circular
+    cone of friction ``mu cos(pi / edges)``, on which the corners' regions are computed.
+    Compiled only: the numpy path returns every frame's own margin."""
+    return _checks(
+        positions, normals, mu, accelerations, coms, edges, com_height, at_least, gravity
+    )
 
 
 def _pyramid_sides(edges: int) -> tuple[FloatArray, FloatArray]:
@@ -391,8 +411,9 @@ def _checks(
     coms: FloatArray,
     edges: int,
     com_height: float | None,
+    at_least: float | None,
     gravity: float,
-) -> tuple[FloatArray, FloatArray | None]:
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
     p = np.asarray(positions, dtype=float).reshape(-1, 3)
     nrm = np.asarray(normals, dtype=float).reshape(-1, 3)
     mus = np.asarray(mu, dtype=float).reshape(-1)
@@ -400,13 +421,14 @@ def _checks(
     c = np.asarray(coms, dtype=float).reshape(-1, 3)
     kernel = _fused_kernel() if len(acc) else None
     if kernel is None:  # the numpy path (the reference of the kernel)
-        z = None if com_height is None else zmp_shifts(com_height, acc, gravity)
-        return pyramid_cuts(p, nrm, mus, acc, edges, gravity).margins(c), z
+        z = np.zeros(len(acc)) if com_height is None else zmp_shifts(com_height, acc, gravity)
+        m = pyramid_cuts(p, nrm, mus, acc, edges, gravity).margins(c)
+        return m, z, np.ones(len(acc), dtype=bool)
     cth, sth = _pyramid_sides(edges)
     limits = np.array(
         [gravity, MAX_ACCELERATION, MIN_VERTICAL, MAX_COORDINATE, MIN_RELATIVE_SIZE, MIN_MU, MAX_MU]
     )
-    status, counts, verts, shears, m, z = kernel.pyramid_margins(
+    status, counts, verts, shears, m, z, proved = kernel.pyramid_margins(
         np.ascontiguousarray(p),
         np.ascontiguousarray(nrm),
         np.ascontiguousarray(mus),
@@ -417,6 +439,8 @@ def _checks(
         limits,
         0.0 if com_height is None else float(com_height),
         SLOT_VERTICES,
+        mus * math.cos(math.pi / edges),
+        math.inf if at_least is None else float(at_least),
     )
     if com_height is not None and np.isnan(z).any():
         zmp_shifts(com_height, acc, gravity)  # raises its InputError
@@ -437,7 +461,7 @@ def _checks(
         np.cumsum(sizes, out=offsets[1:])
         sub = GravitoInertialCuts(offsets, np.vstack(cuts).reshape(-1, 2), shears[fix], sizes > 0)
         m[fix] = sub.margins(c[fix])
-    return m, (None if com_height is None else z)
+    return m, z, ~proved
 
 
 def _one_by_one(
@@ -463,6 +487,7 @@ __all__ = [
     "SLOT_VERTICES",
     "GravitoInertialCuts",
     "compiled",
+    "fused",
     "pyramid_checks",
     "pyramid_cuts",
     "pyramid_margins",

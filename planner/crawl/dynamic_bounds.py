@@ -25,10 +25,9 @@ edges)``, a frame whose CoM has at least ``b`` in every corner region (its tilt 
 the corners) has at least ``b`` in the region ``timing.dynamic_margin`` computes for it. Frames
 that this does not prove to hold get their own region, as before. World frame, metres, m/s^2.
 
-When the regions run compiled (``stability.gravito_inertial_batch``: every frame of a check in
-one kernel call) the frames' own regions cost what the corner regions do, so
-``checked_frame_dynamics`` then returns ``frame_dynamics``'s exact margins; the bound serves
-the one-by-one path (numba off or still compiling).
+Compiled (``stability.gravito_inertial_batch.pyramid_checks``, numba), the corner regions,
+the bound and the regions of the frames it leaves run in one kernel call per check; the numpy
+path (numba off or still compiling) is ``frame_margins``.
 """
 
 from __future__ import annotations
@@ -46,9 +45,11 @@ from planner.crawl.timing import (
     frame_dynamics,
 )
 from stability import Contact
+from stability.contact import contact_arrays
 from stability.equilibrium import GRAVITY
 from stability.gravito_inertial import zmp_shifts
-from stability.gravito_inertial_batch import compiled
+from stability.gravito_inertial_batch import fused, pyramid_checks
+from stability.ranges import MAX_MU
 
 #: m a corner bound must exceed the required margin by before it counts as a proof (the
 #: projections are exact to rounding; this keeps a borderline frame on its own exact region)
@@ -94,19 +95,23 @@ def checked_frame_dynamics(
     after: np.ndarray | None = None,
 ) -> FrameDynamics:
     """``timing.frame_dynamics`` for a check against ``margin`` (m): the same accelerations
-    and ZMP shifts, and region margins from ``frame_margins`` (exact below ``margin``, a proven
-    bound of at least ``margin`` otherwise), so ``FrameDynamics.worst(margin, share)`` answers
-    exactly as it does on ``frame_dynamics``'s result, for a few regions per call. When the
-    regions run compiled (``stability.gravito_inertial_batch.compiled``) the margins are
-    ``frame_dynamics``'s own: all frames in one kernel call cost about what the corners do."""
-    if not contacts or compiled():
-        # compiled, every frame's own region costs about what the corner regions cost (one
-        # kernel call for all frames): the exact margins, no bound needed
+    and ZMP shifts, and region margins exact below ``margin`` and a proven bound of at least
+    ``margin`` otherwise (``FrameDynamics.exact`` says which), so ``FrameDynamics.worst(margin,
+    share)`` answers exactly as it does on ``frame_dynamics``'s result, for a few regions per
+    call (compiled: ``stability.gravito_inertial_batch.pyramid_checks``; else
+    ``frame_margins``). Force limits: ``frame_dynamics`` itself."""
+    if not contacts or any(c.force_limits is not None for c in contacts):
         return frame_dynamics(coms, dt, height, contacts, edges, before, after)
     acc = com_accelerations(coms, dt, before, after)
+    if fused():  # the corner bound and the frames left in one compiled call
+        p, n, mu = contact_arrays(contacts)
+        c = np.asarray(coms, dtype=float).reshape(-1, 3)
+        at_least = margin + PROOF_SLACK if len(c) > 2 else None
+        m, z, exact = pyramid_checks(p, n, np.minimum(mu, MAX_MU), acc, c, edges, height, at_least)
+        return FrameDynamics(acc, z, m, exact)
     z = zmp_shifts(height, acc)
-    m, _ = frame_margins(coms, acc, contacts, edges, margin)
-    return FrameDynamics(acc, z, m)
+    m, exact = frame_margins(coms, acc, contacts, edges, margin)
+    return FrameDynamics(acc, z, m, exact)
 
 
 def _corner_bound(

@@ -167,11 +167,14 @@ def support_height(com: np.ndarray, contacts: Sequence[Contact] | None, feet: np
 @dataclass
 class FrameDynamics:
     """Per-frame accelerations (n, 3) m/s^2, ZMP shifts (n,) m and gravito-inertial margins
-    (n,) m (``inf`` where not checked)."""
+    (n,) m (``inf`` where not checked); ``exact`` (n,): which margins are the frames' own
+    (``None``: all; elsewhere a proven bound of at least the margin checked against,
+    ``dynamic_bounds``)."""
 
     accelerations: np.ndarray
     zmp_shifts: np.ndarray
     margins: np.ndarray
+    exact: np.ndarray | None = None
 
     def worst(self, margin: float, zmp_share: float) -> tuple[int, float]:
         """The worst frame and by what factor it misses (> 1 when it fails): the ZMP shift
@@ -201,7 +204,7 @@ def frame_dynamics(
     c = np.asarray(coms, dtype=float).reshape(-1, 3)
     if contacts and not any(x.force_limits is not None for x in contacts):
         p, n, mu = contact_arrays(contacts)  # both checks in one compiled pass
-        m, z = pyramid_checks(p, n, np.minimum(mu, MAX_MU), acc, c, edges, height)
+        m, z, _ = pyramid_checks(p, n, np.minimum(mu, MAX_MU), acc, c, edges, height)
         return FrameDynamics(acc, z, m)
     z = zmp_shifts(height, acc)
     m = np.full(len(acc), np.inf)
@@ -277,7 +280,10 @@ def swing_retiming(
     if ratio <= 1.0:
         return None
     own = rest = 0.0
-    if contacts:  # the worst frame's own margin (not a bound) and its margin at rest
+    if contacts and (dyn.exact is None or dyn.exact[k]):  # the worst frame's own margin
+        own = float(dyn.margins[k])
+        rest = dynamic_margin(contacts, c[k], np.zeros(3), edges)  # and its margin at rest
+    elif contacts:  # a bound: the frame's own margin
         both = dynamic_margins(
             contacts, c[[k, k]], np.vstack((dyn.accelerations[k], np.zeros(3))), edges
         )

@@ -207,28 +207,16 @@ def _margin(v, nv, rx, ry):
 
 
 @njit(cache=True)
-def pyramid_margins(p, nrm, mu, acc, coms, cth, sth, limits, height, cap):
-    """Regions and margins of one stance for N accelerations.
-
-    ``p``, ``nrm`` (k, 3): contact points and unit normals (world frame); ``mu`` (k,);
-    ``acc``, ``coms`` (N, 3); ``cth``, ``sth`` (edges,): the pyramid sides' cosines and sines;
-    ``limits``: (gravity, MAX_ACCELERATION, MIN_VERTICAL, MAX_COORDINATE, MIN_RELATIVE_SIZE,
-    MIN_MU, MAX_MU); ``height``: the CoM height of the ZMP shifts (m); ``cap``: vertex slots.
-    Returns (status (N,), counts (N,), vertices (N, cap, 2) of the cuts at ``z = 0``, shears
-    (N, 2), margins (N,), ZMP shifts (N,)). A margin is NaN where the caller must use
-    ``margins_of`` (a CoM outside, a segment or a point); a ZMP shift is NaN where the
-    acceleration is refused."""
+def _regions(p, nrm, mu, acc, sel, cth, sth, limits, status, counts, verts, shears):
+    """``gravito_inertial_batch.pyramid_cuts`` of the accelerations ``acc[sel]`` (as one
+    batch), written into the rows ``sel`` of ``status``, ``counts``, ``verts`` (N, cap, 2) and
+    ``shears`` (N, 2); rows the compiled path does not take are left ``REFUSED``."""
     gravity, max_acc, min_vertical = limits[0], limits[1], limits[2]
     max_coord, min_rel, min_mu, max_mu = limits[3], limits[4], limits[5], limits[6]
+    cap = verts.shape[1]
     k = p.shape[0]
-    n = acc.shape[0]
+    n = len(sel)
     e = cth.shape[0]
-    status = np.full(n, REFUSED, dtype=np.int64)
-    counts = np.zeros(n, dtype=np.int64)
-    verts = np.zeros((n, cap, 2))
-    shears = np.empty((n, 2))
-    margins = np.full(n, -math.inf)
-    zmp = np.full(n, math.nan)
     rps = np.empty((n, k, 3))
     rns = np.empty((n, k, 3))
     maps = np.empty((n, 2, 3))
@@ -251,12 +239,13 @@ def pyramid_margins(p, nrm, mu, acc, coms, cth, sth, limits, height, cap):
     d = np.empty(3)
     rot = np.empty((3, 3))
     far2 = 0.0
-    absh = abs(height)
-    for i in range(n):
+    for t in range(n):
+        i = sel[t]
+        status[i] = REFUSED
+        counts[i] = 0
         ok = _down(acc[i], gravity, max_acc, min_vertical, d)
-        oks[i] = ok
+        oks[t] = ok
         if ok:
-            zmp[i] = absh * math.hypot(d[0], d[1]) / -d[2]
             _rotation(d[0], d[1], d[2], rot)
         else:
             _rotation(0.0, 0.0, -1.0, rot)
@@ -264,24 +253,24 @@ def pyramid_margins(p, nrm, mu, acc, coms, cth, sth, limits, height, cap):
         mz = rot[2, 2]
         for a in range(2):
             for b in range(2):
-                maps[i, a, b] = rot[b, a] - rot[2, a] * rot[b, 2] / mz
+                maps[t, a, b] = rot[b, a] - rot[2, a] * rot[b, 2] / mz
             shears[i, a] = rot[2, a] / mz
-        maps[i, 0, 2] = px - shears[i, 0] * pz
-        maps[i, 1, 2] = py - shears[i, 1] * pz
+        maps[t, 0, 2] = px - shears[i, 0] * pz
+        maps[t, 1, 2] = py - shears[i, 1] * pz
         cx, cy, cz = 0.0, 0.0, 0.0
         for j in range(k):
             for a in range(3):
                 r0, r1, r2 = rot[a, 0], rot[a, 1], rot[a, 2]
-                rps[i, j, a] = _dot3(r0, r1, r2, rel[j, 0], rel[j, 1], rel[j, 2])
-                rns[i, j, a] = _dot3(r0, r1, r2, nrm[j, 0], nrm[j, 1], nrm[j, 2])
+                rps[t, j, a] = _dot3(r0, r1, r2, rel[j, 0], rel[j, 1], rel[j, 2])
+                rns[t, j, a] = _dot3(r0, r1, r2, nrm[j, 0], nrm[j, 1], nrm[j, 2])
             for _ in range(2):  # normalised twice, as the numpy path (``Contact`` does again)
-                r = math.sqrt(_dot3(rns[i, j, 0], rns[i, j, 1], rns[i, j, 2],
-                                    rns[i, j, 0], rns[i, j, 1], rns[i, j, 2]))  # fmt: skip
+                r = math.sqrt(_dot3(rns[t, j, 0], rns[t, j, 1], rns[t, j, 2],
+                                    rns[t, j, 0], rns[t, j, 1], rns[t, j, 2]))  # fmt: skip
                 for a in range(3):
-                    rns[i, j, a] = rns[i, j, a] / r
-            cx = cx + rps[i, j, 0]
-            cy = cy + rps[i, j, 1]
-            cz = cz + rps[i, j, 2]
+                    rns[t, j, a] = rns[t, j, a] / r
+            cx = cx + rps[t, j, 0]
+            cy = cy + rps[t, j, 1]
+            cz = cz + rps[t, j, 2]
         cx, cy, cz = cx / k, cy / k, cz / k
         far2 = max(far2, _dot3(cx, cy, cz, cx, cy, cz))
     far = math.sqrt(far2)
@@ -290,7 +279,7 @@ def pyramid_margins(p, nrm, mu, acc, coms, cth, sth, limits, height, cap):
     for j in range(k):
         mu_ok = mu_ok and mu[j] >= min_mu and mu[j] <= max_mu
     if k < 3 or not inside or not mu_ok:
-        return status, counts, verts, shears, margins, zmp
+        return
     m = k * e
     kcap = 60 + 20 * m
     A = np.empty((4, m))
@@ -302,10 +291,11 @@ def pyramid_margins(p, nrm, mu, acc, coms, cth, sth, limits, height, cap):
     poly = np.empty((kcap, 2))
     dx = np.empty(k)
     dy = np.empty(k)
-    for i in range(n):
-        if not oks[i] or not _compilable_one(rps[i], k, dx, dy):
+    for t in range(n):
+        i = sel[t]
+        if not oks[t] or not _compilable_one(rps[t], k, dx, dy):
             continue
-        cx, cy, scale = _matrices(rps[i], rns[i], mu, cth, sth, A, C)
+        cx, cy, scale = _matrices(rps[t], rns[t], mu, cth, sth, A, C)
         st, nv = tracked_polygon(A, C, bases, starts, ends, info, poly)
         if st == 0 and nv > cap:
             st = OVERFLOW
@@ -313,23 +303,148 @@ def pyramid_margins(p, nrm, mu, acc, coms, cth, sth, limits, height, cap):
         if st != 0:
             continue
         counts[i] = nv
-        a00, a01, b0 = maps[i, 0, 0], maps[i, 0, 1], maps[i, 0, 2]
-        a10, a11, b1 = maps[i, 1, 0], maps[i, 1, 1], maps[i, 1, 2]
+        a00, a01, b0 = maps[t, 0, 0], maps[t, 0, 1], maps[t, 0, 2]
+        a10, a11, b1 = maps[t, 1, 0], maps[t, 1, 1], maps[t, 1, 2]
         flip = a00 * a11 - a01 * a10 < 0 and nv >= 3
         for j in range(nv):
             x = poly[j, 0] * scale + cx
             y = poly[j, 1] * scale + cy
-            t = nv - 1 - j if flip else j
-            verts[i, t, 0] = x * a00 + y * a01 + b0
-            verts[i, t, 1] = x * a10 + y * a11 + b1
-        if nv >= 3:
-            rx = coms[i, 0] - coms[i, 2] * shears[i, 0]
-            ry = coms[i, 1] - coms[i, 2] * shears[i, 1]
-            mg = _margin(verts[i], nv, rx, ry)
-            margins[i] = mg if mg >= 0.0 else math.nan
+            w = nv - 1 - j if flip else j
+            verts[i, w, 0] = x * a00 + y * a01 + b0
+            verts[i, w, 1] = x * a10 + y * a11 + b1
+
+
+@njit(cache=True)
+def _inside_margin(verts, counts, shears, i, c):
+    """The margin (m) of CoM ``c`` (3,) in region ``i``, NaN where the caller must use
+    ``margins_of`` (the CoM outside, a segment or a point)."""
+    nv = counts[i]
+    if nv < 3:
+        return math.nan
+    rx = c[0] - c[2] * shears[i, 0]
+    ry = c[1] - c[2] * shears[i, 1]
+    mg = _margin(verts[i], nv, rx, ry)
+    return mg if mg >= 0.0 else math.nan
+
+
+@njit(cache=True)
+def _zmp(acc, limits, height, zmp):
+    """``gravito_inertial.zmp_shifts(height, acc)`` into ``zmp`` (NaN where refused)."""
+    d = np.empty(3)
+    absh = abs(height)
+    for i in range(acc.shape[0]):
+        if _down(acc[i], limits[0], limits[1], limits[2], d):
+            zmp[i] = absh * math.hypot(d[0], d[1]) / -d[2]
         else:
-            margins[i] = math.nan
-    return status, counts, verts, shears, margins, zmp
+            zmp[i] = math.nan
+
+
+@njit(cache=True)
+def _corner_bound(p, nrm, shrunk, acc, coms, cth, sth, limits, cap, bound):
+    """``planner.crawl.dynamic_bounds._corner_bound``: the smallest margin of each CoM over the
+    regions, on the pyramids of friction ``shrunk``, of the corners of a box around the frames'
+    tilts ``t = -a_xy / (g + a_z)`` (``-inf`` where no bound is found)."""
+    n = acc.shape[0]
+    gravity = limits[0]
+    for i in range(n):
+        bound[i] = -math.inf
+    if n <= 2:
+        return
+    tilt = np.empty((n, 2))
+    far = 0
+    big = -1.0
+    for i in range(n):
+        lift = gravity + acc[i, 2]
+        if not lift > 0.0:
+            return
+        tilt[i, 0] = -acc[i, 0] / lift
+        tilt[i, 1] = -acc[i, 1] / lift
+        t2 = tilt[i, 0] * tilt[i, 0] + tilt[i, 1] * tilt[i, 1]
+        if t2 > big:
+            big = t2
+            far = i
+    size = math.sqrt(big)
+    u0, u1 = 1.0, 0.0
+    if size > 1e-12:
+        u0, u1 = tilt[far, 0] / size, tilt[far, 1] / size
+    v0, v1 = -u1, u0
+    s_lo, s_hi, l_lo, l_hi = math.inf, -math.inf, math.inf, -math.inf
+    for i in range(n):
+        s = tilt[i, 0] * u0 + tilt[i, 1] * u1
+        lat = tilt[i, 0] * v0 + tilt[i, 1] * v1
+        s_lo, s_hi = min(s_lo, s), max(s_hi, s)
+        l_lo, l_hi = min(l_lo, lat), max(l_hi, lat)
+    corners = np.zeros((4, 3))
+    nc = 0
+    for along in (s_lo, s_hi):
+        for across in (l_lo, l_hi):
+            t0 = along * u0 + across * v0
+            t1 = along * u1 + across * v1
+            new = True
+            for j in range(nc):
+                if corners[j, 0] == -gravity * t0 and corners[j, 1] == -gravity * t1:
+                    new = False
+            if new:
+                corners[nc, 0] = -gravity * t0
+                corners[nc, 1] = -gravity * t1
+                nc += 1
+    cacc = corners[:nc]
+    sel = np.arange(nc)
+    status = np.empty(nc, dtype=np.int64)
+    counts = np.zeros(nc, dtype=np.int64)
+    verts = np.zeros((nc, cap, 2))
+    shears = np.empty((nc, 2))
+    _regions(p, nrm, shrunk, cacc, sel, cth, sth, limits, status, counts, verts, shears)
+    for j in range(nc):
+        if status[j] != 0 or counts[j] < 3:
+            return
+    for i in range(n):
+        best = math.inf
+        for j in range(nc):
+            mg = _inside_margin(verts, counts, shears, j, coms[i])
+            if not mg >= 0.0:
+                best = -math.inf
+                break
+            best = min(best, mg)
+        bound[i] = best
+
+
+@njit(cache=True)
+def pyramid_margins(p, nrm, mu, acc, coms, cth, sth, limits, height, cap, shrunk, need):
+    """Regions and margins of one stance for N accelerations.
+
+    ``p``, ``nrm`` (k, 3): contact points and unit normals (world frame); ``mu`` (k,);
+    ``acc``, ``coms`` (N, 3); ``cth``, ``sth`` (edges,): the pyramid sides' cosines and sines;
+    ``limits``: (gravity, MAX_ACCELERATION, MIN_VERTICAL, MAX_COORDINATE, MIN_RELATIVE_SIZE,
+    MIN_MU, MAX_MU); ``height``: the CoM height of the ZMP shifts (m); ``cap``: vertex slots;
+    ``shrunk`` (k,) and ``need`` (m): a frame whose corner bound (``_corner_bound`` on the
+    pyramids of friction ``shrunk``) is at least ``need`` gets that bound instead of its own
+    region (``need = inf``: every frame its own region).
+    Returns (status (N,), counts (N,), vertices (N, cap, 2) of the cuts at ``z = 0``, shears
+    (N, 2), margins (N,), ZMP shifts (N,), proved (N,)). A margin is NaN where the caller must
+    use ``margins_of`` (a CoM outside, a segment or a point); a ZMP shift is NaN where the
+    acceleration is refused; status ``REFUSED`` where the caller must use the public path."""
+    n = acc.shape[0]
+    status = np.full(n, REFUSED, dtype=np.int64)
+    counts = np.zeros(n, dtype=np.int64)
+    verts = np.zeros((n, cap, 2))
+    shears = np.zeros((n, 2))
+    margins = np.full(n, -math.inf)
+    zmp = np.empty(n)
+    _zmp(acc, limits, height, zmp)
+    bound = np.full(n, -math.inf)
+    if need < math.inf:
+        _corner_bound(p, nrm, shrunk, acc, coms, cth, sth, limits, cap, bound)
+    proved = bound >= need
+    sel = np.flatnonzero(~proved)
+    _regions(p, nrm, mu, acc, sel, cth, sth, limits, status, counts, verts, shears)
+    for i in range(n):
+        if proved[i]:
+            margins[i] = bound[i]
+            status[i] = 0
+        elif status[i] == 0:
+            margins[i] = _inside_margin(verts, counts, shears, i, coms[i])
+    return status, counts, verts, shears, margins, zmp, proved
 
 
 # Drop cached kernels built from other sources (numba checks a cached function against its

@@ -82,7 +82,8 @@ def test_the_zmp_shifts_are_zmp_shifts(seed: int, height: float) -> None:
     acc, coms = _frames(rng, 16, 1.5)
     acc[:, 2] = np.clip(acc[:, 2], -5.0, None)  # none refused
     p, n, mu = contact_arrays(contacts)
-    m, z = pyramid_checks(p, n, mu, acc, coms, 16, height)
+    m, z, exact = pyramid_checks(p, n, mu, acc, coms, 16, height)
+    assert exact.all()
     ref_z = zmp_shifts(height, acc)
     assert np.all(np.abs(z - ref_z) <= TOL)
     _same(m, pyramid_cuts(p, n, mu, acc, 16).margins(coms))
@@ -124,8 +125,36 @@ def test_the_numpy_path_gives_the_same_answers(monkeypatch: pytest.MonkeyPatch) 
     contacts = _stance(rng, 4, 20.0)
     acc, coms = _frames(rng, 12, 1.5)
     p, n, mu = contact_arrays(contacts)
-    fast_m, fast_z = pyramid_checks(p, n, mu, acc, coms, 16, 0.35)
+    fast_m, fast_z, _ = pyramid_checks(p, n, mu, acc, coms, 16, 0.35)
     monkeypatch.setenv("CRAWLSTANCE_NUMBA", "off")
-    slow_m, slow_z = pyramid_checks(p, n, mu, acc, coms, 16, 0.35)
+    slow_m, slow_z, _ = pyramid_checks(p, n, mu, acc, coms, 16, 0.35)
     _same(fast_m, slow_m)
     assert np.all(np.abs(fast_z - slow_z) <= TOL)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    k=st.integers(3, 4),
+    tilt=st.sampled_from([0.0, 20.0]),
+    at_least=st.floats(0.0, 0.06),
+)
+def test_a_proven_bound_lies_between_at_least_and_the_frames_own_margin(
+    seed: int, k: int, tilt: float, at_least: float
+) -> None:
+    """``at_least``: frames proven by the corner regions get a bound in [at_least, own]; the
+    others their own margin (``pyramid_margins``, independent of the bound)."""
+    rng = np.random.default_rng(seed)
+    contacts = _stance(rng, k, tilt)
+    p, n, mu = contact_arrays(contacts)
+    s = np.linspace(0.0, 1.0, 12)[:, None]  # a smooth sway: tilts close together
+    acc = rng.normal(0.0, 0.8, 3) * np.sin(2 * np.pi * s) * [1.0, 1.0, 0.3]
+    centre = np.append(p[:, :2].mean(axis=0), 0.4)
+    coms = centre + rng.normal(0.0, 0.01, 3) * np.sin(np.pi * s) * [1.0, 1.0, 0.0]
+    m, z, exact = pyramid_checks(p, n, mu, acc, coms, 16, 0.4, at_least)
+    own = pyramid_margins(p, n, mu, acc, coms, 16)
+    assert np.array_equal(m[exact], own[exact])
+    assert np.all(m[~exact] >= at_least)
+    assert np.all(m[~exact] <= own[~exact] + 1e-12)
+    assert np.array_equal(m >= at_least, own >= at_least)
+    assert np.all(np.abs(z - zmp_shifts(0.4, acc)) <= TOL)
