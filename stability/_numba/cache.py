@@ -29,6 +29,7 @@ KERNEL_SOURCES = (
     "_numba/critical_pipeline.py",
     "_numba/batch.py",
     "_numba/socp_kernels.py",
+    "_numba/gravito_kernels.py",
     "critical/constants.py",
 )
 #: The kernel modules whose cache files are dropped together.
@@ -41,6 +42,7 @@ KERNEL_MODULES = (
     "critical_pipeline",
     "batch",
     "socp_kernels",
+    "gravito_kernels",
 )
 #: Marker of the sources the cache files were built from.
 SOURCES_MARKER = "crawlstance-kernels.sha1"

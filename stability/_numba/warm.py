@@ -73,6 +73,22 @@ def warm_batch() -> str:
     return "batch kernels (feasible_regions)"
 
 
+def warm_gravito() -> str:
+    """Compile the fused gravito-inertial checks (``gravito_kernels.pyramid_margins``) through
+    ``gravito_inertial_batch.pyramid_checks``, with and without the corner bound."""
+    from stability.contact import as_contacts, contact_arrays
+    from stability.gravito_inertial_batch import fused, pyramid_checks
+
+    if not fused():
+        raise RuntimeError("the compiled gravito-inertial checks are not available (numba?)")
+    p, n, mu = contact_arrays(as_contacts(TILTED))
+    acc = np.array([[0.0, 0.0, 0.0], [0.5, -0.3, 0.2], [-0.4, 0.2, -0.1]])
+    coms = np.array([[0.2, 0.15, 0.4]] * 3)
+    for at_least in (None, 0.01):
+        pyramid_checks(p, n, mu, acc, coms, 16, 0.4, at_least)
+    return "gravito-inertial checks (gravito_kernels.pyramid_margins)"
+
+
 def warm_socp() -> str:
     """Compile the conic method's dual-barrier kernel (``socp_kernels.region``) through a
     region with force limits."""
@@ -100,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     say = (lambda _msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
     status = 0
     try:
-        for step in (warm_critical, warm_polyhedral, warm_batch, warm_socp):
+        for step in (warm_critical, warm_polyhedral, warm_batch, warm_gravito, warm_socp):
             t0 = time.perf_counter()
             try:
                 what = step()
