@@ -18,6 +18,11 @@ users call ``gravito_inertial_region``. Accelerations that ``apparent_down`` ref
 the compiled path cannot take and kernels that cannot certify a polygon are handed to
 ``gravito_inertial_region`` itself, one by one (an ``InputError`` there: no region, margin
 ``-inf``), so every answer is the public function's. World frame, metres, m/s^2.
+
+``pyramid_margins`` / ``pyramid_checks`` answer the planner's per-frame question (each CoM's
+margin in its own acceleration's region, and the ZMP shifts) with all of that fused in one
+compiled kernel call (``_numba/gravito_kernels``: the same operations in the same order, no
+numpy set-up per frame); ``pyramid_cuts(...).margins`` is their numpy path and reference.
 """
 
 from __future__ import annotations
