@@ -18,10 +18,16 @@ users call ``gravito_inertial_region``. Accelerations that ``apparent_down`` ref
 the compiled path cannot take and kernels that cannot certify a polygon are handed to
 ``gravito_inertial_region`` itself, one by one (an ``InputError`` there: no region, margin
 ``-inf``), so every answer is the public function's. World frame, metres, m/s^2.
+
+``pyramid_margins`` / ``pyramid_checks`` answer the planner's per-frame question (each CoM's
+margin in its own acceleration's region, and the ZMP shifts) with all of that fused in one
+compiled kernel call (``_numba/gravito_kernels``: the same operations in the same order, no
+numpy set-up per frame); ``pyramid_cuts(...).margins`` is their numpy path and reference.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import ModuleType
 
@@ -35,7 +41,12 @@ from stability.equilibrium import GRAVITY
 from stability.errors import InputError
 from stability.feasible_region import gravito_inertial_region
 from stability.geometry import edge_normals, signed_distance
-from stability.gravito_inertial import MAX_ACCELERATION, MIN_VERTICAL, GravitoInertialRegion
+from stability.gravito_inertial import (
+    MAX_ACCELERATION,
+    MIN_VERTICAL,
+    GravitoInertialRegion,
+    zmp_shifts,
+)
 from stability.ranges import MAX_COORDINATE, MAX_MU, MIN_MU, MIN_RELATIVE_SIZE
 
 #: Vertices a compiled slot holds (a region with more is computed one by one).
@@ -44,6 +55,9 @@ SLOT_VERTICES = 256
 CHUNK = 256
 
 _kernels: list[ModuleType] = []
+_fused: list[ModuleType] = []
+_fused_warming: list[bool] = []
+_sides: dict[int, tuple[FloatArray, FloatArray]] = {}
 
 
 def _batch_kernels() -> ModuleType | None:
@@ -59,6 +73,35 @@ def _batch_kernels() -> ModuleType | None:
     if k is not None:
         _kernels.append(k)
     return k
+
+
+def _fused_kernel() -> ModuleType | None:
+    """The fused kernel of ``pyramid_checks`` (``_numba/gravito_kernels.py``) once it is ready;
+    None when numba is off or missing or (``background`` mode) the kernel is still compiling,
+    when a background compilation is started (``_numba/loader.py``)."""
+    from stability._numba import cache, loader
+
+    how = loader.mode()
+    if how == "off":
+        return None
+    if _fused:
+        return _fused[0]
+    try:
+        from stability._numba import gravito_kernels as k
+    except Exception:  # numba missing or broken: the numpy path stays correct
+        return None
+    if how == "sync" or cache.is_warm(k):
+        _fused.append(k)
+        return k
+    if not _fused_warming:
+        _fused_warming.append(loader.start_warming(k))
+    return None
+
+
+def fused() -> bool:
+    """Whether ``pyramid_margins`` and ``pyramid_checks`` run compiled now (one kernel call
+    per stance; else the numpy path, ``pyramid_cuts``)."""
+    return _fused_kernel() is not None
 
 
 def compiled() -> bool:
@@ -309,6 +352,123 @@ def pyramid_cuts(
     return GravitoInertialCuts(offsets, vertices.reshape(-1, 2), shears, counts > 0)
 
 
+def pyramid_margins(
+    positions: FloatArray,
+    normals: FloatArray,
+    mu: FloatArray,
+    accelerations: FloatArray,
+    coms: FloatArray,
+    edges: int,
+    gravity: float = GRAVITY,
+) -> FloatArray:
+    """``pyramid_cuts(positions, normals, mu, accelerations, edges, gravity).margins(coms)``:
+    the margin (m) of CoM ``coms[i]`` (n, 3) in the region of ``accelerations[i]`` (n, 3),
+    ``-inf`` where there is none; the input is NOT checked (as ``pyramid_cuts``). Compiled,
+    one kernel call without numpy set-up per frame (``_numba/gravito_kernels``)."""
+    return _checks(positions, normals, mu, accelerations, coms, edges, None, None, gravity)[0]
+
+
+def pyramid_checks(
+    positions: FloatArray,
+    normals: FloatArray,
+    mu: FloatArray,
+    accelerations: FloatArray,
+    coms: FloatArray,
+    edges: int,
+    com_height: float,
+    at_least: float | None = None,
+    gravity: float = GRAVITY,
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """The per-frame checks of a planner's shift or swing in one compiled pass: margins,
+    ZMP shifts and which margins are exact.
+
+    ``pyramid_margins`` (m) and ``gravito_inertial.zmp_shifts(com_height, accelerations)``
+    (m; its ``InputError`` for an acceleration that ``apparent_down`` refuses). With
+    ``at_least`` (m), a frame may get instead of its margin a proven lower bound of it that is
+    at least ``at_least`` (``exact`` False there), so ``margin >= at_least`` reads the same
+    either way, for a few regions per call instead of one per frame. The proof: only the load
+    direction ``g_vec - a`` matters, a frame is its tilt ``t = -a_xy / (g + a_z)``; for a
+    fixed CoM the loads the contacts hold form a convex cone, so a CoM held with a margin for
+    the loads of the corners of a box around the frames' tilts is held with it for every tilt
+    in the box (a horizontal disc of CoMs around it held for each corner); and every pyramid of
+    ``edges`` sides inscribed in a friction cone (whatever its rotation) contains the circular
+    cone of friction ``mu cos(pi / edges)``, on which the corners' regions are computed.
+    Compiled only: the numpy path returns every frame's own margin."""
+    return _checks(
+        positions, normals, mu, accelerations, coms, edges, com_height, at_least, gravity
+    )
+
+
+def _pyramid_sides(edges: int) -> tuple[FloatArray, FloatArray]:
+    """Cosines and sines of the pyramid sides' angles, as ``cones.stance_generators``."""
+    got = _sides.get(edges)
+    if got is None:
+        th = 2.0 * np.pi * np.arange(edges) / edges
+        got = _sides[edges] = (np.cos(th), np.sin(th))
+    return got
+
+
+def _checks(
+    positions: FloatArray,
+    normals: FloatArray,
+    mu: FloatArray,
+    accelerations: FloatArray,
+    coms: FloatArray,
+    edges: int,
+    com_height: float | None,
+    at_least: float | None,
+    gravity: float,
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    p = np.asarray(positions, dtype=float).reshape(-1, 3)
+    nrm = np.asarray(normals, dtype=float).reshape(-1, 3)
+    mus = np.asarray(mu, dtype=float).reshape(-1)
+    acc = np.asarray(accelerations, dtype=float).reshape(-1, 3)
+    c = np.asarray(coms, dtype=float).reshape(-1, 3)
+    kernel = _fused_kernel() if len(acc) else None
+    if kernel is None:  # the numpy path (the reference of the kernel)
+        z = np.zeros(len(acc)) if com_height is None else zmp_shifts(com_height, acc, gravity)
+        m = pyramid_cuts(p, nrm, mus, acc, edges, gravity).margins(c)
+        return m, z, np.ones(len(acc), dtype=bool)
+    cth, sth = _pyramid_sides(edges)
+    limits = np.array(
+        [gravity, MAX_ACCELERATION, MIN_VERTICAL, MAX_COORDINATE, MIN_RELATIVE_SIZE, MIN_MU, MAX_MU]
+    )
+    status, counts, verts, shears, m, z, proved = kernel.pyramid_margins(
+        np.ascontiguousarray(p),
+        np.ascontiguousarray(nrm),
+        np.ascontiguousarray(mus),
+        np.ascontiguousarray(acc),
+        np.ascontiguousarray(c),
+        cth,
+        sth,
+        limits,
+        0.0 if com_height is None else float(com_height),
+        SLOT_VERTICES,
+        mus * math.cos(math.pi / edges),
+        math.inf if at_least is None else float(at_least),
+    )
+    if com_height is not None and np.isnan(z).any():
+        zmp_shifts(com_height, acc, gravity)  # raises its InputError
+    redo = (status != 0) & (status != 1)
+    fix = np.flatnonzero(redo | np.isnan(m))
+    if len(fix):  # the public path, or a CoM outside: as ``pyramid_cuts`` and ``margins``
+        cuts = []
+        for i in fix.tolist():
+            if redo[i]:
+                cut, shear = _one_by_one(p, nrm, mus, acc[i], edges, gravity)
+                if shear is not None:
+                    shears[i] = shear
+            else:
+                cut = verts[i, : counts[i]]
+            cuts.append(cut)
+        sizes = np.array([len(x) for x in cuts], dtype=np.int64)
+        offsets = np.zeros(len(cuts) + 1, dtype=np.int64)
+        np.cumsum(sizes, out=offsets[1:])
+        sub = GravitoInertialCuts(offsets, np.vstack(cuts).reshape(-1, 2), shears[fix], sizes > 0)
+        m[fix] = sub.margins(c[fix])
+    return m, z, ~proved
+
+
 def _one_by_one(
     p: FloatArray, n: FloatArray, mu: FloatArray, acc: FloatArray, edges: int, gravity: float
 ) -> tuple[FloatArray, FloatArray | None]:
@@ -332,6 +492,9 @@ __all__ = [
     "SLOT_VERTICES",
     "GravitoInertialCuts",
     "compiled",
+    "fused",
+    "pyramid_checks",
     "pyramid_cuts",
+    "pyramid_margins",
     "rotations_to_vertical",
 ]

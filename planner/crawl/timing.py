@@ -32,7 +32,12 @@ from stability.contact import contact_arrays
 from stability.equilibrium import GRAVITY
 from stability.errors import InputError
 from stability.gravito_inertial import zmp_shifts
-from stability.gravito_inertial_batch import GravitoInertialCuts, pyramid_cuts
+from stability.gravito_inertial_batch import (
+    GravitoInertialCuts,
+    pyramid_checks,
+    pyramid_cuts,
+    pyramid_margins,
+)
 from stability.ranges import MAX_MU
 
 #: Peak |s''(u)| of the minimum-jerk profile (at u = 1/2 -+ sqrt(3)/6): 10 / sqrt(3).
@@ -162,11 +167,14 @@ def support_height(com: np.ndarray, contacts: Sequence[Contact] | None, feet: np
 @dataclass
 class FrameDynamics:
     """Per-frame accelerations (n, 3) m/s^2, ZMP shifts (n,) m and gravito-inertial margins
-    (n,) m (``inf`` where not checked)."""
+    (n,) m (``inf`` where not checked); ``exact`` (n,): which margins are the frames' own
+    (``None``: all; elsewhere a proven bound of at least the margin checked against,
+    ``dynamic_bounds``)."""
 
     accelerations: np.ndarray
     zmp_shifts: np.ndarray
     margins: np.ndarray
+    exact: np.ndarray | None = None
 
     def worst(self, margin: float, zmp_share: float) -> tuple[int, float]:
         """The worst frame and by what factor it misses (> 1 when it fails): the ZMP shift
@@ -193,10 +201,15 @@ def frame_dynamics(
     CoM's in the inscribed-pyramid gravito-inertial region of ``contacts`` for its own
     acceleration (``-inf`` where the region is empty or cannot be computed)."""
     acc = com_accelerations(coms, dt, before, after)
+    c = np.asarray(coms, dtype=float).reshape(-1, 3)
+    if contacts and not any(x.force_limits is not None for x in contacts):
+        p, n, mu = contact_arrays(contacts)  # both checks in one compiled pass
+        m, z, _ = pyramid_checks(p, n, np.minimum(mu, MAX_MU), acc, c, edges, height)
+        return FrameDynamics(acc, z, m)
     z = zmp_shifts(height, acc)
     m = np.full(len(acc), np.inf)
     if contacts:
-        m = dynamic_margins(contacts, np.asarray(coms, dtype=float).reshape(-1, 3), acc, edges)
+        m = dynamic_margins(contacts, c, acc, edges)
     return FrameDynamics(acc, z, m)
 
 
@@ -267,7 +280,10 @@ def swing_retiming(
     if ratio <= 1.0:
         return None
     own = rest = 0.0
-    if contacts:  # the worst frame's own margin (not a bound) and its margin at rest
+    if contacts and (dyn.exact is None or dyn.exact[k]):  # the worst frame's own margin
+        own = float(dyn.margins[k])
+        rest = dynamic_margin(contacts, c[k], np.zeros(3), edges)  # and its margin at rest
+    elif contacts:  # a bound: the frame's own margin
         both = dynamic_margins(
             contacts, c[[k, k]], np.vstack((dyn.accelerations[k], np.zeros(3))), edges
         )
@@ -315,12 +331,12 @@ def dynamic_margins(
 ) -> np.ndarray:
     """``dynamic_margin`` of each CoM (n, 3) for its acceleration (n, 3), m: the regions of all
     frames in one compiled call (``stability.gravito_inertial_batch``)."""
-    cuts = dynamic_cuts(contacts, accelerations, edges)
-    if cuts is None:  # force limits: the public path, frame by frame
+    if any(c.force_limits is not None for c in contacts):  # the public path, frame by frame
         return np.array([
             _limited_margin(contacts, c, a, edges) for c, a in zip(coms, accelerations, strict=True)
         ])  # fmt: skip
-    return cuts.margins(coms)
+    p, n, mu = contact_arrays(contacts)  # validated by Contact; friction capped as dynamic_cuts
+    return pyramid_margins(p, n, np.minimum(mu, MAX_MU), accelerations, coms, edges)
 
 
 def dynamic_cuts(
