@@ -88,6 +88,8 @@ class Foothold:
     cost: float  #: cheap cost (lower is better)
     roughness: float  #: largest departure from the tangent plane around it (m)
     terms: dict[str, float] = field(default_factory=dict)
+    #: leg -> the ``stability.Contact`` of that leg's foot landed here (``ranking``'s, made once)
+    contacts: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
 
 @dataclass
@@ -220,12 +222,16 @@ def _lowest_friction(terrain: Terrain, xy: np.ndarray, mu: np.ndarray, radius: f
     up to 12.6 mm in a stance, simulated), so a foothold next to a slippery patch stands on
     it part of the time: a1's hind foot planned 6 mm from the slippery band's edge rolled
     onto its mu 0.18 and slid 9.4 mm (docs/simulation.md)."""
-    out = mu.copy()
+    dx, dy = [], []
     for r, k in ((0.5 * radius, 8), (radius, 16)):
         a = 2.0 * np.pi * np.arange(k) / k
-        for dx, dy in zip(r * np.cos(a), r * np.sin(a), strict=True):
-            ring = np.asarray(terrain.friction(xy[:, 0] + dx, xy[:, 1] + dy), dtype=float)
-            out = np.fmin(out, ring.reshape(-1))
+        dx.append(r * np.cos(a))
+        dy.append(r * np.sin(a))
+    ox, oy = np.concatenate(dx), np.concatenate(dy)
+    # every ring point in one call (the terrain's friction is pointwise): (rings, spots)
+    px, py = xy[:, 0][None, :] + ox[:, None], xy[:, 1][None, :] + oy[:, None]
+    ring = np.asarray(terrain.friction(px.ravel(), py.ravel()), dtype=float).reshape(px.shape)
+    out = np.fmin.reduce(np.vstack((mu.reshape(1, -1), ring)), axis=0)
     return out
 
 
@@ -285,19 +291,91 @@ def _roughness(
     base = np.column_stack(grid.index(xy))
     node = grid.origin + (base - [grid.i0, grid.j0]) * grid.step
     dx0, dy0 = (node - xy).T  # the spot's offset from its lattice node (planar spots)
-    # The lattice nodes nearest five rings (24 directions each): four within the edge radius,
-    # one beyond it (for the nearness-to-a-rim cost).
-    ang = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
-    ring = np.column_stack((np.cos(ang), np.sin(ang)))
-    fractions = (0.25, 0.5, 0.75, 1.0, 2.0)
-    cells = np.vstack([np.rint(f * edge_r * ring / grid.step) for f in fractions])
-    cells = np.unique(cells.astype(int), axis=0)
+    cells = ring_cells(edge_r, grid.step)
+    return spot_roughness(grid.heights, ii, jj, cells, dx0, dy0, grid.step, h, n, edge_r)
+
+
+_CELLS: dict[tuple[float, float], np.ndarray] = {}
+
+
+def ring_cells(edge_r: float, step: float) -> np.ndarray:
+    """The lattice offsets (k, 2) (ints, ``step`` m apart) nearest five rings of 24 directions
+    each: four within ``edge_r`` (m), one at twice it (for the nearness-to-a-rim cost)."""
+    key = (float(edge_r), float(step))
+    hit = _CELLS.get(key)
+    if hit is None:
+        ang = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+        ring = np.column_stack((np.cos(ang), np.sin(ang)))
+        fractions = (0.25, 0.5, 0.75, 1.0, 2.0)
+        cells = np.vstack([np.rint(f * edge_r * ring / step) for f in fractions])
+        hit = np.unique(cells.astype(int), axis=0)
+        if len(_CELLS) > 256:
+            _CELLS.clear()
+        _CELLS[key] = hit
+    return hit
+
+
+def spot_roughness(
+    heights: np.ndarray,
+    ii: np.ndarray,
+    jj: np.ndarray,
+    cells: np.ndarray,
+    dx0: np.ndarray,
+    dy0: np.ndarray,
+    step: float,
+    h: np.ndarray,
+    n: np.ndarray,
+    edge_r: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``roughness_numpy``'s answer, from the compiled kernel when numba is on
+    (``planner.crawl.footholds_kernels.roughness``: the same numbers)."""
+    k = footholds_kernels()
+    if k is None:
+        return roughness_numpy(heights, ii, jj, cells, dx0, dy0, step, h, n, edge_r)
+    m = len(ii)
+    rough, far, unknown = np.empty(m), np.empty(m), np.empty(m, dtype=np.bool_)
+    k.roughness(
+        np.ascontiguousarray(heights, dtype=float),
+        np.ascontiguousarray(ii, dtype=np.int64),
+        np.ascontiguousarray(jj, dtype=np.int64),
+        np.ascontiguousarray(cells[:, 0], dtype=np.int64),
+        np.ascontiguousarray(cells[:, 1], dtype=np.int64),
+        np.ascontiguousarray(dx0, dtype=float),
+        np.ascontiguousarray(dy0, dtype=float),
+        float(step),
+        np.ascontiguousarray(h, dtype=float),
+        np.ascontiguousarray(n, dtype=float),
+        float(edge_r),
+        rough,
+        far,
+        unknown,
+    )
+    return rough, far, unknown
+
+
+def roughness_numpy(
+    heights: np.ndarray,
+    ii: np.ndarray,
+    jj: np.ndarray,
+    cells: np.ndarray,
+    dx0: np.ndarray,
+    dy0: np.ndarray,
+    step: float,
+    h: np.ndarray,
+    n: np.ndarray,
+    edge_r: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For spots at lattice nodes ``(ii, jj)`` of ``heights`` (``step`` m apart), offset by
+    ``(dx0, dy0)`` (m) from them, with heights ``h`` (m) and unit normals ``n`` (m, 3): the
+    largest departure (m) of ``heights`` at the offsets ``cells`` (k, 2) from each spot's
+    tangent plane within ``edge_r`` (m), within ``(edge_r, 2 edge_r]``, and whether a height
+    within ``edge_r`` is not finite (unknown ground). The reference of the compiled kernel."""
     # All offsets at once: (spots, offsets) arrays.
-    dx = dx0[:, None] + cells[None, :, 0] * grid.step
-    dy = dy0[:, None] + cells[None, :, 1] * grid.step
+    dx = dx0[:, None] + cells[None, :, 0] * step
+    dy = dy0[:, None] + cells[None, :, 1] * step
     r = np.hypot(dx, dy)
     inner, outer = r <= edge_r, (r > edge_r) & (r <= 2.0 * edge_r)
-    hr = grid.heights[ii[:, None] + cells[None, :, 0], jj[:, None] + cells[None, :, 1]]
+    hr = heights[ii[:, None] + cells[None, :, 0], jj[:, None] + cells[None, :, 1]]
     plane = h[:, None] - (n[:, 0:1] * dx + n[:, 1:2] * dy) / n[:, 2:3]
     dev = np.abs(hr - plane)
     bad = ~np.isfinite(dev)
@@ -306,6 +384,27 @@ def _roughness(
     rough = np.max(np.where(inner, dev, 0.0), axis=1, initial=0.0)
     far = np.max(np.where(outer, dev, 0.0), axis=1, initial=0.0)
     return rough, far, unknown
+
+
+_KERNELS: list[Any] = []
+
+
+def footholds_kernels() -> Any:
+    """:mod:`planner.crawl.footholds_kernels` (numba, compiled on first use), or None when numba
+    is off (``CRAWLSTANCE_NUMBA=off``) or missing: ``roughness_numpy`` then answers, the same
+    numbers."""
+    from stability._numba.loader import mode
+
+    if mode() == "off":
+        return None
+    if not _KERNELS:
+        kern: Any = None
+        try:
+            from planner.crawl import footholds_kernels as kern
+        except ImportError:
+            pass
+        _KERNELS.append(kern)
+    return _KERNELS[0]
 
 
 def _highest_around(terrain: Terrain, xy: np.ndarray, pad: float) -> float:

@@ -34,6 +34,7 @@ from collections.abc import Collection, Mapping, Sequence
 
 import numpy as np
 
+from planner.crawl import ranking
 from planner.crawl.actuation_region import ActuationModel
 from planner.crawl.backtrack import StepKey, WorkBudget, step_key, walk_steps
 from planner.crawl.body_pose import halfplanes
@@ -345,8 +346,10 @@ class CrawlPlanner:
         # gap must not lower the body towards its floor).
         after = dict(state.contacts)
         here_xy = state.contacts[leg].position
-        after[leg] = Contact((target_xy[0], target_xy[1], here_xy[2]), (0.0, 0.0, 1.0), 1.0,
-                             name=leg)  # fmt: skip
+        # (only positions count for the rotation: the contact moved, its normal kept)
+        after[leg] = state.contacts[leg].with_position(
+            (float(target_xy[0]), float(target_xy[1]), float(here_xy[2]))
+        )
         r_after = self.body_rotation(state, after)
         yaw_after = math.atan2(r_after[1, 0], r_after[0, 0])
         rot_after = stance_rotation(yaw_after, rot_nom[:, 2])
@@ -389,7 +392,7 @@ class CrawlPlanner:
         for i, fh in enumerate(tries):
             if failed is not None and i > 0:  # the foothold before this one failed
                 failed.add(step_key(leg, tries[i - 1].position))
-            touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
+            touchdown = ranking.touchdown_contact(fh, leg)
             where = (float(fh.position[0]), float(fh.position[1]))
             try:
                 swing = swing_trajectory(
@@ -447,50 +450,13 @@ class CrawlPlanner:
         picks then (the first whose region has the margin). ``inf`` when no leg is left to
         lift (the walk is done), ``-inf`` when none could be lifted. ``rule``: that step's
         ``leg_choice_for`` when known (it follows the route and the step index, not the
-        feet: the same for every foothold of a step)."""
-        contacts = dict(state.contacts)
-        contacts[leg] = foothold
-        after = dataclasses.replace(state, contacts=contacts, step_index=state.step_index + 1)
-        lags = self.remaining_legs(after)
-        if not lags:
-            return math.inf
-        if rule is None:
-            rule = self.leg_choice_for(after)
-        radii: dict[str, float] = {}
-
-        def radius(x: str) -> float:
-            r = radii.get(x)
-            if r is None:
-                r = radii[x] = self.stance_region(contacts, x).radius
-            return r
-
-        for nxt in rule.order(lags, radius):
-            r = radius(nxt)
-            if r > self.margin:
-                return r
-        return -math.inf
+        feet: the same for every foothold of a step). See ``planner.crawl.ranking``."""
+        return ranking.future_radius(self, state, leg, foothold, rule)
 
     def _rerank(self, state: CrawlState, leg: str, cands: list[Foothold]) -> list[Foothold]:
         """Re-rank the best few footholds by the margin of the 3-foot region of the step after
-        (the leg the leg-choice rule predicts lifts next)."""
-        k = self.options.foothold.rerank
-        head, tail = cands[:k], cands[k:]
-        scored = []
-        rule = None
-        if head:  # the step after's rule, the same for every candidate (``future_radius``)
-            after = dataclasses.replace(state, step_index=state.step_index + 1)
-            rule = self.leg_choice_for(self._ensure_route(after))
-        for fh in head:
-            touchdown = Contact(fh.position, fh.normal, fh.mu, name=leg)
-            future_radius = self.future_radius(state, leg, touchdown, rule)
-            future = min(future_radius, 3 * self.margin) if future_radius > -math.inf else -1.0
-            fh.terms["future_radius"] = float(future_radius)
-            score = fh.cost - self.options.foothold.w_margin * future / max(self.margin, 1e-9)
-            if future <= self.margin:
-                score += 100.0
-            scored.append((score, fh))
-        scored.sort(key=lambda t: t[0])
-        return [fh for _, fh in scored] + tail
+        (the leg the leg-choice rule predicts lifts next; ``planner.crawl.ranking.rerank``)."""
+        return ranking.rerank(self, state, leg, cands)
 
     def _shift(
         self, state: CrawlState, q_end: np.ndarray, centres: dict[str, np.ndarray], hull: np.ndarray

@@ -23,7 +23,12 @@ from typing import Protocol
 import numpy as np
 
 from stability import Contact, FeasibleRegion, feasible_region
-from stability.geometry import convex_hull, largest_inscribed_circle, shrink_polygon
+from stability.geometry import (
+    convex_hull,
+    largest_inscribed_circle,
+    shrink_polygon,
+    signed_distance,
+)
 
 
 @dataclass
@@ -59,7 +64,7 @@ def summarise(reg: FeasibleRegion, margin: float) -> PlanningRegion:
     cross = x * yn - xn * y
     a = cross.sum() / 2.0
     c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
-    m = float(reg.margin(c))
+    m = float(signed_distance(v, c.reshape(1, 2))[0])  # ``reg.margin(c)``
     if m > margin:
         return PlanningRegion(reg, m, c)
     c2, r = largest_inscribed_circle(v)
@@ -135,6 +140,7 @@ class RegionCache:
         self.actuation: ActuationRegions | None = None
         self._regions: dict[tuple, PlanningRegion] = {}
         self._by_id: dict[tuple[int, ...], tuple[tuple[Contact, ...], PlanningRegion]] = {}
+        self._keys: dict[int, tuple[Contact, tuple[float, ...]]] = {}
 
     def region(self, contacts: Sequence[Contact]) -> PlanningRegion:
         """The planning region of a stance (cached), its inradius and centre."""
@@ -152,10 +158,7 @@ class RegionCache:
 
     def _by_value(self, contacts: Sequence[Contact]) -> PlanningRegion:
         """The planning region of a stance, cached by the contacts' values."""
-        key = tuple(  # Python floats (``tolist``): the same key, without numpy scalars
-            tuple(round(x, 9) for x in (*c.position.tolist(), *c.normal.tolist(), c.mu))
-            for c in contacts
-        )
+        key = tuple(self._key(c) for c in contacts)
         hit = self._regions.get(key)
         if hit is not None:
             return hit
@@ -171,6 +174,17 @@ class RegionCache:
         out = summarise(reg, self.margin)
         self._regions[key] = out
         return out
+
+    def _key(self, c: Contact) -> tuple[float, ...]:
+        """A contact's part of a stance's key, its values rounded to 1e-9 (made once per
+        ``Contact`` object: the cache keeps the contact alive, so its id stays its own)."""
+        seen = self._keys.get(id(c))
+        if seen is not None and seen[0] is c:
+            return seen[1]
+        # Python floats (``tolist``): the same key, without numpy scalars
+        key = tuple(round(x, 9) for x in (*c.position.tolist(), *c.normal.tolist(), c.mu))
+        self._keys[id(c)] = (c, key)
+        return key
 
     def _compute(self, contacts: list[Contact]) -> FeasibleRegion:
         method = self.method

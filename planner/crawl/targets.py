@@ -65,6 +65,23 @@ def plane_normal(points: np.ndarray) -> np.ndarray:
 def stance_rotation(yaw: float, normal: np.ndarray) -> np.ndarray:
     """Rotation (3, 3) whose z axis is ``normal`` and whose x axis points along ``yaw``
     (projected on the plane)."""
+    # Plain floats, in numpy's order of operations (``x - (x @ n) n``, ``x / |x|``, ``n x x``):
+    # the same bits as the array version (tests/planner/crawl/test_ranking.py), a tenth of it.
+    n0, n1, n2 = (float(v) for v in np.asarray(normal, dtype=float).reshape(3))
+    c, s = math.cos(yaw), math.sin(yaw)
+    d = c * n0 + s * n1 + 0.0 * n2
+    x0, x1, x2 = c - d * n0, s - d * n1, 0.0 - d * n2
+    length = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    if not length > 0.0:  # yaw along a horizontal normal: numpy's answer (not a number)
+        return stance_rotation_numpy(yaw, normal)
+    x0, x1, x2 = x0 / length, x1 / length, x2 / length
+    return np.array(
+        [[x0, n1 * x2 - n2 * x1, n0], [x1, n2 * x0 - n0 * x2, n1], [x2, n0 * x1 - n1 * x0, n2]]
+    )
+
+
+def stance_rotation_numpy(yaw: float, normal: np.ndarray) -> np.ndarray:
+    """``stance_rotation`` with numpy arrays (the reference it is tested against)."""
     n = np.asarray(normal, dtype=float)
     x = np.array([math.cos(yaw), math.sin(yaw), 0.0])
     x = x - (x @ n) * n
@@ -336,7 +353,7 @@ class RouteTargets:
             lag = float(delta @ h)
             side = abs(float(delta @ np.array([-h[1], h[0]])))
             settled = state.settled.get(leg)
-            if settled is not None and np.allclose(settled, t[leg], atol=1e-9):
+            if settled is not None and same_target(settled, t[leg]):
                 continue  # no foothold nearer this target than where the foot already is
             if final and float(np.linalg.norm(delta)) > FINAL_TOL:
                 out[leg] = max(lag, float(np.linalg.norm(delta)))
@@ -420,6 +437,15 @@ def goal_stance(
     cost = np.sum(d**2, axis=(0, 2)) + GOAL_CENTRE_WEIGHT * np.sum(d.mean(axis=0) ** 2, axis=1)
     best = int(np.argmin(cost))
     return {leg: xy[i] + d[i, best] for i, leg in enumerate(LEGS)}
+
+
+def same_target(settled: tuple[float, float], target: np.ndarray) -> bool:
+    """``np.allclose(settled, target, atol=1e-9)`` (its default ``rtol`` 1e-5) on two
+    2-vectors, in plain floats."""
+    t0, t1 = float(target[0]), float(target[1])
+    return abs(settled[0] - t0) <= 1e-9 + 1e-5 * abs(t0) and abs(
+        settled[1] - t1
+    ) <= 1e-9 + 1e-5 * abs(t1)
 
 
 def _route(state: CrawlState) -> Route:

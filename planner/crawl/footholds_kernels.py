@@ -1,0 +1,69 @@
+"""Compiled (numba) foothold scores: the roughness of every candidate spot in one pass.
+
+``roughness`` is the arithmetic of ``planner.crawl.footholds.roughness_numpy`` (the reference and
+the fallback), operation by operation in the same order, so that both give the same numbers;
+one loop over spots and lattice offsets instead of (spots, offsets) temporary arrays. Compiled on
+first use and cached on disk by numba (``cache=True``). Metres, world frame.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from numba import njit
+
+FloatArray = Any
+
+
+@njit(cache=True)
+def roughness(
+    heights: FloatArray,
+    ii: FloatArray,
+    jj: FloatArray,
+    ci: FloatArray,
+    cj: FloatArray,
+    dx0: FloatArray,
+    dy0: FloatArray,
+    step: float,
+    h: FloatArray,
+    n: FloatArray,
+    edge_r: float,
+    rough: FloatArray,
+    far: FloatArray,
+    unknown: FloatArray,
+) -> None:
+    """Per spot ``s`` (lattice node ``(ii[s], jj[s])`` of ``heights``, offset ``(dx0[s],
+    dy0[s])`` from it, height ``h[s]``, unit normal ``n[s]``) and lattice offsets ``(ci, cj)``
+    (``step`` m): the largest departure of ``heights`` from the spot's tangent plane within
+    ``edge_r`` into ``rough[s]``, within ``(edge_r, 2 edge_r]`` into ``far[s]``, and whether a
+    height within ``edge_r`` is not finite into ``unknown[s]``."""
+    two_r = 2.0 * edge_r
+    for s in range(ii.shape[0]):
+        nx, ny, nz = n[s, 0], n[s, 1], n[s, 2]
+        hs = h[s]
+        r_in = 0.0
+        r_out = 0.0
+        unk = False
+        for k in range(ci.shape[0]):
+            dx = dx0[s] + ci[k] * step
+            dy = dy0[s] + cj[k] * step
+            r = math.hypot(dx, dy)
+            inner = r <= edge_r
+            outer = (r > edge_r) and (r <= two_r)
+            if not (inner or outer):
+                continue  # beyond both rings: counts for neither
+            hr = heights[ii[s] + ci[k], jj[s] + cj[k]]
+            plane = hs - (nx * dx + ny * dy) / nz
+            dev = abs(hr - plane)
+            if not math.isfinite(dev):
+                if inner:
+                    unk = True
+                continue
+            if inner and dev > r_in:
+                r_in = dev
+            if outer and dev > r_out:
+                r_out = dev
+        rough[s] = r_in
+        far[s] = r_out
+        unknown[s] = unk
