@@ -59,16 +59,52 @@ def summarise(reg: FeasibleRegion, margin: float) -> PlanningRegion:
     v = reg.vertices
     if reg.is_empty or len(v) < 3 or reg.area <= 0:
         return PlanningRegion(reg, -math.inf, np.zeros(2))
-    x, y = v[:, 0], v[:, 1]
-    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))  # np.roll(., -1)
-    cross = x * yn - xn * y
-    a = cross.sum() / 2.0
-    c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
-    m = float(signed_distance(v, c.reshape(1, 2))[0])  # ``reg.margin(c)``
+    small = centroid_margin(v) if len(v) < 8 else None
+    if small is not None:
+        c, m = np.array(small[0]), small[1]
+    else:
+        x, y = v[:, 0], v[:, 1]
+        xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))  # np.roll
+        cross = x * yn - xn * y
+        a = cross.sum() / 2.0
+        c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
+        m = float(signed_distance(v, c.reshape(1, 2))[0])  # ``reg.margin(c)``
     if m > margin:
         return PlanningRegion(reg, m, c)
     c2, r = largest_inscribed_circle(v)
     return PlanningRegion(reg, float(r), np.asarray(c2, dtype=float))
+
+
+def centroid_margin(vertices: np.ndarray) -> tuple[tuple[float, float], float] | None:
+    """The area centroid (m) of a convex counter-clockwise polygon of 3 to 7 vertices and its
+    margin (m, ``stability.geometry.signed_distance``), in plain floats: numpy's operations in
+    its order (sums of fewer than 8 terms left to right, ``edge_normals``, the compiled
+    distance's ``-max_j (n_j . p - c_j)``), so the same bits (tests/planner/crawl/
+    test_ranking.py); ``None`` when the centroid is not strictly inside (then ask numpy)."""
+    vl = vertices.tolist()
+    k = len(vl)
+    xs = [p[0] for p in vl]
+    ys = [p[1] for p in vl]
+    nxt = [*range(1, k), 0]
+    cross = [xs[i] * ys[j] - xs[j] * ys[i] for i, j in enumerate(nxt)]
+    d = 6.0 * (sum(cross) / 2.0)
+    cx = sum([(xs[i] + xs[j]) * cross[i] for i, j in enumerate(nxt)]) / d
+    cy = sum([(ys[i] + ys[j]) * cross[i] for i, j in enumerate(nxt)]) / d
+    if not (math.isfinite(cx) and math.isfinite(cy)):
+        return None
+    smax = -math.inf
+    for i, j in enumerate(nxt):
+        n0, n1 = ys[j] - ys[i], -(xs[j] - xs[i])
+        length = math.sqrt(n0 * n0 + n1 * n1)
+        if not length > 0.0:
+            return None
+        n0, n1 = n0 / length, n1 / length
+        e = n0 * cx + n1 * cy - (n0 * xs[i] + n1 * ys[i])
+        if e > smax:
+            smax = e
+    if not smax < 0.0:
+        return None
+    return (cx, cy), -smax
 
 
 def upward_part(contact: Contact, margin_deg: float) -> Contact | None:

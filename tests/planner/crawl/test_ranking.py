@@ -19,11 +19,11 @@ from planner.crawl.footholds import (
     search_footholds,
     spot_roughness,
 )
-from planner.crawl.regions import RegionCache
+from planner.crawl.regions import RegionCache, centroid_margin
 from planner.crawl.targets import same_target, stance_rotation, stance_rotation_numpy
 from planner.terrain import terrain_from_spec
 from stability import Contact, feasible_region
-from stability.geometry import largest_inscribed_circle
+from stability.geometry import convex_hull, largest_inscribed_circle, signed_distance
 
 HEADING = np.array([1.0, 0.0])
 
@@ -133,3 +133,20 @@ def test_region_cache_finds_a_stance_by_value_and_summarises_it_as_afresh():
     assert reg.radius <= r + 1e-12
     moved = [Contact((0.0, 0.0, 1e-6), normals[0], 0.6), *again[1:]]
     assert cache.region(moved) is not reg and cache.count == 2
+
+
+@settings(max_examples=200, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), k=st.integers(3, 7), spread=st.floats(0.01, 0.5))
+def test_plain_float_centroid_margin_is_numpys_bit_for_bit(seed, k, spread):
+    rng = np.random.default_rng(seed)
+    v = convex_hull(rng.normal(size=(k, 2)) * spread + rng.normal(size=2))
+    if len(v) < 3:
+        return
+    x, y = v[:, 0], v[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * (cross.sum() / 2))
+    got = centroid_margin(v)
+    assert got is not None
+    assert got[0] == tuple(c.tolist())
+    assert got[1] == float(signed_distance(v, c.reshape(1, 2))[0])
