@@ -379,19 +379,22 @@ class CrawlPlanner:
             return None
         shrunk_planes = halfplanes(reg.region.vertices, self.margin)
         failures: list[Failure] = []
-        tries = ranked[: max(3, opt.foothold.rerank)]
+        tries: Sequence[Foothold] = ranked[: max(3, opt.foothold.rerank)]
         if self.collisions is not None:  # a shin that will cross an edge later: tried last
             tries = ordered_tries(self, state, leg, tries, target_xy, heading, reachable,
                                   (p_after, rot_after))  # fmt: skip
             if tries and np.linalg.norm(tries[0].position[:2] - here[:2]) < SAME_SPOT:
                 return None  # already on the first clear foothold
-        if avoid:  # backtracking to this state: the steps already tried from it
-            tries = [fh for fh in tries if step_key(leg, fh.position) not in avoid]
-        # onto the foothold it stands on is no step (a loop the walk would repeat)
-        tries = [fh for fh in tries if np.linalg.norm(fh.position[:2] - here[:2]) >= SAME_SPOT]
-        for i, fh in enumerate(tries):
-            if failed is not None and i > 0:  # the foothold before this one failed
-                failed.add(step_key(leg, tries[i - 1].position))
+        # (lazily: the ranking and the clearances of later footholds only when one fails)
+        prev: Foothold | None = None
+        for fh in tries:
+            if avoid and step_key(leg, fh.position) in avoid:
+                continue  # backtracking to this state: the steps already tried from it
+            if np.linalg.norm(fh.position[:2] - here[:2]) < SAME_SPOT:
+                continue  # onto the foothold it stands on is no step (a loop)
+            if failed is not None and prev is not None:  # the foothold before this one failed
+                failed.add(step_key(leg, prev.position))
+            prev = fh
             touchdown = ranking.touchdown_contact(fh, leg)
             where = (float(fh.position[0]), float(fh.position[1]))
             try:
@@ -424,8 +427,8 @@ class CrawlPlanner:
             step.candidates = search.considered
             step.rejected = dict(search.rejected)
             return step
-        if failed is not None and tries:
-            failed.add(step_key(leg, tries[-1].position))
+        if failed is not None and prev is not None:
+            failed.add(step_key(leg, prev.position))
         raise PlanningFailure(short_reason(state.step_index + 1, failures), failures)
 
     def body_rotation(self, state: CrawlState, contacts: dict[str, Contact]) -> np.ndarray:
@@ -453,7 +456,7 @@ class CrawlPlanner:
         feet: the same for every foothold of a step). See ``planner.crawl.ranking``."""
         return ranking.future_radius(self, state, leg, foothold, rule)
 
-    def _rerank(self, state: CrawlState, leg: str, cands: list[Foothold]) -> list[Foothold]:
+    def _rerank(self, state: CrawlState, leg: str, cands: list[Foothold]) -> Sequence[Foothold]:
         """Re-rank the best few footholds by the margin of the 3-foot region of the step after
         (the leg the leg-choice rule predicts lifts next; ``planner.crawl.ranking.rerank``)."""
         return ranking.rerank(self, state, leg, cands)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol, TypeVar
 
 import numpy as np
@@ -22,6 +22,7 @@ import numpy as np
 from planner.crawl.collisions import LegCollisions
 from planner.crawl.footholds import Foothold, search_footholds
 from planner.crawl.kinematics import CrawlKinematics, StepReach
+from planner.crawl.ranking import LazyList
 
 __all__ = [
     "ADVANCES",
@@ -104,6 +105,14 @@ def clearances_ahead(
     return out
 
 
+def _shifts(heading: np.ndarray, stride: float) -> list[np.ndarray]:
+    """The body's horizontal shifts (m): ``ADVANCES`` strides along the unit ``heading``."""
+    h = np.asarray(heading, dtype=float)[:2]
+    n = float(np.linalg.norm(h))
+    h = h / n if n > 1e-9 else np.array([1.0, 0.0])
+    return [a * stride * h for a in ADVANCES]
+
+
 def clear_first(
     kin: CrawlKinematics,
     collisions: LegCollisions,
@@ -119,10 +128,7 @@ def clear_first(
     terrain (``clearance_ahead`` >= ``AHEAD_MARGIN`` for the body moved on by ``ADVANCES``
     strides along the unit ``heading``) first, each group in its given order.
     ``candidates``: (contact point, unit normal) pairs."""
-    h = np.asarray(heading, dtype=float)[:2]
-    n = float(np.linalg.norm(h))
-    h = h / n if n > 1e-9 else np.array([1.0, 0.0])
-    shifts = [a * stride * h for a in ADVANCES]
+    shifts = _shifts(heading, stride)
     radius = kin.radius[leg]
     clear: list[int] = []
     hit: list[int] = []
@@ -155,29 +161,61 @@ def clear_tries(
     heading: np.ndarray,
     stride: float,
     research: Callable[[float], Sequence[S]],
-) -> list[S]:
+) -> Sequence[S]:
     """The footholds to try, in order: ``tries`` (best first) with the clear ones first
     (``clear_first``); when some are not clear, the clear ones among the best ``len(tries)`` of
     ``research(extra)`` (the search again with its edge radius grown by ``extra`` m, for each of
     ``EDGE_WIDENINGS`` until one gives some) go before those: a foothold farther from the
-    rim."""
-    args = (kin, collisions, q, leg)
-    order, n = clear_first(*args, [(f.position, f.normal) for f in tries], base, rot, heading,
-                           stride)  # fmt: skip
-    out = [tries[i] for i in order]
-    if n == len(out):
-        return out
+    rim. Made lazily (``planner.crawl.ranking.LazyList``): a foothold's clearance is checked,
+    and a search widened, only when the order up to the asked place depends on it (a
+    clearance does not depend on what else is checked: ``clearances_ahead``)."""
+    return LazyList(_clear_tries(kin, collisions, q, leg, tries, base, rot, heading, stride,
+                                 research))  # fmt: skip
+
+
+def _clear_tries(
+    kin: CrawlKinematics,
+    collisions: LegCollisions,
+    q: np.ndarray,
+    leg: str,
+    tries: Sequence[S],
+    base: np.ndarray,
+    rot: np.ndarray,
+    heading: np.ndarray,
+    stride: float,
+    research: Callable[[float], Sequence[S]],
+) -> Iterator[S]:
+    shifts = _shifts(heading, stride)
+    radius = kin.radius[leg]
+
+    def clear(f: S) -> bool:
+        centre = np.asarray(f.position, dtype=float) + radius * np.asarray(f.normal, dtype=float)
+        c = clearances_ahead(kin, collisions, q, leg, [centre], base, rot, shifts)[0]
+        return c >= AHEAD_MARGIN
+
+    hit: list[S] = []
+    count = 0
+    for f in tries:
+        count += 1
+        if clear(f):
+            yield f
+        else:
+            hit.append(f)
+    if not hit:
+        return
     # Some (or all) hit later: the clear ones of a search farther from the rims go before
     # them (a clear candidate may still fail its step; a hit one leads to a stuck step later:
     # solo8 on a 4 cm step took a hind foot 5.5 cm before the riser whose shin met the rim
     # two steps on).
     for extra in EDGE_WIDENINGS:
-        more = list(research(extra))[: len(tries)]
-        order2, n2 = clear_first(*args, [(f.position, f.normal) for f in more], base, rot,
-                                 heading, stride)  # fmt: skip
-        if n2:
-            return out[:n] + [more[i] for i in order2[:n2]] + out[n:]
-    return out
+        found = False
+        for f in research(extra)[:count]:
+            if clear(f):
+                found = True
+                yield f
+        if found:
+            break
+    yield from hit
 
 
 class _Planner(Protocol):
@@ -189,19 +227,19 @@ class _Planner(Protocol):
     terrain: Any
     options: Any
 
-    def _rerank(self, state: Any, leg: str, cands: list[Foothold]) -> list[Foothold]: ...
+    def _rerank(self, state: Any, leg: str, cands: list[Foothold]) -> Sequence[Foothold]: ...
 
 
 def ordered_tries(
     p: _Planner,
     state: Any,
     leg: str,
-    tries: list[Foothold],
+    tries: Sequence[Foothold],
     target_xy: np.ndarray,
     heading: np.ndarray,
     reachable: StepReach,
     pose: tuple[np.ndarray, np.ndarray],
-) -> list[Foothold]:
+) -> Sequence[Foothold]:
     """``clear_tries`` for the planner's step of ``leg`` towards ``target_xy``: its foothold
     search again (``search_footholds``, re-ranked) with wider rims when none is clear.
     ``pose``: the body position and rotation expected when the foot lands."""
@@ -210,7 +248,7 @@ def ordered_tries(
     radius = p.kin.radius[leg]
     edge_r = radius + 0.012 if opt.edge_radius is None else opt.edge_radius
 
-    def research(extra: float) -> list[Foothold]:
+    def research(extra: float) -> Sequence[Foothold]:
         wide = dataclasses.replace(opt, edge_radius=edge_r + extra)
         found = search_footholds(p.terrain, target_xy, heading, radius, p.kin.leg_length,
                                  reachable, wide)  # fmt: skip
