@@ -6,12 +6,17 @@ is the same, operation by operation)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from types import SimpleNamespace
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import robots
+from planner.crawl.collisions import LegCollisions
 from planner.crawl.footholds import (
     FootholdOptions,
     ring_cells,
@@ -19,6 +24,7 @@ from planner.crawl.footholds import (
     search_footholds,
     spot_roughness,
 )
+from planner.crawl.ranking import LazyList
 from planner.crawl.regions import RegionCache, centroid_margin
 from planner.crawl.targets import same_target, stance_rotation, stance_rotation_numpy
 from planner.terrain import terrain_from_spec
@@ -150,3 +156,121 @@ def test_plain_float_centroid_margin_is_numpys_bit_for_bit(seed, k, spread):
     assert got is not None
     assert got[0] == tuple(c.tolist())
     assert got[1] == float(signed_distance(v, c.reshape(1, 2))[0])
+
+
+def test_lazy_list_makes_only_the_items_asked_for():
+    made: list[int] = []
+
+    def items():
+        for i in range(6):
+            made.append(i)
+            yield i
+
+    lazy = LazyList(items())
+    assert lazy[0] == 0 and made == [0]
+    head = lazy[:3]
+    assert bool(head) and made == [0]
+    assert list(head) == [0, 1, 2] and made == [0, 1, 2]
+    assert lazy[-1] == 5 and len(lazy) == 6 and list(lazy) == list(range(6))
+    assert list(lazy[1:5:2]) == [1, 3]
+    assert not LazyList(iter(()))
+
+
+def _walk_states(name: str, spec: str, steps: int):
+    from planner.crawl import CrawlOptions, CrawlPlanner
+
+    planner = CrawlPlanner(robots.load(name), terrain_from_spec(spec), CrawlOptions())
+    state = planner.initial_state([0.0, 0.0], [0.8, 0.0])
+    for _ in range(steps):
+        yield planner, state
+        step = planner.next_step(state)
+        assert step is not None
+        state = planner.apply(state, step)
+
+
+@pytest.mark.parametrize("spec", ["flat", "stones:size=0.15,gap=0.05,start=0.3"])
+def test_lazy_rerank_is_the_sorted_order_of_every_candidates_score(spec):
+    """``rerank`` against its definition: every head candidate scored with the planner's own
+    ``future_radius`` and stably sorted, the tail after them; with the cheap costs as found
+    and with them flattened into near-ties (so that the look-ahead decides)."""
+    opt = FootholdOptions()
+    for planner, state in _walk_states("solo12", spec, 6):
+        lags = planner.remaining_legs(state)
+        targets, heads = planner.route_targets.targets(state)
+        for leg in lags:
+            reach = planner.kin.step_reach(leg, state.q, *planner.kin.base(state.q))
+            found = search_footholds(planner.terrain, targets[leg], heads[leg],
+                                     planner.kin.radius[leg], planner.kin.leg_length, reach,
+                                     opt).candidates  # fmt: skip
+            if len(found) < 5:
+                continue
+            for flatten in (False, True):
+                cands = [dataclasses.replace(fh, terms={}, contacts={}) for fh in found]
+                if flatten:
+                    for i, fh in enumerate(cands):
+                        fh.cost = 0.1 + 1e-3 * (i // 2)  # ties in pairs
+                got = planner._rerank(state, leg, cands)
+                head, tail = cands[: opt.rerank], cands[opt.rerank :]
+                scored = []
+                for fh in head:
+                    c = Contact(fh.position, fh.normal, fh.mu, name=leg)
+                    r = planner.future_radius(state, leg, c)
+                    future = min(r, 3 * planner.margin) if r > -math.inf else -1.0
+                    s = fh.cost - opt.w_margin * future / planner.margin
+                    scored.append((s + (100.0 if future <= planner.margin else 0.0), fh))
+                want = [fh for _, fh in sorted(scored, key=lambda t: t[0])] + tail
+                assert [id(fh) for fh in got] == [id(fh) for fh in want]
+
+
+def test_lazy_clear_tries_is_the_eager_order():
+    """``clear_tries`` (lazy) against the eager rule written out with ``clear_first``: the
+    clear tries, then the clear ones of the first widened search that has some, then the
+    rest; a1's hind foot around a 5 cm rim behind it (its shin trails), so that some
+    candidates hit and the widened searches are asked for."""
+    from planner.crawl.kinematics import CrawlKinematics
+    from planner.crawl.stance_ahead import EDGE_WIDENINGS, clear_first, clear_tries
+
+    robot = robots.load("a1")
+    kin = CrawlKinematics(robot)
+    q = robot.q_standing.copy()
+    foot = kin.centres(q, ("LH",))["LH"]
+    base, rot = kin.base(q)
+    rim = float(foot[0]) - 0.03
+    t = terrain_from_spec(f"stairs:rise=0.05,run=5,start={-rim:.4f},direction=180")
+    lc = LegCollisions(robot, t)
+    up = np.array([0.0, 0.0, 1.0])
+
+    def spots(xs):
+        out = []
+        for dx in xs:
+            p = foot + np.array([dx, 0.0, 0.0])
+            p[2] = float(t.height(p[0], p[1]))
+            out.append(SimpleNamespace(position=p, normal=up))
+        return out
+
+    # (beyond the rim, dx <= -0.04, the shin stays clear; before it, it crosses it later)
+    tries = spots([0.0, -0.1, 0.02, -0.12, 0.04])
+    widened = {e: spots([-0.06, -0.08]) for e in EDGE_WIDENINGS}
+    widened[EDGE_WIDENINGS[0]] = spots([0.06, 0.08, 0.1])  # none clear: widen again
+    widened[EDGE_WIDENINGS[1]] = spots([0.06, -0.06, 0.08, -0.08, 0.1, -0.14])
+    asked: list[float] = []
+
+    def research(extra):
+        asked.append(extra)
+        return widened[extra]
+
+    args = (kin, lc, q, "LH")
+    order, n = clear_first(*args, [(f.position, f.normal) for f in tries], base, rot, up[:2], 0.16)
+    want = [tries[i] for i in order]
+    assert 0 < n < len(tries)  # some hit: the widened searches count
+    for extra in EDGE_WIDENINGS:
+        more = widened[extra][: len(tries)]
+        o2, n2 = clear_first(*args, [(f.position, f.normal) for f in more], base, rot, up[:2],
+                             0.16)  # fmt: skip
+        if n2:
+            want = want[:n] + [more[i] for i in o2[:n2]] + want[n:]
+            break
+    got = clear_tries(*args, tries, base, rot, up[:2], 0.16, research)
+    assert got[0] is want[0] and not asked  # the first clear try asks for no search
+    assert [id(f) for f in got] == [id(f) for f in want]
+    assert asked == list(EDGE_WIDENINGS[:2])
