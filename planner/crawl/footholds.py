@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.terrain import Terrain
+from planner.terrain import FrictionMap, Terrain
 
 #: rejection reasons, in the order they are tested (a spot counts once, for the first)
 REASONS = ("unknown", "gap", "slippery", "edge", "steep", "unreachable")
@@ -222,6 +222,9 @@ def _lowest_friction(terrain: Terrain, xy: np.ndarray, mu: np.ndarray, radius: f
     up to 12.6 mm in a stance, simulated), so a foothold next to a slippery patch stands on
     it part of the time: a1's hind foot planned 6 mm from the slippery band's edge rolled
     onto its mu 0.18 and slid 9.4 mm (docs/simulation.md)."""
+    fm = getattr(terrain, "friction_map", None)
+    if type(terrain).friction is Terrain.friction and type(fm) is FrictionMap and not fm.patches:
+        return mu  # one coefficient everywhere: the rings hold the same
     dx, dy = [], []
     for r, k in ((0.5 * radius, 8), (radius, 16)):
         a = 2.0 * np.pi * np.arange(k) / k

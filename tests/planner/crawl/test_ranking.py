@@ -88,6 +88,10 @@ def test_friction_is_the_lowest_on_the_rings_sampled_one_by_one():
         assert c.mu == mu
         seen.add(mu)
     assert seen == {0.3, 0.6}  # both sides of the patch's rim among the candidates
+    uniform = terrain_from_spec("rough:seed=3,amplitude=0.04,flat=0.3,mu=0.7")
+    res = search_footholds(uniform, np.array([0.5, 0.0]), HEADING, 0.016, 0.32,
+                           lambda p, n: True, opt)  # fmt: skip
+    assert res.candidates and all(c.mu == 0.7 for c in res.candidates)
 
 
 @settings(max_examples=200, deadline=None)
