@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 from numba import njit
 
 FloatArray = Any
@@ -39,20 +40,39 @@ def roughness(
     ``edge_r`` into ``rough[s]``, within ``(edge_r, 2 edge_r]`` into ``far[s]``, and whether a
     height within ``edge_r`` is not finite into ``unknown[s]``."""
     two_r = 2.0 * edge_r
+    # the offsets in metres (``ci[k] * step`` as below) and squared radii that decide a ring
+    # without ``hypot`` away from its boundary (their rounding is some 1e-16, the band 1e-9)
+    m = ci.shape[0]
+    ox = np.empty(m)
+    oy = np.empty(m)
+    for k in range(m):
+        ox[k] = ci[k] * step
+        oy[k] = cj[k] * step
+    in_lo, in_hi = (edge_r * (1.0 - 1e-9)) ** 2, (edge_r * (1.0 + 1e-9)) ** 2
+    out_lo, out_hi = (two_r * (1.0 - 1e-9)) ** 2, (two_r * (1.0 + 1e-9)) ** 2
     for s in range(ii.shape[0]):
         nx, ny, nz = n[s, 0], n[s, 1], n[s, 2]
         hs = h[s]
         r_in = 0.0
         r_out = 0.0
         unk = False
-        for k in range(ci.shape[0]):
-            dx = dx0[s] + ci[k] * step
-            dy = dy0[s] + cj[k] * step
-            r = math.hypot(dx, dy)
-            inner = r <= edge_r
-            outer = (r > edge_r) and (r <= two_r)
-            if not (inner or outer):
+        for k in range(m):
+            dx = dx0[s] + ox[k]
+            dy = dy0[s] + oy[k]
+            d2 = dx * dx + dy * dy
+            if d2 > out_hi:
                 continue  # beyond both rings: counts for neither
+            if d2 < in_lo:
+                inner, outer = True, False
+            elif d2 > in_hi:
+                inner = False
+                outer = d2 < out_lo or math.hypot(dx, dy) <= two_r
+            else:
+                r = math.hypot(dx, dy)
+                inner = r <= edge_r
+                outer = (r > edge_r) and (r <= two_r)
+                if not (inner or outer):
+                    continue
             hr = heights[ii[s] + ci[k], jj[s] + cj[k]]
             plane = hs - (nx * dx + ny * dy) / nz
             dev = abs(hr - plane)
