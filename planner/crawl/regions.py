@@ -23,7 +23,12 @@ from typing import Protocol
 import numpy as np
 
 from stability import Contact, FeasibleRegion, feasible_region
-from stability.geometry import convex_hull, largest_inscribed_circle, shrink_polygon
+from stability.geometry import (
+    convex_hull,
+    largest_inscribed_circle,
+    shrink_polygon,
+    signed_distance,
+)
 
 
 @dataclass
@@ -54,16 +59,52 @@ def summarise(reg: FeasibleRegion, margin: float) -> PlanningRegion:
     v = reg.vertices
     if reg.is_empty or len(v) < 3 or reg.area <= 0:
         return PlanningRegion(reg, -math.inf, np.zeros(2))
-    x, y = v[:, 0], v[:, 1]
-    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))  # np.roll(., -1)
-    cross = x * yn - xn * y
-    a = cross.sum() / 2.0
-    c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
-    m = float(reg.margin(c))
+    small = centroid_margin(v) if len(v) < 8 else None
+    if small is not None:
+        c, m = np.array(small[0]), small[1]
+    else:
+        x, y = v[:, 0], v[:, 1]
+        xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))  # np.roll
+        cross = x * yn - xn * y
+        a = cross.sum() / 2.0
+        c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
+        m = float(signed_distance(v, c.reshape(1, 2))[0])  # ``reg.margin(c)``
     if m > margin:
         return PlanningRegion(reg, m, c)
     c2, r = largest_inscribed_circle(v)
     return PlanningRegion(reg, float(r), np.asarray(c2, dtype=float))
+
+
+def centroid_margin(vertices: np.ndarray) -> tuple[tuple[float, float], float] | None:
+    """The area centroid (m) of a convex counter-clockwise polygon of 3 to 7 vertices and its
+    margin (m, ``stability.geometry.signed_distance``), in plain floats: numpy's operations in
+    its order (sums of fewer than 8 terms left to right, ``edge_normals``, the compiled
+    distance's ``-max_j (n_j . p - c_j)``), so the same bits (tests/planner/crawl/
+    test_ranking.py); ``None`` when the centroid is not strictly inside (then ask numpy)."""
+    vl = vertices.tolist()
+    k = len(vl)
+    xs = [p[0] for p in vl]
+    ys = [p[1] for p in vl]
+    nxt = [*range(1, k), 0]
+    cross = [xs[i] * ys[j] - xs[j] * ys[i] for i, j in enumerate(nxt)]
+    d = 6.0 * (sum(cross) / 2.0)
+    cx = sum([(xs[i] + xs[j]) * cross[i] for i, j in enumerate(nxt)]) / d
+    cy = sum([(ys[i] + ys[j]) * cross[i] for i, j in enumerate(nxt)]) / d
+    if not (math.isfinite(cx) and math.isfinite(cy)):
+        return None
+    smax = -math.inf
+    for i, j in enumerate(nxt):
+        n0, n1 = ys[j] - ys[i], -(xs[j] - xs[i])
+        length = math.sqrt(n0 * n0 + n1 * n1)
+        if not length > 0.0:
+            return None
+        n0, n1 = n0 / length, n1 / length
+        e = n0 * cx + n1 * cy - (n0 * xs[i] + n1 * ys[i])
+        if e > smax:
+            smax = e
+    if not smax < 0.0:
+        return None
+    return (cx, cy), -smax
 
 
 def upward_part(contact: Contact, margin_deg: float) -> Contact | None:
@@ -135,6 +176,7 @@ class RegionCache:
         self.actuation: ActuationRegions | None = None
         self._regions: dict[tuple, PlanningRegion] = {}
         self._by_id: dict[tuple[int, ...], tuple[tuple[Contact, ...], PlanningRegion]] = {}
+        self._keys: dict[int, tuple[Contact, tuple[float, ...]]] = {}
 
     def region(self, contacts: Sequence[Contact]) -> PlanningRegion:
         """The planning region of a stance (cached), its inradius and centre."""
@@ -152,10 +194,7 @@ class RegionCache:
 
     def _by_value(self, contacts: Sequence[Contact]) -> PlanningRegion:
         """The planning region of a stance, cached by the contacts' values."""
-        key = tuple(  # Python floats (``tolist``): the same key, without numpy scalars
-            tuple(round(x, 9) for x in (*c.position.tolist(), *c.normal.tolist(), c.mu))
-            for c in contacts
-        )
+        key = tuple(self._key(c) for c in contacts)
         hit = self._regions.get(key)
         if hit is not None:
             return hit
@@ -171,6 +210,17 @@ class RegionCache:
         out = summarise(reg, self.margin)
         self._regions[key] = out
         return out
+
+    def _key(self, c: Contact) -> tuple[float, ...]:
+        """A contact's part of a stance's key, its values rounded to 1e-9 (made once per
+        ``Contact`` object: the cache keeps the contact alive, so its id stays its own)."""
+        seen = self._keys.get(id(c))
+        if seen is not None and seen[0] is c:
+            return seen[1]
+        # Python floats (``tolist``): the same key, without numpy scalars
+        key = tuple(round(x, 9) for x in (*c.position.tolist(), *c.normal.tolist(), c.mu))
+        self._keys[id(c)] = (c, key)
+        return key
 
     def _compute(self, contacts: list[Contact]) -> FeasibleRegion:
         method = self.method
