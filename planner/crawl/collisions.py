@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.terrain.packed import ROUGH, packed
 from robots import LEGS, Robot
 from robots.collision import RobotCapsules, robot_capsules
 
@@ -40,6 +41,8 @@ STANCE_TOLERANCE = 0.5  #: foot radii a stance leg's lower shin may dip into the
 _LOWER_SHIN = 2.0  #: foot radii around a stance foot's sphere centre that count as lower shin
 FAR_ABS = 0.01  #: m; a sphere this far above its coarse terrain samples (plus FAR_REL radii)...
 FAR_REL = 0.25  #: ...on smooth or locally flat ground skips the fine footprint sampling
+_NO_HEIGHTS = np.zeros((0, 0))  #: the kernel finds every centre's terrain height itself
+_KERNELS: list[Any] = []  #: the compiled kernels module once imported (None: numba missing)
 
 
 @dataclass(frozen=True)
@@ -148,6 +151,26 @@ class LegCollisions:
         )
         self._slot = np.searchsorted(caps.joints, caps.joint)  # capsule -> its joint's slot
         self._selections: dict[tuple[frozenset[str], bool], _Selection] = {}
+        self._packed = packed(terrain)
+
+    def _kernels(self) -> Any:
+        """``planner.crawl.collision_kernels`` (numba, compiled on first use) when the terrain
+        is packed (``planner.terrain.packed``); None when it is not, when numba is off
+        (``CRAWLSTANCE_NUMBA=off``) or missing: the numpy path then answers."""
+        if self._packed is None:
+            return None
+        from stability._numba.loader import mode
+
+        if mode() == "off":
+            return None
+        if not _KERNELS:
+            kern: Any = None
+            try:
+                from planner.crawl import collision_kernels as kern
+            except ImportError:
+                pass
+            _KERNELS.append(kern)
+        return _KERNELS[0]
 
     # ----------------------------------------------------------------------------------------
     def sample_spheres(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -208,6 +231,36 @@ class LegCollisions:
             d = c[:, mine] - fc[:, None, :]
             near = np.sqrt(np.einsum("qmi,qmi->qm", d, d)) <= _LOWER_SHIN * rf[mine] + r[:, mine]
             allow[:, mine] = np.where(near, STANCE_TOLERANCE * rf[mine], 0.0)
+        kern = self._kernels()
+        pk = self._packed
+        if kern is not None and pk is not None:
+            best = np.empty((n_q, m))
+            against = np.empty((n_q, m), dtype=np.int64)
+            c = np.ascontiguousarray(c)
+            h0 = _NO_HEIGHTS
+            if pk.code == ROUGH:  # its sines are faster vectorised: the centres' heights here
+                h0 = np.ascontiguousarray(self.terrain.height(c[..., 0], c[..., 1]))
+            kern.clearances(
+                pk.code, pk.prm, pk.blocks, self.blocks, self.keepouts, c, self._r[idx], sliver,
+                allow, skip_terrain, h0, self._coarse[1:], self._disc[1:],
+                self._drop[1:], FAR_ABS, FAR_REL, best, against,
+            )  # fmt: skip
+        else:
+            best, against = self._clearances_numpy(c, r, sliver, allow, skip_terrain)
+        return self._reports(sel, c, best, against)
+
+    def _clearances_numpy(
+        self,
+        c: np.ndarray,
+        r: np.ndarray,
+        sliver: np.ndarray,
+        allow: np.ndarray,
+        skip_terrain: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The clearance (m) of every sphere (n_q, m) and what it is against (0 the terrain,
+        k > 0 block k - 1, k < 0 keep-out -k - 1): the numpy reference of
+        ``collision_kernels.clearances``."""
+        n_q, m = allow.shape
         # The feet standing on the terrain are not checked against it: no terrain query.
         gap = np.full((n_q, m), math.inf)
         ask = ~skip_terrain
@@ -229,6 +282,13 @@ class LegCollisions:
             better = d < best
             best = np.where(better, d, best)
             against = np.where(better, -(k + 1), against)
+        return best, against
+
+    def _reports(
+        self, sel: _Selection, c: np.ndarray, best: np.ndarray, against: np.ndarray
+    ) -> list[CollisionReport]:
+        """One report per configuration from the sphere clearances ``best`` (n_q, m)."""
+        n_q = len(best)
         # Per capsule: its spheres are contiguous (sorted by capsule), one reduction each.
         per = sel.per_name_rows(np.minimum.reduceat(best, sel.starts, axis=1))
         worst = np.argmin(best, axis=1)

@@ -1,0 +1,138 @@
+"""Compiled (numba) clearances of sphere-sampled links against a packed terrain (its height,
+edges, blocks and keep-outs): the arithmetic of ``LegCollisions.check_many``'s numpy path
+(``planner.crawl.collisions``, which stays the reference and the fallback), sphere by sphere in
+one call, the terrain queried point by point (``planner.terrain.height_kernels``) only where
+the numpy path queries it. World frame, z up, metres. Compiled on first use and cached on disk
+by numba (``cache=True``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from numba import njit
+
+from planner.terrain.height_kernels import edge_distance, height
+
+FloatArray = Any
+
+
+@njit(cache=True, inline="always")
+def height_gap(
+    code: int,
+    prm: FloatArray,
+    tblocks: FloatArray,
+    keepouts: FloatArray,
+    cx: float,
+    cy: float,
+    cz: float,
+    r: float,
+    h0: float,
+    coarse: FloatArray,
+    disc: FloatArray,
+    drop: FloatArray,
+    far_abs: float,
+    far_rel: float,
+) -> float:
+    """``LegCollisions._height_gap`` of one sphere (centre, radius ``r``; m): the centre's
+    height ``h0`` (NaN: found here), then the coarse rim ``coarse`` (k, 2) unless far above
+    and away from edges, then the fine rings ``disc`` (k, 2) (their drops ``drop``) unless far
+    above the coarse ones."""
+    if math.isnan(h0):
+        h0 = height(code, prm, tblocks, cx, cy)
+    gap = cz - r - h0
+    if not gap <= 2 * far_abs + 1.5 * r:
+        if not edge_distance(code, prm, tblocks, keepouts, cx, cy) <= r:
+            return gap
+    hm = -math.inf
+    for k in range(coarse.shape[0]):
+        hm = max(hm, height(code, prm, tblocks, cx + r * coarse[k, 0], cy + r * coarse[k, 1]))
+    gap = cz - r - max(h0, hm)
+    if not gap <= far_abs + far_rel * r:
+        if not edge_distance(code, prm, tblocks, keepouts, cx, cy) <= r:
+            return gap
+    fine = math.inf
+    for k in range(disc.shape[0]):
+        h = height(code, prm, tblocks, cx + r * disc[k, 0], cy + r * disc[k, 1])
+        fine = min(fine, cz - r * drop[k] - h)
+    return min(gap, fine)
+
+
+@njit(cache=True, inline="always")
+def _box(
+    px: float, py: float, pz: float, x0: float, y0: float, x1: float, y1: float, top: float
+) -> float:
+    """``collisions._box_distance`` of one point (m)."""
+    qx = max(x0 - px, px - x1)
+    qy = max(y0 - py, py - y1)
+    qz = max(-math.inf - pz, pz - top)
+    ox, oy, oz = max(qx, 0.0), max(qy, 0.0), max(qz, 0.0)
+    outside = math.sqrt(ox * ox + oy * oy + oz * oz)
+    return outside + min(max(max(qx, qy), qz), 0.0)
+
+
+@njit(cache=True, inline="always")
+def _rect(px: float, py: float, x0: float, y0: float, x1: float, y1: float) -> float:
+    """``collisions._rect_distance`` of one point's shadow (m)."""
+    qx = max(x0 - px, px - x1)
+    qy = max(y0 - py, py - y1)
+    ox, oy = max(qx, 0.0), max(qy, 0.0)
+    return math.sqrt(ox * ox + oy * oy) + min(max(qx, qy), 0.0)
+
+
+@njit(cache=True)
+def clearances(
+    code: int,
+    prm: FloatArray,
+    tblocks: FloatArray,
+    blocks: FloatArray,
+    keepouts: FloatArray,
+    c: FloatArray,
+    r: FloatArray,
+    sliver: FloatArray,
+    allow: FloatArray,
+    skip: FloatArray,
+    h0: FloatArray,
+    coarse: FloatArray,
+    disc: FloatArray,
+    drop: FloatArray,
+    far_abs: float,
+    far_rel: float,
+    best: FloatArray,
+    against: FloatArray,
+) -> None:
+    """Every sphere's clearance (m) into ``best`` (n_q, m) and what it is against into
+    ``against`` (0 the terrain, k > 0 block k - 1, k < 0 keep-out -k - 1): sphere centres ``c``
+    (n_q, m, 3), radii ``r`` and slivers ``sliver`` (m,), stance allowances ``allow``
+    (n_q, m); the spheres ``skip`` (m,) (stance feet) are checked against keep-outs only.
+    ``h0`` (n_q, m): the terrain height under each centre when the caller has it (rough
+    ground: numpy's vectorised sines are faster), else (0, 0)."""
+    given = h0.shape[0] > 0
+    n_q, m = c.shape[0], c.shape[1]
+    for q in range(n_q):
+        for i in range(m):
+            px, py, pz = c[q, i, 0], c[q, i, 1], c[q, i, 2]
+            ri = r[i]
+            a = 0
+            if skip[i]:
+                b = math.inf
+            else:
+                hq = h0[q, i] if given else math.nan
+                gap = height_gap(code, prm, tblocks, keepouts, px, py, pz, ri, hq, coarse,
+                                 disc, drop, far_abs, far_rel)  # fmt: skip
+                b = gap - sliver[i] + allow[q, i]
+                for k in range(blocks.shape[0]):
+                    d = _box(px, py, pz, blocks[k, 0], blocks[k, 1], blocks[k, 2], blocks[k, 3],
+                             blocks[k, 4]) - ri - sliver[i] + allow[q, i]  # fmt: skip
+                    if d < b:
+                        b = d
+                        a = k + 1
+            for k in range(keepouts.shape[0]):
+                d = _rect(px, py, keepouts[k, 0], keepouts[k, 1], keepouts[k, 2],
+                          keepouts[k, 3]) - ri - sliver[i]  # fmt: skip
+                if d < b:
+                    b = d
+                    a = -(k + 1)
+            best[q, i] = b
+            against[q, i] = a
