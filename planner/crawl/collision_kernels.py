@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 from numba import njit
 
 from planner.terrain.height_kernels import edge_distance, height
@@ -136,3 +137,32 @@ def clearances(
                     a = -(k + 1)
             best[q, i] = b
             against[q, i] = a
+
+
+@njit(cache=True)
+def sphere_centres(
+    hom: FloatArray,
+    slot: FloatArray,
+    a_local: FloatArray,
+    b_local: FloatArray,
+    local: FloatArray,
+    t: FloatArray,
+    out: FloatArray,
+) -> None:
+    """``LegCollisions._spheres_and_feet``'s sphere centres (m, world) into ``out`` (n_q, m, 3):
+    each capsule's end points ``a_local``, ``b_local`` (n, 3, joint frame) placed by its joint's
+    homogeneous placement ``hom[:, slot]`` (n_q, joints, 4, 4), each sphere ``local`` (m,) at
+    ``t`` (m,) between its capsule's ends."""
+    n_q, n = hom.shape[0], slot.shape[0]
+    a = np.empty((n, 3))
+    b = np.empty((n, 3))
+    for q in range(n_q):
+        for k in range(n):
+            m = hom[q, slot[k]]
+            for i in range(3):
+                a[k, i] = m[i, 0] * a_local[k, 0] + m[i, 1] * a_local[k, 1] + m[i, 2] * a_local[k, 2] + m[i, 3]
+                b[k, i] = m[i, 0] * b_local[k, 0] + m[i, 1] * b_local[k, 1] + m[i, 2] * b_local[k, 2] + m[i, 3]
+        for s in range(local.shape[0]):
+            k = local[s]
+            for i in range(3):
+                out[q, s, i] = a[k, i] * (1.0 - t[s]) + b[k, i] * t[s]

@@ -362,10 +362,14 @@ class LegCollisions:
                 feet[lg][k] = mf.rotation @ robot.foot_offset[lg] + mf.translation
         for lg, (slot, local) in held.items():
             feet[lg] = np.einsum("qij,j->qi", hom[:, slot, :3, :3], local) + hom[:, slot, :3, 3]
+        kern = self._kernels()
+        if kern is not None:
+            out = np.empty((n_q, len(sel.local), 3))
+            kern.sphere_centres(hom, sel.slot, sel.a_local, sel.b_local, sel.local, sel.t, out)
+            return out, feet
         per_cap = hom[:, sel.slot]  # (n_q, capsules, 4, 4)
         rot, pos = per_cap[:, :, :3, :3], per_cap[:, :, :3, 3]
-        a = np.einsum("qnij,nj->qni", rot, sel.a_local) + pos
-        b = np.einsum("qnij,nj->qni", rot, sel.b_local) + pos
+        a, b = _placed(rot, pos, sel.a_local), _placed(rot, pos, sel.b_local)
         t = sel.t[None, :, None]
         return a[:, sel.local] * (1.0 - t) + b[:, sel.local] * t, feet
 
@@ -502,6 +506,14 @@ class _Selection:
         for name, v in zip(self.names, values.tolist(), strict=True):
             out[name] = min(out.get(name, math.inf), v)
         return out
+
+
+def _placed(rot: np.ndarray, pos: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """``rot @ local + pos`` for rotations (n_q, n, 3, 3), positions (n_q, n, 3) and points
+    (n, 3), the products summed in column order (as ``collision_kernels.sphere_centres``;
+    ``einsum``'s order depends on the CPU's vector width)."""
+    x, y, z = local[:, None, 0], local[:, None, 1], local[:, None, 2]
+    return rot[..., 0] * x + rot[..., 1] * y + rot[..., 2] * z + pos
 
 
 def _box_distance(

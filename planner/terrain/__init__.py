@@ -1,8 +1,9 @@
 """Terrains: height, normal and friction at any (x, y), built from a spec string.
 
 ``base`` (the ``Terrain`` interface, ``FrictionMap``), ``analytic`` (flat, slope, stairs, gaps,
-stones), ``maps`` (rough, heightmap), ``spec`` (the registry of kinds, the parser, ``GRAMMAR``); ``packed`` and
-``height_kernels``: compiled point queries of the closed-form and rough kinds.
+stones), ``maps`` (rough, heightmap), ``spec`` (the registry of kinds, the parser,
+``GRAMMAR``); ``packed`` and ``height_kernels``: compiled point queries of the closed-form and
+rough kinds.
 """
 
 from planner.terrain.analytic import Flat, Gaps, Slope, Stairs, Stones
