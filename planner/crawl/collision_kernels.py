@@ -160,8 +160,18 @@ def sphere_centres(
         for k in range(n):
             m = hom[q, slot[k]]
             for i in range(3):
-                a[k, i] = m[i, 0] * a_local[k, 0] + m[i, 1] * a_local[k, 1] + m[i, 2] * a_local[k, 2] + m[i, 3]
-                b[k, i] = m[i, 0] * b_local[k, 0] + m[i, 1] * b_local[k, 1] + m[i, 2] * b_local[k, 2] + m[i, 3]
+                a[k, i] = (
+                    m[i, 0] * a_local[k, 0]
+                    + m[i, 1] * a_local[k, 1]
+                    + m[i, 2] * a_local[k, 2]
+                    + m[i, 3]
+                )
+                b[k, i] = (
+                    m[i, 0] * b_local[k, 0]
+                    + m[i, 1] * b_local[k, 1]
+                    + m[i, 2] * b_local[k, 2]
+                    + m[i, 3]
+                )
         for s in range(local.shape[0]):
             k = local[s]
             for i in range(3):

@@ -10,7 +10,7 @@ import numpy as np
 
 from planner.crawl.collisions import LegCollisions
 from planner.crawl.dynamic_bounds import checked_frame_dynamics
-from planner.crawl.kinematics import CrawlKinematics
+from planner.crawl.kinematics import CrawlKinematics, ik_kernels
 from planner.crawl.state import PlanningFailure
 from planner.crawl.swing import SwingTrajectory
 from planner.crawl.timing import (
@@ -42,7 +42,8 @@ MAX_JOINT_STEP = 0.5
 def joint_jump(q_prev: np.ndarray, q_next: np.ndarray) -> float:
     """The largest joint change (rad) between two configurations (Pinocchio order: the 7 base
     coordinates first, not compared)."""
-    return float(np.max(np.abs(np.asarray(q_next, dtype=float)[7:] - q_prev[7:]), initial=0.0))
+    d = np.abs(np.asarray(q_next, dtype=float)[7:] - q_prev[7:])
+    return float(d.max()) if d.size else 0.0
 
 
 RAISES = (0.02, 0.05, 0.1)  #: m of extra swing clearance tried when the leg would hit
@@ -60,6 +61,32 @@ def swing_configs(
     With ``collisions``, the whole swing leg (shin, knee, thigh) is checked against the
     terrain at every sample (``LegCollisions.check_leg``) and a hit is a reason naming the
     link and the depth."""
+    fast = _swing_samples(kin, q_lift_off, leg, swing)
+    if fast is not None:
+        qs, why = fast
+        if why is not None:
+            return qs, np.zeros((0, 3)), why
+        coms = [kin.com(q) for q in qs]
+    else:
+        qs, coms, why = _swing_samples_python(kin, q_lift_off, leg, swing)
+        if why is not None:
+            return qs, np.zeros((0, 3)), why
+    if collisions is not None:
+        # The swing leg alone (the body holds still): its foot is the trajectory's business,
+        # its lower shin gets the stance tolerance (``LegCollisions.check_leg``), all samples
+        # in one terrain query.
+        for i, hit in enumerate(collisions.check_many(qs, (leg,), legs=(leg,), base=False)):
+            if not hit.ok:
+                why = f"the {leg} swing hits at s={swing.s[i]:.2f}: {hit.describe()}"
+                return qs[:i], np.zeros((0, 3)), why
+    return [qs[i] for i in swing.frame_index], np.array(coms), None
+
+
+def _swing_samples_python(
+    kin: CrawlKinematics, q_lift_off: np.ndarray, leg: str, swing: SwingTrajectory
+) -> tuple[list[np.ndarray], list[np.ndarray], str | None]:
+    """The configurations and CoMs of the swing samples up to the first that fails, and why it
+    fails (None: none does): the reference of ``motion_kernels.swing_samples``."""
     q = q_lift_off.copy()
     qs: list[np.ndarray] = []
     coms: list[np.ndarray] = []
@@ -70,30 +97,61 @@ def swing_configs(
                 f"the {leg} foot cannot follow its swing at s={swing.s[i]:.2f} "
                 f"(misses by {sol.worst * 1000:.1f} mm)"
             )
-            return qs, np.zeros((0, 3)), why
+            return qs, [], why
         excess = kin.joint_excess(sol.q)
         if excess > JOINT_TOL:
             why = f"the {leg} swing exceeds joint limits at s={swing.s[i]:.2f} by {excess:.3f} rad"
-            return qs, np.zeros((0, 3)), why
+            return qs, [], why
         jump = joint_jump(q, sol.q)
         if jump > MAX_JOINT_STEP:
             why = (
                 f"the {leg} swing would flip its leg's IK branch at s={swing.s[i]:.2f} (a joint "
                 f"turns {jump:.2f} rad in one sample: its own branch leaves the joint limits)"
             )
-            return qs, np.zeros((0, 3)), why
+            return qs, [], why
         q = sol.q
         qs.append(q.copy())
         coms.append(kin.com(q))
-    if collisions is not None:
-        # The swing leg alone (the body holds still): its foot is the trajectory's business,
-        # its lower shin gets the stance tolerance (``LegCollisions.check_leg``), all samples
-        # in one terrain query.
-        for i, hit in enumerate(collisions.check_many(qs, (leg,), legs=(leg,), base=False)):
-            if not hit.ok:
-                why = f"the {leg} swing hits at s={swing.s[i]:.2f}: {hit.describe()}"
-                return qs[:i], np.zeros((0, 3)), why
-    return [qs[i] for i in swing.frame_index], np.array(coms), None
+    return qs, coms, None
+
+
+def _swing_samples(
+    kin: CrawlKinematics, q_lift_off: np.ndarray, leg: str, swing: SwingTrajectory
+) -> tuple[list[np.ndarray], str | None] | None:
+    """``_swing_samples_python``'s configurations and reason through the compiled loop
+    (``motion_kernels.swing_samples``), the CoMs left to the caller; None when the kernel does
+    not apply (numba off or missing, a planar robot or a leg without a closed form: there
+    ``kin.solve_feet`` does not use the closed-form kernel either)."""
+    chain = kin.chains[leg]
+    if kin.planar or not chain.closed_form or ik_kernels() is None:
+        return None
+    from planner.crawl import motion_kernels as mk
+
+    qidx = np.zeros((1, 3), dtype=np.int64)
+    qidx[0, : chain.n] = chain.q_index
+    params = np.asarray(chain.closed_form_params(), dtype=float).reshape(1, -1)
+    centers = np.ascontiguousarray(swing.centers, dtype=float)
+    q0 = np.asarray(q_lift_off, dtype=float)
+    out = np.empty((len(centers), len(q0)))
+    done, fail, value = mk.swing_samples(
+        q0, centers, params, qidx, kin.lower, kin.upper, IK_TOL, JOINT_TOL, MAX_JOINT_STEP, out
+    )
+    qs = list(out[:done])
+    if fail == mk.OK:
+        return qs, None
+    s = swing.s[done]
+    if fail == mk.MISSES:
+        why = (
+            f"the {leg} foot cannot follow its swing at s={s:.2f} (misses by {value * 1000:.1f} mm)"
+        )
+    elif fail == mk.LIMITS:
+        why = f"the {leg} swing exceeds joint limits at s={s:.2f} by {value:.3f} rad"
+    else:
+        why = (
+            f"the {leg} swing would flip its leg's IK branch at s={s:.2f} (a joint "
+            f"turns {value:.2f} rad in one sample: its own branch leaves the joint limits)"
+        )
+    return qs, why
 
 
 def collision_free_swing(

@@ -1,0 +1,66 @@
+"""Compiled (numba) swing sampling: the loop of ``motion.swing_configs`` (which stays the
+reference and the fallback) for a closed-form leg, sample by sample in one call: the leg's IK
+at every trajectory sample from the previous sample's angles (``robots.ik_kernels``, the same
+kernel ``CrawlKinematics.solve_feet`` calls), the foot's miss measured by the closed form's
+forward kinematics, the joint-limit excess and the joint jump, stopping at the first sample
+that fails. World frame, metres, radians. Compiled on first use and cached on disk by numba
+(``cache=True``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from robots.ik_kernels import legs_ik_measured
+
+FloatArray = Any
+
+#: why a sample fails (the second item ``swing_samples`` returns)
+OK, MISSES, LIMITS, FLIPS = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def swing_samples(
+    q0: FloatArray,
+    centers: FloatArray,
+    params: FloatArray,
+    qidx: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    ik_tol: float,
+    joint_tol: float,
+    max_step: float,
+    qs: FloatArray,
+) -> tuple[int, int, float]:
+    """The configurations of the swing samples ``centers`` (n, 3) (the foot sphere centre,
+    world) into ``qs`` (n, nq), from ``q0``'s base pose and angles, the leg ``params`` (1,
+    PARAMS), ``qidx`` (1, 3) as ``CrawlKinematics`` packs them. Returns (samples done, why the
+    next one fails: ``OK`` when none, ``MISSES`` the foot misses by more than ``ik_tol`` m,
+    ``LIMITS`` a joint exceeds ``lower``/``upper`` by more than ``joint_tol`` rad, ``FLIPS`` a
+    joint turns more than ``max_step`` rad; and by how much)."""
+    q = q0.copy()
+    nq = q.shape[0]
+    target = np.empty((1, 3))
+    for i in range(centers.shape[0]):
+        target[0, 0], target[0, 1], target[0, 2] = centers[i, 0], centers[i, 1], centers[i, 2]
+        out, _, err = legs_ik_measured(q, target, params, qidx)
+        if err[0] > ik_tol:
+            return i, MISSES, err[0]
+        worst = -math.inf
+        for j in range(7, nq):
+            worst = max(worst, max(lower[j - 7] - out[j], out[j] - upper[j - 7]))
+        excess = max(0.0, worst)
+        if excess > joint_tol:
+            return i, LIMITS, excess
+        jump = 0.0
+        for j in range(7, nq):
+            jump = max(jump, abs(out[j] - q[j]))
+        if jump > max_step:
+            return i, FLIPS, jump
+        q = out
+        qs[i] = out
+    return centers.shape[0], OK, 0.0
