@@ -29,7 +29,6 @@ def height_gap(
     cy: float,
     cz: float,
     r: float,
-    h0: float,
     coarse: FloatArray,
     disc: FloatArray,
     drop: FloatArray,
@@ -37,11 +36,10 @@ def height_gap(
     far_rel: float,
 ) -> float:
     """``LegCollisions._height_gap`` of one sphere (centre, radius ``r``; m): the centre's
-    height ``h0`` (NaN: found here), then the coarse rim ``coarse`` (k, 2) unless far above
+    height, then the coarse rim ``coarse`` (k, 2) unless far above
     and away from edges, then the fine rings ``disc`` (k, 2) (their drops ``drop``) unless far
     above the coarse ones."""
-    if math.isnan(h0):
-        h0 = height(code, prm, tblocks, cx, cy)
+    h0 = height(code, prm, tblocks, cx, cy)
     gap = cz - r - h0
     if not gap <= 2 * far_abs + 1.5 * r:
         if not edge_distance(code, prm, tblocks, keepouts, cx, cy) <= r:
@@ -94,7 +92,6 @@ def clearances(
     sliver: FloatArray,
     allow: FloatArray,
     skip: FloatArray,
-    h0: FloatArray,
     coarse: FloatArray,
     disc: FloatArray,
     drop: FloatArray,
@@ -106,10 +103,7 @@ def clearances(
     """Every sphere's clearance (m) into ``best`` (n_q, m) and what it is against into
     ``against`` (0 the terrain, k > 0 block k - 1, k < 0 keep-out -k - 1): sphere centres ``c``
     (n_q, m, 3), radii ``r`` and slivers ``sliver`` (m,), stance allowances ``allow``
-    (n_q, m); the spheres ``skip`` (m,) (stance feet) are checked against keep-outs only.
-    ``h0`` (n_q, m): the terrain height under each centre when the caller has it (rough
-    ground: numpy's vectorised sines are faster), else (0, 0)."""
-    given = h0.shape[0] > 0
+    (n_q, m); the spheres ``skip`` (m,) (stance feet) are checked against keep-outs only."""
     n_q, m = c.shape[0], c.shape[1]
     for q in range(n_q):
         for i in range(m):
@@ -119,8 +113,7 @@ def clearances(
             if skip[i]:
                 b = math.inf
             else:
-                hq = h0[q, i] if given else math.nan
-                gap = height_gap(code, prm, tblocks, keepouts, px, py, pz, ri, hq, coarse,
+                gap = height_gap(code, prm, tblocks, keepouts, px, py, pz, ri, coarse,
                                  disc, drop, far_abs, far_rel)  # fmt: skip
                 b = gap - sliver[i] + allow[q, i]
                 for k in range(blocks.shape[0]):

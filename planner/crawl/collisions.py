@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.terrain.packed import ROUGH, packed
+from planner.terrain.packed import packed
 from robots import LEGS, Robot
 from robots.collision import RobotCapsules, robot_capsules
 
@@ -41,7 +41,6 @@ STANCE_TOLERANCE = 0.5  #: foot radii a stance leg's lower shin may dip into the
 _LOWER_SHIN = 2.0  #: foot radii around a stance foot's sphere centre that count as lower shin
 FAR_ABS = 0.01  #: m; a sphere this far above its coarse terrain samples (plus FAR_REL radii)...
 FAR_REL = 0.25  #: ...on smooth or locally flat ground skips the fine footprint sampling
-_NO_HEIGHTS = np.zeros((0, 0))  #: the kernel finds every centre's terrain height itself
 _KERNELS: list[Any] = []  #: the compiled kernels module once imported (None: numba missing)
 
 
@@ -236,13 +235,9 @@ class LegCollisions:
         if kern is not None and pk is not None:
             best = np.empty((n_q, m))
             against = np.empty((n_q, m), dtype=np.int64)
-            c = np.ascontiguousarray(c)
-            h0 = _NO_HEIGHTS
-            if pk.code == ROUGH:  # its sines are faster vectorised: the centres' heights here
-                h0 = np.ascontiguousarray(self.terrain.height(c[..., 0], c[..., 1]))
             kern.clearances(
-                pk.code, pk.prm, pk.blocks, self.blocks, self.keepouts, c, self._r[idx], sliver,
-                allow, skip_terrain, h0, self._coarse[1:], self._disc[1:],
+                pk.code, pk.prm, pk.blocks, self.blocks, self.keepouts, np.ascontiguousarray(c),
+                self._r[idx], sliver, allow, skip_terrain, self._coarse[1:], self._disc[1:],
                 self._drop[1:], FAR_ABS, FAR_REL, best, against,
             )  # fmt: skip
         else:

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.terrain import kernel_codes as codes
 from planner.terrain.base import FloatArray, Option, Terrain, broadcast_xy
 from stability.errors import InputError
 
@@ -22,6 +23,9 @@ class Flat(Terrain):
     kind = "flat"
     summary = "level ground"
     options = (Option("z", 0.0, "m", "height"),)
+
+    def kernel_numbers(self) -> tuple[int, FloatArray] | None:
+        return (codes.FLAT, np.array([float(self.params["z"])])) if type(self) is Flat else None
 
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
         return np.full(x.shape, float(self.params["z"]))
@@ -53,7 +57,17 @@ class Slope(Terrain):
         t = math.tan(math.radians(angle))
         self._gx, self._gy = t * math.cos(d), t * math.sin(d)
 
+    def kernel_numbers(self) -> tuple[int, FloatArray] | None:
+        if type(self) is not Slope:
+            return None
+        p = self.params
+        numbers = [float(p["z"]), self._gx, self._gy, float(p["x0"]), float(p["y0"])]
+        return codes.SLOPE, np.array(numbers)
+
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        fast = self._compiled_height(x, y)
+        if fast is not None:
+            return fast
         p = self.params
         return p["z"] + self._gx * (x - p["x0"]) + self._gy * (y - p["y0"])
 
@@ -63,6 +77,11 @@ class Slope(Terrain):
 
 class _Directional(Terrain):
     """Helpers for terrains that vary along one horizontal direction."""
+
+    def _direction_numbers(self, *names: str) -> FloatArray:
+        """cos, sin of ``direction`` and the options ``names``: a kernel's numbers."""
+        d = math.radians(float(self.params.get("direction", 0.0)))
+        return np.array([math.cos(d), math.sin(d), *(float(self.params[n]) for n in names)])
 
     def _along(self, x: FloatArray, y: FloatArray) -> FloatArray:
         d = math.radians(float(self.params.get("direction", 0.0)))
@@ -99,7 +118,15 @@ class Stairs(_Directional):
             k = np.minimum(k, p["steps"])
         return k
 
+    def kernel_numbers(self) -> tuple[int, FloatArray] | None:
+        if type(self) is not Stairs:
+            return None
+        return codes.STAIRS, self._direction_numbers("start", "run", "steps", "rise")
+
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        fast = self._compiled_height(x, y)
+        if fast is not None:
+            return fast
         return self._index(self._along(x, y)) * float(self.params["rise"])
 
     def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
@@ -144,7 +171,15 @@ class Gaps(_Directional):
         k = np.floor(s / p["spacing"])
         return s - k * p["spacing"], k
 
+    def kernel_numbers(self) -> tuple[int, FloatArray] | None:
+        if type(self) is not Gaps:
+            return None
+        return codes.GAPS, self._direction_numbers("start", "spacing", "width", "count", "depth")
+
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        fast = self._compiled_height(x, y)
+        if fast is not None:
+            return fast
         p = self.params
         r, k = self._phase(x, y)
         in_gap = (r > 0) & (r < p["width"]) & (k >= 0) & (k < p["count"])
@@ -212,7 +247,18 @@ class Stones(Terrain):
         frac = h - np.floor(h)
         return p["z"] + p["jitter"] * (2.0 * frac - 1.0)
 
+    def kernel_numbers(self) -> tuple[int, FloatArray] | None:
+        if type(self) is not Stones:
+            return None
+        p = self.params
+        head = [float(p["start"]), float(p["gap"]), self._pitch, float(p["size"]), float(p["z"])]
+        numbers = head + [float(p[k]) for k in ("depth", "end", "jitter", "seed")]
+        return codes.STONES, np.array(numbers)
+
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        fast = self._compiled_height(x, y)
+        if fast is not None:
+            return fast
         p = self.params
         i, j, ru, rv = self._cells(x, y)
         on_stone = (ru <= p["size"]) & (rv <= p["size"])

@@ -307,6 +307,37 @@ class Terrain(ABC):
     def _default_bounds(self) -> Bounds:
         return DEFAULT_BOUNDS
 
+    def kernel_numbers(self) -> tuple[int, FloatArray] | None:
+        """(code, numbers) of this terrain's ``_height`` for ``planner.terrain.height_kernels``,
+        or None when the kernels do not copy it (the default; a kind returns None for its
+        subclasses, which may change the method)."""
+        return None
+
+    def _compiled_height(self, x: FloatArray, y: FloatArray) -> FloatArray | None:
+        """``_height(x, y)`` by ``height_kernels.kind_heights`` (the same numbers), or None
+        when the kind is not compiled, numba is off (``CRAWLSTANCE_NUMBA=off``) or missing,
+        or a coordinate is not finite (the numpy method answers)."""
+        numbers = self.__dict__.get("_kernel_numbers", False)
+        if numbers is False:
+            numbers = self.__dict__["_kernel_numbers"] = self.kernel_numbers()
+        if numbers is None or x.size == 0:
+            return None
+        from stability._numba.loader import mode
+
+        if mode() == "off":
+            return None
+        try:
+            from planner.terrain import height_kernels
+        except ImportError:
+            return None
+        xf = np.ascontiguousarray(x, dtype=float).reshape(-1)
+        yf = np.ascontiguousarray(y, dtype=float).reshape(-1)
+        if not (np.isfinite(xf).all() and np.isfinite(yf).all()):
+            return None
+        out = np.empty(xf.shape[0])
+        height_kernels.kind_heights(numbers[0], numbers[1], xf, yf, out)
+        return out.reshape(x.shape)
+
     def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """The kind's own height jumps (blocks and keep-outs are added by ``edge_distance``)."""
         return np.full(x.shape, np.inf)

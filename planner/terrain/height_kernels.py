@@ -17,10 +17,9 @@ from typing import Any
 
 from numba import njit
 
-FloatArray = Any
+from planner.terrain.kernel_codes import FLAT, GAPS, SLOPE, STAIRS, STONES
 
-#: the kind codes (``planner.terrain.packed.KIND_CODES``)
-FLAT, SLOPE, STAIRS, GAPS, STONES, ROUGH = 0, 1, 2, 3, 4, 5
+FloatArray = Any
 
 
 @njit(cache=True, inline="always")
@@ -78,10 +77,10 @@ def kind_height(code: int, prm: FloatArray, x: float, y: float) -> float:
         return z + prm[7] * (2.0 * frac - 1.0)
     # ROUGH: flat radius, wavelength, x0, y0, waves n, then kx (n), ky (n), phase (n), amp (n)
     n = int(prm[4])
-    h = 0.0
-    for w in range(n):
+    h = math.sin(x * prm[5] + y * prm[5 + n] + prm[5 + 2 * n]) * prm[5 + 3 * n]
+    for w in range(1, n):
         arg = x * prm[5 + w] + y * prm[5 + n + w] + prm[5 + 2 * n + w]
-        h += math.sin(arg) * prm[5 + 3 * n + w]
+        h = h + math.sin(arg) * prm[5 + 3 * n + w]
     r0 = prm[0]
     if r0 <= 0:
         return 1.0 * h
@@ -189,3 +188,11 @@ def edge_distances(
     """``edge_distance`` at every point of the flat arrays ``x``, ``y`` into ``out``."""
     for i in range(x.shape[0]):
         out[i] = edge_distance(code, prm, blocks, keepouts, x[i], y[i])
+
+
+@njit(cache=True)
+def kind_heights(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: FloatArray) -> None:
+    """``kind_height`` (the kind's own ``_height``, no blocks) at every point of the flat
+    arrays ``x``, ``y`` into ``out``."""
+    for i in range(x.shape[0]):
+        out[i] = kind_height(code, prm, x[i], y[i])

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from planner.terrain.base import LAYERS, MAX_COORDINATE, Bounds, FloatArray, Option, Terrain
 from planner.terrain.grid import HeightGrid
+from planner.terrain.kernel_codes import ROUGH
 from stability.errors import InputError
 from stability.io import real_array
 
@@ -70,7 +71,7 @@ class Rough(Terrain):
     def _raw(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         arg = self._arg(x, y)
         s, c = np.sin(arg), np.cos(arg)
-        h = s @ self._amp
+        h = _wave_sum(s, self._amp)
         ac = c * self._amp
         return h, ac @ self._kx, ac @ self._ky
 
@@ -89,8 +90,23 @@ class Rough(Terrain):
         safe = np.where(r > 0, r, 1.0)
         return b, db_dr * dx / safe, db_dr * dy / safe
 
+    def kernel_numbers(self) -> tuple[int, FloatArray] | None:
+        if type(self) is not Rough:
+            return None
+        p = self.params
+        head = [float(p[k]) for k in ("flat", "wavelength", "x0", "y0")] + [len(self._kx)]
+        numbers = np.concatenate((head, self._kx, self._ky, self._phase, self._amp))
+        return ROUGH, np.asarray(numbers, dtype=float)
+
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        h = np.sin(self._arg(x, y)) @ self._amp  # ``_raw``'s h without the gradient
+        fast = self._compiled_height(x, y)
+        return fast if fast is not None else self.height_numpy(x, y)
+
+    def height_numpy(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """``_height`` in numpy: the reference of the compiled one and the path without numba
+        (m, blocks not included)."""
+        arg = self._arg(x, y)
+        h = _wave_sum(np.sin(arg, out=arg), self._amp)  # ``_raw``'s h without the gradient
         b, _, _ = self._blend(x, y)
         return b * h
 
@@ -103,6 +119,16 @@ class Rough(Terrain):
         h, hx, hy = self._raw(x, y)
         b, bx, by = self._blend(x, y)
         return b * h, (b * hx + h * bx, b * hy + h * by)
+
+
+def _wave_sum(s: FloatArray, amp: FloatArray) -> FloatArray:
+    """``s @ amp`` over the last axis (k waves), added in wave order: the order
+    ``height_kernels`` adds them in (a BLAS product's order depends on the library and the
+    CPU)."""
+    h = s[..., 0] * amp[0]
+    for k in range(1, len(amp)):
+        h = h + s[..., k] * amp[k]
+    return np.asarray(h)
 
 
 class Heightmap(Terrain):

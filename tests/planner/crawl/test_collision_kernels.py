@@ -2,8 +2,7 @@
 against its numpy path (``CRAWLSTANCE_NUMBA=off``, the reference) on random poses sunk into
 every packed terrain kind, with blocks and keep-outs, stance feet and the swing-leg selection:
 the same reports (worst clearance, capsule, what it is against, point, every capsule's
-clearance) bit for bit; on rough ground the clearances within 1e-15 m (the terrain's sines
-are summed in another order there, a rounding difference)."""
+clearance) bit for bit."""
 
 from __future__ import annotations
 
@@ -13,7 +12,6 @@ import pytest
 import robots
 from planner.crawl.collisions import LegCollisions
 from planner.terrain import terrain_from_spec
-from planner.terrain.packed import ROUGH
 
 OBSTACLES = "block=-0.1,-0.3,0.05,0.3,0.12,block=0.15,-0.05,0.3,0.05,0.2,keepout=0.2,0.1,0.4,0.3"
 SPECS = [
@@ -49,7 +47,6 @@ def test_compiled_clearances_equal_the_numpy_path(name, monkeypatch):
         lc = LegCollisions(robot, terrain_from_spec(spec))
         monkeypatch.setenv("CRAWLSTANCE_NUMBA", "sync")
         assert lc._kernels() is not None
-        rough = lc._packed.code == ROUGH
         qs = _poses(robot, rng, 8)
         for stance, legs, base in calls:
             monkeypatch.setenv("CRAWLSTANCE_NUMBA", "sync")
@@ -61,10 +58,7 @@ def test_compiled_clearances_equal_the_numpy_path(name, monkeypatch):
                 assert list(a.clearances) == list(b.clearances)
                 got = np.array([a.clearance, *a.clearances.values()])
                 want = np.array([b.clearance, *b.clearances.values()])
-                if rough:
-                    np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
-                else:
-                    np.testing.assert_array_equal(got, want)
-                    assert (a.capsule, a.against) == (b.capsule, b.against)
-                    np.testing.assert_array_equal(a.point, b.point)
+                np.testing.assert_array_equal(got, want)
+                assert (a.capsule, a.against) == (b.capsule, b.against)
+                np.testing.assert_array_equal(a.point, b.point)
                 assert a.ok == b.ok

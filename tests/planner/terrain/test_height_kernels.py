@@ -1,9 +1,9 @@
 """The compiled point queries of ``planner.terrain.height_kernels`` against the terrains' numpy
 methods (the reference) on random points of every packed kind, with blocks and keep-outs, and
 on points of a 1 cm lattice (stair, trench and stone edges fall on it): the same heights and
-edge distances bit for bit, rough ground within 1e-15 m (numpy sums its sines as a BLAS matrix
-product, in its own order: a rounding difference). Kinds the kernels do not copy (height maps,
-subclasses) are not packed."""
+edge distances bit for bit (rough ground: its sines added in wave order in both; its compiled
+``_height`` against the numpy one and the gradient path's height). Kinds the kernels do not
+copy (height maps, subclasses) are not packed."""
 
 from __future__ import annotations
 
@@ -40,11 +40,15 @@ def _compare(spec: str, x: np.ndarray, y: np.ndarray) -> None:
     h, e = np.empty_like(x), np.empty_like(x)
     hk.heights(pk.code, pk.prm, pk.blocks, x, y, h)
     hk.edge_distances(pk.code, pk.prm, pk.blocks, pk.keepouts, x, y, e)
-    np.testing.assert_array_equal(e, t.edge_distance(x, y))
-    if pk.code == ROUGH:
-        np.testing.assert_allclose(h, t.height(x, y), rtol=0, atol=1e-15)
-    else:
-        np.testing.assert_array_equal(h, t.height(x, y))
+    fast = t.height(x, y)  # rough ground: its ``_height`` is the compiled one
+    with pytest.MonkeyPatch.context() as m:
+        m.setenv("CRAWLSTANCE_NUMBA", "off")  # the numpy methods alone
+        ref = terrain_from_spec(spec)
+        np.testing.assert_array_equal(e, ref.edge_distance(x, y))
+        np.testing.assert_array_equal(h, ref.height(x, y))
+        np.testing.assert_array_equal(fast, ref.height(x, y))
+        if pk.code == ROUGH:  # the same heights as the gradient path's
+            np.testing.assert_array_equal(fast, ref.surface(x, y)[0])
 
 
 @pytest.mark.parametrize("spec", ALL)
