@@ -39,22 +39,38 @@ def height_gap(
     height, then the coarse rim ``coarse`` (k, 2) unless far above
     and away from edges, then the fine rings ``disc`` (k, 2) (their drops ``drop``) unless far
     above the coarse ones."""
-    h0 = height(code, prm, tblocks, cx, cy)
-    gap = cz - r - h0
-    if not gap <= 2 * far_abs + 1.5 * r:
-        if not edge_distance(code, prm, tblocks, keepouts, cx, cy) <= r:
-            return gap
-    hm = -math.inf
-    for k in range(coarse.shape[0]):
-        hm = max(hm, height(code, prm, tblocks, cx + r * coarse[k, 0], cy + r * coarse[k, 1]))
-    gap = cz - r - max(h0, hm)
-    if not gap <= far_abs + far_rel * r:
-        if not edge_distance(code, prm, tblocks, keepouts, cx, cy) <= r:
-            return gap
-    fine = math.inf
-    for k in range(disc.shape[0]):
-        h = height(code, prm, tblocks, cx + r * disc[k, 0], cy + r * disc[k, 1])
-        fine = min(fine, cz - r * drop[k] - h)
+    # One loop over the centre (j = 0), the coarse rim and the fine rings, so that the terrain
+    # height and the edge distance are each inlined once (numba's compile time).
+    h0 = gap = 0.0
+    hm, fine = -math.inf, math.inf
+    edge = math.nan  # the centre's, found when first needed
+    n_c = coarse.shape[0]
+    for j in range(1 + n_c + disc.shape[0]):
+        k = j - 1 - n_c
+        if j == 0:
+            px, py = cx, cy
+        elif k < 0:
+            px, py = cx + r * coarse[j - 1, 0], cy + r * coarse[j - 1, 1]
+        else:
+            px, py = cx + r * disc[k, 0], cy + r * disc[k, 1]
+        h = height(code, prm, tblocks, px, py)
+        far = False
+        if j == 0:
+            h0 = h
+            gap = cz - r - h0
+            far = not gap <= 2 * far_abs + 1.5 * r
+        elif k < 0:
+            hm = max(hm, h)
+            if j == n_c:
+                gap = cz - r - max(h0, hm)
+                far = not gap <= far_abs + far_rel * r
+        else:
+            fine = min(fine, cz - r * drop[k] - h)
+        if far:
+            if math.isnan(edge):
+                edge = edge_distance(code, prm, tblocks, keepouts, cx, cy)
+            if not edge <= r:
+                return gap
     return min(gap, fine)
 
 
