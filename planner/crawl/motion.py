@@ -10,7 +10,7 @@ import numpy as np
 
 from planner.crawl.collisions import LegCollisions
 from planner.crawl.dynamic_bounds import checked_frame_dynamics
-from planner.crawl.kinematics import CrawlKinematics, ik_kernels
+from planner.crawl.kinematics import CrawlKinematics, ik_kernels, quat_from_rotation
 from planner.crawl.state import PlanningFailure
 from planner.crawl.swing import SwingTrajectory
 from planner.crawl.timing import (
@@ -122,14 +122,12 @@ def _swing_samples(
     (``motion_kernels.swing_samples``), the CoMs left to the caller; None when the kernel does
     not apply (numba off or missing, a planar robot or a leg without a closed form: there
     ``kin.solve_feet`` does not use the closed-form kernel either)."""
-    chain = kin.chains[leg]
-    if kin.planar or not chain.closed_form or ik_kernels() is None:
+    packed = _leg_kernel_params(kin, (leg,))
+    if packed is None:
         return None
     from planner.crawl import motion_kernels as mk
 
-    qidx = np.zeros((1, 3), dtype=np.int64)
-    qidx[0, : chain.n] = chain.q_index
-    params = np.asarray(chain.closed_form_params(), dtype=float).reshape(1, -1)
+    params, qidx = packed
     centers = np.ascontiguousarray(swing.centers, dtype=float)
     q0 = np.asarray(q_lift_off, dtype=float)
     out = np.empty((len(centers), len(q0)))
@@ -283,7 +281,12 @@ def _shift_samples(
     profile: np.ndarray,
 ) -> tuple[list[np.ndarray], np.ndarray]:
     """Configurations and CoMs (n, 3) at the base interpolated by ``profile`` (fractions in
-    (0, 1], the last one 1: ``q_end`` itself), the feet held on ``centres``."""
+    (0, 1], the last one 1: ``q_end`` itself), the feet held on ``centres``; the legs' IK of
+    every sample in one compiled call where ``kin.solve_feet`` uses the closed-form kernel
+    (``_shift_samples_compiled``), else sample by sample (the reference)."""
+    fast = _shift_samples_compiled(kin, q_start, q_end, centres, profile)
+    if fast is not None:
+        return fast
     p0, r0 = kin.base(q_start)
     p1, r1 = kin.base(q_end)
     w = log_so3(r0.T @ r1)
@@ -310,6 +313,68 @@ def _shift_samples(
         qs.append(q.copy())
         coms.append(kin.com(q))
     return qs, np.array(coms)
+
+
+def _leg_kernel_params(
+    kin: CrawlKinematics, legs: tuple[str, ...]
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The closed-form parameter rows (k, PARAMS) and q indices (k, 3) of ``legs`` as
+    ``CrawlKinematics.solve_feet`` packs them for ``robots.ik_kernels``; None when it does not
+    use that kernel (numba off or missing, a planar robot, a leg without a closed form)."""
+    chains = [kin.chains[leg] for leg in legs]
+    if not legs or kin.planar or not all(ch.closed_form for ch in chains):
+        return None
+    if ik_kernels() is None:
+        return None
+    qidx = np.zeros((len(legs), 3), dtype=np.int64)
+    for k, ch in enumerate(chains):
+        qidx[k, : ch.n] = ch.q_index
+    params = np.array([ch.closed_form_params() for ch in chains], dtype=float)
+    return params, qidx
+
+
+def _shift_samples_compiled(
+    kin: CrawlKinematics,
+    q_start: np.ndarray,
+    q_end: np.ndarray,
+    centres: dict[str, np.ndarray],
+    profile: np.ndarray,
+) -> tuple[list[np.ndarray], np.ndarray] | None:
+    """``_shift_samples`` with the IK, the limits and the jumps of every sample in one call of
+    ``motion_kernels.shift_samples`` (the base poses and the CoMs here, as there); None when
+    the kernel does not apply (``_leg_kernel_params``)."""
+    packed = _leg_kernel_params(kin, tuple(centres))
+    if packed is None or len(profile) == 0:
+        return None
+    from planner.crawl import motion_kernels as mk
+
+    p0, r0 = kin.base(q_start)
+    p1, r1 = kin.base(q_end)
+    w = log_so3(r0.T @ r1)
+    n = len(profile)
+    bases = np.zeros((n, 7))
+    for k, a in enumerate(profile[:-1]):  # the last sample is ``q_end`` itself
+        bases[k, :3] = p0 + a * (p1 - p0)
+        bases[k, 3:] = quat_from_rotation(r0 @ exp_so3(a * w))
+    q0 = np.asarray(q_start, dtype=float)
+    targets = np.array([centres[leg] for leg in centres], dtype=float).reshape(-1, 3)
+    out = np.empty((n, len(q0)))
+    done, fail, value = mk.shift_samples(
+        q0, bases, np.asarray(q_end, dtype=float), targets, packed[0], packed[1], kin.lower,
+        kin.upper, IK_TOL, JOINT_TOL, MAX_JOINT_STEP, out,
+    )  # fmt: skip
+    if fail == mk.MISSES:
+        raise PlanningFailure(
+            f"body shift: a foot leaves its contact or a joint its limits at {profile[done]:.0%} "
+            f"of the shift (IK error {value * 1000:.1f} mm)"
+        )
+    if fail == mk.FLIPS:
+        raise PlanningFailure(
+            f"body shift: a leg's IK flips its branch at {profile[done]:.0%} of the shift (a "
+            f"joint turns {value:.2f} rad in one frame)"
+        )
+    qs = list(out)
+    return qs, np.array([kin.com(q) for q in qs])
 
 
 def _safe_set_margins(hull: np.ndarray, margin: float, coms: np.ndarray) -> np.ndarray:

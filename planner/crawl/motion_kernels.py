@@ -64,3 +64,52 @@ def swing_samples(
         q = out
         qs[i] = out
     return centers.shape[0], OK, 0.0
+
+
+@njit(cache=True)
+def shift_samples(
+    q0: FloatArray,
+    bases: FloatArray,
+    q_end: FloatArray,
+    targets: FloatArray,
+    params: FloatArray,
+    qidx: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    ik_tol: float,
+    joint_tol: float,
+    max_step: float,
+    qs: FloatArray,
+) -> tuple[int, int, float]:
+    """The body shift's configurations into ``qs`` (n, nq): sample ``k`` puts the base at
+    ``bases[k]`` (7: position, quaternion x y z w) on the previous sample's angles (the first
+    on ``q0``'s, the last on ``q_end``'s: ``q_end`` itself) and every leg of ``params`` (k, PARAMS),
+    ``qidx`` on its foot's ``targets`` (k, 3). Returns (samples done, why the next fails:
+    ``OK``; ``MISSES`` a foot misses by more than ``ik_tol`` m or a joint exceeds its limits by
+    more than ``joint_tol`` rad, the value the worst miss; ``FLIPS`` a joint turns more than
+    ``max_step`` rad, the value that turn)."""
+    q = q0.copy()
+    nq = q.shape[0]
+    n = bases.shape[0]
+    for i in range(n):
+        qb = q_end.copy() if i == n - 1 else q.copy()
+        if i < n - 1:
+            for j in range(7):
+                qb[j] = bases[i, j]
+        out, _, err = legs_ik_measured(qb, targets, params, qidx)
+        worst = err[0]
+        for k in range(1, err.shape[0]):
+            worst = max(worst, err[k])
+        limit = -math.inf
+        for j in range(7, nq):
+            limit = max(limit, max(lower[j - 7] - out[j], out[j] - upper[j - 7]))
+        if worst > ik_tol or max(0.0, limit) > joint_tol:
+            return i, MISSES, worst
+        jump = 0.0
+        for j in range(7, nq):
+            jump = max(jump, abs(out[j] - q[j]))
+        if jump > max_step:
+            return i, FLIPS, jump
+        q = out
+        qs[i] = out
+    return n, OK, 0.0

@@ -49,3 +49,48 @@ def test_compiled_swing_loop_equals_the_python_loop(name, monkeypatch):
             np.testing.assert_array_equal(a, b)
         np.testing.assert_array_equal(fast[1], ref[1])
     assert 0 < failures < 24
+
+
+@pytest.mark.parametrize("name", ["solo12", "anymal"])
+def test_compiled_shift_equals_the_python_loop(name, monkeypatch):
+    """``motion._shift_samples`` (every sample's IK in one ``motion_kernels.shift_samples``
+    call) against its sample-by-sample loop, on random base moves and turns, some beyond the
+    legs' reach: the same configurations and CoMs bit for bit, or the same failure."""
+    from planner.crawl.kinematics import quat_from_rotation
+    from planner.crawl.state import PlanningFailure
+    from robots.rotations import exp_so3
+
+    robot = robots.load(name)
+    kin = CrawlKinematics(robot)
+    rng = np.random.default_rng(4)
+    q0 = robot.q_standing.copy()
+    centres = kin.centres(q0)
+    profile = motion.min_jerk(np.arange(1, 16) / 15)
+    outcomes = []
+    for k in range(16):
+        reach = 0.05 if k % 4 else 0.4
+        q1 = q0.copy()
+        q1[:3] += rng.uniform(-reach, reach, 3) * np.array([1.0, 1.0, 0.3])
+        q1[3:7] = quat_from_rotation(exp_so3(rng.uniform(-0.15, 0.15, 3)))
+        sol = kin.solve_feet(q1, centres)
+        q1 = sol.q
+
+        def run():
+            try:
+                return motion._shift_samples(kin, q0, q1, centres, profile)
+            except PlanningFailure as exc:
+                return str(exc)
+
+        fast = run()
+        with monkeypatch.context() as m:
+            m.setattr(motion, "_shift_samples_compiled", lambda *a: None)
+            ref = run()
+        outcomes.append(isinstance(ref, str))
+        if isinstance(ref, str):
+            assert fast == ref
+            continue
+        assert len(fast[0]) == len(ref[0])
+        for a, b in zip(fast[0], ref[0], strict=True):
+            np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(fast[1], ref[1])
+    assert any(outcomes) and not all(outcomes)
