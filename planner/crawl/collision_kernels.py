@@ -9,12 +9,14 @@ by numba (``cache=True``).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numba import njit
 
-from planner.terrain.height_kernels import edge_distance, height
+from planner.terrain import height_kernels
+from planner.terrain.height_kernels import edge_distance, height, sync_cache
 
 FloatArray = Any
 
@@ -185,3 +187,7 @@ def sphere_centres(
             k = local[s]
             for i in range(3):
                 out[q, s, i] = a[k, i] * (1.0 - t[s]) + b[k, i] * t[s]
+
+
+_TERRAIN = Path(height_kernels.__file__).parent
+sync_cache(clearances, (_TERRAIN / "height_kernels.py", _TERRAIN / "kernel_codes.py"))

@@ -10,11 +10,14 @@ that fails. World frame, metres, radians. Compiled on first use and cached on di
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numba import njit
 
+from planner.terrain.height_kernels import sync_cache
+from robots import ik_kernels
 from robots.ik_kernels import legs_ik_measured
 
 FloatArray = Any
@@ -113,3 +116,6 @@ def shift_samples(
         q = out
         qs[i] = out
     return n, OK, 0.0
+
+
+sync_cache(swing_samples, (Path(ik_kernels.__file__),))

@@ -12,7 +12,9 @@ rounding (a few 1e-17 m). Compiled on first use and cached on disk by numba (``c
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 from typing import Any
 
 from numba import njit
@@ -196,3 +198,41 @@ def kind_heights(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: 
     arrays ``x``, ``y`` into ``out``."""
     for i in range(x.shape[0]):
         out[i] = kind_height(code, prm, x[i], y[i])
+
+
+def sync_cache(kernel: Any, sources: tuple[Path, ...]) -> None:
+    """numba's on-disk cache of a kernel checks the kernel's own file, not the files of the
+    kernels and constants it compiles in: drop the cache files of ``kernel``'s module when one
+    of ``sources`` changed since they were written (a marker next to them holds the digest).
+    Called when a kernel module is imported, before any of its kernels runs; does nothing when
+    the cache folder cannot be told or written."""
+    try:
+        folder = Path(kernel._cache._cache_path)
+        stem = Path(kernel.py_func.__code__.co_filename).stem
+    except Exception:
+        return
+    h = hashlib.sha1()
+    for path in sources:
+        try:
+            h.update(path.read_bytes())
+        except OSError:
+            pass
+        h.update(b"\0")
+    digest = h.hexdigest()
+    marker = folder / f"{stem}.sources.sha1"
+    try:
+        if marker.read_text().strip() == digest:
+            return
+    except OSError:
+        pass
+    try:
+        for pattern in (f"{stem}.*.nbi", f"{stem}.*.nbc"):
+            for f in folder.glob(pattern):
+                f.unlink(missing_ok=True)
+        folder.mkdir(parents=True, exist_ok=True)
+        marker.write_text(digest + "\n")
+    except OSError:
+        return
+
+
+sync_cache(height, (Path(__file__).with_name("kernel_codes.py"),))

@@ -75,7 +75,7 @@ def test_compiled_shift_equals_the_python_loop(name, monkeypatch):
         sol = kin.solve_feet(q1, centres)
         q1 = sol.q
 
-        def run():
+        def run(q1=q1):
             try:
                 return motion._shift_samples(kin, q0, q1, centres, profile)
             except PlanningFailure as exc:
