@@ -22,61 +22,6 @@ FloatArray = Any
 
 
 @njit(cache=True, inline="always")
-def height_gap(
-    code: int,
-    prm: FloatArray,
-    tblocks: FloatArray,
-    keepouts: FloatArray,
-    cx: float,
-    cy: float,
-    cz: float,
-    r: float,
-    coarse: FloatArray,
-    disc: FloatArray,
-    drop: FloatArray,
-    far_abs: float,
-    far_rel: float,
-) -> float:
-    """``LegCollisions._height_gap`` of one sphere (centre, radius ``r``; m): the centre's
-    height, then the coarse rim ``coarse`` (k, 2) unless far above
-    and away from edges, then the fine rings ``disc`` (k, 2) (their drops ``drop``) unless far
-    above the coarse ones."""
-    # One loop over the centre (j = 0), the coarse rim and the fine rings, so that the terrain
-    # height and the edge distance are each inlined once (numba's compile time).
-    h0 = gap = 0.0
-    hm, fine = -math.inf, math.inf
-    edge = math.nan  # the centre's, found when first needed
-    n_c = coarse.shape[0]
-    for j in range(1 + n_c + disc.shape[0]):
-        k = j - 1 - n_c
-        if j == 0:
-            px, py = cx, cy
-        elif k < 0:
-            px, py = cx + r * coarse[j - 1, 0], cy + r * coarse[j - 1, 1]
-        else:
-            px, py = cx + r * disc[k, 0], cy + r * disc[k, 1]
-        h = height(code, prm, tblocks, px, py)
-        far = False
-        if j == 0:
-            h0 = h
-            gap = cz - r - h0
-            far = not gap <= 2 * far_abs + 1.5 * r
-        elif k < 0:
-            hm = max(hm, h)
-            if j == n_c:
-                gap = cz - r - max(h0, hm)
-                far = not gap <= far_abs + far_rel * r
-        else:
-            fine = min(fine, cz - r * drop[k] - h)
-        if far:
-            if math.isnan(edge):
-                edge = edge_distance(code, prm, tblocks, keepouts, cx, cy)
-            if not edge <= r:
-                return gap
-    return min(gap, fine)
-
-
-@njit(cache=True, inline="always")
 def _box(
     px: float, py: float, pz: float, x0: float, y0: float, x1: float, y1: float, top: float
 ) -> float:
@@ -121,8 +66,11 @@ def clearances(
     """Every sphere's clearance (m) into ``best`` (n_q, m) and what it is against into
     ``against`` (0 the terrain, k > 0 block k - 1, k < 0 keep-out -k - 1): sphere centres ``c``
     (n_q, m, 3), radii ``r`` and slivers ``sliver`` (m,), stance allowances ``allow``
-    (n_q, m); the spheres ``skip`` (m,) (stance feet) are checked against keep-outs only."""
+    (n_q, m); the spheres ``skip`` (m,) (stance feet) are checked against keep-outs only; the
+    terrain under each sphere sampled at the unit-disc offsets ``coarse`` (k, 2), then
+    ``disc`` (k, 2) with their drops ``drop`` (k,), as ``LegCollisions._height_gap`` does."""
     n_q, m = c.shape[0], c.shape[1]
+    n_c, n_f = coarse.shape[0], disc.shape[0]
     for q in range(n_q):
         for i in range(m):
             px, py, pz = c[q, i, 0], c[q, i, 1], c[q, i, 2]
@@ -131,8 +79,45 @@ def clearances(
             if skip[i]:
                 b = math.inf
             else:
-                gap = height_gap(code, prm, tblocks, keepouts, px, py, pz, ri, coarse,
-                                 disc, drop, far_abs, far_rel)  # fmt: skip
+                # ``LegCollisions._height_gap``: the centre's height, then the coarse rim
+                # unless far above and away from edges, then the fine rings unless far above
+                # the coarse ones; one loop over the centre (j = 0), the rim and the rings so
+                # that the terrain's height and edge distance are each compiled in once, and
+                # written here rather than in an inlined helper (numba's inlined helpers with
+                # array arguments cost more than the queries on smooth ground)
+                h0 = gap = 0.0
+                hm, fine = -math.inf, math.inf
+                edge = math.nan  # the centre's, found when first needed
+                done = False
+                for j in range(1 + n_c + n_f):
+                    k = j - 1 - n_c
+                    if j == 0:
+                        hx, hy = px, py
+                    elif k < 0:
+                        hx, hy = px + ri * coarse[j - 1, 0], py + ri * coarse[j - 1, 1]
+                    else:
+                        hx, hy = px + ri * disc[k, 0], py + ri * disc[k, 1]
+                    h = height(code, prm, tblocks, hx, hy)
+                    far = False
+                    if j == 0:
+                        h0 = h
+                        gap = pz - ri - h0
+                        far = not gap <= 2 * far_abs + 1.5 * ri
+                    elif k < 0:
+                        hm = max(hm, h)
+                        if j == n_c:
+                            gap = pz - ri - max(h0, hm)
+                            far = not gap <= far_abs + far_rel * ri
+                    else:
+                        fine = min(fine, pz - ri * drop[k] - h)
+                    if far:
+                        if math.isnan(edge):
+                            edge = edge_distance(code, prm, tblocks, keepouts, px, py)
+                        if not edge <= ri:
+                            done = True
+                            break
+                if not done:
+                    gap = min(gap, fine)
                 b = gap - sliver[i] + allow[q, i]
                 for k in range(blocks.shape[0]):
                     d = _box(px, py, pz, blocks[k, 0], blocks[k, 1], blocks[k, 2], blocks[k, 3],
