@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.terrain.packed import packed
 from robots import LEGS, Robot
 from robots.collision import RobotCapsules, robot_capsules
 
@@ -40,6 +41,7 @@ STANCE_TOLERANCE = 0.5  #: foot radii a stance leg's lower shin may dip into the
 _LOWER_SHIN = 2.0  #: foot radii around a stance foot's sphere centre that count as lower shin
 FAR_ABS = 0.01  #: m; a sphere this far above its coarse terrain samples (plus FAR_REL radii)...
 FAR_REL = 0.25  #: ...on smooth or locally flat ground skips the fine footprint sampling
+_KERNELS: list[Any] = []  #: the compiled kernels module once imported (None: numba missing)
 
 
 @dataclass(frozen=True)
@@ -148,6 +150,26 @@ class LegCollisions:
         )
         self._slot = np.searchsorted(caps.joints, caps.joint)  # capsule -> its joint's slot
         self._selections: dict[tuple[frozenset[str], bool], _Selection] = {}
+        self._packed = packed(terrain)
+
+    def _kernels(self) -> Any:
+        """``planner.crawl.collision_kernels`` (numba, compiled on first use) when the terrain
+        is packed (``planner.terrain.packed``); None when it is not, when numba is off
+        (``CRAWLSTANCE_NUMBA=off``) or missing: the numpy path then answers."""
+        if self._packed is None:
+            return None
+        from stability._numba.loader import mode
+
+        if mode() == "off":
+            return None
+        if not _KERNELS:
+            kern: Any = None
+            try:
+                from planner.crawl import collision_kernels as kern
+            except ImportError:
+                pass
+            _KERNELS.append(kern)
+        return _KERNELS[0]
 
     # ----------------------------------------------------------------------------------------
     def sample_spheres(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -208,6 +230,32 @@ class LegCollisions:
             d = c[:, mine] - fc[:, None, :]
             near = np.sqrt(np.einsum("qmi,qmi->qm", d, d)) <= _LOWER_SHIN * rf[mine] + r[:, mine]
             allow[:, mine] = np.where(near, STANCE_TOLERANCE * rf[mine], 0.0)
+        kern = self._kernels()
+        pk = self._packed
+        if kern is not None and pk is not None:
+            best = np.empty((n_q, m))
+            against = np.empty((n_q, m), dtype=np.int64)
+            kern.clearances(
+                pk.code, pk.prm, pk.blocks, self.blocks, self.keepouts, np.ascontiguousarray(c),
+                self._r[idx], sliver, allow, skip_terrain, self._coarse[1:], self._disc[1:],
+                self._drop[1:], FAR_ABS, FAR_REL, best, against,
+            )  # fmt: skip
+        else:
+            best, against = self._clearances_numpy(c, r, sliver, allow, skip_terrain)
+        return self._reports(sel, c, best, against)
+
+    def _clearances_numpy(
+        self,
+        c: np.ndarray,
+        r: np.ndarray,
+        sliver: np.ndarray,
+        allow: np.ndarray,
+        skip_terrain: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The clearance (m) of every sphere (n_q, m) and what it is against (0 the terrain,
+        k > 0 block k - 1, k < 0 keep-out -k - 1): the numpy reference of
+        ``collision_kernels.clearances``."""
+        n_q, m = allow.shape
         # The feet standing on the terrain are not checked against it: no terrain query.
         gap = np.full((n_q, m), math.inf)
         ask = ~skip_terrain
@@ -229,6 +277,13 @@ class LegCollisions:
             better = d < best
             best = np.where(better, d, best)
             against = np.where(better, -(k + 1), against)
+        return best, against
+
+    def _reports(
+        self, sel: _Selection, c: np.ndarray, best: np.ndarray, against: np.ndarray
+    ) -> list[CollisionReport]:
+        """One report per configuration from the sphere clearances ``best`` (n_q, m)."""
+        n_q = len(best)
         # Per capsule: its spheres are contiguous (sorted by capsule), one reduction each.
         per = sel.per_name_rows(np.minimum.reduceat(best, sel.starts, axis=1))
         worst = np.argmin(best, axis=1)
@@ -302,10 +357,14 @@ class LegCollisions:
                 feet[lg][k] = mf.rotation @ robot.foot_offset[lg] + mf.translation
         for lg, (slot, local) in held.items():
             feet[lg] = np.einsum("qij,j->qi", hom[:, slot, :3, :3], local) + hom[:, slot, :3, 3]
+        kern = self._kernels()
+        if kern is not None:
+            out = np.empty((n_q, len(sel.local), 3))
+            kern.sphere_centres(hom, sel.slot, sel.a_local, sel.b_local, sel.local, sel.t, out)
+            return out, feet
         per_cap = hom[:, sel.slot]  # (n_q, capsules, 4, 4)
         rot, pos = per_cap[:, :, :3, :3], per_cap[:, :, :3, 3]
-        a = np.einsum("qnij,nj->qni", rot, sel.a_local) + pos
-        b = np.einsum("qnij,nj->qni", rot, sel.b_local) + pos
+        a, b = _placed(rot, pos, sel.a_local), _placed(rot, pos, sel.b_local)
         t = sel.t[None, :, None]
         return a[:, sel.local] * (1.0 - t) + b[:, sel.local] * t, feet
 
@@ -442,6 +501,14 @@ class _Selection:
         for name, v in zip(self.names, values.tolist(), strict=True):
             out[name] = min(out.get(name, math.inf), v)
         return out
+
+
+def _placed(rot: np.ndarray, pos: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """``rot @ local + pos`` for rotations (n_q, n, 3, 3), positions (n_q, n, 3) and points
+    (n, 3), the products summed in column order (as ``collision_kernels.sphere_centres``;
+    ``einsum``'s order depends on the CPU's vector width)."""
+    x, y, z = local[:, None, 0], local[:, None, 1], local[:, None, 2]
+    return rot[..., 0] * x + rot[..., 1] * y + rot[..., 2] * z + pos
 
 
 def _box_distance(
