@@ -11,6 +11,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	$(BIN)/python -m stability._numba.warm
+	$(BIN)/python -m planner.warm
 	touch $(STAMP)
 
 # The main job on a built-in default (see README).
