@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.crawl.kinematics import StepReach
 from planner.terrain import FrictionMap, Terrain
 
 #: rejection reasons, in the order they are tested (a spot counts once, for the first)
@@ -158,7 +159,7 @@ def search_footholds(
         return FootholdSearch([], rejected, 0)
     gap_depth = opt.gap_depth if opt.gap_depth is not None else 0.25 * leg_length
     gap_span = opt.gap_span if opt.gap_span is not None else 1.0 * leg_length
-    grid = _grid(terrain, xy, step, 2.0 * edge_r + step)
+    grid, highest = grid_and_highest(terrain, xy, step, 2.0 * edge_r + step, gap_span)
     ii, jj = grid.index(xy)
     with np.errstate(invalid="ignore"):
         h, n = terrain.surface(xy[:, 0], xy[:, 1])
@@ -171,7 +172,7 @@ def search_footholds(
     unknown |= unknown_near | ~_known(terrain, xy) | ~np.isfinite(penalty)
     rise = np.tan(np.radians(opt.max_tilt))
     # Only spots lower than the ground around them by the gap depth can be in a gap.
-    low = ~unknown & (h < _highest_around(terrain, xy, gap_span) - gap_depth)
+    low = ~unknown & (h < highest - gap_depth)
     gap = np.zeros(len(xy), dtype=bool)
     if low.any():
         gap[low] = _in_gap(terrain, xy[low], h[low], gap_depth, gap_span, rise, step)
@@ -251,7 +252,10 @@ def _spots(
     radius = opt.search_radius if opt.search_radius is not None else 0.35 * leg_length
     for _ in range(8):
         if sampler is not None:
-            xy = np.asarray(sampler(nominal, step, terrain), dtype=float).reshape(-1, 2)
+            if isinstance(reachable, StepReach):  # it keeps the search radius itself
+                xy = reachable.spots(nominal, step, terrain, within=radius)
+            else:
+                xy = np.asarray(sampler(nominal, step, terrain), dtype=float).reshape(-1, 2)
             xy = xy[np.linalg.norm(xy - nominal, axis=1) <= radius + 1e-12]
         else:
             k = int(np.floor(radius / step + 1e-9))
@@ -265,18 +269,32 @@ def _spots(
     return xy, step
 
 
-def _grid(terrain: Terrain, xy: np.ndarray, step: float, pad: float) -> _Grid:
-    """Heights on the lattice of the spots, over their bounding box widened by ``pad``."""
+def grid_and_highest(
+    terrain: Terrain, xy: np.ndarray, step: float, pad: float, gap_pad: float
+) -> tuple[_Grid, float]:
+    """Heights on the lattice of the spots, over their bounding box widened by ``pad`` (m),
+    and the highest known ground (m) on a coarse lattice over that box widened by
+    ``gap_pad`` (m), from one call of the terrain's (pointwise) height."""
     origin = xy[0]
     k = np.rint((xy - origin) / step).astype(int)
     p = int(np.ceil(pad / step))
     lo, hi = k.min(axis=0) - p, k.max(axis=0) + p
-    gi = np.arange(lo[0], hi[0] + 1)
-    gj = np.arange(lo[1], hi[1] + 1)
-    gx, gy = np.meshgrid(origin[0] + gi * step, origin[1] + gj * step, indexing="ij")
+    ax = origin[0] + np.arange(lo[0], hi[0] + 1) * step
+    ay = origin[1] + np.arange(lo[1], hi[1] + 1) * step
+    # the coarse lattice of the gap test (a spot this much below its highest point may be in a gap)
+    clo, chi = xy.min(axis=0) - gap_pad, xy.max(axis=0) + gap_pad
+    cn = np.maximum(2, np.ceil((chi - clo) / max(0.1 * gap_pad, 0.02)).astype(int) + 1)
+    cx, cy = np.linspace(clo[0], chi[0], cn[0]), np.linspace(clo[1], chi[1], cn[1])
+    nf = len(ax) * len(ay)
+    px = np.concatenate((np.repeat(ax, len(ay)), np.tile(cx, len(cy))))
+    py = np.concatenate((np.tile(ay, len(ax)), np.repeat(cy, len(cx))))
     with np.errstate(invalid="ignore"):
-        hh = np.asarray(terrain.height(gx, gy), dtype=float).reshape(gx.shape)
-    return _Grid(origin, step, hh, int(-lo[0]), int(-lo[1]))
+        hh = np.asarray(terrain.height(px, py), dtype=float).reshape(-1)
+    coarse = hh[nf:]
+    known = np.isfinite(coarse).any()
+    highest = float(np.nanmax(coarse, initial=-np.inf)) if known else -np.inf
+    grid = _Grid(origin, step, hh[:nf].reshape(len(ax), len(ay)), int(-lo[0]), int(-lo[1]))
+    return grid, highest
 
 
 def _roughness(
@@ -291,7 +309,7 @@ def _roughness(
     """Largest departure (m) of the terrain from each spot's tangent plane within ``edge_r``
     (``rough``) and within ``(edge_r, 2 edge_r]`` (``rough_far``), and whether unknown ground
     lies within ``edge_r`` (where the foot would rest on it)."""
-    base = np.column_stack(grid.index(xy))
+    base = np.column_stack((ii, jj))
     node = grid.origin + (base - [grid.i0, grid.j0]) * grid.step
     dx0, dy0 = (node - xy).T  # the spot's offset from its lattice node (planar spots)
     cells = ring_cells(edge_r, grid.step)
@@ -410,16 +428,6 @@ def footholds_kernels() -> Any:
     return _KERNELS[0]
 
 
-def _highest_around(terrain: Terrain, xy: np.ndarray, pad: float) -> float:
-    """The highest known ground (m) on a coarse lattice over the spots' box widened by ``pad``."""
-    lo, hi = xy.min(axis=0) - pad, xy.max(axis=0) + pad
-    n = np.maximum(2, np.ceil((hi - lo) / max(0.1 * pad, 0.02)).astype(int) + 1)
-    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], n[0]), np.linspace(lo[1], hi[1], n[1]))
-    with np.errstate(invalid="ignore"):
-        hh = np.asarray(terrain.height(gx, gy), dtype=float)
-    return float(np.nanmax(hh, initial=-np.inf)) if np.isfinite(hh).any() else -np.inf
-
-
 def _in_gap(
     terrain: Terrain,
     xy: np.ndarray,
@@ -496,14 +504,11 @@ def _reachable_best(
             else:
                 rejected["unreachable"] += 1
         chosen = np.array(picked, dtype=int)
+    # One gather per field (rows of fresh arrays, Python floats) instead of one per candidate.
+    p_c, n_c = pts[chosen], n[chosen]
+    mu_c, cost_c, rough_c = mu[chosen].tolist(), cost[chosen].tolist(), rough[chosen].tolist()
+    cols = {k: v[chosen].tolist() for k, v in terms.items()}
     return [
-        Foothold(
-            pts[i].copy(),
-            n[i].copy(),
-            float(mu[i]),
-            float(cost[i]),
-            float(rough[i]),
-            {k: float(v[i]) for k, v in terms.items()},
-        )
-        for i in chosen
+        Foothold(p_c[a], n_c[a], mu_c[a], cost_c[a], rough_c[a], {k: v[a] for k, v in cols.items()})
+        for a in range(len(chosen))
     ]

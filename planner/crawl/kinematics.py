@@ -490,8 +490,11 @@ class StepReach:
         dz = max(0.0, float(self.hip[2]) - ground - 0.15 * self.hi)
         return float(np.sqrt(max(self.hi**2 - dz**2, 0.0)))
 
-    def spots(self, anchor_xy: np.ndarray, step: float, terrain: Terrain) -> np.ndarray:
-        """Ground points (m, 2) to try, ``step`` m apart, on a lattice through ``anchor_xy``."""
+    def spots(
+        self, anchor_xy: np.ndarray, step: float, terrain: Terrain, within: float | None = None
+    ) -> np.ndarray:
+        """Ground points (m, 2) to try, ``step`` m apart, on a lattice through ``anchor_xy``;
+        with ``within`` (m), only those within it of ``anchor_xy`` (the search radius)."""
         anchor = np.asarray(anchor_xy, dtype=float).reshape(2)
         centre = self.hip[:2]
         # The ground level: the highest of the foot's own ground and the ground under the
@@ -500,11 +503,7 @@ class StepReach:
             zs = np.asarray(terrain.height([anchor[0], centre[0]], [anchor[1], centre[1]]))
         r = self.horizontal_reach(max([self.ground, *zs[np.isfinite(zs)].tolist()]))
         if self.plane is None:
-            k = int(np.ceil((r + float(np.linalg.norm(centre - anchor))) / step))
-            g = np.arange(-k, k + 1) * step
-            gx, gy = np.meshgrid(g, g, indexing="ij")
-            xy = anchor + np.column_stack((gx.ravel(), gy.ravel()))
-            return xy[np.linalg.norm(xy - centre, axis=1) <= r]
+            return self._disc_spots(anchor, centre, r, step, within)
         nu, _ = self.plane
         nxy = nu[:2]
         if float(nxy @ nxy) < 1e-6:
@@ -516,6 +515,38 @@ class StepReach:
         xy = a0 + np.arange(k0, k1 + 1)[:, None] * step * u
         xy = self.onto_plane(xy, terrain)
         return xy[np.linalg.norm(xy - centre, axis=1) <= r]
+
+    @staticmethod
+    def _disc_spots(
+        anchor: np.ndarray, centre: np.ndarray, r: float, step: float, within: float | None
+    ) -> np.ndarray:
+        """The lattice nodes ``anchor + step (i, j)`` within ``r`` of ``centre`` (and within
+        ``within`` of ``anchor``), ordered by i then j. Only the rows and columns that can hold
+        such a node are made: a node one step or more outside a disc's bounding box lies
+        farther than that step (>> the 1e-15 m rounding of the distances) from its centre, so
+        each node kept is one the full square ``|i|, |j| <= ceil((r + |centre - anchor|) /
+        step)`` keeps, with the same coordinates (``anchor + i * step``) in the same order."""
+        k = int(np.ceil((r + float(np.linalg.norm(centre - anchor))) / step))
+        lo, hi = [-k, -k], [k, k]
+        for a in range(2):
+            c = (float(centre[a]) - float(anchor[a])) / step
+            lo[a] = max(lo[a], int(np.floor(c - r / step)) - 1)
+            hi[a] = min(hi[a], int(np.ceil(c + r / step)) + 1)
+            if within is not None:
+                kw = int(np.floor(within / step)) + 1
+                lo[a], hi[a] = max(lo[a], -kw), min(hi[a], kw)
+        if hi[0] < lo[0] or hi[1] < lo[1]:
+            return np.zeros((0, 2))
+        gi = np.arange(lo[0], hi[0] + 1) * step
+        gj = np.arange(lo[1], hi[1] + 1) * step
+        off = np.empty((len(gi) * len(gj), 2))
+        off[:, 0] = np.repeat(gi, len(gj))
+        off[:, 1] = np.tile(gj, len(gi))
+        xy = anchor + off
+        keep = np.linalg.norm(xy - centre, axis=1) <= r
+        if within is not None:
+            keep &= np.linalg.norm(xy - anchor, axis=1) <= within + 1e-12
+        return xy[keep]
 
     def onto_plane(self, xy: np.ndarray, terrain: Terrain, iterations: int = 6) -> np.ndarray:
         """Ground points moved across the plane until the foot sphere centre resting there
