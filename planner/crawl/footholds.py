@@ -274,27 +274,46 @@ def grid_and_highest(
 ) -> tuple[_Grid, float]:
     """Heights on the lattice of the spots, over their bounding box widened by ``pad`` (m),
     and the highest known ground (m) on a coarse lattice over that box widened by
-    ``gap_pad`` (m), from one call of the terrain's (pointwise) height."""
-    origin = xy[0]
-    k = np.rint((xy - origin) / step).astype(int)
+    ``gap_pad`` (m) (a spot this much lower may be in a gap), from one call of the
+    terrain's (pointwise) height. The points come from ``grid_points_numpy`` or its compiled
+    twin (``footholds_kernels.grid_points``, the same floats)."""
     p = int(np.ceil(pad / step))
-    lo, hi = k.min(axis=0) - p, k.max(axis=0) + p
-    ax = origin[0] + np.arange(lo[0], hi[0] + 1) * step
-    ay = origin[1] + np.arange(lo[1], hi[1] + 1) * step
-    # the coarse lattice of the gap test (a spot this much below its highest point may be in a gap)
-    clo, chi = xy.min(axis=0) - gap_pad, xy.max(axis=0) + gap_pad
-    cn = np.maximum(2, np.ceil((chi - clo) / max(0.1 * gap_pad, 0.02)).astype(int) + 1)
-    cx, cy = np.linspace(clo[0], chi[0], cn[0]), np.linspace(clo[1], chi[1], cn[1])
-    nf = len(ax) * len(ay)
-    px = np.concatenate((np.repeat(ax, len(ay)), np.tile(cx, len(cy))))
-    py = np.concatenate((np.tile(ay, len(ax)), np.repeat(cy, len(cx))))
+    coarse = max(0.1 * gap_pad, 0.02)
+    k = footholds_kernels()
+    if k is None:
+        px, py, nf0, nf1, i0, j0 = grid_points_numpy(xy, step, p, gap_pad, coarse)
+    else:
+        px, py, nf0, nf1, i0, j0 = k.grid_points(
+            np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]), step, p,
+            float(gap_pad), coarse,
+        )  # fmt: skip
     with np.errstate(invalid="ignore"):
         hh = np.asarray(terrain.height(px, py), dtype=float).reshape(-1)
-    coarse = hh[nf:]
-    known = np.isfinite(coarse).any()
-    highest = float(np.nanmax(coarse, initial=-np.inf)) if known else -np.inf
-    grid = _Grid(origin, step, hh[:nf].reshape(len(ax), len(ay)), int(-lo[0]), int(-lo[1]))
-    return grid, highest
+    nf = nf0 * nf1
+    low = hh[nf:]
+    known = np.isfinite(low).any()
+    highest = float(np.nanmax(low, initial=-np.inf)) if known else -np.inf
+    return _Grid(xy[0], step, hh[:nf].reshape(nf0, nf1), int(i0), int(j0)), highest
+
+
+def grid_points_numpy(
+    xy: np.ndarray, step: float, pad: int, gap_pad: float, coarse: float
+) -> tuple[np.ndarray, np.ndarray, int, int, int, int]:
+    """The points (x, y arrays, m) of ``grid_and_highest``: the lattice through ``xy[0]``
+    (``step`` m) over the spots' box widened by ``pad`` steps (row by row), then a coarse
+    lattice about ``coarse`` m apart over the box widened by ``gap_pad`` m; the fine
+    lattice's shape and the index of ``xy[0]`` in it. The reference of the compiled one."""
+    origin = xy[0]
+    k = np.rint((xy - origin) / step).astype(int)
+    lo, hi = k.min(axis=0) - pad, k.max(axis=0) + pad
+    ax = origin[0] + np.arange(lo[0], hi[0] + 1) * step
+    ay = origin[1] + np.arange(lo[1], hi[1] + 1) * step
+    clo, chi = xy.min(axis=0) - gap_pad, xy.max(axis=0) + gap_pad
+    cn = np.maximum(2, np.ceil((chi - clo) / coarse).astype(int) + 1)
+    cx, cy = np.linspace(clo[0], chi[0], cn[0]), np.linspace(clo[1], chi[1], cn[1])
+    px = np.concatenate((np.repeat(ax, len(ay)), np.tile(cx, len(cy))))
+    py = np.concatenate((np.tile(ay, len(ax)), np.repeat(cy, len(cx))))
+    return px, py, len(ax), len(ay), int(-lo[0]), int(-lo[1])
 
 
 def _roughness(

@@ -87,3 +87,44 @@ def roughness(
         rough[s] = r_in
         far[s] = r_out
         unknown[s] = unk
+
+
+@njit(cache=True)
+def grid_points(
+    x: FloatArray, y: FloatArray, step: float, pad: int, gap_pad: float, coarse: float
+) -> tuple[FloatArray, FloatArray, int, int, int, int]:
+    """The points whose heights ``planner.crawl.footholds.grid_and_highest`` asks for, as its
+    numpy path makes them (the same floats, in the same order): the lattice through spot 0
+    (``step`` m) over the spots' box widened by ``pad`` steps, row by row, then the coarse
+    lattice (``numpy.linspace``'s arithmetic, about ``coarse`` m apart) over the box widened
+    by ``gap_pad`` m. Also the fine lattice's shape and the index of spot 0 in it."""
+    ox, oy = x[0], y[0]
+    kmin0, kmax0, kmin1, kmax1 = 0, 0, 0, 0
+    xmin, xmax, ymin, ymax = x[0], x[0], y[0], y[0]
+    for s in range(x.shape[0]):
+        k0 = int(np.rint((x[s] - ox) / step))
+        k1 = int(np.rint((y[s] - oy) / step))
+        kmin0, kmax0 = min(kmin0, k0), max(kmax0, k0)
+        kmin1, kmax1 = min(kmin1, k1), max(kmax1, k1)
+        xmin, xmax = min(xmin, x[s]), max(xmax, x[s])
+        ymin, ymax = min(ymin, y[s]), max(ymax, y[s])
+    lo0, hi0, lo1, hi1 = kmin0 - pad, kmax0 + pad, kmin1 - pad, kmax1 + pad
+    nf0, nf1 = hi0 - lo0 + 1, hi1 - lo1 + 1
+    clo0, chi0, clo1, chi1 = xmin - gap_pad, xmax + gap_pad, ymin - gap_pad, ymax + gap_pad
+    nc0 = max(2, int(np.ceil((chi0 - clo0) / coarse)) + 1)
+    nc1 = max(2, int(np.ceil((chi1 - clo1) / coarse)) + 1)
+    nf = nf0 * nf1
+    px = np.empty(nf + nc0 * nc1)
+    py = np.empty(nf + nc0 * nc1)
+    for a in range(nf0):
+        vx = ox + (lo0 + a) * step
+        for b in range(nf1):
+            px[a * nf1 + b] = vx
+            py[a * nf1 + b] = oy + (lo1 + b) * step
+    d0, d1 = (chi0 - clo0) / (nc0 - 1), (chi1 - clo1) / (nc1 - 1)
+    for b in range(nc1):
+        vy = chi1 if b == nc1 - 1 else b * d1 + clo1
+        for a in range(nc0):
+            px[nf + b * nc0 + a] = chi0 if a == nc0 - 1 else a * d0 + clo0
+            py[nf + b * nc0 + a] = vy
+    return px, py, nf0, nf1, -lo0, -lo1
