@@ -252,11 +252,12 @@ def _spots(
     radius = opt.search_radius if opt.search_radius is not None else 0.35 * leg_length
     for _ in range(8):
         if sampler is not None:
-            if isinstance(reachable, StepReach):  # it keeps the search radius itself
+            if isinstance(reachable, StepReach) and reachable.plane is None:
+                # it keeps the search radius itself (the same test as below)
                 xy = reachable.spots(nominal, step, terrain, within=radius)
             else:
                 xy = np.asarray(sampler(nominal, step, terrain), dtype=float).reshape(-1, 2)
-            xy = xy[np.linalg.norm(xy - nominal, axis=1) <= radius + 1e-12]
+                xy = xy[np.linalg.norm(xy - nominal, axis=1) <= radius + 1e-12]
         else:
             k = int(np.floor(radius / step + 1e-9))
             g = np.arange(-k, k + 1) * step

@@ -128,3 +128,33 @@ def grid_points(
             px[nf + b * nc0 + a] = chi0 if a == nc0 - 1 else a * d0 + clo0
             py[nf + b * nc0 + a] = vy
     return px, py, nf0, nf1, -lo0, -lo1
+
+
+@njit(cache=True)
+def disc_spots(
+    ax: float, ay: float, cx: float, cy: float, r: float, step: float, within: float, k: int
+) -> FloatArray:
+    """``planner.crawl.kinematics.StepReach.disc_spots_numpy``'s nodes (the same floats in the
+    same order, (m, 2)): ``(ax, ay) + step (i, j)``, ``|i|, |j| <= k``, within ``r`` of
+    ``(cx, cy)`` and within ``within`` of ``(ax, ay)`` (m; the distances as
+    ``numpy.linalg.norm`` adds them)."""
+    kw = int(np.floor(within / step)) + 1
+    c0, c1 = (cx - ax) / step, (cy - ay) / step
+    lo0 = max(-k, int(np.floor(c0 - r / step)) - 1, -kw)
+    hi0 = min(k, int(np.ceil(c0 + r / step)) + 1, kw)
+    lo1 = max(-k, int(np.floor(c1 - r / step)) - 1, -kw)
+    hi1 = min(k, int(np.ceil(c1 + r / step)) + 1, kw)
+    out = np.empty((max(hi0 - lo0 + 1, 0) * max(hi1 - lo1 + 1, 0), 2))
+    m = 0
+    lim = within + 1e-12
+    for i in range(lo0, hi0 + 1):
+        x = ax + i * step
+        ex, dx = x - ax, x - cx
+        for j in range(lo1, hi1 + 1):
+            y = ay + j * step
+            ey, dy = y - ay, y - cy
+            if math.sqrt(dx * dx + dy * dy) <= r and math.sqrt(ex * ex + ey * ey) <= lim:
+                out[m, 0] = x
+                out[m, 1] = y
+                m += 1
+    return out[:m]

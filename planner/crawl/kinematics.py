@@ -503,7 +503,16 @@ class StepReach:
             zs = np.asarray(terrain.height([anchor[0], centre[0]], [anchor[1], centre[1]]))
         r = self.horizontal_reach(max([self.ground, *zs[np.isfinite(zs)].tolist()]))
         if self.plane is None:
-            return self._disc_spots(anchor, centre, r, step, within)
+            if within is None:
+                return self.disc_spots_numpy(anchor, centre, r, step, None)
+            k = spot_kernels()
+            if k is None:
+                return self.disc_spots_numpy(anchor, centre, r, step, within)
+            reach = float(np.linalg.norm(centre - anchor))
+            a0, a1, c0, c1 = float(anchor[0]), float(anchor[1]), float(centre[0]), float(centre[1])
+            return np.asarray(
+                k.disc_spots(a0, a1, c0, c1, r, step, within, int(np.ceil((r + reach) / step)))
+            )
         nu, _ = self.plane
         nxy = nu[:2]
         if float(nxy @ nxy) < 1e-6:
@@ -517,7 +526,7 @@ class StepReach:
         return xy[np.linalg.norm(xy - centre, axis=1) <= r]
 
     @staticmethod
-    def _disc_spots(
+    def disc_spots_numpy(
         anchor: np.ndarray, centre: np.ndarray, r: float, step: float, within: float | None
     ) -> np.ndarray:
         """The lattice nodes ``anchor + step (i, j)`` within ``r`` of ``centre`` (and within
@@ -525,7 +534,8 @@ class StepReach:
         such a node are made: a node one step or more outside a disc's bounding box lies
         farther than that step (>> the 1e-15 m rounding of the distances) from its centre, so
         each node kept is one the full square ``|i|, |j| <= ceil((r + |centre - anchor|) /
-        step)`` keeps, with the same coordinates (``anchor + i * step``) in the same order."""
+        step)`` keeps, with the same coordinates (``anchor + i * step``) in the same order.
+        The reference of the compiled ``planner.crawl.footholds_kernels.disc_spots``."""
         k = int(np.ceil((r + float(np.linalg.norm(centre - anchor))) / step))
         lo, hi = [-k, -k], [k, k]
         for a in range(2):
@@ -567,6 +577,27 @@ class StepReach:
 
 
 _KERNELS: list[Any] = []
+
+
+_SPOT_KERNELS: list[Any] = []
+
+
+def spot_kernels() -> Any:
+    """:mod:`planner.crawl.footholds_kernels` (numba, compiled on first use) for the reach
+    disc's lattice, or None when numba is off (``CRAWLSTANCE_NUMBA=off``) or missing:
+    ``StepReach.disc_spots_numpy`` then answers, the same spots."""
+    from stability._numba.loader import mode
+
+    if mode() == "off":
+        return None
+    if not _SPOT_KERNELS:
+        kern: Any = None
+        try:
+            from planner.crawl import footholds_kernels as kern
+        except ImportError:
+            pass
+        _SPOT_KERNELS.append(kern)
+    return _SPOT_KERNELS[0]
 
 
 def ik_kernels() -> Any:

@@ -9,6 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from planner.crawl import footholds_kernels
 from planner.crawl.kinematics import StepReach
 from planner.terrain import terrain_from_spec
 
@@ -68,3 +69,21 @@ def test_a_radius_edge_node_is_kept_as_before():
     got = reach.spots(anchor, 0.01, terrain, within=0.1)
     assert np.array_equal(got, ref)
     assert np.any(np.isclose(np.linalg.norm(got, axis=1), 0.1))
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    anchor=st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)),
+    off=st.tuples(st.floats(-0.4, 0.4), st.floats(-0.4, 0.4)),
+    r=st.floats(0.0, 0.6),
+    within=st.floats(0.0, 0.4),
+    step=st.sampled_from([0.01, 0.0137, 0.02, 0.031]),
+)
+def test_the_compiled_disc_lattice_is_the_numpy_one(anchor, off, r, within, step):
+    """``CRAWLSTANCE_NUMBA=off`` answers with ``disc_spots_numpy``: the same floats."""
+    a = np.array(anchor)
+    c = a + np.array(off)
+    ref = StepReach.disc_spots_numpy(a, c, r, step, within)
+    k = int(np.ceil((r + float(np.linalg.norm(c - a))) / step))
+    got = footholds_kernels.disc_spots(a[0], a[1], c[0], c[1], r, step, within, k)
+    assert got.shape == ref.shape and np.array_equal(got, ref)
