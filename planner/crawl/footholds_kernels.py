@@ -134,7 +134,7 @@ def grid_points(
 def disc_spots(
     ax: float, ay: float, cx: float, cy: float, r: float, step: float, within: float, k: int
 ) -> FloatArray:
-    """``planner.crawl.kinematics.StepReach.disc_spots_numpy``'s nodes (the same floats in the
+    """``planner.crawl.reach_lattice.disc_spots_numpy``'s nodes (the same floats in the
     same order, (m, 2)): ``(ax, ay) + step (i, j)``, ``|i|, |j| <= k``, within ``r`` of
     ``(cx, cy)`` and within ``within`` of ``(ax, ay)`` (m; the distances as
     ``numpy.linalg.norm`` adds them)."""

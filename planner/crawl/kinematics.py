@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.linalg import _umath_linalg
 
+from planner.crawl.reach_lattice import disc_spots
 from planner.terrain import Terrain
 from robots import LEGS, Robot
 from robots.rotations import exp_so3, quat_xyzw_to_matrix, skew
@@ -503,16 +504,7 @@ class StepReach:
             zs = np.asarray(terrain.height([anchor[0], centre[0]], [anchor[1], centre[1]]))
         r = self.horizontal_reach(max([self.ground, *zs[np.isfinite(zs)].tolist()]))
         if self.plane is None:
-            if within is None:
-                return self.disc_spots_numpy(anchor, centre, r, step, None)
-            k = spot_kernels()
-            if k is None:
-                return self.disc_spots_numpy(anchor, centre, r, step, within)
-            reach = float(np.linalg.norm(centre - anchor))
-            a0, a1, c0, c1 = float(anchor[0]), float(anchor[1]), float(centre[0]), float(centre[1])
-            return np.asarray(
-                k.disc_spots(a0, a1, c0, c1, r, step, within, int(np.ceil((r + reach) / step)))
-            )
+            return disc_spots(anchor, centre, r, step, within)
         nu, _ = self.plane
         nxy = nu[:2]
         if float(nxy @ nxy) < 1e-6:
@@ -524,39 +516,6 @@ class StepReach:
         xy = a0 + np.arange(k0, k1 + 1)[:, None] * step * u
         xy = self.onto_plane(xy, terrain)
         return xy[np.linalg.norm(xy - centre, axis=1) <= r]
-
-    @staticmethod
-    def disc_spots_numpy(
-        anchor: np.ndarray, centre: np.ndarray, r: float, step: float, within: float | None
-    ) -> np.ndarray:
-        """The lattice nodes ``anchor + step (i, j)`` within ``r`` of ``centre`` (and within
-        ``within`` of ``anchor``), ordered by i then j. Only the rows and columns that can hold
-        such a node are made: a node one step or more outside a disc's bounding box lies
-        farther than that step (>> the 1e-15 m rounding of the distances) from its centre, so
-        each node kept is one the full square ``|i|, |j| <= ceil((r + |centre - anchor|) /
-        step)`` keeps, with the same coordinates (``anchor + i * step``) in the same order.
-        The reference of the compiled ``planner.crawl.footholds_kernels.disc_spots``."""
-        k = int(np.ceil((r + float(np.linalg.norm(centre - anchor))) / step))
-        lo, hi = [-k, -k], [k, k]
-        for a in range(2):
-            c = (float(centre[a]) - float(anchor[a])) / step
-            lo[a] = max(lo[a], int(np.floor(c - r / step)) - 1)
-            hi[a] = min(hi[a], int(np.ceil(c + r / step)) + 1)
-            if within is not None:
-                kw = int(np.floor(within / step)) + 1
-                lo[a], hi[a] = max(lo[a], -kw), min(hi[a], kw)
-        if hi[0] < lo[0] or hi[1] < lo[1]:
-            return np.zeros((0, 2))
-        gi = np.arange(lo[0], hi[0] + 1) * step
-        gj = np.arange(lo[1], hi[1] + 1) * step
-        off = np.empty((len(gi) * len(gj), 2))
-        off[:, 0] = np.repeat(gi, len(gj))
-        off[:, 1] = np.tile(gj, len(gi))
-        xy = anchor + off
-        keep = np.linalg.norm(xy - centre, axis=1) <= r
-        if within is not None:
-            keep &= np.linalg.norm(xy - anchor, axis=1) <= within + 1e-12
-        return xy[keep]
 
     def onto_plane(self, xy: np.ndarray, terrain: Terrain, iterations: int = 6) -> np.ndarray:
         """Ground points moved across the plane until the foot sphere centre resting there
@@ -577,27 +536,6 @@ class StepReach:
 
 
 _KERNELS: list[Any] = []
-
-
-_SPOT_KERNELS: list[Any] = []
-
-
-def spot_kernels() -> Any:
-    """:mod:`planner.crawl.footholds_kernels` (numba, compiled on first use) for the reach
-    disc's lattice, or None when numba is off (``CRAWLSTANCE_NUMBA=off``) or missing:
-    ``StepReach.disc_spots_numpy`` then answers, the same spots."""
-    from stability._numba.loader import mode
-
-    if mode() == "off":
-        return None
-    if not _SPOT_KERNELS:
-        kern: Any = None
-        try:
-            from planner.crawl import footholds_kernels as kern
-        except ImportError:
-            pass
-        _SPOT_KERNELS.append(kern)
-    return _SPOT_KERNELS[0]
 
 
 def ik_kernels() -> Any:

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from planner.crawl import footholds_kernels
 from planner.crawl.kinematics import StepReach
+from planner.crawl.reach_lattice import disc_spots_numpy
 from planner.terrain import terrain_from_spec
 
 TERRAINS = {
@@ -83,7 +84,7 @@ def test_the_compiled_disc_lattice_is_the_numpy_one(anchor, off, r, within, step
     """``CRAWLSTANCE_NUMBA=off`` answers with ``disc_spots_numpy``: the same floats."""
     a = np.array(anchor)
     c = a + np.array(off)
-    ref = StepReach.disc_spots_numpy(a, c, r, step, within)
+    ref = disc_spots_numpy(a, c, r, step, within)
     k = int(np.ceil((r + float(np.linalg.norm(c - a))) / step))
     got = footholds_kernels.disc_spots(a[0], a[1], c[0], c[1], r, step, within, k)
     assert got.shape == ref.shape and np.array_equal(got, ref)
