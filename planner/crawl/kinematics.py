@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.linalg import _umath_linalg
 
+from planner.crawl.reach_lattice import disc_spots
 from planner.terrain import Terrain
 from robots import LEGS, Robot
 from robots.rotations import exp_so3, quat_xyzw_to_matrix, skew
@@ -490,8 +491,11 @@ class StepReach:
         dz = max(0.0, float(self.hip[2]) - ground - 0.15 * self.hi)
         return float(np.sqrt(max(self.hi**2 - dz**2, 0.0)))
 
-    def spots(self, anchor_xy: np.ndarray, step: float, terrain: Terrain) -> np.ndarray:
-        """Ground points (m, 2) to try, ``step`` m apart, on a lattice through ``anchor_xy``."""
+    def spots(
+        self, anchor_xy: np.ndarray, step: float, terrain: Terrain, within: float | None = None
+    ) -> np.ndarray:
+        """Ground points (m, 2) to try, ``step`` m apart, on a lattice through ``anchor_xy``;
+        with ``within`` (m), only those within it of ``anchor_xy`` (the search radius)."""
         anchor = np.asarray(anchor_xy, dtype=float).reshape(2)
         centre = self.hip[:2]
         # The ground level: the highest of the foot's own ground and the ground under the
@@ -500,11 +504,7 @@ class StepReach:
             zs = np.asarray(terrain.height([anchor[0], centre[0]], [anchor[1], centre[1]]))
         r = self.horizontal_reach(max([self.ground, *zs[np.isfinite(zs)].tolist()]))
         if self.plane is None:
-            k = int(np.ceil((r + float(np.linalg.norm(centre - anchor))) / step))
-            g = np.arange(-k, k + 1) * step
-            gx, gy = np.meshgrid(g, g, indexing="ij")
-            xy = anchor + np.column_stack((gx.ravel(), gy.ravel()))
-            return xy[np.linalg.norm(xy - centre, axis=1) <= r]
+            return disc_spots(anchor, centre, r, step, within)
         nu, _ = self.plane
         nxy = nu[:2]
         if float(nxy @ nxy) < 1e-6:
