@@ -42,6 +42,8 @@ GOAL_CENTRE_WEIGHT = 16.0
 RIM_SPACING = 0.01  #: m between the terrain samples the rim search compares
 #: m of height between two samples ``RIM_SPACING`` apart that makes a rim (steeper than 63 deg)
 RIM_JUMP = 0.02
+#: strides: the farthest a foot left below a rim steps onto the tread above it (``tread_along``)
+TREAD_REACH = 2.0
 RIM_LIFT_CAP = 0.15  #: leg lengths: the most the nominal body rises over the rims under it
 #: leg lengths: the highest nominal body over the feet plane the rim lift leads to (a leg
 #: stretched further leaves no reach for the swing and the next step: anymal stands at 0.85,
@@ -273,6 +275,12 @@ class RouteTargets:
         self.foothold = foothold or FootholdOptions()
         self._cache: dict[tuple[int, float], tuple[Route, dict, dict]] = {}
         self._goal: dict[int, tuple[Route, dict[str, np.ndarray]]] = {}
+        #: targets onto the next tread for a foot left below a rim (``tread_along``)
+        self.tread_targets = True
+
+    def _edge_radius(self, leg: str) -> float:
+        r = self.foothold.edge_radius
+        return self.nominal.kin.radius[leg] + 0.012 if r is None else r
 
     def reference(self, state: CrawlState) -> float:
         """The reference progress (m of route) of the next step."""
@@ -337,7 +345,12 @@ class RouteTargets:
             along = float(delta @ h)
             target = nominal[leg]
             if along > self.stride:  # never step farther than one stride
-                target = foot + delta - (along - self.stride) * h
+                a = self.stride
+                if self.tread_targets:  # ... unless that leaves the foot below a rim
+                    z = float(state.contacts[leg].position[2])
+                    a = tread_along(self.terrain, foot, z, h, along, self.stride,
+                                    self._edge_radius(leg))  # fmt: skip
+                target = foot + delta - (along - a) * h
             out[leg] = target
         return out, heads
 
@@ -374,6 +387,45 @@ class RouteTargets:
         if n < 1e-6 or n < turn:
             return None
         return rot2(-float(a[2])) @ (d / n)
+
+
+def tread_along(
+    terrain: Terrain,
+    foot: np.ndarray,
+    z: float,
+    h: np.ndarray,
+    along: float,
+    stride: float,
+    edge_r: float,
+) -> float:
+    """How far (m, along the unit heading ``h``) a foot at ``foot`` (xy, height ``z``) steps
+    towards a nominal target ``along`` m ahead (more than one ``stride``): one stride, unless
+    a rim rising above the foot (a jump of more than ``RIM_JUMP`` between samples
+    ``RIM_SPACING`` apart, its top ``RIM_JUMP`` above ``z``) lies on the way and one stride
+    ends short of its tread's usable part (``edge_r`` past the rim): then onto that tread, at
+    the nominal target if it lies on the tread, else at the tread's middle, at most
+    ``TREAD_REACH`` strides. A foot held one stride at a time before a riser keeps its shin on
+    the rim and lets the body walk away from it (docs/planner.md, the staircase map)."""
+    reach = TREAD_REACH * stride
+    s = np.arange(0.0, min(along, reach) + 0.25 * stride + RIM_SPACING, RIM_SPACING)
+    xy = np.asarray(foot, dtype=float)[:2] + s[:, None] * np.asarray(h, dtype=float)[None, :2]
+    zs = np.asarray(terrain.height(xy[:, 0], xy[:, 1]), dtype=float)
+    with np.errstate(invalid="ignore"):
+        rise = (np.diff(zs) > RIM_JUMP) & (zs[1:] > z + RIM_JUMP)
+    k = np.flatnonzero(rise)
+    if not len(k):
+        return stride
+    rim = 0.5 * (s[k[0]] + s[k[0] + 1])
+    lo = rim + edge_r
+    if stride >= lo or lo > reach or along < lo:
+        return stride  # the stride crosses the rim already, or the tread is out of reach
+    tread = zs[k[0] + 1 :]
+    with np.errstate(invalid="ignore"):
+        beyond = np.flatnonzero((np.abs(tread - tread[0]) > RIM_JUMP) | np.isnan(tread))
+    hi = s[k[0] + 1 + beyond[0]] - RIM_SPACING - edge_r if len(beyond) else lo + 0.5 * stride
+    if hi < lo:
+        return stride  # a tread too narrow for the foot
+    return float(min(along if along <= hi else 0.5 * (lo + hi), reach, max(lo, hi)))
 
 
 def goal_stance(
