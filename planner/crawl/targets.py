@@ -44,6 +44,9 @@ RIM_SPACING = 0.01  #: m between the terrain samples the rim search compares
 RIM_JUMP = 0.02
 #: strides: the farthest a foot left below a rim steps onto the tread above it (``tread_along``)
 TREAD_REACH = 2.0
+#: leg lengths: the lowest riser a foot's target is moved onto the tread above for (lower
+#: ones, up to 0.14 L on the benchmark's stairs, the one-stride walk climbs as it is)
+TREAD_RISE = 0.2
 RIM_LIFT_CAP = 0.15  #: leg lengths: the most the nominal body rises over the rims under it
 #: leg lengths: the highest nominal body over the feet plane the rim lift leads to (a leg
 #: stretched further leaves no reach for the swing and the next step: anymal stands at 0.85,
@@ -349,7 +352,8 @@ class RouteTargets:
                 if self.tread_targets:  # ... unless that leaves the foot below a rim
                     z = float(state.contacts[leg].position[2])
                     a = tread_along(self.terrain, foot, z, h, along, self.stride,
-                                    self._edge_radius(leg))  # fmt: skip
+                                    self._edge_radius(leg),
+                                    TREAD_RISE * self.nominal.kin.leg_length)  # fmt: skip
                 target = foot + delta - (along - a) * h
             out[leg] = target
         return out, heads
@@ -397,24 +401,27 @@ def tread_along(
     along: float,
     stride: float,
     edge_r: float,
+    min_rise: float = RIM_JUMP,
 ) -> float:
     """How far (m, along the unit heading ``h``) a foot at ``foot`` (xy, height ``z``) steps
     towards a nominal target ``along`` m ahead (more than one ``stride``): one stride, unless
     a rim rising above the foot (a jump of more than ``RIM_JUMP`` between samples
-    ``RIM_SPACING`` apart, its top ``RIM_JUMP`` above ``z``) lies on the way and one stride
+    ``RIM_SPACING`` apart, its top ``RIM_JUMP`` above ``z``, the first such rim at least
+    ``min_rise`` m above ``z``) lies on the way and one stride
     ends short of its tread's usable part (``edge_r`` past the rim): then onto that tread, at
     the nominal target if it lies on the tread, else at the tread's middle, at most
     ``TREAD_REACH`` strides. A foot held one stride at a time before a riser keeps its shin on
     the rim and lets the body walk away from it (docs/planner.md, the staircase map)."""
     reach = TREAD_REACH * stride
-    s = np.arange(0.0, min(along, reach) + 0.25 * stride + RIM_SPACING, RIM_SPACING)
+    # (a stride past the reach: the far rim of a tread that starts within it)
+    s = np.arange(0.0, min(along, reach + stride) + edge_r + 2.5 * RIM_SPACING, RIM_SPACING)
     xy = np.asarray(foot, dtype=float)[:2] + s[:, None] * np.asarray(h, dtype=float)[None, :2]
     zs = np.asarray(terrain.height(xy[:, 0], xy[:, 1]), dtype=float)
     with np.errstate(invalid="ignore"):
         rise = (np.diff(zs) > RIM_JUMP) & (zs[1:] > z + RIM_JUMP)
     k = np.flatnonzero(rise)
-    if not len(k):
-        return stride
+    if not len(k) or zs[k[0] + 1] - z < min_rise:
+        return stride  # no rim on the way, or the first one too low to matter
     rim = 0.5 * (s[k[0]] + s[k[0] + 1])
     lo = rim + edge_r
     if stride >= lo or lo > reach or along < lo:
@@ -422,7 +429,8 @@ def tread_along(
     tread = zs[k[0] + 1 :]
     with np.errstate(invalid="ignore"):
         beyond = np.flatnonzero((np.abs(tread - tread[0]) > RIM_JUMP) | np.isnan(tread))
-    hi = s[k[0] + 1 + beyond[0]] - RIM_SPACING - edge_r if len(beyond) else lo + 0.5 * stride
+    # (no rim beyond within the samples: the tread reaches past the nominal target or the reach)
+    hi = (s[k[0] + 1 + beyond[0]] - RIM_SPACING if len(beyond) else s[-1]) - edge_r
     if hi < lo:
         return stride  # a tread too narrow for the foot
     return float(min(along if along <= hi else 0.5 * (lo + hi), reach, max(lo, hi)))
