@@ -43,7 +43,7 @@ RIM_SPACING = 0.01  #: m between the terrain samples the rim search compares
 #: m of height between two samples ``RIM_SPACING`` apart that makes a rim (steeper than 63 deg)
 RIM_JUMP = 0.02
 #: strides: the farthest a foot left below a rim steps onto the tread above it (``tread_along``)
-TREAD_REACH = 2.0
+TREAD_REACH = 1.5
 #: leg lengths: the lowest riser a foot's target is moved onto the tread above for (lower
 #: ones, up to 0.14 L on the benchmark's stairs, the one-stride walk climbs as it is)
 TREAD_RISE = 0.2

@@ -270,31 +270,29 @@ def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
             "solo12",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="with the rim-shaped swing (LF now climbs onto tread 1 at step 7: its "
-                "arc from x=0.26, 10-16 cm behind its hip, folded FL_HFE out of its branch at "
-                "s=0.20), the rim lift and the backtracking (15 steps undone): step 30 (was 14), "
-                "the front feet on tread 4 (x=0.92-0.94), LH on tread 1 (x=0.52), RH left on the "
-                "ground at x=0.24 since step 12: its footholds before the first rim put its shin "
-                "3.9 mm into that rim (x=0.37, z=0.11) at touchdown itself, and its target "
-                "(x=0.32-0.37) keeps tread 1 out of its search; at step 30 RH onto tread 1 "
-                "(x=0.44): the pose QP leaves RF out of reach by 4.8-5.7 mm or the CoM 2.4-3.0 mm "
-                "short of the margin; LH: the CoM 0.3-1.2 mm short at mid-swing; LF, RF: no "
-                "foothold on tread 5 (edges, unreachable) (17 s CPU)",
+                reason="with the rim-shaped swing, the rim lift, the backtracking and the tread "
+                "targets (a foot below a 0.2 L riser aims at the tread above, at most 1.5 strides: "
+                "targets.tread_along): step 28 (30 with one-stride targets; 26 with 2 strides), "
+                "the front feet on tread 4 (x=0.94-0.95), LH on tread 1 (x=0.49), RH still on the "
+                "ground at x=0.26 since step 12: its target on tread 1 is out of reach at step 14 "
+                "(x=0.42: 170 spots, 100 on an edge, 70 unreachable, the hip at x=0.16 behind the "
+                "foot, LH at x=0.10 holding the body back), and from step 18 on (x=0.45) the pose "
+                "QP leaves it short by a hair: the CoM 0-5 mm short of the margin at lift-off, "
+                "RH unreachable by 1.7 mm, the joint limits by 0.000-0.004 rad; LH: the CoM 1 mm "
+                "short at mid-swing; LF, RF: no foothold on tread 5 (edges) (14 s CPU)",
             ),
         ),
         pytest.param(
             "a1",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="with the rim lift and the backtracking (13 steps undone; the "
-                "rim-shaped swing changes no step here): step 22, LH left on the ground at "
-                "x=0.205 since step 9 (a lag is capped at one stride, 0.16 m: the leg choice ties "
-                "it with the legs one stride behind) with LF on tread 4 (x=0.90), RH on tread 1 "
-                "(x=0.535): RF's footholds on tread 3 (x=0.79-0.80, short of its target 0.83) "
-                "put its calf 5.8 mm into the tread-3 rim (x=0.69, z=0.31) at touchdown "
-                "itself (the swings hit from s=0.85-0.90 on, the raised arcs exceed the joint "
-                "limits by 0.17 rad at s=0.30); RH: no foothold near (0.70, -0.13), 57 spots on "
-                "an edge; LH: 131 spots unreachable near (0.37, 0.13) (61 s CPU)",
+                reason="with the rim lift, the backtracking and the tread targets (a foot "
+                "below a 0.2 L riser aims at the tread above, at most 1.5 strides: "
+                "targets.tread_along; LH no longer left on the ground: on tread 1 at step 14): "
+                "step 30 (22 with one-stride targets), LF, RF on tread 4 (x=0.94-0.95), LH on "
+                "tread 3 (x=0.80), RH on tread 2 (x=0.665): RH's body shift puts the LH calf "
+                "0.3 mm into the tread-3 rim (x=0.69, z=0.31); LF's swing meets the tread-4 rim "
+                "with its calf at s=0.90; RF: swing joint limits (65 s CPU)",
             ),
         ),
     ],
