@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.crawl.compiled import kernel_module
 from planner.crawl.kinematics import CrawlKinematics, HeldKernel
 from planner.crawl.pose_qp import admm_qp, dense_qp, solve_pose_qp, solve_stacked
 from robots.rotations import log_so3, skew
@@ -466,24 +467,10 @@ def _evaluate(kin: CrawlKinematics, q: np.ndarray, s: ComSample, seed: np.ndarra
     }
 
 
-_POSE_KERNELS: list[Any] = []
-
-
 def pose_kernels() -> Any:
     """:mod:`planner.crawl.body_pose_kernels` (numba, compiled on first use), or None when
     numba is off (``CRAWLSTANCE_NUMBA=off``) or missing: ``_solve_legwise`` then answers."""
-    from stability._numba.loader import mode
-
-    if mode() == "off":
-        return None
-    if not _POSE_KERNELS:
-        kern: Any = None
-        try:
-            from planner.crawl import body_pose_kernels as kern
-        except ImportError:
-            pass
-        _POSE_KERNELS.append(kern)
-    return _POSE_KERNELS[0]
+    return kernel_module("planner.crawl.body_pose_kernels")
 
 
 class _HeldProblem:

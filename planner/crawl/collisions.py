@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.crawl.compiled import kernel_module
 from planner.terrain.packed import packed
 from robots import LEGS, Robot
 from robots.collision import RobotCapsules, robot_capsules
@@ -41,7 +42,6 @@ STANCE_TOLERANCE = 0.5  #: foot radii a stance leg's lower shin may dip into the
 _LOWER_SHIN = 2.0  #: foot radii around a stance foot's sphere centre that count as lower shin
 FAR_ABS = 0.01  #: m; a sphere this far above its coarse terrain samples (plus FAR_REL radii)...
 FAR_REL = 0.25  #: ...on smooth or locally flat ground skips the fine footprint sampling
-_KERNELS: list[Any] = []  #: the compiled kernels module once imported (None: numba missing)
 
 
 @dataclass(frozen=True)
@@ -158,18 +158,7 @@ class LegCollisions:
         (``CRAWLSTANCE_NUMBA=off``) or missing: the numpy path then answers."""
         if self._packed is None:
             return None
-        from stability._numba.loader import mode
-
-        if mode() == "off":
-            return None
-        if not _KERNELS:
-            kern: Any = None
-            try:
-                from planner.crawl import collision_kernels as kern
-            except ImportError:
-                pass
-            _KERNELS.append(kern)
-        return _KERNELS[0]
+        return kernel_module("planner.crawl.collision_kernels")
 
     # ----------------------------------------------------------------------------------------
     def sample_spheres(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.crawl.compiled import kernel_module
 from planner.crawl.kinematics import StepReach
 from planner.terrain import FrictionMap, Terrain
 
@@ -427,25 +428,11 @@ def roughness_numpy(
     return rough, far, unknown
 
 
-_KERNELS: list[Any] = []
-
-
 def footholds_kernels() -> Any:
     """:mod:`planner.crawl.footholds_kernels` (numba, compiled on first use), or None when numba
     is off (``CRAWLSTANCE_NUMBA=off``) or missing: ``roughness_numpy`` then answers, the same
     numbers."""
-    from stability._numba.loader import mode
-
-    if mode() == "off":
-        return None
-    if not _KERNELS:
-        kern: Any = None
-        try:
-            from planner.crawl import footholds_kernels as kern
-        except ImportError:
-            pass
-        _KERNELS.append(kern)
-    return _KERNELS[0]
+    return kernel_module("planner.crawl.footholds_kernels")
 
 
 def _in_gap(

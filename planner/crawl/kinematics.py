@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.linalg import _umath_linalg
 
+from planner.crawl.compiled import kernel_module
 from planner.crawl.reach_lattice import disc_spots
 from planner.terrain import Terrain
 from robots import LEGS, Robot
@@ -535,25 +536,11 @@ class StepReach:
         return out
 
 
-_KERNELS: list[Any] = []
-
-
 def ik_kernels() -> Any:
     """:mod:`robots.ik_kernels` (numba, compiled on first use), or None when numba is off
     (``CRAWLSTANCE_NUMBA=off``) or missing: ``CrawlKinematics.leg_ik_python`` then answers,
     the same numbers."""
-    from stability._numba.loader import mode
-
-    if mode() == "off":
-        return None
-    if not _KERNELS:
-        kern: Any = None
-        try:
-            from robots import ik_kernels as kern
-        except ImportError:
-            pass
-        _KERNELS.append(kern)
-    return _KERNELS[0]
+    return kernel_module("robots.ik_kernels")
 
 
 def _stacked_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:

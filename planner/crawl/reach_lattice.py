@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from planner.crawl.compiled import kernel_module
+
 
 def disc_spots(
     anchor: np.ndarray, centre: np.ndarray, r: float, step: float, within: float | None
@@ -57,22 +59,8 @@ def disc_spots_numpy(
     return xy[keep]
 
 
-_SPOT_KERNELS: list[Any] = []
-
-
 def spot_kernels() -> Any:
     """:mod:`planner.crawl.footholds_kernels` (numba, compiled on first use) for the reach
     disc's lattice, or None when numba is off (``CRAWLSTANCE_NUMBA=off``) or missing:
     ``disc_spots_numpy`` then answers, the same spots."""
-    from stability._numba.loader import mode
-
-    if mode() == "off":
-        return None
-    if not _SPOT_KERNELS:
-        kern: Any = None
-        try:
-            from planner.crawl import footholds_kernels as kern
-        except ImportError:
-            pass
-        _SPOT_KERNELS.append(kern)
-    return _SPOT_KERNELS[0]
+    return kernel_module("planner.crawl.footholds_kernels")
