@@ -181,7 +181,7 @@ def table(rows: list[dict]) -> str:
         med = f"{1000 * statistics.median(r['cpu']):.1f}" if r["cpu"] else "-"
         why = "" if r["status"] == "reached" and r.get("check") == "ok" else r.get("reason", "")
         if why:
-            why = f"step {r['steps']}: {why[:100]}".replace("|", "/")
+            why = f"after {r['steps']} steps: {why[:100]}".replace("|", "/")
         out.append(
             f"| {r['robot']} (s={r['scale']:.2f}) | {r['map']}: {r['what']} | {r['status']} "
             f"| {r['steps']} | {med} | {r['cpu_total']:.1f} | {r.get('check', '-')} | {why} |"
