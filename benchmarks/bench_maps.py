@@ -170,6 +170,32 @@ def walk(robot_name: str, kind: str, budget: float, folder: Path) -> dict:
     return row
 
 
+def heightmap_cost(names: list[str], folder: Path) -> None:
+    """CPU ms per step (median) of the 1.2 m walk on ``flat`` and on an all-zero height map
+    at 4 cm cells, alternately twice in this process: what a height map alone costs."""
+    heights, xs, _ = build_map("step", 0.0, 0.0)  # a rise of 0: flat
+    path = folder / "zero.npz"
+    np.savez(path, heights=heights, resolution=RES, origin=[xs[0], Y_RANGE[0]])
+    print("| robot | terrain | status | steps | CPU ms / step (median) |\n|---|---|---|---|---|")
+    for name in names:
+        for spec in ("flat", f"heightmap:path={path}") * 2:
+            planner = CrawlPlanner(robots.load(name), terrain_from_spec(spec), CrawlOptions())
+            cpu: list[float] = []
+            last = [time.process_time()]
+
+            def tick(_steps: int, _fraction: float, cpu=cpu, last=last) -> None:
+                now = time.process_time()
+                cpu.append(now - last[0])
+                last[0] = now
+
+            planner.options.progress = tick
+            last[0] = time.process_time()
+            plan = planner.plan((0.0, 0.0), GOAL)
+            kind = spec.split(":")[0]
+            med = 1000 * statistics.median(cpu)
+            print(f"| {name} | {kind} | {plan.status} | {len(plan.steps)} | {med:.1f} |")
+
+
 def table(rows: list[dict]) -> str:
     """The markdown table of ``rows``."""
     out = [
@@ -201,7 +227,14 @@ def main() -> None:
     ap.add_argument("--budget", type=float, default=120.0, help="CPU s per walk")
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--table", nargs="+", help="print the table of these JSON files only")
+    ap.add_argument(
+        "--heightmap-cost", action="store_true", help="flat against an all-zero height map only"
+    )
     args = ap.parse_args()
+    if args.heightmap_cost:
+        with tempfile.TemporaryDirectory() as folder:
+            heightmap_cost(args.robots.split(","), Path(folder))
+        return
     if args.table:
         rows = [r for p in args.table for r in json.loads(Path(p).read_text())]
         print(table(rows))
