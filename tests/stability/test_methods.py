@@ -166,10 +166,62 @@ def test_contains_and_is_feasible_agree_with_independent_solver(cs, seed):
         assert is_feasible(cs, p) == truth, (p, m)
 
 
+def pyramid_lp_margin(cs, xy, edges: int) -> float:
+    """The largest ``t`` with every pyramid-generator weight ``>= t`` holding the CoM at ``xy``
+    (weight 1, the six wrench equations written out), by HiGHS at 1e-10: ``> 0`` strictly
+    inside the polyhedral region, ``< 0`` outside (the cone margin ``is_feasible`` is
+    documented to within about 1e-6 of the weight)."""
+    from scipy.optimize import linprog
+
+    from stability.cones import inscribed_generators
+
+    normals = np.array([c.normal for c in cs], dtype=float)
+    gens = np.asarray(inscribed_generators(normals, np.array([c.mu for c in cs]), edges))
+    cols = [
+        np.concatenate(
+            [gens[i, :, j], np.cross(np.asarray(c.position, dtype=float), gens[i, :, j])]
+        )
+        for i, c in enumerate(cs)
+        for j in range(gens.shape[2])
+    ]
+    a = np.array(cols).T
+    n = a.shape[1]
+    res = linprog(
+        np.r_[np.zeros(n), -1.0],
+        A_ub=np.hstack([-np.eye(n), np.ones((n, 1))]),
+        b_ub=np.zeros(n),
+        A_eq=np.hstack([a, np.zeros((6, 1))]),
+        b_eq=np.array([0.0, 0.0, 1.0, xy[1], -xy[0], 0.0]),
+        bounds=[(None, None)] * n + [(None, 1.0)],
+        method="highs",
+        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
+    )
+    assert res.status == 0, res.message
+    return float(-res.fun)
+
+
+#: A sliver drawn by hypothesis (c2 1e-5 m off c1's line): the point 1.4e-6 m outside the
+#: polygon is 3.2e-7 of the weight outside the pyramids (HiGHS), within is_feasible's tolerance.
+SLIVER = [
+    Contact([0.0, -0.5, 0.0], [0.55274162, 0.51091373, 0.65836454], 0.36227710040138583, "c0"),
+    Contact([-0.2390971, 0.0, 0.27720314], [0.0, 0.0, 1.0], 0.3333333333333333, "c1"),
+    Contact(
+        [-1.51460396e-01, 1.0e-05, 7.91109916e-02],
+        [0.4167938, 0.38634992, 0.82281023],
+        0.7475104175532843,
+        "c2",
+    ),
+]
+
+
 @needs_poly
 @settings(max_examples=15, deadline=None)
 @given(cs=uneven_stances(), seed=st.integers(0, 2**31 - 1), edges=st.sampled_from([4, 8]))
+@example(cs=SLIVER, seed=2**31 - 1, edges=4)
 def test_polyhedral_is_feasible_agrees_with_polyhedral_region(cs, seed, edges):
+    """The region polygon and the point query agree wherever the query's contract promises an
+    answer: more than 1e-6 of the weight from the pyramids' boundary in the independent LP's
+    cone margin (on slivers that is several micrometres of CoM, more than 1e-7 m)."""
     r = feasible_region(cs, method="polyhedral", edges=edges)
     if r.is_empty or len(r.vertices) < 3:
         return
@@ -177,8 +229,13 @@ def test_polyhedral_is_feasible_agrees_with_polyhedral_region(cs, seed, edges):
     lo, hi = r.vertices.min(axis=0) - 0.05, r.vertices.max(axis=0) + 0.05
     pts = rng.uniform(lo, hi, size=(30, 2))
     m = r.margin(pts)
-    for p in pts[np.abs(m) > 1e-7]:
-        assert is_feasible(cs, p, method="polyhedral", edges=edges) == bool(r.contains(p))
+    for p, mp in zip(pts, m, strict=True):
+        t = pyramid_lp_margin(cs, p, edges)
+        if abs(mp) > 1e-7:  # the polygon against the independent LP
+            assert (mp > 0) == (t > 0) or abs(t) <= 1e-6, (p, mp, t)
+        if abs(t) > 1e-6:
+            assert is_feasible(cs, p, method="polyhedral", edges=edges) == (t > 0), (p, mp, t)
+            assert bool(r.contains(p)) == (t > 0), (p, mp, t)
 
 
 def steep_low_friction(k, tilt_deg, mu, az=0.3):
