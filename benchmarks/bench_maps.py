@@ -46,6 +46,7 @@ if not any(Path(x or ".").resolve() == ROOT for x in sys.path):  # PYTHONPATH ma
         sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "planner" / "crawl"))
 
+from _timing import StepClock  # noqa: E402
 from frame_checks import check_frames  # noqa: E402
 
 import robots  # noqa: E402
@@ -133,30 +134,24 @@ def walk(robot_name: str, kind: str, budget: float, folder: Path) -> dict:
     np.savez(path, heights=heights, resolution=RES, origin=[xs[0], Y_RANGE[0]])
     terrain = terrain_from_spec(f"heightmap:path={path}")
     planner = CrawlPlanner(robot, terrain, CrawlOptions(cpu_budget=budget))
-    cpu: list[float] = []
-    last = [time.process_time()]
-
-    def tick(_steps: int, _fraction: float) -> None:
-        now = time.process_time()
-        cpu.append(now - last[0])
-        last[0] = now
-
-    planner.options.progress = tick
+    clock = StepClock()
+    planner.options.progress = clock
     row = {"robot": robot_name, "map": kind, "scale": scale, "what": what}
     old = signal.signal(signal.SIGPROF, _stop)
     signal.setitimer(signal.ITIMER_PROF, budget + GRACE)
-    c0 = time.process_time()
-    last[0] = c0
+    clock.start()
     try:
         plan = planner.plan((0.0, 0.0), GOAL)
     except _OverBudget:
-        row.update(status="stopped", steps=len(cpu), reason=f"over {budget + GRACE:.0f} s CPU")
+        row.update(
+            status="stopped", steps=len(clock.steps), reason=f"over {budget + GRACE:.0f} s CPU"
+        )
         plan = None
     finally:
         signal.setitimer(signal.ITIMER_PROF, 0)
         signal.signal(signal.SIGPROF, old)
-    row["cpu_total"] = time.process_time() - c0
-    row["cpu"] = cpu
+    row["cpu_total"] = clock.total
+    row["cpu"] = clock.steps
     if plan is not None:
         row.update(status=plan.status, steps=len(plan.steps), reason=plan.reason or "")
         row["x_end"] = float(np.mean([f.com[0] for f in plan.frames[-1:]])) if plan.frames else 0
@@ -180,19 +175,12 @@ def heightmap_cost(names: list[str], folder: Path) -> None:
     for name in names:
         for spec in ("flat", f"heightmap:path={path}") * 2:
             planner = CrawlPlanner(robots.load(name), terrain_from_spec(spec), CrawlOptions())
-            cpu: list[float] = []
-            last = [time.process_time()]
-
-            def tick(_steps: int, _fraction: float, cpu=cpu, last=last) -> None:
-                now = time.process_time()
-                cpu.append(now - last[0])
-                last[0] = now
-
-            planner.options.progress = tick
-            last[0] = time.process_time()
+            clock = StepClock()
+            planner.options.progress = clock
+            clock.start()
             plan = planner.plan((0.0, 0.0), GOAL)
             kind = spec.split(":")[0]
-            med = 1000 * statistics.median(cpu)
+            med = 1000 * statistics.median(clock.steps)
             print(f"| {name} | {kind} | {plan.status} | {len(plan.steps)} | {med:.1f} |")
 
 

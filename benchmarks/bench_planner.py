@@ -25,6 +25,8 @@ os.environ.setdefault("CRAWLSTANCE_NUMBA", "sync")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "planner" / "crawl"))
 
+from _timing import StepClock  # noqa: E402
+
 import robots  # noqa: E402
 from planner.crawl import CrawlOptions, CrawlPlanner  # noqa: E402
 from planner.terrain import terrain_from_spec  # noqa: E402
@@ -55,21 +57,13 @@ def run_plan(robot, spec, goal, method="auto", check=False):
     machine), total wall time, and optionally the independent margin recheck."""
     terrain = terrain_from_spec(spec)
     planner = CrawlPlanner(robot, terrain, CrawlOptions(region_method=method))
-    cpu: list[float] = []
-    last = [time.process_time()]
-
-    def tick(_steps: int, _fraction: float) -> None:
-        now = time.process_time()
-        cpu.append(now - last[0])
-        last[0] = now
-
-    planner.options.progress = tick
+    clock = StepClock()
+    planner.options.progress = clock
     t0 = time.perf_counter()
-    c0 = time.process_time()
-    last[0] = c0
+    clock.start()
     plan = planner.plan((0.0, 0.0), goal)
     seconds = time.perf_counter() - t0
-    cpu_total = time.process_time() - c0
+    cpu, cpu_total = clock.steps, clock.total
     steps = [s.seconds for s in plan.steps]
     checked = None
     if check:

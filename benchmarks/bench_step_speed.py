@@ -32,6 +32,8 @@ if not any(Path(x or ".").resolve() == ROOT for x in sys.path):  # PYTHONPATH ma
     except ImportError:
         sys.path.insert(0, str(ROOT))
 
+from _timing import StepClock  # noqa: E402
+
 import robots  # noqa: E402
 from planner.crawl import CrawlOptions, CrawlPlanner  # noqa: E402
 from planner.terrain import terrain_from_spec  # noqa: E402
@@ -60,19 +62,11 @@ def run(robot_name: str, spec: str, goal: tuple[float, float]) -> dict:
     """Plan one walk; CPU seconds per step and the plan's fingerprint."""
     robot = robots.load(robot_name)
     planner = CrawlPlanner(robot, terrain_from_spec(spec), CrawlOptions())
-    cpu: list[float] = []
-    last = [0.0]
-
-    def tick(_steps: int, _fraction: float) -> None:
-        now = time.process_time()
-        cpu.append(now - last[0])
-        last[0] = now
-
-    planner.options.progress = tick
-    c0 = time.process_time()
-    last[0] = c0
+    clock = StepClock()
+    planner.options.progress = clock
+    clock.start()
     plan = planner.plan((0.0, 0.0), goal)
-    total = time.process_time() - c0
+    cpu, total = clock.steps, clock.total
     feet = np.round(np.array([s.foothold for s in plan.steps]).reshape(-1), 4)
     qs = np.round(np.array([f.q for f in plan.frames]).reshape(-1), 4)
     return {
