@@ -13,7 +13,7 @@ robot model), the terrain and the stability module:
 The regions are computed with the exact method; the polygon it returns lies inside the true
 region, so a margin measured on it is a lower bound of the true margin. Four-foot frames are
 first bounded by the hull of exact 3-foot regions (inside the 4-foot region). When an exact
-region takes longer than ``REGION_BUDGET`` (the conic fallback on some curved regions), the
+region takes more than ``REGION_BUDGET`` s of CPU (the conic fallback on some curved regions), the
 margin is proved point-wise instead: the vertices of a polygon circumscribing the disc of the
 promised margin around the CoM are each held by the exact cones (SOCP), so by convexity the
 disc is inside the region.
@@ -39,7 +39,9 @@ JOINT_TOL = 1e-6  #: rad
 #: that flips to its other bend between two frames moves at 50-90 rad/s)
 MAX_JOINT_SPEED = 30.0
 PENETRATION_TOL = 2e-4  #: m, swing sphere below the terrain surface
-REGION_BUDGET = 2.0  #: s; an exact region slower than this is replaced by the disc proof
+#: s of this process's CPU time (not wall time: the machine is shared); an exact region slower
+#: than this is replaced by the disc proof
+REGION_BUDGET = 2.0
 
 
 @dataclass
@@ -89,9 +91,28 @@ class _SlowRegion(Exception):
     pass
 
 
+_WARM: list[bool] = [False]
+
+
+def _warm_kernels() -> None:
+    """Load (or compile) both exact algorithms' kernels once per process before any budget runs:
+    a budget that fires inside numba's compile or cache write would count the compilation as
+    the region's time and interrupt the cache write."""
+    if _WARM[0]:
+        return
+    tilted = [
+        Contact([0.3, 0.0, 0.05], [0.2, 0.0, 1.0], 0.6),
+        Contact([-0.2, 0.25, 0.0], [0.0, -0.1, 1.0], 0.6),
+        Contact([-0.2, -0.25, -0.03], [-0.1, 0.1, 1.0], 0.6),
+    ]
+    for algorithm in ("critical", "socp"):
+        feasible_region(tilted, "exact", exact_algorithm=algorithm)
+    _WARM[0] = True
+
+
 def _region(contacts, regions, tol, budget: float | None = None):
-    """The exact region (cached); ``None`` when it takes longer than ``budget`` seconds (the
-    caller then proves the margin point-wise instead)."""
+    """The exact region (cached); ``None`` when it takes more than ``budget`` seconds of CPU
+    time (the caller then proves the margin point-wise instead)."""
     key = _key(contacts)
     if key in regions:
         return regions[key]
@@ -99,14 +120,15 @@ def _region(contacts, regions, tol, budget: float | None = None):
     if budget is None or not hasattr(signal, "setitimer"):
         reg = feasible_region(contacts, "exact", tolerance=tol)
     else:
+        _warm_kernels()
         done = [False]  # an alarm after the region is back must not raise (in `finally`)
 
         def _stop(signum, frame):
             if not done[0]:
                 raise _SlowRegion
 
-        old = signal.signal(signal.SIGALRM, _stop)
-        signal.setitimer(signal.ITIMER_REAL, budget)
+        old = signal.signal(signal.SIGPROF, _stop)
+        signal.setitimer(signal.ITIMER_PROF, budget)
         try:
             reg = feasible_region(contacts, "exact", tolerance=tol)
             done[0] = True
@@ -114,8 +136,8 @@ def _region(contacts, regions, tol, budget: float | None = None):
             reg = None
         finally:
             done[0] = True
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, old)
+            signal.setitimer(signal.ITIMER_PROF, 0)
+            signal.signal(signal.SIGPROF, old)
     regions[key] = reg
     return reg
 
