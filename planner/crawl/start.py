@@ -169,9 +169,11 @@ def standing_pose(
         raise PlanningFailure(f"{what}: no standing body pose: {res.message}")
     # On rough ground a link outside the feet's polygon (a1's hind knees stick out behind the
     # hind feet) can hang over terrain higher than the feet plane: the body rises until the
-    # links clear it (each lift's pose solved anew), within the rim lift's caps; a stance no
-    # lift clears keeps the nominal pose and the first step's checks name the link.
-    if p.collisions is not None and not p.collisions.check(res.q, LEGS).ok:
+    # links clear it (each lift's pose solved anew), within the rim lift's caps. A planned start
+    # no lift clears is refused naming the link; a measured state keeps its pose (the robot
+    # stands there: the map or the link volumes disagree, and the steps' checks will say so).
+    hit = p.collisions.check(res.q, LEGS) if p.collisions is not None else None
+    if p.collisions is not None and hit is not None and not hit.ok:
         cap = p.nominal.lift_cap()
         lift = STAND_LIFT_STEP
         while lift <= cap + 1e-9:
@@ -183,6 +185,11 @@ def standing_pose(
             if up.success and p.collisions.check(up.q, LEGS).ok:
                 return up.q, safe
             lift += STAND_LIFT_STEP
+        if what == "start":
+            raise PlanningFailure(
+                f"start: standing there, {hit.describe()}, and no body lift up to "
+                f"{1000 * cap:.0f} mm clears it; start elsewhere"
+            )
     return res.q, safe
 
 

@@ -6,6 +6,7 @@ reaches."""
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 import robots
 from planner.crawl import CrawlPlanner
@@ -46,3 +47,22 @@ def test_start_rises_over_a_bump_under_the_thigh() -> None:
     assert _thigh_clearance(robot, terrain, state.q) >= 0.0
     plan = planner.plan((0.0, 0.0), (0.1, 0.0))
     assert plan.status == "reached", plan.reason
+
+
+def test_a_start_no_lift_clears_is_refused_naming_the_link() -> None:
+    """A post 0.25 m tall around a1's RH knee (behind the hind foot, away from every foothold):
+    the knee stays inside it even 0.3 leg lengths higher (twice the rim lift's cap of 0.15),
+    so the start is refused at once, naming the link, instead of failing at step 1."""
+    robot = robots.load("a1")
+    model, data = robot.model, robot.model.createData()
+    pin.forwardKinematics(model, data, robot.q_standing)
+    knee = data.oMi[model.getJointId("RR_calf_joint")].translation
+    foot = robot.foot_frames_positions(robot.q_standing)["RH"]
+    x0, x1, y0, y1, top = knee[0] - 0.03, knee[0] + 0.03, knee[1] - 0.03, knee[1] + 0.03, 0.25
+    assert x1 < foot[0] - 0.1  # the post is well behind the foot: no foothold is on its rim
+    assert knee[2] + 0.3 * 0.4 < top  # a1's leg is ~0.4 m: no allowed lift clears the post
+    terrain = terrain_from_spec(f"flat:block={x0:.4f},{y0:.4f},{x1:.4f},{y1:.4f},{top}")
+    plan = CrawlPlanner(robot, terrain).plan((0.0, 0.0), (0.3, 0.0))
+    assert plan.status == "failed"
+    assert plan.reason.startswith("start: standing there, the RH "), plan.reason
+    assert "no body lift" in plan.reason, plan.reason
