@@ -317,6 +317,17 @@ class Terrain(ABC):
         """``_height(x, y)`` by ``height_kernels.kind_heights`` (the same numbers), or None
         when the kind is not compiled, numba is off (``CRAWLSTANCE_NUMBA=off``) or missing,
         or a coordinate is not finite (the numpy method answers)."""
+        found = self._compiled("kind_heights", x, y)
+        return None if found is None else found[0]
+
+    def _compiled(
+        self, kernel: str, x: FloatArray, y: FloatArray, outputs: int = 1, dtype: type = float
+    ) -> tuple[Any, ...] | None:
+        """The ``outputs`` arrays (shaped as ``x``) that the point kernel ``kernel`` of
+        ``height_kernels`` (called as ``kernel(code, numbers, x, y, *outputs)``) writes for
+        this terrain's ``kernel_numbers``, or None when the kind is not compiled, numba is off
+        (``CRAWLSTANCE_NUMBA=off``) or missing, or a coordinate is not finite (the numpy
+        method answers)."""
         numbers = self.__dict__.get("_kernel_numbers", False)
         if numbers is False:
             numbers = self.__dict__["_kernel_numbers"] = self.kernel_numbers()
@@ -334,9 +345,9 @@ class Terrain(ABC):
         yf = np.ascontiguousarray(y, dtype=float).reshape(-1)
         if not (np.isfinite(xf).all() and np.isfinite(yf).all()):
             return None
-        out = np.empty(xf.shape[0])
-        height_kernels.kind_heights(numbers[0], numbers[1], xf, yf, out)
-        return out.reshape(x.shape)
+        out = tuple(np.empty(xf.shape[0], dtype=dtype) for _ in range(outputs))
+        getattr(height_kernels, kernel)(numbers[0], numbers[1], xf, yf, *out)
+        return tuple(o.reshape(x.shape) for o in out)
 
     def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """The kind's own height jumps (blocks and keep-outs are added by ``edge_distance``)."""

@@ -28,6 +28,7 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from planner.terrain.kernel_codes import MAP_HEADER
 from stability.errors import InputError
 
 FloatArray = NDArray[np.float64]
@@ -225,6 +226,19 @@ class HeightGrid:
                 dist = np.hypot(np.maximum(along, 0.0), y[q] - (self.y0 + self.dy * (ii + 0.5)))
             np.minimum.at(best, q, dist)
         return best
+
+    def kernel_numbers(self) -> FloatArray:
+        """This grid as the numbers of the compiled queries (``planner.terrain.height_kernels``,
+        laid out as ``kernel_codes.MAP_HEADER`` says): one flat float vector."""
+        ny, nx = self.ny, self.nx
+        head = np.zeros(MAP_HEADER)
+        head[:7] = (self.x0, self.y0, self.dx, self.dy, nx, ny, WINDOW)
+        edge_x = np.zeros((ny, nx))
+        edge_x[:, : nx - 1] = self.edge_x
+        edge_y = np.zeros((ny, nx))
+        edge_y[: ny - 1, :] = self.edge_y
+        layers = (self.filled, self.labels.astype(float), self._far, edge_x, edge_y)
+        return np.concatenate([head] + [np.asarray(a, dtype=float).ravel() for a in layers])
 
     def cell_values(self, layer: FloatArray, x: FloatArray, y: FloatArray) -> FloatArray:
         """A per-cell layer (ny, nx) at the points (the nearest cell's value)."""

@@ -1,13 +1,17 @@
 """Compiled (numba) terrain heights and edge distances at single points: the arithmetic of the
-kinds' numpy methods (``analytic.py``, ``maps.Rough``, the blocks and keep-outs of
-``base.Terrain``), operation by operation in the same order, for kernels that query the terrain
-point by point (``planner.crawl.collision_kernels``). The numpy methods stay the reference and
-the fallback; ``planner.terrain.packed`` packs a terrain into the ``(code, prm, blocks,
-keepouts)`` these functions take (world frame, z up, metres).
+kinds' numpy methods (``analytic.py``, ``maps.Rough``, the height grid of ``maps.Heightmap``
+(``grid.HeightGrid``), the blocks and keep-outs of ``base.Terrain``), operation by operation in
+the same order, for kernels that query the terrain point by point
+(``planner.crawl.collision_kernels``) and for the kinds' own vectorised methods (``kind_heights``,
+``kind_edges``, ``map_height_gradients``, ``map_known``). The numpy methods stay the reference
+and the fallback; ``planner.terrain.packed`` packs a terrain into the ``(code, prm, blocks,
+keepouts)`` these functions take (world frame, z up, metres; a height map's grid travels in
+``prm``, laid out as ``kernel_codes.MAP_HEADER`` says).
 
-Bit for bit equal to the numpy methods except rough ground, whose sum of sines numpy forms as a
-matrix product (BLAS: its own summation order), here added in wave order: the heights differ by
-rounding (a few 1e-17 m). Compiled on first use and cached on disk by numba (``cache=True``).
+Bit for bit equal to the numpy methods (rough ground adds its sines in wave order in both, a
+height map its 4 x 4 bicubic terms in ``np.einsum``'s order: row by row, each row's columns in
+turn, every term ``(wy * h) * wx``). Compiled on first use and cached on disk by numba
+(``cache=True``).
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from typing import Any
 
 from numba import njit
 
-from planner.terrain.kernel_codes import FLAT, GAPS, SLOPE, STAIRS, STONES
+from planner.terrain.kernel_codes import FLAT, GAPS, HEIGHTMAP, MAP_HEADER, SLOPE, STAIRS, STONES
 
 FloatArray = Any
 
@@ -37,6 +41,131 @@ def _round_even(v: float) -> float:
     if rest > 0.5 or (rest == 0.5 and r % 2.0 != 0.0):
         return r + 1.0
     return r
+
+
+@njit(cache=True, inline="always")
+def _keys(t: float, k: int) -> float:
+    """``grid._keys``: the Keys weight (a = -1/2) of node ``k`` - 1 at ``t``."""
+    t2, t3 = t * t, t * t * t
+    if k == 0:
+        return -0.5 * t3 + t2 - 0.5 * t
+    if k == 1:
+        return 1.5 * t3 - 2.5 * t2 + 1.0
+    if k == 2:
+        return -1.5 * t3 + 2.0 * t2 + 0.5 * t
+    return 0.5 * t3 - 0.5 * t2
+
+
+@njit(cache=True, inline="always")
+def _dkeys(t: float, k: int) -> float:
+    """``grid._keys``: the derivative of the Keys weight of node ``k`` - 1 at ``t``."""
+    t2 = t * t
+    if k == 0:
+        return -1.5 * t2 + 2.0 * t - 0.5
+    if k == 1:
+        return 4.5 * t2 - 5.0 * t
+    if k == 2:
+        return -4.5 * t2 + 4.0 * t + 0.5
+    return 1.5 * t2 - t
+
+
+@njit(cache=True, inline="always")
+def _map_cell(prm: FloatArray, x: float, y: float) -> tuple[float, float, int, int]:
+    """``HeightGrid._cells``: (u, v) in cells clamped to the grid, the nearest (row, column)."""
+    u = min(max((x - prm[0]) / prm[2], 0.0), prm[4] - 1.0)
+    v = min(max((y - prm[1]) / prm[3], 0.0), prm[5] - 1.0)
+    return u, v, int(_round_even(v)), int(_round_even(u))
+
+
+@njit(cache=True)
+def map_height_gradient(
+    prm: FloatArray, x: float, y: float, slopes: bool
+) -> tuple[float, float, float]:
+    """``HeightGrid.height_gradient`` at one point: (height (m), dh/dx, dh/dy); the gradient
+    is left 0 unless ``slopes``."""
+    nx, ny = int(prm[4]), int(prm[5])
+    n = nx * ny
+    filled, labels = MAP_HEADER, MAP_HEADER + n
+    u, v, ri, rj = _map_cell(prm, x, y)
+    j0 = min(max(int(_floor(u)), 0), max(nx - 2, 0))
+    i0 = min(max(int(_floor(v)), 0), max(ny - 2, 0))
+    home = prm[labels + ri * nx + rj]
+    own = prm[filled + ri * nx + rj]
+    tu, tv = u - j0, v - i0
+    h = gx = gy = 0.0
+    for a in range(4):
+        row = min(max(i0 + a - 1, 0), ny - 1) * nx
+        wy = _keys(tv, a)
+        dwy = _dkeys(tv, a) if slopes else 0.0
+        for b in range(4):
+            cell = row + min(max(j0 + b - 1, 0), nx - 1)
+            val = prm[filled + cell]
+            if not (prm[labels + cell] == home or home < 0):
+                val = own
+            h = h + wy * val * _keys(tu, b)
+            if slopes:
+                gx = gx + wy * val * _dkeys(tu, b)
+                gy = gy + dwy * val * _keys(tu, b)
+    if not slopes:
+        return h, 0.0, 0.0
+    gx = gx / prm[2]
+    gy = gy / prm[3]
+    if x < prm[0] or x > prm[0] + prm[2] * (nx - 1):
+        gx = 0.0
+    if y < prm[1] or y > prm[1] + prm[3] * (ny - 1):
+        gy = 0.0
+    return h, gx, gy
+
+
+@njit(cache=True, inline="always")
+def _map_known(prm: FloatArray, x: float, y: float) -> bool:
+    """``HeightGrid.is_known`` at one point: whether its nearest cell is known."""
+    _, _, ri, rj = _map_cell(prm, x, y)
+    nx, ny = int(prm[4]), int(prm[5])
+    return prm[MAP_HEADER + nx * ny + ri * nx + rj] >= 0.0
+
+
+@njit(cache=True)
+def _map_window(prm: FloatArray, x: float, y: float, ri: int, rj: int) -> float:
+    """``HeightGrid._window`` at one point: the exact distance (m) to the rims bordering the
+    cells within the window of (ri, rj) (inf when there are none)."""
+    x0, y0, dx, dy = prm[0], prm[1], prm[2], prm[3]
+    nx, ny, w = int(prm[4]), int(prm[5]), int(prm[6])
+    n = nx * ny
+    best = math.inf
+    # Between columns j and j + 1 (flags (ny, nx - 1)): rows ri +- w, columns rj - w - 1 .. rj + w.
+    base = MAP_HEADER + 3 * n
+    for i in range(max(ri - w, 0), min(ri + w + 1, ny)):
+        for j in range(max(rj - w - 1, 0), min(rj + w + 1, nx - 1)):
+            if prm[base + i * nx + j] != 0.0:
+                along = abs(y - (y0 + dy * i)) - dy / 2
+                best = min(best, math.hypot(x - (x0 + dx * (j + 0.5)), max(along, 0.0)))
+    # Between rows i and i + 1 (flags (ny - 1, nx)): rows ri - w - 1 .. ri + w, columns rj +- w.
+    base = MAP_HEADER + 4 * n
+    for i in range(max(ri - w - 1, 0), min(ri + w + 1, ny - 1)):
+        for j in range(max(rj - w, 0), min(rj + w + 1, nx)):
+            if prm[base + i * nx + j] != 0.0:
+                along = abs(x - (x0 + dx * j)) - dx / 2
+                best = min(best, math.hypot(max(along, 0.0), y - (y0 + dy * (i + 0.5))))
+    return best
+
+
+@njit(cache=True)
+def map_edge(prm: FloatArray, x: float, y: float) -> float:
+    """``HeightGrid.edge_distance`` at one point (m; 0 on unknown cells)."""
+    _, _, ri, rj = _map_cell(prm, x, y)
+    x0, y0, dx, dy = prm[0], prm[1], prm[2], prm[3]
+    nx, ny, w = int(prm[4]), int(prm[5]), prm[6]
+    n = nx * ny
+    if not prm[MAP_HEADER + n + ri * nx + rj] >= 0.0:
+        return 0.0
+    offset = math.hypot(x - (x0 + dx * rj), y - (y0 + dy * ri))
+    far = prm[MAP_HEADER + 2 * n + ri * nx + rj]
+    reach = (w + 0.5) * min(dx, dy)
+    d = max(far - offset, reach - offset)
+    if far < (w + 1.5) * max(dx, dy):
+        d = min(d, _map_window(prm, x, y, ri, rj))
+    return max(d, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -77,6 +206,8 @@ def kind_height(code: int, prm: FloatArray, x: float, y: float) -> float:
         h = math.sin(i * 12.9898 + j * 78.233 + prm[8] * 37.719) * 43758.5453
         frac = h - math.floor(h)
         return z + prm[7] * (2.0 * frac - 1.0)
+    if code == HEIGHTMAP:
+        return map_height_gradient(prm, x, y, False)[0]
     # ROUGH: flat radius, wavelength, x0, y0, waves n, then kx (n), ky (n), phase (n), amp (n)
     n = int(prm[4])
     h = math.sin(x * prm[5] + y * prm[5 + n] + prm[5 + 2 * n]) * prm[5 + 3 * n]
@@ -126,6 +257,8 @@ def kind_edge(code: int, prm: FloatArray, x: float, y: float) -> float:
             d = abs(x - prm[0])
         d = min(d, abs(x - prm[0]))
         return min(d, abs(x - prm[6]))
+    if code == HEIGHTMAP:
+        return map_edge(prm, x, y)
     return math.inf
 
 
@@ -157,7 +290,8 @@ def edge_distance(
     code: int, prm: FloatArray, blocks: FloatArray, keepouts: FloatArray, x: float, y: float
 ) -> float:
     """``Terrain.edge_distance(x, y)`` (m): the kind's jumps, the block sides, the keep-out
-    borders (these kinds know all their ground)."""
+    borders (0 on a height map's unknown cells: its own distance is 0 there, and the others
+    are >= 0)."""
     d = kind_edge(code, prm, x, y)
     for b in range(blocks.shape[0]):
         outside, inside = _rect(x, y, blocks[b, 0], blocks[b, 1], blocks[b, 2], blocks[b, 3])
@@ -198,6 +332,34 @@ def kind_heights(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: 
     arrays ``x``, ``y`` into ``out``."""
     for i in range(x.shape[0]):
         out[i] = kind_height(code, prm, x[i], y[i])
+
+
+@njit(cache=True)
+def kind_edges(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: FloatArray) -> None:
+    """``kind_edge`` (the kind's own ``_edge_distance``, no blocks or keep-outs) at every point
+    of the flat arrays ``x``, ``y`` into ``out``."""
+    for i in range(x.shape[0]):
+        out[i] = kind_edge(code, prm, x[i], y[i])
+
+
+@njit(cache=True)
+def map_height_gradients(
+    code: int, prm: FloatArray, x: FloatArray, y: FloatArray, h: FloatArray, gx: FloatArray,
+    gy: FloatArray,
+) -> None:  # fmt: skip
+    """A height map's ``HeightGrid.height_gradient`` at every point of the flat arrays ``x``,
+    ``y``: heights (m) into ``h``, dh/dx and dh/dy into ``gx``, ``gy`` (``code`` is
+    ``HEIGHTMAP``; taken for the callers' common signature)."""
+    for i in range(x.shape[0]):
+        h[i], gx[i], gy[i] = map_height_gradient(prm, x[i], y[i], True)
+
+
+@njit(cache=True)
+def map_known(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: FloatArray) -> None:
+    """A height map's ``HeightGrid.is_known`` at every point of the flat arrays ``x``, ``y``
+    into ``out`` (bool; ``code`` is ``HEIGHTMAP``)."""
+    for i in range(x.shape[0]):
+        out[i] = _map_known(prm, x[i], y[i])
 
 
 def sync_cache(kernel: Any, sources: tuple[Path, ...]) -> None:

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from planner.terrain.base import LAYERS, MAX_COORDINATE, Bounds, FloatArray, Option, Terrain
 from planner.terrain.grid import HeightGrid
-from planner.terrain.kernel_codes import ROUGH
+from planner.terrain.kernel_codes import HEIGHTMAP, ROUGH
 from stability.errors import InputError
 from stability.io import real_array
 
@@ -177,22 +177,35 @@ class Heightmap(Terrain):
         self._xs = origin[0] + res[0] * np.arange(nx)
         self._ys = origin[1] + res[1] * np.arange(ny)
 
+    def kernel_numbers(self) -> tuple[int, FloatArray] | None:
+        if type(self) is not Heightmap:
+            return None
+        return HEIGHTMAP, self.grid.kernel_numbers()
+
+    # The grid's queries compiled (``height_kernels``, bit for bit), else the grid's numpy
+    # methods (the reference; numba off or missing, a coordinate not finite, a subclass).
     def _height(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        return self.grid.height_gradient(x, y)[0]
+        fast = self._compiled_height(x, y)
+        return fast if fast is not None else self.grid.height_gradient(x, y)[0]
 
     def _gradient(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return self.grid.height_gradient(x, y)[1]
+        return self._height_gradient(x, y)[1]
 
     def _height_gradient(
         self, x: FloatArray, y: FloatArray
     ) -> tuple[FloatArray, tuple[FloatArray, FloatArray]]:
-        return self.grid.height_gradient(x, y)
+        fast = self._compiled("map_height_gradients", x, y, 3)
+        if fast is None:
+            return self.grid.height_gradient(x, y)
+        return fast[0], (fast[1], fast[2])
 
     def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        return self.grid.edge_distance(x, y)
+        fast = self._compiled("kind_edges", x, y)
+        return fast[0] if fast is not None else self.grid.edge_distance(x, y)
 
     def _known(self, x: FloatArray, y: FloatArray) -> NDArray[np.bool_]:
-        return self.grid.is_known(x, y)
+        fast = self._compiled("map_known", x, y, dtype=bool)
+        return fast[0] if fast is not None else self.grid.is_known(x, y)
 
     def _layer(self, name: str, x: FloatArray, y: FloatArray) -> FloatArray | None:
         layer = self.layers.get(name)

@@ -2,8 +2,8 @@
 kind's code and numbers, its blocks and keep-outs as arrays (world frame, z up, metres).
 
 Only the kinds whose methods the kernels copy are packed (flat, slope, stairs, gaps, stones,
-rough), and only as the exact class (a subclass may change a method); anything else (height
-maps, user terrains) gets None and keeps its numpy methods.
+rough, height maps: a map's grid travels in ``prm``), and only as the exact class (a subclass
+may change a method); anything else (user terrains) gets None and keeps its numpy methods.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ import numpy as np
 from planner.terrain import kernel_codes as codes
 from planner.terrain.analytic import Flat, Gaps, Slope, Stairs, Stones
 from planner.terrain.base import FloatArray
-from planner.terrain.maps import Rough
+from planner.terrain.maps import Heightmap, Rough
 
-__all__ = ["KIND_CODES", "ROUGH", "PackedTerrain", "packed"]
+__all__ = ["HEIGHTMAP", "KIND_CODES", "ROUGH", "PackedTerrain", "packed"]
 
 #: kind -> its code in ``height_kernels`` (the same numbers there)
 KIND_CODES: dict[type, int] = {
@@ -28,8 +28,10 @@ KIND_CODES: dict[type, int] = {
     Gaps: codes.GAPS,
     Stones: codes.STONES,
     Rough: codes.ROUGH,
+    Heightmap: codes.HEIGHTMAP,
 }
 ROUGH = codes.ROUGH
+HEIGHTMAP = codes.HEIGHTMAP
 
 
 @dataclass(frozen=True)
