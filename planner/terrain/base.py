@@ -343,11 +343,11 @@ class Terrain(ABC):
             return None
         xf = np.ascontiguousarray(x, dtype=float).reshape(-1)
         yf = np.ascontiguousarray(y, dtype=float).reshape(-1)
-        if not (np.isfinite(xf).all() and np.isfinite(yf).all()):
-            return None
-        out = tuple(np.empty(xf.shape[0], dtype=dtype) for _ in range(outputs))
-        getattr(height_kernels, kernel)(numbers[0], numbers[1], xf, yf, *out)
-        return tuple(o.reshape(x.shape) for o in out)
+        out = [np.empty(xf.shape[0], dtype=dtype) for _ in range(outputs)]
+        if not getattr(height_kernels, kernel)(numbers[0], numbers[1], xf, yf, *out):
+            return None  # a coordinate is not finite
+        shape = x.shape
+        return tuple(o.reshape(shape) for o in out)
 
     def _edge_distance(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """The kind's own height jumps (blocks and keep-outs are added by ``edge_distance``)."""

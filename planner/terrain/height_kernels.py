@@ -44,29 +44,27 @@ def _round_even(v: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def _keys(t: float, k: int) -> float:
-    """``grid._keys``: the Keys weight (a = -1/2) of node ``k`` - 1 at ``t``."""
+def _keys(t: float) -> tuple[float, float, float, float]:
+    """``grid._keys``'s weights: Keys (a = -1/2) of the nodes -1, 0, 1, 2 at ``t``."""
     t2, t3 = t * t, t * t * t
-    if k == 0:
-        return -0.5 * t3 + t2 - 0.5 * t
-    if k == 1:
-        return 1.5 * t3 - 2.5 * t2 + 1.0
-    if k == 2:
-        return -1.5 * t3 + 2.0 * t2 + 0.5 * t
-    return 0.5 * t3 - 0.5 * t2
+    return (
+        -0.5 * t3 + t2 - 0.5 * t,
+        1.5 * t3 - 2.5 * t2 + 1.0,
+        -1.5 * t3 + 2.0 * t2 + 0.5 * t,
+        0.5 * t3 - 0.5 * t2,
+    )
 
 
 @njit(cache=True, inline="always")
-def _dkeys(t: float, k: int) -> float:
-    """``grid._keys``: the derivative of the Keys weight of node ``k`` - 1 at ``t``."""
+def _dkeys(t: float) -> tuple[float, float, float, float]:
+    """``grid._keys``'s derivatives of the weights at ``t``."""
     t2 = t * t
-    if k == 0:
-        return -1.5 * t2 + 2.0 * t - 0.5
-    if k == 1:
-        return 4.5 * t2 - 5.0 * t
-    if k == 2:
-        return -4.5 * t2 + 4.0 * t + 0.5
-    return 1.5 * t2 - t
+    return (-1.5 * t2 + 2.0 * t - 0.5, 4.5 * t2 - 5.0 * t, -4.5 * t2 + 4.0 * t + 0.5, 1.5 * t2 - t)
+
+
+#: 2**52: ``(v + _ROUND) - _ROUND`` is ``np.rint(v)`` for 0 <= v < 2**52 (round to nearest,
+#: halves to even: the spacing of doubles there is 1), without ``_round_even``'s branches
+_ROUND = 4503599627370496.0
 
 
 @njit(cache=True, inline="always")
@@ -74,7 +72,16 @@ def _map_cell(prm: FloatArray, x: float, y: float) -> tuple[float, float, int, i
     """``HeightGrid._cells``: (u, v) in cells clamped to the grid, the nearest (row, column)."""
     u = min(max((x - prm[0]) / prm[2], 0.0), prm[4] - 1.0)
     v = min(max((y - prm[1]) / prm[3], 0.0), prm[5] - 1.0)
-    return u, v, int(_round_even(v)), int(_round_even(u))
+    return u, v, int((v + _ROUND) - _ROUND), int((u + _ROUND) - _ROUND)
+
+
+@njit(cache=True, inline="always")
+def _tread(prm: FloatArray, cell: int, n: int, home: float, own: float) -> float:
+    """The filled height of ``cell`` when it lies on the tread ``home`` (or the point is on
+    unknown ground, ``home`` < 0), else the point's own cell's height ``own``."""
+    if prm[MAP_HEADER + n + cell] == home or home < 0:
+        return prm[MAP_HEADER + cell]
+    return own
 
 
 @njit(cache=True)
@@ -82,30 +89,42 @@ def map_height_gradient(
     prm: FloatArray, x: float, y: float, slopes: bool
 ) -> tuple[float, float, float]:
     """``HeightGrid.height_gradient`` at one point: (height (m), dh/dx, dh/dy); the gradient
-    is left 0 unless ``slopes``."""
+    is left 0 unless ``slopes``. The 16 terms added as ``np.einsum`` adds them (row by row,
+    each row's columns in turn, every term ``(wy * h) * wx``)."""
     nx, ny = int(prm[4]), int(prm[5])
     n = nx * ny
-    filled, labels = MAP_HEADER, MAP_HEADER + n
     u, v, ri, rj = _map_cell(prm, x, y)
     j0 = min(max(int(_floor(u)), 0), max(nx - 2, 0))
     i0 = min(max(int(_floor(v)), 0), max(ny - 2, 0))
-    home = prm[labels + ri * nx + rj]
-    own = prm[filled + ri * nx + rj]
+    home = prm[MAP_HEADER + n + ri * nx + rj]
+    own = prm[MAP_HEADER + ri * nx + rj]
     tu, tv = u - j0, v - i0
+    wx0, wx1, wx2, wx3 = _keys(tu)
+    dx0, dx1, dx2, dx3 = _dkeys(tu)
+    wy, dwy = _keys(tv), _dkeys(tv)
+    c0, c1, c2, c3 = max(j0 - 1, 0), j0, min(j0 + 1, nx - 1), min(j0 + 2, nx - 1)
     h = gx = gy = 0.0
     for a in range(4):
         row = min(max(i0 + a - 1, 0), ny - 1) * nx
-        wy = _keys(tv, a)
-        dwy = _dkeys(tv, a) if slopes else 0.0
-        for b in range(4):
-            cell = row + min(max(j0 + b - 1, 0), nx - 1)
-            val = prm[filled + cell]
-            if not (prm[labels + cell] == home or home < 0):
-                val = own
-            h = h + wy * val * _keys(tu, b)
-            if slopes:
-                gx = gx + wy * val * _dkeys(tu, b)
-                gy = gy + dwy * val * _keys(tu, b)
+        v0 = _tread(prm, row + c0, n, home, own)
+        v1 = _tread(prm, row + c1, n, home, own)
+        v2 = _tread(prm, row + c2, n, home, own)
+        v3 = _tread(prm, row + c3, n, home, own)
+        w = wy[a]
+        h = h + w * v0 * wx0
+        h = h + w * v1 * wx1
+        h = h + w * v2 * wx2
+        h = h + w * v3 * wx3
+        if slopes:
+            gx = gx + w * v0 * dx0
+            gx = gx + w * v1 * dx1
+            gx = gx + w * v2 * dx2
+            gx = gx + w * v3 * dx3
+            dw = dwy[a]
+            gy = gy + dw * v0 * wx0
+            gy = gy + dw * v1 * wx1
+            gy = gy + dw * v2 * wx2
+            gy = gy + dw * v3 * wx3
     if not slopes:
         return h, 0.0, 0.0
     gx = gx / prm[2]
@@ -326,40 +345,58 @@ def edge_distances(
         out[i] = edge_distance(code, prm, blocks, keepouts, x[i], y[i])
 
 
+@njit(cache=True, inline="always")
+def _finite(x: float, y: float) -> bool:
+    return math.isfinite(x) and math.isfinite(y)
+
+
 @njit(cache=True)
-def kind_heights(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: FloatArray) -> None:
+def kind_heights(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: FloatArray) -> bool:
     """``kind_height`` (the kind's own ``_height``, no blocks) at every point of the flat
-    arrays ``x``, ``y`` into ``out``."""
+    arrays ``x``, ``y`` into ``out``. False (``out`` incomplete) at the first point that is
+    not finite, for the numpy method to answer; True otherwise (so are the kernels below)."""
     for i in range(x.shape[0]):
+        if not _finite(x[i], y[i]):
+            return False
         out[i] = kind_height(code, prm, x[i], y[i])
+    return True
 
 
 @njit(cache=True)
-def kind_edges(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: FloatArray) -> None:
+def kind_edges(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: FloatArray) -> bool:
     """``kind_edge`` (the kind's own ``_edge_distance``, no blocks or keep-outs) at every point
     of the flat arrays ``x``, ``y`` into ``out``."""
     for i in range(x.shape[0]):
+        if not _finite(x[i], y[i]):
+            return False
         out[i] = kind_edge(code, prm, x[i], y[i])
+    return True
 
 
 @njit(cache=True)
 def map_height_gradients(
     code: int, prm: FloatArray, x: FloatArray, y: FloatArray, h: FloatArray, gx: FloatArray,
     gy: FloatArray,
-) -> None:  # fmt: skip
+) -> bool:  # fmt: skip
     """A height map's ``HeightGrid.height_gradient`` at every point of the flat arrays ``x``,
     ``y``: heights (m) into ``h``, dh/dx and dh/dy into ``gx``, ``gy`` (``code`` is
     ``HEIGHTMAP``; taken for the callers' common signature)."""
     for i in range(x.shape[0]):
+        if not _finite(x[i], y[i]):
+            return False
         h[i], gx[i], gy[i] = map_height_gradient(prm, x[i], y[i], True)
+    return True
 
 
 @njit(cache=True)
-def map_known(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: FloatArray) -> None:
+def map_known(code: int, prm: FloatArray, x: FloatArray, y: FloatArray, out: FloatArray) -> bool:
     """A height map's ``HeightGrid.is_known`` at every point of the flat arrays ``x``, ``y``
     into ``out`` (bool; ``code`` is ``HEIGHTMAP``)."""
     for i in range(x.shape[0]):
+        if not _finite(x[i], y[i]):
+            return False
         out[i] = _map_known(prm, x[i], y[i])
+    return True
 
 
 def sync_cache(kernel: Any, sources: tuple[Path, ...]) -> None:

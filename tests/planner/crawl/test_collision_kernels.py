@@ -1,8 +1,8 @@
 """``LegCollisions.check_many`` through the compiled kernel (``planner.crawl.collision_kernels``)
 against its numpy path (``CRAWLSTANCE_NUMBA=off``, the reference) on random poses sunk into
-every packed terrain kind, with blocks and keep-outs, stance feet and the swing-leg selection:
-the same reports (worst clearance, capsule, what it is against, point, every capsule's
-clearance) bit for bit."""
+every packed terrain kind (a height map with steps, a trench and unknown cells too), with
+blocks and keep-outs, stance feet and the swing-leg selection: the same reports (worst
+clearance, capsule, what it is against, point, every capsule's clearance) bit for bit."""
 
 from __future__ import annotations
 
@@ -38,27 +38,46 @@ def _poses(robot, rng, n):
     return qs
 
 
+def _same_reports(robot, terrain, rng, monkeypatch):
+    calls = [((), None, None), (("LF", "RH"), None, None), (("RF",), ("RF",), False)]
+    lc = LegCollisions(robot, terrain)
+    monkeypatch.setenv("CRAWLSTANCE_NUMBA", "sync")
+    assert lc._kernels() is not None
+    qs = _poses(robot, rng, 8)
+    for stance, legs, base in calls:
+        monkeypatch.setenv("CRAWLSTANCE_NUMBA", "sync")
+        fast = lc.check_many(qs, stance, legs, base)
+        monkeypatch.setenv("CRAWLSTANCE_NUMBA", "off")
+        assert lc._kernels() is None
+        ref = lc.check_many(qs, stance, legs, base)
+        for a, b in zip(fast, ref, strict=True):
+            assert list(a.clearances) == list(b.clearances)
+            got = np.array([a.clearance, *a.clearances.values()])
+            want = np.array([b.clearance, *b.clearances.values()])
+            np.testing.assert_array_equal(got, want)
+            assert (a.capsule, a.against) == (b.capsule, b.against)
+            np.testing.assert_array_equal(a.point, b.point)
+            assert a.ok == b.ok
+
+
 @pytest.mark.parametrize("name", ["solo12", "anymal"])
 def test_compiled_clearances_equal_the_numpy_path(name, monkeypatch):
     robot = robots.load(name)
     rng = np.random.default_rng(3)
-    calls = [((), None, None), (("LF", "RH"), None, None), (("RF",), ("RF",), False)]
     for spec in SPECS:
-        lc = LegCollisions(robot, terrain_from_spec(spec))
-        monkeypatch.setenv("CRAWLSTANCE_NUMBA", "sync")
-        assert lc._kernels() is not None
-        qs = _poses(robot, rng, 8)
-        for stance, legs, base in calls:
-            monkeypatch.setenv("CRAWLSTANCE_NUMBA", "sync")
-            fast = lc.check_many(qs, stance, legs, base)
-            monkeypatch.setenv("CRAWLSTANCE_NUMBA", "off")
-            assert lc._kernels() is None
-            ref = lc.check_many(qs, stance, legs, base)
-            for a, b in zip(fast, ref, strict=True):
-                assert list(a.clearances) == list(b.clearances)
-                got = np.array([a.clearance, *a.clearances.values()])
-                want = np.array([b.clearance, *b.clearances.values()])
-                np.testing.assert_array_equal(got, want)
-                assert (a.capsule, a.against) == (b.capsule, b.against)
-                np.testing.assert_array_equal(a.point, b.point)
-                assert a.ok == b.ok
+        _same_reports(robot, terrain_from_spec(spec), rng, monkeypatch)
+
+
+@pytest.mark.parametrize("name", ["solo12", "anymal"])
+def test_compiled_clearances_on_a_height_map(name, tmp_path, monkeypatch):
+    xs = -0.6 + 0.04 * np.arange(31)
+    ys = -0.5 + 0.04 * np.arange(26)
+    h = np.where(xs > 0.1, 0.08, 0.0)[None, :] + np.zeros((len(ys), 1))
+    h[:, (xs > -0.2) & (xs < -0.1)] = -0.3
+    h[3:6, 10:14] = np.nan
+    path = tmp_path / "m.npz"
+    np.savez(path, heights=h, resolution=0.04, origin=[xs[0], ys[0]])
+    rng = np.random.default_rng(8)
+    for extra in ("", f",{OBSTACLES}"):
+        terrain = terrain_from_spec(f"heightmap:path={path}{extra}")
+        _same_reports(robots.load(name), terrain, rng, monkeypatch)

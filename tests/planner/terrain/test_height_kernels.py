@@ -3,7 +3,7 @@ methods (the reference) on random points of every packed kind, with blocks and k
 on points of a 1 cm lattice (stair, trench and stone edges fall on it): the same heights and
 edge distances bit for bit (rough ground: its sines added in wave order in both; its compiled
 ``_height`` against the numpy one and the gradient path's height). Kinds the kernels do not
-copy (height maps, subclasses) are not packed."""
+copy (subclasses, other terrains) are not packed; height maps are (``test_map_kernels``)."""
 
 from __future__ import annotations
 
@@ -70,10 +70,10 @@ def test_compiled_queries_on_drawn_points(spec: str, pts: list[tuple[float, floa
     _compare(spec, p[:, 0].copy(), p[:, 1].copy())
 
 
-def test_height_maps_and_subclasses_are_not_packed(tmp_path) -> None:
+def test_subclasses_are_not_packed(tmp_path) -> None:
     path = tmp_path / "m.npy"
     np.save(path, np.zeros((6, 6)))
-    assert packed(terrain_from_spec(f"heightmap:path={path},resolution=0.1")) is None
+    assert packed(terrain_from_spec(f"heightmap:path={path},resolution=0.1")) is not None
 
     class Tilted(Stairs):
         def _height(self, x, y):
