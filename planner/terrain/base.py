@@ -343,7 +343,7 @@ class Terrain(ABC):
             return None
         xf = np.ascontiguousarray(x, dtype=float).reshape(-1)
         yf = np.ascontiguousarray(y, dtype=float).reshape(-1)
-        out = [np.empty(xf.shape[0], dtype=dtype) for _ in range(outputs)]
+        out: list[Any] = [np.empty(xf.shape[0], dtype=dtype) for _ in range(outputs)]
         if not getattr(height_kernels, kernel)(numbers[0], numbers[1], xf, yf, *out):
             return None  # a coordinate is not finite
         shape = x.shape
