@@ -229,7 +229,11 @@ class HeightGrid:
 
     def kernel_numbers(self) -> FloatArray:
         """This grid as the numbers of the compiled queries (``planner.terrain.height_kernels``,
-        laid out as ``kernel_codes.MAP_HEADER`` says): one flat float vector."""
+        laid out as ``kernel_codes.MAP_HEADER`` says): one flat float vector (5 per cell), built
+        once (the queries and ``planner.terrain.packed`` share it; not to be written to)."""
+        built = self.__dict__.get("_numbers")
+        if built is not None:
+            return np.asarray(built)
         ny, nx = self.ny, self.nx
         head = np.zeros(MAP_HEADER)
         head[:7] = (self.x0, self.y0, self.dx, self.dy, nx, ny, WINDOW)
@@ -238,7 +242,9 @@ class HeightGrid:
         edge_y = np.zeros((ny, nx))
         edge_y[: ny - 1, :] = self.edge_y
         layers = (self.filled, self.labels.astype(float), self._far, edge_x, edge_y)
-        return np.concatenate([head] + [np.asarray(a, dtype=float).ravel() for a in layers])
+        numbers = np.concatenate([head] + [np.asarray(a, dtype=float).ravel() for a in layers])
+        self._numbers = numbers
+        return numbers
 
     def cell_values(self, layer: FloatArray, x: FloatArray, y: FloatArray) -> FloatArray:
         """A per-cell layer (ny, nx) at the points (the nearest cell's value)."""
