@@ -3,9 +3,11 @@
 World frame, z up, metres. Cell (i, j) holds the height at ``(x0 + j dx, y0 + i dy)`` (row i
 is y, column j is x). NaN cells are unknown ground. Between two neighbouring cells there is an
 EDGE (a rim) when the height jumps by at least ``edge_height`` and by at least twice each of
-the differences on either side of it along the same axis (the jump stands out of the ground
-around it: flat or gently sloped treads on both sides), or when one of the two cells is
-unknown. The rim lies on the cell border, midway between the two centres.
+the differences on either side of it along the same axis that go the same way (up or down) as
+the jump (the jump stands out of the ground around it: flat or gently sloped treads on both
+sides; a difference the other way is the ground coming back, as across a one-cell gap or
+ridge, whose two rims are both edges), or when one of the two cells is unknown. The rim lies
+on the cell border, midway between the two centres.
 
 A TREAD is a connected set of known cells (4-neighbours not separated by an edge). The height
 at a point is a Catmull-Rom (Keys, a = -1/2) bicubic interpolation over the 4 x 4 cells
@@ -65,14 +67,20 @@ def _keys(t: FloatArray) -> tuple[FloatArray, FloatArray]:
 def _jumps(h: FloatArray, edge_height: float) -> NDArray[np.bool_]:
     """Edges between the cells j and j + 1 of each row (shape (ny, nx - 1)) by the rule of the
     module docstring (unknown neighbours count as no difference)."""
-    d = np.abs(np.diff(h, axis=1))
+    d = np.diff(h, axis=1)
     known = np.isfinite(d)
     d0 = np.where(known, d, 0.0)
-    side = np.zeros(d.shape)
-    side[:, 1:] = d0[:, :-1]
-    side[:, :-1] = np.maximum(side[:, :-1], d0[:, 1:])
+    # A side difference continues the jump (a slope) only in the jump's own sense; one of the
+    # other sense is the ground coming back: a one-cell gap (stone, -0.3, stone) has two rims
+    # of 0.3 whose outer sides are flat, not a 0.6 m wide V.
+    ahead = np.zeros(d.shape)
+    ahead[:, :-1] = d0[:, 1:]
+    behind = np.zeros(d.shape)
+    behind[:, 1:] = d0[:, :-1]
+    side = np.maximum(np.maximum(ahead * np.sign(d0), 0.0), np.maximum(behind * np.sign(d0), 0.0))
+    a = np.abs(d0)
     unknown_rim = np.isfinite(h[:, :-1]) ^ np.isfinite(h[:, 1:])
-    return np.asarray(known & (d0 >= edge_height) & (d0 >= 2.0 * side) | unknown_rim)
+    return np.asarray(known & (a >= edge_height) & (a >= 2.0 * side) | unknown_rim)
 
 
 class HeightGrid:

@@ -85,6 +85,34 @@ def test_one_cell_jumps_are_edges_with_flat_treads(tmp_path) -> None:
     assert np.all(np.abs(d[close] - true_rim[close]) <= res / 2 + 1e-9)
 
 
+def test_one_cell_gaps_and_ridges_have_two_edges_and_flat_ground(tmp_path) -> None:
+    # Flat ground at 4 cm cells with one-cell features: a 30 cm deep gap column, a 5 cm ridge
+    # column, a one-cell pit. Each jump of either rim stands out of flat ground (the ground
+    # beyond the feature comes back, it does not continue a slope): every jump is a rim (the
+    # brute force), and the ground is flat on every cell, exact, away from the rims.
+    res = 0.04
+    xs, ys = np.arange(0.0, 1.2, res), np.arange(0.0, 0.8, res)
+    h = np.zeros((len(ys), len(xs)))
+    h[:, 8] = -0.30
+    h[:, 14] = 0.05
+    h[10, 20] = -0.30
+    t = save(tmp_path / "one_cell.npz", h, res, xs, ys)
+    segs = rims(h, xs, ys, res)
+    rng = np.random.default_rng(1)
+    p = np.column_stack((rng.uniform(0.0, 1.16, 600), rng.uniform(0.0, 0.76, 600)))
+    brute = seg_distance(p, segs)
+    d = t.edge_distance(p[:, 0], p[:, 1])
+    assert np.all(d <= brute + 1e-12)
+    close = brute <= 2.75 * res
+    np.testing.assert_allclose(d[close], brute[close], atol=1e-12)
+    # The height of the cell a point is in, flat, wherever the point is off every rim.
+    cell = h[np.rint(p[:, 1] / res).astype(int), np.rint(p[:, 0] / res).astype(int)]
+    off = brute > 1e-9
+    hh, n = t.surface(p[off, 0], p[off, 1])
+    np.testing.assert_allclose(hh, cell[off], atol=1e-12)
+    np.testing.assert_allclose(np.asarray(n)[:, 2], 1.0, atol=1e-12)
+
+
 def test_smooth_steep_ground_is_not_an_edge(tmp_path) -> None:
     # 30 deg at 4 cm cells: 2.3 cm between neighbours, every difference alike: a slope.
     res = 0.04
