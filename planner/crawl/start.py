@@ -98,7 +98,10 @@ def start_contacts(p: Stander, pose: np.ndarray) -> tuple[dict[str, Contact], di
     ) / max(normal[2], 1e-6)
     base = centroid + p.nominal.body_height * normal
     heading = np.array([math.cos(pose[2]), math.sin(pose[2])])
-    single = dataclasses.replace(opt, search_radius=0.0, grid_step=1.0)
+    # The nominal spot alone, tested on the search's own lattice step: its gap test looks
+    # from one step to a leg length away and its roughness a few steps around (a 1 m
+    # step saw neither: a 12 cm gap's floor passed as a foothold).
+    single = dataclasses.replace(opt, search_radius=0.0)
     contacts: dict[str, Contact] = {}
     moved: dict[str, str] = {}
     for leg in LEGS:

@@ -463,7 +463,10 @@ def goal_stance(
     rot = stance_rotation(float(pose[2]), normal)
     base = np.array([pose[0], pose[1], float(np.median(z[good]))]) + nominal.body_height * normal
     heading = np.array([math.cos(float(pose[2])), math.sin(float(pose[2]))])
-    single = dataclasses.replace(options, search_radius=0.0, grid_step=1.0)
+    # The nominal spot alone, tested on the search's own lattice step: its gap test looks
+    # from one step to a leg length away and its roughness a few steps around (a 1 m
+    # step saw neither: a 12 cm gap's floor passed as a foothold).
+    single = dataclasses.replace(options, search_radius=0.0)
     wide = dataclasses.replace(
         options, search_radius=GOAL_RADIUS * kin.leg_length, rerank=max(options.rerank, 100)
     )

@@ -310,3 +310,103 @@ def test_plans_climb_a_staircase_map(tmp_path, robot_name):
         x = s.foothold[0]
         assert np.min(np.abs(rims - x)) >= FOOT, s.foothold
         assert abs(s.foothold[2] - RISE * _tread_of(x, rims)) < 0.01, s.foothold
+
+
+def _gap_distance(p: np.ndarray, heights: np.ndarray) -> np.ndarray:
+    """Horizontal distance (m) from each point (n, 2) to the nearest gap cell's square (cells
+    below -0.1 m in the map array ``heights`` of ``_grid``), 0 inside one."""
+    xs, ys = _grid()
+    ii, jj = np.nonzero(heights < -0.1)
+    cx, cy = xs[jj], ys[ii]
+    dx = np.maximum(np.abs(p[:, 0:1] - cx[None, :]) - RES / 2, 0.0)
+    dy = np.maximum(np.abs(p[:, 1:2] - cy[None, :]) - RES / 2, 0.0)
+    return np.min(np.hypot(dx, dy), axis=1)
+
+
+@NEEDS_MAP_EDGES
+def test_one_cell_gaps_leave_the_stone_tops_flat_and_steppable(tmp_path):
+    """16 cm stones with one-cell (4 cm) gaps, 30 cm deep (solo12's scaled issue-12 map): each
+    rim of a one-cell gap is a jump with flat ground on its outer side (the ground coming
+    back up beyond the gap is no slope), so the stone tops are flat up to their rims and
+    every spot whose foot disc clears the gap cells by the edge radius (measured on the map
+    array) is a foothold; no candidate's foot disc reaches a gap cell. Before the fix the
+    interpolation smeared each gap over two cells either side (+21 mm bumps, -68 mm at 1 cm
+    from the rim, only a 4 cm band of a stone flat), and every spot near (0.50, 0.17) was
+    in a gap or on an edge."""
+    path = tmp_path / "stones1.npz"
+    stones(path, size=4, gap=1)
+    heights = np.load(path)["heights"]
+    t = terrain_from_spec(f"heightmap:path={path}")
+    # Spots on a 1 cm lattice over the field (stones from x = 0.40, pitch 0.20 m).
+    gx, gy = np.meshgrid(np.arange(0.42, 1.20, 0.01), np.arange(-0.30, 0.30, 0.01))
+    p = np.column_stack((gx.ravel(), gy.ravel()))
+    d = _gap_distance(p, heights)
+    clear = d >= EDGE_CLEAR + 1e-9
+    assert clear.sum() > 400  # a few hundred interior spots: 8 cm squares on 16 cm stones
+    h, n = t.surface(p[clear, 0], p[clear, 1])
+    np.testing.assert_allclose(h, 0.0, atol=1e-12)  # flat stone tops, exactly
+    np.testing.assert_allclose(np.asarray(n)[:, 2], 1.0, atol=1e-12)
+    one = {"search_radius": 0.0}
+    from planner.crawl.footholds import FootholdOptions
+
+    for q in p[clear][::7]:
+        res = search_footholds(t, q, HEADING, FOOT, LEG, _always, FootholdOptions(**one))
+        assert res.candidates, (q, res.describe_rejections())
+    # The gap cells' floors are named gaps, and no candidate of a full search stands over one.
+    floor = p[d == 0.0]
+    for q in floor[::11]:
+        res = search_footholds(t, q, HEADING, FOOT, LEG, _always, FootholdOptions(**one))
+        assert not res.candidates and res.rejected["gap"] + res.rejected["edge"] == 1, q
+    for x, y in itertools.product(np.arange(0.45, 1.10, 0.07), (-0.17, 0.0, 0.17)):
+        res = search_footholds(t, np.array([x, y]), HEADING, FOOT, LEG, _always)
+        assert res.candidates, ((x, y), res.describe_rejections())
+        c = np.array([fh.position[:2] for fh in res.candidates])
+        assert np.all(_gap_distance(c, heights) >= EDGE_CLEAR - 1e-9), (x, y)
+        assert all(abs(fh.position[2]) < 1e-9 for fh in res.candidates)
+
+
+@NEEDS_MAP_EDGES
+def test_solo12_crosses_one_cell_gap_stones(tmp_path):
+    """solo12 over 16 cm stones with one-cell gaps (the map of the failed issue-12 walk:
+    before the fix, stuck at step 21 with every hind-foot spot in a gap or on an edge):
+    reached, frame-checked, every foothold on a stone, its foot disc clear of the gap cells
+    (the map array's)."""
+    path = tmp_path / "stones1.npz"
+    stones(path, size=4, gap=1)
+    heights = np.load(path)["heights"]
+    robot = robots.load("solo12")
+    t = terrain_from_spec(f"heightmap:path={path}")
+    plan = CrawlPlanner(robot, t).plan([0.0, 0.0], [0.8, 0.0])
+    assert plan.status == "reached", plan.reason
+    report = check_frames(plan, robot, t, every=3)
+    assert report.ok, report.violations[:5]
+    feet = np.array([s.foothold for s in plan.steps])
+    assert np.all(np.abs(feet[:, 2]) < 1e-9)
+    assert np.all(_gap_distance(feet[:, :2], heights) >= FOOT)
+
+
+@NEEDS_MAP_EDGES
+def test_the_goal_stance_keeps_feet_out_of_wide_gaps(tmp_path):
+    """anymal's goal stance at x = 1.2 on 24 cm stones with 12 cm (three-cell) gaps: its
+    nominal goal feet (y = +-0.20) fall in the y gaps; each goal foot must stand on a stone,
+    its foot disc clear of the gap cells (the map array's) by the edge radius, the feet's
+    centre within half a stride of the nominal centre. Before the fix the goal stance's
+    one-spot test used a 1 m lattice step, so its gap test looked 0.58-1 m away only and the
+    right feet stayed on a gap floor 30 cm down, their centre then 0.136 m from the goal's."""
+    from planner.crawl.route import Route
+
+    path = tmp_path / "stones3.npz"
+    stones(path, size=6, gap=3, start=0.48)
+    heights = np.load(path)["heights"]
+    t = terrain_from_spec(f"heightmap:path={path}")
+    planner = CrawlPlanner(robots.load("anymal"), t)
+    route = Route.from_poses([[0.0, 0.0, 0.0], [1.2, 0.0, 0.0]], planner.turn_radius)
+    nominal = planner.nominal.feet_for_pose(route.goal, t)
+    nom = np.array(list(nominal.values()))
+    assert np.sum(_gap_distance(nom, heights) == 0.0) >= 2  # the case: nominal feet in gaps
+    feet = planner.route_targets.goal_feet(route)
+    got = np.array([feet[leg] for leg in nominal])
+    edge_r = planner.nominal.kin.radius["LF"] + 0.012
+    assert np.all(_gap_distance(got, heights) >= edge_r - 1e-9), got
+    assert np.all(np.abs(t.height(got[:, 0], got[:, 1])) < 1e-9)
+    assert np.linalg.norm(got.mean(axis=0) - nom.mean(axis=0)) <= 0.5 * planner.stride
