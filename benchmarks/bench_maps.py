@@ -160,6 +160,11 @@ def walk(robot_name: str, kind: str, budget: float, folder: Path) -> dict:
     if plan is not None:
         row.update(status=plan.status, steps=len(plan.steps), reason=plan.reason or "")
         row["x_end"] = float(np.mean([f.com[0] for f in plan.frames[-1:]])) if plan.frames else 0
+        stats = plan.extra.get("stats", {})
+        # the body (base) from the goal pose (m, deg) and the feet's centre from theirs (m)
+        row["pose_error"] = stats.get("goal_position_error")
+        row["yaw_error_deg"] = stats.get("goal_yaw_error_deg")
+        row["feet_error"] = stats.get("distance_to_goal")
         if plan.status == "reached":
             c1 = time.process_time()
             report = check_frames(plan, robot, terrain, every=3)
