@@ -49,6 +49,24 @@ class Stepper(Protocol):
     def centres(self, contacts: dict[str, Contact]) -> dict[str, np.ndarray]: ...
 
 
+#: Retries of the step with its nominal body moved off a stance leg's hit (``solve_step``)
+POSE_RETRIES = 3
+#: m of clearance a retry aims for beyond the hit's depth (the pose QP then pulls back a little)
+RETRY_CLEARANCE = 0.002
+RETRY_PROBE = 0.005  #: m the base is moved along each axis to measure the clearance's gradient
+RETRY_MOVE = 0.03  #: m: the farthest one retry moves the nominal body
+
+
+class _StanceHit(PlanningFailure):
+    """A body-shift frame (or the lift-off pose) whose stance leg is inside the terrain: the
+    configuration, its stance legs, the leg and the clearance (m, negative)."""
+
+    def __init__(self, reason: str, failures: list[Failure], q: np.ndarray,
+                 stance: list[str], leg: str, clearance: float) -> None:  # fmt: skip
+        super().__init__(reason, failures)
+        self.q, self.stance, self.leg, self.clearance = q, stance, leg, clearance
+
+
 def solve_step(
     p: Stepper,
     state: CrawlState,
@@ -64,7 +82,65 @@ def solve_step(
     (QP over every configuration that must hold: lift-off, mid-swing, touchdown, and any swing
     sample that falls short), the swing checked at every sample, the body shift before it.
     ``planes``: the region's half-planes shrunk by the margin; ``p_nom``, ``rot_nom``: the
-    nominal body pose. Raises ``PlanningFailure`` with the one ``Failure``."""
+    nominal body pose. Raises ``PlanningFailure`` with the one ``Failure``.
+
+    The pose QP knows nothing of the terrain: when the body shift (or the lift-off pose) puts
+    a stance leg's link into it, the step is solved again (``POSE_RETRIES`` times at most) with
+    the nominal body moved by the base motion that clears that link by ``RETRY_CLEARANCE``
+    to first order (the clearance's gradient in the base position, measured with the feet
+    held). a1 on the staircase map: RH's shift put the LH calf 0.3 mm into the tread-3 rim
+    behind its foot."""
+    p_try = np.asarray(p_nom, dtype=float)
+    for attempt in range(POSE_RETRIES + 1):
+        try:
+            return _solve_step(p, state, leg, reg, planes, touchdown, swing, p_try, rot_nom)
+        except _StanceHit as hit:
+            if p.collisions is None or attempt == POSE_RETRIES:
+                raise
+            move = _clearing_move(p.kin, p.collisions, hit, p.centres(state.contacts))
+            if move is None:
+                raise
+            p_try = p_try + move
+    raise AssertionError("unreachable")
+
+
+def _clearing_move(
+    kin: CrawlKinematics, lc: LegCollisions, hit: _StanceHit, centres: dict[str, np.ndarray]
+) -> np.ndarray | None:
+    """The base translation (3,) (world, m) that raises ``hit.leg``'s clearance to
+    ``RETRY_CLEARANCE`` to first order (the feet held on ``centres``), at most ``RETRY_MOVE``
+    long; ``None`` when moving the base does not help."""
+    p0, rot = kin.base(hit.q)
+    qs = []
+    for axis in range(3):
+        p1 = p0.copy()
+        p1[axis] += RETRY_PROBE
+        sol = kin.solve_feet(kin.with_base(hit.q, p1, rot), centres)
+        if sol.worst > 1e-4:
+            return None
+        qs.append(sol.q)
+    reports = lc.check_many([hit.q, *qs], hit.stance, legs=(hit.leg,), base=False)
+    grad = np.array([(r.clearance - reports[0].clearance) / RETRY_PROBE for r in reports[1:]])
+    g2 = float(grad @ grad)
+    if not np.isfinite(g2) or g2 < 1e-6:
+        return None
+    move = grad * (RETRY_CLEARANCE - min(reports[0].clearance, hit.clearance)) / g2
+    n = float(np.linalg.norm(move))
+    return move * (RETRY_MOVE / n) if n > RETRY_MOVE else move
+
+
+def _solve_step(
+    p: Stepper,
+    state: CrawlState,
+    leg: str,
+    reg: PlanningRegion,
+    planes: tuple[np.ndarray, np.ndarray],
+    touchdown: Contact,
+    swing: SwingTrajectory,
+    p_nom: np.ndarray,
+    rot_nom: np.ndarray,
+) -> Step:
+    """``solve_step`` once, with the nominal body at ``p_nom``."""
     kin, opt = p.kin, p.options
     rest_legs = [x for x in LEGS if x != leg]
     where = (float(touchdown.position[0]), float(touchdown.position[1]))
@@ -263,8 +339,12 @@ def _check_collisions(
     ``PlanningFailure`` naming the link and the depth."""
     reports = lc.check_many(shift_q, list(LEGS)) if shift_q else []
     reports.append(lc.check_frame(q_lift_off, rest_legs, leg))
-    for rep in reports:
+    qs = [*shift_q, q_lift_off]
+    for k, rep in enumerate(reports):
         if not rep.ok:
             detail = f"body shift: {rep.describe()}"
             f = Failure(leg, "leg collision", detail, max(0.0, -rep.clearance), where, text=detail)
+            if rep.leg and (rep.leg != leg or k < len(shift_q)):  # a stance leg's link
+                stance = list(LEGS) if k < len(shift_q) else rest_legs
+                raise _StanceHit(f.text, [f], qs[k], stance, rep.leg, rep.clearance)
             raise PlanningFailure(f.text, [f])
