@@ -270,31 +270,25 @@ def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
             "solo12",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="with the rim-shaped swing, the rim lift, the backtracking and the tread "
+                reason="with the rim-shaped swing, the rim lift, the backtracking, the tread "
                 "targets (a foot below a 0.2 L riser aims at the tread above, at most 1.5 strides: "
-                "targets.tread_along): step 28 (30 with one-stride targets; 26 with 2 strides), "
-                "the front feet on tread 4 (x=0.94-0.95), LH on tread 1 (x=0.49), RH still on the "
-                "ground at x=0.26 since step 12: its target on tread 1 is out of reach at step 14 "
-                "(x=0.42: 170 spots, 100 on an edge, 70 unreachable, the hip at x=0.16 behind the "
-                "foot, LH at x=0.10 holding the body back), and from step 18 on (x=0.45) the pose "
-                "QP leaves it short by a hair: the CoM 0-5 mm short of the margin at lift-off, "
-                "RH unreachable by 1.7 mm, the joint limits by 0.000-0.004 rad; LH: the CoM 1 mm "
-                "short at mid-swing; LF, RF: no foothold on tread 5 (edges) (14 s CPU)",
+                "targets.tread_along) and the stance-leg pose retry (step.solve_step): step 28 "
+                "(18 s CPU), the front feet on tread 4 (x=0.94), LH on tread 1 (x=0.49), RH still "
+                "on the ground at x=0.26 since step 12: its tread-1 target is out of reach at step "
+                "14 (x=0.42: 170 spots, 100 on an edge, 70 unreachable, the hip at x=0.16 behind "
+                "the foot, LH at x=0.10 holding the body back); at step 18 RH could step onto "
+                "tread 1 (x=0.45) but LH goes first (both lag 1.5 strides, the tread cap: the "
+                "crawl order breaks the tie), and RH first leaves LH on the ground (x=0.22) "
+                "instead, stuck at step 28 too; from step 19 on the pose QP misses RH's step by a "
+                "hair (CoM 0-5 mm short of the margin, 1.7 mm of reach, 0.000-0.004 rad), and a "
+                "target nearer the rim (x=0.415-0.43) by 0.003-0.012 rad of swing joint range; "
+                "LF, RF: no foothold on tread 5 (edges). Tried and dropped: a left-behind leg "
+                "first (stuck at step 28), a one-stride target short of the riser when the tread "
+                "fails (step 22: LH 5.7 cm before the riser, its shin 1.5-8 mm into the first rim "
+                "in RH's body shift, not cleared by the pose retries)",
             ),
         ),
-        pytest.param(
-            "a1",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="with the rim lift, the backtracking and the tread targets (a foot "
-                "below a 0.2 L riser aims at the tread above, at most 1.5 strides: "
-                "targets.tread_along; LH no longer left on the ground: on tread 1 at step 14): "
-                "step 30 (22 with one-stride targets), LF, RF on tread 4 (x=0.94-0.95), LH on "
-                "tread 3 (x=0.80), RH on tread 2 (x=0.665): RH's body shift puts the LH calf "
-                "0.3 mm into the tread-3 rim (x=0.69, z=0.31); LF's swing meets the tread-4 rim "
-                "with its calf at s=0.90; RF: swing joint limits (65 s CPU)",
-            ),
-        ),
+        "a1",
     ],
 )
 def test_plans_climb_a_staircase_map(tmp_path, robot_name):
