@@ -177,6 +177,9 @@ def collision_free_swing(
             swing, qs, coms, why = rim, qr, cr, why_rim
     if " hits " not in why:
         return swing, qs, coms, why
+    touchdown = touchdown_hit(kin, q_lift_off, leg, swing, collisions)
+    if touchdown is not None:  # every shape ends there, the body held: no raise can help
+        return swing, [], np.zeros((0, 3)), touchdown
     first, last = why, ""
     # Straight up and down first (a shin trailing over an edge next to a foothold), then
     # higher arcs of both shapes.
@@ -195,6 +198,48 @@ def collision_free_swing(
         if " hits " not in why and not vertical:  # unreachable or a joint limit
             break
     return swing, [], np.zeros((0, 3)), f"{first}; tried up to {last}"
+
+
+def touchdown_hit(
+    kin: CrawlKinematics,
+    q_lift_off: np.ndarray,
+    leg: str,
+    swing: SwingTrajectory,
+    collisions: LegCollisions,
+) -> str | None:
+    """Why ``leg`` hits the terrain at touchdown with the body held at ``q_lift_off``'s base
+    pose (the swing's last sample: its foot sphere on the foothold, the leg checked as in
+    ``swing_configs``), or ``None`` when it clears there (or the foot cannot reach it: the
+    swing's own check says so). Every swing shape (``SwingTrajectory.raised``,
+    ``rim_shaped``) ends at that configuration, so a hit there is no apex's business: a1 on
+    6 cm hurdles landing 6.6 cm past a bar had its nearly horizontal shin 36.7 mm inside it,
+    and the raised arcs only ran into the knee's limit at their apex."""
+    sol = kin.solve_feet(q_lift_off, {leg: swing.centers[-1]})
+    if sol.worst > IK_TOL or kin.joint_excess(sol.q) > JOINT_TOL:
+        return None
+    hit = collisions.check_many([sol.q], (leg,), legs=(leg,), base=False)[0]
+    if hit.ok:
+        return None
+    return (
+        f"the {leg} swing hits at touchdown (s=1.00, the body at its lift-off pose, where "
+        f"every swing shape ends): {hit.describe()}"
+    )
+
+
+def limit_sample(
+    kin: CrawlKinematics, q_lift_off: np.ndarray, leg: str, swing: SwingTrajectory
+) -> int | None:
+    """The index in ``swing.s`` of the first sample at which ``leg``'s joints leave their
+    limits (by more than ``JOINT_TOL`` rad) with the body held at ``q_lift_off``'s base pose,
+    or ``None`` when none does (or the swing fails otherwise first)."""
+    fast = _swing_samples(kin, q_lift_off, leg, swing)
+    if fast is not None:
+        qs, why = fast
+    else:
+        qs, _, why = _swing_samples_python(kin, q_lift_off, leg, swing)
+    if why is None or "exceeds joint limits" not in why:
+        return None
+    return len(qs)
 
 
 def shift_configs(

@@ -36,6 +36,12 @@ def motion_failure(leg: str, foothold: tuple[float, float], text: str, margin: f
         return Failure(
             leg, "body shift leaves the safe set", detail, margin - v, foothold, text=text
         )
+    first = text.split(";")[0]
+    m = re.search(rf" hits .* is {_NUM} mm inside", first)
+    if m:  # the leg met the terrain (what a raised swing met after that comes later)
+        v = float(m.group(1)) * 1e-3
+        return Failure(leg, "swing: leg collision", f"leg collision by {v * 1000:.1f} mm", v,
+                       foothold, text=text)  # fmt: skip
     m = re.search(rf"by {_NUM} (mm|rad)", text) or re.search(rf"error {_NUM} (mm)", text)
     kind = "joint limits" if "joint" in text else "foot unreachable"
     if m:

@@ -14,7 +14,12 @@ from planner.crawl.body_pose import ComSample, PoseResult, solve_body_pose
 from planner.crawl.collisions import LegCollisions
 from planner.crawl.dynamic_bounds import checked_frame_dynamics
 from planner.crawl.kinematics import CrawlKinematics
-from planner.crawl.motion import collision_free_swing, shift_configs, swing_configs
+from planner.crawl.motion import (
+    collision_free_swing,
+    limit_sample,
+    shift_configs,
+    swing_configs,
+)
 from planner.crawl.options import CrawlOptions
 from planner.crawl.reasons import motion_failure, pose_failure
 from planner.crawl.regions import PlanningRegion
@@ -84,7 +89,9 @@ def solve_step(
     swing_q: list[np.ndarray] = []
     swing_com = swing_margins = None
     retimer = _SwingTimer(p, state, leg, swing)
+    limit_why: str | None = None  # the swing's joint limits, held by the QP for the next round
     for _round in range(ROUNDS):
+        limit_why = None
         res = solve_body_pose(kin, state.q, samples, p_nom, rot_nom, opt.pose, com_target=target)
         if not res.success:
             f = pose_failure(leg, where, res.violations, res.message, p.margin)
@@ -100,6 +107,17 @@ def solve_step(
                 kin, res.q, leg, swing, p.collisions
             )
         if why is not None:
+            # A joint limit at a swing sample the pose does not hold yet: hold it there too
+            # (the QP holds every sample's joint limits; go2 on stones, a knee 0.3 mrad past
+            # its limit at s=0.65 between the mid-swing and touchdown samples).
+            i_lim = limit_sample(kin, res.q, leg, swing) if "joint limits" in why else None
+            if i_lim is not None and round(float(swing.s[i_lim]), 9) not in in_qp:
+                feet = dict(held)
+                feet[leg] = swing.centers[i_lim]
+                samples.append(ComSample(feet, nrm, off, f"swing s={swing.s[i_lim]:.2f}"))
+                in_qp.add(round(float(swing.s[i_lim]), 9))
+                limit_why = why
+                continue
             f = motion_failure(leg, where, f"swing: {why}", p.margin)
             raise PlanningFailure(f.text, [f])
         swing_margins = reg.region.margin(swing_com[:, :2])
@@ -126,6 +144,10 @@ def solve_step(
             samples.append(ComSample(feet, nrm, off, f"swing s={swing.s[i]:.2f}"))
             in_qp.add(round(float(swing.s[i]), 9))
     else:
+        if limit_why is not None:
+            f = motion_failure(leg, where, f"swing: {limit_why} after {ROUNDS} adjustments",
+                               p.margin)  # fmt: skip
+            raise PlanningFailure(f.text, [f])
         assert swing_margins is not None
         if retimer.last is not None and np.all(swing_margins >= p.margin):
             detail = f"{retimer.last} after {ROUNDS} adjustments"

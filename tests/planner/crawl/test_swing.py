@@ -163,7 +163,9 @@ def test_a_12cm_step_is_climbed_with_the_whole_leg_clear(name):
 )
 def test_a_shin_hitting_the_step_is_refused_naming_the_link(name, dz, dx, after):
     """From a lower pose the foot's own arc clears the step but the shin does not (the dense
-    check says so): the whole-leg check refuses the swing, naming the leg's link and depth."""
+    check says so): the whole-leg check refuses the swing, naming the leg's link and depth.
+    Here the shin is in the step even at touchdown (the dense check of the last frame, the
+    foot standing), where every raised arc ends too: refused as such, no raise tried."""
     robot, kin, t, q, sw, _ = _step_swing(name, dz, dx, after)
     qs, _, why = swing_configs(kin, q, "LF", sw)  # the foot alone
     assert why is None
@@ -171,7 +173,11 @@ def test_a_shin_hitting_the_step_is_refused_naming_the_link(name, dz, dx, after)
     _, qs2, _, why2 = collision_free_swing(kin, q, "LF", sw, LegCollisions(robot, t))
     assert why2 is not None and qs2 == []
     assert "LF shin" in why2 or "LF thigh" in why2, why2
-    assert " mm inside " in why2 and "tried up to" in why2, why2
+    assert link_violations(robot, t, qs[-1], {"LF", "RF", "LH", "RH"}), (
+        "expected a hit at touchdown"
+    )
+    assert " mm inside " in why2 and "hits at touchdown" in why2, why2
+    assert "tried up to" not in why2, why2
 
 
 class _HitBelow:
