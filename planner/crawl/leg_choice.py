@@ -51,6 +51,23 @@ class ProgressFirst:
             yield from sorted(legs, key=lambda leg: (-depth[leg], self.crawl_order.index(leg)))
 
 
+@dataclass(frozen=True)
+class BehindFirst:
+    """``rule`` with each leg's lag taken as at least how far its foot is behind its nominal
+    place (``behind``: leg -> metres along its heading, not capped): a target is at most one
+    stride ahead of its foot, so a leg left strides behind lags by one stride like a leg that
+    just stepped, and the region-radius tie-break kept it last while the others walked on (go2
+    on the issue-12 stones: RH stood at x = 0.35 for 13 steps, until no foothold of it was
+    reachable from the body 50 cm ahead)."""
+
+    rule: LegChoice
+    behind: Mapping[str, float]
+
+    def order(self, lags: Mapping[str, float], radius: Callable[[str], float]) -> Iterator[str]:
+        full = {leg: max(lag, self.behind.get(leg, lag)) for leg, lag in lags.items()}
+        return self.rule.order(full, radius)
+
+
 #: rule name -> factory(stride (m), crawl order)
 LEG_CHOICES: dict[str, Callable[[float, tuple[str, ...]], LegChoice]] = {
     "progress": ProgressFirst,

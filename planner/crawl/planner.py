@@ -42,7 +42,13 @@ from planner.crawl.collisions import LegCollisions
 from planner.crawl.footholds import Foothold, search_footholds
 from planner.crawl.frames import emit_shift, emit_stand
 from planner.crawl.kinematics import CrawlKinematics
-from planner.crawl.leg_choice import LegChoice, crawl_order_for, make_leg_choice, preferred_first
+from planner.crawl.leg_choice import (
+    BehindFirst,
+    LegChoice,
+    crawl_order_for,
+    make_leg_choice,
+    preferred_first,
+)
 from planner.crawl.motion import shift_configs
 from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
 from planner.crawl.outcome import POSITION_TOL, YAW_TOL, judge
@@ -242,14 +248,25 @@ class CrawlPlanner:
         return state
 
     def leg_choice_for(self, state: CrawlState) -> LegChoice:
-        """The leg-choice rule with the crawl order turned to the body's direction of motion."""
+        """The leg-choice rule with the crawl order turned to the body's direction of motion,
+        the legs' lags at least how far each foot is behind its nominal place at this step's
+        reference (``leg_choice.BehindFirst``)."""
         d = self.route_targets.body_direction(state)
         order = crawl_order_for(tuple(self.options.crawl_order), None if d is None else tuple(d))
         rule = self._leg_choices.get(order)
         if rule is None:
             rule = make_leg_choice(self.options.leg_choice, self.stride, order)
             self._leg_choices[order] = rule
-        return rule
+        rt = self.route_targets
+        route = self._ensure_route(state).route
+        assert route is not None
+        ref = rt.reference(state)
+        nominal, heads = rt.feet_at(route, ref), rt.directions(route, ref)
+        behind = {
+            leg: float((nominal[leg] - state.contacts[leg].position[:2]) @ heads[leg])
+            for leg in state.contacts
+        }
+        return BehindFirst(rule, behind)
 
     def _region_failure(self, leg: str, reg: PlanningRegion) -> Failure:
         others = "/".join(x for x in LEGS if x != leg)
