@@ -41,6 +41,10 @@ ADVANCES = (-0.5, 0.0, 0.5, 1.0)
 AHEAD_MARGIN = 0.005
 #: m added to the foothold search's edge radius, one after the other, when no candidate is clear
 EDGE_WIDENINGS = (0.03, 0.06, 0.09, 0.12)
+#: when neither the best candidates nor the widened searches have a clear one: how many of the
+#: search's candidates (in its cheap order) are looked through for clear ones, and how many
+#: of those are tried first (a foothold on a hurdle's top or short of it, not past it)
+DEEP_SPOTS, DEEP_CLEAR = 180, 4
 _IK_TOL = 1e-4  #: m: a body pose that leaves the foot off its spot is out of this check's scope
 
 
@@ -161,16 +165,21 @@ def clear_tries(
     heading: np.ndarray,
     stride: float,
     research: Callable[[float], Sequence[S]],
+    deeper: Callable[[], Sequence[S]] | None = None,
 ) -> Sequence[S]:
     """The footholds to try, in order: ``tries`` (best first) with the clear ones first
     (``clear_first``); when some are not clear, the clear ones among the best ``len(tries)`` of
     ``research(extra)`` (the search again with its edge radius grown by ``extra`` m, for each of
     ``EDGE_WIDENINGS`` until one gives some) go before those: a foothold farther from the
-    rim. Made lazily (``planner.crawl.ranking.LazyList``): a foothold's clearance is checked,
-    and a search widened, only when the order up to the asked place depends on it (a
-    clearance does not depend on what else is checked: ``clearances_ahead``)."""
+    rim. When none of those is clear either, the first ``DEEP_CLEAR`` clear ones among the first
+    ``DEEP_SPOTS`` of ``deeper()`` (the search's candidates beyond its best few) do: a1 on the
+    issue-12 hurdles had its 12 best RF spots all 8 cm past a 6 cm bar, each with its shin
+    in the bar (35 to 39 mm), the wider searches only farther past it, while spots on the bar's
+    8 cm top were clear. Made lazily (``planner.crawl.ranking.LazyList``): a foothold's
+    clearance is checked, and a search widened, only when the order up to the asked place
+    depends on it (a clearance does not depend on what else is checked: ``clearances_ahead``)."""
     return LazyList(_clear_tries(kin, collisions, q, leg, tries, base, rot, heading, stride,
-                                 research))  # fmt: skip
+                                 research, deeper))  # fmt: skip
 
 
 def _clear_tries(
@@ -184,6 +193,7 @@ def _clear_tries(
     heading: np.ndarray,
     stride: float,
     research: Callable[[float], Sequence[S]],
+    deeper: Callable[[], Sequence[S]] | None = None,
 ) -> Iterator[S]:
     shifts = _shifts(heading, stride)
     radius = kin.radius[leg]
@@ -207,6 +217,7 @@ def _clear_tries(
     # them (a clear candidate may still fail its step; a hit one leads to a stuck step later:
     # solo8 on a 4 cm step took a hind foot 5.5 cm before the riser whose shin met the rim
     # two steps on).
+    any_clear = len(hit) < count  # some of the tries are clear
     for extra in EDGE_WIDENINGS:
         found = False
         for f in research(extra)[:count]:
@@ -214,7 +225,19 @@ def _clear_tries(
                 found = True
                 yield f
         if found:
+            any_clear = True
             break
+    if not any_clear and deeper is not None:
+        taken = {tuple(np.round(np.asarray(f.position, dtype=float), 6)) for f in hit}
+        more = 0
+        for f in deeper()[:DEEP_SPOTS]:
+            if more >= DEEP_CLEAR:
+                break
+            if tuple(np.round(np.asarray(f.position, dtype=float), 6)) in taken:
+                continue
+            if clear(f):
+                more += 1
+                yield f
     yield from hit
 
 
@@ -254,5 +277,10 @@ def ordered_tries(
                                  reachable, wide)  # fmt: skip
         return p._rerank(state, leg, found.candidates)
 
+    def deeper() -> Sequence[Foothold]:
+        many = dataclasses.replace(opt, rerank=max(opt.rerank, math.ceil(DEEP_SPOTS / 3)))
+        return search_footholds(p.terrain, target_xy, heading, radius, p.kin.leg_length,
+                                reachable, many).candidates  # fmt: skip
+
     return clear_tries(p.kin, p.collisions, state.q, leg, tries, pose[0], pose[1], heading,
-                       p.stride, research)  # fmt: skip
+                       p.stride, research, deeper)  # fmt: skip
