@@ -53,8 +53,9 @@ class ProgressFirst:
 
 @dataclass(frozen=True)
 class BehindFirst:
-    """``rule`` with each leg's lag taken as at least how far its foot is behind its nominal
-    place (``behind``: leg -> metres along its heading, not capped): a target is at most one
+    """``rule`` with the lag of a leg whose foot is more than ``beyond`` m behind its nominal
+    place taken as that distance (``behind``: leg -> metres along its heading, not capped at a
+    stride like the lags): a target is at most one
     stride ahead of its foot, so a leg left strides behind lags by one stride like a leg that
     just stepped, and the region-radius tie-break kept it last while the others walked on (go2
     on the issue-12 stones: RH stood at x = 0.35 for 13 steps, until no foothold of it was
@@ -62,9 +63,15 @@ class BehindFirst:
 
     rule: LegChoice
     behind: Mapping[str, float]
+    #: m: only a foot farther behind than this counts by how far behind it is (a leg left
+    #: behind); the others keep their lags (a walk with no leg left behind is unchanged)
+    beyond: float = 0.0
 
     def order(self, lags: Mapping[str, float], radius: Callable[[str], float]) -> Iterator[str]:
-        full = {leg: max(lag, self.behind.get(leg, lag)) for leg, lag in lags.items()}
+        full = {}
+        for leg, lag in lags.items():
+            b = self.behind.get(leg, lag)
+            full[leg] = b if b > max(lag, self.beyond) else lag
         return self.rule.order(full, radius)
 
 

@@ -79,6 +79,11 @@ SAME_SPOT = 0.015  #: m: a foothold this close to where the foot stands is where
 PointLike = Sequence[float] | np.ndarray
 
 
+#: strides a foot may be behind its nominal place before the leg choice counts it by that
+#: distance, not by its lag (capped at a stride): a leg left behind (``BehindFirst``)
+LEFT_BEHIND = 1.5
+
+
 class CrawlPlanner:
     """Plans quasistatic crawls for ``robot`` on ``terrain`` with ``options``."""
 
@@ -266,7 +271,7 @@ class CrawlPlanner:
             leg: float((nominal[leg] - state.contacts[leg].position[:2]) @ heads[leg])
             for leg in state.contacts
         }
-        return BehindFirst(rule, behind)
+        return BehindFirst(rule, behind, LEFT_BEHIND * self.stride)
 
     def _region_failure(self, leg: str, reg: PlanningRegion) -> Failure:
         others = "/".join(x for x in LEGS if x != leg)
