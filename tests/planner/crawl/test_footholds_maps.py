@@ -282,19 +282,11 @@ def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
                 "short at mid-swing; LF, RF: no foothold on tread 5 (edges) (14 s CPU)",
             ),
         ),
-        pytest.param(
-            "a1",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="with the rim lift, the backtracking and the tread targets (a foot "
-                "below a 0.2 L riser aims at the tread above, at most 1.5 strides: "
-                "targets.tread_along; LH no longer left on the ground: on tread 1 at step 14): "
-                "step 30 (22 with one-stride targets), LF, RF on tread 4 (x=0.94-0.95), LH on "
-                "tread 3 (x=0.80), RH on tread 2 (x=0.665): RH's body shift puts the LH calf "
-                "0.3 mm into the tread-3 rim (x=0.69, z=0.31); LF's swing meets the tread-4 rim "
-                "with its calf at s=0.90; RF: swing joint limits (65 s CPU)",
-            ),
-        ),
+        # a1 reaches the top (frame-checked, every foothold on a tread) with branch h-swing's
+        # touchdown refusal, deeper clear foothold search and left-behind leg choice (which of
+        # the three did it is not measured); it stopped at step 30 (RH's shift put the LH calf
+        # 0.3 mm into the tread-3 rim; LF's swing met the tread-4 rim)
+        "a1",
     ],
 )
 def test_plans_climb_a_staircase_map(tmp_path, robot_name):
