@@ -288,6 +288,10 @@ def test_the_goal_stance_on_stones_keeps_the_feet_centred(tmp_path):
                 "in RH's body shift, not cleared by the pose retries)",
             ),
         ),
+        # a1 reaches the top (frame-checked, every foothold on a tread) with the stance-leg pose
+        # retry (step.solve_step) and the touchdown refusal, deeper clear foothold search and
+        # left-behind leg choice; it stopped at step 30 (RH's shift put the LH calf 0.3 mm into
+        # the tread-3 rim; LF's swing met the tread-4 rim)
         "a1",
     ],
 )
