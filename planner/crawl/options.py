@@ -71,8 +71,9 @@ class CrawlOptions:
         cpu_budget: seconds of this process's CPU one plan (a navigation's re-routes
             together) may spend before it gives up, the reason saying so; ``None`` (default):
             no limit (the steps and backtracking bounds still end every plan).
-        goal_tolerance: the walk has reached the goal when the feet's centre is this close (m)
-            to where it is when the robot stands at the goal (default: half a stride).
+        goal_tolerance: a goal without a yaw also wants the feet's centre this close (m) to
+            where it is when the robot stands at the goal (default: half a stride); the base
+            must end within ``outcome.POSITION_TOL`` of any goal.
         crawl_order: the default lift-off order used to break ties.
         leg_choice: the lift-off leg rule (a name in ``planner.crawl.leg_choice.LEG_CHOICES``).
         check_collisions: check the legs' and trunk's collision capsules (from the URDF's

@@ -45,7 +45,7 @@ from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.leg_choice import LegChoice, crawl_order_for, make_leg_choice, preferred_first
 from planner.crawl.motion import shift_configs
 from planner.crawl.options import CRAWL_ORDER, REGION_METHODS, CrawlOptions
-from planner.crawl.outcome import POSITION_TOL, YAW_TOL, judge
+from planner.crawl.outcome import POSITION_TOL, YAW_TOL, GoalMiss, judge
 from planner.crawl.reasons import motion_failure, swing_failure
 from planner.crawl.regions import PlanningRegion, RegionCache
 from planner.crawl.route import Route, checked_route, parse_pose, walk_route, wrap_angle
@@ -54,6 +54,7 @@ from planner.crawl.start import (
     measured_contacts,
     measured_q,
     standing_pose,
+    standing_pose_at,
     start_contacts,
 )
 from planner.crawl.state import CrawlState, Failure, PlanningFailure, short_reason
@@ -156,10 +157,10 @@ class CrawlPlanner:
 
         ``start`` and ``goal``: ``(x, y)`` or ``(x, y, yaw)`` (m, m, rad; world frame, z up). A
         start without a yaw faces the goal (the first pose of ``route``, when given); a goal
-        without a yaw is reached facing along the walk (the feet centred within
-        ``goal_tolerance`` of their place), a goal with a yaw when the base ends within
-        ``POSITION_TOL`` and ``YAW_TOL`` of it. ``route`` (optional): the body route to follow, with
-        the start and goal poses added at its ends. A nominal foot on an edge, a gap, a steep
+        without a yaw is reached facing along the walk; either when the base ends within
+        ``POSITION_TOL`` of it (``outcome.judge``), a goal with a yaw also within
+        ``YAW_TOL``. ``route`` (optional): the body route to follow, with the start and goal
+        poses added at its ends. A nominal foot on an edge, a gap, a steep
         or a slippery spot moves to the nearest valid spot within the leg's reach.
 
         Raises ``PlanningFailure`` when the robot cannot stand there, ``InputError`` for a
@@ -518,8 +519,8 @@ class CrawlPlanner:
         to continue from (``goal`` then ``None`` keeps its goal). ``route``: an optional body
         route to follow (see ``initial_state``). Never raises for a terrain that cannot be
         crossed: returns the partial plan with ``status="failed"``, a short reason and every
-        failed attempt of the stuck step in ``extra["failures"]``. A goal with a yaw is
-        reached when the body ends within ``POSITION_TOL`` and ``YAW_TOL`` of it. ``budget``:
+        failed attempt of the stuck step in ``extra["failures"]``. A goal is reached when the
+        base ends within ``POSITION_TOL`` of it (a goal yaw within ``YAW_TOL``). ``budget``:
         the work the walk may spend (``backtrack.WorkBudget``; default ``options``' own from
         now; a navigation shares one over its re-routes), in ``extra["budget"]``."""
         opt = self.options
@@ -593,15 +594,17 @@ class CrawlPlanner:
 
         state, _ = walk_steps(self, plan, state, progress, budget)
         step_times = [st.seconds for st in plan.steps]
+        limit: str | None = None
         if plan.reason is None:
             try:
-                state = self._final_stand(plan, state)
+                state, limit = self._final_stand(plan, state)
             except PlanningFailure as exc:
                 plan.reason = f"final stand: {exc.reason}"
         base_err = self.distance_to_goal(state)
         pos_err, yaw_err = self.pose_error(state)
         if plan.reason is None:
-            judge(plan, state, self.goal_tolerance, base_err, pos_err, yaw_err)
+            why = GoalMiss(limit, self._farthest_foot(state))
+            judge(plan, state, self.goal_tolerance, base_err, pos_err, yaw_err, why)
         plan.extra["stats"] = {
             "seconds": time.perf_counter() - t_start,
             "backtracks": len(plan.extra["backtracks"]["undone"]),
@@ -614,26 +617,60 @@ class CrawlPlanner:
             "goal_yaw_error_deg": math.degrees(yaw_err),
         }
 
-    def _final_stand(self, plan: Plan, state: CrawlState) -> CrawlState:
+    def _final_stand(self, plan: Plan, state: CrawlState) -> tuple[CrawlState, str | None]:
+        """The walk's last shift and stand: the base as near the goal as the final stance
+        allows (``start.standing_pose_at``); the state, and what held the base back."""
         safe = self.four_foot_safe_set(state.contacts)
         if len(safe) < 3:
             emit_stand(plan, self.kin, state.q, state.contacts, state.safe_set, self.margin,
                        self.options.stand_time)  # fmt: skip
-            return state
+            return state, "every 3-foot region of the final stance too small for the margin"
         assert state.route is not None
-        rot = self.nominal.rotation(state.contacts, yaw=float(state.route.goal[2]))
-        q, safe = standing_pose(self, state.q, state.contacts, rot, "final stand")
+        goal = state.route.goal
+        rot = self.nominal.rotation(state.contacts, yaw=float(goal[2]))
+        stand = standing_pose_at(self, state.q, state.contacts, rot, goal[:2], "final stand")
+        safe = stand.safe
         hull = convex_hull(np.vstack((state.safe_set, safe)))
-        qs, coms, margins = self._shift(state, q, self.centres(state.contacts), hull)
-        if self.collisions is not None:
-            for rep in self.collisions.check_many(qs, list(LEGS)):
-                if not rep.ok:
-                    raise PlanningFailure(f"the body shift to the final stance: {rep.describe()}")
+        centres = self.centres(state.contacts)
+        limit = stand.limit
+        q = stand.q
+        try:
+            qs, coms, margins = self._final_shift(state, q, centres, hull)
+        except PlanningFailure as exc:
+            if stand.centred is stand.q:
+                raise
+            # The shift onto the goal does not hold: the CoM to the safe set's centre instead.
+            limit = f"the shift onto the goal: {exc.reason}"
+            q = stand.centred
+            qs, coms, margins = self._final_shift(state, q, centres, hull)
         emit_shift(plan, qs, coms, margins, state.contacts)
         new = dataclasses.replace(state, q=q, safe_set=safe)
         emit_stand(plan, self.kin, new.q, new.contacts, new.safe_set, self.margin,
                    self.options.stand_time)  # fmt: skip
-        return new
+        return new, limit
+
+    def _final_shift(
+        self, state: CrawlState, q: np.ndarray, centres: dict[str, np.ndarray], hull: np.ndarray
+    ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+        """The body shift from ``state`` to the final pose ``q``, its links clear of the
+        terrain; ``PlanningFailure`` when it does not hold."""
+        qs, coms, margins = self._shift(state, q, centres, hull)
+        if self.collisions is not None:
+            for rep in self.collisions.check_many(qs, list(LEGS)):
+                if not rep.ok:
+                    raise PlanningFailure(f"the body shift to the final stance: {rep.describe()}")
+        return qs, coms, margins
+
+    def _farthest_foot(self, state: CrawlState) -> tuple[str, float]:
+        """The foot farthest (m, horizontally) from its spot in the goal stance
+        (``RouteTargets.goal_feet``), and that distance."""
+        route = self._ensure_route(state).route
+        assert route is not None
+        feet = self.route_targets.goal_feet(route)
+        off = {leg: float(np.linalg.norm(state.contacts[leg].position[:2] - feet[leg]))
+               for leg in LEGS}  # fmt: skip
+        leg = max(LEGS, key=lambda x: off[x])
+        return leg, off[leg]
 
 
 def _goal_of(state: CrawlState) -> np.ndarray:

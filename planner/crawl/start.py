@@ -196,6 +196,78 @@ def standing_pose(
     return res.q, safe
 
 
+@dataclasses.dataclass
+class GoalStand:
+    """The final standing pose with the base moved towards the goal: ``q`` (nq,), the 4-foot
+    safe set (V, 2), the base's horizontal distance from the goal (m), when the pose could
+    not put the base on it what held it back (a short phrase, else ``None``), and the pose
+    with the CoM at the safe set's centre (``standing_pose``; ``q`` itself when unmoved)."""
+
+    q: np.ndarray
+    safe: np.ndarray
+    base_error: float
+    limit: str | None
+    centred: np.ndarray
+
+
+#: share of the margin the CoM of the goal pose keeps inside the 4-foot safe set, beyond the
+#: margin itself: the shift there is timed against the exact region's dynamic margin, which a
+#: CoM on the safe set's very edge can lack by a fraction of a millimetre
+EDGE_RESERVE = 0.1
+#: m: a CoM this close to the reserve's boundary is held there
+AT_EDGE = 1e-3
+
+
+def standing_pose_at(
+    p: Stander,
+    q_seed: np.ndarray,
+    contacts: dict[str, Contact],
+    rot: np.ndarray,
+    goal_xy: np.ndarray,
+    what: str,
+) -> GoalStand:
+    """A standing configuration on ``contacts`` (base rotation near ``rot``) with the base as
+    near the goal ``goal_xy`` (world xy, m) as the stance allows: the body pose QP pulled to the
+    base on the goal (moved along the feet plane from the centred pose, ``standing_pose``), the
+    CoM held in the 4-foot safe set (the margin kept), the legs within reach and their joint
+    limits. The centred pose when that QP fails or a link of it is inside the terrain.
+    ``PlanningFailure`` as ``standing_pose``."""
+    q0, safe = standing_pose(p, q_seed, contacts, rot, what)
+    goal = np.asarray(goal_xy, dtype=float)[:2]
+    base0, rot0 = p.kin.base(q0)
+    d = goal - base0[:2]
+    err0 = float(np.linalg.norm(d))
+    if err0 < 1e-4:
+        return GoalStand(q0, safe, err0, None, q0)
+    n = rot0[:, 2]
+    dz = -float(n[:2] @ d) / max(float(n[2]), 1e-6)  # along the feet plane
+    p_goal = base0 + np.array([d[0], d[1], dz])
+    nrm, c = edge_normals(safe)
+    reserve = max(2e-4, EDGE_RESERVE * p.margin)
+    sample = ComSample(p.centres(contacts), nrm, c - reserve, name=f"{what} stance")
+    res = solve_body_pose(p.kin, q0, [sample], p_goal, rot0, p.options.pose)
+    if not res.success:
+        return GoalStand(q0, safe, err0, f"no body pose nearer the goal ({res.message})", q0)
+    if p.collisions is not None:
+        hit = p.collisions.check(res.q, LEGS)
+        if not hit.ok:
+            why = f"a body pose nearer the goal: {hit.describe()}"
+            return GoalStand(q0, safe, err0, why, q0)
+    base1, _ = p.kin.base(res.q)
+    err1 = float(np.linalg.norm(goal - base1[:2]))
+    if err1 >= err0:
+        return GoalStand(q0, safe, err0, "the body pose QP moved the base no nearer", q0)
+    limit = None
+    if err1 > 1e-3:
+        com = p.kin.com(res.q)[:2]
+        edge = float(signed_distance(safe, com[None, :])[0])
+        if edge <= reserve + AT_EDGE:
+            limit = f"the CoM at the edge of the 4-foot safe set (margin {p.margin:.3f} m)"
+        else:
+            limit = "the legs' reach or joint limits"
+    return GoalStand(res.q, safe, err1, limit, q0)
+
+
 def measured_contacts(
     p: Stander,
     q: np.ndarray,

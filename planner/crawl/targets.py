@@ -31,6 +31,9 @@ from stability.geometry import contains, convex_hull
 LAG_TOL = 0.01  #: m a foot may lag its target along its heading and be done
 SIDE_TOL = 0.03  #: m a foot may sit beside its target and be done (during the walk)
 FINAL_TOL = 0.01  #: m from its final target a foot is done when the goal has a yaw
+#: m from its final target a foot is done when the goal has no yaw: the final stand then moves
+#: the base onto the goal within the 4-foot safe set (``start.standing_pose_at``)
+GOAL_FOOT_TOL = 0.05
 MAX_TILT = math.radians(35.0)  #: rad, steepest ground plane the nominal stance follows
 GOAL_CHOICES = 10  #: footholds per leg the goal stance chooses among
 GOAL_SPACING = 0.02  #: m between two footholds of one leg the goal stance chooses among
@@ -362,7 +365,8 @@ class RouteTargets:
         """Legs that still have progress to make: leg -> metres it lags behind its target along
         its local heading."""
         t, heads = self.targets(state)
-        final = state.goal_yaw is not None and self.reference(state) >= _route(state).length
+        final = self.reference(state) >= _route(state).length
+        tol = FINAL_TOL if state.goal_yaw is not None else GOAL_FOOT_TOL
         out = {}
         for leg in LEGS:
             delta = t[leg] - state.contacts[leg].position[:2]
@@ -372,7 +376,7 @@ class RouteTargets:
             settled = state.settled.get(leg)
             if settled is not None and same_target(settled, t[leg]):
                 continue  # no foothold nearer this target than where the foot already is
-            if final and float(np.linalg.norm(delta)) > FINAL_TOL:
+            if final and float(np.linalg.norm(delta)) > tol:
                 out[leg] = max(lag, float(np.linalg.norm(delta)))
             elif lag > LAG_TOL or side > SIDE_TOL:
                 out[leg] = lag
