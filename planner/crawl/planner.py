@@ -39,8 +39,9 @@ from planner.crawl.actuation_region import ActuationModel
 from planner.crawl.backtrack import StepKey, WorkBudget, step_key, walk_steps
 from planner.crawl.body_pose import halfplanes
 from planner.crawl.collisions import LegCollisions
+from planner.crawl.final_stand import farthest_foot, final_stand
 from planner.crawl.footholds import Foothold, search_footholds
-from planner.crawl.frames import emit_shift, emit_stand
+from planner.crawl.frames import emit_stand
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.leg_choice import (
     BehindFirst,
@@ -60,7 +61,6 @@ from planner.crawl.start import (
     measured_contacts,
     measured_q,
     standing_pose,
-    standing_pose_at,
     start_contacts,
 )
 from planner.crawl.state import CrawlState, Failure, PlanningFailure, short_reason
@@ -268,11 +268,12 @@ class CrawlPlanner:
         assert route is not None
         ref = rt.reference(state)
         nominal, heads = rt.feet_at(route, ref), rt.directions(route, ref)
-        behind = {
-            leg: float((nominal[leg] - state.contacts[leg].position[:2]) @ heads[leg])
-            for leg in state.contacts
-        }
-        return BehindFirst(rule, behind, LEFT_BEHIND * self.stride)
+        beyond = LEFT_BEHIND * self.stride
+        behind = {leg: float((nominal[leg] - state.contacts[leg].position[:2]) @ heads[leg])
+                  for leg in state.contacts}  # fmt: skip
+        # only the legs left behind change the order (``BehindFirst.order``): the rule of a
+        # walk with none is the same whatever its feet (the look-ahead shares it, ``rerank``)
+        return BehindFirst(rule, {k: b for k, b in behind.items() if b > beyond}, beyond)
 
     def _region_failure(self, leg: str, reg: PlanningRegion) -> Failure:
         others = "/".join(x for x in LEGS if x != leg)
@@ -619,13 +620,13 @@ class CrawlPlanner:
         limit: str | None = None
         if plan.reason is None:
             try:
-                state, limit = self._final_stand(plan, state)
+                state, limit = final_stand(self, plan, state)
             except PlanningFailure as exc:
                 plan.reason = f"final stand: {exc.reason}"
         base_err = self.distance_to_goal(state)
         pos_err, yaw_err = self.pose_error(state)
         if plan.reason is None:
-            why = GoalMiss(limit, self._farthest_foot(state))
+            why = GoalMiss(limit, farthest_foot(self, state))
             judge(plan, state, self.goal_tolerance, base_err, pos_err, yaw_err, why)
         plan.extra["stats"] = {
             "seconds": time.perf_counter() - t_start,
@@ -638,61 +639,6 @@ class CrawlPlanner:
             "goal_position_error": pos_err,
             "goal_yaw_error_deg": math.degrees(yaw_err),
         }
-
-    def _final_stand(self, plan: Plan, state: CrawlState) -> tuple[CrawlState, str | None]:
-        """The walk's last shift and stand: the base as near the goal as the final stance
-        allows (``start.standing_pose_at``); the state, and what held the base back."""
-        safe = self.four_foot_safe_set(state.contacts)
-        if len(safe) < 3:
-            emit_stand(plan, self.kin, state.q, state.contacts, state.safe_set, self.margin,
-                       self.options.stand_time)  # fmt: skip
-            return state, "every 3-foot region of the final stance too small for the margin"
-        assert state.route is not None
-        goal = state.route.goal
-        rot = self.nominal.rotation(state.contacts, yaw=float(goal[2]))
-        stand = standing_pose_at(self, state.q, state.contacts, rot, goal[:2], "final stand")
-        safe = stand.safe
-        hull = convex_hull(np.vstack((state.safe_set, safe)))
-        centres = self.centres(state.contacts)
-        limit = stand.limit
-        q = stand.q
-        try:
-            qs, coms, margins = self._final_shift(state, q, centres, hull)
-        except PlanningFailure as exc:
-            if stand.centred is stand.q:
-                raise
-            # The shift onto the goal does not hold: the CoM to the safe set's centre instead.
-            limit = f"the shift onto the goal: {exc.reason}"
-            q = stand.centred
-            qs, coms, margins = self._final_shift(state, q, centres, hull)
-        emit_shift(plan, qs, coms, margins, state.contacts)
-        new = dataclasses.replace(state, q=q, safe_set=safe)
-        emit_stand(plan, self.kin, new.q, new.contacts, new.safe_set, self.margin,
-                   self.options.stand_time)  # fmt: skip
-        return new, limit
-
-    def _final_shift(
-        self, state: CrawlState, q: np.ndarray, centres: dict[str, np.ndarray], hull: np.ndarray
-    ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
-        """The body shift from ``state`` to the final pose ``q``, its links clear of the
-        terrain; ``PlanningFailure`` when it does not hold."""
-        qs, coms, margins = self._shift(state, q, centres, hull)
-        if self.collisions is not None:
-            for rep in self.collisions.check_many(qs, list(LEGS)):
-                if not rep.ok:
-                    raise PlanningFailure(f"the body shift to the final stance: {rep.describe()}")
-        return qs, coms, margins
-
-    def _farthest_foot(self, state: CrawlState) -> tuple[str, float]:
-        """The foot farthest (m, horizontally) from its spot in the goal stance
-        (``RouteTargets.goal_feet``), and that distance."""
-        route = self._ensure_route(state).route
-        assert route is not None
-        feet = self.route_targets.goal_feet(route)
-        off = {leg: float(np.linalg.norm(state.contacts[leg].position[:2] - feet[leg]))
-               for leg in LEGS}  # fmt: skip
-        leg = max(LEGS, key=lambda x: off[x])
-        return leg, off[leg]
 
 
 def _goal_of(state: CrawlState) -> np.ndarray:

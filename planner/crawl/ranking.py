@@ -17,13 +17,14 @@ the one the step takes (most steps take the first). World frame, metres.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Protocol, TypeVar, overload
 
 from planner.crawl.footholds import Foothold
-from planner.crawl.leg_choice import LegChoice
+from planner.crawl.leg_choice import BehindFirst, LegChoice
 from planner.crawl.options import CrawlOptions
 from planner.crawl.regions import PlanningRegion
 from planner.crawl.state import CrawlState
@@ -167,6 +168,10 @@ def rerank(p: _Ranker, state: CrawlState, leg: str, cands: list[Foothold]) -> Se
     # the step after's rule, the same for every candidate (``future_radius``)
     after = _after(state, state.contacts)
     rule = p.leg_choice_for(p._ensure_route(after))
+    if isinstance(rule, BehindFirst) and leg in rule.behind:
+        # the landing foot moves to the candidate, near its target: it is not the leg left
+        # behind once it has landed
+        rule = dataclasses.replace(rule, behind={k: b for k, b in rule.behind.items() if k != leg})
     scale = max(p.margin, 1e-9)
     cap = 3 * p.margin
 

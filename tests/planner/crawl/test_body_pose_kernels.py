@@ -60,6 +60,7 @@ def _scene(kin: CrawlKinematics, rng: np.random.Generator, margin: float):
 @settings(max_examples=8, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), margin=st.sampled_from([0.0, 0.02, 0.5]))
 @example(seed=9147, margin=0.5)
+@example(seed=16341, margin=0.5)
 def test_compiled_pieces_and_solve_match_the_legwise_path(name, seed, margin) -> None:
     kin = _kin(name)
     held, kern = _kernels(kin)
@@ -116,14 +117,27 @@ def test_compiled_pieces_and_solve_match_the_legwise_path(name, seed, margin) ->
     fast = body_pose.solve_body_pose(kin, q0, samples, p_nom, rot_nom, opt, com_target=target)
     ref = body_pose._solve_legwise(kin, q0, samples, p_nom, rot_nom, opt, target, None)
     assert (fast.success, fast.iterations) == (ref.success, ref.iterations)
-    assert set(fast.violations) == set(ref.violations)
     if not ref.success:
         # A pose that cannot be met (the region shrunk to nothing): both paths take the same
         # L1-penalised steps and fail alike, but the rounding grows on the way (their last
         # poses: 6.5e-6 rad apart for solo12 and 0.13 for anymal after all 25 iterations;
-        # 7.7e-8 for anymal seed 9147, margin 0.5, after 22, the CoM 140 mm outside); the planner
-        # keeps only the failure and which constraints it names, compared above.
+        # 7.7e-8 for anymal seed 9147, margin 0.5, after 22, the CoM 140 mm outside). Both
+        # name the CoM outside the region at the same samples; a joint limit a few centi-rad
+        # past at the last, diverged pose may be named by one path only (anymal seed 16341,
+        # margin 0.5: 0.024 rad at touchdown in the legwise path alone), so each path's joint
+        # names are checked against its own last samples and the URDF's limits.
+        com = {k for k in fast.violations if k.startswith("CoM")}
+        assert com and com == {k for k in ref.violations if k.startswith("CoM")}
+        lower = kin.robot.model.lowerPositionLimit[7:]
+        upper = kin.robot.model.upperPositionLimit[7:]
+        for res in (fast, ref):
+            for j, s in enumerate(samples):
+                qj = np.asarray(res.samples_q[j])[7:]
+                exc = float(max(0.0, np.max(np.maximum(lower - qj, qj - upper))))
+                named = res.violations.get(f"joint limits at {s.name}", 0.0)
+                assert named == pytest.approx(exc if exc > 1e-6 else 0.0, abs=1e-12), s.name
         return
+    assert set(fast.violations) == set(ref.violations), (fast.violations, ref.violations)
     np.testing.assert_allclose(fast.q, ref.q, rtol=0.0, atol=1e-9)
     np.testing.assert_allclose(fast.margins, ref.margins, rtol=0.0, atol=1e-9)
     for a, b in zip(fast.samples_q, ref.samples_q, strict=True):

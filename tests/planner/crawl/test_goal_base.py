@@ -17,6 +17,7 @@ from frame_checks import check_frames
 
 import robots
 from planner.crawl import CrawlOptions, CrawlPlanner
+from planner.crawl.final_stand import farthest_foot
 from planner.crawl.kinematics import CrawlKinematics
 from planner.crawl.outcome import GoalMiss, judge
 from planner.crawl.start import standing_pose_at
@@ -118,7 +119,7 @@ def test_a_stance_that_cannot_carry_the_base_to_the_goal_says_how_far_and_why():
     plan.status, plan.reason = "failed", None
     state.q = stand.q
     pos_err, yaw_err = planner.pose_error(state)
-    why = GoalMiss(stand.limit, planner._farthest_foot(state))
+    why = GoalMiss(stand.limit, farthest_foot(planner, state))
     judge(plan, state, planner.goal_tolerance, planner.distance_to_goal(state), pos_err,
           yaw_err, why)  # fmt: skip
     assert plan.status == "failed"
