@@ -496,9 +496,11 @@ class CrawlPlanner:
 
     def distance_to_goal(self, state: CrawlState) -> float:
         """Horizontal distance (m) from the centre of the feet to where it is when the robot
-        stands at the end of its route (the goal pose)."""
+        stands at the end of its route (the goal pose; moved where the safe set kept the base
+        off it: ``RouteTargets.shift_goal_stance``)."""
         route = state.route or walk_route(state.start, state.goal, None, self.turn_radius)
-        feet = self.nominal.feet_for_pose(route.goal, self.terrain)
+        pose = self.route_targets.goal_stance_pose(route)
+        feet = self.nominal.feet_for_pose(pose, self.terrain)
         want = np.mean([feet[leg] for leg in LEGS], axis=0)
         centre = np.mean([state.contacts[leg].position[:2] for leg in LEGS], axis=0)
         return float(np.linalg.norm(centre - want))
@@ -616,13 +618,24 @@ class CrawlPlanner:
                 opt.progress(len(plan.steps), max(0.0, min(1.0, done[0])))
 
         state, _ = walk_steps(self, plan, state, progress, budget)
-        step_times = [st.seconds for st in plan.steps]
         limit: str | None = None
-        if plan.reason is None:
+        for again in (True, False):
+            if plan.reason is not None:
+                break
             try:
                 state, limit = final_stand(self, plan, state)
             except PlanningFailure as exc:
                 plan.reason = f"final stand: {exc.reason}"
+                break
+            p, _ = self.kin.base(state.q)
+            miss = np.asarray(path.goal[:2], dtype=float) - p[:2]
+            if not again or limit is None or float(np.linalg.norm(miss)) <= POSITION_TOL:
+                break
+            # the safe set kept the base off the goal: the goal stance moves by the miss and
+            # the feet step there once more
+            self.route_targets.shift_goal_stance(path, miss)
+            state, _ = walk_steps(self, plan, state, progress, budget)
+        step_times = [st.seconds for st in plan.steps]
         base_err = self.distance_to_goal(state)
         pos_err, yaw_err = self.pose_error(state)
         if plan.reason is None:

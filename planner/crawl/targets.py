@@ -281,6 +281,8 @@ class RouteTargets:
         self.foothold = foothold or FootholdOptions()
         self._cache: dict[tuple[int, float], tuple[Route, dict, dict]] = {}
         self._goal: dict[int, tuple[Route, dict[str, np.ndarray]]] = {}
+        #: route id -> (route, xy (2,) m): how far the goal stance is moved off the goal pose
+        self._goal_shift: dict[int, tuple[Route, np.ndarray]] = {}
         #: targets onto the next tread for a foot left below a rim (``tread_along``)
         self.tread_targets = True
 
@@ -307,13 +309,33 @@ class RouteTargets:
         hit = self._goal.get(id(route))
         if hit is not None and hit[0] is route:
             return hit[1]
-        feet = self.nominal.feet_for_pose(route.goal, self.terrain)
+        pose = self.goal_stance_pose(route)
+        feet = self.nominal.feet_for_pose(pose, self.terrain)
         if not self.nominal.kin.planar:  # a planar leg's footholds lie on its plane
-            feet = goal_stance(self.nominal, self.terrain, route.goal, feet, self.foothold)
+            feet = goal_stance(self.nominal, self.terrain, pose, feet, self.foothold)
         if len(self._goal) > 64:
             self._goal.clear()
         self._goal[id(route)] = (route, feet)
         return feet
+
+    def goal_stance_pose(self, route: Route) -> np.ndarray:
+        """The body pose (x, y, yaw) the goal stance is placed around: the route's goal,
+        moved by ``shift_goal_stance``."""
+        pose = np.array(route.goal, dtype=float)
+        moved = self._goal_shift.get(id(route))
+        if moved is not None and moved[0] is route:
+            pose[:2] += moved[1]
+        return pose
+
+    def shift_goal_stance(self, route: Route, xy: np.ndarray) -> None:
+        """Move the goal stance of ``route`` by ``xy`` (2,) m more (world frame): where the
+        4-foot safe set lies to one side of the feet (a cross slope with slippery feet
+        downhill), feet placed around the goal pose keep the base off the goal."""
+        moved = self._goal_shift.get(id(route))
+        total = np.asarray(xy, dtype=float) + (moved[1] if moved and moved[0] is route else 0.0)
+        self._goal_shift[id(route)] = (route, total)
+        self._goal.pop(id(route), None)
+        self._cache.clear()
 
     def directions(self, route: Route, ref: float) -> dict[str, np.ndarray]:
         """Unit (2,) direction in which each foot's nominal position moves along the route

@@ -29,6 +29,7 @@ pytest.importorskip("osqp")
 from planner.crawl import CrawlOptions, CrawlPlanner
 from planner.sim.execute import simulate_plan
 from planner.terrain import terrain_from_spec
+from tests.planner.crawl.frame_checks import check_frames
 from tests.planner.sim.sim_suite import SLIP_MM, diagnostics, failures
 
 SPEC = "slope:angle=22,direction=90,mu=0.8,patch=-1,-1,3,0,0.2"
@@ -43,9 +44,7 @@ def test_support_triangle_plan_slips_where_crawlstances_walks() -> None:
     naive = CrawlPlanner(robot, terrain, CrawlOptions(region_method="support-triangle")).plan(
         [0.0, 0.0], GOAL
     )
-    # every step to the goal stance planned (all executed below); the walk then ends with the
-    # base 8.6 cm beside the goal (the strict xfail below), which is not what this test is about
-    assert ours.status == "reached" or ours.reason.startswith("stopped with the base "), ours.reason
+    assert ours.status == "reached", ours.reason
     assert len(naive.frames) > 0
     walked = simulate_plan(ours.to_dict())
     bad = failures(walked, len(ours.steps))
@@ -58,17 +57,14 @@ def test_support_triangle_plan_slips_where_crawlstances_walks() -> None:
     )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="on the 22 degree cross slope with mu 0.2 downhill the 4-foot safe set of the goal "
-    "stance lies uphill of the feet: the final stand moves the base only to its edge, 0.086 m "
-    "beside the goal (tolerance 0.05 m; the CoM at the safe set's edge, margin 0.024 m; LH 1 cm "
-    "from its goal-stance spot): the goal stance is placed around the goal pose, not shifted "
-    "downhill so that the base can stand on the goal",
-)
 def test_the_walk_ends_with_the_base_on_the_goal() -> None:
+    """The 4-foot safe set of a stance on this slope lies uphill of the feet: a goal stance
+    placed around the goal pose kept the base 0.086 m beside the goal (the CoM at the safe set's
+    edge); the goal stance moves by that miss and the feet step there once more."""
     robot = robots.load("a1")
     plan = CrawlPlanner(robot, terrain_from_spec(SPEC)).plan([0.0, 0.0], GOAL)
     assert plan.status == "reached", plan.reason
     base = np.asarray(plan.frames[-1].q)[:2]  # the root joint's position, world frame
     assert np.linalg.norm(base - np.asarray(GOAL)) <= 0.05
+    report = check_frames(plan, robot, terrain_from_spec(SPEC), every=3)
+    assert report.ok, report.violations[:3]
