@@ -617,7 +617,7 @@ class CrawlPlanner:
                 done[0] = max(done[0], along / length if length > 0 else 1.0)  # never back
                 opt.progress(len(plan.steps), max(0.0, min(1.0, done[0])))
 
-        state, _ = walk_steps(self, plan, state, progress, budget)
+        state, log = walk_steps(self, plan, state, progress, budget)
         limit: str | None = None
         for again in (True, False):
             if plan.reason is not None:
@@ -634,7 +634,10 @@ class CrawlPlanner:
             # the safe set kept the base off the goal: the goal stance moves by the miss and
             # the feet step there once more
             self.route_targets.shift_goal_stance(path, miss)
-            state, _ = walk_steps(self, plan, state, progress, budget)
+            state, more = walk_steps(self, plan, state, progress, budget)
+            log.undone += more.undone  # the walk's whole backtracking in one record
+            log.jumps += more.jumps
+            plan.extra["backtracks"] = log.to_dict()
         step_times = [st.seconds for st in plan.steps]
         base_err = self.distance_to_goal(state)
         pos_err, yaw_err = self.pose_error(state)

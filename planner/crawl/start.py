@@ -175,8 +175,9 @@ def standing_pose(
     # links clear it (each lift's pose solved anew), within the rim lift's caps. A planned start
     # no lift clears is refused naming the link; a measured state keeps its pose (the robot
     # stands there: the map or the link volumes disagree, and the steps' checks will say so).
-    hit = p.collisions.check(res.q, LEGS) if p.collisions is not None else None
-    if p.collisions is not None and hit is not None and not hit.ok:
+    lc = p.collisions
+    hit = lc.check(res.q, LEGS) if lc is not None else None
+    if lc is not None and hit is not None and not hit.ok:
         cap = p.nominal.lift_cap()
         lift = STAND_LIFT_STEP
         while lift <= cap + 1e-9:
@@ -185,7 +186,7 @@ def standing_pose(
             up = solve_body_pose(
                 p.kin, q_up, [sample], p_up, rot, p.options.pose, com_target=centre
             )
-            if up.success and p.collisions.check(up.q, LEGS).ok:
+            if up.success and lc.check(up.q, LEGS).ok:
                 return up.q, safe
             lift += STAND_LIFT_STEP
         if what == "start":
